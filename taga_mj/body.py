@@ -51,9 +51,11 @@ State layout (engine-neutral, the paper's inertial coordinates, eq. 16):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
+from .jit import kernel
 from .params import BodyParams, Config
 
 SEGMENTS: tuple[str, ...] = (
@@ -140,6 +142,35 @@ class Geometry:
     def total_mass(self) -> float:
         return float(self.mass.sum())
 
+    def arrays(self) -> "BodyArrays":
+        """The geometry as the kernels take it."""
+        b = self.body
+        return BodyArrays(self.mass.copy(), 1.0 / self.m_diag, self.ja.astype(np.int64),
+                          self.jb.astype(np.int64), self.la.copy(), self.lb.copy(),
+                          foot_params(b), float(b.g))
+
+
+class BodyArrays(NamedTuple):
+    """:class:`Geometry` as plain arrays for the kernels (built once per configuration).
+
+    mass (8,); minv (24,) the inverse of eq. 1's diagonal M; ja, jb (7,) int; la, lb
+    (7,); foot (5,) = (l_f1, l_f2, l_f3, alpha1, alpha2); g [m/s^2].
+    """
+
+    mass: np.ndarray
+    minv: np.ndarray
+    ja: np.ndarray
+    jb: np.ndarray
+    la: np.ndarray
+    lb: np.ndarray
+    foot: np.ndarray
+    g: float
+
+
+def foot_params(body: BodyParams) -> np.ndarray:
+    """(l_f1, l_f2, l_f3, alpha1, alpha2): the foot triangle (ERRATA 11) as an array."""
+    return np.array([body.l_f1, body.l_f2, body.l_f3, body.alpha1, body.alpha2])
+
 
 def axis(theta: np.ndarray | float) -> np.ndarray:
     """Segment axis u(theta) = (cos theta, -sin theta), proximal to distal (ERRATA 9)."""
@@ -165,116 +196,151 @@ def constraint_violation(q: np.ndarray, geom: Geometry) -> np.ndarray:
     return pa - pb
 
 
-class ConstraintMatrices:
-    """Phi and eta of eq. 17 (the twice-differentiated constraints, eq. 14).
+@kernel
+def constraint_jacobian(theta: np.ndarray, ja: np.ndarray, jb: np.ndarray, la: np.ndarray,
+                        lb: np.ndarray, Phi: np.ndarray) -> np.ndarray:
+    """Phi(phi) of eq. 17, (14, 24), written into ``Phi``: eq. 13 differentiated.
 
     Rows are ordered as F = (F_x1..F_x7, F_y1..F_y7) of eq. 1, so that the
     constraint forces enter eq. 10 through Phi^T: Omega = M^-1 Phi^T (eq. 16).
-    Only the theta columns of Phi depend on the state; the rest is built once.
+    Row j (x): x_a - x_b - l_a sin(th_a) th_a' - l_b sin(th_b) th_b' ;
+    row 7 + j (y): y_a - y_b - l_a cos(th_a) th_a' - l_b cos(th_b) th_b'.
     """
+    n = ja.shape[0]
+    Phi[:, :] = 0.0
+    for j in range(n):
+        a, b = ja[j], jb[j]
+        Phi[j, a] = 1.0
+        Phi[j, b] = -1.0
+        Phi[n + j, N_SEG + a] = 1.0
+        Phi[n + j, N_SEG + b] = -1.0
+        Phi[j, 2 * N_SEG + a] = -la[j] * np.sin(theta[a])
+        Phi[j, 2 * N_SEG + b] = -lb[j] * np.sin(theta[b])
+        Phi[n + j, 2 * N_SEG + a] = -la[j] * np.cos(theta[a])
+        Phi[n + j, 2 * N_SEG + b] = -lb[j] * np.cos(theta[b])
+    return Phi
+
+
+@kernel
+def constraint_rhs(theta: np.ndarray, dtheta: np.ndarray, ja: np.ndarray, jb: np.ndarray,
+                   la: np.ndarray, lb: np.ndarray, eta: np.ndarray) -> np.ndarray:
+    """eta(phi, phidot) of eq. 17 (the right-hand sides of eq. 14), (14,), into ``eta``."""
+    n = ja.shape[0]
+    for j in range(n):
+        a, b = ja[j], jb[j]
+        wa, wb = dtheta[a] * dtheta[a], dtheta[b] * dtheta[b]
+        eta[j] = la[j] * np.cos(theta[a]) * wa + lb[j] * np.cos(theta[b]) * wb
+        eta[n + j] = -la[j] * np.sin(theta[a]) * wa - lb[j] * np.sin(theta[b]) * wb
+    return eta
+
+
+class ConstraintMatrices:
+    """Phi and eta of eq. 17 (:func:`constraint_jacobian`, :func:`constraint_rhs`)."""
 
     def __init__(self, geom: Geometry):
         self.geom = geom
-        n = N_JOINT
-        base = np.zeros((2 * n, N_Q))
-        rows = np.arange(n)
-        base[rows, geom.ja] = 1.0
-        base[rows, geom.jb] = -1.0
-        base[n + rows, N_SEG + geom.ja] = 1.0
-        base[n + rows, N_SEG + geom.jb] = -1.0
-        self._base = base
-        self._rx = rows
-        self._ry = n + rows
-        self._ca = 2 * N_SEG + geom.ja
-        self._cb = 2 * N_SEG + geom.jb
+        self._k = geom.arrays()
 
     def phi(self, theta: np.ndarray) -> np.ndarray:
         """Phi(phi) of eq. 17, (14, 24)."""
-        g = self.geom
-        s, c = np.sin(theta), np.cos(theta)
-        P = self._base.copy()
-        P[self._rx, self._ca] = -g.la * s[g.ja]
-        P[self._rx, self._cb] = -g.lb * s[g.jb]
-        P[self._ry, self._ca] = -g.la * c[g.ja]
-        P[self._ry, self._cb] = -g.lb * c[g.jb]
-        return P
+        k = self._k
+        return constraint_jacobian(np.asarray(theta, float), k.ja, k.jb, k.la, k.lb,
+                                   np.empty((2 * N_JOINT, N_Q)))
 
     def eta(self, theta: np.ndarray, dtheta: np.ndarray) -> np.ndarray:
         """eta(phi, phidot) of eq. 17 (right-hand sides of eq. 14), (14,)."""
-        g = self.geom
-        s, c = np.sin(theta), np.cos(theta)
-        w2 = dtheta * dtheta
-        ex = g.la * c[g.ja] * w2[g.ja] + g.lb * c[g.jb] * w2[g.jb]
-        ey = -g.la * s[g.ja] * w2[g.ja] - g.lb * s[g.jb] * w2[g.jb]
-        return np.concatenate([ex, ey])
+        k = self._k
+        return constraint_rhs(np.asarray(theta, float), np.asarray(dtheta, float), k.ja, k.jb,
+                              k.la, k.lb, np.empty(2 * N_JOINT))
 
 
 # -- the foot and its contact points (ERRATA 11) ----------------------------------
 
+@kernel
+def foot_triangle(theta: float, fp: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    """Ankle, heel and toe relative to the foot's centre of mass at foot angle theta
+    (ERRATA 11), as (ankle_x, ankle_y, heel_x, heel_y, toe_x, toe_y); ``fp`` is
+    :func:`foot_params`."""
+    l_f1, l_f2, l_f3, alpha1, alpha2 = fp
+    a1 = alpha1 - theta
+    a2 = alpha2 + theta
+    return (-l_f1 * np.cos(theta), l_f1 * np.sin(theta),
+            -l_f2 * np.cos(a1), -l_f2 * np.sin(a1),
+            -l_f3 * np.cos(a2), l_f3 * np.sin(a2))
+
+
 def foot_offsets(theta_f: np.ndarray | float, body: BodyParams) -> dict[str, np.ndarray]:
-    """Ankle, heel and toe relative to the foot's centre of mass (ERRATA 11).
+    """Ankle, heel and toe relative to the foot's centre of mass (:func:`foot_triangle`).
 
     Returns a dict of arrays of shape ``theta_f.shape + (2,)``.
     """
     th = np.asarray(theta_f, dtype=float)
-    a1 = body.alpha1 - th
-    a2 = body.alpha2 + th
-    ankle, heel, toe = (np.empty(th.shape + (2,)) for _ in range(3))
-    ankle[..., 0] = -body.l_f1 * np.cos(th)
-    ankle[..., 1] = body.l_f1 * np.sin(th)
-    heel[..., 0] = -body.l_f2 * np.cos(a1)
-    heel[..., 1] = -body.l_f2 * np.sin(a1)
-    toe[..., 0] = -body.l_f3 * np.cos(a2)
-    toe[..., 1] = body.l_f3 * np.sin(a2)
-    return {"ankle": ankle, "heel": heel, "toe": toe}
+    fp = foot_params(body)
+    pts = np.array([foot_triangle(t, fp) for t in th.ravel().tolist()]).reshape(th.shape + (3, 2))
+    return {"ankle": pts[..., 0, :], "heel": pts[..., 1, :], "toe": pts[..., 2, :]}
 
 
-_FEET = np.array([FOOT_R, FOOT_L])
-
-
-def contact_offsets(q: np.ndarray, body: BodyParams) -> np.ndarray:
-    """Offsets r_k of the four contact points from their foot's centre, (4, 2),
-    in the order of :data:`CONTACTS` (F_g1..F_g4)."""
-    off = foot_offsets(q[TH][_FEET], body)
-    return np.concatenate([off["heel"], off["toe"]])
-
-
-def point_velocity(dc: np.ndarray, dtheta: np.ndarray, r: np.ndarray) -> np.ndarray:
+@kernel
+def point_velocity(dcx: float, dcy: float, dtheta: float, rx: float, ry: float
+                   ) -> tuple[float, float]:
     """Velocity of a point at offset r from a centre moving at dc, with the segment
-    turning at dtheta clockwise: v = dc + dtheta (r_y, -r_x). Shapes broadcast."""
-    v = np.array(dc, dtype=float, copy=True)
-    v[..., 0] += dtheta * r[..., 1]
-    v[..., 1] -= dtheta * r[..., 0]
-    return v
+    turning at dtheta clockwise: v = dc + dtheta (r_y, -r_x)."""
+    return dcx + dtheta * ry, dcy - dtheta * rx
 
 
-def clockwise_moment(r: np.ndarray, F: np.ndarray) -> np.ndarray:
+@kernel
+def clockwise_moment(rx: float, ry: float, Fx: float, Fy: float) -> float:
     """Clockwise moment of a force F applied at offset r: r_y F_x - r_x F_y (eq. 10)."""
-    return r[..., 1] * F[..., 0] - r[..., 0] * F[..., 1]
+    return ry * Fx - rx * Fy
+
+
+@kernel
+def contact_points(q: np.ndarray, qd: np.ndarray, fp: np.ndarray, pos: np.ndarray,
+                   vel: np.ndarray, r: np.ndarray) -> None:
+    """Positions, velocities and offsets from their foot's centre of the heels and toes,
+    each (4, 2), order :data:`CONTACTS`, written into ``pos``, ``vel``, ``r``."""
+    for k in range(4):
+        seg = CONTACT_FOOT[k]
+        _, _, hx, hy, tx, ty = foot_triangle(q[2 * N_SEG + seg], fp)
+        if CONTACT_IS_HEEL[k]:
+            rx, ry = hx, hy
+        else:
+            rx, ry = tx, ty
+        r[k, 0], r[k, 1] = rx, ry
+        pos[k, 0] = q[seg] + rx
+        pos[k, 1] = q[N_SEG + seg] + ry
+        vel[k, 0], vel[k, 1] = point_velocity(qd[seg], qd[N_SEG + seg], qd[2 * N_SEG + seg],
+                                              rx, ry)
 
 
 def contact_kinematics(q: np.ndarray, qd: np.ndarray, body: BodyParams
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Positions, velocities and offsets of heels and toes, each (4, 2), order
-    :data:`CONTACTS`."""
-    r = contact_offsets(q, body)
-    seg = _CONTACT_SEG
-    c = np.empty((4, 2))
-    dc = np.empty((4, 2))
-    c[:, 0], c[:, 1] = q[seg], q[N_SEG + seg]
-    dc[:, 0], dc[:, 1] = qd[seg], qd[N_SEG + seg]
-    return c + r, point_velocity(dc, qd[2 * N_SEG + seg], r), r
-
-
-_CONTACT_SEG = np.asarray(CONTACT_FOOT)
+    :data:`CONTACTS` (:func:`contact_points`)."""
+    pos, vel, r = np.empty((4, 2)), np.empty((4, 2)), np.empty((4, 2))
+    contact_points(np.asarray(q, float), np.asarray(qd, float), foot_params(body), pos, vel, r)
+    return pos, vel, r
 
 
 # -- whole-body quantities -----------------------------------------------------
 
+@kernel
+def cog(q: np.ndarray, mass: np.ndarray) -> tuple[float, float]:
+    """COG (x_cg, y_cg), eq. 20: sum m_i (x_i, y_i) / sum m_i. Also gives its
+    velocity (eq. 21) when passed qd."""
+    total = 0.0
+    mx = 0.0
+    my = 0.0
+    for i in range(N_SEG):
+        total += mass[i]
+        mx += mass[i] * q[i]
+        my += mass[i] * q[N_SEG + i]
+    return mx / total, my / total
+
+
 def center_of_gravity(q: np.ndarray, geom: Geometry) -> np.ndarray:
-    """COG (x_cg, y_cg), eq. 20. Also gives its velocity (eq. 21) when passed qd."""
-    m = geom.mass
-    return np.array([m @ q[X], m @ q[Y]]) / geom.total_mass
+    """COG (x_cg, y_cg), eq. 20 (:func:`cog`), as an array."""
+    return np.array(cog(np.asarray(q, float), geom.mass))
 
 
 def kinetic_energy(qd: np.ndarray, geom: Geometry) -> float:

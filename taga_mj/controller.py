@@ -13,9 +13,12 @@ body at one instant,
 3. the motor commands (:mod:`taga_mj.motor`): T_mr (eq. 29), T_mi (eq. 30),
    T_m (eq. 9) and T_a = C T_m (eq. 15),
 
-and returns (T_a, dc/dt). The engine integrates c with the body (RK4 at
-``sim.dt`` = 0.25 ms, calling the controller at every stage);
-:meth:`NeuralController.record` returns every intermediate for recording.
+and returns (T_a, dc/dt). The composition is the kernel
+:func:`neural_controller` (with :func:`neural_rates` alone for the inner RK4
+stages of the MuJoCo native scheme), which the compiled loop of
+:mod:`taga_mj.loop` calls; :class:`NeuralController` wraps the same kernels
+behind the :class:`~taga_mj.engine.Controller` protocol for Python callers, and
+:meth:`NeuralController.record` returns every intermediate.
 """
 
 from __future__ import annotations
@@ -25,12 +28,19 @@ from typing import NamedTuple
 import numpy as np
 
 from . import motor, neural
+from .body import N_JOINT, N_SEG, Geometry
 from .engine import BodyFrame
-from .functions import f
-from .params import Config
-from .sensory import Sensory, SensoryState
+from .functions import f1
+from .jit import kernel
+from .params import CONN0, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0, RHY0, RHY1, Config, pack
+from .sensory import ContactSignals, sensory_block
 
-N_STATE = 2 * neural.N_NEURON
+N_NEURON = neural.N_NEURON
+N_STATE = 2 * N_NEURON
+#: Index of u0 in P (a u0 time course writes it), and of beta, w1, w2.
+BETA = OSC0 + 5
+U0 = OSC0 + 6
+W1, W2 = CONN0 + 4, CONN0 + 5
 
 
 class ControllerRecord(NamedTuple):
@@ -64,97 +74,144 @@ class ControllerRecord(NamedTuple):
     cog_vel: np.ndarray
 
 
-class _Evaluation(NamedTuple):
-    sensed: SensoryState
-    u: np.ndarray
-    v: np.ndarray
-    du: np.ndarray
-    dv: np.ndarray
-    Q: list
-    T_mr: list
-    T_mi: list
-    T_m: list
+class Work(NamedTuple):
+    """The controller's arrays, allocated once (:func:`new_work`) and written in place.
+
+    Derived from P (:func:`derive`): W (14, 14) w0, tau, tau_prime (14,), C (7, 20).
+    Intermediates of the last evaluation: angle (8,) sensory.ANGLE_FIELDS; contact (6,);
+    s_g (8,) the six global states then s_rst, s_lst; S, fu, Q, inputs (14,) (inputs =
+    Q + S + any added input); T_mr, T_mi, T_m (20,); T_a (7,); x_r (4,) scratch.
+    """
+
+    W: np.ndarray
+    tau: np.ndarray
+    tau_prime: np.ndarray
+    C: np.ndarray
+    angle: np.ndarray
+    contact: np.ndarray
+    s_g: np.ndarray
+    S: np.ndarray
+    fu: np.ndarray
+    Q: np.ndarray
+    inputs: np.ndarray
+    T_mr: np.ndarray
+    T_mi: np.ndarray
+    T_m: np.ndarray
     T_a: np.ndarray
 
 
-class NeuralController:
-    """Taga's neural system (eq. 5, 8, 9, 15, 20-30) for one configuration.
+def new_work(P: np.ndarray) -> Work:
+    """A :class:`Work` for the packed parameters P, with its derived arrays filled."""
+    n = N_NEURON
+    w = Work(np.empty((n, n)), np.empty(n), np.empty(n), np.empty((N_JOINT, motor.N_MUSCLE)),
+             np.zeros(8), np.zeros(6), np.zeros(8), np.zeros(n), np.zeros(n), np.zeros(n),
+             np.zeros(n), np.zeros(motor.N_MUSCLE), np.zeros(motor.N_MUSCLE),
+             np.zeros(motor.N_MUSCLE), np.zeros(N_JOINT))
+    derive(P, w)
+    return w
 
-    Everything fixed (w0, C, time constants, geometry, terrain) is built once
-    here; a call works on 14- and 20-element Python lists and a few small numpy
-    arrays.
+
+@kernel
+def derive(P: np.ndarray, w: Work) -> None:
+    """The arrays fixed by the parameters: w0, tau, tau' (eq. 8) and C (eq. 15)."""
+    neural.derive(P, w.W, w.tau, w.tau_prime)
+    motor.fill_joint_matrix(P[MUSCLE0:MUSCLE1], w.C)
+
+
+@kernel
+def neural_rates(c: np.ndarray, P: np.ndarray, w: Work, added: np.ndarray,
+                 dc: np.ndarray) -> None:
+    """dc/dt (28,) of eq. 8 for the neural state c, with the couplings Q (eq. 27) and
+    the sensory inputs S (eq. 28) of the sensory state already in ``w``; ``added``
+    (14,) is any input added to the neurons (a perturbation), zero otherwise.
+    Fills w.fu, w.Q, w.inputs."""
+    n = N_NEURON
+    for j in range(n):
+        w.fu[j] = f1(c[j])                    # the outputs f(u_j)
+    neural.couplings(w.s_g, w.fu, P[W1], P[W2], w.Q)
+    for i in range(n):
+        w.inputs[i] = w.Q[i] + w.S[i] + added[i]     # Q_i + S_i of eq. 8
+    neural.neuron_rates(c[:n], c[n:], w.inputs, w.W, w.tau, w.tau_prime, P[BETA], P[U0],
+                        dc[:n], dc[n:])
+
+
+@kernel
+def motor_commands(q: np.ndarray, qd: np.ndarray, P: np.ndarray, w: Work) -> None:
+    """T_mr (eq. 29), T_mi (eq. 30), T_m (eq. 9) and T_a = C T_m (eq. 15) into ``w``,
+    from w.fu and the sensory state in ``w``."""
+    c = ContactSignals(w.contact[0], w.contact[1], w.contact[2], w.contact[3],
+                       w.contact[4], w.contact[5])
+    s_rst, s_lst = w.s_g[6], w.s_g[7]
+    th, dth = q[2 * N_SEG:], qd[2 * N_SEG:]
+    motor.rhythmic_torques(w.fu, c, s_rst, s_lst, P[RHY0:RHY1], w.T_mr)
+    motor.impedance_torques(th, dth, c, s_rst, s_lst, P[IMP0:IMP1], w.T_mi)
+    motor.muscle_torques(w.T_mr, w.T_mi, w.T_m)
+    motor.joint_torques(w.C, w.T_m, w.T_a)
+
+
+@kernel
+def neural_controller(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray,
+                      x_rest: np.ndarray, c: np.ndarray, mass: np.ndarray, P: np.ndarray,
+                      w: Work, added: np.ndarray, dc: np.ndarray) -> None:
+    """The whole neural system of Fig. 5 at one instant: the sensory block (eq. 5,
+    20-26, 28), the rhythm generator (eq. 8, 27) and the motor commands (eq. 9, 15,
+    29, 30). Writes dc/dt (28,) into ``dc``, T_a and every intermediate into ``w``."""
+    sensory_block(q, qd, pos, F_g, x_rest, mass, P, w.angle, w.contact, w.s_g, w.S)
+    neural_rates(c, P, w, added, dc)
+    motor_commands(q, qd, P, w)
+
+
+class NeuralController:
+    """Taga's neural system (eq. 5, 8, 9, 15, 20-30) for one configuration, behind the
+    :class:`~taga_mj.engine.Controller` protocol (:func:`neural_controller`).
+
+    :func:`taga_mj.simulate.simulate` recognises it and runs the compiled loop; a
+    call from Python evaluates the same kernels.
     """
 
     n_state = N_STATE
 
     def __init__(self, cfg: Config):
         self.cfg = cfg
-        self.sensory = Sensory(cfg)
-        osc = cfg.oscillator
-        self.W0 = neural.fixed_weights(osc, cfg.connections)
-        self.tau, self.tau_prime = neural.time_constants(osc)
-        self.beta, self.u0 = osc.beta, osc.u0
-        self.w1, self.w2 = cfg.connections.w1, cfg.connections.w2
-        self.C = motor.joint_matrix(cfg.muscle)
-        self.rhythmic, self.impedance = cfg.rhythmic, cfg.impedance
-        self._frame: BodyFrame | None = None
-        self._sensed_state: SensoryState | None = None
+        self.P = pack(cfg)
+        self.mass = Geometry.from_params(cfg.body).mass
+        self.work = new_work(self.P)
+        self.W0, self.C = self.work.W, self.work.C
+        self.tau, self.tau_prime = self.work.tau, self.work.tau_prime
+        self._zero = np.zeros(N_NEURON)
 
     def initial_state(self) -> np.ndarray:
         """(28,): u_1..u_14 and v_i = v of list K(b)."""
         ic = self.cfg.initial
         return np.array(ic.u + (ic.v,) * neural.N_NEURON, dtype=float)
 
-    def _sensed(self, frame: BodyFrame) -> SensoryState:
-        """The sensory block for ``frame``, computed once per frame object: an engine
-        that holds the body over its controller's RK4 stages (MuJoCo native,
-        :func:`taga_mj.engine.advance_controller`) passes the same frame four times."""
-        if frame is not self._frame:
-            self._frame, self._sensed_state = frame, self.sensory(frame)
-        return self._sensed_state
-
-    def _rates(self, sensed: SensoryState, c: np.ndarray):
-        n = neural.N_NEURON
-        u, v = c[:n], c[n:]
-        fu = f(u).tolist()                 # the outputs f(u_j), eq. 8
-        Q = neural.couplings(sensed.s_g, fu, self.w1, self.w2)
-        inputs = np.add(Q, sensed.S)      # Q_i + S_i of eq. 8
-        du, dv = neural.neuron_rates(u, v, inputs, self.W0, self.tau, self.tau_prime,
-                                     self.beta, self.u0)
-        return u, v, fu, Q, du, dv
-
-    def state_rate(self, t: float, frame: BodyFrame, c: np.ndarray) -> np.ndarray:
-        """dc/dt alone (eq. 8), without the motor commands: the inner RK4 stages of
-        :func:`taga_mj.engine.advance_controller` need nothing else."""
-        *_, du, dv = self._rates(self._sensed(frame), c)
-        return np.concatenate((du, dv))
-
-    def _evaluate(self, frame: BodyFrame, c: np.ndarray) -> _Evaluation:
-        sensed = self._sensed(frame)
-        u, v, fu, Q, du, dv = self._rates(sensed, c)
-        T_mr = motor.rhythmic_torques(fu, sensed.contact, sensed.s_rst, sensed.s_lst,
-                                      self.rhythmic)
-        T_mi = motor.impedance_torques(sensed.theta, sensed.dtheta, sensed.contact, sensed.s_rst, sensed.s_lst,
-                                       self.impedance)
-        T_m = motor.muscle_torques(T_mr, T_mi)
-        T_a = motor.joint_torques(self.C, T_m)
-        return _Evaluation(sensed, u, v, du, dv, Q, T_mr, T_mi, T_m, T_a)
+    def _evaluate(self, frame: BodyFrame, c: np.ndarray) -> np.ndarray:
+        dc = np.empty(N_STATE)
+        neural_controller(np.asarray(frame.q, float), np.asarray(frame.qd, float),
+                          np.asarray(frame.pos, float), np.asarray(frame.F_g, float),
+                          np.asarray(frame.latch.x_rest, float), np.asarray(c, float),
+                          self.mass, self.P, self.work, self._zero, dc)
+        return dc
 
     def __call__(self, t: float, frame: BodyFrame, c: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
         """(T_a (7,), dc/dt (28,)) for the body ``frame`` and neural state ``c``."""
-        e = self._evaluate(frame, c)
-        return e.T_a, np.concatenate((e.du, e.dv))
+        dc = self._evaluate(frame, c)
+        return self.work.T_a.copy(), dc
 
     def record(self, t: float, frame: BodyFrame, c: np.ndarray) -> ControllerRecord:
         """Every intermediate of the evaluation at (t, frame, c), as arrays."""
-        e = self._evaluate(frame, c)
-        s, ga = e.sensed, e.sensed.angle
-        arr = np.asarray
-        return ControllerRecord(
-            u=e.u.copy(), v=e.v.copy(), du=e.du, dv=e.dv, Q=arr(e.Q), S=arr(s.S),
-            phi=arr(ga.phi), phidot=arr(ga.phidot), s_g=arr(s.s_g),
-            s_rst=arr(s.s_rst), s_lst=arr(s.s_lst), contact=arr(tuple(s.contact)),
-            T_mr=arr(e.T_mr), T_mi=arr(e.T_mi), T_m=arr(e.T_m), T_a=e.T_a,
-            cop=arr((ga.x_cp, ga.y_cp)), cog=arr((ga.x_cg, ga.y_cg)),
-            cog_vel=arr((ga.xd_cg, ga.yd_cg)))
+        dc = self._evaluate(frame, c)
+        return record_of(np.asarray(c, float), dc, self.work)
+
+
+def record_of(c: np.ndarray, dc: np.ndarray, w: Work) -> ControllerRecord:
+    """The :class:`ControllerRecord` of an evaluation held in ``w`` (copies)."""
+    n = N_NEURON
+    a = w.angle
+    return ControllerRecord(
+        u=c[:n].copy(), v=c[n:].copy(), du=dc[:n].copy(), dv=dc[n:].copy(), Q=w.Q.copy(),
+        S=w.S.copy(), phi=np.array(a[0]), phidot=np.array(a[1]), s_g=w.s_g[:6].copy(),
+        s_rst=np.array(w.s_g[6]), s_lst=np.array(w.s_g[7]), contact=w.contact.copy(),
+        T_mr=w.T_mr.copy(), T_mi=w.T_mi.copy(), T_m=w.T_m.copy(), T_a=w.T_a.copy(),
+        cop=a[6:8].copy(), cog=a[2:4].copy(), cog_vel=a[4:6].copy())

@@ -54,8 +54,9 @@ class Controller(Protocol):
         """Return (T_a (7,), dc/dt (n_state,))."""
         ...
 
-    # Optional: ``state_rate(t, frame, c) -> dc/dt`` alone, which
-    # :func:`advance_controller` uses for its inner stages when present.
+    # Optional: ``torque_spec() -> dict`` (keys d0, K, D, sign, balance, A, w, phi:
+    # joint torques as data, see taga_mj.loop.hold_torques) lets the compiled loop
+    # run the controller without calling Python.
 
 
 @dataclass
@@ -105,6 +106,24 @@ class ZeroTorques:
     def __call__(self, t, frame, c):
         return np.zeros(N_JOINT), _EMPTY
 
+    def torque_spec(self) -> dict:
+        return torque_spec()
+
+
+def torque_spec(d0=None, K=0.0, D=0.0, sign=None, balance: float = 0.0, A=None, w=None,
+                phi=None) -> dict:
+    """Joint torques as data for the compiled loop (taga_mj.loop.hold_torques):
+    T = -sign (K (d - d0) + D w_j) + balance (shank rates at the ankles)
+    + sum_k A sin(w t + phi). Omitted parts are zero."""
+    z7 = np.zeros(N_JOINT)
+    bc = lambda x: np.broadcast_to(np.asarray(x, float), (N_JOINT,)).copy()
+    zero_modes = np.zeros((N_JOINT, 0))
+    return {"d0": z7 if d0 is None else bc(d0), "K": bc(K), "D": bc(D),
+            "sign": z7 if sign is None else bc(sign), "balance": float(balance),
+            "A": zero_modes if A is None else np.asarray(A, float),
+            "w": zero_modes if w is None else np.asarray(w, float),
+            "phi": zero_modes if phi is None else np.asarray(phi, float)}
+
 
 class RandomTorques:
     """Smooth seeded random joint torques, T_j(t) = sum_k A_jk sin(2 pi f_jk t + phi_jk).
@@ -132,20 +151,5 @@ class RandomTorques:
     def __call__(self, t, frame, c):
         return self.torques(t), _EMPTY
 
-
-def advance_controller(controller: Controller, t: float, frame: BodyFrame, c: np.ndarray,
-                       dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """One classical RK4 step of the controller's own state over ``dt`` with the
-    body held at ``frame`` (for engines that step the body themselves, such as
-    MuJoCo's ``mj_step``). Returns (T_a at the start of the step, new state)."""
-    T_a, k1 = controller(t, frame, c)
-    if len(c) == 0:
-        return np.asarray(T_a), c
-    rate = getattr(controller, "state_rate", None)   # dc/dt alone, if the controller has it
-    if rate is None:
-        def rate(tt, fr, cc):
-            return controller(tt, fr, cc)[1]
-    k2 = rate(t + dt / 2, frame, c + dt / 2 * k1)
-    k3 = rate(t + dt / 2, frame, c + dt / 2 * k2)
-    k4 = rate(t + dt, frame, c + dt * k3)
-    return np.asarray(T_a), c + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    def torque_spec(self) -> dict:
+        return torque_spec(A=self.A, w=self.w, phi=self.phi)

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .jit import kernel
+
 #: Width of the ramp 1(x) of eq. 11: full strength at 0.01 (1 cm, 0.01 N, 0.01 rad).
 RAMP_WIDTH = 0.01
 
@@ -27,15 +29,17 @@ def ramp(x):
     return np.clip(np.asarray(x, dtype=float) / RAMP_WIDTH, 0.0, 1.0)
 
 
-# The same two functions for one Python float: numpy costs about a microsecond per
-# scalar call, and the controller and eq. 12 run four times per 0.25 ms step.
-# tests/test_ctrl_sensory.py checks them against the array versions.
+# The same two functions for one float, as kernels (taga_mj.jit): these are what the
+# equations of the closed loop call. tests/test_ctrl_sensory.py checks them against
+# the array versions.
 
+@kernel
 def f1(x: float) -> float:
     """f(x) = max(0, x) for one float."""
     return x if x > 0.0 else 0.0
 
 
+@kernel
 def ramp1(x: float) -> float:
     """The ramp 1(x) of eq. 11 for one float."""
     if x <= 0.0:

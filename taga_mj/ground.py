@@ -1,7 +1,11 @@
 """The ground: eq. 11 with latched rest points, the terrain y_g(x), and the COP (eq. 22).
 
-Written once for every engine: the reference engine and the MuJoCo engine both
-call :func:`ground_forces` and :func:`update_latches`.
+Written once for every engine, as kernels (:mod:`taga_mj.jit`): the closed loop of
+:mod:`taga_mj.loop` calls :func:`ground_forces` and :func:`update_latches` for the
+reference engine and the MuJoCo engine alike. The ground's parameters arrive as the
+``ground`` span of the packed vector (:func:`taga_mj.params.pack`): ``g = (k_g, b_g,
+terrain, height, slope, amplitude, wavelength, x0)`` with ``terrain`` the index of
+its kind in :data:`TERRAINS`.
 
 Eq. 11, for each heel and toe k = 1..4 (order :data:`taga_mj.body.CONTACTS`)::
 
@@ -26,10 +30,40 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .functions import f, ramp
-from .params import GroundParams
+from .jit import kernel
+from .params import GroundParams, pack_group
+from .functions import f1, ramp1
 
 N_CONTACT = 4
+#: Terrain kinds, in the order of GroundParams.terrain's choices (their code in P).
+TERRAINS: tuple[str, ...] = ("flat", "slope", "step", "sine")
+FLAT, SLOPE, STEP, SINE = range(4)
+
+
+@kernel
+def terrain_height(x: float, g: np.ndarray) -> float:
+    """y_g(x) of eq. 11 [m] for the packed ground parameters ``g`` (see GroundParams:
+    ``flat`` y = height; ``slope`` height + tan(slope) (x - x0) beyond x0; ``step``
+    height + amplitude beyond x0; ``sine`` height + amplitude sin(2 pi (x - x0) /
+    wavelength) beyond x0)."""
+    k_g, b_g, kind, height, slope, amplitude, wavelength, x0 = g
+    beyond = x - x0
+    if kind == FLAT or beyond < 0.0:
+        return height
+    if kind == SLOPE:
+        return height + math.tan(slope) * beyond
+    if kind == STEP:
+        return height + amplitude
+    return height + amplitude * math.sin(2.0 * math.pi * beyond / wavelength)
+
+
+@kernel
+def terrain_heights(x: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """y_g elementwise over a 1-d array ``x``."""
+    out = np.empty(x.shape[0])
+    for i in range(x.shape[0]):
+        out[i] = terrain_height(x[i], g)
+    return out
 
 
 class Terrain:
@@ -42,6 +76,7 @@ class Terrain:
         self.amplitude = p.amplitude
         self.wavelength = p.wavelength
         self.x0 = p.x0
+        self.packed = pack_group(p)
 
     @property
     def is_flat(self) -> bool:
@@ -49,19 +84,9 @@ class Terrain:
             self.kind == "slope" and self.slope == 0.0)
 
     def __call__(self, x):
-        """y_g(x) [m], elementwise."""
+        """y_g(x) [m], elementwise (:func:`terrain_height`)."""
         x = np.asarray(x, dtype=float)
-        h = self.height
-        if self.kind == "flat":
-            return np.full_like(x, h)
-        beyond = x - self.x0
-        if self.kind == "slope":
-            return h + math.tan(self.slope) * np.maximum(beyond, 0.0)
-        if self.kind == "step":
-            return np.where(beyond >= 0.0, h + self.amplitude, h)
-        # sine
-        return np.where(beyond >= 0.0,
-                        h + self.amplitude * np.sin(2 * np.pi * beyond / self.wavelength), h)
+        return terrain_heights(x.ravel(), self.packed).reshape(x.shape)
 
 
 @dataclass
@@ -80,47 +105,56 @@ class ContactLatch:
         return ContactLatch(self.engaged.copy(), self.x_rest.copy())
 
 
-def ground_forces(pos: np.ndarray, vel: np.ndarray, latch: ContactLatch, p: GroundParams,
-                  terrain: Terrain) -> np.ndarray:
-    """Eq. 11: ground reaction forces on heels and toes.
+@kernel
+def ground_forces(pos: np.ndarray, vel: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
+                  g: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Eq. 11: ground reaction forces on heels and toes, written into ``F``.
 
     Args:
       pos, vel: (4, 2) positions and velocities of the contact points.
-      latch: the latched rest points.
-    Returns:
-      (4, 2) forces (F_gx, F_gy) [N].
+      engaged, x_rest: (4,) the latches (bool) and latched rest x_ft.
+      g: the packed ground parameters.
+      F: (4, 2) out: forces (F_gx, F_gy) [N]; returned.
     """
-    x_rest = latch.x_rest
-    y_rest = terrain(x_rest)
-    pen = y_rest - pos[:, 1]
-    s = ramp(pen) * latch.engaged
-    F = np.empty((N_CONTACT, 2))
-    F[:, 0] = (-p.k_g * (pos[:, 0] - x_rest) - p.b_g * vel[:, 0]) * s
-    F[:, 1] = (p.k_g * pen + p.b_g * f(-vel[:, 1])) * s
+    k_g, b_g = g[0], g[1]
+    for k in range(N_CONTACT):
+        if not engaged[k]:
+            F[k, 0] = 0.0
+            F[k, 1] = 0.0
+            continue
+        pen = terrain_height(x_rest[k], g) - pos[k, 1]
+        s = ramp1(pen)
+        F[k, 0] = (-k_g * (pos[k, 0] - x_rest[k]) - b_g * vel[k, 0]) * s
+        F[k, 1] = (k_g * pen + b_g * f1(-vel[k, 1])) * s
     return F
 
 
-def update_latches(pos: np.ndarray, latch: ContactLatch, terrain: Terrain) -> ContactLatch:
+@kernel
+def update_latches(pos: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
+                   g: np.ndarray) -> None:
     """Release points that have risen above their rest point and latch points that
-    have touched the ground (eq. 11, ERRATA 13); modifies and returns ``latch``."""
-    y_rest = terrain(latch.x_rest)
-    lift = latch.engaged & (pos[:, 1] > y_rest)
-    latch.engaged[lift] = False
-    touch = ~latch.engaged & (pos[:, 1] < terrain(pos[:, 0]))
-    latch.engaged[touch] = True
-    latch.x_rest[touch] = pos[touch, 0]
-    return latch
+    have touched the ground (eq. 11, ERRATA 13); modifies ``engaged`` and ``x_rest``."""
+    for k in range(N_CONTACT):
+        if engaged[k] and pos[k, 1] > terrain_height(x_rest[k], g):
+            engaged[k] = False
+        if not engaged[k] and pos[k, 1] < terrain_height(pos[k, 0], g):
+            engaged[k] = True
+            x_rest[k] = pos[k, 0]
 
 
-def center_of_pressure(F: np.ndarray, x_r: np.ndarray, terrain: Terrain) -> tuple[float, float]:
+@kernel
+def center_of_pressure(F: np.ndarray, x_r: np.ndarray, g: np.ndarray) -> tuple[float, float]:
     """COP of eq. 22: x_cp = sum F_gy x_r / sum F_gy, y_cp = y_g(x_cp).
 
     ``x_r`` is the x of each point used as its place of pressure (ERRATA 15: the
     current contact x or the latched rest x). Returns (nan, nan) in flight.
     """
-    Fy = F[:, 1]
-    total = float(Fy.sum())
+    total = 0.0
+    moment = 0.0
+    for k in range(N_CONTACT):
+        total += F[k, 1]
+        moment += F[k, 1] * x_r[k]
     if total <= 0.0:
         return math.nan, math.nan
-    x_cp = float(Fy @ x_r) / total
-    return x_cp, float(terrain(x_cp))
+    x_cp = moment / total
+    return x_cp, terrain_height(x_cp, g)

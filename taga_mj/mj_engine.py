@@ -29,13 +29,17 @@ joint damping (eq. 12's linear b1, b2); eq. 11 and eq. 12 are then not applied
 and the controller gets MuJoCo's contact forces as ``F_g``. See models/README.md
 for how solref/solimp are chosen and how far this mode is from the paper.
 
+Every step runs in the one compiled loop (:mod:`taga_mj.loop`), which calls
+``mj_step`` / ``mj_forward`` from compiled code on this engine's ``MjModel`` and
+``MjData``; this class builds the model and reads MuJoCo's results for analysis.
+
 Integration (``mode``):
 
 * ``native``: ``mj_step`` at ``dt`` with MuJoCo's ``RK4`` or ``implicitfast``
   integrator (``integrator``). Ground and joint torques are computed once at the
   start of the step and held over it (MuJoCo's RK4 re-evaluates only its own
-  forces at the inner stages), and the controller state is advanced by
-  :func:`taga_mj.engine.advance_controller` with the body held.
+  forces at the inner stages), and the controller state is advanced by RK4 with
+  the body held (:func:`taga_mj.loop.step_native`).
 * ``coupled``: the paper's scheme, one classical RK4 over body (qpos, qvel) and
   controller state together, every stage evaluating eq. 11, eq. 12 and the
   controller and calling ``mj_forward`` for the accelerations. On hinge and slide
@@ -50,10 +54,10 @@ import numpy as np
 
 from . import body as B
 from . import mjcf
-from .engine import BodyFrame, Controller, SimState, advance_controller
-from .ground import ContactLatch, Terrain, ground_forces, update_latches
+from . import engine_model
+from .engine import BodyFrame, Controller, SimState
+from .ground import ContactLatch, Terrain
 from .params import Config
-from .passive import passive_torques
 
 MODES = ("native", "coupled")
 INTEGRATORS = {"rk4": mujoco.mjtIntegrator.mjINT_RK4,
@@ -149,10 +153,29 @@ class MujocoEngine:
         self._cfrc_sign = np.array([1.0 if mjcf.SEGMENT_HINGE[B.SEGMENTS[a]] == j else -1.0
                                     for (a, _, b, _), j in zip(B.JOINT_SEGMENTS, B.JOINTS)])
         self._f6 = np.zeros(6)
-        self._xfrc_rows = [self.data.xfrc_applied[i] for i in self._foot_ids]   # views
-        self._kin_cache: tuple | None = None
+        self.body_arrays = self.geom.arrays()
+        self.seg_body = np.array([m.body(name).id for name in B.SEGMENTS], dtype=np.int64)
+        self._runners: dict = {}
 
-    # -- the body as the controller sees it -------------------------------------------
+    # -- the one loop's view of this engine ------------------------------------------------
+    def kernel_model(self, ctrl_kind: int, n_c: int, torque: dict | None):
+        return engine_model.build(self, ctrl_kind, n_c, torque, scheme=self.mode)
+
+    def after_run(self, st: SimState) -> None:
+        """Leave ``self.data`` at the state ``st`` (qpos, qvel, time)."""
+        d = self.data
+        d.qpos[:], d.qvel[:] = self.coords.from_inertial(st.q, st.qd)
+        d.time = st.t
+
+    def initial(self, controller: Controller, q: np.ndarray | None = None,
+                qd: np.ndarray | None = None, t: float = 0.0) -> SimState:
+        """The start state, as :meth:`ReferenceEngine.initial`: list K's body unless
+        given (projected onto the constraints by the coordinate map), the
+        controller's initial state, latches for points already below the ground."""
+        st = engine_model.initial_state(self, controller, q, qd, t)
+        self.sync(st)
+        return st
+
     def frame(self, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFrame:
         """Contact kinematics, ground forces and passive torques at (q, qd).
 
@@ -160,39 +183,41 @@ class MujocoEngine:
         contact: MuJoCo's contact forces on heels and toes and its joint damping and
         limit torques, from ``mj_forward`` at (q, qd) with the last joint torques.
         """
-        pos, vel, _ = self._kinematics(q, qd)
-        if self.contact == "mujoco":
-            return self._frame_mujoco(q, qd, latch, pos, vel)
-        if self.use_ground:
-            F_g = ground_forces(pos, vel, latch, self.cfg.ground, self.terrain)
-        else:
-            F_g = np.zeros((len(B.CONTACTS), 2))
-        if self.use_passive:
-            T_p = passive_torques(q[B.TH], qd[B.TH], self.cfg.passive)
-        else:
-            T_p = np.zeros(B.N_JOINT)
-        return BodyFrame(q, qd, pos, vel, F_g, latch, T_p)
+        return engine_model.frame(self, q, qd, latch)
 
-    def _kinematics(self, q: np.ndarray, qd: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:func:`taga_mj.body.contact_kinematics`, remembering the last result: the
-        latch update after a step and the next step's frame ask for the same state.
-        The arrays returned are read-only, as they may be handed out again."""
-        c = self._kin_cache
-        if c is not None and np.array_equal(q, c[0]) and np.array_equal(qd, c[1]):
-            return c[2]
-        out = B.contact_kinematics(q, qd, self.cfg.body)
-        for a in out:
-            a.setflags(write=False)
-        self._kin_cache = (q.copy(), qd.copy(), out)
-        return out
-
-    def _frame_mujoco(self, q, qd, latch, pos, vel) -> BodyFrame:
+    def _frame_mujoco(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
         m, d = self.model, self.data
-        d.qpos[:], d.qvel[:] = self.coords.from_inertial(q, qd)
+        d.qpos[:], d.qvel[:] = self.coords.from_inertial(np.asarray(q), np.asarray(qd))
         d.xfrc_applied[:] = 0.0
         mujoco.mj_forward(m, d)
-        return BodyFrame(q, qd, pos, vel, self.contact_forces(), latch, self.passive_from_data())
+        return self.contact_forces(), self.passive_from_data()
+
+    def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                 latch: ContactLatch, controller: Controller) -> dict[str, np.ndarray]:
+        """Everything at one instant, keys as :meth:`ReferenceEngine.evaluate`:
+        ``qdd`` (24 inertial accelerations, J qacc + Jdot qvel), ``F`` (14 joint
+        reaction forces F_x1..7, F_y1..7 of eq. 10, from MuJoCo's ``cfrc_int``),
+        ``F_g``, ``T_p``, ``T_a``, ``dc``, ``pos``, ``vel``; plus ``qacc`` (10,)."""
+        return engine_model.evaluate(self, t, q, qd, c, latch, controller)
+
+    def _accelerations(self, t, q, qd, s) -> dict[str, np.ndarray]:
+        from . import loop
+        m, d = self.model, self.data
+        qpos, qvel = self.coords.from_inertial(q, qd)
+        runner = engine_model._runner(self, None)
+        loop.apply_mujoco(t, runner.model, runner.sched, s)
+        d.qpos[:], d.qvel[:], d.time = qpos, qvel, t
+        mujoco.mj_forward(m, d)
+        mujoco.mj_rnePostConstraint(m, d)
+        out = {"qdd": self.coords.accelerations(qpos, qvel, d.qacc), "F": self.joint_forces(),
+               "qacc": d.qacc.copy()}
+        if self.contact == "mujoco":
+            out.update(F_g=self.contact_forces(), T_p=self.passive_from_data())
+        return out
+
+    def step(self, st: SimState, controller: Controller) -> SimState:
+        """Advance ``st`` by one step of ``dt`` (in place; returns it), in the one loop."""
+        return engine_model.step(self, st, controller)
 
     def contact_forces(self) -> np.ndarray:
         """(4, 2) MuJoCo's contact forces (F_x, F_y) on heels and toes (order
@@ -222,82 +247,12 @@ class MujocoEngine:
         qf = d.qfrc_damper + d.qfrc_spring + lim
         return self._gear * qf[self._hinge_dof]
 
-    # -- forces into MuJoCo -------------------------------------------------------------
-    def _apply(self, fr: BodyFrame, T_a: np.ndarray) -> None:
-        """ctrl = T_p + T_a; the ground forces of eq. 11 as each foot's xfrc_applied."""
-        d = self.data
-        d.ctrl[:] = T_a + fr.T_p if self.contact == "paper" else T_a
-        if self.contact != "paper":
-            return
-        _, _, r = self._kinematics(fr.q, fr.qd)              # offsets from the foot centres
-        mom = B.clockwise_moment(r, fr.F_g)                  # = torque about +y
-        Ff = _FOOT_SUM @ fr.F_g
-        Mf = _FOOT_SUM @ mom
-        for k, xf in enumerate(self._xfrc_rows):
-            xf[_XFRC_FORCE + _AX_X] = Ff[k, 0]
-            xf[_XFRC_FORCE + _AX_Z] = Ff[k, 1]
-            xf[_XFRC_TORQUE + _AX_Y] = Mf[k]
-
-    def _accel(self, t: float, qpos: np.ndarray, qvel: np.ndarray, c: np.ndarray,
-               latch: ContactLatch, controller: Controller) -> tuple[np.ndarray, np.ndarray]:
-        """One stage of the coupled scheme: (qacc (10,), dc/dt)."""
-        q, qd = self.coords.to_inertial(qpos, qvel)
-        fr = self.frame(q, qd, latch)
-        T_a, dc = controller(t, fr, c)
-        self._apply(fr, np.asarray(T_a))
-        d = self.data
-        d.qpos[:] = qpos
-        d.qvel[:] = qvel
-        d.time = t
-        mujoco.mj_forward(self.model, d)
-        return d.qacc.copy(), np.asarray(dc)
-
-    # -- one instant, for analysis and cross-validation ---------------------------------
-    def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                 latch: ContactLatch, controller: Controller) -> dict[str, np.ndarray]:
-        """Everything at one instant, keys as :meth:`ReferenceEngine.evaluate`:
-        ``qdd`` (24 inertial accelerations, J qacc + Jdot qvel), ``F`` (14 joint
-        reaction forces F_x1..7, F_y1..7 of eq. 10, from MuJoCo's ``cfrc_int``),
-        ``F_g``, ``T_p``, ``T_a``, ``dc``, ``pos``, ``vel``; plus ``qacc`` (10,)."""
-        m, d = self.model, self.data
-        qpos, qvel = self.coords.from_inertial(q, qd)
-        fr = self.frame(q, qd, latch)
-        T_a, dc = controller(t, fr, c)
-        self._apply(fr, np.asarray(T_a))
-        d.qpos[:], d.qvel[:], d.time = qpos, qvel, t
-        mujoco.mj_forward(m, d)
-        mujoco.mj_rnePostConstraint(m, d)
-        if self.contact == "mujoco":
-            fr = fr._replace(F_g=self.contact_forces(), T_p=self.passive_from_data())
-        return {"qdd": self.coords.accelerations(qpos, qvel, d.qacc), "F": self.joint_forces(),
-                "F_g": fr.F_g, "T_p": fr.T_p, "T_a": np.asarray(T_a), "dc": np.asarray(dc),
-                "pos": fr.pos, "vel": fr.vel, "qacc": d.qacc.copy()}
-
     def joint_forces(self) -> np.ndarray:
         """(14,) F = (F_x1..7, F_y1..7): joint j's force on its upper segment (eq. 10),
         from ``cfrc_int`` (needs ``mj_rnePostConstraint`` after ``mj_forward``)."""
         f = self.data.cfrc_int[self._cfrc_child]
         s = self._cfrc_sign
         return np.concatenate([s * f[:, _CFRC_FORCE + _AX_X], s * f[:, _CFRC_FORCE + _AX_Z]])
-
-    # -- integration ----------------------------------------------------------------------
-    def initial(self, controller: Controller, q: np.ndarray | None = None,
-                qd: np.ndarray | None = None, t: float = 0.0) -> SimState:
-        """The start state, as :meth:`ReferenceEngine.initial`: list K's body unless
-        given (projected onto the constraints by the coordinate map), the
-        controller's initial state, latches for points already below the ground."""
-        if q is None or qd is None:
-            q0, qd0 = B.initial_state(self.cfg, self.geom)
-            q = q0 if q is None else q
-            qd = qd0 if qd is None else qd
-        qpos, qvel = self.coords.from_inertial(np.asarray(q, float), np.asarray(qd, float))
-        qi, qdi = self.coords.to_inertial(qpos, qvel)
-        st = SimState(t, qi, qdi, np.array(controller.initial_state(), dtype=float))
-        if self.use_ground:
-            pos, _, _ = B.contact_kinematics(st.q, st.qd, self.cfg.body)
-            update_latches(pos, st.latch, self.terrain)
-        self.sync(st)
-        return st
 
     def sync(self, st: SimState) -> None:
         """Put ``st`` into ``self.data`` (qpos, qvel, time) and run ``mj_forward``,
@@ -306,48 +261,6 @@ class MujocoEngine:
         d.qpos[:], d.qvel[:] = self.coords.from_inertial(st.q, st.qd)
         d.time = st.t
         mujoco.mj_forward(self.model, d)
-
-    def step(self, st: SimState, controller: Controller) -> SimState:
-        """Advance ``st`` by one step of ``dt`` (in place; returns it)."""
-        if self.mode == "coupled":
-            self._step_coupled(st, controller)
-        else:
-            self._step_native(st, controller)
-        st.n_steps += 1
-        if self.use_ground:
-            pos, _, _ = self._kinematics(st.q, st.qd)
-            update_latches(pos, st.latch, self.terrain)
-        return st
-
-    def _step_native(self, st: SimState, controller: Controller) -> None:
-        m, d, h = self.model, self.data, self.dt
-        qpos, qvel = self.coords.from_inertial(st.q, st.qd)
-        fr = self.frame(st.q, st.qd, st.latch)
-        T_a, st.c = advance_controller(controller, st.t, fr, st.c, h)
-        self._apply(fr, T_a)
-        d.qpos[:], d.qvel[:], d.time = qpos, qvel, st.t
-        mujoco.mj_step(m, d)
-        st.q, st.qd = self.coords.to_inertial(d.qpos, d.qvel)
-        st.t = st.t + h
-
-    def _step_coupled(self, st: SimState, controller: Controller) -> None:
-        h, t, c, latch = self.dt, st.t, st.c, st.latch
-        p, v = self.coords.from_inertial(st.q, st.qd)
-        a1, k1c = self._accel(t, p, v, c, latch, controller)
-        v2 = v + h / 2 * a1
-        a2, k2c = self._accel(t + h / 2, p + h / 2 * v, v2, c + h / 2 * k1c, latch, controller)
-        v3 = v + h / 2 * a2
-        a3, k3c = self._accel(t + h / 2, p + h / 2 * v2, v3, c + h / 2 * k2c, latch, controller)
-        v4 = v + h * a3
-        a4, k4c = self._accel(t + h, p + h * v3, v4, c + h * k3c, latch, controller)
-        p_new = p + h / 6 * (v + 2 * v2 + 2 * v3 + v4)
-        v_new = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-        if len(c):
-            st.c = c + h / 6 * (k1c + 2 * k2c + 2 * k3c + k4c)
-        d = self.data
-        d.qpos[:], d.qvel[:], d.time = p_new, v_new, t + h
-        st.q, st.qd = self.coords.to_inertial(p_new, v_new)
-        st.t = t + h
 
     # -- diagnostics ------------------------------------------------------------------------
     def warnings(self) -> dict[str, int]:

@@ -63,6 +63,7 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -70,6 +71,7 @@ import numpy as np
 from . import body as B
 from .files import write_text
 from .functions import RAMP_WIDTH
+from .jit import kernel
 from .params import BodyParams, Config
 from .passive import joint_ranges
 
@@ -103,6 +105,8 @@ NQ = len(QPOS_JOINTS)
 IX = QPOS_JOINTS.index(ROOT_X)
 IZ = QPOS_JOINTS.index(ROOT_Z)
 IANG = np.array([QPOS_JOINTS.index(j) for j in ANGLE_JOINTS])
+IANG_ = tuple(int(i) for i in IANG)      # the same, as a kernel constant
+N_SEG_, PELVIS_ = B.N_SEG, B.PELVIS
 
 #: Contact points (order of body.CONTACTS) and the foot body carrying each.
 CONTACT_SITES: tuple[str, ...] = B.CONTACTS
@@ -233,6 +237,68 @@ def _length_matrix(geom: B.Geometry) -> np.ndarray:
     return S
 
 
+class CoordArrays(NamedTuple):
+    """:class:`Coordinates` as plain arrays for the kernels: theta0 (8,), A (8, 8), Ainv
+    (8, 8), S (8, 8), z0."""
+
+    theta0: np.ndarray
+    A: np.ndarray
+    Ainv: np.ndarray
+    S: np.ndarray
+    z0: float
+
+
+@kernel
+def to_inertial(qpos: np.ndarray, qvel: np.ndarray, k: CoordArrays, q: np.ndarray,
+                qd: np.ndarray) -> None:
+    """(q, qd), each (24,), from MuJoCo's (qpos, qvel), into ``q``, ``qd``:
+    theta = theta0 + A qpos_ang, c = c_pelvis + S u(theta) (module docstring)."""
+    n = N_SEG_
+    for i in range(n):
+        th = k.theta0[i]
+        thd = 0.0
+        for j in range(n):
+            th += k.A[i, j] * qpos[IANG_[j]]
+            thd += k.A[i, j] * qvel[IANG_[j]]
+        q[2 * n + i] = th
+        qd[2 * n + i] = thd
+    for i in range(n):
+        x = qpos[IX]
+        y = k.z0 + qpos[IZ]
+        xd = qvel[IX]
+        yd = qvel[IZ]
+        for j in range(n):
+            sij = k.S[i, j]
+            if sij != 0.0:
+                c, s = np.cos(q[2 * n + j]), np.sin(q[2 * n + j])
+                thd = qd[2 * n + j]
+                x += sij * c
+                y -= sij * s
+                xd -= sij * (s * thd)
+                yd -= sij * (c * thd)
+        q[i], q[n + i], qd[i], qd[n + i] = x, y, xd, yd
+
+
+@kernel
+def from_inertial(q: np.ndarray, qd: np.ndarray, k: CoordArrays, qpos: np.ndarray,
+                  qvel: np.ndarray) -> None:
+    """(qpos, qvel), each (10,), from (q, qd), into ``qpos``, ``qvel``. Only the pelvis
+    position and the angles are read; the other segments follow from eq. 13."""
+    n = N_SEG_
+    qpos[IX] = q[PELVIS_]
+    qpos[IZ] = q[n + PELVIS_] - k.z0
+    qvel[IX] = qd[PELVIS_]
+    qvel[IZ] = qd[n + PELVIS_]
+    for i in range(n):
+        a = 0.0
+        b = 0.0
+        for j in range(n):
+            a += k.Ainv[i, j] * (q[2 * n + j] - k.theta0[j])
+            b += k.Ainv[i, j] * qd[2 * n + j]
+        qpos[IANG_[i]] = a
+        qvel[IANG_[i]] = b
+
+
 class Coordinates:
     """MuJoCo's qpos, qvel (10,) and the paper's inertial coordinates q, qd (24,).
 
@@ -247,28 +313,18 @@ class Coordinates:
         self.A = angle_matrix()
         self.Ainv = np.rint(np.linalg.inv(self.A))    # integer entries (unit triangular)
         self.S = _length_matrix(self.geom)
+        self.arrays = CoordArrays(self.theta0, self.A, self.Ainv, self.S, float(self.z0))
 
     def to_inertial(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(q, qd), each (24,), from MuJoCo's (qpos, qvel)."""
-        th = self.theta0 + self.A @ qpos[IANG]
-        thd = self.A @ qvel[IANG]
-        c, s = np.cos(th), np.sin(th)
-        S = self.S
-        q = np.concatenate([qpos[IX] + S @ c, (self.z0 + qpos[IZ]) - S @ s, th])
-        qd = np.concatenate([qvel[IX] - S @ (s * thd), qvel[IZ] - S @ (c * thd), thd])
+        """(q, qd), each (24,), from MuJoCo's (qpos, qvel) (:func:`to_inertial`)."""
+        q, qd = np.empty(B.N_Q), np.empty(B.N_Q)
+        to_inertial(np.asarray(qpos, float), np.asarray(qvel, float), self.arrays, q, qd)
         return q, qd
 
     def from_inertial(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(qpos, qvel), each (10,), from (q, qd). Only the pelvis position and the
-        angles are read; the other segments follow from eq. 13."""
-        qpos = np.empty(NQ)
-        qvel = np.empty(NQ)
-        qpos[IX] = q[B.X][B.PELVIS]
-        qpos[IZ] = q[B.Y][B.PELVIS] - self.z0
-        qpos[IANG] = self.Ainv @ (q[B.TH] - self.theta0)
-        qvel[IX] = qd[B.X][B.PELVIS]
-        qvel[IZ] = qd[B.Y][B.PELVIS]
-        qvel[IANG] = self.Ainv @ qd[B.TH]
+        """(qpos, qvel), each (10,), from (q, qd) (:func:`from_inertial`)."""
+        qpos, qvel = np.empty(NQ), np.empty(NQ)
+        from_inertial(np.asarray(q, float), np.asarray(qd, float), self.arrays, qpos, qvel)
         return qpos, qvel
 
     def jacobian(self, qpos: np.ndarray) -> np.ndarray:

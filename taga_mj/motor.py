@@ -19,6 +19,10 @@ right hip, takes muscles 3, 4, 7, 8)::
 A muscle torque T_mi >= 0 is the muscle's pull; eq. 15 turns the 20 into the 7
 joint torques, positive extensor (the convention of :mod:`taga_mj.body`).
 
+Every function is a kernel (:mod:`taga_mj.jit`) on the packed parameter spans
+``rhythmic`` (p1..p18), ``impedance`` (pi1..pi7) and ``muscle`` (eps1..eps3) of
+:func:`taga_mj.params.pack`.
+
 Errata applied: ERRATA 7 (eq. 29's right-limb terms T_mr3, T_mr4, T_mr7, T_mr8,
 T_mr12, T_mr15, T_mr16 read s_ron where s_lon is printed), ERRATA 5 (eq. 15's
 second T_a5 is T_a6), ERRATA 3 (eps1..eps3 are J(a)'s e1..e3).
@@ -27,13 +31,13 @@ second T_a5 is T_a6), ERRATA 3 (eps1..eps3 are J(a)'s e1..e3).
 from __future__ import annotations
 
 import math
-from typing import Sequence
 
 import numpy as np
 
 from .body import JOINTS
-from .params import ImpedanceParams, MuscleParams, RhythmicParams
 from .functions import f1
+from .jit import kernel
+from .params import MuscleParams, pack_group
 from .sensory import ContactSignals
 
 MUSCLES: tuple[str, ...] = (
@@ -50,81 +54,106 @@ N_MUSCLE = len(MUSCLES)
 PELVIS_REFERENCE = 0.55 * math.pi
 
 
-def rhythmic_torques(fu: Sequence[float], c: ContactSignals, s_rst: float, s_lst: float,
-                     p: RhythmicParams) -> list[float]:
-    """Muscle torques from the rhythm generator, T_mr1..T_mr20 of eq. 29 [N m].
+@kernel
+def rhythmic_torques(fu: np.ndarray, c: ContactSignals, s_rst: float, s_lst: float,
+                     rp: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """Muscle torques from the rhythm generator, T_mr1..T_mr20 of eq. 29 [N m], into
+    ``T`` (20,).
 
     Args:
       fu: the neurons' outputs f(u_1)..f(u_14).
       c: the contact signals (eq. 24); s_rst, s_lst: eq. 26.
+      rp: p1..p18 (list J(d)).
     Notes:
       Eq. 29 with ERRATA 7: the right limb's terms use s_ron with s_roff, the
       left limb's s_lon with s_loff.
     """
     f1_, f2, f3, f4, f5, f6, f7, f8, f9, f10, f11, f12, f13, f14 = fu
+    p1, p2, p3, p4, p5, p6, p7, p8, p9, p10, p11, p12, p13, p14, p15, p16, p17, p18 = rp
     ron, roff, lon, loff = c.s_ron, c.s_roff, c.s_lon, c.s_loff
-    return [
-        p.p1 * f1_,                               # T_mr1
-        p.p2 * f2,                                # T_mr2
-        (ron * p.p3 + roff * p.p4) * f3,          # T_mr3
-        (ron * p.p5 + roff * p.p6) * f4,          # T_mr4
-        (lon * p.p3 + loff * p.p4) * f5,          # T_mr5
-        (lon * p.p5 + loff * p.p6) * f6,          # T_mr6
-        (ron * p.p7 + roff * p.p8) * f3,          # T_mr7
-        (ron * p.p9 + roff * p.p10) * f4,         # T_mr8
-        (lon * p.p7 + loff * p.p8) * f5,          # T_mr9
-        (lon * p.p9 + loff * p.p10) * f6,         # T_mr10
-        s_lst * p.p11 * f7,                       # T_mr11
-        (ron * p.p12 + roff * p.p13) * f8,        # T_mr12
-        s_rst * p.p11 * f9,                       # T_mr13
-        (lon * p.p12 + loff * p.p13) * f10,       # T_mr14
-        (ron * p.p14 + roff * p.p15) * f11,       # T_mr15
-        (ron * p.p16 + roff * p.p17) * f12,       # T_mr16
-        (lon * p.p14 + loff * p.p15) * f13,       # T_mr17
-        (lon * p.p16 + loff * p.p17) * f14,       # T_mr18
-        ron * p.p18 * f12,                        # T_mr19
-        lon * p.p18 * f14,                        # T_mr20
-    ]
+    T[0] = p1 * f1_                               # T_mr1
+    T[1] = p2 * f2                                # T_mr2
+    T[2] = (ron * p3 + roff * p4) * f3            # T_mr3
+    T[3] = (ron * p5 + roff * p6) * f4            # T_mr4
+    T[4] = (lon * p3 + loff * p4) * f5            # T_mr5
+    T[5] = (lon * p5 + loff * p6) * f6            # T_mr6
+    T[6] = (ron * p7 + roff * p8) * f3            # T_mr7
+    T[7] = (ron * p9 + roff * p10) * f4           # T_mr8
+    T[8] = (lon * p7 + loff * p8) * f5            # T_mr9
+    T[9] = (lon * p9 + loff * p10) * f6           # T_mr10
+    T[10] = s_lst * p11 * f7                      # T_mr11
+    T[11] = (ron * p12 + roff * p13) * f8         # T_mr12
+    T[12] = s_rst * p11 * f9                      # T_mr13
+    T[13] = (lon * p12 + loff * p13) * f10        # T_mr14
+    T[14] = (ron * p14 + roff * p15) * f11        # T_mr15
+    T[15] = (ron * p16 + roff * p17) * f12        # T_mr16
+    T[16] = (lon * p14 + loff * p15) * f13        # T_mr17
+    T[17] = (lon * p16 + loff * p17) * f14        # T_mr18
+    T[18] = ron * p18 * f12                       # T_mr19
+    T[19] = lon * p18 * f14                       # T_mr20
+    return T
 
 
-def impedance_torques(theta: Sequence[float], dtheta: Sequence[float], c: ContactSignals,
-                      s_rst: float, s_lst: float, p: ImpedanceParams) -> list[float]:
-    """Muscle torques from the impedance controller, T_mi1..T_mi20 of eq. 30 [N m].
+@kernel
+def impedance_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
+                      s_rst: float, s_lst: float, ip: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """Muscle torques from the impedance controller, T_mi1..T_mi20 of eq. 30 [N m],
+    into ``T`` (20,).
 
     Args:
       theta, dtheta: the 8 inertial angles and rates (paper theta_1..theta_8).
+      ip: pi1..pi7 (list J(f)).
     Notes:
       Eq. 30 as printed: trunk always; hips (through the pelvis angle) while
       that foot is on the ground; knee extensors and ankle viscosity in that
       limb's half of the cycle (s_rst, s_lst). T_mi7..T_mi11, T_mi13, T_mi19,
       T_mi20 are zero.
     """
-    th1, th2, th3, th4, th5, th6 = theta[:6]
+    th1, th2, th3, th4, th5, th6 = theta[0], theta[1], theta[2], theta[3], theta[4], theta[5]
     w1, w2, w3, w4, w5, w6, w7, w8 = dtheta
+    pi1, pi2, pi3, pi4, pi5, pi6, pi7 = ip
     ron, lon = c.s_ron, c.s_lon
-    T1 = p.pi1 * f1(th2 - th1) + p.pi2 * f1(w2 - w1)
-    T2 = p.pi1 * f1(th1 - th2) + p.pi2 * f1(w1 - w2)
-    flex_pelvis = p.pi3 * f1(PELVIS_REFERENCE - th2) + p.pi4 * f1(-w2)
-    ext_pelvis = p.pi3 * f1(th2 - PELVIS_REFERENCE) + p.pi4 * f1(w2)
-    T12 = s_rst * p.pi5 * f1(th5 - th3) + s_rst * p.pi6 * f1(w5 - w3)
-    T14 = s_lst * p.pi5 * f1(th6 - th4) + s_lst * p.pi6 * f1(w6 - w4)
-    return [
-        T1, T2,
-        ron * flex_pelvis, ron * ext_pelvis,      # T_mi3, T_mi4
-        lon * flex_pelvis, lon * ext_pelvis,      # T_mi5, T_mi6
-        0.0, 0.0, 0.0, 0.0,                       # T_mi7..T_mi10
-        0.0, T12, 0.0, T14,                       # T_mi11..T_mi14
-        s_rst * p.pi7 * f1(w7 - w5),              # T_mi15
-        s_rst * p.pi7 * f1(w5 - w7),              # T_mi16
-        s_lst * p.pi7 * f1(w8 - w6),              # T_mi17
-        s_lst * p.pi7 * f1(w6 - w8),              # T_mi18
-        0.0, 0.0,                                 # T_mi19, T_mi20
-    ]
+    flex_pelvis = pi3 * f1(PELVIS_REFERENCE - th2) + pi4 * f1(-w2)
+    ext_pelvis = pi3 * f1(th2 - PELVIS_REFERENCE) + pi4 * f1(w2)
+    T[:] = 0.0                                             # T_mi7..T_mi11, T_mi13, T_mi19, T_mi20
+    T[0] = pi1 * f1(th2 - th1) + pi2 * f1(w2 - w1)         # T_mi1
+    T[1] = pi1 * f1(th1 - th2) + pi2 * f1(w1 - w2)         # T_mi2
+    T[2], T[3] = ron * flex_pelvis, ron * ext_pelvis       # T_mi3, T_mi4
+    T[4], T[5] = lon * flex_pelvis, lon * ext_pelvis       # T_mi5, T_mi6
+    T[11] = s_rst * pi5 * f1(th5 - th3) + s_rst * pi6 * f1(w5 - w3)   # T_mi12
+    T[13] = s_lst * pi5 * f1(th6 - th4) + s_lst * pi6 * f1(w6 - w4)   # T_mi14
+    T[14] = s_rst * pi7 * f1(w7 - w5)                      # T_mi15
+    T[15] = s_rst * pi7 * f1(w5 - w7)                      # T_mi16
+    T[16] = s_lst * pi7 * f1(w8 - w6)                      # T_mi17
+    T[17] = s_lst * pi7 * f1(w6 - w8)                      # T_mi18
+    return T
 
 
-def muscle_torques(T_mr: Sequence[float], T_mi: Sequence[float]) -> list[float]:
-    """Eq. 9: T_mi = T_mri + T_mii, the total torque of each of the 20 muscles."""
-    return [a + b for a, b in zip(T_mr, T_mi)]
+@kernel
+def muscle_torques(T_mr: np.ndarray, T_mi: np.ndarray, T_m: np.ndarray) -> np.ndarray:
+    """Eq. 9: T_mi = T_mri + T_mii, the total torque of each of the 20 muscles, into T_m."""
+    for i in range(T_m.shape[0]):
+        T_m[i] = T_mr[i] + T_mi[i]
+    return T_m
+
+
+@kernel
+def fill_joint_matrix(mp: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """C of eq. 3, (7, 20), into ``C``; ``mp`` = (eps1, eps2, eps3). See
+    :func:`joint_matrix`."""
+    e1, e2, e3 = mp
+    C[:, :] = 0.0
+    # (joint, muscle) in the paper's 1-based numbering, eq. 15 with ERRATA 5
+    C[1 - 1, 2 - 1], C[1 - 1, 1 - 1] = 1.0, -1.0
+    C[2 - 1, 4 - 1], C[2 - 1, 3 - 1], C[2 - 1, 8 - 1], C[2 - 1, 7 - 1] = 1.0, -1.0, 1.0, -1.0
+    C[3 - 1, 6 - 1], C[3 - 1, 5 - 1], C[3 - 1, 10 - 1], C[3 - 1, 9 - 1] = 1.0, -1.0, 1.0, -1.0
+    C[4 - 1, 12 - 1], C[4 - 1, 11 - 1] = 1.0, -1.0
+    C[4 - 1, 7 - 1], C[4 - 1, 8 - 1], C[4 - 1, 19 - 1] = e1, -e2, -e3
+    C[5 - 1, 14 - 1], C[5 - 1, 13 - 1] = 1.0, -1.0
+    C[5 - 1, 9 - 1], C[5 - 1, 10 - 1], C[5 - 1, 20 - 1] = e1, -e2, -e3
+    C[6 - 1, 16 - 1], C[6 - 1, 15 - 1], C[6 - 1, 19 - 1] = 1.0, -1.0, 1.0
+    C[7 - 1, 18 - 1], C[7 - 1, 17 - 1], C[7 - 1, 20 - 1] = 1.0, -1.0, 1.0
+    return C
 
 
 def joint_matrix(m: MuscleParams) -> np.ndarray:
@@ -142,24 +171,18 @@ def joint_matrix(m: MuscleParams) -> np.ndarray:
         T_a6 = T_m16 - T_m15 + T_m19
         T_a7 = T_m18 - T_m17 + T_m20
     """
-    e1, e2, e3 = m.eps1, m.eps2, m.eps3
-    rows = {  # joint (paper 1..7): {muscle (paper 1..20): coefficient}
-        1: {2: 1.0, 1: -1.0},
-        2: {4: 1.0, 3: -1.0, 8: 1.0, 7: -1.0},
-        3: {6: 1.0, 5: -1.0, 10: 1.0, 9: -1.0},
-        4: {12: 1.0, 11: -1.0, 7: e1, 8: -e2, 19: -e3},
-        5: {14: 1.0, 13: -1.0, 9: e1, 10: -e2, 20: -e3},
-        6: {16: 1.0, 15: -1.0, 19: 1.0},
-        7: {18: 1.0, 17: -1.0, 20: 1.0},
-    }
-    C = np.zeros((len(JOINTS), N_MUSCLE))
-    for i, row in rows.items():
-        for j, coef in row.items():
-            C[i - 1, j - 1] = coef
+    C = fill_joint_matrix(pack_group(m), np.empty((len(JOINTS), N_MUSCLE)))
     C.setflags(write=False)
     return C
 
 
-def joint_torques(C: np.ndarray, T_m: Sequence[float]) -> np.ndarray:
-    """Eq. 3 / 15: the active joint torques T_a = C T_m, (7,) [N m], extensor positive."""
-    return C @ np.asarray(T_m)
+@kernel
+def joint_torques(C: np.ndarray, T_m: np.ndarray, T_a: np.ndarray) -> np.ndarray:
+    """Eq. 3 / 15: the active joint torques T_a = C T_m, (7,) [N m], extensor positive,
+    into ``T_a``."""
+    for i in range(C.shape[0]):
+        s = 0.0
+        for j in range(C.shape[1]):
+            s += C[i, j] * T_m[j]
+        T_a[i] = s
+    return T_a

@@ -31,16 +31,20 @@ tau'_i, ERRATA 2)::
 
 with w0_ij the weight *from neuron j to neuron i* (the paper's convention, eq. 4).
 The engines integrate u and v together with the body at ``sim.dt`` = 0.25 ms.
+Every function here is a kernel (:mod:`taga_mj.jit`); parameters come as the
+``oscillator`` and ``connections`` spans of the packed vector
+(:func:`taga_mj.params.pack`), fixed weights and time constants are derived from
+them once per configuration (and again after a parameter change) by
+:func:`fixed_weights` and :func:`time_constants`.
 """
 
 from __future__ import annotations
 
-from typing import Sequence
-
 import numpy as np
 
-from .functions import f
-from .params import ConnectionParams, OscillatorParams
+from .functions import f1
+from .jit import kernel
+from .params import CONN0, CONN1, OSC0, OSC1, ConnectionParams, OscillatorParams, pack_group
 
 NEURONS: tuple[str, ...] = (
     "trunk_flex", "trunk_ext",
@@ -49,19 +53,51 @@ NEURONS: tuple[str, ...] = (
     "ankle_flex_r", "ankle_ext_r", "ankle_flex_l", "ankle_ext_l",
 )
 N_NEURON = len(NEURONS)
+#: Neurons 1-2 are the trunk oscillator (their own tau, tau'), 3-14 the limbs.
+N_TRUNK = 2
 
 #: The seven oscillators as (flexor, extensor) neuron pairs, Fig. 4A.
 OSCILLATORS: tuple[tuple[str, str], ...] = tuple(
     (NEURONS[2 * k], NEURONS[2 * k + 1]) for k in range(N_NEURON // 2))
 
 
+@kernel
+def _time_constants(op: np.ndarray, tau: np.ndarray, tau_prime: np.ndarray) -> None:
+    tau_trunk, tau_limb, tau_prime_trunk, tau_prime_limb, _w, _beta, _u0 = op
+    for i in range(tau.shape[0]):
+        trunk = i < N_TRUNK
+        tau[i] = tau_trunk if trunk else tau_limb
+        tau_prime[i] = tau_prime_trunk if trunk else tau_prime_limb
+
+
 def time_constants(p: OscillatorParams) -> tuple[np.ndarray, np.ndarray]:
     """(tau, tau') of eq. 8 for the 14 neurons, each (14,) [s], list J(b):
     neurons 1-2 (trunk) and 3-14 (limbs)."""
-    trunk = np.array([n.startswith("trunk") for n in NEURONS])
-    tau = np.where(trunk, p.tau_trunk, p.tau_limb)
-    tau_prime = np.where(trunk, p.tau_prime_trunk, p.tau_prime_limb)
+    tau, tau_prime = np.empty(N_NEURON), np.empty(N_NEURON)
+    _time_constants(pack_group(p), tau, tau_prime)
     return tau, tau_prime
+
+
+# paper neuron numbers (1-based) of the fixed connections of J(b)-(c)
+_HIPS = ((3, 5), (4, 6))
+_KNEES = ((7, 9), (8, 10))
+_ANKLES = ((11, 13), (12, 14))
+
+
+@kernel
+def _fixed_weights(op: np.ndarray, cp: np.ndarray, W: np.ndarray) -> None:
+    w_flex_ext = op[4]
+    w_hip_lr, w_knee_lr, w_ankle_lr, w_trunk_hip, _w1, _w2 = cp
+    W[:, :] = 0.0
+    for k in range(N_NEURON // 2):              # w0_{2i-1,2i} = w0_{2i,2i-1}
+        W[2 * k, 2 * k + 1] = w_flex_ext
+        W[2 * k + 1, 2 * k] = w_flex_ext
+    for pairs, w in ((_HIPS, w_hip_lr), (_KNEES, w_knee_lr), (_ANKLES, w_ankle_lr)):
+        for r, l in pairs:                      # right <-> left, flexor and extensor
+            W[r - 1, l - 1] = w
+            W[l - 1, r - 1] = w
+    W[2 - 1, 4 - 1] = w_trunk_hip               # w0_24 = w0_26
+    W[2 - 1, 6 - 1] = w_trunk_hip
 
 
 def fixed_weights(p: OscillatorParams, c: ConnectionParams) -> np.ndarray:
@@ -75,22 +111,23 @@ def fixed_weights(p: OscillatorParams, c: ConnectionParams) -> np.ndarray:
       joint, flexor to flexor and extensor to extensor; w0_24 = w0_26: from the
       right (4) and the left (6) hip extensor to the trunk extensor (2).
     """
-    n = NEURONS.index
-    W = np.zeros((N_NEURON, N_NEURON))
-    for flex, ext in OSCILLATORS:
-        W[n(flex), n(ext)] = W[n(ext), n(flex)] = p.w_flex_ext
-    for joint, w in (("hip", c.w_hip_lr), ("knee", c.w_knee_lr), ("ankle", c.w_ankle_lr)):
-        for role in ("flex", "ext"):
-            r, l = n(f"{joint}_{role}_r"), n(f"{joint}_{role}_l")
-            W[r, l] = W[l, r] = w
-    W[n("trunk_ext"), n("hip_ext_r")] = c.w_trunk_hip
-    W[n("trunk_ext"), n("hip_ext_l")] = c.w_trunk_hip
+    W = np.empty((N_NEURON, N_NEURON))
+    _fixed_weights(pack_group(p), pack_group(c), W)
     W.setflags(write=False)
     return W
 
 
-def couplings(s_g: Sequence[float], fu: Sequence[float], w1: float, w2: float) -> list[float]:
-    """The state-dependent couplings Q_1..Q_14 of eq. 27 (the compact form is eq. 6).
+@kernel
+def derive(P: np.ndarray, W: np.ndarray, tau: np.ndarray, tau_prime: np.ndarray) -> None:
+    """w0, tau and tau' (eq. 8) from the packed parameters P, into W (14, 14), tau, tau'."""
+    _fixed_weights(P[OSC0:OSC1], P[CONN0:CONN1], W)
+    _time_constants(P[OSC0:OSC1], tau, tau_prime)
+
+
+@kernel
+def couplings(s_g, fu: np.ndarray, w1: float, w2: float, Q: np.ndarray) -> np.ndarray:
+    """The state-dependent couplings Q_1..Q_14 of eq. 27 (the compact form is eq. 6),
+    into ``Q`` (14,).
 
     Args:
       s_g: the six global states (eq. 25).
@@ -99,7 +136,7 @@ def couplings(s_g: Sequence[float], fu: Sequence[float], w1: float, w2: float) -
     Notes:
       Eq. 27 as printed; it is exactly left-right symmetric.
     """
-    g1, g2, g3, g4, g5, g6 = s_g
+    g1, g2, g3, g4, g5, g6 = s_g[0], s_g[1], s_g[2], s_g[3], s_g[4], s_g[5]
     f1, f2, f3, f4, f5, f6, f7, f8, f9, f10, f11, f12, f13, f14 = fu
     Q1 = g2 * w1 * f4 + g5 * w1 * f6
     Q2 = g3 * w1 * f3 + g6 * w1 * f5
@@ -115,13 +152,16 @@ def couplings(s_g: Sequence[float], fu: Sequence[float], w1: float, w2: float) -
            + (-g4 + g5 - g6) * w1 * f7 + (g1 + g2 - g3) * w1 * f8)
     Q13 = ((-g6 - g1 + g2) * w2 * f5 + (g4 + g5 - g3) * w2 * f6
            + (-g1 + g2 - g3) * w1 * f9 + (g4 + g5 - g6) * w1 * f10)
-    return [Q1, Q2, Q3, -Q3, Q5, -Q5, Q7, -Q7, Q9, -Q9, Q11, -Q11, Q13, -Q13]
+    Q[0], Q[1], Q[2], Q[3], Q[4], Q[5], Q[6] = Q1, Q2, Q3, -Q3, Q5, -Q5, Q7
+    Q[7], Q[8], Q[9], Q[10], Q[11], Q[12], Q[13] = -Q7, Q9, -Q9, Q11, -Q11, Q13, -Q13
+    return Q
 
 
+@kernel
 def neuron_rates(u: np.ndarray, v: np.ndarray, inputs: np.ndarray, W: np.ndarray,
-                 tau: np.ndarray, tau_prime: np.ndarray, beta: float, u0: float
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. 8 (and eq. 4 for a lone oscillator): (du/dt, dv/dt), each (n,).
+                 tau: np.ndarray, tau_prime: np.ndarray, beta: float, u0: float,
+                 du: np.ndarray, dv: np.ndarray) -> None:
+    """Eq. 8 (and eq. 4 for a lone oscillator): du/dt, dv/dt into ``du``, ``dv`` (n,).
 
     Args:
       u, v: inner and adaptation states, (n,).
@@ -132,7 +172,26 @@ def neuron_rates(u: np.ndarray, v: np.ndarray, inputs: np.ndarray, W: np.ndarray
       tau_i du_i/dt = -u_i - beta f(v_i) + sum_j W_ij f(u_j) + u0 + inputs_i;
       tau'_i dv_i/dt = -v_i + f(u_i) (ERRATA 4). Any n: the controller uses 14.
     """
-    fu = f(u)
-    du = (-u - beta * f(v) + W @ fu + u0 + inputs) / tau
-    dv = (fu - v) / tau_prime
+    n = u.shape[0]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += W[i, j] * f1(u[j])
+        du[i] = (-u[i] - beta * f1(v[i]) + s + u0 + inputs[i]) / tau[i]
+        dv[i] = (f1(u[i]) - v[i]) / tau_prime[i]
+
+
+def neuron_rates_of(u, v, inputs, W, tau, tau_prime, beta, u0) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`neuron_rates` returning new arrays (du, dv)."""
+    u = np.asarray(u, float)
+    du, dv = np.empty_like(u), np.empty_like(u)
+    neuron_rates(u, np.asarray(v, float), np.asarray(inputs, float), np.asarray(W, float),
+                 np.asarray(tau, float), np.asarray(tau_prime, float), float(beta), float(u0),
+                 du, dv)
     return du, dv
+
+
+def couplings_of(s_g, fu, w1: float, w2: float) -> np.ndarray:
+    """:func:`couplings` returning a new (14,) array."""
+    return couplings(np.asarray(s_g, float), np.asarray(fu, float), float(w1), float(w2),
+                     np.empty(N_NEURON))

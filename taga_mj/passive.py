@@ -26,10 +26,11 @@ import numpy as np
 
 from .body import JOINT_SEGMENTS, N_JOINT, TH
 from .functions import f1
-from .params import PassiveParams
+from .jit import kernel
+from .params import PassiveParams, pack_group
 
-_JA = np.array([j[0] for j in JOINT_SEGMENTS])
-_JB = np.array([j[2] for j in JOINT_SEGMENTS])
+_JA = tuple(int(j[0]) for j in JOINT_SEGMENTS)
+_JB = tuple(int(j[2]) for j in JOINT_SEGMENTS)
 
 
 def joint_angles(theta: np.ndarray) -> np.ndarray:
@@ -40,7 +41,7 @@ def joint_angles(theta: np.ndarray) -> np.ndarray:
     (ankles). An extensor (positive) torque therefore decreases d at the trunk,
     hips and ankles and increases it at the knees.
     """
-    return theta[_JA] - theta[_JB]
+    return theta[list(_JA)] - theta[list(_JB)]
 
 
 def joint_ranges(p: PassiveParams) -> np.ndarray:
@@ -55,22 +56,22 @@ def joint_ranges(p: PassiveParams) -> np.ndarray:
     return np.array([trunk, hip, hip, knee, knee, ankle, ankle])
 
 
-def passive_torques(theta: np.ndarray, dtheta: np.ndarray, p: PassiveParams) -> np.ndarray:
-    """Eq. 12: passive joint torques T_p1..T_p7, (7,) [N m], extensor positive.
+@kernel
+def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
+                    T: np.ndarray) -> np.ndarray:
+    """Eq. 12: passive joint torques T_p1..T_p7 [N m], extensor positive, into ``T``.
 
     Args:
       theta, dtheta: (8,) inertial angles and rates.
-
-    Notes:
-      Evaluated on Python floats (it runs four times per 0.25 ms step).
+      pp: the packed passive parameters (k1, k2, b1, b2, b3, b4, ankle_neutral),
+        :func:`taga_mj.params.pack_group` of :class:`PassiveParams`.
+      T: (7,) out; returned.
     """
-    th = theta.tolist()
-    dth = dtheta.tolist()
-    k1, k2, b1, b2, b3, b4, a0 = p.k1, p.k2, p.b1, p.b2, p.b3, p.b4, p.ankle_neutral
-    T = [0.0] * N_JOINT
-    for j, (a, b) in enumerate(_PAIRS):
-        d = th[a] - th[b]
-        w = dth[a] - dth[b]
+    k1, k2, b1, b2, b3, b4, a0 = pp
+    for j in range(N_JOINT):
+        a, b = _JA[j], _JB[j]
+        d = theta[a] - theta[b]
+        w = dtheta[a] - dtheta[b]
         if j == 0:      # T_p1, trunk
             up, lo = f1(d - _7PI_18), f1(-d - _PI_9)
             T[j] = b1 * w + b3 * up * w + k1 * up + b3 * lo * w - k1 * lo
@@ -83,14 +84,13 @@ def passive_torques(theta: np.ndarray, dtheta: np.ndarray, p: PassiveParams) -> 
         else:           # T_p6, T_p7, ankles
             dors, plant = f1(d - a0 - _2PI_9), f1(a0 - d - _5PI_18)
             T[j] = b2 * w + b3 * dors * w + k1 * dors + b3 * plant * w - k1 * plant
-    return np.array(T)
+    return T
 
 
-_PAIRS = tuple((int(a), int(b)) for a, b in zip(_JA, _JB))
 _PI_2, _PI_9, _7PI_18 = math.pi / 2, math.pi / 9, 7 * math.pi / 18
 _5PI_6, _2PI_9, _5PI_18 = 5 * math.pi / 6, 2 * math.pi / 9, 5 * math.pi / 18
 
 
 def passive_torques_q(q: np.ndarray, qd: np.ndarray, p: PassiveParams) -> np.ndarray:
-    """:func:`passive_torques` from the 24-coordinate state."""
-    return passive_torques(q[TH], qd[TH], p)
+    """:func:`passive_torques` from the 24-coordinate state and the dataclass."""
+    return passive_torques(q[TH], qd[TH], pack_group(p), np.empty(N_JOINT))

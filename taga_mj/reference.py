@@ -13,10 +13,14 @@ Equations (with M the diagonal of masses and inertias, eq. 1):
 * eq. 17: ``Phi phi'' = eta``, the constraints of eq. 13 differentiated twice
   (eq. 14), from :class:`taga_mj.body.ConstraintMatrices`.
 * eq. 18: ``F = (Phi Omega)^-1 (eta - Phi Psi)`` and ``phi'' = Omega F + Psi``.
-  The paper inverts ``Phi Omega`` by Gauss-Jordan elimination; here it is solved
-  by LU factorisation (``numpy.linalg.solve``): the same linear system.
+  The paper inverts ``Phi Omega`` by Gauss-Jordan elimination; here the system is
+  solved by Gaussian elimination with partial pivoting (:func:`gauss_solve`): the
+  same linear system, without forming the inverse.
 * eq. 19: after every step the velocities are projected back onto the
   constraint subspace, ``phi' <- phi' - Omega (Phi Omega)^-1 Phi phi'``.
+
+Every equation is a kernel (:mod:`taga_mj.jit`); the RK4 step itself is
+:func:`taga_mj.loop.step_reference`, the one loop's.
 
 Integration: **classical fourth-order Runge-Kutta** at ``sim.dt`` (0.25 ms) over
 body and controller state together. The paper used the Runge-Kutta-Gill variant,
@@ -28,17 +32,162 @@ held during a step and updated after it, with the projection.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from . import body as B
-from .engine import BodyFrame, Controller, SimState
-from .ground import ContactLatch, Terrain, ground_forces, update_latches
+from .body import N_JOINT, N_Q, N_SEG, BodyArrays, constraint_jacobian, constraint_rhs
+from .jit import kernel
 from .params import Config
-from .passive import passive_torques
 
+N_F = 2 * N_JOINT
+#: C of eq. 10 (taga_mj.body.JOINT_TORQUE_MAP) as a kernel constant.
+_JTM = np.ascontiguousarray(B.JOINT_TORQUE_MAP)
+
+
+class RefWork(NamedTuple):
+    """Work arrays of eq. 16-19 (:func:`new_ref_work`): Phi (14, 24), PhiOm (14, 14),
+    rhs, F, eta (14,), Q, Psi (24,)."""
+
+    Phi: np.ndarray
+    PhiOm: np.ndarray
+    rhs: np.ndarray
+    F: np.ndarray
+    eta: np.ndarray
+    Q: np.ndarray
+    Psi: np.ndarray
+
+
+def new_ref_work() -> RefWork:
+    return RefWork(np.zeros((N_F, N_Q)), np.zeros((N_F, N_F)), np.zeros(N_F), np.zeros(N_F),
+                   np.zeros(N_F), np.zeros(N_Q), np.zeros(N_Q))
+
+
+@kernel
+def gauss_solve(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
+    """Solve A x = b by Gaussian elimination with partial pivoting (A and b are
+    overwritten)."""
+    n = A.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > big:
+                big = abs(A[i, k])
+                p = i
+        if p != k:
+            for j in range(k, n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            b[k], b[p] = b[p], b[k]
+        piv = A[k, k]
+        for i in range(k + 1, n):
+            f = A[i, k] / piv
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    A[i, j] -= f * A[k, j]
+                b[i] -= f * b[k]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= A[i, j] * x[j]
+        x[i] = s / A[i, i]
+
+
+@kernel
+def generalized_forces(q: np.ndarray, r: np.ndarray, F_g: np.ndarray, T_p: np.ndarray,
+                       T_a: np.ndarray, Q_ext: np.ndarray, body: BodyArrays,
+                       gravity: bool, Q: np.ndarray) -> np.ndarray:
+    """All terms of eq. 10 except the constraint forces, (24,), into ``Q``: gravity,
+    the ground forces on the feet and their clockwise moments (``r`` the contact
+    offsets from the feet's centres), C (T_p + T_a), and external forces Q_ext."""
+    for i in range(N_Q):
+        Q[i] = Q_ext[i]
+    if gravity:
+        for i in range(N_SEG):
+            Q[N_SEG + i] -= body.mass[i] * body.g
+    for k in range(4):
+        seg = B.CONTACT_FOOT[k]
+        Q[seg] += F_g[k, 0]
+        Q[N_SEG + seg] += F_g[k, 1]
+        Q[2 * N_SEG + seg] += B.clockwise_moment(r[k, 0], r[k, 1], F_g[k, 0], F_g[k, 1])
+    for i in range(N_SEG):
+        s = 0.0
+        for j in range(N_JOINT):
+            s += _JTM[i, j] * (T_p[j] + T_a[j])
+        Q[2 * N_SEG + i] += s
+    return Q
+
+
+@kernel
+def solve_eq18(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefWork,
+               qdd: np.ndarray) -> None:
+    """Eq. 16-18 for the generalised forces in ws.Q: qdd (24,) = Omega F + Psi with
+    F = (Phi Omega)^-1 (eta - Phi Psi), Omega = M^-1 Phi^T, Psi = M^-1 Q; F into ws.F."""
+    th, dth = q[2 * N_SEG:], qd[2 * N_SEG:]
+    Phi = constraint_jacobian(th, body.ja, body.jb, body.la, body.lb, ws.Phi)
+    eta = constraint_rhs(th, dth, body.ja, body.jb, body.la, body.lb, ws.eta)
+    minv = body.minv
+    for i in range(N_Q):
+        ws.Psi[i] = minv[i] * ws.Q[i]
+    for a in range(N_F):
+        s = 0.0
+        for i in range(N_Q):
+            s += Phi[a, i] * ws.Psi[i]
+        ws.rhs[a] = eta[a] - s
+        for b in range(N_F):
+            s = 0.0
+            for i in range(N_Q):
+                s += Phi[a, i] * minv[i] * Phi[b, i]
+            ws.PhiOm[a, b] = s
+    gauss_solve(ws.PhiOm, ws.rhs, ws.F)
+    for i in range(N_Q):
+        s = 0.0
+        for a in range(N_F):
+            s += Phi[a, i] * ws.F[a]
+        qdd[i] = minv[i] * s + ws.Psi[i]
+
+
+@kernel
+def accelerations(q: np.ndarray, qd: np.ndarray, r: np.ndarray, F_g: np.ndarray,
+                  T_p: np.ndarray, T_a: np.ndarray, Q_ext: np.ndarray, body: BodyArrays,
+                  gravity: bool, ws: RefWork, qdd: np.ndarray) -> None:
+    """Eq. 10 and 16-18: the 24 accelerations (into ``qdd``) and the constraint forces
+    (ws.F) under ground forces, joint torques, gravity and Q_ext."""
+    generalized_forces(q, r, F_g, T_p, T_a, Q_ext, body, gravity, ws.Q)
+    solve_eq18(q, qd, body, ws, qdd)
+
+
+@kernel
+def project_velocities(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefWork,
+                       out: np.ndarray) -> None:
+    """Eq. 19: out = qd - Omega (Phi Omega)^-1 Phi qd, the velocities projected onto the
+    constraint subspace."""
+    Phi = constraint_jacobian(q[2 * N_SEG:], body.ja, body.jb, body.la, body.lb, ws.Phi)
+    minv = body.minv
+    for a in range(N_F):
+        s = 0.0
+        for i in range(N_Q):
+            s += Phi[a, i] * qd[i]
+        ws.rhs[a] = s
+        for b in range(N_F):
+            s = 0.0
+            for i in range(N_Q):
+                s += Phi[a, i] * minv[i] * Phi[b, i]
+            ws.PhiOm[a, b] = s
+    gauss_solve(ws.PhiOm, ws.rhs, ws.F)
+    for i in range(N_Q):
+        s = 0.0
+        for a in range(N_F):
+            s += Phi[a, i] * ws.F[a]
+        out[i] = qd[i] - minv[i] * s
+
+
+# -- the engine -----------------------------------------------------------------------
 
 class ReferenceEngine:
-    """Eq. 10-19 integrated by classical RK4 with velocity projection.
+    """Eq. 10-19 integrated by classical RK4 with velocity projection, in the one loop
+    (:func:`taga_mj.loop.step_reference`).
 
     Args:
       cfg: the configuration (body, passive, ground, sim).
@@ -51,6 +200,7 @@ class ReferenceEngine:
 
     def __init__(self, cfg: Config, *, gravity: bool = True, ground: bool = True,
                  passive: bool = True, project: bool = True):
+        from .ground import Terrain
         self.cfg = cfg
         self.geom = B.Geometry.from_params(cfg.body)
         self.constraints = B.ConstraintMatrices(self.geom)
@@ -58,110 +208,52 @@ class ReferenceEngine:
         self.dt = cfg.sim.dt
         self.use_gravity, self.use_ground, self.use_passive = gravity, ground, passive
         self.project_velocities = project
-        self.minv = 1.0 / self.geom.m_diag
-        self._gravity = np.zeros(B.N_Q)
-        if gravity:
-            self._gravity[B.Y] = -self.geom.mass * cfg.body.g
-        self._seg = np.asarray(B.CONTACT_FOOT)
-        assert tuple(self._seg) == (B.FOOT_R, B.FOOT_L, B.FOOT_R, B.FOOT_L)
+        self.body_arrays = self.geom.arrays()
+        self._runners: dict = {}
 
-    # -- forces -----------------------------------------------------------------
-    def frame(self, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFrame:
+    def kernel_model(self, ctrl_kind: int, n_c: int, torque: dict | None):
+        from . import engine_model
+        return engine_model.build(self, ctrl_kind, n_c, torque, scheme="reference")
+
+    def after_run(self, st) -> None:
+        pass
+
+    def initial(self, controller, q: np.ndarray | None = None,
+                qd: np.ndarray | None = None, t: float = 0.0):
+        """The start state: list K's body (unless given), the controller's initial
+        state, and latches for every point already below the ground."""
+        from . import engine_model
+        return engine_model.initial_state(self, controller, q, qd, t)
+
+    def frame(self, q, qd, latch):
         """Contact kinematics, ground forces (eq. 11) and passive torques (eq. 12)."""
-        pos, vel, _ = B.contact_kinematics(q, qd, self.cfg.body)
-        if self.use_ground:
-            F_g = ground_forces(pos, vel, latch, self.cfg.ground, self.terrain)
-        else:
-            F_g = np.zeros((4, 2))
-        if self.use_passive:
-            T_p = passive_torques(q[B.TH], qd[B.TH], self.cfg.passive)
-        else:
-            T_p = np.zeros(B.N_JOINT)
-        return BodyFrame(q, qd, pos, vel, F_g, latch, T_p)
+        from . import engine_model
+        return engine_model.frame(self, q, qd, latch)
 
-    def generalized_forces(self, frame: BodyFrame, T_a: np.ndarray) -> np.ndarray:
-        """All terms of eq. 10 except the constraint forces, (24,):
-        ground forces and their moments on the feet, gravity, and C (T_p + T_a)."""
-        Q = self._gravity.copy()
-        q, F = frame.q, frame.F_g
-        r = frame.pos.copy()
-        r[:, 0] -= q[self._seg]
-        r[:, 1] -= q[B.N_SEG + self._seg]
-        mom = B.clockwise_moment(r, F)
-        # contacts are (heel_r, heel_l, toe_r, toe_l) on feet (R, L, R, L)
-        feet = self._seg[:2]
-        Q[feet] += F[:2, 0] + F[2:, 0]
-        Q[B.N_SEG + feet] += F[:2, 1] + F[2:, 1]
-        Q[2 * B.N_SEG + feet] += mom[:2] + mom[2:]
-        Q[B.TH] += B.JOINT_TORQUE_MAP @ (frame.T_p + T_a)
-        return Q
+    def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, latch,
+                 controller) -> dict[str, np.ndarray]:
+        """Everything at one instant, for analysis: ``qdd``, ``F`` (constraint
+        forces, eq. 18), ``F_g``, ``T_p``, ``T_a``, ``dc``, ``pos``, ``vel``."""
+        from . import engine_model
+        return engine_model.evaluate(self, t, q, qd, c, latch, controller)
 
-    # -- eq. 16-18 ---------------------------------------------------------------
     def solve(self, q: np.ndarray, qd: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Eq. 18: accelerations (24,) and constraint forces F (14,) for external
         generalised forces Q."""
-        Phi = self.constraints.phi(q[B.TH])
-        eta = self.constraints.eta(q[B.TH], qd[B.TH])
-        Omega = self.minv[:, None] * Phi.T              # eq. 16, (24, 14)
-        Psi = self.minv * Q
-        F = np.linalg.solve(Phi @ Omega, eta - Phi @ Psi)
-        return Omega @ F + Psi, F
+        ws = new_ref_work()
+        ws.Q[:] = Q
+        qdd = np.empty(N_Q)
+        solve_eq18(np.asarray(q, float), np.asarray(qd, float), self.body_arrays, ws, qdd)
+        return qdd, ws.F.copy()
 
     def project(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Eq. 19: velocity projection onto the constraint subspace."""
-        Phi = self.constraints.phi(q[B.TH])
-        Omega = self.minv[:, None] * Phi.T
-        return qd - Omega @ np.linalg.solve(Phi @ Omega, Phi @ qd)
+        out = np.empty(N_Q)
+        project_velocities(np.asarray(q, float), np.asarray(qd, float), self.body_arrays,
+                           new_ref_work(), out)
+        return out
 
-    def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                 latch: ContactLatch, controller: Controller) -> dict[str, np.ndarray]:
-        """Everything at one instant, for analysis: ``qdd``, ``F`` (constraint
-        forces, eq. 18), ``F_g``, ``T_p``, ``T_a``, ``dc``, ``pos``, ``vel``."""
-        fr = self.frame(q, qd, latch)
-        T_a, dc = controller(t, fr, c)
-        qdd, F = self.solve(q, qd, self.generalized_forces(fr, T_a))
-        return {"qdd": qdd, "F": F, "F_g": fr.F_g, "T_p": fr.T_p, "T_a": np.asarray(T_a),
-                "dc": np.asarray(dc), "pos": fr.pos, "vel": fr.vel}
-
-    def _rhs(self, t, q, qd, c, latch, controller):
-        fr = self.frame(q, qd, latch)
-        T_a, dc = controller(t, fr, c)
-        qdd, _ = self.solve(q, qd, self.generalized_forces(fr, T_a))
-        return qd, qdd, dc
-
-    # -- integration ---------------------------------------------------------------
-    def initial(self, controller: Controller, q: np.ndarray | None = None,
-                qd: np.ndarray | None = None, t: float = 0.0) -> SimState:
-        """The start state: list K's body (unless given), the controller's initial
-        state, and latches for every point already below the ground."""
-        if q is None or qd is None:
-            q0, qd0 = B.initial_state(self.cfg, self.geom)
-            q = q0 if q is None else q
-            qd = qd0 if qd is None else qd
-        st = SimState(t, np.array(q, dtype=float), np.array(qd, dtype=float),
-                      np.array(controller.initial_state(), dtype=float))
-        if self.use_ground:
-            pos, _, _ = B.contact_kinematics(st.q, st.qd, self.cfg.body)
-            update_latches(pos, st.latch, self.terrain)
-        return st
-
-    def step(self, st: SimState, controller: Controller) -> SimState:
-        """Advance ``st`` by one classical RK4 step of ``dt`` (in place; returns it)."""
-        h, t, q, qd, c, latch = self.dt, st.t, st.q, st.qd, st.c, st.latch
-        k1q, k1v, k1c = self._rhs(t, q, qd, c, latch, controller)
-        k2q, k2v, k2c = self._rhs(t + h / 2, q + h / 2 * k1q, qd + h / 2 * k1v, c + h / 2 * k1c,
-                                  latch, controller)
-        k3q, k3v, k3c = self._rhs(t + h / 2, q + h / 2 * k2q, qd + h / 2 * k2v, c + h / 2 * k2c,
-                                  latch, controller)
-        k4q, k4v, k4c = self._rhs(t + h, q + h * k3q, qd + h * k3v, c + h * k3c, latch, controller)
-        st.q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-        qd_new = qd + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
-        st.qd = self.project(st.q, qd_new) if self.project_velocities else qd_new
-        if len(c):
-            st.c = c + h / 6 * (k1c + 2 * k2c + 2 * k3c + k4c)
-        st.n_steps += 1
-        st.t = t + h
-        if self.use_ground:
-            pos, _, _ = B.contact_kinematics(st.q, st.qd, self.cfg.body)
-            update_latches(pos, latch, self.terrain)
-        return st
+    def step(self, st, controller):
+        """Advance ``st`` by one step (in place; returns it), through the one loop."""
+        from . import engine_model
+        return engine_model.step(self, st, controller)

@@ -1,12 +1,13 @@
 """Sensory processing (Fig. 5): the global angle, the global states and the
 sensory inputs to the neurons (eq. 5, 20-26, 28).
 
-Everything here is a function of one instant of the body, seen through the
-engine-neutral :class:`taga_mj.engine.BodyFrame`; the same code serves both
-engines. Angles follow :mod:`taga_mj.body` (ERRATA 9): inertial, clockwise from
+Everything here is a function of one instant of the body (its 24 inertial
+coordinates, the heel and toe positions, the ground forces and latches); the same
+kernels (:mod:`taga_mj.jit`) serve both engines, compiled in the closed loop of
+:mod:`taga_mj.loop` and wrapped for Python by :class:`Sensory`. Angles follow :mod:`taga_mj.body` (ERRATA 9): inertial, clockwise from
 the forward horizontal, pi/2 vertical.
 
-The pipeline, in the order :class:`Sensory` runs it:
+The pipeline, in the order :func:`sensory_block` runs it:
 
 * COG and its velocity, eq. 20-21 (:func:`taga_mj.body.center_of_gravity`).
 * COP, eq. 22 (:func:`taga_mj.ground.center_of_pressure`), with the place of
@@ -34,20 +35,23 @@ input: it only keeps the undefined angle out of the arithmetic (0 * nan = nan).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 
-from .body import N_Q, TH, Geometry, center_of_gravity
+from .body import N_Q, N_SEG, TH, Geometry, cog
 from .engine import BodyFrame
 from .functions import f1, ramp1
 from .ground import Terrain, center_of_pressure
-from .params import Config, SensoryParams
+from .jit import kernel
+from .params import GROUND0, GROUND1, SENS0, SENS1, Config, pack
 
 #: Names of the contact signals of eq. 24, in the order of :class:`ContactSignals`.
 CONTACT_SIGNALS: tuple[str, ...] = ("s_ron", "s_roff", "s_lon", "s_loff", "s_r", "s_l")
 #: Names of the global states of eq. 25 (Fig. 3).
 GLOBAL_STATES: tuple[str, ...] = ("s_g1", "s_g2", "s_g3", "s_g4", "s_g5", "s_g6")
+#: The quantities of :class:`GlobalAngle`, in the order of the ``angle`` work array.
+ANGLE_FIELDS: tuple[str, ...] = ("phi", "phidot", "x_cg", "y_cg", "xd_cg", "yd_cg", "x_cp", "y_cp")
 
 #: phi and phidot held in flight (see the module notes).
 PHI_FLIGHT = math.pi / 2
@@ -56,6 +60,8 @@ PHIDOT_FLIGHT = 0.0
 _HALF_PI = math.pi / 2
 #: Reference angle of the HAT in S_1 (eq. 28): 0.55 pi, leaning 9 degrees forward.
 HAT_REFERENCE = 0.55 * math.pi
+#: sensory.cop_x codes in P (the order of SensoryParams.cop_x's choices).
+COP_CURRENT, COP_LATCHED = 0, 1
 
 
 # -- eq. 20-23: the global angle -------------------------------------------------------
@@ -77,17 +83,19 @@ class GlobalAngle(NamedTuple):
     y_cp: float
 
 
-def pressure_points(frame: BodyFrame, cop_x: str) -> np.ndarray:
-    """x_r of eq. 22 for each heel and toe, (4,), order CONTACTS (ERRATA 15):
-    ``"current"`` is the point's current x, ``"latched"`` its latched rest x_ft
-    (eq. 11; a free point's stale rest x is weighted by its zero force)."""
-    if cop_x == "current":
-        return frame.pos[:, 0]
-    if cop_x == "latched":
-        return frame.latch.x_rest
-    raise ValueError(f"sensory.cop_x = {cop_x!r}; choose 'current' or 'latched'")
+@kernel
+def pressure_points(pos: np.ndarray, x_rest: np.ndarray, cop_x: float,
+                    x_r: np.ndarray) -> np.ndarray:
+    """x_r of eq. 22 for each heel and toe, (4,), order CONTACTS (ERRATA 15), into
+    ``x_r``: ``cop_x`` = COP_CURRENT takes the point's current x, COP_LATCHED its
+    latched rest x_ft (eq. 11; a free point's stale rest x is weighted by its zero
+    force)."""
+    for k in range(4):
+        x_r[k] = x_rest[k] if cop_x == COP_LATCHED else pos[k, 0]
+    return x_r
 
 
+@kernel
 def global_angle_of(x_cg: float, y_cg: float, xd_cg: float, yd_cg: float,
                     x_cp: float, y_cp: float) -> tuple[float, float]:
     """The global angle phi (eq. 5) and its rate phidot (eq. 23).
@@ -122,6 +130,7 @@ class ContactSignals(NamedTuple):
     s_l: float
 
 
+@kernel
 def contact_signals(F_g: np.ndarray, pos: np.ndarray) -> ContactSignals:
     """Eq. 24 from the ground forces and heel/toe positions, each (4, 2), order CONTACTS.
 
@@ -130,14 +139,14 @@ def contact_signals(F_g: np.ndarray, pos: np.ndarray) -> ContactSignals:
       s_loff = 1 - s_lon, s_r = 1(x_f1 - x_f2), s_l = 1(x_f2 - x_f1) (ERRATA 14:
       the ramp of eq. 11 applied to force sums and to the heels' x difference).
     """
-    Fy = F_g[:, 1].tolist()
-    s_ron = ramp1(Fy[0] + Fy[2])
-    s_lon = ramp1(Fy[1] + Fy[3])
-    dx = float(pos[0, 0] - pos[1, 0])
+    s_ron = ramp1(F_g[0, 1] + F_g[2, 1])
+    s_lon = ramp1(F_g[1, 1] + F_g[3, 1])
+    dx = pos[0, 0] - pos[1, 0]
     return ContactSignals(s_ron, 1.0 - s_ron, s_lon, 1.0 - s_lon, ramp1(dx), ramp1(-dx))
 
 
-def global_states(c: ContactSignals, phi: float) -> tuple[float, ...]:
+@kernel
+def global_states(c: ContactSignals, phi: float) -> tuple[float, float, float, float, float, float]:
     """The six global states s_g1..s_g6 of eq. 25 (Fig. 3).
 
     Notes:
@@ -153,29 +162,32 @@ def global_states(c: ContactSignals, phi: float) -> tuple[float, ...]:
             c.s_lon * c.s_ron * c.s_l, l_single * early, l_single * late)
 
 
-def stance_halves(s_g: Sequence[float]) -> tuple[float, float]:
+@kernel
+def stance_halves(s_g) -> tuple[float, float]:
     """(s_rst, s_lst) of eq. 26: s_rst = s_g1 + s_g2 + s_g3, s_lst = s_g4 + s_g5 + s_g6."""
-    g1, g2, g3, g4, g5, g6 = s_g
-    return g1 + g2 + g3, g4 + g5 + g6
+    return s_g[0] + s_g[1] + s_g[2], s_g[3] + s_g[4] + s_g[5]
 
 
 # -- eq. 28: sensory inputs --------------------------------------------------------------
 
-def sensory_inputs(theta: Sequence[float], dtheta: Sequence[float], phi: float, phidot: float,
-                   c: ContactSignals, s_g: Sequence[float], s_rst: float, s_lst: float,
-                   p: SensoryParams) -> list[float]:
-    """The sensory inputs S_1..S_14 of eq. 28, order :data:`taga_mj.neural.NEURONS`.
+@kernel
+def sensory_inputs(theta: np.ndarray, dtheta: np.ndarray, phi: float, phidot: float,
+                   c: ContactSignals, s_g, s_rst: float, s_lst: float, sp: np.ndarray,
+                   S: np.ndarray) -> np.ndarray:
+    """The sensory inputs S_1..S_14 of eq. 28, order :data:`taga_mj.neural.NEURONS`,
+    into ``S`` (14,).
 
     Args:
       theta, dtheta: the 8 inertial angles and rates (paper theta_1..theta_8).
+      sp: the packed sensory parameters (q1..q8, theta_f0, cop_x).
     Notes:
-      Eq. 28 as printed, with the foot's neutral angle ``p.theta_f0`` (0.9948,
+      Eq. 28 as printed, with the foot's neutral angle ``theta_f0`` (0.9948,
       ERRATA 11); it is exactly left-right symmetric.
     """
     th1, th2, th3, th4, th5, th6, th7, th8 = theta
     dth1 = dtheta[0]
     g1, g2, g3, g4, g5, g6 = s_g
-    q1, q2, q3, q4, q5, q6, q7, q8 = p.q1, p.q2, p.q3, p.q4, p.q5, p.q6, p.q7, p.q8
+    q1, q2, q3, q4, q5, q6, q7, q8, theta_f0, _cop_x = sp
     dphi = phi - _HALF_PI
     fphi = f1(_HALF_PI - phi)
     S1 = -q1 * (th1 - HAT_REFERENCE) - q2 * dth1
@@ -183,16 +195,52 @@ def sensory_inputs(theta: Sequence[float], dtheta: Sequence[float], phi: float, 
     S5 = q3 * (th4 - _HALF_PI) + s_rst * q4 * (th6 - _HALF_PI) + (s_lst - s_rst) * q5 * dphi
     S7 = q4 * (th5 - _HALF_PI) + (-s_rst + s_lst) * q5 * fphi
     S9 = q4 * (th6 - _HALF_PI) + (-s_lst + s_rst) * q5 * fphi
-    S11 = (c.s_roff * q6 * (th7 - p.theta_f0) - s_rst * q4 * (th5 - _HALF_PI)
+    S11 = (c.s_roff * q6 * (th7 - theta_f0) - s_rst * q4 * (th5 - _HALF_PI)
            - (s_rst + g5 + g6) * q5 * dphi - g4 * q5 * fphi
            - (g1 * q7 + g3 * q8) * phidot)
-    S13 = (c.s_loff * q6 * (th8 - p.theta_f0) - s_lst * q4 * (th6 - _HALF_PI)
+    S13 = (c.s_loff * q6 * (th8 - theta_f0) - s_lst * q4 * (th6 - _HALF_PI)
            - (s_lst + g2 + g3) * q5 * dphi - g1 * q5 * fphi
            - (g4 * q7 + g6 * q8) * phidot)
-    return [S1, -S1, S3, -S3, S5, -S5, S7, -S7, S9, -S9, S11, -S11, S13, -S13]
+    S[0], S[1], S[2], S[3], S[4], S[5], S[6] = S1, -S1, S3, -S3, S5, -S5, S7
+    S[7], S[8], S[9], S[10], S[11], S[12], S[13] = -S7, S9, -S9, S11, -S11, S13, -S13
+    return S
 
 
 # -- the whole block -------------------------------------------------------------------
+
+@kernel
+def sensory_block(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray,
+                  x_rest: np.ndarray, mass: np.ndarray, P: np.ndarray, angle: np.ndarray,
+                  contact: np.ndarray, s_g: np.ndarray, S: np.ndarray) -> None:
+    """The sensory block of Fig. 5 at one instant, into the work arrays.
+
+    Args:
+      q, qd: (24,) the body; pos, F_g: (4, 2) heel/toe positions and ground forces;
+        x_rest: (4,) latched rest points; mass: (8,); P: the packed parameters.
+      angle: (8,) out, :data:`ANGLE_FIELDS` (eq. 5, 20-23); contact: (6,) out,
+        :data:`CONTACT_SIGNALS` (eq. 24); s_g: (8,) out, the six global states
+        (eq. 25) then s_rst, s_lst (eq. 26); S: (14,) out, eq. 28.
+    """
+    sp = P[SENS0:SENS1]
+    g = P[GROUND0:GROUND1]
+    x_cg, y_cg = cog(q, mass)
+    xd_cg, yd_cg = cog(qd, mass)
+    x_r = np.empty(4)
+    pressure_points(pos, x_rest, sp[9], x_r)
+    x_cp, y_cp = center_of_pressure(F_g, x_r, g)
+    phi, phidot = global_angle_of(x_cg, y_cg, xd_cg, yd_cg, x_cp, y_cp)
+    angle[0], angle[1], angle[2], angle[3] = phi, phidot, x_cg, y_cg
+    angle[4], angle[5], angle[6], angle[7] = xd_cg, yd_cg, x_cp, y_cp
+    c = contact_signals(F_g, pos)
+    for k in range(6):
+        contact[k] = c[k]
+    gs = global_states(c, phi)
+    for k in range(6):
+        s_g[k] = gs[k]
+    s_rst, s_lst = stance_halves(gs)
+    s_g[6], s_g[7] = s_rst, s_lst
+    sensory_inputs(q[2 * N_SEG:], qd[2 * N_SEG:], phi, phidot, c, gs, s_rst, s_lst, sp, S)
+
 
 class SensoryState(NamedTuple):
     """Everything the sensory block computes at one instant (see :class:`Sensory`);
@@ -209,36 +257,26 @@ class SensoryState(NamedTuple):
 
 
 class Sensory:
-    """The sensory block of Fig. 5: eq. 20-26 and 28 from a :class:`BodyFrame`.
-
-    Built once per configuration (geometry, terrain and the COP reading of
-    ERRATA 15 are fixed at construction).
-    """
+    """The sensory block of Fig. 5 (:func:`sensory_block`) for Python callers, from a
+    :class:`BodyFrame`. Built once per configuration."""
 
     def __init__(self, cfg: Config):
         self.p = cfg.sensory
         self.geom = Geometry.from_params(cfg.body)
         self.terrain = Terrain(cfg.ground)
         self.cop_x = cfg.sensory.cop_x
-        # eq. 20-21 are linear in q (qd): sample center_of_gravity once into a (24, 2) map
-        self._cog_map = np.stack([center_of_gravity(e, self.geom) for e in np.eye(N_Q)])
-        if self.cop_x not in ("current", "latched"):
-            raise ValueError(f"sensory.cop_x = {self.cop_x!r}; choose 'current' or 'latched'")
+        self.P = pack(cfg)
+
+    def __call__(self, frame: BodyFrame) -> SensoryState:
+        angle, contact, s_g, S = np.empty(8), np.empty(6), np.empty(8), np.empty(14)
+        sensory_block(np.asarray(frame.q, float), np.asarray(frame.qd, float),
+                      np.asarray(frame.pos, float), np.asarray(frame.F_g, float),
+                      np.asarray(frame.latch.x_rest, float), self.geom.mass, self.P,
+                      angle, contact, s_g, S)
+        return SensoryState(frame.q[TH].tolist(), frame.qd[TH].tolist(),
+                            GlobalAngle(*angle.tolist()), ContactSignals(*contact.tolist()),
+                            tuple(s_g[:6].tolist()), float(s_g[6]), float(s_g[7]), S.tolist())
 
     def global_angle(self, frame: BodyFrame) -> GlobalAngle:
         """COG (eq. 20), its velocity (eq. 21), COP (eq. 22), phi (eq. 5), phidot (eq. 23)."""
-        x_cg, y_cg = (frame.q @ self._cog_map).tolist()
-        xd_cg, yd_cg = (frame.qd @ self._cog_map).tolist()
-        x_cp, y_cp = center_of_pressure(frame.F_g, pressure_points(frame, self.cop_x),
-                                        self.terrain)
-        phi, phidot = global_angle_of(x_cg, y_cg, xd_cg, yd_cg, x_cp, y_cp)
-        return GlobalAngle(phi, phidot, x_cg, y_cg, xd_cg, yd_cg, x_cp, y_cp)
-
-    def __call__(self, frame: BodyFrame) -> SensoryState:
-        ga = self.global_angle(frame)
-        c = contact_signals(frame.F_g, frame.pos)
-        s_g = global_states(c, ga.phi)
-        s_rst, s_lst = stance_halves(s_g)
-        theta, dtheta = frame.q[TH].tolist(), frame.qd[TH].tolist()
-        S = sensory_inputs(theta, dtheta, ga.phi, ga.phidot, c, s_g, s_rst, s_lst, self.p)
-        return SensoryState(theta, dtheta, ga, c, s_g, s_rst, s_lst, S)
+        return self(frame).angle

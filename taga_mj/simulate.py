@@ -18,36 +18,125 @@ from typing import Callable, Protocol
 import numpy as np
 
 from . import body as B
+from . import loop
+from .controller import U0
 from .engine import Controller, SimState
 from .files import save_npz
-
-#: Fall criteria of the walking issue: pelvis below 0.6 m, trunk tilted over 45 deg.
-PELVIS_MIN_HEIGHT = 0.6
-TRUNK_TILT_MAX = math.radians(45.0)
+from .loop import PELVIS_MIN_HEIGHT, TRUNK_TILT_MAX  # noqa: F401  (re-exported)
 
 
 class Engine(Protocol):
+    """What :func:`simulate` (and :class:`Runner`) use of an engine."""
+
     name: str
     dt: float
+    cfg: "Config"
 
     def initial(self, controller: Controller, q=None, qd=None, t: float = 0.0) -> SimState: ...
 
-    def step(self, st: SimState, controller: Controller) -> SimState: ...
+    def kernel_model(self, ctrl_kind: int, n_c: int, torque: dict | None) -> loop.Model: ...
+
+    def after_run(self, st: SimState) -> None: ...
 
     def evaluate(self, t, q, qd, c, latch, controller) -> dict[str, np.ndarray]: ...
 
 
 def fall_reason(st: SimState) -> str | None:
-    """Why the body counts as fallen (or diverged) in state ``st``, or None."""
-    if not (np.isfinite(st.q).all() and np.isfinite(st.qd).all() and np.isfinite(st.c).all()):
-        return "diverged: non-finite state"
-    y_pelvis = st.q[B.Y][B.PELVIS]
-    if y_pelvis < PELVIS_MIN_HEIGHT:
-        return f"fell: pelvis at {y_pelvis:.3f} m, below {PELVIS_MIN_HEIGHT} m"
-    tilt = st.q[B.TH][B.HAT] - math.pi / 2
-    if abs(tilt) > TRUNK_TILT_MAX:
-        return f"fell: trunk tilted {math.degrees(tilt):+.1f} deg from vertical"
-    return None
+    """Why the body counts as fallen (or diverged) in state ``st``, or None
+    (:func:`taga_mj.loop.fall_code`)."""
+    return _REASONS[loop.fall_code(st.q, st.qd, st.c)](st)
+
+
+_REASONS = {
+    loop.RUNNING: lambda st: None,
+    loop.DIVERGED: lambda st: "diverged: non-finite state",
+    loop.FELL_PELVIS: lambda st: (f"fell: pelvis at {st.q[B.Y][B.PELVIS]:.3f} m, below "
+                                  f"{PELVIS_MIN_HEIGHT} m"),
+    loop.FELL_TRUNK: lambda st: (f"fell: trunk tilted "
+                                 f"{math.degrees(st.q[B.TH][B.HAT] - math.pi / 2):+.1f} deg "
+                                 "from vertical"),
+}
+
+
+def controller_kind(controller: Controller) -> tuple[int, dict | None]:
+    """How the loop runs ``controller``: NEURAL, TORQUE (with its data) or PYTHON."""
+    from .controller import NeuralController
+    if type(controller) is NeuralController:
+        return loop.NEURAL, None
+    spec = getattr(controller, "torque_spec", None)
+    if spec is not None:
+        return loop.TORQUE, spec()
+    return loop.PYTHON, None
+
+
+class Runner:
+    """The one loop prepared for an engine, a controller and a schedule: the kernel's
+    model, the packed parameters, the work arrays. :meth:`advance` steps a
+    :class:`SimState` in place; :func:`simulate` and every engine's ``step`` use it."""
+
+    def __init__(self, engine: Engine, controller: Controller, schedule=None):
+        from .controller import new_work
+        from .params import pack
+        from .reference import new_ref_work
+        from .schedule import Schedule, compile_schedule
+        self.engine, self.controller = engine, controller
+        kind, torque = controller_kind(controller)
+        n_c = int(getattr(controller, "n_state", 0))
+        self.kind = kind
+        self.model = engine.kernel_model(kind, n_c, torque)
+        self.P = getattr(controller, "P", None)
+        self.P = pack(engine.cfg) if self.P is None else self.P.copy()
+        self.work = new_work(self.P)
+        sched = schedule if schedule is not None else Schedule()
+        self.sched = compile_schedule(sched)
+        nx = self.model.qpos.shape[0] if self.model.scheme != loop.REFERENCE else B.N_Q
+        z = np.zeros
+        self.scratch = loop.Scratch(
+            z((4, 2)), z((4, 2)), z((4, 2)), z((4, 2)), z(B.N_JOINT), z(B.N_JOINT),
+            z(B.N_JOINT), z(14), z((4, nx)), z((4, nx)), z((4, n_c)), z(nx), z(nx), z(n_c),
+            z(B.N_Q), z(B.N_Q), z(B.N_Q), new_ref_work(), z((4, 2)), z((4, 2)), z((4, 2)),
+            np.zeros(4, dtype=np.bool_))
+        self.u0_base = float(self.P[U0])
+        self._ev = np.zeros((256, 3))
+        self._norec = (np.zeros((0, loop.N_COLS)), np.zeros((0, n_c)), np.zeros((0, n_c)))
+
+    def advance(self, st: SimState, n_steps: int, *, every: int = 1, rec=None,
+                check_fall: bool = True, events: list | None = None,
+                count: np.ndarray | None = None) -> int:
+        """Step ``st`` ``n_steps`` times (in place) through :func:`taga_mj.loop.run_steps`;
+        returns its code (RUNNING, a fall, DIVERGED). ``rec``: (rows, rows_c, rows_dc)
+        record arrays; ``count`` the run's counters (kept across calls)."""
+        if count is None:
+            count = np.array([0, 0, 0, 0, 0], dtype=np.int64)
+        rec = self._norec if rec is None else rec
+        clock = np.array([st.t, st.t - (count[0] - count[4]) * self.engine.dt])
+        target = count[0] + n_steps
+        slot = loop.PYTHON_CONTROLLER
+        mslot = loop.MUJOCO_ENGINE
+        if self.kind == loop.PYTHON:
+            slot[0] = self.controller
+        if self.model.mj_contact:
+            mslot[0] = self.engine
+        c = st.c if st.c.size else np.zeros(0)
+        try:
+            while True:
+                count[2] = 0
+                code = loop.run_steps(target, clock, count, st.q, st.qd, c, st.latch.engaged,
+                                      st.latch.x_rest, self.model, self.P, self.sched,
+                                      self.u0_base, self.scratch, self.work, every, rec[0],
+                                      rec[1], rec[2], self._ev, check_fall)
+                if events is not None:
+                    events.extend(map(tuple, self._ev[:count[2]].tolist()))
+                if code != loop.EVENTS_FULL:
+                    break
+        finally:
+            slot[0] = None
+            mslot[0] = None
+        st.c = c
+        st.t = float(clock[0])
+        st.n_steps += int(count[0] - (target - n_steps))
+        self.engine.after_run(st)
+        return int(code)
 
 
 @dataclass(frozen=True)
@@ -111,9 +200,9 @@ class SimResult:
 def simulate(engine: Engine, controller: Controller, duration: float, *,
              state: SimState | None = None, record_dt: float = 0.005,
              stop_on_fall: bool = True, progress: bool | Callable[[str], None] = False,
-             progress_every: float = 5.0,
-             on_step: Callable[[SimState], None] | None = None) -> SimResult:
-    """Run ``engine`` with ``controller`` for ``duration`` seconds.
+             progress_every: float = 5.0, schedule=None) -> SimResult:
+    """Run ``engine`` with ``controller`` for ``duration`` seconds in the compiled loop
+    (:mod:`taga_mj.loop`).
 
     Args:
       state: start here (a restored :class:`SimState`); default list K via
@@ -121,10 +210,11 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
       record_dt: recording interval, a whole multiple of the engine's step.
       stop_on_fall: end the run at the first fall (see :func:`fall_reason`).
       progress: True prints progress lines to stderr; a callable receives them.
-      on_step: called with the state after every step (perturbations, probes).
+      schedule: perturbations (:class:`taga_mj.schedule.Schedule`): force pulses,
+        a u0 time course, periodic neural inputs, parameter changes.
     Returns:
       The :class:`SimResult`; samples are taken at the start and every
-      ``record_dt`` after it.
+      ``record_dt`` after it (and at a fall).
     """
     dt = engine.dt
     every = int(round(record_dt / dt))
@@ -136,66 +226,69 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
     n_steps = int(round(duration / dt))
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress is True else (
         progress if callable(progress) else None)
-    rec: dict[str, list] = {k: [] for k in ("t", "q", "qd", "c", "F_g", "T_p", "T_a")}
-    extra: dict[str, list] = {}
-    recorder = getattr(controller, "record", None)
-
-    def record():
-        ev = engine.evaluate(st.t, st.q, st.qd, st.c, st.latch, controller)
-        rec["t"].append(st.t)
-        rec["q"].append(st.q.copy())
-        rec["qd"].append(st.qd.copy())
-        rec["c"].append(st.c.copy())
-        rec["F_g"].append(ev["F_g"])
-        rec["T_p"].append(ev["T_p"])
-        rec["T_a"].append(ev["T_a"])
-        if recorder is not None:
-            fr = engine.frame(st.q, st.qd, st.latch)
-            r = recorder(st.t, fr, st.c)
-            for k, v in (r._asdict() if hasattr(r, "_asdict") else r).items():
-                extra.setdefault(k, []).append(np.asarray(v))
-
-    status, message, t_fall = "completed", f"ran {duration:g} s", None
-    engaged0 = st.latch.engaged.copy()
-    prev = engaged0.copy()
+    runner = Runner(engine, controller, schedule)
+    n_c = runner.scratch.c.shape[0]
+    n_rec = n_steps // every + 2
+    rec = (np.zeros((n_rec, loop.N_COLS)), np.zeros((n_rec, n_c)), np.zeros((n_rec, n_c)))
+    count = np.zeros(5, dtype=np.int64)
     events: list[tuple[float, int, int]] = []
+    engaged0 = st.latch.engaged.copy()
+    status, message, t_fall = "completed", f"ran {duration:g} s", None
+    chunk = max(1, int(round(progress_every / dt))) if say is not None else n_steps
     t0 = time.perf_counter()
-    next_report = progress_every
-    record()
-    for i in range(1, n_steps + 1):
-        engine.step(st, controller)
-        if on_step is not None:
-            on_step(st)
-        now = st.latch.engaged
-        if not np.array_equal(now, prev):
-            for k in np.flatnonzero(now != prev):
-                events.append((st.t, int(k), int(now[k])))
-            prev = now.copy()
-        reason = fall_reason(st)
-        if reason is not None and (t_fall is None or reason.startswith("diverged")):
-            status, _, why = reason.partition(": ")
-            message, t_fall = f"{why} at t = {st.t:.3f} s", st.t
-            if stop_on_fall or status == "diverged":
-                if status == "fell":
-                    record()
+    done = 0
+    check = True
+    while done < n_steps or done == 0:
+        n = min(chunk, n_steps - done)
+        before = int(count[0])
+        code = runner.advance(st, n, every=every, rec=rec, check_fall=check, events=events,
+                              count=count)
+        done += int(count[0]) - before
+        if code != loop.RUNNING:
+            reason = fall_reason(st) or ("diverged: non-finite state" if code == loop.DIVERGED
+                                         else "fell")
+            kind, _, why = reason.partition(": ")
+            if t_fall is None or kind == "diverged":
+                status, message, t_fall = kind, f"{why} at t = {st.t:.3f} s", st.t
+            if stop_on_fall or kind == "diverged":
                 break
-        if i % every == 0:
-            record()
-        if say is not None and st.t >= next_report - 1e-12:
+            check = False
+            continue
+        if say is not None and done > 0:
             wall = time.perf_counter() - t0
             say(f"  t = {st.t:6.1f} s   x_pelvis = {st.q[B.X][B.PELVIS]:7.2f} m   "
-                f"wall {wall:6.1f} s ({st.t / wall:4.2f}x real time)")
-            next_report += progress_every
+                f"wall {wall:6.1f} s ({(st.t - (st.t - done * dt)) / max(wall, 1e-9):4.2f}x "
+                "real time)")
+        if n_steps == 0 or done >= n_steps:
+            break
     wall = time.perf_counter() - t0
-    arr = {k: np.array(v) for k, v in rec.items()}
+    k = int(count[1])
+    rows, rows_c, rows_dc = rec[0][:k], rec[1][:k], rec[2][:k]
+    extra = _extras(rows, rows_c, rows_dc) if runner.kind == loop.NEURAL else {}
     return SimResult(
-        t=arr["t"], q=arr["q"], qd=arr["qd"], c=arr["c"].reshape(len(arr["t"]), -1),
-        F_g=arr["F_g"], T_p=arr["T_p"], T_a=arr["T_a"],
-        extra={k: np.array(v) for k, v in extra.items()},
+        t=rows[:, loop.R_T].copy(), q=rows[:, loop.R_Q:loop.R_Q + B.N_Q].copy(),
+        qd=rows[:, loop.R_QD:loop.R_QD + B.N_Q].copy(), c=rows_c.copy(),
+        F_g=rows[:, loop.R_FG:loop.R_FG + 8].reshape(k, 4, 2).copy(),
+        T_p=rows[:, loop.R_TP:loop.R_TP + B.N_JOINT].copy(),
+        T_a=rows[:, loop.R_TA:loop.R_TA + B.N_JOINT].copy(), extra=extra,
         contact_events=np.array(events, dtype=float).reshape(-1, 3), contact_initial=engaged0,
-        dt=dt,
-        status=status, message=message, t_fall=t_fall, final=st, wall_s=wall,
+        dt=dt, status=status, message=message, t_fall=t_fall, final=st, wall_s=wall,
         engine=engine.name, record_dt=record_dt)
+
+
+def _extras(rows: np.ndarray, c: np.ndarray, dc: np.ndarray) -> dict[str, np.ndarray]:
+    """The controller intermediates of the records (:class:`ControllerRecord` fields)."""
+    n = 14
+    col = lambda a, w: rows[:, a:a + w].copy()
+    ang = rows[:, loop.R_ANGLE:loop.R_ANGLE + 8]
+    return {"u": c[:, :n].copy(), "v": c[:, n:].copy(), "du": dc[:, :n].copy(),
+            "dv": dc[:, n:].copy(), "Q": col(loop.R_Q27, 14), "S": col(loop.R_S, 14),
+            "phi": ang[:, 0].copy(), "phidot": ang[:, 1].copy(),
+            "s_g": col(loop.R_SG, 6), "s_rst": rows[:, loop.R_SG + 6].copy(),
+            "s_lst": rows[:, loop.R_SG + 7].copy(), "contact": col(loop.R_CONTACT, 6),
+            "T_mr": col(loop.R_TMR, 20), "T_mi": col(loop.R_TMI, 20), "T_m": col(loop.R_TM, 20),
+            "T_a": col(loop.R_TA, 7), "cop": ang[:, 6:8].copy(), "cog": ang[:, 2:4].copy(),
+            "cog_vel": ang[:, 4:6].copy()}
 
 
 def save_state(path: str | os.PathLike, st: SimState) -> None:

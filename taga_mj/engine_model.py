@@ -1,0 +1,155 @@
+"""What the two engines share around the one loop: the kernel model of an engine, the
+start state, one instant evaluated for analysis, single steps, and the one factory
+from names to engines (:func:`make_engine`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import body as B
+from . import loop
+from .engine import BodyFrame, Controller, SimState
+from .ground import ContactLatch, update_latches
+from .params import Config, pack
+
+#: (engine, mode, integrator) names the factory accepts.
+ENGINES = ("mujoco", "reference")
+
+
+def make_engine(cfg: Config, engine: str = "mujoco", *, mode: str = "native",
+                integrator: str = "rk4", contact: str = "paper", **switches: bool):
+    """The one factory: an engine from its names (the CLI, analysis, cross-validation
+    and tests build engines here). ``switches``: gravity, ground, passive."""
+    if engine == "reference":
+        from .reference import ReferenceEngine
+        if contact != "paper":
+            raise ValueError("the reference engine has the paper's contact only (eq. 11)")
+        return ReferenceEngine(cfg, **switches)
+    if engine == "mujoco":
+        from .mj_engine import MujocoEngine
+        return MujocoEngine(cfg, mode=mode, integrator=integrator, contact=contact, **switches)
+    raise ValueError(f"engine {engine!r}: choose one of {', '.join(ENGINES)}")
+
+
+_EMPTY_F = np.zeros(0)
+_EMPTY_I = np.zeros(0, dtype=np.int64)
+
+
+def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str) -> loop.Model:
+    """The :class:`taga_mj.loop.Model` of ``engine`` for a controller of kind
+    ``ctrl_kind`` with ``n_c`` states (``torque``: its data for the TORQUE kind)."""
+    tq = torque or {}
+    z7 = np.zeros(B.N_JOINT)
+    zm = np.zeros((B.N_JOINT, 0))
+    hold = dict(hold_d0=tq.get("d0", z7), hold_K=tq.get("K", z7), hold_D=tq.get("D", z7),
+                hold_sign=tq.get("sign", z7), hold_balance=float(tq.get("balance", 0.0)),
+                sine_A=np.ascontiguousarray(tq.get("A", zm)),
+                sine_w=np.ascontiguousarray(tq.get("w", zm)),
+                sine_phi=np.ascontiguousarray(tq.get("phi", zm)))
+    if scheme == "reference":
+        from .mjcf import Coordinates
+        co = Coordinates(engine.cfg.body).arrays
+        empty2 = np.zeros((0, 6))
+        return loop.Model(loop.REFERENCE, engine.dt, engine.body_arrays, co,
+                          engine.use_ground, engine.use_passive, engine.use_gravity,
+                          engine.project_velocities, False, 0, 0, _EMPTY_F, _EMPTY_F,
+                          _EMPTY_F, _EMPTY_F, empty2, np.zeros(B.N_SEG, dtype=np.int64),
+                          ctrl_kind, n_c, **hold)
+    m, d = engine.model, engine.data
+    return loop.Model(loop.SCHEMES[scheme], engine.dt, engine.body_arrays, engine.coords.arrays,
+                      engine.use_ground, engine.use_passive, engine.use_gravity, False,
+                      engine.contact == "mujoco", m._address, d._address, d.qpos, d.qvel,
+                      d.qacc, d.ctrl, d.xfrc_applied, engine.seg_body, ctrl_kind, n_c, **hold)
+
+
+def initial_state(engine, controller: Controller, q=None, qd=None, t: float = 0.0) -> SimState:
+    """The start state: list K's body unless given (for MuJoCo, projected onto the
+    constraints by the coordinate map), the controller's initial state, and latches
+    for every point already below the ground."""
+    if q is None or qd is None:
+        q0, qd0 = B.initial_state(engine.cfg, engine.geom)
+        q = q0 if q is None else q
+        qd = qd0 if qd is None else qd
+    q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
+    coords = getattr(engine, "coords", None)
+    if coords is not None:
+        q, qd = coords.to_inertial(*coords.from_inertial(q, qd))
+    st = SimState(t, q, qd, np.array(controller.initial_state(), dtype=float))
+    if engine.use_ground:
+        pos, _, _ = B.contact_kinematics(st.q, st.qd, engine.cfg.body)
+        update_latches(pos, st.latch.engaged, st.latch.x_rest, pack(engine.cfg)[_GROUND])
+    engine.after_run(st)
+    return st
+
+
+def _ground_span():
+    from .params import GROUND0, GROUND1
+    return slice(GROUND0, GROUND1)
+
+
+_GROUND = _ground_span()
+
+
+def frame(engine, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFrame:
+    """The body at one instant as a controller sees it (:func:`taga_mj.loop.body_forces`;
+    for MuJoCo's contact, MuJoCo's own contact forces and limit torques)."""
+    runner = _runner(engine, None)
+    s = runner.scratch
+    q, qd = np.asarray(q, float), np.asarray(qd, float)
+    loop.body_forces(q, qd, latch.engaged, latch.x_rest, runner.model, runner.P, s)
+    F_g, T_p = s.F_g.copy(), s.T_p.copy()
+    if runner.model.mj_contact:
+        F_g, T_p = engine._frame_mujoco(q, qd)
+    return BodyFrame(q, qd, s.pos.copy(), s.vel.copy(), F_g, latch, T_p)
+
+
+def evaluate(engine, t, q, qd, c, latch: ContactLatch, controller: Controller) -> dict:
+    """Everything at one instant, for analysis: ``qdd`` (24,), ``F`` (14 joint forces of
+    eq. 10), ``F_g``, ``T_p``, ``T_a``, ``dc``, ``pos``, ``vel`` (and ``qacc`` for MuJoCo)."""
+    runner = _runner(engine, controller)
+    s, m = runner.scratch, runner.model
+    q, qd = np.asarray(q, float), np.asarray(qd, float)
+    c = np.asarray(c, float)
+    dc = np.zeros(runner.scratch.c.shape[0])
+    if runner.kind == loop.PYTHON:
+        loop.PYTHON_CONTROLLER[0] = controller
+    if m.mj_contact:
+        loop.MUJOCO_ENGINE[0] = engine
+    try:
+        loop.evaluate(t, q, qd, c, latch.engaged, latch.x_rest, m, runner.P, runner.sched,
+                      runner.u0_base, s, runner.work, dc)
+    finally:
+        loop.PYTHON_CONTROLLER[0] = None
+        loop.MUJOCO_ENGINE[0] = None
+    out = {"F_g": s.F_g.copy(), "T_p": s.T_p.copy(), "T_a": s.T_a.copy(), "dc": dc,
+           "pos": s.pos.copy(), "vel": s.vel.copy()}
+    if m.scheme == loop.REFERENCE:
+        from .reference import accelerations
+        qdd = np.empty(B.N_Q)
+        accelerations(q, qd, s.r, s.F_g, s.T_p, s.T_a, np.zeros(B.N_Q), m.body, m.use_gravity,
+                      s.ref, qdd)
+        out.update(qdd=qdd, F=s.ref.F.copy())
+    else:
+        out.update(engine._accelerations(t, q, qd, s))
+    return out
+
+
+def _runner(engine, controller):
+    """A :class:`taga_mj.simulate.Runner` of ``engine`` for ``controller`` (cached by
+    the controller's identity; None: no torques)."""
+    from .engine import ZeroTorques
+    from .simulate import Runner
+    key = id(controller)
+    r = engine._runners.get(key)
+    if r is None or r.controller is not controller and controller is not None:
+        r = Runner(engine, controller if controller is not None else ZeroTorques())
+        if len(engine._runners) > 8:
+            engine._runners.clear()
+        engine._runners[key] = r
+    return r
+
+
+def step(engine, st: SimState, controller: Controller) -> SimState:
+    """One step of ``st`` (in place) through the one loop (no records, no fall check)."""
+    _runner(engine, controller).advance(st, 1, check_fall=False)
+    return st

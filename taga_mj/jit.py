@@ -1,0 +1,99 @@
+"""The compiler switch: one source for every equation, compiled or not.
+
+Every equation of the model is a plain Python function on floats and numpy
+arrays, decorated with :func:`kernel`. With numba available (the default) the
+decorator compiles it in nopython mode, so that the whole closed loop
+(:mod:`taga_mj.loop`) runs without returning to the interpreter; the compiled
+code is cached on disk, so only the first run after an install (or after an
+edit of the package) pays the compile time. With ``NUMBA_DISABLE_JIT=1`` numba
+makes the decorator the identity and the very same source runs as ordinary
+Python: that is the uncompiled path the tests compare against (to 1e-12) and
+``taga-mj bench`` times for the record.
+
+MuJoCo's C functions are reached from compiled code through
+``numba.types.ExternalFunction`` on ``libmujoco`` loaded once with
+``llvmlite.binding.load_library_permanently`` (unlike a ctypes function
+object, this compiles into cacheable code); uncompiled, the same names are
+ctypes functions of the same library. Both take ``MjModel._address`` and
+``MjData._address``.
+
+Cache. numba keys its cache on each function's own file, not on the files of
+the functions it calls, so an edit of ``ground.py`` would not invalidate a
+cached loop. The cache directory is therefore keyed by a hash of every source
+file of the package (``NUMBA_CACHE_DIR`` set by the user wins).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import hashlib
+import os
+from pathlib import Path
+
+import numba
+from numba import njit, types
+
+_PKG = Path(__file__).resolve().parent
+
+
+def _source_hash() -> str:
+    h = hashlib.sha256(numba.__version__.encode())
+    for p in sorted(_PKG.glob("*.py")):
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _cache_dir() -> str:
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "taga-mj", "numba", _source_hash())
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    numba.config.CACHE_DIR = _cache_dir()
+
+#: True when kernels are compiled (numba's JIT not disabled).
+COMPILED: bool = not numba.config.DISABLE_JIT
+
+
+def kernel(fn):
+    """Compile ``fn`` (nopython, cached, no fastmath: IEEE results, the same bits
+    on every run); the identity under ``NUMBA_DISABLE_JIT=1``."""
+    return njit(cache=True, fastmath=False, error_model="numpy")(fn)
+
+
+def cache_dir() -> str:
+    """Where compiled kernels are cached."""
+    return str(numba.config.CACHE_DIR)
+
+
+# -- MuJoCo's C API ---------------------------------------------------------------
+
+def _libmujoco() -> str:
+    import mujoco
+    hits = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*")) +
+                  glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*.dylib")) +
+                  glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "mujoco*.dll")))
+    if not hits:
+        raise ImportError("libmujoco not found next to the mujoco package; taga-mj's compiled "
+                          "loop calls mj_step/mj_forward from it")
+    return hits[0]
+
+
+_LIB = _libmujoco()
+
+if COMPILED:
+    import llvmlite.binding as _llvm
+
+    _llvm.load_library_permanently(_LIB)
+    _SIG = types.void(types.voidptr, types.voidptr)
+    mj_step = types.ExternalFunction("mj_step", _SIG)
+    mj_forward = types.ExternalFunction("mj_forward", _SIG)
+else:
+    _cdll = ctypes.CDLL(_LIB)
+    mj_step = _cdll.mj_step
+    mj_forward = _cdll.mj_forward
+    for _f in (mj_step, mj_forward):
+        _f.argtypes = (ctypes.c_void_p, ctypes.c_void_p)
+        _f.restype = None

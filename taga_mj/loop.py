@@ -1,0 +1,580 @@
+"""The one closed loop: every engine, every controller, whole runs in compiled code.
+
+A run is a call of :func:`run_steps`, a kernel (:mod:`taga_mj.jit`) that advances
+the body, the controller and the ground latches step after step, checks for a fall
+after every step, notes every touchdown and lift-off at the 0.25 ms step, and
+writes a record every ``record_dt`` into preallocated arrays; it returns to Python
+only when the run (or a chunk of it, for progress output) is done, at a fall, or
+when the event buffer is full. :func:`taga_mj.simulate.simulate` drives it.
+
+The three schemes (``Model.scheme``):
+
+* ``NATIVE``: MuJoCo's ``mj_step`` (RK4 or implicitfast, as set on the model).
+  Ground (eq. 11), passive (eq. 12) and active torques are computed once at the
+  start of the step and held over it; the controller's state is advanced by
+  classical RK4 with the body held (its sensory state fixed, eq. 8 re-evaluated
+  at each stage).
+* ``COUPLED``: the paper's scheme in MuJoCo's minimal coordinates, one classical
+  RK4 over (qpos, qvel) and the controller state, every stage evaluating eq. 11,
+  eq. 12 and the controller and calling ``mj_forward`` for the accelerations.
+* ``REFERENCE``: the paper's Appendix (eq. 16-19, :mod:`taga_mj.reference`), the
+  same RK4 over (q, qd, c) with the velocity projection of eq. 19 after each step.
+
+RK4 is written once, :func:`rk4_combine`, for all of them.
+
+Controllers (``Model.ctrl_kind``): ``NEURAL`` (:func:`taga_mj.controller.
+neural_controller`), ``TORQUE`` (joint torques as data: a PD hold of a posture
+plus a sum of sines, which covers the passive body, the seeded random torques and
+the posture holds of the checks) and ``PYTHON`` (any object with the
+:class:`~taga_mj.engine.Controller` protocol, called from the compiled loop
+through numba's object mode at every stage: the interpreted path for users' own
+controllers).
+
+Perturbations are data (:class:`taga_mj.schedule.Schedule`), not callbacks.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import objmode
+
+from . import body as B
+from .body import N_JOINT, N_Q, N_SEG, BodyArrays, contact_points
+from .controller import U0, Work, derive, neural_controller, neural_rates
+from .ground import ground_forces, update_latches
+from .jit import kernel, mj_forward, mj_step
+from .mjcf import CoordArrays, from_inertial, to_inertial
+from .params import GROUND0, GROUND1, PASSIVE0, PASSIVE1
+from .passive import joint_angles as _joint_angles_py  # noqa: F401  (documentation link)
+from .passive import passive_torques
+from .reference import RefWork, accelerations, project_velocities
+
+NATIVE, COUPLED, REFERENCE = 0, 1, 2
+SCHEMES = {"native": NATIVE, "coupled": COUPLED, "reference": REFERENCE}
+NEURAL, TORQUE, PYTHON = 0, 1, 2
+
+#: Fall criteria: pelvis below 0.6 m, trunk tilted over 45 deg.
+PELVIS_MIN_HEIGHT = 0.6
+TRUNK_TILT_MAX = math.radians(45.0)
+
+#: Return codes of :func:`run_steps`.
+RUNNING, FELL_PELVIS, FELL_TRUNK, DIVERGED, EVENTS_FULL = 0, 1, 2, 3, 4
+
+# Columns of the record array (one row per record), after t, q, qd.
+R_T = 0
+R_Q = 1
+R_QD = R_Q + N_Q
+R_FG = R_QD + N_Q              # F_g (4, 2) flattened
+R_TP = R_FG + 8
+R_TA = R_TP + N_JOINT
+R_Q27 = R_TA + N_JOINT         # Q (14,)
+R_S = R_Q27 + 14
+R_ANGLE = R_S + 14             # sensory.ANGLE_FIELDS (8,)
+R_CONTACT = R_ANGLE + 8        # (6,)
+R_SG = R_CONTACT + 6           # s_g1..s_g6, s_rst, s_lst (8,)
+R_TMR = R_SG + 8
+R_TMI = R_TMR + 20
+R_TM = R_TMI + 20
+N_COLS = R_TM + 20
+
+_HALF_PI = math.pi / 2
+
+
+class Model(NamedTuple):
+    """Everything fixed for a run (see :func:`taga_mj.simulate.simulate`)."""
+
+    scheme: int
+    dt: float
+    body: BodyArrays
+    coords: CoordArrays
+    use_ground: bool
+    use_passive: bool
+    use_gravity: bool
+    project: bool
+    mj_contact: bool            # MuJoCo's own contact and limits (native only)
+    m_ptr: int                  # MjModel._address (0 for the reference engine)
+    d_ptr: int                  # MjData._address
+    qpos: np.ndarray            # views of MjData (size 0 for the reference engine)
+    qvel: np.ndarray
+    qacc: np.ndarray
+    ctrl: np.ndarray
+    xfrc: np.ndarray
+    seg_body: np.ndarray        # (8,) MuJoCo body id of each segment
+    ctrl_kind: int
+    n_c: int                    # controller state size
+    hold_d0: np.ndarray         # TORQUE: (7,) posture, K, D (7,) gains, sign (7,)
+    hold_K: np.ndarray
+    hold_D: np.ndarray
+    hold_sign: np.ndarray
+    hold_balance: float         # TORQUE: ankle-strategy damping on the shank rates
+    sine_A: np.ndarray          # TORQUE: (7, m) sum of A sin(w t + phi)
+    sine_w: np.ndarray
+    sine_phi: np.ndarray
+
+
+class Schedule(NamedTuple):
+    """Perturbations as arrays (built by :mod:`taga_mj.schedule`).
+
+    pulses: (n, 6) rows (segment, t_on, t_off, F_x [N], F_y [N], M [N m, clockwise]) at
+      the segment's centre of mass, active for t_on <= t < t_off.
+    u0: (n, 2) rows (t, u0): a piecewise-linear time course of the tonic input (held
+      before the first and after the last row); empty: P's u0.
+    periodic: (n, 6) rows (neuron, amplitude, frequency [Hz], phase [rad], t_on, t_off):
+      amplitude sin(2 pi f t + phase) added to that neuron's input.
+    changes: (n, 3) rows (t, index in P, value), sorted by t, applied at the first step
+      starting at or after t.
+    """
+
+    pulses: np.ndarray
+    u0: np.ndarray
+    periodic: np.ndarray
+    changes: np.ndarray
+
+
+class Scratch(NamedTuple):
+    """Work arrays of the loop, allocated once per run (:func:`new_scratch`)."""
+
+    pos: np.ndarray     # (4, 2) heel/toe positions, velocities, offsets
+    vel: np.ndarray
+    r: np.ndarray
+    F_g: np.ndarray     # (4, 2)
+    T_p: np.ndarray     # (7,)
+    T_a: np.ndarray     # (7,)
+    T_tmp: np.ndarray   # (7,) scratch
+    added: np.ndarray   # (14,) perturbation input to the neurons
+    kx: np.ndarray      # (4, n_x) RK4 stage rates of the positions
+    kv: np.ndarray      # (4, n_x) of the velocities
+    kc: np.ndarray      # (4, n_c) of the controller state
+    x: np.ndarray       # (n_x,) stage positions, velocities, controller state
+    v: np.ndarray
+    c: np.ndarray
+    q: np.ndarray       # (24,) stage inertial state
+    qd: np.ndarray
+    Q_ext: np.ndarray   # (24,) scheduled pulses as generalised forces (reference)
+    ref: RefWork        # reference-engine workspace
+    pos2: np.ndarray    # (4, 2) after-step kinematics for the latches
+    vel2: np.ndarray
+    r2: np.ndarray
+    prev: np.ndarray    # (4,) bool latches before the step
+
+
+# -- the schedule ------------------------------------------------------------------------
+
+@kernel
+def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, u0_base: float,
+                    added: np.ndarray) -> None:
+    """At time t: the tonic input u0 (into P) and the added neural inputs (into ``added``)."""
+    n = sched.u0.shape[0]
+    if n > 0:
+        tab = sched.u0
+        if t <= tab[0, 0]:
+            P[U0] = tab[0, 1]
+        elif t >= tab[n - 1, 0]:
+            P[U0] = tab[n - 1, 1]
+        else:
+            k = 0
+            while tab[k + 1, 0] < t:
+                k += 1
+            a = (t - tab[k, 0]) / (tab[k + 1, 0] - tab[k, 0])
+            P[U0] = tab[k, 1] + a * (tab[k + 1, 1] - tab[k, 1])
+    else:
+        P[U0] = u0_base
+    added[:] = 0.0
+    for k in range(sched.periodic.shape[0]):
+        row = sched.periodic[k]
+        if row[4] <= t < row[5]:
+            added[int(row[0])] += row[1] * math.sin(2.0 * math.pi * row[2] * t + row[3])
+
+
+# -- the controllers ---------------------------------------------------------------------
+
+def _python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc):
+    """Object-mode call of the user's Python controller (slot set by simulate)."""
+    from .engine import BodyFrame
+    from .ground import ContactLatch
+    fr = BodyFrame(q.copy(), qd.copy(), pos.copy(), vel.copy(), F_g.copy(),
+                   ContactLatch(engaged.copy(), x_rest.copy()), T_p.copy())
+    ta, rate = PYTHON_CONTROLLER[0](t, fr, c.copy())
+    T_a[:] = ta
+    if dc.shape[0]:
+        dc[:] = rate
+
+
+#: The Python controller of the running PYTHON-kind loop (one per process at a time).
+PYTHON_CONTROLLER: list = [None]
+
+
+@kernel
+def python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc) -> None:
+    """The PYTHON controller at one stage, through numba's object mode."""
+    with objmode():
+        _python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc)
+
+
+@kernel
+def hold_torques(t: float, q: np.ndarray, qd: np.ndarray, m: Model, T_a: np.ndarray) -> None:
+    """TORQUE controller: T = -sign (K (d - d0) + D w) + balance + sum_k A sin(w t + phi),
+    with d, w the joint angles and rates of eq. 12."""
+    th = 2 * N_SEG
+    for j in range(N_JOINT):
+        a, b = m.body.ja[j], m.body.jb[j]
+        d = q[th + a] - q[th + b]
+        w = qd[th + a] - qd[th + b]
+        s = 0.0
+        for k in range(m.sine_A.shape[1]):
+            s += m.sine_A[j, k] * math.sin(m.sine_w[j, k] * t + m.sine_phi[j, k])
+        T_a[j] = -m.hold_sign[j] * (m.hold_K[j] * (d - m.hold_d0[j]) + m.hold_D[j] * w) + s
+    if m.hold_balance != 0.0:
+        T_a[5] += m.hold_balance * qd[th + B.SHANK_R]
+        T_a[6] += m.hold_balance * qd[th + B.SHANK_L]
+
+
+@kernel
+def body_forces(q: np.ndarray, qd: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
+                m: Model, P: np.ndarray, s: Scratch) -> None:
+    """The body at one instant: heel/toe kinematics, ground forces (eq. 11) and passive
+    torques (eq. 12) into s.pos, s.vel, s.r, s.F_g, s.T_p."""
+    contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
+    if m.use_ground and not m.mj_contact:
+        ground_forces(s.pos, s.vel, engaged, x_rest, P[GROUND0:GROUND1], s.F_g)
+    else:
+        s.F_g[:, :] = 0.0
+    if m.use_passive and not m.mj_contact:
+        passive_torques(q[2 * N_SEG:], qd[2 * N_SEG:], P[PASSIVE0:PASSIVE1], s.T_p)
+    else:
+        s.T_p[:] = 0.0
+
+
+@kernel
+def evaluate(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
+             x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule, u0_base: float,
+             s: Scratch, w: Work, dc: np.ndarray) -> None:
+    """One stage: the body's forces, then the controller (T_a into s.T_a, dc/dt into dc)."""
+    body_forces(q, qd, engaged, x_rest, m, P, s)
+    if m.mj_contact:
+        mujoco_frame(q, qd, s.F_g, s.T_p)
+    if m.ctrl_kind == NEURAL:
+        schedule_inputs(t, sched, P, u0_base, s.added)
+        neural_controller(q, qd, s.pos, s.F_g, x_rest, c, m.body.mass, P, w, s.added, dc)
+        s.T_a[:] = w.T_a
+    elif m.ctrl_kind == TORQUE:
+        hold_torques(t, q, qd, m, s.T_a)
+    else:
+        python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_a, dc)
+
+
+def _mujoco_frame(q, qd, F_g, T_p):
+    """contact='mujoco': MuJoCo's own contact forces and joint limit/damping torques at
+    (q, qd), from mj_forward (object mode; the engine is in MUJOCO_ENGINE)."""
+    eng = MUJOCO_ENGINE[0]
+    fr = eng._frame_mujoco(q, qd)
+    F_g[:, :] = fr[0]
+    T_p[:] = fr[1]
+
+
+#: The MujocoEngine of a running contact='mujoco' loop.
+MUJOCO_ENGINE: list = [None]
+
+
+@kernel
+def mujoco_frame(q, qd, F_g, T_p) -> None:
+    """contact='mujoco': F_g and T_p from MuJoCo's own contact (object mode)."""
+    with objmode():
+        _mujoco_frame(q, qd, F_g, T_p)
+
+
+@kernel
+def state_rate_held(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                    engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                    sched: Schedule, u0_base: float, s: Scratch, w: Work,
+                    dc: np.ndarray) -> None:
+    """dc/dt with the body held at the start of the step (inner RK4 stages of NATIVE):
+    the sensory state in ``w`` is kept, eq. 8 (with eq. 27) is re-evaluated."""
+    if m.ctrl_kind == NEURAL:
+        schedule_inputs(t, sched, P, u0_base, s.added)
+        neural_rates(c, P, w, s.added, dc)
+    elif m.ctrl_kind == PYTHON:
+        python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_tmp, dc)
+
+
+# -- applying forces to MuJoCo --------------------------------------------------------------
+
+@kernel
+def apply_mujoco(t: float, m: Model, sched: Schedule, s: Scratch) -> None:
+    """ctrl = T_p + T_a on the joint motors; eq. 11's ground forces on each foot (their
+    sum at the foot's centre of mass and their clockwise moment about it = the torque
+    about +y) and the scheduled pulses as xfrc_applied."""
+    for j in range(N_JOINT):
+        m.ctrl[j] = s.T_a[j] + s.T_p[j]
+    m.xfrc[:, :] = 0.0
+    if not m.mj_contact:
+        for k in range(4):
+            b = m.seg_body[B.CONTACT_FOOT[k]]
+            m.xfrc[b, 0] += s.F_g[k, 0]                 # force x
+            m.xfrc[b, 2] += s.F_g[k, 1]                 # force z (the paper's y)
+            m.xfrc[b, 4] += B.clockwise_moment(s.r[k, 0], s.r[k, 1], s.F_g[k, 0], s.F_g[k, 1])
+    for k in range(sched.pulses.shape[0]):
+        row = sched.pulses[k]
+        if row[1] <= t < row[2]:
+            b = m.seg_body[int(row[0])]
+            m.xfrc[b, 0] += row[3]
+            m.xfrc[b, 2] += row[4]
+            m.xfrc[b, 4] += row[5]
+
+
+@kernel
+def pulse_forces(t: float, sched: Schedule, Qg: np.ndarray) -> None:
+    """The scheduled pulses as generalised forces on (x, y, theta) of their segments."""
+    for k in range(sched.pulses.shape[0]):
+        row = sched.pulses[k]
+        if row[1] <= t < row[2]:
+            i = int(row[0])
+            Qg[i] += row[3]
+            Qg[N_SEG + i] += row[4]
+            Qg[2 * N_SEG + i] += row[5]
+
+
+# -- RK4, once -------------------------------------------------------------------------------
+
+@kernel
+def rk4_combine(y0: np.ndarray, k: np.ndarray, h: float, out: np.ndarray) -> None:
+    """Classical RK4: out = y0 + h/6 (k1 + 2 k2 + 2 k3 + k4), k (4, n)."""
+    for i in range(y0.shape[0]):
+        out[i] = y0[i] + h / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+
+
+@kernel
+def rk4_stage(y0: np.ndarray, k: np.ndarray, stage: int, h: float, out: np.ndarray) -> None:
+    """The state at RK4 stage ``stage`` (1..3): y0 + a h k[stage - 1], a = 1/2, 1/2, 1."""
+    a = 1.0 if stage == 3 else 0.5
+    for i in range(y0.shape[0]):
+        out[i] = y0[i] + a * h * k[stage - 1, i]
+
+
+# -- the three schemes -----------------------------------------------------------------
+
+_STAGE_T = (0.0, 0.5, 0.5, 1.0)
+
+
+@kernel
+def step_native(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
+                x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
+                u0_base: float, s: Scratch, w: Work) -> None:
+    """One mj_step; the controller advanced by RK4 with the body held. The stage-1
+    evaluation (the forces held over the step) is left in s and w."""
+    h = m.dt
+    evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, s.kc[0])
+    if m.n_c > 0:
+        for st in range(1, 4):
+            rk4_stage(c, s.kc, st, h, s.c)
+            state_rate_held(t + _STAGE_T[st] * h, q, qd, s.c, engaged, x_rest, m, P, sched,
+                            u0_base, s, w, s.kc[st])
+        rk4_combine(c, s.kc, h, s.c)
+    apply_mujoco(t, m, sched, s)
+    from_inertial(q, qd, m.coords, m.qpos, m.qvel)
+    mj_step(m.m_ptr, m.d_ptr)
+    to_inertial(m.qpos, m.qvel, m.coords, q, qd)
+    if m.n_c > 0:
+        c[:] = s.c
+
+
+@kernel
+def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
+                 x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
+                 u0_base: float, s: Scratch, w: Work) -> None:
+    """One RK4 step over (qpos, qvel, c), mj_forward at each stage. The stage-1
+    evaluation is left in s and w only until the later stages overwrite it; the
+    loop records before stepping."""
+    h = m.dt
+    nx = s.x.shape[0]
+    p0 = np.empty(nx)
+    v0 = np.empty(nx)
+    from_inertial(q, qd, m.coords, p0, v0)
+    for st in range(4):
+        ts = t + _STAGE_T[st] * h
+        if st == 0:
+            s.x[:] = p0
+            s.v[:] = v0
+            s.c[:] = c
+        else:
+            rk4_stage(p0, s.kx, st, h, s.x)
+            rk4_stage(v0, s.kv, st, h, s.v)
+            rk4_stage(c, s.kc, st, h, s.c)
+        to_inertial(s.x, s.v, m.coords, s.q, s.qd)
+        evaluate(ts, s.q, s.qd, s.c, engaged, x_rest, m, P, sched, u0_base, s, w, s.kc[st])
+        apply_mujoco(ts, m, sched, s)
+        m.qpos[:] = s.x
+        m.qvel[:] = s.v
+        mj_forward(m.m_ptr, m.d_ptr)
+        s.kx[st, :] = s.v
+        s.kv[st, :] = m.qacc
+    rk4_combine(p0, s.kx, h, m.qpos)
+    rk4_combine(v0, s.kv, h, m.qvel)
+    if m.n_c > 0:
+        rk4_combine(c, s.kc, h, s.c)
+        c[:] = s.c
+    to_inertial(m.qpos, m.qvel, m.coords, q, qd)
+
+
+@kernel
+def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                   engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                   sched: Schedule, u0_base: float, s: Scratch, w: Work) -> None:
+    """One RK4 step of eq. 16-18 over (q, qd, c), then the projection of eq. 19."""
+    h = m.dt
+    for st in range(4):
+        ts = t + _STAGE_T[st] * h
+        if st == 0:
+            s.x[:] = q
+            s.v[:] = qd
+            s.c[:] = c
+        else:
+            rk4_stage(q, s.kx, st, h, s.x)
+            rk4_stage(qd, s.kv, st, h, s.v)
+            rk4_stage(c, s.kc, st, h, s.c)
+        evaluate(ts, s.x, s.v, s.c, engaged, x_rest, m, P, sched, u0_base, s, w, s.kc[st])
+        s.Q_ext[:] = 0.0
+        pulse_forces(ts, sched, s.Q_ext)
+        accelerations(s.x, s.v, s.r, s.F_g, s.T_p, s.T_a, s.Q_ext, m.body, m.use_gravity,
+                      s.ref, s.kv[st])
+        s.kx[st, :] = s.v
+    rk4_combine(q, s.kx, h, s.q)
+    rk4_combine(qd, s.kv, h, s.qd)
+    if m.n_c > 0:
+        rk4_combine(c, s.kc, h, s.c)
+        c[:] = s.c
+    q[:] = s.q
+    if m.project:
+        project_velocities(q, s.qd, m.body, s.ref, qd)
+    else:
+        qd[:] = s.qd
+
+
+# -- the loop ----------------------------------------------------------------------------
+
+@kernel
+def fall_code(q: np.ndarray, qd: np.ndarray, c: np.ndarray) -> int:
+    """RUNNING, or why the state counts as fallen (or diverged)."""
+    for i in range(q.shape[0]):
+        if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
+            return DIVERGED
+    for i in range(c.shape[0]):
+        if not math.isfinite(c[i]):
+            return DIVERGED
+    if q[N_SEG + B.PELVIS] < PELVIS_MIN_HEIGHT:
+        return FELL_PELVIS
+    if abs(q[2 * N_SEG + B.HAT] - _HALF_PI) > TRUNK_TILT_MAX:
+        return FELL_TRUNK
+    return RUNNING
+
+
+@kernel
+def write_record(row: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, s: Scratch,
+                 w: Work, neural: bool) -> None:
+    """One record row (columns R_*) from the stage-1 evaluation in s and w."""
+    row[R_T] = t
+    row[R_Q:R_Q + N_Q] = q
+    row[R_QD:R_QD + N_Q] = qd
+    for k in range(4):
+        row[R_FG + 2 * k] = s.F_g[k, 0]
+        row[R_FG + 2 * k + 1] = s.F_g[k, 1]
+    row[R_TP:R_TP + N_JOINT] = s.T_p
+    row[R_TA:R_TA + N_JOINT] = s.T_a
+    if neural:
+        row[R_Q27:R_Q27 + 14] = w.Q
+        row[R_S:R_S + 14] = w.S
+        row[R_ANGLE:R_ANGLE + 8] = w.angle
+        row[R_CONTACT:R_CONTACT + 6] = w.contact
+        row[R_SG:R_SG + 8] = w.s_g
+        row[R_TMR:R_TMR + 20] = w.T_mr
+        row[R_TMI:R_TMI + 20] = w.T_mi
+        row[R_TM:R_TM + 20] = w.T_m
+
+
+@kernel
+def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
+              qd: np.ndarray, c: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
+              m: Model, P: np.ndarray, sched: Schedule, u0_base: float, s: Scratch,
+              w: Work, every: int, rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray,
+              events: np.ndarray, check_fall: bool) -> int:
+    """Advance the run to step ``n_end`` (or a fall), in place.
+
+    clock: [t, t0] (time now, time at step 0 of this run); count: [steps done, records
+    written, events written, next parameter change, steps done at the start of the run].
+    Records are written at every ``every``-th step (counted from the run's start) and at
+    n_end when it ends the run, each from the stage-1 evaluation at that state. Returns
+    RUNNING when n_end is reached, a FELL_* or DIVERGED code after the step that fell
+    (the state after it is recorded), EVENTS_FULL when the event buffer is full.
+    """
+    neural = m.ctrl_kind == NEURAL
+    dc = s.kc[0]
+    while True:
+        i = count[0]
+        t = clock[0]
+        # parameter changes due at the start of this step
+        nch = sched.changes.shape[0]
+        changed = False
+        while count[3] < nch and sched.changes[count[3], 0] <= t + 1e-12:
+            P[int(sched.changes[count[3], 1])] = sched.changes[count[3], 2]
+            count[3] += 1
+            changed = True
+        if changed:
+            derive(P, w)
+            u0_base = P[U0]
+        k_rel = i - count[4]
+        want_record = k_rel % every == 0 and count[1] < rec.shape[0]
+        if i >= n_end:
+            if want_record:
+                evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
+                write_record(rec[count[1]], t, q, qd, s, w, neural)
+                rec_c[count[1], :] = c
+                rec_dc[count[1], :] = dc
+                count[1] += 1
+            return RUNNING
+        for k in range(4):
+            s.prev[k] = engaged[k]
+        if want_record:      # the state at the start of the step, evaluated once
+            evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
+            write_record(rec[count[1]], t, q, qd, s, w, neural)
+            rec_c[count[1], :] = c
+            rec_dc[count[1], :] = dc
+            count[1] += 1
+        if m.scheme == NATIVE:
+            step_native(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w)
+        elif m.scheme == COUPLED:
+            step_coupled(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w)
+        else:
+            step_reference(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w)
+        count[0] = i + 1
+        clock[0] = clock[1] + (i + 1 - count[4]) * m.dt
+        t = clock[0]
+        # ground latches (eq. 11) and contact events at the step's resolution
+        if m.use_ground:
+            contact_points(q, qd, m.body.foot, s.pos2, s.vel2, s.r2)
+            if not m.mj_contact:
+                update_latches(s.pos2, engaged, x_rest, P[GROUND0:GROUND1])
+            full = False
+            for k in range(4):
+                if engaged[k] != s.prev[k]:
+                    e = count[2]
+                    events[e, 0] = t
+                    events[e, 1] = k
+                    events[e, 2] = 1.0 if engaged[k] else 0.0
+                    count[2] = e + 1
+                    if count[2] >= events.shape[0]:
+                        full = True
+            if full:
+                return EVENTS_FULL
+        if check_fall:
+            code = fall_code(q, qd, c)
+            if code != RUNNING:
+                if code != DIVERGED and count[1] < rec.shape[0]:
+                    evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
+                    write_record(rec[count[1]], t, q, qd, s, w, neural)
+                    rec_c[count[1], :] = c
+                    rec_dc[count[1], :] = dc
+                    count[1] += 1
+                return code
