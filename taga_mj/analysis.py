@@ -493,14 +493,13 @@ def convergence_time(t: np.ndarray, x: np.ndarray, xd: np.ndarray, cycles: np.nd
 
 def make_engine(run: Run):
     """The engine a run was made with, from its metrics (engine, mode, integrator)."""
+    from .engine_model import make_engine as factory
     name = str(run.metrics.get("engine", ""))
     if name == "reference":
-        from .reference import ReferenceEngine
-        return ReferenceEngine(run.cfg)
+        return factory(run.cfg, "reference")
     if name.startswith("mujoco"):
-        from .mj_engine import MujocoEngine
-        eng = MujocoEngine(run.cfg, mode=run.metrics.get("mode") or "native",
-                           integrator=run.metrics.get("integrator") or "rk4")
+        eng = factory(run.cfg, "mujoco", mode=run.metrics.get("mode") or "native",
+                      integrator=run.metrics.get("integrator") or "rk4")
         if eng.name != name:
             raise ValueError(f"cannot rebuild engine {name!r} (got {eng.name!r})")
         return eng

@@ -48,6 +48,18 @@ class StiffJoints:
     def initial_state(self):
         return np.zeros(0)
 
+    def torque_spec(self) -> dict | None:
+        """The same torques as data for the compiled loop (``extra`` must be the
+        ``torques`` method of a :class:`~taga_mj.engine.RandomTorques`, or None)."""
+        from .engine import RandomTorques, torque_spec
+        A = w = phi = None
+        if self.extra is not None:
+            owner = getattr(self.extra, "__self__", None)
+            if not isinstance(owner, RandomTorques):
+                raise TypeError("StiffJoints.extra: only RandomTorques.torques runs compiled")
+            A, w, phi = owner.A, owner.w, owner.phi
+        return torque_spec(self.d0, self.K, self.D, self.sign, self.D_balance, A, w, phi)
+
     def __call__(self, t, frame, c):
         th, dth = frame.q[B.TH], frame.qd[B.TH]
         d = self._angles(th)

@@ -47,11 +47,8 @@ def _config(args):
 
 
 def _make_engine(args, cfg):
-    if args.engine == "reference":
-        from .reference import ReferenceEngine
-        return ReferenceEngine(cfg)
-    from .mj_engine import MujocoEngine
-    return MujocoEngine(cfg, mode=args.mode, integrator=args.integrator)
+    from .engine_model import make_engine
+    return make_engine(cfg, args.engine, mode=args.mode, integrator=args.integrator)
 
 
 def _make_controller(args, cfg):

@@ -309,6 +309,11 @@ class PostureHold:
     def initial_state(self) -> np.ndarray:
         return np.zeros(0)
 
+    def torque_spec(self) -> dict:
+        """The same torques as data for the compiled loop."""
+        from .engine import torque_spec
+        return torque_spec(self.d_ref, self.K, self.Bd, self.sign)
+
     def __call__(self, t: float, frame: BodyFrame, c: np.ndarray):
         th, w = frame.q[B.TH], frame.qd[B.TH]
         d = joint_angles(th)

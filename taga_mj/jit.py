@@ -63,6 +63,13 @@ def kernel(fn):
     return njit(cache=True, fastmath=False, error_model="numpy")(fn)
 
 
+def inline_kernel(fn):
+    """:func:`kernel`, inlined into its callers at numba's IR level: for the loop's
+    helpers that take the large run records (Model, Scratch), so that the caller's
+    reference counting of their arrays is pruned instead of repeated at every call."""
+    return njit(cache=True, fastmath=False, error_model="numpy", inline="always")(fn)
+
+
 def cache_dir() -> str:
     """Where compiled kernels are cached."""
     return str(numba.config.CACHE_DIR)

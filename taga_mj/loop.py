@@ -45,7 +45,7 @@ from . import body as B
 from .body import N_JOINT, N_Q, N_SEG, BodyArrays, contact_points
 from .controller import U0, Work, derive, neural_controller, neural_rates
 from .ground import ground_forces, update_latches
-from .jit import kernel, mj_forward, mj_step
+from .jit import inline_kernel, kernel, mj_forward, mj_step
 from .mjcf import CoordArrays, from_inertial, to_inertial
 from .params import GROUND0, GROUND1, PASSIVE0, PASSIVE1
 from .passive import joint_angles as _joint_angles_py  # noqa: F401  (documentation link)
@@ -163,7 +163,7 @@ class Scratch(NamedTuple):
 
 # -- the schedule ------------------------------------------------------------------------
 
-@kernel
+@inline_kernel
 def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, u0_base: float,
                     added: np.ndarray) -> None:
     """At time t: the tonic input u0 (into P) and the added neural inputs (into ``added``)."""
@@ -214,7 +214,7 @@ def python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc) -> N
         _python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc)
 
 
-@kernel
+@inline_kernel
 def hold_torques(t: float, q: np.ndarray, qd: np.ndarray, m: Model, T_a: np.ndarray) -> None:
     """TORQUE controller: T = -sign (K (d - d0) + D w) + balance + sum_k A sin(w t + phi),
     with d, w the joint angles and rates of eq. 12."""
@@ -232,7 +232,7 @@ def hold_torques(t: float, q: np.ndarray, qd: np.ndarray, m: Model, T_a: np.ndar
         T_a[6] += m.hold_balance * qd[th + B.SHANK_L]
 
 
-@kernel
+@inline_kernel
 def body_forces(q: np.ndarray, qd: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
                 m: Model, P: np.ndarray, s: Scratch) -> None:
     """The body at one instant: heel/toe kinematics, ground forces (eq. 11) and passive
@@ -248,7 +248,7 @@ def body_forces(q: np.ndarray, qd: np.ndarray, engaged: np.ndarray, x_rest: np.n
         s.T_p[:] = 0.0
 
 
-@kernel
+@inline_kernel
 def evaluate(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
              x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule, u0_base: float,
              s: Scratch, w: Work, dc: np.ndarray) -> None:
@@ -286,7 +286,7 @@ def mujoco_frame(q, qd, F_g, T_p) -> None:
         _mujoco_frame(q, qd, F_g, T_p)
 
 
-@kernel
+@inline_kernel
 def state_rate_held(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                     engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
                     sched: Schedule, u0_base: float, s: Scratch, w: Work,
@@ -302,7 +302,7 @@ def state_rate_held(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
 
 # -- applying forces to MuJoCo --------------------------------------------------------------
 
-@kernel
+@inline_kernel
 def apply_mujoco(t: float, m: Model, sched: Schedule, s: Scratch) -> None:
     """ctrl = T_p + T_a on the joint motors; eq. 11's ground forces on each foot (their
     sum at the foot's centre of mass and their clockwise moment about it = the torque
@@ -325,7 +325,7 @@ def apply_mujoco(t: float, m: Model, sched: Schedule, s: Scratch) -> None:
             m.xfrc[b, 4] += row[5]
 
 
-@kernel
+@inline_kernel
 def pulse_forces(t: float, sched: Schedule, Qg: np.ndarray) -> None:
     """The scheduled pulses as generalised forces on (x, y, theta) of their segments."""
     for k in range(sched.pulses.shape[0]):
@@ -359,7 +359,7 @@ def rk4_stage(y0: np.ndarray, k: np.ndarray, stage: int, h: float, out: np.ndarr
 _STAGE_T = (0.0, 0.5, 0.5, 1.0)
 
 
-@kernel
+@inline_kernel
 def step_native(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
                 x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
                 u0_base: float, s: Scratch, w: Work) -> None:
@@ -381,7 +381,7 @@ def step_native(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged:
         c[:] = s.c
 
 
-@kernel
+@inline_kernel
 def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
                  x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
                  u0_base: float, s: Scratch, w: Work) -> None:
@@ -419,7 +419,7 @@ def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged
     to_inertial(m.qpos, m.qvel, m.coords, q, qd)
 
 
-@kernel
+@inline_kernel
 def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                    engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
                    sched: Schedule, u0_base: float, s: Scratch, w: Work) -> None:
@@ -471,7 +471,7 @@ def fall_code(q: np.ndarray, qd: np.ndarray, c: np.ndarray) -> int:
     return RUNNING
 
 
-@kernel
+@inline_kernel
 def write_record(row: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, s: Scratch,
                  w: Work, neural: bool) -> None:
     """One record row (columns R_*) from the stage-1 evaluation in s and w."""
@@ -502,7 +502,9 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
               events: np.ndarray, check_fall: bool) -> int:
     """Advance the run to step ``n_end`` (or a fall), in place.
 
-    clock: [t, t0] (time now, time at step 0 of this run); count: [steps done, records
+    clock: [t, t_origin, offset]: the time now, and t = t_origin + (step + offset) dt
+    after each step, with step + offset the state's absolute step count (so that a
+    resumed run keeps the same clock to the bit); count: [steps done, records
     written, events written, next parameter change, steps done at the start of the run].
     Records are written at every ``every``-th step (counted from the run's start) and at
     n_end when it ends the run, each from the stage-1 evaluation at that state. Returns
@@ -549,7 +551,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
         else:
             step_reference(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w)
         count[0] = i + 1
-        clock[0] = clock[1] + (i + 1 - count[4]) * m.dt
+        clock[0] = clock[1] + (i + 1 + clock[2]) * m.dt
         t = clock[0]
         # ground latches (eq. 11) and contact events at the step's resolution
         if m.use_ground:

@@ -109,7 +109,8 @@ class Runner:
         if count is None:
             count = np.array([0, 0, 0, 0, 0], dtype=np.int64)
         rec = self._norec if rec is None else rec
-        clock = np.array([st.t, st.t - (count[0] - count[4]) * self.engine.dt])
+        dt = self.engine.dt
+        clock = np.array([st.t, st.t - st.n_steps * dt, float(st.n_steps - count[0])])
         target = count[0] + n_steps
         slot = loop.PYTHON_CONTROLLER
         mslot = loop.MUJOCO_ENGINE
@@ -135,6 +136,8 @@ class Runner:
         st.c = c
         st.t = float(clock[0])
         st.n_steps += int(count[0] - (target - n_steps))
+        if st.n_steps:
+            st.t = float(clock[0])
         self.engine.after_run(st)
         return int(code)
 

@@ -10,12 +10,14 @@ import pytest
 
 from taga_mj import body as B
 from taga_mj.controller import ControllerRecord, NeuralController
-from taga_mj.engine import BodyFrame, advance_controller
+from taga_mj.engine import BodyFrame
+from taga_mj.engine_model import make_engine
 from taga_mj.ground import ContactLatch
 from taga_mj.motor import MUSCLES
 from taga_mj.neural import NEURONS
 from taga_mj.reference import ReferenceEngine
 from taga_mj.sensory import CONTACT_SIGNALS, GLOBAL_STATES
+from taga_mj.simulate import simulate
 
 
 # -- mirroring the body and the neural state left <-> right -----------------------------
@@ -164,7 +166,15 @@ def test_reference_engine_integrates_body_and_neurons(cfg):
     for _ in range(199):
         eng.step(st, ctl)
     assert np.isfinite(st.q).all() and np.isfinite(st.c).all()
-    # the controller alone (body held) steps the same way
-    T_a, c1 = advance_controller(ctl, 0.0, fr0, c0, cfg.sim.dt)
-    assert np.array_equal(T_a, T0)
-    assert np.linalg.norm(c1 - c0 - step) < 0.02 * np.linalg.norm(step)
+    # MuJoCo native advances the controller alone (body held over the step) the same way,
+    # holding the torques of the step's start over it
+    mj = make_engine(cfg, "mujoco", mode="native")
+    st1 = mj.initial(ctl)
+    T1, dc1 = ctl(0.0, mj.frame(st1.q, st1.qd, st1.latch), st1.c)
+    res = simulate(mj, ctl, cfg.sim.dt, state=st1, record_dt=cfg.sim.dt, stop_on_fall=False)
+    assert np.array_equal(res.T_a[0], T1)
+    step1 = cfg.sim.dt * dc1
+    assert np.linalg.norm(res.final.c - st1.c - step1) < 0.02 * np.linalg.norm(step1)
+    assert np.array_equal(res.c[1], res.final.c)
+    # and the same way as the reference engine's coupled step from the same list K
+    assert np.linalg.norm(res.final.c - c0 - step) < 0.02 * np.linalg.norm(step)

@@ -12,6 +12,7 @@ from taga_mj import body as B
 from taga_mj.motor import (MUSCLES, impedance_torques, joint_matrix, joint_torques,
                            muscle_torques, rhythmic_torques)
 from taga_mj.neural import NEURONS
+from taga_mj.params import pack_group
 from taga_mj.sensory import ContactSignals
 
 M = MUSCLES.index
@@ -63,7 +64,7 @@ def test_each_muscle_acts_on_its_joints_with_its_anatomical_sign(cfg):
             expected[J(joint + (f"_{side}" if side else ""))] = coef
         T_m = np.zeros(20)
         T_m[M(muscle)] = 1.0
-        assert np.array_equal(joint_torques(C, T_m), expected), muscle
+        assert np.array_equal(joint_torques(C, T_m, np.full(7, np.nan)), expected), muscle
     # the ratios printed in J(a): eps1 = 1.0, eps2 = 0.5, eps3 = 1.0 (ERRATA 3)
     assert C[J("knee_r"), M("hamstrings_r")] == -0.5
     # ERRATA 5: the ankles are rows 6 and 7 and the left ankle exists
@@ -85,7 +86,8 @@ def test_extensors_extend_the_joint(cfg):
     for muscle, (seg, parent, sign) in extension.items():
         T_m = np.zeros(20)
         T_m[M(muscle)] = 1.0
-        acc = inv_I * (B.JOINT_TORQUE_MAP @ joint_torques(C, T_m))  # torques alone, no constraints
+        T_a = joint_torques(C, T_m, np.full(7, np.nan))
+        acc = inv_I * (B.JOINT_TORQUE_MAP @ T_a)  # torques alone, no constraints
         assert np.sign(acc[seg] - acc[parent]) == sign, muscle
 
 
@@ -102,7 +104,8 @@ def test_rhythmic_torques_eq29_hand_case(cfg, right_on):
     fu = np.maximum(rng.normal(1.0, 1.0, 14), 0.05)
     fu_of = {n: fu[N(n)] for n in NEURONS}
     s_rst, s_lst = 0.3, 0.6
-    T = rhythmic_torques(fu.tolist(), _contacts(right_on, 1 - right_on), s_rst, s_lst, p)
+    T = rhythmic_torques(fu, _contacts(right_on, 1 - right_on), s_rst, s_lst, pack_group(p),
+                         np.full(20, np.nan))
     on = right_on == 1.0
     expected = {
         "rectus_abdominis": p.p1 * fu_of["trunk_flex"],
@@ -127,11 +130,12 @@ def test_rhythmic_torques_eq29_hand_case(cfg, right_on):
 
 def test_impedance_torques_eq30_hand_case(cfg):
     p = cfg.impedance
-    th = [1.75, 1.60, 1.2, 1.9, 1.5, 2.1, 1.0, 0.9]
-    dth = [0.4, -0.3, 1.0, -1.0, 2.0, -0.5, -3.0, 1.5]
+    ip = pack_group(p)
+    th = np.array([1.75, 1.60, 1.2, 1.9, 1.5, 2.1, 1.0, 0.9])
+    dth = np.array([0.4, -0.3, 1.0, -1.0, 2.0, -0.5, -3.0, 1.5])
     c = _contacts(1.0, 0.25)
     s_rst, s_lst = 0.8, 0.2
-    T = impedance_torques(th, dth, c, s_rst, s_lst, p)
+    T = impedance_torques(th, dth, c, s_rst, s_lst, ip, np.full(20, np.nan))
     ref = 0.55 * math.pi
     expected = {
         # trunk: theta_1 > theta_2 and thetadot_1 > thetadot_2 -> the extensor resists
@@ -157,8 +161,9 @@ def test_impedance_torques_eq30_hand_case(cfg):
                    "biceps_femoris_short_l", "gastrocnemius_r", "gastrocnemius_l"):
         assert T[M(muscle)] == 0.0
     # the other sign of every deviation switches the antagonists
-    T = impedance_torques([1.5, 1.8, 1.2, 1.1, 1.0, 1.0, 1.0, 0.9],
-                          [-0.4, 0.3, 0.0, 0.0, -2.0, 0.0, 1.0, 0.0], c, 1.0, 0.0, p)
+    T = impedance_torques(np.array([1.5, 1.8, 1.2, 1.1, 1.0, 1.0, 1.0, 0.9]),
+                          np.array([-0.4, 0.3, 0.0, 0.0, -2.0, 0.0, 1.0, 0.0]), c, 1.0, 0.0, ip,
+                          np.full(20, np.nan))
     assert T[M("rectus_abdominis")] == pytest.approx(p.pi1 * 0.3 + p.pi2 * 0.7)
     assert T[M("erector_spinae")] == 0.0
     assert T[M("gluteus_maximus_r")] == pytest.approx(p.pi3 * (1.8 - ref) + p.pi4 * 0.3)
@@ -167,4 +172,5 @@ def test_impedance_torques_eq30_hand_case(cfg):
 
 
 def test_muscle_torques_eq9():
-    assert muscle_torques([1.0, 2.0], [0.5, -0.25]) == [1.5, 1.75]
+    T_m = muscle_torques(np.array([1.0, 2.0]), np.array([0.5, -0.25]), np.full(2, np.nan))
+    assert T_m.tolist() == [1.5, 1.75]

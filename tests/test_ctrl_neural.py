@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from taga_mj.neural import (NEURONS, OSCILLATORS, couplings, fixed_weights, neuron_rates,
-                            time_constants)
+from taga_mj.neural import (NEURONS, OSCILLATORS, couplings, couplings_of, fixed_weights,
+                            neuron_rates, neuron_rates_of, time_constants)
 
 N = NEURONS.index
 
@@ -66,7 +66,8 @@ def test_weights_act_from_j_to_i(cfg):
     u = np.full(14, -1.0)
     u[N("hip_ext_r")] = 2.0
     v = np.zeros(14)
-    du, dv = neuron_rates(u, v, np.zeros(14), W, tau, tau_p, 2.5, 6.0)
+    du, dv = np.full(14, np.nan), np.full(14, np.nan)
+    neuron_rates(u, v, np.zeros(14), W, tau, tau_p, 2.5, 6.0, du, dv)
     base = (1.0 + 6.0) / tau    # -u + u0 for a neuron that receives nothing
     assert du[N("trunk_ext")] == pytest.approx(base[N("trunk_ext")] + 2.0 / tau[N("trunk_ext")])
     assert du[N("trunk_flex")] == pytest.approx(base[N("trunk_flex")])
@@ -83,7 +84,11 @@ def test_eq8_hand_case():
     u, v = np.array([0.7, 1.5]), np.array([0.4, -0.3])
     inputs = np.array([0.25, -0.5])
     tau, tau_p = np.array([0.1, 0.2]), np.array([1.0, 2.0])
-    du, dv = neuron_rates(u, v, inputs, W, tau, tau_p, 2.5, 6.0)
+    du, dv = np.full(2, np.nan), np.full(2, np.nan)
+    neuron_rates(u, v, inputs, W, tau, tau_p, 2.5, 6.0, du, dv)
+    # the convenience wrapper gives the same numbers
+    du2, dv2 = neuron_rates_of(u, v, inputs, W, tau, tau_p, 2.5, 6.0)
+    assert np.array_equal(du2, du) and np.array_equal(dv2, dv)
     # tau du = -u - beta f(v) + w f(u_other) + u0 + Q + S
     assert du[0] == pytest.approx((-0.7 - 2.5 * 0.4 - 2.0 * 1.5 + 6.0 + 0.25) / 0.1)
     assert du[1] == pytest.approx((-1.5 - 2.5 * 0.0 - 2.0 * 0.7 + 6.0 - 0.5) / 0.2)
@@ -110,7 +115,7 @@ def _rk4_oscillators(a: np.ndarray, tau: float, tau_p: float, beta: float, u0: f
     out[0] = u
 
     def F(u, v):
-        return neuron_rates(u, v, zero, W, taus, taups, beta, u0)
+        return neuron_rates_of(u, v, zero, W, taus, taups, beta, u0)
 
     for i in range(n):
         k1u, k1v = F(u, v)
@@ -222,7 +227,7 @@ def test_Q_matches_eq6_reading_state_by_state(cfg):
     for _ in range(50):
         s_g = rng.uniform(0, 1, 6)
         fu = np.maximum(rng.normal(0.5, 1.0, 14), 0.0)
-        Q = couplings(s_g.tolist(), fu.tolist(), w["w1"], w["w2"])
+        Q = couplings(s_g, fu, w["w1"], w["w2"], np.full(14, np.nan))
         expected = {1: 0.0, 2: 0.0, 3: 0.0, 7: 0.0, 11: 0.0}
         for k, rows in EQ6_BY_STATE.items():
             for i, terms in rows.items():
@@ -236,11 +241,11 @@ def test_Q_matches_eq6_reading_state_by_state(cfg):
 
 def test_Q_hand_case(cfg):
     """s_g2 = 1 (right single support, early): Q_1 = w1 f(u4); Q_3 = -w1 (f(u8) + f(u11))."""
-    fu = [0.0] * 14
+    fu = np.zeros(14)
     fu[N("hip_ext_r")] = 2.0
     fu[N("knee_ext_r")] = 3.0
     fu[N("ankle_flex_r")] = 5.0
-    Q = couplings([0, 1, 0, 0, 0, 0], fu, 0.1, 0.2)
+    Q = couplings((0.0, 1.0, 0.0, 0.0, 0.0, 0.0), fu, 0.1, 0.2, np.full(14, np.nan))
     assert Q[N("trunk_flex")] == pytest.approx(0.2)
     assert Q[N("trunk_ext")] == 0.0
     assert Q[N("hip_flex_r")] == pytest.approx(-0.8)
@@ -249,4 +254,4 @@ def test_Q_hand_case(cfg):
     assert Q[N("ankle_flex_r")] == pytest.approx(0.2 * 2.0 + 0.1 * 3.0)
     # the left-limb neurons that s_g2 couples to (5, 9, 13) are silent here
     assert Q[N("hip_flex_l")] == 0.0 and Q[N("knee_flex_l")] == 0.0
-    assert couplings([0] * 6, [1.0] * 14, 0.1, 0.2) == [0.0] * 14
+    assert np.array_equal(couplings_of([0] * 6, [1.0] * 14, 0.1, 0.2), np.zeros(14))

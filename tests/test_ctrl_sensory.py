@@ -12,8 +12,9 @@ import pytest
 from taga_mj import body as B
 from taga_mj.engine import BodyFrame
 from taga_mj.functions import f, f1, ramp, ramp1
-from taga_mj.ground import ContactLatch, Terrain, ground_forces, update_latches
+from taga_mj.ground import ContactLatch, ground_forces, update_latches
 from taga_mj.neural import NEURONS
+from taga_mj.params import pack_group
 from taga_mj.sensory import (GLOBAL_STATES, PHI_FLIGHT, ContactSignals, Sensory, contact_signals,
                              global_angle_of, global_states, sensory_inputs, stance_halves)
 
@@ -118,9 +119,9 @@ def test_flight_holds_phi_and_zeroes_the_global_states(cfg):
     assert s.S[N("ankle_flex_r")] == pytest.approx(p.q6 * (th[B.FOOT_R] - p.theta_f0))
     # and the held value is immaterial: any phi gives the same inputs in flight
     for phi in (0.3, 2.9):
-        S = sensory_inputs(th.tolist(), qd[B.TH].tolist(), phi, 5.0, s.contact, s.s_g,
-                           0.0, 0.0, p)
-        assert S == s.S
+        S = sensory_inputs(th, qd[B.TH], phi, 5.0, s.contact, s.s_g, 0.0, 0.0,
+                           pack_group(p), np.full(14, np.nan))
+        assert S.tolist() == s.S
 
 
 # -- eq. 24-26 ---------------------------------------------------------------------------
@@ -160,9 +161,10 @@ def _posture(cfg, geom, theta, sink=0.005) -> BodyFrame:
     pos, _, _ = B.contact_kinematics(q, qd, cfg.body)
     q, qd = B.assemble(0.0, 1.0 - pos[:, 1].min() - sink, theta, geom=geom)
     pos, vel, _ = B.contact_kinematics(q, qd, cfg.body)
-    terrain = Terrain(cfg.ground)
-    latch = update_latches(pos, ContactLatch(), terrain)
-    F = ground_forces(pos, vel, latch, cfg.ground, terrain)
+    g = pack_group(cfg.ground)
+    latch = ContactLatch()
+    update_latches(pos, latch.engaged, latch.x_rest, g)
+    F = ground_forces(pos, vel, latch.engaged, latch.x_rest, g, np.full((4, 2), np.nan))
     return BodyFrame(q, qd, pos, vel, F, latch, np.zeros(7))
 
 
@@ -236,10 +238,10 @@ def test_sensory_inputs_eq28_hand_cases(cfg, state, phi_off):
     th = HALF_PI + rng.uniform(-0.5, 0.5, 8)
     dth = rng.normal(0, 2, 8)
     phi, phidot = HALF_PI + phi_off, 0.7
-    s_g = [float(state == g) for g in GLOBAL_STATES]
+    s_g = tuple(float(state == g) for g in GLOBAL_STATES)
     s_rst, s_lst = stance_halves(s_g)
-    S = sensory_inputs(th.tolist(), dth.tolist(), phi, phidot, _contacts_of(state), s_g,
-                       s_rst, s_lst, p)
+    S = sensory_inputs(th, dth, phi, phidot, _contacts_of(state), s_g, s_rst, s_lst,
+                       pack_group(p), np.full(14, np.nan))
     a3, a5 = th[B.THIGH_R] - HALF_PI, th[B.SHANK_R] - HALF_PI
     a7 = th[B.FOOT_R] - p.theta_f0
     d, fp = phi - HALF_PI, max(0.0, HALF_PI - phi)

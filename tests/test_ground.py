@@ -10,6 +10,7 @@ import pytest
 from taga_mj.functions import f, ramp
 from taga_mj.ground import (ContactLatch, Terrain, center_of_pressure, ground_forces,
                             update_latches)
+from taga_mj.params import pack_group
 
 
 def test_ramp_as_printed():
@@ -22,8 +23,11 @@ def _one_point(cfg, x, y, vx, vy, x_rest, engaged=True):
     pos = np.zeros((4, 2)); vel = np.zeros((4, 2))
     pos[:, 1] = 1.0  # the other points are far above the ground
     pos[0] = (x, y); vel[0] = (vx, vy)
-    latch = ContactLatch(np.array([engaged, False, False, False]), np.array([x_rest, 0, 0, 0]))
-    return ground_forces(pos, vel, latch, cfg.ground, Terrain(cfg.ground))[0]
+    latch = ContactLatch(np.array([engaged, False, False, False]),
+                         np.array([x_rest, 0, 0, 0], dtype=float))
+    F = ground_forces(pos, vel, latch.engaged, latch.x_rest, pack_group(cfg.ground),
+                      np.full((4, 2), np.nan))
+    return F[0]
 
 
 def test_spring_pulls_to_the_latched_point(cfg):
@@ -58,20 +62,20 @@ def test_ramp_scales_both_components(cfg):
 
 
 def test_latch_at_touchdown_and_release_at_liftoff(cfg):
-    t = Terrain(cfg.ground)
+    g = pack_group(cfg.ground)
     latch = ContactLatch()
     pos = np.array([[0.3, 0.01], [0.4, -0.001], [0.5, 0.02], [0.6, 0.0]])
-    update_latches(pos, latch, t)
+    update_latches(pos, latch.engaged, latch.x_rest, g)
     assert latch.engaged.tolist() == [False, True, False, False]
     assert latch.x_rest[1] == 0.4
     pos[1] = (0.45, -0.003)          # sliding while on the ground keeps the rest point
-    update_latches(pos, latch, t)
+    update_latches(pos, latch.engaged, latch.x_rest, g)
     assert latch.x_rest[1] == 0.4
     pos[1] = (0.46, 0.001)           # lift-off releases it
-    update_latches(pos, latch, t)
+    update_latches(pos, latch.engaged, latch.x_rest, g)
     assert not latch.engaged[1]
     pos[1] = (0.7, -0.0001)          # the next touchdown latches anew
-    update_latches(pos, latch, t)
+    update_latches(pos, latch.engaged, latch.x_rest, g)
     assert latch.engaged[1] and latch.x_rest[1] == 0.7
 
 
@@ -89,18 +93,19 @@ def test_terrain_profiles(cfg):
 
 def test_ground_on_a_step_uses_the_height_at_the_rest_point(cfg):
     g = dataclasses.replace(cfg.ground, terrain="step", amplitude=0.05, x0=1.0)
-    t = Terrain(g)
+    gp = pack_group(g)
     pos = np.zeros((4, 2)); pos[:, 1] = 1.0
     pos[0] = (1.2, 0.04)              # 1 cm into the raised step
     latch = ContactLatch()
-    update_latches(pos, latch, t)
-    F = ground_forces(pos, np.zeros((4, 2)), latch, g, t)
+    update_latches(pos, latch.engaged, latch.x_rest, gp)
+    F = ground_forces(pos, np.zeros((4, 2)), latch.engaged, latch.x_rest, gp,
+                      np.full((4, 2), np.nan))
     assert F[0, 1] == pytest.approx(g.k_g * 0.01 * 1.0)
 
 
 def test_cop(cfg):
-    t = Terrain(cfg.ground)
+    g = pack_group(cfg.ground)
     F = np.array([[0, 100.0], [0, 300.0], [0, 0.0], [0, 0.0]])
-    assert center_of_pressure(F, np.array([0.0, 1.0, 5.0, 5.0]), t) == (0.75, 0.0)
-    x, y = center_of_pressure(np.zeros((4, 2)), np.zeros(4), t)
+    assert center_of_pressure(F, np.array([0.0, 1.0, 5.0, 5.0]), g) == (0.75, 0.0)
+    x, y = center_of_pressure(np.zeros((4, 2)), np.zeros(4), g)
     assert np.isnan(x) and np.isnan(y)

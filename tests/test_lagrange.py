@@ -30,10 +30,8 @@ import pytest
 import sympy as sp
 
 from taga_mj import body as B
-from taga_mj.engine import BodyFrame
-from taga_mj.ground import ContactLatch
 from taga_mj.params import paper_config
-from taga_mj.reference import ReferenceEngine
+from taga_mj.reference import ReferenceEngine, generalized_forces
 
 N_STATES = 256
 SEED = 20250802
@@ -290,12 +288,17 @@ def random_cases(n=N_STATES, seed=SEED):
 
 
 def reference_solution(eng, model, p, s, sd, T_p, T_a, F_g):
-    """State from the independent chain, Q from ReferenceEngine.generalized_forces, eq. 18."""
+    """State from the independent chain, Q from taga_mj.reference.generalized_forces
+    (the reference engine's eq. 10 kernel), eq. 18."""
     q = model["pos"](s, sd, p)
     qd = model["vel"](s, sd, p)
     pos = model["contacts"](s, sd, p)
-    frame = BodyFrame(q, qd, pos, np.zeros((4, 2)), F_g, ContactLatch(), T_p)
-    Q = eng.generalized_forces(frame, T_a)
+    # offsets of the heels and toes from their feet's centres, from the independent chain
+    feet = np.array(B.CONTACT_FOOT)
+    r = np.column_stack([pos[:, 0] - q[feet], pos[:, 1] - q[B.N_SEG + feet]])
+    Q = generalized_forces(q, r, np.asarray(F_g, float), np.asarray(T_p, float),
+                           np.asarray(T_a, float), np.zeros(B.N_Q), eng.body_arrays,
+                           eng.use_gravity, np.empty(B.N_Q))
     qdd, F = eng.solve(q, qd, Q)
     return q, qd, qdd, F
 

@@ -15,7 +15,7 @@ import pytest
 from taga_mj import body as B
 from taga_mj import mjcf
 from taga_mj.params import load_config, paper_config
-from taga_mj.passive import joint_angles, joint_ranges, passive_torques
+from taga_mj.passive import joint_angles, joint_ranges, passive_torques_q
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ROOT / "models"
@@ -248,7 +248,7 @@ def test_motor_gears_apply_the_torque_map(model):
 def test_joint_ranges_are_where_eq12_limits_begin(cfg, model, coords):
     """Just inside each hinge's range eq. 12 has no elastic term; just outside it has."""
     eps = 1e-6
-    zero_rate = np.zeros(B.N_SEG)
+    zero_rate = np.zeros(B.N_Q)
     for j, name in enumerate(B.JOINTS):
         jnt = model.joint(name)
         assert jnt.limited[0] == 1
@@ -257,7 +257,7 @@ def test_joint_ranges_are_where_eq12_limits_begin(cfg, model, coords):
                 qpos = np.zeros(mjcf.NQ)
                 qpos[jnt.qposadr[0]] = bound + offset
                 q, _ = coords.to_inertial(qpos, np.zeros(mjcf.NQ))
-                T = passive_torques(q[B.TH], zero_rate, cfg.passive)
+                T = passive_torques_q(q, zero_rate, cfg.passive)
                 assert (abs(T[j]) > 0) == active, (name, bound, offset, T[j])
     # and the d-ranges they stand for are passive.joint_ranges
     d_lo_hi = joint_ranges(cfg.passive)

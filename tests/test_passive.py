@@ -8,9 +8,15 @@ import numpy as np
 import pytest
 
 from taga_mj import body as B
+from taga_mj.params import pack_group
 from taga_mj.passive import joint_angles, joint_ranges, passive_torques
 
 J = {n: i for i, n in enumerate(B.JOINTS)}
+
+
+def _torques(theta: np.ndarray, dtheta: np.ndarray, p) -> np.ndarray:
+    """Eq. 12 through the kernel, into a fresh (7,) array."""
+    return passive_torques(theta, dtheta, pack_group(p), np.full(7, np.nan))
 
 
 def _theta_for(d_target: dict[str, float]) -> np.ndarray:
@@ -36,7 +42,7 @@ def test_inside_the_ranges_only_viscosity_acts(cfg):
     rng = np.random.default_rng(0)
     dth = rng.normal(0, 1, 8)
     w = joint_angles(dth)
-    T = passive_torques(th, dth, p)
+    T = _torques(th, dth, p)
     expect = np.array([p.b1, p.b2, p.b2, -p.b2, -p.b2, p.b2, p.b2]) * w
     assert np.allclose(T, expect)
 
@@ -55,7 +61,7 @@ def test_inside_the_ranges_only_viscosity_acts(cfg):
 def test_limits_push_back_into_the_range(cfg, joint, beyond, sign):
     p = cfg.passive
     th = _theta_for({joint: beyond})
-    T = passive_torques(th, np.zeros(8), p)
+    T = _torques(th, np.zeros(8), p)
     k = p.k2 if joint.startswith("hip") else p.k1
     assert T[J[joint]] == pytest.approx(sign * k * 0.1)
     others = [i for i in range(7) if i != J[joint]]
@@ -68,5 +74,5 @@ def test_limit_damping(cfg):
     p = cfg.passive
     th = _theta_for({"knee_r": 0.05})          # hyperextended by 0.05 rad
     dth = np.zeros(8); dth[B.THIGH_R] = 1.0    # w = theta3' - theta5' = 1
-    T = passive_torques(th, dth, p)
+    T = _torques(th, dth, p)
     assert T[J["knee_r"]] == pytest.approx(-p.b2 - p.b4 * 0.05 - p.k1 * 0.05)
