@@ -51,13 +51,15 @@ import numpy as np
 
 from . import body as B
 from . import mjcf
-from .engine import BodyFrame, RandomTorques, SimState
+from .engine import BodyFrame, RandomTorques, SimState, torque_spec
+from .engine_model import make_engine
 from .files import atomic_write, write_text
 from .ground import ContactLatch, Terrain, ground_forces, update_latches
 from .mj_engine import MujocoEngine
-from .params import Config
+from .params import Config, pack_group
 from .passive import joint_angles
-from .reference import ReferenceEngine
+from .reference import generalized_forces
+from .simulate import simulate
 
 #: Relative tolerance of the state-by-state comparisons: |d| <= TOL (1 + |value|).
 TOLERANCE = 1e-9
@@ -101,6 +103,12 @@ class HeldTorques:
 
     def __call__(self, t: float, frame: BodyFrame, c: np.ndarray):
         return self.T_a, np.zeros(0)
+
+    def torque_spec(self) -> dict:
+        """The same torques as data for the compiled loop: one mode per joint of zero
+        frequency and phase pi/2, T_a sin(pi/2) = T_a exactly."""
+        return torque_spec(A=self.T_a[:, None].copy(), w=np.zeros((B.N_JOINT, 1)),
+                           phi=np.full((B.N_JOINT, 1), np.pi / 2))
 
 
 @dataclass(frozen=True)
@@ -146,9 +154,8 @@ class StateComparison:
 
     def __init__(self, cfg: Config):
         self.cfg = cfg
-        self.ref = ReferenceEngine(cfg)
-        self.ref_nograv = ReferenceEngine(cfg, gravity=False)
-        self.mj = MujocoEngine(cfg, mode="coupled")
+        self.ref = make_engine(cfg, "reference")
+        self.mj = make_engine(cfg, "mujoco", mode="coupled")
         self.coords = self.mj.coords
         self.geom = self.mj.geom
         m = self.mj.model
@@ -158,6 +165,12 @@ class StateComparison:
         self.site_body = m.site_bodyid[self.site_ids]
         self.g_force = np.zeros(B.N_Q)
         self.g_force[B.Y] = -self.geom.mass * cfg.body.g
+
+    def _eq10(self, q, r, F_g, T_p, T_a) -> np.ndarray:
+        """The reference's terms of eq. 10 without gravity and constraint forces, (24,)
+        (:func:`taga_mj.reference.generalized_forces`)."""
+        return generalized_forces(q, r, F_g, T_p, T_a, np.zeros(B.N_Q), self.ref.body_arrays,
+                                  False, np.empty(B.N_Q))
 
     def evaluate(self, s: RandomState) -> dict[str, float]:
         """Relative error of each of :data:`QUANTITIES` at state ``s``."""
@@ -177,7 +190,9 @@ class StateComparison:
         err["bias"] = rel_error(d.qfrc_bias, bias_ref)
 
         zeros_F = np.zeros_like(fr.F_g)
-        Q_joint = self.ref_nograv.generalized_forces(fr._replace(F_g=zeros_F), s.T_a)
+        zeros_T = np.zeros(B.N_JOINT)
+        _, _, r = B.contact_kinematics(s.q, s.qd, self.cfg.body)   # heel/toe offsets from the feet
+        Q_joint = self._eq10(s.q, r, zeros_F, fr.T_p, s.T_a)
         joint_ref = J.T @ Q_joint
         via_ft = np.zeros(m.nv)
         tau = B.JOINT_TORQUE_MAP @ (fr.T_p + s.T_a)          # clockwise = about +y
@@ -185,8 +200,7 @@ class StateComparison:
             mujoco.mj_applyFT(m, d, np.zeros(3), np.array([0.0, tau[i], 0.0]), d.xipos[b], b, via_ft)
         err["joint_torques"] = max(rel_error(d.qfrc_actuator, joint_ref), rel_error(via_ft, joint_ref))
 
-        Q_ground = self.ref_nograv.generalized_forces(fr._replace(T_p=np.zeros(B.N_JOINT)),
-                                                      np.zeros(B.N_JOINT))
+        Q_ground = self._eq10(s.q, r, fr.F_g, zeros_T, zeros_T)
         ground_ref = J.T @ Q_ground
         via_xfrc = d.qfrc_smooth - d.qfrc_actuator + d.qfrc_bias - d.qfrc_passive - d.qfrc_applied
         at_sites = np.zeros(m.nv)
@@ -231,20 +245,27 @@ TRAJECTORY_ENGINES: dict[str, dict[str, str]] = {
 }
 
 
+def every_step(engine, controller, duration: float, st: SimState | None = None):
+    """``duration`` s of ``engine`` from list K (or ``st``) in the one loop
+    (:func:`taga_mj.simulate.simulate`, a record at every step, a fall not stopping
+    the run). Returns the result and the indices of its n+1 records at steps 0..n
+    (simulate adds a record at the state after a fall, which at this record rate is
+    the next step's record once more; it is left out)."""
+    res = simulate(engine, controller, duration, state=st, record_dt=engine.dt,
+                   stop_on_fall=False)
+    n = int(round(duration / engine.dt))
+    keep = np.flatnonzero(np.r_[True, np.diff(res.t) > 0])
+    if res.status == "diverged" or len(keep) != n + 1:
+        raise RuntimeError(f"{engine.name}: {res.message}")
+    return res, keep
+
+
 def run_engine(engine, controller, duration: float, st: SimState | None = None
                ) -> tuple[np.ndarray, np.ndarray, float]:
-    """Step ``engine`` for ``duration`` s from list K (or ``st``). Returns
-    (t (n+1,), q (n+1, 24), wall seconds)."""
-    st = engine.initial(controller) if st is None else st
-    n = int(round(duration / engine.dt))
-    t = np.empty(n + 1)
-    qs = np.empty((n + 1, B.N_Q))
-    t[0], qs[0] = st.t, st.q
-    t0 = time.perf_counter()
-    for i in range(1, n + 1):
-        engine.step(st, controller)
-        t[i], qs[i] = st.t, st.q
-    return t, qs, time.perf_counter() - t0
+    """Run ``engine`` for ``duration`` s from list K (or ``st``) in the one loop
+    (:func:`every_step`). Returns (t (n+1,), q (n+1, 24), wall seconds of the loop)."""
+    res, keep = every_step(engine, controller, duration, st)
+    return res.t[keep], res.q[keep], res.wall_s
 
 
 def compare_trajectories(cfg: Config, duration: float = 1.0, seed: int = 0,
@@ -258,11 +279,12 @@ def compare_trajectories(cfg: Config, duration: float = 1.0, seed: int = 0,
     ``switches`` (gravity, ground, passive) go to every engine.
     """
     torques = lambda: RandomTorques(np.random.default_rng(seed))
-    t, q_ref, wall = run_engine(ReferenceEngine(cfg, **switches), torques(), duration)
+    t, q_ref, wall = run_engine(make_engine(cfg, "reference", **switches), torques(), duration)
     out: dict[str, Any] = {"t": t, "angle_diff": {}, "max_angle_diff": {},
                            "wall_per_sim_s": {"reference": wall / duration}}
     for name, opts in TRAJECTORY_ENGINES.items():
-        _, q, wall = run_engine(MujocoEngine(cfg, **opts, **switches), torques(), duration)
+        _, q, wall = run_engine(make_engine(cfg, "mujoco", **opts, **switches), torques(),
+                                duration)
         diff = np.max(np.abs(q[:, B.TH] - q_ref[:, B.TH]), axis=1)
         out["angle_diff"][name] = diff
         out["max_angle_diff"][name] = float(np.max(diff))
@@ -361,6 +383,7 @@ def rigid_foot(cfg: Config, mass: float, height: float, duration: float
     n = int(round(duration / cfg.sim.dt))
     h, g = cfg.sim.dt, cfg.body.g
     terrain = Terrain(cfg.ground)
+    gp = pack_group(cfg.ground)
     out: dict[str, np.ndarray] = {"t": h * np.arange(1, n + 1)}
 
     # eq. 11 (only two points; ground_forces takes the four of body.CONTACTS, so pad)
@@ -370,7 +393,8 @@ def rigid_foot(cfg: Config, mass: float, height: float, duration: float
         pos[:, 1] = _FAR_ABOVE
         pos[:2] = x + offs
         vel[:2] = v
-        return ground_forces(pos, vel, latch, cfg.ground, terrain)[:2]
+        F = np.empty((len(B.CONTACTS), 2))
+        return ground_forces(pos, vel, latch.engaged, latch.x_rest, gp, F)[:2]
 
     def acc(x, v, latch):
         return forces(x, v, latch).sum(axis=0) / mass + np.array([0.0, -g])
@@ -387,7 +411,7 @@ def rigid_foot(cfg: Config, mass: float, height: float, duration: float
         v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
         pts = np.full((len(B.CONTACTS), 2), _FAR_ABOVE)
         pts[:2] = x + offs
-        update_latches(pts, latch, terrain)
+        update_latches(pts, latch.engaged, latch.x_rest, gp)
         Fy[i] = forces(x, v, latch)[:, 1].sum()
         pen[i] = float(np.mean(terrain(x[0] + offs[:, 0]) - (x[1] + offs[:, 1])))
     out["paper_force"], out["paper_penetration"] = Fy, pen
@@ -428,16 +452,19 @@ def whole_body(cfg: Config, height: float, duration: float) -> dict[str, np.ndar
     terrain = Terrain(cfg.ground)
     hold = PostureHold(joint_angles(q0[B.TH]), HOLD_STIFFNESS, HOLD_DAMPING)
     out: dict[str, np.ndarray] = {}
-    for name, eng in (("paper", ReferenceEngine(cfg)),
-                      ("mujoco", MujocoEngine(cfg, mode="native", contact="mujoco"))):
+    for name, eng in (("paper", make_engine(cfg, "reference")),
+                      ("mujoco", make_engine(cfg, "mujoco", mode="native", contact="mujoco"))):
         st = eng.initial(hold, q0, qd0)
         n = int(round(duration / eng.dt))
-        Fy, pen = np.empty(n), np.empty(n)
-        for i in range(n):
-            eng.step(st, hold)
-            fr = eng.frame(st.q, st.qd, st.latch)
-            Fy[i] = fr.F_g[:, 1].sum()
-            pen[i] = float(np.mean(terrain(fr.pos[:, 0]) - fr.pos[:, 1]))
+        # the one loop, a record at every step: record k is the state after k steps with
+        # its ground forces (eq. 11, or MuJoCo's contact forces), record 0 the start
+        res, keep = every_step(eng, hold, duration, st)
+        after = keep[1:]
+        Fy = res.F_g[after, :, 1].sum(axis=1)
+        pen = np.empty(n)
+        for i, k in enumerate(after):
+            pos, _, _ = B.contact_kinematics(res.q[k], res.qd[k], cfg.body)
+            pen[i] = float(np.mean(terrain(pos[:, 0]) - pos[:, 1]))
         out[f"{name}_force"], out[f"{name}_penetration"] = Fy, pen
         out["t"] = eng.dt * np.arange(1, n + 1)
         if isinstance(eng, MujocoEngine) and eng.warnings():

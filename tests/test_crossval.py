@@ -13,8 +13,8 @@ from taga_mj import body as B
 from taga_mj import crossval
 from taga_mj.crossval import QUANTITIES, TOLERANCE, TRAJECTORY_TOLERANCE
 from taga_mj.params import load_config
-from taga_mj.passive import passive_torques
-from taga_mj.reference import ReferenceEngine
+from taga_mj.passive import passive_torques_q
+from taga_mj.engine_model import make_engine
 
 N_STATES = 1000
 SEED = 0
@@ -46,12 +46,12 @@ def errors(cfg, states):
 def test_random_states_exercise_ground_and_joint_limits(cfg, states):
     """The comparisons below are not vacuous: most states have ground forces and most
     have an elastic joint limit of eq. 12 engaged."""
-    ref = ReferenceEngine(cfg)
+    ref = make_engine(cfg, "reference")
     with_ground = with_limit = 0
     for s in states:
         fr = ref.frame(s.q, s.qd, s.latch)
         with_ground += bool(np.any(fr.F_g[:, 1] > 0))
-        with_limit += bool(np.any(passive_torques(s.q[B.TH], np.zeros(B.N_SEG), cfg.passive)))
+        with_limit += bool(np.any(passive_torques_q(s.q, np.zeros(B.N_Q), cfg.passive)))
     assert with_ground > 0.7 * len(states) and with_limit > 0.7 * len(states)
     assert len(states) >= 1000
 

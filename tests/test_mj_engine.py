@@ -17,6 +17,7 @@ from taga_mj.checks import assert_restore_reproduces
 from taga_mj.mj_engine import PAPER_DISABLED, MujocoEngine
 from taga_mj.params import load_config
 from taga_mj.reference import ReferenceEngine
+from taga_mj.simulate import simulate
 
 MODEL_TEST_S = 2.0        # mujoco_menagerie-style run length
 SEED = 7
@@ -36,15 +37,14 @@ def cfg():
 
 
 def run(engine: MujocoEngine, duration: float, seed: int = SEED) -> dict[str, np.ndarray]:
+    """``duration`` s under seeded random torques in the one loop; the state after
+    every step (the records after the start one)."""
     ctl = RandomTorques(np.random.default_rng(seed))
-    st = engine.initial(ctl)
     n = int(round(duration / engine.dt))
-    q = np.empty((n, B.N_Q))
-    qd = np.empty((n, B.N_Q))
-    for i in range(n):
-        engine.step(st, ctl)
-        q[i], qd[i] = st.q, st.qd
-    return {"q": q, "qd": qd, "qpos": engine.data.qpos.copy(), "engaged": st.latch.engaged.copy()}
+    res, keep = crossval.every_step(engine, ctl, duration)
+    assert res.final.n_steps == n, res.message
+    return {"q": res.q[keep[1:]], "qd": res.qd[keep[1:]], "qpos": engine.data.qpos.copy(),
+            "engaged": res.final.latch.engaged.copy()}
 
 
 # -- configuration -------------------------------------------------------------------
@@ -119,13 +119,11 @@ def test_restoring_a_snapshot_reproduces_the_run(cfg, name):
 @pytest.mark.parametrize("opts", [dict(mode="coupled"), dict(mode="native", integrator="rk4")])
 def test_energy_is_conserved_without_ground_damping_and_torques(cfg, opts):
     e = MujocoEngine(cfg, ground=False, passive=False, **opts)
-    st = e.initial(ZeroTorques())
-    energy = lambda s: B.kinetic_energy(s.qd, e.geom) + B.potential_energy(s.q, e.geom)
-    E0 = energy(st)
-    worst = 0.0
-    for _ in range(2000):
-        e.step(st, ZeroTorques())
-        worst = max(worst, abs(energy(st) - E0))
+    res, keep = crossval.every_step(e, ZeroTorques(), 2000 * e.dt)     # steps 0..2000
+    energy = [B.kinetic_energy(res.qd[k], e.geom) + B.potential_energy(res.q[k], e.geom)
+              for k in keep]
+    E0 = energy[0]
+    worst = max(abs(E - E0) for E in energy[1:])
     assert worst < 1e-8 * abs(E0), worst
 
 
@@ -136,10 +134,10 @@ def test_implicitfast_is_first_order(cfg):
         c = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt, record_dt=dt * 20))
         ref = ReferenceEngine(c, ground=False, passive=False)
         e = MujocoEngine(c, integrator="implicitfast", ground=False, passive=False)
-        sr, se = ref.initial(ZeroTorques()), e.initial(ZeroTorques())
-        for _ in range(int(round(0.1 / dt))):
-            ref.step(sr, ZeroTorques())
-            e.step(se, ZeroTorques())
+        n = int(round(0.1 / dt))
+        sr = simulate(ref, ZeroTorques(), n * dt, record_dt=dt, stop_on_fall=False).final
+        se = simulate(e, ZeroTorques(), n * dt, record_dt=dt, stop_on_fall=False).final
+        assert sr.n_steps == se.n_steps == n
         err.append(np.max(np.abs(sr.q[B.TH] - se.q[B.TH])))
     assert 1.6 < err[0] / err[1] < 2.4, err
 
@@ -187,7 +185,7 @@ def test_mujoco_joint_limits_push_like_eq12(cfg):
     """In the 'mujoco' mode MuJoCo's limit torques, read back as T_p, restore in the
     same direction as eq. 12, with eq. 12's stiffness (k1, k2) beyond LIMIT_WIDTH."""
     from taga_mj.ground import ContactLatch
-    from taga_mj.passive import passive_torques
+    from taga_mj.passive import passive_torques_q
     e = MujocoEngine(cfg, contact="mujoco", ground=False)
     beyond = 2 * mjcf.LIMIT_WIDTH
     for k, name in enumerate(B.JOINTS):
@@ -198,7 +196,7 @@ def test_mujoco_joint_limits_push_like_eq12(cfg):
                 qpos[jnt.qposadr[0]] = bound + outward * excess
                 q, qd = e.coords.to_inertial(qpos, np.zeros(mjcf.NQ))
                 T_mj = e.frame(q, qd, ContactLatch()).T_p[k]
-                T_12 = passive_torques(q[B.TH], qd[B.TH], cfg.passive)[k]
+                T_12 = passive_torques_q(q, qd, cfg.passive)[k]
                 assert np.sign(T_mj) == np.sign(T_12) != 0, (name, bound, excess)
                 if excess == beyond:
                     assert T_mj == pytest.approx(T_12, rel=0.01), (name, bound)

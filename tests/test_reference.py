@@ -11,6 +11,7 @@ from taga_mj import body as B
 from taga_mj.engine import RandomTorques, ZeroTorques
 from taga_mj.passive import joint_angles
 from taga_mj.reference import ReferenceEngine
+from taga_mj.simulate import simulate
 
 
 def test_energy_is_conserved_in_flight(cfg):
@@ -35,12 +36,14 @@ def test_constraints_hold_over_20_s_of_driven_motion(cfg, geom):
     st = eng.initial(ctrl, q, qd)
     worst, y_min, moved = 0.0, np.inf, 0.0
     th0 = st.q[B.TH].copy()
-    for i in range(int(20.0 / eng.dt)):
-        eng.step(st, ctrl)
-        if i % 20 == 0:
-            worst = max(worst, np.abs(B.constraint_violation(st.q, geom)).max())
-            y_min = min(y_min, st.q[B.Y][B.PELVIS])
-            moved = max(moved, np.abs(st.q[B.TH] - th0).max())
+    # the one loop, the state recorded every 20 steps
+    res = simulate(eng, ctrl, 20.0, state=st, record_dt=20 * eng.dt, stop_on_fall=False)
+    assert res.final.n_steps == int(20.0 / eng.dt) and len(res.t) >= int(20.0 / eng.dt) // 20
+    for qi in res.q:
+        worst = max(worst, np.abs(B.constraint_violation(qi, geom)).max())
+        y_min = min(y_min, qi[B.Y][B.PELVIS])
+        moved = max(moved, np.abs(qi[B.TH] - th0).max())
+    st = res.final
     assert np.isfinite(st.q).all()
     assert y_min > 0.9        # standing, not lying on the floor
     assert moved > 0.01       # and really moving
@@ -82,12 +85,13 @@ def test_standing_body_settles_at_the_predicted_penetration(cfg, geom):
     eng = ReferenceEngine(cfg)
     ctrl = StiffJoints(joint_angles(th0))
     st = eng.initial(ctrl, q, qd)
+    # the one loop, the state recorded every 10 steps
+    res = simulate(eng, ctrl, 2.0, state=st, record_dt=10 * eng.dt, stop_on_fall=False)
+    assert res.final.n_steps == int(2.0 / eng.dt) and len(res.t) >= int(2.0 / eng.dt) // 10
     pens = []
-    for i in range(int(2.0 / eng.dt)):
-        eng.step(st, ctrl)
-        if i % 10 == 0:
-            p, _, _ = B.contact_kinematics(st.q, st.qd, cfg.body)
-            pens.append(-p[:, 1])
+    for qi, qdi in zip(res.q, res.qd):
+        p, _, _ = B.contact_kinematics(qi, qdi, cfg.body)
+        pens.append(-p[:, 1])
     pens = np.array(pens)
     # the joints' small give under the load (PD gain 2e4 N m/rad) rocks the body a
     # little at first; over the second second it rests at the prediction
