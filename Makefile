@@ -27,7 +27,7 @@ test-slow: $(STAMP)
 	$(PY) -m pytest -q -m slow
 
 bench: $(STAMP)
-	$(PY) scripts/benchmark.py
+	$(VENV)/bin/taga-mj bench --out renders/bench.json
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -294,23 +294,26 @@ def clockwise_moment(rx: float, ry: float, Fx: float, Fy: float) -> float:
     return ry * Fx - rx * Fy
 
 
+#: Per foot (right, left): its segment and the indices in CONTACTS of its heel and toe.
+_FOOT_POINTS = tuple((f, CONTACTS.index(f"heel_{side}"), CONTACTS.index(f"toe_{side}"))
+                     for f, side in ((FOOT_R, "r"), (FOOT_L, "l")))
+
+
 @kernel
 def contact_points(q: np.ndarray, qd: np.ndarray, fp: np.ndarray, pos: np.ndarray,
                    vel: np.ndarray, r: np.ndarray) -> None:
     """Positions, velocities and offsets from their foot's centre of the heels and toes,
     each (4, 2), order :data:`CONTACTS`, written into ``pos``, ``vel``, ``r``."""
-    for k in range(4):
-        seg = CONTACT_FOOT[k]
-        _, _, hx, hy, tx, ty = foot_triangle(q[2 * N_SEG + seg], fp)
-        if CONTACT_IS_HEEL[k]:
-            rx, ry = hx, hy
-        else:
-            rx, ry = tx, ty
-        r[k, 0], r[k, 1] = rx, ry
-        pos[k, 0] = q[seg] + rx
-        pos[k, 1] = q[N_SEG + seg] + ry
-        vel[k, 0], vel[k, 1] = point_velocity(qd[seg], qd[N_SEG + seg], qd[2 * N_SEG + seg],
-                                              rx, ry)
+    for f in range(2):
+        seg, heel, toe = _FOOT_POINTS[f]
+        th = q[2 * N_SEG + seg]
+        _, _, hx, hy, tx, ty = foot_triangle(th, fp)
+        for k, rx, ry in ((heel, hx, hy), (toe, tx, ty)):
+            r[k, 0], r[k, 1] = rx, ry
+            pos[k, 0] = q[seg] + rx
+            pos[k, 1] = q[N_SEG + seg] + ry
+            vel[k, 0], vel[k, 1] = point_velocity(qd[seg], qd[N_SEG + seg], qd[2 * N_SEG + seg],
+                                                  rx, ry)
 
 
 def contact_kinematics(q: np.ndarray, qd: np.ndarray, body: BodyParams

@@ -89,28 +89,104 @@ def flight_energy_error(cfg: Config, dt: float, duration: float = 2.0) -> float:
     """Max |E(t) - E(0)| [J] of the reference engine in flight from list K (gravity
     on; torques, damping and ground off) over ``duration`` at step ``dt``."""
     from .reference import ReferenceEngine
+    from .simulate import simulate
     eng = ReferenceEngine(with_dt(cfg, dt), ground=False, passive=False)
-    g, ctrl = eng.geom, ZeroTorques()
-    st = eng.initial(ctrl)
-    E0 = B.kinetic_energy(st.qd, g) + B.potential_energy(st.q, g)
-    err = 0.0
-    for _ in range(int(round(duration / dt))):
-        eng.step(st, ctrl)
-        err = max(err, abs(B.kinetic_energy(st.qd, g) + B.potential_energy(st.q, g) - E0))
-    return err
+    g = eng.geom
+    res = simulate(eng, ZeroTorques(), duration, record_dt=dt, stop_on_fall=False)
+    E = [B.kinetic_energy(qd, g) + B.potential_energy(q, g) for q, qd in zip(res.q, res.qd)]
+    return float(np.max(np.abs(np.array(E) - E[0])))
 
 
 def assert_restore_reproduces(engine, controller, n_steps: int) -> None:
     """Step ``n_steps``, snapshot, step ``n_steps`` more; restore the snapshot and
     step again: the two ends must be bit-identical (body, latches, time)."""
-    st = engine.initial(controller)
-    for _ in range(n_steps):
-        engine.step(st, controller)
-    snap = st.copy()
-    for _ in range(n_steps):
-        engine.step(st, controller)
-    again = snap.copy()
-    for _ in range(n_steps):
-        engine.step(again, controller)
+    from .simulate import simulate
+    dur = n_steps * engine.dt
+    first = simulate(engine, controller, dur, record_dt=engine.dt, stop_on_fall=False)
+    st = simulate(engine, controller, dur, state=first.final, record_dt=engine.dt,
+                  stop_on_fall=False).final
+    again = simulate(engine, controller, dur, state=first.final.copy(), record_dt=engine.dt,
+                     stop_on_fall=False).final
     assert np.array_equal(st.q, again.q) and np.array_equal(st.qd, again.qd)
     assert np.array_equal(st.latch.x_rest, again.latch.x_rest) and st.t == again.t
+
+
+def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 8
+                 ) -> dict[str, np.ndarray]:
+    """Every intermediate of the closed loop over seeded random states, for comparing the
+    compiled kernels with the same source uncompiled (``NUMBA_DISABLE_JIT=1``).
+
+    States: list K's posture with every angle moved by up to 0.3 rad and every rate by up
+    to 3 rad/s, the pelvis lowered so that some heels and toes are below the ground,
+    random latches, a random neural state. Per state: the frame (heel/toe kinematics,
+    eq. 11, eq. 12), every controller intermediate (:class:`taga_mj.controller.Work`,
+    dc/dt), the reference engine's accelerations and constraint forces, MuJoCo's
+    accelerations (coupled evaluation), and ``n_steps`` steps of each scheme.
+    Returns name -> array stacked over the states.
+    """
+    import dataclasses as dc_
+    from . import engine_model
+    from .controller import NeuralController
+    from .simulate import simulate
+    from .engine import SimState
+    from .ground import ContactLatch
+    rng = np.random.default_rng(seed)
+    geom = B.Geometry.from_params(cfg.body)
+    ic = cfg.initial
+    engines = {"reference": engine_model.make_engine(cfg, "reference"),
+               "coupled": engine_model.make_engine(cfg, "mujoco", mode="coupled"),
+               "native_rk4": engine_model.make_engine(cfg, "mujoco", mode="native",
+                                                      integrator="rk4"),
+               "native_implicitfast": engine_model.make_engine(cfg, "mujoco", mode="native",
+                                                               integrator="implicitfast")}
+    ctl = NeuralController(cfg)
+    out: dict[str, list] = {}
+
+    def put(k, v):
+        out.setdefault(k, []).append(np.array(v, dtype=float))
+
+    for _ in range(n_states):
+        th = np.array(ic.theta) + rng.uniform(-0.3, 0.3, B.N_SEG)
+        dth = np.array(ic.dtheta) + rng.uniform(-3.0, 3.0, B.N_SEG)
+        q, qd = B.assemble(ic.x2, ic.y2 - rng.uniform(0.0, 0.05), th, ic.dx2, ic.dy2, dth,
+                           geom=geom)
+        pos, _, _ = B.contact_kinematics(q, qd, cfg.body)
+        latch = ContactLatch(rng.uniform(size=4) < 0.7, pos[:, 0] + rng.uniform(-0.02, 0.02, 4))
+        c = rng.uniform(-1.0, 1.5, ctl.n_state)
+        fr = engines["reference"].frame(q, qd, latch)
+        for k in ("pos", "vel", "F_g", "T_p"):
+            put(f"frame_{k}", getattr(fr, k))
+        rec = ctl.record(0.0, fr, c)
+        for k, v in rec._asdict().items():
+            put(f"controller_{k}", v)
+        ev = engines["reference"].evaluate(0.0, q, qd, c, latch, ctl)
+        put("reference_qdd", ev["qdd"])
+        put("reference_F", ev["F"])
+        ev = engines["coupled"].evaluate(0.0, q, qd, c, latch, ctl)
+        put("mujoco_qacc", ev["qacc"])
+        put("mujoco_qdd", ev["qdd"])
+        for name, eng in engines.items():
+            st = SimState(0.0, q.copy(), qd.copy(), c.copy(), latch.copy())
+            res = simulate(eng, ctl, n_steps * eng.dt, state=st, record_dt=eng.dt,
+                           stop_on_fall=False)
+            put(f"{name}_steps_q", res.q)
+            put(f"{name}_steps_c", res.c)
+    del dc_
+    return {k: np.stack(v) for k, v in out.items()}
+
+
+def _probe_main() -> None:
+    """``python -m taga_mj.checks OUT.npz SEED N``: write :func:`kernel_probe` (used by
+    tests/test_compiled.py in a child process with ``NUMBA_DISABLE_JIT=1``)."""
+    import sys
+    from .jit import COMPILED
+    from .params import load_config
+    from .files import save_npz
+    out, seed, n = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+    res = kernel_probe(load_config("default"), seed, n)
+    res["compiled"] = np.array(COMPILED)
+    save_npz(out, res)
+
+
+if __name__ == "__main__":
+    _probe_main()

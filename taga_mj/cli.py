@@ -184,6 +184,19 @@ def cmd_compare_engines(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    from . import bench
+    from .files import save_json
+    if args.duration <= 0 or args.repeats < 1:
+        print("taga-mj: error: bench needs --duration > 0 and --repeats >= 1", file=sys.stderr)
+        return 2
+    out = bench.run(args.config or DEFAULT_CONFIG, args.duration, args.repeats,
+                    uncompiled_s=args.uncompiled, measure_compile=not args.no_compile)
+    save_json(args.out, out)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def cmd_config(args) -> int:
     cfg = _config(args)
     if args.json:
@@ -262,6 +275,20 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--duration", type=float, default=1.0, metavar="SECONDS")
     c.add_argument("--seed", type=int, default=0)
     c.set_defaults(func=cmd_compare_engines)
+
+    b = sub.add_parser("bench", help="time each closed loop against bare mj_step of the same "
+                                     "model, in one run on one core; writes FILE.json")
+    b.add_argument("--config", default=None, metavar="NAME|FILE",
+                   help=f"configuration to walk (default '{DEFAULT_CONFIG}')")
+    b.add_argument("--out", default="renders/bench.json", metavar="FILE.json")
+    b.add_argument("--duration", type=float, default=10.0, metavar="SECONDS",
+                   help="simulated seconds per timed run (default 10)")
+    b.add_argument("--repeats", type=int, default=3, help="timed runs per loop (median)")
+    b.add_argument("--uncompiled", type=float, default=1.0, metavar="SECONDS",
+                   help="simulated seconds of the uncompiled native loop (0: skip)")
+    b.add_argument("--no-compile", action="store_true",
+                   help="skip measuring the compile time (a child process with an empty cache)")
+    b.set_defaults(func=cmd_bench)
 
     k = sub.add_parser("config", help="print the resolved configuration (TOML, or --json)")
     _add_config_args(k)

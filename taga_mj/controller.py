@@ -31,7 +31,7 @@ from . import motor, neural
 from .body import N_JOINT, N_SEG, Geometry
 from .engine import BodyFrame
 from .functions import f1
-from .jit import kernel
+from .jit import inline_kernel, kernel
 from .params import CONN0, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0, RHY0, RHY1, Config, pack
 from .sensory import ContactSignals, sensory_block
 
@@ -98,6 +98,7 @@ class Work(NamedTuple):
     T_mi: np.ndarray
     T_m: np.ndarray
     T_a: np.ndarray
+    x_r: np.ndarray
 
 
 def new_work(P: np.ndarray) -> Work:
@@ -106,19 +107,19 @@ def new_work(P: np.ndarray) -> Work:
     w = Work(np.empty((n, n)), np.empty(n), np.empty(n), np.empty((N_JOINT, motor.N_MUSCLE)),
              np.zeros(8), np.zeros(6), np.zeros(8), np.zeros(n), np.zeros(n), np.zeros(n),
              np.zeros(n), np.zeros(motor.N_MUSCLE), np.zeros(motor.N_MUSCLE),
-             np.zeros(motor.N_MUSCLE), np.zeros(N_JOINT))
+             np.zeros(motor.N_MUSCLE), np.zeros(N_JOINT), np.zeros(4))
     derive(P, w)
     return w
 
 
-@kernel
+@inline_kernel
 def derive(P: np.ndarray, w: Work) -> None:
     """The arrays fixed by the parameters: w0, tau, tau' (eq. 8) and C (eq. 15)."""
     neural.derive(P, w.W, w.tau, w.tau_prime)
     motor.fill_joint_matrix(P[MUSCLE0:MUSCLE1], w.C)
 
 
-@kernel
+@inline_kernel
 def neural_rates(c: np.ndarray, P: np.ndarray, w: Work, added: np.ndarray,
                  dc: np.ndarray) -> None:
     """dc/dt (28,) of eq. 8 for the neural state c, with the couplings Q (eq. 27) and
@@ -135,7 +136,7 @@ def neural_rates(c: np.ndarray, P: np.ndarray, w: Work, added: np.ndarray,
                         dc[:n], dc[n:])
 
 
-@kernel
+@inline_kernel
 def motor_commands(q: np.ndarray, qd: np.ndarray, P: np.ndarray, w: Work) -> None:
     """T_mr (eq. 29), T_mi (eq. 30), T_m (eq. 9) and T_a = C T_m (eq. 15) into ``w``,
     from w.fu and the sensory state in ``w``."""
@@ -149,14 +150,14 @@ def motor_commands(q: np.ndarray, qd: np.ndarray, P: np.ndarray, w: Work) -> Non
     motor.joint_torques(w.C, w.T_m, w.T_a)
 
 
-@kernel
+@inline_kernel
 def neural_controller(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray,
                       x_rest: np.ndarray, c: np.ndarray, mass: np.ndarray, P: np.ndarray,
                       w: Work, added: np.ndarray, dc: np.ndarray) -> None:
     """The whole neural system of Fig. 5 at one instant: the sensory block (eq. 5,
     20-26, 28), the rhythm generator (eq. 8, 27) and the motor commands (eq. 9, 15,
     29, 30). Writes dc/dt (28,) into ``dc``, T_a and every intermediate into ``w``."""
-    sensory_block(q, qd, pos, F_g, x_rest, mass, P, w.angle, w.contact, w.s_g, w.S)
+    sensory_block(q, qd, pos, F_g, x_rest, mass, P, w.angle, w.contact, w.s_g, w.S, w.x_r)
     neural_rates(c, P, w, added, dc)
     motor_commands(q, qd, P, w)
 

@@ -58,9 +58,8 @@ def terrain_height(x: float, g: np.ndarray) -> float:
 
 
 @kernel
-def terrain_heights(x: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """y_g elementwise over a 1-d array ``x``."""
-    out = np.empty(x.shape[0])
+def terrain_heights(x: np.ndarray, g: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """y_g elementwise over a 1-d array ``x``, into ``out``."""
     for i in range(x.shape[0]):
         out[i] = terrain_height(x[i], g)
     return out
@@ -86,7 +85,8 @@ class Terrain:
     def __call__(self, x):
         """y_g(x) [m], elementwise (:func:`terrain_height`)."""
         x = np.asarray(x, dtype=float)
-        return terrain_heights(x.ravel(), self.packed).reshape(x.shape)
+        flat = np.ascontiguousarray(x.ravel())
+        return terrain_heights(flat, self.packed, np.empty(flat.shape[0])).reshape(x.shape)
 
 
 @dataclass

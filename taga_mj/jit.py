@@ -19,8 +19,8 @@ ctypes functions of the same library. Both take ``MjModel._address`` and
 
 Cache. numba keys its cache on each function's own file, not on the files of
 the functions it calls, so an edit of ``ground.py`` would not invalidate a
-cached loop. The cache directory is therefore keyed by a hash of every source
-file of the package (``NUMBA_CACHE_DIR`` set by the user wins).
+cached loop. The cache directory is therefore keyed by a hash of every kernel
+source file of the package (``NUMBA_CACHE_DIR`` set by the user wins).
 """
 
 from __future__ import annotations
@@ -38,10 +38,14 @@ _PKG = Path(__file__).resolve().parent
 
 
 def _source_hash() -> str:
+    """Hash of the kernel sources: this file, params.py (its spans are kernel constants)
+    and every module that imports from it."""
     h = hashlib.sha256(numba.__version__.encode())
     for p in sorted(_PKG.glob("*.py")):
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
+        text = p.read_bytes()
+        if p.name in ("jit.py", "params.py") or b"from .jit import" in text:
+            h.update(p.name.encode())
+            h.update(text)
     return h.hexdigest()[:16]
 
 
@@ -59,7 +63,17 @@ COMPILED: bool = not numba.config.DISABLE_JIT
 
 def kernel(fn):
     """Compile ``fn`` (nopython, cached, no fastmath: IEEE results, the same bits
-    on every run); the identity under ``NUMBA_DISABLE_JIT=1``."""
+    on every run); the identity under ``NUMBA_DISABLE_JIT=1``.
+
+    Kernels never allocate (their callers pass every array in), so they are compiled
+    without numba's reference counting (``_nrt=False``): an array passed or taken from
+    a record costs no atomic increment, which in the closed loop was a quarter of the
+    time per step."""
+    return njit(cache=True, fastmath=False, error_model="numpy", _nrt=False)(fn)
+
+
+def call_kernel(fn):
+    """:func:`kernel`, never inlined (the object-mode bridges to Python)."""
     return njit(cache=True, fastmath=False, error_model="numpy")(fn)
 
 
@@ -67,7 +81,7 @@ def inline_kernel(fn):
     """:func:`kernel`, inlined into its callers at numba's IR level: for the loop's
     helpers that take the large run records (Model, Scratch), so that the caller's
     reference counting of their arrays is pruned instead of repeated at every call."""
-    return njit(cache=True, fastmath=False, error_model="numpy", inline="always")(fn)
+    return njit(cache=True, fastmath=False, error_model="numpy", inline="always", _nrt=False)(fn)
 
 
 def cache_dir() -> str:

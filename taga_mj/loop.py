@@ -45,7 +45,7 @@ from . import body as B
 from .body import N_JOINT, N_Q, N_SEG, BodyArrays, contact_points
 from .controller import U0, Work, derive, neural_controller, neural_rates
 from .ground import ground_forces, update_latches
-from .jit import inline_kernel, kernel, mj_forward, mj_step
+from .jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
 from .mjcf import CoordArrays, from_inertial, to_inertial
 from .params import GROUND0, GROUND1, PASSIVE0, PASSIVE1
 from .passive import joint_angles as _joint_angles_py  # noqa: F401  (documentation link)
@@ -148,6 +148,8 @@ class Scratch(NamedTuple):
     kx: np.ndarray      # (4, n_x) RK4 stage rates of the positions
     kv: np.ndarray      # (4, n_x) of the velocities
     kc: np.ndarray      # (4, n_c) of the controller state
+    x0: np.ndarray      # (n_x,) coupled: qpos, qvel at the start of the step
+    v0: np.ndarray
     x: np.ndarray       # (n_x,) stage positions, velocities, controller state
     v: np.ndarray
     c: np.ndarray
@@ -207,7 +209,7 @@ def _python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc):
 PYTHON_CONTROLLER: list = [None]
 
 
-@kernel
+@call_kernel
 def python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc) -> None:
     """The PYTHON controller at one stage, through numba's object mode."""
     with objmode():
@@ -259,7 +261,7 @@ def evaluate(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np
     if m.ctrl_kind == NEURAL:
         schedule_inputs(t, sched, P, u0_base, s.added)
         neural_controller(q, qd, s.pos, s.F_g, x_rest, c, m.body.mass, P, w, s.added, dc)
-        s.T_a[:] = w.T_a
+        copy_into(w.T_a, s.T_a)
     elif m.ctrl_kind == TORQUE:
         hold_torques(t, q, qd, m, s.T_a)
     else:
@@ -279,7 +281,7 @@ def _mujoco_frame(q, qd, F_g, T_p):
 MUJOCO_ENGINE: list = [None]
 
 
-@kernel
+@call_kernel
 def mujoco_frame(q, qd, F_g, T_p) -> None:
     """contact='mujoco': F_g and T_p from MuJoCo's own contact (object mode)."""
     with objmode():
@@ -337,6 +339,14 @@ def pulse_forces(t: float, sched: Schedule, Qg: np.ndarray) -> None:
             Qg[2 * N_SEG + i] += row[5]
 
 
+@kernel
+def copy_into(src: np.ndarray, dst: np.ndarray) -> None:
+    """dst[:] = src for 1-d arrays of equal length (without the temporary a slice
+    assignment may make)."""
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
 # -- RK4, once -------------------------------------------------------------------------------
 
 @kernel
@@ -378,7 +388,7 @@ def step_native(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged:
     mj_step(m.m_ptr, m.d_ptr)
     to_inertial(m.qpos, m.qvel, m.coords, q, qd)
     if m.n_c > 0:
-        c[:] = s.c
+        copy_into(s.c, c)
 
 
 @inline_kernel
@@ -390,15 +400,15 @@ def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged
     loop records before stepping."""
     h = m.dt
     nx = s.x.shape[0]
-    p0 = np.empty(nx)
-    v0 = np.empty(nx)
+    p0 = s.x0
+    v0 = s.v0
     from_inertial(q, qd, m.coords, p0, v0)
     for st in range(4):
         ts = t + _STAGE_T[st] * h
         if st == 0:
-            s.x[:] = p0
-            s.v[:] = v0
-            s.c[:] = c
+            copy_into(p0, s.x)
+            copy_into(v0, s.v)
+            copy_into(c, s.c)
         else:
             rk4_stage(p0, s.kx, st, h, s.x)
             rk4_stage(v0, s.kv, st, h, s.v)
@@ -406,16 +416,16 @@ def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged
         to_inertial(s.x, s.v, m.coords, s.q, s.qd)
         evaluate(ts, s.q, s.qd, s.c, engaged, x_rest, m, P, sched, u0_base, s, w, s.kc[st])
         apply_mujoco(ts, m, sched, s)
-        m.qpos[:] = s.x
-        m.qvel[:] = s.v
+        copy_into(s.x, m.qpos)
+        copy_into(s.v, m.qvel)
         mj_forward(m.m_ptr, m.d_ptr)
-        s.kx[st, :] = s.v
-        s.kv[st, :] = m.qacc
+        copy_into(s.v, s.kx[st])
+        copy_into(m.qacc, s.kv[st])
     rk4_combine(p0, s.kx, h, m.qpos)
     rk4_combine(v0, s.kv, h, m.qvel)
     if m.n_c > 0:
         rk4_combine(c, s.kc, h, s.c)
-        c[:] = s.c
+        copy_into(s.c, c)
     to_inertial(m.qpos, m.qvel, m.coords, q, qd)
 
 
@@ -428,9 +438,9 @@ def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
     for st in range(4):
         ts = t + _STAGE_T[st] * h
         if st == 0:
-            s.x[:] = q
-            s.v[:] = qd
-            s.c[:] = c
+            copy_into(q, s.x)
+            copy_into(qd, s.v)
+            copy_into(c, s.c)
         else:
             rk4_stage(q, s.kx, st, h, s.x)
             rk4_stage(qd, s.kv, st, h, s.v)
@@ -440,17 +450,17 @@ def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
         pulse_forces(ts, sched, s.Q_ext)
         accelerations(s.x, s.v, s.r, s.F_g, s.T_p, s.T_a, s.Q_ext, m.body, m.use_gravity,
                       s.ref, s.kv[st])
-        s.kx[st, :] = s.v
+        copy_into(s.v, s.kx[st])
     rk4_combine(q, s.kx, h, s.q)
     rk4_combine(qd, s.kv, h, s.qd)
     if m.n_c > 0:
         rk4_combine(c, s.kc, h, s.c)
-        c[:] = s.c
-    q[:] = s.q
+        copy_into(s.c, c)
+    copy_into(s.q, q)
     if m.project:
         project_velocities(q, s.qd, m.body, s.ref, qd)
     else:
-        qd[:] = s.qd
+        copy_into(s.qd, qd)
 
 
 # -- the loop ----------------------------------------------------------------------------
@@ -476,22 +486,22 @@ def write_record(row: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, s: Sc
                  w: Work, neural: bool) -> None:
     """One record row (columns R_*) from the stage-1 evaluation in s and w."""
     row[R_T] = t
-    row[R_Q:R_Q + N_Q] = q
-    row[R_QD:R_QD + N_Q] = qd
+    copy_into(q, row[R_Q:R_Q + N_Q])
+    copy_into(qd, row[R_QD:R_QD + N_Q])
     for k in range(4):
         row[R_FG + 2 * k] = s.F_g[k, 0]
         row[R_FG + 2 * k + 1] = s.F_g[k, 1]
-    row[R_TP:R_TP + N_JOINT] = s.T_p
-    row[R_TA:R_TA + N_JOINT] = s.T_a
+    copy_into(s.T_p, row[R_TP:R_TP + N_JOINT])
+    copy_into(s.T_a, row[R_TA:R_TA + N_JOINT])
     if neural:
-        row[R_Q27:R_Q27 + 14] = w.Q
-        row[R_S:R_S + 14] = w.S
-        row[R_ANGLE:R_ANGLE + 8] = w.angle
-        row[R_CONTACT:R_CONTACT + 6] = w.contact
-        row[R_SG:R_SG + 8] = w.s_g
-        row[R_TMR:R_TMR + 20] = w.T_mr
-        row[R_TMI:R_TMI + 20] = w.T_mi
-        row[R_TM:R_TM + 20] = w.T_m
+        copy_into(w.Q, row[R_Q27:R_Q27 + 14])
+        copy_into(w.S, row[R_S:R_S + 14])
+        copy_into(w.angle, row[R_ANGLE:R_ANGLE + 8])
+        copy_into(w.contact, row[R_CONTACT:R_CONTACT + 6])
+        copy_into(w.s_g, row[R_SG:R_SG + 8])
+        copy_into(w.T_mr, row[R_TMR:R_TMR + 20])
+        copy_into(w.T_mi, row[R_TMI:R_TMI + 20])
+        copy_into(w.T_m, row[R_TM:R_TM + 20])
 
 
 @kernel
@@ -499,7 +509,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
               qd: np.ndarray, c: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
               m: Model, P: np.ndarray, sched: Schedule, u0_base: float, s: Scratch,
               w: Work, every: int, rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray,
-              events: np.ndarray, check_fall: bool) -> int:
+              events: np.ndarray, check_fall: bool, record_fall: bool) -> int:
     """Advance the run to step ``n_end`` (or a fall), in place.
 
     clock: [t, t_origin, offset]: the time now, and t = t_origin + (step + offset) dt
@@ -509,7 +519,8 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
     Records are written at every ``every``-th step (counted from the run's start) and at
     n_end when it ends the run, each from the stage-1 evaluation at that state. Returns
     RUNNING when n_end is reached, a FELL_* or DIVERGED code after the step that fell
-    (the state after it is recorded), EVENTS_FULL when the event buffer is full.
+    (the state after a fall is recorded when ``record_fall``: the run ends there),
+    EVENTS_FULL when the event buffer is full.
     """
     neural = m.ctrl_kind == NEURAL
     dc = s.kc[0]
@@ -532,8 +543,8 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
             if want_record:
                 evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
                 write_record(rec[count[1]], t, q, qd, s, w, neural)
-                rec_c[count[1], :] = c
-                rec_dc[count[1], :] = dc
+                copy_into(c, rec_c[count[1]])
+                copy_into(dc, rec_dc[count[1]])
                 count[1] += 1
             return RUNNING
         for k in range(4):
@@ -541,8 +552,8 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
         if want_record:      # the state at the start of the step, evaluated once
             evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
             write_record(rec[count[1]], t, q, qd, s, w, neural)
-            rec_c[count[1], :] = c
-            rec_dc[count[1], :] = dc
+            copy_into(c, rec_c[count[1]])
+            copy_into(dc, rec_dc[count[1]])
             count[1] += 1
         if m.scheme == NATIVE:
             step_native(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w)
@@ -573,10 +584,10 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
         if check_fall:
             code = fall_code(q, qd, c)
             if code != RUNNING:
-                if code != DIVERGED and count[1] < rec.shape[0]:
+                if record_fall and code != DIVERGED and count[1] < rec.shape[0]:
                     evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
                     write_record(rec[count[1]], t, q, qd, s, w, neural)
-                    rec_c[count[1], :] = c
-                    rec_dc[count[1], :] = dc
+                    copy_into(c, rec_c[count[1]])
+                    copy_into(dc, rec_dc[count[1]])
                     count[1] += 1
                 return code

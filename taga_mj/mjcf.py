@@ -258,25 +258,25 @@ def to_inertial(qpos: np.ndarray, qvel: np.ndarray, k: CoordArrays, q: np.ndarra
         th = k.theta0[i]
         thd = 0.0
         for j in range(n):
-            th += k.A[i, j] * qpos[IANG_[j]]
-            thd += k.A[i, j] * qvel[IANG_[j]]
+            if k.A[i, j] != 0.0:
+                th += k.A[i, j] * qpos[IANG_[j]]
+                thd += k.A[i, j] * qvel[IANG_[j]]
         q[2 * n + i] = th
         qd[2 * n + i] = thd
-    for i in range(n):
-        x = qpos[IX]
-        y = k.z0 + qpos[IZ]
-        xd = qvel[IX]
-        yd = qvel[IZ]
-        for j in range(n):
+        q[i] = qpos[IX]
+        q[n + i] = k.z0 + qpos[IZ]
+        qd[i] = qvel[IX]
+        qd[n + i] = qvel[IZ]
+    for j in range(n):              # u(theta_j) = (cos, -sin) and its rate, once per angle
+        c, s = np.cos(q[2 * n + j]), np.sin(q[2 * n + j])
+        thd = qd[2 * n + j]
+        for i in range(n):
             sij = k.S[i, j]
             if sij != 0.0:
-                c, s = np.cos(q[2 * n + j]), np.sin(q[2 * n + j])
-                thd = qd[2 * n + j]
-                x += sij * c
-                y -= sij * s
-                xd -= sij * (s * thd)
-                yd -= sij * (c * thd)
-        q[i], q[n + i], qd[i], qd[n + i] = x, y, xd, yd
+                q[i] += sij * c
+                q[n + i] -= sij * s
+                qd[i] -= sij * (s * thd)
+                qd[n + i] -= sij * (c * thd)
 
 
 @kernel
@@ -293,8 +293,9 @@ def from_inertial(q: np.ndarray, qd: np.ndarray, k: CoordArrays, qpos: np.ndarra
         a = 0.0
         b = 0.0
         for j in range(n):
-            a += k.Ainv[i, j] * (q[2 * n + j] - k.theta0[j])
-            b += k.Ainv[i, j] * qd[2 * n + j]
+            if k.Ainv[i, j] != 0.0:
+                a += k.Ainv[i, j] * (q[2 * n + j] - k.theta0[j])
+                b += k.Ainv[i, j] * qd[2 * n + j]
         qpos[IANG_[i]] = a
         qvel[IANG_[i]] = b
 

@@ -120,6 +120,21 @@ def generalized_forces(q: np.ndarray, r: np.ndarray, F_g: np.ndarray, T_p: np.nd
 
 
 @kernel
+def phi_omega(Phi: np.ndarray, minv: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Phi Omega = Phi M^-1 Phi^T of eq. 18, (14, 14), into ``out``. Phi has four
+    non-zeros per row (eq. 17); the zero products are skipped."""
+    for a in range(N_F):
+        for b in range(a, N_F):
+            s = 0.0
+            for i in range(N_Q):
+                if Phi[a, i] != 0.0 and Phi[b, i] != 0.0:
+                    s += Phi[a, i] * minv[i] * Phi[b, i]
+            out[a, b] = s
+            out[b, a] = s
+    return out
+
+
+@kernel
 def solve_eq18(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefWork,
                qdd: np.ndarray) -> None:
     """Eq. 16-18 for the generalised forces in ws.Q: qdd (24,) = Omega F + Psi with
@@ -133,18 +148,16 @@ def solve_eq18(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefWork,
     for a in range(N_F):
         s = 0.0
         for i in range(N_Q):
-            s += Phi[a, i] * ws.Psi[i]
+            if Phi[a, i] != 0.0:
+                s += Phi[a, i] * ws.Psi[i]
         ws.rhs[a] = eta[a] - s
-        for b in range(N_F):
-            s = 0.0
-            for i in range(N_Q):
-                s += Phi[a, i] * minv[i] * Phi[b, i]
-            ws.PhiOm[a, b] = s
+    phi_omega(Phi, minv, ws.PhiOm)
     gauss_solve(ws.PhiOm, ws.rhs, ws.F)
     for i in range(N_Q):
         s = 0.0
         for a in range(N_F):
-            s += Phi[a, i] * ws.F[a]
+            if Phi[a, i] != 0.0:
+                s += Phi[a, i] * ws.F[a]
         qdd[i] = minv[i] * s + ws.Psi[i]
 
 
@@ -168,18 +181,16 @@ def project_velocities(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefW
     for a in range(N_F):
         s = 0.0
         for i in range(N_Q):
-            s += Phi[a, i] * qd[i]
+            if Phi[a, i] != 0.0:
+                s += Phi[a, i] * qd[i]
         ws.rhs[a] = s
-        for b in range(N_F):
-            s = 0.0
-            for i in range(N_Q):
-                s += Phi[a, i] * minv[i] * Phi[b, i]
-            ws.PhiOm[a, b] = s
+    phi_omega(Phi, minv, ws.PhiOm)
     gauss_solve(ws.PhiOm, ws.rhs, ws.F)
     for i in range(N_Q):
         s = 0.0
         for a in range(N_F):
-            s += Phi[a, i] * ws.F[a]
+            if Phi[a, i] != 0.0:
+                s += Phi[a, i] * ws.F[a]
         out[i] = qd[i] - minv[i] * s
 
 

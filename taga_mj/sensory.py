@@ -43,7 +43,7 @@ from .body import N_Q, N_SEG, TH, Geometry, cog
 from .engine import BodyFrame
 from .functions import f1, ramp1
 from .ground import Terrain, center_of_pressure
-from .jit import kernel
+from .jit import inline_kernel, kernel
 from .params import GROUND0, GROUND1, SENS0, SENS1, Config, pack
 
 #: Names of the contact signals of eq. 24, in the order of :class:`ContactSignals`.
@@ -208,10 +208,10 @@ def sensory_inputs(theta: np.ndarray, dtheta: np.ndarray, phi: float, phidot: fl
 
 # -- the whole block -------------------------------------------------------------------
 
-@kernel
+@inline_kernel
 def sensory_block(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray,
                   x_rest: np.ndarray, mass: np.ndarray, P: np.ndarray, angle: np.ndarray,
-                  contact: np.ndarray, s_g: np.ndarray, S: np.ndarray) -> None:
+                  contact: np.ndarray, s_g: np.ndarray, S: np.ndarray, x_r: np.ndarray) -> None:
     """The sensory block of Fig. 5 at one instant, into the work arrays.
 
     Args:
@@ -219,13 +219,13 @@ def sensory_block(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarra
         x_rest: (4,) latched rest points; mass: (8,); P: the packed parameters.
       angle: (8,) out, :data:`ANGLE_FIELDS` (eq. 5, 20-23); contact: (6,) out,
         :data:`CONTACT_SIGNALS` (eq. 24); s_g: (8,) out, the six global states
-        (eq. 25) then s_rst, s_lst (eq. 26); S: (14,) out, eq. 28.
+        (eq. 25) then s_rst, s_lst (eq. 26); S: (14,) out, eq. 28; x_r: (4,) out, the
+        places of pressure of eq. 22.
     """
     sp = P[SENS0:SENS1]
     g = P[GROUND0:GROUND1]
     x_cg, y_cg = cog(q, mass)
     xd_cg, yd_cg = cog(qd, mass)
-    x_r = np.empty(4)
     pressure_points(pos, x_rest, sp[9], x_r)
     x_cp, y_cp = center_of_pressure(F_g, x_r, g)
     phi, phidot = global_angle_of(x_cg, y_cg, xd_cg, yd_cg, x_cp, y_cp)
@@ -268,11 +268,12 @@ class Sensory:
         self.P = pack(cfg)
 
     def __call__(self, frame: BodyFrame) -> SensoryState:
-        angle, contact, s_g, S = np.empty(8), np.empty(6), np.empty(8), np.empty(14)
+        angle, contact, s_g, S, x_r = (np.empty(8), np.empty(6), np.empty(8), np.empty(14),
+                                       np.empty(4))
         sensory_block(np.asarray(frame.q, float), np.asarray(frame.qd, float),
                       np.asarray(frame.pos, float), np.asarray(frame.F_g, float),
                       np.asarray(frame.latch.x_rest, float), self.geom.mass, self.P,
-                      angle, contact, s_g, S)
+                      angle, contact, s_g, S, x_r)
         return SensoryState(frame.q[TH].tolist(), frame.qd[TH].tolist(),
                             GlobalAngle(*angle.tolist()), ContactSignals(*contact.tolist()),
                             tuple(s_g[:6].tolist()), float(s_g[6]), float(s_g[7]), S.tolist())

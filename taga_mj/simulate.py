@@ -93,7 +93,8 @@ class Runner:
         z = np.zeros
         self.scratch = loop.Scratch(
             z((4, 2)), z((4, 2)), z((4, 2)), z((4, 2)), z(B.N_JOINT), z(B.N_JOINT),
-            z(B.N_JOINT), z(14), z((4, nx)), z((4, nx)), z((4, n_c)), z(nx), z(nx), z(n_c),
+            z(B.N_JOINT), z(14), z((4, nx)), z((4, nx)), z((4, n_c)), z(nx), z(nx), z(nx), z(nx),
+            z(n_c),
             z(B.N_Q), z(B.N_Q), z(B.N_Q), new_ref_work(), z((4, 2)), z((4, 2)), z((4, 2)),
             np.zeros(4, dtype=np.bool_))
         self.u0_base = float(self.P[U0])
@@ -101,8 +102,8 @@ class Runner:
         self._norec = (np.zeros((0, loop.N_COLS)), np.zeros((0, n_c)), np.zeros((0, n_c)))
 
     def advance(self, st: SimState, n_steps: int, *, every: int = 1, rec=None,
-                check_fall: bool = True, events: list | None = None,
-                count: np.ndarray | None = None) -> int:
+                check_fall: bool = True, record_fall: bool = True,
+                events: list | None = None, count: np.ndarray | None = None) -> int:
         """Step ``st`` ``n_steps`` times (in place) through :func:`taga_mj.loop.run_steps`;
         returns its code (RUNNING, a fall, DIVERGED). ``rec``: (rows, rows_c, rows_dc)
         record arrays; ``count`` the run's counters (kept across calls)."""
@@ -125,7 +126,8 @@ class Runner:
                 code = loop.run_steps(target, clock, count, st.q, st.qd, c, st.latch.engaged,
                                       st.latch.x_rest, self.model, self.P, self.sched,
                                       self.u0_base, self.scratch, self.work, every, rec[0],
-                                      rec[1], rec[2], self._ev, check_fall)
+                                      rec[1], rec[2], self._ev, check_fall,
+                                      record_fall)
                 if events is not None:
                     events.extend(map(tuple, self._ev[:count[2]].tolist()))
                 if code != loop.EVENTS_FULL:
@@ -217,7 +219,7 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
         a u0 time course, periodic neural inputs, parameter changes.
     Returns:
       The :class:`SimResult`; samples are taken at the start and every
-      ``record_dt`` after it (and at a fall).
+      ``record_dt`` after it, and at the fall that ends a run (``stop_on_fall``).
     """
     dt = engine.dt
     every = int(round(record_dt / dt))
@@ -244,8 +246,8 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
     while done < n_steps or done == 0:
         n = min(chunk, n_steps - done)
         before = int(count[0])
-        code = runner.advance(st, n, every=every, rec=rec, check_fall=check, events=events,
-                              count=count)
+        code = runner.advance(st, n, every=every, rec=rec, check_fall=check,
+                              record_fall=stop_on_fall, events=events, count=count)
         done += int(count[0]) - before
         if code != loop.RUNNING:
             reason = fall_reason(st) or ("diverged: non-finite state" if code == loop.DIVERGED

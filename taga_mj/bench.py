@@ -1,0 +1,192 @@
+"""``taga-mj bench``: each closed loop against bare ``mj_step`` of the same model, in one run.
+
+Measured, never asserted. In one process pinned to one core: the configuration
+walking from list K for ``duration`` simulated seconds with full recording on
+each scheme (MuJoCo native implicitfast and RK4, MuJoCo coupled, reference), and
+``mujoco.mj_step(m, d, nstep=N)`` of the same compiled model (the same disable
+flags) with each integrator, every timing the median of ``repeats`` runs. The
+ratios (closed loop over bare stepping with the same integator; RK4 for coupled
+and the reference) are what to compare across machines; absolute times are of
+this machine at this moment only.
+
+Also: the same native implicitfast loop uncompiled (``NUMBA_DISABLE_JIT=1``, in a
+child process, over 1 s) for the record, and the compile time of every kernel
+(a child process with an empty numba cache).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Any
+
+import numpy as np
+
+#: (name, engine options) of the closed loops, and the integrator of their bare baseline.
+SCHEMES: tuple[tuple[str, dict[str, str], str], ...] = (
+    ("native_implicitfast", {"engine": "mujoco", "mode": "native", "integrator": "implicitfast"},
+     "implicitfast"),
+    ("native_rk4", {"engine": "mujoco", "mode": "native", "integrator": "rk4"}, "rk4"),
+    ("coupled", {"engine": "mujoco", "mode": "coupled"}, "rk4"),
+    ("reference", {"engine": "reference"}, "rk4"),
+)
+
+
+def pin_to_one_core() -> int | None:
+    """Pin this process to one CPU (the first it may use); returns it, or None where the
+    platform has no affinity call."""
+    if not hasattr(os, "sched_setaffinity"):
+        return None
+    cpu = min(os.sched_getaffinity(0))
+    os.sched_setaffinity(0, {cpu})
+    return cpu
+
+
+def bare_us_per_step(cfg, integrator: str, n_steps: int, repeats: int) -> float:
+    """Median us per step of ``mj_step(m, d, nstep=n_steps)`` on the engine's own model
+    (paper-mode flags), from list K's pose."""
+    import mujoco
+    from .engine_model import make_engine
+    from .engine import ZeroTorques
+    eng = make_engine(cfg, "mujoco", mode="native", integrator=integrator)
+    st = eng.initial(ZeroTorques())
+    m = eng.model
+    times = []
+    for _ in range(repeats):
+        d = mujoco.MjData(m)
+        d.qpos[:], d.qvel[:] = eng.coords.from_inertial(st.q, st.qd)
+        mujoco.mj_forward(m, d)
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, nstep=n_steps)
+        times.append(time.perf_counter() - t0)
+    return 1e6 * statistics.median(times) / n_steps
+
+
+def loop_us_per_step(cfg, opts: dict[str, str], duration: float, repeats: int) -> dict[str, Any]:
+    """Median us per step of the closed loop walking ``duration`` s from list K, with
+    full recording (every record_dt, the controller's intermediates, contact events)."""
+    from .controller import NeuralController
+    from .engine_model import make_engine
+    from .simulate import simulate
+    eng = make_engine(cfg, **opts)
+    simulate(eng, NeuralController(cfg), 0.01)                 # compiled (or loaded) here
+    walls, status = [], None
+    for _ in range(repeats):
+        res = simulate(eng, NeuralController(cfg), duration, record_dt=cfg.sim.record_dt)
+        walls.append(res.wall_s)
+        status = res.message if not res.success else "walked"
+    n = int(round(duration / eng.dt))
+    return {"us_per_step": 1e6 * statistics.median(walls) / n, "steps": n, "status": status,
+            "repeats_wall_s": walls}
+
+
+def _child(code: str, env_extra: dict[str, str], timeout: float = 1800.0) -> dict:
+    env = dict(os.environ, **env_extra)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         timeout=timeout)
+    if out.returncode != 0:
+        raise RuntimeError(f"bench child failed:\n{out.stderr[-2000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+_UNCOMPILED = """
+import json, sys
+from taga_mj.bench import pin_to_one_core, loop_us_per_step
+from taga_mj.params import load_config
+pin_to_one_core()
+cfg = load_config({config!r})
+r = loop_us_per_step(cfg, {{"engine": "mujoco", "mode": "native",
+                           "integrator": "implicitfast"}}, {duration!r}, 1)
+print(json.dumps(r))
+"""
+
+_COMPILE = """
+import json, time
+t0 = time.perf_counter()
+from taga_mj.params import load_config
+from taga_mj.controller import NeuralController
+from taga_mj.engine_model import make_engine
+from taga_mj.simulate import simulate
+cfg = load_config({config!r})
+t1 = time.perf_counter()
+for opts in {schemes!r}:
+    simulate(make_engine(cfg, **opts), NeuralController(cfg), 0.01)
+print(json.dumps({{"import_s": t1 - t0, "first_runs_s": time.perf_counter() - t1}}))
+"""
+
+
+def compile_seconds(config: str, cached: bool) -> dict[str, float]:
+    """Wall time of the first 10 ms run on every scheme in a fresh process: with an empty
+    numba cache (``cached=False``: the compile time) or with the package's cache."""
+    code = _COMPILE.format(config=config, schemes=[o for _, o, _ in SCHEMES])
+    if cached:
+        return _child(code, {})
+    with tempfile.TemporaryDirectory(prefix="taga-mj-numba-") as tmp:
+        return _child(code, {"NUMBA_CACHE_DIR": tmp})
+
+
+def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
+        uncompiled_s: float = 1.0, measure_compile: bool = True,
+        say=print) -> dict[str, Any]:
+    """The benchmark (see the module docstring); returns the FILE.json content."""
+    from .params import load_config
+    if duration < 10.0 or repeats < 3:
+        say(f"taga-mj bench: note: duration {duration:g} s / {repeats} repeats is below the "
+            "issue's 10 s x 3 (a quick look only)")
+    cpu = pin_to_one_core()
+    cfg = load_config(config)
+    out: dict[str, Any] = {"config": config, "duration_s": duration, "repeats": repeats,
+                           "dt": cfg.sim.dt, "record_dt": cfg.sim.record_dt}
+    if measure_compile:
+        say("compiling every kernel in a fresh process with an empty cache ...")
+        cold = compile_seconds(config, cached=False)
+        warm = compile_seconds(config, cached=True)
+        out["compile_s"] = cold["first_runs_s"]
+        out["cached_first_run_s"] = warm["first_runs_s"]
+        say(f"  compile {cold['first_runs_s']:.1f} s; with the cache {warm['first_runs_s']:.2f} s")
+    n_bare = int(round(duration / cfg.sim.dt))
+    bare = {}
+    for integ in ("implicitfast", "rk4"):
+        bare[integ] = bare_us_per_step(cfg, integ, n_bare, repeats)
+        say(f"bare mj_step {integ:13s} {bare[integ]:7.2f} us/step")
+    out["bare_us_per_step"] = bare
+    schemes: dict[str, Any] = {}
+    for name, opts, integ in SCHEMES:
+        r = loop_us_per_step(cfg, opts, duration, repeats)
+        us = r["us_per_step"]
+        r.update(realtime_factor=cfg.sim.dt / (us * 1e-6), over_bare=us / bare[integ],
+                 bare_integrator=integ)
+        schemes[name] = r
+        say(f"{name:20s} {us:7.2f} us/step  {r['realtime_factor']:6.1f}x real time  "
+            f"{r['over_bare']:5.2f}x bare {integ}  ({r['status']})")
+    out["schemes"] = schemes
+    if uncompiled_s > 0:
+        say(f"the native implicitfast loop uncompiled (NUMBA_DISABLE_JIT=1), {uncompiled_s:g} s ...")
+        u = _child(_UNCOMPILED.format(config=config, duration=uncompiled_s),
+                   {"NUMBA_DISABLE_JIT": "1"})
+        out["uncompiled_native_us_per_step"] = u["us_per_step"]
+        out["uncompiled_native_over_bare_ratio"] = u["us_per_step"] / bare["implicitfast"]
+        say(f"  {u['us_per_step']:.1f} us/step, {out['uncompiled_native_over_bare_ratio']:.0f}x bare")
+    s = schemes
+    out.update(
+        native_realtime_factor=s["native_implicitfast"]["realtime_factor"],
+        native_over_bare_ratio=s["native_implicitfast"]["over_bare"],
+        native_rk4_over_bare_ratio=s["native_rk4"]["over_bare"],
+        coupled_realtime_factor=s["coupled"]["realtime_factor"],
+        coupled_over_bare_ratio=s["coupled"]["over_bare"],
+        reference_realtime_factor=s["reference"]["realtime_factor"],
+        reference_over_bare_ratio=s["reference"]["over_bare"])
+    import mujoco
+    import numba
+    out["machine"] = {"platform": platform.platform(), "processor": platform.processor(),
+                      "python": platform.python_version(), "cpu_pinned": cpu,
+                      "cpus": os.cpu_count(), "mujoco": mujoco.__version__,
+                      "numba": numba.__version__, "numpy": np.__version__,
+                      "load_avg": list(os.getloadavg()) if hasattr(os, "getloadavg") else None}
+    return out

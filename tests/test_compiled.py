@@ -1,0 +1,64 @@
+"""The compiled loop is the same source as the uncompiled one (issue: one home per
+equation): every intermediate of the controller, every engine's accelerations and a
+few steps of every scheme, over seeded random states, compiled in this process and
+uncompiled (NUMBA_DISABLE_JIT=1) in a child process, agree to 1e-12 relative."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from taga_mj.checks import kernel_probe
+from taga_mj.jit import COMPILED
+from taga_mj.params import load_config
+
+SEED, N_STATES = 11, 12
+
+
+@pytest.fixture(scope="module")
+def both(tmp_path_factory):
+    if not COMPILED:
+        pytest.skip("this process runs uncompiled already")
+    path = tmp_path_factory.mktemp("probe") / "uncompiled.npz"
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    subprocess.run([sys.executable, "-m", "taga_mj.checks", str(path), str(SEED), str(N_STATES)],
+                   check=True, env=env, timeout=1200)
+    with np.load(path) as f:
+        slow = dict(f)
+    fast = kernel_probe(load_config("default"), SEED, N_STATES)
+    return fast, slow
+
+
+def test_the_child_ran_uncompiled(both):
+    _, slow = both
+    assert not bool(slow["compiled"])
+
+
+def _rel_err(a: np.ndarray, b: np.ndarray) -> float:
+    """max |a - b| over max(|a|) of the quantity (its own scale), nan-aware."""
+    assert a.shape == b.shape
+    assert np.array_equal(np.isnan(a), np.isnan(b))
+    ok = ~np.isnan(a)
+    scale = max(float(np.max(np.abs(a[ok]), initial=0.0)), 1e-300)
+    return float(np.max(np.abs(a[ok] - b[ok]), initial=0.0)) / scale
+
+
+def test_every_intermediate_and_acceleration_agrees(both):
+    fast, slow = both
+    keys = sorted(k for k in fast if not k.endswith(("_steps_q", "_steps_c")))
+    assert {"controller_Q", "controller_S", "controller_T_a", "controller_du",
+            "reference_qdd", "reference_F", "mujoco_qacc", "frame_F_g", "frame_T_p"} <= set(keys)
+    errs = {k: _rel_err(fast[k], slow[k]) for k in keys}
+    assert max(errs.values()) <= 1e-12, {k: e for k, e in errs.items() if e > 1e-12}
+
+
+@pytest.mark.parametrize("scheme", ["reference", "coupled", "native_rk4", "native_implicitfast"])
+def test_steps_of_every_scheme_agree(both, scheme):
+    fast, slow = both
+    for part in ("q", "c"):
+        k = f"{scheme}_steps_{part}"
+        assert _rel_err(fast[k], slow[k]) <= 1e-12, k
