@@ -55,7 +55,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .jit import kernel
+from .jit import inline_kernel, kernel
 from .params import BodyParams, Config
 
 SEGMENTS: tuple[str, ...] = (
@@ -198,7 +198,7 @@ def constraint_violation(q: np.ndarray, geom: Geometry) -> np.ndarray:
 
 @kernel
 def constraint_jacobian(theta: np.ndarray, ja: np.ndarray, jb: np.ndarray, la: np.ndarray,
-                        lb: np.ndarray, Phi: np.ndarray) -> np.ndarray:
+                        lb: np.ndarray, Phi: np.ndarray) -> None:
     """Phi(phi) of eq. 17, (14, 24), written into ``Phi``: eq. 13 differentiated.
 
     Rows are ordered as F = (F_x1..F_x7, F_y1..F_y7) of eq. 1, so that the
@@ -218,12 +218,11 @@ def constraint_jacobian(theta: np.ndarray, ja: np.ndarray, jb: np.ndarray, la: n
         Phi[j, 2 * N_SEG + b] = -lb[j] * np.sin(theta[b])
         Phi[n + j, 2 * N_SEG + a] = -la[j] * np.cos(theta[a])
         Phi[n + j, 2 * N_SEG + b] = -lb[j] * np.cos(theta[b])
-    return Phi
 
 
 @kernel
 def constraint_rhs(theta: np.ndarray, dtheta: np.ndarray, ja: np.ndarray, jb: np.ndarray,
-                   la: np.ndarray, lb: np.ndarray, eta: np.ndarray) -> np.ndarray:
+                   la: np.ndarray, lb: np.ndarray, eta: np.ndarray) -> None:
     """eta(phi, phidot) of eq. 17 (the right-hand sides of eq. 14), (14,), into ``eta``."""
     n = ja.shape[0]
     for j in range(n):
@@ -231,7 +230,6 @@ def constraint_rhs(theta: np.ndarray, dtheta: np.ndarray, ja: np.ndarray, jb: np
         wa, wb = dtheta[a] * dtheta[a], dtheta[b] * dtheta[b]
         eta[j] = la[j] * np.cos(theta[a]) * wa + lb[j] * np.cos(theta[b]) * wb
         eta[n + j] = -la[j] * np.sin(theta[a]) * wa - lb[j] * np.sin(theta[b]) * wb
-    return eta
 
 
 class ConstraintMatrices:
@@ -244,19 +242,22 @@ class ConstraintMatrices:
     def phi(self, theta: np.ndarray) -> np.ndarray:
         """Phi(phi) of eq. 17, (14, 24)."""
         k = self._k
-        return constraint_jacobian(np.asarray(theta, float), k.ja, k.jb, k.la, k.lb,
-                                   np.empty((2 * N_JOINT, N_Q)))
+        Phi = np.empty((2 * N_JOINT, N_Q))
+        constraint_jacobian(np.asarray(theta, float), k.ja, k.jb, k.la, k.lb, Phi)
+        return Phi
 
     def eta(self, theta: np.ndarray, dtheta: np.ndarray) -> np.ndarray:
         """eta(phi, phidot) of eq. 17 (right-hand sides of eq. 14), (14,)."""
         k = self._k
-        return constraint_rhs(np.asarray(theta, float), np.asarray(dtheta, float), k.ja, k.jb,
-                              k.la, k.lb, np.empty(2 * N_JOINT))
+        eta = np.empty(2 * N_JOINT)
+        constraint_rhs(np.asarray(theta, float), np.asarray(dtheta, float), k.ja, k.jb,
+                       k.la, k.lb, eta)
+        return eta
 
 
 # -- the foot and its contact points (ERRATA 11) ----------------------------------
 
-@kernel
+@inline_kernel
 def foot_triangle(theta: float, fp: np.ndarray) -> tuple[float, float, float, float, float, float]:
     """Ankle, heel and toe relative to the foot's centre of mass at foot angle theta
     (ERRATA 11), as (ankle_x, ankle_y, heel_x, heel_y, toe_x, toe_y); ``fp`` is
@@ -280,7 +281,7 @@ def foot_offsets(theta_f: np.ndarray | float, body: BodyParams) -> dict[str, np.
     return {"ankle": pts[..., 0, :], "heel": pts[..., 1, :], "toe": pts[..., 2, :]}
 
 
-@kernel
+@inline_kernel
 def point_velocity(dcx: float, dcy: float, dtheta: float, rx: float, ry: float
                    ) -> tuple[float, float]:
     """Velocity of a point at offset r from a centre moving at dc, with the segment
@@ -288,7 +289,7 @@ def point_velocity(dcx: float, dcy: float, dtheta: float, rx: float, ry: float
     return dcx + dtheta * ry, dcy - dtheta * rx
 
 
-@kernel
+@inline_kernel
 def clockwise_moment(rx: float, ry: float, Fx: float, Fy: float) -> float:
     """Clockwise moment of a force F applied at offset r: r_y F_x - r_x F_y (eq. 10)."""
     return ry * Fx - rx * Fy
@@ -327,7 +328,7 @@ def contact_kinematics(q: np.ndarray, qd: np.ndarray, body: BodyParams
 
 # -- whole-body quantities -----------------------------------------------------
 
-@kernel
+@inline_kernel
 def cog(q: np.ndarray, mass: np.ndarray) -> tuple[float, float]:
     """COG (x_cg, y_cg), eq. 20: sum m_i (x_i, y_i) / sum m_i. Also gives its
     velocity (eq. 21) when passed qd."""

@@ -394,7 +394,8 @@ def rigid_foot(cfg: Config, mass: float, height: float, duration: float
         pos[:2] = x + offs
         vel[:2] = v
         F = np.empty((len(B.CONTACTS), 2))
-        return ground_forces(pos, vel, latch.engaged, latch.x_rest, gp, F)[:2]
+        ground_forces(pos, vel, latch.engaged, latch.x_rest, gp, F)
+        return F[:2]
 
     def acc(x, v, latch):
         return forces(x, v, latch).sum(axis=0) / mass + np.array([0.0, -g])

@@ -96,6 +96,7 @@ def frame(engine, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFra
     runner = _runner(engine, None)
     s = runner.scratch
     q, qd = np.asarray(q, float), np.asarray(qd, float)
+    s.kin_ok[0] = False
     loop.body_forces(q, qd, latch.engaged, latch.x_rest, runner.model, runner.P, s)
     F_g, T_p = s.F_g.copy(), s.T_p.copy()
     if runner.model.mj_contact:
@@ -115,6 +116,7 @@ def evaluate(engine, t, q, qd, c, latch: ContactLatch, controller: Controller) -
         loop.PYTHON_CONTROLLER[0] = controller
     if m.mj_contact:
         loop.MUJOCO_ENGINE[0] = engine
+    s.kin_ok[0] = False
     try:
         loop.evaluate(t, q, qd, c, latch.engaged, latch.x_rest, m, runner.P, runner.sched,
                       runner.u0_base, s, runner.work, dc)

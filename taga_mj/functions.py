@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jit import kernel
+from .jit import inline_kernel, kernel
 
 #: Width of the ramp 1(x) of eq. 11: full strength at 0.01 (1 cm, 0.01 N, 0.01 rad).
 RAMP_WIDTH = 0.01
@@ -33,13 +33,13 @@ def ramp(x):
 # equations of the closed loop call. tests/test_ctrl_sensory.py checks them against
 # the array versions.
 
-@kernel
+@inline_kernel
 def f1(x: float) -> float:
     """f(x) = max(0, x) for one float."""
     return x if x > 0.0 else 0.0
 
 
-@kernel
+@inline_kernel
 def ramp1(x: float) -> float:
     """The ramp 1(x) of eq. 11 for one float."""
     if x <= 0.0:

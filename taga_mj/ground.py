@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .jit import kernel
+from .jit import inline_kernel, kernel
 from .params import GroundParams, pack_group
 from .functions import f1, ramp1
 
@@ -40,7 +40,7 @@ TERRAINS: tuple[str, ...] = ("flat", "slope", "step", "sine")
 FLAT, SLOPE, STEP, SINE = range(4)
 
 
-@kernel
+@inline_kernel
 def terrain_height(x: float, g: np.ndarray) -> float:
     """y_g(x) of eq. 11 [m] for the packed ground parameters ``g`` (see GroundParams:
     ``flat`` y = height; ``slope`` height + tan(slope) (x - x0) beyond x0; ``step``
@@ -58,11 +58,10 @@ def terrain_height(x: float, g: np.ndarray) -> float:
 
 
 @kernel
-def terrain_heights(x: np.ndarray, g: np.ndarray, out: np.ndarray) -> np.ndarray:
+def terrain_heights(x: np.ndarray, g: np.ndarray, out: np.ndarray) -> None:
     """y_g elementwise over a 1-d array ``x``, into ``out``."""
     for i in range(x.shape[0]):
         out[i] = terrain_height(x[i], g)
-    return out
 
 
 class Terrain:
@@ -86,7 +85,9 @@ class Terrain:
         """y_g(x) [m], elementwise (:func:`terrain_height`)."""
         x = np.asarray(x, dtype=float)
         flat = np.ascontiguousarray(x.ravel())
-        return terrain_heights(flat, self.packed, np.empty(flat.shape[0])).reshape(x.shape)
+        out = np.empty(flat.shape[0])
+        terrain_heights(flat, self.packed, out)
+        return out.reshape(x.shape)
 
 
 @dataclass
@@ -107,14 +108,14 @@ class ContactLatch:
 
 @kernel
 def ground_forces(pos: np.ndarray, vel: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
-                  g: np.ndarray, F: np.ndarray) -> np.ndarray:
+                  g: np.ndarray, F: np.ndarray) -> None:
     """Eq. 11: ground reaction forces on heels and toes, written into ``F``.
 
     Args:
       pos, vel: (4, 2) positions and velocities of the contact points.
       engaged, x_rest: (4,) the latches (bool) and latched rest x_ft.
       g: the packed ground parameters.
-      F: (4, 2) out: forces (F_gx, F_gy) [N]; returned.
+      F: (4, 2) out: forces (F_gx, F_gy) [N].
     """
     k_g, b_g = g[0], g[1]
     for k in range(N_CONTACT):
@@ -126,7 +127,6 @@ def ground_forces(pos: np.ndarray, vel: np.ndarray, engaged: np.ndarray, x_rest:
         s = ramp1(pen)
         F[k, 0] = (-k_g * (pos[k, 0] - x_rest[k]) - b_g * vel[k, 0]) * s
         F[k, 1] = (k_g * pen + b_g * f1(-vel[k, 1])) * s
-    return F
 
 
 @kernel

@@ -69,6 +69,8 @@ def kernel(fn):
     without numba's reference counting (``_nrt=False``): an array passed or taken from
     a record costs no atomic increment, which in the closed loop was a quarter of the
     time per step."""
+    if os.environ.get("TAGA_MJ_INLINE_ALL"):
+        return inline_kernel(fn)
     return njit(cache=True, fastmath=False, error_model="numpy", _nrt=False)(fn)
 
 
@@ -81,7 +83,8 @@ def inline_kernel(fn):
     """:func:`kernel`, inlined into its callers at numba's IR level: for the loop's
     helpers that take the large run records (Model, Scratch), so that the caller's
     reference counting of their arrays is pruned instead of repeated at every call."""
-    return njit(cache=True, fastmath=False, error_model="numpy", inline="always", _nrt=False)(fn)
+    return njit(cache=True, fastmath=False, error_model="numpy", inline="always",
+                _nrt=False)(fn)
 
 
 def cache_dir() -> str:

@@ -157,10 +157,8 @@ class Scratch(NamedTuple):
     qd: np.ndarray
     Q_ext: np.ndarray   # (24,) scheduled pulses as generalised forces (reference)
     ref: RefWork        # reference-engine workspace
-    pos2: np.ndarray    # (4, 2) after-step kinematics for the latches
-    vel2: np.ndarray
-    r2: np.ndarray
     prev: np.ndarray    # (4,) bool latches before the step
+    kin_ok: np.ndarray  # (1,) bool: pos, vel, r hold the kinematics of the current state
 
 
 # -- the schedule ------------------------------------------------------------------------
@@ -238,8 +236,12 @@ def hold_torques(t: float, q: np.ndarray, qd: np.ndarray, m: Model, T_a: np.ndar
 def body_forces(q: np.ndarray, qd: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
                 m: Model, P: np.ndarray, s: Scratch) -> None:
     """The body at one instant: heel/toe kinematics, ground forces (eq. 11) and passive
-    torques (eq. 12) into s.pos, s.vel, s.r, s.F_g, s.T_p."""
-    contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
+    torques (eq. 12) into s.pos, s.vel, s.r, s.F_g, s.T_p. The kinematics are taken as
+    they are when s.kin_ok says the loop has just computed them for this state (after a
+    step, for the latches)."""
+    if not s.kin_ok[0]:
+        contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
+    s.kin_ok[0] = False
     if m.use_ground and not m.mj_contact:
         ground_forces(s.pos, s.vel, engaged, x_rest, P[GROUND0:GROUND1], s.F_g)
     else:
@@ -524,6 +526,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
     """
     neural = m.ctrl_kind == NEURAL
     dc = s.kc[0]
+    s.kin_ok[0] = False              # the state may have been changed since the last call
     while True:
         i = count[0]
         t = clock[0]
@@ -565,10 +568,11 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
         clock[0] = clock[1] + (i + 1 + clock[2]) * m.dt
         t = clock[0]
         # ground latches (eq. 11) and contact events at the step's resolution
+        contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
+        s.kin_ok[0] = True           # the next evaluation is at this state
         if m.use_ground:
-            contact_points(q, qd, m.body.foot, s.pos2, s.vel2, s.r2)
             if not m.mj_contact:
-                update_latches(s.pos2, engaged, x_rest, P[GROUND0:GROUND1])
+                update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
             full = False
             for k in range(4):
                 if engaged[k] != s.prev[k]:

@@ -71,7 +71,7 @@ import numpy as np
 from . import body as B
 from .files import write_text
 from .functions import RAMP_WIDTH
-from .jit import kernel
+from .jit import inline_kernel, kernel
 from .params import BodyParams, Config
 from .passive import joint_ranges
 
@@ -248,7 +248,7 @@ class CoordArrays(NamedTuple):
     z0: float
 
 
-@kernel
+@inline_kernel
 def to_inertial(qpos: np.ndarray, qvel: np.ndarray, k: CoordArrays, q: np.ndarray,
                 qd: np.ndarray) -> None:
     """(q, qd), each (24,), from MuJoCo's (qpos, qvel), into ``q``, ``qd``:
@@ -279,7 +279,7 @@ def to_inertial(qpos: np.ndarray, qvel: np.ndarray, k: CoordArrays, q: np.ndarra
                 qd[n + i] -= sij * (c * thd)
 
 
-@kernel
+@inline_kernel
 def from_inertial(q: np.ndarray, qd: np.ndarray, k: CoordArrays, qpos: np.ndarray,
                   qvel: np.ndarray) -> None:
     """(qpos, qvel), each (10,), from (q, qd), into ``qpos``, ``qvel``. Only the pelvis

@@ -56,7 +56,7 @@ PELVIS_REFERENCE = 0.55 * math.pi
 
 @kernel
 def rhythmic_torques(fu: np.ndarray, c: ContactSignals, s_rst: float, s_lst: float,
-                     rp: np.ndarray, T: np.ndarray) -> np.ndarray:
+                     rp: np.ndarray, T: np.ndarray) -> None:
     """Muscle torques from the rhythm generator, T_mr1..T_mr20 of eq. 29 [N m], into
     ``T`` (20,).
 
@@ -91,12 +91,11 @@ def rhythmic_torques(fu: np.ndarray, c: ContactSignals, s_rst: float, s_lst: flo
     T[17] = (lon * p16 + loff * p17) * f14        # T_mr18
     T[18] = ron * p18 * f12                       # T_mr19
     T[19] = lon * p18 * f14                       # T_mr20
-    return T
 
 
 @kernel
 def impedance_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
-                      s_rst: float, s_lst: float, ip: np.ndarray, T: np.ndarray) -> np.ndarray:
+                      s_rst: float, s_lst: float, ip: np.ndarray, T: np.ndarray) -> None:
     """Muscle torques from the impedance controller, T_mi1..T_mi20 of eq. 30 [N m],
     into ``T`` (20,).
 
@@ -126,19 +125,17 @@ def impedance_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
     T[15] = s_rst * pi7 * f1(w5 - w7)                      # T_mi16
     T[16] = s_lst * pi7 * f1(w8 - w6)                      # T_mi17
     T[17] = s_lst * pi7 * f1(w6 - w8)                      # T_mi18
-    return T
 
 
 @kernel
-def muscle_torques(T_mr: np.ndarray, T_mi: np.ndarray, T_m: np.ndarray) -> np.ndarray:
+def muscle_torques(T_mr: np.ndarray, T_mi: np.ndarray, T_m: np.ndarray) -> None:
     """Eq. 9: T_mi = T_mri + T_mii, the total torque of each of the 20 muscles, into T_m."""
     for i in range(T_m.shape[0]):
         T_m[i] = T_mr[i] + T_mi[i]
-    return T_m
 
 
 @kernel
-def fill_joint_matrix(mp: np.ndarray, C: np.ndarray) -> np.ndarray:
+def fill_joint_matrix(mp: np.ndarray, C: np.ndarray) -> None:
     """C of eq. 3, (7, 20), into ``C``; ``mp`` = (eps1, eps2, eps3). See
     :func:`joint_matrix`."""
     e1, e2, e3 = mp
@@ -153,7 +150,6 @@ def fill_joint_matrix(mp: np.ndarray, C: np.ndarray) -> np.ndarray:
     C[5 - 1, 9 - 1], C[5 - 1, 10 - 1], C[5 - 1, 20 - 1] = e1, -e2, -e3
     C[6 - 1, 16 - 1], C[6 - 1, 15 - 1], C[6 - 1, 19 - 1] = 1.0, -1.0, 1.0
     C[7 - 1, 18 - 1], C[7 - 1, 17 - 1], C[7 - 1, 20 - 1] = 1.0, -1.0, 1.0
-    return C
 
 
 def joint_matrix(m: MuscleParams) -> np.ndarray:
@@ -171,13 +167,14 @@ def joint_matrix(m: MuscleParams) -> np.ndarray:
         T_a6 = T_m16 - T_m15 + T_m19
         T_a7 = T_m18 - T_m17 + T_m20
     """
-    C = fill_joint_matrix(pack_group(m), np.empty((len(JOINTS), N_MUSCLE)))
+    C = np.empty((len(JOINTS), N_MUSCLE))
+    fill_joint_matrix(pack_group(m), C)
     C.setflags(write=False)
     return C
 
 
 @kernel
-def joint_torques(C: np.ndarray, T_m: np.ndarray, T_a: np.ndarray) -> np.ndarray:
+def joint_torques(C: np.ndarray, T_m: np.ndarray, T_a: np.ndarray) -> None:
     """Eq. 3 / 15: the active joint torques T_a = C T_m, (7,) [N m], extensor positive,
     into ``T_a``."""
     for i in range(C.shape[0]):
@@ -185,4 +182,3 @@ def joint_torques(C: np.ndarray, T_m: np.ndarray, T_a: np.ndarray) -> np.ndarray
         for j in range(C.shape[1]):
             s += C[i, j] * T_m[j]
         T_a[i] = s
-    return T_a

@@ -43,7 +43,7 @@ from __future__ import annotations
 import numpy as np
 
 from .functions import f1
-from .jit import kernel
+from .jit import inline_kernel, kernel
 from .params import CONN0, CONN1, OSC0, OSC1, ConnectionParams, OscillatorParams, pack_group
 
 NEURONS: tuple[str, ...] = (
@@ -124,8 +124,8 @@ def derive(P: np.ndarray, W: np.ndarray, tau: np.ndarray, tau_prime: np.ndarray)
     _time_constants(P[OSC0:OSC1], tau, tau_prime)
 
 
-@kernel
-def couplings(s_g, fu: np.ndarray, w1: float, w2: float, Q: np.ndarray) -> np.ndarray:
+@inline_kernel
+def couplings(s_g, fu: np.ndarray, w1: float, w2: float, Q: np.ndarray) -> None:
     """The state-dependent couplings Q_1..Q_14 of eq. 27 (the compact form is eq. 6),
     into ``Q`` (14,).
 
@@ -154,10 +154,9 @@ def couplings(s_g, fu: np.ndarray, w1: float, w2: float, Q: np.ndarray) -> np.nd
            + (-g1 + g2 - g3) * w1 * f9 + (g4 + g5 - g6) * w1 * f10)
     Q[0], Q[1], Q[2], Q[3], Q[4], Q[5], Q[6] = Q1, Q2, Q3, -Q3, Q5, -Q5, Q7
     Q[7], Q[8], Q[9], Q[10], Q[11], Q[12], Q[13] = -Q7, Q9, -Q9, Q11, -Q11, Q13, -Q13
-    return Q
 
 
-@kernel
+@inline_kernel
 def neuron_rates(u: np.ndarray, v: np.ndarray, inputs: np.ndarray, W: np.ndarray,
                  tau: np.ndarray, tau_prime: np.ndarray, beta: float, u0: float,
                  du: np.ndarray, dv: np.ndarray) -> None:
@@ -194,5 +193,6 @@ def neuron_rates_of(u, v, inputs, W, tau, tau_prime, beta, u0) -> tuple[np.ndarr
 
 def couplings_of(s_g, fu, w1: float, w2: float) -> np.ndarray:
     """:func:`couplings` returning a new (14,) array."""
-    return couplings(np.asarray(s_g, float), np.asarray(fu, float), float(w1), float(w2),
-                     np.empty(N_NEURON))
+    Q = np.empty(N_NEURON)
+    couplings(np.asarray(s_g, float), np.asarray(fu, float), float(w1), float(w2), Q)
+    return Q

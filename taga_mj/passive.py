@@ -58,14 +58,14 @@ def joint_ranges(p: PassiveParams) -> np.ndarray:
 
 @kernel
 def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
-                    T: np.ndarray) -> np.ndarray:
+                    T: np.ndarray) -> None:
     """Eq. 12: passive joint torques T_p1..T_p7 [N m], extensor positive, into ``T``.
 
     Args:
       theta, dtheta: (8,) inertial angles and rates.
       pp: the packed passive parameters (k1, k2, b1, b2, b3, b4, ankle_neutral),
         :func:`taga_mj.params.pack_group` of :class:`PassiveParams`.
-      T: (7,) out; returned.
+      T: (7,) out.
     """
     k1, k2, b1, b2, b3, b4, a0 = pp
     for j in range(N_JOINT):
@@ -84,7 +84,6 @@ def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
         else:           # T_p6, T_p7, ankles
             dors, plant = f1(d - a0 - _2PI_9), f1(a0 - d - _5PI_18)
             T[j] = b2 * w + b3 * dors * w + k1 * dors + b3 * plant * w - k1 * plant
-    return T
 
 
 _PI_2, _PI_9, _7PI_18 = math.pi / 2, math.pi / 9, 7 * math.pi / 18
@@ -93,4 +92,6 @@ _5PI_6, _2PI_9, _5PI_18 = 5 * math.pi / 6, 2 * math.pi / 9, 5 * math.pi / 18
 
 def passive_torques_q(q: np.ndarray, qd: np.ndarray, p: PassiveParams) -> np.ndarray:
     """:func:`passive_torques` from the 24-coordinate state and the dataclass."""
-    return passive_torques(q[TH], qd[TH], pack_group(p), np.empty(N_JOINT))
+    T = np.empty(N_JOINT)
+    passive_torques(np.ascontiguousarray(q[TH]), np.ascontiguousarray(qd[TH]), pack_group(p), T)
+    return T

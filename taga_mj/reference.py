@@ -38,7 +38,7 @@ import numpy as np
 
 from . import body as B
 from .body import N_JOINT, N_Q, N_SEG, BodyArrays, constraint_jacobian, constraint_rhs
-from .jit import kernel
+from .jit import inline_kernel, kernel
 from .params import Config
 
 N_F = 2 * N_JOINT
@@ -94,10 +94,10 @@ def gauss_solve(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
         x[i] = s / A[i, i]
 
 
-@kernel
+@inline_kernel
 def generalized_forces(q: np.ndarray, r: np.ndarray, F_g: np.ndarray, T_p: np.ndarray,
                        T_a: np.ndarray, Q_ext: np.ndarray, body: BodyArrays,
-                       gravity: bool, Q: np.ndarray) -> np.ndarray:
+                       gravity: bool, Q: np.ndarray) -> None:
     """All terms of eq. 10 except the constraint forces, (24,), into ``Q``: gravity,
     the ground forces on the feet and their clockwise moments (``r`` the contact
     offsets from the feet's centres), C (T_p + T_a), and external forces Q_ext."""
@@ -116,11 +116,10 @@ def generalized_forces(q: np.ndarray, r: np.ndarray, F_g: np.ndarray, T_p: np.nd
         for j in range(N_JOINT):
             s += _JTM[i, j] * (T_p[j] + T_a[j])
         Q[2 * N_SEG + i] += s
-    return Q
 
 
 @kernel
-def phi_omega(Phi: np.ndarray, minv: np.ndarray, out: np.ndarray) -> np.ndarray:
+def phi_omega(Phi: np.ndarray, minv: np.ndarray, out: np.ndarray) -> None:
     """Phi Omega = Phi M^-1 Phi^T of eq. 18, (14, 14), into ``out``. Phi has four
     non-zeros per row (eq. 17); the zero products are skipped."""
     for a in range(N_F):
@@ -131,17 +130,17 @@ def phi_omega(Phi: np.ndarray, minv: np.ndarray, out: np.ndarray) -> np.ndarray:
                     s += Phi[a, i] * minv[i] * Phi[b, i]
             out[a, b] = s
             out[b, a] = s
-    return out
 
 
-@kernel
+@inline_kernel
 def solve_eq18(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefWork,
                qdd: np.ndarray) -> None:
     """Eq. 16-18 for the generalised forces in ws.Q: qdd (24,) = Omega F + Psi with
     F = (Phi Omega)^-1 (eta - Phi Psi), Omega = M^-1 Phi^T, Psi = M^-1 Q; F into ws.F."""
     th, dth = q[2 * N_SEG:], qd[2 * N_SEG:]
-    Phi = constraint_jacobian(th, body.ja, body.jb, body.la, body.lb, ws.Phi)
-    eta = constraint_rhs(th, dth, body.ja, body.jb, body.la, body.lb, ws.eta)
+    constraint_jacobian(th, body.ja, body.jb, body.la, body.lb, ws.Phi)
+    constraint_rhs(th, dth, body.ja, body.jb, body.la, body.lb, ws.eta)
+    Phi, eta = ws.Phi, ws.eta
     minv = body.minv
     for i in range(N_Q):
         ws.Psi[i] = minv[i] * ws.Q[i]
@@ -161,7 +160,7 @@ def solve_eq18(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefWork,
         qdd[i] = minv[i] * s + ws.Psi[i]
 
 
-@kernel
+@inline_kernel
 def accelerations(q: np.ndarray, qd: np.ndarray, r: np.ndarray, F_g: np.ndarray,
                   T_p: np.ndarray, T_a: np.ndarray, Q_ext: np.ndarray, body: BodyArrays,
                   gravity: bool, ws: RefWork, qdd: np.ndarray) -> None:
@@ -171,12 +170,13 @@ def accelerations(q: np.ndarray, qd: np.ndarray, r: np.ndarray, F_g: np.ndarray,
     solve_eq18(q, qd, body, ws, qdd)
 
 
-@kernel
+@inline_kernel
 def project_velocities(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefWork,
                        out: np.ndarray) -> None:
     """Eq. 19: out = qd - Omega (Phi Omega)^-1 Phi qd, the velocities projected onto the
     constraint subspace."""
-    Phi = constraint_jacobian(q[2 * N_SEG:], body.ja, body.jb, body.la, body.lb, ws.Phi)
+    constraint_jacobian(q[2 * N_SEG:], body.ja, body.jb, body.la, body.lb, ws.Phi)
+    Phi = ws.Phi
     minv = body.minv
     for a in range(N_F):
         s = 0.0

@@ -83,19 +83,18 @@ class GlobalAngle(NamedTuple):
     y_cp: float
 
 
-@kernel
+@inline_kernel
 def pressure_points(pos: np.ndarray, x_rest: np.ndarray, cop_x: float,
-                    x_r: np.ndarray) -> np.ndarray:
+                    x_r: np.ndarray) -> None:
     """x_r of eq. 22 for each heel and toe, (4,), order CONTACTS (ERRATA 15), into
     ``x_r``: ``cop_x`` = COP_CURRENT takes the point's current x, COP_LATCHED its
     latched rest x_ft (eq. 11; a free point's stale rest x is weighted by its zero
     force)."""
     for k in range(4):
         x_r[k] = x_rest[k] if cop_x == COP_LATCHED else pos[k, 0]
-    return x_r
 
 
-@kernel
+@inline_kernel
 def global_angle_of(x_cg: float, y_cg: float, xd_cg: float, yd_cg: float,
                     x_cp: float, y_cp: float) -> tuple[float, float]:
     """The global angle phi (eq. 5) and its rate phidot (eq. 23).
@@ -130,7 +129,7 @@ class ContactSignals(NamedTuple):
     s_l: float
 
 
-@kernel
+@inline_kernel
 def contact_signals(F_g: np.ndarray, pos: np.ndarray) -> ContactSignals:
     """Eq. 24 from the ground forces and heel/toe positions, each (4, 2), order CONTACTS.
 
@@ -145,7 +144,7 @@ def contact_signals(F_g: np.ndarray, pos: np.ndarray) -> ContactSignals:
     return ContactSignals(s_ron, 1.0 - s_ron, s_lon, 1.0 - s_lon, ramp1(dx), ramp1(-dx))
 
 
-@kernel
+@inline_kernel
 def global_states(c: ContactSignals, phi: float) -> tuple[float, float, float, float, float, float]:
     """The six global states s_g1..s_g6 of eq. 25 (Fig. 3).
 
@@ -162,7 +161,7 @@ def global_states(c: ContactSignals, phi: float) -> tuple[float, float, float, f
             c.s_lon * c.s_ron * c.s_l, l_single * early, l_single * late)
 
 
-@kernel
+@inline_kernel
 def stance_halves(s_g) -> tuple[float, float]:
     """(s_rst, s_lst) of eq. 26: s_rst = s_g1 + s_g2 + s_g3, s_lst = s_g4 + s_g5 + s_g6."""
     return s_g[0] + s_g[1] + s_g[2], s_g[3] + s_g[4] + s_g[5]
@@ -170,10 +169,10 @@ def stance_halves(s_g) -> tuple[float, float]:
 
 # -- eq. 28: sensory inputs --------------------------------------------------------------
 
-@kernel
+@inline_kernel
 def sensory_inputs(theta: np.ndarray, dtheta: np.ndarray, phi: float, phidot: float,
                    c: ContactSignals, s_g, s_rst: float, s_lst: float, sp: np.ndarray,
-                   S: np.ndarray) -> np.ndarray:
+                   S: np.ndarray) -> None:
     """The sensory inputs S_1..S_14 of eq. 28, order :data:`taga_mj.neural.NEURONS`,
     into ``S`` (14,).
 
@@ -203,7 +202,6 @@ def sensory_inputs(theta: np.ndarray, dtheta: np.ndarray, phi: float, phidot: fl
            - (g4 * q7 + g6 * q8) * phidot)
     S[0], S[1], S[2], S[3], S[4], S[5], S[6] = S1, -S1, S3, -S3, S5, -S5, S7
     S[7], S[8], S[9], S[10], S[11], S[12], S[13] = -S7, S9, -S9, S11, -S11, S13, -S13
-    return S
 
 
 # -- the whole block -------------------------------------------------------------------

@@ -95,8 +95,8 @@ class Runner:
             z((4, 2)), z((4, 2)), z((4, 2)), z((4, 2)), z(B.N_JOINT), z(B.N_JOINT),
             z(B.N_JOINT), z(14), z((4, nx)), z((4, nx)), z((4, n_c)), z(nx), z(nx), z(nx), z(nx),
             z(n_c),
-            z(B.N_Q), z(B.N_Q), z(B.N_Q), new_ref_work(), z((4, 2)), z((4, 2)), z((4, 2)),
-            np.zeros(4, dtype=np.bool_))
+            z(B.N_Q), z(B.N_Q), z(B.N_Q), new_ref_work(),
+            np.zeros(4, dtype=np.bool_), np.zeros(1, dtype=np.bool_))
         self.u0_base = float(self.P[U0])
         self._ev = np.zeros((256, 3))
         self._norec = (np.zeros((0, loop.N_COLS)), np.zeros((0, n_c)), np.zeros((0, n_c)))

@@ -64,7 +64,9 @@ def test_each_muscle_acts_on_its_joints_with_its_anatomical_sign(cfg):
             expected[J(joint + (f"_{side}" if side else ""))] = coef
         T_m = np.zeros(20)
         T_m[M(muscle)] = 1.0
-        assert np.array_equal(joint_torques(C, T_m, np.full(7, np.nan)), expected), muscle
+        T_a = np.full(7, np.nan)
+        joint_torques(C, T_m, T_a)
+        assert np.array_equal(T_a, expected), muscle
     # the ratios printed in J(a): eps1 = 1.0, eps2 = 0.5, eps3 = 1.0 (ERRATA 3)
     assert C[J("knee_r"), M("hamstrings_r")] == -0.5
     # ERRATA 5: the ankles are rows 6 and 7 and the left ankle exists
@@ -86,7 +88,8 @@ def test_extensors_extend_the_joint(cfg):
     for muscle, (seg, parent, sign) in extension.items():
         T_m = np.zeros(20)
         T_m[M(muscle)] = 1.0
-        T_a = joint_torques(C, T_m, np.full(7, np.nan))
+        T_a = np.full(7, np.nan)
+        joint_torques(C, T_m, T_a)
         acc = inv_I * (B.JOINT_TORQUE_MAP @ T_a)  # torques alone, no constraints
         assert np.sign(acc[seg] - acc[parent]) == sign, muscle
 
@@ -104,8 +107,8 @@ def test_rhythmic_torques_eq29_hand_case(cfg, right_on):
     fu = np.maximum(rng.normal(1.0, 1.0, 14), 0.05)
     fu_of = {n: fu[N(n)] for n in NEURONS}
     s_rst, s_lst = 0.3, 0.6
-    T = rhythmic_torques(fu, _contacts(right_on, 1 - right_on), s_rst, s_lst, pack_group(p),
-                         np.full(20, np.nan))
+    T = np.full(20, np.nan)
+    rhythmic_torques(fu, _contacts(right_on, 1 - right_on), s_rst, s_lst, pack_group(p), T)
     on = right_on == 1.0
     expected = {
         "rectus_abdominis": p.p1 * fu_of["trunk_flex"],
@@ -135,7 +138,8 @@ def test_impedance_torques_eq30_hand_case(cfg):
     dth = np.array([0.4, -0.3, 1.0, -1.0, 2.0, -0.5, -3.0, 1.5])
     c = _contacts(1.0, 0.25)
     s_rst, s_lst = 0.8, 0.2
-    T = impedance_torques(th, dth, c, s_rst, s_lst, ip, np.full(20, np.nan))
+    T = np.full(20, np.nan)
+    impedance_torques(th, dth, c, s_rst, s_lst, ip, T)
     ref = 0.55 * math.pi
     expected = {
         # trunk: theta_1 > theta_2 and thetadot_1 > thetadot_2 -> the extensor resists
@@ -161,9 +165,8 @@ def test_impedance_torques_eq30_hand_case(cfg):
                    "biceps_femoris_short_l", "gastrocnemius_r", "gastrocnemius_l"):
         assert T[M(muscle)] == 0.0
     # the other sign of every deviation switches the antagonists
-    T = impedance_torques(np.array([1.5, 1.8, 1.2, 1.1, 1.0, 1.0, 1.0, 0.9]),
-                          np.array([-0.4, 0.3, 0.0, 0.0, -2.0, 0.0, 1.0, 0.0]), c, 1.0, 0.0, ip,
-                          np.full(20, np.nan))
+    T = np.full(20, np.nan)
+    impedance_torques(np.array([1.5, 1.8, 1.2, 1.1, 1.0, 1.0, 1.0, 0.9]), np.array([-0.4, 0.3, 0.0, 0.0, -2.0, 0.0, 1.0, 0.0]), c, 1.0, 0.0, ip, T)
     assert T[M("rectus_abdominis")] == pytest.approx(p.pi1 * 0.3 + p.pi2 * 0.7)
     assert T[M("erector_spinae")] == 0.0
     assert T[M("gluteus_maximus_r")] == pytest.approx(p.pi3 * (1.8 - ref) + p.pi4 * 0.3)
@@ -172,5 +175,6 @@ def test_impedance_torques_eq30_hand_case(cfg):
 
 
 def test_muscle_torques_eq9():
-    T_m = muscle_torques(np.array([1.0, 2.0]), np.array([0.5, -0.25]), np.full(2, np.nan))
+    T_m = np.full(2, np.nan)
+    muscle_torques(np.array([1.0, 2.0]), np.array([0.5, -0.25]), T_m)
     assert T_m.tolist() == [1.5, 1.75]

@@ -227,7 +227,8 @@ def test_Q_matches_eq6_reading_state_by_state(cfg):
     for _ in range(50):
         s_g = rng.uniform(0, 1, 6)
         fu = np.maximum(rng.normal(0.5, 1.0, 14), 0.0)
-        Q = couplings(s_g, fu, w["w1"], w["w2"], np.full(14, np.nan))
+        Q = np.full(14, np.nan)
+        couplings(s_g, fu, w["w1"], w["w2"], Q)
         expected = {1: 0.0, 2: 0.0, 3: 0.0, 7: 0.0, 11: 0.0}
         for k, rows in EQ6_BY_STATE.items():
             for i, terms in rows.items():
@@ -245,7 +246,8 @@ def test_Q_hand_case(cfg):
     fu[N("hip_ext_r")] = 2.0
     fu[N("knee_ext_r")] = 3.0
     fu[N("ankle_flex_r")] = 5.0
-    Q = couplings((0.0, 1.0, 0.0, 0.0, 0.0, 0.0), fu, 0.1, 0.2, np.full(14, np.nan))
+    Q = np.full(14, np.nan)
+    couplings((0.0, 1.0, 0.0, 0.0, 0.0, 0.0), fu, 0.1, 0.2, Q)
     assert Q[N("trunk_flex")] == pytest.approx(0.2)
     assert Q[N("trunk_ext")] == 0.0
     assert Q[N("hip_flex_r")] == pytest.approx(-0.8)

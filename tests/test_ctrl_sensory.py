@@ -119,8 +119,8 @@ def test_flight_holds_phi_and_zeroes_the_global_states(cfg):
     assert s.S[N("ankle_flex_r")] == pytest.approx(p.q6 * (th[B.FOOT_R] - p.theta_f0))
     # and the held value is immaterial: any phi gives the same inputs in flight
     for phi in (0.3, 2.9):
-        S = sensory_inputs(th, qd[B.TH], phi, 5.0, s.contact, s.s_g, 0.0, 0.0,
-                           pack_group(p), np.full(14, np.nan))
+        S = np.full(14, np.nan)
+        sensory_inputs(th, qd[B.TH], phi, 5.0, s.contact, s.s_g, 0.0, 0.0, pack_group(p), S)
         assert S.tolist() == s.S
 
 
@@ -164,7 +164,8 @@ def _posture(cfg, geom, theta, sink=0.005) -> BodyFrame:
     g = pack_group(cfg.ground)
     latch = ContactLatch()
     update_latches(pos, latch.engaged, latch.x_rest, g)
-    F = ground_forces(pos, vel, latch.engaged, latch.x_rest, g, np.full((4, 2), np.nan))
+    F = np.full((4, 2), np.nan)
+    ground_forces(pos, vel, latch.engaged, latch.x_rest, g, F)
     return BodyFrame(q, qd, pos, vel, F, latch, np.zeros(7))
 
 
@@ -240,8 +241,8 @@ def test_sensory_inputs_eq28_hand_cases(cfg, state, phi_off):
     phi, phidot = HALF_PI + phi_off, 0.7
     s_g = tuple(float(state == g) for g in GLOBAL_STATES)
     s_rst, s_lst = stance_halves(s_g)
-    S = sensory_inputs(th, dth, phi, phidot, _contacts_of(state), s_g, s_rst, s_lst,
-                       pack_group(p), np.full(14, np.nan))
+    S = np.full(14, np.nan)
+    sensory_inputs(th, dth, phi, phidot, _contacts_of(state), s_g, s_rst, s_lst, pack_group(p), S)
     a3, a5 = th[B.THIGH_R] - HALF_PI, th[B.SHANK_R] - HALF_PI
     a7 = th[B.FOOT_R] - p.theta_f0
     d, fp = phi - HALF_PI, max(0.0, HALF_PI - phi)

@@ -25,8 +25,8 @@ def _one_point(cfg, x, y, vx, vy, x_rest, engaged=True):
     pos[0] = (x, y); vel[0] = (vx, vy)
     latch = ContactLatch(np.array([engaged, False, False, False]),
                          np.array([x_rest, 0, 0, 0], dtype=float))
-    F = ground_forces(pos, vel, latch.engaged, latch.x_rest, pack_group(cfg.ground),
-                      np.full((4, 2), np.nan))
+    F = np.full((4, 2), np.nan)
+    ground_forces(pos, vel, latch.engaged, latch.x_rest, pack_group(cfg.ground), F)
     return F[0]
 
 
@@ -98,8 +98,8 @@ def test_ground_on_a_step_uses_the_height_at_the_rest_point(cfg):
     pos[0] = (1.2, 0.04)              # 1 cm into the raised step
     latch = ContactLatch()
     update_latches(pos, latch.engaged, latch.x_rest, gp)
-    F = ground_forces(pos, np.zeros((4, 2)), latch.engaged, latch.x_rest, gp,
-                      np.full((4, 2), np.nan))
+    F = np.full((4, 2), np.nan)
+    ground_forces(pos, np.zeros((4, 2)), latch.engaged, latch.x_rest, gp, F)
     assert F[0, 1] == pytest.approx(g.k_g * 0.01 * 1.0)
 
 

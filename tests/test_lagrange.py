@@ -296,9 +296,8 @@ def reference_solution(eng, model, p, s, sd, T_p, T_a, F_g):
     # offsets of the heels and toes from their feet's centres, from the independent chain
     feet = np.array(B.CONTACT_FOOT)
     r = np.column_stack([pos[:, 0] - q[feet], pos[:, 1] - q[B.N_SEG + feet]])
-    Q = generalized_forces(q, r, np.asarray(F_g, float), np.asarray(T_p, float),
-                           np.asarray(T_a, float), np.zeros(B.N_Q), eng.body_arrays,
-                           eng.use_gravity, np.empty(B.N_Q))
+    Q = np.empty(B.N_Q)
+    generalized_forces(q, r, np.asarray(F_g, float), np.asarray(T_p, float), np.asarray(T_a, float), np.zeros(B.N_Q), eng.body_arrays, eng.use_gravity, Q)
     qdd, F = eng.solve(q, qd, Q)
     return q, qd, qdd, F
 

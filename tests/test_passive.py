@@ -16,7 +16,9 @@ J = {n: i for i, n in enumerate(B.JOINTS)}
 
 def _torques(theta: np.ndarray, dtheta: np.ndarray, p) -> np.ndarray:
     """Eq. 12 through the kernel, into a fresh (7,) array."""
-    return passive_torques(theta, dtheta, pack_group(p), np.full(7, np.nan))
+    T = np.full(7, np.nan)
+    passive_torques(theta, dtheta, pack_group(p), T)
+    return T
 
 
 def _theta_for(d_target: dict[str, float]) -> np.ndarray:
