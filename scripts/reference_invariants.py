@@ -20,6 +20,7 @@ from taga_mj.engine import RandomTorques
 from taga_mj.params import paper_config
 from taga_mj.passive import joint_angles
 from taga_mj.reference import ReferenceEngine
+from taga_mj.simulate import simulate
 from taga_mj.files import save_json
 
 
@@ -39,15 +40,15 @@ def main():
     ctrl = StiffJoints(joint_angles(q[B.TH]), extra=RandomTorques(np.random.default_rng(20),
                                                                   amplitude=60.0).torques)
     st = eng.initial(ctrl, q, qd)
-    worst, t0 = 0.0, time.perf_counter()
-    for i in range(int(20.0 / eng.dt)):
-        eng.step(st, ctrl)
-        worst = max(worst, np.abs(B.constraint_violation(st.q, geom)).max())
+    t0 = time.perf_counter()
+    res = simulate(eng, ctrl, 20.0, state=st, record_dt=eng.dt, stop_on_fall=False)
+    worst = max(float(np.abs(B.constraint_violation(qi, geom)).max()) for qi in res.q)
     wall = time.perf_counter() - t0
     out["constraint_violation_20s_m"] = worst
     out["wall_s_per_sim_s"] = wall / 20.0
     print(f"max constraint violation over 20 s (every step): {worst:.3e} m")
-    print(f"wall time: {wall / 20:.3f} s per simulated second (incl. the violation check)")
+    print(f"wall time: {wall / 20:.3f} s per simulated second (incl. recording every step "
+          "and the violation check)")
     save_json(args.out, out)
     print(f"wrote {args.out}")
 

@@ -169,8 +169,9 @@ class StateComparison:
     def _eq10(self, q, r, F_g, T_p, T_a) -> np.ndarray:
         """The reference's terms of eq. 10 without gravity and constraint forces, (24,)
         (:func:`taga_mj.reference.generalized_forces`)."""
-        return generalized_forces(q, r, F_g, T_p, T_a, np.zeros(B.N_Q), self.ref.body_arrays,
-                                  False, np.empty(B.N_Q))
+        Q = np.empty(B.N_Q)
+        generalized_forces(q, r, F_g, T_p, T_a, np.zeros(B.N_Q), self.ref.body_arrays, False, Q)
+        return Q
 
     def evaluate(self, s: RandomState) -> dict[str, float]:
         """Relative error of each of :data:`QUANTITIES` at state ``s``."""

@@ -73,12 +73,14 @@ def main(cfg: Config, engine, controller, *, duration: float | None = None,
     import mujoco
     import mujoco.viewer
     from .gait import current_global_state
-    from .simulate import fall_reason
+    from .loop import RUNNING
+    from .simulate import Runner, fall_reason
 
     model, data, coords, terrain, body_weight, contact_geoms, floor_group = scene_parts(cfg)
     recorder = getattr(controller, "record", None)
 
     st = engine.initial(controller) if state is None else state.copy()
+    runner = Runner(engine, controller)
     t_end = None if duration is None else st.t + duration
     status = "running"
     frame_dt = 1.0 / VIEW_HZ
@@ -131,17 +133,16 @@ def main(cfg: Config, engine, controller, *, duration: float | None = None,
                 target = sim0 + (t_frame - wall0) * speed
                 if t_end is not None:
                     target = min(target, t_end)
-                while st.t < target - 1e-12:
-                    engine.step(st, controller)
-                    reason = fall_reason(st)
+                n = int(round((target - st.t) / engine.dt))
+                if n > 0:                     # the one compiled loop, a frame's worth at a time
+                    code = runner.advance(st, n)
+                    reason = fall_reason(st) if code != RUNNING else None
                     if reason is not None:
                         status = f"{reason} at t = {st.t:.2f} s (close the window to exit)"
                         print(f"taga-mj view: {status}", file=sys.stderr)
-                        break
-                    if time.perf_counter() - t_frame > MAX_STEP_WALL_S:
+                    elif time.perf_counter() - t_frame > MAX_STEP_WALL_S:
                         # slower than `speed` x real time: show it, and pile up no backlog
                         wall0, sim0 = time.perf_counter(), st.t
-                        break
                 if status == "running" and t_end is not None and st.t >= t_end - 1e-12:
                     print(f"taga-mj view: ran {duration:g} s", file=sys.stderr)
                     break
