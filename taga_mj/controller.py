@@ -80,7 +80,7 @@ class Work(NamedTuple):
     Derived from P (:func:`derive`): W (14, 14) w0, tau, tau_prime (14,), C (7, 20).
     Intermediates of the last evaluation: angle (8,) sensory.ANGLE_FIELDS; contact (6,);
     s_g (8,) the six global states then s_rst, s_lst; S, fu, Q, inputs (14,) (inputs =
-    Q + S + any added input); T_mr, T_mi, T_m (20,); T_a (7,); x_r (4,) scratch.
+    Q + S + any added input); T_mr, T_mi, T_m (20,); T_a (7,); x_r (4,) the places of pressure (eq. 22).
     """
 
     W: np.ndarray

@@ -54,6 +54,7 @@ from . import mjcf
 from .engine import BodyFrame, RandomTorques, SimState, torque_spec
 from .engine_model import make_engine
 from .files import atomic_write, write_text
+from .loop import rk4_combine, rk4_stage
 from .ground import ContactLatch, Terrain, ground_forces, update_latches
 from .mj_engine import MujocoEngine
 from .params import Config, pack_group
@@ -401,16 +402,21 @@ def rigid_foot(cfg: Config, mass: float, height: float, duration: float
     def acc(x, v, latch):
         return forces(x, v, latch).sum(axis=0) / mass + np.array([0.0, -g])
 
+    def rate(y: np.ndarray) -> np.ndarray:          # y = (x, z, xdot, zdot)
+        return np.concatenate([y[2:], acc(y[:2], y[2:], latch)])
+
     latch = ContactLatch()
-    x, v = np.array([0.0, y0]), np.zeros(2)
+    y = np.array([0.0, y0, 0.0, 0.0])
+    k, ys = np.empty((4, 4)), np.empty(4)
     Fy, pen = np.empty(n), np.empty(n)
-    for i in range(n):
-        a1 = acc(x, v, latch)
-        a2 = acc(x + h / 2 * v, v + h / 2 * a1, latch)
-        a3 = acc(x + h / 2 * (v + h / 2 * a1), v + h / 2 * a2, latch)
-        a4 = acc(x + h * (v + h / 2 * a2), v + h * a3, latch)
-        x = x + h * v + h * h / 6 * (a1 + a2 + a3)
-        v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+    for i in range(n):          # classical RK4, the loop's own (taga_mj.loop.rk4_*)
+        k[0] = rate(y)
+        for st in range(1, 4):
+            rk4_stage(y, k, st, h, ys)
+            k[st] = rate(ys)
+        rk4_combine(y, k, h, ys)
+        y = ys.copy()
+        x, v = y[:2], y[2:]
         pts = np.full((len(B.CONTACTS), 2), _FAR_ABOVE)
         pts[:2] = x + offs
         update_latches(pts, latch.engaged, latch.x_rest, gp)

@@ -48,7 +48,6 @@ from .ground import ground_forces, update_latches
 from .jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
 from .mjcf import CoordArrays, from_inertial, to_inertial
 from .params import GROUND0, GROUND1, PASSIVE0, PASSIVE1
-from .passive import joint_angles as _joint_angles_py  # noqa: F401  (documentation link)
 from .passive import passive_torques
 from .reference import RefWork, accelerations, project_velocities
 
@@ -81,6 +80,9 @@ R_TM = R_TMI + 20
 N_COLS = R_TM + 20
 
 _HALF_PI = math.pi / 2
+#: Columns of MuJoCo's xfrc_applied (force x, y, z, torque x, y, z, world frame): the
+#: paper's x force, its y force (MuJoCo's z), and its clockwise torque (about +y, mjcf.py).
+XFRC_FX, XFRC_FZ, XFRC_TY = 0, 2, 4
 
 
 class Model(NamedTuple):
@@ -317,16 +319,17 @@ def apply_mujoco(t: float, m: Model, sched: Schedule, s: Scratch) -> None:
     if not m.mj_contact:
         for k in range(4):
             b = m.seg_body[B.CONTACT_FOOT[k]]
-            m.xfrc[b, 0] += s.F_g[k, 0]                 # force x
-            m.xfrc[b, 2] += s.F_g[k, 1]                 # force z (the paper's y)
-            m.xfrc[b, 4] += B.clockwise_moment(s.r[k, 0], s.r[k, 1], s.F_g[k, 0], s.F_g[k, 1])
+            m.xfrc[b, XFRC_FX] += s.F_g[k, 0]
+            m.xfrc[b, XFRC_FZ] += s.F_g[k, 1]
+            m.xfrc[b, XFRC_TY] += B.clockwise_moment(s.r[k, 0], s.r[k, 1], s.F_g[k, 0],
+                                                     s.F_g[k, 1])
     for k in range(sched.pulses.shape[0]):
         row = sched.pulses[k]
         if row[1] <= t < row[2]:
             b = m.seg_body[int(row[0])]
-            m.xfrc[b, 0] += row[3]
-            m.xfrc[b, 2] += row[4]
-            m.xfrc[b, 4] += row[5]
+            m.xfrc[b, XFRC_FX] += row[3]
+            m.xfrc[b, XFRC_FZ] += row[4]
+            m.xfrc[b, XFRC_TY] += row[5]
 
 
 @inline_kernel
@@ -366,6 +369,22 @@ def rk4_stage(y0: np.ndarray, k: np.ndarray, stage: int, h: float, out: np.ndarr
         out[i] = y0[i] + a * h * k[stage - 1, i]
 
 
+@inline_kernel
+def stage_state(st: int, h: float, x0: np.ndarray, v0: np.ndarray, c0: np.ndarray,
+                s: "Scratch") -> None:
+    """The state of RK4 stage ``st`` (0..3) of positions, velocities and controller
+    state into s.x, s.v, s.c, from the start of the step and the rates in s.kx, s.kv,
+    s.kc."""
+    if st == 0:
+        copy_into(x0, s.x)
+        copy_into(v0, s.v)
+        copy_into(c0, s.c)
+    else:
+        rk4_stage(x0, s.kx, st, h, s.x)
+        rk4_stage(v0, s.kv, st, h, s.v)
+        rk4_stage(c0, s.kc, st, h, s.c)
+
+
 # -- the three schemes -----------------------------------------------------------------
 
 _STAGE_T = (0.0, 0.5, 0.5, 1.0)
@@ -401,20 +420,12 @@ def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged
     evaluation is left in s and w only until the later stages overwrite it; the
     loop records before stepping."""
     h = m.dt
-    nx = s.x.shape[0]
     p0 = s.x0
     v0 = s.v0
     from_inertial(q, qd, m.coords, p0, v0)
     for st in range(4):
         ts = t + _STAGE_T[st] * h
-        if st == 0:
-            copy_into(p0, s.x)
-            copy_into(v0, s.v)
-            copy_into(c, s.c)
-        else:
-            rk4_stage(p0, s.kx, st, h, s.x)
-            rk4_stage(v0, s.kv, st, h, s.v)
-            rk4_stage(c, s.kc, st, h, s.c)
+        stage_state(st, h, p0, v0, c, s)
         to_inertial(s.x, s.v, m.coords, s.q, s.qd)
         evaluate(ts, s.q, s.qd, s.c, engaged, x_rest, m, P, sched, u0_base, s, w, s.kc[st])
         apply_mujoco(ts, m, sched, s)
@@ -439,14 +450,7 @@ def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
     h = m.dt
     for st in range(4):
         ts = t + _STAGE_T[st] * h
-        if st == 0:
-            copy_into(q, s.x)
-            copy_into(qd, s.v)
-            copy_into(c, s.c)
-        else:
-            rk4_stage(q, s.kx, st, h, s.x)
-            rk4_stage(qd, s.kv, st, h, s.v)
-            rk4_stage(c, s.kc, st, h, s.c)
+        stage_state(st, h, q, qd, c, s)
         evaluate(ts, s.x, s.v, s.c, engaged, x_rest, m, P, sched, u0_base, s, w, s.kc[st])
         s.Q_ext[:] = 0.0
         pulse_forces(ts, sched, s.Q_ext)

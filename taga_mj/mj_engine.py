@@ -70,14 +70,10 @@ PAPER_DISABLED = (_DS.mjDSBL_CONTACT | _DS.mjDSBL_LIMIT | _DS.mjDSBL_DAMPER | _D
 
 # Right and left foot, and which contact points (order body.CONTACTS) each carries.
 _FEET = (B.FOOT_R, B.FOOT_L)
-_FOOT_OF_CONTACT = np.array([_FEET.index(s) for s in B.CONTACT_FOOT])
-_FOOT_SUM = np.zeros((len(_FEET), len(B.CONTACTS)))
-_FOOT_SUM[_FOOT_OF_CONTACT, np.arange(len(B.CONTACTS))] = 1.0
 
 # Spatial-force layout of MuJoCo (xfrc_applied, cfrc_int): torque (0:3), force (3:6);
 # xfrc_applied is force (0:3), torque (3:6). Axis indices in the world frame:
 _AX_X, _AX_Y, _AX_Z = 0, 1, 2
-_XFRC_FORCE, _XFRC_TORQUE = 0, 3
 _CFRC_FORCE = 3
 
 

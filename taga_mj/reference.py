@@ -118,6 +118,26 @@ def generalized_forces(q: np.ndarray, r: np.ndarray, F_g: np.ndarray, T_p: np.nd
         Q[2 * N_SEG + i] += s
 
 
+@inline_kernel
+def phi_row_dot(Phi: np.ndarray, a: int, x: np.ndarray) -> float:
+    """(Phi x)_a, skipping Phi's zeros (four non-zeros per row, eq. 17)."""
+    s = 0.0
+    for i in range(N_Q):
+        if Phi[a, i] != 0.0:
+            s += Phi[a, i] * x[i]
+    return s
+
+
+@inline_kernel
+def phi_column_dot(Phi: np.ndarray, i: int, F: np.ndarray) -> float:
+    """(Phi^T F)_i, skipping Phi's zeros."""
+    s = 0.0
+    for a in range(N_F):
+        if Phi[a, i] != 0.0:
+            s += Phi[a, i] * F[a]
+    return s
+
+
 @kernel
 def phi_omega(Phi: np.ndarray, minv: np.ndarray, out: np.ndarray) -> None:
     """Phi Omega = Phi M^-1 Phi^T of eq. 18, (14, 14), into ``out``. Phi has four
@@ -145,19 +165,11 @@ def solve_eq18(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefWork,
     for i in range(N_Q):
         ws.Psi[i] = minv[i] * ws.Q[i]
     for a in range(N_F):
-        s = 0.0
-        for i in range(N_Q):
-            if Phi[a, i] != 0.0:
-                s += Phi[a, i] * ws.Psi[i]
-        ws.rhs[a] = eta[a] - s
+        ws.rhs[a] = eta[a] - phi_row_dot(Phi, a, ws.Psi)
     phi_omega(Phi, minv, ws.PhiOm)
     gauss_solve(ws.PhiOm, ws.rhs, ws.F)
     for i in range(N_Q):
-        s = 0.0
-        for a in range(N_F):
-            if Phi[a, i] != 0.0:
-                s += Phi[a, i] * ws.F[a]
-        qdd[i] = minv[i] * s + ws.Psi[i]
+        qdd[i] = minv[i] * phi_column_dot(Phi, i, ws.F) + ws.Psi[i]
 
 
 @inline_kernel
@@ -179,19 +191,11 @@ def project_velocities(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefW
     Phi = ws.Phi
     minv = body.minv
     for a in range(N_F):
-        s = 0.0
-        for i in range(N_Q):
-            if Phi[a, i] != 0.0:
-                s += Phi[a, i] * qd[i]
-        ws.rhs[a] = s
+        ws.rhs[a] = phi_row_dot(Phi, a, qd)
     phi_omega(Phi, minv, ws.PhiOm)
     gauss_solve(ws.PhiOm, ws.rhs, ws.F)
     for i in range(N_Q):
-        s = 0.0
-        for a in range(N_F):
-            if Phi[a, i] != 0.0:
-                s += Phi[a, i] * ws.F[a]
-        out[i] = qd[i] - minv[i] * s
+        out[i] = qd[i] - minv[i] * phi_column_dot(Phi, i, ws.F)
 
 
 # -- the engine -----------------------------------------------------------------------

@@ -22,7 +22,7 @@ the entry and the allowed range.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -134,6 +134,3 @@ def impulse_pulse(segment: str, t_on: float, impulse: tuple[float, float],
     """A pulse of ``duration`` carrying the impulse (J_x, J_y) [N s]."""
     return Pulse(segment, t_on, t_on + duration, impulse[0] / duration, impulse[1] / duration)
 
-
-__all__ = ["Pulse", "PeriodicInput", "ParameterChange", "Schedule", "compile_schedule",
-           "impulse_pulse", "field"]
