@@ -5,9 +5,10 @@ walking from list K for ``duration`` simulated seconds with full recording on
 each scheme (MuJoCo native implicitfast and RK4, MuJoCo coupled, reference), and
 ``mujoco.mj_step(m, d, nstep=N)`` of the same compiled model (the same disable
 flags) with each integrator, every timing the median of ``repeats`` runs. The
-ratios (closed loop over bare stepping with the same integator; RK4 for coupled
-and the reference) are what to compare across machines; absolute times are of
-this machine at this moment only.
+ratios (closed loop over bare stepping with the same integrator; RK4 for coupled
+and the reference), each taken within one repeat (bare and loops timed in turn),
+then the median over the repeats, are what to compare across machines; absolute
+times are of this machine at this moment only.
 
 Also: the same native implicitfast loop uncompiled (``NUMBA_DISABLE_JIT=1``, in a
 child process, over 1 s) for the record, and the compile time of every kernel
@@ -48,42 +49,52 @@ def pin_to_one_core() -> int | None:
     return cpu
 
 
-def bare_us_per_step(cfg, integrator: str, n_steps: int, repeats: int) -> float:
-    """Median us per step of ``mj_step(m, d, nstep=n_steps)`` on the engine's own model
-    (paper-mode flags), from list K's pose."""
-    import mujoco
-    from .engine_model import make_engine
-    from .engine import ZeroTorques
-    eng = make_engine(cfg, "mujoco", mode="native", integrator=integrator)
-    st = eng.initial(ZeroTorques())
-    m = eng.model
-    times = []
-    for _ in range(repeats):
+class _Bare:
+    """Bare ``mj_step(m, d, nstep=n)`` on the engine's own model (paper-mode flags),
+    from list K's pose."""
+
+    def __init__(self, cfg, integrator: str):
+        import mujoco
+        from .engine import ZeroTorques
+        from .engine_model import make_engine
+        self.eng = make_engine(cfg, "mujoco", mode="native", integrator=integrator)
+        self.st = self.eng.initial(ZeroTorques())
+
+    def us_per_step(self, n_steps: int) -> float:
+        import mujoco
+        m = self.eng.model
         d = mujoco.MjData(m)
-        d.qpos[:], d.qvel[:] = eng.coords.from_inertial(st.q, st.qd)
+        d.qpos[:], d.qvel[:] = self.eng.coords.from_inertial(self.st.q, self.st.qd)
         mujoco.mj_forward(m, d)
         t0 = time.perf_counter()
         mujoco.mj_step(m, d, nstep=n_steps)
-        times.append(time.perf_counter() - t0)
-    return 1e6 * statistics.median(times) / n_steps
+        return 1e6 * (time.perf_counter() - t0) / n_steps
+
+
+class _Loop:
+    """The closed loop walking from list K with full recording (every record_dt, the
+    controller's intermediates, contact events)."""
+
+    def __init__(self, cfg, opts: dict[str, str]):
+        from .controller import NeuralController
+        from .engine_model import make_engine
+        from .simulate import simulate
+        self.cfg, self.eng, self.simulate = cfg, make_engine(cfg, **opts), simulate
+        self.ctl = NeuralController
+        simulate(self.eng, NeuralController(cfg), 0.01)          # compiled (or loaded) here
+
+    def us_per_step(self, duration: float) -> tuple[float, str]:
+        res = self.simulate(self.eng, self.ctl(self.cfg), duration,
+                            record_dt=self.cfg.sim.record_dt)
+        n = int(round(duration / self.eng.dt))
+        return 1e6 * res.wall_s / n, ("walked" if res.success else res.message)
 
 
 def loop_us_per_step(cfg, opts: dict[str, str], duration: float, repeats: int) -> dict[str, Any]:
-    """Median us per step of the closed loop walking ``duration`` s from list K, with
-    full recording (every record_dt, the controller's intermediates, contact events)."""
-    from .controller import NeuralController
-    from .engine_model import make_engine
-    from .simulate import simulate
-    eng = make_engine(cfg, **opts)
-    simulate(eng, NeuralController(cfg), 0.01)                 # compiled (or loaded) here
-    walls, status = [], None
-    for _ in range(repeats):
-        res = simulate(eng, NeuralController(cfg), duration, record_dt=cfg.sim.record_dt)
-        walls.append(res.wall_s)
-        status = res.message if not res.success else "walked"
-    n = int(round(duration / eng.dt))
-    return {"us_per_step": 1e6 * statistics.median(walls) / n, "steps": n, "status": status,
-            "repeats_wall_s": walls}
+    """Median us per step of the closed loop over ``repeats`` runs of ``duration`` s."""
+    lp = _Loop(cfg, opts)
+    runs = [lp.us_per_step(duration) for _ in range(repeats)]
+    return {"us_per_step": statistics.median(u for u, _ in runs), "status": runs[-1][1]}
 
 
 def _child(code: str, env_extra: dict[str, str], timeout: float = 1800.0) -> dict:
@@ -150,18 +161,37 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         out["compile_s"] = cold["first_runs_s"]
         out["cached_first_run_s"] = warm["first_runs_s"]
         say(f"  compile {cold['first_runs_s']:.1f} s; with the cache {warm['first_runs_s']:.2f} s")
-    n_bare = int(round(duration / cfg.sim.dt))
-    bare = {}
-    for integ in ("implicitfast", "rk4"):
-        bare[integ] = bare_us_per_step(cfg, integ, n_bare, repeats)
-        say(f"bare mj_step {integ:13s} {bare[integ]:7.2f} us/step")
+    n = int(round(duration / cfg.sim.dt))
+    # Interleaved: each repeat times bare stepping with both integrators and then every
+    # loop, so that a change of the machine's load between repeats hits both sides of a
+    # ratio; each ratio is taken within its repeat, then the median over the repeats.
+    bares = {integ: _Bare(cfg, integ) for integ in ("implicitfast", "rk4")}
+    loops = {name: _Loop(cfg, opts) for name, opts, _ in SCHEMES}
+    t_bare: dict[str, list[float]] = {k: [] for k in bares}
+    t_loop: dict[str, list[float]] = {k: [] for k in loops}
+    ratio: dict[str, list[float]] = {k: [] for k in loops}
+    status: dict[str, str] = {}
+    for rep in range(repeats):
+        for integ, b in bares.items():
+            t_bare[integ].append(b.us_per_step(n))
+        for name, _, integ in SCHEMES:
+            us, status[name] = loops[name].us_per_step(duration)
+            t_loop[name].append(us)
+            ratio[name].append(us / t_bare[integ][-1])
+        say(f"repeat {rep + 1}/{repeats}: " + ", ".join(
+            f"{k} {ratio[k][-1]:.2f}x" for k in loops))
+    bare = {k: statistics.median(v) for k, v in t_bare.items()}
     out["bare_us_per_step"] = bare
+    out["bare_us_per_step_repeats"] = t_bare
+    for integ in bare:
+        say(f"bare mj_step {integ:13s} {bare[integ]:7.2f} us/step")
     schemes: dict[str, Any] = {}
-    for name, opts, integ in SCHEMES:
-        r = loop_us_per_step(cfg, opts, duration, repeats)
-        us = r["us_per_step"]
-        r.update(realtime_factor=cfg.sim.dt / (us * 1e-6), over_bare=us / bare[integ],
-                 bare_integrator=integ)
+    for name, _, integ in SCHEMES:
+        us = statistics.median(t_loop[name])
+        r = {"us_per_step": us, "realtime_factor": cfg.sim.dt / (us * 1e-6),
+             "over_bare": statistics.median(ratio[name]), "bare_integrator": integ,
+             "steps": n, "status": status[name], "repeats_us_per_step": t_loop[name],
+             "repeats_over_bare": ratio[name]}
         schemes[name] = r
         say(f"{name:20s} {us:7.2f} us/step  {r['realtime_factor']:6.1f}x real time  "
             f"{r['over_bare']:5.2f}x bare {integ}  ({r['status']})")

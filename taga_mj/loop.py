@@ -182,8 +182,10 @@ def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, u0_base: float,
                 k += 1
             a = (t - tab[k, 0]) / (tab[k + 1, 0] - tab[k, 0])
             P[U0] = tab[k, 1] + a * (tab[k + 1, 1] - tab[k, 1])
-    else:
+    elif P[U0] != u0_base:
         P[U0] = u0_base
+    if sched.periodic.shape[0] == 0:
+        return                          # added stays zero
     added[:] = 0.0
     for k in range(sched.periodic.shape[0]):
         row = sched.periodic[k]

@@ -118,7 +118,7 @@ def generalized_forces(q: np.ndarray, r: np.ndarray, F_g: np.ndarray, T_p: np.nd
         Q[2 * N_SEG + i] += s
 
 
-@inline_kernel
+@kernel
 def phi_row_dot(Phi: np.ndarray, a: int, x: np.ndarray) -> float:
     """(Phi x)_a, skipping Phi's zeros (four non-zeros per row, eq. 17)."""
     s = 0.0
@@ -128,7 +128,7 @@ def phi_row_dot(Phi: np.ndarray, a: int, x: np.ndarray) -> float:
     return s
 
 
-@inline_kernel
+@kernel
 def phi_column_dot(Phi: np.ndarray, i: int, F: np.ndarray) -> float:
     """(Phi^T F)_i, skipping Phi's zeros."""
     s = 0.0
