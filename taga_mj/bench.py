@@ -29,6 +29,9 @@ from typing import Any
 
 import numpy as np
 
+#: Thread-pool sizes set to 1 for the benchmark (numpy's BLAS must not spin beside it).
+ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
 #: (name, engine options) of the closed loops, and the integrator of their bare baseline.
 SCHEMES: tuple[tuple[str, dict[str, str], str], ...] = (
     ("native_implicitfast", {"engine": "mujoco", "mode": "native", "integrator": "implicitfast"},
@@ -215,6 +218,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     import mujoco
     import numba
     out["machine"] = {"platform": platform.platform(), "processor": platform.processor(),
+                      "threads_env": {v: os.environ.get(v) for v in ONE_THREAD},
                       "python": platform.python_version(), "cpu_pinned": cpu,
                       "cpus": os.cpu_count(), "mujoco": mujoco.__version__,
                       "numba": numba.__version__, "numpy": np.__version__,

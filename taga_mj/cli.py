@@ -185,8 +185,15 @@ def cmd_compare_engines(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    import os
     from . import bench
     from .files import save_json
+    if any(os.environ.get(v) != "1" for v in bench.ONE_THREAD):
+        # one core: BLAS thread pools (started when numpy was imported) must not spin
+        # beside the timed loop; start again with them limited to one thread
+        env = dict(os.environ, **{v: "1" for v in bench.ONE_THREAD})
+        sys.stdout.flush()
+        os.execve(sys.executable, [sys.executable, "-m", "taga_mj.cli", *sys.argv[1:]], env)
     if args.duration <= 0 or args.repeats < 1:
         print("taga-mj: error: bench needs --duration > 0 and --repeats >= 1", file=sys.stderr)
         return 2

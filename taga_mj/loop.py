@@ -396,10 +396,10 @@ _STAGE_T = (0.0, 0.5, 0.5, 1.0)
 def step_native(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
                 x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
                 u0_base: float, s: Scratch, w: Work) -> None:
-    """One mj_step; the controller advanced by RK4 with the body held. The stage-1
-    evaluation (the forces held over the step) is left in s and w."""
+    """One mj_step; the controller advanced by RK4 with the body held. Expects the
+    stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps` makes
+    it): the forces held over the step."""
     h = m.dt
-    evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, s.kc[0])
     if m.n_c > 0:
         for st in range(1, 4):
             rk4_stage(c, s.kc, st, h, s.c)
@@ -418,9 +418,8 @@ def step_native(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged:
 def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
                  x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
                  u0_base: float, s: Scratch, w: Work) -> None:
-    """One RK4 step over (qpos, qvel, c), mj_forward at each stage. The stage-1
-    evaluation is left in s and w only until the later stages overwrite it; the
-    loop records before stepping."""
+    """One RK4 step over (qpos, qvel, c), mj_forward at each stage. Expects the stage-1
+    evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps` makes it)."""
     h = m.dt
     p0 = s.x0
     v0 = s.v0
@@ -428,8 +427,10 @@ def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged
     for st in range(4):
         ts = t + _STAGE_T[st] * h
         stage_state(st, h, p0, v0, c, s)
-        to_inertial(s.x, s.v, m.coords, s.q, s.qd)
-        evaluate(ts, s.q, s.qd, s.c, engaged, x_rest, m, P, sched, u0_base, s, w, s.kc[st])
+        if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
+            to_inertial(s.x, s.v, m.coords, s.q, s.qd)
+            evaluate(ts, s.q, s.qd, s.c, engaged, x_rest, m, P, sched, u0_base, s, w,
+                     s.kc[st])
         apply_mujoco(ts, m, sched, s)
         copy_into(s.x, m.qpos)
         copy_into(s.v, m.qvel)
@@ -448,12 +449,15 @@ def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged
 def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                    engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
                    sched: Schedule, u0_base: float, s: Scratch, w: Work) -> None:
-    """One RK4 step of eq. 16-18 over (q, qd, c), then the projection of eq. 19."""
+    """One RK4 step of eq. 16-18 over (q, qd, c), then the projection of eq. 19. Expects
+    the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps`)."""
     h = m.dt
     for st in range(4):
         ts = t + _STAGE_T[st] * h
         stage_state(st, h, q, qd, c, s)
-        evaluate(ts, s.x, s.v, s.c, engaged, x_rest, m, P, sched, u0_base, s, w, s.kc[st])
+        if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
+            evaluate(ts, s.x, s.v, s.c, engaged, x_rest, m, P, sched, u0_base, s, w,
+                     s.kc[st])
         s.Q_ext[:] = 0.0
         pulse_forces(ts, sched, s.Q_ext)
         accelerations(s.x, s.v, s.r, s.F_g, s.T_p, s.T_a, s.Q_ext, m.body, m.use_gravity,
@@ -469,6 +473,15 @@ def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
         project_velocities(q, s.qd, m.body, s.ref, qd)
     else:
         copy_into(s.qd, qd)
+
+
+@kernel
+def evaluate_once(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                  engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                  sched: Schedule, u0_base: float, s: Scratch, w: Work, dc: np.ndarray) -> None:
+    """:func:`evaluate`, not inlined: for the records at the end of a run or at a fall
+    (rare; keeping them out of line keeps the step's code small)."""
+    evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
 
 
 # -- the loop ----------------------------------------------------------------------------
@@ -550,7 +563,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
         want_record = k_rel % every == 0 and count[1] < rec.shape[0]
         if i >= n_end:
             if want_record:
-                evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
+                evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
                 write_record(rec[count[1]], t, q, qd, s, w, neural)
                 copy_into(c, rec_c[count[1]])
                 copy_into(dc, rec_dc[count[1]])
@@ -558,8 +571,10 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
             return RUNNING
         for k in range(4):
             s.prev[k] = engaged[k]
-        if want_record:      # the state at the start of the step, evaluated once
-            evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
+        # stage 1 of every scheme: the evaluation at the start of the step, which is
+        # also what a record at this instant holds
+        evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
+        if want_record:
             write_record(rec[count[1]], t, q, qd, s, w, neural)
             copy_into(c, rec_c[count[1]])
             copy_into(dc, rec_dc[count[1]])
@@ -595,7 +610,8 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
             code = fall_code(q, qd, c)
             if code != RUNNING:
                 if record_fall and code != DIVERGED and count[1] < rec.shape[0]:
-                    evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
+                    evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w,
+                                  dc)
                     write_record(rec[count[1]], t, q, qd, s, w, neural)
                     copy_into(c, rec_c[count[1]])
                     copy_into(dc, rec_dc[count[1]])

@@ -258,9 +258,8 @@ def to_inertial(qpos: np.ndarray, qvel: np.ndarray, k: CoordArrays, q: np.ndarra
         th = k.theta0[i]
         thd = 0.0
         for j in range(n):
-            if k.A[i, j] != 0.0:
-                th += k.A[i, j] * qpos[IANG_[j]]
-                thd += k.A[i, j] * qvel[IANG_[j]]
+            th += k.A[i, j] * qpos[IANG_[j]]
+            thd += k.A[i, j] * qvel[IANG_[j]]
         q[2 * n + i] = th
         qd[2 * n + i] = thd
         q[i] = qpos[IX]
@@ -272,11 +271,10 @@ def to_inertial(qpos: np.ndarray, qvel: np.ndarray, k: CoordArrays, q: np.ndarra
         thd = qd[2 * n + j]
         for i in range(n):
             sij = k.S[i, j]
-            if sij != 0.0:
-                q[i] += sij * c
-                q[n + i] -= sij * s
-                qd[i] -= sij * (s * thd)
-                qd[n + i] -= sij * (c * thd)
+            q[i] += sij * c
+            q[n + i] -= sij * s
+            qd[i] -= sij * (s * thd)
+            qd[n + i] -= sij * (c * thd)
 
 
 @inline_kernel
@@ -293,9 +291,8 @@ def from_inertial(q: np.ndarray, qd: np.ndarray, k: CoordArrays, qpos: np.ndarra
         a = 0.0
         b = 0.0
         for j in range(n):
-            if k.Ainv[i, j] != 0.0:
-                a += k.Ainv[i, j] * (q[2 * n + j] - k.theta0[j])
-                b += k.Ainv[i, j] * qd[2 * n + j]
+            a += k.Ainv[i, j] * (q[2 * n + j] - k.theta0[j])
+            b += k.Ainv[i, j] * qd[2 * n + j]
         qpos[IANG_[i]] = a
         qvel[IANG_[i]] = b
 

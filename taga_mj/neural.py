@@ -175,8 +175,7 @@ def neuron_rates(u: np.ndarray, v: np.ndarray, inputs: np.ndarray, W: np.ndarray
     for i in range(n):
         s = 0.0
         for j in range(n):
-            if W[i, j] != 0.0:          # w0 is sparse; a zero weight adds nothing
-                s += W[i, j] * f1(u[j])
+            s += W[i, j] * f1(u[j])
         du[i] = (-u[i] - beta * f1(v[i]) + s + u0 + inputs[i]) / tau[i]
         dv[i] = (f1(u[i]) - v[i]) / tau_prime[i]
 
