@@ -1,0 +1,83 @@
+"""The one loop (taga_mj.loop): a user's own Python controller runs through it (numba's
+object mode) like the same torques given as data; single steps and whole runs agree;
+every scheme records what its own evaluation gives."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from taga_mj.controller import NeuralController
+from taga_mj.engine import RandomTorques
+from taga_mj.engine_model import make_engine
+from taga_mj.simulate import simulate
+
+SCHEMES = [("reference", {}), ("mujoco", {"mode": "coupled"}),
+           ("mujoco", {"mode": "native", "integrator": "rk4"}),
+           ("mujoco", {"mode": "native", "integrator": "implicitfast"})]
+
+
+class PythonTorques:
+    """RandomTorques behind the plain Controller protocol (no torque_spec): the loop
+    must call it from compiled code at every stage."""
+
+    n_state = 0
+
+    def __init__(self, rt: RandomTorques):
+        self.rt, self.calls = rt, 0
+
+    def initial_state(self):
+        return np.zeros(0)
+
+    def __call__(self, t, frame, c):
+        self.calls += 1
+        return self.rt.torques(t), np.zeros(0)
+
+
+@pytest.mark.parametrize("engine,opts", SCHEMES)
+def test_python_controller_equals_the_same_torques_as_data(cfg, engine, opts):
+    eng = make_engine(cfg, engine, **opts)
+    data = simulate(eng, RandomTorques(np.random.default_rng(5)), 0.1, record_dt=eng.dt,
+                    stop_on_fall=False)
+    py = PythonTorques(RandomTorques(np.random.default_rng(5)))
+    obj = simulate(eng, py, 0.1, record_dt=eng.dt, stop_on_fall=False)
+    # one call per RK4 stage (native: the step's one evaluation; no state, so no inner
+    # stages), plus the evaluation of the record at the end of the run
+    stages = 1 if opts.get("mode") == "native" else 4
+    assert py.calls == 400 * stages + 1
+    np.testing.assert_allclose(obj.q, data.q, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(obj.T_a, data.T_a, rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize("engine,opts", SCHEMES)
+def test_single_steps_are_the_whole_run(default_cfg_, engine, opts):
+    cfg = default_cfg_
+    eng = make_engine(cfg, engine, **opts)
+    ctl = NeuralController(cfg)
+    whole = simulate(eng, ctl, 0.05)
+    st = eng.initial(ctl)
+    for _ in range(200):
+        eng.step(st, ctl)
+    assert np.array_equal(st.q, whole.final.q) and np.array_equal(st.c, whole.final.c)
+    assert st.t == whole.final.t and st.n_steps == whole.final.n_steps == 200
+
+
+@pytest.mark.parametrize("engine,opts", SCHEMES)
+def test_records_hold_the_engines_own_evaluation(default_cfg_, engine, opts):
+    cfg = default_cfg_
+    eng = make_engine(cfg, engine, **opts)
+    ctl = NeuralController(cfg)
+    res = simulate(eng, ctl, 0.3)
+    st = res.final
+    # re-evaluate the record at the final state (the last record is at the end)
+    ev = eng.evaluate(st.t, st.q, st.qd, st.c, st.latch, ctl)
+    np.testing.assert_array_equal(res.F_g[-1], ev["F_g"])
+    np.testing.assert_array_equal(res.T_a[-1], ev["T_a"])
+    np.testing.assert_array_equal(res.extra["du"][-1], ev["dc"][:14])
+    assert res.t[-1] == st.t
+
+
+@pytest.fixture(scope="module")
+def default_cfg_():
+    from taga_mj.params import load_config
+    return load_config("default")
