@@ -492,14 +492,16 @@ def convergence_time(t: np.ndarray, x: np.ndarray, xd: np.ndarray, cycles: np.nd
 # -- fine cycles (GRF peaks at the integration step) ------------------------------------
 
 def make_engine(run: Run):
-    """The engine a run was made with, from its metrics (engine, mode, integrator)."""
+    """The engine a run was made with, from its metrics (engine, mode, integrator,
+    contact)."""
     from .engine_model import make_engine as factory
     name = str(run.metrics.get("engine", ""))
     if name == "reference":
         return factory(run.cfg, "reference")
     if name.startswith("mujoco"):
         eng = factory(run.cfg, "mujoco", mode=run.metrics.get("mode") or "native",
-                      integrator=run.metrics.get("integrator") or "rk4")
+                      integrator=run.metrics.get("integrator") or "rk4",
+                      contact=run.metrics.get("contact") or "paper")
         if eng.name != name:
             raise ValueError(f"cannot rebuild engine {name!r} (got {eng.name!r})")
         return eng

@@ -56,11 +56,11 @@ class _Bare:
     """Bare ``mj_step(m, d, nstep=n)`` on the engine's own model (paper-mode flags),
     from list K's pose."""
 
-    def __init__(self, cfg, integrator: str):
-        import mujoco
+    def __init__(self, cfg, integrator: str, contact: str = "paper"):
         from .engine import ZeroTorques
         from .engine_model import make_engine
-        self.eng = make_engine(cfg, "mujoco", mode="native", integrator=integrator)
+        self.eng = make_engine(cfg, "mujoco", mode="native", integrator=integrator,
+                               contact=contact)
         self.st = self.eng.initial(ZeroTorques())
 
     def us_per_step(self, n_steps: int) -> float:
@@ -147,8 +147,12 @@ def compile_seconds(config: str, cached: bool) -> dict[str, float]:
 
 def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         uncompiled_s: float = 1.0, measure_compile: bool = True,
-        say=print) -> dict[str, Any]:
-    """The benchmark (see the module docstring); returns the FILE.json content."""
+        say=print, contact: str = "paper") -> dict[str, Any]:
+    """The benchmark (see the module docstring); returns the FILE.json content.
+
+    ``contact="mujoco"``: the MJCF's own contact and limits (MuJoCo native only; the
+    bare baseline steps the same model with contact and limits on); the top-level
+    ratio keys of the coupled scheme and the reference engine are then absent."""
     from .params import load_config
     if duration < 10.0 or repeats < 3:
         say(f"taga-mj bench: note: duration {duration:g} s / {repeats} repeats is below the "
@@ -156,8 +160,11 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     cpu = pin_to_one_core()
     cfg = load_config(config)
     out: dict[str, Any] = {"config": config, "duration_s": duration, "repeats": repeats,
-                           "dt": cfg.sim.dt, "record_dt": cfg.sim.record_dt}
-    if measure_compile:
+                           "dt": cfg.sim.dt, "record_dt": cfg.sim.record_dt, "contact": contact}
+    schemes_run = [(name, dict(opts, contact=contact) if opts["engine"] == "mujoco" else opts,
+                    integ) for name, opts, integ in SCHEMES
+                   if contact == "paper" or name.startswith("native")]
+    if measure_compile and contact == "paper":
         say("compiling every kernel in a fresh process with an empty cache ...")
         cold = compile_seconds(config, cached=False)
         warm = compile_seconds(config, cached=True)
@@ -168,8 +175,8 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     # Interleaved: each repeat times bare stepping with both integrators and then every
     # loop, so that a change of the machine's load between repeats hits both sides of a
     # ratio; each ratio is taken within its repeat, then the median over the repeats.
-    bares = {integ: _Bare(cfg, integ) for integ in ("implicitfast", "rk4")}
-    loops = {name: _Loop(cfg, opts) for name, opts, _ in SCHEMES}
+    bares = {integ: _Bare(cfg, integ, contact) for integ in ("implicitfast", "rk4")}
+    loops = {name: _Loop(cfg, opts) for name, opts, _ in schemes_run}
     t_bare: dict[str, list[float]] = {k: [] for k in bares}
     t_loop: dict[str, list[float]] = {k: [] for k in loops}
     ratio: dict[str, list[float]] = {k: [] for k in loops}
@@ -177,7 +184,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     for rep in range(repeats):
         for integ, b in bares.items():
             t_bare[integ].append(b.us_per_step(n))
-        for name, _, integ in SCHEMES:
+        for name, _, integ in schemes_run:
             us, status[name] = loops[name].us_per_step(duration)
             t_loop[name].append(us)
             ratio[name].append(us / t_bare[integ][-1])
@@ -189,7 +196,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     for integ in bare:
         say(f"bare mj_step {integ:13s} {bare[integ]:7.2f} us/step")
     schemes: dict[str, Any] = {}
-    for name, _, integ in SCHEMES:
+    for name, _, integ in schemes_run:
         us = statistics.median(t_loop[name])
         r = {"us_per_step": us, "realtime_factor": cfg.sim.dt / (us * 1e-6),
              "over_bare": statistics.median(ratio[name]), "bare_integrator": integ,
@@ -199,7 +206,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         say(f"{name:20s} {us:7.2f} us/step  {r['realtime_factor']:6.1f}x real time  "
             f"{r['over_bare']:5.2f}x bare {integ}  ({r['status']})")
     out["schemes"] = schemes
-    if uncompiled_s > 0:
+    if uncompiled_s > 0 and contact == "paper":
         say(f"the native implicitfast loop uncompiled (NUMBA_DISABLE_JIT=1), {uncompiled_s:g} s ...")
         u = _child(_UNCOMPILED.format(config=config, duration=uncompiled_s),
                    {"NUMBA_DISABLE_JIT": "1"})
@@ -210,11 +217,13 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     out.update(
         native_realtime_factor=s["native_implicitfast"]["realtime_factor"],
         native_over_bare_ratio=s["native_implicitfast"]["over_bare"],
-        native_rk4_over_bare_ratio=s["native_rk4"]["over_bare"],
-        coupled_realtime_factor=s["coupled"]["realtime_factor"],
-        coupled_over_bare_ratio=s["coupled"]["over_bare"],
-        reference_realtime_factor=s["reference"]["realtime_factor"],
-        reference_over_bare_ratio=s["reference"]["over_bare"])
+        native_rk4_over_bare_ratio=s["native_rk4"]["over_bare"])
+    if "coupled" in s:
+        out.update(
+            coupled_realtime_factor=s["coupled"]["realtime_factor"],
+            coupled_over_bare_ratio=s["coupled"]["over_bare"],
+            reference_realtime_factor=s["reference"]["realtime_factor"],
+            reference_over_bare_ratio=s["reference"]["over_bare"])
     import mujoco
     import numba
     out["machine"] = {"platform": platform.platform(), "processor": platform.processor(),

@@ -32,6 +32,9 @@ def _add_engine_args(p: argparse.ArgumentParser) -> None:
                    help="MuJoCo integration scheme (default native)")
     p.add_argument("--integrator", choices=("rk4", "implicitfast"), default="rk4",
                    help="mj_step integrator in native mode (default rk4)")
+    p.add_argument("--contact", choices=("paper", "mujoco"), default="paper",
+                   help="paper: eq. 11 and eq. 12 as applied forces (default); mujoco: the "
+                        "MJCF's own soft contact, joint limits and damping (MuJoCo native only)")
     p.add_argument("--controller", choices=("neural", "passive"), default="neural",
                    help="neural: the paper's controller; passive: no active torques")
 
@@ -48,7 +51,12 @@ def _config(args):
 
 def _make_engine(args, cfg):
     from .engine_model import make_engine
-    return make_engine(cfg, args.engine, mode=args.mode, integrator=args.integrator)
+    try:
+        return make_engine(cfg, args.engine, mode=args.mode, integrator=args.integrator,
+                           contact=args.contact)
+    except ValueError as e:     # an impossible combination: say which, before any output
+        raise ConfigError(f"--engine {args.engine} --mode {args.mode} --contact "
+                          f"{args.contact}: {e}") from None
 
 
 def _make_controller(args, cfg):
@@ -89,7 +97,8 @@ def cmd_walk(args) -> int:
     controller = _make_controller(args, cfg)
     state = _resume_state(args, controller)
     print(f"taga-mj walk: config '{cfg.name}', engine {engine.name}"
-          + (f" ({args.mode}, {args.integrator})" if args.engine == "mujoco" else "")
+          + (f" ({args.mode}, {args.integrator}, contact {args.contact})"
+             if args.engine == "mujoco" else "")
           + f", controller {args.controller}, {args.duration:g} s at dt = {cfg.sim.dt * 1e3:g} ms",
           file=sys.stderr)
     res = simulate(engine, controller, args.duration, state=state,
@@ -104,6 +113,7 @@ def cmd_walk(args) -> int:
         "engine": engine.name,
         "mode": args.mode if args.engine == "mujoco" else None,
         "integrator": args.integrator if args.engine == "mujoco" and args.mode == "native" else "rk4",
+        "contact": args.contact,
         "controller": args.controller,
         "wall_s": res.wall_s,
         "realtime_factor": (res.t[-1] - res.t[0]) / res.wall_s if res.wall_s > 0 else None,
@@ -198,7 +208,8 @@ def cmd_bench(args) -> int:
         print("taga-mj: error: bench needs --duration > 0 and --repeats >= 1", file=sys.stderr)
         return 2
     out = bench.run(args.config or DEFAULT_CONFIG, args.duration, args.repeats,
-                    uncompiled_s=args.uncompiled, measure_compile=not args.no_compile)
+                    uncompiled_s=args.uncompiled, measure_compile=not args.no_compile,
+                    contact=args.contact)
     save_json(args.out, out)
     print(f"wrote {args.out}")
     return 0
@@ -293,6 +304,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--repeats", type=int, default=3, help="timed runs per loop (median)")
     b.add_argument("--uncompiled", type=float, default=1.0, metavar="SECONDS",
                    help="simulated seconds of the uncompiled native loop (0: skip)")
+    b.add_argument("--contact", choices=("paper", "mujoco"), default="paper",
+                   help="paper (default): all four schemes; mujoco: MuJoCo native with the "
+                        "MJCF's own contact, against bare mj_step with contact on")
     b.add_argument("--no-compile", action="store_true",
                    help="skip measuring the compile time (a child process with an empty cache)")
     b.set_defaults(func=cmd_bench)

@@ -312,11 +312,12 @@ def state_rate_held(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
 
 @inline_kernel
 def apply_mujoco(t: float, m: Model, sched: Schedule, s: Scratch) -> None:
-    """ctrl = T_p + T_a on the joint motors; eq. 11's ground forces on each foot (their
+    """ctrl = T_p + T_a on the joint motors (T_a alone with MuJoCo's own contact, whose
+    limits and damping MuJoCo applies itself); eq. 11's ground forces on each foot (their
     sum at the foot's centre of mass and their clockwise moment about it = the torque
     about +y) and the scheduled pulses as xfrc_applied."""
-    for j in range(N_JOINT):
-        m.ctrl[j] = s.T_a[j] + s.T_p[j]
+    for j in range(N_JOINT):        # MuJoCo's own contact: its limits and damping act
+        m.ctrl[j] = s.T_a[j] if m.mj_contact else s.T_a[j] + s.T_p[j]
     m.xfrc[:, :] = 0.0
     if not m.mj_contact:
         for k in range(4):

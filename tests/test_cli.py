@@ -60,3 +60,14 @@ def test_outputs_are_readable_by_others(tmp_path):
     finally:
         os.umask(old)
     assert stat.S_IMODE((tmp_path / "m.json").stat().st_mode) == 0o644
+
+
+def test_contact_mode_is_recorded_and_impossible_combinations_refused(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["walk", "--contact", "mujoco", "--duration", "0.2", "--out", str(out)]) == 0
+    assert json.loads((out / "metrics.json").read_text())["contact"] == "mujoco"
+    bad = tmp_path / "bad"
+    for args in (["--engine", "reference"], ["--mode", "coupled"]):
+        assert main(["walk", "--contact", "mujoco", *args, "--out", str(bad)]) == 2
+        assert "--contact mujoco" in capsys.readouterr().err
+    assert not bad.exists()

@@ -81,3 +81,13 @@ def test_records_hold_the_engines_own_evaluation(default_cfg_, engine, opts):
 def default_cfg_():
     from taga_mj.params import load_config
     return load_config("default")
+
+
+def test_mujoco_contact_applies_only_the_active_torques(cfg):
+    """With MuJoCo's own contact its limits and damping act inside mj_step: the motors
+    carry T_a alone (adding the T_p read back from MuJoCo would count them twice)."""
+    from taga_mj.engine import ZeroTorques
+    eng = make_engine(cfg, "mujoco", mode="native", contact="mujoco")
+    res = simulate(eng, ZeroTorques(), 0.05, record_dt=eng.dt, stop_on_fall=False)
+    assert np.abs(res.T_p).max() > 1.0          # MuJoCo's limit/damping torques are there
+    assert np.array_equal(eng.data.ctrl, np.zeros(7))
