@@ -1,6 +1,10 @@
-"""The run loop: step an engine with a controller, detect falls, record.
+"""Runs: an engine and a controller stepped through the one compiled loop
+(:mod:`taga_mj.loop`), falls detected, records kept.
 
-Shaped like ``scipy.integrate.solve_ivp``: :func:`simulate` takes an engine, a
+:class:`Runner` prepares the loop for an engine, a controller and a perturbation
+schedule (:mod:`taga_mj.schedule`) and advances a :class:`SimState` in place;
+every stepping caller (``simulate``, each engine's ``step``, the viewer, the
+cross-validation, the checks) goes through it. Shaped like ``scipy.integrate.solve_ivp``: :func:`simulate` takes an engine, a
 controller and a duration with keyword-only options and returns a frozen
 :class:`SimResult` with ``t``, the states, ``status``, ``message`` and
 ``success``. A fall is a terminal event, not an exception.
