@@ -54,8 +54,26 @@ def _cache_dir() -> str:
     return os.path.join(base, "taga-mj", "numba", _source_hash())
 
 
+def _writable_cache_dir() -> str:
+    """:func:`_cache_dir`, or a folder under the system's temporary directory when the
+    home cache cannot be written (a read-only home, a sandbox)."""
+    import tempfile
+    for path in (_cache_dir(), os.path.join(tempfile.gettempdir(), "taga-mj-numba",
+                                             _source_hash())):
+        try:
+            os.makedirs(path, exist_ok=True)
+            probe = os.path.join(path, f".probe-{os.getpid()}")
+            with open(probe, "w"):
+                pass
+            os.remove(probe)
+            return path
+        except OSError:
+            continue
+    return _cache_dir()
+
+
 if not os.environ.get("NUMBA_CACHE_DIR"):
-    numba.config.CACHE_DIR = _cache_dir()
+    numba.config.CACHE_DIR = _writable_cache_dir()
 
 #: True when kernels are compiled (numba's JIT not disabled).
 COMPILED: bool = not numba.config.DISABLE_JIT
