@@ -4,8 +4,12 @@ Written once for every engine, as kernels (:mod:`taga_mj.jit`): the closed loop 
 :mod:`taga_mj.loop` calls :func:`ground_forces` and :func:`update_latches` for the
 reference engine and the MuJoCo engine alike. The ground's parameters arrive as the
 ``ground`` span of the packed vector (:func:`taga_mj.params.pack`): ``g = (k_g, b_g,
-terrain, height, slope, amplitude, wavelength, x0)`` with ``terrain`` the index of
-its kind in :data:`TERRAINS`.
+terrain, height, slope, amplitude, wavelength, x0, damping, spring_ramp, tangential,
+b_t)`` with each choice as its index (:data:`TERRAINS`, :data:`ONE_SIDED`, ...).
+
+The variants of eq. 11 (``damping``, ``spring_ramp``, ``tangential``) are not the
+paper's: they isolate, one at a time, what MuJoCo's soft contact does differently
+(the diagnosis of models/README.md). As printed: one-sided, linear, latched.
 
 Eq. 11, for each heel and toe k = 1..4 (order :data:`taga_mj.body.CONTACTS`)::
 
@@ -38,6 +42,11 @@ N_CONTACT = 4
 #: Terrain kinds, in the order of GroundParams.terrain's choices (their code in P).
 TERRAINS: tuple[str, ...] = ("flat", "slope", "step", "sine")
 FLAT, SLOPE, STEP, SINE = range(4)
+#: Codes in P of the eq. 11 variants (GroundParams.damping, .spring_ramp, .tangential);
+#: the first of each is eq. 11 as printed.
+ONE_SIDED, TWO_SIDED = 0, 1
+LINEAR, SQUARE = 0, 1
+LATCHED, VISCOUS = 0, 1
 
 
 @inline_kernel
@@ -46,7 +55,7 @@ def terrain_height(x: float, g: np.ndarray) -> float:
     ``flat`` y = height; ``slope`` height + tan(slope) (x - x0) beyond x0; ``step``
     height + amplitude beyond x0; ``sine`` height + amplitude sin(2 pi (x - x0) /
     wavelength) beyond x0)."""
-    k_g, b_g, kind, height, slope, amplitude, wavelength, x0 = g
+    kind, height, slope, amplitude, wavelength, x0 = g[2], g[3], g[4], g[5], g[6], g[7]
     beyond = x - x0
     if kind == FLAT or beyond < 0.0:
         return height
@@ -118,6 +127,7 @@ def ground_forces(pos: np.ndarray, vel: np.ndarray, engaged: np.ndarray, x_rest:
       F: (4, 2) out: forces (F_gx, F_gy) [N].
     """
     k_g, b_g = g[0], g[1]
+    damping, spring_ramp, tangential, b_t = g[8], g[9], g[10], g[11]
     for k in range(N_CONTACT):
         if not engaged[k]:
             F[k, 0] = 0.0
@@ -125,8 +135,18 @@ def ground_forces(pos: np.ndarray, vel: np.ndarray, engaged: np.ndarray, x_rest:
             continue
         pen = terrain_height(x_rest[k], g) - pos[k, 1]
         s = ramp1(pen)
-        F[k, 0] = (-k_g * (pos[k, 0] - x_rest[k]) - b_g * vel[k, 0]) * s
-        F[k, 1] = (k_g * pen + b_g * f1(-vel[k, 1])) * s
+        if tangential == LATCHED:
+            F[k, 0] = (-k_g * (pos[k, 0] - x_rest[k]) - b_g * vel[k, 0]) * s
+        else:                                    # diagnosis: a viscous tangential damper
+            F[k, 0] = -b_t * vel[k, 0] * s
+        if damping == ONE_SIDED and spring_ramp == LINEAR:      # eq. 11 as printed
+            F[k, 1] = (k_g * pen + b_g * f1(-vel[k, 1])) * s
+        else:                                    # diagnosis variants
+            spring = k_g * pen * (s if spring_ramp == LINEAR else s * s)
+            if damping == ONE_SIDED:
+                F[k, 1] = spring + b_g * f1(-vel[k, 1]) * s
+            else:                                # two-sided, the total clamped at 0
+                F[k, 1] = f1(spring - b_g * vel[k, 1] * s)
 
 
 @kernel

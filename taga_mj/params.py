@@ -144,6 +144,17 @@ class GroundParams:
     amplitude: float = _real("terrain step height or sine amplitude [m]")
     wavelength: float = _positive("terrain sine wavelength [m]")
     x0: float = _real("x where the profile departs from flat [m]")
+    damping: str = _choice(("one-sided", "two-sided"),
+                           "vertical damper of eq. 11: one-sided b_g f(-ydot) as printed, or "
+                           "two-sided -b_g ydot with the normal force clamped at 0 (MuJoCo's "
+                           "soft contact; contact diagnosis)")
+    spring_ramp: str = _choice(("linear", "square"),
+                               "vertical spring of eq. 11: k_g 1(p) p as printed, or "
+                               "k_g 1(p)^2 p (MuJoCo's impedance ramp; contact diagnosis)")
+    tangential: str = _choice(("latched", "viscous"),
+                              "horizontal force of eq. 11: the spring to the latched point as "
+                              "printed, or a viscous damper -b_t xdot (contact diagnosis)")
+    b_t: float = _nonneg("viscosity of the 'viscous' tangential model [N s/m]")
 
 
 # -- J(b)-(f): neural system -------------------------------------------------
@@ -385,6 +396,9 @@ def paper_config() -> Config:
         ground=GroundParams(
             k_g=30000.0, b_g=1000.0,
             terrain="flat", height=0.0, slope=0.0, amplitude=0.0, wavelength=1.0, x0=0.0,
+            # eq. 11 as printed; the variants exist for the MuJoCo-contact diagnosis
+            # (models/README.md). b_t is used by tangential = "viscous" only.
+            damping="one-sided", spring_ramp="linear", tangential="latched", b_t=2000.0,
         ),
         oscillator=OscillatorParams(
             tau_trunk=1 / 32, tau_limb=1 / 18,

@@ -109,3 +109,38 @@ def test_cop(cfg):
     assert center_of_pressure(F, np.array([0.0, 1.0, 5.0, 5.0]), g) == (0.75, 0.0)
     x, y = center_of_pressure(np.zeros((4, 2)), np.zeros(4), g)
     assert np.isnan(x) and np.isnan(y)
+
+
+def _variant(cfg, **kw):
+    import dataclasses
+    return dataclasses.replace(cfg, ground=dataclasses.replace(cfg.ground, **kw))
+
+
+def _one_point_force(cfg, pen, vy, vx=0.0, dx=0.0):
+    pos = np.array([[dx, -pen], [0, 1], [0, 1], [0, 1]], float)
+    vel = np.array([[vx, vy], [0, 0], [0, 0], [0, 0]], float)
+    engaged = np.array([True, False, False, False])
+    F = np.full((4, 2), np.nan)
+    ground_forces(pos, vel, engaged, np.zeros(4), pack_group(cfg.ground), F)
+    return F[0]
+
+
+def test_eq11_variants_for_the_contact_diagnosis(cfg):
+    """The diagnosis variants change one feature each; the printed eq. 11 is the default."""
+    pen, s = 0.004, 0.4                       # inside the ramp: 1(p) = 0.4
+    k, b = cfg.ground.k_g, cfg.ground.b_g
+    assert cfg.ground.damping == "one-sided" and cfg.ground.tangential == "latched"
+    # rising point (vy > 0): one-sided has no damping, two-sided pulls down, clamped at 0
+    assert _one_point_force(cfg, pen, 0.01)[1] == pytest.approx(k * pen * s)
+    two = _variant(cfg, damping="two-sided")
+    assert _one_point_force(two, pen, 0.01)[1] == pytest.approx(k * pen * s - b * 0.01 * s)
+    assert _one_point_force(two, pen, 1.0)[1] == 0.0
+    # spring ramp squared
+    sq = _variant(cfg, spring_ramp="square")
+    assert _one_point_force(sq, pen, 0.0)[1] == pytest.approx(k * pen * s * s)
+    # viscous tangential: no spring to the latched point, -b_t xdot
+    vis = _variant(cfg, tangential="viscous")
+    assert _one_point_force(vis, pen, 0.0, vx=0.1, dx=0.003)[0] == pytest.approx(
+        -cfg.ground.b_t * 0.1 * s)
+    assert _one_point_force(cfg, pen, 0.0, vx=0.1, dx=0.003)[0] == pytest.approx(
+        (-k * 0.003 - b * 0.1) * s)

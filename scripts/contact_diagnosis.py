@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Which feature of MuJoCo's contact loses the gait: eq. 11 changed one feature at a time.
+
+    python scripts/contact_diagnosis.py [--config default] [--duration 20]
+                                        [--out renders/contact_diagnosis.json]
+
+Each row runs the configuration for ``--duration`` s on MuJoCo native implicitfast
+(eq. 11 and eq. 12 applied as forces, unless the row says MuJoCo's own contact), from
+two starts: list K, and the limit cycle (the end state of a 60 s walk on the paper's
+contact). A row changes one feature of eq. 11 toward what MuJoCo's soft contact does
+(GroundParams.damping, .spring_ramp, .tangential, b_g), or several together, or
+switches to the MJCF's own contact and limits. Prints a markdown table (walks, or
+when and how it falls; speed and cycle period when it walks) and writes it as JSON.
+Measured, not asserted; the table in models/README.md is this script's output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from taga_mj.controller import NeuralController
+from taga_mj.engine_model import make_engine
+from taga_mj.files import save_json
+from taga_mj.gait import run_metrics
+from taga_mj.params import apply_overrides, load_config
+from taga_mj.simulate import simulate
+
+#: (label, overrides of the configuration, contact) of each row.
+ROWS: tuple[tuple[str, dict, str], ...] = (
+    ("eq. 11 as printed (paper contact)", {}, "paper"),
+    ("two-sided damper, b_g = 1000", {"ground.damping": "two-sided"}, "paper"),
+    ("two-sided damper, b_g = 500", {"ground.damping": "two-sided", "ground.b_g": 500.0}, "paper"),
+    ("two-sided damper, b_g = 250", {"ground.damping": "two-sided", "ground.b_g": 250.0}, "paper"),
+    ("two-sided damper, b_g = 100", {"ground.damping": "two-sided", "ground.b_g": 100.0}, "paper"),
+    ("spring ramp 1(p)^2", {"ground.spring_ramp": "square"}, "paper"),
+    ("viscous tangential (b_t = 2000), no latched spring", {"ground.tangential": "viscous"},
+     "paper"),
+    ("two-sided (b_g = 250) + ramp^2 + viscous tangential",
+     {"ground.damping": "two-sided", "ground.b_g": 250.0, "ground.spring_ramp": "square",
+      "ground.tangential": "viscous"}, "paper"),
+    ("MuJoCo's own contact and limits, b_g = 1000", {}, "mujoco"),
+    ("MuJoCo's own contact and limits, b_g = 250", {"ground.b_g": 250.0}, "mujoco"),
+)
+
+
+def _outcome(res) -> dict:
+    m = run_metrics(res)
+    out = {"status": m["status"], "message": res.message, "t_fall": res.t_fall}
+    for k in ("speed_mps", "cycle_period_s", "cycle_period_cv", "heel_first",
+              "state_sequence_ok"):
+        out[k] = m.get(k)
+    return out
+
+
+def _cell(o: dict) -> str:
+    if o["status"] == "walking":
+        return (f"walks: {o['speed_mps']:.3f} m/s, period {o['cycle_period_s']:.4f} s, "
+                f"CV {o['cycle_period_cv']:.2%}")
+    return f"{o['status']} at {o['t_fall']:.2f} s ({o['message'].split(' at t')[0]})"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", default="default")
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--out", default="renders/contact_diagnosis.json")
+    args = ap.parse_args()
+    cfg0 = load_config(args.config)
+    t0 = time.perf_counter()
+    base = simulate(make_engine(cfg0, integrator="implicitfast"), NeuralController(cfg0), 60.0)
+    if not base.success:
+        raise SystemExit(f"the 60 s walk on the paper contact did not walk: {base.message}")
+    cycle = base.final.copy()
+    cycle.t, cycle.n_steps = 0.0, 0
+    rows = []
+    for label, over, contact in ROWS:
+        cfg = apply_overrides(cfg0, over, source=label) if over else cfg0
+        eng = make_engine(cfg, integrator="implicitfast", contact=contact)
+        row = {"label": label, "overrides": over, "contact": contact}
+        for start, state in (("list_K", None), ("limit_cycle", cycle)):
+            res = simulate(eng, NeuralController(cfg), args.duration, state=state)
+            row[start] = _outcome(res)
+        rows.append(row)
+        print(f"| {label} | {_cell(row['list_K'])} | {_cell(row['limit_cycle'])} |", flush=True)
+    save_json(args.out, {"config": args.config, "duration_s": args.duration,
+                         "integrator": "implicitfast", "rows": rows,
+                         "wall_s": time.perf_counter() - t0})
+    print(f"wrote {args.out} ({time.perf_counter() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
