@@ -9,7 +9,7 @@ Each row runs the configuration for ``--duration`` s on MuJoCo native implicitfa
 two starts: list K, and the limit cycle (the end state of a 60 s walk on the paper's
 contact). A row changes one feature of eq. 11 toward what MuJoCo's soft contact does
 (GroundParams.damping, .spring_ramp, .tangential, b_g), or several together, or
-switches to the MJCF's own contact and limits. Prints a markdown table (walks, or
+switches to the MJCF's own contact, its own joint limits and damping, or both. Prints a markdown table (walks, or
 when and how it falls; speed and cycle period when it walks) and writes it as JSON.
 Measured, not asserted; the table in models/README.md is this script's output.
 """
@@ -27,21 +27,27 @@ from taga_mj.gait import run_metrics
 from taga_mj.params import apply_overrides, load_config
 from taga_mj.simulate import simulate
 
-#: (label, overrides of the configuration, contact) of each row.
-ROWS: tuple[tuple[str, dict, str], ...] = (
-    ("eq. 11 as printed (paper contact)", {}, "paper"),
-    ("two-sided damper, b_g = 1000", {"ground.damping": "two-sided"}, "paper"),
-    ("two-sided damper, b_g = 500", {"ground.damping": "two-sided", "ground.b_g": 500.0}, "paper"),
-    ("two-sided damper, b_g = 250", {"ground.damping": "two-sided", "ground.b_g": 250.0}, "paper"),
-    ("two-sided damper, b_g = 100", {"ground.damping": "two-sided", "ground.b_g": 100.0}, "paper"),
-    ("spring ramp 1(p)^2", {"ground.spring_ramp": "square"}, "paper"),
+#: (label, overrides of the configuration, contact, joints) of each row.
+ROWS: tuple[tuple[str, dict, str, str], ...] = (
+    ("eq. 11 as printed (paper contact)", {}, "paper", "paper"),
+    ("two-sided damper, b_g = 1000", {"ground.damping": "two-sided"}, "paper", "paper"),
+    ("two-sided damper, b_g = 500", {"ground.damping": "two-sided", "ground.b_g": 500.0},
+     "paper", "paper"),
+    ("two-sided damper, b_g = 250", {"ground.damping": "two-sided", "ground.b_g": 250.0},
+     "paper", "paper"),
+    ("two-sided damper, b_g = 100", {"ground.damping": "two-sided", "ground.b_g": 100.0},
+     "paper", "paper"),
+    ("spring ramp 1(p)^2", {"ground.spring_ramp": "square"}, "paper", "paper"),
     ("viscous tangential (b_t = 2000), no latched spring", {"ground.tangential": "viscous"},
-     "paper"),
+     "paper", "paper"),
     ("two-sided (b_g = 250) + ramp^2 + viscous tangential",
      {"ground.damping": "two-sided", "ground.b_g": 250.0, "ground.spring_ramp": "square",
-      "ground.tangential": "viscous"}, "paper"),
-    ("MuJoCo's own contact and limits, b_g = 1000", {}, "mujoco"),
-    ("MuJoCo's own contact and limits, b_g = 250", {"ground.b_g": 250.0}, "mujoco"),
+      "ground.tangential": "viscous"}, "paper", "paper"),
+    ("eq. 11 ground + MuJoCo's joint limits and damping (not eq. 12)", {}, "paper", "mujoco"),
+    ("MuJoCo's contact, b_g = 1000, + eq. 12 joints", {}, "mujoco", "paper"),
+    ("MuJoCo's contact, b_g = 250, + eq. 12 joints", {"ground.b_g": 250.0}, "mujoco", "paper"),
+    ("MuJoCo's own contact and limits, b_g = 1000", {}, "mujoco", "mujoco"),
+    ("MuJoCo's own contact and limits, b_g = 250", {"ground.b_g": 250.0}, "mujoco", "mujoco"),
 )
 
 
@@ -75,10 +81,10 @@ def main() -> None:
     cycle = base.final.copy()
     cycle.t, cycle.n_steps = 0.0, 0
     rows = []
-    for label, over, contact in ROWS:
+    for label, over, contact, joints in ROWS:
         cfg = apply_overrides(cfg0, over, source=label) if over else cfg0
-        eng = make_engine(cfg, integrator="implicitfast", contact=contact)
-        row = {"label": label, "overrides": over, "contact": contact}
+        eng = make_engine(cfg, integrator="implicitfast", contact=contact, joints=joints)
+        row = {"label": label, "overrides": over, "contact": contact, "joints": joints}
         for start, state in (("list_K", None), ("limit_cycle", cycle)):
             res = simulate(eng, NeuralController(cfg), args.duration, state=state)
             row[start] = _outcome(res)

@@ -17,17 +17,20 @@ ENGINES = ("mujoco", "reference")
 
 
 def make_engine(cfg: Config, engine: str = "mujoco", *, mode: str = "native",
-                integrator: str = "rk4", contact: str = "paper", **switches: bool):
+                integrator: str = "rk4", contact: str = "paper", joints: str | None = None,
+                **switches: bool):
     """The one factory: an engine from its names (the CLI, analysis, cross-validation
     and tests build engines here). ``switches``: gravity, ground, passive."""
     if engine == "reference":
         from .reference import ReferenceEngine
-        if contact != "paper":
-            raise ValueError("the reference engine has the paper's contact only (eq. 11)")
+        if contact != "paper" or joints not in (None, "paper"):
+            raise ValueError("the reference engine has the paper's contact only (eq. 11, "
+                             "eq. 12)")
         return ReferenceEngine(cfg, **switches)
     if engine == "mujoco":
         from .mj_engine import MujocoEngine
-        return MujocoEngine(cfg, mode=mode, integrator=integrator, contact=contact, **switches)
+        return MujocoEngine(cfg, mode=mode, integrator=integrator, contact=contact,
+                            joints=joints, **switches)
     raise ValueError(f"engine {engine!r}: choose one of {', '.join(ENGINES)}")
 
 
@@ -52,13 +55,14 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
         empty2 = np.zeros((0, 6))
         return loop.Model(loop.REFERENCE, engine.dt, engine.body_arrays, co,
                           engine.use_ground, engine.use_passive, engine.use_gravity,
-                          engine.project_velocities, False, 0, 0, _EMPTY_F, _EMPTY_F,
+                          engine.project_velocities, False, False, 0, 0, _EMPTY_F, _EMPTY_F,
                           _EMPTY_F, _EMPTY_F, empty2, np.zeros(B.N_SEG, dtype=np.int64),
                           ctrl_kind, n_c, **hold)
     m, d = engine.model, engine.data
     return loop.Model(loop.SCHEMES[scheme], engine.dt, engine.body_arrays, engine.coords.arrays,
                       engine.use_ground, engine.use_passive, engine.use_gravity, False,
-                      engine.contact == "mujoco", m._address, d._address, d.qpos, d.qvel,
+                      engine.contact == "mujoco", engine.joints == "mujoco", m._address,
+                      d._address, d.qpos, d.qvel,
                       d.qacc, d.ctrl, d.xfrc_applied, engine.seg_body, ctrl_kind, n_c, **hold)
 
 
@@ -99,8 +103,10 @@ def frame(engine, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFra
     s.kin_ok[0] = False
     loop.body_forces(q, qd, latch.engaged, latch.x_rest, runner.model, runner.P, s)
     F_g, T_p = s.F_g.copy(), s.T_p.copy()
-    if runner.model.mj_contact:
-        F_g, T_p = engine._frame_mujoco(q, qd)
+    if runner.model.mj_ground or runner.model.mj_joints:
+        mF, mT = engine._frame_mujoco(q, qd)
+        F_g = mF if runner.model.mj_ground else F_g
+        T_p = mT if runner.model.mj_joints else T_p
     return BodyFrame(q, qd, s.pos.copy(), s.vel.copy(), F_g, latch, T_p)
 
 
@@ -114,7 +120,7 @@ def evaluate(engine, t, q, qd, c, latch: ContactLatch, controller: Controller) -
     dc = np.zeros(runner.scratch.c.shape[0])
     if runner.kind == loop.PYTHON:
         loop.PYTHON_CONTROLLER[0] = controller
-    if m.mj_contact:
+    if m.mj_ground or m.mj_joints:
         loop.MUJOCO_ENGINE[0] = engine
     s.kin_ok[0] = False
     try:

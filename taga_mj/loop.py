@@ -96,7 +96,8 @@ class Model(NamedTuple):
     use_passive: bool
     use_gravity: bool
     project: bool
-    mj_contact: bool            # MuJoCo's own contact and limits (native only)
+    mj_ground: bool             # MuJoCo's own contact instead of eq. 11 (native only)
+    mj_joints: bool             # MuJoCo's own joint limits and damping instead of eq. 12
     m_ptr: int                  # MjModel._address (0 for the reference engine)
     d_ptr: int                  # MjData._address
     qpos: np.ndarray            # views of MjData (size 0 for the reference engine)
@@ -246,11 +247,11 @@ def body_forces(q: np.ndarray, qd: np.ndarray, engaged: np.ndarray, x_rest: np.n
     if not s.kin_ok[0]:
         contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
     s.kin_ok[0] = False
-    if m.use_ground and not m.mj_contact:
+    if m.use_ground and not m.mj_ground:
         ground_forces(s.pos, s.vel, engaged, x_rest, P[GROUND0:GROUND1], s.F_g)
     else:
         s.F_g[:, :] = 0.0
-    if m.use_passive and not m.mj_contact:
+    if m.use_passive and not m.mj_joints:
         passive_torques(q[2 * N_SEG:], qd[2 * N_SEG:], P[PASSIVE0:PASSIVE1], s.T_p)
     else:
         s.T_p[:] = 0.0
@@ -262,8 +263,8 @@ def evaluate(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np
              s: Scratch, w: Work, dc: np.ndarray) -> None:
     """One stage: the body's forces, then the controller (T_a into s.T_a, dc/dt into dc)."""
     body_forces(q, qd, engaged, x_rest, m, P, s)
-    if m.mj_contact:
-        mujoco_frame(q, qd, s.F_g, s.T_p)
+    if m.mj_ground or m.mj_joints:
+        mujoco_frame(q, qd, s.F_g, s.T_p, m.mj_ground, m.mj_joints)
     if m.ctrl_kind == NEURAL:
         schedule_inputs(t, sched, P, u0_base, s.added)
         neural_controller(q, qd, s.pos, s.F_g, x_rest, c, m.body.mass, P, w, s.added, dc)
@@ -274,24 +275,27 @@ def evaluate(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np
         python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_a, dc)
 
 
-def _mujoco_frame(q, qd, F_g, T_p):
-    """contact='mujoco': MuJoCo's own contact forces and joint limit/damping torques at
-    (q, qd), from mj_forward (object mode; the engine is in MUJOCO_ENGINE)."""
+def _mujoco_frame(q, qd, F_g, T_p, ground, joints):
+    """MuJoCo's own contact forces (``ground``) and joint limit/damping torques
+    (``joints``) at (q, qd), from mj_forward (object mode; the engine is in
+    MUJOCO_ENGINE)."""
     eng = MUJOCO_ENGINE[0]
     fr = eng._frame_mujoco(q, qd)
-    F_g[:, :] = fr[0]
-    T_p[:] = fr[1]
+    if ground:
+        F_g[:, :] = fr[0]
+    if joints:
+        T_p[:] = fr[1]
 
 
-#: The MujocoEngine of a running contact='mujoco' loop.
+#: The MujocoEngine of a running loop with MuJoCo's own contact or limits.
 MUJOCO_ENGINE: list = [None]
 
 
 @call_kernel
-def mujoco_frame(q, qd, F_g, T_p) -> None:
-    """contact='mujoco': F_g and T_p from MuJoCo's own contact (object mode)."""
+def mujoco_frame(q, qd, F_g, T_p, ground, joints) -> None:
+    """F_g and/or T_p from MuJoCo's own contact and limits (object mode)."""
     with objmode():
-        _mujoco_frame(q, qd, F_g, T_p)
+        _mujoco_frame(q, qd, F_g, T_p, ground, joints)
 
 
 @inline_kernel
@@ -317,9 +321,9 @@ def apply_mujoco(t: float, m: Model, sched: Schedule, s: Scratch) -> None:
     sum at the foot's centre of mass and their clockwise moment about it = the torque
     about +y) and the scheduled pulses as xfrc_applied."""
     for j in range(N_JOINT):        # MuJoCo's own contact: its limits and damping act
-        m.ctrl[j] = s.T_a[j] if m.mj_contact else s.T_a[j] + s.T_p[j]
+        m.ctrl[j] = s.T_a[j] if m.mj_joints else s.T_a[j] + s.T_p[j]
     m.xfrc[:, :] = 0.0
-    if not m.mj_contact:
+    if not m.mj_ground:
         for k in range(4):
             b = m.seg_body[B.CONTACT_FOOT[k]]
             m.xfrc[b, XFRC_FX] += s.F_g[k, 0]
@@ -593,7 +597,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
         contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
         s.kin_ok[0] = True           # the next evaluation is at this state
         if m.use_ground:
-            if not m.mj_contact:
+            if not m.mj_ground:
                 update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
             full = False
             for k in range(4):

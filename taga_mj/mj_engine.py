@@ -86,20 +86,25 @@ class MujocoEngine:
       integrator: MuJoCo integrator of the native mode, ``"rk4"`` or ``"implicitfast"``.
       contact: ``"paper"`` (eq. 11 and eq. 12, exact) or ``"mujoco"`` (MuJoCo's soft
         contact, joint limits and damping; native mode only).
+      joints: the joints' model when it differs from ``contact`` (the contact
+        diagnosis): ``"paper"`` (eq. 12 as torques) or ``"mujoco"`` (MuJoCo's limits and
+        damping); default: the same as ``contact``.
       gravity, ground, passive: switch gravity, the ground and the passive joint
         torques, as for the reference engine.
     """
 
     def __init__(self, cfg: Config, *, mode: str = "native", integrator: str = "rk4",
-                 contact: str = "paper", gravity: bool = True, ground: bool = True,
-                 passive: bool = True):
+                 contact: str = "paper", joints: str | None = None, gravity: bool = True,
+                 ground: bool = True, passive: bool = True):
         if mode not in MODES:
             raise ValueError(f"mode {mode!r}: choose one of {', '.join(MODES)}")
         if integrator not in INTEGRATORS:
             raise ValueError(f"integrator {integrator!r}: choose one of {', '.join(INTEGRATORS)}")
-        if contact not in CONTACT_MODELS:
-            raise ValueError(f"contact {contact!r}: choose one of {', '.join(CONTACT_MODELS)}")
-        if contact == "mujoco" and mode == "coupled":
+        joints = contact if joints is None else joints
+        for what, v in (("contact", contact), ("joints", joints)):
+            if v not in CONTACT_MODELS:
+                raise ValueError(f"{what} {v!r}: choose one of {', '.join(CONTACT_MODELS)}")
+        if "mujoco" in (contact, joints) and mode == "coupled":
             raise ValueError("contact='mujoco' needs mj_step's constraint pipeline; use "
                              "mode='native' (coupled RK4 integrates the paper's eq. 11 only)")
         self.terrain = Terrain(cfg.ground)
@@ -107,9 +112,11 @@ class MujocoEngine:
             raise ValueError(f"contact='mujoco' has a flat floor only; terrain "
                              f"'{cfg.ground.terrain}' needs contact='paper'")
         self.cfg = cfg
-        self.mode, self.integrator, self.contact = mode, integrator, contact
-        self.name = f"mujoco_{mode}" + (f"_{integrator}" if mode == "native" else "") + (
-            "_mjcontact" if contact == "mujoco" else "")
+        self.mode, self.integrator, self.contact, self.joints = mode, integrator, contact, joints
+        mixed = {("mujoco", "mujoco"): "_mjcontact", ("mujoco", "paper"): "_mjground",
+                 ("paper", "mujoco"): "_mjjoints", ("paper", "paper"): ""}
+        self.name = (f"mujoco_{mode}" + (f"_{integrator}" if mode == "native" else "")
+                     + mixed[(contact, joints)])
         self.geom = B.Geometry.from_params(cfg.body)
         self.coords = mjcf.Coordinates(cfg.body)
         self.dt = cfg.sim.dt
@@ -123,14 +130,12 @@ class MujocoEngine:
                                "was not built from this config")
         m.opt.integrator = INTEGRATORS[integrator]
         flags = _DS.mjDSBL_AUTORESET                     # never reset silently on NaN
-        if contact == "paper":
-            flags |= PAPER_DISABLED
-        else:
+        if contact == "paper" or not ground:
+            flags |= _DS.mjDSBL_CONTACT
+        if joints == "paper" or not passive:
+            flags |= _DS.mjDSBL_LIMIT | _DS.mjDSBL_DAMPER | _DS.mjDSBL_SPRING
+        if "mujoco" in (contact, joints):
             flags |= _DS.mjDSBL_WARMSTART                # a step stays a function of the state
-            if not ground:
-                flags |= _DS.mjDSBL_CONTACT
-            if not passive:
-                flags |= _DS.mjDSBL_LIMIT | _DS.mjDSBL_DAMPER
         if not gravity:
             flags |= _DS.mjDSBL_GRAVITY
         m.opt.disableflags |= int(flags)
@@ -208,7 +213,9 @@ class MujocoEngine:
         out = {"qdd": self.coords.accelerations(qpos, qvel, d.qacc), "F": self.joint_forces(),
                "qacc": d.qacc.copy()}
         if self.contact == "mujoco":
-            out.update(F_g=self.contact_forces(), T_p=self.passive_from_data())
+            out["F_g"] = self.contact_forces()
+        if self.joints == "mujoco":
+            out["T_p"] = self.passive_from_data()
         return out
 
     def step(self, st: SimState, controller: Controller) -> SimState:

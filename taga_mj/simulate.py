@@ -121,7 +121,7 @@ class Runner:
         mslot = loop.MUJOCO_ENGINE
         if self.kind == loop.PYTHON:
             slot[0] = self.controller
-        if self.model.mj_contact:
+        if self.model.mj_ground or self.model.mj_joints:
             mslot[0] = self.engine
         c = st.c if st.c.size else np.zeros(0)
         try:
