@@ -91,3 +91,22 @@ def test_mujoco_contact_applies_only_the_active_torques(cfg):
     res = simulate(eng, ZeroTorques(), 0.05, record_dt=eng.dt, stop_on_fall=False)
     assert np.abs(res.T_p).max() > 1.0          # MuJoCo's limit/damping torques are there
     assert np.array_equal(eng.data.ctrl, np.zeros(7))
+
+
+@pytest.mark.parametrize("contact,joints", [("paper", "paper"), ("mujoco", "mujoco"),
+                                            ("paper", "mujoco"), ("mujoco", "paper")])
+def test_contact_and_joints_are_chosen_apart(cfg, contact, joints):
+    """The diagnosis mixes: each half's MuJoCo mechanism is on exactly when chosen, and
+    the other half's forces come from eq. 11 / eq. 12."""
+    import mujoco
+    from taga_mj.engine import ZeroTorques
+    eng = make_engine(cfg, "mujoco", contact=contact, joints=joints)
+    off = eng.model.opt.disableflags
+    D = mujoco.mjtDisableBit
+    assert bool(off & D.mjDSBL_CONTACT) == (contact == "paper")
+    assert bool(off & D.mjDSBL_LIMIT) == bool(off & D.mjDSBL_DAMPER) == (joints == "paper")
+    res = simulate(eng, ZeroTorques(), 0.3, record_dt=eng.dt, stop_on_fall=False)
+    assert res.F_g[:, :, 1].sum(axis=1).max() > 100.0        # the ground carries the body
+    assert np.abs(res.T_p).max() > 0.1                        # the joints resist
+    # motors carry eq. 12's torques exactly when MuJoCo does not apply its own
+    assert np.array_equal(eng.data.ctrl, np.zeros(7)) == (joints == "mujoco")
