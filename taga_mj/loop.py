@@ -597,8 +597,9 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
         contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
         s.kin_ok[0] = True           # the next evaluation is at this state
         if m.use_ground:
-            if not m.mj_ground:
-                update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
+            # with MuJoCo's contact the latches carry no force; they still mark each
+            # heel's and toe's touchdown and lift-off (the gait events)
+            update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
             full = False
             for k in range(4):
                 if engaged[k] != s.prev[k]:

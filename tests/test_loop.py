@@ -110,3 +110,14 @@ def test_contact_and_joints_are_chosen_apart(cfg, contact, joints):
     assert np.abs(res.T_p).max() > 0.1                        # the joints resist
     # motors carry eq. 12's torques exactly when MuJoCo does not apply its own
     assert np.array_equal(eng.data.ctrl, np.zeros(7)) == (joints == "mujoco")
+
+
+def test_mujoco_contact_still_marks_touchdowns(cfg):
+    """With MuJoCo's contact the latches carry no force but still time the gait events
+    (heel and toe touchdown and lift-off), as on the paper's contact."""
+    from taga_mj.params import load_config
+    dflt = load_config("default")
+    res = simulate(make_engine(dflt, contact="mujoco"), NeuralController(dflt), 1.2)
+    ev = res.contact_events
+    assert len(ev) >= 4
+    assert set(ev[:, 2]) == {0.0, 1.0}          # touchdowns and lift-offs
