@@ -17,7 +17,6 @@ Measured, not asserted; the table in models/README.md is this script's output.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 from taga_mj.controller import NeuralController

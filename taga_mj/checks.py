@@ -124,7 +124,6 @@ def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 
     accelerations (coupled evaluation), and ``n_steps`` steps of each scheme.
     Returns name -> array stacked over the states.
     """
-    import dataclasses as dc_
     from . import engine_model
     from .controller import NeuralController
     from .simulate import simulate
@@ -171,7 +170,6 @@ def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 
                            stop_on_fall=False)
             put(f"{name}_steps_q", res.q)
             put(f"{name}_steps_c", res.c)
-    del dc_
     return {k: np.stack(v) for k, v in out.items()}
 
 

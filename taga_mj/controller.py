@@ -31,7 +31,7 @@ from . import motor, neural
 from .body import N_JOINT, N_SEG, Geometry
 from .engine import BodyFrame
 from .functions import f1
-from .jit import inline_kernel, kernel
+from .jit import inline_kernel
 from .params import CONN0, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0, RHY0, RHY1, Config, pack
 from .sensory import ContactSignals, sensory_block
 
@@ -206,13 +206,23 @@ class NeuralController:
         return record_of(np.asarray(c, float), dc, self.work)
 
 
+def record_fields(c, dc, Q, S, angle, contact, s_g, T_mr, T_mi, T_m, T_a) -> ControllerRecord:
+    """The :class:`ControllerRecord` of arrays laid out as in :class:`Work` (``angle`` as
+    sensory.ANGLE_FIELDS, ``s_g`` with s_rst, s_lst last), for one evaluation or stacked
+    over records (leading axes kept); copies."""
+    n = N_NEURON
+    a = np.asarray(angle)
+    g = np.asarray(s_g)
+    cp = lambda x: np.array(x, dtype=float, copy=True)  # noqa: E731
+    return ControllerRecord(
+        u=cp(c[..., :n]), v=cp(c[..., n:]), du=cp(dc[..., :n]), dv=cp(dc[..., n:]), Q=cp(Q),
+        S=cp(S), phi=cp(a[..., 0]), phidot=cp(a[..., 1]), s_g=cp(g[..., :6]),
+        s_rst=cp(g[..., 6]), s_lst=cp(g[..., 7]), contact=cp(contact), T_mr=cp(T_mr),
+        T_mi=cp(T_mi), T_m=cp(T_m), T_a=cp(T_a), cop=cp(a[..., 6:8]), cog=cp(a[..., 2:4]),
+        cog_vel=cp(a[..., 4:6]))
+
+
 def record_of(c: np.ndarray, dc: np.ndarray, w: Work) -> ControllerRecord:
     """The :class:`ControllerRecord` of an evaluation held in ``w`` (copies)."""
-    n = N_NEURON
-    a = w.angle
-    return ControllerRecord(
-        u=c[:n].copy(), v=c[n:].copy(), du=dc[:n].copy(), dv=dc[n:].copy(), Q=w.Q.copy(),
-        S=w.S.copy(), phi=np.array(a[0]), phidot=np.array(a[1]), s_g=w.s_g[:6].copy(),
-        s_rst=np.array(w.s_g[6]), s_lst=np.array(w.s_g[7]), contact=w.contact.copy(),
-        T_mr=w.T_mr.copy(), T_mi=w.T_mi.copy(), T_m=w.T_m.copy(), T_a=w.T_a.copy(),
-        cop=a[6:8].copy(), cog=a[2:4].copy(), cog_vel=a[4:6].copy())
+    return record_fields(c, dc, w.Q, w.S, w.angle, w.contact, w.s_g, w.T_mr, w.T_mi, w.T_m,
+                         w.T_a)

@@ -10,7 +10,7 @@ from . import body as B
 from . import loop
 from .engine import BodyFrame, Controller, SimState
 from .ground import ContactLatch, update_latches
-from .params import Config, pack
+from .params import Config
 
 #: (engine, mode, integrator) names the factory accepts.
 ENGINES = ("mujoco", "reference")
@@ -35,20 +35,16 @@ def make_engine(cfg: Config, engine: str = "mujoco", *, mode: str = "native",
 
 
 _EMPTY_F = np.zeros(0)
-_EMPTY_I = np.zeros(0, dtype=np.int64)
 
 
 def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str) -> loop.Model:
     """The :class:`taga_mj.loop.Model` of ``engine`` for a controller of kind
     ``ctrl_kind`` with ``n_c`` states (``torque``: its data for the TORQUE kind)."""
-    tq = torque or {}
-    z7 = np.zeros(B.N_JOINT)
-    zm = np.zeros((B.N_JOINT, 0))
-    hold = dict(hold_d0=tq.get("d0", z7), hold_K=tq.get("K", z7), hold_D=tq.get("D", z7),
-                hold_sign=tq.get("sign", z7), hold_balance=float(tq.get("balance", 0.0)),
-                sine_A=np.ascontiguousarray(tq.get("A", zm)),
-                sine_w=np.ascontiguousarray(tq.get("w", zm)),
-                sine_phi=np.ascontiguousarray(tq.get("phi", zm)))
+    from .engine import torque_spec
+    tq = torque or torque_spec()
+    hold = dict(hold_d0=tq["d0"], hold_K=tq["K"], hold_D=tq["D"], hold_sign=tq["sign"],
+                hold_balance=tq["balance"], sine_A=np.ascontiguousarray(tq["A"]),
+                sine_w=np.ascontiguousarray(tq["w"]), sine_phi=np.ascontiguousarray(tq["phi"]))
     if scheme == "reference":
         from .mjcf import Coordinates
         co = Coordinates(engine.cfg.body).arrays
@@ -81,17 +77,9 @@ def initial_state(engine, controller: Controller, q=None, qd=None, t: float = 0.
     st = SimState(t, q, qd, np.array(controller.initial_state(), dtype=float))
     if engine.use_ground:
         pos, _, _ = B.contact_kinematics(st.q, st.qd, engine.cfg.body)
-        update_latches(pos, st.latch.engaged, st.latch.x_rest, pack(engine.cfg)[_GROUND])
+        update_latches(pos, st.latch.engaged, st.latch.x_rest, engine.terrain.packed)
     engine.after_run(st)
     return st
-
-
-def _ground_span():
-    from .params import GROUND0, GROUND1
-    return slice(GROUND0, GROUND1)
-
-
-_GROUND = _ground_span()
 
 
 def frame(engine, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFrame:
@@ -102,11 +90,9 @@ def frame(engine, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFra
     q, qd = np.asarray(q, float), np.asarray(qd, float)
     s.kin_ok[0] = False
     loop.body_forces(q, qd, latch.engaged, latch.x_rest, runner.model, runner.P, s)
-    F_g, T_p = s.F_g.copy(), s.T_p.copy()
     if runner.model.mj_ground or runner.model.mj_joints:
-        mF, mT = engine._frame_mujoco(q, qd)
-        F_g = mF if runner.model.mj_ground else F_g
-        T_p = mT if runner.model.mj_joints else T_p
+        engine.own_forces(q, qd, s.F_g, s.T_p)
+    F_g, T_p = s.F_g.copy(), s.T_p.copy()
     return BodyFrame(q, qd, s.pos.copy(), s.vel.copy(), F_g, latch, T_p)
 
 
@@ -116,19 +102,7 @@ def evaluate(engine, t, q, qd, c, latch: ContactLatch, controller: Controller) -
     runner = _runner(engine, controller)
     s, m = runner.scratch, runner.model
     q, qd = np.asarray(q, float), np.asarray(qd, float)
-    c = np.asarray(c, float)
-    dc = np.zeros(runner.scratch.c.shape[0])
-    if runner.kind == loop.PYTHON:
-        loop.PYTHON_CONTROLLER[0] = controller
-    if m.mj_ground or m.mj_joints:
-        loop.MUJOCO_ENGINE[0] = engine
-    s.kin_ok[0] = False
-    try:
-        loop.evaluate(t, q, qd, c, latch.engaged, latch.x_rest, m, runner.P, runner.sched,
-                      runner.u0_base, s, runner.work, dc)
-    finally:
-        loop.PYTHON_CONTROLLER[0] = None
-        loop.MUJOCO_ENGINE[0] = None
+    dc = runner.evaluate(t, q, qd, np.asarray(c, float), latch)
     out = {"F_g": s.F_g.copy(), "T_p": s.T_p.copy(), "T_a": s.T_a.copy(), "dc": dc,
            "pos": s.pos.copy(), "vel": s.vel.copy()}
     if m.scheme == loop.REFERENCE:
@@ -138,7 +112,7 @@ def evaluate(engine, t, q, qd, c, latch: ContactLatch, controller: Controller) -
                       s.ref, qdd)
         out.update(qdd=qdd, F=s.ref.F.copy())
     else:
-        out.update(engine._accelerations(t, q, qd, s))
+        out.update(engine._accelerations(t, q, qd, m, runner.sched, s))
     return out
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jit import inline_kernel, kernel
+from .jit import inline_kernel
 
 #: Width of the ramp 1(x) of eq. 11: full strength at 0.01 (1 cm, 0.01 N, 0.01 rad).
 RAMP_WIDTH = 0.01

@@ -87,8 +87,6 @@ def kernel(fn):
     without numba's reference counting (``_nrt=False``): an array passed or taken from
     a record costs no atomic increment, which in the closed loop was a quarter of the
     time per step."""
-    if os.environ.get("TAGA_MJ_INLINE_ALL"):
-        return inline_kernel(fn)
     return njit(cache=True, fastmath=False, error_model="numpy", _nrt=False)(fn)
 
 
@@ -99,8 +97,9 @@ def call_kernel(fn):
 
 def inline_kernel(fn):
     """:func:`kernel`, inlined into its callers at numba's IR level: for the loop's
-    helpers that take the large run records (Model, Scratch), so that the caller's
-    reference counting of their arrays is pruned instead of repeated at every call."""
+    helpers that take the run's records (Model, Scratch, Work) and the small equations
+    called at every stage; passing those records by value to an out-of-line call cost
+    about as much as the physics (measured: the loop 1.3x slower without it)."""
     return njit(cache=True, fastmath=False, error_model="numpy", inline="always",
                 _nrt=False)(fn)
 

@@ -48,7 +48,7 @@ from .ground import ground_forces, update_latches
 from .jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
 from .mjcf import CoordArrays, from_inertial, to_inertial
 from .params import GROUND0, GROUND1, PASSIVE0, PASSIVE1
-from .passive import passive_torques
+from .passive import joint_angle, passive_torques
 from .reference import RefWork, accelerations, project_velocities
 
 NATIVE, COUPLED, REFERENCE = 0, 1, 2
@@ -138,7 +138,8 @@ class Schedule(NamedTuple):
 
 
 class Scratch(NamedTuple):
-    """Work arrays of the loop, allocated once per run (:func:`new_scratch`)."""
+    """Work arrays of the loop, allocated once per run (:func:`new_scratch`); n_x is 10
+    (qpos, qvel) for MuJoCo and 24 (q, qd) for the reference engine."""
 
     pos: np.ndarray     # (4, 2) heel/toe positions, velocities, offsets
     vel: np.ndarray
@@ -164,12 +165,25 @@ class Scratch(NamedTuple):
     kin_ok: np.ndarray  # (1,) bool: pos, vel, r hold the kinematics of the current state
 
 
+def new_scratch(n_x: int, n_c: int) -> Scratch:
+    """A zeroed :class:`Scratch` for n_x positions (and velocities) and n_c controller
+    states."""
+    from .reference import new_ref_work
+    z = np.zeros
+    fields = dict(pos=(4, 2), vel=(4, 2), r=(4, 2), F_g=(4, 2), T_p=N_JOINT, T_a=N_JOINT,
+                  T_tmp=N_JOINT, added=14, kx=(4, n_x), kv=(4, n_x), kc=(4, n_c), x0=n_x,
+                  v0=n_x, x=n_x, v=n_x, c=n_c, q=N_Q, qd=N_Q, Q_ext=N_Q)
+    return Scratch(**{k: z(v) for k, v in fields.items()}, ref=new_ref_work(),
+                   prev=z(4, dtype=np.bool_), kin_ok=z(1, dtype=np.bool_))
+
+
 # -- the schedule ------------------------------------------------------------------------
 
 @inline_kernel
-def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, u0_base: float,
-                    added: np.ndarray) -> None:
-    """At time t: the tonic input u0 (into P) and the added neural inputs (into ``added``)."""
+def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, added: np.ndarray) -> None:
+    """At time t: the tonic input u0 of a u0 time course (into P; without a course P's
+    u0 stands, whatever parameter changes made it) and the added neural inputs (into
+    ``added``)."""
     n = sched.u0.shape[0]
     if n > 0:
         tab = sched.u0
@@ -183,8 +197,6 @@ def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, u0_base: float,
                 k += 1
             a = (t - tab[k, 0]) / (tab[k + 1, 0] - tab[k, 0])
             P[U0] = tab[k, 1] + a * (tab[k + 1, 1] - tab[k, 1])
-    elif P[U0] != u0_base:
-        P[U0] = u0_base
     if sched.periodic.shape[0] == 0:
         return                          # added stays zero
     added[:] = 0.0
@@ -225,9 +237,8 @@ def hold_torques(t: float, q: np.ndarray, qd: np.ndarray, m: Model, T_a: np.ndar
     with d, w the joint angles and rates of eq. 12."""
     th = 2 * N_SEG
     for j in range(N_JOINT):
-        a, b = m.body.ja[j], m.body.jb[j]
-        d = q[th + a] - q[th + b]
-        w = qd[th + a] - qd[th + b]
+        d = joint_angle(q[th:], j)
+        w = joint_angle(qd[th:], j)
         s = 0.0
         for k in range(m.sine_A.shape[1]):
             s += m.sine_A[j, k] * math.sin(m.sine_w[j, k] * t + m.sine_phi[j, k])
@@ -259,14 +270,14 @@ def body_forces(q: np.ndarray, qd: np.ndarray, engaged: np.ndarray, x_rest: np.n
 
 @inline_kernel
 def evaluate(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
-             x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule, u0_base: float,
+             x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
              s: Scratch, w: Work, dc: np.ndarray) -> None:
     """One stage: the body's forces, then the controller (T_a into s.T_a, dc/dt into dc)."""
     body_forces(q, qd, engaged, x_rest, m, P, s)
     if m.mj_ground or m.mj_joints:
-        mujoco_frame(q, qd, s.F_g, s.T_p, m.mj_ground, m.mj_joints)
+        mujoco_frame(q, qd, s.F_g, s.T_p)
     if m.ctrl_kind == NEURAL:
-        schedule_inputs(t, sched, P, u0_base, s.added)
+        schedule_inputs(t, sched, P, s.added)
         neural_controller(q, qd, s.pos, s.F_g, x_rest, c, m.body.mass, P, w, s.added, dc)
         copy_into(w.T_a, s.T_a)
     elif m.ctrl_kind == TORQUE:
@@ -275,16 +286,10 @@ def evaluate(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np
         python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_a, dc)
 
 
-def _mujoco_frame(q, qd, F_g, T_p, ground, joints):
-    """MuJoCo's own contact forces (``ground``) and joint limit/damping torques
-    (``joints``) at (q, qd), from mj_forward (object mode; the engine is in
-    MUJOCO_ENGINE)."""
-    eng = MUJOCO_ENGINE[0]
-    fr = eng._frame_mujoco(q, qd)
-    if ground:
-        F_g[:, :] = fr[0]
-    if joints:
-        T_p[:] = fr[1]
+def _mujoco_frame(q, qd, F_g, T_p):
+    """Object-mode call of the running engine's :meth:`~taga_mj.mj_engine.MujocoEngine.
+    own_forces` (the engine is in MUJOCO_ENGINE)."""
+    MUJOCO_ENGINE[0].own_forces(q, qd, F_g, T_p)
 
 
 #: The MujocoEngine of a running loop with MuJoCo's own contact or limits.
@@ -292,21 +297,21 @@ MUJOCO_ENGINE: list = [None]
 
 
 @call_kernel
-def mujoco_frame(q, qd, F_g, T_p, ground, joints) -> None:
+def mujoco_frame(q, qd, F_g, T_p) -> None:
     """F_g and/or T_p from MuJoCo's own contact and limits (object mode)."""
     with objmode():
-        _mujoco_frame(q, qd, F_g, T_p, ground, joints)
+        _mujoco_frame(q, qd, F_g, T_p)
 
 
 @inline_kernel
 def state_rate_held(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                     engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
-                    sched: Schedule, u0_base: float, s: Scratch, w: Work,
+                    sched: Schedule, s: Scratch, w: Work,
                     dc: np.ndarray) -> None:
     """dc/dt with the body held at the start of the step (inner RK4 stages of NATIVE):
     the sensory state in ``w`` is kept, eq. 8 (with eq. 27) is re-evaluated."""
     if m.ctrl_kind == NEURAL:
-        schedule_inputs(t, sched, P, u0_base, s.added)
+        schedule_inputs(t, sched, P, s.added)
         neural_rates(c, P, w, s.added, dc)
     elif m.ctrl_kind == PYTHON:
         python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_tmp, dc)
@@ -392,6 +397,15 @@ def stage_state(st: int, h: float, x0: np.ndarray, v0: np.ndarray, c0: np.ndarra
         rk4_stage(c0, s.kc, st, h, s.c)
 
 
+@inline_kernel
+def advance_controller_state(c: np.ndarray, h: float, m: "Model", s: "Scratch") -> None:
+    """c <- the RK4 combination of the stage rates in s.kc (nothing for a stateless
+    controller)."""
+    if m.n_c > 0:
+        rk4_combine(c, s.kc, h, s.c)
+        copy_into(s.c, c)
+
+
 # -- the three schemes -----------------------------------------------------------------
 
 _STAGE_T = (0.0, 0.5, 0.5, 1.0)
@@ -400,7 +414,7 @@ _STAGE_T = (0.0, 0.5, 0.5, 1.0)
 @inline_kernel
 def step_native(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
                 x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
-                u0_base: float, s: Scratch, w: Work) -> None:
+                s: Scratch, w: Work) -> None:
     """One mj_step; the controller advanced by RK4 with the body held. Expects the
     stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps` makes
     it): the forces held over the step."""
@@ -409,20 +423,18 @@ def step_native(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged:
         for st in range(1, 4):
             rk4_stage(c, s.kc, st, h, s.c)
             state_rate_held(t + _STAGE_T[st] * h, q, qd, s.c, engaged, x_rest, m, P, sched,
-                            u0_base, s, w, s.kc[st])
-        rk4_combine(c, s.kc, h, s.c)
+                            s, w, s.kc[st])
     apply_mujoco(t, m, sched, s)
     from_inertial(q, qd, m.coords, m.qpos, m.qvel)
     mj_step(m.m_ptr, m.d_ptr)
     to_inertial(m.qpos, m.qvel, m.coords, q, qd)
-    if m.n_c > 0:
-        copy_into(s.c, c)
+    advance_controller_state(c, h, m, s)
 
 
 @inline_kernel
 def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
                  x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
-                 u0_base: float, s: Scratch, w: Work) -> None:
+                 s: Scratch, w: Work) -> None:
     """One RK4 step over (qpos, qvel, c), mj_forward at each stage. Expects the stage-1
     evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps` makes it)."""
     h = m.dt
@@ -434,7 +446,7 @@ def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged
         stage_state(st, h, p0, v0, c, s)
         if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
             to_inertial(s.x, s.v, m.coords, s.q, s.qd)
-            evaluate(ts, s.q, s.qd, s.c, engaged, x_rest, m, P, sched, u0_base, s, w,
+            evaluate(ts, s.q, s.qd, s.c, engaged, x_rest, m, P, sched, s, w,
                      s.kc[st])
         apply_mujoco(ts, m, sched, s)
         copy_into(s.x, m.qpos)
@@ -444,16 +456,14 @@ def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged
         copy_into(m.qacc, s.kv[st])
     rk4_combine(p0, s.kx, h, m.qpos)
     rk4_combine(v0, s.kv, h, m.qvel)
-    if m.n_c > 0:
-        rk4_combine(c, s.kc, h, s.c)
-        copy_into(s.c, c)
+    advance_controller_state(c, h, m, s)
     to_inertial(m.qpos, m.qvel, m.coords, q, qd)
 
 
 @inline_kernel
 def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                    engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
-                   sched: Schedule, u0_base: float, s: Scratch, w: Work) -> None:
+                   sched: Schedule, s: Scratch, w: Work) -> None:
     """One RK4 step of eq. 16-18 over (q, qd, c), then the projection of eq. 19. Expects
     the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps`)."""
     h = m.dt
@@ -461,7 +471,7 @@ def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
         ts = t + _STAGE_T[st] * h
         stage_state(st, h, q, qd, c, s)
         if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
-            evaluate(ts, s.x, s.v, s.c, engaged, x_rest, m, P, sched, u0_base, s, w,
+            evaluate(ts, s.x, s.v, s.c, engaged, x_rest, m, P, sched, s, w,
                      s.kc[st])
         s.Q_ext[:] = 0.0
         pulse_forces(ts, sched, s.Q_ext)
@@ -470,9 +480,7 @@ def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
         copy_into(s.v, s.kx[st])
     rk4_combine(q, s.kx, h, s.q)
     rk4_combine(qd, s.kv, h, s.qd)
-    if m.n_c > 0:
-        rk4_combine(c, s.kc, h, s.c)
-        copy_into(s.c, c)
+    advance_controller_state(c, h, m, s)
     copy_into(s.q, q)
     if m.project:
         project_velocities(q, s.qd, m.body, s.ref, qd)
@@ -483,10 +491,10 @@ def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
 @kernel
 def evaluate_once(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                   engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
-                  sched: Schedule, u0_base: float, s: Scratch, w: Work, dc: np.ndarray) -> None:
-    """:func:`evaluate`, not inlined: for the records at the end of a run or at a fall
-    (rare; keeping them out of line keeps the step's code small)."""
-    evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
+                  sched: Schedule, s: Scratch, w: Work, dc: np.ndarray) -> None:
+    """:func:`evaluate`, not inlined: for the record at a fall (rare; keeping it out of
+    line keeps the step's code small)."""
+    evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, dc)
 
 
 # -- the loop ----------------------------------------------------------------------------
@@ -533,7 +541,7 @@ def write_record(row: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, s: Sc
 @kernel
 def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
               qd: np.ndarray, c: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
-              m: Model, P: np.ndarray, sched: Schedule, u0_base: float, s: Scratch,
+              m: Model, P: np.ndarray, sched: Schedule, s: Scratch,
               w: Work, every: int, rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray,
               events: np.ndarray, check_fall: bool, record_fall: bool) -> int:
     """Advance the run to step ``n_end`` (or a fall), in place.
@@ -541,12 +549,14 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
     clock: [t, t_origin, offset]: the time now, and t = t_origin + (step + offset) dt
     after each step, with step + offset the state's absolute step count (so that a
     resumed run keeps the same clock to the bit); count: [steps done, records
-    written, events written, next parameter change, steps done at the start of the run].
-    Records are written at every ``every``-th step (counted from the run's start) and at
-    n_end when it ends the run, each from the stage-1 evaluation at that state. Returns
+    written, events written, next parameter change]. Records are written at the start of
+    every ``every``-th step (counted from the run's start), each from the stage-1
+    evaluation at that state; the record of a run's final state is the caller's
+    (:meth:`taga_mj.simulate.Runner.record`), since n_end may end a chunk only. Returns
     RUNNING when n_end is reached, a FELL_* or DIVERGED code after the step that fell
     (the state after a fall is recorded when ``record_fall``: the run ends there),
-    EVENTS_FULL when the event buffer is full.
+    EVENTS_FULL after a step when the event buffer has no room left for the
+    next step's events (the caller empties it and calls again).
     """
     neural = m.ctrl_kind == NEURAL
     dc = s.kc[0]
@@ -563,33 +573,25 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
             changed = True
         if changed:
             derive(P, w)
-            u0_base = P[U0]
-        k_rel = i - count[4]
-        want_record = k_rel % every == 0 and count[1] < rec.shape[0]
+        want_record = i % every == 0 and count[1] < rec.shape[0]
         if i >= n_end:
-            if want_record:
-                evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
-                write_record(rec[count[1]], t, q, qd, s, w, neural)
-                copy_into(c, rec_c[count[1]])
-                copy_into(dc, rec_dc[count[1]])
-                count[1] += 1
             return RUNNING
         for k in range(4):
             s.prev[k] = engaged[k]
         # stage 1 of every scheme: the evaluation at the start of the step, which is
         # also what a record at this instant holds
-        evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w, dc)
+        evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, dc)
         if want_record:
             write_record(rec[count[1]], t, q, qd, s, w, neural)
             copy_into(c, rec_c[count[1]])
             copy_into(dc, rec_dc[count[1]])
             count[1] += 1
         if m.scheme == NATIVE:
-            step_native(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w)
+            step_native(t, q, qd, c, engaged, x_rest, m, P, sched, s, w)
         elif m.scheme == COUPLED:
-            step_coupled(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w)
+            step_coupled(t, q, qd, c, engaged, x_rest, m, P, sched, s, w)
         else:
-            step_reference(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w)
+            step_reference(t, q, qd, c, engaged, x_rest, m, P, sched, s, w)
         count[0] = i + 1
         clock[0] = clock[1] + (i + 1 + clock[2]) * m.dt
         t = clock[0]
@@ -600,7 +602,6 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
             # with MuJoCo's contact the latches carry no force; they still mark each
             # heel's and toe's touchdown and lift-off (the gait events)
             update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
-            full = False
             for k in range(4):
                 if engaged[k] != s.prev[k]:
                     e = count[2]
@@ -608,15 +609,13 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
                     events[e, 1] = k
                     events[e, 2] = 1.0 if engaged[k] else 0.0
                     count[2] = e + 1
-                    if count[2] >= events.shape[0]:
-                        full = True
-            if full:
-                return EVENTS_FULL
+            if count[2] + 4 > events.shape[0]:
+                return EVENTS_FULL           # no room left for a step's events (four at most)
         if check_fall:
             code = fall_code(q, qd, c)
             if code != RUNNING:
                 if record_fall and code != DIVERGED and count[1] < rec.shape[0]:
-                    evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, u0_base, s, w,
+                    evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w,
                                   dc)
                     write_record(rec[count[1]], t, q, qd, s, w, neural)
                     copy_into(c, rec_c[count[1]])

@@ -65,15 +65,15 @@ INTEGRATORS = {"rk4": mujoco.mjtIntegrator.mjINT_RK4,
 CONTACT_MODELS = ("paper", "mujoco")
 
 _DS = mujoco.mjtDisableBit
-#: MuJoCo mechanisms replaced by eq. 11 and eq. 12 in the paper-exact mode.
-PAPER_DISABLED = (_DS.mjDSBL_CONTACT | _DS.mjDSBL_LIMIT | _DS.mjDSBL_DAMPER | _DS.mjDSBL_SPRING)
-
-# Right and left foot, and which contact points (order body.CONTACTS) each carries.
-_FEET = (B.FOOT_R, B.FOOT_L)
+#: MuJoCo's mechanisms that eq. 11 (the ground) and eq. 12 (the joints) replace; the
+#: paper-exact mode disables both.
+_MJ_GROUND = _DS.mjDSBL_CONTACT
+_MJ_JOINTS = _DS.mjDSBL_LIMIT | _DS.mjDSBL_DAMPER | _DS.mjDSBL_SPRING
+PAPER_DISABLED = _MJ_GROUND | _MJ_JOINTS
 
 # Spatial-force layout of MuJoCo (xfrc_applied, cfrc_int): torque (0:3), force (3:6);
 # xfrc_applied is force (0:3), torque (3:6). Axis indices in the world frame:
-_AX_X, _AX_Y, _AX_Z = 0, 1, 2
+_AX_X, _AX_Z = 0, 2
 _CFRC_FORCE = 3
 
 
@@ -131,9 +131,9 @@ class MujocoEngine:
         m.opt.integrator = INTEGRATORS[integrator]
         flags = _DS.mjDSBL_AUTORESET                     # never reset silently on NaN
         if contact == "paper" or not ground:
-            flags |= _DS.mjDSBL_CONTACT
+            flags |= _MJ_GROUND                          # eq. 11 instead (or no ground)
         if joints == "paper" or not passive:
-            flags |= _DS.mjDSBL_LIMIT | _DS.mjDSBL_DAMPER | _DS.mjDSBL_SPRING
+            flags |= _MJ_JOINTS                          # eq. 12 instead (or none)
         if "mujoco" in (contact, joints):
             flags |= _DS.mjDSBL_WARMSTART                # a step stays a function of the state
         if not gravity:
@@ -143,7 +143,6 @@ class MujocoEngine:
         self._act = np.array([m.actuator(j).id for j in B.JOINTS])
         if np.any(self._act != np.arange(B.N_JOINT)):
             raise RuntimeError("taga8.xml actuators are not in body.JOINTS order")
-        self._foot_ids = np.array([m.body(B.SEGMENTS[s]).id for s in _FEET])
         self._gear = m.actuator_gear[self._act, 0].copy()
         self._hinge_dof = np.array([m.joint(j).dofadr[0] for j in B.JOINTS])
         self._contact_geom = {m.geom(s).id: k for k, s in enumerate(mjcf.CONTACT_SITES)}
@@ -186,12 +185,19 @@ class MujocoEngine:
         """
         return engine_model.frame(self, q, qd, latch)
 
-    def _frame_mujoco(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
+    def own_forces(self, q, qd, F_g: np.ndarray, T_p: np.ndarray) -> None:
+        """MuJoCo's own contact forces on heels and toes into ``F_g`` (contact='mujoco')
+        and its joint limit and damping torques into ``T_p`` (joints='mujoco'), from
+        ``mj_forward`` at (q, qd) with the last joint torques; the paper's halves are left
+        as they are."""
         m, d = self.model, self.data
         d.qpos[:], d.qvel[:] = self.coords.from_inertial(np.asarray(q), np.asarray(qd))
         d.xfrc_applied[:] = 0.0
         mujoco.mj_forward(m, d)
-        return self.contact_forces(), self.passive_from_data()
+        if self.contact == "mujoco":
+            F_g[:, :] = self.contact_forces()
+        if self.joints == "mujoco":
+            T_p[:] = self.passive_from_data()
 
     def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                  latch: ContactLatch, controller: Controller) -> dict[str, np.ndarray]:
@@ -201,22 +207,18 @@ class MujocoEngine:
         ``F_g``, ``T_p``, ``T_a``, ``dc``, ``pos``, ``vel``; plus ``qacc`` (10,)."""
         return engine_model.evaluate(self, t, q, qd, c, latch, controller)
 
-    def _accelerations(self, t, q, qd, s) -> dict[str, np.ndarray]:
+    def _accelerations(self, t, q, qd, model, sched, s) -> dict[str, np.ndarray]:
+        """qdd, F and qacc at (q, qd) under the forces of the evaluation in ``s`` (for
+        :func:`taga_mj.engine_model.evaluate`)."""
         from . import loop
         m, d = self.model, self.data
         qpos, qvel = self.coords.from_inertial(q, qd)
-        runner = engine_model._runner(self, None)
-        loop.apply_mujoco(t, runner.model, runner.sched, s)
+        loop.apply_mujoco(t, model, sched, s)
         d.qpos[:], d.qvel[:], d.time = qpos, qvel, t
         mujoco.mj_forward(m, d)
         mujoco.mj_rnePostConstraint(m, d)
-        out = {"qdd": self.coords.accelerations(qpos, qvel, d.qacc), "F": self.joint_forces(),
-               "qacc": d.qacc.copy()}
-        if self.contact == "mujoco":
-            out["F_g"] = self.contact_forces()
-        if self.joints == "mujoco":
-            out["T_p"] = self.passive_from_data()
-        return out
+        return {"qdd": self.coords.accelerations(qpos, qvel, d.qacc), "F": self.joint_forces(),
+                "qacc": d.qacc.copy()}
 
     def step(self, st: SimState, controller: Controller) -> SimState:
         """Advance ``st`` by one step of ``dt`` (in place; returns it), in the one loop."""
@@ -260,10 +262,8 @@ class MujocoEngine:
     def sync(self, st: SimState) -> None:
         """Put ``st`` into ``self.data`` (qpos, qvel, time) and run ``mj_forward``,
         e.g. before rendering."""
-        d = self.data
-        d.qpos[:], d.qvel[:] = self.coords.from_inertial(st.q, st.qd)
-        d.time = st.t
-        mujoco.mj_forward(self.model, d)
+        self.after_run(st)
+        mujoco.mj_forward(self.model, self.data)
 
     # -- diagnostics ------------------------------------------------------------------------
     def warnings(self) -> dict[str, int]:

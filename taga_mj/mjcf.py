@@ -71,7 +71,7 @@ import numpy as np
 from . import body as B
 from .files import write_text
 from .functions import RAMP_WIDTH
-from .jit import inline_kernel, kernel
+from .jit import inline_kernel
 from .params import BodyParams, Config
 from .passive import joint_ranges
 

@@ -26,22 +26,30 @@ import numpy as np
 
 from .body import JOINT_SEGMENTS, N_JOINT, TH
 from .functions import f1
-from .jit import kernel
+from .jit import inline_kernel, kernel
 from .params import PassiveParams, pack_group
 
 _JA = tuple(int(j[0]) for j in JOINT_SEGMENTS)
 _JB = tuple(int(j[2]) for j in JOINT_SEGMENTS)
 
 
+@inline_kernel
+def joint_angle(theta: np.ndarray, j: int) -> float:
+    """d_j = theta_a - theta_b of joint j (eq. 12; a, b its upper and lower segment,
+    :data:`taga_mj.body.JOINT_SEGMENTS`); with rates in place of angles, its rate w_j."""
+    return theta[_JA[j]] - theta[_JB[j]]
+
+
 def joint_angles(theta: np.ndarray) -> np.ndarray:
-    """Relative joint angles d_j = theta_a - theta_b, (7,) [rad] (eq. 12).
+    """Relative joint angles d_j = theta_a - theta_b, (7,) [rad] (eq. 12, :func:`joint_angle`).
 
     d is trunk flexion (trunk), hip flexion (hips), minus knee flexion (knees,
     d <= 0 in the free range) and ankle dorsiflexion plus ``ankle_neutral``
     (ankles). An extensor (positive) torque therefore decreases d at the trunk,
     hips and ankles and increases it at the knees.
     """
-    return theta[list(_JA)] - theta[list(_JB)]
+    theta = np.ascontiguousarray(theta, dtype=float)
+    return np.array([joint_angle(theta, j) for j in range(N_JOINT)])
 
 
 def joint_ranges(p: PassiveParams) -> np.ndarray:
@@ -69,9 +77,8 @@ def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
     """
     k1, k2, b1, b2, b3, b4, a0 = pp
     for j in range(N_JOINT):
-        a, b = _JA[j], _JB[j]
-        d = theta[a] - theta[b]
-        w = dtheta[a] - dtheta[b]
+        d = joint_angle(theta, j)
+        w = joint_angle(dtheta, j)
         if j == 0:      # T_p1, trunk
             up, lo = f1(d - _7PI_18), f1(-d - _PI_9)
             T[j] = b1 * w + b3 * up * w + k1 * up + b3 * lo * w - k1 * lo

@@ -39,11 +39,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .body import N_Q, N_SEG, TH, Geometry, cog
+from .body import N_SEG, TH, Geometry, cog
 from .engine import BodyFrame
 from .functions import f1, ramp1
-from .ground import Terrain, center_of_pressure
-from .jit import inline_kernel, kernel
+from .ground import center_of_pressure
+from .jit import inline_kernel
 from .params import GROUND0, GROUND1, SENS0, SENS1, Config, pack
 
 #: Names of the contact signals of eq. 24, in the order of :class:`ContactSignals`.
@@ -259,10 +259,7 @@ class Sensory:
     :class:`BodyFrame`. Built once per configuration."""
 
     def __init__(self, cfg: Config):
-        self.p = cfg.sensory
         self.geom = Geometry.from_params(cfg.body)
-        self.terrain = Terrain(cfg.ground)
-        self.cop_x = cfg.sensory.cop_x
         self.P = pack(cfg)
 
     def __call__(self, frame: BodyFrame) -> SensoryState:

@@ -16,6 +16,7 @@ import math
 import os
 import sys
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable, Protocol
 
@@ -23,10 +24,10 @@ import numpy as np
 
 from . import body as B
 from . import loop
-from .controller import U0
 from .engine import Controller, SimState
 from .files import save_npz
-from .loop import PELVIS_MIN_HEIGHT, TRUNK_TILT_MAX  # noqa: F401  (re-exported)
+from .params import Config
+from .loop import PELVIS_MIN_HEIGHT
 
 
 class Engine(Protocol):
@@ -34,7 +35,7 @@ class Engine(Protocol):
 
     name: str
     dt: float
-    cfg: "Config"
+    cfg: Config
 
     def initial(self, controller: Controller, q=None, qd=None, t: float = 0.0) -> SimState: ...
 
@@ -81,29 +82,54 @@ class Runner:
     def __init__(self, engine: Engine, controller: Controller, schedule=None):
         from .controller import new_work
         from .params import pack
-        from .reference import new_ref_work
         from .schedule import Schedule, compile_schedule
         self.engine, self.controller = engine, controller
         kind, torque = controller_kind(controller)
         n_c = int(getattr(controller, "n_state", 0))
         self.kind = kind
         self.model = engine.kernel_model(kind, n_c, torque)
-        self.P = getattr(controller, "P", None)
-        self.P = pack(engine.cfg) if self.P is None else self.P.copy()
+        P = getattr(controller, "P", None)
+        self.P = pack(engine.cfg) if P is None else P.copy()
         self.work = new_work(self.P)
-        sched = schedule if schedule is not None else Schedule()
-        self.sched = compile_schedule(sched)
-        nx = self.model.qpos.shape[0] if self.model.scheme != loop.REFERENCE else B.N_Q
-        z = np.zeros
-        self.scratch = loop.Scratch(
-            z((4, 2)), z((4, 2)), z((4, 2)), z((4, 2)), z(B.N_JOINT), z(B.N_JOINT),
-            z(B.N_JOINT), z(14), z((4, nx)), z((4, nx)), z((4, n_c)), z(nx), z(nx), z(nx), z(nx),
-            z(n_c),
-            z(B.N_Q), z(B.N_Q), z(B.N_Q), new_ref_work(),
-            np.zeros(4, dtype=np.bool_), np.zeros(1, dtype=np.bool_))
-        self.u0_base = float(self.P[U0])
+        self.sched = compile_schedule(schedule if schedule is not None else Schedule())
+        n_x = self.model.qpos.shape[0] if self.model.scheme != loop.REFERENCE else B.N_Q
+        self.scratch = loop.new_scratch(n_x, n_c)
         self._ev = np.zeros((256, 3))
         self._norec = (np.zeros((0, loop.N_COLS)), np.zeros((0, n_c)), np.zeros((0, n_c)))
+
+    @contextmanager
+    def _python_slots(self):
+        """The Python objects the loop's object-mode bridges call, set for the duration."""
+        if self.kind == loop.PYTHON:
+            loop.PYTHON_CONTROLLER[0] = self.controller
+        if self.model.mj_ground or self.model.mj_joints:
+            loop.MUJOCO_ENGINE[0] = self.engine
+        try:
+            yield
+        finally:
+            loop.PYTHON_CONTROLLER[0] = None
+            loop.MUJOCO_ENGINE[0] = None
+
+    def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                 latch) -> np.ndarray:
+        """One evaluation at (t, q, qd, c) (:func:`taga_mj.loop.evaluate`): the forces and
+        the controller's intermediates into the scratch and work arrays; returns dc/dt."""
+        dc = np.zeros(self.scratch.c.shape[0])
+        self.scratch.kin_ok[0] = False
+        with self._python_slots():
+            loop.evaluate(t, q, qd, c, latch.engaged, latch.x_rest, self.model, self.P,
+                          self.sched, self.scratch, self.work, dc)
+        return dc
+
+    def record(self, st: SimState, rec, count: np.ndarray) -> None:
+        """Write the record of the state ``st`` (the final state of a run) into row
+        count[1] of ``rec`` (:func:`taga_mj.loop.write_record`), from one evaluation."""
+        k = int(count[1])
+        dc = self.evaluate(st.t, st.q, st.qd, st.c, st.latch)
+        loop.write_record(rec[0][k], st.t, st.q, st.qd, self.scratch, self.work,
+                          self.kind == loop.NEURAL)
+        rec[1][k], rec[2][k] = st.c, dc
+        count[1] = k + 1
 
     def advance(self, st: SimState, n_steps: int, *, every: int = 1, rec=None,
                 check_fall: bool = True, record_fall: bool = True,
@@ -112,38 +138,24 @@ class Runner:
         returns its code (RUNNING, a fall, DIVERGED). ``rec``: (rows, rows_c, rows_dc)
         record arrays; ``count`` the run's counters (kept across calls)."""
         if count is None:
-            count = np.array([0, 0, 0, 0, 0], dtype=np.int64)
+            count = np.zeros(4, dtype=np.int64)
         rec = self._norec if rec is None else rec
         dt = self.engine.dt
         clock = np.array([st.t, st.t - st.n_steps * dt, float(st.n_steps - count[0])])
-        target = count[0] + n_steps
-        slot = loop.PYTHON_CONTROLLER
-        mslot = loop.MUJOCO_ENGINE
-        if self.kind == loop.PYTHON:
-            slot[0] = self.controller
-        if self.model.mj_ground or self.model.mj_joints:
-            mslot[0] = self.engine
-        c = st.c if st.c.size else np.zeros(0)
-        try:
+        done0 = int(count[0])
+        with self._python_slots():
             while True:
                 count[2] = 0
-                code = loop.run_steps(target, clock, count, st.q, st.qd, c, st.latch.engaged,
-                                      st.latch.x_rest, self.model, self.P, self.sched,
-                                      self.u0_base, self.scratch, self.work, every, rec[0],
-                                      rec[1], rec[2], self._ev, check_fall,
-                                      record_fall)
+                code = loop.run_steps(done0 + n_steps, clock, count, st.q, st.qd, st.c,
+                                      st.latch.engaged, st.latch.x_rest, self.model, self.P,
+                                      self.sched, self.scratch, self.work, every, rec[0],
+                                      rec[1], rec[2], self._ev, check_fall, record_fall)
                 if events is not None:
                     events.extend(map(tuple, self._ev[:count[2]].tolist()))
                 if code != loop.EVENTS_FULL:
                     break
-        finally:
-            slot[0] = None
-            mslot[0] = None
-        st.c = c
+        st.n_steps += int(count[0]) - done0
         st.t = float(clock[0])
-        st.n_steps += int(count[0] - (target - n_steps))
-        if st.n_steps:
-            st.t = float(clock[0])
         self.engine.after_run(st)
         return int(code)
 
@@ -239,7 +251,7 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
     n_c = runner.scratch.c.shape[0]
     n_rec = n_steps // every + 2
     rec = (np.zeros((n_rec, loop.N_COLS)), np.zeros((n_rec, n_c)), np.zeros((n_rec, n_c)))
-    count = np.zeros(5, dtype=np.int64)
+    count = np.zeros(4, dtype=np.int64)
     events: list[tuple[float, int, int]] = []
     engaged0 = st.latch.engaged.copy()
     status, message, t_fall = "completed", f"ran {duration:g} s", None
@@ -247,7 +259,7 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
     t0 = time.perf_counter()
     done = 0
     check = True
-    while done < n_steps or done == 0:
+    while done < n_steps:
         n = min(chunk, n_steps - done)
         before = int(count[0])
         code = runner.advance(st, n, every=every, rec=rec, check_fall=check,
@@ -266,10 +278,10 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
         if say is not None and done > 0:
             wall = time.perf_counter() - t0
             say(f"  t = {st.t:6.1f} s   x_pelvis = {st.q[B.X][B.PELVIS]:7.2f} m   "
-                f"wall {wall:6.1f} s ({(st.t - (st.t - done * dt)) / max(wall, 1e-9):4.2f}x "
-                "real time)")
-        if n_steps == 0 or done >= n_steps:
-            break
+                f"wall {wall:6.1f} s ({done * dt / max(wall, 1e-9):4.2f}x real time)")
+    ended_by_fall = status == "diverged" or (status == "fell" and stop_on_fall)
+    if done == n_steps and n_steps % every == 0 and not ended_by_fall:
+        runner.record(st, rec, count)            # the final state is a record time
     wall = time.perf_counter() - t0
     k = int(count[1])
     rows, rows_c, rows_dc = rec[0][:k], rec[1][:k], rec[2][:k]
@@ -287,17 +299,11 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
 
 def _extras(rows: np.ndarray, c: np.ndarray, dc: np.ndarray) -> dict[str, np.ndarray]:
     """The controller intermediates of the records (:class:`ControllerRecord` fields)."""
-    n = 14
-    col = lambda a, w: rows[:, a:a + w].copy()
-    ang = rows[:, loop.R_ANGLE:loop.R_ANGLE + 8]
-    return {"u": c[:, :n].copy(), "v": c[:, n:].copy(), "du": dc[:, :n].copy(),
-            "dv": dc[:, n:].copy(), "Q": col(loop.R_Q27, 14), "S": col(loop.R_S, 14),
-            "phi": ang[:, 0].copy(), "phidot": ang[:, 1].copy(),
-            "s_g": col(loop.R_SG, 6), "s_rst": rows[:, loop.R_SG + 6].copy(),
-            "s_lst": rows[:, loop.R_SG + 7].copy(), "contact": col(loop.R_CONTACT, 6),
-            "T_mr": col(loop.R_TMR, 20), "T_mi": col(loop.R_TMI, 20), "T_m": col(loop.R_TM, 20),
-            "T_a": col(loop.R_TA, 7), "cop": ang[:, 6:8].copy(), "cog": ang[:, 2:4].copy(),
-            "cog_vel": ang[:, 4:6].copy()}
+    from .controller import record_fields
+    col = lambda a, w: rows[:, a:a + w]  # noqa: E731
+    return record_fields(c, dc, col(loop.R_Q27, 14), col(loop.R_S, 14), col(loop.R_ANGLE, 8),
+                         col(loop.R_CONTACT, 6), col(loop.R_SG, 8), col(loop.R_TMR, 20),
+                         col(loop.R_TMI, 20), col(loop.R_TM, 20), col(loop.R_TA, 7))._asdict()
 
 
 def save_state(path: str | os.PathLike, st: SimState) -> None:

@@ -121,3 +121,23 @@ def test_mujoco_contact_still_marks_touchdowns(cfg):
     ev = res.contact_events
     assert len(ev) >= 4
     assert set(ev[:, 2]) == {0.0, 1.0}          # touchdowns and lift-offs
+
+
+def test_events_are_complete_across_a_full_buffer(default_cfg_):
+    """The loop returns to Python when its event buffer has no room for a step's events
+    and goes on: a tiny buffer gives the same events and the same run as a large one."""
+    from taga_mj.simulate import Runner
+    cfg = default_cfg_
+    eng = make_engine(cfg)
+    out = []
+    for rows in (256, 5):
+        ctl = NeuralController(cfg)
+        st = eng.initial(ctl)
+        r = Runner(eng, ctl)
+        r._ev = np.zeros((rows, 3))
+        events: list = []
+        r.advance(st, 8000, events=events)
+        out.append((np.array(events), st))
+    (ev_a, st_a), (ev_b, st_b) = out
+    assert len(ev_a) > 10
+    assert np.array_equal(ev_a, ev_b) and np.array_equal(st_a.q, st_b.q)

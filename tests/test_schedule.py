@@ -71,7 +71,11 @@ def test_u0_course_and_parameter_change_equal_the_configuration_value():
     b = simulate(eng, NeuralController(cfg), 0.3, schedule=Schedule(u0=((0.0, 6.3),)))
     c = simulate(eng, NeuralController(cfg), 0.3,
                  schedule=Schedule(changes=(ParameterChange(0.0, "oscillator.u0", 6.3),)))
-    for r in (b, c):
+    # the change also holds across the loop's returns to Python (progress chunks)
+    d = simulate(eng, NeuralController(cfg), 0.3, progress=lambda line: None,
+                 progress_every=0.05,
+                 schedule=Schedule(changes=(ParameterChange(0.0, "oscillator.u0", 6.3),)))
+    for r in (b, c, d):
         assert np.array_equal(a.q, r.q) and np.array_equal(a.c, r.c)
     # a change of a derived parameter (the mutual inhibition within each oscillator)
     q6 = apply_overrides(cfg, {"oscillator.w_flex_ext": -2.2})
