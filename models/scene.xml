@@ -22,9 +22,9 @@
   </worldbody>
   <contact>
     <!-- MuJoCo's soft contact ('mujoco' mode; off in the paper-exact mode). solref = (-k_g w, -b_g w), w = body_invweight0 of the foot, and small impedance: the normal force approaches k_g s^2 r + b_g s v, s the ramp of width solimp[2] = 1 cm (models/README.md) -->
-    <pair name="heel_r" geom1="ground" geom2="heel_r" condim="3" friction="1.0 1.0 0.005 0.0001 0.0001" solref="-9376.58658 -312.552886" solreffriction="-1.0 -4.0" solimp="0.0001 0.002 0.01 0.5 1.0" />
-    <pair name="heel_l" geom1="ground" geom2="heel_l" condim="3" friction="1.0 1.0 0.005 0.0001 0.0001" solref="-9376.58658 -312.552886" solreffriction="-1.0 -4.0" solimp="0.0001 0.002 0.01 0.5 1.0" />
-    <pair name="toe_r" geom1="ground" geom2="toe_r" condim="3" friction="1.0 1.0 0.005 0.0001 0.0001" solref="-9376.58658 -312.552886" solreffriction="-1.0 -4.0" solimp="0.0001 0.002 0.01 0.5 1.0" />
-    <pair name="toe_l" geom1="ground" geom2="toe_l" condim="3" friction="1.0 1.0 0.005 0.0001 0.0001" solref="-9376.58658 -312.552886" solreffriction="-1.0 -4.0" solimp="0.0001 0.002 0.01 0.5 1.0" />
+    <pair name="heel_r" geom1="ground" geom2="heel_r" condim="3" friction="10.0 10.0 0.005 0.0001 0.0001" solref="-9376.58658 -156.276443" solreffriction="-1.0 -4.0" solimp="0.0001 0.002 0.002 0.5 1.0" />
+    <pair name="heel_l" geom1="ground" geom2="heel_l" condim="3" friction="10.0 10.0 0.005 0.0001 0.0001" solref="-9376.58658 -156.276443" solreffriction="-1.0 -4.0" solimp="0.0001 0.002 0.002 0.5 1.0" />
+    <pair name="toe_r" geom1="ground" geom2="toe_r" condim="3" friction="10.0 10.0 0.005 0.0001 0.0001" solref="-9376.58658 -156.276443" solreffriction="-1.0 -4.0" solimp="0.0001 0.002 0.002 0.5 1.0" />
+    <pair name="toe_l" geom1="ground" geom2="toe_l" condim="3" friction="10.0 10.0 0.005 0.0001 0.0001" solref="-9376.58658 -156.276443" solreffriction="-1.0 -4.0" solimp="0.0001 0.002 0.002 0.5 1.0" />
   </contact>
 </mujoco>

@@ -70,7 +70,6 @@ import numpy as np
 
 from . import body as B
 from .files import write_text
-from .functions import RAMP_WIDTH
 from .jit import inline_kernel
 from .params import BodyParams, Config
 from .passive import joint_ranges
@@ -136,23 +135,16 @@ CONTACT_RADIUS = 0.005
 CONTACT_DMAX = 0.002
 #: Impedance at zero penetration (solimp[0]): MuJoCo's smallest (mjMINIMP).
 CONTACT_DMIN = 1e-4
-#: Width of the impedance ramp [m]: the width of the paper's ramp 1(x) (eq. 11).
-CONTACT_WIDTH = RAMP_WIDTH
-#: Coulomb friction of the contact spheres (eq. 11 has no friction limit; its
-#: horizontal spring has no MuJoCo counterpart).
-CONTACT_FRICTION = 1.0
-#: Rate [1/s] at which the tangential velocity of a stuck contact decays, times the
-#: time step: 1/dt would remove it in one step; keep well inside explicit stability.
-FRICTION_RATE_DT = 0.5
+# The ramp width, Coulomb friction, tangential damping rate and the limits' damping
+# width are configuration values (params.MujocoContactParams, group mujoco_contact).
 #: impratio: friction rows get a regulariser 1/impratio of the normal row's, so
 #: that at full penetration (d = CONTACT_DMAX) friction is about as hard as a
 #: rigid constraint.
 CONTACT_IMPRATIO = 1.0 / CONTACT_DMAX
-#: Joint limits (the "mujoco" mode): impedance (flat below the width) and width [rad]
-#: over which the limit's damping ramps up, standing in for eq. 12's b3 f(excess) w.
+#: Joint limits (the "mujoco" mode): impedance (flat below mujoco_contact.limit_width,
+#: over which the limit's damping ramps up, standing in for eq. 12's b3 f(excess) w).
 LIMIT_DMAX = 0.002
 LIMIT_DMIN = 1e-4
-LIMIT_WIDTH = 0.05
 
 
 # -- reference frames ------------------------------------------------------------
@@ -435,19 +427,20 @@ def contact_pair_attributes(cfg: Config, invweight: float) -> dict[str, str]:
     ``invweight`` is MuJoCo's constant inverse weight of the contacting body
     (``body_invweight0``), which its constraint regulariser uses: with impedance
     d << 1 the normal force is f = (stiffness s^2 r + damping s v) / invweight,
-    s = d / dmax ramping over ``CONTACT_WIDTH``; so the direct-format
-    solref = (-k_g invweight, -b_g invweight) gives k_g s^2 r + b_g s v
-    (models/README.md). Friction: Coulomb ``CONTACT_FRICTION``, tangential
-    velocity damped at ``FRICTION_RATE_DT / dt``.
+    s = d / dmax ramping over ``mujoco_contact.ramp_width``; so the direct-format
+    solref = (-k_g invweight, -b invweight) gives k_g s^2 r + b s v with
+    b = ``mujoco_contact.damping_scale`` b_g (models/README.md). Friction: Coulomb
+    ``mujoco_contact.friction``, tangential velocity damped at
+    ``mujoco_contact.friction_rate / dt``.
     """
-    g = cfg.ground
-    fr_damp = FRICTION_RATE_DT / cfg.sim.dt * CONTACT_DMAX      # B = damping / dmax
+    g, mc = cfg.ground, cfg.mujoco_contact
+    fr_damp = mc.friction_rate / cfg.sim.dt * CONTACT_DMAX      # B = damping / dmax
     return {
         "condim": "3",
-        "friction": _v(CONTACT_FRICTION, CONTACT_FRICTION, 0.005, 1e-4, 1e-4),
-        "solref": _v(-g.k_g * invweight, -g.b_g * invweight),
+        "friction": _v(mc.friction, mc.friction, 0.005, 1e-4, 1e-4),
+        "solref": _v(-g.k_g * invweight, -mc.damping_scale * g.b_g * invweight),
         "solreffriction": _v(-1.0, -fr_damp),
-        "solimp": _v(CONTACT_DMIN, CONTACT_DMAX, CONTACT_WIDTH, 0.5, 1),
+        "solimp": _v(CONTACT_DMIN, CONTACT_DMAX, mc.ramp_width, 0.5, 1),
     }
 
 
@@ -479,7 +472,7 @@ def _body_xml(cfg: Config, hinge_invweight: dict[str, float]) -> str:
     default = _sub(root, "default")
     d = _sub(default, "default", class_="taga8")
     _sub(d, "joint", type="hinge", axis="0 1 0", armature="0", damping="0",
-         solimplimit=_v(LIMIT_DMIN, LIMIT_DMAX, LIMIT_WIDTH, 0.5, 1))
+         solimplimit=_v(LIMIT_DMIN, LIMIT_DMAX, cfg.mujoco_contact.limit_width, 0.5, 1))
     _sub(d, "geom", contype="0", conaffinity="0", group="1", type="capsule")
     _sub(d, "site", size=_f(SITE_SIZE), group="2", rgba="1 1 1 0.8")
     _sub(d, "motor", ctrllimited="false")
@@ -499,7 +492,7 @@ def _body_xml(cfg: Config, hinge_invweight: dict[str, float]) -> str:
                          f"damping = {'b1' if kind == 'trunk' else 'b2'}; limit k = "
                          f"{'k2' if kind == 'hip' else 'k1'}")
         _sub(parent, "joint", name=name, range=_v(lo, hi), damping=_f(lin_visc[kind]),
-             solreflimit=_v(-lim_k[kind] * w, -lim_b[kind] * LIMIT_WIDTH * w))
+             solreflimit=_v(-lim_k[kind] * w, -lim_b[kind] * cfg.mujoco_contact.limit_width * w))
 
     def capsule(parent: ET.Element, name: str, a: np.ndarray, b: np.ndarray, radius: float,
                 rgba: str, y: float = 0.0) -> None:

@@ -157,6 +157,34 @@ class GroundParams:
     b_t: float = _nonneg("viscosity of the 'viscous' tangential model [N s/m]")
 
 
+@dataclass(frozen=True)
+class MujocoContactParams:
+    """The MJCF's own soft contact and joint limits (the ``mujoco`` contact mode; not
+    the paper's: see models/README.md). Compiled into scene.xml and taga8.xml by
+    :mod:`taga_mj.mjcf`; the paper-exact mode disables both mechanisms.
+
+    The contact's solref is derived from eq. 11's k_g and b_g (scaled by MuJoCo's
+    inverse weight so that the normal force approaches k_g s^2 r + b_g s v), the
+    limits' solreflimit from eq. 12's k1, k2, b3, b4; these values say how far the
+    MuJoCo model departs from that derivation. As published (the ``paper`` and
+    ``default`` configurations): factor 1, the ramp of eq. 11, Coulomb friction 1.
+    """
+
+    friction: float = _bounded(1e-3, 1e3, "Coulomb friction coefficient of the heel and toe "
+                               "contacts (eq. 11 has no friction limit)")
+    damping_scale: float = _bounded(0.0, 10.0, "factor on b_g in the contact's solref damping "
+                                    "(MuJoCo's damper acts in both directions, eq. 11's only "
+                                    "in compression)")
+    ramp_width: float = _bounded(1e-4, 0.05, "penetration over which the contact's impedance "
+                                 "ramps to full strength (solimp width) [m]; eq. 11's ramp is "
+                                 "0.01")
+    friction_rate: float = _bounded(1e-3, 1.0, "fraction of a stuck contact's tangential "
+                                    "velocity removed per time step (solreffriction)")
+    limit_width: float = _bounded(1e-3, 0.5, "angle over which a joint limit's damping ramps "
+                                  "up (solimplimit width) [rad], standing in for eq. 12's "
+                                  "b3 f(excess) w")
+
+
 # -- J(b)-(f): neural system -------------------------------------------------
 
 @dataclass(frozen=True)
@@ -359,6 +387,7 @@ class Config:
     impedance: ImpedanceParams
     initial: InitialConditions
     sim: SimParams
+    mujoco_contact: MujocoContactParams
     name: str = "paper"
 
     def to_dict(self) -> dict[str, Any]:
@@ -371,7 +400,7 @@ class Config:
 
 GROUPS: tuple[str, ...] = (
     "body", "passive", "muscle", "ground", "oscillator", "connections",
-    "rhythmic", "sensory", "impedance", "initial", "sim",
+    "rhythmic", "sensory", "impedance", "initial", "sim", "mujoco_contact",
 )
 
 
@@ -432,6 +461,10 @@ def paper_config() -> Config:
             v=1.0,
         ),
         sim=SimParams(dt=0.00025, record_dt=0.005),
+        # The MJCF's own contact as derived from eq. 11 and eq. 12 (no departure); the
+        # 'mujoco' configuration holds the values with which it walks.
+        mujoco_contact=MujocoContactParams(friction=1.0, damping_scale=1.0, ramp_width=0.01,
+                                           friction_rate=0.5, limit_width=0.05),
         name="paper",
     )
 

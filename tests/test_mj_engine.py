@@ -183,15 +183,16 @@ def test_mujoco_contact_drop_peak_force_is_close_to_eq11(cfg):
 
 def test_mujoco_joint_limits_push_like_eq12(cfg):
     """In the 'mujoco' mode MuJoCo's limit torques, read back as T_p, restore in the
-    same direction as eq. 12, with eq. 12's stiffness (k1, k2) beyond LIMIT_WIDTH."""
+    same direction as eq. 12, with eq. 12's stiffness (k1, k2) beyond mujoco_contact.limit_width."""
     from taga_mj.ground import ContactLatch
     from taga_mj.passive import passive_torques_q
     e = MujocoEngine(cfg, contact="mujoco", ground=False)
-    beyond = 2 * mjcf.LIMIT_WIDTH
+    width = cfg.mujoco_contact.limit_width
+    beyond = 2 * width
     for k, name in enumerate(B.JOINTS):
         jnt = e.model.joint(name)
         for bound, outward in ((jnt.range[0], -1.0), (jnt.range[1], 1.0)):
-            for excess in (0.4 * mjcf.LIMIT_WIDTH, beyond):
+            for excess in (0.4 * width, beyond):
                 qpos = np.zeros(mjcf.NQ)
                 qpos[jnt.qposadr[0]] = bound + outward * excess
                 q, qd = e.coords.to_inertial(qpos, np.zeros(mjcf.NQ))

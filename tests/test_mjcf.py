@@ -47,8 +47,8 @@ def random_qpos(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarra
 
 # -- the committed files ------------------------------------------------------------
 
-def test_committed_models_are_generated_from_the_paper_config():
-    xml = mjcf.build_xml(paper_config())
+def test_committed_models_are_generated_from_the_mujoco_config():
+    xml = mjcf.build_xml(load_config("mujoco"))
     for name, text in ((mjcf.BODY_FILE, xml.body), (mjcf.SCENE_FILE, xml.scene)):
         committed = (MODELS / name).read_text()
         assert committed == text, (f"models/{name} is out of date; run "
