@@ -14,6 +14,15 @@ runs slower it simply runs as fast as it can. A fall stops the stepping and
 leaves the last pose on screen until the window is closed; with a ``duration``
 the window closes when it has run that long. Space pauses and resumes; Tab and
 Shift-Tab show MuJoCo's side panels (hidden at the start).
+
+Pushing the walker. MuJoCo's mouse perturbation works as in its own viewer:
+double-click a segment to select it, then Ctrl + right-drag pulls it (Ctrl +
+left-drag turns it). The force is MuJoCo's (``mjv_applyPerturbForce`` on the
+selected body, the spring the viewer draws between the body and the mouse), and
+it enters the run as an external force on that segment's centre of mass
+(:func:`mouse_pulse`; a :class:`~taga_mj.schedule.Pulse` row of the run's
+schedule, rewritten every frame), so it acts on any engine and contact model;
+the status text shows it while it acts.
 """
 
 from __future__ import annotations
@@ -25,6 +34,7 @@ import time
 
 import numpy as np
 
+from . import body as B
 from .params import Config
 from .render import STATE_NAMES, add_force_arrows, add_terrain, scene_parts
 
@@ -47,6 +57,29 @@ def display_available() -> tuple[bool, str]:
                        "`taga-mj walk --video` or `taga-mj render` for a video, or run "
                        "under a virtual display: xvfb-run -a taga-mj view)")
     return True, ""
+
+
+def mouse_pulse(model, data, pert) -> tuple[int, float, float, float] | None:
+    """The viewer's mouse perturbation as a force on a segment: (segment index in
+    :data:`taga_mj.body.SEGMENTS`, F_x [N], F_y [N], clockwise M [N m]) at its centre
+    of mass, or None when nothing is being dragged.
+
+    ``model``/``data`` are the drawn body, posed (after ``mj_forward``); ``pert`` is
+    the viewer's ``MjvPerturb``. The force is MuJoCo's own, ``mjv_applyPerturbForce``
+    (a spring from the grabbed point to the mouse, damped by the body's velocity; written to ``data.xfrc_applied``, which acts at the body's centre of mass, so
+    its x, z force and its torque about +y, clockwise seen from the side camera,
+    are the paper's F_x, F_y and M)."""
+    import mujoco
+    if not pert.active or pert.select <= 0:
+        return None
+    name = model.body(pert.select).name
+    if name not in B.SEGMENTS:
+        return None
+    data.xfrc_applied[:] = 0.0
+    mujoco.mjv_applyPerturbForce(model, data, pert)
+    f = data.xfrc_applied[pert.select].copy()
+    data.xfrc_applied[:] = 0.0
+    return B.SEGMENTS.index(name), float(f[0]), float(f[2]), float(f[4])
 
 
 def main(cfg: Config, engine, controller, *, duration: float | None = None,
@@ -74,13 +107,16 @@ def main(cfg: Config, engine, controller, *, duration: float | None = None,
     import mujoco.viewer
     from .gait import current_global_state
     from .loop import RUNNING
+    from .schedule import Pulse, Schedule
     from .simulate import Runner, fall_reason
 
     model, data, coords, terrain, body_weight, contact_geoms, floor_group = scene_parts(cfg)
     recorder = getattr(controller, "record", None)
 
     st = engine.initial(controller) if state is None else state.copy()
-    runner = Runner(engine, controller)
+    # one dormant pulse: the mouse perturbation's row, rewritten every frame
+    runner = Runner(engine, controller, Schedule(pulses=(Pulse(B.SEGMENTS[0], -2.0, -1.0),)))
+    push = runner.sched.pulses[0]
     t_end = None if duration is None else st.t + duration
     status = "running"
     frame_dt = 1.0 / VIEW_HZ
@@ -97,6 +133,9 @@ def main(cfg: Config, engine, controller, *, duration: float | None = None,
             fr = engine.frame(st.q, st.qd, st.latch)
             add_force_arrows(scn, data.geom_xpos[contact_geoms], fr.F_g, body_weight)
             lines = [f"t = {st.t:.2f} s", status]
+            if push[1] <= st.t < push[2]:
+                lines.append(f"push on {B.SEGMENTS[int(push[0])]}: F = ({push[3]:+.0f}, "
+                             f"{push[4]:+.0f}) N, M = {push[5]:+.0f} N m")
             if recorder is not None:
                 s_g = np.asarray(recorder(st.t, fr, st.c).s_g)[None]
                 k = int(current_global_state(s_g)[0])
@@ -148,6 +187,11 @@ def main(cfg: Config, engine, controller, *, duration: float | None = None,
                     break
             with v.lock():
                 show(v)
+                f = mouse_pulse(model, data, v.perturb)
+                if f is None:
+                    push[1], push[2] = -2.0, -1.0           # dormant
+                else:
+                    push[:] = (f[0], -np.inf, np.inf, f[1], f[2], f[3])
             v.sync()
             rest = frame_dt - (time.perf_counter() - t_frame)
             if rest > 0:
