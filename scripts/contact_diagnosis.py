@@ -1,23 +1,28 @@
 #!/usr/bin/env python3
 """Which feature of MuJoCo's contact loses the gait: eq. 11 changed one feature at a time.
 
-    python scripts/contact_diagnosis.py [--config default] [--duration 20]
+    python scripts/contact_diagnosis.py [--config default] [--duration 20] [--jobs N]
                                         [--out renders/contact_diagnosis.json]
 
 Each row runs the configuration for ``--duration`` s on MuJoCo native implicitfast
 (eq. 11 and eq. 12 applied as forces, unless the row says MuJoCo's own contact), from
 two starts: list K, and the limit cycle (the end state of a 60 s walk on the paper's
 contact). A row changes one feature of eq. 11 toward what MuJoCo's soft contact does
-(GroundParams.damping, .spring_ramp, .tangential, b_g), or several together, or
-switches to the MJCF's own contact, its own joint limits and damping, or both. Prints a markdown table (walks, or
-when and how it falls; speed and cycle period when it walks) and writes it as JSON.
-Measured, not asserted; the table in models/README.md is this script's output.
+(GroundParams.damping, .spring_ramp, .tangential, b_g), or several together; or
+switches to the MJCF's own contact, its own joint limits and damping, or both; or
+changes MuJoCo's contact and limit parameters (group mujoco_contact) one at a time and
+in combination, up to the 'mujoco' configuration and around it. Prints a markdown
+table (walks, or when and how it falls; speed and cycle period when it walks) and
+writes it as JSON. Measured, not asserted; the table in models/README.md is this
+script's output.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 from taga_mj.controller import NeuralController
 from taga_mj.engine_model import make_engine
@@ -25,6 +30,17 @@ from taga_mj.files import save_json
 from taga_mj.gait import run_metrics
 from taga_mj.params import apply_overrides, load_config
 from taga_mj.simulate import simulate
+
+#: The three departures of the 'mujoco' configuration (taga_mj/configs/mujoco.toml).
+MJ = {"mujoco_contact.friction": 10.0, "mujoco_contact.damping_scale": 0.5,
+      "mujoco_contact.ramp_width": 0.002}
+_F, _D, _W = ({k: v} for k, v in MJ.items())
+
+
+def _mj(**changes) -> dict:
+    """The 'mujoco' configuration's departures with ``changes`` (short names) on top."""
+    return {**MJ, **{f"mujoco_contact.{k}": v for k, v in changes.items()}}
+
 
 #: (label, overrides of the configuration, contact, joints) of each row.
 ROWS: tuple[tuple[str, dict, str, str], ...] = (
@@ -43,11 +59,47 @@ ROWS: tuple[tuple[str, dict, str, str], ...] = (
      {"ground.damping": "two-sided", "ground.b_g": 250.0, "ground.spring_ramp": "square",
       "ground.tangential": "viscous"}, "paper", "paper"),
     ("eq. 11 ground + MuJoCo's joint limits and damping (not eq. 12)", {}, "paper", "mujoco"),
-    ("MuJoCo's contact, b_g = 1000, + eq. 12 joints", {}, "mujoco", "paper"),
-    ("MuJoCo's contact, b_g = 250, + eq. 12 joints", {"ground.b_g": 250.0}, "mujoco", "paper"),
-    ("MuJoCo's own contact and limits, b_g = 1000", {}, "mujoco", "mujoco"),
-    ("MuJoCo's own contact and limits, b_g = 250", {"ground.b_g": 250.0}, "mujoco", "mujoco"),
+    ("MuJoCo's contact as derived (friction 1, b = b_g, 1 cm ramp) + eq. 12 joints", {},
+     "mujoco", "paper"),
+    ("MuJoCo's contact as in 'mujoco' (friction 10, b = b_g / 2, 2 mm ramp) + eq. 12 joints",
+     MJ, "mujoco", "paper"),
+    ("MuJoCo's contact and limits as derived (`--contact mujoco --config default`)", {},
+     "mujoco", "mujoco"),
+    ("... friction 10", _F, "mujoco", "mujoco"),
+    ("... b = b_g / 2", _D, "mujoco", "mujoco"),
+    ("... 2 mm ramp", _W, "mujoco", "mujoco"),
+    ("... friction 10, b = b_g / 2", {**_F, **_D}, "mujoco", "mujoco"),
+    ("... friction 10, 2 mm ramp", {**_F, **_W}, "mujoco", "mujoco"),
+    ("... b = b_g / 2, 2 mm ramp", {**_D, **_W}, "mujoco", "mujoco"),
+    ("all three: the 'mujoco' configuration (`--contact mujoco --config mujoco`)", MJ,
+     "mujoco", "mujoco"),
+    ("'mujoco', friction 5", _mj(friction=5.0), "mujoco", "mujoco"),
+    ("'mujoco', friction 20", _mj(friction=20.0), "mujoco", "mujoco"),
+    ("'mujoco', friction 50", _mj(friction=50.0), "mujoco", "mujoco"),
+    ("'mujoco', b = 0.25 b_g", _mj(damping_scale=0.25), "mujoco", "mujoco"),
+    ("'mujoco', b = 0.45 b_g", _mj(damping_scale=0.45), "mujoco", "mujoco"),
+    ("'mujoco', b = 0.55 b_g", _mj(damping_scale=0.55), "mujoco", "mujoco"),
+    ("'mujoco', b = 0.75 b_g", _mj(damping_scale=0.75), "mujoco", "mujoco"),
+    ("'mujoco', 1 mm ramp", _mj(ramp_width=0.001), "mujoco", "mujoco"),
+    ("'mujoco', 5 mm ramp", _mj(ramp_width=0.005), "mujoco", "mujoco"),
+    ("'mujoco', limit damping width 0.02 rad", _mj(limit_width=0.02), "mujoco", "mujoco"),
+    ("'mujoco', limit damping width 0.1 rad", _mj(limit_width=0.1), "mujoco", "mujoco"),
+    ("'mujoco', tangential damping rate 0.2 per step", _mj(friction_rate=0.2), "mujoco",
+     "mujoco"),
 )
+
+
+def _row(job):
+    """One row from both starts (run in a worker process)."""
+    label, over, contact, joints, config, duration, cycle = job
+    cfg0 = load_config(config)
+    cfg = apply_overrides(cfg0, over, source=label) if over else cfg0
+    eng = make_engine(cfg, integrator="implicitfast", contact=contact, joints=joints)
+    row = {"label": label, "overrides": over, "contact": contact, "joints": joints}
+    for start, state in (("list_K", None), ("limit_cycle", cycle)):
+        res = simulate(eng, NeuralController(cfg), duration, state=state)
+        row[start] = _outcome(res)
+    return row
 
 
 def _outcome(res) -> dict:
@@ -70,6 +122,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default="default")
     ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                    help="rows run in parallel (processes)")
     ap.add_argument("--out", default="renders/contact_diagnosis.json")
     args = ap.parse_args()
     cfg0 = load_config(args.config)
@@ -79,16 +133,15 @@ def main() -> None:
         raise SystemExit(f"the 60 s walk on the paper contact did not walk: {base.message}")
     cycle = base.final.copy()
     cycle.t, cycle.n_steps = 0.0, 0
-    rows = []
-    for label, over, contact, joints in ROWS:
-        cfg = apply_overrides(cfg0, over, source=label) if over else cfg0
-        eng = make_engine(cfg, integrator="implicitfast", contact=contact, joints=joints)
-        row = {"label": label, "overrides": over, "contact": contact, "joints": joints}
-        for start, state in (("list_K", None), ("limit_cycle", cycle)):
-            res = simulate(eng, NeuralController(cfg), args.duration, state=state)
-            row[start] = _outcome(res)
-        rows.append(row)
-        print(f"| {label} | {_cell(row['list_K'])} | {_cell(row['limit_cycle'])} |", flush=True)
+    jobs = [(label, over, contact, joints, args.config, args.duration, cycle)
+            for label, over, contact, joints in ROWS]
+    print("| configuration | from list K | from the limit cycle |\n|---|---|---|")
+    with ProcessPoolExecutor(max(1, args.jobs)) as pool:
+        rows = []
+        for row in pool.map(_row, jobs):            # in order, each printed when done
+            rows.append(row)
+            print(f"| {row['label']} | {_cell(row['list_K'])} | {_cell(row['limit_cycle'])} |",
+                  flush=True)
     save_json(args.out, {"config": args.config, "duration_s": args.duration,
                          "integrator": "implicitfast", "rows": rows,
                          "wall_s": time.perf_counter() - t0})

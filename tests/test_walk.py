@@ -70,3 +70,30 @@ def test_default_configuration_walks_like_the_golden_run(default_cfg, engine):
     assert m["cycle_period_cv"] < 0.005
     for key, tol in g["tolerances"].items():
         assert m[key] == pytest.approx(ref[key], rel=tol), key
+
+
+def test_mujoco_config_on_the_paper_contact_is_the_default_walk(default_cfg):
+    """The 'mujoco' configuration changes MuJoCo's contact and limit parameters only:
+    on the paper's contact (eq. 11, eq. 12 as forces) it runs the default walk bit for
+    bit."""
+    mj_cfg = load_config("mujoco")
+    runs = [simulate(_engine("mujoco", c), NeuralController(c), 0.5) for c in (default_cfg, mj_cfg)]
+    assert np.array_equal(runs[0].q, runs[1].q) and np.array_equal(runs[0].c, runs[1].c)
+
+
+@pytest.mark.slow
+def test_mujoco_configuration_walks_on_the_mjcf_contact_like_the_golden_run():
+    """`taga-mj walk --contact mujoco --config mujoco --duration 60`: the MJCF's own
+    contact and joint limits carry the gait (tests/data/golden_mujoco.json)."""
+    from taga_mj.mj_engine import MujocoEngine
+    g = json.loads((DATA / "golden_mujoco.json").read_text())
+    ref = g["engines"]["mujoco_contact"]
+    cfg = load_config("mujoco")
+    res = simulate(MujocoEngine(cfg, mode="native", contact="mujoco"), NeuralController(cfg),
+                   g["duration_s"], record_dt=cfg.sim.record_dt)
+    m = run_metrics(res)
+    assert m["status"] == "walking", res.message
+    assert m["heel_first"] and m["state_sequence_ok"]
+    assert m["cycle_period_cv"] < 0.005
+    for key, tol in g["tolerances"].items():
+        assert m[key] == pytest.approx(ref[key], rel=tol), key
