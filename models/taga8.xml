@@ -102,7 +102,7 @@
     </body>
   </worldbody>
   <actuator>
-    <!-- joint torques T_j, extensor positive (eq. 10); gear = sign of the hinge in A^T C (mjcf.joint_gears) -->
+    <!-- joint torques T_j, extensor positive (eq. 10); gear = sign of the hinge in A^T C (coords.joint_gears) -->
     <motor name="trunk" joint="trunk" gear="-1.0" class="taga8" />
     <motor name="hip_r" joint="hip_r" gear="1.0" class="taga8" />
     <motor name="hip_l" joint="hip_l" gear="1.0" class="taga8" />

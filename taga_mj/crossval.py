@@ -50,6 +50,7 @@ import mujoco
 import numpy as np
 
 from . import body as B
+from . import coords as C
 from . import mjcf
 from .engine import BodyFrame, RandomTorques, SimState, torque_spec
 from .engine_model import make_engine
@@ -128,7 +129,7 @@ def random_states(cfg: Config, n: int, rng: np.random.Generator) -> list[RandomS
     eq. 11's ramp and full-strength regimes both occur."""
     geom = B.Geometry.from_params(cfg.body)
     terrain = Terrain(cfg.ground)
-    th0 = mjcf.reference_angles(cfg.body)
+    th0 = C.reference_angles(cfg.body)
     out = []
     for _ in range(n):
         theta = th0 + rng.normal(0.0, ANGLE_SPREAD, B.N_SEG)
@@ -348,7 +349,7 @@ class PostureHold:
 def _rigid_foot_xml(cfg: Config, mass: float, invweight: float) -> str:
     """A rigid foot (translation only) with the heel and toe spheres and ground pairs
     of scene.xml (the same :func:`taga_mj.mjcf.contact_pair_attributes`)."""
-    fp = mjcf._foot_points(cfg.body)
+    fp = C.foot_points(cfg.body)
     heel, toe = fp["heel"] - fp["com"], fp["toe"] - fp["com"]
     r = mjcf.CONTACT_RADIUS
     pair = lambda name: " ".join(f'{k}="{v}"' for k, v in
@@ -379,7 +380,7 @@ def rigid_foot(cfg: Config, mass: float, height: float, duration: float
     on eq. 11 (classical RK4 at dt, latches updated after each step) and on MuJoCo's
     soft contact (mj_step, RK4). Returns ``t`` and, per model ("paper", "mujoco"),
     the total vertical force (n,) and mean heel/toe penetration (n,)."""
-    fp = mjcf._foot_points(cfg.body)
+    fp = C.foot_points(cfg.body)
     offs = np.stack([fp["heel"] - fp["com"], fp["toe"] - fp["com"]])       # (2, 2)
     y0 = cfg.ground.height - offs[:, 1].min() + height
     n = int(round(duration / cfg.sim.dt))
@@ -454,8 +455,8 @@ def whole_body(cfg: Config, height: float, duration: float) -> dict[str, np.ndar
     reference engine (eq. 11) and on MuJoCo native RK4 with MuJoCo's soft contact.
     Returns ``t`` and per model the total vertical ground force and the mean
     heel/toe penetration, each (n,)."""
-    coords = mjcf.Coordinates(cfg.body)
-    q0, qd0 = coords.to_inertial(np.zeros(mjcf.NQ), np.zeros(mjcf.NQ))
+    coords = C.Coordinates(cfg.body)
+    q0, qd0 = coords.to_inertial(np.zeros(C.NQ), np.zeros(C.NQ))
     q0[B.Y] += cfg.ground.height + height
     terrain = Terrain(cfg.ground)
     hold = PostureHold(joint_angles(q0[B.TH]), HOLD_STIFFNESS, HOLD_DAMPING)

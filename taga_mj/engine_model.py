@@ -46,7 +46,7 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
                 hold_balance=tq["balance"], sine_A=np.ascontiguousarray(tq["A"]),
                 sine_w=np.ascontiguousarray(tq["w"]), sine_phi=np.ascontiguousarray(tq["phi"]))
     if scheme == "reference":
-        from .mjcf import Coordinates
+        from .coords import Coordinates
         co = Coordinates(engine.cfg.body).arrays
         empty2 = np.zeros((0, 6))
         return loop.Model(loop.REFERENCE, engine.dt, engine.body_arrays, co,

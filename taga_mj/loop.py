@@ -44,9 +44,9 @@ from numba import objmode
 from . import body as B
 from .body import N_JOINT, N_Q, N_SEG, BodyArrays, contact_points
 from .controller import U0, Work, derive, neural_controller, neural_rates
+from .coords import CoordArrays, from_inertial, to_inertial
 from .ground import ground_forces, update_latches
 from .jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
-from .mjcf import CoordArrays, from_inertial, to_inertial
 from .params import GROUND0, GROUND1, PASSIVE0, PASSIVE1
 from .passive import joint_angle, passive_torques
 from .reference import RefWork, accelerations, project_velocities
@@ -81,7 +81,7 @@ N_COLS = R_TM + 20
 
 _HALF_PI = math.pi / 2
 #: Columns of MuJoCo's xfrc_applied (force x, y, z, torque x, y, z, world frame): the
-#: paper's x force, its y force (MuJoCo's z), and its clockwise torque (about +y, mjcf.py).
+#: paper's x force, its y force (MuJoCo's z), and its clockwise torque (about +y, coords.py).
 XFRC_FX, XFRC_FZ, XFRC_TY = 0, 2, 4
 
 

@@ -5,7 +5,7 @@ Same interface as :class:`taga_mj.reference.ReferenceEngine` (``name``, ``cfg``,
 :meth:`~MujocoEngine.frame`, :meth:`~MujocoEngine.evaluate`); the run state
 :class:`~taga_mj.engine.SimState` keeps the engine-neutral 24 inertial
 coordinates, and MuJoCo's qpos/qvel are derived from them at every step through
-:class:`taga_mj.mjcf.Coordinates` (so a step is a pure function of the state:
+:class:`taga_mj.coords.Coordinates` (so a step is a pure function of the state:
 restoring a snapshot and stepping on reproduces a run bit for bit).
 
 Forces (``contact="paper"``, the default, paper-exact):
@@ -18,7 +18,7 @@ Forces (``contact="paper"``, the default, paper-exact):
   torque about +y); latches updated after each step with
   :func:`taga_mj.ground.update_latches`, as the reference engine does.
 * joints, eq. 12 plus the controller: ``ctrl = T_p + T_a`` on the motors of
-  taga8.xml, whose gears are the signs of ``A^T C`` (:func:`taga_mj.mjcf.joint_gears`).
+  taga8.xml, whose gears are the signs of ``A^T C`` (:func:`taga_mj.coords.joint_gears`).
 * MuJoCo's own contact, joint limits, joint damping and springs are disabled
   (``mjDSBL_CONTACT | mjDSBL_LIMIT | mjDSBL_DAMPER | mjDSBL_SPRING``); armature is
   0, gravity is ``cfg.body.g`` along -z, the time step ``cfg.sim.dt``.
@@ -53,6 +53,7 @@ import mujoco
 import numpy as np
 
 from . import body as B
+from . import coords as C
 from . import mjcf
 from . import engine_model
 from .engine import BodyFrame, Controller, SimState
@@ -118,7 +119,7 @@ class MujocoEngine:
         self.name = (f"mujoco_{mode}" + (f"_{integrator}" if mode == "native" else "")
                      + mixed[(contact, joints)])
         self.geom = B.Geometry.from_params(cfg.body)
-        self.coords = mjcf.Coordinates(cfg.body)
+        self.coords = C.Coordinates(cfg.body)
         self.dt = cfg.sim.dt
         self.use_gravity, self.use_ground, self.use_passive = gravity, ground, passive
 
@@ -146,11 +147,11 @@ class MujocoEngine:
         self._gear = m.actuator_gear[self._act, 0].copy()
         self._hinge_dof = np.array([m.joint(j).dofadr[0] for j in B.JOINTS])
         self._contact_geom = {m.geom(s).id: k for k, s in enumerate(mjcf.CONTACT_SITES)}
-        self._cfrc_child = np.array([m.body(B.SEGMENTS[a] if mjcf.SEGMENT_HINGE[B.SEGMENTS[a]] == j
+        self._cfrc_child = np.array([m.body(B.SEGMENTS[a] if C.SEGMENT_HINGE[B.SEGMENTS[a]] == j
                                             else B.SEGMENTS[b]).id
                                      for (a, _, b, _), j in zip(B.JOINT_SEGMENTS, B.JOINTS)])
         # force on joint j's upper segment a = +cfrc_int of the child if the child is a.
-        self._cfrc_sign = np.array([1.0 if mjcf.SEGMENT_HINGE[B.SEGMENTS[a]] == j else -1.0
+        self._cfrc_sign = np.array([1.0 if C.SEGMENT_HINGE[B.SEGMENTS[a]] == j else -1.0
                                     for (a, _, b, _), j in zip(B.JOINT_SEGMENTS, B.JOINTS)])
         self._f6 = np.zeros(6)
         self.body_arrays = self.geom.arrays()

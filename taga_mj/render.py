@@ -4,7 +4,7 @@ Each video frame at time ``t_video`` shows the run at simulated time
 ``t_start + t_video * speed``: q, F_g and the neuron states are linearly
 interpolated between the recorded samples (the global state is taken from the
 sample at or before it). The body is posed through the paper-to-MuJoCo
-coordinate map (:class:`taga_mj.mjcf.Coordinates`; only the pelvis and the
+coordinate map (:class:`taga_mj.coords.Coordinates`; only the pelvis and the
 eight angles are read, the other segments follow from eq. 13), drawn by
 ``mujoco.Renderer`` from scene.xml's ``side`` camera (it tracks the centre of
 mass), and streamed frame by frame to an H.264 encoder (mediapy, with
@@ -647,9 +647,10 @@ class SceneParts(NamedTuple):
 def scene_parts(cfg: Config) -> SceneParts:
     import mujoco
     from . import mjcf
+    from .coords import Coordinates
     model = mjcf.load_model(cfg)
     geom = B.Geometry.from_params(cfg.body)
-    return SceneParts(model, mujoco.MjData(model), mjcf.Coordinates(cfg.body), Terrain(cfg.ground),
+    return SceneParts(model, mujoco.MjData(model), Coordinates(cfg.body), Terrain(cfg.ground),
                       geom.total_mass * cfg.body.g,
                       [model.geom(s).id for s in mjcf.CONTACT_SITES],
                       int(model.geom_group[model.geom("floor").id]))

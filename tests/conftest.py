@@ -1,10 +1,13 @@
-"""Shared fixtures: the paper configuration and its geometry."""
+"""Shared fixtures: the paper configuration, its geometry, its coordinate map, and
+seeded random MuJoCo states."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from taga_mj import body as B
+from taga_mj import coords as C
 from taga_mj.params import Config, paper_config
 
 
@@ -16,3 +19,23 @@ def cfg() -> Config:
 @pytest.fixture(scope="session")
 def geom(cfg) -> B.Geometry:
     return B.Geometry.from_params(cfg.body)
+
+
+@pytest.fixture(scope="session")
+def coords(cfg) -> C.Coordinates:
+    return C.Coordinates(cfg.body)
+
+
+def _random_qpos(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` random MuJoCo states (qpos, qvel), each (n, 10): angles and rates of
+    either sign, the pelvis anywhere within 2 m along x and 0.3 m in height."""
+    qpos = rng.normal(0.0, 0.6, (n, C.NQ))
+    qpos[:, C.IX] = rng.uniform(-2, 2, n)
+    qpos[:, C.IZ] = rng.uniform(-0.3, 0.3, n)
+    return qpos, rng.normal(0.0, 3.0, (n, C.NQ))
+
+
+@pytest.fixture(scope="session")
+def random_qpos():
+    """``random_qpos(rng, n)``: ``n`` seeded random (qpos, qvel), each (n, 10)."""
+    return _random_qpos

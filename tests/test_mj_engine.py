@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from taga_mj import body as B
+from taga_mj import coords as C
 from taga_mj import crossval, mjcf
 from taga_mj.engine import RandomTorques, ZeroTorques
 from taga_mj.checks import assert_restore_reproduces
@@ -193,9 +194,9 @@ def test_mujoco_joint_limits_push_like_eq12(cfg):
         jnt = e.model.joint(name)
         for bound, outward in ((jnt.range[0], -1.0), (jnt.range[1], 1.0)):
             for excess in (0.4 * width, beyond):
-                qpos = np.zeros(mjcf.NQ)
+                qpos = np.zeros(C.NQ)
                 qpos[jnt.qposadr[0]] = bound + outward * excess
-                q, qd = e.coords.to_inertial(qpos, np.zeros(mjcf.NQ))
+                q, qd = e.coords.to_inertial(qpos, np.zeros(C.NQ))
                 T_mj = e.frame(q, qd, ContactLatch()).T_p[k]
                 T_12 = passive_torques_q(q, qd, cfg.passive)[k]
                 assert np.sign(T_mj) == np.sign(T_12) != 0, (name, bound, excess)

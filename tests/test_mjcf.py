@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from taga_mj import body as B
+from taga_mj import coords as C
 from taga_mj import mjcf
 from taga_mj.params import load_config, paper_config
 from taga_mj.passive import joint_angles, joint_ranges, passive_torques_q
@@ -24,25 +25,8 @@ POS_TOL = 1e-12          # m / rad: rounding of the kinematic chain
 
 
 @pytest.fixture(scope="module")
-def cfg():
-    return load_config()
-
-
-@pytest.fixture(scope="module")
 def model(cfg):
     return mjcf.load_model(cfg)
-
-
-@pytest.fixture(scope="module")
-def coords(cfg):
-    return mjcf.Coordinates(cfg.body)
-
-
-def random_qpos(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
-    qpos = rng.normal(0.0, 0.6, (n, mjcf.NQ))
-    qpos[:, mjcf.IX] = rng.uniform(-2, 2, n)
-    qpos[:, mjcf.IZ] = rng.uniform(-0.3, 0.3, n)
-    return qpos, rng.normal(0.0, 3.0, (n, mjcf.NQ))
 
 
 # -- the committed files ------------------------------------------------------------
@@ -58,7 +42,7 @@ def test_committed_models_are_generated_from_the_mujoco_config():
 def test_scene_loads_from_disk_as_the_viewer_does():
     # `python -m mujoco.viewer --mjcf models/scene.xml` calls MjModel.from_xml_path.
     m = mujoco.MjModel.from_xml_path(str(MODELS / mjcf.SCENE_FILE))
-    assert m.nq == mjcf.NQ and m.nbody == 1 + B.N_SEG
+    assert m.nq == C.NQ and m.nbody == 1 + B.N_SEG
     assert m.vis.global_.offwidth >= 1280 and m.vis.global_.offheight >= 720
     cam = m.camera("side")
     assert cam.mode[0] == mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM
@@ -128,11 +112,11 @@ def test_standing_pose_at_qpos0(cfg, model, coords):
         assert abs(d.site(c).xpos[2]) < POS_TOL, c
     q, _ = coords.to_inertial(d.qpos, d.qvel)
     for i, s in enumerate(B.SEGMENTS):
-        assert q[B.TH][i] == pytest.approx(mjcf.reference_angles(cfg.body)[i])
+        assert q[B.TH][i] == pytest.approx(C.reference_angles(cfg.body)[i])
         assert np.allclose(d.body(s).xmat.reshape(3, 3), np.eye(3)), s
 
 
-def test_bodies_sites_and_orientations_match_body_py(cfg, model, coords):
+def test_bodies_sites_and_orientations_match_body_py(cfg, model, coords, random_qpos):
     d = mujoco.MjData(model)
     rng = np.random.default_rng(1)
     qpos, qvel = random_qpos(rng, N_RANDOM)
@@ -158,72 +142,23 @@ def test_bodies_sites_and_orientations_match_body_py(cfg, model, coords):
             assert np.max(np.abs(d.site(name).xpos[[0, 2]] - pos[k])) < POS_TOL, name
 
 
-# -- the coordinate map -----------------------------------------------------------------
-
-def test_map_round_trips_both_ways(coords):
-    rng = np.random.default_rng(2)
-    qpos, qvel = random_qpos(rng, N_RANDOM)
-    for p, v in zip(qpos, qvel):
-        q, qd = coords.to_inertial(p, v)
-        p2, v2 = coords.from_inertial(q, qd)
-        assert np.max(np.abs(p2 - p)) < POS_TOL and np.max(np.abs(v2 - v)) < 1e-11
-        q2, qd2 = coords.to_inertial(p2, v2)
-        assert np.max(np.abs(q2 - q)) < POS_TOL and np.max(np.abs(qd2 - qd)) < 1e-11
-
-
-def test_map_agrees_with_assemble(coords):
-    """to_inertial(qpos, qvel) equals body.assemble from the pelvis and the angles."""
-    rng = np.random.default_rng(3)
-    qpos, qvel = random_qpos(rng, N_RANDOM)
-    for p, v in zip(qpos, qvel):
-        q, qd = coords.to_inertial(p, v)
-        P = B.PELVIS
-        qa, qda = B.assemble(q[B.X][P], q[B.Y][P], q[B.TH], qd[B.X][P], qd[B.Y][P], qd[B.TH],
-                             geom=coords.geom)
-        assert np.max(np.abs(q - qa)) < POS_TOL and np.max(np.abs(qd - qda)) < 1e-11
-
-
-def test_velocities_satisfy_the_constraints(coords):
-    """Phi qd = 0 (eq. 17): MuJoCo's minimal coordinates meet the constraints exactly."""
-    cm = B.ConstraintMatrices(coords.geom)
-    rng = np.random.default_rng(4)
-    qpos, qvel = random_qpos(rng, N_RANDOM)
-    for p, v in zip(qpos, qvel):
-        q, qd = coords.to_inertial(p, v)
-        assert np.max(np.abs(cm.phi(q[B.TH]) @ qd)) < 1e-11
-
-
-def test_jacobian_and_centripetal_terms_by_finite_differences(coords):
-    rng = np.random.default_rng(5)
-    qpos, qvel = random_qpos(rng, 20)
-    eps = 1e-6
-    for p, v in zip(qpos, qvel):
-        J = coords.jacobian(p)
-        _, qd = coords.to_inertial(p, v)
-        assert np.max(np.abs(J @ v - qd)) < 1e-11
-        Jfd = np.stack([(coords.to_inertial(p + eps * e, v)[0] - coords.to_inertial(p - eps * e, v)[0])
-                        / (2 * eps) for e in np.eye(mjcf.NQ)], axis=1)
-        assert np.max(np.abs(J - Jfd)) < 1e-8
-        # d/dt (J qvel) at qacc = 0 is Jdot qvel
-        qd_fd = (coords.to_inertial(p + eps * v, v)[1] - coords.to_inertial(p - eps * v, v)[1]) / (2 * eps)
-        assert np.max(np.abs(coords.centripetal(p, v) - qd_fd)) < 1e-6
-
+# -- the tree and the gears, read back from the compiled model ---------------------------
 
 def test_angle_matrix_is_the_tree(model):
     """A[i, k] = 1 iff joint k is on the path from the root to segment i, read from the
     compiled model (body_parentid, jnt_bodyid)."""
-    A = mjcf.angle_matrix()
+    A = C.angle_matrix()
     for i, s in enumerate(B.SEGMENTS):
         path, b = set(), model.body(s).id
         while b != 0:
             path |= {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
                      for j in range(model.njnt) if model.jnt_bodyid[j] == b}
             b = model.body_parentid[b]
-        expected = [1.0 if name in path else 0.0 for name in mjcf.ANGLE_JOINTS]
+        expected = [1.0 if name in path else 0.0 for name in C.ANGLE_JOINTS]
         assert list(A[i]) == expected, s
 
 
-def test_motor_gears_apply_the_torque_map(model):
+def test_motor_gears_apply_the_torque_map(model, random_qpos):
     """ctrl = e_j on motor j gives the generalized force of the clockwise segment
     torques C[:, j] applied with mj_applyFT (MuJoCo's own Jacobians)."""
     d = mujoco.MjData(model)
@@ -254,9 +189,9 @@ def test_joint_ranges_are_where_eq12_limits_begin(cfg, model, coords):
         assert jnt.limited[0] == 1
         for bound, inward in ((jnt.range[0], +1), (jnt.range[1], -1)):
             for offset, active in ((inward * eps, False), (-inward * eps, True)):
-                qpos = np.zeros(mjcf.NQ)
+                qpos = np.zeros(C.NQ)
                 qpos[jnt.qposadr[0]] = bound + offset
-                q, _ = coords.to_inertial(qpos, np.zeros(mjcf.NQ))
+                q, _ = coords.to_inertial(qpos, np.zeros(C.NQ))
                 T = passive_torques_q(q, zero_rate, cfg.passive)
                 assert (abs(T[j]) > 0) == active, (name, bound, offset, T[j])
     # and the d-ranges they stand for are passive.joint_ranges
@@ -264,15 +199,10 @@ def test_joint_ranges_are_where_eq12_limits_begin(cfg, model, coords):
     for j, name in enumerate(B.JOINTS):
         ends = []
         for x in model.joint(name).range:
-            qpos = np.zeros(mjcf.NQ)
+            qpos = np.zeros(C.NQ)
             qpos[model.joint(name).qposadr[0]] = x
-            q, _ = coords.to_inertial(qpos, np.zeros(mjcf.NQ))
+            q, _ = coords.to_inertial(qpos, np.zeros(C.NQ))
             ends.append(joint_angles(q[B.TH])[j])
         assert np.allclose(sorted(ends), d_lo_hi[j], atol=1e-12), name
 
 
-def test_flat_foot_angle_levels_heel_and_toe(cfg):
-    th = mjcf.flat_foot_angle(cfg.body)
-    off = B.foot_offsets(th, cfg.body)
-    assert off["heel"][1] == pytest.approx(off["toe"][1], abs=1e-15)
-    assert th == pytest.approx(0.9849, abs=5e-4)            # ERRATA 11
