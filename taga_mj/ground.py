@@ -5,7 +5,7 @@ Written once for every engine, as kernels (:mod:`taga_mj.jit`): the closed loop 
 reference engine and the MuJoCo engine alike. The ground's parameters arrive as the
 ``ground`` span of the packed vector (:func:`taga_mj.params.pack`): ``g = (k_g, b_g,
 terrain, height, slope, amplitude, wavelength, x0, damping, spring_ramp, tangential,
-b_t)`` with each choice as its index (:data:`TERRAINS`, :data:`ONE_SIDED`, ...).
+b_t, seed)`` with each choice as its index (:data:`TERRAINS`, :data:`ONE_SIDED`, ...).
 
 The variants of eq. 11 (``damping``, ``spring_ramp``, ``tangential``) are not the
 paper's: they isolate, one at a time, what MuJoCo's soft contact does differently
@@ -40,8 +40,8 @@ from .functions import f1, ramp1
 
 N_CONTACT = 4
 #: Terrain kinds, in the order of GroundParams.terrain's choices (their code in P).
-TERRAINS: tuple[str, ...] = ("flat", "slope", "step", "sine")
-FLAT, SLOPE, STEP, SINE = range(4)
+TERRAINS: tuple[str, ...] = ("flat", "slope", "step", "sine", "bumps")
+FLAT, SLOPE, STEP, SINE, BUMPS = range(5)
 #: Codes in P of the eq. 11 variants (GroundParams.damping, .spring_ramp, .tangential);
 #: the first of each is eq. 11 as printed.
 ONE_SIDED, TWO_SIDED = 0, 1
@@ -50,11 +50,23 @@ LATCHED, VISCOUS = 0, 1
 
 
 @inline_kernel
+def bump_height(k: float, seed: float) -> float:
+    """The k-th random bump's height as a fraction in [0, 1) (bump 0 is 0, so the profile
+    leaves the flat ground continuously): a fixed hash of (k, seed) in float64
+    arithmetic, the same compiled and uncompiled, not a statistical generator."""
+    if k <= 0.0:
+        return 0.0
+    v = math.sin(k * 12.9898 + seed * 78.233 + 0.5) * 43758.5453
+    return v - math.floor(v)
+
+
+@inline_kernel
 def terrain_height(x: float, g: np.ndarray) -> float:
     """y_g(x) of eq. 11 [m] for the packed ground parameters ``g`` (see GroundParams:
     ``flat`` y = height; ``slope`` height + tan(slope) (x - x0) beyond x0; ``step``
     height + amplitude beyond x0; ``sine`` height + amplitude sin(2 pi (x - x0) /
-    wavelength) beyond x0)."""
+    wavelength) beyond x0; ``bumps`` height + amplitude b_k joined linearly between the
+    bumps k = 0, 1, ... every wavelength beyond x0, b_k = :func:`bump_height`)."""
     kind, height, slope, amplitude, wavelength, x0 = g[2], g[3], g[4], g[5], g[6], g[7]
     beyond = x - x0
     if kind == FLAT or beyond < 0.0:
@@ -63,6 +75,11 @@ def terrain_height(x: float, g: np.ndarray) -> float:
         return height + math.tan(slope) * beyond
     if kind == STEP:
         return height + amplitude
+    if kind == BUMPS:
+        s = beyond / wavelength
+        k = math.floor(s)
+        a = bump_height(k, g[12])
+        return height + amplitude * (a + (s - k) * (bump_height(k + 1.0, g[12]) - a))
     return height + amplitude * math.sin(2.0 * math.pi * beyond / wavelength)
 
 
@@ -87,7 +104,7 @@ class Terrain:
 
     @property
     def is_flat(self) -> bool:
-        return self.kind == "flat" or (self.kind in ("step", "sine") and self.amplitude == 0.0) or (
+        return self.kind == "flat" or (self.kind in ("step", "sine", "bumps") and self.amplitude == 0.0) or (
             self.kind == "slope" and self.slope == 0.0)
 
     def __call__(self, x):

@@ -132,17 +132,18 @@ class GroundParams:
 
     ``terrain`` selects y_g(x) (see :mod:`taga_mj.ground`): ``flat`` (y = height),
     ``slope`` (y = height + tan(slope) (x - x0) beyond x0), ``step`` (y = height
-    below x0, height + amplitude beyond) or ``sine`` (height + amplitude
-    sin(2 pi (x - x0) / wavelength) beyond x0).
+    below x0, height + amplitude beyond), ``sine`` (height + amplitude
+    sin(2 pi (x - x0) / wavelength) beyond x0) or ``bumps`` (random bumps beyond x0:
+    heights drawn in [0, amplitude] every wavelength, from ``seed``, joined linearly).
     """
 
     k_g: float = _positive("ground stiffness [N/m]")
     b_g: float = _nonneg("ground viscosity [N s/m]")
-    terrain: str = _choice(("flat", "slope", "step", "sine"), "terrain profile y_g(x)")
+    terrain: str = _choice(("flat", "slope", "step", "sine", "bumps"), "terrain profile y_g(x)")
     height: float = _real("terrain base height [m]")
     slope: float = _bounded(-0.5, 0.5, "terrain slope angle [rad] (kind 'slope')")
-    amplitude: float = _real("terrain step height or sine amplitude [m]")
-    wavelength: float = _positive("terrain sine wavelength [m]")
+    amplitude: float = _real("terrain step height, sine amplitude or largest bump [m]")
+    wavelength: float = _positive("terrain sine wavelength or bump spacing [m]")
     x0: float = _real("x where the profile departs from flat [m]")
     damping: str = _choice(("one-sided", "two-sided"),
                            "vertical damper of eq. 11: one-sided b_g f(-ydot) as printed, or "
@@ -155,6 +156,7 @@ class GroundParams:
                               "horizontal force of eq. 11: the spring to the latched point as "
                               "printed, or a viscous damper -b_t xdot (contact diagnosis)")
     b_t: float = _nonneg("viscosity of the 'viscous' tangential model [N s/m]")
+    seed: float = _bounded(0.0, 1e6, "seed of the random bumps (kind 'bumps')")
 
 
 @dataclass(frozen=True)
@@ -428,6 +430,7 @@ def paper_config() -> Config:
             # eq. 11 as printed; the variants exist for the MuJoCo-contact diagnosis
             # (models/README.md). b_t is used by tangential = "viscous" only.
             damping="one-sided", spring_ramp="linear", tangential="latched", b_t=2000.0,
+            seed=0.0,
         ),
         oscillator=OscillatorParams(
             tau_trunk=1 / 32, tau_limb=1 / 18,

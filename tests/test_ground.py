@@ -91,6 +91,24 @@ def test_terrain_profiles(cfg):
     assert np.allclose(sine(x), [0, 0, 0.01, 0.0], atol=1e-12)
 
 
+def test_random_bumps(cfg):
+    """Bumps: flat before x0, continuous at x0, piecewise linear between bumps every
+    wavelength, heights in [0, amplitude], the same for the same seed, others for others."""
+    bumps = lambda seed: Terrain(dataclasses.replace(cfg.ground, terrain="bumps",  # noqa: E731
+                                                     amplitude=0.02, wavelength=0.5, x0=2.0,
+                                                     seed=seed))
+    x = np.linspace(0.0, 30.0, 60001)
+    y = bumps(3)(x)
+    assert np.all(y[x <= 2.0] == 0.0)
+    assert y.min() >= 0.0 and y.max() <= 0.02 and y.max() > 0.015
+    assert np.max(np.abs(np.diff(y))) < 0.02 * (x[1] - x[0]) / 0.5 * 1.0001   # slopes <= a / w
+    knots = 2.0 + 0.5 * np.arange(1, 50)
+    mid = bumps(3)(knots[:-1] + 0.25)
+    assert np.allclose(mid, 0.5 * (bumps(3)(knots[:-1]) + bumps(3)(knots[1:])))
+    assert np.array_equal(y, bumps(3)(x)) and not np.array_equal(y, bumps(4)(x))
+    assert not Terrain(dataclasses.replace(cfg.ground, terrain="bumps", amplitude=0.02)).is_flat
+
+
 def test_ground_on_a_step_uses_the_height_at_the_rest_point(cfg):
     g = dataclasses.replace(cfg.ground, terrain="step", amplitude=0.05, x0=1.0)
     gp = pack_group(g)
