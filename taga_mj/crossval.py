@@ -346,32 +346,34 @@ class PostureHold:
         return -self.sign * (self.K * (d - self.d_ref) + self.Bd * dw), np.zeros(0)
 
 
-def _rigid_foot_xml(cfg: Config, mass: float, invweight: float) -> str:
+def _rigid_foot_model(cfg: Config, mass: float) -> mujoco.MjModel:
     """A rigid foot (translation only) with the heel and toe spheres and ground pairs
-    of scene.xml (the same :func:`taga_mj.mjcf.contact_pair_attributes`)."""
+    of scene.xml (the same :func:`taga_mj.mjcf.add_contact_pair`), their solref
+    scaled by the foot's own inverse weight: compiled once for ``body_invweight0``,
+    then again with the pairs."""
     fp = C.foot_points(cfg.body)
-    heel, toe = fp["heel"] - fp["com"], fp["toe"] - fp["com"]
     r = mjcf.CONTACT_RADIUS
-    pair = lambda name: " ".join(f'{k}="{v}"' for k, v in
-                                 mjcf.contact_pair_attributes(cfg, invweight).items())
-    return f"""<mujoco model="rigid_foot">
-  <option timestep="{cfg.sim.dt!r}" gravity="0 0 {-cfg.body.g!r}" integrator="RK4" cone="elliptic"
-          impratio="{mjcf.CONTACT_IMPRATIO!r}"/>
-  <worldbody>
-    <geom name="ground" type="plane" size="0 0 0.05" pos="0 0 {cfg.ground.height - r!r}"/>
-    <body name="foot" pos="0 0 0">
-      <joint name="x" type="slide" axis="1 0 0"/>
-      <joint name="z" type="slide" axis="0 0 1"/>
-      <inertial pos="0 0 0" mass="{mass!r}" diaginertia="1 1 1"/>
-      <geom name="heel" type="sphere" size="{r!r}" pos="{float(heel[0])!r} 0 {float(heel[1])!r}" contype="0" conaffinity="0"/>
-      <geom name="toe" type="sphere" size="{r!r}" pos="{float(toe[0])!r} 0 {float(toe[1])!r}" contype="0" conaffinity="0"/>
-    </body>
-  </worldbody>
-  <contact>
-    <pair name="heel" geom1="ground" geom2="heel" {pair("heel")}/>
-    <pair name="toe" geom1="ground" geom2="toe" {pair("toe")}/>
-  </contact>
-</mujoco>"""
+    spec = mujoco.MjSpec()
+    spec.modelname = "rigid_foot"
+    o = spec.option
+    o.timestep, o.gravity, o.impratio = cfg.sim.dt, [0.0, 0.0, -cfg.body.g], mjcf.CONTACT_IMPRATIO
+    o.integrator, o.cone = mujoco.mjtIntegrator.mjINT_RK4, mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.worldbody.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
+                            pos=[0.0, 0.0, cfg.ground.height - r])
+    foot = spec.worldbody.add_body(name="foot")
+    for name, axis in (("x", [1.0, 0.0, 0.0]), ("z", [0.0, 0.0, 1.0])):
+        foot.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
+    foot.explicitinertial = True
+    foot.mass, foot.inertia = mass, [1.0, 1.0, 1.0]
+    for name in ("heel", "toe"):
+        p = fp[name] - fp["com"]
+        foot.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0.0, 0.0],
+                      pos=[float(p[0]), 0.0, float(p[1])], contype=0, conaffinity=0)
+    m0 = spec.compile()
+    invweight = float(m0.body_invweight0[m0.body("foot").id, 0])
+    for name in ("heel", "toe"):
+        mjcf.add_contact_pair(spec, cfg, invweight, name, "ground", name)
+    return spec.compile()
 
 
 def rigid_foot(cfg: Config, mass: float, height: float, duration: float
@@ -425,9 +427,7 @@ def rigid_foot(cfg: Config, mass: float, height: float, duration: float
         pen[i] = float(np.mean(terrain(x[0] + offs[:, 0]) - (x[1] + offs[:, 1])))
     out["paper_force"], out["paper_penetration"] = Fy, pen
 
-    m0 = mujoco.MjModel.from_xml_string(_rigid_foot_xml(cfg, mass, 1.0))
-    m = mujoco.MjModel.from_xml_string(
-        _rigid_foot_xml(cfg, mass, float(m0.body_invweight0[m0.body("foot").id, 0])))
+    m = _rigid_foot_model(cfg, mass)
     m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_WARMSTART)
     d = mujoco.MjData(m)
     d.qpos[m.joint("z").qposadr[0]] = y0

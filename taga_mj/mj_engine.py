@@ -123,8 +123,7 @@ class MujocoEngine:
         self.dt = cfg.sim.dt
         self.use_gravity, self.use_ground, self.use_passive = gravity, ground, passive
 
-        self.xml = mjcf.build_xml(cfg)
-        m = self.model = mjcf.compile_model(self.xml)
+        m = self.model = mjcf.load_model(cfg)
         self.data = mujoco.MjData(m)
         if abs(m.opt.timestep - self.dt) > 0:
             raise RuntimeError(f"model timestep {m.opt.timestep} != sim.dt {self.dt}: the MJCF "

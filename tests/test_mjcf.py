@@ -48,6 +48,83 @@ def test_scene_loads_from_disk_as_the_viewer_does():
     assert cam.mode[0] == mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM
 
 
+def _numeric_arrays(m: mujoco.MjModel) -> dict[str, np.ndarray]:
+    """Every numeric array of a compiled model and of its options, by name."""
+    out = {a: getattr(m, a) for a in dir(m) if not a.startswith("_")}
+    out.update({f"opt.{a}": np.asarray(getattr(m.opt, a)) for a in dir(m.opt)
+                if not a.startswith("_") and isinstance(getattr(m.opt, a), (int, float, np.ndarray))})
+    return {k: v for k, v in out.items() if isinstance(v, np.ndarray) and v.dtype.kind in "fiub"}
+
+
+@pytest.mark.parametrize("name", ["paper", "mujoco"])
+def test_saved_scene_compiles_to_the_spec_model(name):
+    """scene.xml is the spec saved as written: parsed again, it compiles to the very
+    same model (every array to the bit), so the numbers were set as written."""
+    cfg = load_config(name)
+    from_spec = _numeric_arrays(mjcf.load_model(cfg))
+    from_text = _numeric_arrays(mujoco.MjModel.from_xml_string(mjcf.build_xml(cfg).scene))
+    assert from_spec.keys() == from_text.keys()
+    differ = [k for k in from_spec if not np.array_equal(from_spec[k], from_text[k], equal_nan=True)]
+    assert not differ, differ
+
+
+#: What the body of taga8.xml and the body inside scene.xml must share, per element.
+BODY_ATTRIBUTES = {
+    mujoco.mjtObj.mjOBJ_BODY: ("pos", "quat", "ipos", "iquat", "mass", "inertia", "parentid",
+                               "invweight0"),
+    mujoco.mjtObj.mjOBJ_JOINT: ("type", "axis", "pos", "range", "limited", "solref", "solimp",
+                                "qposadr", "dofadr", "invweight0"),
+    mujoco.mjtObj.mjOBJ_GEOM: ("type", "size", "pos", "quat", "contype", "conaffinity", "rgba"),
+    mujoco.mjtObj.mjOBJ_SITE: ("pos", "size", "bodyid"),
+    mujoco.mjtObj.mjOBJ_ACTUATOR: ("gear", "trnid", "gainprm", "biasprm", "ctrllimited"),
+}
+
+
+def test_body_file_is_the_body_of_the_scene(cfg, model):
+    """taga8.xml alone and scene.xml (which carries the body inline, MjSpec writing
+    no <include>) hold one body: element by element the same, and the same keyframe."""
+    alone = mujoco.MjModel.from_xml_string(mjcf.build_xml(cfg).body)
+    accessor = {mujoco.mjtObj.mjOBJ_BODY: "body", mujoco.mjtObj.mjOBJ_JOINT: "joint",
+                mujoco.mjtObj.mjOBJ_GEOM: "geom", mujoco.mjtObj.mjOBJ_SITE: "site",
+                mujoco.mjtObj.mjOBJ_ACTUATOR: "actuator"}
+    for kind, attributes in BODY_ATTRIBUTES.items():
+        n = {"body": alone.nbody, "joint": alone.njnt, "geom": alone.ngeom, "site": alone.nsite,
+             "actuator": alone.nu}[accessor[kind]]
+        for i in range(1 if kind == mujoco.mjtObj.mjOBJ_BODY else 0, n):
+            name = mujoco.mj_id2name(alone, kind, i)
+            a, b = getattr(alone, accessor[kind])(name), getattr(model, accessor[kind])(name)
+            for attr in attributes:
+                assert np.array_equal(getattr(a, attr), getattr(b, attr)), (name, attr)
+    assert np.array_equal(alone.dof_damping, model.dof_damping)
+    assert np.array_equal(alone.key_qpos, model.key_qpos)
+    assert np.array_equal(alone.key_qvel, model.key_qvel)
+    for attr in ("timestep", "gravity", "integrator", "cone", "impratio"):
+        assert np.array_equal(getattr(alone.opt, attr), getattr(model.opt, attr)), attr
+
+
+def _significant_digits(token: str) -> int:
+    mantissa = token.lstrip("+-").lower().split("e")[0].replace(".", "")
+    return len(mantissa.strip("0")) or 1
+
+
+@pytest.mark.parametrize("filename", [mjcf.BODY_FILE, mjcf.SCENE_FILE])
+def test_committed_numbers_have_at_most_xml_digits(filename):
+    """The digits policy: every number in the committed files has at most XML_DIGITS
+    significant digits (values are rounded before they are set on the spec)."""
+    longest = {}
+    for el in ET.parse(MODELS / filename).getroot().iter():
+        for attr, value in el.attrib.items():
+            for token in value.split():
+                try:
+                    float(token)
+                except ValueError:
+                    continue
+                longest[(el.tag, attr)] = max(longest.get((el.tag, attr), 0),
+                                              _significant_digits(token))
+    too_long = {k: n for k, n in longest.items() if n > mjcf.XML_DIGITS}
+    assert not too_long, too_long
+
+
 def test_body_file_has_no_floor_light_or_camera():
     root = ET.parse(MODELS / mjcf.BODY_FILE).getroot()
     assert not root.findall(".//light") and not root.findall(".//camera")
@@ -90,6 +167,79 @@ def test_inertials_are_the_paper_values(cfg, model):
     assert np.all(model.dof_armature == 0.0)
     assert model.opt.timestep == cfg.sim.dt
     assert np.array_equal(model.opt.gravity, [0.0, 0.0, -cfg.body.g])
+
+
+def _eq12(p, j: int, d: float, w: float) -> float:
+    """Eq. 12's torque T_pj at joint angle d_j = d and rate w_j = w."""
+    theta, rate = np.zeros(B.N_SEG), np.zeros(B.N_SEG)
+    a = B.JOINT_SEGMENTS[j][0]                 # d_j = theta_a - theta_b, theta_b = 0
+    theta[a], rate[a] = d, w
+    q, qd = np.zeros(B.N_Q), np.zeros(B.N_Q)
+    q[B.TH], qd[B.TH] = theta, rate
+    return float(passive_torques_q(q, qd, p)[j])
+
+
+#: MuJoCo's inverse weights scale solref after rounding to INVWEIGHT_DIGITS
+#: significant digits: half a unit in the last digit kept, relative.
+INVWEIGHT_REL = 0.5 * 10.0 ** (1 - mjcf.INVWEIGHT_DIGITS)
+
+
+@pytest.mark.parametrize("name", ["paper", "mujoco"])
+def test_hinge_damping_and_limits_are_eq12(name):
+    """Read off eq. 12 (passive_torques_q), independently of the MJCF builder: the
+    hinge's damping is its linear viscosity inside the free range; beyond the upper
+    end of d_j's range (the knee: hyperextension) the limit's stiffness k and the
+    damping b of b f(excess) w give solreflimit = (-k w, -b W w), w =
+    dof_invweight0, W = mujoco_contact.limit_width, solimplimit[2]."""
+    cfg = load_config(name)
+    m = mjcf.load_model(cfg)
+    p, width = cfg.passive, cfg.mujoco_contact.limit_width
+    delta, rate = 1e-3, 1.0
+    for j, (lo, hi) in enumerate(joint_ranges(p)):
+        jnt = m.joint(B.JOINTS[j])
+        dof = jnt.dofadr[0]
+        viscous = abs(_eq12(p, j, (lo + hi) / 2, rate) - _eq12(p, j, (lo + hi) / 2, 0.0)) / rate
+        k = abs(_eq12(p, j, hi + 2 * delta, 0.0) - _eq12(p, j, hi + delta, 0.0)) / delta
+        b = abs((_eq12(p, j, hi + delta, rate) - _eq12(p, j, hi + delta, 0.0))
+                - (_eq12(p, j, hi - delta, rate) - _eq12(p, j, hi - delta, 0.0))) / (delta * rate)
+        w = m.dof_invweight0[dof]
+        assert m.dof_damping[dof] == pytest.approx(viscous, rel=1e-12), jnt.name
+        assert list(jnt.solref) == pytest.approx([-k * w, -b * width * w], rel=INVWEIGHT_REL), jnt.name
+        assert list(jnt.solimp) == pytest.approx([mjcf.LIMIT_DMIN, mjcf.LIMIT_DMAX, width, 0.5, 1.0])
+
+
+@pytest.mark.parametrize("name", ["paper", "mujoco"])
+def test_contact_pairs_are_the_ground_law_over_the_foot_weight(name):
+    """solref = (-k_g w, -damping_scale b_g w), w = body_invweight0 of the feet (both
+    the same), small impedance ramping over mujoco_contact.ramp_width, Coulomb
+    friction and the tangential damping rate of the configuration; each heel and toe
+    sphere, of radius CONTACT_RADIUS, meets the collision plane CONTACT_RADIUS below
+    y_g exactly when its site reaches y_g."""
+    cfg = load_config(name)
+    m = mjcf.load_model(cfg)
+    g, mc = cfg.ground, cfg.mujoco_contact
+    w_feet = [m.body_invweight0[m.body(f).id, 0] for f in ("foot_r", "foot_l")]
+    assert w_feet[0] == pytest.approx(w_feet[1], rel=1e-12)
+    w = w_feet[0]
+    ground = m.geom("ground")
+    assert ground.type[0] == mujoco.mjtGeom.mjGEOM_PLANE
+    for c in mjcf.CONTACT_SITES:
+        pair = m.pair(c)
+        assert (pair.geom1[0], pair.geom2[0]) == (ground.id, m.geom(c).id)
+        assert pair.dim[0] == 3
+        assert list(pair.solref) == pytest.approx([-g.k_g * w, -mc.damping_scale * g.b_g * w],
+                                                  rel=INVWEIGHT_REL)
+        assert list(pair.solimp) == pytest.approx([mjcf.CONTACT_DMIN, mjcf.CONTACT_DMAX,
+                                                   mc.ramp_width, 0.5, 1.0])
+        assert list(pair.friction[:2]) == [mc.friction, mc.friction]
+        assert list(m.pair_solreffriction[pair.id]) == pytest.approx(
+            [-1.0, -mc.friction_rate / cfg.sim.dt * mjcf.CONTACT_DMAX])
+        sphere = m.geom(c)
+        assert sphere.type[0] == mujoco.mjtGeom.mjGEOM_SPHERE
+        assert sphere.size[0] == mjcf.CONTACT_RADIUS
+        assert np.array_equal(sphere.pos, m.site(c).pos) and sphere.bodyid[0] == m.site(c).bodyid[0]
+    assert ground.pos[2] == pytest.approx(g.height - mjcf.CONTACT_RADIUS, abs=1e-15)
+    assert m.opt.impratio == pytest.approx(1.0 / mjcf.CONTACT_DMAX)
 
 
 def test_override_of_a_body_parameter_reaches_the_model():
