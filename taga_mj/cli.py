@@ -84,6 +84,35 @@ def _resume_state(args, controller):
     return state
 
 
+def cmd_experiment(args) -> int:
+    from . import experiment as E
+    exp = E.load(args.experiment)
+    if args.set:
+        import dataclasses
+        from .params import parse_set
+        exp = dataclasses.replace(exp, sets={**exp.sets, **dict(map(parse_set, args.set))})
+        exp.configuration()                  # a bad --set is refused before anything runs
+    out = Path(args.out if args.out else f"renders/experiments/{exp.name}")
+    print(f"taga-mj experiment {exp.name}: {exp.description}", file=sys.stderr)
+    res = E.run(exp, progress=True)
+    paths = E.write(res, out)
+    s = res.summary
+    u = s["unperturbed"]
+    print(f"unperturbed: {u['status']}: {u['message']}; cycle {u['cycle_period_s']}")
+    p = s.get("perturbed")
+    if p is not None:
+        line = f"perturbed: {p['status']}: {p['message']}"
+        if p["status"] == "walking":
+            line += (f"; recovered {p['recovered']} (strides {p['strides_to_recover']}), "
+                     f"settled {p['settled']} (strides {p['strides_to_settle']}), final cycle "
+                     f"{p['final_period_s']:.4f} s ({p['final_period_change']:+.2%})")
+            if "locked" in p:
+                line += f"; locked to the {p['input_period_s']:g} s input: {p['locked']}"
+        print(line)
+    print(f"wrote {', '.join(str(q) for q in paths)}")
+    return 0
+
+
 def cmd_walk(args) -> int:
     from .gait import nan_to_none, run_metrics
     from .files import save_json, save_npz
@@ -247,6 +276,15 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--video", nargs="?", const=True, default=None, metavar="FILE.mp4",
                    help="also render the run to a video (default DIR/walk.mp4)")
     w.set_defaults(func=cmd_walk)
+
+    e = sub.add_parser("experiment", help="run a perturbation experiment described in TOML "
+                                          "(a shipped name or a file; see taga_mj/experiments/)")
+    e.add_argument("experiment", metavar="NAME|FILE.toml")
+    e.add_argument("--out", default=None, metavar="DIR",
+                   help="default renders/experiments/NAME")
+    e.add_argument("--set", action="append", default=[], metavar="GROUP.NAME=VALUE",
+                   help="override one configuration value (repeatable), after the file's [set]")
+    e.set_defaults(func=cmd_experiment)
 
     fg = sub.add_parser("figures", help="the paper's Figs. 6-14 (and human comparison) from a run, "
                                         "PNG and SVG")

@@ -27,7 +27,7 @@ import sys
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Callable, Any, Iterable, Mapping
 
 import numpy as np
 
@@ -583,22 +583,30 @@ def named_configs() -> tuple[str, ...]:
     return tuple(sorted(shipped | {"paper"}))
 
 
-def _read_toml(path_or_name: str) -> tuple[dict[str, Any], str]:
+def read_toml(path_or_name: str, folder: str = "configs", what: str = "configuration",
+              names: Callable[[], tuple[str, ...]] | None = None) -> tuple[dict[str, Any], str]:
+    """(parsed TOML, source) of a file path, or of a file shipped in ``taga_mj/<folder>/``
+    by name; ConfigError for a missing file, an unknown name (listing ``names()``) or
+    text that is not TOML."""
     p = Path(path_or_name)
     if p.suffix == ".toml" or p.exists():
-        if not p.exists():
-            raise ConfigError(f"config file {p} does not exist")
+        if not p.is_file():
+            raise ConfigError(f"{what} file {p} does not exist")
         text, src = p.read_text(), str(p)
     else:
-        res = resources.files("taga_mj") / "configs" / f"{path_or_name}.toml"
+        res = resources.files("taga_mj") / folder / f"{path_or_name}.toml"
         if not res.is_file():
-            raise ConfigError(f"unknown configuration {path_or_name!r}; named ones are "
-                              f"{', '.join(named_configs())}, or give a .toml file")
-        text, src = res.read_text(), f"configs/{path_or_name}.toml"
+            known = f"; shipped ones are {', '.join(names())}" if names else ""
+            raise ConfigError(f"unknown {what} {path_or_name!r}{known}, or give a .toml file")
+        text, src = res.read_text(), f"{folder}/{path_or_name}.toml"
     try:
         return tomllib.loads(text), src
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{src}: not valid TOML: {e}") from None
+
+
+def _read_toml(path_or_name: str) -> tuple[dict[str, Any], str]:
+    return read_toml(path_or_name, "configs", "configuration", named_configs)
 
 
 def load_config(config: str | None = None, sets: Iterable[str] = (), *, default: str = "paper") -> Config:

@@ -297,6 +297,34 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
         engine=engine.name, record_dt=record_dt)
 
 
+def concatenate(parts: list[SimResult]) -> SimResult:
+    """One record of runs that continue each other (each started from the previous one's
+    ``final``, e.g. before and after a change of the body): records joined without the
+    repeated sample at each seam, events joined; status, message, fall and end state of
+    the last part; wall time summed."""
+    if not parts:
+        raise ValueError("nothing to concatenate")
+    first, last = parts[0], parts[-1]
+    for a, b in zip(parts, parts[1:]):
+        if abs(b.t[0] - a.final.t) > 1e-9 or b.dt != a.dt:
+            raise ValueError(f"a run starting at t = {b.t[0]:g} s does not continue one that "
+                             f"ended at {a.final.t:g} s")
+    drop = [0] + [1 if len(a.t) and abs(b.t[0] - a.t[-1]) < 1e-12 else 0
+                  for a, b in zip(parts, parts[1:])]
+    cat = lambda get: np.concatenate([get(r)[d:] for r, d in zip(parts, drop)])  # noqa: E731
+    extra = {k: cat(lambda r, k=k: r.extra[k]) for k in first.extra}
+    return SimResult(
+        t=cat(lambda r: r.t), q=cat(lambda r: r.q), qd=cat(lambda r: r.qd),
+        c=cat(lambda r: r.c), F_g=cat(lambda r: r.F_g), T_p=cat(lambda r: r.T_p),
+        T_a=cat(lambda r: r.T_a), extra=extra,
+        contact_events=np.concatenate([r.contact_events for r in parts]),
+        contact_initial=first.contact_initial, dt=first.dt, status=last.status,
+        message=(f"ran {last.final.t - first.t[0]:g} s" if last.status == "completed"
+                 else last.message), t_fall=last.t_fall, final=last.final,
+        wall_s=float(sum(r.wall_s for r in parts)), engine=last.engine,
+        record_dt=first.record_dt)
+
+
 def _extras(rows: np.ndarray, c: np.ndarray, dc: np.ndarray) -> dict[str, np.ndarray]:
     """The controller intermediates of the records (:class:`ControllerRecord` fields)."""
     from .controller import record_fields

@@ -1,0 +1,110 @@
+"""Experiments as files (taga_mj.experiment): every key checked, the shipped examples
+valid, the runs deterministic up to the perturbation, pushes timed by phase, loads
+split the run, and the README's worked example runs."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from taga_mj import experiment as E
+from taga_mj.params import ConfigError
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+BASE = {"name": "t", "duration": 6.0}
+
+
+@pytest.mark.parametrize("name", E.shipped())
+def test_shipped_experiments_are_valid(name):
+    exp = E.load(name)
+    assert exp.name == name and exp.perturbed and exp.description
+
+
+@pytest.mark.parametrize("data, key", [
+    ({"durration": 5.0}, "durration"),
+    ({"push": [{"segment": "hat", "impulse": [1, 0], "at": 1.0, "when": 2}]}, "when"),
+    ({"push": [{"segment": "arm", "impulse": [1, 0], "at": 1.0}]}, "segment"),
+    ({"push": [{"segment": "hat", "impulse": [1, 0], "phase": 120.0}]}, "phase"),
+    ({"push": [{"segment": "hat", "impulse": [1, 0], "at": 9.0}]}, "push[1]"),
+    ({"push": [{"segment": "hat", "impulse": "big", "at": 1.0}]}, "impulse"),
+    ({"push": [{"segment": "hat", "impulse": [1, 0], "force": [1, 0], "at": 1.0}]}, "push[1]"),
+    ({"load": [{"segment": "thigh_r", "mass": 5.0, "t": 1.0}]}, "load[1].segment"),
+    ({"load": [{"segment": "hat", "mass": -5.0, "t": 1.0}]}, "load[1].mass"),
+    ({"terrain": {"kind": "lava"}}, "ground.terrain"),
+    ({"terrain": {"kind": "slope", "slope": 2.0}}, "ground.slope"),
+    ({"set": {"body.m_H": -1.0}}, "body.m_H"),
+    ({"set": {"oscillator.u00": 1.0}}, "oscillator.u00"),
+    ({"periodic": [{"neurons": ["hip_r"], "amplitude": 1.0, "period": 1.0}]}, "neurons"),
+    ({"u0": {"course": [[1.0, 6.0], [0.5, 7.0]]}}, "u0.course"),
+    ({"start": {"from": "standing"}}, "start.from"),
+    ({"engine": {"engine": "reference", "mode": "coupled"}}, "engine"),
+    ({"duration": "long"}, "duration"),
+])
+def test_bad_experiment_refused_naming_the_key(data, key):
+    with pytest.raises(ConfigError, match=re.escape(key)):
+        E.from_dict({**BASE, **data})
+
+
+def test_unknown_experiment_and_bad_toml(tmp_path):
+    with pytest.raises(ConfigError, match="unknown experiment"):
+        E.load("no-such-experiment")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = \n")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        E.load(str(bad))
+
+
+@pytest.fixture(scope="module")
+def push_run():
+    exp = E.from_dict({**BASE, "duration": 8.0,
+                       "push": [{"segment": "hat", "impulse": [4.0, 0.0], "phase": 50.0,
+                                 "after": 3.0}]})
+    return exp, E.run(exp)
+
+
+def test_push_is_timed_by_phase_and_changes_nothing_before(push_run):
+    exp, r = push_run
+    strikes = E.right_heel_strikes(r.baseline)
+    first = strikes[strikes >= 3.0][0]
+    period = float(np.mean(np.diff(strikes)[-5:]))
+    t_on = r.summary["applied"]["pushes"][0]["t_on"]
+    assert t_on == pytest.approx(first + 0.5 * period)
+    before = r.baseline.t < t_on
+    assert np.array_equal(r.baseline.q[before], r.perturbed.q[before])
+    after = (r.baseline.t > t_on + 0.1) & (r.baseline.t <= r.perturbed.t[-1])
+    assert not np.allclose(r.baseline.q[after], r.perturbed.q[after][: after.sum()])
+    p = r.summary["perturbed"]
+    assert p["status"] == "walking" and p["first_perturbation_s"] == pytest.approx(t_on)
+
+
+def test_load_splits_the_run_and_weighs(tmp_path):
+    exp = E.from_dict({**BASE, "duration": 2.0, "load": [{"segment": "hat", "mass": 8.0, "t": 1.0}]})
+    r = E.run(exp)
+    t = r.perturbed.t
+    assert np.all(np.diff(t) > 0) and t[-1] == pytest.approx(2.0)
+    assert r.perturbed.message == "ran 2 s"
+    before = t < 1.0
+    assert np.array_equal(r.baseline.q[before], r.perturbed.q[before])
+    # heavier: the vertical ground force exceeds the unloaded one after the load
+    late = (t > 1.2)
+    Fy = lambda res: res.F_g[:, :, 1].sum(1)  # noqa: E731
+    assert Fy(r.perturbed)[late].mean() > Fy(r.baseline)[late].mean() + 0.5 * 8.0 * 9.8
+    paths = E.write(r, tmp_path / "out")
+    assert all(p.is_file() for p in paths)
+
+
+def test_readme_worked_example_runs(tmp_path):
+    """The README's "Perturbation experiments" Python example, as printed."""
+    text = README.read_text()
+    m = re.search(r"<!-- experiment-example -->\s*```python\n(.*?)```", text, re.S)
+    assert m, "README.md has no experiment example block"
+    code = m.group(1).replace('"duration": 30.0', '"duration": 8.0')
+    code = code.replace('"renders/experiments/my-push"', repr(str(tmp_path / "my-push")))
+    ns: dict = {}
+    exec(compile(code, "README.md", "exec"), ns)
+    assert ns["result"].summary["perturbed"]["status"] == "walking"
+    assert (tmp_path / "my-push" / "experiment.json").is_file()
