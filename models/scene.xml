@@ -7,7 +7,7 @@
 
   floor: the paper's ground y_g = ground.height, drawn; it takes no part in contact.
   ground: the collision plane for MuJoCo's soft contact ('mujoco' mode),
-  mjcf.CONTACT_RADIUS below y_g, so that a contact sphere touches it when its centre
+  mujoco_contact.radius below y_g, so that a contact sphere touches it when its centre
   reaches y_g.
   pairs: MuJoCo's soft contact ('mujoco' mode; off in the paper-exact mode).
   solref = (-k_g w, -b w), w = body_invweight0 of the foot, b =

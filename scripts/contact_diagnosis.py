@@ -86,6 +86,11 @@ ROWS: tuple[tuple[str, dict, str, str], ...] = (
     ("'mujoco', limit damping width 0.1 rad", _mj(limit_width=0.1), "mujoco", "mujoco"),
     ("'mujoco', tangential damping rate 0.2 per step", _mj(friction_rate=0.2), "mujoco",
      "mujoco"),
+    ("'mujoco', contact spheres of 1 mm (5 mm as derived)", _mj(radius=0.001), "mujoco",
+     "mujoco"),
+    ("'mujoco', contact spheres of 10 mm", _mj(radius=0.01), "mujoco", "mujoco"),
+    ("'mujoco' contact with eq. 12 joints, spheres of 1 mm", _mj(radius=0.001), "mujoco",
+     "paper"),
 )
 
 

@@ -352,7 +352,7 @@ def _rigid_foot_model(cfg: Config, mass: float) -> mujoco.MjModel:
     scaled by the foot's own inverse weight: compiled once for ``body_invweight0``,
     then again with the pairs."""
     fp = C.foot_points(cfg.body)
-    r = mjcf.CONTACT_RADIUS
+    r = cfg.mujoco_contact.radius
     spec = mujoco.MjSpec()
     spec.modelname = "rigid_foot"
     o = spec.option

@@ -70,10 +70,9 @@ RGBA = {"trunk": (0.75, 0.6, 0.45, 1.0), "right": (0.85, 0.3, 0.25, 1.0),
 
 # -- MuJoCo's soft contact and limits (the "mujoco" mode; see models/README.md) --
 
-#: Radius of the heel and toe contact spheres [m]. The collision floor lies this
-#: much below the visible floor, so that a sphere touches it exactly when its
-#: centre (the heel or toe site) reaches the paper's ground y_g.
-CONTACT_RADIUS = 0.005
+# The contact spheres' radius is a configuration value (mujoco_contact.radius): the
+# collision floor lies that much below the visible floor, so that a sphere touches it
+# exactly when its centre (the heel or toe site) reaches the paper's ground y_g.
 #: Impedance at the full-strength end of the ramp (solimp[1]). Small, so that
 #: MuJoCo's regulariser dominates and the contact acts as a force law
 #: f = -(k s^2 r + b s v) with s = d / dmax (see models/README.md); the residual
@@ -164,7 +163,7 @@ keyframe init: list K, the pelvis and the angles as printed, the rest from eq. 1
 _SCENE_NOTES = """\
 floor: the paper's ground y_g = ground.height, drawn; it takes no part in contact.
 ground: the collision plane for MuJoCo's soft contact ('mujoco' mode),
-mjcf.CONTACT_RADIUS below y_g, so that a contact sphere touches it when its centre
+mujoco_contact.radius below y_g, so that a contact sphere touches it when its centre
 reaches y_g.
 pairs: MuJoCo's soft contact ('mujoco' mode; off in the paper-exact mode).
 solref = (-k_g w, -b w), w = body_invweight0 of the foot, b =
@@ -282,7 +281,7 @@ def _body_spec(cfg: Config) -> mujoco.MjSpec:
     d.actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
     contact = spec.add_default("contact", d)
     contact.geom.type = _G.mjGEOM_SPHERE
-    contact.geom.size = _size(CONTACT_RADIUS)
+    contact.geom.size = _size(cfg.mujoco_contact.radius)
     contact.geom.group = 3
     contact.geom.rgba = RGBA["contact"]
 
@@ -433,7 +432,7 @@ def _add_scene(spec: mujoco.MjSpec, cfg: Config, w: InverseWeights) -> None:
     world.add_geom(name="floor", type=_G.mjGEOM_PLANE, size=[0.0, 0.0, 0.05], pos=_v(0.0, 0.0, h),
                    material="grid", contype=0, conaffinity=0, group=0)
     world.add_geom(name="ground", type=_G.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
-                   pos=_v(0.0, 0.0, h - CONTACT_RADIUS), contype=1, conaffinity=0, group=3,
+                   pos=_v(0.0, 0.0, h - cfg.mujoco_contact.radius), contype=1, conaffinity=0, group=3,
                    rgba=[0.5, 0.5, 0.5, 0.3])
     cam = world.add_camera(name="side", mode=_TRACKCOM, pos=[0.0, -3.5, 0.9], fovy=40.0)
     cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES

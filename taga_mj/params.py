@@ -185,6 +185,9 @@ class MujocoContactParams:
     limit_width: float = _bounded(1e-3, 0.5, "angle over which a joint limit's damping ramps "
                                   "up (solimplimit width) [rad], standing in for eq. 12's "
                                   "b3 f(excess) w")
+    radius: float = _bounded(1e-4, 0.05, "radius of the heel and toe contact spheres [m] (the "
+                             "collision floor lies this much below y_g, so a sphere touches "
+                             "it when its centre, the heel or toe point, reaches y_g)")
 
 
 # -- J(b)-(f): neural system -------------------------------------------------
@@ -467,7 +470,8 @@ def paper_config() -> Config:
         # The MJCF's own contact as derived from eq. 11 and eq. 12 (no departure); the
         # 'mujoco' configuration holds the values with which it walks.
         mujoco_contact=MujocoContactParams(friction=1.0, damping_scale=1.0, ramp_width=0.01,
-                                           friction_rate=0.5, limit_width=0.05),
+                                           friction_rate=0.5, limit_width=0.05,
+                                           radius=0.005),
         name="paper",
     )
 

@@ -213,7 +213,7 @@ def test_contact_pairs_are_the_ground_law_over_the_foot_weight(name):
     """solref = (-k_g w, -damping_scale b_g w), w = body_invweight0 of the feet (both
     the same), small impedance ramping over mujoco_contact.ramp_width, Coulomb
     friction and the tangential damping rate of the configuration; each heel and toe
-    sphere, of radius CONTACT_RADIUS, meets the collision plane CONTACT_RADIUS below
+    sphere, of radius mujoco_contact.radius, meets the collision plane that much below
     y_g exactly when its site reaches y_g."""
     cfg = load_config(name)
     m = mjcf.load_model(cfg)
@@ -236,9 +236,9 @@ def test_contact_pairs_are_the_ground_law_over_the_foot_weight(name):
             [-1.0, -mc.friction_rate / cfg.sim.dt * mjcf.CONTACT_DMAX])
         sphere = m.geom(c)
         assert sphere.type[0] == mujoco.mjtGeom.mjGEOM_SPHERE
-        assert sphere.size[0] == mjcf.CONTACT_RADIUS
+        assert sphere.size[0] == cfg.mujoco_contact.radius
         assert np.array_equal(sphere.pos, m.site(c).pos) and sphere.bodyid[0] == m.site(c).bodyid[0]
-    assert ground.pos[2] == pytest.approx(g.height - mjcf.CONTACT_RADIUS, abs=1e-15)
+    assert ground.pos[2] == pytest.approx(g.height - cfg.mujoco_contact.radius, abs=1e-15)
     assert m.opt.impratio == pytest.approx(1.0 / mjcf.CONTACT_DMAX)
 
 
