@@ -134,7 +134,7 @@ def cmd_walk(args) -> int:
                    record_dt=cfg.sim.record_dt, progress=True)
     m = run_metrics(res)
     metrics = {
-        "status": m["status"],
+        "status": "interrupted" if res.status == "interrupted" else m["status"],
         "message": res.message,
         "t_end": float(res.t[-1]),
         "t_fall": res.t_fall,
@@ -161,6 +161,10 @@ def cmd_walk(args) -> int:
           f"{m['state_sequence_ok']}; wall {res.wall_s:.1f} s "
           f"({metrics['realtime_factor']:.2f}x real time)")
     print(f"wrote {out / 'metrics.json'}, {out / 'trajectory.npz'}, {out / 'state.npz'}")
+    if res.status == "interrupted":
+        print(f"taga-mj walk: {res.message}; the run up to there is written, marked "
+              f"interrupted (continue it with --resume {out / 'state.npz'})", file=sys.stderr)
+        return 130
     if args.video:
         from . import render
         video = Path(args.video) if args.video is not True else out / "walk.mp4"

@@ -171,7 +171,8 @@ class SimResult:
       F_g: (n, 4, 2) ground forces per heel and toe (order body.CONTACTS).
       T_p, T_a: (n, 7) passive and active joint torques.
       extra: controller intermediates recorded at the same times (name -> (n, ...)).
-      status: "completed", "fell" or "diverged"; message says why.
+      status: "completed", "fell", "diverged" or "interrupted" (Ctrl-C; the run up to
+        there is kept); message says why.
       t_fall: time of the fall or divergence, or None.
       final: the complete state at the end (restore it to continue the run).
       wall_s: wall-clock seconds of the run.
@@ -262,8 +263,13 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
     while done < n_steps:
         n = min(chunk, n_steps - done)
         before = int(count[0])
-        code = runner.advance(st, n, every=every, rec=rec, check_fall=check,
-                              record_fall=stop_on_fall, events=events, count=count)
+        try:
+            code = runner.advance(st, n, every=every, rec=rec, check_fall=check,
+                                  record_fall=stop_on_fall, events=events, count=count)
+        except KeyboardInterrupt:       # Ctrl-C reaches Python between chunks: keep the run
+            done += int(count[0]) - before
+            status, message = "interrupted", f"interrupted at t = {st.t:.3f} s"
+            break
         done += int(count[0]) - before
         if code != loop.RUNNING:
             reason = fall_reason(st) or ("diverged: non-finite state" if code == loop.DIVERGED
@@ -279,7 +285,7 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
             wall = time.perf_counter() - t0
             say(f"  t = {st.t:6.1f} s   x_pelvis = {st.q[B.X][B.PELVIS]:7.2f} m   "
                 f"wall {wall:6.1f} s ({done * dt / max(wall, 1e-9):4.2f}x real time)")
-    ended_by_fall = status == "diverged" or (status == "fell" and stop_on_fall)
+    ended_by_fall = status in ("diverged", "interrupted") or (status == "fell" and stop_on_fall)
     if done == n_steps and n_steps % every == 0 and not ended_by_fall:
         runner.record(st, rec, count)            # the final state is a record time
     wall = time.perf_counter() - t0

@@ -71,3 +71,31 @@ def test_contact_mode_is_recorded_and_impossible_combinations_refused(tmp_path, 
         assert main(["walk", "--contact", "mujoco", *args, "--out", str(bad)]) == 2
         assert "--contact mujoco" in capsys.readouterr().err
     assert not bad.exists()
+
+
+def test_walk_interrupted_keeps_what_was_run(tmp_path):
+    """Ctrl-C during `taga-mj walk`: exit 130, outputs written and marked interrupted,
+    resumable from state.npz."""
+    import json
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "w"
+    p = subprocess.Popen([sys.executable, "-m", "taga_mj.cli", "walk", "--duration", "600",
+                          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    deadline = time.time() + 120
+    err = ""
+    while time.time() < deadline:            # wait for the first progress line
+        line = p.stderr.readline()
+        err += line
+        if "x_pelvis" in line:
+            break
+    p.send_signal(signal.SIGINT)
+    rest_out, rest_err = p.communicate(timeout=120)
+    assert p.returncode == 130, err + rest_err
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"] == "interrupted" and 0 < m["t_end"] < 600
+    assert "interrupted at t =" in rest_err and "--resume" in rest_err
+    assert (out / "state.npz").is_file() and (out / "trajectory.npz").is_file()
