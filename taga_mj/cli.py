@@ -84,8 +84,22 @@ def _resume_state(args, controller):
     return state
 
 
+#: Experiments that are analyses (many runs, a table or map), by name -> module with
+#: ``main(out: Path, *, jobs) -> int``.
+ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floquet"}
+
+
 def cmd_experiment(args) -> int:
     from . import experiment as E
+    if args.experiment in ANALYSES:
+        import importlib
+        if args.set:
+            raise ConfigError(f"--set: the {args.experiment} analysis runs the default "
+                              "configuration; it takes no overrides")
+        mod = importlib.import_module(f".{ANALYSES[args.experiment]}", __package__)
+        out = Path(args.out if args.out else f"renders/experiments/{args.experiment}")
+        kw = {"jobs": args.jobs} if "jobs" in mod.main.__code__.co_varnames else {}
+        return mod.main(out, **kw)
     exp = E.load(args.experiment)
     if args.set:
         import dataclasses
@@ -283,7 +297,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser("experiment", help="run a perturbation experiment described in TOML "
                                           "(a shipped name or a file; see taga_mj/experiments/)")
-    e.add_argument("experiment", metavar="NAME|FILE.toml")
+    e.add_argument("experiment", metavar="NAME|FILE.toml",
+                   help="a shipped experiment, an analysis (robustness, push-map, floquet) "
+                        "or an experiment file")
+    e.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="parallel processes for the analyses (default: all cores)")
     e.add_argument("--out", default=None, metavar="DIR",
                    help="default renders/experiments/NAME")
     e.add_argument("--set", action="append", default=[], metavar="GROUP.NAME=VALUE",

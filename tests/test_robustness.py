@@ -1,0 +1,56 @@
+"""The robustness analysis (taga_mj.robustness): scaling a group, the bisection, and
+(slow) the measured ranges against the ones in the README."""
+
+from __future__ import annotations
+
+import pytest
+
+from taga_mj import robustness as R
+from taga_mj.params import load_config
+
+
+def test_scaled_changes_only_the_group():
+    cfg = load_config("default")
+    s = R.scaled(cfg, "sensory inputs (e)", 1.2)
+    assert s.sensory.q3 == pytest.approx(1.2 * cfg.sensory.q3)
+    assert s.sensory.theta_f0 == cfg.sensory.theta_f0          # not one of the q's
+    assert s.rhythmic == cfg.rhythmic and s.connections == cfg.connections
+    t = R.scaled(cfg, "time constants (b)", 0.9)
+    assert t.oscillator.tau_prime_limb == pytest.approx(0.9 * cfg.oscillator.tau_prime_limb)
+    assert t.oscillator.u0 == cfg.oscillator.u0
+
+
+@pytest.mark.parametrize("side, threshold", [("high", 1.4567), ("low", 0.6234),
+                                             ("high", 9.0), ("low", -1.0)])
+def test_bisection_brackets_a_threshold(monkeypatch, side, threshold):
+    """Against a synthetic model that walks below (above) a threshold factor, the
+    bisection returns the threshold to TOLERANCE, or the limit when every factor walks."""
+    q1 = load_config("default").sensory.q1
+
+    def fake(cfg, setup, state=None):
+        f = cfg.sensory.q1 / q1
+        ok = f <= threshold if side == "high" else f >= threshold
+        return {"walks": ok}
+
+    monkeypatch.setattr(R, "walks", fake)
+    r = R.bisect_side(("sensory inputs (e)", side, "limit_cycle", R.Setup(), None))
+    if threshold > R.FACTOR_MAX or threshold < R.FACTOR_MIN:
+        assert r["first_fail"] is None
+        assert r["bound"] == (R.FACTOR_MAX if side == "high" else R.FACTOR_MIN)
+    else:
+        assert abs(r["first_fail"] - r["bound"]) <= R.TOLERANCE
+        assert min(r["bound"], r["first_fail"]) <= threshold <= max(r["bound"], r["first_fail"])
+
+
+@pytest.mark.slow
+def test_robustness_from_the_limit_cycle_as_in_the_readme():
+    """`taga-mj experiment robustness` (2026-12-14, mujoco 4.0.1): from the limit
+    cycle the sensory inputs walk from x0.564 to x1.350; the rhythmic force coefficients
+    to x0.837 .. x1.094 (to the bisection's 1 %)."""
+    res = R.run(R.Setup(), progress=False, ic_sigmas=(), ic_seeds=0,
+                groups=("sensory inputs (e)", "rhythmic force (d)"))
+    rows = {(r["group"], r["start"]): r for r in res["groups"]}
+    e = rows[("sensory inputs (e)", "limit_cycle")]
+    d = rows[("rhythmic force (d)", "limit_cycle")]
+    assert e["low"] == pytest.approx(0.564, abs=0.02) and e["high"] == pytest.approx(1.350, abs=0.02)
+    assert d["low"] == pytest.approx(0.837, abs=0.02) and d["high"] == pytest.approx(1.094, abs=0.02)
