@@ -86,7 +86,8 @@ def _resume_state(args, controller):
 
 #: Experiments that are analyses (many runs, a table or map), by name -> module with
 #: ``main(out: Path, *, jobs) -> int``.
-ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floquet"}
+ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floquet",
+            "curves": "curves"}
 
 
 def cmd_experiment(args) -> int:
@@ -101,6 +102,20 @@ def cmd_experiment(args) -> int:
         kw = {"jobs": args.jobs} if "jobs" in mod.main.__code__.co_varnames else {}
         return mod.main(out, **kw)
     exp = E.load(args.experiment)
+    if exp.sweep:
+        if args.set:
+            raise ConfigError("--set: give the values in the experiment's [set] or [sweep]")
+        out = Path(args.out if args.out else f"renders/experiments/{exp.name}")
+        from .sweep import EXIT_INTERRUPTED
+        try:
+            s = E.run_sweep(exp, args.experiment, out, jobs=args.jobs, dask=args.dask,
+                            resume=args.resume)
+        except KeyboardInterrupt:
+            return EXIT_INTERRUPTED
+        print(f"wrote {out / 'summary.csv'}, {out / 'summary.json'}")
+        return 0
+    if args.dask or args.resume:
+        raise ConfigError("--dask and --resume apply to an experiment with a [sweep] table")
     if args.set:
         import dataclasses
         from .params import parse_set
@@ -295,13 +310,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also render the run to a video (default DIR/walk.mp4)")
     w.set_defaults(func=cmd_walk)
 
+    sub.add_parser("sweep", help="a parameter sweep of walks from a TOML file ([sweep] grid or "
+                                 "random, [task]); see `taga-mj sweep --help`", add_help=False)
+
     e = sub.add_parser("experiment", help="run a perturbation experiment described in TOML "
                                           "(a shipped name or a file; see taga_mj/experiments/)")
     e.add_argument("experiment", metavar="NAME|FILE.toml",
-                   help="a shipped experiment, an analysis (robustness, push-map, floquet) "
+                   help="a shipped experiment, an analysis (robustness, push-map, floquet, curves) "
                         "or an experiment file")
     e.add_argument("--jobs", type=int, default=None, metavar="N",
-                   help="parallel processes for the analyses (default: all cores)")
+                   help="parallel processes for the analyses and sweeps (default: all cores)")
+    e.add_argument("--dask", default=None, metavar="tcp://HOST:PORT",
+                   help="run a sweep on this Dask scheduler instead of local processes")
+    e.add_argument("--resume", action="store_true",
+                   help="continue an interrupted sweep in --out (finished runs are kept)")
     e.add_argument("--out", default=None, metavar="DIR",
                    help="default renders/experiments/NAME")
     e.add_argument("--set", action="append", default=[], metavar="GROUP.NAME=VALUE",
@@ -379,6 +401,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["sweep"]:              # its own options (taga_mj.sweep.main)
+        from . import sweep
+        return sweep.main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

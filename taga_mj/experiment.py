@@ -10,8 +10,8 @@ An experiment file (TOML; shipped examples in ``taga_mj/experiments/``)::
     [set]                         # --set-style overrides, "group.name" = value
     "oscillator.u0" = 6.0
     [start]
-    from = "list_K"               # or "limit_cycle": walk `settle` s from list K first
-    settle = 20.0
+    from = "list_K"               # or "limit_cycle": `config` walks `settle` s from list K
+    settle = 20.0                 # first; [set], a sweep's values, the terrain apply after
     [engine]                      # as the walk command's options
     engine = "mujoco"             # mujoco | reference
     mode = "native"               # native | coupled
@@ -40,6 +40,8 @@ An experiment file (TOML; shipped examples in ``taga_mj/experiments/``)::
     amplitude = 0.5
     period = 1.05                 # [s] (or frequency [Hz])
     t_on = 10.0
+    [sweep.grid]                  # optional: run the experiment at every point (added to
+    "oscillator.u0" = [5.5, 6.0]  # [set]); or [sweep.random] (see taga_mj.sweep)
 
 Every key is checked before anything runs: an unknown key, a wrong type or an
 impossible value is a :class:`~taga_mj.params.ConfigError` naming it.
@@ -285,6 +287,10 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         u0 = tuple(_pair(f"u0.course[{i + 1}]", r) for i, r in enumerate(rows))
         if any(b[0] <= a[0] for a, b in zip(u0, u0[1:])):
             raise ConfigError("u0.course: times must increase strictly")
+    if "sweep" in data:         # checked as the sweep runner reads it, before anything runs
+        from .sweep import Sweep
+        Sweep.from_spec(data["sweep"], base=load_config(data.get("config", "default"),
+                                                        default="default"))
     periodic = []
     for i, p in enumerate(data.get("periodic", [])):
         where = f"periodic[{i + 1}]"
@@ -364,15 +370,19 @@ def right_heel_strikes(res) -> np.ndarray:
 
 
 def start_state(exp: Experiment, cfg: Config, controller, say=None):
-    """The start: None (list K) or the end state of ``settle`` s walked from list K
-    (on the configuration's own ground: a terrain's x0 is in world metres, and the
-    settled walker starts about 1.1 m/s x settle along)."""
+    """The start: None (list K) or the end state of ``settle`` s walked from list K by
+    the experiment's base configuration ``config`` (without its ``[set]`` values, a
+    sweep's values and its terrain, which apply from the start on, as a change made on
+    the limit cycle; a terrain's x0 is in world metres, and the settled walker starts
+    about 1.1 m/s x settle along)."""
     if exp.start == "list_K":
         return None
+    from .controller import NeuralController
     from .simulate import simulate
     if say:
         say(f"settling: {exp.settle:g} s from list K to the limit cycle")
-    res = simulate(_engine(exp, cfg), controller, exp.settle)
+    base = load_config(exp.config, default="default")
+    res = simulate(_engine(exp, base), NeuralController(base), exp.settle)
     if not res.success:
         raise RuntimeError(f"the start did not reach the limit cycle: {res.message}")
     st = res.final.copy()
@@ -499,20 +509,23 @@ def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]
             "periodic": [{**dataclasses.asdict(p), "neurons": list(p.neurons),
                           "period_s": 1.0 / p.frequency} for p in exp.periodic]},
         "unperturbed": {"status": m0["status"], "message": base.message,
-                        "speed_mps": m0.get("speed_mps"),
-                        "cycle_period_s": m0.get("cycle_period_s")},
+                        "t_fall": base.t_fall, "speed_mps": m0.get("speed_mps"),
+                        "cycle_period_s": m0.get("cycle_period_s"),
+                        "cycle_period_cv": m0.get("cycle_period_cv"),
+                        "stride_length_m": m0.get("stride_length_m")},
     }
     if pert is None:
         return out
     m1 = run_metrics(pert)
     t_p = exp.first_perturbation(times, base)
+    t_from = 0.0 if t_p is None else t_p      # nothing changes (a u0 course held constant)
     ref = _period_before(s0, math.inf)
     s1 = right_heel_strikes(pert)
     periods = np.diff(s1)
-    k_rec = recovery(s1[:-1], periods, t_p, ref) if pert.success else None
+    k_rec = recovery(s1[:-1], periods, t_from, ref) if pert.success else None
     final = float(np.mean(periods[-5:])) if len(periods) >= 5 and pert.success else math.nan
-    k_set = recovery(s1[:-1], periods, t_p, final) if pert.success else None
-    after = periods[s1[:-1] >= t_p]
+    k_set = recovery(s1[:-1], periods, t_from, final) if pert.success else None
+    after = periods[s1[:-1] >= t_from]
     out["perturbed"] = {
         "status": m1["status"], "message": pert.message, "t_fall": pert.t_fall,
         "first_perturbation_s": t_p,
@@ -522,13 +535,16 @@ def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]
         "final_period_s": final,
         "final_period_change": (final - ref) / ref if math.isfinite(final) else None,
         "final_speed_mps": m1.get("late_speed_mps"),
+        "speed_mps": m1.get("speed_mps"), "cycle_period_s": m1.get("cycle_period_s"),
+        "cycle_period_cv": m1.get("cycle_period_cv"),
+        "stride_length_m": m1.get("stride_length_m"),
         "cycle_periods_after_s": [float(x) for x in after],
     }
     if exp.periodic:        # entrainment: the step cycle locked to the input's period
         T_in = 1.0 / exp.periodic[0].frequency
         out["perturbed"]["input_period_s"] = T_in
         out["perturbed"]["locked"] = bool(
-            pert.success and recovery(s1[:-1], periods, t_p, T_in) is not None)
+            pert.success and recovery(s1[:-1], periods, t_from, T_in) is not None)
     return out
 
 
@@ -576,3 +592,42 @@ def write_run(res, exp: Experiment, out: Path) -> list[Path]:
     save_state(out / "state.npz", res.final)
     save_json(out / "metrics.json", nan_to_none(metrics))
     return [out / "metrics.json", out / "trajectory.npz", out / "state.npz"]
+
+
+# -- sweeps over an experiment ---------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ExperimentTask:
+    """One experiment run per sweep point (:mod:`taga_mj.sweep`): the experiment
+    ``source`` (a shipped name or a file) with the point's values added to its
+    ``[set]``; returns the summary's scalars (unperturbed and perturbed status, cycle
+    periods, recovered and after how many strides, settled, locked). Picklable; its
+    fields are recorded in the sweep's ``sweep.json``."""
+
+    source: str
+
+    def experiment(self, params: dict[str, Any] | None = None) -> Experiment:
+        exp = load(self.source)
+        return dataclasses.replace(exp, sets={**exp.sets, **(params or {})})
+
+    def check(self, points) -> None:
+        for p in points:
+            self.experiment(p.params).configuration()
+
+    def __call__(self, point) -> dict[str, Any]:
+        s = run(self.experiment(point.params)).summary
+        out = {f"unperturbed_{k}": v for k, v in s["unperturbed"].items() if k != "message"}
+        for k, v in s.get("perturbed", {}).items():
+            if k not in ("message", "cycle_periods_after_s"):
+                out[k] = v
+        return _json_safe(out)
+
+
+def run_sweep(exp: Experiment, source: str, out: str | Path, **kw) -> dict[str, Any]:
+    """Run the experiment at every point of its ``[sweep]`` table
+    (:func:`taga_mj.sweep.run_sweep`; ``kw``: jobs, dask, resume, progress)."""
+    from . import sweep
+    if not exp.sweep:
+        raise ConfigError(f"experiment {exp.name} has no [sweep] table")
+    spec = sweep.Sweep.from_spec(exp.sweep, base=exp.configuration())
+    return sweep.run_sweep(ExperimentTask(source), spec, out, **kw)

@@ -655,7 +655,7 @@ def main(argv: Sequence[str] | None = None, *, task: Callable | None = None) -> 
     """``python -m taga_mj.sweep FILE --out DIR``; ``task`` replaces the file's
     ``[task]`` (a :class:`WalkTask`). Returns the exit status: 0, 2 for a refused
     input, 130 after Ctrl-C."""
-    ap = argparse.ArgumentParser(prog="python -m taga_mj.sweep",
+    ap = argparse.ArgumentParser(prog="taga-mj sweep",
                                  description="Run a parameter sweep of taga-mj walks.")
     ap.add_argument("file", metavar="SWEEP.toml",
                     help="[sweep] grid or random, [task] the WalkTask fields")

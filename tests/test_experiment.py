@@ -21,7 +21,7 @@ BASE = {"name": "t", "duration": 6.0}
 @pytest.mark.parametrize("name", E.shipped())
 def test_shipped_experiments_are_valid(name):
     exp = E.load(name)
-    assert exp.name == name and exp.perturbed and exp.description
+    assert exp.name == name and (exp.perturbed or exp.sweep) and exp.description
 
 
 @pytest.mark.parametrize("data, key", [
@@ -108,3 +108,22 @@ def test_readme_worked_example_runs(tmp_path):
     exec(compile(code, "README.md", "exec"), ns)
     assert ns["result"].summary["perturbed"]["status"] == "walking"
     assert (tmp_path / "my-push" / "experiment.json").is_file()
+
+
+def test_experiment_with_a_sweep_runs_every_point(tmp_path):
+    """An experiment file's [sweep] runs the experiment at each point (added to [set]),
+    through the sweep runner; a bad sweep key is refused naming it, before anything runs."""
+    import json
+    f = tmp_path / "sw.toml"
+    f.write_text('name = "sw"\nduration = 1.0\n[[push]]\nsegment = "hat"\nimpulse = [1.0, 0.0]\n'
+                 'at = 0.5\n[sweep.grid]\n"oscillator.u0" = [6.0, 6.1]\n')
+    exp = E.load(str(f))
+    s = E.run_sweep(exp, str(f), tmp_path / "out", jobs=1, progress=False)
+    assert s["n_done"] == 2 and s["n_ok"] == 2
+    rows = json.loads((tmp_path / "out" / "summary.json").read_text())["rows"]
+    assert [r["oscillator.u0"] for r in rows] == [6.0, 6.1]
+    assert all(r["result.recovered"] is not None for r in rows)
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "b"\nduration = 1.0\n[sweep.grid]\n"oscillator.u00" = [6.0]\n')
+    with pytest.raises(ConfigError, match="oscillator.u00"):
+        E.load(str(bad))
