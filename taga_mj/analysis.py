@@ -54,6 +54,7 @@ cycles recorded at every step, and the GRF peaks are read from that.
 from __future__ import annotations
 
 import json
+import zipfile
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -153,9 +154,23 @@ def load_run(run_dir: str | Path) -> Run:
         if not (run_dir / f).exists():
             raise FileNotFoundError(f"{run_dir / f} not found; make it with "
                                     f"`taga-mj walk --out {run_dir}`")
-    with np.load(run_dir / "trajectory.npz") as z:
-        arrays = {k: z[k] for k in z.files}
-    metrics = json.loads((run_dir / "metrics.json").read_text())
+    from .params import ConfigError
+    try:
+        with np.load(run_dir / "trajectory.npz") as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+        raise ConfigError(f"{run_dir / 'trajectory.npz'}: not a readable .npz file (truncated "
+                          f"or damaged? {e})") from None
+    for k in ("t", "q", "qd", "F_g"):
+        if k not in arrays:
+            raise ConfigError(f"{run_dir / 'trajectory.npz'}: not a taga-mj trajectory (no "
+                              f"'{k}'; write one with taga-mj walk)")
+    try:
+        metrics = json.loads((run_dir / "metrics.json").read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ConfigError(f"{run_dir / 'metrics.json'}: not valid JSON ({e})") from None
+    if not isinstance(metrics, dict):
+        raise ConfigError(f"{run_dir / 'metrics.json'}: not a taga-mj metrics file")
     return Run(arrays, metrics, config_of_run(metrics), run_dir)
 
 

@@ -10,8 +10,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import zipfile
 from pathlib import Path
 
+from .files import writable_dir, writable_file
 from .params import GROUPS, ConfigError, load_config, named_configs
 
 DEFAULT_CONFIG = "default"
@@ -51,6 +53,16 @@ def _config(args):
 
 def _make_engine(args, cfg):
     from .engine_model import make_engine
+    if args.engine == "reference":
+        extra = [f"--{k} {getattr(args, k)}" for k, default in
+                 (("mode", "native"), ("integrator", "rk4"), ("contact", "paper"))
+                 if getattr(args, k) != default]
+        if extra:
+            raise ConfigError(f"{' '.join(extra)}: means nothing for --engine reference (the "
+                              "reference engine is RK4 over eq. 10-19 with the paper's contact)")
+    elif args.mode == "coupled" and args.integrator != "rk4":
+        raise ConfigError(f"--integrator {args.integrator}: means nothing for --mode coupled "
+                          "(one RK4 over body and neurons)")
     try:
         return make_engine(cfg, args.engine, mode=args.mode, integrator=args.integrator,
                            contact=args.contact)
@@ -76,7 +88,7 @@ def _resume_state(args, controller):
         raise ConfigError(f"--resume: {args.resume} does not exist (give DIR/state.npz of a run)")
     try:
         state = load_state(args.resume)
-    except (KeyError, ValueError, OSError) as e:
+    except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile) as e:
         raise ConfigError(f"--resume: {args.resume} is not a taga-mj state file ({e})") from None
     if state.c.shape != (controller.n_state,):
         raise ConfigError(f"--resume: {args.resume} holds {state.c.shape[0]} controller states; "
@@ -98,14 +110,14 @@ def cmd_experiment(args) -> int:
             raise ConfigError(f"--set: the {args.experiment} analysis runs the default "
                               "configuration; it takes no overrides")
         mod = importlib.import_module(f".{ANALYSES[args.experiment]}", __package__)
-        out = Path(args.out if args.out else f"renders/experiments/{args.experiment}")
+        out = writable_dir(args.out if args.out else f"renders/experiments/{args.experiment}")
         kw = {"jobs": args.jobs} if "jobs" in mod.main.__code__.co_varnames else {}
         return mod.main(out, **kw)
     exp = E.load(args.experiment)
     if exp.sweep:
         if args.set:
             raise ConfigError("--set: give the values in the experiment's [set] or [sweep]")
-        out = Path(args.out if args.out else f"renders/experiments/{exp.name}")
+        out = writable_dir(args.out if args.out else f"renders/experiments/{exp.name}")
         from .sweep import EXIT_INTERRUPTED
         try:
             s = E.run_sweep(exp, args.experiment, out, jobs=args.jobs, dask=args.dask,
@@ -121,7 +133,7 @@ def cmd_experiment(args) -> int:
         from .params import parse_set
         exp = dataclasses.replace(exp, sets={**exp.sets, **dict(map(parse_set, args.set))})
         exp.configuration()                  # a bad --set is refused before anything runs
-    out = Path(args.out if args.out else f"renders/experiments/{exp.name}")
+    out = writable_dir(args.out if args.out else f"renders/experiments/{exp.name}")
     print(f"taga-mj experiment {exp.name}: {exp.description}", file=sys.stderr)
     res = E.run(exp, progress=True)
     paths = E.write(res, out)
@@ -150,10 +162,10 @@ def cmd_walk(args) -> int:
     cfg = _config(args)
     if not (args.duration > 0):
         raise ConfigError(f"--duration: {args.duration:g} must be > 0 s")
-    out = Path(args.out)
     engine = _make_engine(args, cfg)
     controller = _make_controller(args, cfg)
     state = _resume_state(args, controller)
+    out = writable_dir(args.out)              # after every check: nothing made for a refusal
     print(f"taga-mj walk: config '{cfg.name}', engine {engine.name}"
           + (f" ({args.mode}, {args.integrator}, contact {args.contact})"
              if args.engine == "mujoco" else "")
@@ -206,23 +218,30 @@ def cmd_walk(args) -> int:
 
 
 def _run_dir(args) -> Path:
+    """``--run DIR``, checked: its trajectory.npz and metrics.json exist and read back
+    (a damaged or foreign file is refused naming it)."""
+    from .analysis import load_run
     run = Path(args.run)
     if not (run / "trajectory.npz").is_file():
         raise ConfigError(f"--run: {run} has no trajectory.npz (write one with taga-mj walk --out {run})")
+    if not (run / "metrics.json").is_file():
+        raise ConfigError(f"--run: {run} has no metrics.json (write one with taga-mj walk --out {run})")
+    load_run(run)
     return run
 
 
 def cmd_figures(args) -> int:
     from . import figures
     run = _run_dir(args)
-    paths = figures.main(run, Path(args.out) if args.out else run / "figures", fine=not args.coarse)
+    paths = figures.main(run, writable_dir(args.out if args.out else run / "figures"),
+                         fine=not args.coarse)
     print(f"wrote {len(paths)} figure files to {paths[0].parent if paths else args.out}")
     return 0
 
 
 def cmd_report(args) -> int:
     from . import report
-    run = _run_dir(args)
+    run = writable_dir(_run_dir(args), what="--run")
     md = report.main(run, fine=not args.coarse)
     print(f"wrote {md} and {md.with_suffix('.html')}")
     return 0
@@ -242,7 +261,8 @@ def cmd_view(args) -> int:
 
 def cmd_render(args) -> int:
     from . import render
-    return render.main(Path(args.run), Path(args.out), width=args.width, height=args.height,
+    video = writable_file(args.out)
+    return render.main(_run_dir(args), video, width=args.width, height=args.height,
                        fps=args.fps, speed=args.speed, overlay=not args.no_overlay,
                        start=args.start, duration=args.duration)
 
@@ -250,7 +270,7 @@ def cmd_render(args) -> int:
 def cmd_compare_engines(args) -> int:
     from . import crossval
     cfg = _config(args)
-    out = crossval.run(cfg, Path(args.out), n_states=args.n_states, duration=args.duration,
+    out = crossval.run(cfg, writable_dir(args.out), n_states=args.n_states, duration=args.duration,
                        seed=args.seed)
     print(json.dumps({k: out[k] for k in out if not isinstance(out[k], (dict, list))}, indent=2))
     return 0
@@ -269,6 +289,7 @@ def cmd_bench(args) -> int:
     if args.duration <= 0 or args.repeats < 1:
         print("taga-mj: error: bench needs --duration > 0 and --repeats >= 1", file=sys.stderr)
         return 2
+    writable_file(args.out)
     out = bench.run(args.config or DEFAULT_CONFIG, args.duration, args.repeats,
                     uncompiled_s=args.uncompiled, measure_compile=not args.no_compile,
                     contact=args.contact)

@@ -12,6 +12,39 @@ from typing import Any, Callable
 import numpy as np
 
 
+def writable_dir(path: str | os.PathLike, what: str = "--out") -> Path:
+    """``path`` as a folder results can be written to, created if missing; otherwise a
+    :class:`~taga_mj.params.ConfigError` naming the path and the problem (an existing
+    file, a parent that is a file, a folder that cannot be created or written)."""
+    from .params import ConfigError
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ConfigError(f"{what} {p}: is an existing file, not a folder")
+    parent = p
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if parent.exists() and not parent.is_dir():
+        raise ConfigError(f"{what} {p}: {parent} is a file, not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ConfigError(f"{what} {p}: cannot create the folder ({e.strerror})") from None
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise ConfigError(f"{what} {p}: the folder is not writable")
+    return p
+
+
+def writable_file(path: str | os.PathLike, what: str = "--out") -> Path:
+    """``path`` as a file that can be written (its folder created if missing); a
+    ConfigError naming it otherwise (an existing folder, a parent that is a file...)."""
+    from .params import ConfigError
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{what} {p}: is a folder, give a file name")
+    writable_dir(p.parent if str(p.parent) else ".", what=f"{what} {p}: folder")
+    return p
+
+
 def atomic_write(path: str | os.PathLike, write: Callable[[str], None], suffix: str = "") -> None:
     """Write a file through a temporary name in the same folder and rename it into
     place, so that a crash never leaves half a result."""

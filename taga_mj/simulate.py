@@ -46,6 +46,10 @@ class Engine(Protocol):
     def evaluate(self, t, q, qd, c, latch, controller) -> dict[str, np.ndarray]: ...
 
 
+#: Longest stretch of simulated time per call of the compiled loop [s].
+CHUNK_S = 1.0
+
+
 def fall_reason(st: SimState) -> str | None:
     """Why the body counts as fallen (or diverged) in state ``st``, or None
     (:func:`taga_mj.loop.fall_code`)."""
@@ -256,35 +260,40 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
     events: list[tuple[float, int, int]] = []
     engaged0 = st.latch.engaged.copy()
     status, message, t_fall = "completed", f"ran {duration:g} s", None
-    chunk = max(1, int(round(progress_every / dt))) if say is not None else n_steps
+    # at most CHUNK_S simulated per compiled call, so Ctrl-C is seen within a fraction of
+    # a second (the loop is restart-invariant: chunking changes no bit of the run)
+    chunk = max(1, int(round(min(progress_every if say is not None else math.inf,
+                                 CHUNK_S) / dt)))
     t0 = time.perf_counter()
     done = 0
     check = True
-    while done < n_steps:
-        n = min(chunk, n_steps - done)
-        before = int(count[0])
-        try:
+    every_say = max(1, int(round(progress_every / dt)))
+    next_say = every_say
+    with _ctrl_c() as stop:
+        while done < n_steps:
+            if stop[0]:             # Ctrl-C, seen between chunks: keep what was run
+                status, message = "interrupted", f"interrupted at t = {st.t:.3f} s"
+                break
+            n = min(chunk, n_steps - done)
+            before = int(count[0])
             code = runner.advance(st, n, every=every, rec=rec, check_fall=check,
                                   record_fall=stop_on_fall, events=events, count=count)
-        except KeyboardInterrupt:       # Ctrl-C reaches Python between chunks: keep the run
             done += int(count[0]) - before
-            status, message = "interrupted", f"interrupted at t = {st.t:.3f} s"
-            break
-        done += int(count[0]) - before
-        if code != loop.RUNNING:
-            reason = fall_reason(st) or ("diverged: non-finite state" if code == loop.DIVERGED
-                                         else "fell")
-            kind, _, why = reason.partition(": ")
-            if t_fall is None or kind == "diverged":
-                status, message, t_fall = kind, f"{why} at t = {st.t:.3f} s", st.t
-            if stop_on_fall or kind == "diverged":
-                break
-            check = False
-            continue
-        if say is not None and done > 0:
-            wall = time.perf_counter() - t0
-            say(f"  t = {st.t:6.1f} s   x_pelvis = {st.q[B.X][B.PELVIS]:7.2f} m   "
-                f"wall {wall:6.1f} s ({done * dt / max(wall, 1e-9):4.2f}x real time)")
+            if code != loop.RUNNING:
+                reason = fall_reason(st) or ("diverged: non-finite state"
+                                             if code == loop.DIVERGED else "fell")
+                kind, _, why = reason.partition(": ")
+                if t_fall is None or kind == "diverged":
+                    status, message, t_fall = kind, f"{why} at t = {st.t:.3f} s", st.t
+                if stop_on_fall or kind == "diverged":
+                    break
+                check = False
+                continue
+            if say is not None and done >= next_say:
+                next_say += every_say
+                wall = time.perf_counter() - t0
+                say(f"  t = {st.t:6.1f} s   x_pelvis = {st.q[B.X][B.PELVIS]:7.2f} m   "
+                    f"wall {wall:6.1f} s ({done * dt / max(wall, 1e-9):4.2f}x real time)")
     ended_by_fall = status in ("diverged", "interrupted") or (status == "fell" and stop_on_fall)
     if done == n_steps and n_steps % every == 0 and not ended_by_fall:
         runner.record(st, rec, count)            # the final state is a record time
@@ -301,6 +310,28 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
         contact_events=np.array(events, dtype=float).reshape(-1, 3), contact_initial=engaged0,
         dt=dt, status=status, message=message, t_fall=t_fall, final=st, wall_s=wall,
         engine=engine.name, record_dt=record_dt)
+
+
+@contextmanager
+def _ctrl_c():
+    """A flag set by Ctrl-C (SIGINT) for the duration, instead of KeyboardInterrupt, so
+    that a run stops cleanly between chunks and keeps its records (main thread only;
+    elsewhere Ctrl-C is left as it is)."""
+    import signal
+    import threading
+    flag = [False]
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        flag[0] = True
+
+    old = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def concatenate(parts: list[SimResult]) -> SimResult:

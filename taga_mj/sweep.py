@@ -671,6 +671,8 @@ def main(argv: Sequence[str] | None = None, *, task: Callable | None = None) -> 
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     try:
+        from .files import writable_dir
+        writable_dir(args.out)
         spec, task_fields = read_sweep_file(args.file)
         if task is None:
             names = {f.name for f in dataclasses.fields(WalkTask)}

@@ -99,3 +99,56 @@ def test_walk_interrupted_keeps_what_was_run(tmp_path):
     assert m["status"] == "interrupted" and 0 < m["t_end"] < 600
     assert "interrupted at t =" in rest_err and "--resume" in rest_err
     assert (out / "state.npz").is_file() and (out / "trajectory.npz").is_file()
+
+
+@pytest.mark.parametrize("argv, expect", [
+    (["walk", "--duration", "0.1", "--out", "{f}"], "is an existing file, not a folder"),
+    (["walk", "--duration", "0.1", "--out", "{f}/sub"], "is a file, not a folder"),
+    (["experiment", "push", "--out", "{f}"], "is an existing file, not a folder"),
+    (["walk", "--engine", "reference", "--mode", "coupled", "--out", "{d}/x"],
+     "--mode coupled: means nothing for --engine reference"),
+    (["walk", "--engine", "reference", "--contact", "mujoco", "--out", "{d}/x"],
+     "--contact mujoco: means nothing"),
+    (["walk", "--mode", "coupled", "--integrator", "implicitfast", "--out", "{d}/x"],
+     "--integrator implicitfast: means nothing for --mode coupled"),
+    (["walk", "--duration", "0.1", "--resume", "{d}/trunc.npz", "--out", "{d}/x"],
+     "is not a taga-mj state file"),
+    (["report", "--run", "{d}/badjson"], "metrics.json: not valid JSON"),
+    (["figures", "--run", "{d}/badnpz"], "trajectory.npz: not a readable .npz file"),
+    (["report", "--run", "{d}/foreign"], "not a taga-mj trajectory"),
+    (["render", "--run", "{d}/badjson", "--out", "{d}/v.mp4"], "metrics.json: not valid JSON"),
+    (["render", "--run", "{d}/badjson", "--out", "{d}"], "is a folder, give a file name"),
+])
+def test_bad_paths_and_options_give_one_line(tmp_path, capsys, argv, expect):
+    """Unwritable outputs, damaged inputs and options that mean nothing for the engine:
+    one line naming the path or option (exit 2), never a traceback, nothing written."""
+    import numpy as np
+    f = tmp_path / "afile"
+    f.write_text("x")
+    (tmp_path / "trunc.npz").write_bytes(b"PK\x03\x04 truncated")
+    for name, traj, metrics in (("badjson", True, "{not json"), ("badnpz", False, "{}"),
+                                ("foreign", None, "{}")):
+        d = tmp_path / name
+        d.mkdir()
+        (d / "metrics.json").write_text(metrics)
+        if traj is None:
+            np.savez(d / "trajectory.npz", a=np.zeros(3))
+        elif traj:
+            np.savez(d / "trajectory.npz", t=np.zeros(2), q=np.zeros((2, 24)),
+                     qd=np.zeros((2, 24)), F_g=np.zeros((2, 4, 2)))
+        else:
+            (d / "trajectory.npz").write_bytes(b"PK\x03\x04 truncated")
+    args = [a.format(f=f, d=tmp_path) for a in argv]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert expect in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
+
+
+def test_unwritable_output_folder(tmp_path, monkeypatch, capsys):
+    import os
+    real = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode: False if str(p).endswith("ro") else
+                        real(p, mode))
+    assert main(["walk", "--duration", "0.1", "--out", str(tmp_path / "ro")]) == 2
+    assert "is not writable" in capsys.readouterr().err
