@@ -11,7 +11,8 @@ An experiment file (TOML; shipped examples in ``taga_mj/experiments/``)::
     "oscillator.u0" = 6.0
     [start]
     from = "list_K"               # or "limit_cycle": `config` walks `settle` s from list K
-    settle = 20.0                 # first; [set], a sweep's values, the terrain apply after
+    settle = 20.0                 # first; [set], a sweep's values, the terrain apply after;
+    # run = "renders/walk"        # or from = "run": the end state (state.npz) of a run
     [engine]                      # as the walk command's options
     engine = "mujoco"             # mujoco | reference
     mode = "native"               # native | coupled
@@ -129,6 +130,7 @@ class Experiment:
     sets: dict[str, Any] = field(default_factory=dict)
     start: str = "list_K"
     settle: float = 20.0
+    start_run: str | None = None
     engine: str = "mujoco"
     mode: str = "native"
     integrator: str = "rk4"
@@ -177,7 +179,7 @@ class Experiment:
 _TOP = {"name": str, "description": str, "config": str, "duration": float, "set": dict,
         "start": dict, "engine": dict, "push": list, "load": list, "terrain": dict, "u0": dict,
         "periodic": list, "sweep": dict}
-_START = {"from": str, "settle": float}
+_START = {"from": str, "settle": float, "run": str}
 _ENGINE = {"engine": str, "mode": str, "integrator": str, "contact": str}
 _PUSH = {"segment": str, "impulse": list, "force": list, "length": float, "torque": float,
          "at": float, "phase": float, "after": float}
@@ -187,7 +189,7 @@ _TERRAIN = {"kind": str, "slope": float, "amplitude": float, "wavelength": float
 _U0 = {"course": list}
 _PERIODIC = {"neurons": list, "amplitude": float, "period": float, "frequency": float,
              "phase": float, "t_on": float, "t_off": float}
-_CHOICES = {"start.from": ("list_K", "limit_cycle"), "engine.engine": ("mujoco", "reference"),
+_CHOICES = {"start.from": ("list_K", "limit_cycle", "run"), "engine.engine": ("mujoco", "reference"),
             "engine.mode": ("native", "coupled"), "engine.integrator": ("rk4", "implicitfast"),
             "engine.contact": ("paper", "mujoco")}
 
@@ -312,6 +314,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         description=data.get("description", ""), sets=dict(data.get("set", {})),
         start=start.get("from", "list_K"),
         settle=_positive("start.settle", start.get("settle", 20.0)),
+        start_run=_start_run(start),
         engine=eng.get("engine", "mujoco"), mode=eng.get("mode", "native"),
         integrator=eng.get("integrator", "rk4"), contact=eng.get("contact", "paper"),
         pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
@@ -319,6 +322,20 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
     exp.configuration()                         # refuses a bad [set] or [terrain] now
     _engine_check(exp)
     return exp
+
+
+def _start_run(start: dict) -> str | None:
+    """``start.run``: a run folder whose ``state.npz`` is the start (``from = "run"``)."""
+    if start.get("from") != "run":
+        if "run" in start:
+            raise ConfigError('start.run: given without from = "run"')
+        return None
+    if "run" not in start:
+        raise ConfigError('start: from = "run" needs run = "DIR" (a folder written by '
+                          "taga-mj walk or experiment)")
+    if not (Path(start["run"]) / "state.npz").is_file():
+        raise ConfigError(f"start.run: {start['run']} has no state.npz")
+    return start["run"]
 
 
 def _engine_check(exp: Experiment) -> None:
@@ -377,6 +394,18 @@ def start_state(exp: Experiment, cfg: Config, controller, say=None):
     about 1.1 m/s x settle along)."""
     if exp.start == "list_K":
         return None
+    if exp.start == "run":
+        from .simulate import load_state
+        path = Path(exp.start_run) / "state.npz"
+        try:
+            st = load_state(path)
+        except (KeyError, ValueError, OSError, EOFError) as e:
+            raise ConfigError(f"start.run: {path} is not a taga-mj state file ({e})") from None
+        if st.c.shape != (controller.n_state,):
+            raise ConfigError(f"start.run: {path} holds {st.c.shape[0]} controller states, the "
+                              f"neural controller has {controller.n_state}")
+        st.t, st.n_steps = 0.0, 0
+        return st
     from .controller import NeuralController
     from .simulate import simulate
     if say:

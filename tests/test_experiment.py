@@ -127,3 +127,22 @@ def test_experiment_with_a_sweep_runs_every_point(tmp_path):
     bad.write_text('name = "b"\nduration = 1.0\n[sweep.grid]\n"oscillator.u00" = [6.0]\n')
     with pytest.raises(ConfigError, match="oscillator.u00"):
         E.load(str(bad))
+
+
+def test_start_from_a_named_run(tmp_path):
+    """start.from = "run": the end state of a run folder; the experiment then continues
+    that run exactly (its first record is the saved state)."""
+    from taga_mj.controller import NeuralController
+    from taga_mj.engine_model import make_engine
+    from taga_mj.params import load_config
+    from taga_mj.simulate import save_state, simulate
+    cfg = load_config("default")
+    r = simulate(make_engine(cfg), NeuralController(cfg), 2.0)
+    (tmp_path / "run").mkdir()
+    save_state(tmp_path / "run" / "state.npz", r.final)
+    exp = E.from_dict({**BASE, "duration": 1.0, "start": {"from": "run", "run": str(tmp_path / "run")},
+                       "push": [{"segment": "hat", "impulse": [1.0, 0.0], "at": 0.5}]})
+    res = E.run(exp)
+    assert np.array_equal(res.baseline.q[0], r.final.q)
+    with pytest.raises(ConfigError, match="start.run"):
+        E.from_dict({**BASE, "start": {"from": "run", "run": str(tmp_path / "nothing")}})
