@@ -157,6 +157,17 @@
     <framepos objtype="site" objname="heel_l" name="heel_l"/>
     <framepos objtype="site" objname="toe_r" name="toe_r"/>
     <framepos objtype="site" objname="toe_l" name="toe_l"/>
+    <jointlimitfrc joint="trunk" name="limit_trunk"/>
+    <jointlimitfrc joint="hip_r" name="limit_hip_r"/>
+    <jointlimitfrc joint="hip_l" name="limit_hip_l"/>
+    <jointlimitfrc joint="knee_r" name="limit_knee_r"/>
+    <jointlimitfrc joint="knee_l" name="limit_knee_l"/>
+    <jointlimitfrc joint="ankle_r" name="limit_ankle_r"/>
+    <jointlimitfrc joint="ankle_l" name="limit_ankle_l"/>
+    <contact geom1="ground" geom2="heel_r" data="force" reduce="netforce" name="grf_heel_r"/>
+    <contact geom1="ground" geom2="heel_l" data="force" reduce="netforce" name="grf_heel_l"/>
+    <contact geom1="ground" geom2="toe_r" data="force" reduce="netforce" name="grf_toe_r"/>
+    <contact geom1="ground" geom2="toe_l" data="force" reduce="netforce" name="grf_toe_l"/>
   </sensor>
 
   <keyframe>

@@ -122,6 +122,13 @@
     <framepos objtype="site" objname="heel_l" name="heel_l"/>
     <framepos objtype="site" objname="toe_r" name="toe_r"/>
     <framepos objtype="site" objname="toe_l" name="toe_l"/>
+    <jointlimitfrc joint="trunk" name="limit_trunk"/>
+    <jointlimitfrc joint="hip_r" name="limit_hip_r"/>
+    <jointlimitfrc joint="hip_l" name="limit_hip_l"/>
+    <jointlimitfrc joint="knee_r" name="limit_knee_r"/>
+    <jointlimitfrc joint="knee_l" name="limit_knee_l"/>
+    <jointlimitfrc joint="ankle_r" name="limit_ankle_r"/>
+    <jointlimitfrc joint="ankle_l" name="limit_ankle_l"/>
   </sensor>
 
   <keyframe>

@@ -49,17 +49,29 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
         from .coords import Coordinates
         co = Coordinates(engine.cfg.body).arrays
         empty2 = np.zeros((0, 6))
+        no_i = lambda n: np.zeros(n, dtype=np.int64)  # noqa: E731
         return loop.Model(loop.REFERENCE, engine.dt, engine.body_arrays, co,
                           engine.use_ground, engine.use_passive, engine.use_gravity,
                           engine.project_velocities, False, False, 0, 0, _EMPTY_F, _EMPTY_F,
-                          _EMPTY_F, _EMPTY_F, empty2, np.zeros(B.N_SEG, dtype=np.int64),
+                          _EMPTY_F, _EMPTY_F, empty2, no_i(B.N_SEG), _EMPTY_F, no_i(4),
+                          no_i(B.N_JOINT), no_i(B.N_JOINT), np.zeros(B.N_JOINT),
+                          np.zeros(B.N_JOINT), no_i(B.N_JOINT), np.zeros(B.N_JOINT),
                           ctrl_kind, n_c, **hold)
     m, d = engine.model, engine.data
+    adr = lambda names: np.array([m.sensor_adr[m.sensor(n).id] for n in names],  # noqa: E731
+                                 dtype=np.int64)
+    dof = np.array([m.joint(j).dofadr[0] for j in B.JOINTS], dtype=np.int64)
     return loop.Model(loop.SCHEMES[scheme], engine.dt, engine.body_arrays, engine.coords.arrays,
                       engine.use_ground, engine.use_passive, engine.use_gravity, False,
                       engine.contact == "mujoco", engine.joints == "mujoco", m._address,
                       d._address, d.qpos, d.qvel,
-                      d.qacc, d.ctrl, d.xfrc_applied, engine.seg_body, ctrl_kind, n_c, **hold)
+                      d.qacc, d.ctrl, d.xfrc_applied, engine.seg_body, d.sensordata,
+                      adr([f"grf_{s}" for s in B.CONTACTS]),
+                      adr([f"limit_{j}" for j in B.JOINTS]), dof,
+                      m.actuator_gear[:B.N_JOINT, 0].copy(), m.dof_damping[dof].copy(),
+                      np.array([m.joint(j).qposadr[0] for j in B.JOINTS], dtype=np.int64),
+                      np.array([m.joint(j).range.mean() for j in B.JOINTS]),
+                      ctrl_kind, n_c, **hold)
 
 
 def initial_state(engine, controller: Controller, q=None, qd=None, t: float = 0.0) -> SimState:
@@ -91,7 +103,7 @@ def frame(engine, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFra
     s.kin_ok[0] = False
     loop.body_forces(q, qd, latch.engaged, latch.x_rest, runner.model, runner.P, s)
     if runner.model.mj_ground or runner.model.mj_joints:
-        engine.own_forces(q, qd, s.F_g, s.T_p)
+        loop.mujoco_frame(q, qd, runner.model, s.F_g, s.T_p)
     F_g, T_p = s.F_g.copy(), s.T_p.copy()
     return BodyFrame(q, qd, s.pos.copy(), s.vel.copy(), F_g, latch, T_p)
 

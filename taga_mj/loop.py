@@ -106,6 +106,14 @@ class Model(NamedTuple):
     ctrl: np.ndarray
     xfrc: np.ndarray
     seg_body: np.ndarray        # (8,) MuJoCo body id of each segment
+    sensordata: np.ndarray      # view of MjData.sensordata (MuJoCo's own contact/limits)
+    grf_adr: np.ndarray         # (4,) sensordata address of each grf_<point> sensor
+    limit_adr: np.ndarray       # (7,) sensordata address of each limit_<joint> sensor
+    hinge_dof: np.ndarray       # (7,) dof of each joint's hinge
+    gear: np.ndarray            # (7,) motor gear (sign of the hinge in A^T C)
+    hinge_damping: np.ndarray   # (7,) MuJoCo's damping of each hinge (eq. 12's b1, b2)
+    hinge_qpos: np.ndarray      # (7,) qpos address of each joint's hinge
+    hinge_mid: np.ndarray       # (7,) middle of each hinge's range (which limit is near)
     ctrl_kind: int
     n_c: int                    # controller state size
     hold_d0: np.ndarray         # TORQUE: (7,) posture, K, D (7,) gains, sign (7,)
@@ -275,7 +283,7 @@ def evaluate(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np
     """One stage: the body's forces, then the controller (T_a into s.T_a, dc/dt into dc)."""
     body_forces(q, qd, engaged, x_rest, m, P, s)
     if m.mj_ground or m.mj_joints:
-        mujoco_frame(q, qd, s.F_g, s.T_p)
+        mujoco_frame(q, qd, m, s.F_g, s.T_p)
     if m.ctrl_kind == NEURAL:
         schedule_inputs(t, sched, P, s.added)
         neural_controller(q, qd, s.pos, s.F_g, x_rest, c, m.body.mass, P, w, s.added, dc)
@@ -286,21 +294,31 @@ def evaluate(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np
         python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_a, dc)
 
 
-def _mujoco_frame(q, qd, F_g, T_p):
-    """Object-mode call of the running engine's :meth:`~taga_mj.mj_engine.MujocoEngine.
-    own_forces` (the engine is in MUJOCO_ENGINE)."""
-    MUJOCO_ENGINE[0].own_forces(q, qd, F_g, T_p)
-
-
-#: The MujocoEngine of a running loop with MuJoCo's own contact or limits.
-MUJOCO_ENGINE: list = [None]
-
-
-@call_kernel
-def mujoco_frame(q, qd, F_g, T_p) -> None:
-    """F_g and/or T_p from MuJoCo's own contact and limits (object mode)."""
-    with objmode():
-        _mujoco_frame(q, qd, F_g, T_p)
+@inline_kernel
+def mujoco_frame(q: np.ndarray, qd: np.ndarray, m: Model, F_g: np.ndarray,
+                 T_p: np.ndarray) -> None:
+    """MuJoCo's own contact forces into F_g (``m.mj_ground``) and its joint limit and
+    damping torques into T_p (``m.mj_joints``): ``mj_forward`` at (q, qd) with the last
+    joint torques and no applied forces, read from the MJCF's sensors ``grf_*`` (the net
+    contact force on each heel and toe, world frame: F_x, F_y = its x, z) and
+    ``limit_*`` (``jointlimitfrc``), plus the hinges' damping -b qvel; T_p in the paper's
+    sign through each motor's gear. The paper's halves are left as they are."""
+    from_inertial(q, qd, m.coords, m.qpos, m.qvel)
+    m.xfrc[:, :] = 0.0
+    mj_forward(m.m_ptr, m.d_ptr)
+    if m.mj_ground:
+        for k in range(4):
+            a = m.grf_adr[k]
+            F_g[k, 0] = m.sensordata[a]
+            F_g[k, 1] = m.sensordata[a + 2]
+    if m.mj_joints:
+        for j in range(N_JOINT):
+            dof = m.hinge_dof[j]
+            # jointlimitfrc is the limit row's force (>= 0); its generalized force pushes
+            # away from the nearer bound: + at the lower, - at the upper
+            side = 1.0 if m.qpos[m.hinge_qpos[j]] < m.hinge_mid[j] else -1.0
+            T_p[j] = m.gear[j] * (side * m.sensordata[m.limit_adr[j]]
+                                  - m.hinge_damping[j] * m.qvel[dof])
 
 
 @inline_kernel

@@ -185,20 +185,6 @@ class MujocoEngine:
         """
         return engine_model.frame(self, q, qd, latch)
 
-    def own_forces(self, q, qd, F_g: np.ndarray, T_p: np.ndarray) -> None:
-        """MuJoCo's own contact forces on heels and toes into ``F_g`` (contact='mujoco')
-        and its joint limit and damping torques into ``T_p`` (joints='mujoco'), from
-        ``mj_forward`` at (q, qd) with the last joint torques; the paper's halves are left
-        as they are."""
-        m, d = self.model, self.data
-        d.qpos[:], d.qvel[:] = self.coords.from_inertial(np.asarray(q), np.asarray(qd))
-        d.xfrc_applied[:] = 0.0
-        mujoco.mj_forward(m, d)
-        if self.contact == "mujoco":
-            F_g[:, :] = self.contact_forces()
-        if self.joints == "mujoco":
-            T_p[:] = self.passive_from_data()
-
     def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                  latch: ContactLatch, controller: Controller) -> dict[str, np.ndarray]:
         """Everything at one instant, keys as :meth:`ReferenceEngine.evaluate`:

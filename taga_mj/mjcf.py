@@ -70,6 +70,9 @@ RGBA = {"trunk": (0.75, 0.6, 0.45, 1.0), "right": (0.85, 0.3, 0.25, 1.0),
 
 # -- MuJoCo's soft contact and limits (the "mujoco" mode; see models/README.md) --
 
+#: ``reduce="netforce"`` of a contact sensor: the net force of the matching contacts,
+#: in the world frame (MuJoCo's mjtConDataField / sensor intprm[1]).
+CONTACT_NETFORCE = 3
 # The contact spheres' radius is a configuration value (mujoco_contact.radius): the
 # collision floor lies that much below the visible floor, so that a sphere touches it
 # exactly when its centre (the heel or toe site) reaches the paper's ground y_g.
@@ -355,6 +358,9 @@ def _body_spec(cfg: Config) -> mujoco.MjSpec:
     for s in CONTACT_SITES:
         spec.add_sensor(name=s, type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
                         objtype=mujoco.mjtObj.mjOBJ_SITE, objname=s)
+    for name in B.JOINTS:          # the limit's torque on each hinge (the "mujoco" mode)
+        spec.add_sensor(name=f"limit_{name}", type=mujoco.mjtSensor.mjSENS_JOINTLIMITFRC,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=name)
 
     q0, qd0 = B.initial_state(cfg, coords.geom)
     qpos0, qvel0 = coords.from_inertial(q0, qd0)
@@ -439,6 +445,12 @@ def _add_scene(spec: mujoco.MjSpec, cfg: Config, w: InverseWeights) -> None:
     cam.alt.xyaxes = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0]
     for s in CONTACT_SITES:
         add_contact_pair(spec, cfg, w.foot, s, "ground", s)
+    for s in CONTACT_SITES:        # the ground's force on each heel and toe, world frame
+        spec.add_sensor(name=f"grf_{s}", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                        objtype=mujoco.mjtObj.mjOBJ_GEOM, objname="ground",
+                        reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=s,
+                        intprm=[1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE),
+                                CONTACT_NETFORCE, 1])
 
 
 def build_specs(cfg: Config) -> ModelSpecs:

@@ -106,13 +106,10 @@ class Runner:
         """The Python objects the loop's object-mode bridges call, set for the duration."""
         if self.kind == loop.PYTHON:
             loop.PYTHON_CONTROLLER[0] = self.controller
-        if self.model.mj_ground or self.model.mj_joints:
-            loop.MUJOCO_ENGINE[0] = self.engine
         try:
             yield
         finally:
             loop.PYTHON_CONTROLLER[0] = None
-            loop.MUJOCO_ENGINE[0] = None
 
     def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                  latch) -> np.ndarray:

@@ -202,3 +202,22 @@ def test_mujoco_joint_limits_push_like_eq12(cfg):
                 assert np.sign(T_mj) == np.sign(T_12) != 0, (name, bound, excess)
                 if excess == beyond:
                     assert T_mj == pytest.approx(T_12, rel=0.01), (name, bound)
+
+
+def test_mujoco_frame_from_sensors_equals_mujocos_own_readouts():
+    """The compiled loop reads MuJoCo's contact forces and limit torques from the MJCF's
+    sensors (grf_*, limit_*); at states of a walk on MuJoCo's contact they equal
+    mj_contactForce summed per point and J^T efc_force of the limit rows plus damping."""
+    from taga_mj.controller import NeuralController
+    from taga_mj.params import load_config
+    from taga_mj.simulate import simulate
+    cfg = load_config("mujoco")
+    e = MujocoEngine(cfg, contact="mujoco")
+    r = simulate(e, NeuralController(cfg), 3.0, record_dt=0.25)
+    for k in range(1, len(r.t)):
+        q, qd = r.q[k], r.qd[k]
+        fr = e.frame(q, qd, r.final.latch)
+        F, T = fr.F_g, fr.T_p
+        assert np.allclose(F, e.contact_forces(), rtol=1e-9, atol=1e-9)
+        assert np.allclose(T, e.passive_from_data(), rtol=1e-9, atol=1e-9)
+    assert np.abs(r.F_g[:, :, 1]).max() > 100.0          # the contact carried the body
