@@ -1,0 +1,303 @@
+"""Tuning (taga_mj.tune): the search space and its refusals, the walking constraint and
+the two objectives, evaluation on the sweep's machinery, a tiny search's files, resume
+after Ctrl-C giving the uninterrupted history, and (slow) the shipped tuned gaits."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from taga_mj import human
+from taga_mj import sweep as S
+from taga_mj import tune as T
+from taga_mj.params import ConfigError, load_config, paper_config
+
+DATA = Path(__file__).parent / "data"
+#: A tiny search: 3 generations of 3 candidates, 2 s walks, in this process.
+TINY = dict(groups="d,e", popsize=3, duration=2.0, jobs=1, progress=False)
+
+
+# -- the search space -----------------------------------------------------------------
+
+@pytest.mark.parametrize("groups, n", [("d,e", 26), ("d", 18), ("e", 8), ("b", 7), ("c,f", 13),
+                                       ("impedance", 7), ("sensory.q6", 1),
+                                       ("e,sensory.q6", 8)])
+def test_search_space_maps_factors_to_values_and_back(groups, n):
+    space = T.SearchSpace.parse(groups)
+    assert space.n == n
+    x = np.random.default_rng(3).uniform(-space.bound, space.bound, n)
+    values = space.values(x)
+    paper = paper_config()
+    for k, xi in zip(space.keys, x):
+        g, name = k.split(".")
+        assert values[k] == pytest.approx(getattr(getattr(paper, g), name) * math.exp(xi),
+                                          rel=1e-15)
+    assert np.allclose(space.log_factors(values), x, rtol=0, atol=1e-14)
+    cfg = space.config(x)
+    for k in space.keys:
+        g, name = k.split(".")
+        assert getattr(getattr(cfg, g), name) == values[k]
+    assert cfg.body == paper.body and cfg.initial == paper.initial
+
+
+def test_the_paper_lists_and_groups_hold_what_they_say():
+    e = T.SearchSpace.parse("e").keys
+    assert e == tuple(f"sensory.q{i}" for i in range(1, 9))
+    sensory = T.SearchSpace.parse("sensory").keys
+    assert "sensory.theta_f0" in sensory and "sensory.cop_x" not in sensory   # a choice
+    ground = T.SearchSpace.parse("ground").keys
+    assert "ground.k_g" in ground and "ground.height" not in ground           # published 0
+    assert T.SearchSpace.parse("d").keys == tuple(f"rhythmic.p{i}" for i in range(1, 19))
+
+
+@pytest.mark.parametrize("groups, named", [
+    ("d,zz", "'zz'"), ("sensory.q99", "sensory.q99"), ("rhythmc.p1", "'rhythmc.p1'"),
+    ("sensory.cop_x", "sensory.cop_x"), ("ground.height", "ground.height"), (" , ", "at least one"),
+])
+def test_a_bad_group_is_refused_naming_it(groups, named):
+    with pytest.raises(ConfigError, match=named.replace(".", r"\.")):
+        T.SearchSpace.parse(groups)
+
+
+def test_a_bad_group_on_the_command_line_exits_2_naming_it(tmp_path, capsys):
+    assert T.main(["paper", "--out", str(tmp_path / "o"), "--groups", "d,qq"]) == 2
+    assert "'qq'" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+# -- the walking constraint and the objectives -----------------------------------------
+
+WALKING = {"status": "walking", "t_end": 20.0, "cycle_period_cv": 0.001, "heel_first": True,
+           "state_sequence_ok": True}
+
+
+def _fell(t):
+    return {"status": "fell", "t_end": t, "cycle_period_cv": None, "heel_first": False,
+            "state_sequence_ok": False}
+
+
+def test_the_paper_objective_ranks_a_walking_candidate_below_a_falling_one():
+    far = np.full(26, T.BOUND)                   # the farthest walker the space holds
+    assert T.paper_objective(WALKING, far, 20.0) < T.paper_objective(_fell(19.99), np.zeros(26), 20.0)
+    not_converged = {**WALKING, "cycle_period_cv": 0.02}
+    assert T.paper_objective(WALKING, far, 20.0) < T.paper_objective(not_converged, np.zeros(26), 20.0)
+
+
+def test_the_paper_objective_grows_with_the_distance():
+    x = np.random.default_rng(0).normal(0, 0.05, 26)
+    f = [T.paper_objective(WALKING, s * x, 20.0) for s in (0.0, 0.5, 1.0, 2.0)]
+    assert f[0] == 0.0 and f == sorted(f) and len(set(f)) == 4
+    assert f[2] == pytest.approx(float(x @ x), rel=1e-14)
+    q6 = T.log_ratios({"sensory.q6": 2.7})        # the default configuration's one change
+    assert T.distance(q6) == pytest.approx(0.0111, abs=5e-5)
+
+
+def test_failing_candidates_are_graded_a_longer_survival_first():
+    walking = T.paper_objective(WALKING, np.zeros(3), 20.0)
+    survived = [T.penalty({**WALKING, **miss}, 20.0) for miss in
+                ({"heel_first": False}, {"heel_first": False, "cycle_period_cv": 0.1},
+                 {"status": "stalled", "heel_first": False, "cycle_period_cv": None})]
+    fell = [T.penalty(_fell(t), 20.0) for t in (15.0, 5.0, 1.2)]
+    order = [walking] + survived + fell + [T.ERROR_OBJECTIVE]
+    assert order == sorted(order) and len(set(order)) == len(order)
+    assert all(T.FAIL < p for p in survived + fell)
+
+
+def test_the_human_objective_is_the_weighted_sum_for_walkers_only():
+    terms = {k: 0.5 + i for i, k in enumerate(T.HUMAN_WEIGHTS)}
+    want = sum(w * terms[k] for k, w in T.HUMAN_WEIGHTS.items())
+    assert T.human_objective(WALKING, terms, 20.0) == pytest.approx(want, rel=1e-14)
+    assert T.human_objective(_fell(19.0), None, 20.0) == T.penalty(_fell(19.0), 20.0)
+    huge = {k: 1e9 for k in T.HUMAN_WEIGHTS}
+    assert T.human_objective(WALKING, huge, 20.0) < T.penalty({**WALKING, "heel_first": False}, 20.0)
+
+
+def _analysis_of(shift_sd: float):
+    """A stand-in GaitAnalysis whose curves are the human means shifted by shift_sd SDs
+    (GRF by shift_sd x GRF_SCALE_BW) and whose scalars are the normative values."""
+    H, N = human.curves(), human.normative()
+    prof = {f"{j}_r": SimpleNamespace(mean=H[j].mean + shift_sd * (H[j].hi - H[j].mean))
+            for j in ("hip", "knee", "ankle")}
+    prof["grf_vertical"] = SimpleNamespace(mean=H["grf_vertical"].mean + shift_sd * T.GRF_SCALE_BW)
+    scalars = {k: N[k].value + shift_sd * 0.5 * (N[k].high - N[k].low) for k in T.SCALAR_TERMS}
+    return SimpleNamespace(profiles=prof, scalars=scalars)
+
+
+@pytest.mark.parametrize("shift", [0.0, 0.5, 2.0])
+def test_the_human_terms_count_in_sds_of_the_human_data(shift):
+    terms = T.human_terms(_analysis_of(shift))
+    for k in T.HUMAN_WEIGHTS:
+        assert terms[k] == pytest.approx(shift, abs=1e-12), k
+    for j in ("hip", "knee", "ankle"):
+        assert terms[f"{j}_within_1sd"] == (1.0 if shift <= 1.0 else 0.0)
+
+
+# -- evaluating points on the sweep's machinery -----------------------------------------
+
+def cube(point):
+    """A tiny task (module level: it travels to pool workers)."""
+    return {"y": point.params["sensory.q6"] ** 3}
+
+
+def test_evaluate_returns_records_in_order_and_writes_each(tmp_path):
+    points = [S.Point(f"eval-{i:05d}", i, {"sensory.q6": 1.0 + 0.1 * i}) for i in range(5)]
+    recs = T.evaluate(cube, points, tmp_path, jobs=2)
+    assert [r["id"] for r in recs] == [p.id for p in points]
+    assert [r["result"]["y"] for r in recs] == [p.params["sensory.q6"] ** 3 for p in points]
+    assert sorted(f.name for f in tmp_path.glob("*.json")) == [f"{p.id}.json" for p in points]
+    seen = []
+    again = T.evaluate(cube, points, tmp_path, jobs=1, on_result=seen.append)
+    assert again == recs and len(seen) == 5            # read back, not run again
+
+
+def test_a_search_on_a_dask_cluster_gives_the_history_of_one_in_this_process(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    kw = {**TINY, "jobs": None}
+    here = T.tune("paper", tmp_path / "here", evaluations=6, **TINY)
+    with distributed.LocalCluster(n_workers=1, processes=False, threads_per_worker=2,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        there = T.tune("paper", tmp_path / "there", evaluations=6, dask=client, **kw)
+    a, b = (json.loads((tmp_path / d / "history.json").read_text())["evaluations"]
+            for d in ("here", "there"))
+    assert _same(a) == _same(b) and here["best"] == there["best"]
+
+
+# -- a tiny search ---------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tiny")
+    summary = T.tune("paper", out, evaluations=6, **TINY)
+    return out, summary
+
+
+def test_a_tiny_search_writes_all_its_files(tiny):
+    out, summary = tiny
+    for f in ("checkpoint.pkl", "history.csv", "history.json", "best.toml", "convergence.png",
+              "tune.json"):
+        assert (out / f).is_file(), f
+    assert sorted(p.name for p in (out / "runs").glob("*.json")) == [
+        f"eval-{i:05d}.json" for i in range(6)]
+    assert summary["n_evaluations"] == 6 and summary["n_generations"] == 2
+    hist = json.loads((out / "history.json").read_text())["evaluations"]
+    rows = list(csv.DictReader((out / "history.csv").open()))
+    assert [int(r["eval"]) for r in rows] == list(range(6))
+    assert [float(r["objective"]) for r in rows] == [e["objective"] for e in hist]
+    assert [r["generation"] for r in rows] == ["0"] * 3 + ["1"] * 3
+    assert all(float(r["rhythmic.p5"]) == e["params"]["rhythmic.p5"] for r, e in zip(rows, hist))
+
+
+def test_the_best_configuration_loads_with_load_config(tiny):
+    out, summary = tiny
+    hist = json.loads((out / "history.json").read_text())["evaluations"]
+    best = min(hist, key=lambda e: e["objective"])
+    assert summary["best"]["id"] == best["id"]
+    cfg = load_config(str(out / "best.toml"))
+    for k, v in best["params"].items():
+        g, name = k.split(".")
+        assert getattr(getattr(cfg, g), name) == v, k
+    assert cfg.impedance == paper_config().impedance
+
+
+def test_the_convergence_plot_shows_the_generations_best_and_median(tiny):
+    out, _ = tiny
+    hist = json.loads((out / "history.json").read_text())["evaluations"]
+    s = T.generation_stats(hist)
+    f = np.array([e["objective"] for e in hist]).reshape(2, 3)
+    assert np.array_equal(s["best"], f.min(axis=1))
+    assert np.array_equal(s["median"], np.median(f, axis=1))
+    assert np.array_equal(s["best_so_far"], np.minimum.accumulate(f.min(axis=1)))
+
+
+def test_a_folder_holding_a_search_is_refused_without_resume(tiny):
+    out, _ = tiny
+    with pytest.raises(ConfigError, match="--resume"):
+        T.tune("paper", out, evaluations=6, **TINY)
+    with pytest.raises(ConfigError, match="seed: 1 in the checkpoint, 2 now"):
+        T.tune("paper", out, evaluations=6, resume=True, **{**TINY, "seed": 2})
+
+
+def _same(history):
+    keep = ("generation", "eval", "id", "objective", "walks", "status", "params", "x", "t_end")
+    return [{k: e[k] for k in keep} for e in history]
+
+
+def test_resume_after_an_interruption_gives_the_uninterrupted_history(tmp_path, monkeypatch):
+    whole = T.tune("paper", tmp_path / "whole", evaluations=9, **TINY)
+    calls, armed = [], [True]
+    real = T.TuneTask.__call__
+
+    def interrupted(self, point):
+        calls.append(point.id)
+        if armed[0] and len(calls) == 5:         # Ctrl-C in the second generation
+            armed[0] = False
+            raise KeyboardInterrupt
+        return real(self, point)
+
+    monkeypatch.setattr(T.TuneTask, "__call__", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        T.tune("paper", tmp_path / "cut", evaluations=9, **TINY)
+    ck = T._load_checkpoint(tmp_path / "cut" / T.CHECKPOINT)
+    assert ck["generation"] == 1 and len(ck["history"]) == 3
+    assert (tmp_path / "cut" / "runs" / "eval-00003.json").is_file()   # kept, reused below
+    calls.clear()
+    resumed = T.tune("paper", tmp_path / "cut", evaluations=9, resume=True, **TINY)
+    assert calls == [f"eval-{i:05d}" for i in range(4, 9)]
+    a, b = (json.loads((tmp_path / d / "history.json").read_text())["evaluations"]
+            for d in ("whole", "cut"))
+    assert _same(a) == _same(b)
+    assert resumed["best"] == whole["best"]
+
+
+def test_ctrl_c_exits_130_with_the_checkpoint_written(tmp_path, monkeypatch, capsys):
+    real = T.TuneTask.__call__
+    calls = []
+
+    def interrupted(self, point):
+        calls.append(point.id)
+        if len(calls) == 4:
+            raise KeyboardInterrupt
+        return real(self, point)
+
+    monkeypatch.setattr(T.TuneTask, "__call__", interrupted)
+    out = tmp_path / "o"
+    rc = T.main(["paper", "--out", str(out), "--evaluations", "9", "--popsize", "3",
+                 "--duration", "1", "--jobs", "1", "--quiet"])
+    assert rc == T.EXIT_INTERRUPTED
+    assert "--resume" in capsys.readouterr().err
+    assert len(T._load_checkpoint(out / T.CHECKPOINT)["history"]) == 3
+    assert len(list(csv.DictReader((out / "history.csv").open()))) == 3
+    assert (out / "best.toml").is_file()
+
+
+# -- the shipped tuned configurations (slow) ----------------------------------------------
+
+def _golden():
+    return json.loads((DATA / "golden_tuned.json").read_text())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config", ["tuned-paper", "tuned-human"])
+@pytest.mark.parametrize("engine", ["mujoco", "reference"])
+def test_a_tuned_configuration_walks_like_its_golden_run(config, engine):
+    from taga_mj.controller import NeuralController
+    from taga_mj.engine_model import make_engine
+    from taga_mj.gait import run_metrics
+    from taga_mj.simulate import simulate
+    g = _golden()
+    ref = g["configs"][config][engine]
+    cfg = load_config(config)
+    res = simulate(make_engine(cfg, engine), NeuralController(cfg), g["duration_s"],
+                   record_dt=cfg.sim.record_dt)
+    m = run_metrics(res)
+    assert T.misses(m) == [], res.message
+    for key, tol in g["tolerances"].items():
+        assert m[key] == pytest.approx(ref[key], rel=tol), key
