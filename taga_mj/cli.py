@@ -331,6 +331,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also render the run to a video (default DIR/walk.mp4)")
     w.set_defaults(func=cmd_walk)
 
+    sub.add_parser("tune", help="CMA-ES search of the configuration (objective paper or human); "
+                                "see `taga-mj tune --help`", add_help=False)
     sub.add_parser("sweep", help="a parameter sweep of walks from a TOML file ([sweep] grid or "
                                  "random, [task]); see `taga-mj sweep --help`", add_help=False)
 
@@ -426,6 +428,9 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["sweep"]:              # its own options (taga_mj.sweep.main)
         from . import sweep
         return sweep.main(argv[1:])
+    if argv[:1] == ["tune"]:               # its own options (taga_mj.tune.main)
+        from . import tune
+        return tune.main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
