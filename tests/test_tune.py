@@ -280,6 +280,19 @@ def test_ctrl_c_exits_130_with_the_checkpoint_written(tmp_path, monkeypatch, cap
 
 # -- the shipped tuned configurations (slow) ----------------------------------------------
 
+def _distance(config):
+    return T.distance(T.log_ratios(T._changed(load_config(config))))
+
+
+def test_tuned_paper_is_nearer_the_published_values_than_the_default():
+    """The search's answer to the paper's procedure: 26 small changes of (d) and (e)
+    nearer than the default's single one (q6 x 0.9, 0.0111), everything else as
+    published."""
+    cfg = load_config("tuned-paper")
+    assert set(T._changed(cfg)) == set(T.SearchSpace.parse("d,e").keys)
+    assert _distance("tuned-paper") < 0.5 * _distance("default")
+
+
 def _golden():
     return json.loads((DATA / "golden_tuned.json").read_text())
 
