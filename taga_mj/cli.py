@@ -83,17 +83,8 @@ def _resume_state(args, controller):
     """The state of ``--resume FILE`` (None without it), checked against the controller."""
     if not args.resume:
         return None
-    from .simulate import load_state
-    if not Path(args.resume).is_file():
-        raise ConfigError(f"--resume: {args.resume} does not exist (give DIR/state.npz of a run)")
-    try:
-        state = load_state(args.resume)
-    except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile) as e:
-        raise ConfigError(f"--resume: {args.resume} is not a taga-mj state file ({e})") from None
-    if state.c.shape != (controller.n_state,):
-        raise ConfigError(f"--resume: {args.resume} holds {state.c.shape[0]} controller states; "
-                          f"the {args.controller} controller has {controller.n_state}")
-    return state
+    from .simulate import read_state
+    return read_state(args.resume, controller.n_state)
 
 
 #: Experiments that are analyses (many runs, a table or map), by name -> module with
@@ -155,9 +146,7 @@ def cmd_experiment(args) -> int:
 
 
 def cmd_walk(args) -> int:
-    from .gait import nan_to_none, run_metrics
-    from .files import save_json, save_npz
-    from .simulate import simulate
+    from .simulate import simulate, write_run
 
     cfg = _config(args)
     if not (args.duration > 0):
@@ -172,35 +161,18 @@ def cmd_walk(args) -> int:
           + f", controller {args.controller}, {args.duration:g} s at dt = {cfg.sim.dt * 1e3:g} ms",
           file=sys.stderr)
     res = simulate(engine, controller, args.duration, state=state,
-                   record_dt=cfg.sim.record_dt, progress=True)
-    m = run_metrics(res)
-    metrics = {
-        "status": "interrupted" if res.status == "interrupted" else m["status"],
-        "message": res.message,
-        "t_end": float(res.t[-1]),
-        "t_fall": res.t_fall,
-        **{k: v for k, v in m.items() if k not in ("status", "t_end")},
-        "engine": engine.name,
-        "mode": args.mode if args.engine == "mujoco" else None,
-        "integrator": args.integrator if args.engine == "mujoco" and args.mode == "native" else "rk4",
-        "contact": args.contact,
-        "controller": args.controller,
-        "wall_s": res.wall_s,
-        "realtime_factor": (res.t[-1] - res.t[0]) / res.wall_s if res.wall_s > 0 else None,
-        "record_dt": res.record_dt,
-        "config": cfg.to_dict(),
-    }
-    from .simulate import save_state
-    save_npz(out / "trajectory.npz", res.arrays())
-    save_state(out / "state.npz", res.final)
-    save_json(out / "metrics.json", nan_to_none(metrics))
+                   record_dt=cfg.sim.record_dt, progress=True, keep_interrupted=True)
+    m = write_run(out, res, cfg, mode=args.mode if args.engine == "mujoco" else None,
+                  integrator=(args.integrator if args.engine == "mujoco"
+                              and args.mode == "native" else "rk4"),
+                  contact=args.contact, controller=args.controller)
     fmt = lambda v, spec: "-" if v is None else format(v, spec)  # noqa: E731
-    print(f"{metrics['status']}: {res.message}; {metrics['distance_m']:.2f} m in "
-          f"{metrics['duration_s']:.2f} s, speed {fmt(m['speed_mps'], '.3f')} m/s, "
+    print(f"{m['status']}: {res.message}; {m['distance_m']:.2f} m in "
+          f"{m['duration_s']:.2f} s, speed {fmt(m['speed_mps'], '.3f')} m/s, "
           f"cycle {fmt(m['cycle_period_s'], '.4f')} s (CV {fmt(m['cycle_period_cv'], '.4%')}), "
           f"{m['n_strides']} strides, heel first {m['heel_first']}, states in order "
           f"{m['state_sequence_ok']}; wall {res.wall_s:.1f} s "
-          f"({metrics['realtime_factor']:.2f}x real time)")
+          f"({m['realtime_factor']:.2f}x real time)")
     print(f"wrote {out / 'metrics.json'}, {out / 'trajectory.npz'}, {out / 'state.npz'}")
     if res.status == "interrupted":
         print(f"taga-mj walk: {res.message}; the run up to there is written, marked "
@@ -437,6 +409,9 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as e:
         print(f"taga-mj: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as e:
+        print(f"taga-mj {args.command}: {e or 'interrupted'}; stopped", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -46,8 +46,7 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
                 hold_balance=tq["balance"], sine_A=np.ascontiguousarray(tq["A"]),
                 sine_w=np.ascontiguousarray(tq["w"]), sine_phi=np.ascontiguousarray(tq["phi"]))
     if scheme == "reference":
-        from .coords import Coordinates
-        co = Coordinates(engine.cfg.body).arrays
+        co = engine.coords.arrays
         empty2 = np.zeros((0, 6))
         no_i = lambda n: np.zeros(n, dtype=np.int64)  # noqa: E731
         return loop.Model(loop.REFERENCE, engine.dt, engine.body_arrays, co,
@@ -55,12 +54,11 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
                           engine.project_velocities, False, False, 0, 0, _EMPTY_F, _EMPTY_F,
                           _EMPTY_F, _EMPTY_F, empty2, no_i(B.N_SEG), _EMPTY_F, no_i(4),
                           no_i(B.N_JOINT), no_i(B.N_JOINT), np.zeros(B.N_JOINT),
-                          np.zeros(B.N_JOINT), no_i(B.N_JOINT), np.zeros(B.N_JOINT),
-                          ctrl_kind, n_c, **hold)
+                          np.zeros(B.N_JOINT), np.zeros(B.N_JOINT), ctrl_kind, n_c, **hold)
     m, d = engine.model, engine.data
     adr = lambda names: np.array([m.sensor_adr[m.sensor(n).id] for n in names],  # noqa: E731
                                  dtype=np.int64)
-    dof = np.array([m.joint(j).dofadr[0] for j in B.JOINTS], dtype=np.int64)
+    dof = engine.hinge_dof
     return loop.Model(loop.SCHEMES[scheme], engine.dt, engine.body_arrays, engine.coords.arrays,
                       engine.use_ground, engine.use_passive, engine.use_gravity, False,
                       engine.contact == "mujoco", engine.joints == "mujoco", m._address,
@@ -68,8 +66,7 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
                       d.qacc, d.ctrl, d.xfrc_applied, engine.seg_body, d.sensordata,
                       adr([f"grf_{s}" for s in B.CONTACTS]),
                       adr([f"limit_{j}" for j in B.JOINTS]), dof,
-                      m.actuator_gear[:B.N_JOINT, 0].copy(), m.dof_damping[dof].copy(),
-                      np.array([m.joint(j).qposadr[0] for j in B.JOINTS], dtype=np.int64),
+                      engine.gear, m.dof_damping[dof].copy(),
                       np.array([m.joint(j).range.mean() for j in B.JOINTS]),
                       ctrl_kind, n_c, **hold)
 

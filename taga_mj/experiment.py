@@ -386,35 +386,25 @@ def right_heel_strikes(res) -> np.ndarray:
     return foot_events(t, loaded, "r").strike_t
 
 
-def start_state(exp: Experiment, cfg: Config, controller, say=None):
-    """The start: None (list K) or the end state of ``settle`` s walked from list K by
-    the experiment's base configuration ``config`` (without its ``[set]`` values, a
-    sweep's values and its terrain, which apply from the start on, as a change made on
-    the limit cycle; a terrain's x0 is in world metres, and the settled walker starts
-    about 1.1 m/s x settle along)."""
+def start_state(exp: Experiment, controller, say=None):
+    """The start: None (list K), the end state of a named run (``start.run``), or the end
+    state of ``settle`` s walked from list K by the experiment's base configuration
+    ``config`` (without its ``[set]`` values, a sweep's values and its terrain, which
+    apply from the start on, as a change made on the limit cycle; a terrain's x0 is in
+    world metres, and the settled walker starts about 1.1 m/s x settle along). The clock
+    of a given start is set to 0."""
+    from .simulate import read_state, settled_state
     if exp.start == "list_K":
         return None
     if exp.start == "run":
-        from .simulate import load_state
-        path = Path(exp.start_run) / "state.npz"
-        try:
-            st = load_state(path)
-        except (KeyError, ValueError, OSError, EOFError) as e:
-            raise ConfigError(f"start.run: {path} is not a taga-mj state file ({e})") from None
-        if st.c.shape != (controller.n_state,):
-            raise ConfigError(f"start.run: {path} holds {st.c.shape[0]} controller states, the "
-                              f"neural controller has {controller.n_state}")
-        st.t, st.n_steps = 0.0, 0
-        return st
-    from .controller import NeuralController
-    from .simulate import simulate
-    if say:
-        say(f"settling: {exp.settle:g} s from list K to the limit cycle")
-    base = load_config(exp.config, default="default")
-    res = simulate(_engine(exp, base), NeuralController(base), exp.settle)
-    if not res.success:
-        raise RuntimeError(f"the start did not reach the limit cycle: {res.message}")
-    st = res.final.copy()
+        st = read_state(Path(exp.start_run) / "state.npz", controller.n_state, "start.run")
+    else:
+        from .controller import NeuralController
+        if say:
+            say(f"settling: {exp.settle:g} s from list K to the limit cycle")
+        base = load_config(exp.config, default="default")
+        st = settled_state(_engine(exp, base), NeuralController(base), exp.settle,
+                           f"configuration {exp.config!r}")
     st.t, st.n_steps = 0.0, 0
     return st
 
@@ -478,7 +468,7 @@ def run(exp: Experiment, *, progress: bool = False) -> ExperimentResult:
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None
     cfg, flat = exp.configuration(), exp.configuration(terrain=False)
     ctrl = NeuralController(flat)
-    state = start_state(exp, flat, ctrl, say)
+    state = start_state(exp, ctrl, say)
     if say:
         say(f"experiment {exp.name}: unperturbed run, {exp.duration:g} s")
     base = simulate(_engine(exp, flat), ctrl, exp.duration, state=state,
@@ -605,22 +595,12 @@ def _json_safe(x):
 
 
 def write_run(res, exp: Experiment, out: Path) -> list[Path]:
-    """metrics.json, trajectory.npz and state.npz of one run (as ``taga-mj walk``)."""
-    from .files import save_json, save_npz
-    from .gait import nan_to_none, run_metrics
-    from .simulate import save_state
-    cfg = exp.configuration()
-    m = run_metrics(res)
-    metrics = {"status": m["status"], "message": res.message, "t_end": float(res.t[-1]),
-               "t_fall": res.t_fall,
-               **{k: v for k, v in m.items() if k not in ("status", "t_end")},
-               "engine": res.engine, "mode": exp.mode, "integrator": exp.integrator,
-               "contact": exp.contact, "controller": "neural", "wall_s": res.wall_s,
-               "record_dt": res.record_dt, "experiment": exp.name, "config": cfg.to_dict()}
-    save_npz(out / "trajectory.npz", res.arrays())
-    save_state(out / "state.npz", res.final)
-    save_json(out / "metrics.json", nan_to_none(metrics))
-    return [out / "metrics.json", out / "trajectory.npz", out / "state.npz"]
+    """metrics.json, trajectory.npz and state.npz of one run (as ``taga-mj walk``,
+    :func:`taga_mj.simulate.write_run`)."""
+    from .simulate import RUN_FILES, write_run as write
+    write(out, res, exp.configuration(), mode=exp.mode, integrator=exp.integrator,
+          contact=exp.contact, controller="neural", experiment=exp.name)
+    return [Path(out) / f for f in RUN_FILES]
 
 
 # -- sweeps over an experiment ---------------------------------------------------------------

@@ -84,6 +84,12 @@ def _json_default(o):
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
+def plain_json(obj: Any) -> Any:
+    """``obj`` as it reads back from :func:`save_json` (numpy scalars and arrays as
+    Python numbers and lists, tuples as lists): for comparing with a file's record."""
+    return json.loads(json.dumps(obj, default=_json_default))
+
+
 def write_text(path: str | os.PathLike, text: str) -> None:
     """Write ``text`` to ``path`` atomically."""
     atomic_write(path, lambda tmp: Path(tmp).write_text(text), suffix=Path(path).suffix)

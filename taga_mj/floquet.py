@@ -2,10 +2,11 @@
 decay of a small perturbation (``taga-mj experiment floquet``; :func:`main`).
 
 The section. The Poincare section is the **right heel strike**: the right heel's height
-above the ground, h = y_heel_r - y_g(x_heel_r), crossing zero downward while the right
-toe is off the ground, the right foot having been fully airborne (heel and toe free)
-before: the heel-first right strike of :func:`taga_mj.gait.foot_events`, located within
-the integration step.
+above the ground, h = y_heel_r - y_g(x_heel_r), crossing zero downward, the heel landing
+alone: the heel-first right strike of :func:`taga_mj.gait.foot_events` on the loop's
+latch events (the whole right foot free, heel and toe unlatched, before the step; the
+right heel latched by the loop at its end with the right toe still free: a step that
+latches heel and toe together is no strike), located within that integration step.
 
 The coordinates z on it (:class:`Section`), 19 + 28 + n_latched of them:
 
@@ -68,8 +69,9 @@ such switch inside the stride, located as the strike is:
   point's height is zero, the point left free there; the loop latches it at the end of
   the next step (as at the strike);
 * every foot's unloading before its lift-off: the state interpolated to where the
-  foot's vertical force falls through 0.01 N (Brent's method on the force of eq. 11),
-  from which on its contact signal leaves 1.
+  foot's vertical force (heel + toe, eq. 11, as the loop evaluates it: :func:`foot_force`)
+  falls through eq. 24's ramp width 0.01 N (:data:`taga_mj.functions.RAMP_WIDTH`;
+  Brent's method), from which on its contact signal s_ron or s_lon leaves 1.
 
 Between switches the dynamics are the loop's own; the switches are timed to the root
 instead of to the step. The orbit is the same to O(dt): the period is 1.12893 s here,
@@ -90,21 +92,21 @@ its curvature and the unlocated kinks (steps of 1e-7 give the same DP to 1e-6).
 
 The multipliers: the eigenvalues of DP at the fixed point, all of them (nothing is
 excluded). The section removes the flow direction: every image of P lies on the section
-(the heel's height is zero to rounding), so the section's normal n = dh/dz is a left
-null vector of DP and one multiplier is 0, the time shift's (:func:`normal_gain`
-measures |n^T DP| / |n|, ~1e-9). DP f, the image of the flow vector, is not 0: a start
-moved along the orbit off the section still has its heel latched one step after the
-start, so P is not invariant along the flow there; in a basis of the section's tangent
-plane and f, DP is block triangular, and its eigenvalues are those of the map on the
-section and that 0. For the default gait the smallest |multipliers| are ~1e-10 (that 0
-among them, and neurons whose output f(u) = max(0, u) stays 0 for much of the stride, so
-that their states decay as exp(-t / tau)); the largest is a complex pair, |lambda| ~ 0.6,
-turning ~100 degrees per stride.
+(the heel's height is zero to rounding), so the section's normal n = dh/dz (exact,
+through the coordinate Jacobian: :func:`heel_gradient`) is a left null vector of DP and
+one multiplier is 0, the time shift's (:func:`normal_gain` measures |n^T DP| / |n|,
+~1e-9). DP f, the image of the flow vector, is not 0: a start moved along the orbit
+off the section still has its heel latched one step after the start, so P is not
+invariant along the flow there; in a basis of the section's tangent plane and f, DP is
+block triangular, and its eigenvalues are those of the map on the section and that 0.
+For the default gait the smallest |multipliers| are ~1e-10 (that 0 among them, and
+neurons whose output f(u) = max(0, u) stays 0 for much of the stride, so that their
+states decay as exp(-t / tau)); the largest is a complex pair, |lambda| ~ 0.6, turning
+~100 degrees per stride.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 import sys
 import time
@@ -117,16 +119,16 @@ from scipy.optimize import brentq
 
 from . import body as B
 from . import coords as C
-from . import loop
+from . import gait, loop
 from .engine import SimState
 from .functions import RAMP_WIDTH
-from .ground import ContactLatch, Terrain
+from .ground import ContactLatch
 from .neural import NEURONS
 from .params import Config, load_config
 
 HEEL_R = B.CONTACTS.index("heel_r")
 TOE_R = B.CONTACTS.index("toe_r")
-#: The feet: the (heel, toe) indices in CONTACTS of each side.
+#: The feet: the (heel, toe) indices in CONTACTS of each side (gait's sides).
 FEET: dict[str, tuple[int, int]] = {"r": (HEEL_R, TOE_R),
                                     "l": (B.CONTACTS.index("heel_l"), B.CONTACTS.index("toe_l"))}
 _SIDE = {k: side for side, pts in FEET.items() for k in pts}
@@ -158,24 +160,24 @@ class Section:
     """The coordinates z of the right-heel-strike section (module docstring).
 
     Args:
-      cfg: the configuration (its body gives the coordinate map, its ground the
-        terrain, which must be flat).
+      engine: the engine the loop steps (:func:`taga_mj.engine_model.make_engine`): its
+        ``cfg``, its coordinate map ``coords`` and its ``terrain``, which must be flat.
       engaged: (4,) bool, the latch pattern on the section (order CONTACTS); the right
         heel must be free in it.
       n_c: the controller's state size (28 for the neural controller).
 
-    Attributes: ``n`` (the length of z), ``names`` (n,), ``latched`` (the indices in
-    CONTACTS of the points whose rest points z holds), slices ``ctrl`` and ``rest``.
+    Attributes: ``cfg``, ``coords``, ``terrain`` (the engine's), ``n`` (the length of z),
+    ``names`` (n,), ``latched`` (the indices in CONTACTS of the points whose rest points
+    z holds), slices ``ctrl`` and ``rest``.
     """
 
-    def __init__(self, cfg: Config, engaged, n_c: int = 2 * len(NEURONS)):
-        terrain = Terrain(cfg.ground)
-        if not terrain.is_flat:
+    def __init__(self, engine, engaged, n_c: int = 2 * len(NEURONS)):
+        cfg = engine.cfg
+        if not engine.terrain.is_flat:
             raise ValueError(f"ground.terrain = {cfg.ground.terrain!r}: the section drops the "
                              "forward position, which needs a flat ground (translation "
                              "invariance); set ground.terrain=flat")
-        self.cfg, self.terrain = cfg, terrain
-        self.coords = _coords(cfg.body)
+        self.cfg, self.terrain, self.coords = cfg, engine.terrain, engine.coords
         self.engaged = np.array(engaged, dtype=bool)
         if self.engaged[HEEL_R] or self.engaged[TOE_R]:
             raise ValueError(f"latch pattern {_pattern(self.engaged)}: the right foot is "
@@ -240,16 +242,11 @@ class Section:
 
     def heel_height(self, st: SimState) -> float:
         """h: the right heel's height above the ground y_g at its x [m]."""
-        return _height(st, HEEL_R, self.cfg.body, self.terrain)[1]
+        return _height(st, HEEL_R, self.cfg.body, self.terrain)
 
 
 def _pattern(engaged) -> str:
     return "{" + ", ".join(B.CONTACTS[k] for k in np.flatnonzero(engaged)) + "}"
-
-
-@functools.lru_cache(maxsize=8)
-def _coords(body) -> C.Coordinates:
-    return C.Coordinates(body)
 
 
 # -- the crossing --------------------------------------------------------------------------
@@ -259,46 +256,42 @@ class Crossing:
     """A touchdown (the right heel strike, for the section) located within its step.
 
     Attributes:
-      state: the interpolated state there, the touching point still free.
-      t: its time [s] (off the step grid).
+      state: the interpolated state there, the touching point still free; its ``t`` is
+        off the step grid.
+      point: the touching point (its index in CONTACTS).
       fraction: where in the step, a in [0, 1].
-      height: the touching point's height in ``state`` [m] (zero to rounding).
-      other_latches_changed: another heel or toe latched or released in the same step
-        (left to the steps after the crossing).
     """
 
     state: SimState
-    t: float
+    point: int
     fraction: float
-    height: float
-    other_latches_changed: bool
 
 
 def find_crossing(runner, st: SimState, *, t_min: float = 0.2, t_max: float = 3.0,
-                  chunk: int = 200, located: bool = True, terrain: Terrain | None = None,
-                  log: list | None = None) -> Crossing:
+                  chunk: int = 200, located: bool = True, log: list | None = None) -> Crossing:
     """Step ``st`` (in place, through ``runner``, a :class:`taga_mj.simulate.Runner`)
     to the next right heel strike at least ``t_min`` s later and return it.
 
-    A strike is a step after which the right heel is latched and the right toe free,
-    both having been free before it (the foot airborne); it is located within that step
-    (:func:`interpolate_touchdown`). Steps in chunks of ``chunk`` steps, reading the
-    latch events; a chunk with an event to locate is re-stepped from its start to the
-    step before it (the loop is deterministic). ``located``: every touchdown and every
-    foot's unloading inside the stride is located too and the step grid restarted there
+    A strike is the heel-first strike of :func:`taga_mj.gait.foot_events` on the loop's
+    latch events with the toe still free: a step after which the right heel is latched
+    and the right toe free, both having been free before it (the foot airborne); it is
+    located within that step (:func:`interpolate_touchdown`). Steps in chunks of
+    ``chunk`` steps, reading the latch events; a chunk with an event to locate is
+    re-stepped from its start to the step before it (the loop is deterministic; a chunk
+    keeps no intermediate states). ``located``: every touchdown and every foot's
+    unloading inside the stride is located too and the step grid restarted there
     (module docstring, "Located switches"). ``log``: a list to which each located
     switch's (t, what, fraction) is appended. Raises :class:`SectionError` on a fall or
     when no strike comes within ``t_max`` s."""
-    return _Stride(runner, st, t_min, t_max, chunk, located,
-                   terrain or Terrain(runner.engine.cfg.ground), log).run()
+    return _Stride(runner, st, t_min, t_max, chunk, located, log).run()
 
 
 class _Stride:
     """The stepping of :func:`find_crossing`."""
 
-    def __init__(self, runner, st, t_min, t_max, chunk, located, terrain, log):
+    def __init__(self, runner, st, t_min, t_max, chunk, located, log):
         self.runner, self.st, self.chunk, self.located, self.log = runner, st, chunk, located, log
-        self.body, self.dt, self.terrain = runner.engine.cfg.body, runner.engine.dt, terrain
+        self.engine, self.dt = runner.engine, runner.engine.dt
         self.t_start, self.t_min, self.t_max = st.t, t_min, t_max
         self.t_restart = st.t
         self.anchors: list[SimState] = []          # chunk starts since the last restart
@@ -312,27 +305,26 @@ class _Stride:
             events: list = []
             if self.runner.advance(st, self.chunk, events=events) != loop.RUNNING:
                 raise SectionError(f"no right heel strike: the walker fell at t = {st.t:.3f} s")
-            latch = snap.latch.engaged.copy()
-            for te, group in _by_step(events):
-                before = latch.copy()
-                for _, k, on in group:
-                    latch[int(k)] = bool(on)
-                airborne = not (before[HEEL_R] or before[TOE_R])
-                if (airborne and latch[HEEL_R] and not latch[TOE_R]
-                        and te >= self.t_start + self.t_min):
+            t, loaded = _latch_steps(snap, events)
+            feet = {side: gait.foot_events(t, loaded, side) for side in FEET}
+            r = feet["r"]
+            strikes = set(r.strike_idx[r.heel_first & ~loaded[r.strike_idx, TOE_R]].tolist())
+            lift_offs = {side: set((ev.toe_off_idx + 1).tolist()) for side, ev in feet.items()}
+            for i in range(1, len(t)):                # each step that changed a latch
+                te = float(t[i])
+                if i in strikes and te >= self.t_start + self.t_min:
                     st0, st1 = self._step_to(snap, te)
-                    return interpolate_touchdown(st0, st1, HEEL_R, self.body, self.terrain, dt)
+                    return interpolate_touchdown(st0, st1, [HEEL_R], self.engine)
                 if not self.located:
                     continue
-                touched = [int(k) for _, k, on in group if on]
+                touched = np.flatnonzero(loaded[i] & ~loaded[i - 1]).tolist()
                 for k in touched:
                     self.unloaded[_SIDE[k]] = False
                 if touched and te > self.t_restart + 1.5 * dt:   # not the restart's own latch
                     self._touchdown(snap, te, touched)
                     break
-                lifted = [side for side, pts in FEET.items()
-                          if before[list(pts)].any() and not latch[list(pts)].any()
-                          and not self.unloaded[side]]
+                lifted = [side for side in FEET
+                          if i in lift_offs[side] and not self.unloaded[side]]
                 if lifted and self._unloading(te, lifted[0]):
                     break
         raise SectionError(f"no right heel strike within {self.t_max:g} s after "
@@ -354,16 +346,15 @@ class _Stride:
         self.anchors = []
 
     def _touchdown(self, snap: SimState, te: float, touched: list[int]) -> None:
-        """Restart at the first touchdown inside the step ending at ``te``."""
-        st0, st1 = self._step_to(snap, te)
-        k = min(touched, key=lambda k: _fraction(st0, st1, k, self.body, self.terrain))
-        td = interpolate_touchdown(st0, st1, k, self.body, self.terrain, self.dt)
-        self._restart(td.state, f"touchdown {B.CONTACTS[k]}", td.fraction)
+        """Restart at the first touchdown of ``touched`` inside the step ending at ``te``."""
+        td = interpolate_touchdown(*self._step_to(snap, te), touched, self.engine)
+        self._restart(td.state, f"touchdown {B.CONTACTS[td.point]}", td.fraction)
 
     def _unloading(self, te: float, side: str) -> bool:
         """Restart where the foot's vertical force fell through the contact signals'
         ramp width (eq. 24) in the :data:`UNLOAD_STEPS` steps before its lift-off at
-        ``te``; False (``st`` left where it was) if it was below it there already."""
+        ``te`` (re-stepped from the last chunk start before them); False (``st`` left
+        where it was) if it was below it there already."""
         self.unloaded[side] = True
         early = [a for a in self.anchors if a.t <= te - UNLOAD_STEPS * self.dt + 1e-9]
         start = early[-1] if early else self.anchors[0]
@@ -376,11 +367,14 @@ class _Stride:
         f_prev = foot_force(self.runner, prev, side)
         for _ in range(steps - skip):
             self.runner.advance(self.st, 1, check_fall=False)
-            if f_prev >= RAMP_WIDTH > foot_force(self.runner, self.st, side, prev.latch):
-                state, a = interpolate_level(self.runner, prev, self.st, side, RAMP_WIDTH)
+            f = foot_force(self.runner, self.st, side, prev.latch)   # the step's latches
+            if f_prev >= RAMP_WIDTH > f:
+                state, a = interpolate_unloading(self.runner, prev, self.st, side)
                 self._restart(state, f"unloading {side}", a)
                 return True
-            prev, f_prev = self.st.copy(), foot_force(self.runner, self.st, side)
+            if not _same_latch(self.st.latch, prev.latch):
+                f = foot_force(self.runner, self.st, side)           # with its own latches
+            prev, f_prev = self.st.copy(), f
         _restore(self.st, end)
         return False
 
@@ -391,36 +385,39 @@ def _restore(st: SimState, src: SimState) -> None:
     st.latch, st.n_steps = src.latch, src.n_steps
 
 
-def _by_step(events: list):
-    """The events (t, k, on) grouped by the step that made them (equal times)."""
-    i = 0
-    while i < len(events):
-        j = i
-        while j < len(events) and events[j][0] == events[i][0]:
-            j += 1
-        yield events[i][0], events[i:j]
-        i = j
+def _same_latch(a: ContactLatch, b: ContactLatch) -> bool:
+    return bool(np.array_equal(a.engaged, b.engaged) and np.array_equal(a.x_rest, b.x_rest))
 
 
-def _height(st: SimState, k: int, body, terrain: Terrain) -> tuple[float, float]:
-    """(x, height above y_g) of contact point k in state ``st``."""
+def _latch_steps(start: SimState, events: list) -> tuple[np.ndarray, np.ndarray]:
+    """(t, loaded) of a chunk stepped from ``start`` with latch ``events`` (t, k, on):
+    t (m + 1,) the start's time, then the end of each step that changed a latch;
+    loaded (m + 1, 4) bool, the latches there (:func:`taga_mj.gait.loaded_from_events`:
+    a latched point carries load)."""
+    ev = np.array(events, dtype=float).reshape(-1, 3)
+    t = np.r_[start.t, np.unique(ev[:, 0])]
+    return t, gait.loaded_from_events(start.latch.engaged, ev, t)
+
+
+def _height(st: SimState, k: int, body, terrain) -> float:
+    """Contact point k's height above the ground y_g at its x in state ``st`` [m]."""
     pos, _, _ = B.contact_kinematics(st.q, st.qd, body)
-    return float(pos[k, 0]), float(pos[k, 1] - terrain(pos[k, 0]))
+    return float(pos[k, 1] - terrain(pos[k, 0]))
 
 
-def _fraction(st0: SimState, st1: SimState, k: int, body, terrain: Terrain) -> float:
+def _fraction(st0: SimState, st1: SimState, k: int, body, terrain) -> float:
     """Where in the step from ``st0`` to ``st1`` point k's height crosses zero (linear)."""
-    h0, h1 = _height(st0, k, body, terrain)[1], _height(st1, k, body, terrain)[1]
+    h0, h1 = _height(st0, k, body, terrain), _height(st1, k, body, terrain)
     if not (h0 >= 0.0 > h1):
         raise SectionError(f"{B.CONTACTS[k]}: heights {h0:g}, {h1:g} m do not bracket a "
                            "touchdown")
     return h0 / (h0 - h1)
 
 
-def _between(st0: SimState, st1: SimState, dt: float, co: C.Coordinates
-             ) -> Callable[[float], SimState]:
-    """a -> the state at fraction a of the step from ``st0`` to ``st1``: (qpos, qvel, c)
-    linearly, the latches of ``st0``."""
+def _between(st0: SimState, st1: SimState, engine) -> Callable[[float], SimState]:
+    """a -> the state at fraction a of the step from ``st0`` to ``st1`` of ``engine``:
+    (qpos, qvel, c) linearly (``engine.coords``), the latches of ``st0``."""
+    co, dt = engine.coords, engine.dt
     p0, v0 = co.from_inertial(st0.q, st0.qd)
     p1, v1 = co.from_inertial(st1.q, st1.qd)
 
@@ -441,55 +438,61 @@ def _root(g: Callable[[float], float]) -> float:
     return float(brentq(g, 0.0, 1.0, xtol=1e-15, rtol=4 * np.finfo(float).eps))
 
 
-def interpolate_touchdown(st0: SimState, st1: SimState, k: int, body, terrain: Terrain,
-                          dt: float) -> Crossing:
-    """Contact point k's touchdown inside the step from ``st0`` (k above the ground) to
-    ``st1`` (k latched by the loop at the step's end): the state (qpos, qvel, c
-    linear in the step, latches of ``st0``, k free) at the fraction a where k's height
-    in it is zero (Brent's method)."""
-    at = _between(st0, st1, dt, _coords(body))
-    _fraction(st0, st1, k, body, terrain)           # checks that the step brackets it
-    a = _root(lambda a: _height(at(a), k, body, terrain)[1])
-    st = at(a)
-    changed = st0.latch.engaged != st1.latch.engaged
-    changed[k] = False
-    return Crossing(st, st.t, a, _height(st, k, body, terrain)[1], bool(changed.any()))
+def interpolate_touchdown(st0: SimState, st1: SimState, points, engine) -> Crossing:
+    """The first touchdown of the contact points ``points`` (indices in CONTACTS) inside
+    the step of ``engine`` from ``st0`` (each above the ground) to ``st1`` (each latched
+    by the loop at the step's end): the point whose linear crossing h_0 / (h_0 - h_1)
+    comes first, and the state (qpos, qvel, c linear in the step, latches of ``st0``,
+    the point free) at the fraction a where its height in it is zero (Brent's method).
+    Raises :class:`SectionError` if a point's heights do not bracket a touchdown."""
+    body, terrain = engine.cfg.body, engine.terrain
+    linear = {k: _fraction(st0, st1, k, body, terrain) for k in points}
+    k = min(linear, key=linear.get)
+    at = _between(st0, st1, engine)
+    a = _root(lambda a: _height(at(a), k, body, terrain))
+    return Crossing(at(a), k, a)
 
 
 def foot_force(runner, st: SimState, side: str, latch: ContactLatch | None = None) -> float:
-    """The vertical ground force on one foot (heel + toe, eq. 11) at ``st`` with ``latch``
-    (default: st's own) [N], from the loop's evaluation (:meth:`Runner.evaluate`)."""
+    """The vertical ground force on one foot at ``st`` with ``latch`` (default: st's own)
+    [N], as the loop evaluates it (:meth:`Runner.evaluate`: eq. 11 into its scratch
+    F_g): heel + toe, the force whose ramp 1(.) is the foot's contact signal s_ron or
+    s_lon (eq. 24, :func:`taga_mj.sensory.contact_signals`), full from RAMP_WIDTH on."""
     runner.evaluate(st.t, st.q, st.qd, st.c, st.latch if latch is None else latch)
-    return float(sum(runner.scratch.F_g[k, 1] for k in FEET[side]))
+    heel, toe = FEET[side]
+    return float(runner.scratch.F_g[heel, 1] + runner.scratch.F_g[toe, 1])
 
 
-def interpolate_level(runner, st0: SimState, st1: SimState, side: str, level: float
-                      ) -> tuple[SimState, float]:
+def interpolate_unloading(runner, st0: SimState, st1: SimState, side: str
+                          ) -> tuple[SimState, float]:
     """(state, a): the state inside the step from ``st0`` to ``st1`` (linear, latches of
-    ``st0``) where the foot's vertical force falls to ``level`` (Brent's method)."""
-    at = _between(st0, st1, runner.engine.dt, _coords(runner.engine.cfg.body))
-    a = _root(lambda a: foot_force(runner, at(a), side) - level)
+    ``st0``) where the foot's vertical force (:func:`foot_force`) falls through eq. 24's
+    ramp width :data:`~taga_mj.functions.RAMP_WIDTH`, its contact signal leaving 1
+    (Brent's method on the force: the signal itself is flat at 1 above it)."""
+    at = _between(st0, st1, runner.engine)
+    a = _root(lambda a: foot_force(runner, at(a), side) - RAMP_WIDTH)
     return at(a), a
 
 
 # -- the return map ------------------------------------------------------------------------
 
-def engine_options(engine: str = "mujoco", mode: str = "native", integrator: str = "rk4",
-                   contact: str = "paper") -> dict[str, str]:
-    """The engine options of the analysis (the ``taga-mj walk`` defaults)."""
-    if contact != "paper":
-        raise ValueError(f"contact {contact!r}: the section and its located switches are "
-                         "eq. 11's latches and forces; use contact='paper'")
-    return {"engine": engine, "mode": mode, "integrator": integrator, "contact": contact}
+def engine_options(engine: str = "mujoco", mode: str = "native", integrator: str = "rk4"
+                   ) -> dict[str, str]:
+    """The engine options of the analysis (the ``taga-mj walk`` defaults); the contact is
+    always the paper's: the section and its located switches are eq. 11's latches and
+    forces."""
+    return {"engine": engine, "mode": mode, "integrator": integrator, "contact": "paper"}
 
 
-def _stepper(cfg: Config, options: dict[str, str]):
+def make_runner(cfg: Config, options: dict[str, str]):
+    """The loop (:class:`taga_mj.simulate.Runner`, the neural controller) on the engine of
+    ``options`` (:func:`engine_options`): built once, for the walk and every map."""
     from .controller import NeuralController
     from .engine_model import make_engine
     from .simulate import Runner
     engine = make_engine(cfg, options["engine"], mode=options["mode"],
                          integrator=options["integrator"], contact=options["contact"])
-    return engine, Runner(engine, NeuralController(cfg))
+    return Runner(engine, NeuralController(cfg))
 
 
 class ReturnMap:
@@ -497,70 +500,75 @@ class ReturnMap:
     docstring).
 
     Args:
-      cfg: the configuration.
+      runner: the loop (:func:`make_runner`); maps on one runner may share it.
       engaged: (4,) bool, the section's latch pattern (:func:`walk_to_section` finds it).
-      engine, mode, integrator, contact: as :func:`taga_mj.engine_model.make_engine`.
       located: restart the step grid at every touchdown and unloading (module docstring);
         False: the loop as it is between strikes.
       t_max: the longest stride accepted [s].
 
-    Attributes: ``section`` (:class:`Section`), ``engine``, ``runner``, ``evaluations``
-    (strides computed so far).
+    Attributes: ``section`` (:class:`Section`), ``engine``, ``runner``, ``located``,
+    ``t_max``, ``evaluations`` (strides computed so far by :meth:`apply`).
     """
 
-    def __init__(self, cfg: Config, engaged, *, engine: str = "mujoco", mode: str = "native",
-                 integrator: str = "rk4", contact: str = "paper", located: bool = True,
-                 t_max: float = 3.0):
-        self.options = engine_options(engine, mode, integrator, contact)
+    def __init__(self, runner, engaged, *, located: bool = True, t_max: float = 3.0):
+        self.runner, self.engine = runner, runner.engine
         self.located, self.t_max = located, t_max
-        self.engine, self.runner = _stepper(cfg, self.options)
-        self.section = Section(cfg, engaged, self.runner.scratch.c.shape[0])
+        self.section = Section(self.engine, engaged, runner.scratch.c.shape[0])
         self.evaluations = 0
 
     def crossing(self, st: SimState, log: list | None = None) -> Crossing:
-        """The next right heel strike after ``st`` (``st`` is not modified)."""
+        """The next right heel strike after ``st`` (``st`` is not modified); ``log`` as
+        :func:`find_crossing`."""
         return find_crossing(self.runner, st.copy(), t_max=self.t_max, located=self.located,
-                             terrain=self.section.terrain, log=log)
+                             log=log)
 
-    def apply(self, z: np.ndarray, x_pelvis: float = 0.0) -> tuple[np.ndarray, Crossing]:
+    def apply(self, z: np.ndarray, x_pelvis: float = 0.0, log: list | None = None
+              ) -> tuple[np.ndarray, Crossing]:
         """(P(z), the crossing) from z with the pelvis at ``x_pelvis``; the crossing's
-        ``t`` is the stride's period."""
+        ``state.t`` is the stride's period."""
         self.evaluations += 1
-        cr = self.crossing(self.section.from_z(z, x_pelvis))
+        cr = self.crossing(self.section.from_z(z, x_pelvis), log)
         return self.section.to_z(cr.state), cr
 
     def stride(self, z: np.ndarray) -> tuple[np.ndarray, float]:
         """(P(z), the stride's period [s])."""
         Pz, cr = self.apply(z)
-        return Pz, cr.t
+        return Pz, cr.state.t
 
     def __call__(self, z: np.ndarray) -> np.ndarray:
         return self.apply(z)[0]
 
 
 def walk_to_section(cfg: Config, walk_s: float = WALK_S, *, located: bool = True,
-                    **options) -> tuple[ReturnMap, Crossing]:
-    """Walk ``walk_s`` s from list K (:func:`taga_mj.simulate.simulate`), then on to the
-    next right heel strike: the :class:`ReturnMap` of that strike's latch pattern and
-    the strike."""
-    from .simulate import simulate
-    opts = engine_options(**options)
-    engine, runner = _stepper(cfg, opts)
-    res = simulate(engine, runner.controller, walk_s)
-    if not res.success:
-        raise SectionError(f"the walk from list K did not reach the limit cycle: {res.message}")
-    cr = find_crossing(runner, res.final.copy(), located=located)
-    return ReturnMap(cfg, cr.state.latch.engaged, located=located, **opts), cr
+                    engine: str = "mujoco", mode: str = "native", integrator: str = "rk4"
+                    ) -> tuple[ReturnMap, Crossing]:
+    """Walk ``walk_s`` s from list K (:func:`taga_mj.simulate.settled_state`), then on to
+    the next right heel strike: the :class:`ReturnMap` of that strike's latch pattern
+    (on the walk's runner) and the strike. ``engine``, ``mode``, ``integrator``:
+    :func:`engine_options`. Raises :class:`SectionError` when the walk falls."""
+    from .simulate import settled_state
+    runner = make_runner(cfg, engine_options(engine, mode, integrator))
+    try:
+        st = settled_state(runner.engine, runner.controller, walk_s,
+                           f"the configuration {cfg.name!r}")
+    except RuntimeError as e:
+        raise SectionError(str(e)) from None
+    cr = find_crossing(runner, st, located=located)
+    return ReturnMap(runner, cr.state.latch.engaged, located=located), cr
 
 
 # -- scales, Jacobian, Newton ----------------------------------------------------------------
 
-def orbit_scales(pmap: ReturnMap, z: np.ndarray, floor: float = 1e-6) -> np.ndarray:
+def orbit_scales(pmap: ReturnMap, z: np.ndarray, period: float | None = None,
+                 floor: float = 1e-6) -> np.ndarray:
     """(n,) each coordinate's range (max - min) along one stride from z, sampled at every
-    step (a rest point's: the range of its point's x - x_pelvis); at least ``floor``."""
+    step of the loop (a rest point's: the range of its point's x - x_pelvis); at least
+    ``floor``. ``period``: the stride's from z (P's), when already known."""
     sec, runner = pmap.section, pmap.runner
     st = sec.from_z(z)
-    n = int(math.ceil(pmap.crossing(st).t / pmap.engine.dt))
+    if period is None:
+        period = pmap.crossing(st).state.t
+    n = int(math.ceil(period / pmap.engine.dt))
     rows = np.empty((n + 1, sec.n))
     for i in range(n + 1):
         rows[i] = sec.coordinates(st)
@@ -613,15 +621,15 @@ class FixedPoint:
 def fixed_point(stride: Callable[[np.ndarray], tuple[np.ndarray, float]], z0: np.ndarray,
                 scale: np.ndarray, *, fd_step: float = FD_STEP, tol: float = TOL,
                 max_iter: int = 8, say: Callable[[str], None] | None = None,
-                names=None) -> FixedPoint:
+                names=None, first: tuple[np.ndarray, float] | None = None) -> FixedPoint:
     """Newton's method on F(z) = P(z) - z, ``stride(z) = (P(z), period)``, with DP by
     central differences (step ``fd_step`` x ``scale``), until the scaled residual
     max |F_i| / scale_i is below ``tol`` or stops decreasing; returns the best iterate,
-    with DP evaluated there."""
+    with DP evaluated there. ``first``: stride(z0), when already computed."""
     P = lambda z: stride(z)[0]  # noqa: E731
     h = fd_step * scale
     z = np.array(z0, dtype=float)
-    Pz, T = stride(z)
+    Pz, T = stride(z) if first is None else first
     res = _scaled(Pz - z, scale)
     history = [res]
     J = None
@@ -670,16 +678,17 @@ def half_decay_strides(max_abs: float) -> float:
     return math.log(0.5) / math.log(max_abs)
 
 
-def heel_gradient(section: Section, z: np.ndarray, scale: np.ndarray,
-                  step: float = 1e-7) -> np.ndarray:
-    """(n,) dh/dz at z, the right heel's height (the section's normal), by central
-    differences of the kinematics (step ``step`` x scale)."""
+def heel_gradient(section: Section, z: np.ndarray) -> np.ndarray:
+    """(n,) dh/dz at z, the right heel's height (the section's normal), exact. On the
+    flat ground h depends on z through qpos alone, and dh/dqpos_j is the heel's vertical
+    velocity at qvel = e_j, i.e. at qd = J e_j with J = dq/dqpos the coordinate
+    Jacobian (:meth:`taga_mj.coords.Coordinates.jacobian`): the heel's velocity
+    (:func:`taga_mj.body.contact_kinematics`) is linear in qd."""
+    st = section.from_z(z)
+    J = section.coords.jacobian(section.coords.from_inertial(st.q, st.qd)[0])
     g = np.zeros(section.n)
-    for i in range(N_BODY):
-        e = np.zeros(section.n)
-        e[i] = step * scale[i]
-        g[i] = (section.heel_height(section.from_z(z + e))
-                - section.heel_height(section.from_z(z - e))) / (2 * e[i])
+    for i, j in enumerate(QPOS_KEPT):
+        g[i] = B.contact_kinematics(st.q, J[:, j], section.cfg.body)[1][HEEL_R, 1]
     return g
 
 
@@ -687,7 +696,7 @@ def normal_gain(section: Section, z: np.ndarray, J: np.ndarray, scale: np.ndarra
     """|n^T DP| / |n| in scaled coordinates, n = dh/dz the section's normal: ~0, since
     every image of P lies on the section (h = 0), so n is a left null vector of DP and
     its multiplier is 0."""
-    n = heel_gradient(section, z, scale)
+    n = heel_gradient(section, z)
     return float(np.linalg.norm((n @ J) * scale) / np.linalg.norm(n * scale))
 
 
@@ -748,7 +757,7 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
         walk_s: float = WALK_S, fd_step: float = FD_STEP, tol: float = TOL,
         n_strides: int = N_STRIDES, perturbation: float = PERTURBATION, seed: int = 0,
         check_step: bool = True, engine: str = "mujoco", mode: str = "native",
-        integrator: str = "rk4", contact: str = "paper") -> dict:
+        integrator: str = "rk4") -> dict:
     """The whole analysis: the orbit, its multipliers and the simulated check; writes
     ``out/floquet.json`` (atomically) when ``out`` is given and returns its contents
     (``half_decay_strides`` is None when max_abs >= 1: never).
@@ -763,28 +772,36 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
       tol: Newton stops below this scaled residual (or when it stops decreasing).
       n_strides, perturbation, seed: the simulated check (:func:`simulated_decay`).
       check_step: DP once more at 10 x ``fd_step`` and how far it differs.
-      engine, mode, integrator, contact: the engine (:func:`engine_options`).
+      engine, mode, integrator: the engine (:func:`engine_options`).
     """
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None
     t0 = time.perf_counter()
     cfg = load_config(config, default="default")
-    opts = engine_options(engine, mode, integrator, contact)
+    opts = engine_options(engine, mode, integrator)
     if say:
         say(f"floquet: walking {walk_s:g} s from list K ({cfg.name}, {opts['engine']} "
             f"{opts['mode']} {opts['integrator']})")
-    pmap, cr0 = walk_to_section(cfg, walk_s, **opts)
+    pmap, cr0 = walk_to_section(cfg, walk_s, engine=engine, mode=mode, integrator=integrator)
     sec = pmap.section
+    switches: dict[bytes, list] = {}          # each Newton stride's located switches, by z
+
+    def stride(z: np.ndarray) -> tuple[np.ndarray, float]:
+        log: list = []
+        Pz, cr = pmap.apply(z, log=log)
+        switches[z.tobytes()] = log
+        return Pz, cr.state.t
+
     z0 = sec.to_z(cr0.state)
-    scale = orbit_scales(pmap, z0)
+    first = stride(z0)
+    scale = orbit_scales(pmap, z0, period=first[1])
     if say:
-        say(f"floquet: section at t = {cr0.t:.5f} s, latched {_pattern(sec.engaged)}, "
+        say(f"floquet: section at t = {cr0.state.t:.5f} s, latched {_pattern(sec.engaged)}, "
             f"{sec.n} coordinates; Newton on P(z) - z")
-    fp = fixed_point(pmap.stride, z0, scale, fd_step=fd_step, tol=tol, say=say,
-                     names=sec.names)
+    fp = fixed_point(stride, z0, scale, fd_step=fd_step, tol=tol, say=say, names=sec.names,
+                     first=first)
     lam = multipliers(fp.jacobian)
     max_abs = float(np.abs(lam[0]))
-    log: list = []
-    pmap.crossing(sec.from_z(fp.z), log=log)
+    log = switches[fp.z.tobytes()]             # the stride from the fixed point
     step_check = None
     if check_step:
         if say:
@@ -800,14 +817,13 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
             f"for {n_strides} strides")
     decay = simulated_decay(pmap.stride, fp.z, scale, size=perturbation, n_strides=n_strides,
                             floor=floor, rng=np.random.default_rng(seed), say=say)
-    raw = _raw_loop(cfg, opts, sec.engaged, fp, scale)
+    raw = _raw_loop(pmap, fp, scale)
     hds = half_decay_strides(max_abs)
     result = {
         "multipliers": [[float(v.real), float(v.imag)] for v in lam],
         "max_abs": max_abs,
         "half_decay_strides": hds if math.isfinite(hds) else None,
         "simulated_decay_ratio": decay.ratio,
-        "abs_multipliers": [float(abs(v)) for v in lam],
         "section_normal_gain": normal_gain(sec, fp.z, fp.jacobian, scale),
         "fixed_point_residual": fp.residual,
         "fixed_point_residual_abs": fp.residual_abs,
@@ -819,7 +835,6 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
         "coordinates": list(sec.names),
         "coordinate_meaning": sec.meaning(),
         "latched_on_section": [B.CONTACTS[k] for k in sec.latched],
-        "latch_pattern_constant": True,      # every crossing passed Section.to_z's check
         "located_switches": [{"t_s": t, "what": what, "fraction": a} for t, what, a in log],
         "fixed_point": fp.z.tolist(),
         "scale": scale.tolist(),
@@ -845,10 +860,10 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
     return result
 
 
-def _raw_loop(cfg: Config, opts: dict, engaged, fp: FixedPoint, scale: np.ndarray) -> dict:
-    """The loop as it is (no located switches) from the fixed point for
-    :data:`RAW_STRIDES` strides: how far its strikes stay from z* (scaled 2-norm)."""
-    raw = ReturnMap(cfg, engaged, located=False, **opts)
+def _raw_loop(pmap: ReturnMap, fp: FixedPoint, scale: np.ndarray) -> dict:
+    """The loop as it is (no located switches, on ``pmap``'s runner) from the fixed point
+    for :data:`RAW_STRIDES` strides: how far its strikes stay from z* (scaled 2-norm)."""
+    raw = ReturnMap(pmap.runner, pmap.section.engaged, located=False, t_max=pmap.t_max)
     z, dist, periods = fp.z, [], []
     for _ in range(RAW_STRIDES):
         z, T = raw.stride(z)

@@ -109,10 +109,9 @@ class Model(NamedTuple):
     sensordata: np.ndarray      # view of MjData.sensordata (MuJoCo's own contact/limits)
     grf_adr: np.ndarray         # (4,) sensordata address of each grf_<point> sensor
     limit_adr: np.ndarray       # (7,) sensordata address of each limit_<joint> sensor
-    hinge_dof: np.ndarray       # (7,) dof of each joint's hinge
+    hinge_dof: np.ndarray       # (7,) dof (= qpos address, mjcf.compile_model) of each hinge
     gear: np.ndarray            # (7,) motor gear (sign of the hinge in A^T C)
     hinge_damping: np.ndarray   # (7,) MuJoCo's damping of each hinge (eq. 12's b1, b2)
-    hinge_qpos: np.ndarray      # (7,) qpos address of each joint's hinge
     hinge_mid: np.ndarray       # (7,) middle of each hinge's range (which limit is near)
     ctrl_kind: int
     n_c: int                    # controller state size
@@ -316,7 +315,7 @@ def mujoco_frame(q: np.ndarray, qd: np.ndarray, m: Model, F_g: np.ndarray,
             dof = m.hinge_dof[j]
             # jointlimitfrc is the limit row's force (>= 0); its generalized force pushes
             # away from the nearer bound: + at the lower, - at the upper
-            side = 1.0 if m.qpos[m.hinge_qpos[j]] < m.hinge_mid[j] else -1.0
+            side = 1.0 if m.qpos[dof] < m.hinge_mid[j] else -1.0
             T_p[j] = m.gear[j] * (side * m.sensordata[m.limit_adr[j]]
                                   - m.hinge_damping[j] * m.qvel[dof])
 

@@ -143,8 +143,8 @@ class MujocoEngine:
         self._act = np.array([m.actuator(j).id for j in B.JOINTS])
         if np.any(self._act != np.arange(B.N_JOINT)):
             raise RuntimeError("taga8.xml actuators are not in body.JOINTS order")
-        self._gear = m.actuator_gear[self._act, 0].copy()
-        self._hinge_dof = np.array([m.joint(j).dofadr[0] for j in B.JOINTS])
+        self.gear = m.actuator_gear[self._act, 0].copy()      # sign of each joint's motor
+        self.hinge_dof = np.array([m.joint(j).dofadr[0] for j in B.JOINTS], dtype=np.int64)
         self._contact_geom = {m.geom(s).id: k for k, s in enumerate(mjcf.CONTACT_SITES)}
         self._cfrc_child = np.array([m.body(B.SEGMENTS[a] if C.SEGMENT_HINGE[B.SEGMENTS[a]] == j
                                             else B.SEGMENTS[b]).id
@@ -236,7 +236,7 @@ class MujocoEngine:
             f = np.where(d.efc_type == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT, d.efc_force, 0.0)
             mujoco.mj_mulJacTVec(m, d, lim, f)
         qf = d.qfrc_damper + d.qfrc_spring + lim
-        return self._gear * qf[self._hinge_dof]
+        return self.gear * qf[self.hinge_dof]
 
     def joint_forces(self) -> np.ndarray:
         """(14,) F = (F_x1..7, F_y1..7): joint j's force on its upper segment (eq. 10),

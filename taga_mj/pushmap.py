@@ -56,12 +56,10 @@ def reference(setup: Setup):
     from .controller import NeuralController
     from .experiment import right_heel_strikes
     from .params import load_config
-    from .simulate import simulate
+    from .simulate import settled_state, simulate
     cfg = load_config(setup.config)
-    res = simulate(_engine(cfg, setup), NeuralController(cfg), setup.settle)
-    if not res.success:
-        raise RuntimeError(f"{setup.config!r} does not walk {setup.settle:g} s: {res.message}")
-    st = res.final
+    st = settled_state(_engine(cfg, setup), NeuralController(cfg), setup.settle,
+                       f"configuration {setup.config!r}")
     ahead = simulate(_engine(cfg, setup), NeuralController(cfg), 2.0 + setup.after, state=st)
     s = right_heel_strikes(ahead)
     s = s[s >= st.t + 0.5]

@@ -38,6 +38,7 @@ import numpy as np
 
 from . import body as B
 from .body import N_JOINT, N_Q, N_SEG, BodyArrays, constraint_jacobian, constraint_rhs
+from .coords import Coordinates
 from .jit import inline_kernel, kernel
 from .params import Config
 
@@ -220,6 +221,7 @@ class ReferenceEngine:
         self.geom = B.Geometry.from_params(cfg.body)
         self.constraints = B.ConstraintMatrices(self.geom)
         self.terrain = Terrain(cfg.ground)
+        self.coords = Coordinates(cfg.body)   # to MuJoCo's minimal coordinates (analyses)
         self.dt = cfg.sim.dt
         self.use_gravity, self.use_ground, self.use_passive = gravity, ground, passive
         self.project_velocities = project

@@ -108,13 +108,10 @@ def walks(cfg: Config, setup: Setup, state=None) -> dict[str, Any]:
 def limit_cycle_state(setup: Setup):
     """The unchanged gait's state after ``settle`` s from list K."""
     from .controller import NeuralController
-    from .simulate import simulate
+    from .simulate import settled_state
     cfg = load_config(setup.config)
-    res = simulate(_engine(cfg, setup), NeuralController(cfg), setup.settle)
-    if not res.success:
-        raise RuntimeError(f"configuration {setup.config!r} does not walk {setup.settle:g} s "
-                           f"from list K: {res.message}")
-    return res.final
+    return settled_state(_engine(cfg, setup), NeuralController(cfg), setup.settle,
+                         f"configuration {setup.config!r}")
 
 
 def bisect_side(job) -> dict[str, Any]:

@@ -223,7 +223,8 @@ class SimResult:
 def simulate(engine: Engine, controller: Controller, duration: float, *,
              state: SimState | None = None, record_dt: float = 0.005,
              stop_on_fall: bool = True, progress: bool | Callable[[str], None] = False,
-             progress_every: float = 5.0, schedule=None) -> SimResult:
+             progress_every: float = 5.0, schedule=None,
+             keep_interrupted: bool = False) -> SimResult:
     """Run ``engine`` with ``controller`` for ``duration`` seconds in the compiled loop
     (:mod:`taga_mj.loop`).
 
@@ -235,6 +236,10 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
       progress: True prints progress lines to stderr; a callable receives them.
       schedule: perturbations (:class:`taga_mj.schedule.Schedule`): force pulses,
         a u0 time course, periodic neural inputs, parameter changes.
+      keep_interrupted: on Ctrl-C, return the run up to there with status
+        "interrupted" (``taga-mj walk`` keeps it); otherwise KeyboardInterrupt is
+        raised once the loop has stopped cleanly between chunks (so no caller takes
+        a cut-short run for a result).
     Returns:
       The :class:`SimResult`; samples are taken at the start and every
       ``record_dt`` after it, and at the fall that ends a run (``stop_on_fall``).
@@ -291,6 +296,8 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
                 wall = time.perf_counter() - t0
                 say(f"  t = {st.t:6.1f} s   x_pelvis = {st.q[B.X][B.PELVIS]:7.2f} m   "
                     f"wall {wall:6.1f} s ({done * dt / max(wall, 1e-9):4.2f}x real time)")
+    if status == "interrupted" and not keep_interrupted:
+        raise KeyboardInterrupt(message)
     ended_by_fall = status in ("diverged", "interrupted") or (status == "fell" and stop_on_fall)
     if done == n_steps and n_steps % every == 0 and not ended_by_fall:
         runner.record(st, rec, count)            # the final state is a record time
@@ -377,3 +384,59 @@ def load_state(path: str | os.PathLike) -> SimState:
     """Load a state written by :func:`save_state`."""
     with np.load(path) as a:
         return SimState.from_arrays(a)
+
+
+def read_state(path: str | os.PathLike, n_state: int, what: str = "--resume") -> SimState:
+    """:func:`load_state` of a file a user named (``what`` says where), checked: a
+    missing, damaged or foreign file, or one with another number of controller states
+    than ``n_state``, is a :class:`~taga_mj.params.ConfigError` naming it."""
+    import zipfile
+    from .params import ConfigError
+    if not os.path.isfile(path):
+        raise ConfigError(f"{what}: {path} does not exist (give DIR/state.npz of a run)")
+    try:
+        st = load_state(path)
+    except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile) as e:
+        raise ConfigError(f"{what}: {path} is not a taga-mj state file ({e})") from None
+    if st.c.shape != (n_state,):
+        raise ConfigError(f"{what}: {path} holds {st.c.shape[0]} controller states; the "
+                          f"controller has {n_state}")
+    return st
+
+
+def settled_state(engine: Engine, controller: Controller, settle: float,
+                  what: str = "the configuration") -> SimState:
+    """The end state of ``settle`` s walked from list K (on or near the limit cycle):
+    the start the analyses perturb. RuntimeError when the walk falls."""
+    res = simulate(engine, controller, settle)
+    if not res.success:
+        raise RuntimeError(f"{what} does not walk {settle:g} s from list K: {res.message}")
+    return res.final
+
+
+#: The files of a run folder (:func:`write_run`, read by :func:`taga_mj.analysis.load_run`).
+RUN_FILES = ("metrics.json", "trajectory.npz", "state.npz")
+
+
+def write_run(out, res: SimResult, cfg: Config, **info) -> dict:
+    """``out``/metrics.json, trajectory.npz and state.npz of a run (:data:`RUN_FILES`, the
+    files of ``taga-mj walk``): the gait metrics (:func:`taga_mj.gait.run_metrics`), the
+    run's status, timing and configuration, and ``info`` (engine options, controller,
+    ...). Returns the metrics as written."""
+    from pathlib import Path
+    from .files import save_json
+    from .gait import nan_to_none, run_metrics
+    out = Path(out)
+    m = run_metrics(res)
+    metrics = {
+        "status": "interrupted" if res.status == "interrupted" else m["status"],
+        "message": res.message, "t_end": float(res.t[-1]), "t_fall": res.t_fall,
+        **{k: v for k, v in m.items() if k not in ("status", "t_end")},
+        "engine": res.engine, **info, "wall_s": res.wall_s,
+        "realtime_factor": (res.t[-1] - res.t[0]) / res.wall_s if res.wall_s > 0 else None,
+        "record_dt": res.record_dt, "config": cfg.to_dict()}
+    metrics = nan_to_none(metrics)
+    save_npz(out / "trajectory.npz", res.arrays())
+    save_state(out / "state.npz", res.final)
+    save_json(out / "metrics.json", metrics)
+    return metrics

@@ -66,7 +66,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
-from .files import _json_default, save_json, write_text
+from .files import plain_json, save_json, write_text
 from .gait import TRANSIENT_S
 from .params import ConfigError, apply_overrides, load_config, paper_config, read_toml
 
@@ -272,7 +272,7 @@ def execute(task: Callable[[Point], Mapping], point: Point) -> dict[str, Any]:
         result = task(point)
         if not isinstance(result, Mapping):
             raise TypeError(f"the task returned {type(result).__name__}, not a dict")
-        result = json.loads(json.dumps(dict(result), default=_json_default))
+        result = plain_json(dict(result))
         rec.update(status="ok", result=result)
     except Exception as e:
         rec.update(status="error", error=f"{type(e).__name__}: {e}",
@@ -312,12 +312,7 @@ def run_sweep(task: Callable[[Point], Mapping], sweep: Sweep | Mapping[str, Any]
     """
     if not isinstance(sweep, Sweep):
         sweep = Sweep.from_spec(sweep)
-    if dask is not None and jobs is not None:
-        raise ValueError("give jobs (local processes) or dask (a cluster), not both")
-    if jobs is None:
-        jobs = os.cpu_count() or 1
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    check_execution(jobs, dask)
     check = getattr(task, "check", None)
     if callable(check):
         check(sweep.points)
@@ -327,12 +322,7 @@ def run_sweep(task: Callable[[Point], Mapping], sweep: Sweep | Mapping[str, Any]
     finished = _finished(sweep.points, runs, retry_errors) if resume else {}
     todo = [p for p in sweep.points if p.id not in finished]
     bar = Progress(len(sweep.points), len(finished), enabled=progress)
-    if dask is not None:
-        results = _on_dask(task, todo, dask)
-    elif jobs == 1 or len(todo) <= 1:
-        results = (execute(task, p) for p in todo)
-    else:
-        results = _on_pool(task, todo, min(jobs, len(todo)))
+    results = run_points(task, todo, jobs=jobs, dask=dask)
     try:
         for rec in results:
             save_json(runs / f"{rec['id']}.json", rec)
@@ -354,6 +344,41 @@ def run_sweep(task: Callable[[Point], Mapping], sweep: Sweep | Mapping[str, Any]
         raise
     bar.close()
     return _summarise(out, sweep, finished)
+
+
+def check_execution(jobs: int | None, dask: Any) -> None:
+    """Raise ValueError unless ``jobs`` (None or an integer >= 1) and ``dask`` (None or
+    a scheduler) name one way of running (:func:`run_sweep`'s arguments)."""
+    if dask is not None and jobs is not None:
+        raise ValueError("give jobs (local processes) or dask (a cluster), not both")
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+
+
+def run_points(task: Callable[[Point], Mapping], todo: Sequence[Point], *,
+               jobs: int | None = None, dask: Any = None) -> Iterator[dict[str, Any]]:
+    """The run records of ``task`` at the points ``todo`` (:func:`execute`), as they
+    finish: on the Dask cluster ``dask``, in this process (``jobs=1`` or a single
+    point), or on a spawned pool of ``jobs`` processes (default one per core). The
+    iterator's ``close()`` stops the workers (:func:`run_sweep` calls it on Ctrl-C)."""
+    check_execution(jobs, dask)
+    if jobs is None:
+        jobs = os.cpu_count() or 1
+    if dask is not None:
+        return _on_dask(task, todo, dask)
+    if jobs == 1 or len(todo) <= 1:
+        return (execute(task, p) for p in todo)
+    return _on_pool(task, todo, min(jobs, len(todo)))
+
+
+def add_execution_args(ap: argparse.ArgumentParser) -> None:
+    """``--jobs N | --dask ADDRESS`` (:func:`run_points`), for ``taga-mj sweep`` and
+    ``taga-mj tune``."""
+    where = ap.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=int, default=None, metavar="N",
+                       help="local worker processes (default: one per core)")
+    where.add_argument("--dask", default=None, metavar="ADDRESS",
+                       help="a Dask scheduler, tcp://host:8786 (needs taga-mj[dask])")
 
 
 def _init_worker() -> None:
@@ -457,7 +482,7 @@ def _task_record(task) -> dict[str, Any]:
 def _record_of(sweep: Sweep, task) -> dict[str, Any]:
     rec = {"spec": sweep.spec, "task": _task_record(task),
            "points": [{"id": p.id, "params": dict(p.params)} for p in sweep.points]}
-    return json.loads(json.dumps(rec, default=_json_default))
+    return plain_json(rec)
 
 
 def _differences(old: Any, new: Any, path: str, out: list[str]) -> None:
@@ -660,11 +685,7 @@ def main(argv: Sequence[str] | None = None, *, task: Callable | None = None) -> 
     ap.add_argument("file", metavar="SWEEP.toml",
                     help="[sweep] grid or random, [task] the WalkTask fields")
     ap.add_argument("--out", required=True, metavar="DIR")
-    where = ap.add_mutually_exclusive_group()
-    where.add_argument("--jobs", type=int, default=None, metavar="N",
-                       help="local worker processes (default: one per core)")
-    where.add_argument("--dask", default=None, metavar="ADDRESS",
-                       help="a Dask scheduler, tcp://host:8786 (needs taga-mj[dask])")
+    add_execution_args(ap)
     ap.add_argument("--resume", action="store_true", help="finish an interrupted sweep in DIR")
     ap.add_argument("--retry-errors", action="store_true",
                     help="with --resume, run again the points recorded as errors")

@@ -122,7 +122,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from . import sweep
-from .files import atomic_write, save_json, writable_dir, write_text
+from .files import atomic_write, plain_json, save_json, writable_dir, write_text
 from .gait import TRANSIENT_S
 from .params import (GROUPS, ConfigError, Config, ConnectionParams, ImpedanceParams,
                      OscillatorParams, RhythmicParams, SensoryParams, apply_overrides,
@@ -401,18 +401,16 @@ class TuneTask:
             raise ConfigError(f"tune --duration: {self.duration!r} must be a number > 0 s")
 
     def walk(self, cfg: Config):
-        """The :class:`~taga_mj.simulate.SimResult` of ``cfg`` walked from list K;
-        KeyboardInterrupt if Ctrl-C cut it short (an interrupted walk is no result)."""
+        """The :class:`~taga_mj.simulate.SimResult` of ``cfg`` walked from list K
+        (Ctrl-C raises KeyboardInterrupt from :func:`~taga_mj.simulate.simulate`: an
+        interrupted walk is no result)."""
         from .controller import NeuralController
         from .engine_model import make_engine
         from .simulate import simulate
         engine = make_engine(cfg, self.engine, mode=self.mode, integrator=self.integrator,
                              contact=self.contact)
-        res = simulate(engine, NeuralController(cfg), self.duration,
-                       record_dt=cfg.sim.record_dt)
-        if res.status == "interrupted":
-            raise KeyboardInterrupt(res.message)
-        return res
+        return simulate(engine, NeuralController(cfg), self.duration,
+                        record_dt=cfg.sim.record_dt)
 
     def __call__(self, point: sweep.Point) -> dict[str, Any]:
         from . import analysis as A
@@ -477,17 +475,10 @@ def evaluate(task: Callable, points: Sequence[sweep.Point], runs: str | os.PathL
     done: dict[str, dict] = {}
     for p in points:
         rec = sweep.read_run(runs / f"{p.id}.json")
-        if rec is not None and rec.get("params") == json.loads(json.dumps(dict(p.params))):
+        if rec is not None and rec.get("params") == plain_json(dict(p.params)):
             done[p.id] = rec
     todo = [p for p in points if p.id not in done]
-    if jobs is None:
-        jobs = os.cpu_count() or 1
-    if dask is not None:
-        results = sweep._on_dask(task, todo, dask)
-    elif jobs == 1 or len(todo) <= 1:
-        results = (sweep.execute(task, p) for p in todo)
-    else:
-        results = sweep._on_pool(task, todo, min(jobs, len(todo)))
+    results = sweep.run_points(task, todo, jobs=jobs, dask=dask)
     for p in points:
         if p.id in done and on_result is not None:
             on_result(done[p.id])
@@ -688,10 +679,10 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
     if isinstance(evaluations, bool) or not isinstance(evaluations, int) or evaluations < popsize:
         raise ConfigError(f"tune --evaluations: {evaluations!r} is less than one generation "
                           f"(popsize {popsize}); give more, or a smaller --popsize")
-    if dask is not None and jobs is not None:
-        raise ConfigError("tune: give --jobs (local processes) or --dask (a cluster), not both")
-    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
-        raise ConfigError(f"tune --jobs: {jobs!r} must be an integer >= 1")
+    try:
+        sweep.check_execution(jobs, dask)
+    except ValueError as e:
+        raise ConfigError(f"tune: {e}") from None
     settings = settings_of(objective, space, seed=seed, popsize=popsize, sigma0=float(sigma0),
                            start=start, x0=x0, task=task)
     out = writable_dir(out)
@@ -935,11 +926,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--groups", default=DEFAULT_GROUPS, metavar="G,G",
                     help=f"searched values: the paper's lists {', '.join(PAPER_LISTS)}, "
                          f"configuration groups or group.name (default {DEFAULT_GROUPS})")
-    where = ap.add_mutually_exclusive_group()
-    where.add_argument("--jobs", type=int, default=None, metavar="N",
-                       help="local worker processes (default: one per core)")
-    where.add_argument("--dask", default=None, metavar="ADDRESS",
-                       help="a Dask scheduler, tcp://host:8786 (needs taga-mj[dask])")
+    sweep.add_execution_args(ap)
     ap.add_argument("--resume", action="store_true", help="continue the search in DIR")
     ap.add_argument("--popsize", type=int, default=None, metavar="P",
                     help="candidates per generation (default 4 + 3 ln n)")

@@ -8,12 +8,18 @@ import pytest
 
 from taga_mj import body as B
 from taga_mj import coords as C
-from taga_mj.params import Config, paper_config
+from taga_mj.params import Config, load_config, paper_config
 
 
 @pytest.fixture(scope="session")
 def cfg() -> Config:
     return paper_config()
+
+
+@pytest.fixture(scope="session")
+def default_cfg() -> Config:
+    """The default configuration (the paper's values with q6 x 0.9): the one that walks."""
+    return load_config("default")
 
 
 @pytest.fixture(scope="session")

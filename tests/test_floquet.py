@@ -15,11 +15,16 @@ import pytest
 
 from taga_mj import body as B
 from taga_mj import floquet as F
+from taga_mj.engine_model import make_engine
+from taga_mj.functions import RAMP_WIDTH, ramp1
 from taga_mj.params import apply_overrides, load_config
+from taga_mj.sensory import CONTACT_SIGNALS
 
 #: Strides of P iterated from the 60 s walk's strike: the orbit contracts by ~0.6 per
 #: stride, so ~4e-3 (scaled) shrinks below 1e-9.
 REFINE_STRIDES = 40
+#: The orbit's period (`taga-mj experiment floquet`, MuJoCo native RK4, dt 0.25 ms) [s].
+PERIOD_S = 1.1289338213724522
 
 
 @pytest.fixture(scope="module")
@@ -57,23 +62,31 @@ def test_section_refuses_another_latch_pattern(orbit):
     with pytest.raises(F.SectionError, match="latch pattern"):
         pmap.section.to_z(st)
     with pytest.raises(ValueError, match="right foot is free"):
-        F.Section(pmap.section.cfg, [True, False, False, True])
+        F.Section(pmap.engine, [True, False, False, True])
 
 
 def test_section_needs_flat_ground():
     cfg = apply_overrides(load_config("default"), {"ground.terrain": "slope",
                                                    "ground.slope": 0.05})
     with pytest.raises(ValueError, match="flat ground"):
-        F.Section(cfg, [False, False, False, True])
+        F.Section(make_engine(cfg), [False, False, False, True])
+
+
+def test_section_uses_the_engines_coordinates_and_terrain(orbit):
+    pmap, _, _, _ = orbit
+    assert pmap.section.coords is pmap.engine.coords
+    assert pmap.section.terrain is pmap.engine.terrain
 
 
 def test_strike_is_located_inside_its_step(orbit):
     pmap, z, _, _ = orbit
     _, cr = pmap.apply(z)
-    steps = cr.t / pmap.engine.dt
+    steps = cr.state.t / pmap.engine.dt
     assert abs(steps - round(steps)) > 1e-3          # the period is off the step grid
     assert 0.0 < cr.fraction < 1.0
-    assert abs(cr.height) < 1e-12                    # the heel at the ground [m]
+    assert cr.point == F.HEEL_R
+    pos, _, _ = B.contact_kinematics(cr.state.q, cr.state.qd, pmap.section.cfg.body)
+    assert abs(pos[F.HEEL_R, 1] - pmap.section.cfg.ground.height) < 1e-12   # at the ground [m]
     assert abs(pmap.section.heel_height(cr.state)) < 1e-12
     eng = cr.state.latch.engaged
     assert not eng[F.HEEL_R] and not eng[F.TOE_R]    # free at the strike, latched next step
@@ -87,6 +100,7 @@ def test_return_map_has_the_refined_fixed_point(orbit):
     Pz, T = pmap.stride(z)
     assert F._scaled(Pz - z, scale) < 1e-8
     assert 1.0 < T < 1.3
+    assert T == pytest.approx(PERIOD_S, abs=1e-8)
 
 
 def test_translation_leaves_P_unchanged(orbit):
@@ -94,23 +108,66 @@ def test_translation_leaves_P_unchanged(orbit):
     at0, cr0 = pmap.apply(z, x_pelvis=0.0)
     at12, cr12 = pmap.apply(z, x_pelvis=12.3)
     assert F._scaled(at12 - at0, scale) < 1e-10      # measured 2e-13
-    assert abs(cr12.t - cr0.t) < 1e-12
+    assert abs(cr12.state.t - cr0.state.t) < 1e-12
     dx = cr12.state.q[B.X][B.PELVIS] - cr0.state.q[B.X][B.PELVIS]
     assert abs(dx - 12.3) < 1e-9
 
 
-@pytest.mark.parametrize("i", [3, 20, 47])      # qpos:hip_r, u:hip_flex_r, the toe_l rest point
-def test_P_is_smooth_at_the_fd_step(orbit, i):
+@pytest.mark.parametrize("name", ["qpos:hip_r", "u:trunk_ext", "u:hip_flex_r",
+                                  "x_rest-x_pelvis:toe_l"])
+def test_P_is_smooth_at_the_fd_step(orbit, name):
     """Central differences (scaled) at the step and at a tenth of it agree to the
     rounding of P (measured 2e-7; the loop's own P, located=False, differs by 9e-3 in
     the hip_r column)."""
     pmap, z, scale, _ = orbit
+    i = pmap.section.names.index(name)
     e = np.zeros(z.shape[0])
 
     def column(h):
         e[i] = h * scale[i]
         return (pmap(z + e) - pmap(z - e)) / (2 * e[i]) * scale[i] / scale
     assert np.max(np.abs(column(F.FD_STEP) - column(F.FD_STEP / 10))) < 2e-6
+
+
+def test_coordinate_indices():
+    """The z layout of the module docstring: 9 qpos, 10 qvel, 28 neurons, then the
+    rest points (the indices the smoothness test once named by number)."""
+    sec = F.Section(make_engine(load_config("default")), [False, False, False, True])
+    assert sec.n == 48
+    assert [sec.names[i] for i in (3, 20, 21, 47)] == [
+        "qpos:hip_r", "u:trunk_ext", "u:hip_flex_r", "x_rest-x_pelvis:toe_l"]
+
+
+def test_section_normal_is_the_heels_height_gradient(orbit):
+    """The exact dh/dz (coordinate Jacobian) against central differences of the heel's
+    height itself (step 1e-7 of the ranges: truncation and rounding ~1e-8)."""
+    pmap, z, scale, _ = orbit
+    sec = pmap.section
+    g = F.heel_gradient(sec, z)
+    fd = np.zeros(sec.n)
+    for i in range(sec.n):
+        e = np.zeros(sec.n)
+        e[i] = 1e-7 * scale[i]
+        fd[i] = (sec.heel_height(sec.from_z(z + e)) - sec.heel_height(sec.from_z(z - e))) / (
+            2 * e[i])
+    np.testing.assert_allclose(g, fd, rtol=0, atol=1e-6 * np.max(np.abs(fd)))
+    assert np.all(g[len(F.QPOS_KEPT):] == 0.0)      # no velocity, neuron or rest point enters
+    assert abs(g[0] - 1.0) < 1e-12                   # rootz lifts the heel one for one
+
+
+def test_foot_force_is_the_argument_of_the_loops_contact_signals(orbit):
+    """ramp1(foot_force) is the loop's own s_ron, s_lon (eq. 24) along a stride."""
+    pmap, z, _, _ = orbit
+    runner, st = pmap.runner, pmap.section.from_z(z)
+    seen = set()
+    for _ in range(300):
+        runner.advance(st, 15, check_fall=False)
+        for side in F.FEET:
+            f = F.foot_force(runner, st, side)
+            s_on = runner.work.contact[CONTACT_SIGNALS.index(f"s_{side}on")]
+            assert ramp1(f) == s_on
+            seen.add((side, f >= RAMP_WIDTH))
+    assert len(seen) == 4                            # each foot loaded and unloaded
 
 
 def _linear_map(rng, n=6, radius=0.7):
@@ -140,10 +197,17 @@ def test_newton_finds_the_fixed_point_and_its_multipliers():
 
 def test_simulated_decay_measures_the_leading_multiplier():
     _, z0, stride = _linear_map(np.random.default_rng(4))
-    d = F.simulated_decay(stride, z0, np.ones(z0.shape[0]), size=1e-4, n_strides=40,
+    scale = np.linspace(0.5, 2.0, z0.shape[0])       # distances are in scaled coordinates
+    d = F.simulated_decay(stride, z0, scale, size=1e-4, n_strides=40,
                           first=10, floor=1e-14, rng=np.random.default_rng(0))
     assert abs(d.ratio - 0.7) < 0.01
     assert d.distance[0] == pytest.approx(1e-4)
+    u = np.random.default_rng(0).standard_normal(z0.shape[0])    # replay it here
+    z = z0 + 1e-4 * scale * u / np.linalg.norm(u)
+    for k in range(1, 41):
+        z = stride(z)[0]
+        assert d.distance[k] == pytest.approx(np.linalg.norm((z - z0) / scale), rel=1e-12)
+    assert (d.first, d.last) == (10, 40) and np.all(d.periods == 1.0)
 
 
 def test_half_decay_strides():
@@ -164,9 +228,19 @@ def test_whole_analysis_is_stable_and_the_simulated_decay_agrees(tmp_path):
     lam = np.array(r["multipliers"])
     mags = np.hypot(lam[:, 0], lam[:, 1])
     assert len(lam) == r["dimension"] == len(r["coordinates"])
+    assert r["dimension"] == 48                      # 9 + 10 + 28 + the toe_l rest point
     assert np.all(np.diff(mags) <= 1e-12) and r["max_abs"] == pytest.approx(mags[0])
     assert r["max_abs"] < 1.0
     assert r["half_decay_strides"] == pytest.approx(math.log(0.5) / math.log(r["max_abs"]))
+    # the published numbers (README, "Stability of the limit cycle")
+    np.testing.assert_allclose(lam[:6], [[-0.1034, 0.5868], [-0.1034, -0.5868],
+                                         [0.4368, 0.0], [-0.0753, 0.1242],
+                                         [-0.0753, -0.1242], [0.0848, 0.0]], atol=1e-4)
+    assert r["max_abs"] == pytest.approx(0.5958, abs=1e-4)
+    assert r["half_decay_strides"] == pytest.approx(1.34, abs=0.005)
+    assert r["period_s"] == pytest.approx(PERIOD_S, abs=1e-8)
+    assert np.min(mags) < 1e-8                       # the section normal's multiplier 0
+    assert len(r["newton_residuals"]) == 4 and np.all(np.diff(r["newton_residuals"]) < 0)
     assert r["fixed_point_residual"] < F.TOL
     assert r["section_normal_gain"] < 1e-6
     # measured 0.603 against 0.596 (seed 0); a subdominant mode of 0.44 and the

@@ -44,29 +44,31 @@ def test_python_controller_equals_the_same_torques_as_data(cfg, engine, opts):
     # one call per RK4 stage (native: the step's one evaluation; no state, so no inner
     # stages), plus the evaluation of the record at the end of the run
     stages = 1 if opts.get("mode") == "native" else 4
-    assert py.calls == 400 * stages + 1
+    assert py.calls == round(0.1 / eng.dt) * stages + 1
     np.testing.assert_allclose(obj.q, data.q, rtol=0, atol=1e-11)
     np.testing.assert_allclose(obj.T_a, data.T_a, rtol=1e-12, atol=1e-9)
 
 
-@pytest.mark.parametrize("engine,opts", SCHEMES)
-def test_single_steps_are_the_whole_run(default_cfg_, engine, opts):
-    cfg = default_cfg_
-    eng = make_engine(cfg, engine, **opts)
-    ctl = NeuralController(cfg)
-    whole = simulate(eng, ctl, 0.05)
+@pytest.fixture(params=SCHEMES, ids=lambda p: "-".join([p[0], *p[1].values()]))
+def neural_walker(request, default_cfg):
+    """(engine, NeuralController) of the default configuration, on each scheme."""
+    name, opts = request.param
+    return make_engine(default_cfg, name, **opts), NeuralController(default_cfg)
+
+
+def test_single_steps_are_the_whole_run(neural_walker):
+    eng, ctl = neural_walker
+    n = round(0.05 / eng.dt)
+    whole = simulate(eng, ctl, n * eng.dt)
     st = eng.initial(ctl)
-    for _ in range(200):
+    for _ in range(n):
         eng.step(st, ctl)
     assert np.array_equal(st.q, whole.final.q) and np.array_equal(st.c, whole.final.c)
-    assert st.t == whole.final.t and st.n_steps == whole.final.n_steps == 200
+    assert st.t == whole.final.t and st.n_steps == whole.final.n_steps == n
 
 
-@pytest.mark.parametrize("engine,opts", SCHEMES)
-def test_records_hold_the_engines_own_evaluation(default_cfg_, engine, opts):
-    cfg = default_cfg_
-    eng = make_engine(cfg, engine, **opts)
-    ctl = NeuralController(cfg)
+def test_records_hold_the_engines_own_evaluation(neural_walker):
+    eng, ctl = neural_walker
     res = simulate(eng, ctl, 0.3)
     st = res.final
     # re-evaluate the record at the final state (the last record is at the end)
@@ -75,12 +77,6 @@ def test_records_hold_the_engines_own_evaluation(default_cfg_, engine, opts):
     np.testing.assert_array_equal(res.T_a[-1], ev["T_a"])
     np.testing.assert_array_equal(res.extra["du"][-1], ev["dc"][:14])
     assert res.t[-1] == st.t
-
-
-@pytest.fixture(scope="module")
-def default_cfg_():
-    from taga_mj.params import load_config
-    return load_config("default")
 
 
 def test_mujoco_contact_applies_only_the_active_torques(cfg):
@@ -112,22 +108,21 @@ def test_contact_and_joints_are_chosen_apart(cfg, contact, joints):
     assert np.array_equal(eng.data.ctrl, np.zeros(7)) == (joints == "mujoco")
 
 
-def test_mujoco_contact_still_marks_touchdowns(cfg):
+def test_mujoco_contact_still_marks_touchdowns(default_cfg):
     """With MuJoCo's contact the latches carry no force but still time the gait events
     (heel and toe touchdown and lift-off), as on the paper's contact."""
-    from taga_mj.params import load_config
-    dflt = load_config("default")
-    res = simulate(make_engine(dflt, contact="mujoco"), NeuralController(dflt), 1.2)
+    res = simulate(make_engine(default_cfg, contact="mujoco"), NeuralController(default_cfg),
+                   1.2)
     ev = res.contact_events
     assert len(ev) >= 4
     assert set(ev[:, 2]) == {0.0, 1.0}          # touchdowns and lift-offs
 
 
-def test_events_are_complete_across_a_full_buffer(default_cfg_):
+def test_events_are_complete_across_a_full_buffer(default_cfg):
     """The loop returns to Python when its event buffer has no room for a step's events
     and goes on: a tiny buffer gives the same events and the same run as a large one."""
     from taga_mj.simulate import Runner
-    cfg = default_cfg_
+    cfg = default_cfg
     eng = make_engine(cfg)
     out = []
     for rows in (256, 5):

@@ -24,11 +24,6 @@ def _engine(name, cfg):
     return MujocoEngine(cfg, mode="native")
 
 
-@pytest.fixture(scope="module")
-def default_cfg():
-    return load_config("default")
-
-
 @pytest.mark.parametrize("engine", ["mujoco", "reference"])
 def test_same_run_twice_is_bit_identical(default_cfg, engine):
     runs = [simulate(_engine(engine, default_cfg), NeuralController(default_cfg), 0.6)
@@ -97,3 +92,34 @@ def test_mujoco_configuration_walks_on_the_mjcf_contact_like_the_golden_run():
     assert m["cycle_period_cv"] < 0.005
     for key, tol in g["tolerances"].items():
         assert m[key] == pytest.approx(ref[key], rel=tol), key
+
+
+def test_ctrl_c_raises_unless_the_run_is_to_be_kept():
+    """Ctrl-C during `simulate` stops the loop cleanly between chunks and raises
+    KeyboardInterrupt (a sweep's or a search's task must not take a cut-short run for a
+    result); `keep_interrupted=True` (taga-mj walk) returns it marked interrupted."""
+    import signal
+    import subprocess
+    import sys
+    code = ("import sys, time\n"
+            "from taga_mj.params import load_config\n"
+            "from taga_mj.controller import NeuralController\n"
+            "from taga_mj.engine_model import make_engine\n"
+            "from taga_mj.simulate import simulate\n"
+            "cfg = load_config('default'); eng = make_engine(cfg)\n"
+            "simulate(eng, NeuralController(cfg), 0.1)\n"
+            "print('go', flush=True)\n"
+            "try:\n"
+            "    r = simulate(eng, NeuralController(cfg), 600.0, keep_interrupted=KEEP)\n"
+            "    print('returned', r.status, flush=True)\n"
+            "except KeyboardInterrupt as e:\n"
+            "    print('raised', e, flush=True)\n")
+    for keep, expect in ((False, "raised interrupted at t ="), (True, "returned interrupted")):
+        p = subprocess.Popen([sys.executable, "-c", code.replace("KEEP", str(keep))],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert p.stdout.readline().strip() == "go"
+        import time
+        time.sleep(0.5)
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=120)
+        assert out.startswith(expect), out + err
