@@ -24,6 +24,10 @@ paper's robustness range for (d)) are flagged.
     python scripts/search_gait.py --stage single --horizon 20 --out renders/search
     python scripts/search_gait.py --stage cma --horizon 20 --budget 200 --out renders/search
     python scripts/search_gait.py --check "rhythmic.p5=13.5" --horizon 60
+
+Kept as the provenance of the default configuration (stage "single" found its one
+change); for new searches ``taga-mj tune`` (:mod:`taga_mj.tune`) supersedes it:
+parallel candidates, checkpoints, a walking constraint and the human objective.
 """
 
 from __future__ import annotations
@@ -173,7 +177,7 @@ def stage_cma(args, log):
     try:
         import cma
     except ImportError:
-        raise SystemExit("the cma stage needs the cma package: .venv/bin/pip install -e '.[search]'")
+        raise SystemExit("the cma stage needs the cma package (a main dependency of taga-mj): .venv/bin/pip install -e .")
     lam = args.l1
     x0 = np.zeros(len(KEYS))
     es = cma.CMAEvolutionStrategy(x0, args.sigma, {"seed": args.seed, "popsize": args.popsize,
