@@ -355,20 +355,89 @@ def check_execution(jobs: int | None, dask: Any) -> None:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
 
 
+class Workers:
+    """Where :func:`execute` runs, kept open across batches of points (the generations
+    of ``taga-mj tune``, so that their processes start once): on the Dask cluster
+    ``dask`` (an address, connected once, or a ``distributed.Client``), in this process
+    (``jobs=1``), or on a spawned pool of ``jobs`` processes (default one per core),
+    started at the first batch of more than one point. A batch closed early (Ctrl-C,
+    an error) stops the pool's workers; the next batch starts a new pool. Use as a
+    context manager, or call :meth:`close`."""
+
+    def __init__(self, jobs: int | None = None, dask: Any = None):
+        check_execution(jobs, dask)
+        self.jobs = (os.cpu_count() or 1) if jobs is None else jobs
+        self.dask = dask
+        self._pool: ProcessPoolExecutor | None = None
+        self._client = None
+
+    def map(self, task: Callable[[Point], Mapping], todo: Sequence[Point]
+            ) -> Iterator[dict[str, Any]]:
+        """The run records of ``task`` at the points ``todo``, as they finish; the
+        iterator's ``close()`` stops what has not finished."""
+        if self.dask is not None:
+            return _on_dask(task, todo, self._cluster())
+        if self.jobs == 1 or len(todo) <= 1:
+            return (execute(task, p) for p in todo)
+        if self._pool is None:
+            import multiprocessing
+            self._pool = ProcessPoolExecutor(min(self.jobs, len(todo)),
+                                             mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_init_worker)
+        return _on_pool(task, todo, self._pool, self._stop_pool)
+
+    def _cluster(self):
+        if self._client is None:
+            try:
+                import distributed
+            except ImportError:
+                raise ImportError("running on a Dask cluster needs dask.distributed: "
+                                  "pip install 'taga-mj[dask]'") from None
+            self._client = (self.dask if isinstance(self.dask, distributed.Client)
+                            else distributed.Client(self.dask))
+        return self._client
+
+    def _stop_pool(self) -> None:
+        """Stop the pool's workers now (cancelling what has not started)."""
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        pool.shutdown(wait=False, cancel_futures=True)
+        stop = getattr(pool, "terminate_workers", None)        # Python >= 3.14
+        if stop is not None:
+            stop()
+        else:
+            for proc in list((getattr(pool, "_processes", None) or {}).values()):
+                proc.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+
+    def close(self) -> None:
+        """Shut the pool down (after its work) and close a client this object opened."""
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+        client, self._client = self._client, None
+        if client is not None and client is not self.dask:
+            client.close()
+
+    def __enter__(self) -> "Workers":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def run_points(task: Callable[[Point], Mapping], todo: Sequence[Point], *,
                jobs: int | None = None, dask: Any = None) -> Iterator[dict[str, Any]]:
     """The run records of ``task`` at the points ``todo`` (:func:`execute`), as they
-    finish: on the Dask cluster ``dask``, in this process (``jobs=1`` or a single
-    point), or on a spawned pool of ``jobs`` processes (default one per core). The
-    iterator's ``close()`` stops the workers (:func:`run_sweep` calls it on Ctrl-C)."""
-    check_execution(jobs, dask)
-    if jobs is None:
-        jobs = os.cpu_count() or 1
-    if dask is not None:
-        return _on_dask(task, todo, dask)
-    if jobs == 1 or len(todo) <= 1:
-        return (execute(task, p) for p in todo)
-    return _on_pool(task, todo, min(jobs, len(todo)))
+    finish, on :class:`Workers` opened for this batch alone. The iterator's
+    ``close()`` stops the workers (:func:`run_sweep` calls it on Ctrl-C)."""
+    workers = Workers(jobs, dask)
+
+    def records():
+        with workers:
+            yield from workers.map(task, todo)
+    return records()
 
 
 def add_execution_args(ap: argparse.ArgumentParser) -> None:
@@ -398,13 +467,11 @@ def _exit_with(sentinel: int) -> None:
     os._exit(1)
 
 
-def _on_pool(task, todo: Sequence[Point], jobs: int) -> Iterator[dict[str, Any]]:
-    """Run records from a pool of ``jobs`` fresh (spawned) processes, as they finish.
-    Closed early (Ctrl-C, an error), it cancels what has not started and stops the
-    workers; their unfinished runs are lost and run again on resume."""
-    import multiprocessing
-    pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_worker)
+def _on_pool(task, todo: Sequence[Point], pool: ProcessPoolExecutor,
+             stop: Callable[[], None]) -> Iterator[dict[str, Any]]:
+    """Run records from a pool of spawned processes, as they finish. Closed early
+    (Ctrl-C, an error), it calls ``stop`` (cancel what has not started, stop the
+    workers); their unfinished runs are lost and run again on resume."""
     clean = False
     try:
         pending = {pool.submit(execute, task, p): p for p in todo}
@@ -425,27 +492,13 @@ def _on_pool(task, todo: Sequence[Point], jobs: int) -> Iterator[dict[str, Any]]
         clean = True
     finally:
         if not clean:
-            pool.shutdown(wait=False, cancel_futures=True)
-            stop = getattr(pool, "terminate_workers", None)        # Python >= 3.14
-            if stop is not None:
-                stop()
-            else:
-                for proc in list((getattr(pool, "_processes", None) or {}).values()):
-                    proc.terminate()
-        pool.shutdown(wait=True, cancel_futures=True)
+            stop()
 
 
-def _on_dask(task, todo: Sequence[Point], dask: Any) -> Iterator[dict[str, Any]]:
-    """Run records from a Dask cluster (a scheduler address or a Client), as they
-    finish. A run whose worker died is recorded as an error; closed early, it cancels
-    the rest."""
-    try:
-        import distributed
-    except ImportError:
-        raise ImportError("running on a Dask cluster needs dask.distributed: "
-                          "pip install 'taga-mj[dask]'") from None
-    own = not isinstance(dask, distributed.Client)
-    client = distributed.Client(dask) if own else dask
+def _on_dask(task, todo: Sequence[Point], client) -> Iterator[dict[str, Any]]:
+    """Run records from a Dask cluster (a ``distributed.Client``), as they finish. A
+    run whose worker died is recorded as an error; closed early, it cancels the rest."""
+    import distributed
     futures = {}
     try:
         tag = os.urandom(4).hex()
@@ -462,8 +515,6 @@ def _on_dask(task, todo: Sequence[Point], dask: Any) -> Iterator[dict[str, Any]]
     finally:
         if futures:
             client.cancel(list(futures))
-        if own:
-            client.close()
 
 
 # -- the output folder ---------------------------------------------------------------

@@ -459,13 +459,15 @@ def objective_of(rec: Mapping[str, Any]) -> float:
 # -- evaluating points on the sweep's machinery ----------------------------------------
 
 def evaluate(task: Callable, points: Sequence[sweep.Point], runs: str | os.PathLike, *,
-             jobs: int | None = None, dask: Any = None,
+             jobs: int | None = None, dask: Any = None, workers: sweep.Workers | None = None,
              on_result: Callable[[dict], None] | None = None) -> list[dict[str, Any]]:
     """Run ``task`` at every point with :mod:`taga_mj.sweep`'s execution and return the
     run records in the order of ``points``.
 
     In this process (``jobs=1``), a spawned pool of ``jobs`` processes (default one per
-    core) or on a Dask cluster (``dask``: an address or a Client); each record is
+    core) or on a Dask cluster (``dask``: an address or a Client), or on open
+    ``workers`` (:class:`taga_mj.sweep.Workers`, whose processes stay up for the next
+    call: :func:`tune` keeps one for all its generations); each record is
     written atomically to ``runs/<id>.json`` as it finishes. A record already there
     with the same params is reused (a resumed generation). ``on_result(record)`` is
     called for each record as it comes. Ctrl-C (KeyboardInterrupt) stops the workers;
@@ -478,7 +480,8 @@ def evaluate(task: Callable, points: Sequence[sweep.Point], runs: str | os.PathL
         if rec is not None and rec.get("params") == plain_json(dict(p.params)):
             done[p.id] = rec
     todo = [p for p in points if p.id not in done]
-    results = sweep.run_points(task, todo, jobs=jobs, dask=dask)
+    results = (workers.map(task, todo) if workers is not None
+               else sweep.run_points(task, todo, jobs=jobs, dask=dask))
     for p in points:
         if p.id in done and on_result is not None:
             on_result(done[p.id])
@@ -709,13 +712,14 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
     bar = Progress(popsize * (evaluations // popsize), len(history), enabled=progress)
     best = best_of(history)
     stop: dict[str, Any] = {}
+    workers = sweep.Workers(jobs, dask)       # one pool (or client) for every generation
     try:
         while len(history) + popsize <= evaluations and not stop:
             X = es.ask()
             n0 = len(history)
             points = [sweep.Point(f"eval-{n0 + k:05d}", n0 + k, space.values(x))
                       for k, x in enumerate(X)]
-            recs = evaluate(task, points, out / "runs", jobs=jobs, dask=dask,
+            recs = evaluate(task, points, out / "runs", workers=workers,
                             on_result=lambda r: bar.evaluation(
                                 r, generation, None if best is None else best["objective"]))
             es.tell(X, [objective_of(r) for r in recs])
@@ -737,6 +741,8 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         print(f"tune interrupted: {kept}; run it again with --resume to go on", file=sys.stderr,
               flush=True)
         raise
+    finally:
+        workers.close()
     bar.close()
     reason = stop or {"evaluations": evaluations}
     return _finish(out, history, space, meta, t_start, reason, final, task)

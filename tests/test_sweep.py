@@ -174,6 +174,45 @@ def test_a_dask_cluster_gives_the_same_results(tmp_path, in_process, dask_client
     assert all(not r["worker"].endswith(f":{os.getpid()}") for r in on_dask.values())
 
 
+def _pids(records):
+    return {r["worker"] for r in records}
+
+
+def _in_order(records):
+    """The records (as they finished) in the points' order."""
+    return [_same(r) for r in sorted(records, key=lambda r: r["index"])]
+
+
+def test_workers_keep_one_pool_across_batches_and_a_closed_batch_stops_it(in_process):
+    pts = S.Sweep.from_spec(GRID).points
+    with S.Workers(jobs=2) as w:
+        first = list(w.map(poly, pts[:3]))
+        pool = w._pool
+        second = list(w.map(poly, pts[3:]))
+        assert _in_order(first + second) == [_same(r) for r in in_process.values()]
+        assert w._pool is pool                       # the same processes ran both batches
+        assert len(_pids(first) | _pids(second)) <= 2
+        assert all(not p.endswith(f":{os.getpid()}") for p in _pids(first))
+        it = w.map(poly, pts)
+        next(it)
+        it.close()                                   # as on Ctrl-C: the pool is stopped
+        assert w._pool is None
+        again = list(w.map(poly, pts[:2]))          # the next batch starts a new pool
+        assert _in_order(again) == [_same(r) for r in list(in_process.values())[:2]]
+        assert not _pids(again) & _pids(first)
+    assert w._pool is None
+
+
+def test_workers_keep_one_client_across_batches(in_process, dask_client):
+    pts = S.Sweep.from_spec(GRID).points
+    with S.Workers(dask=dask_client.scheduler.address) as w:
+        recs = list(w.map(poly, pts[:3])) + list(w.map(poly, pts[3:]))
+        client = w._client
+        assert client is not None and client is not dask_client
+    assert _in_order(recs) == [_same(r) for r in in_process.values()]
+    assert client.status == "closed" and dask_client.status == "running"
+
+
 def test_without_dask_installed_the_error_says_what_to_install(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)
     with pytest.raises(ImportError, match=r"taga-mj\[dask\]"):
