@@ -19,7 +19,7 @@ Search space
 
 Walking (the constraint of both objectives)
     A candidate *walks* when its walk of ``--duration`` s from list K (MuJoCo native,
-    RK4, the paper's contact) does not fall, is not stalled, has a converged cycle
+    RK4 or ``--integrator implicitfast``, the paper's contact) does not fall, is not stalled, has a converged cycle
     (cycle-period CV of the last 10 steady strides below :data:`CONVERGED_CV`, 0.5 %),
     strikes heel first and visits the global states of Fig. 3 in order in every steady
     cycle (:func:`taga_mj.gait.run_metrics`). A candidate that does not walk scores
@@ -567,7 +567,9 @@ def command_of(settings: Mapping[str, Any], out: str | os.PathLike, evaluations:
     cmd = (f"taga-mj tune {settings['objective']} --out {out} --evaluations {evaluations} "
            f"--seed {settings['seed']} --groups {groups} --popsize {settings['popsize']} "
            f"--sigma0 {settings['sigma0']:g} --duration {settings['task']['duration']:g}")
-    return cmd + (f" --start {settings['start']}" if settings["start"] != "paper" else "")
+    cmd += f" --start {settings['start']}" if settings["start"] != "paper" else ""
+    integrator = settings["task"].get("integrator", "rk4")
+    return cmd + (f" --integrator {integrator}" if integrator != "rk4" else "")
 
 
 def _new_search(x0: np.ndarray, sigma0: float, popsize: int, seed: int, bound: float):
@@ -639,7 +641,8 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
          evaluations: int = DEFAULT_EVALUATIONS, seed: int = 1, jobs: int | None = None,
          dask: Any = None, resume: bool = False, popsize: int | None = None,
          sigma0: float = DEFAULT_SIGMA0, duration: float = DEFAULT_DURATION,
-         start: str = "paper", progress: bool = True, final: bool = True) -> dict[str, Any]:
+         start: str = "paper", integrator: str = "rk4", progress: bool = True,
+         final: bool = True) -> dict[str, Any]:
     """Run (or resume) a CMA-ES search; see the module docstring.
 
     Args:
@@ -654,6 +657,9 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
       sigma0: the initial step, in log-factor units.
       duration: each candidate's walk [s].
       start: the configuration whose searched values are the initial mean.
+      integrator: MuJoCo's integrator for the candidates' walks, ``"rk4"`` (the
+        default, as ``taga-mj walk``) or ``"implicitfast"`` (about 2.5x faster a step;
+        check the result on RK4 with ``taga-mj walk --config best.toml``).
       progress: the progress bar on stderr.
       final: walk the best again and analyse it finely (``best/``, ``best.json``).
     Returns:
@@ -664,7 +670,9 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         written.
     """
     t_start = time.perf_counter()
-    task = TuneTask(objective, duration)
+    if integrator not in ("rk4", "implicitfast"):
+        raise ConfigError(f"tune --integrator: {integrator!r}; choose rk4 or implicitfast")
+    task = TuneTask(objective, duration, integrator=integrator)
     space = SearchSpace.parse(groups)
     group_text = groups if isinstance(groups, str) else ",".join(groups)
     x0 = space.log_factors({k: published(k, load_config(start)) for k in space.keys})
@@ -938,6 +946,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="candidates per generation (default 4 + 3 ln n)")
     ap.add_argument("--sigma0", type=float, default=DEFAULT_SIGMA0, metavar="X",
                     help=f"initial step in log-factor units (default {DEFAULT_SIGMA0:g})")
+    ap.add_argument("--integrator", choices=("rk4", "implicitfast"), default="rk4",
+                    help="MuJoCo's integrator for the candidates (default rk4; implicitfast "
+                         "is about 2.5x faster a step: check the best on rk4)")
     ap.add_argument("--duration", type=float, default=DEFAULT_DURATION, metavar="SECONDS",
                     help=f"each candidate's walk from list K (default {DEFAULT_DURATION:g} s)")
     ap.add_argument("--start", default="paper", metavar="NAME|FILE",
@@ -949,6 +960,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         s = tune(args.objective, args.out, groups=args.groups, evaluations=args.evaluations,
                  seed=args.seed, jobs=args.jobs, dask=args.dask, resume=args.resume,
                  popsize=args.popsize, sigma0=args.sigma0, duration=args.duration,
+                 integrator=args.integrator,
                  start=args.start, progress=not args.quiet)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED

@@ -225,6 +225,28 @@ def test_a_folder_holding_a_search_is_refused_without_resume(tiny):
         T.tune("paper", out, evaluations=6, resume=True, **{**TINY, "seed": 2})
 
 
+def test_the_integrator_is_the_candidates_and_part_of_the_search(tiny, tmp_path):
+    out, summary = tiny
+    assert "--integrator" not in summary["command"]             # rk4, the default
+    with pytest.raises(ConfigError, match="integrator"):        # not this search's integrator
+        T.tune("paper", out, evaluations=6, resume=True, integrator="implicitfast", **TINY)
+    with pytest.raises(ConfigError, match="--integrator: 'euler'"):
+        T.tune("paper", tmp_path / "bad", evaluations=6, integrator="euler", **TINY)
+    assert not (tmp_path / "bad").exists()
+    fast = T.tune("paper", tmp_path / "fast", evaluations=3, integrator="implicitfast",
+                  final=False, **TINY)
+    assert fast["command"].endswith("--integrator implicitfast")
+    rec = json.loads((tmp_path / "fast" / "runs" / "eval-00000.json").read_text())
+    params = rec["params"]
+    # the record is the implicitfast walk of that candidate, not the rk4 one
+    task = T.TuneTask("paper", TINY["duration"], integrator="implicitfast")
+    again = task(S.Point("eval-00000", 0, params))
+    assert rec["result"]["t_end"] == again["t_end"]
+    assert rec["result"]["objective"] == again["objective"]
+    rk4 = T.TuneTask("paper", TINY["duration"])(S.Point("eval-00000", 0, params))
+    assert rk4["t_end"] != again["t_end"]          # the two integrators fall apart
+
+
 def _same(history):
     keep = ("generation", "eval", "id", "objective", "walks", "status", "params", "x", "t_end")
     return [{k: e[k] for k in keep} for e in history]
