@@ -95,7 +95,7 @@ def evidence(run_dir: Path) -> dict[str, float]:
     out: dict[str, float] = {"stance_pct": stance}
     for j in JOINTS:
         m, h = ga.profiles[f"{j}_r"].mean, H[j]
-        z = (m - h.mean) / (h.hi - h.mean)
+        z = h.sd_units(m)
         out[f"{j}_out_stance"] = float(np.mean(np.abs(z[st]) > 1.0))
         out[f"{j}_out_swing"] = float(np.mean(np.abs(z[~st]) > 1.0))
         out[f"{j}_z_stance"], out[f"{j}_z_swing"] = float(np.mean(z[st])), float(np.mean(z[~st]))

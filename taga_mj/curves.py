@@ -10,17 +10,16 @@
   from 5 s on); locked when the cycle periods come within 1 % of the input's period
   and stay there (:func:`taga_mj.experiment.recovery`).
 
-Every point is an experiment (:mod:`taga_mj.experiment`), run in a process pool.
+Every point is an experiment (:mod:`taga_mj.experiment`), run on the sweep's workers
+(:class:`taga_mj.sweep.Workers`); they share one settle to the limit cycle per process.
 Writes ``curves.json`` and ``curves.png``.
 """
 
 from __future__ import annotations
 
 import math
-import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -85,8 +84,9 @@ def run(*, jobs: int | None = None, progress: bool = True) -> dict[str, Any]:
     t0 = time.perf_counter()
     todo = [("speed", float(u)) for u in U0_GRID] + [("entrain", float(T)) for T in PERIOD_GRID]
     speed, entrain = [], []
-    with ProcessPoolExecutor(jobs or os.cpu_count() or 1) as pool:
-        for i, (kind, r) in enumerate(pool.map(_job, todo), 1):
+    from .sweep import Workers
+    with Workers(jobs) as workers:
+        for i, (kind, r) in enumerate(workers.ordered(_job, todo), 1):
             (speed if kind == "speed" else entrain).append(r)
             say(f"[{i}/{len(todo)} {time.perf_counter() - t0:4.0f} s] {kind} "
                 f"{r.get('u0', r.get('input_period_s'))}: {r['status']}"

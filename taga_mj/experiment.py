@@ -68,6 +68,7 @@ u0), after ``strides_to_settle`` strides.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from importlib import resources
@@ -189,9 +190,17 @@ _TERRAIN = {"kind": str, "slope": float, "amplitude": float, "wavelength": float
 _U0 = {"course": list}
 _PERIODIC = {"neurons": list, "amplitude": float, "period": float, "frequency": float,
              "phase": float, "t_on": float, "t_off": float}
-_CHOICES = {"start.from": ("list_K", "limit_cycle", "run"), "engine.engine": ("mujoco", "reference"),
-            "engine.mode": ("native", "coupled"), "engine.integrator": ("rk4", "implicitfast"),
-            "engine.contact": ("paper", "mujoco")}
+_STARTS = ("list_K", "limit_cycle", "run")
+
+
+def _choices() -> dict[str, tuple[str, ...]]:
+    """The allowed values of the choice keys: the starts, and the engines' own lists
+    (:data:`taga_mj.engine_model.ENGINES`, :data:`taga_mj.mj_engine.MODES`,
+    ``INTEGRATORS``, ``CONTACT_MODELS``)."""
+    from .engine_model import ENGINES
+    from .mj_engine import CONTACT_MODELS, INTEGRATORS, MODES
+    return {"start.from": _STARTS, "engine.engine": ENGINES, "engine.mode": MODES,
+            "engine.integrator": tuple(INTEGRATORS), "engine.contact": CONTACT_MODELS}
 
 
 def _check_table(where: str, table: dict, schema: dict[str, type]) -> dict:
@@ -207,7 +216,7 @@ def _check_table(where: str, table: dict, schema: dict[str, type]) -> dict:
                               f"{type(v).__name__} {v!r}")
         if want is float and not math.isfinite(float(v)) and k != "t_off":
             raise ConfigError(f"{where}.{k}: {v} is not finite")
-        choice = _CHOICES.get(f"{where.split('.')[-1]}.{k}")
+        choice = _choices().get(f"{where.split('.')[-1]}.{k}")
         if choice and v not in choice:
             raise ConfigError(f"{where}.{k}: {v!r} is not allowed; choose one of "
                               f"{', '.join(choice)}")
@@ -393,20 +402,33 @@ def start_state(exp: Experiment, controller, say=None):
     apply from the start on, as a change made on the limit cycle; a terrain's x0 is in
     world metres, and the settled walker starts about 1.1 m/s x settle along). The clock
     of a given start is set to 0."""
-    from .simulate import read_state, settled_state
+    from .simulate import read_state
     if exp.start == "list_K":
         return None
     if exp.start == "run":
         st = read_state(Path(exp.start_run) / "state.npz", controller.n_state, "start.run")
     else:
-        from .controller import NeuralController
         if say:
             say(f"settling: {exp.settle:g} s from list K to the limit cycle")
         base = load_config(exp.config, default="default")
-        st = settled_state(_engine(exp, base), NeuralController(base), exp.settle,
-                           f"configuration {exp.config!r}")
+        st = _settled(base, exp.settle, exp.engine, exp.mode, exp.integrator,
+                      exp.contact, exp.config).copy()
     st.t, st.n_steps = 0.0, 0
     return st
+
+
+@functools.lru_cache(maxsize=8)
+def _settled(base: Config, settle: float, engine: str, mode: str, integrator: str,
+             contact: str, name: str):
+    """The limit-cycle start of :func:`start_state`, walked once per process for each
+    (configuration, settle, engine options): the walk is deterministic, so the points of
+    a sweep or a curve that share it (each a whole experiment) do not walk it again.
+    Callers copy it. ``name`` only labels the error of a configuration that falls."""
+    from .controller import NeuralController
+    from .engine_model import make_engine
+    from .simulate import settled_state
+    eng = make_engine(base, engine, mode=mode, integrator=integrator, contact=contact)
+    return settled_state(eng, NeuralController(base), settle, f"configuration {name!r}")
 
 
 def push_times(exp: Experiment, strikes: np.ndarray, period: float) -> list[float]:

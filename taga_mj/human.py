@@ -59,6 +59,11 @@ class HumanCurve:
     band: str
     source: str
 
+    def sd_units(self, model: np.ndarray) -> np.ndarray:
+        """(model - mean) / SD at each percent of the cycle, for a curve whose band is
+        mean +- 1 SD (the group angles: SD = hi - mean); |z| <= 1 is within one SD."""
+        return (np.asarray(model) - self.mean) / (self.hi - self.mean)
+
 
 @dataclass(frozen=True)
 class NormativeMetric:

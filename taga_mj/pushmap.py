@@ -20,10 +20,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -121,8 +119,9 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
     state, t_strike, period = reference(setup)
     jobs_ = [(setup, state, t_strike, period, float(p), d) for p in phases for d in (1, -1)]
     rows = []
-    with ProcessPoolExecutor(jobs or os.cpu_count() or 1) as pool:
-        for i, r in enumerate(pool.map(search, jobs_), 1):
+    from .sweep import Workers
+    with Workers(jobs) as workers:
+        for i, r in enumerate(workers.ordered(search, jobs_), 1):
             rows.append(r)
             say(f"[{i}/{len(jobs_)} {time.perf_counter() - t0:5.0f} s] phase {r['phase_pct']:4.0f} % "
                 f"{'forward ' if r['direction'] > 0 else 'backward'}: survives {r['max_Ns']:.2f} N s"

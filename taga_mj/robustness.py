@@ -33,10 +33,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -183,16 +181,16 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
     side_jobs = [(g, side, start, setup, state) for g in groups for start in STARTS
                  for side in ("low", "high")]
     ic_jobs = [(s, k, setup, base["cycle_period_s"]) for s in ic_sigmas for k in range(ic_seeds)]
-    jobs = jobs or os.cpu_count() or 1
     sides, ics = [], []
-    with ProcessPoolExecutor(jobs) as pool:
-        for i, r in enumerate(pool.map(bisect_side, side_jobs), 1):
+    from .sweep import Workers
+    with Workers(jobs) as workers:
+        for i, r in enumerate(workers.ordered(bisect_side, side_jobs), 1):
             sides.append(r)
             say(f"[{i}/{len(side_jobs)} {time.perf_counter() - t0:5.0f} s] {r['group']:20s} "
                 f"{r['side']:4s} from {r['start']:11s}: walks to x{r['bound']:.3f}"
                 + (f", falls at x{r['first_fail']:.3f}" if r["first_fail"] is not None else
                    " (every factor tried)") + f" ({len(r['tried'])} runs)")
-        for i, r in enumerate(pool.map(ic_run, ic_jobs), 1):
+        for i, r in enumerate(workers.ordered(ic_run, ic_jobs), 1):
             ics.append(r)
             if i % ic_seeds == 0:
                 say(f"initial conditions sigma {r['sigma']:g}: {i}/{len(ic_jobs)} runs")

@@ -379,12 +379,40 @@ class Workers:
             return _on_dask(task, todo, self._cluster())
         if self.jobs == 1 or len(todo) <= 1:
             return (execute(task, p) for p in todo)
+        return _on_pool(task, todo, self._local(len(todo)), self._stop_pool)
+
+    def ordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
+        """``fn(item)`` for each of ``items``, in their order, on the same processes or
+        cluster as :meth:`map` (``fn`` and the items picklable), for the analyses whose
+        jobs are not sweep points (robustness, push map, curves). An exception in ``fn``
+        is raised here; closed early (Ctrl-C), it stops the workers."""
+        if self.dask is not None:
+            client = self._cluster()
+            futures = client.map(fn, list(items), pure=False)
+            try:
+                for f in futures:
+                    yield f.result()
+            finally:
+                client.cancel(futures)
+            return
+        if self.jobs == 1 or len(items) <= 1:
+            yield from map(fn, items)
+            return
+        try:
+            yield from self._local(len(items)).map(fn, items)
+        except BaseException:
+            self._stop_pool()
+            raise
+
+    def _local(self, n: int) -> ProcessPoolExecutor:
+        """The pool of spawned processes (started for the first batch, ``n`` points:
+        at most ``jobs`` of them), each leaving Ctrl-C to this process."""
         if self._pool is None:
             import multiprocessing
-            self._pool = ProcessPoolExecutor(min(self.jobs, len(todo)),
+            self._pool = ProcessPoolExecutor(min(self.jobs, n),
                                              mp_context=multiprocessing.get_context("spawn"),
                                              initializer=_init_worker)
-        return _on_pool(task, todo, self._pool, self._stop_pool)
+        return self._pool
 
     def _cluster(self):
         if self._client is None:

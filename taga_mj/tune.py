@@ -358,7 +358,7 @@ def human_terms(ga) -> dict[str, float]:
     out: dict[str, float] = {}
     for joint, prof in ANGLE_TERMS:
         h, mean = H[joint], ga.profiles[prof].mean
-        z = (mean - h.mean) / (h.hi - h.mean)
+        z = h.sd_units(mean)
         out[joint] = float(np.sqrt(np.mean(z * z)))
         out[f"{joint}_within_1sd"] = float(np.mean(np.abs(z) <= 1.0))
         out[f"{joint}_rms_deg"], out[f"{joint}_r"] = A.compare_curve(mean, h.mean)
@@ -399,6 +399,10 @@ class TuneTask:
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
                 and self.duration > 0):
             raise ConfigError(f"tune --duration: {self.duration!r} must be a number > 0 s")
+        from .mj_engine import INTEGRATORS
+        if self.integrator not in INTEGRATORS:
+            raise ConfigError(f"tune --integrator: {self.integrator!r}; choose one of "
+                              f"{', '.join(INTEGRATORS)}")
 
     def walk(self, cfg: Config):
         """The :class:`~taga_mj.simulate.SimResult` of ``cfg`` walked from list K
@@ -670,8 +674,6 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         written.
     """
     t_start = time.perf_counter()
-    if integrator not in ("rk4", "implicitfast"):
-        raise ConfigError(f"tune --integrator: {integrator!r}; choose rk4 or implicitfast")
     task = TuneTask(objective, duration, integrator=integrator)
     space = SearchSpace.parse(groups)
     group_text = groups if isinstance(groups, str) else ",".join(groups)
@@ -946,7 +948,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="candidates per generation (default 4 + 3 ln n)")
     ap.add_argument("--sigma0", type=float, default=DEFAULT_SIGMA0, metavar="X",
                     help=f"initial step in log-factor units (default {DEFAULT_SIGMA0:g})")
-    ap.add_argument("--integrator", choices=("rk4", "implicitfast"), default="rk4",
+    from .mj_engine import INTEGRATORS
+    ap.add_argument("--integrator", choices=tuple(INTEGRATORS), default="rk4",
                     help="MuJoCo's integrator for the candidates (default rk4; implicitfast "
                          "is about 2.5x faster a step: check the best on rk4)")
     ap.add_argument("--duration", type=float, default=DEFAULT_DURATION, metavar="SECONDS",

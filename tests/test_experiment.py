@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from taga_mj import experiment as E
-from taga_mj.params import ConfigError
+from taga_mj.params import ConfigError, load_config
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 BASE = {"name": "t", "duration": 6.0}
@@ -146,3 +146,25 @@ def test_start_from_a_named_run(tmp_path):
     assert np.array_equal(res.baseline.q[0], r.final.q)
     with pytest.raises(ConfigError, match="start.run"):
         E.from_dict({**BASE, "start": {"from": "run", "run": str(tmp_path / "nothing")}})
+
+
+def test_a_limit_cycle_start_is_walked_once_per_process_and_handed_out_as_copies():
+    from taga_mj.controller import NeuralController
+    from taga_mj.simulate import settled_state
+    from taga_mj.engine_model import make_engine
+    exp = E.from_dict({"name": "a", "duration": 1.0,
+                       "start": {"from": "limit_cycle", "settle": 1.5}})
+    E._settled.cache_clear()
+    cfg = load_config("default")
+    ctl = NeuralController(cfg)
+    a = E.start_state(exp, ctl)
+    b = E.start_state(E.from_dict({"name": "b", "duration": 3.0, "start": {
+        "from": "limit_cycle", "settle": 1.5}}), ctl)
+    info = E._settled.cache_info()
+    assert (info.misses, info.hits) == (1, 1)
+    fresh = settled_state(make_engine(cfg), NeuralController(cfg), 1.5)
+    for st in (a, b):
+        assert np.array_equal(st.q, fresh.q) and np.array_equal(st.c, fresh.c)
+        assert st.t == 0.0 and st.n_steps == 0
+    a.q[:] = 0.0                                   # a caller's change stays its own
+    assert np.array_equal(E.start_state(exp, ctl).q, fresh.q)

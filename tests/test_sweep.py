@@ -213,6 +213,25 @@ def test_workers_keep_one_client_across_batches(in_process, dask_client):
     assert client.status == "closed" and dask_client.status == "running"
 
 
+def square(x):
+    return x * x
+
+
+def test_ordered_keeps_the_items_order_on_every_kind_of_workers(dask_client):
+    items = list(range(7))
+    for w in (S.Workers(jobs=1), S.Workers(jobs=2), S.Workers(dask=dask_client)):
+        with w:
+            assert list(w.ordered(square, items)) == [x * x for x in items]
+            assert list(w.ordered(square, items[:3])) == [0, 1, 4]     # the same workers again
+
+
+def test_ordered_raises_the_items_exception_and_stops_the_pool():
+    with S.Workers(jobs=2) as w:
+        with pytest.raises(ValueError, match="no gait at u0 = 6.0"):
+            list(w.ordered(fail_at_6, S.Sweep.from_spec(GRID).points))
+        assert w._pool is None
+
+
 def test_without_dask_installed_the_error_says_what_to_install(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)
     with pytest.raises(ImportError, match=r"taga-mj\[dask\]"):
