@@ -10,7 +10,7 @@ from . import body as B
 from . import loop
 from .engine import BodyFrame, Controller, SimState
 from .ground import ContactLatch, update_latches
-from .params import Config
+from .params import Config, ConfigError
 
 #: (engine, mode, integrator) names the factory accepts.
 ENGINES = ("mujoco", "reference")
@@ -37,6 +37,19 @@ def make_engine(cfg: Config, engine: str = "mujoco", *, mode: str = "native",
 _EMPTY_F = np.zeros(0)
 
 
+def check_numerics(sim, scheme: str, contact: str) -> None:
+    """Refuse numerical settings (``cfg.sim``) that mean nothing for the scheme: Gill's
+    method is the paper's schemes' (coupled, reference), and located switching needs
+    the paper's contact (MuJoCo's own contact switches inside mj_step)."""
+    if sim.rk != "classic" and scheme == "native":
+        raise ConfigError(f"sim.rk = {sim.rk!r}: the native scheme steps with MuJoCo's own "
+                          "integrator (--integrator); choose 'classic', or --mode coupled or "
+                          "--engine reference")
+    if sim.switching == "located" and contact != "paper":
+        raise ConfigError("sim.switching = 'located': MuJoCo's own contact (--contact mujoco) "
+                          "switches inside mj_step; choose 'held' with it")
+
+
 def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str) -> loop.Model:
     """The :class:`taga_mj.loop.Model` of ``engine`` for a controller of kind
     ``ctrl_kind`` with ``n_c`` states (``torque``: its data for the TORQUE kind)."""
@@ -45,6 +58,9 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
     hold = dict(hold_d0=tq["d0"], hold_K=tq["K"], hold_D=tq["D"], hold_sign=tq["sign"],
                 hold_balance=tq["balance"], sine_A=np.ascontiguousarray(tq["A"]),
                 sine_w=np.ascontiguousarray(tq["w"]), sine_phi=np.ascontiguousarray(tq["phi"]))
+    sim = engine.cfg.sim
+    check_numerics(sim, scheme, getattr(engine, "contact", "paper"))
+    num = dict(located=sim.switching == "located", rk=loop.RK[sim.rk])
     if scheme == "reference":
         co = engine.coords.arrays
         empty2 = np.zeros((0, 6))
@@ -54,7 +70,8 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
                           engine.project_velocities, False, False, 0, 0, _EMPTY_F, _EMPTY_F,
                           _EMPTY_F, _EMPTY_F, empty2, no_i(B.N_SEG), _EMPTY_F, no_i(4),
                           no_i(B.N_JOINT), no_i(B.N_JOINT), np.zeros(B.N_JOINT),
-                          np.zeros(B.N_JOINT), np.zeros(B.N_JOINT), ctrl_kind, n_c, **hold)
+                          np.zeros(B.N_JOINT), np.zeros(B.N_JOINT), ctrl_kind, n_c,
+                          timestep=_EMPTY_F, **num, **hold)
     m, d = engine.model, engine.data
     adr = lambda names: np.array([m.sensor_adr[m.sensor(n).id] for n in names],  # noqa: E731
                                  dtype=np.int64)
@@ -68,7 +85,7 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
                       adr([f"limit_{j}" for j in B.JOINTS]), dof,
                       engine.gear, m.dof_damping[dof].copy(),
                       np.array([m.joint(j).range.mean() for j in B.JOINTS]),
-                      ctrl_kind, n_c, **hold)
+                      ctrl_kind, n_c, timestep=engine.timestep_view, **num, **hold)
 
 
 def initial_state(engine, controller: Controller, q=None, qd=None, t: float = 0.0) -> SimState:

@@ -50,9 +50,21 @@ from .jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
 from .params import GROUND0, GROUND1, PASSIVE0, PASSIVE1
 from .passive import joint_angle, passive_torques
 from .reference import RefWork, accelerations, project_velocities
+from .switching import (KINDS, N_SWITCH, TOL_T, crossed_breakpoint, earliest_change,
+                        next_time_event, switch_values)
 
 NATIVE, COUPLED, REFERENCE = 0, 1, 2
 SCHEMES = {"native": NATIVE, "coupled": COUPLED, "reference": REFERENCE}
+#: The 4-stage method of the coupled and reference schemes (sim.rk; native's controller
+#: stages are classical RK4 always).
+CLASSIC, GILL = 0, 1
+RK = {"classic": CLASSIC, "gill": GILL}
+#: Located switching: at most this many crossings are located in one step (the rest of
+#: a step that has more is taken as one, held; Scratch.stats counts both).
+MAX_LOCATED = 64
+#: Regula-falsi iterations per crossing at most (each halves the bracket at least every
+#: second one).
+MAX_ITER = 80
 NEURAL, TORQUE, PYTHON = 0, 1, 2
 
 #: Fall criteria: pelvis below 0.6 m, trunk tilted over 45 deg.
@@ -115,6 +127,9 @@ class Model(NamedTuple):
     hinge_mid: np.ndarray       # (7,) middle of each hinge's range (which limit is near)
     ctrl_kind: int
     n_c: int                    # controller state size
+    located: bool               # sim.switching == "located" (taga_mj.switching)
+    rk: int                     # CLASSIC or GILL (coupled and reference schemes)
+    timestep: np.ndarray        # (1,) view of MjModel.opt.timestep (native; size 0 else)
     hold_d0: np.ndarray         # TORQUE: (7,) posture, K, D (7,) gains, sign (7,)
     hold_K: np.ndarray
     hold_D: np.ndarray
@@ -170,6 +185,12 @@ class Scratch(NamedTuple):
     ref: RefWork        # reference-engine workspace
     prev: np.ndarray    # (4,) bool latches before the step
     kin_ok: np.ndarray  # (1,) bool: pos, vel, r hold the kinematics of the current state
+    sw: np.ndarray      # (4, N_SWITCH) located switching: values at start, trial, lo, hi
+    q_s: np.ndarray     # (24,) located switching: the (sub)step's start state
+    qd_s: np.ndarray
+    c_s: np.ndarray     # (n_c,)
+    stats: np.ndarray   # (3 + N_SWITCH,) int: crossings located, trial sub-steps, steps over
+    #                     MAX_LOCATED, then the crossings located of each function
 
 
 def new_scratch(n_x: int, n_c: int) -> Scratch:
@@ -179,9 +200,11 @@ def new_scratch(n_x: int, n_c: int) -> Scratch:
     z = np.zeros
     fields = dict(pos=(4, 2), vel=(4, 2), r=(4, 2), F_g=(4, 2), T_p=N_JOINT, T_a=N_JOINT,
                   T_tmp=N_JOINT, added=14, kx=(4, n_x), kv=(4, n_x), kc=(4, n_c), x0=n_x,
-                  v0=n_x, x=n_x, v=n_x, c=n_c, q=N_Q, qd=N_Q, Q_ext=N_Q)
+                  v0=n_x, x=n_x, v=n_x, c=n_c, q=N_Q, qd=N_Q, Q_ext=N_Q,
+                  sw=(4, N_SWITCH), q_s=N_Q, qd_s=N_Q, c_s=n_c)
     return Scratch(**{k: z(v) for k, v in fields.items()}, ref=new_ref_work(),
-                   prev=z(4, dtype=np.bool_), kin_ok=z(1, dtype=np.bool_))
+                   prev=z(4, dtype=np.bool_), kin_ok=z(1, dtype=np.bool_),
+                   stats=z(3 + N_SWITCH, dtype=np.int64))
 
 
 # -- the schedule ------------------------------------------------------------------------
@@ -398,28 +421,80 @@ def rk4_stage(y0: np.ndarray, k: np.ndarray, stage: int, h: float, out: np.ndarr
         out[i] = y0[i] + a * h * k[stage - 1, i]
 
 
+_SQRT2 = math.sqrt(2.0)
+#: The Runge-Kutta-Gill method (Gill 1951; section 4.6 of the paper) as a Butcher
+#: tableau: stage times 0, 1/2, 1/2, 1 as classical RK4, a_31 = (sqrt2 - 1)/2,
+#: a_32 = (2 - sqrt2)/2, a_42 = -sqrt2/2, a_43 = 1 + sqrt2/2, weights
+#: 1/6, (2 - sqrt2)/6, (2 + sqrt2)/6, 1/6. Gill's storage-saving form (with its
+#: rounding-error register) is the same method in exact arithmetic; this tableau form
+#: differs from it in rounding only.
+GILL_A = np.array([[0.0, 0.0, 0.0],
+                   [0.5, 0.0, 0.0],
+                   [(_SQRT2 - 1.0) / 2.0, (2.0 - _SQRT2) / 2.0, 0.0],
+                   [0.0, -_SQRT2 / 2.0, 1.0 + _SQRT2 / 2.0]])
+GILL_B = np.array([1.0 / 6.0, (2.0 - _SQRT2) / 6.0, (2.0 + _SQRT2) / 6.0, 1.0 / 6.0])
+
+
+@kernel
+def gill_stage(y0: np.ndarray, k: np.ndarray, stage: int, h: float, out: np.ndarray) -> None:
+    """The state at Runge-Kutta-Gill stage ``stage`` (1..3): y0 + h sum_j a_sj k_j."""
+    for i in range(y0.shape[0]):
+        acc = 0.0
+        for j in range(stage):
+            acc += GILL_A[stage, j] * k[j, i]
+        out[i] = y0[i] + h * acc
+
+
+@kernel
+def gill_combine(y0: np.ndarray, k: np.ndarray, h: float, out: np.ndarray) -> None:
+    """Runge-Kutta-Gill: out = y0 + h sum_s b_s k_s, k (4, n)."""
+    for i in range(y0.shape[0]):
+        out[i] = y0[i] + h * (GILL_B[0] * k[0, i] + GILL_B[1] * k[1, i]
+                              + GILL_B[2] * k[2, i] + GILL_B[3] * k[3, i])
+
+
+@inline_kernel
+def rk_stage(rk: int, y0: np.ndarray, k: np.ndarray, stage: int, h: float,
+             out: np.ndarray) -> None:
+    """Stage ``stage`` (1..3) of the method ``rk`` (CLASSIC or GILL)."""
+    if rk == GILL:
+        gill_stage(y0, k, stage, h, out)
+    else:
+        rk4_stage(y0, k, stage, h, out)
+
+
+@inline_kernel
+def rk_combine(rk: int, y0: np.ndarray, k: np.ndarray, h: float, out: np.ndarray) -> None:
+    """The step of the method ``rk`` (CLASSIC or GILL) from the stage rates k (4, n)."""
+    if rk == GILL:
+        gill_combine(y0, k, h, out)
+    else:
+        rk4_combine(y0, k, h, out)
+
+
 @inline_kernel
 def stage_state(st: int, h: float, x0: np.ndarray, v0: np.ndarray, c0: np.ndarray,
-                s: "Scratch") -> None:
-    """The state of RK4 stage ``st`` (0..3) of positions, velocities and controller
-    state into s.x, s.v, s.c, from the start of the step and the rates in s.kx, s.kv,
-    s.kc."""
+                rk: int, s: "Scratch") -> None:
+    """The state of stage ``st`` (0..3) of the method ``rk`` of positions, velocities
+    and controller state into s.x, s.v, s.c, from the start of the step and the rates
+    in s.kx, s.kv, s.kc."""
     if st == 0:
         copy_into(x0, s.x)
         copy_into(v0, s.v)
         copy_into(c0, s.c)
     else:
-        rk4_stage(x0, s.kx, st, h, s.x)
-        rk4_stage(v0, s.kv, st, h, s.v)
-        rk4_stage(c0, s.kc, st, h, s.c)
+        rk_stage(rk, x0, s.kx, st, h, s.x)
+        rk_stage(rk, v0, s.kv, st, h, s.v)
+        rk_stage(rk, c0, s.kc, st, h, s.c)
 
 
 @inline_kernel
-def advance_controller_state(c: np.ndarray, h: float, m: "Model", s: "Scratch") -> None:
-    """c <- the RK4 combination of the stage rates in s.kc (nothing for a stateless
-    controller)."""
+def advance_controller_state(c: np.ndarray, h: float, rk: int, m: "Model",
+                             s: "Scratch") -> None:
+    """c <- the combination of the method ``rk`` of the stage rates in s.kc (nothing
+    for a stateless controller)."""
     if m.n_c > 0:
-        rk4_combine(c, s.kc, h, s.c)
+        rk_combine(rk, c, s.kc, h, s.c)
         copy_into(s.c, c)
 
 
@@ -429,13 +504,13 @@ _STAGE_T = (0.0, 0.5, 0.5, 1.0)
 
 
 @inline_kernel
-def step_native(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
-                x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
-                s: Scratch, w: Work) -> None:
-    """One mj_step; the controller advanced by RK4 with the body held. Expects the
+def step_native(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                sched: Schedule, s: Scratch, w: Work) -> None:
+    """One mj_step of length h (MuJoCo's timestep set to h for a part of a step, then
+    back to dt); the controller advanced by RK4 with the body held. Expects the
     stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps` makes
     it): the forces held over the step."""
-    h = m.dt
     if m.n_c > 0:
         for st in range(1, 4):
             rk4_stage(c, s.kc, st, h, s.c)
@@ -443,24 +518,29 @@ def step_native(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged:
                             s, w, s.kc[st])
     apply_mujoco(t, m, sched, s)
     from_inertial(q, qd, m.coords, m.qpos, m.qvel)
-    mj_step(m.m_ptr, m.d_ptr)
+    if h != m.dt:
+        m.timestep[0] = h
+        mj_step(m.m_ptr, m.d_ptr)
+        m.timestep[0] = m.dt
+    else:
+        mj_step(m.m_ptr, m.d_ptr)
     to_inertial(m.qpos, m.qvel, m.coords, q, qd)
-    advance_controller_state(c, h, m, s)
+    advance_controller_state(c, h, CLASSIC, m, s)
 
 
 @inline_kernel
-def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
-                 x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
-                 s: Scratch, w: Work) -> None:
-    """One RK4 step over (qpos, qvel, c), mj_forward at each stage. Expects the stage-1
-    evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps` makes it)."""
-    h = m.dt
+def step_coupled(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                 engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                 sched: Schedule, s: Scratch, w: Work) -> None:
+    """One step of length h of the method m.rk over (qpos, qvel, c), mj_forward at each
+    stage. Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0]
+    (:func:`run_steps` makes it)."""
     p0 = s.x0
     v0 = s.v0
     from_inertial(q, qd, m.coords, p0, v0)
     for st in range(4):
         ts = t + _STAGE_T[st] * h
-        stage_state(st, h, p0, v0, c, s)
+        stage_state(st, h, p0, v0, c, m.rk, s)
         if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
             to_inertial(s.x, s.v, m.coords, s.q, s.qd)
             evaluate(ts, s.q, s.qd, s.c, engaged, x_rest, m, P, sched, s, w,
@@ -471,22 +551,22 @@ def step_coupled(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged
         mj_forward(m.m_ptr, m.d_ptr)
         copy_into(s.v, s.kx[st])
         copy_into(m.qacc, s.kv[st])
-    rk4_combine(p0, s.kx, h, m.qpos)
-    rk4_combine(v0, s.kv, h, m.qvel)
-    advance_controller_state(c, h, m, s)
+    rk_combine(m.rk, p0, s.kx, h, m.qpos)
+    rk_combine(m.rk, v0, s.kv, h, m.qvel)
+    advance_controller_state(c, h, m.rk, m, s)
     to_inertial(m.qpos, m.qvel, m.coords, q, qd)
 
 
 @inline_kernel
-def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+def step_reference(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                    engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
                    sched: Schedule, s: Scratch, w: Work) -> None:
-    """One RK4 step of eq. 16-18 over (q, qd, c), then the projection of eq. 19. Expects
-    the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps`)."""
-    h = m.dt
+    """One step of length h of the method m.rk of eq. 16-18 over (q, qd, c), then the
+    projection of eq. 19. Expects the stage-1 evaluation at (t, q, qd, c) in s, w and
+    s.kc[0] (:func:`run_steps`)."""
     for st in range(4):
         ts = t + _STAGE_T[st] * h
-        stage_state(st, h, q, qd, c, s)
+        stage_state(st, h, q, qd, c, m.rk, s)
         if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
             evaluate(ts, s.x, s.v, s.c, engaged, x_rest, m, P, sched, s, w,
                      s.kc[st])
@@ -495,14 +575,162 @@ def step_reference(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
         accelerations(s.x, s.v, s.r, s.F_g, s.T_p, s.T_a, s.Q_ext, m.body, m.use_gravity,
                       s.ref, s.kv[st])
         copy_into(s.v, s.kx[st])
-    rk4_combine(q, s.kx, h, s.q)
-    rk4_combine(qd, s.kv, h, s.qd)
-    advance_controller_state(c, h, m, s)
+    rk_combine(m.rk, q, s.kx, h, s.q)
+    rk_combine(m.rk, qd, s.kv, h, s.qd)
+    advance_controller_state(c, h, m.rk, m, s)
     copy_into(s.q, q)
     if m.project:
         project_velocities(q, s.qd, m.body, s.ref, qd)
     else:
         copy_into(s.qd, qd)
+
+
+@inline_kernel
+def scheme_step(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                sched: Schedule, s: Scratch, w: Work) -> None:
+    """One step of length h of the model's scheme (stage-1 evaluation in s, w, s.kc[0])."""
+    if m.scheme == NATIVE:
+        step_native(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+    elif m.scheme == COUPLED:
+        step_coupled(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+    else:
+        step_reference(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+
+
+# -- located switching (taga_mj.switching) ---------------------------------------------
+
+@inline_kernel
+def located_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
+                   x_rest: np.ndarray, m: Model, P: np.ndarray, s: Scratch, w: Work,
+                   out: np.ndarray) -> None:
+    """The switching functions at the state just evaluated (s, w hold its evaluation)."""
+    switch_values(q, qd, c, s.pos, s.vel, s.F_g, engaged, x_rest, w.angle[0], m.use_ground,
+                  m.ctrl_kind == NEURAL, m.use_passive, P[GROUND0:GROUND1],
+                  P[PASSIVE0:PASSIVE1], out)
+
+
+@kernel
+def advance_and_check(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                      engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                      sched: Schedule, s: Scratch, w: Work, out: np.ndarray) -> None:
+    """A step of length h from (t, q, qd, c) (stage-1 evaluation in s, w, s.kc[0]), the
+    evaluation at its end and the switching functions there into ``out``. Out of line:
+    the one compiled copy of the scheme's step that located switching calls."""
+    scheme_step(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+    evaluate(t + h, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
+    located_values(q, qd, c, engaged, x_rest, m, P, s, w, out)
+    s.stats[1] += 1
+
+
+@inline_kernel
+def from_start(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+               engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+               sched: Schedule, s: Scratch, w: Work, out: np.ndarray) -> None:
+    """:func:`advance_and_check` of length h from the sub-step's start (s.q_s, s.qd_s,
+    s.c_s), evaluated there again."""
+    copy_into(s.q_s, q)
+    copy_into(s.qd_s, qd)
+    copy_into(s.c_s, c)
+    evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
+    advance_and_check(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w, out)
+
+
+@kernel
+def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                 engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                 sched: Schedule, s: Scratch, w: Work, events: np.ndarray,
+                 count: np.ndarray) -> None:
+    """From t to t_end with every crossing of a switching function (and every scheduled
+    time) inside located and the step split there (:mod:`taga_mj.switching`).
+
+    Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0]. Each sub-step
+    is tried whole; if a function's region differs at its end, the earliest crossing is
+    bracketed by regula falsi (bisection after two moves of the same end) to TOL_T, the
+    state is stepped to the bracket's far end, the latches are updated there (a
+    touchdown latches its rest point at the crossing; the event is written with that
+    time) and the rest of the step follows. Leaves the evaluation at t_end in s, w."""
+    g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
+    located_values(q, qd, c, engaged, x_rest, m, P, s, w, g0)
+    n_located = 0
+    while t < t_end:
+        t_stop = next_time_event(t, t_end, sched.pulses, sched.periodic, sched.u0)
+        h = t_stop - t
+        copy_into(q, s.q_s)
+        copy_into(qd, s.qd_s)
+        copy_into(c, s.c_s)
+        advance_and_check(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w, g1)
+        j, frac = earliest_change(g0, g1)
+        if j < 0 or n_located >= MAX_LOCATED:
+            if j >= 0:
+                s.stats[2] += 1
+            t = t_stop
+            copy_into(g1, g0)
+            continue
+        # a crossing inside (t, t_stop): bracket it in [lo, hi] by the Illinois variant
+        # of regula falsi on the earliest function j (its value less the breakpoint
+        # crossed), a trial closing the bracket once the estimate has converged
+        lo, hi = 0.0, h
+        copy_into(g0, glo)
+        copy_into(g1, ghi)
+        bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
+        flo, fhi = glo[j] - bp, ghi[j] - bp
+        side = 0
+        for _ in range(MAX_ITER):
+            if hi - lo <= TOL_T:
+                break
+            tau = (lo * fhi - hi * flo) / (fhi - flo) if fhi != flo else 0.5 * (lo + hi)
+            if not (lo < tau < hi):
+                tau = 0.5 * (lo + hi)
+            if tau - lo < 0.5 * TOL_T:
+                tau = lo + 0.5 * TOL_T
+            elif hi - tau < 0.5 * TOL_T:
+                tau = hi - 0.5 * TOL_T
+            from_start(t, tau, q, qd, c, engaged, x_rest, m, P, sched, s, w, g1)
+            jj, _f = earliest_change(g0, g1)
+            if jj >= 0:
+                hi = tau
+                copy_into(g1, ghi)
+                jn, _f = earliest_change(glo, ghi)
+                if jn != j and jn >= 0:
+                    j = jn
+                    bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
+                    flo, fhi = glo[j] - bp, ghi[j] - bp
+                    side = 0
+                else:
+                    fhi = ghi[j] - bp
+                    if side == 1:
+                        flo *= 0.5
+                    side = 1
+            else:
+                lo = tau
+                copy_into(g1, glo)
+                flo = glo[j] - bp
+                if side == -1:
+                    fhi *= 0.5
+                side = -1
+        # land just past the crossing, switch there, and go on
+        from_start(t, hi, q, qd, c, engaged, x_rest, m, P, sched, s, w, g1)
+        t = t + hi
+        if t > t_end:
+            t = t_end
+        n_located += 1
+        s.stats[0] += 1
+        s.stats[3 + j] += 1
+        if m.use_ground:
+            contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
+            for k in range(4):
+                s.prev[k] = engaged[k]
+            update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
+            for k in range(4):
+                if engaged[k] != s.prev[k] and count[2] < events.shape[0]:
+                    e = count[2]
+                    events[e, 0] = t
+                    events[e, 1] = k
+                    events[e, 2] = 1.0 if engaged[k] else 0.0
+                    count[2] = e + 1
+        evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
+        located_values(q, qd, c, engaged, x_rest, m, P, s, w, g0)
 
 
 @kernel
@@ -603,19 +831,26 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
             copy_into(c, rec_c[count[1]])
             copy_into(dc, rec_dc[count[1]])
             count[1] += 1
-        if m.scheme == NATIVE:
-            step_native(t, q, qd, c, engaged, x_rest, m, P, sched, s, w)
-        elif m.scheme == COUPLED:
-            step_coupled(t, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+        t_next = clock[1] + (i + 1 + clock[2]) * m.dt
+        if m.located:
+            # latches and events inside the step; s.pos etc. hold the end state's
+            step_located(t, t_next, q, qd, c, engaged, x_rest, m, P, sched, s, w, events,
+                         count)
+            count[0] = i + 1
+            clock[0] = t_next
+            t = t_next
+            s.kin_ok[0] = True
+            if count[2] + 4 + MAX_LOCATED > events.shape[0]:
+                return EVENTS_FULL
         else:
-            step_reference(t, q, qd, c, engaged, x_rest, m, P, sched, s, w)
-        count[0] = i + 1
-        clock[0] = clock[1] + (i + 1 + clock[2]) * m.dt
-        t = clock[0]
-        # ground latches (eq. 11) and contact events at the step's resolution
-        contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
-        s.kin_ok[0] = True           # the next evaluation is at this state
-        if m.use_ground:
+            scheme_step(t, m.dt, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+            count[0] = i + 1
+            clock[0] = t_next
+            t = t_next
+            # ground latches (eq. 11) and contact events at the step's resolution
+            contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
+            s.kin_ok[0] = True           # the next evaluation is at this state
+        if m.use_ground and not m.located:
             # with MuJoCo's contact the latches carry no force; they still mark each
             # heel's and toe's touchdown and lift-off (the gait events)
             update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])

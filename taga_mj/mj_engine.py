@@ -78,6 +78,29 @@ _AX_X, _AX_Z = 0, 2
 _CFRC_FORCE = 3
 
 
+def timestep_view(m: mujoco.MjModel) -> np.ndarray:
+    """A (1,) float64 array over ``m.opt.timestep`` in the C struct, so that compiled code
+    can step part of a step (located switching, :func:`taga_mj.loop.step_native`). The
+    field's place is found by writing a probe value through the bindings and searching
+    the struct for it, then checked both ways."""
+    import ctypes
+    old = m.opt.timestep
+    probe = 0.000123456789012345
+    m.opt.timestep = probe
+    try:
+        raw = ctypes.string_at(m._address, 4096)
+        off = raw.find(np.float64(probe).tobytes())
+        if off < 0 or off % 8:
+            raise RuntimeError("MjModel.opt.timestep not found in the model struct")
+        view = np.ctypeslib.as_array((ctypes.c_double * 1).from_address(m._address + off))
+        view[0] = 2 * probe
+        if m.opt.timestep != 2 * probe:
+            raise RuntimeError("MjModel.opt.timestep view does not write the model")
+    finally:
+        m.opt.timestep = old
+    return view
+
+
 class MujocoEngine:
     """Eq. 10-19's body in MuJoCo (models/taga8.xml built from ``cfg``).
 
@@ -112,6 +135,7 @@ class MujocoEngine:
         if contact == "mujoco" and ground and not self.terrain.is_flat:
             raise ValueError(f"contact='mujoco' has a flat floor only; terrain "
                              f"'{cfg.ground.terrain}' needs contact='paper'")
+        engine_model.check_numerics(cfg.sim, mode, contact if ground else "paper")
         self.cfg = cfg
         self.mode, self.integrator, self.contact, self.joints = mode, integrator, contact, joints
         mixed = {("mujoco", "mujoco"): "_mjcontact", ("mujoco", "paper"): "_mjground",
@@ -129,6 +153,7 @@ class MujocoEngine:
             raise RuntimeError(f"model timestep {m.opt.timestep} != sim.dt {self.dt}: the MJCF "
                                "was not built from this config")
         m.opt.integrator = INTEGRATORS[integrator]
+        self.timestep_view = timestep_view(m)
         flags = _DS.mjDSBL_AUTORESET                     # never reset silently on NaN
         if contact == "paper" or not ground:
             flags |= _MJ_GROUND                          # eq. 11 instead (or no ground)

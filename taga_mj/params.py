@@ -364,17 +364,32 @@ class InitialConditions:
 
 # -- numerics ------------------------------------------------------------------
 
+#: sim.switching: how the loop treats the places where the right-hand side is not smooth
+#: (:mod:`taga_mj.switching`); sim.rk: the explicit 4-stage method of the paper's schemes.
+SWITCHING: tuple[str, ...] = ("held", "located")
+RK_METHODS: tuple[str, ...] = ("classic", "gill")
+
+
 @dataclass(frozen=True)
 class SimParams:
     """Numerical settings (section 4.6).
 
-    The paper integrates with the fourth-order Runge-Kutta-Gill method at 0.25 ms;
-    taga-mj's reference engine uses classical RK4 (same order, same stages of
-    evaluation, different rounding behaviour; see :mod:`taga_mj.reference`).
+    "We used the fourth-order Runge-Kutta-Gill method for this integration. The time
+    step for the integration was 0.25 ms." ``rk`` chooses the coupled and reference
+    schemes' method (:data:`taga_mj.loop.GILL_A`): classical RK4 (taga-mj's first
+    choice) or Gill's; both are fourth order with the same stage times and differ in
+    their coefficients. ``switching`` (:mod:`taga_mj.switching`): ``held`` samples the
+    model's switches (latches, contact signals, global states, the kinks of f and 1)
+    at step boundaries; ``located`` finds each crossing inside a step and splits the
+    step there.
     """
 
     dt: float = _bounded(1e-6, 0.01, "integration time step [s]")
     record_dt: float = _bounded(1e-6, 1.0, "recording interval [s] (a multiple of dt)")
+    switching: str = _choice(SWITCHING, "discontinuities inside a step: 'held' (sampled at "
+                             "step boundaries) or 'located' (found and the step split there)")
+    rk: str = _choice(RK_METHODS, "the 4-stage Runge-Kutta method of the coupled and reference "
+                      "schemes: 'classic' RK4 or 'gill' (Runge-Kutta-Gill, section 4.6)")
 
 
 @dataclass(frozen=True)
@@ -466,7 +481,7 @@ def paper_config() -> Config:
             u9=-1.0, u10=1.0, u11=1.0, u12=-1.0, u13=1.0, u14=-1.0,
             v=1.0,
         ),
-        sim=SimParams(dt=0.00025, record_dt=0.005),
+        sim=SimParams(dt=0.00025, record_dt=0.005, switching="held", rk="classic"),
         # The MJCF's own contact as derived from eq. 11 and eq. 12 (no departure); the
         # 'mujoco' configuration holds the values with which it walks.
         mujoco_contact=MujocoContactParams(friction=1.0, damping_scale=1.0, ramp_width=0.01,

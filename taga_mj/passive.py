@@ -96,6 +96,29 @@ def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
 _PI_2, _PI_9, _7PI_18 = math.pi / 2, math.pi / 9, 7 * math.pi / 18
 _5PI_6, _2PI_9, _5PI_18 = 5 * math.pi / 6, 2 * math.pi / 9, 5 * math.pi / 18
 
+#: Number of f(.) arguments of eq. 12 (two per joint), :func:`limit_arguments`.
+N_LIMIT_ARGS = 2 * N_JOINT
+
+
+@inline_kernel
+def limit_arguments(theta: np.ndarray, pp: np.ndarray, out: np.ndarray) -> None:
+    """The arguments of eq. 12's f's, (14,) into ``out``: for joint j, out[2 j] is the
+    one of the upper limit (trunk d - 7pi/18, hips d - pi/2, knees d, ankles
+    d - a0 - 2pi/9) and out[2 j + 1] the lower (trunk and hips -d - pi/9, knees
+    -d - 5pi/6, ankles a0 - d - 5pi/18): where :func:`passive_torques` has its kinks
+    (:mod:`taga_mj.switching`)."""
+    a0 = pp[6]
+    for j in range(N_JOINT):
+        d = joint_angle(theta, j)
+        if j == 0:
+            out[0], out[1] = d - _7PI_18, -d - _PI_9
+        elif j <= 2:
+            out[2 * j], out[2 * j + 1] = d - _PI_2, -d - _PI_9
+        elif j <= 4:
+            out[2 * j], out[2 * j + 1] = d, -d - _5PI_6
+        else:
+            out[2 * j], out[2 * j + 1] = d - a0 - _2PI_9, a0 - d - _5PI_18
+
 
 def passive_torques_q(q: np.ndarray, qd: np.ndarray, p: PassiveParams) -> np.ndarray:
     """:func:`passive_torques` from the 24-coordinate state and the dataclass."""

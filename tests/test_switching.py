@@ -1,0 +1,182 @@
+"""Located switching (taga_mj.switching, loop.step_located) and the Runge-Kutta-Gill
+method (loop.GILL_A, GILL_B): the tableau's order conditions, the switching
+functions' regions and breakpoints, the kinks of eq. 12 where limit_arguments puts
+them, touchdowns located to the same instant at any step, fourth-order convergence
+once the switches are located, and the settings refused where they mean nothing."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from taga_mj import loop
+from taga_mj import switching as SW
+from taga_mj.controller import NeuralController
+from taga_mj.engine_model import make_engine
+from taga_mj.params import ConfigError, load_config, pack_group
+from taga_mj.passive import limit_arguments, passive_torques
+from taga_mj.simulate import simulate
+
+
+def _cfg(*sets):
+    return load_config("default", list(sets))
+
+
+# -- the Gill tableau ------------------------------------------------------------------
+
+def test_gill_tableau_is_fourth_order():
+    A = np.zeros((4, 4))
+    A[:, :3] = loop.GILL_A
+    b = loop.GILL_B
+    c = A.sum(axis=1)
+    np.testing.assert_allclose(c, [0.0, 0.5, 0.5, 1.0], atol=1e-15)
+    conditions = [(b.sum(), 1.0), (b @ c, 1 / 2), (b @ c**2, 1 / 3), (b @ A @ c, 1 / 6),
+                  (b @ c**3, 1 / 4), (b @ (c * (A @ c)), 1 / 8), (b @ A @ c**2, 1 / 12),
+                  (b @ A @ A @ c, 1 / 24)]
+    for got, want in conditions:
+        assert got == pytest.approx(want, abs=1e-15)
+    # not classical RK4: a_31 and a_42 differ from zero
+    assert loop.GILL_A[2, 0] != 0.0 and loop.GILL_A[3, 1] != 0.0
+
+
+# -- regions, breakpoints, the earliest crossing -----------------------------------------
+
+@pytest.mark.parametrize("kind, g, want", [
+    (SW.ZERO, -1e-12, 0), (SW.ZERO, 0.0, 0), (SW.ZERO, 1e-12, 1),
+    (SW.RAMPED, -0.1, 0), (SW.RAMPED, 0.005, 1), (SW.RAMPED, 0.02, 2),
+    (SW.SYMMETRIC, -0.02, 0), (SW.SYMMETRIC, -0.005, 1), (SW.SYMMETRIC, 0.005, 2),
+    (SW.SYMMETRIC, 0.02, 3), (SW.ZERO, math.nan, -1)])
+def test_region(kind, g, want):
+    assert SW.region(g, kind) == want
+
+
+@pytest.mark.parametrize("kind, a, b, want", [
+    (SW.RAMPED, -0.1, 0.02, 0.0), (SW.RAMPED, 0.005, 0.02, 0.01), (SW.RAMPED, 0.02, -0.1, 0.01),
+    (SW.SYMMETRIC, -0.02, 0.02, -0.01), (SW.SYMMETRIC, 0.02, -0.02, 0.01),
+    (SW.SYMMETRIC, 0.005, -0.005, 0.0)])
+def test_crossed_breakpoint_is_the_first_on_the_way(kind, a, b, want):
+    assert SW.crossed_breakpoint(a, b, kind) == want
+
+
+def test_earliest_change_by_interpolation():
+    a = np.full(SW.N_SWITCH, -1.0)
+    b = a.copy()
+    b[SW.NEURON_U + 3] = 1.0              # crosses 0 half way
+    b[SW.NEURON_U + 5] = 3.0              # crosses at a quarter
+    j, f = SW.earliest_change(a, b)
+    assert (j, f) == (SW.NEURON_U + 5, 0.25)
+    assert SW.earliest_change(a, a.copy())[0] == -1
+
+
+def test_limit_arguments_are_where_eq12_kinks():
+    """The one-sided derivatives of each eq. 12 torque differ only where one of its
+    two arguments is zero."""
+    cfg = _cfg()
+    pp = pack_group(cfg.passive)
+    rng = np.random.default_rng(3)
+    theta = np.full(8, math.pi / 2) + rng.normal(0, 0.05, 8)
+    dtheta = rng.normal(0, 1.0, 8)
+    args = np.empty(14)
+    for j in range(7):
+        for side in (0, 1):
+            # move the lower segment of joint j until argument 2 j + side is zero
+            lower = int(loop.B.JOINT_SEGMENTS[j][2])
+            limit_arguments(theta, pp, args)
+            g = args[2 * j + side]
+            th = theta.copy()
+            # d = theta_a - theta_b; argument = +-d + const: shift theta_b by +-g
+            th[lower] += g if side == 0 else -g
+            limit_arguments(th, pp, args)
+            assert abs(args[2 * j + side]) < 1e-12
+            e = 1e-7
+            T = np.empty((3, 7))
+            for k, dx in enumerate((-e, 0.0, e)):
+                t2 = th.copy()
+                t2[lower] -= dx
+                passive_torques(t2, dtheta, pp, T[k])
+            left, right = (T[1] - T[0]) / e, (T[2] - T[1]) / e
+            assert abs(left[j] - right[j]) > 1.0          # a kink of joint j's torque
+
+
+# -- the settings ------------------------------------------------------------------------
+
+def test_gill_refused_on_native():
+    with pytest.raises(ConfigError, match="sim.rk"):
+        make_engine(_cfg("sim.rk=gill"), "mujoco", mode="native")
+
+
+def test_located_refused_with_mujoco_contact():
+    with pytest.raises(ConfigError, match="located"):
+        make_engine(load_config("mujoco", ["sim.switching=located"]), "mujoco",
+                    contact="mujoco")
+
+
+def test_timestep_view_writes_the_model():
+    e = make_engine(_cfg(), "mujoco")
+    v = e.timestep_view
+    v[0] = 1e-4
+    assert e.model.opt.timestep == 1e-4
+    v[0] = e.dt
+    assert e.model.opt.timestep == e.dt
+
+
+# -- located switching in the loop -------------------------------------------------------
+
+def _touchdowns(cfg, engine="reference", mode="native", duration=0.6):
+    e = make_engine(cfg, engine, mode=mode)
+    r = simulate(e, NeuralController(cfg), duration, record_dt=0.005, stop_on_fall=False)
+    ev = r.contact_events
+    return r, ev[ev[:, 2] == 1.0, 0]
+
+
+@pytest.mark.parametrize("engine, mode", [("reference", "native"), ("mujoco", "coupled"),
+                                          ("mujoco", "native")])
+def test_touchdown_located_at_any_step(engine, mode):
+    """Located: the first touchdowns happen at the same instant (to 1e-6 s; native, which
+    holds its forces over each part of a step and stays first order, to 5e-4 s) at 0.25
+    and 0.125 ms, off the step grid; held: on the step grid."""
+    times = {}
+    for dt in (0.00025, 0.000125):
+        cfg = _cfg("sim.switching=located", f"sim.dt={dt}")
+        _, times[dt] = _touchdowns(cfg, engine, mode)
+    a, b = times[0.00025], times[0.000125]
+    assert len(a) >= 1 and len(a) == len(b)
+    # not on the grid
+    assert np.max(np.abs(a / 0.00025 - np.round(a / 0.00025))) > 1e-3
+    tol = 1e-6 if mode != "native" else 5e-4     # native holds the forces over a step
+    np.testing.assert_allclose(a, b, atol=tol)
+    _, held = _touchdowns(_cfg(), engine, mode)
+    np.testing.assert_allclose(held / 0.00025, np.round(held / 0.00025), atol=1e-6)
+
+
+def _final(cfg, engine, mode, duration):
+    e = make_engine(cfg, engine, mode=mode)
+    r = simulate(e, NeuralController(cfg), duration, record_dt=0.01, stop_on_fall=False)
+    return np.concatenate([r.final.q, r.final.qd, r.final.c])
+
+
+def _errors(mode, rk, dts, ref_dt, duration=0.6):
+    sets = [f"sim.switching={mode}", f"sim.rk={rk}"]
+    ref = _final(_cfg(*sets, f"sim.dt={ref_dt}"), "reference", "native", duration)
+    return [float(np.max(np.abs(_final(_cfg(*sets, f"sim.dt={dt}"), "reference", "native",
+                                       duration) - ref))) for dt in dts]
+
+
+@pytest.mark.parametrize("rk", ["classic", "gill"])
+def test_located_converges(rk):
+    """0.6 s from list K on the reference engine (two touchdowns, lift-offs, the f(u)
+    kinks, knee limits): with located switches the error against 1/128 ms falls by more
+    than 8x from 1/16 to 1/32 ms (measured 15x; between 0.25 and 0.125 ms the stiff
+    ground mode of a foot, about 3000 1/s, keeps the steps out of RK4's asymptotic
+    range: 2.1e-5 -> 1.8e-5); held, the outcome at 0.03125 ms still differs by O(0.1)."""
+    dts = (0.0000625, 0.00003125)
+    ref_dt = 0.0000078125
+    loc = _errors("located", rk, dts, ref_dt)
+    assert loc[0] / loc[1] > 8, loc
+    assert loc[1] < 1e-6, loc
+    if rk == "classic":
+        held = _errors("held", rk, dts, ref_dt)
+        assert held[1] > 1e-2, held
