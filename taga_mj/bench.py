@@ -40,6 +40,15 @@ SCHEMES: tuple[tuple[str, dict[str, str], str], ...] = (
     ("coupled", {"engine": "mujoco", "mode": "coupled"}, "rk4"),
     ("reference", {"engine": "reference"}, "rk4"),
 )
+#: Numerical variants of each paper-contact loop (name suffix, configuration overrides):
+#: located switching on every scheme, Runge-Kutta-Gill on the paper's schemes.
+VARIANTS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
+    ("", (), ("native_implicitfast", "native_rk4", "coupled", "reference")),
+    ("_located", ("sim.switching=located",),
+     ("native_implicitfast", "native_rk4", "coupled", "reference")),
+    ("_gill", ("sim.rk=gill",), ("coupled", "reference")),
+    ("_gill_located", ("sim.rk=gill", "sim.switching=located"), ("coupled", "reference")),
+)
 
 
 def pin_to_one_core() -> int | None:
@@ -147,12 +156,14 @@ def compile_seconds(config: str, cached: bool) -> dict[str, float]:
 
 def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         uncompiled_s: float = 1.0, measure_compile: bool = True,
-        say=print, contact: str = "paper") -> dict[str, Any]:
+        say=print, contact: str = "paper", variants: bool = True) -> dict[str, Any]:
     """The benchmark (see the module docstring); returns the FILE.json content.
 
     ``contact="mujoco"``: the MJCF's own contact and limits (MuJoCo native only; the
     bare baseline steps the same model with contact and limits on); the top-level
-    ratio keys of the coupled scheme and the reference engine are then absent."""
+    ratio keys of the coupled scheme and the reference engine are then absent.
+    ``variants``: also each loop with located switching and the paper's schemes with
+    Runge-Kutta-Gill (:data:`VARIANTS`)."""
     from .params import load_config
     if duration < 10.0 or repeats < 3:
         say(f"taga-mj bench: note: duration {duration:g} s / {repeats} repeats is below the "
@@ -161,9 +172,11 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     cfg = load_config(config)
     out: dict[str, Any] = {"config": config, "duration_s": duration, "repeats": repeats,
                            "dt": cfg.sim.dt, "record_dt": cfg.sim.record_dt, "contact": contact}
-    schemes_run = [(name, dict(opts, contact=contact) if opts["engine"] == "mujoco" else opts,
-                    integ) for name, opts, integ in SCHEMES
-                   if contact == "paper" or name.startswith("native")]
+    schemes_run = [(name + suffix, dict(opts, contact=contact) if opts["engine"] == "mujoco"
+                    else opts, integ, sets) for name, opts, integ in SCHEMES
+                   for suffix, sets, which in VARIANTS
+                   if name in which and (contact == "paper" and variants or not sets)
+                   and (contact == "paper" or name.startswith("native"))]
     if measure_compile and contact == "paper":
         say("compiling every kernel in a fresh process with an empty cache ...")
         cold = compile_seconds(config, cached=False)
@@ -176,7 +189,8 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     # loop, so that a change of the machine's load between repeats hits both sides of a
     # ratio; each ratio is taken within its repeat, then the median over the repeats.
     bares = {integ: _Bare(cfg, integ, contact) for integ in ("implicitfast", "rk4")}
-    loops = {name: _Loop(cfg, opts) for name, opts, _ in schemes_run}
+    loops = {name: _Loop(load_config(config, list(sets)), opts)
+             for name, opts, _, sets in schemes_run}
     t_bare: dict[str, list[float]] = {k: [] for k in bares}
     t_loop: dict[str, list[float]] = {k: [] for k in loops}
     ratio: dict[str, list[float]] = {k: [] for k in loops}
@@ -184,7 +198,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     for rep in range(repeats):
         for integ, b in bares.items():
             t_bare[integ].append(b.us_per_step(n))
-        for name, _, integ in schemes_run:
+        for name, _, integ, _ in schemes_run:
             us, status[name] = loops[name].us_per_step(duration)
             t_loop[name].append(us)
             ratio[name].append(us / t_bare[integ][-1])
@@ -196,12 +210,12 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     for integ in bare:
         say(f"bare mj_step {integ:13s} {bare[integ]:7.2f} us/step")
     schemes: dict[str, Any] = {}
-    for name, _, integ in schemes_run:
+    for name, _, integ, sets in schemes_run:
         us = statistics.median(t_loop[name])
         r = {"us_per_step": us, "realtime_factor": cfg.sim.dt / (us * 1e-6),
              "over_bare": statistics.median(ratio[name]), "bare_integrator": integ,
              "steps": n, "status": status[name], "repeats_us_per_step": t_loop[name],
-             "repeats_over_bare": ratio[name]}
+             "repeats_over_bare": ratio[name], "sets": list(sets)}
         schemes[name] = r
         say(f"{name:20s} {us:7.2f} us/step  {r['realtime_factor']:6.1f}x real time  "
             f"{r['over_bare']:5.2f}x bare {integ}  ({r['status']})")

@@ -14,7 +14,7 @@ import zipfile
 from pathlib import Path
 
 from .files import writable_dir, writable_file
-from .params import GROUPS, ConfigError, load_config, named_configs
+from .params import GROUPS, RK_METHODS, SWITCHING, ConfigError, load_config, named_configs
 
 DEFAULT_CONFIG = "default"
 
@@ -34,6 +34,12 @@ def _add_engine_args(p: argparse.ArgumentParser) -> None:
                    help="MuJoCo integration scheme (default native)")
     p.add_argument("--integrator", choices=("rk4", "implicitfast"), default="rk4",
                    help="mj_step integrator in native mode (default rk4)")
+    p.add_argument("--switching", choices=SWITCHING, default=None,
+                   help="sim.switching: switches sampled at step boundaries (held) or located "
+                        "inside the step (located); default: the configuration's")
+    p.add_argument("--rk", choices=RK_METHODS, default=None,
+                   help="sim.rk of --mode coupled and --engine reference: classic RK4 or "
+                        "Runge-Kutta-Gill (gill); default: the configuration's")
     p.add_argument("--contact", choices=("paper", "mujoco"), default="paper",
                    help="paper: eq. 11 and eq. 12 as applied forces (default); mujoco: the "
                         "MJCF's own soft contact, joint limits and damping (MuJoCo native only)")
@@ -48,7 +54,11 @@ def _add_analysis_args(p: argparse.ArgumentParser) -> None:
 
 
 def _config(args):
-    return load_config(args.config, args.set, default=DEFAULT_CONFIG)
+    sets = list(args.set)
+    for opt in ("switching", "rk"):                # sugar for --set sim.switching=...
+        if getattr(args, opt, None):
+            sets.append(f"sim.{opt}={getattr(args, opt)}")
+    return load_config(args.config, sets, default=DEFAULT_CONFIG)
 
 
 def _make_engine(args, cfg):
@@ -90,7 +100,7 @@ def _resume_state(args, controller):
 #: Experiments that are analyses (many runs, a table or map), by name -> module with
 #: ``main(out: Path, *, jobs) -> int``.
 ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floquet",
-            "curves": "curves"}
+            "curves": "curves", "convergence": "convergence"}
 
 
 def cmd_experiment(args) -> int:
@@ -102,7 +112,12 @@ def cmd_experiment(args) -> int:
                               "configuration; it takes no overrides")
         mod = importlib.import_module(f".{ANALYSES[args.experiment]}", __package__)
         out = writable_dir(args.out if args.out else f"renders/experiments/{args.experiment}")
-        kw = {"jobs": args.jobs} if "jobs" in mod.main.__code__.co_varnames else {}
+        names = mod.main.__code__.co_varnames
+        kw = {"jobs": args.jobs} if "jobs" in names else {}
+        if "resume" in names:
+            kw["resume"] = args.resume
+        elif args.resume:
+            raise ConfigError(f"--resume: the {args.experiment} analysis does not resume")
         return mod.main(out, **kw)
     exp = E.load(args.experiment)
     if exp.sweep:
@@ -158,7 +173,9 @@ def cmd_walk(args) -> int:
     print(f"taga-mj walk: config '{cfg.name}', engine {engine.name}"
           + (f" ({args.mode}, {args.integrator}, contact {args.contact})"
              if args.engine == "mujoco" else "")
-          + f", controller {args.controller}, {args.duration:g} s at dt = {cfg.sim.dt * 1e3:g} ms",
+          + f", controller {args.controller}, {args.duration:g} s at dt = {cfg.sim.dt * 1e3:g} ms"
+          + f", switching {cfg.sim.switching}"
+          + (f", {cfg.sim.rk} RK" if args.engine == "reference" or args.mode == "coupled" else ""),
           file=sys.stderr)
     res = simulate(engine, controller, args.duration, state=state,
                    record_dt=cfg.sim.record_dt, progress=True, keep_interrupted=True)

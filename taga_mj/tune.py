@@ -124,7 +124,7 @@ import numpy as np
 from . import sweep
 from .files import atomic_write, plain_json, save_json, writable_dir, write_text
 from .gait import TRANSIENT_S
-from .params import (GROUPS, ConfigError, Config, ConnectionParams, ImpedanceParams,
+from .params import (GROUPS, SWITCHING, ConfigError, Config, ConnectionParams, ImpedanceParams,
                      OscillatorParams, RhythmicParams, SensoryParams, apply_overrides,
                      load_config, paper_config)
 
@@ -391,6 +391,7 @@ class TuneTask:
     integrator: str = "rk4"
     contact: str = "paper"
     transient: float = TRANSIENT_S
+    switching: str = "held"
 
     def __post_init__(self):
         if self.objective not in OBJECTIVES:
@@ -403,6 +404,9 @@ class TuneTask:
         if self.integrator not in INTEGRATORS:
             raise ConfigError(f"tune --integrator: {self.integrator!r}; choose one of "
                               f"{', '.join(INTEGRATORS)}")
+        if self.switching not in SWITCHING:
+            raise ConfigError(f"tune --switching: {self.switching!r}; choose one of "
+                              f"{', '.join(SWITCHING)}")
 
     def walk(self, cfg: Config):
         """The :class:`~taga_mj.simulate.SimResult` of ``cfg`` walked from list K
@@ -419,7 +423,8 @@ class TuneTask:
     def __call__(self, point: sweep.Point) -> dict[str, Any]:
         from . import analysis as A
         from .gait import run_metrics
-        cfg = apply_overrides(paper_config(), point.params, source=f"tune {point.id}")
+        cfg = apply_overrides(paper_config(), {**point.params, "sim.switching": self.switching},
+                              source=f"tune {point.id}")
         res = self.walk(cfg)
         m = run_metrics(res, transient=self.transient)
         miss = misses(m)
@@ -645,7 +650,8 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
          evaluations: int = DEFAULT_EVALUATIONS, seed: int = 1, jobs: int | None = None,
          dask: Any = None, resume: bool = False, popsize: int | None = None,
          sigma0: float = DEFAULT_SIGMA0, duration: float = DEFAULT_DURATION,
-         start: str = "paper", integrator: str = "rk4", progress: bool = True,
+         start: str = "paper", integrator: str = "rk4", switching: str = "held",
+         progress: bool = True,
          final: bool = True) -> dict[str, Any]:
     """Run (or resume) a CMA-ES search; see the module docstring.
 
@@ -674,7 +680,7 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         written.
     """
     t_start = time.perf_counter()
-    task = TuneTask(objective, duration, integrator=integrator)
+    task = TuneTask(objective, duration, integrator=integrator, switching=switching)
     space = SearchSpace.parse(groups)
     group_text = groups if isinstance(groups, str) else ",".join(groups)
     x0 = space.log_factors({k: published(k, load_config(start)) for k in space.keys})
@@ -957,13 +963,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--start", default="paper", metavar="NAME|FILE",
                     help="configuration whose searched values are the initial mean "
                          "(default paper)")
+    ap.add_argument("--switching", choices=SWITCHING, default="held",
+                    help="the candidates' sim.switching (taga_mj.switching; default held)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     try:
         s = tune(args.objective, args.out, groups=args.groups, evaluations=args.evaluations,
                  seed=args.seed, jobs=args.jobs, dask=args.dask, resume=args.resume,
                  popsize=args.popsize, sigma0=args.sigma0, duration=args.duration,
-                 integrator=args.integrator,
+                 integrator=args.integrator, switching=args.switching,
                  start=args.start, progress=not args.quiet)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED

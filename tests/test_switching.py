@@ -180,3 +180,17 @@ def test_located_converges(rk):
     if rk == "classic":
         held = _errors("held", rk, dts, ref_dt)
         assert held[1] > 1e-2, held
+
+
+def test_switching_reaches_the_command_line_and_tuning():
+    from taga_mj import cli
+    from taga_mj.tune import TuneTask
+    args = type("A", (), {"config": None, "set": ["sim.dt=0.000125"], "switching": "located",
+                          "rk": "gill"})()
+    cfg = cli._config(args)
+    assert (cfg.sim.switching, cfg.sim.rk, cfg.sim.dt) == ("located", "gill", 0.000125)
+    assert TuneTask("paper", switching="located").switching == "located"
+    with pytest.raises(ConfigError, match="switching"):
+        TuneTask("paper", switching="sampled")
+    with pytest.raises(ConfigError, match="sim.switching"):
+        load_config("default", ["sim.switching=sampled"])
