@@ -88,21 +88,31 @@ def _resume_state(args, controller):
 
 
 #: Experiments that are analyses (many runs, a table or map), by name -> module with
-#: ``main(out: Path, *, jobs) -> int``.
+#: ``main(out: Path, *, jobs) -> int``; a main that also takes ``resume``, ``dask`` or
+#: ``sets`` (the --set overrides, applied to every run) is given them.
 ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floquet",
-            "curves": "curves"}
+            "curves": "curves", "transcriptions": "transcriptions"}
 
 
 def cmd_experiment(args) -> int:
     from . import experiment as E
     if args.experiment in ANALYSES:
         import importlib
-        if args.set:
+        import inspect
+        mod = importlib.import_module(f".{ANALYSES[args.experiment]}", __package__)
+        takes = inspect.signature(mod.main).parameters
+        if args.set and "sets" not in takes:
             raise ConfigError(f"--set: the {args.experiment} analysis runs the default "
                               "configuration; it takes no overrides")
-        mod = importlib.import_module(f".{ANALYSES[args.experiment]}", __package__)
+        for flag, name in (("--resume", "resume"), ("--dask", "dask")):
+            if getattr(args, name) and name not in takes:
+                raise ConfigError(f"{flag}: the {args.experiment} analysis does not take it")
+        if args.set:
+            load_config("paper", args.set)   # a bad --set is refused before anything runs
         out = writable_dir(args.out if args.out else f"renders/experiments/{args.experiment}")
-        kw = {"jobs": args.jobs} if "jobs" in mod.main.__code__.co_varnames else {}
+        given = {"jobs": args.jobs, "resume": args.resume, "dask": args.dask,
+                 "sets": tuple(args.set)}
+        kw = {k: v for k, v in given.items() if k in takes}
         return mod.main(out, **kw)
     exp = E.load(args.experiment)
     if exp.sweep:
@@ -311,14 +321,16 @@ def build_parser() -> argparse.ArgumentParser:
     e = sub.add_parser("experiment", help="run a perturbation experiment described in TOML "
                                           "(a shipped name or a file; see taga_mj/experiments/)")
     e.add_argument("experiment", metavar="NAME|FILE.toml",
-                   help="a shipped experiment, an analysis (robustness, push-map, floquet, curves) "
-                        "or an experiment file")
+                   help="a shipped experiment, an analysis (robustness, push-map, floquet, curves, "
+                        "transcriptions: every misreading of lists J and K) or an experiment "
+                        "file")
     e.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="parallel processes for the analyses and sweeps (default: all cores)")
     e.add_argument("--dask", default=None, metavar="tcp://HOST:PORT",
                    help="run a sweep on this Dask scheduler instead of local processes")
     e.add_argument("--resume", action="store_true",
-                   help="continue an interrupted sweep in --out (finished runs are kept)")
+                   help="continue an interrupted sweep or campaign (transcriptions) in --out "
+                        "(finished runs are kept)")
     e.add_argument("--out", default=None, metavar="DIR",
                    help="default renders/experiments/NAME")
     e.add_argument("--set", action="append", default=[], metavar="GROUP.NAME=VALUE",
