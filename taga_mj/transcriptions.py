@@ -458,6 +458,10 @@ def _f(x: Any, fmt: str) -> str:
     return "" if x is None else format(x, fmt)
 
 
+def _pct(cv: float | None) -> str:
+    return "" if cv is None else f"{100 * cv:.3f} %"
+
+
 def _keys(keys: Sequence[str]) -> str:
     return ", ".join(f"`{k}`" for k in keys)
 
@@ -484,9 +488,9 @@ def markdown(res: Mapping[str, Any]) -> str:
         o = m["stage2"]
         lines.append(
             f"| {m['list']} | {m['symbol']} | {_keys(m['keys'])} | {m['printed']} -> "
-            f"{m['misread']} | {m['value']:.6g} | {'; '.join(m['kinds'])} | "
+            f"{m['misread']} | {m['value'] + 0.0:.6g} | {'; '.join(m['kinds'])} | "
             f"{_f(o['speed_mps'], '.3f')} | {_f(o['cycle_period_s'], '.4f')} | "
-            f"{_f(o['cycle_period_cv'] and 100 * o['cycle_period_cv'], '.3f')} % | "
+            f"{_pct(o['cycle_period_cv'])} | "
             f"{'yes' if o['heel_first'] else 'no'}, "
             f"{'yes' if o['state_sequence_ok'] else 'no'} |")
     if not walk:
@@ -513,7 +517,7 @@ def markdown(res: Mapping[str, Any]) -> str:
             lines.append(
                 f"| {a} | {b} | {o['status']} | {_f(o.get('t_fall'), '.3f')} | "
                 f"{_f(o.get('speed_mps'), '.3f')} | {_f(o.get('cycle_period_s'), '.4f')} | "
-                f"{_f(o.get('cycle_period_cv') and 100 * o['cycle_period_cv'], '.3f')} % | "
+                f"{_pct(o.get('cycle_period_cv'))} | "
                 f"{'yes' if o.get('heel_first') else 'no'}, "
                 f"{'yes' if o.get('state_sequence_ok') else 'no'} |")
     return "\n".join(lines)
