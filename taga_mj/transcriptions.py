@@ -429,12 +429,13 @@ def run(out: str | Path, *, jobs: int | None = None, dask: Any = None, resume: b
                 "value": m.value, "kinds": list(m.kinds), "refused": m.refused,
                 "stage1": o1.get(lab), "stage2": o2.get(lab)}
 
-    pair_rows = [{"a": row(a) | {"stage1": None}, "b": row(b) | {"stage1": None},
+    def side(m: Misreading) -> dict[str, Any]:
+        r = row(m)
+        return {k: r[k] for k in ("list", "symbol", "keys", "printed", "misread", "value",
+                                  "kinds", "stage2")}
+
+    pair_rows = [{"a": side(a), "b": side(b),
                   "outcome": _outcome(s3[f"{_label(a)},{_label(b)}"])} for a, b in pairs]
-    for p in pair_rows:
-        for side in ("a", "b"):
-            p[side] = {k: p[side][k] for k in ("list", "symbol", "keys", "printed", "misread",
-                                              "value", "kinds", "stage2")}
     walls = [r.get("wall_s") or 0.0 for s in (s1, s2, s3) for r in s.values() if r]
     errors = [o for o in list(o1.values()) + list(o2.values())
               + [p["outcome"] for p in pair_rows] if o.get("status") == "error"]
