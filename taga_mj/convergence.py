@@ -40,9 +40,9 @@ DURATION = 10.0
 #: (name, engine options) of the schemes.
 SCHEMES: tuple[tuple[str, dict[str, str]], ...] = (
     ("native_rk4", {"engine": "mujoco", "mode": "native", "integrator": "rk4"}),
-    ("native_implicitfast", {"engine": "mujoco", "mode": "native", "integrator": "implicitfast"}),
     ("coupled", {"engine": "mujoco", "mode": "coupled", "integrator": "rk4"}),
     ("reference", {"engine": "reference", "mode": "native", "integrator": "rk4"}),
+    ("native_implicitfast", {"engine": "mujoco", "mode": "native", "integrator": "implicitfast"}),
 )
 
 
@@ -166,10 +166,12 @@ def markdown(t: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def main(out: Path, *, jobs: int | None = None, resume: bool = False) -> int:
-    """``taga-mj experiment convergence``: run, write OUT/convergence.json and .md."""
+def main(out: Path, *, jobs: int | None = None, resume: bool = False,
+         sets: Sequence[str] = ()) -> int:
+    """``taga-mj experiment convergence``: run, write OUT/convergence.json and .md
+    (``sets``: --set overrides applied to every run)."""
     try:
-        t = run(out, jobs=jobs, resume=resume)
+        t = run(out, jobs=jobs, resume=resume, sets=sets)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     save_json(out / "convergence.json", t)

@@ -96,6 +96,22 @@ def foot_events(t: np.ndarray, loaded: np.ndarray, side: str) -> FootEvents:
     return FootEvents(strike, t[strike], strike == rise, fall, t[fall], contact)
 
 
+def strike_times(t_grid: np.ndarray, contact_events: np.ndarray, heel: int,
+                 dt: float) -> np.ndarray:
+    """The exact times of strikes found on the grid at ``t_grid``: the touchdown event of
+    that heel (``heel``: its index in body.CONTACTS) in (t - dt, t], the grid time where
+    there is none. With held switching the events are at step ends (the grid); located,
+    at the crossing inside the step."""
+    ev = np.asarray(contact_events, dtype=float).reshape(-1, 3)
+    on = ev[(ev[:, 1] == heel) & (ev[:, 2] == 1.0), 0]
+    out = np.array(t_grid, dtype=float)
+    for n, tg in enumerate(out):
+        hit = on[(on > tg - dt * (1 + 1e-9)) & (on <= tg + dt * 1e-9)]
+        if len(hit):
+            out[n] = hit[-1]
+    return out
+
+
 def current_global_state(s_g: np.ndarray) -> np.ndarray:
     """(n,) global state 1..6 (the largest s_gk), 0 where all s_gk are 0."""
     k = np.argmax(s_g, axis=1) + 1
@@ -156,6 +172,13 @@ def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray,
         loaded = loaded_from_forces(F_g)
     ev = {s: foot_events(t, loaded, s) for s in ("r", "l")}
     r_strikes = ev["r"].strike_idx
+    # each strike's time: the heel's own touchdown event where the run has one (off the
+    # grid with located switching, taga_mj.switching), else the grid time
+    t_strike = t.copy()
+    if contact_events is not None:
+        for side, heel in (("r", 0), ("l", 1)):
+            idx = ev[side].strike_idx
+            t_strike[idx] = strike_times(t[idx], contact_events, heel, dt)
     cycles = [(a, b) for a, b in zip(r_strikes[:-1], r_strikes[1:])]
     if t_end > transient:
         steady = [(a, b) for a, b in cycles if t[a] >= transient]
@@ -170,7 +193,7 @@ def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray,
         out["speed_mps"] = float((x_pelvis[b1] - x_pelvis[a0]) / (t[b1] - t[a0]))
     else:
         out["speed_mps"] = dist / span if span > 0 else 0.0
-    periods = np.array([t[b] - t[a] for a, b in steady])
+    periods = np.array([t_strike[b] - t_strike[a] for a, b in steady])
     out["n_strides"] = len(steady)
     out["cycle_period_s"] = float(periods.mean()) if len(periods) else None
     out["cadence_steps_per_min"] = float(120.0 / periods.mean()) if len(periods) else None
@@ -185,12 +208,12 @@ def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray,
         out["double_support_fraction"] = float((cr[sl] & cl[sl]).mean())
         # step times: right strike -> next left strike (left step) and left -> next right
         steps_l, steps_r = [], []
-        ls = ev["l"].strike_t
+        ls = t_strike[ev["l"].strike_idx]
         for a, b in steady:
-            mid = ls[(ls > t[a]) & (ls < t[b])]
+            mid = ls[(ls > t_strike[a]) & (ls < t_strike[b])]
             if len(mid):
-                steps_l.append(mid[0] - t[a])
-                steps_r.append(t[b] - mid[0])
+                steps_l.append(mid[0] - t_strike[a])
+                steps_r.append(t_strike[b] - mid[0])
         if steps_l:
             tl, tr = float(np.mean(steps_l)), float(np.mean(steps_r))
             out["step_time_left_s"], out["step_time_right_s"] = tl, tr
