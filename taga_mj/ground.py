@@ -5,7 +5,7 @@ Written once for every engine, as kernels (:mod:`taga_mj.jit`): the closed loop 
 reference engine and the MuJoCo engine alike. The ground's parameters arrive as the
 ``ground`` span of the packed vector (:func:`taga_mj.params.pack`): ``g = (k_g, b_g,
 terrain, height, slope, amplitude, wavelength, x0, damping, spring_ramp, tangential,
-b_t, seed)`` with each choice as its index (:data:`TERRAINS`, :data:`ONE_SIDED`, ...).
+b_t, seed, latch)`` with each choice as its index (:data:`TERRAINS`, :data:`ONE_SIDED`, ...).
 
 The variants of eq. 11 (``damping``, ``spring_ramp``, ``tangential``) are not the
 paper's: they isolate, one at a time, what MuJoCo's soft contact does differently
@@ -47,6 +47,8 @@ FLAT, SLOPE, STEP, SINE, BUMPS = range(5)
 ONE_SIDED, TWO_SIDED = 0, 1
 LINEAR, SQUARE = 0, 1
 LATCHED, VISCOUS = 0, 1
+#: Codes in P of GroundParams.latch (when the rest points of eq. 11 are reset).
+LATCH_POINT, LATCH_FOOT = 0, 1
 
 
 @inline_kernel
@@ -170,10 +172,23 @@ def ground_forces(pos: np.ndarray, vel: np.ndarray, engaged: np.ndarray, x_rest:
 def update_latches(pos: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
                    g: np.ndarray) -> None:
     """Release points that have risen above their rest point and latch points that
-    have touched the ground (eq. 11, ERRATA 13); modifies ``engaged`` and ``x_rest``."""
+    have touched the ground (eq. 11, ERRATA 13); modifies ``engaged`` and ``x_rest``.
+
+    Notes:
+      Eq. 11: the rest positions "are reset each time the heels and/or the toes touch
+      the ground". ``g[13]`` (ground.latch) = point: each heel and toe is released as
+      soon as it rises above its rest point and latches anew at its next touchdown;
+      foot: a point that rises keeps its rest point (its force is zero above the
+      ground) while the other point of its foot is still on the ground, so its rest
+      point is reset only at a touchdown after the whole foot was off.
+    """
+    by_foot = g[13] == LATCH_FOOT
     for k in range(N_CONTACT):
         if engaged[k] and pos[k, 1] > terrain_height(x_rest[k], g):
-            engaged[k] = False
+            j = (k + 2) % N_CONTACT             # the other point of the same foot
+            partner_down = engaged[j] and pos[j, 1] <= terrain_height(x_rest[j], g)
+            if not (by_foot and partner_down):
+                engaged[k] = False
         if not engaged[k] and pos[k, 1] < terrain_height(pos[k, 0], g):
             engaged[k] = True
             x_rest[k] = pos[k, 0]

@@ -50,6 +50,11 @@ MUSCLES: tuple[str, ...] = (
 )
 N_MUSCLE = len(MUSCLES)
 
+#: Code in P of RhythmicParams.right_contact = "printed" (eq. 29's s_lon as printed).
+RIGHT_CONTACT_S_RON, RIGHT_CONTACT_PRINTED = 0, 1
+#: Code in P of MuscleParams.second_Ta5 = "printed" (eq. 15 as printed: no T_a6).
+SECOND_TA5_T_A6, SECOND_TA5_PRINTED = 0, 1
+
 #: Reference angle of the pelvis in eq. 30 (T_mi3..T_mi6): 0.55 pi.
 PELVIS_REFERENCE = 0.55 * math.pi
 
@@ -66,11 +71,17 @@ def rhythmic_torques(fu: np.ndarray, c: ContactSignals, s_rst: float, s_lst: flo
       rp: p1..p18 (list J(d)).
     Notes:
       Eq. 29 with ERRATA 7: the right limb's terms use s_ron with s_roff, the
-      left limb's s_lon with s_loff.
+      left limb's s_lon with s_loff. ``rp[18]`` (rhythmic.right_contact) = printed
+      reads them as printed: "T_mr3 = (s_lon p3 + s_roff p4) f(u3)", and likewise
+      T_mr4, T_mr7, T_mr8, T_mr12, T_mr15, T_mr16 (T_mr19 keeps its printed s_ron).
     """
     f1_, f2, f3, f4, f5, f6, f7, f8, f9, f10, f11, f12, f13, f14 = fu
-    p1, p2, p3, p4, p5, p6, p7, p8, p9, p10, p11, p12, p13, p14, p15, p16, p17, p18 = rp
-    ron, roff, lon, loff = c.s_ron, c.s_roff, c.s_lon, c.s_loff
+    p1, p2, p3, p4, p5, p6, p7, p8, p9 = rp[0], rp[1], rp[2], rp[3], rp[4], rp[5], rp[6], rp[7], rp[8]
+    p10, p11, p12, p13, p14, p15, p16, p17, p18 = (rp[9], rp[10], rp[11], rp[12], rp[13], rp[14],
+                                                   rp[15], rp[16], rp[17])
+    roff, lon, loff = c.s_roff, c.s_lon, c.s_loff
+    # rhythmic.right_contact: s_ron (ERRATA 7), or s_lon as printed in the right-limb terms
+    ron = lon if rp[18] == RIGHT_CONTACT_PRINTED else c.s_ron
     T[0] = p1 * f1_                               # T_mr1
     T[1] = p2 * f2                                # T_mr2
     T[2] = (ron * p3 + roff * p4) * f3            # T_mr3
@@ -89,7 +100,7 @@ def rhythmic_torques(fu: np.ndarray, c: ContactSignals, s_rst: float, s_lst: flo
     T[15] = (ron * p16 + roff * p17) * f12        # T_mr16
     T[16] = (lon * p14 + loff * p15) * f13        # T_mr17
     T[17] = (lon * p16 + loff * p17) * f14        # T_mr18
-    T[18] = ron * p18 * f12                       # T_mr19
+    T[18] = c.s_ron * p18 * f12                   # T_mr19 (s_ron as printed)
     T[19] = lon * p18 * f14                       # T_mr20
 
 
@@ -136,9 +147,9 @@ def muscle_torques(T_mr: np.ndarray, T_mi: np.ndarray, T_m: np.ndarray) -> None:
 
 @kernel
 def fill_joint_matrix(mp: np.ndarray, C: np.ndarray) -> None:
-    """C of eq. 3, (7, 20), into ``C``; ``mp`` = (eps1, eps2, eps3). See
+    """C of eq. 3, (7, 20), into ``C``; ``mp`` = (eps1, eps2, eps3, second_Ta5). See
     :func:`joint_matrix`."""
-    e1, e2, e3 = mp
+    e1, e2, e3 = mp[0], mp[1], mp[2]
     C[:, :] = 0.0
     # (joint, muscle) in the paper's 1-based numbering, eq. 15 with ERRATA 5
     C[1 - 1, 2 - 1], C[1 - 1, 1 - 1] = 1.0, -1.0
@@ -149,6 +160,11 @@ def fill_joint_matrix(mp: np.ndarray, C: np.ndarray) -> None:
     C[5 - 1, 14 - 1], C[5 - 1, 13 - 1] = 1.0, -1.0
     C[5 - 1, 9 - 1], C[5 - 1, 10 - 1], C[5 - 1, 20 - 1] = e1, -e2, -e3
     C[6 - 1, 16 - 1], C[6 - 1, 15 - 1], C[6 - 1, 19 - 1] = 1.0, -1.0, 1.0
+    if mp[3] == SECOND_TA5_PRINTED:
+        # muscle.second_Ta5 = printed: eq. 15 prints "T_a5 = T_m16 - T_m15 + T_m19" a second
+        # time and no T_a6; the first T_a5 (the left knee, T_a4's mirror) is kept and the
+        # right ankle has no active torque
+        C[6 - 1, :] = 0.0
     C[7 - 1, 18 - 1], C[7 - 1, 17 - 1], C[7 - 1, 20 - 1] = 1.0, -1.0, 1.0
 
 

@@ -61,13 +61,37 @@ OSCILLATORS: tuple[tuple[str, str], ...] = tuple(
     (NEURONS[2 * k], NEURONS[2 * k + 1]) for k in range(N_NEURON // 2))
 
 
+#: Codes in P of OscillatorParams.adaptation (eq. 8's adaptation time constant,
+#: ERRATA 4) and .tau_limb_line (which printed "tau_i (i = 3, 14)" of J(b), ERRATA 2).
+ADAPT_TAU_PRIME, ADAPT_UNIT, ADAPT_TAU = 0, 1, 2
+TAU_LINE_FIRST, TAU_LINE_SECOND = 0, 1
+
+
 @kernel
 def _time_constants(op: np.ndarray, tau: np.ndarray, tau_prime: np.ndarray) -> None:
-    tau_trunk, tau_limb, tau_prime_trunk, tau_prime_limb, _w, _beta, _u0 = op
+    """tau, tau' of the 14 neurons from the oscillator span ``op``, under its readings.
+
+    Notes:
+      J(b) prints "tau_i = 1/18 (i = 3, 14), ..., tau_i = 1/1.494 (i = 3, 14)": the
+      second is tau'_i (ERRATA 2, ``tau_limb_line`` = first), or, as printed, the
+      limbs' tau is the second line (second: tau_limb = tau_prime_limb).
+      Eq. 8 prints "dv_i/dt = -v_i + f(u_i)" and eq. 4 "tau_i dv_i/dt = -v_i + f(u_i)";
+      ERRATA 4 reads tau'_i dv_i/dt (``adaptation`` = tau_prime); as printed in eq. 8,
+      tau' = 1 s (unit); as printed in eq. 4, tau' = tau (tau).
+    """
+    tau_trunk, tau_limb, tau_prime_trunk, tau_prime_limb = op[0], op[1], op[2], op[3]
+    adaptation, tau_line = op[7], op[8]
+    if tau_line == TAU_LINE_SECOND:
+        tau_limb = tau_prime_limb
     for i in range(tau.shape[0]):
         trunk = i < N_TRUNK
         tau[i] = tau_trunk if trunk else tau_limb
-        tau_prime[i] = tau_prime_trunk if trunk else tau_prime_limb
+        if adaptation == ADAPT_UNIT:
+            tau_prime[i] = 1.0
+        elif adaptation == ADAPT_TAU:
+            tau_prime[i] = tau[i]
+        else:
+            tau_prime[i] = tau_prime_trunk if trunk else tau_prime_limb
 
 
 def time_constants(p: OscillatorParams) -> tuple[np.ndarray, np.ndarray]:

@@ -115,6 +115,9 @@ class PassiveParams:
     b3: float = _nonneg("limit viscosity b_3 [N m s/rad^2]")
     b4: float = _nonneg("knee hyperextension viscosity b_4 [N m s/rad^2]")
     ankle_neutral: float = _bounded(-math.pi, math.pi, "neutral ankle angle theta_s - theta_f [rad]")
+    knee_flex_limit: str = _choice(("plus", "printed"),
+                                   "sign of T_p4's last term, eq. 12 (ERRATA 6): '+ k1 f(theta5 - "
+                                   "theta3 - 5pi/6)' as in T_p5 (plus), or '- k1 ...' as printed")
 
 
 @dataclass(frozen=True)
@@ -124,6 +127,10 @@ class MuscleParams:
     eps1: float = _nonneg("rectus femoris knee/hip ratio epsilon_1")
     eps2: float = _nonneg("hamstrings knee/hip ratio epsilon_2")
     eps3: float = _nonneg("gastrocnemius knee/ankle ratio epsilon_3")
+    second_Ta5: str = _choice(("T_a6", "printed"),
+                              "eq. 15's second 'T_a5 = T_m16 - T_m15 + T_m19' (ERRATA 5): T_a6 "
+                              "(the right ankle), or as printed: a repeated T_a5, the first kept, "
+                              "and no T_a6 (the right ankle without active torque)")
 
 
 @dataclass(frozen=True)
@@ -157,6 +164,12 @@ class GroundParams:
                               "printed, or a viscous damper -b_t xdot (contact diagnosis)")
     b_t: float = _nonneg("viscosity of the 'viscous' tangential model [N s/m]")
     seed: float = _bounded(0.0, 1e6, "seed of the random bumps (kind 'bumps')")
+    latch: str = _choice(("point", "foot"),
+                         "when eq. 11's rest points are reset ('reset each time the heels and/or "
+                         "the toes touch the ground'): point, each heel or toe at its own "
+                         "touchdown, released as soon as it rises above its rest point; or "
+                         "foot, a point keeps its rest point until both heel and toe of its "
+                         "foot are off the ground")
 
 
 @dataclass(frozen=True)
@@ -208,6 +221,14 @@ class OscillatorParams:
     w_flex_ext: float = _real("w0_{2i-1,2i} = w0_{2i,2i-1}, mutual inhibition within an oscillator")
     beta: float = _nonneg("adaptation coefficient beta")
     u0: float = _real("tonic input u_0")
+    adaptation: str = _choice(("tau_prime", "unit", "tau"),
+                              "time constant of eq. 8's adaptation equation (ERRATA 4): tau'_i "
+                              "dv_i/dt (tau_prime), 'dv_i/dt = -v_i + f(u_i)' as eq. 8 prints it "
+                              "(unit: 1 s), or 'tau_i dv_i/dt' as eq. 4 prints it (tau)")
+    tau_limb_line: str = _choice(("first", "second"),
+                                 "which printed 'tau_i (i = 3, 14)' of J(b) is the limbs' tau "
+                                 "(ERRATA 2): the first, 1/18 (the second being tau'_i), or the "
+                                 "second, 1/1.494, as printed (tau_limb = tau_prime_limb)")
 
 
 @dataclass(frozen=True)
@@ -248,6 +269,10 @@ class RhythmicParams:
     p16: float = _p(16)
     p17: float = _p(17)
     p18: float = _p(18)
+    right_contact: str = _choice(("s_ron", "printed"),
+                                 "contact signal of eq. 29's right-limb terms T_mr3, T_mr4, T_mr7, "
+                                 "T_mr8, T_mr12, T_mr15, T_mr16 (ERRATA 7): s_ron, or s_lon as "
+                                 "printed")
 
 
 def _q(i: int) -> Any:
@@ -274,6 +299,21 @@ class SensoryParams:
     q8: float = _q(8)
     theta_f0: float = _bounded(0.0, math.pi, "neutral foot angle in eq. 28 [rad]")
     cop_x: str = _choice(("current", "latched"), "x_r of eq. 22")
+    phidot: str = _choice(("cop_fixed", "cop_moving"),
+                          "eq. 23's phidot (ERRATA 16): the derivative of eq. 5 with the COP held "
+                          "fixed, as printed, or the full derivative with the COP's motion")
+    contact_ramp: str = _choice(("ramp", "step"),
+                                "1(x) of eq. 24's s_ron, s_lon (ERRATA 14): eq. 11's ramp, full "
+                                "at a force sum of 0.01 N, or the unit step 1(x > 0)")
+    ahead_ramp: str = _choice(("ramp", "step"),
+                              "1(x) of eq. 24's s_r, s_l (ERRATA 14): eq. 11's ramp, full at "
+                              "0.01 m, or the unit step")
+    ahead_points: str = _choice(("heels", "feet"),
+                                "x_f1, x_f2 of eq. 24's s_r = 1(x_f1 - x_f2): the heels (eq. 11's "
+                                "x_f1, x_f2), or the feet's centres x_7, x_8")
+    phase_ramp: str = _choice(("ramp", "step"),
+                              "1(x) of eq. 25's 1(pi/2 - phi), 1(phi - pi/2) (ERRATA 14): eq. "
+                              "11's ramp, full at 0.01 rad, or the unit step")
 
 
 def _pi(i: int) -> Any:
@@ -425,8 +465,10 @@ def paper_config() -> Config:
         passive=PassiveParams(
             k1=1000.0, k2=500.0, b1=10.0, b2=1.0, b3=100.0, b4=1000.0,
             ankle_neutral=0.5760,  # eq. 12 as printed; ERRATA 11
+            knee_flex_limit="plus",  # ERRATA 6
         ),
-        muscle=MuscleParams(eps1=1.0, eps2=0.5, eps3=1.0),  # printed e_1..e_3: ERRATA 3
+        muscle=MuscleParams(eps1=1.0, eps2=0.5, eps3=1.0,  # printed e_1..e_3: ERRATA 3
+                            second_Ta5="T_a6"),  # ERRATA 5
         ground=GroundParams(
             k_g=30000.0, b_g=1000.0,
             terrain="flat", height=0.0, slope=0.0, amplitude=0.0, wavelength=1.0, x0=0.0,
@@ -434,12 +476,15 @@ def paper_config() -> Config:
             # (models/README.md). b_t is used by tangential = "viscous" only.
             damping="one-sided", spring_ramp="linear", tangential="latched", b_t=2000.0,
             seed=0.0,
+            latch="point",  # ERRATA 13
         ),
         oscillator=OscillatorParams(
             tau_trunk=1 / 32, tau_limb=1 / 18,
             tau_prime_trunk=1 / 2.656,
             tau_prime_limb=1 / 1.494,  # printed as a second "tau_i": ERRATA 2
             w_flex_ext=-2.0, beta=2.5, u0=6.0,
+            adaptation="tau_prime",  # ERRATA 4
+            tau_limb_line="first",   # ERRATA 2
         ),
         connections=ConnectionParams(
             w_hip_lr=-1.0, w_knee_lr=-1.0, w_ankle_lr=-0.2, w_trunk_hip=1.0, w1=0.1, w2=0.2,
@@ -447,11 +492,15 @@ def paper_config() -> Config:
         rhythmic=RhythmicParams(
             p1=5.0, p2=10.0, p3=4.0, p4=2.0, p5=15.0, p6=4.0, p7=3.0, p8=2.0, p9=15.0,
             p10=8.0, p11=2.0, p12=3.0, p13=2.0, p14=8.0, p15=1.5, p16=12.0, p17=1.0, p18=7.0,
+            right_contact="s_ron",  # ERRATA 7
         ),
         sensory=SensoryParams(
             q1=6.0, q2=0.9, q3=1.5, q4=1.5, q5=3.0, q6=3.0, q7=0.1, q8=0.2,
             theta_f0=0.9948,  # eq. 28 as printed; ERRATA 11
             cop_x="current",  # ERRATA 15
+            phidot="cop_fixed",  # ERRATA 16
+            # ERRATA 14: eq. 11's ramp in eq. 24 and 25; the heels in s_r, s_l
+            contact_ramp="ramp", ahead_ramp="ramp", ahead_points="heels", phase_ramp="ramp",
         ),
         impedance=ImpedanceParams(
             pi1=500.0, pi2=10.0, pi3=800.0, pi4=20.0, pi5=150.0, pi6=10.0, pi7=10.0,

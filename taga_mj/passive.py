@@ -29,6 +29,9 @@ from .functions import f1
 from .jit import inline_kernel, kernel
 from .params import PassiveParams, pack_group
 
+#: Code in P of PassiveParams.knee_flex_limit = "printed" (T_p4's last sign as printed).
+KNEE_LIMIT_PLUS, KNEE_LIMIT_PRINTED = 0, 1
+
 _JA = tuple(int(j[0]) for j in JOINT_SEGMENTS)
 _JB = tuple(int(j[2]) for j in JOINT_SEGMENTS)
 
@@ -71,11 +74,13 @@ def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
 
     Args:
       theta, dtheta: (8,) inertial angles and rates.
-      pp: the packed passive parameters (k1, k2, b1, b2, b3, b4, ankle_neutral),
+      pp: the packed passive parameters (k1, k2, b1, b2, b3, b4, ankle_neutral,
+        knee_flex_limit),
         :func:`taga_mj.params.pack_group` of :class:`PassiveParams`.
       T: (7,) out.
     """
-    k1, k2, b1, b2, b3, b4, a0 = pp
+    k1, k2, b1, b2, b3, b4, a0 = pp[0], pp[1], pp[2], pp[3], pp[4], pp[5], pp[6]
+    knee_printed = pp[7] == KNEE_LIMIT_PRINTED
     for j in range(N_JOINT):
         d = joint_angle(theta, j)
         w = joint_angle(dtheta, j)
@@ -87,7 +92,10 @@ def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
             T[j] = b2 * w + b3 * up * w + k2 * up + b3 * lo * w - k2 * lo
         elif j <= 4:    # T_p4, T_p5, knees (ERRATA 6: + k1 beyond the flexion limit)
             hyper, flex = f1(d), f1(-d - _5PI_6)
-            T[j] = -b2 * w - b4 * hyper * w - k1 * hyper - b3 * flex * w + k1 * flex
+            # eq. 12 prints T_p4's last term "- k1 f(theta5 - theta3 - 5pi/6)" and T_p5's
+            # "+ k1 f(theta6 - theta4 - 5pi/6)"; passive.knee_flex_limit = printed keeps T_p4's
+            sign = -1.0 if (j == 3 and knee_printed) else 1.0
+            T[j] = -b2 * w - b4 * hyper * w - k1 * hyper - b3 * flex * w + sign * k1 * flex
         else:           # T_p6, T_p7, ankles
             dors, plant = f1(d - a0 - _2PI_9), f1(a0 - d - _5PI_18)
             T[j] = b2 * w + b3 * dors * w + k1 * dors + b3 * plant * w - k1 * plant

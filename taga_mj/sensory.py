@@ -39,10 +39,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .body import N_SEG, TH, Geometry, cog
+from .body import CONTACT_FOOT, N_SEG, TH, Geometry, cog, point_velocity
 from .engine import BodyFrame
-from .functions import f1, ramp1
-from .ground import center_of_pressure
+from .functions import RAMP_WIDTH, f1, ramp1
+from .ground import center_of_pressure, terrain_height
 from .jit import inline_kernel
 from .params import GROUND0, GROUND1, SENS0, SENS1, Config, pack
 
@@ -62,6 +62,14 @@ _HALF_PI = math.pi / 2
 HAT_REFERENCE = 0.55 * math.pi
 #: sensory.cop_x codes in P (the order of SensoryParams.cop_x's choices).
 COP_CURRENT, COP_LATCHED = 0, 1
+#: Codes in P of the other readings of SensoryParams (each the order of its choices;
+#: the first is taga-mj's): phidot (eq. 23), contact_ramp, ahead_ramp, phase_ramp
+#: (1(x) in eq. 24-25), ahead_points (x_f1, x_f2 of eq. 24).
+COP_FIXED, COP_MOVING = 0, 1
+RAMP, STEP = 0, 1
+AHEAD_HEELS, AHEAD_FEET = 0, 1
+#: Places in the sensory span of P (SensoryParams' field order).
+_THETA_F0, _COP_X, _PHIDOT, _CONTACT_RAMP, _AHEAD_RAMP, _AHEAD_POINTS, _PHASE_RAMP = range(8, 15)
 
 
 # -- eq. 20-23: the global angle -------------------------------------------------------
@@ -116,7 +124,69 @@ def global_angle_of(x_cg: float, y_cg: float, xd_cg: float, yd_cg: float,
     return phi, phidot
 
 
+@inline_kernel
+def cop_velocity(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray,
+                 x_rest: np.ndarray, x_r: np.ndarray, x_cp: float, cop_x: float,
+                 g: np.ndarray) -> tuple[float, float]:
+    """(xd_cp, yd_cp), the rate of the COP of eq. 22, for the reading
+    sensory.phidot = cop_moving (nan in flight).
+
+    Notes:
+      d/dt [sum F_k x_r,k / sum F_k] = sum {Fdot_k (x_r,k - x_cp) + F_k xdot_r,k} / sum F_k,
+      with xdot_r,k the point's x velocity (cop_x current) or 0 (latched), and Fdot_k the
+      rate of eq. 11's vertical force as printed through the penetration p (pdot =
+      -ydot_k): k_g pdot 1(p) + (k_g p + b_g f(-ydot_k)) 1'(p) pdot. The damper's own
+      rate b_g 1(p) d f(-ydot)/dt needs the accelerations, which the sensory block does
+      not see: it is left out. yd_cp = y_g'(x_cp) xd_cp.
+    """
+    k_g, b_g = g[0], g[1]
+    total = 0.0
+    num = 0.0
+    for k in range(4):
+        F = F_g[k, 1]
+        if F <= 0.0:
+            continue
+        seg = CONTACT_FOOT[k]
+        rx = pos[k, 0] - q[seg]
+        ry = pos[k, 1] - q[N_SEG + seg]
+        vx, vy = point_velocity(qd[seg], qd[N_SEG + seg], qd[2 * N_SEG + seg], rx, ry)
+        p = terrain_height(x_rest[k], g) - pos[k, 1]
+        pdot = -vy
+        dramp = 1.0 / RAMP_WIDTH if 0.0 < p < RAMP_WIDTH else 0.0
+        Fdot = k_g * pdot * ramp1(p) + (k_g * p + b_g * f1(-vy)) * dramp * pdot
+        total += F
+        num += Fdot * (x_r[k] - x_cp)
+        if cop_x == COP_CURRENT:
+            num += F * vx
+    if total <= 0.0:
+        return math.nan, math.nan
+    xd_cp = num / total
+    h = 1e-4
+    slope = (terrain_height(x_cp + h, g) - terrain_height(x_cp - h, g)) / (2.0 * h)
+    return xd_cp, slope * xd_cp
+
+
+@inline_kernel
+def moving_cop_correction(x_cg: float, y_cg: float, x_cp: float, y_cp: float,
+                          xd_cp: float, yd_cp: float) -> float:
+    """What the COP's motion adds to eq. 23's phidot (the full derivative of eq. 5):
+    -{(x_cp - x_cg) yd_cp + (y_cg - y_cp) xd_cp} / r^2; 0 in flight."""
+    if x_cp != x_cp:
+        return 0.0
+    dx = x_cp - x_cg
+    dy = y_cg - y_cp
+    return -(dx * yd_cp + dy * xd_cp) / (dx * dx + dy * dy)
+
+
 # -- eq. 24-26: contact signals and global states --------------------------------------
+
+@inline_kernel
+def indicator(x: float, kind: float) -> float:
+    """1(x) of eq. 24-25 under its reading: eq. 11's ramp (RAMP, ERRATA 14) or the
+    unit step (STEP: 1 for x > 0, else 0)."""
+    if kind == STEP:
+        return 1.0 if x > 0.0 else 0.0
+    return ramp1(x)
 
 class ContactSignals(NamedTuple):
     """The foot contact signals of eq. 24, each in [0, 1]."""
@@ -138,10 +208,23 @@ def contact_signals(F_g: np.ndarray, pos: np.ndarray) -> ContactSignals:
       s_loff = 1 - s_lon, s_r = 1(x_f1 - x_f2), s_l = 1(x_f2 - x_f1) (ERRATA 14:
       the ramp of eq. 11 applied to force sums and to the heels' x difference).
     """
-    s_ron = ramp1(F_g[0, 1] + F_g[2, 1])
-    s_lon = ramp1(F_g[1, 1] + F_g[3, 1])
-    dx = pos[0, 0] - pos[1, 0]
-    return ContactSignals(s_ron, 1.0 - s_ron, s_lon, 1.0 - s_lon, ramp1(dx), ramp1(-dx))
+    return contact_signals_read(F_g, pos[0, 0] - pos[1, 0], RAMP, RAMP)
+
+
+@inline_kernel
+def contact_signals_read(F_g: np.ndarray, dx: float, contact_ramp: float,
+                         ahead_ramp: float) -> ContactSignals:
+    """Eq. 24 under its readings: ``dx`` = x_f1 - x_f2 (the heels, or the feet:
+    sensory.ahead_points), ``contact_ramp`` and ``ahead_ramp`` the 1(x) of the force
+    sums and of dx (:func:`indicator`: RAMP as ERRATA 14, or STEP).
+
+    Notes:
+      "s_ron = 1(F_gy1 + F_gy3), ..., s_r = 1(x_f1 - x_f2), s_l = 1(x_f2 - x_f1)" (eq. 24).
+    """
+    s_ron = indicator(F_g[0, 1] + F_g[2, 1], contact_ramp)
+    s_lon = indicator(F_g[1, 1] + F_g[3, 1], contact_ramp)
+    return ContactSignals(s_ron, 1.0 - s_ron, s_lon, 1.0 - s_lon, indicator(dx, ahead_ramp),
+                          indicator(-dx, ahead_ramp))
 
 
 @inline_kernel
@@ -153,8 +236,16 @@ def global_states(c: ContactSignals, phi: float) -> tuple[float, float, float, f
       s_g3 = s_ron s_loff 1(phi - pi/2), s_g4 = s_lon s_ron s_l,
       s_g5 = s_lon s_roff 1(pi/2 - phi), s_g6 = s_lon s_roff 1(phi - pi/2).
     """
-    early = ramp1(_HALF_PI - phi)
-    late = ramp1(phi - _HALF_PI)
+    return global_states_read(c, phi, RAMP)
+
+
+@inline_kernel
+def global_states_read(c: ContactSignals, phi: float,
+                       phase_ramp: float) -> tuple[float, float, float, float, float, float]:
+    """Eq. 25 with the 1(x) of 1(pi/2 - phi), 1(phi - pi/2) read as ``phase_ramp``
+    (:func:`indicator`: eq. 11's ramp, ERRATA 14, or the unit step)."""
+    early = indicator(_HALF_PI - phi, phase_ramp)
+    late = indicator(phi - _HALF_PI, phase_ramp)
     r_single = c.s_ron * c.s_loff
     l_single = c.s_lon * c.s_roff
     return (c.s_ron * c.s_lon * c.s_r, r_single * early, r_single * late,
@@ -178,7 +269,7 @@ def sensory_inputs(theta: np.ndarray, dtheta: np.ndarray, phi: float, phidot: fl
 
     Args:
       theta, dtheta: the 8 inertial angles and rates (paper theta_1..theta_8).
-      sp: the packed sensory parameters (q1..q8, theta_f0, cop_x).
+      sp: the packed sensory parameters (q1..q8, theta_f0, then the readings).
     Notes:
       Eq. 28 as printed, with the foot's neutral angle ``theta_f0`` (0.9948,
       ERRATA 11); it is exactly left-right symmetric.
@@ -186,7 +277,8 @@ def sensory_inputs(theta: np.ndarray, dtheta: np.ndarray, phi: float, phidot: fl
     th1, th2, th3, th4, th5, th6, th7, th8 = theta
     dth1 = dtheta[0]
     g1, g2, g3, g4, g5, g6 = s_g
-    q1, q2, q3, q4, q5, q6, q7, q8, theta_f0, _cop_x = sp
+    q1, q2, q3, q4, q5, q6, q7, q8 = sp[0], sp[1], sp[2], sp[3], sp[4], sp[5], sp[6], sp[7]
+    theta_f0 = sp[_THETA_F0]
     dphi = phi - _HALF_PI
     fphi = f1(_HALF_PI - phi)
     S1 = -q1 * (th1 - HAT_REFERENCE) - q2 * dth1
@@ -224,15 +316,22 @@ def sensory_block(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarra
     g = P[GROUND0:GROUND1]
     x_cg, y_cg = cog(q, mass)
     xd_cg, yd_cg = cog(qd, mass)
-    pressure_points(pos, x_rest, sp[9], x_r)
+    pressure_points(pos, x_rest, sp[_COP_X], x_r)
     x_cp, y_cp = center_of_pressure(F_g, x_r, g)
     phi, phidot = global_angle_of(x_cg, y_cg, xd_cg, yd_cg, x_cp, y_cp)
+    if sp[_PHIDOT] == COP_MOVING:
+        xd_cp, yd_cp = cop_velocity(q, qd, pos, F_g, x_rest, x_r, x_cp, sp[_COP_X], g)
+        phidot += moving_cop_correction(x_cg, y_cg, x_cp, y_cp, xd_cp, yd_cp)
     angle[0], angle[1], angle[2], angle[3] = phi, phidot, x_cg, y_cg
     angle[4], angle[5], angle[6], angle[7] = xd_cg, yd_cg, x_cp, y_cp
-    c = contact_signals(F_g, pos)
+    if sp[_AHEAD_POINTS] == AHEAD_FEET:      # x_7 - x_8, the feet's centres
+        dx = q[CONTACT_FOOT[0]] - q[CONTACT_FOOT[1]]
+    else:                                   # x_f1 - x_f2, the heels (eq. 11's numbering)
+        dx = pos[0, 0] - pos[1, 0]
+    c = contact_signals_read(F_g, dx, sp[_CONTACT_RAMP], sp[_AHEAD_RAMP])
     for k in range(6):
         contact[k] = c[k]
-    gs = global_states(c, phi)
+    gs = global_states_read(c, phi, sp[_PHASE_RAMP])
     for k in range(6):
         s_g[k] = gs[k]
     s_rst, s_lst = stance_halves(gs)
