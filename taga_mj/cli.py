@@ -90,19 +90,22 @@ def _resume_state(args, controller):
 #: Experiments that are analyses (many runs, a table or map), by name -> module with
 #: ``main(out: Path, *, jobs) -> int``.
 ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floquet",
-            "curves": "curves"}
+            "curves": "curves", "readings": "readings"}
 
 
 def cmd_experiment(args) -> int:
     from . import experiment as E
     if args.experiment in ANALYSES:
         import importlib
-        if args.set:
-            raise ConfigError(f"--set: the {args.experiment} analysis runs the default "
-                              "configuration; it takes no overrides")
         mod = importlib.import_module(f".{ANALYSES[args.experiment]}", __package__)
+        takes = mod.main.__code__.co_varnames
+        for opt, given in (("sets", args.set), ("resume", args.resume), ("dask", args.dask)):
+            if given and opt not in takes:
+                flag = "--set" if opt == "sets" else f"--{opt}"
+                raise ConfigError(f"{flag}: the {args.experiment} analysis does not take it")
         out = writable_dir(args.out if args.out else f"renders/experiments/{args.experiment}")
-        kw = {"jobs": args.jobs} if "jobs" in mod.main.__code__.co_varnames else {}
+        kw = {k: v for k, v in (("jobs", args.jobs), ("sets", tuple(args.set)),
+                                ("resume", args.resume), ("dask", args.dask)) if k in takes}
         return mod.main(out, **kw)
     exp = E.load(args.experiment)
     if exp.sweep:
@@ -311,7 +314,8 @@ def build_parser() -> argparse.ArgumentParser:
     e = sub.add_parser("experiment", help="run a perturbation experiment described in TOML "
                                           "(a shipped name or a file; see taga_mj/experiments/)")
     e.add_argument("experiment", metavar="NAME|FILE.toml",
-                   help="a shipped experiment, an analysis (robustness, push-map, floquet, curves) "
+                   help="a shipped experiment, an analysis (robustness, push-map, floquet, curves, "
+                        "readings) "
                         "or an experiment file")
     e.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="parallel processes for the analyses and sweeps (default: all cores)")
