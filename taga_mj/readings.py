@@ -342,6 +342,7 @@ def run(out: Path, *, jobs: int | None = None, dask: Any = None, resume: bool = 
                        state_sequence_ok=c.get("result.state_sequence_ok"))
         table.append(rec)
     walkers = [r for r in table if r.get("confirm_status") == "walking"]
+    runs_wall = sum(r.get("wall_s") or 0.0 for r in list(screen["rows"]) + list(confirm["rows"]))
     return {"design": kind, "n_readings": len(readings), "full_factorial": full_size(readings),
             "full_defensible": full_size([r for r in readings if not r.literal]),
             "n_points": len(points), "screen_s": screen_s, "confirm_s": confirm_s,
@@ -352,7 +353,7 @@ def run(out: Path, *, jobs: int | None = None, dask: Any = None, resume: bool = 
             "readings": [{"key": r.key, "where": r.where, "line": r.line,
                           "levels": [{"name": n, "overrides": dict(o)} for n, o in r.levels],
                           "why": r.why, "literal": r.literal} for r in readings],
-            "rows": table, "wall_s": time.perf_counter() - t0}
+            "rows": table, "runs_wall_s": runs_wall, "wall_s": time.perf_counter() - t0}
 
 
 def readings_markdown(readings: Sequence[Reading] | None = None) -> str:
@@ -374,11 +375,13 @@ def _num(x: Any, fmt: str) -> str:
 
 
 def _row_line(r: Mapping[str, Any]) -> str:
-    cv = r.get("cycle_period_cv")
+    walks = r.get("confirm_status") == "walking"      # the gait's figures for a walker only
+    cv = r.get("cycle_period_cv") if walks else None
     end = "" if r.get("confirm_t_fall") is None else " at %.2f s" % r["confirm_t_fall"]
     return (f"| {r['id']} | {r['changed']} | {r['screen_status']} | "
             f"{_num(r['screen_t_fall'], '.3f')} | {r.get('confirm_status') or '-'}{end} | "
-            f"{_num(r.get('speed_mps'), '.3f')} | {_num(r.get('cycle_period_s'), '.4f')} | "
+            f"{_num(r.get('speed_mps') if walks else None, '.3f')} | "
+            f"{_num(r.get('cycle_period_s') if walks else None, '.4f')} | "
             f"{'-' if cv is None else f'{100 * cv:.3f} %'} |")
 
 
@@ -394,7 +397,7 @@ def results_markdown(result: Mapping[str, Any], longest: int = 10) -> str:
              f"{result['n_screen_walking']} walk {result['screen_s']:g} s, "
              f"{result['n_walkers']} walk {result['confirm_s']:g} s "
              f"(MuJoCo native RK4{', ' + ' '.join(result['sets']) if result['sets'] else ''}; "
-             f"wall {result['wall_s']:.0f} s).", "",
+             f"{result['runs_wall_s']:.0f} s of runs, one process).", "",
              f"| reading | level | points | walk {result['screen_s']:g} s | t_fall median "
              "[s] | t_fall range [s] |", "|---|---|---|---|---|---|"]
     for r in result["readings"]:
