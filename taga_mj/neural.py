@@ -96,7 +96,8 @@ def _time_constants(op: np.ndarray, tau: np.ndarray, tau_prime: np.ndarray) -> N
 
 def time_constants(p: OscillatorParams) -> tuple[np.ndarray, np.ndarray]:
     """(tau, tau') of eq. 8 for the 14 neurons, each (14,) [s], list J(b):
-    neurons 1-2 (trunk) and 3-14 (limbs)."""
+    neurons 1-2 (trunk) and 3-14 (limbs), under the readings ``p.adaptation`` and
+    ``p.tau_limb_line`` (:func:`_time_constants`)."""
     tau, tau_prime = np.empty(N_NEURON), np.empty(N_NEURON)
     _time_constants(pack_group(p), tau, tau_prime)
     return tau, tau_prime

@@ -211,7 +211,8 @@ class OscillatorParams:
 
     Neurons 1-2 are the trunk oscillator, 3-14 the limbs. The second printed
     ``tau_i = 1/1.494`` is tau'_i, the adaptation time constant (ERRATA 2), and
-    eq. 8 reads tau'_i dv_i/dt = -v_i + f(u_i) (ERRATA 4).
+    eq. 8 reads tau'_i dv_i/dt = -v_i + f(u_i) (ERRATA 4); ``tau_limb_line`` and
+    ``adaptation`` select the readings as printed (see :func:`taga_mj.neural.time_constants`).
     """
 
     tau_trunk: float = _positive("tau_1 = tau_2 [s]")
@@ -282,11 +283,16 @@ def _q(i: int) -> Any:
 @dataclass(frozen=True)
 class SensoryParams:
     """Strength of the sensory inputs, list J(e) (eq. 28), and the readings that
-    eq. 28 and eq. 22 leave open.
+    eq. 22-25 and 28 leave open (each choice's first value is taga-mj's; all are run
+    by :mod:`taga_mj.readings`).
 
     ``theta_f0`` is the neutral foot angle 0.9948 printed in eq. 28 (ERRATA 11;
     alternative 0.9849). ``cop_x`` chooses x_r of eq. 22 (ERRATA 15): the contact
-    point's ``current`` x or its ``latched`` rest x.
+    point's ``current`` x or its ``latched`` rest x. ``phidot``: eq. 23 with the COP
+    held fixed (as printed) or moving. ``contact_ramp``, ``ahead_ramp``,
+    ``phase_ramp``: the 1(x) of eq. 24's force sums, of its x_f1 - x_f2 and of eq. 25's
+    phi terms as eq. 11's ramp (ERRATA 14) or the unit step. ``ahead_points``: the
+    heels or the feet's centres as x_f1, x_f2 in eq. 24.
     """
 
     q1: float = _q(1)
