@@ -138,6 +138,16 @@ def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 
                                                       integrator="rk4"),
                "native_implicitfast": engine_model.make_engine(cfg, "mujoco", mode="native",
                                                                integrator="implicitfast")}
+    # the numerical variants (taga_mj.switching, loop.GILL_A): located switching on every
+    # scheme, Runge-Kutta-Gill on the paper's two
+    sim = lambda **kw: dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, **kw))  # noqa: E731
+    loc, gill = sim(switching="located"), sim(rk="gill")
+    engines.update({
+        "reference_located": engine_model.make_engine(loc, "reference"),
+        "coupled_located": engine_model.make_engine(loc, "mujoco", mode="coupled"),
+        "native_rk4_located": engine_model.make_engine(loc, "mujoco", mode="native"),
+        "reference_gill": engine_model.make_engine(gill, "reference"),
+        "coupled_gill": engine_model.make_engine(gill, "mujoco", mode="coupled")})
     ctl = NeuralController(cfg)
     out: dict[str, list] = {}
 

@@ -47,7 +47,7 @@ from .controller import U0, Work, derive, neural_controller, neural_rates
 from .coords import CoordArrays, from_inertial, to_inertial
 from .ground import ground_forces, update_latches
 from .jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
-from .params import GROUND0, GROUND1, PASSIVE0, PASSIVE1
+from .params import GROUND0, GROUND1, PASSIVE0, PASSIVE1, SENS0, SENS1
 from .passive import joint_angle, passive_torques
 from .reference import RefWork, accelerations, project_velocities
 from .switching import (KINDS, N_SWITCH, TOL_T, crossed_breakpoint, earliest_change,
@@ -607,7 +607,7 @@ def located_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.nda
     """The switching functions at the state just evaluated (s, w hold its evaluation)."""
     switch_values(q, qd, c, s.pos, s.vel, s.F_g, engaged, x_rest, w.angle[0], m.use_ground,
                   m.ctrl_kind == NEURAL, m.use_passive, P[GROUND0:GROUND1],
-                  P[PASSIVE0:PASSIVE1], out)
+                  P[PASSIVE0:PASSIVE1], P[SENS0:SENS1], out)
 
 
 @kernel
@@ -636,6 +636,28 @@ def from_start(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
     advance_and_check(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w, out)
 
 
+@inline_kernel
+def latch_events(t: float, q: np.ndarray, qd: np.ndarray, engaged: np.ndarray,
+                 x_rest: np.ndarray, m: Model, P: np.ndarray, s: Scratch, events: np.ndarray,
+                 count: np.ndarray) -> bool:
+    """update_latches at the state whose heel/toe kinematics s.pos holds (eq. 11), each
+    change written as an event at t; True when a latch changed."""
+    for k in range(4):
+        s.prev[k] = engaged[k]
+    update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
+    changed = False
+    for k in range(4):
+        if engaged[k] != s.prev[k]:
+            changed = True
+            if count[2] < events.shape[0]:
+                e = count[2]
+                events[e, 0] = t
+                events[e, 1] = k
+                events[e, 2] = 1.0 if engaged[k] else 0.0
+                count[2] = e + 1
+    return changed
+
+
 @kernel
 def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                  engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
@@ -651,6 +673,10 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
     touchdown latches its rest point at the crossing; the event is written with that
     time) and the rest of the step follows. Leaves the evaluation at t_end in s, w."""
     g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
+    if m.use_ground and latch_events(t, q, qd, engaged, x_rest, m, P, s, events, count):
+        # a state set from outside (a restart, a section of taga_mj.floquet) may hold a
+        # free point below the ground: latched here, as held switching does after a step
+        evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
     located_values(q, qd, c, engaged, x_rest, m, P, s, w, g0)
     n_located = 0
     while t < t_end:
@@ -719,16 +745,7 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
         s.stats[3 + j] += 1
         if m.use_ground:
             contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
-            for k in range(4):
-                s.prev[k] = engaged[k]
-            update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
-            for k in range(4):
-                if engaged[k] != s.prev[k] and count[2] < events.shape[0]:
-                    e = count[2]
-                    events[e, 0] = t
-                    events[e, 1] = k
-                    events[e, 2] = 1.0 if engaged[k] else 0.0
-                    count[2] = e + 1
+            latch_events(t, q, qd, engaged, x_rest, m, P, s, events, count)
         evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
         located_values(q, qd, c, engaged, x_rest, m, P, s, w, g0)
 

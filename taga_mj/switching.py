@@ -32,7 +32,7 @@ LATCH + k (4)           free: y_g(x_f) - y_f; latched: y_g(x_ft) -  ZERO      11
 RAMP + k (4)            latched: y_g(x_ft) - y_f - 0.01             ZERO      11, 1(pen)
 DAMP + k (4)            latched: -ydot_f                            ZERO      11, f(-ydot)
 CONTACT + 0, 1          F_gy1 + F_gy3, F_gy2 + F_gy4                RAMP      24 s_ron, s_lon
-SIDE                    x_f1 - x_f2 (the heels)                     SYMMETRIC 24 s_r, s_l
+SIDE                    x_f1 - x_f2 (heels, or feet: ahead_points)  SYMMETRIC 24 s_r, s_l
 PHI                     pi/2 - phi                                  SYMMETRIC 25, 28 f(pi/2-phi)
 NEURON_U + i (14)       u_i                                         ZERO      8, 27, 29 f(u)
 NEURON_V + i (14)       v_i                                         ZERO      8 f(v)
@@ -68,6 +68,7 @@ from .functions import RAMP_WIDTH
 from .ground import terrain_height
 from .jit import inline_kernel
 from .passive import N_LIMIT_ARGS, limit_arguments
+from .sensory import ahead_difference
 
 N_POINT = 4
 N_NEURON = 14
@@ -133,12 +134,12 @@ def crossed_breakpoint(a: float, b: float, kind: int) -> float:
 def switch_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, pos: np.ndarray,
                   vel: np.ndarray, F_g: np.ndarray, engaged: np.ndarray,
                   x_rest: np.ndarray, phi: float, ground: bool, neural: bool, passive: bool,
-                  gp: np.ndarray, pp: np.ndarray, out: np.ndarray) -> None:
+                  gp: np.ndarray, pp: np.ndarray, sp: np.ndarray, out: np.ndarray) -> None:
     """The switching functions (N_SWITCH,) of the module's table at one state, into
     ``out``, from the evaluation there: heel/toe positions and velocities ``pos``,
     ``vel`` (4, 2), ground forces ``F_g`` (4, 2), the latches, the global angle ``phi``
     (nan in flight) and the controller state ``c`` (u, v) when ``neural``; ``gp``,
-    ``pp``: the packed ground and passive parameters. Without the ground (``ground``)
+    ``pp``, ``sp``: the packed ground, passive and sensory parameters. Without the ground (``ground``)
     or eq. 12 (``passive``) their functions are INACTIVE."""
     for k in range(N_POINT):
         if not ground:
@@ -156,7 +157,7 @@ def switch_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, pos: np.ndarray,
             out[DAMP + k] = INACTIVE
     out[CONTACT] = F_g[0, 1] + F_g[2, 1]
     out[CONTACT + 1] = F_g[1, 1] + F_g[3, 1]
-    out[SIDE] = pos[0, 0] - pos[1, 0]
+    out[SIDE] = ahead_difference(q, pos, sp)
     th = q[2 * N_SEG:]
     dth = qd[2 * N_SEG:]
     if neural:

@@ -56,7 +56,9 @@ def test_every_intermediate_and_acceleration_agrees(both):
     assert max(errs.values()) <= 1e-12, {k: e for k, e in errs.items() if e > 1e-12}
 
 
-@pytest.mark.parametrize("scheme", ["reference", "coupled", "native_rk4", "native_implicitfast"])
+@pytest.mark.parametrize("scheme", ["reference", "coupled", "native_rk4", "native_implicitfast",
+                                    "reference_located", "coupled_located",
+                                    "native_rk4_located", "reference_gill", "coupled_gill"])
 def test_steps_of_every_scheme_agree(both, scheme):
     fast, slow = both
     for part in ("q", "c"):

@@ -194,3 +194,19 @@ def test_switching_reaches_the_command_line_and_tuning():
         TuneTask("paper", switching="sampled")
     with pytest.raises(ConfigError, match="sim.switching"):
         load_config("default", ["sim.switching=sampled"])
+
+
+def test_located_latches_a_free_point_found_below_the_ground():
+    """A state set from outside with a free point below the ground (a restart, a Poincare
+    section) is latched at the first step, as held switching latches it after the step."""
+    cfg = _cfg("sim.switching=located")
+    e = make_engine(cfg, "reference")
+    ctl = NeuralController(cfg)
+    st = e.initial(ctl)
+    below = st.latch.engaged.copy()
+    assert below.any()
+    st.latch.engaged[:] = False
+    r = simulate(e, ctl, 2 * e.dt, state=st, record_dt=e.dt, stop_on_fall=False)
+    ev = r.contact_events
+    latched = sorted(int(k) for k in ev[(ev[:, 2] == 1.0) & (ev[:, 0] == 0.0), 1])
+    assert latched == sorted(np.flatnonzero(below).tolist())
