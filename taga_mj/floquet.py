@@ -107,6 +107,8 @@ states decay as exp(-t / tau)); the largest is a complex pair, |lambda| ~ 0.6, t
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 import sys
 import time
@@ -773,10 +775,16 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
       n_strides, perturbation, seed: the simulated check (:func:`simulated_decay`).
       check_step: DP once more at 10 x ``fd_step`` and how far it differs.
       engine, mode, integrator: the engine (:func:`engine_options`).
+
+    This module locates the switches itself (module docstring, "Located switches") on the
+    loop with ``sim.switching = "held"``, whatever the configuration says: the loop's own
+    located switching (:mod:`taga_mj.switching`) latches a touchdown inside its step,
+    which this module's restarts and its free-heel section do not expect.
     """
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None
     t0 = time.perf_counter()
     cfg = load_config(config, default="default")
+    cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, switching="held"))
     opts = engine_options(engine, mode, integrator)
     if say:
         say(f"floquet: walking {walk_s:g} s from list K ({cfg.name}, {opts['engine']} "
@@ -818,7 +826,6 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
     decay = simulated_decay(pmap.stride, fp.z, scale, size=perturbation, n_strides=n_strides,
                             floor=floor, rng=np.random.default_rng(seed), say=say)
     raw = _raw_loop(pmap, fp, scale)
-    own = _loop_map(pmap, fp, scale, fd_step, tol, say) if cfg.sim.switching == "located" else None
     hds = half_decay_strides(max_abs)
     result = {
         "multipliers": [[float(v.real), float(v.imag)] for v in lam],
@@ -848,7 +855,6 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
                       "floor": decay.floor, "distance": decay.distance.tolist(),
                       "periods_s": decay.periods.tolist()},
         "raw_loop": raw,
-        "loop_map": own,
         "evaluations_of_P": pmap.evaluations,
         "wall_s": time.perf_counter() - t0,
         "config": cfg.name,
@@ -876,34 +882,6 @@ def _raw_loop(pmap: ReturnMap, fp: FixedPoint, scale: np.ndarray) -> dict:
             "distance": dist, "periods_s": periods}
 
 
-def _loop_map(pmap: ReturnMap, fp: FixedPoint, scale: np.ndarray, fd_step: float,
-              tol: float, say) -> dict:
-    """With ``sim.switching = "located"`` the loop locates every switch itself
-    (:mod:`taga_mj.switching`): its own return map (no restarts of the step grid by this
-    module, the strike interpolated as the section requires), Newton from z* and its
-    multipliers, beside this module's."""
-    own = ReturnMap(pmap.runner, pmap.section.engaged, located=False, t_max=pmap.t_max)
-    if say:
-        say("floquet: the loop's own return map (located switching in the loop)")
-    fq = fixed_point(own.stride, fp.z, scale, fd_step=fd_step, tol=tol, say=say,
-                     names=pmap.section.names)
-    lam = multipliers(fq.jacobian)
-    ref = multipliers(fp.jacobian)
-    n = min(len(lam), len(ref))
-    return {"note": "the loop's own return map: sim.switching = located, no restarts by "
-                    "this module",
-            "multipliers": [[float(v.real), float(v.imag)] for v in lam],
-            "max_abs": float(np.abs(lam[0])),
-            "max_abs_difference": float(abs(np.abs(lam[0]) - np.abs(ref[0]))),
-            "leading_difference": float(np.max(np.abs(np.abs(lam[:8]) - np.abs(ref[:8])))),
-            "compared": n,
-            "period_s": fq.period,
-            "fixed_point_residual": fq.residual,
-            "fixed_point_distance": float(np.linalg.norm((fq.z - fp.z) / scale)),
-            "newton_residuals": list(fq.history),
-            "evaluations_of_P": own.evaluations}
-
-
 def main(out_dir: Path) -> int:
     """``taga-mj experiment floquet --out DIR``: :func:`run` into ``out_dir``, a short
     summary on stdout; 0 on success, 1 if the orbit could not be analysed."""
@@ -920,10 +898,5 @@ def main(out_dir: Path) -> int:
     print(f"  max |multiplier| {r['max_abs']:.4f}: a perturbation halves in "
           + ("(never)" if hds is None else f"{hds:.2f} strides"))
     print(f"  simulated decay ratio per stride {r['simulated_decay_ratio']:.4f}")
-    if r.get("loop_map"):
-        lm = r["loop_map"]
-        print(f"  the loop's own return map: max |multiplier| {lm['max_abs']:.4f} "
-              f"(difference {lm['max_abs_difference']:.4f}; leading 8 within "
-              f"{lm['leading_difference']:.4f}), period {lm['period_s']:.6f} s")
     print(f"  wall {r['wall_s']:.0f} s; {Path(out_dir) / RESULT_FILE}")
     return 0

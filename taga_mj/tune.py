@@ -166,13 +166,20 @@ def _names(cls, keep: Callable[[str], bool] = lambda n: True) -> tuple[str, ...]
     return tuple(f.name for f in dataclasses.fields(cls) if keep(f.name))
 
 
+def _numbers(cls, keep: Callable[[str], bool] = lambda n: True) -> tuple[str, ...]:
+    """The real-valued fields of ``cls`` (a paper list's numbers; its readings, choice
+    fields of :mod:`taga_mj.readings`, are not searched)."""
+    return tuple(f.name for f in dataclasses.fields(cls)
+                 if keep(f.name) and f.metadata.get("kind") == "real")
+
+
 #: The paper's lists J(b)-(f) by letter: (configuration group, fields).
 PAPER_LISTS: dict[str, tuple[str, tuple[str, ...]]] = {
-    "b": ("oscillator", _names(OscillatorParams)),
-    "c": ("connections", _names(ConnectionParams)),
-    "d": ("rhythmic", _names(RhythmicParams)),
-    "e": ("sensory", _names(SensoryParams, lambda n: n.startswith("q"))),
-    "f": ("impedance", _names(ImpedanceParams)),
+    "b": ("oscillator", _numbers(OscillatorParams)),
+    "c": ("connections", _numbers(ConnectionParams)),
+    "d": ("rhythmic", _numbers(RhythmicParams)),
+    "e": ("sensory", _numbers(SensoryParams, lambda n: n.startswith("q"))),
+    "f": ("impedance", _numbers(ImpedanceParams)),
 }
 
 

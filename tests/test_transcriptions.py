@@ -97,7 +97,9 @@ def test_the_table_covers_every_value_of_lists_J_and_K_once():
                     "ground.tangential", "ground.b_t", "ground.seed"}
     groups = ("body", "passive", "muscle", "ground", "oscillator", "connections",
               "rhythmic", "sensory", "impedance", "initial")
-    expected = {f"{g}.{f.name}" for g in groups for f in dataclasses.fields(getattr(cfg, g))}
+    # ... and the readings (choice fields: switches of taga_mj.readings), not numbers
+    expected = {f"{g}.{f.name}" for g in groups for f in dataclasses.fields(getattr(cfg, g))
+                if f.metadata.get("kind") != "choice"}
     keys = [k for tok in T.TOKENS for k in tok.keys]
     assert len(keys) == len(set(keys))
     assert set(keys) == expected - not_in_lists
