@@ -189,6 +189,10 @@ class Scratch(NamedTuple):
     q_s: np.ndarray     # (24,) located switching: the (sub)step's start state
     qd_s: np.ndarray
     c_s: np.ndarray     # (n_c,)
+    q_h: np.ndarray     # (24,) located switching: the state at the bracket's far end
+    qd_h: np.ndarray
+    c_h: np.ndarray     # (n_c,)
+    eval_ok: np.ndarray  # (1,) bool: s, w hold the evaluation at the current state (located)
     stats: np.ndarray   # (3 + N_SWITCH,) int: crossings located, trial sub-steps, steps over
     #                     MAX_LOCATED, then the crossings located of each function
 
@@ -201,9 +205,10 @@ def new_scratch(n_x: int, n_c: int) -> Scratch:
     fields = dict(pos=(4, 2), vel=(4, 2), r=(4, 2), F_g=(4, 2), T_p=N_JOINT, T_a=N_JOINT,
                   T_tmp=N_JOINT, added=14, kx=(4, n_x), kv=(4, n_x), kc=(4, n_c), x0=n_x,
                   v0=n_x, x=n_x, v=n_x, c=n_c, q=N_Q, qd=N_Q, Q_ext=N_Q,
-                  sw=(4, N_SWITCH), q_s=N_Q, qd_s=N_Q, c_s=n_c)
+                  sw=(4, N_SWITCH), q_s=N_Q, qd_s=N_Q, c_s=n_c, q_h=N_Q, qd_h=N_Q, c_h=n_c)
     return Scratch(**{k: z(v) for k, v in fields.items()}, ref=new_ref_work(),
                    prev=z(4, dtype=np.bool_), kin_ok=z(1, dtype=np.bool_),
+                   eval_ok=z(1, dtype=np.bool_),
                    stats=z(3 + N_SWITCH, dtype=np.int64))
 
 
@@ -637,6 +642,14 @@ def from_start(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
 
 
 @inline_kernel
+def keep_far_end(q: np.ndarray, qd: np.ndarray, c: np.ndarray, s: Scratch) -> None:
+    """The state just stepped to, kept as the bracket's far end (s.q_h, s.qd_h, s.c_h)."""
+    copy_into(q, s.q_h)
+    copy_into(qd, s.qd_h)
+    copy_into(c, s.c_h)
+
+
+@inline_kernel
 def latch_events(t: float, q: np.ndarray, qd: np.ndarray, engaged: np.ndarray,
                  x_rest: np.ndarray, m: Model, P: np.ndarray, s: Scratch, events: np.ndarray,
                  count: np.ndarray) -> bool:
@@ -668,8 +681,8 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
 
     Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0]. Each sub-step
     is tried whole; if a function's region differs at its end, the earliest crossing is
-    bracketed by regula falsi (bisection after two moves of the same end) to TOL_T, the
-    state is stepped to the bracket's far end, the latches are updated there (a
+    bracketed to TOL_T by the Illinois variant of regula falsi, the state is taken at the
+    bracket's far end, the latches are updated there (a
     touchdown latches its rest point at the crossing; the event is written with that
     time) and the rest of the step follows. Leaves the evaluation at t_end in s, w."""
     g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
@@ -695,7 +708,9 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
             continue
         # a crossing inside (t, t_stop): bracket it in [lo, hi] by the Illinois variant
         # of regula falsi on the earliest function j (its value less the breakpoint
-        # crossed), a trial closing the bracket once the estimate has converged
+        # crossed), a trial closing the bracket once the estimate has converged; the
+        # state at hi is kept (s.q_h, ...) to land on
+        keep_far_end(q, qd, c, s)
         lo, hi = 0.0, h
         copy_into(g0, glo)
         copy_into(g1, ghi)
@@ -717,6 +732,7 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
             if jj >= 0:
                 hi = tau
                 copy_into(g1, ghi)
+                keep_far_end(q, qd, c, s)
                 jn, _f = earliest_change(glo, ghi)
                 if jn != j and jn >= 0:
                     j = jn
@@ -735,8 +751,10 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
                 if side == -1:
                     fhi *= 0.5
                 side = -1
-        # land just past the crossing, switch there, and go on
-        from_start(t, hi, q, qd, c, engaged, x_rest, m, P, sched, s, w, g1)
+        # land just past the crossing (the state kept at hi), switch there, and go on
+        copy_into(s.q_h, q)
+        copy_into(s.qd_h, qd)
+        copy_into(s.c_h, c)
         t = t + hi
         if t > t_end:
             t = t_end
@@ -823,6 +841,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
     neural = m.ctrl_kind == NEURAL
     dc = s.kc[0]
     s.kin_ok[0] = False              # the state may have been changed since the last call
+    s.eval_ok[0] = False
     while True:
         i = count[0]
         t = clock[0]
@@ -841,8 +860,13 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
         for k in range(4):
             s.prev[k] = engaged[k]
         # stage 1 of every scheme: the evaluation at the start of the step, which is
-        # also what a record at this instant holds
-        evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, dc)
+        # also what a record at this instant holds (located: the last step's evaluation
+        # at its end is it, unless a parameter changed)
+        if s.eval_ok[0] and not changed:
+            s.kin_ok[0] = False
+        else:
+            evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, dc)
+        s.eval_ok[0] = False
         if want_record:
             write_record(rec[count[1]], t, q, qd, s, w, neural)
             copy_into(c, rec_c[count[1]])
@@ -857,6 +881,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
             clock[0] = t_next
             t = t_next
             s.kin_ok[0] = True
+            s.eval_ok[0] = True          # step_located ends with the evaluation at t_next
             if count[2] + 4 + MAX_LOCATED > events.shape[0]:
                 return EVENTS_FULL
         else:
