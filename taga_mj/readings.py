@@ -288,18 +288,24 @@ def label_of(row: Sequence[int], readings: Sequence[Reading] | None = None) -> s
 
 # -- the campaign --------------------------------------------------------------------
 
-def _task(duration: float, sets: Sequence[str]):
+#: The campaign's engine unless ``run(engine=...)`` says otherwise (WalkTask's fields).
+ENGINE = {"engine": "mujoco", "mode": "native", "integrator": "rk4"}
+
+
+def _task(duration: float, sets: Sequence[str], engine: Mapping[str, str] | None = None):
     from .sweep import WalkTask
-    return WalkTask(config="paper", duration=duration, engine="mujoco", mode="native",
-                    integrator="rk4", sets=tuple(sets))
+    return WalkTask(config="paper", duration=duration, sets=tuple(sets),
+                    **{**ENGINE, **dict(engine or {})})
 
 
 def run(out: Path, *, jobs: int | None = None, dask: Any = None, resume: bool = False,
         sets: Sequence[str] = (), screen_s: float = SCREEN_S,
-        confirm_s: float = CONFIRM_S, readings: Sequence[Reading] | None = None
-        ) -> dict[str, Any]:
+        confirm_s: float = CONFIRM_S, readings: Sequence[Reading] | None = None,
+        engine: Mapping[str, str] | None = None) -> dict[str, Any]:
     """Screen the design of ``readings`` (default :data:`READINGS`), confirm the
-    survivors; returns what readings.json holds."""
+    survivors; returns what readings.json holds. ``engine``: WalkTask's engine fields
+    over :data:`ENGINE` (e.g. ``{"mode": "coupled"}`` with ``sets`` holding
+    ``sim.switching=located``)."""
     from .sweep import Point, Sweep, run_sweep
     readings = READINGS if readings is None else tuple(readings)
     t0 = time.perf_counter()
@@ -315,14 +321,14 @@ def run(out: Path, *, jobs: int | None = None, dask: Any = None, resume: bool = 
                        "rows": [list(r) for r in rows]}}
     print(f"readings: {len(readings)} readings, full factorial {full_size(readings)} points; "
           f"{kind} design of {len(rows)} points, {screen_s:g} s each", file=sys.stderr)
-    screen = run_sweep(_task(screen_s, sets), Sweep(spec, points), out / "screen", jobs=jobs,
+    screen = run_sweep(_task(screen_s, sets, engine), Sweep(spec, points), out / "screen", jobs=jobs,
                        dask=dask, resume=resume)
     by_id = {r["id"]: r for r in screen["rows"]}
     alive = [p for p in points if by_id.get(p.id, {}).get("result.status") == "walking"]
     print(f"readings: {len(alive)} of {len(points)} points walk {screen_s:g} s; confirming "
           f"each for {confirm_s:g} s", file=sys.stderr)
     confirm_spec = {"confirm": {"of": spec["design"], "survivors": [p.id for p in alive]}}
-    confirm = run_sweep(_task(confirm_s, sets), Sweep(confirm_spec, tuple(alive)),
+    confirm = run_sweep(_task(confirm_s, sets, engine), Sweep(confirm_spec, tuple(alive)),
                         out / "confirm", jobs=jobs, dask=dask, resume=resume) if alive \
         else {"rows": []}
     conf = {r["id"]: r for r in confirm["rows"]}
@@ -346,7 +352,8 @@ def run(out: Path, *, jobs: int | None = None, dask: Any = None, resume: bool = 
     return {"design": kind, "n_readings": len(readings), "full_factorial": full_size(readings),
             "full_defensible": full_size([r for r in readings if not r.literal]),
             "n_points": len(points), "screen_s": screen_s, "confirm_s": confirm_s,
-            "sets": list(sets), "engine": "mujoco native rk4",
+            "sets": list(sets),
+            "engine": " ".join({**ENGINE, **dict(engine or {})}.values()),
             "n_screen_walking": len(alive), "n_walkers": len(walkers),
             "pairs_covered": len(set().union(*[_pairs(r) for r in rows])),
             "pairs_total": len(all_pairs([len(r.levels) for r in readings])),
