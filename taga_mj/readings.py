@@ -298,6 +298,11 @@ def _task(duration: float, sets: Sequence[str], engine: Mapping[str, str] | None
                     **{**ENGINE, **dict(engine or {})})
 
 
+def _engine_words(engine: str) -> str:
+    """'mujoco native rk4' -> 'MuJoCo native RK4' (the table's wording)."""
+    return engine.replace("mujoco", "MuJoCo").replace("rk4", "RK4")
+
+
 def run(out: Path, *, jobs: int | None = None, dask: Any = None, resume: bool = False,
         sets: Sequence[str] = (), screen_s: float = SCREEN_S,
         confirm_s: float = CONFIRM_S, readings: Sequence[Reading] | None = None,
@@ -403,7 +408,8 @@ def results_markdown(result: Mapping[str, Any], longest: int = 10) -> str:
              f"{result['pairs_covered']} of {result['pairs_total']} level pairs; "
              f"{result['n_screen_walking']} walk {result['screen_s']:g} s, "
              f"{result['n_walkers']} walk {result['confirm_s']:g} s "
-             f"(MuJoCo native RK4{', ' + ' '.join(result['sets']) if result['sets'] else ''}; "
+             f"({_engine_words(result.get('engine', 'mujoco native rk4'))}"
+             f"{', ' + ' '.join(result['sets']) if result['sets'] else ''}; "
              f"{result['runs_wall_s']:.0f} s of runs, one process).", "",
              f"| reading | level | points | walk {result['screen_s']:g} s | t_fall median "
              "[s] | t_fall range [s] |", "|---|---|---|---|---|---|"]
