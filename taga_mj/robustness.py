@@ -80,11 +80,12 @@ class Setup:
     horizon: float = 20.0
     settle: float = 20.0
     integrator: str = "rk4"
+    mode: str = "native"
 
 
 def _engine(cfg: Config, setup: Setup):
     from .engine_model import make_engine
-    return make_engine(cfg, integrator=setup.integrator)
+    return make_engine(cfg, mode=setup.mode, integrator=setup.integrator)
 
 
 def walks(cfg: Config, setup: Setup, state=None) -> dict[str, Any]:
@@ -211,7 +212,7 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
                                                  if r["sigma"] == s])),
            "runs": [r for r in ics if r["sigma"] == s]} for s in ic_sigmas]
     return {"config": setup.config, "horizon_s": setup.horizon, "settle_s": setup.settle,
-            "integrator": setup.integrator, "tolerance": TOLERANCE,
+            "integrator": setup.integrator, "mode": setup.mode, "tolerance": TOLERANCE,
             "converged_cv": CONVERGED_CV, "unperturbed": base, "groups": table,
             "initial_conditions": ic, "wall_s": time.perf_counter() - t0}
 

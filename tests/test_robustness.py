@@ -54,3 +54,11 @@ def test_robustness_from_the_limit_cycle_as_in_the_readme():
     d = rows[("rhythmic force (d)", "limit_cycle")]
     assert e["low"] == pytest.approx(0.564, abs=0.02) and e["high"] == pytest.approx(1.350, abs=0.02)
     assert d["low"] == pytest.approx(0.837, abs=0.02) and d["high"] == pytest.approx(1.094, abs=0.02)
+
+
+def test_the_setup_chooses_the_scheme():
+    from taga_mj import robustness as Rb
+    from taga_mj.params import load_config as _load
+    cfg = _load("default")
+    assert Rb._engine(cfg, Rb.Setup(mode="coupled")).mode == "coupled"
+    assert Rb._engine(cfg, Rb.Setup()).mode == "native"
