@@ -603,6 +603,16 @@ def scheme_step(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray
         step_reference(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
 
 
+@kernel
+def scheme_step_once(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                     engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                     sched: Schedule, s: Scratch, w: Work) -> None:
+    """:func:`scheme_step` out of line: the one compiled copy of the three schemes'
+    step, which the held loop and located switching both call (inlined in both, the
+    loop took several minutes to compile)."""
+    scheme_step(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+
+
 # -- located switching (taga_mj.switching) ---------------------------------------------
 
 @inline_kernel
@@ -622,7 +632,7 @@ def advance_and_check(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.n
     """A step of length h from (t, q, qd, c) (stage-1 evaluation in s, w, s.kc[0]), the
     evaluation at its end and the switching functions there into ``out``. Out of line:
     the one compiled copy of the scheme's step that located switching calls."""
-    scheme_step(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+    scheme_step_once(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
     evaluate(t + h, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
     located_values(q, qd, c, engaged, x_rest, m, P, s, w, out)
     s.stats[1] += 1
@@ -885,7 +895,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
             if count[2] + 4 + MAX_LOCATED > events.shape[0]:
                 return EVENTS_FULL
         else:
-            scheme_step(t, m.dt, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+            scheme_step_once(t, m.dt, q, qd, c, engaged, x_rest, m, P, sched, s, w)
             count[0] = i + 1
             clock[0] = t_next
             t = t_next
