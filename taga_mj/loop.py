@@ -2,7 +2,9 @@
 
 A run is a call of :func:`run_steps`, a kernel (:mod:`taga_mj.jit`) that advances
 the body, the controller and the ground latches step after step, checks for a fall
-after every step, notes every touchdown and lift-off at the 0.25 ms step, and
+after every step, notes every touchdown and lift-off (at the step's end with
+``sim.switching = "held"``; at the crossing itself with ``"located"``, where
+:func:`step_located` splits the step at every switch of :mod:`taga_mj.switching`), and
 writes a record every ``record_dt`` into preallocated arrays; it returns to Python
 only when the run (or a chunk of it, for progress output) is done, at a fall, or
 when the event buffer is full. :func:`taga_mj.simulate.simulate` drives it.
