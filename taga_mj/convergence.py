@@ -117,11 +117,9 @@ def run(out: Path, *, jobs: int | None = None, resume: bool = False,
                 row[f"walkers_{dt * 1e3:g}ms"] = sum(v.get(dt, False) for v in res.values())
             walk_fine = sorted(k for k, v in res.items() if v.get(fine))
             walkers[f"{name}-{md}"] = walk_fine
-            sim_s = sum((r.get("result.t_end") or 0.0) for r in summ["rows"])
-            wall = sum((r.get("result.sim_wall_s") or 0.0) for r in summ["rows"])
             row["wall_per_sim_s"] = {f"{dt * 1e3:g}ms": _wall_per_s(summ["rows"], dt)
                                      for dt in dts}
-            row["sim_s"], row["wall_s"] = sim_s, wall
+            row["sim_s"], row["wall_s"] = _totals(summ["rows"])
             table["rows"].append(row)
     keys = sorted(walkers)
     table["walkers_fine"] = walkers
@@ -131,11 +129,17 @@ def run(out: Path, *, jobs: int | None = None, resume: bool = False,
     return table
 
 
+def _totals(rows: Sequence[dict], dt: float | None = None) -> tuple[float, float]:
+    """(simulated s, wall s of the simulations) over the finished runs (at ``dt`` only,
+    when given)."""
+    ok = [r for r in rows if r.get("status") == "ok"
+          and (dt is None or float(r["sim.dt"]) == dt)]
+    return (sum((r.get("result.t_end") or 0.0) for r in ok),
+            sum((r.get("result.sim_wall_s") or 0.0) for r in ok))
+
+
 def _wall_per_s(rows: Sequence[dict], dt: float) -> float | None:
-    sim = sum((r.get("result.t_end") or 0.0) for r in rows
-              if r.get("status") == "ok" and float(r["sim.dt"]) == dt)
-    wall = sum((r.get("result.sim_wall_s") or 0.0) for r in rows
-               if r.get("status") == "ok" and float(r["sim.dt"]) == dt)
+    sim, wall = _totals(rows, dt)
     return wall / sim if sim > 0 else None
 
 
