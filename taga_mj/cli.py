@@ -102,7 +102,7 @@ def _resume_state(args, controller):
 #: ``sets`` (the --set overrides, applied to every run) is given them.
 ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floquet",
             "curves": "curves", "readings": "readings", "transcriptions": "transcriptions",
-            "convergence": "convergence"}
+            "convergence": "convergence", "scorecard": "scorecard"}
 
 
 def cmd_experiment(args) -> int:
@@ -335,7 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
                                           "(a shipped name or a file; see taga_mj/experiments/)")
     e.add_argument("experiment", metavar="NAME|FILE.toml",
                    help="a shipped experiment, an analysis (robustness, push-map, floquet, curves, "
-                        "readings, transcriptions, convergence) or an experiment file")
+                        "readings, transcriptions, convergence, scorecard) or an experiment file")
     e.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="parallel processes for the analyses and sweeps (default: all cores)")
     e.add_argument("--dask", default=None, metavar="tcp://HOST:PORT",

@@ -81,6 +81,13 @@ class Setup:
     settle: float = 20.0
     integrator: str = "rk4"
     mode: str = "native"
+    #: ``group.name=value`` overrides of ``config`` (``taga-mj --set``), e.g. a
+    #: misreading of the scorecard or ``sim.switching=located``.
+    sets: tuple[str, ...] = ()
+
+    def load(self) -> Config:
+        """The configuration every evaluation starts from: ``config`` with ``sets``."""
+        return load_config(self.config, self.sets)
 
 
 def _engine(cfg: Config, setup: Setup):
@@ -108,7 +115,7 @@ def limit_cycle_state(setup: Setup):
     """The unchanged gait's state after ``settle`` s from list K."""
     from .controller import NeuralController
     from .simulate import settled_state
-    cfg = load_config(setup.config)
+    cfg = setup.load()
     return settled_state(_engine(cfg, setup), NeuralController(cfg), setup.settle,
                          f"configuration {setup.config!r}")
 
@@ -118,7 +125,7 @@ def bisect_side(job) -> dict[str, Any]:
     bisect to TOLERANCE. Returns the bound (the last factor that walks), the first that
     fails (None if none up to the limit) and every factor tried."""
     group, side, start, setup, state = job
-    base = load_config(setup.config)
+    base = setup.load()
     tried: list[dict[str, Any]] = []
 
     def ok(f: float) -> bool:
@@ -154,7 +161,7 @@ def ic_run(job) -> dict[str, Any]:
     """One seeded perturbation of list K's angles and angular velocities."""
     sigma, seed, setup, period0 = job
     from .params import apply_overrides
-    cfg = load_config(setup.config)
+    cfg = setup.load()
     rng = np.random.default_rng([seed, int(round(sigma * 1e6))])
     ic = cfg.initial
     over = {}
@@ -176,7 +183,7 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
     t0 = time.perf_counter()
     groups = tuple(GROUPS) if groups is None else groups
     state = limit_cycle_state(setup)
-    base = walks(load_config(setup.config), setup)
+    base = walks(setup.load(), setup)
     if not base["walks"]:
         raise RuntimeError(f"configuration {setup.config!r} does not walk from list K")
     side_jobs = [(g, side, start, setup, state) for g in groups for start in STARTS
@@ -211,7 +218,7 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
            "same_cycle_fraction": float(np.mean([r["same_cycle"] for r in ics
                                                  if r["sigma"] == s])),
            "runs": [r for r in ics if r["sigma"] == s]} for s in ic_sigmas]
-    return {"config": setup.config, "horizon_s": setup.horizon, "settle_s": setup.settle,
+    return {"config": setup.config, "sets": list(setup.sets), "horizon_s": setup.horizon, "settle_s": setup.settle,
             "integrator": setup.integrator, "mode": setup.mode, "tolerance": TOLERANCE,
             "converged_cv": CONVERGED_CV, "unperturbed": base, "groups": table,
             "initial_conditions": ic, "wall_s": time.perf_counter() - t0}
