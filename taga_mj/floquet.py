@@ -541,6 +541,131 @@ class ReturnMap:
         return self.apply(z)[0]
 
 
+class LoopMap:
+    """P(z) by the loop's own located switching (``sim.switching = "located"``,
+    :mod:`taga_mj.switching`): the state made from z is stepped through the loop, which
+    locates every crossing inside its steps itself, to its next right heel strike, and
+    P(z) is the state the loop landed on there (within switching.TOL_T of the crossing;
+    the loop's event row, :data:`taga_mj.loop.EV_C`), the heel read as free (as on the
+    section). Nothing is interpolated and no step grid is restarted by this module: this
+    is the loop's return map, against which :class:`ReturnMap` (this module's own
+    location on the held loop) is checked.
+
+    Args:
+      runner: the loop (:func:`make_runner`) of a configuration with located switching.
+      engaged: (4,) bool, the section's latch pattern.
+      t_min, t_max: the shortest and longest stride accepted [s].
+      chunk: steps per call of the loop while looking for the strike.
+
+    Attributes as :class:`ReturnMap` (``section``, ``engine``, ``runner``, ``t_max``,
+    ``evaluations``).
+    """
+
+    located = True
+
+    def __init__(self, runner, engaged, *, t_min: float = 0.2, t_max: float = 3.0,
+                 chunk: int = 100):
+        if runner.engine.cfg.sim.switching != "located":
+            raise ValueError("LoopMap needs a loop with sim.switching = located")
+        self.runner, self.engine = runner, runner.engine
+        self.t_min, self.t_max, self.chunk = t_min, t_max, chunk
+        self.section = Section(self.engine, engaged, runner.scratch.c.shape[0])
+        self.evaluations = 0
+
+    def strike(self, st: SimState) -> SimState:
+        """:func:`loop_strike` on this map's runner."""
+        return loop_strike(self.runner, st, self.t_min, self.t_max, self.chunk)
+
+    def to_z(self, st: SimState) -> np.ndarray:
+        """z of a strike state (its right heel read as free, as on the section)."""
+        free = st.copy()
+        free.latch.engaged[HEEL_R] = False
+        return self.section.to_z(free)
+
+    def stride(self, z: np.ndarray) -> tuple[np.ndarray, float]:
+        """(P(z), the stride's period [s])."""
+        self.evaluations += 1
+        hit = self.strike(self.section.from_z(z))
+        return self.to_z(hit), hit.t
+
+    def __call__(self, z: np.ndarray) -> np.ndarray:
+        return self.stride(z)[0]
+
+
+def loop_strike(runner, st: SimState, t_min: float = 0.2, t_max: float = 3.0,
+            chunk: int = 100) -> SimState:
+    """The state the loop (``runner``, located switching) lands on at the next right
+    heel strike (heel first, the toe free) at least ``t_min`` s after ``st`` (stepped
+    in place, by ``chunk`` steps at a time), the heel latched there. Raises
+    :class:`SectionError` on a fall or when none comes in ``t_max``."""
+    from .simulate import fall_reason
+    t0, n_c = st.t, st.c.shape[0]
+    rows: list = []
+    while st.t - t0 < t_max:
+        rows.clear()
+        code = runner.advance(st, chunk, event_rows=rows)
+        for r in rows:
+            if (int(r[loop.EV_POINT]) == HEEL_R and r[loop.EV_ON] == 1.0
+                    and r[loop.EV_ENGAGED + TOE_R] == 0.0 and r[loop.EV_T] - t0 >= t_min):
+                latch = ContactLatch(r[loop.EV_ENGAGED:loop.EV_ENGAGED + 4] == 1.0,
+                                     r[loop.EV_REST:loop.EV_REST + 4].copy())
+                return SimState(float(r[loop.EV_T]), r[loop.EV_Q:loop.EV_QD].copy(),
+                                r[loop.EV_QD:loop.EV_C].copy(),
+                                r[loop.EV_C:loop.EV_C + n_c].copy(), latch)
+        if code != loop.RUNNING:
+            raise SectionError(f"the stride fell before its strike: "
+                               f"{fall_reason(st) or 'fell'} at t = {st.t:.3f} s")
+    raise SectionError(f"no right heel strike within {t_max:g} s")
+
+
+def loop_to_section(cfg: Config, walk_s: float = WALK_S, *, engine: str = "mujoco",
+                    mode: str = "coupled", integrator: str = "rk4"
+                    ) -> tuple[LoopMap, SimState]:
+    """Walk ``walk_s`` s from list K with ``cfg``'s switches located, then on to the next
+    right heel strike: the :class:`LoopMap` of its latch pattern and the strike state."""
+    from .simulate import settled_state
+    cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, switching="located"))
+    runner = make_runner(cfg, engine_options(engine, mode, integrator))
+    try:
+        st = settled_state(runner.engine, runner.controller, walk_s,
+                           f"the configuration {cfg.name!r}")
+    except RuntimeError as e:
+        raise SectionError(str(e)) from None
+    hit = loop_strike(runner, st, t_min=0.0)
+    engaged = hit.latch.engaged.copy()
+    engaged[HEEL_R] = False
+    return LoopMap(runner, engaged), hit
+
+
+def loop_multipliers(config: str = "default", *, walk_s: float = WALK_S,
+                     fd_step: float = FD_STEP, tol: float = TOL, engine: str = "mujoco",
+                     mode: str = "coupled", integrator: str = "rk4",
+                     progress: bool = True) -> dict:
+    """The Floquet multipliers from the loop's own return map (:class:`LoopMap`): the
+    fixed point by Newton (:func:`fixed_point`) from the strike after ``walk_s`` s, DP
+    there by central differences at ``fd_step`` of each coordinate's range, and its
+    eigenvalues; for ``taga-mj experiment floquet --loop-map`` beside :func:`run`'s."""
+    say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None
+    t0 = time.perf_counter()
+    cfg = load_config(config, default="default")
+    pmap, hit = loop_to_section(cfg, walk_s, engine=engine, mode=mode, integrator=integrator)
+    z0 = pmap.to_z(hit)
+    first = pmap.stride(z0)
+    scale = orbit_scales(pmap, z0, period=first[1])
+    if say:
+        say(f"floquet (loop map): section at t = {hit.t:.6f} s, latched "
+            f"{_pattern(pmap.section.engaged)}, {pmap.section.n} coordinates")
+    fp = fixed_point(pmap.stride, z0, scale, fd_step=fd_step, tol=tol, say=say,
+                     names=pmap.section.names, first=first)
+    lam = multipliers(fp.jacobian)
+    return {"multipliers": [[float(v.real), float(v.imag)] for v in lam],
+            "max_abs": float(np.abs(lam[0])), "period_s": fp.period,
+            "fixed_point_residual": fp.residual, "newton_residuals": list(fp.history),
+            "evaluations_of_P": pmap.evaluations, "config": cfg.name,
+            "engine": {**engine_options(engine, mode, integrator), "switching": "located"},
+            "dt": pmap.engine.dt, "fd_step": fd_step, "wall_s": time.perf_counter() - t0}
+
+
 def walk_to_section(cfg: Config, walk_s: float = WALK_S, *, located: bool = True,
                     engine: str = "mujoco", mode: str = "native", integrator: str = "rk4"
                     ) -> tuple[ReturnMap, Crossing]:
@@ -882,14 +1007,32 @@ def _raw_loop(pmap: ReturnMap, fp: FixedPoint, scale: np.ndarray) -> dict:
             "distance": dist, "periods_s": periods}
 
 
+#: The loops whose own return map (:class:`LoopMap`) main() sets beside the analysis:
+#: (label, engine options).
+LOOP_MAPS: tuple[tuple[str, dict[str, str]], ...] = (
+    ("MuJoCo coupled RK4, located", {"engine": "mujoco", "mode": "coupled"}),
+    ("reference engine, located", {"engine": "reference", "mode": "native"}),
+    ("MuJoCo native RK4, located", {"engine": "mujoco", "mode": "native"}),
+)
+
+
 def main(out_dir: Path) -> int:
-    """``taga-mj experiment floquet --out DIR``: :func:`run` into ``out_dir``, a short
-    summary on stdout; 0 on success, 1 if the orbit could not be analysed."""
+    """``taga-mj experiment floquet --out DIR``: :func:`run` into ``out_dir``, then the
+    multipliers from the loop's own return map (:func:`loop_multipliers`) on each of
+    :data:`LOOP_MAPS` beside them (``loop_maps`` in the file); a short summary on
+    stdout; 0 on success, 1 if the orbit could not be analysed."""
     try:
         r = run(out=out_dir)
+        loops = []
+        for label, opts in LOOP_MAPS:
+            print(f"floquet: the loop's own return map, {label}", file=sys.stderr, flush=True)
+            loops.append({"label": label, **loop_multipliers(r["config"], **opts)})
     except SectionError as e:
         print(f"floquet: {e}", file=sys.stderr)
         return 1
+    from .files import save_json
+    r["loop_maps"] = loops
+    save_json(Path(out_dir) / RESULT_FILE, r)
     top = ", ".join(f"{complex(a, b):.4f}" for a, b in r["multipliers"][:4])
     hds = r["half_decay_strides"]
     print(f"floquet ({r['config']}): period {r['period_s']:.6f} s, {r['dimension']} "
@@ -898,5 +1041,11 @@ def main(out_dir: Path) -> int:
     print(f"  max |multiplier| {r['max_abs']:.4f}: a perturbation halves in "
           + ("(never)" if hds is None else f"{hds:.2f} strides"))
     print(f"  simulated decay ratio per stride {r['simulated_decay_ratio']:.4f}")
-    print(f"  wall {r['wall_s']:.0f} s; {Path(out_dir) / RESULT_FILE}")
+    for lp in loops:
+        lead = ", ".join(f"{complex(a, b):.4f}" for a, b in lp["multipliers"][:4])
+        print(f"  loop's own map, {lp['label']}: period {lp['period_s']:.6f} s, max "
+              f"|multiplier| {lp['max_abs']:.4f} ({lead}); residual "
+              f"{lp['fixed_point_residual']:.1e}")
+    print(f"  wall {r['wall_s'] + sum(lp['wall_s'] for lp in loops):.0f} s; "
+          f"{Path(out_dir) / RESULT_FILE}")
     return 0

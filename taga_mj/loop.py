@@ -93,6 +93,19 @@ R_TMI = R_TMR + 20
 R_TM = R_TMI + 20
 N_COLS = R_TM + 20
 
+# Columns of the event array (one row per latch change): t, the point (index in
+# body.CONTACTS), 1 touchdown / 0 lift-off, then the state just after the change: the
+# latches (engaged, x_rest), q, qd (inertial, N_Q each) and c (the rest of the row).
+# With sim.switching = located that state is where the loop landed on the crossing
+# (within switching.TOL_T of it); held, the end of the step. taga_mj.floquet's loop map
+# reads it.
+EV_T, EV_POINT, EV_ON = 0, 1, 2
+EV_ENGAGED = 3
+EV_REST = EV_ENGAGED + 4
+EV_Q = EV_REST + 4
+EV_QD = EV_Q + N_Q
+EV_C = EV_QD + N_Q
+
 _HALF_PI = math.pi / 2
 #: Columns of MuJoCo's xfrc_applied (force x, y, z, torque x, y, z, world frame): the
 #: paper's x force, its y force (MuJoCo's z), and its clockwise torque (about +y, coords.py).
@@ -662,11 +675,34 @@ def keep_far_end(q: np.ndarray, qd: np.ndarray, c: np.ndarray, s: Scratch) -> No
 
 
 @inline_kernel
-def latch_events(t: float, q: np.ndarray, qd: np.ndarray, engaged: np.ndarray,
-                 x_rest: np.ndarray, m: Model, P: np.ndarray, s: Scratch, events: np.ndarray,
-                 count: np.ndarray) -> bool:
+def write_event(events: np.ndarray, count: np.ndarray, t: float, k: int, engaged: np.ndarray,
+                x_rest: np.ndarray, q: np.ndarray, qd: np.ndarray, c: np.ndarray) -> None:
+    """One latch change of point k at t into row count[2] of ``events`` (the EV_*
+    columns), if there is room."""
+    e = count[2]
+    if e >= events.shape[0]:
+        return
+    events[e, EV_T] = t
+    events[e, EV_POINT] = k
+    events[e, EV_ON] = 1.0 if engaged[k] else 0.0
+    if events.shape[1] > EV_C:
+        for i in range(4):
+            events[e, EV_ENGAGED + i] = 1.0 if engaged[i] else 0.0
+            events[e, EV_REST + i] = x_rest[i]
+        for i in range(q.shape[0]):
+            events[e, EV_Q + i] = q[i]
+            events[e, EV_QD + i] = qd[i]
+        for i in range(c.shape[0]):
+            events[e, EV_C + i] = c[i]
+    count[2] = e + 1
+
+
+@inline_kernel
+def latch_events(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                 engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                 s: Scratch, events: np.ndarray, count: np.ndarray) -> bool:
     """update_latches at the state whose heel/toe kinematics s.pos holds (eq. 11), each
-    change written as an event at t; True when a latch changed."""
+    change written as an event at t with that state; True when a latch changed."""
     for k in range(4):
         s.prev[k] = engaged[k]
     update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
@@ -674,12 +710,7 @@ def latch_events(t: float, q: np.ndarray, qd: np.ndarray, engaged: np.ndarray,
     for k in range(4):
         if engaged[k] != s.prev[k]:
             changed = True
-            if count[2] < events.shape[0]:
-                e = count[2]
-                events[e, 0] = t
-                events[e, 1] = k
-                events[e, 2] = 1.0 if engaged[k] else 0.0
-                count[2] = e + 1
+            write_event(events, count, t, k, engaged, x_rest, q, qd, c)
     return changed
 
 
@@ -698,7 +729,7 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
     touchdown latches its rest point at the crossing; the event is written with that
     time) and the rest of the step follows. Leaves the evaluation at t_end in s, w."""
     g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
-    if m.use_ground and latch_events(t, q, qd, engaged, x_rest, m, P, s, events, count):
+    if m.use_ground and latch_events(t, q, qd, c, engaged, x_rest, m, P, s, events, count):
         # a state set from outside (a restart, a section of taga_mj.floquet) may hold a
         # free point below the ground: latched here, as held switching does after a step
         evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
@@ -775,7 +806,7 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
         s.stats[3 + j] += 1
         if m.use_ground:
             contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
-            latch_events(t, q, qd, engaged, x_rest, m, P, s, events, count)
+            latch_events(t, q, qd, c, engaged, x_rest, m, P, s, events, count)
         evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
         located_values(q, qd, c, engaged, x_rest, m, P, s, w, g0)
 
@@ -910,11 +941,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
             update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
             for k in range(4):
                 if engaged[k] != s.prev[k]:
-                    e = count[2]
-                    events[e, 0] = t
-                    events[e, 1] = k
-                    events[e, 2] = 1.0 if engaged[k] else 0.0
-                    count[2] = e + 1
+                    write_event(events, count, t, k, engaged, x_rest, q, qd, c)
             if count[2] + 4 > events.shape[0]:
                 return EVENTS_FULL           # no room left for a step's events (four at most)
         if check_fall:

@@ -161,6 +161,11 @@ class MujocoEngine:
             flags |= _MJ_JOINTS                          # eq. 12 instead (or none)
         if "mujoco" in (contact, joints):
             flags |= _DS.mjDSBL_WARMSTART                # a step stays a function of the state
+        else:
+            # the MJCF's sensors (grf_*, limit_*, the sites' positions and the COG) are
+            # read only for MuJoCo's own contact or limits (loop.mujoco_frame): on the
+            # paper's, mj_forward skips them (about 0.5 us of each of coupled's four)
+            flags |= _DS.mjDSBL_SENSOR
         if not gravity:
             flags |= _DS.mjDSBL_GRAVITY
         m.opt.disableflags |= int(flags)

@@ -54,7 +54,7 @@ from .files import save_json, write_text
 #: (name, words, engine options of robustness.Setup, overrides).
 SETTINGS: tuple[tuple[str, str, Mapping[str, str], tuple[str, ...]], ...] = (
     ("held", "MuJoCo native RK4, switches held (today's default)",
-     {"mode": "native", "integrator": "rk4"}, ()),
+     {"mode": "native", "integrator": "rk4"}, ("sim.switching=held",)),
     ("located", "MuJoCo coupled RK4, switches located",
      {"mode": "coupled", "integrator": "rk4"}, ("sim.switching=located",)),
 )
@@ -211,7 +211,10 @@ def _phase(name, jobs_by_key, store, workers, say, t0, keep=True):
     todo = [(k, j) for k, j in jobs_by_key.items() if out.get(k) is None]
     if todo:
         say(f"scorecard {name}: {len(todo)} jobs ({len(jobs_by_key) - len(todo)} done before)")
-    for i, ((k, _), r) in enumerate(zip(todo, workers.ordered(job, [j for _, j in todo])), 1):
+    # the generator is run to its end (a zip would leave it open, and closing it early
+    # stops the workers)
+    for i, r in enumerate(workers.ordered(job, [j for _, j in todo]), 1):
+        k = todo[i - 1][0]
         out[k] = r
         if keep:
             store.put(k, r)

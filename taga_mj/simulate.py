@@ -98,7 +98,7 @@ class Runner:
         self.sched = compile_schedule(schedule if schedule is not None else Schedule())
         n_x = self.model.qpos.shape[0] if self.model.scheme != loop.REFERENCE else B.N_Q
         self.scratch = loop.new_scratch(n_x, n_c)
-        self._ev = np.zeros((256, 3))
+        self._ev = np.zeros((256, loop.EV_C + n_c))   # the loop's event rows (EV_*)
         self._norec = (np.zeros((0, loop.N_COLS)), np.zeros((0, n_c)), np.zeros((0, n_c)))
 
     @contextmanager
@@ -134,10 +134,13 @@ class Runner:
 
     def advance(self, st: SimState, n_steps: int, *, every: int = 1, rec=None,
                 check_fall: bool = True, record_fall: bool = True,
-                events: list | None = None, count: np.ndarray | None = None) -> int:
+                events: list | None = None, count: np.ndarray | None = None,
+                event_rows: list | None = None) -> int:
         """Step ``st`` ``n_steps`` times (in place) through :func:`taga_mj.loop.run_steps`;
         returns its code (RUNNING, a fall, DIVERGED). ``rec``: (rows, rows_c, rows_dc)
-        record arrays; ``count`` the run's counters (kept across calls)."""
+        record arrays; ``count`` the run's counters (kept across calls); ``events``:
+        a list to which each latch change's (t, point, on) is appended; ``event_rows``:
+        one to which its whole row (the state there: loop.EV_*) is appended."""
         if count is None:
             count = np.zeros(4, dtype=np.int64)
         rec = self._norec if rec is None else rec
@@ -152,7 +155,9 @@ class Runner:
                                       self.sched, self.scratch, self.work, every, rec[0],
                                       rec[1], rec[2], self._ev, check_fall, record_fall)
                 if events is not None:
-                    events.extend(map(tuple, self._ev[:count[2]].tolist()))
+                    events.extend(map(tuple, self._ev[:count[2], :3].tolist()))
+                if event_rows is not None:
+                    event_rows.extend(self._ev[:count[2]].copy())
                 if code != loop.EVENTS_FULL:
                     break
         st.n_steps += int(count[0]) - done0

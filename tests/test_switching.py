@@ -210,3 +210,40 @@ def test_located_latches_a_free_point_found_below_the_ground():
     ev = r.contact_events
     latched = sorted(int(k) for k in ev[(ev[:, 2] == 1.0) & (ev[:, 0] == 0.0), 1])
     assert latched == sorted(np.flatnonzero(below).tolist())
+
+
+@pytest.mark.parametrize("switching", ["located", "held"])
+def test_event_rows_hold_the_state_of_each_latch_change(switching):
+    """Each latch change's event row (loop.EV_*) holds the state there: located, a
+    touchdown's point is on the ground to within TOL_T of its crossing (|height| below
+    1e-9 m) and latched at its own x; held, the state at the end of the step, one of
+    the run's own step-end states."""
+    from taga_mj import body as B
+    from taga_mj.engine_model import initial_state
+    from taga_mj.ground import Terrain
+    from taga_mj.simulate import Runner
+    cfg = _cfg(f"sim.switching={switching}")
+    eng = make_engine(cfg, mode="coupled")
+    runner = Runner(eng, NeuralController(cfg))
+    st = initial_state(eng, runner.controller)
+    rows: list = []
+    events: list = []
+    runner.advance(st, 2400, events=events, event_rows=rows)      # 0.6 s
+    assert len(rows) == len(events) >= 2
+    terrain = Terrain(cfg.ground)
+    for r, e in zip(rows, events):
+        assert tuple(r[:3]) == e
+        k = int(r[loop.EV_POINT])
+        q, qd = r[loop.EV_Q:loop.EV_QD], r[loop.EV_QD:loop.EV_C]
+        pos, _, _ = B.contact_kinematics(q, qd, cfg.body)
+        engaged = r[loop.EV_ENGAGED:loop.EV_REST]
+        assert engaged[k] == r[loop.EV_ON]
+        if r[loop.EV_ON] == 1.0:
+            h = pos[k, 1] - terrain(pos[k, 0])
+            assert r[loop.EV_REST + k] == pytest.approx(pos[k, 0], abs=1e-12 if
+                                                        switching == "located" else 1e-3)
+            if switching == "located":
+                assert abs(h) < 1e-9, h
+            else:
+                assert r[loop.EV_T] / cfg.sim.dt == pytest.approx(round(r[loop.EV_T] /
+                                                                        cfg.sim.dt), abs=1e-6)
