@@ -30,8 +30,10 @@ def _add_config_args(p: argparse.ArgumentParser) -> None:
 def _add_engine_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--engine", choices=("mujoco", "reference"), default="mujoco",
                    help="mujoco (default) or the reference Newton-Euler engine")
-    p.add_argument("--mode", choices=("native", "coupled"), default="native",
-                   help="MuJoCo integration scheme (default native)")
+    p.add_argument("--mode", choices=("native", "coupled"), default=None,
+                   help="MuJoCo integration scheme: coupled (the default: one RK4 over body "
+                        "and controller, every force at every stage) or native (mj_step; "
+                        "the default with --integrator implicitfast or --contact mujoco)")
     p.add_argument("--integrator", choices=("rk4", "implicitfast"), default="rk4",
                    help="mj_step integrator in native mode (default rk4)")
     p.add_argument("--switching", choices=SWITCHING, default=None,
@@ -66,11 +68,14 @@ def _make_engine(args, cfg):
     if args.engine == "reference":
         extra = [f"--{k} {getattr(args, k)}" for k, default in
                  (("mode", "native"), ("integrator", "rk4"), ("contact", "paper"))
-                 if getattr(args, k) != default]
+                 if getattr(args, k) not in (default, None)]
         if extra:
             raise ConfigError(f"{' '.join(extra)}: means nothing for --engine reference (the "
                               "reference engine is RK4 over eq. 10-19 with the paper's contact)")
-    elif args.mode == "coupled" and args.integrator != "rk4":
+    elif args.mode is None:
+        from .engine_model import default_mode
+        args.mode = default_mode(args.integrator, args.contact)
+    if args.engine == "mujoco" and args.mode == "coupled" and args.integrator != "rk4":
         raise ConfigError(f"--integrator {args.integrator}: means nothing for --mode coupled "
                           "(one RK4 over body and neurons)")
     try:

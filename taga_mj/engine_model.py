@@ -14,13 +14,29 @@ from .params import Config, ConfigError
 
 #: (engine, mode, integrator) names the factory accepts.
 ENGINES = ("mujoco", "reference")
+#: The MuJoCo engine's default scheme: ``coupled``, one RK4 over body and controller with
+#: every force (eq. 11, eq. 12, the muscle torques) evaluated at each stage. With located
+#: switching (params.SimParams) it is the default because its walk/fall outcomes agree
+#: at every step and its limit cycle is periodic to 3e-8 (issue 17; README, "Does the
+#: outcome converge?", the ranked claims table). Options that need MuJoCo's own step
+#: (an integrator other than RK4, MuJoCo's own contact) take ``native``.
+DEFAULT_MODE = "coupled"
 
 
-def make_engine(cfg: Config, engine: str = "mujoco", *, mode: str = "native",
+def default_mode(integrator: str = "rk4", contact: str = "paper") -> str:
+    """The MuJoCo scheme when none is named: :data:`DEFAULT_MODE`, or ``native`` where
+    ``integrator`` or ``contact`` needs mj_step."""
+    return "native" if integrator != "rk4" or contact != "paper" else DEFAULT_MODE
+
+
+def make_engine(cfg: Config, engine: str = "mujoco", *, mode: str | None = None,
                 integrator: str = "rk4", contact: str = "paper", joints: str | None = None,
                 **switches: bool):
     """The one factory: an engine from its names (the CLI, analysis, cross-validation
-    and tests build engines here). ``switches``: gravity, ground, passive."""
+    and tests build engines here). ``mode`` None: :func:`default_mode`. ``switches``:
+    gravity, ground, passive."""
+    if mode is None:
+        mode = default_mode(integrator, contact)
     if engine == "reference":
         from .reference import ReferenceEngine
         if contact != "paper" or joints not in (None, "paper"):
@@ -46,8 +62,10 @@ def check_numerics(sim, scheme: str, contact: str) -> None:
                           "integrator (--integrator); choose 'classic', or --mode coupled or "
                           "--engine reference")
     if sim.switching == "located" and contact != "paper":
-        raise ConfigError("sim.switching = 'located': MuJoCo's own contact (--contact mujoco) "
-                          "switches inside mj_step; choose 'held' with it")
+        raise ConfigError("sim.switching = 'located' (the default): MuJoCo's own contact "
+                          "(--contact mujoco) switches inside mj_step, where it cannot be "
+                          "located; add --switching held (--set sim.switching=held), or use "
+                          "--config mujoco, which holds the switches")
 
 
 def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str) -> loop.Model:

@@ -15,7 +15,8 @@ An experiment file (TOML; shipped examples in ``taga_mj/experiments/``)::
     # run = "renders/walk"        # or from = "run": the end state (state.npz) of a run
     [engine]                      # as the walk command's options
     engine = "mujoco"             # mujoco | reference
-    mode = "native"               # native | coupled
+    mode = "coupled"              # coupled | native (default: native with implicitfast or
+                                  # MuJoCo's contact)
     integrator = "rk4"            # rk4 | implicitfast
     contact = "paper"             # paper | mujoco
     [[push]]                      # a force pulse on a segment's centre of mass
@@ -133,7 +134,7 @@ class Experiment:
     settle: float = 20.0
     start_run: str | None = None
     engine: str = "mujoco"
-    mode: str = "native"
+    mode: str = "coupled"
     integrator: str = "rk4"
     contact: str = "paper"
     pushes: tuple[Push, ...] = ()
@@ -324,13 +325,24 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         start=start.get("from", "list_K"),
         settle=_positive("start.settle", start.get("settle", 20.0)),
         start_run=_start_run(start),
-        engine=eng.get("engine", "mujoco"), mode=eng.get("mode", "native"),
+        engine=eng.get("engine", "mujoco"), mode=_mode(eng),
         integrator=eng.get("integrator", "rk4"), contact=eng.get("contact", "paper"),
         pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
         periodic=tuple(periodic), sweep=data.get("sweep"))
     exp.configuration()                         # refuses a bad [set] or [terrain] now
     _engine_check(exp)
     return exp
+
+
+def _mode(eng: dict) -> str:
+    """[engine] mode, or the default: the reference engine's "native" (it has no modes),
+    engine_model.default_mode for MuJoCo."""
+    from .engine_model import default_mode
+    if "mode" in eng:
+        return eng["mode"]
+    if eng.get("engine", "mujoco") == "reference":
+        return "native"
+    return default_mode(eng.get("integrator", "rk4"), eng.get("contact", "paper"))
 
 
 def _start_run(start: dict) -> str | None:

@@ -672,8 +672,12 @@ def walk_to_section(cfg: Config, walk_s: float = WALK_S, *, located: bool = True
     """Walk ``walk_s`` s from list K (:func:`taga_mj.simulate.settled_state`), then on to
     the next right heel strike: the :class:`ReturnMap` of that strike's latch pattern
     (on the walk's runner) and the strike. ``engine``, ``mode``, ``integrator``:
-    :func:`engine_options`. Raises :class:`SectionError` when the walk falls."""
+    :func:`engine_options`. The loop holds its switches (``sim.switching = "held"``,
+    whatever ``cfg`` says): this module locates them itself (module docstring; the
+    loop's own located switching is :class:`LoopMap`'s). Raises :class:`SectionError`
+    when the walk falls."""
     from .simulate import settled_state
+    cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, switching="held"))
     runner = make_runner(cfg, engine_options(engine, mode, integrator))
     try:
         st = settled_state(runner.engine, runner.controller, walk_s,

@@ -536,7 +536,9 @@ def paper_config() -> Config:
             u9=-1.0, u10=1.0, u11=1.0, u12=-1.0, u13=1.0, u14=-1.0,
             v=1.0,
         ),
-        sim=SimParams(dt=0.00025, record_dt=0.005, switching="held", rk="classic"),
+        # located switching: the default since issue 17 (README, "Does the outcome
+        # converge?"); "held" is the loop as it was, bit for bit
+        sim=SimParams(dt=0.00025, record_dt=0.005, switching="located", rk="classic"),
         # The MJCF's own contact as derived from eq. 11 and eq. 12 (no departure); the
         # 'mujoco' configuration holds the values with which it walks.
         mujoco_contact=MujocoContactParams(friction=1.0, damping_scale=1.0, ramp_width=0.01,

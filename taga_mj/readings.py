@@ -289,7 +289,8 @@ def label_of(row: Sequence[int], readings: Sequence[Reading] | None = None) -> s
 # -- the campaign --------------------------------------------------------------------
 
 #: The campaign's engine unless ``run(engine=...)`` says otherwise (WalkTask's fields).
-ENGINE = {"engine": "mujoco", "mode": "native", "integrator": "rk4"}
+#: (engine_model.DEFAULT_MODE; the configuration's sim.switching, located by default)
+ENGINE = {"engine": "mujoco", "mode": "coupled", "integrator": "rk4"}
 
 
 def _task(duration: float, sets: Sequence[str], engine: Mapping[str, str] | None = None):

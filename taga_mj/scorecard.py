@@ -428,6 +428,33 @@ def markdown(res: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def counts(res: Mapping[str, Any]) -> dict[str, dict[str, int]]:
+    """Per setting: candidates, walkers (claim 1), and how many meet each claim."""
+    out: dict[str, dict[str, int]] = {}
+    for e in res["table"]:
+        c = out.setdefault(e["setting"], {"candidates": 0})
+        c["candidates"] += 1
+        for k, v in e["score"]["claims"].items():
+            c[k] = c.get(k, 0) + bool(v)
+    return out
+
+
+def summary_markdown(res: Mapping[str, Any], top: int = 12) -> str:
+    """The README's excerpt: the ``top`` best rows and every named candidate's rows
+    (ranks as in the whole table), then the counts per setting."""
+    named = {c.label for c in NAMED}
+    keep = [i for i, e in enumerate(res["table"]) if i < top or e["label"] in named]
+    whole = markdown(res).splitlines()
+    lines = whole[:2] + [whole[2 + i] for i in keep]
+    lines += ["", "| setting | candidates | walk 60 s | heel first | state order | stride CV "
+              "< 0.01 % | perturbed >= 90 % |", "|---|---|---|---|---|---|---|"]
+    for s, c in counts(res).items():
+        lines.append(f"| {s} | {c['candidates']} | {c.get('walks_60s', 0)} | "
+                     f"{c.get('heel_first', 0)} | {c.get('state_order', 0)} | "
+                     f"{c.get('limit_cycle', 0)} | {c.get('perturbed', 0)} |")
+    return "\n".join(lines)
+
+
 def csv_text(res: Mapping[str, Any]) -> str:
     import csv
     import io

@@ -217,7 +217,7 @@ class WalkTask:
     config: str = "default"
     duration: float = 20.0
     engine: str = "mujoco"
-    mode: str = "native"
+    mode: str | None = None          # None: engine_model.default_mode (recorded resolved)
     integrator: str = "rk4"
     contact: str = "paper"
     sets: tuple[str, ...] = ()
@@ -225,6 +225,10 @@ class WalkTask:
 
     def __post_init__(self):
         object.__setattr__(self, "sets", tuple(self.sets))
+        if self.mode is None:
+            from .engine_model import default_mode
+            object.__setattr__(self, "mode", "native" if self.engine == "reference"
+                               else default_mode(self.integrator, self.contact))
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
                 and self.duration > 0):
             raise ConfigError(f"task duration: {self.duration!r} must be a number > 0 s")

@@ -394,13 +394,17 @@ class TuneTask:
     objective: str
     duration: float = DEFAULT_DURATION
     engine: str = "mujoco"
-    mode: str = "native"
+    mode: str | None = None          # None: engine_model.default_mode (recorded resolved)
     integrator: str = "rk4"
     contact: str = "paper"
     transient: float = TRANSIENT_S
-    switching: str = "held"
+    switching: str = "located"
 
     def __post_init__(self):
+        if self.mode is None:
+            from .engine_model import default_mode
+            object.__setattr__(self, "mode", "native" if self.engine == "reference"
+                               else default_mode(self.integrator, self.contact))
         if self.objective not in OBJECTIVES:
             raise ConfigError(f"tune: unknown objective {self.objective!r}; objectives are "
                               f"{', '.join(OBJECTIVES)}")
@@ -657,7 +661,7 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
          evaluations: int = DEFAULT_EVALUATIONS, seed: int = 1, jobs: int | None = None,
          dask: Any = None, resume: bool = False, popsize: int | None = None,
          sigma0: float = DEFAULT_SIGMA0, duration: float = DEFAULT_DURATION,
-         start: str = "paper", integrator: str = "rk4", switching: str = "held",
+         start: str = "paper", integrator: str = "rk4", switching: str = "located",
          progress: bool = True,
          final: bool = True) -> dict[str, Any]:
     """Run (or resume) a CMA-ES search; see the module docstring.
@@ -970,8 +974,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--start", default="paper", metavar="NAME|FILE",
                     help="configuration whose searched values are the initial mean "
                          "(default paper)")
-    ap.add_argument("--switching", choices=SWITCHING, default="held",
-                    help="the candidates' sim.switching (taga_mj.switching; default held)")
+    ap.add_argument("--switching", choices=SWITCHING, default="located",
+                    help="the candidates' sim.switching (taga_mj.switching; default located)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     try:

@@ -3,6 +3,8 @@ seeded random MuJoCo states."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -20,6 +22,20 @@ def cfg() -> Config:
 def default_cfg() -> Config:
     """The default configuration (the paper's values with q6 x 0.9): the one that walks."""
     return load_config("default")
+
+
+@pytest.fixture(scope="session")
+def held_cfg(cfg) -> Config:
+    """The paper configuration with the switches held (``sim.switching = "held"``): the
+    loop of before issue 17, which MuJoCo's own contact needs."""
+    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, switching="held"))
+
+
+@pytest.fixture(scope="session")
+def default_held_cfg(default_cfg) -> Config:
+    """The default configuration with the switches held."""
+    return dataclasses.replace(default_cfg, sim=dataclasses.replace(default_cfg.sim,
+                                                                    switching="held"))
 
 
 @pytest.fixture(scope="session")

@@ -247,3 +247,12 @@ def test_whole_analysis_is_stable_and_the_simulated_decay_agrees(tmp_path):
     # complex pair's turning keep the two from agreeing better than a few per cent
     assert abs(r["simulated_decay_ratio"] - r["max_abs"]) < 0.05 * r["max_abs"]
     assert r["fd_step_check"]["max_abs"] == pytest.approx(r["max_abs"], rel=0.01)
+    # the loop's own return map (floquet.LoopMap) on the schemes fourth order in every
+    # force, switches located: Newton converges and the largest |multiplier| is the
+    # analysis's to 0.02 (measured 0.6048 coupled; README "Stability of the limit cycle")
+    maps = {lp["label"]: lp for lp in r["loop_maps"]}
+    for label in ("MuJoCo coupled RK4, located", "reference engine, located"):
+        lp = maps[label]
+        assert lp["fixed_point_residual"] < 1e-8, label
+        assert abs(lp["max_abs"] - r["max_abs"]) < 0.02, (label, lp["max_abs"])
+        assert lp["period_s"] == pytest.approx(1.12933, abs=1e-5)

@@ -35,8 +35,9 @@ class PythonTorques:
 
 
 @pytest.mark.parametrize("engine,opts", SCHEMES)
-def test_python_controller_equals_the_same_torques_as_data(cfg, engine, opts):
-    eng = make_engine(cfg, engine, **opts)
+def test_python_controller_equals_the_same_torques_as_data(held_cfg, engine, opts):
+    """Held switching (one evaluation per stage, none for crossings: the count below)."""
+    eng = make_engine(held_cfg, engine, **opts)
     data = simulate(eng, RandomTorques(np.random.default_rng(5)), 0.1, record_dt=eng.dt,
                     stop_on_fall=False)
     py = PythonTorques(RandomTorques(np.random.default_rng(5)))
@@ -79,11 +80,11 @@ def test_records_hold_the_engines_own_evaluation(neural_walker):
     assert res.t[-1] == st.t
 
 
-def test_mujoco_contact_applies_only_the_active_torques(cfg):
+def test_mujoco_contact_applies_only_the_active_torques(held_cfg):
     """With MuJoCo's own contact its limits and damping act inside mj_step: the motors
     carry T_a alone (adding the T_p read back from MuJoCo would count them twice)."""
     from taga_mj.engine import ZeroTorques
-    eng = make_engine(cfg, "mujoco", mode="native", contact="mujoco")
+    eng = make_engine(held_cfg, "mujoco", mode="native", contact="mujoco")
     res = simulate(eng, ZeroTorques(), 0.05, record_dt=eng.dt, stop_on_fall=False)
     assert np.abs(res.T_p).max() > 1.0          # MuJoCo's limit/damping torques are there
     assert np.array_equal(eng.data.ctrl, np.zeros(7))
@@ -91,12 +92,12 @@ def test_mujoco_contact_applies_only_the_active_torques(cfg):
 
 @pytest.mark.parametrize("contact,joints", [("paper", "paper"), ("mujoco", "mujoco"),
                                             ("paper", "mujoco"), ("mujoco", "paper")])
-def test_contact_and_joints_are_chosen_apart(cfg, contact, joints):
+def test_contact_and_joints_are_chosen_apart(held_cfg, contact, joints):
     """The diagnosis mixes: each half's MuJoCo mechanism is on exactly when chosen, and
     the other half's forces come from eq. 11 / eq. 12."""
     import mujoco
     from taga_mj.engine import ZeroTorques
-    eng = make_engine(cfg, "mujoco", contact=contact, joints=joints)
+    eng = make_engine(held_cfg, "mujoco", mode="native", contact=contact, joints=joints)
     off = eng.model.opt.disableflags
     D = mujoco.mjtDisableBit
     assert bool(off & D.mjDSBL_CONTACT) == (contact == "paper")
@@ -108,11 +109,11 @@ def test_contact_and_joints_are_chosen_apart(cfg, contact, joints):
     assert np.array_equal(eng.data.ctrl, np.zeros(7)) == (joints == "mujoco")
 
 
-def test_mujoco_contact_still_marks_touchdowns(default_cfg):
+def test_mujoco_contact_still_marks_touchdowns(default_held_cfg):
     """With MuJoCo's contact the latches carry no force but still time the gait events
     (heel and toe touchdown and lift-off), as on the paper's contact."""
-    res = simulate(make_engine(default_cfg, contact="mujoco"), NeuralController(default_cfg),
-                   1.2)
+    cfg = default_held_cfg
+    res = simulate(make_engine(cfg, contact="mujoco"), NeuralController(cfg), 1.2)
     ev = res.contact_events
     assert len(ev) >= 4
     assert set(ev[:, 2]) == {0.0, 1.0}          # touchdowns and lift-offs

@@ -34,7 +34,8 @@ ENGINE_OPTIONS = {
 
 @pytest.fixture(scope="module")
 def cfg():
-    return load_config()
+    """The paper configuration, switches held (MuJoCo's own contact needs them)."""
+    return load_config(None, ["sim.switching=held"])
 
 
 def run(engine: MujocoEngine, duration: float, seed: int = SEED) -> dict[str, np.ndarray]:

@@ -60,5 +60,6 @@ def test_the_setup_chooses_the_scheme():
     from taga_mj import robustness as Rb
     from taga_mj.params import load_config as _load
     cfg = _load("default")
-    assert Rb._engine(cfg, Rb.Setup(mode="coupled")).mode == "coupled"
-    assert Rb._engine(cfg, Rb.Setup()).mode == "native"
+    from taga_mj.engine_model import DEFAULT_MODE
+    assert Rb._engine(cfg, Rb.Setup(mode="native")).mode == "native"
+    assert Rb._engine(cfg, Rb.Setup()).mode == DEFAULT_MODE == "coupled"

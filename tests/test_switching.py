@@ -148,7 +148,7 @@ def test_touchdown_located_at_any_step(engine, mode):
     assert np.max(np.abs(a / 0.00025 - np.round(a / 0.00025))) > 1e-3
     tol = 1e-6 if mode != "native" else 5e-4     # native holds the forces over a step
     np.testing.assert_allclose(a, b, atol=tol)
-    _, held = _touchdowns(_cfg(), engine, mode)
+    _, held = _touchdowns(_cfg("sim.switching=held"), engine, mode)
     np.testing.assert_allclose(held / 0.00025, np.round(held / 0.00025), atol=1e-6)
 
 

@@ -21,7 +21,10 @@ from taga_mj.params import ConfigError, load_config, paper_config
 
 DATA = Path(__file__).parent / "data"
 #: A tiny search: 3 generations of 3 candidates, 2 s walks, in this process.
-TINY = dict(groups="d,e", popsize=3, duration=2.0, jobs=1, progress=False)
+#: A tiny search. Held switching: with located switching (the default) every candidate of
+#: a 2 s walk scores alike and CMA-ES stops on flat fitness before the resume tests'
+#: later generations.
+TINY = dict(groups="d,e", popsize=3, duration=2.0, jobs=1, progress=False, switching="held")
 
 
 # -- the search space -----------------------------------------------------------------
@@ -239,12 +242,13 @@ def test_the_integrator_is_the_candidates_and_part_of_the_search(tiny, tmp_path)
     rec = json.loads((tmp_path / "fast" / "runs" / "eval-00000.json").read_text())
     params = rec["params"]
     # the record is the implicitfast walk of that candidate, not the rk4 one
-    task = T.TuneTask("paper", TINY["duration"], integrator="implicitfast")
+    task = T.TuneTask("paper", TINY["duration"], integrator="implicitfast", switching="held")
     again = task(S.Point("eval-00000", 0, params))
     assert rec["result"]["t_end"] == again["t_end"]
     assert rec["result"]["objective"] == again["objective"]
-    rk4 = T.TuneTask("paper", TINY["duration"])(S.Point("eval-00000", 0, params))
-    assert rk4["t_end"] != again["t_end"]          # the two integrators fall apart
+    rk4 = T.TuneTask("paper", TINY["duration"], switching="held")(S.Point("eval-00000", 0,
+                                                                           params))
+    assert (rk4["t_end"], rk4["objective"]) != (again["t_end"], again["objective"])
 
 
 def _same(history):

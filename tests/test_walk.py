@@ -18,10 +18,11 @@ DATA = Path(__file__).parent / "data"
 
 
 def _engine(name, cfg):
+    """The engine of ``taga-mj walk --engine NAME`` (MuJoCo: the default scheme)."""
     if name == "reference":
         return ReferenceEngine(cfg)
-    from taga_mj.mj_engine import MujocoEngine
-    return MujocoEngine(cfg, mode="native")
+    from taga_mj.engine_model import make_engine
+    return make_engine(cfg)
 
 
 @pytest.mark.parametrize("engine", ["mujoco", "reference"])
@@ -62,17 +63,23 @@ def test_default_configuration_walks_like_the_golden_run(default_cfg, engine):
     m = run_metrics(res)
     assert m["status"] == "walking"
     assert m["heel_first"] and m["state_sequence_ok"]
-    assert m["cycle_period_cv"] < 0.005
+    # issue 17: on the default's limit cycle the stride-period CV is below 0.01 %
+    # (measured 2.4e-6 % and 2.9e-6 %; held native, the default before, 0.053 %)
+    assert m["cycle_period_cv"] < 1e-4
     for key, tol in g["tolerances"].items():
         assert m[key] == pytest.approx(ref[key], rel=tol), key
 
 
-def test_mujoco_config_on_the_paper_contact_is_the_default_walk(default_cfg):
-    """The 'mujoco' configuration changes MuJoCo's contact and limit parameters only:
-    on the paper's contact (eq. 11, eq. 12 as forces) it runs the default walk bit for
-    bit."""
+def test_mujoco_config_on_the_paper_contact_is_the_default_walk():
+    """The 'mujoco' configuration changes MuJoCo's contact and limit parameters only (and
+    holds the switches, which MuJoCo's own contact needs): on the paper's contact (eq. 11,
+    eq. 12 as forces) it runs the default walk with held switches bit for bit."""
+    from taga_mj.engine_model import make_engine
+    held = load_config("default", ["sim.switching=held"])
     mj_cfg = load_config("mujoco")
-    runs = [simulate(_engine("mujoco", c), NeuralController(c), 0.5) for c in (default_cfg, mj_cfg)]
+    assert mj_cfg.sim.switching == "held"
+    runs = [simulate(make_engine(c, mode="native"), NeuralController(c), 0.5)
+            for c in (held, mj_cfg)]
     assert np.array_equal(runs[0].q, runs[1].q) and np.array_equal(runs[0].c, runs[1].c)
 
 
