@@ -454,7 +454,11 @@ def whole_body(cfg: Config, height: float, duration: float) -> dict[str, np.ndar
     :class:`PostureHold`, released with its soles ``height`` above the ground, on the
     reference engine (eq. 11) and on MuJoCo native RK4 with MuJoCo's soft contact.
     Returns ``t`` and per model the total vertical ground force and the mean
-    heel/toe penetration, each (n,)."""
+    heel/toe penetration, each (n,). Both hold their switches (``sim.switching =
+    "held"``): MuJoCo's own contact cannot locate them, and the comparison is of the
+    two contacts at the same step."""
+    import dataclasses
+    cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, switching="held"))
     coords = C.Coordinates(cfg.body)
     q0, qd0 = coords.to_inertial(np.zeros(C.NQ), np.zeros(C.NQ))
     q0[B.Y] += cfg.ground.height + height
