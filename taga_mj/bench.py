@@ -41,14 +41,19 @@ SCHEMES: tuple[tuple[str, dict[str, str], str], ...] = (
     ("reference", {"engine": "reference"}, "rk4"),
 )
 #: Numerical variants of each paper-contact loop (name suffix, configuration overrides):
-#: located switching on every scheme, Runge-Kutta-Gill on the paper's schemes.
+#: held switching (no suffix) and located on every scheme, Runge-Kutta-Gill on the
+#: paper's schemes. ``coupled_located`` is the default since issue 17, ``native_rk4``
+#: (held) the default before it.
 VARIANTS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
-    ("", (), ("native_implicitfast", "native_rk4", "coupled", "reference")),
+    ("", ("sim.switching=held",), ("native_implicitfast", "native_rk4", "coupled",
+                                   "reference")),
     ("_located", ("sim.switching=located",),
      ("native_implicitfast", "native_rk4", "coupled", "reference")),
-    ("_gill", ("sim.rk=gill",), ("coupled", "reference")),
+    ("_gill", ("sim.rk=gill", "sim.switching=held"), ("coupled", "reference")),
     ("_gill_located", ("sim.rk=gill", "sim.switching=located"), ("coupled", "reference")),
 )
+#: The default before issue 17, against which every loop's cost is also given.
+PREVIOUS_DEFAULT = "native_rk4"
 
 
 def pin_to_one_core() -> int | None:
@@ -194,6 +199,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     t_bare: dict[str, list[float]] = {k: [] for k in bares}
     t_loop: dict[str, list[float]] = {k: [] for k in loops}
     ratio: dict[str, list[float]] = {k: [] for k in loops}
+    over_prev: dict[str, list[float]] = {k: [] for k in loops}
     status: dict[str, str] = {}
     for rep in range(repeats):
         for integ, b in bares.items():
@@ -202,6 +208,9 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
             us, status[name] = loops[name].us_per_step(duration)
             t_loop[name].append(us)
             ratio[name].append(us / t_bare[integ][-1])
+        if PREVIOUS_DEFAULT in t_loop:
+            for name in loops:
+                over_prev[name].append(t_loop[name][-1] / t_loop[PREVIOUS_DEFAULT][-1])
         say(f"repeat {rep + 1}/{repeats}: " + ", ".join(
             f"{k} {ratio[k][-1]:.2f}x" for k in loops))
     bare = {k: statistics.median(v) for k, v in t_bare.items()}
@@ -216,9 +225,13 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
              "over_bare": statistics.median(ratio[name]), "bare_integrator": integ,
              "steps": n, "status": status[name], "repeats_us_per_step": t_loop[name],
              "repeats_over_bare": ratio[name], "sets": list(sets)}
+        if over_prev[name]:
+            r["over_previous_default"] = statistics.median(over_prev[name])
         schemes[name] = r
         say(f"{name:20s} {us:7.2f} us/step  {r['realtime_factor']:6.1f}x real time  "
-            f"{r['over_bare']:5.2f}x bare {integ}  ({r['status']})")
+            f"{r['over_bare']:5.2f}x bare {integ}"
+            + (f"  {r['over_previous_default']:5.2f}x {PREVIOUS_DEFAULT} (held)"
+               if "over_previous_default" in r else "") + f"  ({r['status']})")
     out["schemes"] = schemes
     if uncompiled_s > 0 and contact == "paper":
         say(f"the native implicitfast loop uncompiled (NUMBA_DISABLE_JIT=1), {uncompiled_s:g} s ...")
@@ -232,6 +245,9 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         native_realtime_factor=s["native_implicitfast"]["realtime_factor"],
         native_over_bare_ratio=s["native_implicitfast"]["over_bare"],
         native_rk4_over_bare_ratio=s["native_rk4"]["over_bare"])
+    if "coupled_located" in s:
+        out.update(default_over_previous_default=s["coupled_located"].get(
+            "over_previous_default"))
     if "coupled" in s:
         out.update(
             coupled_realtime_factor=s["coupled"]["realtime_factor"],
