@@ -265,8 +265,13 @@ def rank_key(entry: Mapping[str, Any]) -> tuple:
 
 def run(out: str | Path, *, jobs: int | None = None, resume: bool = False,
         candidates: Sequence[Candidate] | None = None, n_ranged: int = N_RANGED,
-        settings: Iterable[str] | None = None, progress: bool = True) -> dict[str, Any]:
-    """Run (or resume) the scorecard in ``out``; returns what scorecard.json holds."""
+        settings: Iterable[str] | None = None, ranged: Sequence[str] = (),
+        range_settings: Iterable[str] | None = None,
+        progress: bool = True) -> dict[str, Any]:
+    """Run (or resume) the scorecard in ``out``; returns what scorecard.json holds.
+    ``ranged``: labels of candidates whose ranges are measured besides the named and the
+    ``n_ranged`` best; ``range_settings``: the settings in which ranges are measured
+    (default all)."""
     from .sweep import Workers
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else (lambda s: None)
     out = Path(out)
@@ -337,11 +342,14 @@ def run(out: str | Path, *, jobs: int | None = None, resume: bool = False,
         for c in cands:
             best[c] = min(rank_key(entries[(c, s)]) for s in names)
         rest = sorted((c for c in cands if c not in NAMED), key=lambda c: best[c])
-        ranged = named + rest[:n_ranged]
-        ic_rounds([(c, s) for c in ranged for s in names], set(ranged))   # all seeds
+        chosen = named + rest[:n_ranged]
+        extra = [c for c in cands if c.label in set(ranged) and c not in chosen]
+        rnames = names if range_settings is None else tuple(range_settings)
+        ic_rounds([(c, s) for c in chosen + extra for s in names], set(chosen + extra))
         settle_ic(pairs)
-        rpairs = [(c, s) for c in ranged for s in names
-                  if entries[(c, s)]["walk"]["status"] == "walking"]
+        rpairs = [(c, s) for c in chosen for s in names] + [(c, s) for c in extra
+                                                             for s in rnames]
+        rpairs = [(c, s) for c, s in rpairs if entries[(c, s)]["walk"]["status"] == "walking"]
         side_keys = {(c, s): {(g, side, start): _key("side", c.sets, c.config, s, g, side, start)
                               for g in R.GROUPS for start in R.STARTS
                               for side in ("low", "high")} for c, s in rpairs}
@@ -380,7 +388,8 @@ def run(out: str | Path, *, jobs: int | None = None, resume: bool = False,
     return {"settings": [{"name": n, "words": w, **dict(e), "sets": list(st)}
                          for n, w, e, st in SETTINGS if n in names],
             "walk_s": WALK_S, "cv_max": CV_MAX, "ic_sigma": IC_SIGMA, "ic_seeds": IC_SEEDS,
-            "perturbed_min": PERTURBED_MIN, "n_ranged": n_ranged,
+            "perturbed_min": PERTURBED_MIN, "n_ranged": n_ranged, "ranged": list(ranged),
+            "range_settings": list(rnames),
             "horizon_s": R.Setup.horizon, "settle_s": R.Setup.settle,
             "candidates": len(cands), "table": table, "wall_s": time.perf_counter() - t0}
 
