@@ -30,8 +30,9 @@ campaigns (:data:`WALKERS`: single misreadings and pairs, on either scheme; made
 1-5 are scored for every candidate in every setting (1-4 from one 60 s walk, 5 only
 for a candidate that walks); the ranges (6-15), about 160 walks each, for the named
 candidates and the :data:`N_RANGED` best of the rest by claims 1-5 (then the
-perturbed fraction). Candidates are ranked by the claims met, then the perturbed
-fraction, then how much of the paper's ranges is covered.
+perturbed fraction), and for :data:`EXTRA_RANGED` in :data:`EXTRA_SETTINGS`.
+Candidates are ranked by the claims met, then the perturbed fraction, then how much of
+the paper's ranges is covered.
 
 Each job's result is written to OUT/runs/ as it finishes; ``--resume`` reads those
 back. OUT/scorecard.json, .md and .csv hold the table.
@@ -69,6 +70,15 @@ PERTURBED_MIN = 0.9
 IC_ROUND = 5
 IC_FAILS_MAX = round((1 - PERTURBED_MIN) * IC_SEEDS)
 N_RANGED = 2
+#: Also ranged, in the located setting only: the robust candidates (at least 18 of 20
+#: perturbed starts) of other mechanisms than the two best (p_i3 = 8000, 8800), chosen
+#: after the first run had scored claims 1-5 (docs/scorecard.md).
+EXTRA_RANGED: tuple[str, ...] = (
+    "p_i4 20.0 -> 200.0", "p_i4 20.0 -> 220.0", "I_H 1.1399 -> 0.11399",
+    "I_H 1.1399 -> 0.1399", "u_0 6.0 -> 5.0", "q_7 0.1 -> 1.0, thetadot_2 0.0 -> 1.0",
+    "q_7 0.1 -> 1.1, thetadot_2 0.0 -> 1.0", "u_10 1.0 -> 11.0, q_7 0.1 -> 1.1",
+    "q_7 0.1 -> 1.0, u_10 1.0 -> 11.0")
+EXTRA_SETTINGS = ("located",)
 #: The campaigns' walkers (single misreadings and pairs that walk 60 s).
 WALKERS = Path(__file__).parent / "data" / "scorecard_walkers.json"
 
@@ -265,13 +275,12 @@ def rank_key(entry: Mapping[str, Any]) -> tuple:
 
 def run(out: str | Path, *, jobs: int | None = None, resume: bool = False,
         candidates: Sequence[Candidate] | None = None, n_ranged: int = N_RANGED,
-        settings: Iterable[str] | None = None, ranged: Sequence[str] = (),
-        range_settings: Iterable[str] | None = None,
+        settings: Iterable[str] | None = None, ranged: Sequence[str] = EXTRA_RANGED,
+        range_settings: Iterable[str] = EXTRA_SETTINGS,
         progress: bool = True) -> dict[str, Any]:
     """Run (or resume) the scorecard in ``out``; returns what scorecard.json holds.
     ``ranged``: labels of candidates whose ranges are measured besides the named and the
-    ``n_ranged`` best; ``range_settings``: the settings in which ranges are measured
-    (default all)."""
+    ``n_ranged`` best (in every setting), in the settings ``range_settings``."""
     from .sweep import Workers
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else (lambda s: None)
     out = Path(out)
@@ -344,7 +353,7 @@ def run(out: str | Path, *, jobs: int | None = None, resume: bool = False,
         rest = sorted((c for c in cands if c not in NAMED), key=lambda c: best[c])
         chosen = named + rest[:n_ranged]
         extra = [c for c in cands if c.label in set(ranged) and c not in chosen]
-        rnames = names if range_settings is None else tuple(range_settings)
+        rnames = tuple(s for s in range_settings if s in names)
         ic_rounds([(c, s) for c in chosen + extra for s in names], set(chosen + extra))
         settle_ic(pairs)
         rpairs = [(c, s) for c in chosen for s in names] + [(c, s) for c in extra

@@ -256,3 +256,19 @@ def test_whole_analysis_is_stable_and_the_simulated_decay_agrees(tmp_path):
         assert lp["fixed_point_residual"] < 1e-8, label
         assert abs(lp["max_abs"] - r["max_abs"]) < 0.02, (label, lp["max_abs"])
         assert lp["period_s"] == pytest.approx(1.12933, abs=1e-5)
+
+
+def test_the_loops_own_map_lands_on_the_section():
+    """floquet.LoopMap: P(z) is the state the located loop landed on at the next right
+    heel strike (the heel on the ground to 1e-9 m, read as free), one stride later."""
+    pmap, hit = F.loop_to_section(load_config("default"), 10.0)
+    assert hit.latch.engaged[F.HEEL_R] and not hit.latch.engaged[F.TOE_R]
+    z0 = pmap.to_z(hit)
+    z1, period = pmap.stride(z0)
+    st = pmap.section.from_z(z1)
+    assert not st.latch.engaged[F.HEEL_R]
+    assert abs(pmap.section.heel_height(st)) < 1e-9
+    assert 1.0 < period < 1.3
+    with pytest.raises(ValueError, match="located"):
+        F.LoopMap(F.make_runner(load_config("default", ["sim.switching=held"]),
+                                F.engine_options()), pmap.section.engaged)
