@@ -32,7 +32,7 @@ def main(argv: list[str]) -> int:
             print(f"{a}: the setting must be one of {sorted(known)}", file=sys.stderr)
             return 2
         for w in S.walkers_from({setting: Path(path)}):
-            old = found.setdefault(tuple(w["sets"]), {**w, "found_by": []})
+            old = found.setdefault(tuple(sorted(w["sets"])), {**w, "found_by": []})
             old["found_by"] = sorted(set(old["found_by"]) | set(w["found_by"]))
     walkers = sorted(found.values(), key=lambda w: (w["origin"], w["label"]))
     save_json(S.WALKERS, {

@@ -122,7 +122,7 @@ def walkers_from(results: Mapping[str, Path]) -> list[dict[str, Any]]:
     found: dict[tuple[str, ...], dict[str, Any]] = {}
 
     def add(label, sets, origin, setting):
-        key = tuple(sets)
+        key = tuple(sorted(sets))          # a pair in either order is one configuration
         w = found.setdefault(key, {"label": label, "sets": list(sets), "origin": origin,
                                    "found_by": []})
         w["found_by"].append(setting)
@@ -286,9 +286,11 @@ def run(out: str | Path, *, jobs: int | None = None, resume: bool = False,
     out = Path(out)
     t0 = time.perf_counter()
     cands = tuple(NAMED + walkers()) if candidates is None else tuple(candidates)
-    seen: set = set()                     # a campaign's walker that is a named candidate
-    cands = tuple(c for c in cands if (c.config, c.sets) not in seen
-                  and not seen.add((c.config, c.sets)))
+    # each configuration once: a campaign's walker that is a named candidate, or a pair
+    # found in both orders, is kept where it first comes
+    seen: set = set()
+    cands = tuple(c for c in cands if (c.config, tuple(sorted(c.sets))) not in seen
+                  and not seen.add((c.config, tuple(sorted(c.sets)))))
     names = tuple(s[0] for s in SETTINGS) if settings is None else tuple(settings)
     for c in cands:                       # a bad override is refused before any run
         for s in names:
