@@ -511,6 +511,7 @@ def main(out: Path, *, jobs: int | None = None, resume: bool = False) -> int:
     md = markdown(res)
     write_text(out / "scorecard.md", md + "\n")
     write_text(out / "scorecard.csv", csv_text(res))
-    print(md)
-    print(f"wrote {out / 'scorecard.json'}, .md, .csv ({res['wall_s']:.0f} s)")
+    print(summary_markdown(res))
+    print(f"wrote {out / 'scorecard.json'}, .md (the whole table: {len(res['table'])} rows), "
+          f".csv ({res['wall_s']:.0f} s)")
     return 0
