@@ -103,3 +103,25 @@ def test_the_tables_show_every_row():
     assert len(md) == 4 and "5 of 20" in md[2] and "fell at 1.200 s" in md[3]
     assert "c- e- f- d- b-" in md[2]
     assert len(S.csv_text(res).strip().splitlines()) == 3
+
+
+def test_a_tiny_campaign_runs_and_resumes_to_the_same_table(tmp_path, monkeypatch):
+    """scorecard.run end to end on two candidates, one setting, short walks and no
+    group ranges; a resume reads every job back and gives the same table."""
+    monkeypatch.setattr(S, "WALK_S", 3.0)
+    monkeypatch.setattr(S, "IC_SEEDS", 2)
+    monkeypatch.setattr(S, "IC_ROUND", 2)
+    monkeypatch.setattr(R, "GROUPS", {})
+    cands = (S.NAMED[0], S.NAMED[1])            # the default walks, the printed values fall
+    kw = dict(jobs=1, candidates=cands, n_ranged=0, settings=["located"], ranged=(),
+              progress=False)
+    a = S.run(tmp_path, **kw)
+    runs = sorted(p.name for p in (tmp_path / "runs").iterdir())
+    b = S.run(tmp_path, resume=True, **kw)
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == runs
+    assert json.dumps(a["table"], default=str) == json.dumps(b["table"], default=str)
+    rows = {e["label"]: e for e in a["table"]}
+    assert rows[S.NAMED[0].label]["walk"]["status"] != "fell"
+    assert rows[S.NAMED[1].label]["walk"]["status"] == "fell"
+    assert rows[S.NAMED[1].label]["score"]["met"] == 0
+    assert a["table"][0]["label"] == S.NAMED[0].label
