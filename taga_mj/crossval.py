@@ -58,7 +58,7 @@ from .files import atomic_write, write_text
 from .loop import rk4_combine, rk4_stage
 from .ground import ContactLatch, Terrain, ground_forces, update_latches
 from .mj_engine import MujocoEngine
-from .params import Config, pack_group
+from .params import Config, apply_overrides, pack_group
 from .passive import joint_angles
 from .reference import generalized_forces
 from .simulate import simulate
@@ -457,8 +457,7 @@ def whole_body(cfg: Config, height: float, duration: float) -> dict[str, np.ndar
     heel/toe penetration, each (n,). Both hold their switches (``sim.switching =
     "held"``): MuJoCo's own contact cannot locate them, and the comparison is of the
     two contacts at the same step."""
-    import dataclasses
-    cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, switching="held"))
+    cfg = apply_overrides(cfg, {"sim.switching": "held"}, source="whole-body contact test")
     coords = C.Coordinates(cfg.body)
     q0, qd0 = coords.to_inertial(np.zeros(C.NQ), np.zeros(C.NQ))
     q0[B.Y] += cfg.ground.height + height

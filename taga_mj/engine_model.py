@@ -23,10 +23,14 @@ ENGINES = ("mujoco", "reference")
 DEFAULT_MODE = "coupled"
 
 
-def default_mode(integrator: str = "rk4", contact: str = "paper") -> str:
-    """The MuJoCo scheme when none is named: :data:`DEFAULT_MODE`, or ``native`` where
-    ``integrator`` or ``contact`` needs mj_step."""
-    return "native" if integrator != "rk4" or contact != "paper" else DEFAULT_MODE
+def default_mode(integrator: str = "rk4", contact: str = "paper",
+                 engine: str = "mujoco") -> str:
+    """The scheme when none is named: :data:`DEFAULT_MODE`, or ``native`` where
+    ``integrator`` or ``contact`` needs mj_step, and for the reference engine (which has
+    no modes; ``native`` is what its records say)."""
+    if engine == "reference" or integrator != "rk4" or contact != "paper":
+        return "native"
+    return DEFAULT_MODE
 
 
 def make_engine(cfg: Config, engine: str = "mujoco", *, mode: str | None = None,

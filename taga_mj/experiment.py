@@ -335,14 +335,12 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
 
 
 def _mode(eng: dict) -> str:
-    """[engine] mode, or the default: the reference engine's "native" (it has no modes),
-    engine_model.default_mode for MuJoCo."""
+    """[engine] mode, or :func:`taga_mj.engine_model.default_mode`."""
     from .engine_model import default_mode
     if "mode" in eng:
         return eng["mode"]
-    if eng.get("engine", "mujoco") == "reference":
-        return "native"
-    return default_mode(eng.get("integrator", "rk4"), eng.get("contact", "paper"))
+    return default_mode(eng.get("integrator", "rk4"), eng.get("contact", "paper"),
+                        eng.get("engine", "mujoco"))
 
 
 def _start_run(start: dict) -> str | None:

@@ -107,8 +107,6 @@ states decay as exp(-t / tau)); the largest is a complex pair, |lambda| ~ 0.6, t
 
 from __future__ import annotations
 
-import dataclasses
-
 import math
 import sys
 import time
@@ -126,7 +124,7 @@ from .engine import SimState
 from .functions import RAMP_WIDTH
 from .ground import ContactLatch
 from .neural import NEURONS
-from .params import Config, load_config
+from .params import Config, apply_overrides, load_config
 
 HEEL_R = B.CONTACTS.index("heel_r")
 TOE_R = B.CONTACTS.index("toe_r")
@@ -618,19 +616,27 @@ def loop_strike(runner, st: SimState, t_min: float = 0.2, t_max: float = 3.0,
     raise SectionError(f"no right heel strike within {t_max:g} s")
 
 
-def loop_to_section(cfg: Config, walk_s: float = WALK_S, *, engine: str = "mujoco",
-                    mode: str = "coupled", integrator: str = "rk4"
-                    ) -> tuple[LoopMap, SimState]:
-    """Walk ``walk_s`` s from list K with ``cfg``'s switches located, then on to the next
-    right heel strike: the :class:`LoopMap` of its latch pattern and the strike state."""
+def _settled(cfg: Config, switching: str, walk_s: float, options: dict[str, str]):
+    """(the loop of ``cfg`` with ``sim.switching = switching`` on the engine of
+    ``options``, its state after ``walk_s`` s from list K). Raises :class:`SectionError`
+    when the walk falls."""
     from .simulate import settled_state
-    cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, switching="located"))
-    runner = make_runner(cfg, engine_options(engine, mode, integrator))
+    cfg = apply_overrides(cfg, {"sim.switching": switching}, source="floquet")
+    runner = make_runner(cfg, options)
     try:
         st = settled_state(runner.engine, runner.controller, walk_s,
                            f"the configuration {cfg.name!r}")
     except RuntimeError as e:
         raise SectionError(str(e)) from None
+    return runner, st
+
+
+def loop_to_section(cfg: Config, walk_s: float = WALK_S, *, engine: str = "mujoco",
+                    mode: str = "coupled", integrator: str = "rk4"
+                    ) -> tuple[LoopMap, SimState]:
+    """Walk ``walk_s`` s from list K with ``cfg``'s switches located, then on to the next
+    right heel strike: the :class:`LoopMap` of its latch pattern and the strike state."""
+    runner, st = _settled(cfg, "located", walk_s, engine_options(engine, mode, integrator))
     hit = loop_strike(runner, st, t_min=0.0)
     engaged = hit.latch.engaged.copy()
     engaged[HEEL_R] = False
@@ -644,7 +650,7 @@ def loop_multipliers(config: str = "default", *, walk_s: float = WALK_S,
     """The Floquet multipliers from the loop's own return map (:class:`LoopMap`): the
     fixed point by Newton (:func:`fixed_point`) from the strike after ``walk_s`` s, DP
     there by central differences at ``fd_step`` of each coordinate's range, and its
-    eigenvalues; for ``taga-mj experiment floquet --loop-map`` beside :func:`run`'s."""
+    eigenvalues; :func:`main` writes them as ``loop_maps`` beside :func:`run`'s."""
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None
     t0 = time.perf_counter()
     cfg = load_config(config, default="default")
@@ -676,14 +682,7 @@ def walk_to_section(cfg: Config, walk_s: float = WALK_S, *, located: bool = True
     whatever ``cfg`` says): this module locates them itself (module docstring; the
     loop's own located switching is :class:`LoopMap`'s). Raises :class:`SectionError`
     when the walk falls."""
-    from .simulate import settled_state
-    cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, switching="held"))
-    runner = make_runner(cfg, engine_options(engine, mode, integrator))
-    try:
-        st = settled_state(runner.engine, runner.controller, walk_s,
-                           f"the configuration {cfg.name!r}")
-    except RuntimeError as e:
-        raise SectionError(str(e)) from None
+    runner, st = _settled(cfg, "held", walk_s, engine_options(engine, mode, integrator))
     cr = find_crossing(runner, st, located=located)
     return ReturnMap(runner, cr.state.latch.engaged, located=located), cr
 
@@ -913,7 +912,7 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None
     t0 = time.perf_counter()
     cfg = load_config(config, default="default")
-    cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, switching="held"))
+    cfg = apply_overrides(cfg, {"sim.switching": "held"}, source="floquet")
     opts = engine_options(engine, mode, integrator)
     if say:
         say(f"floquet: walking {walk_s:g} s from list K ({cfg.name}, {opts['engine']} "

@@ -227,8 +227,8 @@ class WalkTask:
         object.__setattr__(self, "sets", tuple(self.sets))
         if self.mode is None:
             from .engine_model import default_mode
-            object.__setattr__(self, "mode", "native" if self.engine == "reference"
-                               else default_mode(self.integrator, self.contact))
+            object.__setattr__(self, "mode", default_mode(self.integrator, self.contact,
+                                                          self.engine))
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
                 and self.duration > 0):
             raise ConfigError(f"task duration: {self.duration!r} must be a number > 0 s")

@@ -403,8 +403,8 @@ class TuneTask:
     def __post_init__(self):
         if self.mode is None:
             from .engine_model import default_mode
-            object.__setattr__(self, "mode", "native" if self.engine == "reference"
-                               else default_mode(self.integrator, self.contact))
+            object.__setattr__(self, "mode", default_mode(self.integrator, self.contact,
+                                                          self.engine))
         if self.objective not in OBJECTIVES:
             raise ConfigError(f"tune: unknown objective {self.objective!r}; objectives are "
                               f"{', '.join(OBJECTIVES)}")
