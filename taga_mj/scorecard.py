@@ -1,8 +1,8 @@
 """The paper's claims, scored and ranked: ``taga-mj experiment scorecard`` (issue 17, item 5).
 
-Every candidate configuration is run in each of :data:`SETTINGS` (today's default
-scheme, MuJoCo native RK4 with the switches held, and the converged one, MuJoCo
-coupled RK4 with the switches located) and scored on the claims of Taga (1995)
+Every candidate configuration is run in each of :data:`SETTINGS` (the default scheme
+before issue 17, MuJoCo native RK4 with the switches held, and the converged one, MuJoCo
+coupled RK4 with the switches located, the default since) and scored on the claims of Taga (1995)
 section 5 that a run can test, each fixed here before any run:
 
 1. it walks :data:`WALK_S` s from list K (no fall; ``gait.run_metrics`` status walking);
@@ -22,7 +22,8 @@ section 5 that a run can test, each fixed here before any run:
    from list K and from the limit cycle, each met when the bisection of
    :func:`taga_mj.robustness.bisect_side` walks at both of the paper's bounds.
 
-The candidates: the default configuration (q6 -10 %), the printed values (list K, and
+The candidates: the default configuration of before (``q6-tuned``: q6 -10 %; the table
+moved the default to the pair p_i3 = 8000, p_12 = 0.30, one of its walkers), the printed values (list K, and
 each single change of list K known to reach their gait: u7 -1.0, y2 0.9884, theta1
 1.741), and every configuration that walks 60 s in the readings and transcription
 campaigns (:data:`WALKERS`: single misreadings and pairs, on either scheme; made by
@@ -54,7 +55,7 @@ from .files import save_json, write_text
 
 #: (name, words, engine options of robustness.Setup, overrides).
 SETTINGS: tuple[tuple[str, str, Mapping[str, str], tuple[str, ...]], ...] = (
-    ("held", "MuJoCo native RK4, switches held (today's default)",
+    ("held", "MuJoCo native RK4, switches held (the default before issue 17)",
      {"mode": "native", "integrator": "rk4"}, ("sim.switching=held",)),
     ("located", "MuJoCo coupled RK4, switches located",
      {"mode": "coupled", "integrator": "rk4"}, ("sim.switching=located",)),
@@ -86,7 +87,7 @@ WALKERS = Path(__file__).parent / "data" / "scorecard_walkers.json"
 @dataclasses.dataclass(frozen=True)
 class Candidate:
     """A configuration to score: ``config`` with ``sets``; ``origin`` says where it
-    comes from (``default``, ``printed``, ``transcription``, ``transcription pair``,
+    comes from (``q6-tuned``: the default before issue 17, ``printed``, ``transcription``, ``transcription pair``,
     ``reading``) and ``found_by`` the settings whose campaign found it."""
 
     label: str
@@ -97,7 +98,7 @@ class Candidate:
 
 
 NAMED: tuple[Candidate, ...] = (
-    Candidate("default (q6 = 2.7, -10 %)", "default", (), "default"),
+    Candidate("q6-tuned (q6 = 2.7, -10 %; the default before)", "q6-tuned", (), "q6-tuned"),
     Candidate("printed values, list K", "paper", (), "printed"),
     Candidate("printed values, list K with u7 = -1.0", "paper", ("initial.u7=-1.0",),
               "printed"),

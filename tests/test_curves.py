@@ -14,6 +14,6 @@ def test_ranges_are_the_contiguous_runs():
 def test_one_point_of_each_curve(monkeypatch):
     monkeypatch.setattr(C, "DURATION", 8.0)
     s = C._speed(6.0)                   # u0 held at its value: the default gait
-    assert s["status"] == "walking" and 1.10 < s["speed_mps"] < 1.18
+    assert s["status"] == "walking" and 0.95 < s["speed_mps"] < 0.99     # 60 s: 0.9706
     e = C._entrain(1.10)
     assert e["status"] == "walking" and e["input_period_s"] == 1.10

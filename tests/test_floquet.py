@@ -23,8 +23,9 @@ from taga_mj.sensory import CONTACT_SIGNALS
 #: Strides of P iterated from the 60 s walk's strike: the orbit contracts by ~0.6 per
 #: stride, so ~4e-3 (scaled) shrinks below 1e-9.
 REFINE_STRIDES = 40
-#: The orbit's period (`taga-mj experiment floquet`, MuJoCo native RK4, dt 0.25 ms) [s].
-PERIOD_S = 1.1289338213724522
+#: The orbit's period (`taga-mj experiment floquet`, MuJoCo native RK4, dt 0.25 ms; the
+#: default configuration since issue 17) [s].
+PERIOD_S = 1.0839469863541689
 
 
 @pytest.fixture(scope="module")
@@ -232,30 +233,36 @@ def test_whole_analysis_is_stable_and_the_simulated_decay_agrees(tmp_path):
     assert np.all(np.diff(mags) <= 1e-12) and r["max_abs"] == pytest.approx(mags[0])
     assert r["max_abs"] < 1.0
     assert r["half_decay_strides"] == pytest.approx(math.log(0.5) / math.log(r["max_abs"]))
-    # the published numbers (README, "Stability of the limit cycle")
-    np.testing.assert_allclose(lam[:6], [[-0.1034, 0.5868], [-0.1034, -0.5868],
-                                         [0.4368, 0.0], [-0.0753, 0.1242],
-                                         [-0.0753, -0.1242], [0.0848, 0.0]], atol=1e-4)
-    assert r["max_abs"] == pytest.approx(0.5958, abs=1e-4)
-    assert r["half_decay_strides"] == pytest.approx(1.34, abs=0.005)
+    # the published numbers (README, "Stability of the limit cycle"; the default
+    # configuration since issue 17 moved it: p_i3 = 8000, p_12 = 0.30)
+    np.testing.assert_allclose(lam[:6], [[0.1561, 0.2585], [0.1561, -0.2585],
+                                         [0.1226, 0.1369], [0.1226, -0.1369],
+                                         [-0.1732, 0.0366], [-0.1732, -0.0366]], atol=1e-4)
+    assert r["max_abs"] == pytest.approx(0.3020, abs=1e-4)
+    assert r["half_decay_strides"] == pytest.approx(0.579, abs=0.005)
     assert r["period_s"] == pytest.approx(PERIOD_S, abs=1e-8)
     assert np.min(mags) < 1e-8                       # the section normal's multiplier 0
     assert len(r["newton_residuals"]) == 4 and np.all(np.diff(r["newton_residuals"]) < 0)
     assert r["fixed_point_residual"] < F.TOL
     assert r["section_normal_gain"] < 1e-6
-    # measured 0.603 against 0.596 (seed 0); a subdominant mode of 0.44 and the
-    # complex pair's turning keep the two from agreeing better than a few per cent
+    # measured 0.298 against 0.302 (seed 0); the complex pair's turning and the
+    # subdominant modes keep the two from agreeing better than a few per cent
     assert abs(r["simulated_decay_ratio"] - r["max_abs"]) < 0.05 * r["max_abs"]
     assert r["fd_step_check"]["max_abs"] == pytest.approx(r["max_abs"], rel=0.01)
     # the loop's own return map (floquet.LoopMap) on the schemes fourth order in every
-    # force, switches located: Newton converges and the largest |multiplier| is the
-    # analysis's to 0.02 (measured 0.6048 coupled; README "Stability of the limit cycle")
+    # force, switches located: Newton converges, the two schemes agree, and the largest
+    # |multiplier| is the analysis's to 0.025 (measured 0.2810 coupled, 0.2815 reference,
+    # against the analysis's 0.3020 at 0.25 ms; the analysis, on native RK4, gives 0.357
+    # at 0.125 ms and 0.2835 at 0.0625 ms: its own step error, README "Stability of the
+    # limit cycle")
     maps = {lp["label"]: lp for lp in r["loop_maps"]}
-    for label in ("MuJoCo coupled RK4, located", "reference engine, located"):
+    pair = ("MuJoCo coupled RK4, located", "reference engine, located")
+    for label in pair:
         lp = maps[label]
         assert lp["fixed_point_residual"] < 1e-8, label
-        assert abs(lp["max_abs"] - r["max_abs"]) < 0.02, (label, lp["max_abs"])
-        assert lp["period_s"] == pytest.approx(1.12933, abs=1e-5)
+        assert abs(lp["max_abs"] - r["max_abs"]) < 0.025, (label, lp["max_abs"])
+        assert lp["period_s"] == pytest.approx(1.0839171, abs=1e-6)
+    assert abs(maps[pair[0]]["max_abs"] - maps[pair[1]]["max_abs"]) < 2e-3
 
 
 def test_the_loops_own_map_lands_on_the_section():

@@ -44,17 +44,18 @@ def test_bisection_brackets_a_threshold(monkeypatch, side, threshold):
 
 @pytest.mark.slow
 def test_robustness_from_the_limit_cycle_as_in_the_readme():
-    """`taga-mj experiment robustness` on the default scheme (coupled, located; 2026-12-20,
-    mujoco 4.2.0): from the limit cycle the sensory inputs walk from x0.558 to x1.328;
-    the rhythmic force coefficients to x0.84 .. x1.10 (to the bisection's 1 %; held
-    native, the default before: x0.564 .. x1.350 and x0.837 .. x1.094)."""
+    """`taga-mj experiment robustness` on the default scheme and configuration (coupled,
+    located; the default configuration since issue 17, p_i3 = 8000, p_12 = 0.30;
+    2026-12-20, mujoco 4.2.0): from the limit cycle the sensory inputs walk from x0.226
+    to x1.703; the rhythmic force coefficients from x0.837 to x1.160 (to the bisection's
+    1 %; q6-tuned, the default before, located: x0.558 .. x1.328 and x0.84 .. x1.10)."""
     res = R.run(R.Setup(), progress=False, ic_sigmas=(), ic_seeds=0,
                 groups=("sensory inputs (e)", "rhythmic force (d)"))
     rows = {(r["group"], r["start"]): r for r in res["groups"]}
     e = rows[("sensory inputs (e)", "limit_cycle")]
     d = rows[("rhythmic force (d)", "limit_cycle")]
-    assert e["low"] == pytest.approx(0.558, abs=0.02) and e["high"] == pytest.approx(1.328, abs=0.02)
-    assert d["low"] == pytest.approx(0.84, abs=0.02) and d["high"] == pytest.approx(1.10, abs=0.02)
+    assert e["low"] == pytest.approx(0.226, abs=0.02) and e["high"] == pytest.approx(1.703, abs=0.02)
+    assert d["low"] == pytest.approx(0.837, abs=0.02) and d["high"] == pytest.approx(1.160, abs=0.02)
 
 
 def test_the_setup_chooses_the_scheme():

@@ -112,7 +112,7 @@ def test_a_tiny_campaign_runs_and_resumes_to_the_same_table(tmp_path, monkeypatc
     monkeypatch.setattr(S, "IC_SEEDS", 2)
     monkeypatch.setattr(S, "IC_ROUND", 2)
     monkeypatch.setattr(R, "GROUPS", {})
-    cands = (S.NAMED[0], S.NAMED[1])            # the default walks, the printed values fall
+    cands = (S.NAMED[0], S.NAMED[1])            # q6-tuned walks, the printed values fall
     kw = dict(jobs=1, candidates=cands, n_ranged=0, settings=["located"], ranged=(),
               progress=False)
     a = S.run(tmp_path, **kw)

@@ -168,18 +168,22 @@ def _errors(mode, rk, dts, ref_dt, duration=0.6):
 @pytest.mark.parametrize("rk", ["classic", "gill"])
 def test_located_converges(rk):
     """0.6 s from list K on the reference engine (two touchdowns, lift-offs, the f(u)
-    kinks, knee limits): with located switches the error against 1/128 ms falls by more
-    than 8x from 1/16 to 1/32 ms (measured 15x; between 0.25 and 0.125 ms the stiff
-    ground mode of a foot, about 3000 1/s, keeps the steps out of RK4's asymptotic
-    range: 2.1e-5 -> 1.8e-5); held, the outcome at 0.03125 ms still differs by O(0.1)."""
-    dts = (0.0000625, 0.00003125)
-    ref_dt = 0.0000078125
+    kinks, knee limits): with located switches the error against 1/256 ms falls by more
+    than 8x from 1/32 to 1/64 ms (measured 13.8x, both tableaus). Coarser steps are not
+    yet in RK4's asymptotic range: the stiff ground mode of a foot, about 3000 1/s, and
+    the left toe's lift-off at 0.316 s, where s_lon = 1(F_gy2 + F_gy4) falls from 1 to 0
+    in about 44 us (F_gy4 from 0.01 N to 0) and switches off 54 N m of ankle torque and
+    the stance hip's p_i3 = 8000 impedance: 2.1e-7 at 1/16 ms, 1.3e-7 at 1/32 ms, 9.1e-9
+    at 1/64 ms. Held, the error is 2.9e-3 at 1/32 ms and 5.2e-4 at 1/64 ms (first order,
+    and 5e4 times the located one)."""
+    dts = (0.00003125, 0.000015625)
+    ref_dt = 0.00000390625
     loc = _errors("located", rk, dts, ref_dt)
     assert loc[0] / loc[1] > 8, loc
-    assert loc[1] < 1e-6, loc
+    assert loc[1] < 1e-7, loc
     if rk == "classic":
         held = _errors("held", rk, dts, ref_dt)
-        assert held[1] > 1e-2, held
+        assert held[1] > 1e3 * loc[1] and held[0] / held[1] < 8, (held, loc)
 
 
 def test_switching_reaches_the_command_line_and_tuning():

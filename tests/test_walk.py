@@ -70,12 +70,13 @@ def test_default_configuration_walks_like_the_golden_run(default_cfg, engine):
         assert m[key] == pytest.approx(ref[key], rel=tol), key
 
 
-def test_mujoco_config_on_the_paper_contact_is_the_default_walk():
+def test_mujoco_config_on_the_paper_contact_is_the_q6_tuned_walk():
     """The 'mujoco' configuration changes MuJoCo's contact and limit parameters only (and
     holds the switches, which MuJoCo's own contact needs): on the paper's contact (eq. 11,
-    eq. 12 as forces) it runs the default walk with held switches bit for bit."""
+    eq. 12 as forces) it runs the walk of its base, q6-tuned (the default before issue
+    17), with held switches bit for bit."""
     from taga_mj.engine_model import make_engine
-    held = load_config("default", ["sim.switching=held"])
+    held = load_config("q6-tuned", ["sim.switching=held"])
     mj_cfg = load_config("mujoco")
     assert mj_cfg.sim.switching == "held"
     runs = [simulate(make_engine(c, mode="native"), NeuralController(c), 0.5)
