@@ -52,8 +52,15 @@ VARIANTS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
     ("_gill", ("sim.rk=gill", "sim.switching=held"), ("coupled", "reference")),
     ("_gill_located", ("sim.rk=gill", "sim.switching=located"), ("coupled", "reference")),
 )
-#: The default before issue 17, against which every loop's cost is also given.
+#: The scheme of the default before issue 17, against which every loop's cost is also
+#: given (on the same configuration).
 PREVIOUS_DEFAULT = "native_rk4"
+#: The whole default before issue 17, scheme and configuration: q6-tuned on native RK4
+#: with held switches. With ``config="default"`` it is timed in every repeat too, and
+#: ``default_over_previous_default`` is today's default (``coupled_located`` of the
+#: default configuration) over it, within each repeat (issue 17's cost bound).
+PREVIOUS_DEFAULT_RUN = ("previous_default", "q6-tuned", ("sim.switching=held",),
+                        {"engine": "mujoco", "mode": "native", "integrator": "rk4"})
 
 
 def pin_to_one_core() -> int | None:
@@ -180,7 +187,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     schemes_run = [(name + suffix, dict(opts, contact=contact) if opts["engine"] == "mujoco"
                     else opts, integ, sets) for name, opts, integ in SCHEMES
                    for suffix, sets, which in VARIANTS
-                   if name in which and (contact == "paper" and variants or not sets)
+                   if name in which and (not suffix or (variants and contact == "paper"))
                    and (contact == "paper" or name.startswith("native"))]
     if measure_compile and contact == "paper":
         say("compiling every kernel in a fresh process with an empty cache ...")
@@ -196,6 +203,10 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     bares = {integ: _Bare(cfg, integ, contact) for integ in ("implicitfast", "rk4")}
     loops = {name: _Loop(load_config(config, list(sets)), opts)
              for name, opts, _, sets in schemes_run}
+    prev_name, prev_config, prev_sets, prev_opts = PREVIOUS_DEFAULT_RUN
+    whole_prev = config == "default" and contact == "paper" and "coupled_located" in loops
+    if whole_prev:
+        loops[prev_name] = _Loop(load_config(prev_config, list(prev_sets)), prev_opts)
     t_bare: dict[str, list[float]] = {k: [] for k in bares}
     t_loop: dict[str, list[float]] = {k: [] for k in loops}
     ratio: dict[str, list[float]] = {k: [] for k in loops}
@@ -208,6 +219,10 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
             us, status[name] = loops[name].us_per_step(duration)
             t_loop[name].append(us)
             ratio[name].append(us / t_bare[integ][-1])
+        if whole_prev:
+            us, status[prev_name] = loops[prev_name].us_per_step(duration)
+            t_loop[prev_name].append(us)
+            ratio[prev_name].append(us / t_bare["rk4"][-1])
         if PREVIOUS_DEFAULT in t_loop:
             for name in loops:
                 over_prev[name].append(t_loop[name][-1] / t_loop[PREVIOUS_DEFAULT][-1])
@@ -245,7 +260,19 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         native_realtime_factor=s["native_implicitfast"]["realtime_factor"],
         native_over_bare_ratio=s["native_implicitfast"]["over_bare"],
         native_rk4_over_bare_ratio=s["native_rk4"]["over_bare"])
-    if "coupled_located" in s:
+    if whole_prev:
+        per_rep = [a / b for a, b in zip(t_loop["coupled_located"], t_loop[prev_name])]
+        out["previous_default"] = {
+            "config": prev_config, "sets": list(prev_sets), **prev_opts,
+            "us_per_step": statistics.median(t_loop[prev_name]),
+            "over_bare": statistics.median(ratio[prev_name]), "bare_integrator": "rk4",
+            "repeats_us_per_step": t_loop[prev_name], "status": status[prev_name]}
+        out["default_over_previous_default"] = statistics.median(per_rep)
+        out["default_over_previous_default_repeats"] = per_rep
+        say(f"the default before issue 17 ({prev_config}, native RK4, held) "
+            f"{out['previous_default']['us_per_step']:7.2f} us/step; today's default "
+            f"(coupled, located) {out['default_over_previous_default']:.2f}x it")
+    elif "coupled_located" in s:
         out.update(default_over_previous_default=s["coupled_located"].get(
             "over_previous_default"))
     if "coupled" in s:

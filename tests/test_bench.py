@@ -1,0 +1,57 @@
+"""`taga-mj bench` (taga_mj/bench.py): the file's layout and its ratios, on a tiny run.
+Speed itself is measured by the command and reported, never asserted here."""
+
+import pytest
+
+from taga_mj import bench as Bn
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    mp = pytest.MonkeyPatch()
+    mp.setattr(Bn, "pin_to_one_core", lambda: None)      # leave the test process alone
+    try:
+        yield Bn.run("default", duration=0.05, repeats=2, uncompiled_s=0.0,
+                     measure_compile=False, say=lambda s: None)
+    finally:
+        mp.undo()
+
+
+def test_every_loop_and_the_default_before_issue_17_are_timed(tiny):
+    s = tiny["schemes"]
+    for name in ("native_rk4", "native_rk4_located", "coupled", "coupled_located",
+                 "native_implicitfast", "reference_located", "coupled_gill_located"):
+        assert s[name]["status"] == "walked" and len(s[name]["repeats_us_per_step"]) == 2
+    prev = tiny["previous_default"]
+    assert (prev["config"], prev["mode"], prev["sets"]) == ("q6-tuned", "native",
+                                                            ["sim.switching=held"])
+    assert prev["status"] == "walked" and len(prev["repeats_us_per_step"]) == 2
+
+
+def test_the_ratios_are_taken_within_each_repeat(tiny):
+    s, prev = tiny["schemes"], tiny["previous_default"]
+    per_rep = [a / b for a, b in zip(s["coupled_located"]["repeats_us_per_step"],
+                                     prev["repeats_us_per_step"])]
+    assert tiny["default_over_previous_default_repeats"] == per_rep
+    assert tiny["default_over_previous_default"] == pytest.approx(sum(per_rep) / 2)
+    r = s["coupled"]
+    assert r["over_bare"] == pytest.approx(sum(r["repeats_over_bare"]) / 2)
+    assert r["over_previous_default"] > 0
+
+
+def test_another_configuration_has_no_whole_previous_default(monkeypatch):
+    monkeypatch.setattr(Bn, "pin_to_one_core", lambda: None)
+    out = Bn.run("q6-tuned", duration=0.02, repeats=1, uncompiled_s=0.0,
+                 measure_compile=False, say=lambda s: None, variants=False)
+    assert "previous_default" not in out and set(out["schemes"]) == {
+        "native_implicitfast", "native_rk4", "coupled", "reference"}
+
+
+def test_the_mjcf_contact_times_the_native_loops_held(monkeypatch):
+    """--contact mujoco: MuJoCo native with the MJCF's own contact only (the held base
+    variant; located switching is refused there), against bare mj_step with contact on."""
+    monkeypatch.setattr(Bn, "pin_to_one_core", lambda: None)
+    out = Bn.run("mujoco", duration=0.02, repeats=1, uncompiled_s=0.0, measure_compile=False,
+                 say=lambda s: None, contact="mujoco")
+    assert set(out["schemes"]) == {"native_implicitfast", "native_rk4"}
+    assert "coupled_over_bare_ratio" not in out
