@@ -154,7 +154,7 @@ def load_run(run_dir: str | Path) -> Run:
         if not (run_dir / f).exists():
             raise FileNotFoundError(f"{run_dir / f} not found; make it with "
                                     f"`taga-mj walk --out {run_dir}`")
-    from .params import ConfigError
+    from .errors import ConfigError
     try:
         with np.load(run_dir / "trajectory.npz") as z:
             arrays = {k: z[k] for k in z.files}

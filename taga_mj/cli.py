@@ -14,7 +14,8 @@ import zipfile
 from pathlib import Path
 
 from .files import writable_dir, writable_file
-from .params import GROUPS, RK_METHODS, SWITCHING, ConfigError, load_config, named_configs
+from .errors import ConfigError
+from .params import GROUPS, RK_METHODS, SWITCHING, load_config, named_configs
 
 DEFAULT_CONFIG = "default"
 

@@ -27,7 +27,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from .files import save_json, write_text
-from .params import ConfigError, SWITCHING, load_config
+from .errors import ConfigError
+from .params import SWITCHING, load_config
 from .sweep import EXIT_INTERRUPTED, WalkTask, run_sweep
 
 #: The swept parameter, its range and number of points (list K, base configuration

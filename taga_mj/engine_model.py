@@ -10,7 +10,8 @@ from . import body as B
 from . import loop
 from .engine import BodyFrame, Controller, SimState
 from .ground import ContactLatch, update_latches
-from .params import Config, ConfigError
+from .errors import ConfigError
+from .params import Config
 
 #: (engine, mode, integrator) names the factory accepts.
 ENGINES = ("mujoco", "reference")

@@ -46,7 +46,7 @@ An experiment file (TOML; shipped examples in ``taga_mj/experiments/``)::
     "oscillator.u0" = [5.5, 6.0]  # [set]); or [sweep.random] (see taga_mj.sweep)
 
 Every key is checked before anything runs: an unknown key, a wrong type or an
-impossible value is a :class:`~taga_mj.params.ConfigError` naming it.
+impossible value is a :class:`~taga_mj.errors.ConfigError` naming it.
 
 Everything a file says is a few lines of Python (README, "Perturbation
 experiments")::
@@ -79,7 +79,8 @@ from typing import Any
 import numpy as np
 
 from . import body as B
-from .params import ConfigError, Config, apply_overrides, load_config, read_toml
+from .errors import ConfigError
+from .params import Config, apply_overrides, load_config, read_toml
 from .schedule import PeriodicInput
 
 #: Cycle periods within this fraction of the reference count as recovered / settled.

@@ -11,12 +11,13 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .errors import ConfigError
+
 
 def writable_dir(path: str | os.PathLike, what: str = "--out") -> Path:
     """``path`` as a folder results can be written to, created if missing; otherwise a
-    :class:`~taga_mj.params.ConfigError` naming the path and the problem (an existing
+    :class:`~taga_mj.errors.ConfigError` naming the path and the problem (an existing
     file, a parent that is a file, a folder that cannot be created or written)."""
-    from .params import ConfigError
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise ConfigError(f"{what} {p}: is an existing file, not a folder")
@@ -37,7 +38,6 @@ def writable_dir(path: str | os.PathLike, what: str = "--out") -> Path:
 def writable_file(path: str | os.PathLike, what: str = "--out") -> Path:
     """``path`` as a file that can be written (its folder created if missing); a
     ConfigError naming it otherwise (an existing folder, a parent that is a file...)."""
-    from .params import ConfigError
     p = Path(path)
     if p.is_dir():
         raise ConfigError(f"{what} {p}: is a folder, give a file name")

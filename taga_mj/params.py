@@ -31,14 +31,12 @@ from typing import Callable, Any, Iterable, Mapping
 
 import numpy as np
 
+from .errors import ConfigError
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
-
-
-class ConfigError(ValueError):
-    """A configuration value or file that cannot be used; the message names the key."""
 
 
 # -- field constraints -------------------------------------------------------

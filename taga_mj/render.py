@@ -55,7 +55,8 @@ from .functions import f
 from .gait import current_global_state
 from .ground import Terrain
 from .neural import NEURONS, OSCILLATORS
-from .params import Config, ConfigError, config_of_run
+from .errors import ConfigError
+from .params import Config, config_of_run
 
 # -- OpenGL backend --------------------------------------------------------------------
 

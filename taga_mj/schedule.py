@@ -30,7 +30,8 @@ import numpy as np
 from . import body as B
 from . import loop
 from .neural import NEURONS
-from .params import ConfigError, packed_index, packed_value
+from .errors import ConfigError
+from .params import packed_index, packed_value
 
 
 @dataclass(frozen=True)

@@ -394,9 +394,9 @@ def load_state(path: str | os.PathLike) -> SimState:
 def read_state(path: str | os.PathLike, n_state: int, what: str = "--resume") -> SimState:
     """:func:`load_state` of a file a user named (``what`` says where), checked: a
     missing, damaged or foreign file, or one with another number of controller states
-    than ``n_state``, is a :class:`~taga_mj.params.ConfigError` naming it."""
+    than ``n_state``, is a :class:`~taga_mj.errors.ConfigError` naming it."""
     import zipfile
-    from .params import ConfigError
+    from .errors import ConfigError
     if not os.path.isfile(path):
         raise ConfigError(f"{what}: {path} does not exist (give DIR/state.npz of a run)")
     try:

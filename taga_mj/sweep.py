@@ -14,7 +14,7 @@ A sweep is data (an experiment's TOML file can hold it):
   points of a sweep of n are those of the same sweep with n = m.
 
 Keys are configuration keys (``group.name``, :mod:`taga_mj.params`); an unknown key or
-a value outside its range is refused (:class:`~taga_mj.params.ConfigError` naming the
+a value outside its range is refused (:class:`~taga_mj.errors.ConfigError` naming the
 key) before anything runs. Nested tables (``[sweep.grid.sensory]`` ``q6 = [...]``)
 read as their dotted keys. Point i has the id ``run-0007`` (its index, four digits or
 more) and its values; the same spec always gives the same points and ids.
@@ -68,7 +68,8 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from .files import plain_json, save_json, write_text
 from .gait import TRANSIENT_S
-from .params import ConfigError, apply_overrides, load_config, paper_config, read_toml
+from .errors import ConfigError
+from .params import apply_overrides, load_config, paper_config, read_toml
 
 #: Exit status of the command line after Ctrl-C (128 + SIGINT).
 EXIT_INTERRUPTED = 130

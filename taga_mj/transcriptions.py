@@ -28,7 +28,7 @@ one place left or right (a leading or trailing 0 added where needed; a token wit
 a point has it after its last digit), the sign lost or gained. They are deduplicated
 by value (one run per distinct value, every kind that gives it recorded) and the
 printed value itself is left out (dropping the last 0 of "1000.0" reads the same
-number). A value that the configuration refuses (:class:`~taga_mj.params.ConfigError`:
+number). A value that the configuration refuses (:class:`~taga_mj.errors.ConfigError`:
 a negative mass, a foot angle beyond pi, 1/0) is listed as refused, not run.
 
 **The campaign**, each stage a sweep (:func:`taga_mj.sweep.run_sweep`: every run
@@ -70,7 +70,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
-from .params import ConfigError, Config, apply_overrides, load_config
+from .errors import ConfigError
+from .params import Config, apply_overrides, load_config
 
 #: Stage 1 walk [s] (the published values fall at 1.233 s).
 SHORT_S = 4.0

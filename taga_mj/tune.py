@@ -124,9 +124,9 @@ import numpy as np
 from . import sweep
 from .files import atomic_write, plain_json, save_json, writable_dir, write_text
 from .gait import TRANSIENT_S
-from .params import (GROUPS, SWITCHING, ConfigError, Config, ConnectionParams, ImpedanceParams,
-                     OscillatorParams, RhythmicParams, SensoryParams, apply_overrides,
-                     load_config, paper_config)
+from .errors import ConfigError
+from .params import (GROUPS, SWITCHING, Config, ConnectionParams, ImpedanceParams, OscillatorParams,
+                     RhythmicParams, SensoryParams, apply_overrides, load_config, paper_config)
 
 EXIT_INTERRUPTED = sweep.EXIT_INTERRUPTED
 OBJECTIVES = ("paper", "human")

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from taga_mj import convergence as CV
-from taga_mj.params import ConfigError
+from taga_mj.errors import ConfigError
 
 
 def _row(v, dt, fell, status="ok"):

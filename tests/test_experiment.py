@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from taga_mj import experiment as E
-from taga_mj.params import ConfigError, load_config
+from taga_mj.errors import ConfigError
+from taga_mj.params import load_config
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 BASE = {"name": "t", "duration": 6.0}

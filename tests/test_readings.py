@@ -16,7 +16,8 @@ from taga_mj.controller import NeuralController
 from taga_mj.ground import ContactLatch, update_latches
 from taga_mj.motor import joint_matrix, rhythmic_torques
 from taga_mj.neural import time_constants
-from taga_mj.params import (ConfigError, apply_overrides, pack, pack_group, paper_config)
+from taga_mj.errors import ConfigError
+from taga_mj.params import apply_overrides, pack, pack_group, paper_config
 from taga_mj.passive import passive_torques
 from taga_mj.sensory import (RAMP, STEP, ContactSignals, Sensory, contact_signals,
                              contact_signals_read, cop_velocity, global_angle_of,

@@ -15,7 +15,8 @@ from taga_mj.controller import NeuralController
 from taga_mj.engine import ZeroTorques
 from taga_mj.engine_model import make_engine
 from taga_mj.neural import NEURONS
-from taga_mj.params import ConfigError, apply_overrides, load_config
+from taga_mj.errors import ConfigError
+from taga_mj.params import apply_overrides, load_config
 from taga_mj.schedule import ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule
 from taga_mj.simulate import simulate
 

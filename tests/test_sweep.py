@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 from taga_mj import sweep as S
-from taga_mj.params import ConfigError, load_config
+from taga_mj.errors import ConfigError
+from taga_mj.params import load_config
 
 HERE = Path(__file__).resolve().parent
 GRID = {"grid": {"oscillator.u0": [5.5, 6.0, 6.5], "sensory": {"q6": [2.5, 2.7]}}}

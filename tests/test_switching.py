@@ -16,7 +16,8 @@ from taga_mj import loop
 from taga_mj import switching as SW
 from taga_mj.controller import NeuralController
 from taga_mj.engine_model import make_engine
-from taga_mj.params import ConfigError, load_config, pack_group
+from taga_mj.errors import ConfigError
+from taga_mj.params import load_config, pack_group
 from taga_mj.passive import limit_arguments, passive_torques
 from taga_mj.simulate import simulate
 

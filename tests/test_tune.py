@@ -17,7 +17,8 @@ import pytest
 from taga_mj import human
 from taga_mj import sweep as S
 from taga_mj import tune as T
-from taga_mj.params import ConfigError, load_config, paper_config
+from taga_mj.errors import ConfigError
+from taga_mj.params import load_config, paper_config
 
 DATA = Path(__file__).parent / "data"
 #: A tiny search: 3 generations of 3 candidates, 2 s walks, in this process.
