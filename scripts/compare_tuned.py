@@ -33,8 +33,9 @@ from pathlib import Path
 
 import numpy as np
 
-from taga_mj import analysis as A
-from taga_mj import human, tune
+from taga_mj.analysis import gait_analysis as A
+from taga_mj.analysis import human
+from taga_mj.studies import tune
 from taga_mj.cli import main as cli
 from taga_mj.files import save_json
 

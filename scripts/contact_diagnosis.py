@@ -24,12 +24,12 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from taga_mj.controller import NeuralController
-from taga_mj.engine_model import make_engine
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.sim.engines.common import make_engine
 from taga_mj.files import save_json
-from taga_mj.gait import run_metrics
-from taga_mj.params import apply_overrides, load_config
-from taga_mj.simulate import simulate
+from taga_mj.analysis.gait import run_metrics
+from taga_mj.config.params import apply_overrides, load_config
+from taga_mj.sim.simulate import simulate
 
 #: The three departures of the 'mujoco' configuration (taga_mj/configs/mujoco.toml).
 MJ = {"mujoco_contact.friction": 10.0, "mujoco_contact.damping_scale": 0.5,

@@ -15,12 +15,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from taga_mj.controller import NeuralController
-from taga_mj.engine_model import make_engine
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.sim.engines.common import make_engine
 from taga_mj.files import save_json
-from taga_mj.gait import run_metrics
-from taga_mj.params import load_config
-from taga_mj.simulate import simulate
+from taga_mj.analysis.gait import run_metrics
+from taga_mj.config.params import load_config
+from taga_mj.sim.simulate import simulate
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 DURATION = 60.0

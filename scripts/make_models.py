@@ -17,8 +17,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from taga_mj.mjcf import write_models
-from taga_mj.params import load_config
+from taga_mj.model.body.mjcf import write_models
+from taga_mj.config.params import load_config
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -29,11 +29,11 @@ MAX_BYTES = 2_000_000
 def simulate_default(out_dir: Path) -> Path:
     """Run the default configuration for SIM_S on the MuJoCo engine, written as
     ``taga-mj walk --engine mujoco`` writes it."""
-    from taga_mj.controller import NeuralController
-    from taga_mj.mj_engine import MujocoEngine
-    from taga_mj.params import load_config
+    from taga_mj.model.neural.controller import NeuralController
+    from taga_mj.sim.engines.mujoco import MujocoEngine
+    from taga_mj.config.params import load_config
     from taga_mj.files import save_json, save_npz
-    from taga_mj.simulate import simulate
+    from taga_mj.sim.simulate import simulate
     cfg = load_config("default")
     res = simulate(MujocoEngine(cfg), NeuralController(cfg), SIM_S, record_dt=cfg.sim.record_dt)
     if not res.success:
@@ -45,7 +45,7 @@ def simulate_default(out_dir: Path) -> Path:
 
 def heel_strikes(run_dir: Path, side: str = "r") -> np.ndarray:
     """Times of the touchdowns of one heel (from the latch events of eq. 11)."""
-    from taga_mj.body import CONTACTS
+    from taga_mj.model.body.segments import CONTACTS
     with np.load(run_dir / "trajectory.npz") as a:
         ev = a["contact_events"]
     k = CONTACTS.index(f"heel_{side}")
@@ -53,8 +53,8 @@ def heel_strikes(run_dir: Path, side: str = "r") -> np.ndarray:
 
 
 def main(argv=None) -> int:
-    from taga_mj import render
-    from taga_mj.gait import TRANSIENT_S
+    from taga_mj.media import render
+    from taga_mj.analysis.gait import TRANSIENT_S
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", default=None, help="an existing run directory (default: simulate)")
     ap.add_argument("--out", default=str(OUT))

@@ -14,13 +14,13 @@ import time
 
 import numpy as np
 
-from taga_mj import body as B
-from taga_mj.checks import StiffJoints, flight_energy_error, standing_state
-from taga_mj.engine import RandomTorques
-from taga_mj.params import paper_config
-from taga_mj.passive import joint_angles
-from taga_mj.reference import ReferenceEngine
-from taga_mj.simulate import simulate
+from taga_mj.model.body import segments as B
+from taga_mj.analysis.checks import StiffJoints, flight_energy_error, standing_state
+from taga_mj.sim.state import RandomTorques
+from taga_mj.config.params import paper_config
+from taga_mj.model.body.passive import joint_angles
+from taga_mj.model.body.dynamics import ReferenceEngine
+from taga_mj.sim.simulate import simulate
 from taga_mj.files import save_json
 
 

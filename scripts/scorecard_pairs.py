@@ -2,7 +2,7 @@
 the README's "Ranged afterwards" paragraph. Run after taga-mj experiment scorecard."""
 
 from pathlib import Path
-from taga_mj import scorecard as S
+from taga_mj.studies import scorecard as S
 PAIRS = ('l_f1 0.08 -> 0.07, p_i3 800.0 -> 8000.0', 'm_f 1.0 -> 1.1, p_i3 800.0 -> 8000.0',
          'p_12 3.0 -> 0.0, p_i3 800.0 -> 8000.0', 'p_18 7.0 -> 8.0, p_i3 800.0 -> 8000.0',
          'p_i3 800.0 -> 8000.0, p_12 3.0 -> 0.30', 'p_i3 800.0 -> 8000.0, q_7 0.1 -> 1.1',

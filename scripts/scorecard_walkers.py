@@ -16,7 +16,7 @@ import datetime
 import sys
 from pathlib import Path
 
-from taga_mj import scorecard as S
+from taga_mj.studies import scorecard as S
 from taga_mj.files import save_json
 
 

@@ -44,8 +44,8 @@ from pathlib import Path
 
 import numpy as np
 
-from taga_mj.gait import run_metrics
-from taga_mj.params import load_config, paper_config
+from taga_mj.analysis.gait import run_metrics
+from taga_mj.config.params import load_config, paper_config
 
 PAPER = paper_config()
 D_NAMES = [f"p{i}" for i in range(1, 19)]
@@ -92,14 +92,14 @@ def score(m: dict, horizon: float) -> float:
 def evaluate(job: tuple) -> dict:
     """Run one candidate; returns a JSON-able record."""
     factors, base_sets, horizon, engine_name = job
-    from taga_mj.controller import NeuralController
-    from taga_mj.simulate import simulate
+    from taga_mj.model.neural.controller import NeuralController
+    from taga_mj.sim.simulate import simulate
     cfg = load_config("paper", sets_from_factors(factors, base_sets))
     if engine_name == "reference":
-        from taga_mj.reference import ReferenceEngine
+        from taga_mj.model.body.dynamics import ReferenceEngine
         eng = ReferenceEngine(cfg)
     else:
-        from taga_mj.mj_engine import MujocoEngine
+        from taga_mj.sim.engines.mujoco import MujocoEngine
         eng = MujocoEngine(cfg)
     t0 = time.perf_counter()
     res = simulate(eng, NeuralController(cfg), horizon, record_dt=0.005)

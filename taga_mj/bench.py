@@ -71,8 +71,8 @@ class _Bare:
     from list K's pose."""
 
     def __init__(self, cfg, integrator: str, contact: str = "paper"):
-        from .engine import ZeroTorques
-        from .engine_model import make_engine
+        from .sim.state import ZeroTorques
+        from .sim.engines.common import make_engine
         self.eng = make_engine(cfg, "mujoco", mode="native", integrator=integrator,
                                contact=contact)
         self.st = self.eng.initial(ZeroTorques())
@@ -93,9 +93,9 @@ class _Loop:
     controller's intermediates, contact events)."""
 
     def __init__(self, cfg, opts: dict[str, str]):
-        from .controller import NeuralController
-        from .engine_model import make_engine
-        from .simulate import simulate
+        from .model.neural.controller import NeuralController
+        from .sim.engines.common import make_engine
+        from .sim.simulate import simulate
         self.cfg, self.eng, self.simulate = cfg, make_engine(cfg, **opts), simulate
         self.ctl = NeuralController
         simulate(self.eng, NeuralController(cfg), 0.01)          # compiled (or loaded) here
@@ -169,7 +169,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     ratio keys of the coupled scheme and the reference engine are then absent.
     ``variants``: also each loop with located switching and the paper's schemes with
     Runge-Kutta-Gill (:data:`VARIANTS`)."""
-    from .params import load_config
+    from .config.params import load_config
     if duration < 10.0 or repeats < 3:
         say(f"taga-mj bench: note: duration {duration:g} s / {repeats} repeats is below the "
             "issue's 10 s x 3 (a quick look only)")

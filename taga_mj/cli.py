@@ -15,7 +15,7 @@ from pathlib import Path
 
 from .files import writable_dir, writable_file
 from .errors import ConfigError
-from .params import GROUPS, RK_METHODS, SWITCHING, load_config, named_configs
+from .config.params import GROUPS, RK_METHODS, SWITCHING, load_config, named_configs
 
 DEFAULT_CONFIG = "default"
 
@@ -65,7 +65,7 @@ def _config(args):
 
 
 def _make_engine(args, cfg):
-    from .engine_model import make_engine
+    from .sim.engines.common import make_engine
     if args.engine == "reference":
         extra = [f"--{k} {getattr(args, k)}" for k, default in
                  (("mode", "native"), ("integrator", "rk4"), ("contact", "paper"))
@@ -74,7 +74,7 @@ def _make_engine(args, cfg):
             raise ConfigError(f"{' '.join(extra)}: means nothing for --engine reference (the "
                               "reference engine is RK4 over eq. 10-19 with the paper's contact)")
     elif args.mode is None:
-        from .engine_model import default_mode
+        from .sim.engines.common import default_mode
         args.mode = default_mode(args.integrator, args.contact)
     if args.engine == "mujoco" and args.mode == "coupled" and args.integrator != "rk4":
         raise ConfigError(f"--integrator {args.integrator}: means nothing for --mode coupled "
@@ -89,9 +89,9 @@ def _make_engine(args, cfg):
 
 def _make_controller(args, cfg):
     if args.controller == "passive":
-        from .engine import ZeroTorques
+        from .sim.state import ZeroTorques
         return ZeroTorques()
-    from .controller import NeuralController
+    from .model.neural.controller import NeuralController
     return NeuralController(cfg)
 
 
@@ -99,7 +99,7 @@ def _resume_state(args, controller):
     """The state of ``--resume FILE`` (None without it), checked against the controller."""
     if not args.resume:
         return None
-    from .simulate import read_state
+    from .sim.simulate import read_state
     return read_state(args.resume, controller.n_state)
 
 
@@ -112,7 +112,7 @@ ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floqu
 
 
 def cmd_experiment(args) -> int:
-    from . import experiment as E
+    from .studies import experiment as E
     if args.experiment in ANALYSES:
         import importlib
         import inspect
@@ -136,7 +136,7 @@ def cmd_experiment(args) -> int:
         if args.set:
             raise ConfigError("--set: give the values in the experiment's [set] or [sweep]")
         out = writable_dir(args.out if args.out else f"renders/experiments/{exp.name}")
-        from .sweep import EXIT_INTERRUPTED
+        from .studies.sweep import EXIT_INTERRUPTED
         try:
             s = E.run_sweep(exp, args.experiment, out, jobs=args.jobs, dask=args.dask,
                             resume=args.resume)
@@ -148,7 +148,7 @@ def cmd_experiment(args) -> int:
         raise ConfigError("--dask and --resume apply to an experiment with a [sweep] table")
     if args.set:
         import dataclasses
-        from .params import parse_set
+        from .config.params import parse_set
         exp = dataclasses.replace(exp, sets={**exp.sets, **dict(map(parse_set, args.set))})
         exp.configuration()                  # a bad --set is refused before anything runs
     out = writable_dir(args.out if args.out else f"renders/experiments/{exp.name}")
@@ -173,7 +173,7 @@ def cmd_experiment(args) -> int:
 
 
 def cmd_walk(args) -> int:
-    from .simulate import simulate, write_run
+    from .sim.simulate import simulate, write_run
 
     cfg = _config(args)
     if not (args.duration > 0):
@@ -208,7 +208,7 @@ def cmd_walk(args) -> int:
               f"interrupted (continue it with --resume {out / 'state.npz'})", file=sys.stderr)
         return 130
     if args.video:
-        from . import render
+        from .media import render
         video = Path(args.video) if args.video is not True else out / "walk.mp4"
         rc = render.main(out, video)
         if rc == 1:
@@ -221,7 +221,7 @@ def cmd_walk(args) -> int:
 def _run_dir(args) -> Path:
     """``--run DIR``, checked: its trajectory.npz and metrics.json exist and read back
     (a damaged or foreign file is refused naming it)."""
-    from .analysis import load_run
+    from .analysis.gait_analysis import load_run
     run = Path(args.run)
     if not (run / "trajectory.npz").is_file():
         raise ConfigError(f"--run: {run} has no trajectory.npz (write one with taga-mj walk --out {run})")
@@ -232,7 +232,7 @@ def _run_dir(args) -> Path:
 
 
 def cmd_figures(args) -> int:
-    from . import figures
+    from .media import figures
     run = _run_dir(args)
     paths = figures.main(run, writable_dir(args.out if args.out else run / "figures"),
                          fine=not args.coarse)
@@ -241,7 +241,7 @@ def cmd_figures(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from . import report
+    from .media import report
     run = writable_dir(_run_dir(args), what="--run")
     md = report.main(run, fine=not args.coarse)
     print(f"wrote {md} and {md.with_suffix('.html')}")
@@ -249,7 +249,7 @@ def cmd_report(args) -> int:
 
 
 def cmd_view(args) -> int:
-    from . import viewer
+    from .media import viewer
     ok, why = viewer.display_available()
     if not ok:
         print(f"taga-mj view: {why}", file=sys.stderr)
@@ -261,7 +261,7 @@ def cmd_view(args) -> int:
 
 
 def cmd_render(args) -> int:
-    from . import render
+    from .media import render
     video = writable_file(args.out)
     return render.main(_run_dir(args), video, width=args.width, height=args.height,
                        fps=args.fps, speed=args.speed, overlay=not args.no_overlay,
@@ -269,7 +269,7 @@ def cmd_render(args) -> int:
 
 
 def cmd_compare_engines(args) -> int:
-    from . import crossval
+    from .analysis import crossval
     cfg = _config(args)
     out = crossval.run(cfg, writable_dir(args.out), n_states=args.n_states, duration=args.duration,
                        seed=args.seed)
@@ -428,10 +428,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["sweep"]:              # its own options (taga_mj.sweep.main)
-        from . import sweep
+        from .studies import sweep
         return sweep.main(argv[1:])
     if argv[:1] == ["tune"]:               # its own options (taga_mj.tune.main)
-        from . import tune
+        from .studies import tune
         return tune.main(argv[1:])
     args = build_parser().parse_args(argv)
     try:

@@ -29,6 +29,7 @@ import ctypes
 import glob
 import hashlib
 import os
+import re
 from pathlib import Path
 
 import numba
@@ -37,15 +38,35 @@ from numba import njit, types
 _PKG = Path(__file__).resolve().parent
 
 
+#: Hashed whatever they import: this file, and the modules of the packed parameter
+#: vector (its spans are compile-time constants of the kernels; params.py's dataclasses
+#: fix their sizes).
+_ALWAYS = ("jit.py", "config/params.py", "config/packing.py")
+#: An import of this module, in any subpackage: ``from .jit import``, ``from ..jit
+#: import``, ``from ...jit import``, ``from taga_mj.jit import``, ``from .. import jit``.
+_IMPORTS_JIT = re.compile(rb"^[ \t]*from[ \t]+(?:\.+|taga_mj\.)jit[ \t]+import\b"
+                          rb"|^[ \t]*from[ \t]+(?:\.+|taga_mj)[ \t]+import[ \t(]+[^\n]*\bjit\b"
+                          rb"|^[ \t]*import[ \t]+taga_mj\.jit\b", re.M)
+
+
+def kernel_sources() -> list[str]:
+    """The kernel source files, by their path relative to the package (sorted): the
+    :data:`_ALWAYS` files and every module, in every subpackage, that imports this one."""
+    out = []
+    for p in _PKG.rglob("*.py"):
+        rel = p.relative_to(_PKG).as_posix()
+        if rel in _ALWAYS or _IMPORTS_JIT.search(p.read_bytes()):
+            out.append(rel)
+    return sorted(out)
+
+
 def _source_hash() -> str:
-    """Hash of the kernel sources: this file, params.py (its spans are kernel constants)
-    and every module that imports from it."""
+    """Hash of the kernel sources (:func:`kernel_sources`), each with its path relative
+    to the package, so that a file moved between subpackages changes it too."""
     h = hashlib.sha256(numba.__version__.encode())
-    for p in sorted(_PKG.glob("*.py")):
-        text = p.read_bytes()
-        if p.name in ("jit.py", "params.py") or b"from .jit import" in text:
-            h.update(p.name.encode())
-            h.update(text)
+    for rel in kernel_sources():
+        h.update(rel.encode())
+        h.update((_PKG / rel).read_bytes())
     return h.hexdigest()[:16]
 
 

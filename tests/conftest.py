@@ -8,9 +8,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj import coords as C
-from taga_mj.params import Config, load_config, paper_config
+from taga_mj.model.body import segments as B
+from taga_mj.model.body import coords as C
+from taga_mj.config.params import Config, load_config, paper_config
 
 
 @pytest.fixture(scope="session")

@@ -9,11 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taga_mj import analysis as A
-from taga_mj import body as B
-from taga_mj import human
-from taga_mj.passive import joint_angles
-from taga_mj.params import paper_config
+import taga_mj
+from taga_mj.analysis import gait_analysis as A
+from taga_mj.model.body import segments as B
+from taga_mj.analysis import human
+from taga_mj.model.body.passive import joint_angles
+from taga_mj.config.params import paper_config
 
 DATA = Path(__file__).parent / "data"
 PERIOD = 1.1
@@ -319,7 +320,7 @@ def test_convergence_time_orders_fast_and_slow_decay():
 # -- the shipped human data ----------------------------------------------------------------
 
 def test_human_data_is_shipped_with_attribution():
-    text = (Path(A.__file__).parent / "data" / "ATTRIBUTION.md").read_text()
+    text = (Path(taga_mj.__file__).parent / "data" / "ATTRIBUTION.md").read_text()
     assert "CC BY 4.0" in text and "Fukuchi" in text and "10.6084/m9.figshare.5722711" in text
     assert "CC BY 4.0" in human.ATTRIBUTION
     H = human.curves()

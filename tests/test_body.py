@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from taga_mj import body as B
+from taga_mj.model.body import segments as B
 
 
 def test_axis_convention():
@@ -41,7 +41,7 @@ def test_list_K_posture(cfg, geom):
     assert np.degrees(th[B.PELVIS] - th[B.THIGH_R]) == pytest.approx(53.5, abs=1.0)
     assert np.degrees(th[B.SHANK_R] - th[B.THIGH_R]) == pytest.approx(43.6, abs=1.0)
     # velocities consistent with the constraints
-    from taga_mj.body import ConstraintMatrices
+    from taga_mj.model.body.segments import ConstraintMatrices
     assert np.abs(ConstraintMatrices(geom).phi(th) @ qd).max() < 1e-14
     assert qd[B.X][B.PELVIS] == 0.7
 

@@ -12,9 +12,9 @@ import sys
 import numpy as np
 import pytest
 
-from taga_mj.checks import kernel_probe
+from taga_mj.analysis.checks import kernel_probe
 from taga_mj.jit import COMPILED
-from taga_mj.params import load_config
+from taga_mj.config.params import load_config
 
 SEED, N_STATES = 11, 12
 

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from taga_mj import convergence as CV
+from taga_mj.studies import convergence as CV
 from taga_mj.errors import ConfigError
 
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj import coords as C
+from taga_mj.model.body import segments as B
+from taga_mj.model.body import coords as C
 
 N_RANDOM = 200
 POS_TOL = 1e-12          # m / rad: rounding of the kinematic chain

@@ -9,12 +9,12 @@ import json
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj import crossval
-from taga_mj.crossval import QUANTITIES, TOLERANCE, TRAJECTORY_TOLERANCE
-from taga_mj.params import load_config
-from taga_mj.passive import passive_torques_q
-from taga_mj.engine_model import make_engine
+from taga_mj.model.body import segments as B
+from taga_mj.analysis import crossval
+from taga_mj.analysis.crossval import QUANTITIES, TOLERANCE, TRAJECTORY_TOLERANCE
+from taga_mj.config.params import load_config
+from taga_mj.model.body.passive import passive_torques_q
+from taga_mj.sim.engines.common import make_engine
 
 N_STATES = 1000
 SEED = 0

@@ -8,16 +8,16 @@ import dataclasses
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj.controller import ControllerRecord, NeuralController
-from taga_mj.engine import BodyFrame
-from taga_mj.engine_model import make_engine
-from taga_mj.ground import ContactLatch
-from taga_mj.motor import MUSCLES
-from taga_mj.neural import NEURONS
-from taga_mj.reference import ReferenceEngine
-from taga_mj.sensory import CONTACT_SIGNALS, GLOBAL_STATES
-from taga_mj.simulate import simulate
+from taga_mj.model.body import segments as B
+from taga_mj.model.neural.controller import ControllerRecord, NeuralController
+from taga_mj.sim.state import BodyFrame
+from taga_mj.sim.engines.common import make_engine
+from taga_mj.model.body.ground import ContactLatch
+from taga_mj.model.neural.motor import MUSCLES
+from taga_mj.model.neural.rhythm import NEURONS
+from taga_mj.model.body.dynamics import ReferenceEngine
+from taga_mj.model.neural.sensory import CONTACT_SIGNALS, GLOBAL_STATES
+from taga_mj.sim.simulate import simulate
 
 
 # -- mirroring the body and the neural state left <-> right -----------------------------

@@ -8,12 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj.motor import (MUSCLES, impedance_torques, joint_matrix, joint_torques,
-                           muscle_torques, rhythmic_torques)
-from taga_mj.neural import NEURONS
-from taga_mj.params import pack_group
-from taga_mj.sensory import ContactSignals
+from taga_mj.model.body import segments as B
+from taga_mj.model.neural.motor import (MUSCLES, impedance_torques, joint_matrix, joint_torques,
+                                        muscle_torques, rhythmic_torques)
+from taga_mj.model.neural.rhythm import NEURONS
+from taga_mj.config.params import pack_group
+from taga_mj.model.neural.sensory import ContactSignals
 
 M = MUSCLES.index
 N = NEURONS.index

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from taga_mj.neural import (NEURONS, OSCILLATORS, couplings, couplings_of, fixed_weights,
-                            neuron_rates, neuron_rates_of, time_constants)
+from taga_mj.model.neural.rhythm import (NEURONS, OSCILLATORS, couplings, couplings_of,
+                                         fixed_weights, neuron_rates, neuron_rates_of,
+                                         time_constants)
 
 N = NEURONS.index
 

@@ -9,14 +9,15 @@ import math
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj.engine import BodyFrame
-from taga_mj.functions import f, f1, ramp, ramp1
-from taga_mj.ground import ContactLatch, ground_forces, update_latches
-from taga_mj.neural import NEURONS
-from taga_mj.params import pack_group
-from taga_mj.sensory import (GLOBAL_STATES, PHI_FLIGHT, ContactSignals, Sensory, contact_signals,
-                             global_angle_of, global_states, sensory_inputs, stance_halves)
+from taga_mj.model.body import segments as B
+from taga_mj.sim.state import BodyFrame
+from taga_mj.model.functions import f, f1, ramp, ramp1
+from taga_mj.model.body.ground import ContactLatch, ground_forces, update_latches
+from taga_mj.model.neural.rhythm import NEURONS
+from taga_mj.config.params import pack_group
+from taga_mj.model.neural.sensory import (GLOBAL_STATES, PHI_FLIGHT, ContactSignals, Sensory,
+                                          contact_signals, global_angle_of, global_states,
+                                          sensory_inputs, stance_halves)
 
 HALF_PI = math.pi / 2
 C = {n: k for k, n in enumerate(B.CONTACTS)}

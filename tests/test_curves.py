@@ -1,7 +1,7 @@
 """Speed and entrainment curves (taga_mj.curves): the ranges read off a grid, and one
 point of each curve run as the analysis runs it."""
 
-from taga_mj import curves as C
+from taga_mj.studies import curves as C
 
 
 def test_ranges_are_the_contiguous_runs():

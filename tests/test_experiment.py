@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taga_mj import experiment as E
+from taga_mj.studies import experiment as E
 from taga_mj.errors import ConfigError
-from taga_mj.params import load_config
+from taga_mj.config.params import load_config
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 BASE = {"name": "t", "duration": 6.0}
@@ -134,10 +134,10 @@ def test_experiment_with_a_sweep_runs_every_point(tmp_path):
 def test_start_from_a_named_run(tmp_path):
     """start.from = "run": the end state of a run folder; the experiment then continues
     that run exactly (its first record is the saved state)."""
-    from taga_mj.controller import NeuralController
-    from taga_mj.engine_model import make_engine
-    from taga_mj.params import load_config
-    from taga_mj.simulate import save_state, simulate
+    from taga_mj.model.neural.controller import NeuralController
+    from taga_mj.sim.engines.common import make_engine
+    from taga_mj.config.params import load_config
+    from taga_mj.sim.simulate import save_state, simulate
     cfg = load_config("default")
     r = simulate(make_engine(cfg), NeuralController(cfg), 2.0)
     (tmp_path / "run").mkdir()
@@ -151,9 +151,9 @@ def test_start_from_a_named_run(tmp_path):
 
 
 def test_a_limit_cycle_start_is_walked_once_per_process_and_handed_out_as_copies():
-    from taga_mj.controller import NeuralController
-    from taga_mj.simulate import settled_state
-    from taga_mj.engine_model import make_engine
+    from taga_mj.model.neural.controller import NeuralController
+    from taga_mj.sim.simulate import settled_state
+    from taga_mj.sim.engines.common import make_engine
     exp = E.from_dict({"name": "a", "duration": 1.0,
                        "start": {"from": "limit_cycle", "settle": 1.5}})
     E._settled.cache_clear()

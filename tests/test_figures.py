@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj import figures as F
+from taga_mj.model.body import segments as B
+from taga_mj.media import figures as F
 
 DATA = Path(__file__).parent / "data"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -13,12 +13,12 @@ import math
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj import floquet as F
-from taga_mj.engine_model import make_engine
-from taga_mj.functions import RAMP_WIDTH, ramp1
-from taga_mj.params import apply_overrides, load_config
-from taga_mj.sensory import CONTACT_SIGNALS
+from taga_mj.model.body import segments as B
+from taga_mj.analysis import floquet as F
+from taga_mj.sim.engines.common import make_engine
+from taga_mj.model.functions import RAMP_WIDTH, ramp1
+from taga_mj.config.params import apply_overrides, load_config
+from taga_mj.model.neural.sensory import CONTACT_SIGNALS
 
 #: Strides of P iterated from the 60 s walk's strike: the orbit contracts by ~0.6 per
 #: stride, so ~4e-3 (scaled) shrinks below 1e-9.

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from taga_mj.body import CONTACTS
-from taga_mj.gait import (current_global_state, cycle_visits_states_in_order, foot_events,
-                          gait_metrics)
+from taga_mj.model.body.segments import CONTACTS
+from taga_mj.analysis.gait import (current_global_state, cycle_visits_states_in_order, foot_events,
+                                   gait_metrics)
 
 H = {s: CONTACTS.index(f"heel_{s}") for s in "rl"}
 T_ = {s: CONTACTS.index(f"toe_{s}") for s in "rl"}

@@ -7,10 +7,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from taga_mj.functions import f, ramp
-from taga_mj.ground import (ContactLatch, Terrain, center_of_pressure, ground_forces,
-                            update_latches)
-from taga_mj.params import pack_group
+from taga_mj.model.functions import f, ramp
+from taga_mj.model.body.ground import (ContactLatch, Terrain, center_of_pressure, ground_forces,
+                                       update_latches)
+from taga_mj.config.params import pack_group
 
 
 def test_ramp_as_printed():

@@ -29,9 +29,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from taga_mj import body as B
-from taga_mj.params import paper_config
-from taga_mj.reference import ReferenceEngine, generalized_forces
+from taga_mj.model.body import segments as B
+from taga_mj.config.params import paper_config
+from taga_mj.model.body.dynamics import ReferenceEngine, generalized_forces
 
 N_STATES = 256
 SEED = 20250802

@@ -10,15 +10,16 @@ import mujoco
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj import coords as C
-from taga_mj import crossval, mjcf
-from taga_mj.engine import RandomTorques, ZeroTorques
-from taga_mj.checks import assert_restore_reproduces
-from taga_mj.mj_engine import PAPER_DISABLED, MujocoEngine
-from taga_mj.params import load_config
-from taga_mj.reference import ReferenceEngine
-from taga_mj.simulate import simulate
+from taga_mj.model.body import segments as B
+from taga_mj.model.body import coords as C
+from taga_mj.analysis import crossval
+from taga_mj.model.body import mjcf
+from taga_mj.sim.state import RandomTorques, ZeroTorques
+from taga_mj.analysis.checks import assert_restore_reproduces
+from taga_mj.sim.engines.mujoco import PAPER_DISABLED, MujocoEngine
+from taga_mj.config.params import load_config
+from taga_mj.model.body.dynamics import ReferenceEngine
+from taga_mj.sim.simulate import simulate
 
 MODEL_TEST_S = 2.0        # mujoco_menagerie-style run length
 SEED = 7
@@ -186,8 +187,8 @@ def test_mujoco_contact_drop_peak_force_is_close_to_eq11(cfg):
 def test_mujoco_joint_limits_push_like_eq12(cfg):
     """In the 'mujoco' mode MuJoCo's limit torques, read back as T_p, restore in the
     same direction as eq. 12, with eq. 12's stiffness (k1, k2) beyond mujoco_contact.limit_width."""
-    from taga_mj.ground import ContactLatch
-    from taga_mj.passive import passive_torques_q
+    from taga_mj.model.body.ground import ContactLatch
+    from taga_mj.model.body.passive import passive_torques_q
     e = MujocoEngine(cfg, contact="mujoco", ground=False)
     width = cfg.mujoco_contact.limit_width
     beyond = 2 * width
@@ -209,9 +210,9 @@ def test_mujoco_frame_from_sensors_equals_mujocos_own_readouts():
     """The compiled loop reads MuJoCo's contact forces and limit torques from the MJCF's
     sensors (grf_*, limit_*); at states of a walk on MuJoCo's contact they equal
     mj_contactForce summed per point and J^T efc_force of the limit rows plus damping."""
-    from taga_mj.controller import NeuralController
-    from taga_mj.params import load_config
-    from taga_mj.simulate import simulate
+    from taga_mj.model.neural.controller import NeuralController
+    from taga_mj.config.params import load_config
+    from taga_mj.sim.simulate import simulate
     cfg = load_config("mujoco")
     e = MujocoEngine(cfg, contact="mujoco")
     r = simulate(e, NeuralController(cfg), 3.0, record_dt=0.25)

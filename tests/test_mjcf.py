@@ -12,11 +12,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj import coords as C
-from taga_mj import mjcf
-from taga_mj.params import load_config, paper_config
-from taga_mj.passive import joint_angles, joint_ranges, passive_torques_q
+from taga_mj.model.body import segments as B
+from taga_mj.model.body import coords as C
+from taga_mj.model.body import mjcf
+from taga_mj.config.params import load_config, paper_config
+from taga_mj.model.body.passive import joint_angles, joint_ranges, passive_torques_q
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ROOT / "models"

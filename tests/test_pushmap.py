@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from taga_mj import pushmap as P
+from taga_mj.studies import pushmap as P
 
 
 @pytest.mark.parametrize("threshold", [0.0, 3.3, 17.77, 500.0])

@@ -10,19 +10,19 @@ import math
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj import readings as R
-from taga_mj.controller import NeuralController
-from taga_mj.ground import ContactLatch, update_latches
-from taga_mj.motor import joint_matrix, rhythmic_torques
-from taga_mj.neural import time_constants
+from taga_mj.model.body import segments as B
+from taga_mj.studies import readings as R
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.model.body.ground import ContactLatch, update_latches
+from taga_mj.model.neural.motor import joint_matrix, rhythmic_torques
+from taga_mj.model.neural.rhythm import time_constants
 from taga_mj.errors import ConfigError
-from taga_mj.params import apply_overrides, pack, pack_group, paper_config
-from taga_mj.passive import passive_torques
-from taga_mj.sensory import (RAMP, STEP, ContactSignals, Sensory, contact_signals,
-                             contact_signals_read, cop_velocity, global_angle_of,
-                             global_states, global_states_read, indicator,
-                             moving_cop_correction)
+from taga_mj.config.params import apply_overrides, pack, pack_group, paper_config
+from taga_mj.model.body.passive import passive_torques
+from taga_mj.model.neural.sensory import (RAMP, STEP, ContactSignals, Sensory, contact_signals,
+                                          contact_signals_read, cop_velocity, global_angle_of,
+                                          global_states, global_states_read, indicator,
+                                          moving_cop_correction)
 
 C = {n: i for i, n in enumerate(B.CONTACTS)}
 
@@ -137,8 +137,8 @@ def test_global_states_with_a_step_in_phi():
 
 
 def _list_k_frame(cfg):
-    from taga_mj.engine import BodyFrame
-    from taga_mj.ground import ground_forces
+    from taga_mj.sim.state import BodyFrame
+    from taga_mj.model.body.ground import ground_forces
     geom = B.Geometry.from_params(cfg.body)
     q, qd = B.initial_state(cfg, geom)
     pos, vel, _ = B.contact_kinematics(q, qd, cfg.body)
@@ -288,7 +288,7 @@ def test_every_reading_is_different_in_its_configuration(cfg):
 
 
 def test_paper_values_fall_at_1233_ms_and_the_runs_take_overrides(tmp_path, cfg):
-    from taga_mj.sweep import Point
+    from taga_mj.studies.sweep import Point
     task = R._task(1.5, ())
     rec = task(Point("run-0000", 0, R.overrides_of((0,) * len(R.READINGS))))
     assert rec["status"] == "fell" and rec["t_fall"] == pytest.approx(1.233, abs=0.002)
@@ -303,7 +303,7 @@ def _two_readings():
 
 
 def test_campaign_writes_its_tables_and_resumes(tmp_path):
-    from taga_mj.sweep import SweepError
+    from taga_mj.studies.sweep import SweepError
     two = _two_readings()
     res = R.run(tmp_path, jobs=1, screen_s=0.4, confirm_s=0.5, readings=two)
     assert res["design"] == "full" and res["n_points"] == 4

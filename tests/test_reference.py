@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import fsolve
 
-from taga_mj.checks import (StiffJoints, assert_restore_reproduces, flight_energy_error,
-                            standing_state)
-from taga_mj import body as B
-from taga_mj.engine import RandomTorques, ZeroTorques
-from taga_mj.passive import joint_angles
-from taga_mj.reference import ReferenceEngine
-from taga_mj.simulate import simulate
+from taga_mj.analysis.checks import (StiffJoints, assert_restore_reproduces, flight_energy_error,
+                                     standing_state)
+from taga_mj.model.body import segments as B
+from taga_mj.sim.state import RandomTorques, ZeroTorques
+from taga_mj.model.body.passive import joint_angles
+from taga_mj.model.body.dynamics import ReferenceEngine
+from taga_mj.sim.simulate import simulate
 
 
 def test_energy_is_conserved_in_flight(cfg):

@@ -15,11 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj import render as R
-from taga_mj.ground import Terrain
-from taga_mj.neural import NEURONS
-from taga_mj.params import apply_overrides, load_config, paper_config
+from taga_mj.model.body import segments as B
+from taga_mj.media import render as R
+from taga_mj.model.body.ground import Terrain
+from taga_mj.model.neural.rhythm import NEURONS
+from taga_mj.config.params import apply_overrides, load_config, paper_config
 
 GL_OK, GL_WHY = R.gl_available()
 needs_gl = pytest.mark.skipif(not GL_OK, reason=f"no offscreen OpenGL: {GL_WHY}")
@@ -31,10 +31,10 @@ needs_gl = pytest.mark.skipif(not GL_OK, reason=f"no offscreen OpenGL: {GL_WHY}"
 def short_run(tmp_path_factory) -> Path:
     """1.05 s of the default configuration on the MuJoCo engine, written as
     ``taga-mj walk`` writes it (trajectory.npz, metrics.json with the config)."""
-    from taga_mj.controller import NeuralController
-    from taga_mj.mj_engine import MujocoEngine
+    from taga_mj.model.neural.controller import NeuralController
+    from taga_mj.sim.engines.mujoco import MujocoEngine
     from taga_mj.files import save_json, save_npz
-    from taga_mj.simulate import simulate
+    from taga_mj.sim.simulate import simulate
     cfg = load_config("default")
     res = simulate(MujocoEngine(cfg), NeuralController(cfg), 1.05, record_dt=cfg.sim.record_dt)
     d = tmp_path_factory.mktemp("run")
@@ -115,7 +115,7 @@ def test_strip_raster_shows_each_neuron_when_it_fires():
 @pytest.fixture(scope="module")
 def scene():
     import mujoco
-    from taga_mj import mjcf
+    from taga_mj.model.body import mjcf
     model = mjcf.load_model(paper_config())
     return mujoco.MjvScene(model, maxgeom=4000)
 
@@ -186,7 +186,7 @@ def test_config_of_run_round_trips():
 
 
 def test_view_without_a_display_says_so(monkeypatch, capsys):
-    from taga_mj import viewer
+    from taga_mj.media import viewer
     monkeypatch.setattr(sys, "platform", "linux")
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)

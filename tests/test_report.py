@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from taga_mj import analysis as A
-from taga_mj import claims as C
-from taga_mj import report as R
+from taga_mj.analysis import gait_analysis as A
+from taga_mj.analysis import claims as C
+from taga_mj.media import report as R
 
 DATA = Path(__file__).parent / "data"
 

@@ -10,15 +10,15 @@ import math
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj.controller import NeuralController
-from taga_mj.engine import ZeroTorques
-from taga_mj.engine_model import make_engine
-from taga_mj.neural import NEURONS
+from taga_mj.model.body import segments as B
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.sim.state import ZeroTorques
+from taga_mj.sim.engines.common import make_engine
+from taga_mj.model.neural.rhythm import NEURONS
 from taga_mj.errors import ConfigError
-from taga_mj.params import apply_overrides, load_config
-from taga_mj.schedule import ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule
-from taga_mj.simulate import simulate
+from taga_mj.config.params import apply_overrides, load_config
+from taga_mj.sim.schedule import ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule
+from taga_mj.sim.simulate import simulate
 
 FREE = dict(gravity=False, ground=False, passive=False)
 ENGINES = [("reference", {}), ("mujoco", {"mode": "coupled"}),

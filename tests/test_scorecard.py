@@ -8,8 +8,8 @@ import json
 
 import pytest
 
-from taga_mj import robustness as R
-from taga_mj import scorecard as S
+from taga_mj.studies import robustness as R
+from taga_mj.studies import scorecard as S
 
 
 def _walk(status="walking", cv=1e-6, heel=True, order=True):

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taga_mj import sweep as S
+from taga_mj.studies import sweep as S
 from taga_mj.errors import ConfigError
-from taga_mj.params import load_config
+from taga_mj.config.params import load_config
 
 HERE = Path(__file__).resolve().parent
 GRID = {"grid": {"oscillator.u0": [5.5, 6.0, 6.5], "sensory": {"q6": [2.5, 2.7]}}}
@@ -405,10 +405,10 @@ def test_ctrl_c_keeps_the_finished_runs_writes_the_summary_and_exits_130(tmp_pat
 # -- the model's task ------------------------------------------------------------------------
 
 def test_walk_task_returns_the_gait_metrics_of_the_same_walk(tmp_path):
-    from taga_mj.controller import NeuralController
-    from taga_mj.engine_model import make_engine
-    from taga_mj.gait import run_metrics
-    from taga_mj.simulate import simulate
+    from taga_mj.model.neural.controller import NeuralController
+    from taga_mj.sim.engines.common import make_engine
+    from taga_mj.analysis.gait import run_metrics
+    from taga_mj.sim.simulate import simulate
     task = S.WalkTask(duration=0.5)
     assert pickle.loads(pickle.dumps(task)) == task
     S.run_sweep(task, {"grid": {"oscillator.u0": [6.2]}}, tmp_path, jobs=1, progress=False)

@@ -12,14 +12,14 @@ import math
 import numpy as np
 import pytest
 
-from taga_mj import loop
-from taga_mj import switching as SW
-from taga_mj.controller import NeuralController
-from taga_mj.engine_model import make_engine
+from taga_mj.sim import loop
+from taga_mj.sim import switching as SW
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.sim.engines.common import make_engine
 from taga_mj.errors import ConfigError
-from taga_mj.params import load_config, pack_group
-from taga_mj.passive import limit_arguments, passive_torques
-from taga_mj.simulate import simulate
+from taga_mj.config.params import load_config, pack_group
+from taga_mj.model.body.passive import limit_arguments, passive_torques
+from taga_mj.sim.simulate import simulate
 
 
 def _cfg(*sets):
@@ -189,7 +189,7 @@ def test_located_converges(rk):
 
 def test_switching_reaches_the_command_line_and_tuning():
     from taga_mj import cli
-    from taga_mj.tune import TuneTask
+    from taga_mj.studies.tune import TuneTask
     args = type("A", (), {"config": None, "set": ["sim.dt=0.000125"], "switching": "located",
                           "rk": "gill"})()
     cfg = cli._config(args)
@@ -223,10 +223,10 @@ def test_event_rows_hold_the_state_of_each_latch_change(switching):
     touchdown's point is on the ground to within TOL_T of its crossing (|height| below
     1e-9 m) and latched at its own x; held, the state at the end of the step, one of
     the run's own step-end states."""
-    from taga_mj import body as B
-    from taga_mj.engine_model import initial_state
-    from taga_mj.ground import Terrain
-    from taga_mj.simulate import Runner
+    from taga_mj.model.body import segments as B
+    from taga_mj.sim.engines.common import initial_state
+    from taga_mj.model.body.ground import Terrain
+    from taga_mj.sim.simulate import Runner
     cfg = _cfg(f"sim.switching={switching}")
     eng = make_engine(cfg, mode="coupled")
     runner = Runner(eng, NeuralController(cfg))

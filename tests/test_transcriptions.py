@@ -12,9 +12,9 @@ import math
 import pytest
 
 from taga_mj import cli
-from taga_mj import transcriptions as T
+from taga_mj.studies import transcriptions as T
 from taga_mj.errors import ConfigError
-from taga_mj.params import apply_overrides, paper_config
+from taga_mj.config.params import apply_overrides, paper_config
 
 
 def values(text):

@@ -14,11 +14,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from taga_mj import human
-from taga_mj import sweep as S
-from taga_mj import tune as T
+from taga_mj.analysis import human
+from taga_mj.studies import sweep as S
+from taga_mj.studies import tune as T
 from taga_mj.errors import ConfigError
-from taga_mj.params import load_config, paper_config
+from taga_mj.config.params import load_config, paper_config
 
 DATA = Path(__file__).parent / "data"
 #: A tiny search: 3 generations of 3 candidates, 2 s walks, in this process.
@@ -328,10 +328,10 @@ def _golden():
 @pytest.mark.parametrize("config", ["tuned-paper", "tuned-human"])
 @pytest.mark.parametrize("engine", ["mujoco", "reference"])
 def test_a_tuned_configuration_walks_like_its_golden_run(config, engine):
-    from taga_mj.controller import NeuralController
-    from taga_mj.engine_model import make_engine
-    from taga_mj.gait import run_metrics
-    from taga_mj.simulate import simulate
+    from taga_mj.model.neural.controller import NeuralController
+    from taga_mj.sim.engines.common import make_engine
+    from taga_mj.analysis.gait import run_metrics
+    from taga_mj.sim.simulate import simulate
     g = _golden()
     ref = g["configs"][config][engine]
     cfg = load_config(config)

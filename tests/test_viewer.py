@@ -6,14 +6,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj.controller import NeuralController
-from taga_mj.engine_model import make_engine
-from taga_mj.params import load_config
-from taga_mj.render import scene_parts
-from taga_mj.schedule import Pulse, Schedule
-from taga_mj.simulate import simulate
-from taga_mj.viewer import mouse_pulse
+from taga_mj.model.body import segments as B
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.sim.engines.common import make_engine
+from taga_mj.config.params import load_config
+from taga_mj.media.render import scene_parts
+from taga_mj.sim.schedule import Pulse, Schedule
+from taga_mj.sim.simulate import simulate
+from taga_mj.media.viewer import mouse_pulse
 
 
 @pytest.fixture(scope="module")

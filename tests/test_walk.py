@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taga_mj.controller import NeuralController
-from taga_mj.gait import run_metrics
-from taga_mj.params import load_config
-from taga_mj.reference import ReferenceEngine
-from taga_mj.simulate import load_state, save_state, simulate
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.analysis.gait import run_metrics
+from taga_mj.config.params import load_config
+from taga_mj.model.body.dynamics import ReferenceEngine
+from taga_mj.sim.simulate import load_state, save_state, simulate
 
 DATA = Path(__file__).parent / "data"
 
@@ -21,7 +21,7 @@ def _engine(name, cfg):
     """The engine of ``taga-mj walk --engine NAME`` (MuJoCo: the default scheme)."""
     if name == "reference":
         return ReferenceEngine(cfg)
-    from taga_mj.engine_model import make_engine
+    from taga_mj.sim.engines.common import make_engine
     return make_engine(cfg)
 
 
@@ -75,7 +75,7 @@ def test_mujoco_config_on_the_paper_contact_is_the_q6_tuned_walk():
     holds the switches, which MuJoCo's own contact needs): on the paper's contact (eq. 11,
     eq. 12 as forces) it runs the walk of its base, q6-tuned (the default before issue
     17), with held switches bit for bit."""
-    from taga_mj.engine_model import make_engine
+    from taga_mj.sim.engines.common import make_engine
     held = load_config("q6-tuned", ["sim.switching=held"])
     mj_cfg = load_config("mujoco")
     assert mj_cfg.sim.switching == "held"
@@ -88,7 +88,7 @@ def test_mujoco_config_on_the_paper_contact_is_the_q6_tuned_walk():
 def test_mujoco_configuration_walks_on_the_mjcf_contact_like_the_golden_run():
     """`taga-mj walk --contact mujoco --config mujoco --duration 60`: the MJCF's own
     contact and joint limits carry the gait (tests/data/golden_mujoco.json)."""
-    from taga_mj.mj_engine import MujocoEngine
+    from taga_mj.sim.engines.mujoco import MujocoEngine
     g = json.loads((DATA / "golden_mujoco.json").read_text())
     ref = g["engines"]["mujoco_contact"]
     cfg = load_config("mujoco")

@@ -1,0 +1,791 @@
+"""The paper's parameters (Appendix, lists J(a)-(f) and K) and their validation.
+
+Every number of Taga (1995), Appendix J and K, lives here once, in a frozen
+dataclass whose fields are named after the paper's symbols. The errata of
+``shared/paper/ERRATA.md`` are applied and each correction cites its entry
+("ERRATA n"). Derived quantities (the positions and velocities of the segments
+other than the pelvis, list K) are computed in :mod:`taga_mj.body`, never typed in.
+
+Configurations:
+
+* ``paper_config()`` returns the published values exactly.
+* Named configurations are TOML files shipped in ``taga_mj/configs``; each holds
+  overrides on top of a base (``base = "paper"`` by default).
+* :func:`load_config` applies a user TOML file and ``--set group.name=value``
+  overrides on top, validating every key: an unknown key, a wrong type, a
+  non-finite or physically impossible value is refused with a
+  :class:`ConfigError` naming the key and the allowed range.
+
+Units are SI throughout (kg, m, s, rad, N, N m).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Callable, Any, Iterable, Mapping
+
+import numpy as np
+
+from ..errors import ConfigError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+
+# -- field constraints -------------------------------------------------------
+# Each field carries its allowed range in its metadata; no field has a default
+# (STYLE: no silent physical defaults).
+
+def _positive(doc: str) -> Any:
+    return field(metadata={"kind": "real", "min": 0.0, "min_open": True, "doc": doc})
+
+
+def _nonneg(doc: str) -> Any:
+    return field(metadata={"kind": "real", "min": 0.0, "min_open": False, "doc": doc})
+
+
+def _real(doc: str) -> Any:
+    return field(metadata={"kind": "real", "doc": doc})
+
+
+def _bounded(lo: float, hi: float, doc: str) -> Any:
+    return field(metadata={"kind": "real", "min": lo, "min_open": False, "max": hi, "doc": doc})
+
+
+def _choice(choices: tuple[str, ...], doc: str) -> Any:
+    return field(metadata={"kind": "choice", "choices": choices, "doc": doc})
+
+
+# -- J(a): body, passive joints, muscles, ground ------------------------------
+
+@dataclass(frozen=True)
+class BodyParams:
+    """Segment parameters, list J(a) (eq. 10, 13).
+
+    Lengths ``l_*`` are centre-of-mass-to-joint half-lengths (ERRATA 1): thigh and
+    shank are ``2 l_t = 2 l_s = 0.4`` m long. ``l_H1`` is the HAT's upper half, for
+    drawing only. The foot is a triangle (ERRATA 11): centre to ankle ``l_f1``,
+    to heel ``l_f2``, to toe ``l_f3``, with angles ``alpha1``, ``alpha2``.
+    """
+
+    m_H: float = _positive("HAT mass [kg]")
+    l_H1: float = _positive("HAT centre to top [m] (drawing only)")
+    l_H2: float = _positive("HAT centre to trunk joint [m]")
+    I_H: float = _positive("HAT moment of inertia [kg m^2]")
+    m_p: float = _positive("pelvis mass [kg]")
+    l_p: float = _positive("pelvis centre to trunk joint and to hips [m]")
+    I_p: float = _positive("pelvis moment of inertia [kg m^2]")
+    m_t: float = _positive("thigh mass [kg]")
+    l_t: float = _positive("thigh half-length [m]")
+    I_t: float = _positive("thigh moment of inertia [kg m^2] (printed 'l_t', ERRATA 1)")
+    m_s: float = _positive("shank mass [kg]")
+    l_s: float = _positive("shank half-length [m]")
+    I_s: float = _positive("shank moment of inertia [kg m^2]")
+    m_f: float = _positive("foot mass [kg]")
+    l_f1: float = _positive("foot centre to ankle [m]")
+    l_f2: float = _positive("foot centre to heel [m]")
+    l_f3: float = _positive("foot centre to toe [m]")
+    alpha1: float = _bounded(0.0, math.pi, "foot angle alpha_1 [rad] (heel)")
+    alpha2: float = _bounded(0.0, math.pi, "foot angle alpha_2 [rad] (toe)")
+    I_f: float = _positive("foot moment of inertia [kg m^2]")
+    g: float = _nonneg("gravitational acceleration [m/s^2]")
+
+
+@dataclass(frozen=True)
+class PassiveParams:
+    """Passive joint structures, eq. 12 (list J(a)).
+
+    ``ankle_neutral`` is the 0.5760 printed in eq. 12 (= pi/2 - 0.9948, ERRATA 11;
+    the alternative reading is 0.5859 = pi/2 - 0.9849).
+    """
+
+    k1: float = _nonneg("elastic limit coefficient k_1 [N m/rad]")
+    k2: float = _nonneg("elastic limit coefficient k_2 (hips) [N m/rad]")
+    b1: float = _nonneg("trunk viscosity b_1 [N m s/rad]")
+    b2: float = _nonneg("hip/knee/ankle viscosity b_2 [N m s/rad]")
+    b3: float = _nonneg("limit viscosity b_3 [N m s/rad^2]")
+    b4: float = _nonneg("knee hyperextension viscosity b_4 [N m s/rad^2]")
+    ankle_neutral: float = _bounded(-math.pi, math.pi, "neutral ankle angle theta_s - theta_f [rad]")
+    knee_flex_limit: str = _choice(("plus", "printed"),
+                                   "sign of T_p4's last term, eq. 12 (ERRATA 6): '+ k1 f(theta5 - "
+                                   "theta3 - 5pi/6)' as in T_p5 (plus), or '- k1 ...' as printed")
+
+
+@dataclass(frozen=True)
+class MuscleParams:
+    """Double-joint muscle ratios of eq. 15 (printed e_1..e_3 in J(a), ERRATA 3)."""
+
+    eps1: float = _nonneg("rectus femoris knee/hip ratio epsilon_1")
+    eps2: float = _nonneg("hamstrings knee/hip ratio epsilon_2")
+    eps3: float = _nonneg("gastrocnemius knee/ankle ratio epsilon_3")
+    second_Ta5: str = _choice(("T_a6", "printed"),
+                              "eq. 15's second 'T_a5 = T_m16 - T_m15 + T_m19' (ERRATA 5): T_a6 "
+                              "(the right ankle), or as printed: a repeated T_a5, the first kept, "
+                              "and no T_a6 (the right ankle without active torque)")
+
+
+@dataclass(frozen=True)
+class GroundParams:
+    """Ground contact, eq. 11 (list J(a)), and the terrain profile y_g(x).
+
+    ``terrain`` selects y_g(x) (see :mod:`taga_mj.ground`): ``flat`` (y = height),
+    ``slope`` (y = height + tan(slope) (x - x0) beyond x0), ``step`` (y = height
+    below x0, height + amplitude beyond), ``sine`` (height + amplitude
+    sin(2 pi (x - x0) / wavelength) beyond x0) or ``bumps`` (random bumps beyond x0:
+    heights drawn in [0, amplitude] every wavelength, from ``seed``, joined linearly).
+    """
+
+    k_g: float = _positive("ground stiffness [N/m]")
+    b_g: float = _nonneg("ground viscosity [N s/m]")
+    terrain: str = _choice(("flat", "slope", "step", "sine", "bumps"), "terrain profile y_g(x)")
+    height: float = _real("terrain base height [m]")
+    slope: float = _bounded(-0.5, 0.5, "terrain slope angle [rad] (kind 'slope')")
+    amplitude: float = _real("terrain step height, sine amplitude or largest bump [m]")
+    wavelength: float = _positive("terrain sine wavelength or bump spacing [m]")
+    x0: float = _real("x where the profile departs from flat [m]")
+    damping: str = _choice(("one-sided", "two-sided"),
+                           "vertical damper of eq. 11: one-sided b_g f(-ydot) as printed, or "
+                           "two-sided -b_g ydot with the normal force clamped at 0 (MuJoCo's "
+                           "soft contact; contact diagnosis)")
+    spring_ramp: str = _choice(("linear", "square"),
+                               "vertical spring of eq. 11: k_g 1(p) p as printed, or "
+                               "k_g 1(p)^2 p (MuJoCo's impedance ramp; contact diagnosis)")
+    tangential: str = _choice(("latched", "viscous"),
+                              "horizontal force of eq. 11: the spring to the latched point as "
+                              "printed, or a viscous damper -b_t xdot (contact diagnosis)")
+    b_t: float = _nonneg("viscosity of the 'viscous' tangential model [N s/m]")
+    seed: float = _bounded(0.0, 1e6, "seed of the random bumps (kind 'bumps')")
+    latch: str = _choice(("point", "foot"),
+                         "when eq. 11's rest points are reset ('reset each time the heels and/or "
+                         "the toes touch the ground'): point, each heel or toe at its own "
+                         "touchdown, released as soon as it rises above its rest point; or "
+                         "foot, a point keeps its rest point until both heel and toe of its "
+                         "foot are off the ground")
+
+
+@dataclass(frozen=True)
+class MujocoContactParams:
+    """The MJCF's own soft contact and joint limits (the ``mujoco`` contact mode; not
+    the paper's: see models/README.md). Compiled into scene.xml and taga8.xml by
+    :mod:`taga_mj.mjcf`; the paper-exact mode disables both mechanisms.
+
+    The contact's solref is derived from eq. 11's k_g and b_g (scaled by MuJoCo's
+    inverse weight so that the normal force approaches k_g s^2 r + b_g s v), the
+    limits' solreflimit from eq. 12's k1, k2, b3, b4; these values say how far the
+    MuJoCo model departs from that derivation. As published (the ``paper`` and
+    ``default`` configurations): factor 1, the ramp of eq. 11, Coulomb friction 1.
+    """
+
+    friction: float = _bounded(1e-3, 1e3, "Coulomb friction coefficient of the heel and toe "
+                               "contacts (eq. 11 has no friction limit)")
+    damping_scale: float = _bounded(0.0, 10.0, "factor on b_g in the contact's solref damping "
+                                    "(MuJoCo's damper acts in both directions, eq. 11's only "
+                                    "in compression)")
+    ramp_width: float = _bounded(1e-4, 0.05, "penetration over which the contact's impedance "
+                                 "ramps to full strength (solimp width) [m]; eq. 11's ramp is "
+                                 "0.01")
+    friction_rate: float = _bounded(1e-3, 1.0, "fraction of a stuck contact's tangential "
+                                    "velocity removed per time step (solreffriction)")
+    limit_width: float = _bounded(1e-3, 0.5, "angle over which a joint limit's damping ramps "
+                                  "up (solimplimit width) [rad], standing in for eq. 12's "
+                                  "b3 f(excess) w")
+    radius: float = _bounded(1e-4, 0.05, "radius of the heel and toe contact spheres [m] (the "
+                             "collision floor lies this much below y_g, so a sphere touches "
+                             "it when its centre, the heel or toe point, reaches y_g)")
+
+
+# -- J(b)-(f): neural system -------------------------------------------------
+
+@dataclass(frozen=True)
+class OscillatorParams:
+    """Neural oscillator parameters, list J(b) (eq. 8).
+
+    Neurons 1-2 are the trunk oscillator, 3-14 the limbs. The second printed
+    ``tau_i = 1/1.494`` is tau'_i, the adaptation time constant (ERRATA 2), and
+    eq. 8 reads tau'_i dv_i/dt = -v_i + f(u_i) (ERRATA 4); ``tau_limb_line`` and
+    ``adaptation`` select the readings as printed (see :func:`taga_mj.neural.time_constants`).
+    """
+
+    tau_trunk: float = _positive("tau_1 = tau_2 [s]")
+    tau_limb: float = _positive("tau_i, i = 3..14 [s]")
+    tau_prime_trunk: float = _positive("tau'_1 = tau'_2 [s]")
+    tau_prime_limb: float = _positive("tau'_i, i = 3..14 [s]")
+    w_flex_ext: float = _real("w0_{2i-1,2i} = w0_{2i,2i-1}, mutual inhibition within an oscillator")
+    beta: float = _nonneg("adaptation coefficient beta")
+    u0: float = _real("tonic input u_0")
+    adaptation: str = _choice(("tau_prime", "unit", "tau"),
+                              "time constant of eq. 8's adaptation equation (ERRATA 4): tau'_i "
+                              "dv_i/dt (tau_prime), 'dv_i/dt = -v_i + f(u_i)' as eq. 8 prints it "
+                              "(unit: 1 s), or 'tau_i dv_i/dt' as eq. 4 prints it (tau)")
+    tau_limb_line: str = _choice(("first", "second"),
+                                 "which printed 'tau_i (i = 3, 14)' of J(b) is the limbs' tau "
+                                 "(ERRATA 2): the first, 1/18 (the second being tau'_i), or the "
+                                 "second, 1/1.494, as printed (tau_limb = tau_prime_limb)")
+
+
+@dataclass(frozen=True)
+class ConnectionParams:
+    """Strength of the neural connections, list J(c) (eq. 8 and 27)."""
+
+    w_hip_lr: float = _real("w0_35 = w0_53 = w0_46 = w0_64 (left-right hips)")
+    w_knee_lr: float = _real("w0_79 = w0_97 = w0_810 = w0_108 (left-right knees)")
+    w_ankle_lr: float = _real("w0_1113 = w0_1311 = w0_1214 = w0_1412 (left-right ankles)")
+    w_trunk_hip: float = _real("w0_24 = w0_26 (hip extensors to trunk extensor)")
+    w1: float = _real("state-dependent coupling strength w_1 (eq. 27)")
+    w2: float = _real("state-dependent coupling strength w_2 (eq. 27)")
+
+
+def _p(i: int) -> Any:
+    return _real(f"rhythmic force coefficient p_{i} (eq. 29)")
+
+
+@dataclass(frozen=True)
+class RhythmicParams:
+    """Coefficients of the rhythmic force controller, list J(d) (eq. 29) [N m]."""
+
+    p1: float = _p(1)
+    p2: float = _p(2)
+    p3: float = _p(3)
+    p4: float = _p(4)
+    p5: float = _p(5)
+    p6: float = _p(6)
+    p7: float = _p(7)
+    p8: float = _p(8)
+    p9: float = _p(9)
+    p10: float = _p(10)
+    p11: float = _p(11)
+    p12: float = _p(12)
+    p13: float = _p(13)
+    p14: float = _p(14)
+    p15: float = _p(15)
+    p16: float = _p(16)
+    p17: float = _p(17)
+    p18: float = _p(18)
+    right_contact: str = _choice(("s_ron", "printed"),
+                                 "contact signal of eq. 29's right-limb terms T_mr3, T_mr4, T_mr7, "
+                                 "T_mr8, T_mr12, T_mr15, T_mr16 (ERRATA 7): s_ron, or s_lon as "
+                                 "printed")
+
+
+def _q(i: int) -> Any:
+    return _real(f"sensory input strength q_{i} (eq. 28)")
+
+
+@dataclass(frozen=True)
+class SensoryParams:
+    """Strength of the sensory inputs, list J(e) (eq. 28), and the readings that
+    eq. 22-25 and 28 leave open (each choice's first value is taga-mj's; all are run
+    by :mod:`taga_mj.readings`).
+
+    ``theta_f0`` is the neutral foot angle 0.9948 printed in eq. 28 (ERRATA 11;
+    alternative 0.9849). ``cop_x`` chooses x_r of eq. 22 (ERRATA 15): the contact
+    point's ``current`` x or its ``latched`` rest x. ``phidot``: eq. 23 with the COP
+    held fixed (as printed) or moving. ``contact_ramp``, ``ahead_ramp``,
+    ``phase_ramp``: the 1(x) of eq. 24's force sums, of its x_f1 - x_f2 and of eq. 25's
+    phi terms as eq. 11's ramp (ERRATA 14) or the unit step. ``ahead_points``: the
+    heels or the feet's centres as x_f1, x_f2 in eq. 24.
+    """
+
+    q1: float = _q(1)
+    q2: float = _q(2)
+    q3: float = _q(3)
+    q4: float = _q(4)
+    q5: float = _q(5)
+    q6: float = _q(6)
+    q7: float = _q(7)
+    q8: float = _q(8)
+    theta_f0: float = _bounded(0.0, math.pi, "neutral foot angle in eq. 28 [rad]")
+    cop_x: str = _choice(("current", "latched"), "x_r of eq. 22")
+    phidot: str = _choice(("cop_fixed", "cop_moving"),
+                          "eq. 23's phidot (ERRATA 16): the derivative of eq. 5 with the COP held "
+                          "fixed, as printed, or the full derivative with the COP's motion")
+    contact_ramp: str = _choice(("ramp", "step"),
+                                "1(x) of eq. 24's s_ron, s_lon (ERRATA 14): eq. 11's ramp, full "
+                                "at a force sum of 0.01 N, or the unit step 1(x > 0)")
+    ahead_ramp: str = _choice(("ramp", "step"),
+                              "1(x) of eq. 24's s_r, s_l (ERRATA 14): eq. 11's ramp, full at "
+                              "0.01 m, or the unit step")
+    ahead_points: str = _choice(("heels", "feet"),
+                                "x_f1, x_f2 of eq. 24's s_r = 1(x_f1 - x_f2): the heels (eq. 11's "
+                                "x_f1, x_f2), or the feet's centres x_7, x_8")
+    phase_ramp: str = _choice(("ramp", "step"),
+                              "1(x) of eq. 25's 1(pi/2 - phi), 1(phi - pi/2) (ERRATA 14): eq. "
+                              "11's ramp, full at 0.01 rad, or the unit step")
+
+
+def _pi(i: int) -> Any:
+    return _real(f"impedance parameter p_i{i} (eq. 30)")
+
+
+@dataclass(frozen=True)
+class ImpedanceParams:
+    """Impedance parameters, list J(f) (eq. 30): stiffness [N m/rad], viscosity [N m s/rad]."""
+
+    pi1: float = _pi(1)
+    pi2: float = _pi(2)
+    pi3: float = _pi(3)
+    pi4: float = _pi(4)
+    pi5: float = _pi(5)
+    pi6: float = _pi(6)
+    pi7: float = _pi(7)
+
+
+# -- K: initial conditions ----------------------------------------------------
+
+def _ic(doc: str) -> Any:
+    return _real(doc)
+
+
+@dataclass(frozen=True)
+class InitialConditions:
+    """Initial conditions, list K.
+
+    Only the pelvis position and velocity and the eight inertial angles and
+    rates are given; the other segments' positions and velocities follow from
+    the kinematic constraints (eq. 13) and are computed by
+    :func:`taga_mj.body.initial_state`. Neurons start at ``u_i`` with all
+    ``v_i = v``.
+    """
+
+    x2: float = _ic("pelvis x [m]")
+    y2: float = _ic("pelvis y [m]")
+    dx2: float = _ic("pelvis x velocity [m/s]")
+    dy2: float = _ic("pelvis y velocity [m/s]")
+    theta1: float = _ic("HAT angle [rad]")
+    theta2: float = _ic("pelvis angle [rad]")
+    theta3: float = _ic("right thigh angle [rad]")
+    theta4: float = _ic("left thigh angle [rad]")
+    theta5: float = _ic("right shank angle [rad]")
+    theta6: float = _ic("left shank angle [rad]")
+    theta7: float = _ic("right foot angle [rad]")
+    theta8: float = _ic("left foot angle [rad]")
+    dtheta1: float = _ic("HAT angular rate [rad/s]")
+    dtheta2: float = _ic("pelvis angular rate [rad/s]")
+    dtheta3: float = _ic("right thigh angular rate [rad/s]")
+    dtheta4: float = _ic("left thigh angular rate [rad/s]")
+    dtheta5: float = _ic("right shank angular rate [rad/s]")
+    dtheta6: float = _ic("left shank angular rate [rad/s]")
+    dtheta7: float = _ic("right foot angular rate [rad/s]")
+    dtheta8: float = _ic("left foot angular rate [rad/s]")
+    u1: float = _ic("neuron 1 inner state")
+    u2: float = _ic("neuron 2 inner state")
+    u3: float = _ic("neuron 3 inner state")
+    u4: float = _ic("neuron 4 inner state")
+    u5: float = _ic("neuron 5 inner state")
+    u6: float = _ic("neuron 6 inner state")
+    u7: float = _ic("neuron 7 inner state")
+    u8: float = _ic("neuron 8 inner state")
+    u9: float = _ic("neuron 9 inner state")
+    u10: float = _ic("neuron 10 inner state")
+    u11: float = _ic("neuron 11 inner state")
+    u12: float = _ic("neuron 12 inner state")
+    u13: float = _ic("neuron 13 inner state")
+    u14: float = _ic("neuron 14 inner state")
+    v: float = _ic("adaptation state v_i of every neuron")
+
+    @property
+    def theta(self) -> tuple[float, ...]:
+        """The eight inertial angles theta_1..theta_8 [rad]."""
+        return tuple(getattr(self, f"theta{i}") for i in range(1, 9))
+
+    @property
+    def dtheta(self) -> tuple[float, ...]:
+        """The eight angular rates [rad/s]."""
+        return tuple(getattr(self, f"dtheta{i}") for i in range(1, 9))
+
+    @property
+    def u(self) -> tuple[float, ...]:
+        """The 14 neurons' inner states u_1..u_14."""
+        return tuple(getattr(self, f"u{i}") for i in range(1, 15))
+
+
+# -- numerics ------------------------------------------------------------------
+
+#: sim.switching: how the loop treats the places where the right-hand side is not smooth
+#: (:mod:`taga_mj.switching`); sim.rk: the explicit 4-stage method of the paper's schemes.
+SWITCHING: tuple[str, ...] = ("held", "located")
+RK_METHODS: tuple[str, ...] = ("classic", "gill")
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Numerical settings (section 4.6).
+
+    "We used the fourth-order Runge-Kutta-Gill method for this integration. The time
+    step for the integration was 0.25 ms." ``rk`` chooses the coupled and reference
+    schemes' method (:data:`taga_mj.loop.GILL_A`): classical RK4 (taga-mj's first
+    choice) or Gill's; both are fourth order with the same stage times and differ in
+    their coefficients. ``switching`` (:mod:`taga_mj.switching`): ``held`` samples the
+    model's switches (latches, contact signals, global states, the kinks of f and 1)
+    at step boundaries; ``located`` finds each crossing inside a step and splits the
+    step there.
+    """
+
+    dt: float = _bounded(1e-6, 0.01, "integration time step [s]")
+    record_dt: float = _bounded(1e-6, 1.0, "recording interval [s] (a multiple of dt)")
+    switching: str = _choice(SWITCHING, "discontinuities inside a step: 'held' (sampled at "
+                             "step boundaries) or 'located' (found and the step split there)")
+    rk: str = _choice(RK_METHODS, "the 4-stage Runge-Kutta method of the coupled and reference "
+                      "schemes: 'classic' RK4 or 'gill' (Runge-Kutta-Gill, section 4.6)")
+
+
+@dataclass(frozen=True)
+class Config:
+    """A complete configuration: every parameter group of the model."""
+
+    body: BodyParams
+    passive: PassiveParams
+    muscle: MuscleParams
+    ground: GroundParams
+    oscillator: OscillatorParams
+    connections: ConnectionParams
+    rhythmic: RhythmicParams
+    sensory: SensoryParams
+    impedance: ImpedanceParams
+    initial: InitialConditions
+    sim: SimParams
+    mujoco_contact: MujocoContactParams
+    name: str = "paper"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested plain dict (JSON/TOML-friendly) of every value."""
+        out: dict[str, Any] = {"name": self.name}
+        for g in GROUPS:
+            out[g] = dataclasses.asdict(getattr(self, g))
+        return out
+
+
+GROUPS: tuple[str, ...] = (
+    "body", "passive", "muscle", "ground", "oscillator", "connections",
+    "rhythmic", "sensory", "impedance", "initial", "sim", "mujoco_contact",
+)
+
+
+def paper_config() -> Config:
+    """The published values of Taga (1995), Appendix J and K, with ERRATA applied."""
+    return Config(
+        body=BodyParams(
+            m_H=38.0, l_H1=0.4, l_H2=0.3, I_H=1.1399,
+            m_p=10.0, l_p=0.1, I_p=0.05,
+            m_t=7.0, l_t=0.2,
+            I_t=0.0933,  # printed "l_t = 0.0933": ERRATA 1
+            m_s=3.0, l_s=0.2, I_s=0.0399,
+            m_f=1.0, l_f1=0.08, l_f2=0.12, l_f3=0.10,
+            alpha1=1.22, alpha2=2.44, I_f=0.0032,
+            g=9.8,
+        ),
+        passive=PassiveParams(
+            k1=1000.0, k2=500.0, b1=10.0, b2=1.0, b3=100.0, b4=1000.0,
+            ankle_neutral=0.5760,  # eq. 12 as printed; ERRATA 11
+            knee_flex_limit="plus",  # ERRATA 6
+        ),
+        muscle=MuscleParams(eps1=1.0, eps2=0.5, eps3=1.0,  # printed e_1..e_3: ERRATA 3
+                            second_Ta5="T_a6"),  # ERRATA 5
+        ground=GroundParams(
+            k_g=30000.0, b_g=1000.0,
+            terrain="flat", height=0.0, slope=0.0, amplitude=0.0, wavelength=1.0, x0=0.0,
+            # eq. 11 as printed; the variants exist for the MuJoCo-contact diagnosis
+            # (models/README.md). b_t is used by tangential = "viscous" only.
+            damping="one-sided", spring_ramp="linear", tangential="latched", b_t=2000.0,
+            seed=0.0,
+            latch="point",  # ERRATA 13
+        ),
+        oscillator=OscillatorParams(
+            tau_trunk=1 / 32, tau_limb=1 / 18,
+            tau_prime_trunk=1 / 2.656,
+            tau_prime_limb=1 / 1.494,  # printed as a second "tau_i": ERRATA 2
+            w_flex_ext=-2.0, beta=2.5, u0=6.0,
+            adaptation="tau_prime",  # ERRATA 4
+            tau_limb_line="first",   # ERRATA 2
+        ),
+        connections=ConnectionParams(
+            w_hip_lr=-1.0, w_knee_lr=-1.0, w_ankle_lr=-0.2, w_trunk_hip=1.0, w1=0.1, w2=0.2,
+        ),
+        rhythmic=RhythmicParams(
+            p1=5.0, p2=10.0, p3=4.0, p4=2.0, p5=15.0, p6=4.0, p7=3.0, p8=2.0, p9=15.0,
+            p10=8.0, p11=2.0, p12=3.0, p13=2.0, p14=8.0, p15=1.5, p16=12.0, p17=1.0, p18=7.0,
+            right_contact="s_ron",  # ERRATA 7
+        ),
+        sensory=SensoryParams(
+            q1=6.0, q2=0.9, q3=1.5, q4=1.5, q5=3.0, q6=3.0, q7=0.1, q8=0.2,
+            theta_f0=0.9948,  # eq. 28 as printed; ERRATA 11
+            cop_x="current",  # ERRATA 15
+            phidot="cop_fixed",  # ERRATA 16
+            # ERRATA 14: eq. 11's ramp in eq. 24 and 25; the heels in s_r, s_l
+            contact_ramp="ramp", ahead_ramp="ramp", ahead_points="heels", phase_ramp="ramp",
+        ),
+        impedance=ImpedanceParams(
+            pi1=500.0, pi2=10.0, pi3=800.0, pi4=20.0, pi5=150.0, pi6=10.0, pi7=10.0,
+        ),
+        initial=InitialConditions(
+            x2=1.000, y2=0.984, dx2=0.7, dy2=0.0,
+            theta1=1.714, theta2=1.588, theta3=0.653, theta4=1.618,
+            theta5=1.418, theta6=1.623, theta7=0.543, theta8=0.984,
+            dtheta1=0.0, dtheta2=0.0, dtheta3=-1.0, dtheta4=1.0, dtheta5=-5.0,
+            dtheta6=2.0, dtheta7=-8.0, dtheta8=0.0,
+            u1=1.0, u2=-1.0, u3=-1.0, u4=1.0, u5=1.0, u6=1.0, u7=1.0, u8=-1.0,
+            u9=-1.0, u10=1.0, u11=1.0, u12=-1.0, u13=1.0, u14=-1.0,
+            v=1.0,
+        ),
+        # located switching: the default since issue 17 (README, "Does the outcome
+        # converge?"); "held" is the loop as it was, bit for bit
+        sim=SimParams(dt=0.00025, record_dt=0.005, switching="located", rk="classic"),
+        # The MJCF's own contact as derived from eq. 11 and eq. 12 (no departure); the
+        # 'mujoco' configuration holds the values with which it walks.
+        mujoco_contact=MujocoContactParams(friction=1.0, damping_scale=1.0, ramp_width=0.01,
+                                           friction_rate=0.5, limit_width=0.05,
+                                           radius=0.005),
+        name="paper",
+    )
+
+
+# -- validation and overrides --------------------------------------------------
+
+def _check_value(key: str, f: dataclasses.Field, value: Any) -> Any:
+    meta = f.metadata
+    if meta["kind"] == "choice":
+        if not isinstance(value, str) or value not in meta["choices"]:
+            raise ConfigError(
+                f"{key}: {value!r} is not allowed; choose one of {', '.join(meta['choices'])}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{key}: expected a number ({meta['doc']}), got {type(value).__name__} {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"{key}: {value} is not finite ({meta['doc']})")
+    lo, hi = meta.get("min"), meta.get("max")
+    if lo is not None:
+        bad = value <= lo if meta.get("min_open") else value < lo
+        if bad:
+            op = ">" if meta.get("min_open") else ">="
+            rng = f"{op} {lo:g}" + (f" and <= {hi:g}" if hi is not None else "")
+            raise ConfigError(f"{key}: {value:g} is out of range; must be {rng} ({meta['doc']})")
+    if hi is not None and value > hi:
+        raise ConfigError(f"{key}: {value:g} is out of range; must be between {lo:g} and {hi:g} ({meta['doc']})")
+    return value
+
+
+def validate(cfg: Config) -> Config:
+    """Check every value of ``cfg`` against its allowed range; return it unchanged.
+
+    Also checks the relations between values: the recording interval must be a
+    whole multiple of the time step.
+    """
+    for g in GROUPS:
+        obj = getattr(cfg, g)
+        for f in dataclasses.fields(obj):
+            _check_value(f"{g}.{f.name}", f, getattr(obj, f.name))
+    ratio = cfg.sim.record_dt / cfg.sim.dt
+    if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+        raise ConfigError(
+            f"sim.record_dt: {cfg.sim.record_dt:g} is not a whole multiple of sim.dt = {cfg.sim.dt:g}")
+    return cfg
+
+
+def apply_overrides(cfg: Config, overrides: Mapping[str, Any], source: str = "override") -> Config:
+    """Return ``cfg`` with ``overrides`` applied.
+
+    ``overrides`` is a nested mapping ``{group: {name: value}}`` (as read from TOML)
+    or a flat one ``{"group.name": value}``. Unknown groups or names are refused.
+    """
+    flat: dict[str, Any] = {}
+    for k, v in overrides.items():
+        if isinstance(v, Mapping):
+            for kk, vv in v.items():
+                flat[f"{k}.{kk}"] = vv
+        else:
+            flat[k] = v
+    changes: dict[str, dict[str, Any]] = {}
+    name = cfg.name
+    for key, value in flat.items():
+        if key == "name":
+            if not isinstance(value, str):
+                raise ConfigError(f"{source}: name must be a string")
+            name = value
+            continue
+        if key == "base":
+            continue
+        parts = key.split(".")
+        if len(parts) != 2:
+            raise ConfigError(f"{source}: key {key!r} must have the form group.name "
+                              f"(groups: {', '.join(GROUPS)})")
+        group, pname = parts
+        if group not in GROUPS:
+            raise ConfigError(f"{source}: unknown group {group!r} in {key!r}; groups are {', '.join(GROUPS)}")
+        fields = {f.name: f for f in dataclasses.fields(getattr(cfg, group))}
+        if pname not in fields:
+            raise ConfigError(f"{source}: unknown parameter {key!r}; {group} has "
+                              f"{', '.join(fields)}")
+        changes.setdefault(group, {})[pname] = _check_value(key, fields[pname], value)
+    new = {g: dataclasses.replace(getattr(cfg, g), **c) for g, c in changes.items()}
+    return validate(dataclasses.replace(cfg, name=name, **new))
+
+
+def config_of_run(metrics: Mapping[str, Any]) -> Config:
+    """The exact configuration of a run, from its ``metrics.json`` (key ``config``,
+    written by ``taga-mj walk``)."""
+    if "config" not in metrics:
+        raise ConfigError("metrics.json has no 'config'; rerun `taga-mj walk` to write one")
+    return apply_overrides(paper_config(), metrics["config"], source="metrics.json config")
+
+
+def parse_set(expr: str) -> tuple[str, Any]:
+    """Parse one ``--set group.name=value`` expression; the value is read as TOML
+    (numbers, strings, booleans), a bare word as a string."""
+    if "=" not in expr:
+        raise ConfigError(f"--set {expr!r}: expected group.name=value")
+    key, raw = expr.split("=", 1)
+    key, raw = key.strip(), raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def named_configs() -> tuple[str, ...]:
+    """Names of the configurations shipped with the package."""
+    files = resources.files("taga_mj.config") / "configs"
+    shipped = {p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml")} if files.is_dir() else set()
+    return tuple(sorted(shipped | {"paper"}))
+
+
+def read_toml(path_or_name: str, folder: str = "configs", what: str = "configuration",
+              names: Callable[[], tuple[str, ...]] | None = None) -> tuple[dict[str, Any], str]:
+    """(parsed TOML, source) of a file path, or of a file shipped in ``taga_mj/<folder>/``
+    by name; ConfigError for a missing file, an unknown name (listing ``names()``) or
+    text that is not TOML."""
+    p = Path(path_or_name)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise ConfigError(f"{what} file {p} does not exist")
+        text, src = p.read_text(), str(p)
+    else:
+        res = resources.files("taga_mj.config") / folder / f"{path_or_name}.toml"
+        if not res.is_file():
+            known = f"; shipped ones are {', '.join(names())}" if names else ""
+            raise ConfigError(f"unknown {what} {path_or_name!r}{known}, or give a .toml file")
+        text, src = res.read_text(), f"{folder}/{path_or_name}.toml"
+    try:
+        return tomllib.loads(text), src
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{src}: not valid TOML: {e}") from None
+
+
+def _read_toml(path_or_name: str) -> tuple[dict[str, Any], str]:
+    return read_toml(path_or_name, "configs", "configuration", named_configs)
+
+
+def load_config(config: str | None = None, sets: Iterable[str] = (), *, default: str = "paper") -> Config:
+    """Build a configuration.
+
+    Args:
+      config: a named configuration (``paper``, ...) or a path to a TOML file of
+        overrides. A file may name its base with ``base = "..."``; without one it
+        applies on top of ``default``.
+      sets: ``group.name=value`` overrides applied last.
+      default: the base when ``config`` is None or names no base.
+    """
+    cfg = _resolve(config if config is not None else default, default, depth=0)
+    pairs = dict(parse_set(s) for s in sets)
+    if pairs:
+        cfg = apply_overrides(cfg, pairs, source="--set")
+    return cfg
+
+
+def _resolve(name: str, default: str, depth: int) -> Config:
+    if depth > 8:
+        raise ConfigError(f"configuration {name!r}: base chain too deep (a cycle?)")
+    if name == "paper":
+        return validate(paper_config())
+    data, src = _read_toml(name)
+    base = data.get("base", "paper" if name == default else default)
+    if not isinstance(base, str):
+        raise ConfigError(f"{src}: base must be a configuration name")
+    cfg = _resolve(base, default, depth + 1)
+    data.setdefault("name", Path(name).stem)
+    return apply_overrides(cfg, data, source=src)
+
+
+# -- the packed parameter vector of the compiled loop -----------------------------
+#
+# The equations of the closed loop (taga_mj.loop) read their parameters from one
+# float64 vector P built once from the configuration, each group a contiguous
+# span in the order below and each field at its place in its dataclass; a
+# choice field is stored as its index among the choices. A parameter change at a
+# given time (taga_mj.schedule) is a write P[index] = value. The body (list J(a)'s
+# masses and lengths) is not in P: it is compiled into the MuJoCo model.
+
+#: Groups in P, in order.
+PACKED_GROUPS: tuple[str, ...] = ("passive", "muscle", "ground", "oscillator", "connections",
+                                  "rhythmic", "sensory", "impedance")
+_GROUP_CLASS = {"passive": PassiveParams, "muscle": MuscleParams, "ground": GroundParams,
+                "oscillator": OscillatorParams, "connections": ConnectionParams,
+                "rhythmic": RhythmicParams, "sensory": SensoryParams,
+                "impedance": ImpedanceParams}
+
+
+def _spans() -> dict[str, tuple[int, int]]:
+    out, k = {}, 0
+    for g in PACKED_GROUPS:
+        n = len(dataclasses.fields(_GROUP_CLASS[g]))
+        out[g] = (k, k + n)
+        k += n
+    return out
+
+
+#: (start, stop) of each group in P.
+SPANS: dict[str, tuple[int, int]] = _spans()
+N_PACKED = max(b for _, b in SPANS.values())
+PASSIVE0, PASSIVE1 = SPANS["passive"]
+MUSCLE0, MUSCLE1 = SPANS["muscle"]
+GROUND0, GROUND1 = SPANS["ground"]
+OSC0, OSC1 = SPANS["oscillator"]
+CONN0, CONN1 = SPANS["connections"]
+RHY0, RHY1 = SPANS["rhythmic"]
+SENS0, SENS1 = SPANS["sensory"]
+IMP0, IMP1 = SPANS["impedance"]
+
+
+def packed_index(key: str) -> int:
+    """Index in P of ``"group.name"`` (e.g. ``"oscillator.u0"``); ConfigError names the
+    groups and fields that can be changed."""
+    group, _, name = key.partition(".")
+    if group not in SPANS:
+        raise ConfigError(f"{key}: only the groups {', '.join(PACKED_GROUPS)} can change "
+                          "during a run")
+    names = [f.name for f in dataclasses.fields(_GROUP_CLASS[group])]
+    if name not in names:
+        raise ConfigError(f"{key}: unknown field of '{group}' (fields: {', '.join(names)})")
+    return SPANS[group][0] + names.index(name)
+
+
+def packed_value(key: str, value: Any) -> float:
+    """``value`` of ``"group.name"`` as stored in P, checked against the field's range."""
+    group, _, name = key.partition(".")
+    fld = {f.name: f for f in dataclasses.fields(_GROUP_CLASS[group])}[name]
+    v = _check_value(key, fld, value)
+    if fld.metadata["kind"] == "choice":
+        return float(fld.metadata["choices"].index(v))
+    return float(v)
+
+
+def pack(cfg: Config) -> np.ndarray:
+    """P, (N_PACKED,): every field of :data:`PACKED_GROUPS` of ``cfg``, in order."""
+    return np.concatenate([pack_group(getattr(cfg, g)) for g in PACKED_GROUPS])
+
+
+def pack_group(grp: Any) -> np.ndarray:
+    """One group's span of P (e.g. ``pack_group(cfg.ground)``)."""
+    out = np.empty(len(dataclasses.fields(grp)))
+    for k, fld in enumerate(dataclasses.fields(grp)):
+        v = getattr(grp, fld.name)
+        out[k] = fld.metadata["choices"].index(v) if fld.metadata["kind"] == "choice" else float(v)
+    return out

@@ -1,0 +1,212 @@
+"""The ground: eq. 11 with latched rest points, the terrain y_g(x), and the COP (eq. 22).
+
+Written once for every engine, as kernels (:mod:`taga_mj.jit`): the closed loop of
+:mod:`taga_mj.loop` calls :func:`ground_forces` and :func:`update_latches` for the
+reference engine and the MuJoCo engine alike. The ground's parameters arrive as the
+``ground`` span of the packed vector (:func:`taga_mj.params.pack`): ``g = (k_g, b_g,
+terrain, height, slope, amplitude, wavelength, x0, damping, spring_ramp, tangential,
+b_t, seed, latch)`` with each choice as its index (:data:`TERRAINS`, :data:`ONE_SIDED`, ...).
+
+The variants of eq. 11 (``damping``, ``spring_ramp``, ``tangential``) are not the
+paper's: they isolate, one at a time, what MuJoCo's soft contact does differently
+(the diagnosis of models/README.md). As printed: one-sided, linear, latched.
+
+Eq. 11, for each heel and toe k = 1..4 (order :data:`taga_mj.body.CONTACTS`)::
+
+    F_gx,k = {-k_g (x_f,k - x_ft,k) - b_g xdot_f,k}            1(y_g(x_ft,k) - y_f,k)
+    F_gy,k = {-k_g (y_f,k - y_g(x_ft,k)) + b_g f(-ydot_f,k)}   1(y_g(x_ft,k) - y_f,k)
+
+where x_ft,k is the rest point latched where the point touched the ground
+(ERRATA 13): the horizontal spring pulls towards it, the vertical damper acts
+only in compression, and both scale with the ramp 1(penetration), full strength
+at 1 cm. Below 1 cm of penetration d a point's vertical spring force is therefore
+k_g d 100 d = 100 k_g d^2.
+
+Latching (a discrete event between integration steps): a point that is free and
+below the ground latches its rest point at its current x; a latched point that
+has risen above y_g(x_ft) is released. Within a step the latches are held.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...jit import inline_kernel, kernel
+from ...config.params import GroundParams, pack_group
+from ..functions import f1, ramp1
+
+N_CONTACT = 4
+#: Terrain kinds, in the order of GroundParams.terrain's choices (their code in P).
+TERRAINS: tuple[str, ...] = ("flat", "slope", "step", "sine", "bumps")
+FLAT, SLOPE, STEP, SINE, BUMPS = range(5)
+#: Codes in P of the eq. 11 variants (GroundParams.damping, .spring_ramp, .tangential);
+#: the first of each is eq. 11 as printed.
+ONE_SIDED, TWO_SIDED = 0, 1
+LINEAR, SQUARE = 0, 1
+LATCHED, VISCOUS = 0, 1
+#: Codes in P of GroundParams.latch (when the rest points of eq. 11 are reset).
+LATCH_POINT, LATCH_FOOT = 0, 1
+
+
+@inline_kernel
+def bump_height(k: float, seed: float) -> float:
+    """The k-th random bump's height as a fraction in [0, 1) (bump 0 is 0, so the profile
+    leaves the flat ground continuously): a fixed hash of (k, seed) in float64
+    arithmetic, the same compiled and uncompiled, not a statistical generator."""
+    if k <= 0.0:
+        return 0.0
+    v = math.sin(k * 12.9898 + seed * 78.233 + 0.5) * 43758.5453
+    return v - math.floor(v)
+
+
+@inline_kernel
+def terrain_height(x: float, g: np.ndarray) -> float:
+    """y_g(x) of eq. 11 [m] for the packed ground parameters ``g`` (see GroundParams:
+    ``flat`` y = height; ``slope`` height + tan(slope) (x - x0) beyond x0; ``step``
+    height + amplitude beyond x0; ``sine`` height + amplitude sin(2 pi (x - x0) /
+    wavelength) beyond x0; ``bumps`` height + amplitude b_k joined linearly between the
+    bumps k = 0, 1, ... every wavelength beyond x0, b_k = :func:`bump_height`)."""
+    kind, height, slope, amplitude, wavelength, x0 = g[2], g[3], g[4], g[5], g[6], g[7]
+    beyond = x - x0
+    if kind == FLAT or beyond < 0.0:
+        return height
+    if kind == SLOPE:
+        return height + math.tan(slope) * beyond
+    if kind == STEP:
+        return height + amplitude
+    if kind == BUMPS:
+        s = beyond / wavelength
+        k = math.floor(s)
+        a = bump_height(k, g[12])
+        return height + amplitude * (a + (s - k) * (bump_height(k + 1.0, g[12]) - a))
+    return height + amplitude * math.sin(2.0 * math.pi * beyond / wavelength)
+
+
+@kernel
+def terrain_heights(x: np.ndarray, g: np.ndarray, out: np.ndarray) -> None:
+    """y_g elementwise over a 1-d array ``x``, into ``out``."""
+    for i in range(x.shape[0]):
+        out[i] = terrain_height(x[i], g)
+
+
+class Terrain:
+    """The ground profile y_g(x) of eq. 11 (see :class:`GroundParams` for the kinds)."""
+
+    def __init__(self, p: GroundParams):
+        self.kind = p.terrain
+        self.height = p.height
+        self.slope = p.slope
+        self.amplitude = p.amplitude
+        self.wavelength = p.wavelength
+        self.x0 = p.x0
+        self.packed = pack_group(p)
+
+    @property
+    def is_flat(self) -> bool:
+        return self.kind == "flat" or (self.kind in ("step", "sine", "bumps") and self.amplitude == 0.0) or (
+            self.kind == "slope" and self.slope == 0.0)
+
+    def __call__(self, x):
+        """y_g(x) [m], elementwise (:func:`terrain_height`)."""
+        x = np.asarray(x, dtype=float)
+        flat = np.ascontiguousarray(x.ravel())
+        out = np.empty(flat.shape[0])
+        terrain_heights(flat, self.packed, out)
+        return out.reshape(x.shape)
+
+
+@dataclass
+class ContactLatch:
+    """The ground's discrete state: which points are latched and where (eq. 11).
+
+    Attributes:
+      engaged: (4,) bool, the point is on the ground with a latched rest point.
+      x_rest: (4,) the latched rest x_ft of each point [m] (meaningless when free).
+    """
+
+    engaged: np.ndarray = field(default_factory=lambda: np.zeros(N_CONTACT, dtype=bool))
+    x_rest: np.ndarray = field(default_factory=lambda: np.zeros(N_CONTACT))
+
+    def copy(self) -> "ContactLatch":
+        return ContactLatch(self.engaged.copy(), self.x_rest.copy())
+
+
+@kernel
+def ground_forces(pos: np.ndarray, vel: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
+                  g: np.ndarray, F: np.ndarray) -> None:
+    """Eq. 11: ground reaction forces on heels and toes, written into ``F``.
+
+    Args:
+      pos, vel: (4, 2) positions and velocities of the contact points.
+      engaged, x_rest: (4,) the latches (bool) and latched rest x_ft.
+      g: the packed ground parameters.
+      F: (4, 2) out: forces (F_gx, F_gy) [N].
+    """
+    k_g, b_g = g[0], g[1]
+    damping, spring_ramp, tangential, b_t = g[8], g[9], g[10], g[11]
+    for k in range(N_CONTACT):
+        if not engaged[k]:
+            F[k, 0] = 0.0
+            F[k, 1] = 0.0
+            continue
+        pen = terrain_height(x_rest[k], g) - pos[k, 1]
+        s = ramp1(pen)
+        if tangential == LATCHED:
+            F[k, 0] = (-k_g * (pos[k, 0] - x_rest[k]) - b_g * vel[k, 0]) * s
+        else:                                    # diagnosis: a viscous tangential damper
+            F[k, 0] = -b_t * vel[k, 0] * s
+        if damping == ONE_SIDED and spring_ramp == LINEAR:      # eq. 11 as printed
+            F[k, 1] = (k_g * pen + b_g * f1(-vel[k, 1])) * s
+        else:                                    # diagnosis variants
+            spring = k_g * pen * (s if spring_ramp == LINEAR else s * s)
+            if damping == ONE_SIDED:
+                F[k, 1] = spring + b_g * f1(-vel[k, 1]) * s
+            else:                                # two-sided, the total clamped at 0
+                F[k, 1] = f1(spring - b_g * vel[k, 1] * s)
+
+
+@kernel
+def update_latches(pos: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
+                   g: np.ndarray) -> None:
+    """Release points that have risen above their rest point and latch points that
+    have touched the ground (eq. 11, ERRATA 13); modifies ``engaged`` and ``x_rest``.
+
+    Notes:
+      Eq. 11: the rest positions "are reset each time the heels and/or the toes touch
+      the ground". ``g[13]`` (ground.latch) = point: each heel and toe is released as
+      soon as it rises above its rest point and latches anew at its next touchdown;
+      foot: a point that rises keeps its rest point (its force is zero above the
+      ground) while the other point of its foot is still on the ground, so its rest
+      point is reset only at a touchdown after the whole foot was off.
+    """
+    by_foot = g[13] == LATCH_FOOT
+    for k in range(N_CONTACT):
+        if engaged[k] and pos[k, 1] > terrain_height(x_rest[k], g):
+            j = (k + 2) % N_CONTACT             # the other point of the same foot
+            partner_down = engaged[j] and pos[j, 1] <= terrain_height(x_rest[j], g)
+            if not (by_foot and partner_down):
+                engaged[k] = False
+        if not engaged[k] and pos[k, 1] < terrain_height(pos[k, 0], g):
+            engaged[k] = True
+            x_rest[k] = pos[k, 0]
+
+
+@kernel
+def center_of_pressure(F: np.ndarray, x_r: np.ndarray, g: np.ndarray) -> tuple[float, float]:
+    """COP of eq. 22: x_cp = sum F_gy x_r / sum F_gy, y_cp = y_g(x_cp).
+
+    ``x_r`` is the x of each point used as its place of pressure (ERRATA 15: the
+    current contact x or the latched rest x). Returns (nan, nan) in flight.
+    """
+    total = 0.0
+    moment = 0.0
+    for k in range(N_CONTACT):
+        total += F[k, 1]
+        moment += F[k, 1] * x_r[k]
+    if total <= 0.0:
+        return math.nan, math.nan
+    x_cp = moment / total
+    return x_cp, terrain_height(x_cp, g)

@@ -1,0 +1,135 @@
+"""Passive joint torques, eq. 12 (with ERRATA 6), written once for every engine.
+
+Each joint j has the relative angle ``d_j = theta_a - theta_b`` of its upper and
+lower segment (see :mod:`taga_mj.body`) and its rate ``w_j``. In these terms
+eq. 12 reads (positive torque is extensor)::
+
+    trunk  T_p1 = b1 w + b3 f(d - 7pi/18) w + k1 f(d - 7pi/18) + b3 f(-d - pi/9) w - k1 f(-d - pi/9)
+    hips   T_p2,3 = b2 w + b3 f(d - pi/2) w + k2 f(d - pi/2) + b3 f(-d - pi/9) w - k2 f(-d - pi/9)
+    knees  T_p4,5 = -b2 w - b4 f(d) w - k1 f(d) - b3 f(-d - 5pi/6) w + k1 f(-d - 5pi/6)
+    ankles T_p6,7 = b2 w + b3 f(d - a0 - 2pi/9) w + k1 f(d - a0 - 2pi/9)
+                         + b3 f(a0 - d - 5pi/18) w - k1 f(a0 - d - 5pi/18)
+
+with a0 = ``ankle_neutral`` = 0.5760. ERRATA 6: the printed T_p4 ends in
+``- k1 f(theta5 - theta3 - 5pi/6)``; beyond the knee-flexion limit the torque must
+be extensor, so it is ``+ k1`` as in T_p5.
+
+The elastic terms make the free range of each joint (where only the small
+viscous term acts) the interval returned by :func:`joint_ranges`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .segments import JOINT_SEGMENTS, N_JOINT, TH
+from ..functions import f1
+from ...jit import inline_kernel, kernel
+from ...config.params import PassiveParams, pack_group
+
+#: Code in P of PassiveParams.knee_flex_limit = "printed" (T_p4's last sign as printed).
+KNEE_LIMIT_PLUS, KNEE_LIMIT_PRINTED = 0, 1
+
+_JA = tuple(int(j[0]) for j in JOINT_SEGMENTS)
+_JB = tuple(int(j[2]) for j in JOINT_SEGMENTS)
+
+
+@inline_kernel
+def joint_angle(theta: np.ndarray, j: int) -> float:
+    """d_j = theta_a - theta_b of joint j (eq. 12; a, b its upper and lower segment,
+    :data:`taga_mj.body.JOINT_SEGMENTS`); with rates in place of angles, its rate w_j."""
+    return theta[_JA[j]] - theta[_JB[j]]
+
+
+def joint_angles(theta: np.ndarray) -> np.ndarray:
+    """Relative joint angles d_j = theta_a - theta_b, (7,) [rad] (eq. 12, :func:`joint_angle`).
+
+    d is trunk flexion (trunk), hip flexion (hips), minus knee flexion (knees,
+    d <= 0 in the free range) and ankle dorsiflexion plus ``ankle_neutral``
+    (ankles). An extensor (positive) torque therefore decreases d at the trunk,
+    hips and ankles and increases it at the knees.
+    """
+    theta = np.ascontiguousarray(theta, dtype=float)
+    return np.array([joint_angle(theta, j) for j in range(N_JOINT)])
+
+
+def joint_ranges(p: PassiveParams) -> np.ndarray:
+    """(7, 2) lower and upper bounds of d_j inside which eq. 12's elastic limits are
+    inactive: trunk [-pi/9, 7pi/18], hips [-pi/9, pi/2], knees [-5pi/6, 0], ankles
+    [a0 - 5pi/18, a0 + 2pi/9]."""
+    a0 = p.ankle_neutral
+    trunk = (-math.pi / 9, 7 * math.pi / 18)
+    hip = (-math.pi / 9, math.pi / 2)
+    knee = (-5 * math.pi / 6, 0.0)
+    ankle = (a0 - 5 * math.pi / 18, a0 + 2 * math.pi / 9)
+    return np.array([trunk, hip, hip, knee, knee, ankle, ankle])
+
+
+@kernel
+def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
+                    T: np.ndarray) -> None:
+    """Eq. 12: passive joint torques T_p1..T_p7 [N m], extensor positive, into ``T``.
+
+    Args:
+      theta, dtheta: (8,) inertial angles and rates.
+      pp: the packed passive parameters (k1, k2, b1, b2, b3, b4, ankle_neutral,
+        knee_flex_limit),
+        :func:`taga_mj.params.pack_group` of :class:`PassiveParams`.
+      T: (7,) out.
+    """
+    k1, k2, b1, b2, b3, b4, a0 = pp[0], pp[1], pp[2], pp[3], pp[4], pp[5], pp[6]
+    knee_printed = pp[7] == KNEE_LIMIT_PRINTED
+    for j in range(N_JOINT):
+        d = joint_angle(theta, j)
+        w = joint_angle(dtheta, j)
+        if j == 0:      # T_p1, trunk
+            up, lo = f1(d - _7PI_18), f1(-d - _PI_9)
+            T[j] = b1 * w + b3 * up * w + k1 * up + b3 * lo * w - k1 * lo
+        elif j <= 2:    # T_p2, T_p3, hips
+            up, lo = f1(d - _PI_2), f1(-d - _PI_9)
+            T[j] = b2 * w + b3 * up * w + k2 * up + b3 * lo * w - k2 * lo
+        elif j <= 4:    # T_p4, T_p5, knees (ERRATA 6: + k1 beyond the flexion limit)
+            hyper, flex = f1(d), f1(-d - _5PI_6)
+            # eq. 12 prints T_p4's last term "- k1 f(theta5 - theta3 - 5pi/6)" and T_p5's
+            # "+ k1 f(theta6 - theta4 - 5pi/6)"; passive.knee_flex_limit = printed keeps T_p4's
+            sign = -1.0 if (j == 3 and knee_printed) else 1.0
+            T[j] = -b2 * w - b4 * hyper * w - k1 * hyper - b3 * flex * w + sign * k1 * flex
+        else:           # T_p6, T_p7, ankles
+            dors, plant = f1(d - a0 - _2PI_9), f1(a0 - d - _5PI_18)
+            T[j] = b2 * w + b3 * dors * w + k1 * dors + b3 * plant * w - k1 * plant
+
+
+_PI_2, _PI_9, _7PI_18 = math.pi / 2, math.pi / 9, 7 * math.pi / 18
+_5PI_6, _2PI_9, _5PI_18 = 5 * math.pi / 6, 2 * math.pi / 9, 5 * math.pi / 18
+
+#: Number of f(.) arguments of eq. 12 (two per joint), :func:`limit_arguments`.
+N_LIMIT_ARGS = 2 * N_JOINT
+
+
+@inline_kernel
+def limit_arguments(theta: np.ndarray, pp: np.ndarray, out: np.ndarray) -> None:
+    """The arguments of eq. 12's f's, (14,) into ``out``: for joint j, out[2 j] is the
+    one of the upper limit (trunk d - 7pi/18, hips d - pi/2, knees d, ankles
+    d - a0 - 2pi/9) and out[2 j + 1] the lower (trunk and hips -d - pi/9, knees
+    -d - 5pi/6, ankles a0 - d - 5pi/18): where :func:`passive_torques` has its kinks
+    (:mod:`taga_mj.switching`)."""
+    a0 = pp[6]
+    for j in range(N_JOINT):
+        d = joint_angle(theta, j)
+        if j == 0:
+            out[0], out[1] = d - _7PI_18, -d - _PI_9
+        elif j <= 2:
+            out[2 * j], out[2 * j + 1] = d - _PI_2, -d - _PI_9
+        elif j <= 4:
+            out[2 * j], out[2 * j + 1] = d, -d - _5PI_6
+        else:
+            out[2 * j], out[2 * j + 1] = d - a0 - _2PI_9, a0 - d - _5PI_18
+
+
+def passive_torques_q(q: np.ndarray, qd: np.ndarray, p: PassiveParams) -> np.ndarray:
+    """:func:`passive_torques` from the 24-coordinate state and the dataclass."""
+    T = np.empty(N_JOINT)
+    passive_torques(np.ascontiguousarray(q[TH]), np.ascontiguousarray(qd[TH]), pack_group(p), T)
+    return T

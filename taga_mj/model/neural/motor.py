@@ -1,0 +1,200 @@
+"""Motor commands (Fig. 5): the rhythmic force controller (eq. 29), the impedance
+controller (eq. 30), the muscle torques (eq. 9) and the joint torques (eq. 3, 15).
+
+The 20 muscles of Fig. 4B, in the paper's order (the sides from eq. 15: T_a2, the
+right hip, takes muscles 3, 4, 7, 8)::
+
+    1  rectus_abdominis     trunk flexor
+    2  erector_spinae       trunk extensor
+    3  iliopsoas_r          hip flexor             5  iliopsoas_l
+    4  gluteus_maximus_r    hip extensor           6  gluteus_maximus_l
+    7  rectus_femoris_r     hip flexor, knee extensor (eps1)     9  rectus_femoris_l
+    8  hamstrings_r         hip extensor, knee flexor (eps2)     10 hamstrings_l
+    11 biceps_femoris_short_r  knee flexor (short head)          13 biceps_femoris_short_l
+    12 vastus_r             knee extensor                        14 vastus_l
+    15 tibialis_anterior_r  ankle flexor                         17 tibialis_anterior_l
+    16 soleus_r             ankle extensor                       18 soleus_l
+    19 gastrocnemius_r      ankle extensor, knee flexor (eps3)   20 gastrocnemius_l
+
+A muscle torque T_mi >= 0 is the muscle's pull; eq. 15 turns the 20 into the 7
+joint torques, positive extensor (the convention of :mod:`taga_mj.body`).
+
+Every function is a kernel (:mod:`taga_mj.jit`) on the packed parameter spans
+``rhythmic`` (p1..p18), ``impedance`` (pi1..pi7) and ``muscle`` (eps1..eps3) of
+:func:`taga_mj.params.pack`.
+
+Errata applied: ERRATA 7 (eq. 29's right-limb terms T_mr3, T_mr4, T_mr7, T_mr8,
+T_mr12, T_mr15, T_mr16 read s_ron where s_lon is printed), ERRATA 5 (eq. 15's
+second T_a5 is T_a6), ERRATA 3 (eps1..eps3 are J(a)'s e1..e3).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..body.segments import JOINTS
+from ..functions import f1
+from ...jit import kernel
+from ...config.params import MuscleParams, pack_group
+from .sensory import ContactSignals
+
+MUSCLES: tuple[str, ...] = (
+    "rectus_abdominis", "erector_spinae",
+    "iliopsoas_r", "gluteus_maximus_r", "iliopsoas_l", "gluteus_maximus_l",
+    "rectus_femoris_r", "hamstrings_r", "rectus_femoris_l", "hamstrings_l",
+    "biceps_femoris_short_r", "vastus_r", "biceps_femoris_short_l", "vastus_l",
+    "tibialis_anterior_r", "soleus_r", "tibialis_anterior_l", "soleus_l",
+    "gastrocnemius_r", "gastrocnemius_l",
+)
+N_MUSCLE = len(MUSCLES)
+
+#: Code in P of RhythmicParams.right_contact = "printed" (eq. 29's s_lon as printed).
+RIGHT_CONTACT_S_RON, RIGHT_CONTACT_PRINTED = 0, 1
+#: Code in P of MuscleParams.second_Ta5 = "printed" (eq. 15 as printed: no T_a6).
+SECOND_TA5_T_A6, SECOND_TA5_PRINTED = 0, 1
+
+#: Reference angle of the pelvis in eq. 30 (T_mi3..T_mi6): 0.55 pi.
+PELVIS_REFERENCE = 0.55 * math.pi
+
+
+@kernel
+def rhythmic_torques(fu: np.ndarray, c: ContactSignals, s_rst: float, s_lst: float,
+                     rp: np.ndarray, T: np.ndarray) -> None:
+    """Muscle torques from the rhythm generator, T_mr1..T_mr20 of eq. 29 [N m], into
+    ``T`` (20,).
+
+    Args:
+      fu: the neurons' outputs f(u_1)..f(u_14).
+      c: the contact signals (eq. 24); s_rst, s_lst: eq. 26.
+      rp: p1..p18 (list J(d)).
+    Notes:
+      Eq. 29 with ERRATA 7: the right limb's terms use s_ron with s_roff, the
+      left limb's s_lon with s_loff. ``rp[18]`` (rhythmic.right_contact) = printed
+      reads them as printed: "T_mr3 = (s_lon p3 + s_roff p4) f(u3)", and likewise
+      T_mr4, T_mr7, T_mr8, T_mr12, T_mr15, T_mr16 (T_mr19 keeps its printed s_ron).
+    """
+    f1_, f2, f3, f4, f5, f6, f7, f8, f9, f10, f11, f12, f13, f14 = fu
+    p1, p2, p3, p4, p5, p6, p7, p8, p9 = rp[0], rp[1], rp[2], rp[3], rp[4], rp[5], rp[6], rp[7], rp[8]
+    p10, p11, p12, p13, p14, p15, p16, p17, p18 = (rp[9], rp[10], rp[11], rp[12], rp[13], rp[14],
+                                                   rp[15], rp[16], rp[17])
+    roff, lon, loff = c.s_roff, c.s_lon, c.s_loff
+    # rhythmic.right_contact: s_ron (ERRATA 7), or s_lon as printed in the right-limb terms
+    ron = lon if rp[18] == RIGHT_CONTACT_PRINTED else c.s_ron
+    T[0] = p1 * f1_                               # T_mr1
+    T[1] = p2 * f2                                # T_mr2
+    T[2] = (ron * p3 + roff * p4) * f3            # T_mr3
+    T[3] = (ron * p5 + roff * p6) * f4            # T_mr4
+    T[4] = (lon * p3 + loff * p4) * f5            # T_mr5
+    T[5] = (lon * p5 + loff * p6) * f6            # T_mr6
+    T[6] = (ron * p7 + roff * p8) * f3            # T_mr7
+    T[7] = (ron * p9 + roff * p10) * f4           # T_mr8
+    T[8] = (lon * p7 + loff * p8) * f5            # T_mr9
+    T[9] = (lon * p9 + loff * p10) * f6           # T_mr10
+    T[10] = s_lst * p11 * f7                      # T_mr11
+    T[11] = (ron * p12 + roff * p13) * f8         # T_mr12
+    T[12] = s_rst * p11 * f9                      # T_mr13
+    T[13] = (lon * p12 + loff * p13) * f10        # T_mr14
+    T[14] = (ron * p14 + roff * p15) * f11        # T_mr15
+    T[15] = (ron * p16 + roff * p17) * f12        # T_mr16
+    T[16] = (lon * p14 + loff * p15) * f13        # T_mr17
+    T[17] = (lon * p16 + loff * p17) * f14        # T_mr18
+    T[18] = c.s_ron * p18 * f12                   # T_mr19 (s_ron as printed)
+    T[19] = lon * p18 * f14                       # T_mr20
+
+
+@kernel
+def impedance_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
+                      s_rst: float, s_lst: float, ip: np.ndarray, T: np.ndarray) -> None:
+    """Muscle torques from the impedance controller, T_mi1..T_mi20 of eq. 30 [N m],
+    into ``T`` (20,).
+
+    Args:
+      theta, dtheta: the 8 inertial angles and rates (paper theta_1..theta_8).
+      ip: pi1..pi7 (list J(f)).
+    Notes:
+      Eq. 30 as printed: trunk always; hips (through the pelvis angle) while
+      that foot is on the ground; knee extensors and ankle viscosity in that
+      limb's half of the cycle (s_rst, s_lst). T_mi7..T_mi11, T_mi13, T_mi19,
+      T_mi20 are zero.
+    """
+    th1, th2, th3, th4, th5, th6 = theta[0], theta[1], theta[2], theta[3], theta[4], theta[5]
+    w1, w2, w3, w4, w5, w6, w7, w8 = dtheta
+    pi1, pi2, pi3, pi4, pi5, pi6, pi7 = ip
+    ron, lon = c.s_ron, c.s_lon
+    flex_pelvis = pi3 * f1(PELVIS_REFERENCE - th2) + pi4 * f1(-w2)
+    ext_pelvis = pi3 * f1(th2 - PELVIS_REFERENCE) + pi4 * f1(w2)
+    T[:] = 0.0                                             # T_mi7..T_mi11, T_mi13, T_mi19, T_mi20
+    T[0] = pi1 * f1(th2 - th1) + pi2 * f1(w2 - w1)         # T_mi1
+    T[1] = pi1 * f1(th1 - th2) + pi2 * f1(w1 - w2)         # T_mi2
+    T[2], T[3] = ron * flex_pelvis, ron * ext_pelvis       # T_mi3, T_mi4
+    T[4], T[5] = lon * flex_pelvis, lon * ext_pelvis       # T_mi5, T_mi6
+    T[11] = s_rst * pi5 * f1(th5 - th3) + s_rst * pi6 * f1(w5 - w3)   # T_mi12
+    T[13] = s_lst * pi5 * f1(th6 - th4) + s_lst * pi6 * f1(w6 - w4)   # T_mi14
+    T[14] = s_rst * pi7 * f1(w7 - w5)                      # T_mi15
+    T[15] = s_rst * pi7 * f1(w5 - w7)                      # T_mi16
+    T[16] = s_lst * pi7 * f1(w8 - w6)                      # T_mi17
+    T[17] = s_lst * pi7 * f1(w6 - w8)                      # T_mi18
+
+
+@kernel
+def muscle_torques(T_mr: np.ndarray, T_mi: np.ndarray, T_m: np.ndarray) -> None:
+    """Eq. 9: T_mi = T_mri + T_mii, the total torque of each of the 20 muscles, into T_m."""
+    for i in range(T_m.shape[0]):
+        T_m[i] = T_mr[i] + T_mi[i]
+
+
+@kernel
+def fill_joint_matrix(mp: np.ndarray, C: np.ndarray) -> None:
+    """C of eq. 3, (7, 20), into ``C``; ``mp`` = (eps1, eps2, eps3, second_Ta5). See
+    :func:`joint_matrix`."""
+    e1, e2, e3 = mp[0], mp[1], mp[2]
+    C[:, :] = 0.0
+    # (joint, muscle) in the paper's 1-based numbering, eq. 15 with ERRATA 5
+    C[1 - 1, 2 - 1], C[1 - 1, 1 - 1] = 1.0, -1.0
+    C[2 - 1, 4 - 1], C[2 - 1, 3 - 1], C[2 - 1, 8 - 1], C[2 - 1, 7 - 1] = 1.0, -1.0, 1.0, -1.0
+    C[3 - 1, 6 - 1], C[3 - 1, 5 - 1], C[3 - 1, 10 - 1], C[3 - 1, 9 - 1] = 1.0, -1.0, 1.0, -1.0
+    C[4 - 1, 12 - 1], C[4 - 1, 11 - 1] = 1.0, -1.0
+    C[4 - 1, 7 - 1], C[4 - 1, 8 - 1], C[4 - 1, 19 - 1] = e1, -e2, -e3
+    C[5 - 1, 14 - 1], C[5 - 1, 13 - 1] = 1.0, -1.0
+    C[5 - 1, 9 - 1], C[5 - 1, 10 - 1], C[5 - 1, 20 - 1] = e1, -e2, -e3
+    C[6 - 1, 16 - 1], C[6 - 1, 15 - 1], C[6 - 1, 19 - 1] = 1.0, -1.0, 1.0
+    if mp[3] == SECOND_TA5_PRINTED:
+        # muscle.second_Ta5 = printed: eq. 15 prints "T_a5 = T_m16 - T_m15 + T_m19" a second
+        # time and no T_a6; the first T_a5 (the left knee, T_a4's mirror) is kept and the
+        # right ankle has no active torque
+        C[6 - 1, :] = 0.0
+    C[7 - 1, 18 - 1], C[7 - 1, 17 - 1], C[7 - 1, 20 - 1] = 1.0, -1.0, 1.0
+
+
+def joint_matrix(m: MuscleParams) -> np.ndarray:
+    """C of eq. 3, (7, 20): T_a = C T_m, rows :data:`taga_mj.body.JOINTS`, columns
+    :data:`MUSCLES`.
+
+    Notes:
+      Eq. 15 with ERRATA 5 (paper indices, T_a positive extensor)::
+
+        T_a1 = T_m2 - T_m1
+        T_a2 = T_m4 - T_m3 + T_m8 - T_m7
+        T_a3 = T_m6 - T_m5 + T_m10 - T_m9
+        T_a4 = T_m12 - T_m11 + eps1 T_m7 - eps2 T_m8 - eps3 T_m19
+        T_a5 = T_m14 - T_m13 + eps1 T_m9 - eps2 T_m10 - eps3 T_m20
+        T_a6 = T_m16 - T_m15 + T_m19
+        T_a7 = T_m18 - T_m17 + T_m20
+    """
+    C = np.empty((len(JOINTS), N_MUSCLE))
+    fill_joint_matrix(pack_group(m), C)
+    C.setflags(write=False)
+    return C
+
+
+@kernel
+def joint_torques(C: np.ndarray, T_m: np.ndarray, T_a: np.ndarray) -> None:
+    """Eq. 3 / 15: the active joint torques T_a = C T_m, (7,) [N m], extensor positive,
+    into ``T_a``."""
+    for i in range(C.shape[0]):
+        s = 0.0
+        for j in range(C.shape[1]):
+            s += C[i, j] * T_m[j]
+        T_a[i] = s

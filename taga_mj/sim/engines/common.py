@@ -1,0 +1,186 @@
+"""What the two engines share around the one loop: the kernel model of an engine, the
+start state, one instant evaluated for analysis, single steps, and the one factory
+from names to engines (:func:`make_engine`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...model.body import segments as B
+from .. import loop
+from ..state import BodyFrame, Controller, SimState
+from ...model.body.ground import ContactLatch, update_latches
+from ...errors import ConfigError
+from ...config.params import Config
+
+#: (engine, mode, integrator) names the factory accepts.
+ENGINES = ("mujoco", "reference")
+#: The MuJoCo engine's default scheme: ``coupled``, one RK4 over body and controller with
+#: every force (eq. 11, eq. 12, the muscle torques) evaluated at each stage. With located
+#: switching (params.SimParams) it is the default because its walk/fall outcomes agree
+#: at every step and its limit cycle is periodic to 3e-8 (issue 17; README, "Does the
+#: outcome converge?", the ranked claims table). Options that need MuJoCo's own step
+#: (an integrator other than RK4, MuJoCo's own contact) take ``native``.
+DEFAULT_MODE = "coupled"
+
+
+def default_mode(integrator: str = "rk4", contact: str = "paper",
+                 engine: str = "mujoco") -> str:
+    """The scheme when none is named: :data:`DEFAULT_MODE`, or ``native`` where
+    ``integrator`` or ``contact`` needs mj_step, and for the reference engine (which has
+    no modes; ``native`` is what its records say)."""
+    if engine == "reference" or integrator != "rk4" or contact != "paper":
+        return "native"
+    return DEFAULT_MODE
+
+
+def make_engine(cfg: Config, engine: str = "mujoco", *, mode: str | None = None,
+                integrator: str = "rk4", contact: str = "paper", joints: str | None = None,
+                **switches: bool):
+    """The one factory: an engine from its names (the CLI, analysis, cross-validation
+    and tests build engines here). ``mode`` None: :func:`default_mode`. ``switches``:
+    gravity, ground, passive."""
+    if mode is None:
+        mode = default_mode(integrator, contact)
+    if engine == "reference":
+        from ...model.body.dynamics import ReferenceEngine
+        if contact != "paper" or joints not in (None, "paper"):
+            raise ValueError("the reference engine has the paper's contact only (eq. 11, "
+                             "eq. 12)")
+        return ReferenceEngine(cfg, **switches)
+    if engine == "mujoco":
+        from .mujoco import MujocoEngine
+        return MujocoEngine(cfg, mode=mode, integrator=integrator, contact=contact,
+                            joints=joints, **switches)
+    raise ValueError(f"engine {engine!r}: choose one of {', '.join(ENGINES)}")
+
+
+_EMPTY_F = np.zeros(0)
+
+
+def check_numerics(sim, scheme: str, contact: str) -> None:
+    """Refuse numerical settings (``cfg.sim``) that mean nothing for the scheme: Gill's
+    method is the paper's schemes' (coupled, reference), and located switching needs
+    the paper's contact (MuJoCo's own contact switches inside mj_step)."""
+    if sim.rk != "classic" and scheme == "native":
+        raise ConfigError(f"sim.rk = {sim.rk!r}: the native scheme steps with MuJoCo's own "
+                          "integrator (--integrator); choose 'classic', or --mode coupled or "
+                          "--engine reference")
+    if sim.switching == "located" and contact != "paper":
+        raise ConfigError("sim.switching = 'located' (the default): MuJoCo's own contact "
+                          "(--contact mujoco) switches inside mj_step, where it cannot be "
+                          "located; add --switching held (--set sim.switching=held), or use "
+                          "--config mujoco, which holds the switches")
+
+
+def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str) -> loop.Model:
+    """The :class:`taga_mj.loop.Model` of ``engine`` for a controller of kind
+    ``ctrl_kind`` with ``n_c`` states (``torque``: its data for the TORQUE kind)."""
+    from ..state import torque_spec
+    tq = torque or torque_spec()
+    hold = dict(hold_d0=tq["d0"], hold_K=tq["K"], hold_D=tq["D"], hold_sign=tq["sign"],
+                hold_balance=tq["balance"], sine_A=np.ascontiguousarray(tq["A"]),
+                sine_w=np.ascontiguousarray(tq["w"]), sine_phi=np.ascontiguousarray(tq["phi"]))
+    sim = engine.cfg.sim
+    check_numerics(sim, scheme, getattr(engine, "contact", "paper"))
+    num = dict(located=sim.switching == "located", rk=loop.RK[sim.rk])
+    if scheme == "reference":
+        co = engine.coords.arrays
+        empty2 = np.zeros((0, 6))
+        no_i = lambda n: np.zeros(n, dtype=np.int64)  # noqa: E731
+        return loop.Model(loop.REFERENCE, engine.dt, engine.body_arrays, co,
+                          engine.use_ground, engine.use_passive, engine.use_gravity,
+                          engine.project_velocities, False, False, 0, 0, _EMPTY_F, _EMPTY_F,
+                          _EMPTY_F, _EMPTY_F, empty2, no_i(B.N_SEG), _EMPTY_F, no_i(4),
+                          no_i(B.N_JOINT), no_i(B.N_JOINT), np.zeros(B.N_JOINT),
+                          np.zeros(B.N_JOINT), np.zeros(B.N_JOINT), ctrl_kind, n_c,
+                          timestep=_EMPTY_F, **num, **hold)
+    m, d = engine.model, engine.data
+    adr = lambda names: np.array([m.sensor_adr[m.sensor(n).id] for n in names],  # noqa: E731
+                                 dtype=np.int64)
+    dof = engine.hinge_dof
+    return loop.Model(loop.SCHEMES[scheme], engine.dt, engine.body_arrays, engine.coords.arrays,
+                      engine.use_ground, engine.use_passive, engine.use_gravity, False,
+                      engine.contact == "mujoco", engine.joints == "mujoco", m._address,
+                      d._address, d.qpos, d.qvel,
+                      d.qacc, d.ctrl, d.xfrc_applied, engine.seg_body, d.sensordata,
+                      adr([f"grf_{s}" for s in B.CONTACTS]),
+                      adr([f"limit_{j}" for j in B.JOINTS]), dof,
+                      engine.gear, m.dof_damping[dof].copy(),
+                      np.array([m.joint(j).range.mean() for j in B.JOINTS]),
+                      ctrl_kind, n_c, timestep=engine.timestep_view, **num, **hold)
+
+
+def initial_state(engine, controller: Controller, q=None, qd=None, t: float = 0.0) -> SimState:
+    """The start state: list K's body unless given (for MuJoCo, projected onto the
+    constraints by the coordinate map), the controller's initial state, and latches
+    for every point already below the ground."""
+    if q is None or qd is None:
+        q0, qd0 = B.initial_state(engine.cfg, engine.geom)
+        q = q0 if q is None else q
+        qd = qd0 if qd is None else qd
+    q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
+    coords = getattr(engine, "coords", None)
+    if coords is not None:
+        q, qd = coords.to_inertial(*coords.from_inertial(q, qd))
+    st = SimState(t, q, qd, np.array(controller.initial_state(), dtype=float))
+    if engine.use_ground:
+        pos, _, _ = B.contact_kinematics(st.q, st.qd, engine.cfg.body)
+        update_latches(pos, st.latch.engaged, st.latch.x_rest, engine.terrain.packed)
+    engine.after_run(st)
+    return st
+
+
+def frame(engine, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFrame:
+    """The body at one instant as a controller sees it (:func:`taga_mj.loop.body_forces`;
+    for MuJoCo's contact, MuJoCo's own contact forces and limit torques)."""
+    runner = _runner(engine, None)
+    s = runner.scratch
+    q, qd = np.asarray(q, float), np.asarray(qd, float)
+    s.kin_ok[0] = False
+    loop.body_forces(q, qd, latch.engaged, latch.x_rest, runner.model, runner.P, s)
+    if runner.model.mj_ground or runner.model.mj_joints:
+        loop.mujoco_frame(q, qd, runner.model, s.F_g, s.T_p)
+    F_g, T_p = s.F_g.copy(), s.T_p.copy()
+    return BodyFrame(q, qd, s.pos.copy(), s.vel.copy(), F_g, latch, T_p)
+
+
+def evaluate(engine, t, q, qd, c, latch: ContactLatch, controller: Controller) -> dict:
+    """Everything at one instant, for analysis: ``qdd`` (24,), ``F`` (14 joint forces of
+    eq. 10), ``F_g``, ``T_p``, ``T_a``, ``dc``, ``pos``, ``vel`` (and ``qacc`` for MuJoCo)."""
+    runner = _runner(engine, controller)
+    s, m = runner.scratch, runner.model
+    q, qd = np.asarray(q, float), np.asarray(qd, float)
+    dc = runner.evaluate(t, q, qd, np.asarray(c, float), latch)
+    out = {"F_g": s.F_g.copy(), "T_p": s.T_p.copy(), "T_a": s.T_a.copy(), "dc": dc,
+           "pos": s.pos.copy(), "vel": s.vel.copy()}
+    if m.scheme == loop.REFERENCE:
+        from ...model.body.dynamics import accelerations
+        qdd = np.empty(B.N_Q)
+        accelerations(q, qd, s.r, s.F_g, s.T_p, s.T_a, np.zeros(B.N_Q), m.body, m.use_gravity,
+                      s.ref, qdd)
+        out.update(qdd=qdd, F=s.ref.F.copy())
+    else:
+        out.update(engine._accelerations(t, q, qd, m, runner.sched, s))
+    return out
+
+
+def _runner(engine, controller):
+    """A :class:`taga_mj.simulate.Runner` of ``engine`` for ``controller`` (cached by
+    the controller's identity; None: no torques)."""
+    from ..state import ZeroTorques
+    from ..simulate import Runner
+    key = id(controller)
+    r = engine._runners.get(key)
+    if r is None or r.controller is not controller and controller is not None:
+        r = Runner(engine, controller if controller is not None else ZeroTorques())
+        if len(engine._runners) > 8:
+            engine._runners.clear()
+        engine._runners[key] = r
+    return r
+
+
+def step(engine, st: SimState, controller: Controller) -> SimState:
+    """One step of ``st`` (in place) through the one loop (no records, no fall check)."""
+    _runner(engine, controller).advance(st, 1, check_fall=False)
+    return st

@@ -1,0 +1,957 @@
+"""The one closed loop: every engine, every controller, whole runs in compiled code.
+
+A run is a call of :func:`run_steps`, a kernel (:mod:`taga_mj.jit`) that advances
+the body, the controller and the ground latches step after step, checks for a fall
+after every step, notes every touchdown and lift-off (at the step's end with
+``sim.switching = "held"``; at the crossing itself with ``"located"``, where
+:func:`step_located` splits the step at every switch of :mod:`taga_mj.switching`), and
+writes a record every ``record_dt`` into preallocated arrays; it returns to Python
+only when the run (or a chunk of it, for progress output) is done, at a fall, or
+when the event buffer is full. :func:`taga_mj.simulate.simulate` drives it.
+
+The three schemes (``Model.scheme``):
+
+* ``NATIVE``: MuJoCo's ``mj_step`` (RK4 or implicitfast, as set on the model).
+  Ground (eq. 11), passive (eq. 12) and active torques are computed once at the
+  start of the step and held over it; the controller's state is advanced by
+  classical RK4 with the body held (its sensory state fixed, eq. 8 re-evaluated
+  at each stage).
+* ``COUPLED``: the paper's scheme in MuJoCo's minimal coordinates, one classical
+  RK4 over (qpos, qvel) and the controller state, every stage evaluating eq. 11,
+  eq. 12 and the controller and calling ``mj_forward`` for the accelerations.
+* ``REFERENCE``: the paper's Appendix (eq. 16-19, :mod:`taga_mj.reference`), the
+  same RK4 over (q, qd, c) with the velocity projection of eq. 19 after each step.
+
+RK4 is written once, :func:`rk4_combine`, for all of them.
+
+Controllers (``Model.ctrl_kind``): ``NEURAL`` (:func:`taga_mj.controller.
+neural_controller`), ``TORQUE`` (joint torques as data: a PD hold of a posture
+plus a sum of sines, which covers the passive body, the seeded random torques and
+the posture holds of the checks) and ``PYTHON`` (any object with the
+:class:`~taga_mj.engine.Controller` protocol, called from the compiled loop
+through numba's object mode at every stage: the interpreted path for users' own
+controllers).
+
+Perturbations are data (:class:`taga_mj.schedule.Schedule`), not callbacks.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import objmode
+
+from ..model.body import segments as B
+from ..model.body.segments import N_JOINT, N_Q, N_SEG, BodyArrays, contact_points
+from ..model.neural.controller import U0, Work, derive, neural_controller, neural_rates
+from ..model.body.coords import CoordArrays, from_inertial, to_inertial
+from ..model.body.ground import ground_forces, update_latches
+from ..jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
+from ..config.params import GROUND0, GROUND1, PASSIVE0, PASSIVE1, SENS0, SENS1
+from ..model.body.passive import joint_angle, passive_torques
+from ..model.body.dynamics import RefWork, accelerations, project_velocities
+from .switching import (KINDS, N_SWITCH, TOL_T, crossed_breakpoint, earliest_change,
+                        next_time_event, switch_values)
+
+NATIVE, COUPLED, REFERENCE = 0, 1, 2
+SCHEMES = {"native": NATIVE, "coupled": COUPLED, "reference": REFERENCE}
+#: The 4-stage method of the coupled and reference schemes (sim.rk; native's controller
+#: stages are classical RK4 always).
+CLASSIC, GILL = 0, 1
+RK = {"classic": CLASSIC, "gill": GILL}
+#: Located switching: at most this many crossings are located in one step (the rest of
+#: a step that has more is taken as one, held; Scratch.stats counts both).
+MAX_LOCATED = 64
+#: Regula-falsi iterations per crossing at most (each halves the bracket at least every
+#: second one).
+MAX_ITER = 80
+NEURAL, TORQUE, PYTHON = 0, 1, 2
+
+#: Fall criteria: pelvis below 0.6 m, trunk tilted over 45 deg.
+PELVIS_MIN_HEIGHT = 0.6
+TRUNK_TILT_MAX = math.radians(45.0)
+
+#: Return codes of :func:`run_steps`.
+RUNNING, FELL_PELVIS, FELL_TRUNK, DIVERGED, EVENTS_FULL = 0, 1, 2, 3, 4
+
+# Columns of the record array (one row per record), after t, q, qd.
+R_T = 0
+R_Q = 1
+R_QD = R_Q + N_Q
+R_FG = R_QD + N_Q              # F_g (4, 2) flattened
+R_TP = R_FG + 8
+R_TA = R_TP + N_JOINT
+R_Q27 = R_TA + N_JOINT         # Q (14,)
+R_S = R_Q27 + 14
+R_ANGLE = R_S + 14             # sensory.ANGLE_FIELDS (8,)
+R_CONTACT = R_ANGLE + 8        # (6,)
+R_SG = R_CONTACT + 6           # s_g1..s_g6, s_rst, s_lst (8,)
+R_TMR = R_SG + 8
+R_TMI = R_TMR + 20
+R_TM = R_TMI + 20
+N_COLS = R_TM + 20
+
+# Columns of the event array (one row per latch change): t, the point (index in
+# body.CONTACTS), 1 touchdown / 0 lift-off, then the state just after the change: the
+# latches (engaged, x_rest), q, qd (inertial, N_Q each) and c (the rest of the row).
+# With sim.switching = located that state is where the loop landed on the crossing
+# (within switching.TOL_T of it); held, the end of the step. taga_mj.floquet's loop map
+# reads it.
+EV_T, EV_POINT, EV_ON = 0, 1, 2
+EV_ENGAGED = 3
+EV_REST = EV_ENGAGED + 4
+EV_Q = EV_REST + 4
+EV_QD = EV_Q + N_Q
+EV_C = EV_QD + N_Q
+
+_HALF_PI = math.pi / 2
+#: Columns of MuJoCo's xfrc_applied (force x, y, z, torque x, y, z, world frame): the
+#: paper's x force, its y force (MuJoCo's z), and its clockwise torque (about +y, coords.py).
+XFRC_FX, XFRC_FZ, XFRC_TY = 0, 2, 4
+
+
+class Model(NamedTuple):
+    """Everything fixed for a run (see :func:`taga_mj.simulate.simulate`)."""
+
+    scheme: int
+    dt: float
+    body: BodyArrays
+    coords: CoordArrays
+    use_ground: bool
+    use_passive: bool
+    use_gravity: bool
+    project: bool
+    mj_ground: bool             # MuJoCo's own contact instead of eq. 11 (native only)
+    mj_joints: bool             # MuJoCo's own joint limits and damping instead of eq. 12
+    m_ptr: int                  # MjModel._address (0 for the reference engine)
+    d_ptr: int                  # MjData._address
+    qpos: np.ndarray            # views of MjData (size 0 for the reference engine)
+    qvel: np.ndarray
+    qacc: np.ndarray
+    ctrl: np.ndarray
+    xfrc: np.ndarray
+    seg_body: np.ndarray        # (8,) MuJoCo body id of each segment
+    sensordata: np.ndarray      # view of MjData.sensordata (MuJoCo's own contact/limits)
+    grf_adr: np.ndarray         # (4,) sensordata address of each grf_<point> sensor
+    limit_adr: np.ndarray       # (7,) sensordata address of each limit_<joint> sensor
+    hinge_dof: np.ndarray       # (7,) dof (= qpos address, mjcf.compile_model) of each hinge
+    gear: np.ndarray            # (7,) motor gear (sign of the hinge in A^T C)
+    hinge_damping: np.ndarray   # (7,) MuJoCo's damping of each hinge (eq. 12's b1, b2)
+    hinge_mid: np.ndarray       # (7,) middle of each hinge's range (which limit is near)
+    ctrl_kind: int
+    n_c: int                    # controller state size
+    located: bool               # sim.switching == "located" (taga_mj.switching)
+    rk: int                     # CLASSIC or GILL (coupled and reference schemes)
+    timestep: np.ndarray        # (1,) view of MjModel.opt.timestep (native; size 0 else)
+    hold_d0: np.ndarray         # TORQUE: (7,) posture, K, D (7,) gains, sign (7,)
+    hold_K: np.ndarray
+    hold_D: np.ndarray
+    hold_sign: np.ndarray
+    hold_balance: float         # TORQUE: ankle-strategy damping on the shank rates
+    sine_A: np.ndarray          # TORQUE: (7, m) sum of A sin(w t + phi)
+    sine_w: np.ndarray
+    sine_phi: np.ndarray
+
+
+class Schedule(NamedTuple):
+    """Perturbations as arrays (built by :mod:`taga_mj.schedule`).
+
+    pulses: (n, 6) rows (segment, t_on, t_off, F_x [N], F_y [N], M [N m, clockwise]) at
+      the segment's centre of mass, active for t_on <= t < t_off.
+    u0: (n, 2) rows (t, u0): a piecewise-linear time course of the tonic input (held
+      before the first and after the last row); empty: P's u0.
+    periodic: (n, 6) rows (neuron, amplitude, frequency [Hz], phase [rad], t_on, t_off):
+      amplitude sin(2 pi f t + phase) added to that neuron's input.
+    changes: (n, 3) rows (t, index in P, value), sorted by t, applied at the first step
+      starting at or after t.
+    """
+
+    pulses: np.ndarray
+    u0: np.ndarray
+    periodic: np.ndarray
+    changes: np.ndarray
+
+
+class Scratch(NamedTuple):
+    """Work arrays of the loop, allocated once per run (:func:`new_scratch`); n_x is 10
+    (qpos, qvel) for MuJoCo and 24 (q, qd) for the reference engine."""
+
+    pos: np.ndarray     # (4, 2) heel/toe positions, velocities, offsets
+    vel: np.ndarray
+    r: np.ndarray
+    F_g: np.ndarray     # (4, 2)
+    T_p: np.ndarray     # (7,)
+    T_a: np.ndarray     # (7,)
+    T_tmp: np.ndarray   # (7,) scratch
+    added: np.ndarray   # (14,) perturbation input to the neurons
+    kx: np.ndarray      # (4, n_x) RK4 stage rates of the positions
+    kv: np.ndarray      # (4, n_x) of the velocities
+    kc: np.ndarray      # (4, n_c) of the controller state
+    x0: np.ndarray      # (n_x,) coupled: qpos, qvel at the start of the step
+    v0: np.ndarray
+    x: np.ndarray       # (n_x,) stage positions, velocities, controller state
+    v: np.ndarray
+    c: np.ndarray
+    q: np.ndarray       # (24,) stage inertial state
+    qd: np.ndarray
+    Q_ext: np.ndarray   # (24,) scheduled pulses as generalised forces (reference)
+    ref: RefWork        # reference-engine workspace
+    prev: np.ndarray    # (4,) bool latches before the step
+    kin_ok: np.ndarray  # (1,) bool: pos, vel, r hold the kinematics of the current state
+    sw: np.ndarray      # (4, N_SWITCH) located switching: values at start, trial, lo, hi
+    q_s: np.ndarray     # (24,) located switching: the (sub)step's start state
+    qd_s: np.ndarray
+    c_s: np.ndarray     # (n_c,)
+    q_h: np.ndarray     # (24,) located switching: the state at the bracket's far end
+    qd_h: np.ndarray
+    c_h: np.ndarray     # (n_c,)
+    eval_ok: np.ndarray  # (1,) bool: s, w hold the evaluation at the current state (located)
+    stats: np.ndarray   # (3 + N_SWITCH,) int: crossings located, trial sub-steps, steps over
+    #                     MAX_LOCATED, then the crossings located of each function
+
+
+def new_scratch(n_x: int, n_c: int) -> Scratch:
+    """A zeroed :class:`Scratch` for n_x positions (and velocities) and n_c controller
+    states."""
+    from ..model.body.dynamics import new_ref_work
+    z = np.zeros
+    fields = dict(pos=(4, 2), vel=(4, 2), r=(4, 2), F_g=(4, 2), T_p=N_JOINT, T_a=N_JOINT,
+                  T_tmp=N_JOINT, added=14, kx=(4, n_x), kv=(4, n_x), kc=(4, n_c), x0=n_x,
+                  v0=n_x, x=n_x, v=n_x, c=n_c, q=N_Q, qd=N_Q, Q_ext=N_Q,
+                  sw=(4, N_SWITCH), q_s=N_Q, qd_s=N_Q, c_s=n_c, q_h=N_Q, qd_h=N_Q, c_h=n_c)
+    return Scratch(**{k: z(v) for k, v in fields.items()}, ref=new_ref_work(),
+                   prev=z(4, dtype=np.bool_), kin_ok=z(1, dtype=np.bool_),
+                   eval_ok=z(1, dtype=np.bool_),
+                   stats=z(3 + N_SWITCH, dtype=np.int64))
+
+
+# -- the schedule ------------------------------------------------------------------------
+
+@inline_kernel
+def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, added: np.ndarray) -> None:
+    """At time t: the tonic input u0 of a u0 time course (into P; without a course P's
+    u0 stands, whatever parameter changes made it) and the added neural inputs (into
+    ``added``)."""
+    n = sched.u0.shape[0]
+    if n > 0:
+        tab = sched.u0
+        if t <= tab[0, 0]:
+            P[U0] = tab[0, 1]
+        elif t >= tab[n - 1, 0]:
+            P[U0] = tab[n - 1, 1]
+        else:
+            k = 0
+            while tab[k + 1, 0] < t:
+                k += 1
+            a = (t - tab[k, 0]) / (tab[k + 1, 0] - tab[k, 0])
+            P[U0] = tab[k, 1] + a * (tab[k + 1, 1] - tab[k, 1])
+    if sched.periodic.shape[0] == 0:
+        return                          # added stays zero
+    added[:] = 0.0
+    for k in range(sched.periodic.shape[0]):
+        row = sched.periodic[k]
+        if row[4] <= t < row[5]:
+            added[int(row[0])] += row[1] * math.sin(2.0 * math.pi * row[2] * t + row[3])
+
+
+# -- the controllers ---------------------------------------------------------------------
+
+def _python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc):
+    """Object-mode call of the user's Python controller (slot set by simulate)."""
+    from .state import BodyFrame
+    from ..model.body.ground import ContactLatch
+    fr = BodyFrame(q.copy(), qd.copy(), pos.copy(), vel.copy(), F_g.copy(),
+                   ContactLatch(engaged.copy(), x_rest.copy()), T_p.copy())
+    ta, rate = PYTHON_CONTROLLER[0](t, fr, c.copy())
+    T_a[:] = ta
+    if dc.shape[0]:
+        dc[:] = rate
+
+
+#: The Python controller of the running PYTHON-kind loop (one per process at a time).
+PYTHON_CONTROLLER: list = [None]
+
+
+@call_kernel
+def python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc) -> None:
+    """The PYTHON controller at one stage, through numba's object mode."""
+    with objmode():
+        _python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc)
+
+
+@inline_kernel
+def hold_torques(t: float, q: np.ndarray, qd: np.ndarray, m: Model, T_a: np.ndarray) -> None:
+    """TORQUE controller: T = -sign (K (d - d0) + D w) + balance + sum_k A sin(w t + phi),
+    with d, w the joint angles and rates of eq. 12."""
+    th = 2 * N_SEG
+    for j in range(N_JOINT):
+        d = joint_angle(q[th:], j)
+        w = joint_angle(qd[th:], j)
+        s = 0.0
+        for k in range(m.sine_A.shape[1]):
+            s += m.sine_A[j, k] * math.sin(m.sine_w[j, k] * t + m.sine_phi[j, k])
+        T_a[j] = -m.hold_sign[j] * (m.hold_K[j] * (d - m.hold_d0[j]) + m.hold_D[j] * w) + s
+    if m.hold_balance != 0.0:
+        T_a[5] += m.hold_balance * qd[th + B.SHANK_R]
+        T_a[6] += m.hold_balance * qd[th + B.SHANK_L]
+
+
+@inline_kernel
+def body_forces(q: np.ndarray, qd: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
+                m: Model, P: np.ndarray, s: Scratch) -> None:
+    """The body at one instant: heel/toe kinematics, ground forces (eq. 11) and passive
+    torques (eq. 12) into s.pos, s.vel, s.r, s.F_g, s.T_p. The kinematics are taken as
+    they are when s.kin_ok says the loop has just computed them for this state (after a
+    step, for the latches)."""
+    if not s.kin_ok[0]:
+        contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
+    s.kin_ok[0] = False
+    if m.use_ground and not m.mj_ground:
+        ground_forces(s.pos, s.vel, engaged, x_rest, P[GROUND0:GROUND1], s.F_g)
+    else:
+        s.F_g[:, :] = 0.0
+    if m.use_passive and not m.mj_joints:
+        passive_torques(q[2 * N_SEG:], qd[2 * N_SEG:], P[PASSIVE0:PASSIVE1], s.T_p)
+    else:
+        s.T_p[:] = 0.0
+
+
+@inline_kernel
+def evaluate(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
+             x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
+             s: Scratch, w: Work, dc: np.ndarray) -> None:
+    """One stage: the body's forces, then the controller (T_a into s.T_a, dc/dt into dc)."""
+    body_forces(q, qd, engaged, x_rest, m, P, s)
+    if m.mj_ground or m.mj_joints:
+        mujoco_frame(q, qd, m, s.F_g, s.T_p)
+    if m.ctrl_kind == NEURAL:
+        schedule_inputs(t, sched, P, s.added)
+        neural_controller(q, qd, s.pos, s.F_g, x_rest, c, m.body.mass, P, w, s.added, dc)
+        copy_into(w.T_a, s.T_a)
+    elif m.ctrl_kind == TORQUE:
+        hold_torques(t, q, qd, m, s.T_a)
+    else:
+        python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_a, dc)
+
+
+@inline_kernel
+def mujoco_frame(q: np.ndarray, qd: np.ndarray, m: Model, F_g: np.ndarray,
+                 T_p: np.ndarray) -> None:
+    """MuJoCo's own contact forces into F_g (``m.mj_ground``) and its joint limit and
+    damping torques into T_p (``m.mj_joints``): ``mj_forward`` at (q, qd) with the last
+    joint torques and no applied forces, read from the MJCF's sensors ``grf_*`` (the net
+    contact force on each heel and toe, world frame: F_x, F_y = its x, z) and
+    ``limit_*`` (``jointlimitfrc``), plus the hinges' damping -b qvel; T_p in the paper's
+    sign through each motor's gear. The paper's halves are left as they are."""
+    from_inertial(q, qd, m.coords, m.qpos, m.qvel)
+    m.xfrc[:, :] = 0.0
+    mj_forward(m.m_ptr, m.d_ptr)
+    if m.mj_ground:
+        for k in range(4):
+            a = m.grf_adr[k]
+            F_g[k, 0] = m.sensordata[a]
+            F_g[k, 1] = m.sensordata[a + 2]
+    if m.mj_joints:
+        for j in range(N_JOINT):
+            dof = m.hinge_dof[j]
+            # jointlimitfrc is the limit row's force (>= 0); its generalized force pushes
+            # away from the nearer bound: + at the lower, - at the upper
+            side = 1.0 if m.qpos[dof] < m.hinge_mid[j] else -1.0
+            T_p[j] = m.gear[j] * (side * m.sensordata[m.limit_adr[j]]
+                                  - m.hinge_damping[j] * m.qvel[dof])
+
+
+@inline_kernel
+def state_rate_held(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                    engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                    sched: Schedule, s: Scratch, w: Work,
+                    dc: np.ndarray) -> None:
+    """dc/dt with the body held at the start of the step (inner RK4 stages of NATIVE):
+    the sensory state in ``w`` is kept, eq. 8 (with eq. 27) is re-evaluated."""
+    if m.ctrl_kind == NEURAL:
+        schedule_inputs(t, sched, P, s.added)
+        neural_rates(c, P, w, s.added, dc)
+    elif m.ctrl_kind == PYTHON:
+        python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_tmp, dc)
+
+
+# -- applying forces to MuJoCo --------------------------------------------------------------
+
+@inline_kernel
+def apply_mujoco(t: float, m: Model, sched: Schedule, s: Scratch) -> None:
+    """ctrl = T_p + T_a on the joint motors (T_a alone with MuJoCo's own contact, whose
+    limits and damping MuJoCo applies itself); eq. 11's ground forces on each foot (their
+    sum at the foot's centre of mass and their clockwise moment about it = the torque
+    about +y) and the scheduled pulses as xfrc_applied."""
+    for j in range(N_JOINT):        # MuJoCo's own contact: its limits and damping act
+        m.ctrl[j] = s.T_a[j] if m.mj_joints else s.T_a[j] + s.T_p[j]
+    m.xfrc[:, :] = 0.0
+    if not m.mj_ground:
+        for k in range(4):
+            b = m.seg_body[B.CONTACT_FOOT[k]]
+            m.xfrc[b, XFRC_FX] += s.F_g[k, 0]
+            m.xfrc[b, XFRC_FZ] += s.F_g[k, 1]
+            m.xfrc[b, XFRC_TY] += B.clockwise_moment(s.r[k, 0], s.r[k, 1], s.F_g[k, 0],
+                                                     s.F_g[k, 1])
+    for k in range(sched.pulses.shape[0]):
+        row = sched.pulses[k]
+        if row[1] <= t < row[2]:
+            b = m.seg_body[int(row[0])]
+            m.xfrc[b, XFRC_FX] += row[3]
+            m.xfrc[b, XFRC_FZ] += row[4]
+            m.xfrc[b, XFRC_TY] += row[5]
+
+
+@inline_kernel
+def pulse_forces(t: float, sched: Schedule, Qg: np.ndarray) -> None:
+    """The scheduled pulses as generalised forces on (x, y, theta) of their segments."""
+    for k in range(sched.pulses.shape[0]):
+        row = sched.pulses[k]
+        if row[1] <= t < row[2]:
+            i = int(row[0])
+            Qg[i] += row[3]
+            Qg[N_SEG + i] += row[4]
+            Qg[2 * N_SEG + i] += row[5]
+
+
+@kernel
+def copy_into(src: np.ndarray, dst: np.ndarray) -> None:
+    """dst[:] = src for 1-d arrays of equal length (without the temporary a slice
+    assignment may make)."""
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
+# -- RK4, once -------------------------------------------------------------------------------
+
+@kernel
+def rk4_combine(y0: np.ndarray, k: np.ndarray, h: float, out: np.ndarray) -> None:
+    """Classical RK4: out = y0 + h/6 (k1 + 2 k2 + 2 k3 + k4), k (4, n)."""
+    for i in range(y0.shape[0]):
+        out[i] = y0[i] + h / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+
+
+@kernel
+def rk4_stage(y0: np.ndarray, k: np.ndarray, stage: int, h: float, out: np.ndarray) -> None:
+    """The state at RK4 stage ``stage`` (1..3): y0 + a h k[stage - 1], a = 1/2, 1/2, 1."""
+    a = 1.0 if stage == 3 else 0.5
+    for i in range(y0.shape[0]):
+        out[i] = y0[i] + a * h * k[stage - 1, i]
+
+
+_SQRT2 = math.sqrt(2.0)
+#: The Runge-Kutta-Gill method (Gill 1951; section 4.6 of the paper) as a Butcher
+#: tableau: stage times 0, 1/2, 1/2, 1 as classical RK4, a_31 = (sqrt2 - 1)/2,
+#: a_32 = (2 - sqrt2)/2, a_42 = -sqrt2/2, a_43 = 1 + sqrt2/2, weights
+#: 1/6, (2 - sqrt2)/6, (2 + sqrt2)/6, 1/6. Gill's storage-saving form (with its
+#: rounding-error register) is the same method in exact arithmetic; this tableau form
+#: differs from it in rounding only.
+GILL_A = np.array([[0.0, 0.0, 0.0],
+                   [0.5, 0.0, 0.0],
+                   [(_SQRT2 - 1.0) / 2.0, (2.0 - _SQRT2) / 2.0, 0.0],
+                   [0.0, -_SQRT2 / 2.0, 1.0 + _SQRT2 / 2.0]])
+GILL_B = np.array([1.0 / 6.0, (2.0 - _SQRT2) / 6.0, (2.0 + _SQRT2) / 6.0, 1.0 / 6.0])
+
+
+@kernel
+def gill_stage(y0: np.ndarray, k: np.ndarray, stage: int, h: float, out: np.ndarray) -> None:
+    """The state at Runge-Kutta-Gill stage ``stage`` (1..3): y0 + h sum_j a_sj k_j."""
+    for i in range(y0.shape[0]):
+        acc = 0.0
+        for j in range(stage):
+            acc += GILL_A[stage, j] * k[j, i]
+        out[i] = y0[i] + h * acc
+
+
+@kernel
+def gill_combine(y0: np.ndarray, k: np.ndarray, h: float, out: np.ndarray) -> None:
+    """Runge-Kutta-Gill: out = y0 + h sum_s b_s k_s, k (4, n)."""
+    for i in range(y0.shape[0]):
+        out[i] = y0[i] + h * (GILL_B[0] * k[0, i] + GILL_B[1] * k[1, i]
+                              + GILL_B[2] * k[2, i] + GILL_B[3] * k[3, i])
+
+
+@inline_kernel
+def rk_stage(rk: int, y0: np.ndarray, k: np.ndarray, stage: int, h: float,
+             out: np.ndarray) -> None:
+    """Stage ``stage`` (1..3) of the method ``rk`` (CLASSIC or GILL)."""
+    if rk == GILL:
+        gill_stage(y0, k, stage, h, out)
+    else:
+        rk4_stage(y0, k, stage, h, out)
+
+
+@inline_kernel
+def rk_combine(rk: int, y0: np.ndarray, k: np.ndarray, h: float, out: np.ndarray) -> None:
+    """The step of the method ``rk`` (CLASSIC or GILL) from the stage rates k (4, n)."""
+    if rk == GILL:
+        gill_combine(y0, k, h, out)
+    else:
+        rk4_combine(y0, k, h, out)
+
+
+@inline_kernel
+def stage_state(st: int, h: float, x0: np.ndarray, v0: np.ndarray, c0: np.ndarray,
+                rk: int, s: "Scratch") -> None:
+    """The state of stage ``st`` (0..3) of the method ``rk`` of positions, velocities
+    and controller state into s.x, s.v, s.c, from the start of the step and the rates
+    in s.kx, s.kv, s.kc."""
+    if st == 0:
+        copy_into(x0, s.x)
+        copy_into(v0, s.v)
+        copy_into(c0, s.c)
+    else:
+        rk_stage(rk, x0, s.kx, st, h, s.x)
+        rk_stage(rk, v0, s.kv, st, h, s.v)
+        rk_stage(rk, c0, s.kc, st, h, s.c)
+
+
+@inline_kernel
+def advance_controller_state(c: np.ndarray, h: float, rk: int, m: "Model",
+                             s: "Scratch") -> None:
+    """c <- the combination of the method ``rk`` of the stage rates in s.kc (nothing
+    for a stateless controller)."""
+    if m.n_c > 0:
+        rk_combine(rk, c, s.kc, h, s.c)
+        copy_into(s.c, c)
+
+
+# -- the three schemes -----------------------------------------------------------------
+
+_STAGE_T = (0.0, 0.5, 0.5, 1.0)
+
+
+@inline_kernel
+def step_native(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                sched: Schedule, s: Scratch, w: Work) -> None:
+    """One mj_step of length h (MuJoCo's timestep set to h for a part of a step, then
+    back to dt); the controller advanced by RK4 with the body held. Expects the
+    stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps` makes
+    it): the forces held over the step."""
+    if m.n_c > 0:
+        for st in range(1, 4):
+            rk4_stage(c, s.kc, st, h, s.c)
+            state_rate_held(t + _STAGE_T[st] * h, q, qd, s.c, engaged, x_rest, m, P, sched,
+                            s, w, s.kc[st])
+    apply_mujoco(t, m, sched, s)
+    from_inertial(q, qd, m.coords, m.qpos, m.qvel)
+    if h != m.dt:
+        m.timestep[0] = h
+        mj_step(m.m_ptr, m.d_ptr)
+        m.timestep[0] = m.dt
+    else:
+        mj_step(m.m_ptr, m.d_ptr)
+    to_inertial(m.qpos, m.qvel, m.coords, q, qd)
+    advance_controller_state(c, h, CLASSIC, m, s)
+
+
+@inline_kernel
+def step_coupled(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                 engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                 sched: Schedule, s: Scratch, w: Work) -> None:
+    """One step of length h of the method m.rk over (qpos, qvel, c), mj_forward at each
+    stage. Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0]
+    (:func:`run_steps` makes it)."""
+    p0 = s.x0
+    v0 = s.v0
+    from_inertial(q, qd, m.coords, p0, v0)
+    for st in range(4):
+        ts = t + _STAGE_T[st] * h
+        stage_state(st, h, p0, v0, c, m.rk, s)
+        if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
+            to_inertial(s.x, s.v, m.coords, s.q, s.qd)
+            evaluate(ts, s.q, s.qd, s.c, engaged, x_rest, m, P, sched, s, w,
+                     s.kc[st])
+        apply_mujoco(ts, m, sched, s)
+        copy_into(s.x, m.qpos)
+        copy_into(s.v, m.qvel)
+        mj_forward(m.m_ptr, m.d_ptr)
+        copy_into(s.v, s.kx[st])
+        copy_into(m.qacc, s.kv[st])
+    rk_combine(m.rk, p0, s.kx, h, m.qpos)
+    rk_combine(m.rk, v0, s.kv, h, m.qvel)
+    advance_controller_state(c, h, m.rk, m, s)
+    to_inertial(m.qpos, m.qvel, m.coords, q, qd)
+
+
+@inline_kernel
+def step_reference(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                   engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                   sched: Schedule, s: Scratch, w: Work) -> None:
+    """One step of length h of the method m.rk of eq. 16-18 over (q, qd, c), then the
+    projection of eq. 19. Expects the stage-1 evaluation at (t, q, qd, c) in s, w and
+    s.kc[0] (:func:`run_steps`)."""
+    for st in range(4):
+        ts = t + _STAGE_T[st] * h
+        stage_state(st, h, q, qd, c, m.rk, s)
+        if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
+            evaluate(ts, s.x, s.v, s.c, engaged, x_rest, m, P, sched, s, w,
+                     s.kc[st])
+        s.Q_ext[:] = 0.0
+        pulse_forces(ts, sched, s.Q_ext)
+        accelerations(s.x, s.v, s.r, s.F_g, s.T_p, s.T_a, s.Q_ext, m.body, m.use_gravity,
+                      s.ref, s.kv[st])
+        copy_into(s.v, s.kx[st])
+    rk_combine(m.rk, q, s.kx, h, s.q)
+    rk_combine(m.rk, qd, s.kv, h, s.qd)
+    advance_controller_state(c, h, m.rk, m, s)
+    copy_into(s.q, q)
+    if m.project:
+        project_velocities(q, s.qd, m.body, s.ref, qd)
+    else:
+        copy_into(s.qd, qd)
+
+
+@inline_kernel
+def scheme_step(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                sched: Schedule, s: Scratch, w: Work) -> None:
+    """One step of length h of the model's scheme (stage-1 evaluation in s, w, s.kc[0])."""
+    if m.scheme == NATIVE:
+        step_native(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+    elif m.scheme == COUPLED:
+        step_coupled(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+    else:
+        step_reference(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+
+
+@kernel
+def scheme_step_once(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                     engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                     sched: Schedule, s: Scratch, w: Work) -> None:
+    """:func:`scheme_step` out of line: the one compiled copy of the three schemes'
+    step, which the held loop and located switching both call (inlined in both, the
+    loop took several minutes to compile)."""
+    scheme_step(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+
+
+# -- located switching (taga_mj.switching) ---------------------------------------------
+
+@inline_kernel
+def located_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
+                   x_rest: np.ndarray, m: Model, P: np.ndarray, s: Scratch, w: Work,
+                   out: np.ndarray) -> None:
+    """The switching functions at the state just evaluated (s, w hold its evaluation)."""
+    switch_values(q, qd, c, s.pos, s.vel, s.F_g, engaged, x_rest, w.angle[0], m.use_ground,
+                  m.ctrl_kind == NEURAL, m.use_passive, P[GROUND0:GROUND1],
+                  P[PASSIVE0:PASSIVE1], P[SENS0:SENS1], out)
+
+
+@kernel
+def advance_and_check(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                      engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                      sched: Schedule, s: Scratch, w: Work, out: np.ndarray) -> None:
+    """A step of length h from (t, q, qd, c) (stage-1 evaluation in s, w, s.kc[0]), the
+    evaluation at its end and the switching functions there into ``out``. Out of line:
+    the one compiled copy of the scheme's step that located switching calls."""
+    scheme_step_once(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+    evaluate(t + h, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
+    located_values(q, qd, c, engaged, x_rest, m, P, s, w, out)
+    s.stats[1] += 1
+
+
+@inline_kernel
+def from_start(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+               engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+               sched: Schedule, s: Scratch, w: Work, out: np.ndarray) -> None:
+    """:func:`advance_and_check` of length h from the sub-step's start (s.q_s, s.qd_s,
+    s.c_s), evaluated there again."""
+    copy_into(s.q_s, q)
+    copy_into(s.qd_s, qd)
+    copy_into(s.c_s, c)
+    evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
+    advance_and_check(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w, out)
+
+
+@inline_kernel
+def keep_far_end(q: np.ndarray, qd: np.ndarray, c: np.ndarray, s: Scratch) -> None:
+    """The state just stepped to, kept as the bracket's far end (s.q_h, s.qd_h, s.c_h)."""
+    copy_into(q, s.q_h)
+    copy_into(qd, s.qd_h)
+    copy_into(c, s.c_h)
+
+
+@inline_kernel
+def write_event(events: np.ndarray, count: np.ndarray, t: float, k: int, engaged: np.ndarray,
+                x_rest: np.ndarray, q: np.ndarray, qd: np.ndarray, c: np.ndarray) -> None:
+    """One latch change of point k at t into row count[2] of ``events`` (the EV_*
+    columns), if there is room."""
+    e = count[2]
+    if e >= events.shape[0]:
+        return
+    events[e, EV_T] = t
+    events[e, EV_POINT] = k
+    events[e, EV_ON] = 1.0 if engaged[k] else 0.0
+    if events.shape[1] > EV_C:
+        for i in range(4):
+            events[e, EV_ENGAGED + i] = 1.0 if engaged[i] else 0.0
+            events[e, EV_REST + i] = x_rest[i]
+        for i in range(q.shape[0]):
+            events[e, EV_Q + i] = q[i]
+            events[e, EV_QD + i] = qd[i]
+        for i in range(c.shape[0]):
+            events[e, EV_C + i] = c[i]
+    count[2] = e + 1
+
+
+@inline_kernel
+def latch_events(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                 engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                 s: Scratch, events: np.ndarray, count: np.ndarray) -> bool:
+    """update_latches at the state whose heel/toe kinematics s.pos holds (eq. 11), each
+    change written as an event at t with that state; True when a latch changed."""
+    for k in range(4):
+        s.prev[k] = engaged[k]
+    update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
+    changed = False
+    for k in range(4):
+        if engaged[k] != s.prev[k]:
+            changed = True
+            write_event(events, count, t, k, engaged, x_rest, q, qd, c)
+    return changed
+
+
+@kernel
+def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                 engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                 sched: Schedule, s: Scratch, w: Work, events: np.ndarray,
+                 count: np.ndarray) -> None:
+    """From t to t_end with every crossing of a switching function (and every scheduled
+    time) inside located and the step split there (:mod:`taga_mj.switching`).
+
+    Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0]. Each sub-step
+    is tried whole; if a function's region differs at its end, the earliest crossing is
+    bracketed to TOL_T by the Illinois variant of regula falsi, the state is taken at the
+    bracket's far end, the latches are updated there (a
+    touchdown latches its rest point at the crossing; the event is written with that
+    time) and the rest of the step follows. Leaves the evaluation at t_end in s, w."""
+    g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
+    if m.use_ground and latch_events(t, q, qd, c, engaged, x_rest, m, P, s, events, count):
+        # a state set from outside (a restart, a section of taga_mj.floquet) may hold a
+        # free point below the ground: latched here, as held switching does after a step
+        evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
+    located_values(q, qd, c, engaged, x_rest, m, P, s, w, g0)
+    n_located = 0
+    while t < t_end:
+        t_stop = next_time_event(t, t_end, sched.pulses, sched.periodic, sched.u0)
+        h = t_stop - t
+        copy_into(q, s.q_s)
+        copy_into(qd, s.qd_s)
+        copy_into(c, s.c_s)
+        advance_and_check(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w, g1)
+        j, frac = earliest_change(g0, g1)
+        if j < 0 or n_located >= MAX_LOCATED:
+            if j >= 0:
+                s.stats[2] += 1
+            t = t_stop
+            copy_into(g1, g0)
+            continue
+        # a crossing inside (t, t_stop): bracket it in [lo, hi] by the Illinois variant
+        # of regula falsi on the earliest function j (its value less the breakpoint
+        # crossed), a trial closing the bracket once the estimate has converged; the
+        # state at hi is kept (s.q_h, ...) to land on
+        keep_far_end(q, qd, c, s)
+        lo, hi = 0.0, h
+        copy_into(g0, glo)
+        copy_into(g1, ghi)
+        bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
+        flo, fhi = glo[j] - bp, ghi[j] - bp
+        side = 0
+        for _ in range(MAX_ITER):
+            if hi - lo <= TOL_T:
+                break
+            tau = (lo * fhi - hi * flo) / (fhi - flo) if fhi != flo else 0.5 * (lo + hi)
+            if not (lo < tau < hi):
+                tau = 0.5 * (lo + hi)
+            if tau - lo < 0.5 * TOL_T:
+                tau = lo + 0.5 * TOL_T
+            elif hi - tau < 0.5 * TOL_T:
+                tau = hi - 0.5 * TOL_T
+            from_start(t, tau, q, qd, c, engaged, x_rest, m, P, sched, s, w, g1)
+            jj, _f = earliest_change(g0, g1)
+            if jj >= 0:
+                hi = tau
+                copy_into(g1, ghi)
+                keep_far_end(q, qd, c, s)
+                jn, _f = earliest_change(glo, ghi)
+                if jn != j and jn >= 0:
+                    j = jn
+                    bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
+                    flo, fhi = glo[j] - bp, ghi[j] - bp
+                    side = 0
+                else:
+                    fhi = ghi[j] - bp
+                    if side == 1:
+                        flo *= 0.5
+                    side = 1
+            else:
+                lo = tau
+                copy_into(g1, glo)
+                flo = glo[j] - bp
+                if side == -1:
+                    fhi *= 0.5
+                side = -1
+        # land just past the crossing (the state kept at hi), switch there, and go on
+        copy_into(s.q_h, q)
+        copy_into(s.qd_h, qd)
+        copy_into(s.c_h, c)
+        t = t + hi
+        if t > t_end:
+            t = t_end
+        n_located += 1
+        s.stats[0] += 1
+        s.stats[3 + j] += 1
+        if m.use_ground:
+            contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
+            latch_events(t, q, qd, c, engaged, x_rest, m, P, s, events, count)
+        evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
+        located_values(q, qd, c, engaged, x_rest, m, P, s, w, g0)
+
+
+@kernel
+def evaluate_once(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                  engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+                  sched: Schedule, s: Scratch, w: Work, dc: np.ndarray) -> None:
+    """:func:`evaluate`, not inlined: for the record at a fall (rare; keeping it out of
+    line keeps the step's code small)."""
+    evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, dc)
+
+
+# -- the loop ----------------------------------------------------------------------------
+
+@kernel
+def fall_code(q: np.ndarray, qd: np.ndarray, c: np.ndarray) -> int:
+    """RUNNING, or why the state counts as fallen (or diverged)."""
+    for i in range(q.shape[0]):
+        if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
+            return DIVERGED
+    for i in range(c.shape[0]):
+        if not math.isfinite(c[i]):
+            return DIVERGED
+    if q[N_SEG + B.PELVIS] < PELVIS_MIN_HEIGHT:
+        return FELL_PELVIS
+    if abs(q[2 * N_SEG + B.HAT] - _HALF_PI) > TRUNK_TILT_MAX:
+        return FELL_TRUNK
+    return RUNNING
+
+
+@inline_kernel
+def write_record(row: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, s: Scratch,
+                 w: Work, neural: bool) -> None:
+    """One record row (columns R_*) from the stage-1 evaluation in s and w."""
+    row[R_T] = t
+    copy_into(q, row[R_Q:R_Q + N_Q])
+    copy_into(qd, row[R_QD:R_QD + N_Q])
+    for k in range(4):
+        row[R_FG + 2 * k] = s.F_g[k, 0]
+        row[R_FG + 2 * k + 1] = s.F_g[k, 1]
+    copy_into(s.T_p, row[R_TP:R_TP + N_JOINT])
+    copy_into(s.T_a, row[R_TA:R_TA + N_JOINT])
+    if neural:
+        copy_into(w.Q, row[R_Q27:R_Q27 + 14])
+        copy_into(w.S, row[R_S:R_S + 14])
+        copy_into(w.angle, row[R_ANGLE:R_ANGLE + 8])
+        copy_into(w.contact, row[R_CONTACT:R_CONTACT + 6])
+        copy_into(w.s_g, row[R_SG:R_SG + 8])
+        copy_into(w.T_mr, row[R_TMR:R_TMR + 20])
+        copy_into(w.T_mi, row[R_TMI:R_TMI + 20])
+        copy_into(w.T_m, row[R_TM:R_TM + 20])
+
+
+@kernel
+def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
+              qd: np.ndarray, c: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
+              m: Model, P: np.ndarray, sched: Schedule, s: Scratch,
+              w: Work, every: int, rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray,
+              events: np.ndarray, check_fall: bool, record_fall: bool) -> int:
+    """Advance the run to step ``n_end`` (or a fall), in place.
+
+    clock: [t, t_origin, offset]: the time now, and t = t_origin + (step + offset) dt
+    after each step, with step + offset the state's absolute step count (so that a
+    resumed run keeps the same clock to the bit); count: [steps done, records
+    written, events written, next parameter change]. Records are written at the start of
+    every ``every``-th step (counted from the run's start), each from the stage-1
+    evaluation at that state; the record of a run's final state is the caller's
+    (:meth:`taga_mj.simulate.Runner.record`), since n_end may end a chunk only. Returns
+    RUNNING when n_end is reached, a FELL_* or DIVERGED code after the step that fell
+    (the state after a fall is recorded when ``record_fall``: the run ends there),
+    EVENTS_FULL after a step when the event buffer has no room left for the
+    next step's events (the caller empties it and calls again).
+    """
+    neural = m.ctrl_kind == NEURAL
+    dc = s.kc[0]
+    s.kin_ok[0] = False              # the state may have been changed since the last call
+    s.eval_ok[0] = False
+    while True:
+        i = count[0]
+        t = clock[0]
+        # parameter changes due at the start of this step
+        nch = sched.changes.shape[0]
+        changed = False
+        while count[3] < nch and sched.changes[count[3], 0] <= t + 1e-12:
+            P[int(sched.changes[count[3], 1])] = sched.changes[count[3], 2]
+            count[3] += 1
+            changed = True
+        if changed:
+            derive(P, w)
+        want_record = i % every == 0 and count[1] < rec.shape[0]
+        if i >= n_end:
+            return RUNNING
+        for k in range(4):
+            s.prev[k] = engaged[k]
+        # stage 1 of every scheme: the evaluation at the start of the step, which is
+        # also what a record at this instant holds (located: the last step's evaluation
+        # at its end is it, unless a parameter changed)
+        if s.eval_ok[0] and not changed:
+            s.kin_ok[0] = False
+        else:
+            evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, dc)
+        s.eval_ok[0] = False
+        if want_record:
+            write_record(rec[count[1]], t, q, qd, s, w, neural)
+            copy_into(c, rec_c[count[1]])
+            copy_into(dc, rec_dc[count[1]])
+            count[1] += 1
+        t_next = clock[1] + (i + 1 + clock[2]) * m.dt
+        if m.located:
+            # latches and events inside the step; s.pos etc. hold the end state's
+            step_located(t, t_next, q, qd, c, engaged, x_rest, m, P, sched, s, w, events,
+                         count)
+            count[0] = i + 1
+            clock[0] = t_next
+            t = t_next
+            s.kin_ok[0] = True
+            s.eval_ok[0] = True          # step_located ends with the evaluation at t_next
+            if count[2] + 4 + MAX_LOCATED > events.shape[0]:
+                return EVENTS_FULL
+        else:
+            scheme_step_once(t, m.dt, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+            count[0] = i + 1
+            clock[0] = t_next
+            t = t_next
+            # ground latches (eq. 11) and contact events at the step's resolution
+            contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
+            s.kin_ok[0] = True           # the next evaluation is at this state
+        if m.use_ground and not m.located:
+            # with MuJoCo's contact the latches carry no force; they still mark each
+            # heel's and toe's touchdown and lift-off (the gait events)
+            update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
+            for k in range(4):
+                if engaged[k] != s.prev[k]:
+                    write_event(events, count, t, k, engaged, x_rest, q, qd, c)
+            if count[2] + 4 > events.shape[0]:
+                return EVENTS_FULL           # no room left for a step's events (four at most)
+        if check_fall:
+            code = fall_code(q, qd, c)
+            if code != RUNNING:
+                if record_fall and code != DIVERGED and count[1] < rec.shape[0]:
+                    evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w,
+                                  dc)
+                    write_record(rec[count[1]], t, q, qd, s, w, neural)
+                    copy_into(c, rec_c[count[1]])
+                    copy_into(dc, rec_dc[count[1]])
+                    count[1] += 1
+                return code

@@ -1,0 +1,447 @@
+"""Runs: an engine and a controller stepped through the one compiled loop
+(:mod:`taga_mj.loop`), falls detected, records kept.
+
+:class:`Runner` prepares the loop for an engine, a controller and a perturbation
+schedule (:mod:`taga_mj.schedule`) and advances a :class:`SimState` in place;
+every stepping caller (``simulate``, each engine's ``step``, the viewer, the
+cross-validation, the checks) goes through it. Shaped like ``scipy.integrate.solve_ivp``: :func:`simulate` takes an engine, a
+controller and a duration with keyword-only options and returns a frozen
+:class:`SimResult` with ``t``, the states, ``status``, ``message`` and
+``success``. A fall is a terminal event, not an exception.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Callable, Protocol
+
+import numpy as np
+
+from ..model.body import segments as B
+from . import loop
+from .state import Controller, SimState
+from ..files import save_npz
+from ..config.params import Config
+from .loop import PELVIS_MIN_HEIGHT
+
+
+class Engine(Protocol):
+    """What :func:`simulate` (and :class:`Runner`) use of an engine."""
+
+    name: str
+    dt: float
+    cfg: Config
+
+    def initial(self, controller: Controller, q=None, qd=None, t: float = 0.0) -> SimState: ...
+
+    def kernel_model(self, ctrl_kind: int, n_c: int, torque: dict | None) -> loop.Model: ...
+
+    def after_run(self, st: SimState) -> None: ...
+
+    def evaluate(self, t, q, qd, c, latch, controller) -> dict[str, np.ndarray]: ...
+
+
+#: Longest stretch of simulated time per call of the compiled loop [s].
+CHUNK_S = 1.0
+
+
+def fall_reason(st: SimState) -> str | None:
+    """Why the body counts as fallen (or diverged) in state ``st``, or None
+    (:func:`taga_mj.loop.fall_code`)."""
+    return _REASONS[loop.fall_code(st.q, st.qd, st.c)](st)
+
+
+_REASONS = {
+    loop.RUNNING: lambda st: None,
+    loop.DIVERGED: lambda st: "diverged: non-finite state",
+    loop.FELL_PELVIS: lambda st: (f"fell: pelvis at {st.q[B.Y][B.PELVIS]:.3f} m, below "
+                                  f"{PELVIS_MIN_HEIGHT} m"),
+    loop.FELL_TRUNK: lambda st: (f"fell: trunk tilted "
+                                 f"{math.degrees(st.q[B.TH][B.HAT] - math.pi / 2):+.1f} deg "
+                                 "from vertical"),
+}
+
+
+def controller_kind(controller: Controller) -> tuple[int, dict | None]:
+    """How the loop runs ``controller``: NEURAL, TORQUE (with its data) or PYTHON."""
+    from ..model.neural.controller import NeuralController
+    if type(controller) is NeuralController:
+        return loop.NEURAL, None
+    spec = getattr(controller, "torque_spec", None)
+    if spec is not None:
+        return loop.TORQUE, spec()
+    return loop.PYTHON, None
+
+
+class Runner:
+    """The one loop prepared for an engine, a controller and a schedule: the kernel's
+    model, the packed parameters, the work arrays. :meth:`advance` steps a
+    :class:`SimState` in place; :func:`simulate` and every engine's ``step`` use it."""
+
+    def __init__(self, engine: Engine, controller: Controller, schedule=None):
+        from ..model.neural.controller import new_work
+        from ..config.params import pack
+        from .schedule import Schedule, compile_schedule
+        self.engine, self.controller = engine, controller
+        kind, torque = controller_kind(controller)
+        n_c = int(getattr(controller, "n_state", 0))
+        self.kind = kind
+        self.model = engine.kernel_model(kind, n_c, torque)
+        P = getattr(controller, "P", None)
+        self.P = pack(engine.cfg) if P is None else P.copy()
+        self.work = new_work(self.P)
+        self.sched = compile_schedule(schedule if schedule is not None else Schedule())
+        n_x = self.model.qpos.shape[0] if self.model.scheme != loop.REFERENCE else B.N_Q
+        self.scratch = loop.new_scratch(n_x, n_c)
+        self._ev = np.zeros((256, loop.EV_C + n_c))   # the loop's event rows (EV_*)
+        self._norec = (np.zeros((0, loop.N_COLS)), np.zeros((0, n_c)), np.zeros((0, n_c)))
+
+    @contextmanager
+    def _python_slots(self):
+        """The Python objects the loop's object-mode bridges call, set for the duration."""
+        if self.kind == loop.PYTHON:
+            loop.PYTHON_CONTROLLER[0] = self.controller
+        try:
+            yield
+        finally:
+            loop.PYTHON_CONTROLLER[0] = None
+
+    def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
+                 latch) -> np.ndarray:
+        """One evaluation at (t, q, qd, c) (:func:`taga_mj.loop.evaluate`): the forces and
+        the controller's intermediates into the scratch and work arrays; returns dc/dt."""
+        dc = np.zeros(self.scratch.c.shape[0])
+        self.scratch.kin_ok[0] = False
+        with self._python_slots():
+            loop.evaluate(t, q, qd, c, latch.engaged, latch.x_rest, self.model, self.P,
+                          self.sched, self.scratch, self.work, dc)
+        return dc
+
+    def record(self, st: SimState, rec, count: np.ndarray) -> None:
+        """Write the record of the state ``st`` (the final state of a run) into row
+        count[1] of ``rec`` (:func:`taga_mj.loop.write_record`), from one evaluation."""
+        k = int(count[1])
+        dc = self.evaluate(st.t, st.q, st.qd, st.c, st.latch)
+        loop.write_record(rec[0][k], st.t, st.q, st.qd, self.scratch, self.work,
+                          self.kind == loop.NEURAL)
+        rec[1][k], rec[2][k] = st.c, dc
+        count[1] = k + 1
+
+    def advance(self, st: SimState, n_steps: int, *, every: int = 1, rec=None,
+                check_fall: bool = True, record_fall: bool = True,
+                events: list | None = None, count: np.ndarray | None = None,
+                event_rows: list | None = None) -> int:
+        """Step ``st`` ``n_steps`` times (in place) through :func:`taga_mj.loop.run_steps`;
+        returns its code (RUNNING, a fall, DIVERGED). ``rec``: (rows, rows_c, rows_dc)
+        record arrays; ``count`` the run's counters (kept across calls); ``events``:
+        a list to which each latch change's (t, point, on) is appended; ``event_rows``:
+        one to which its whole row (the state there: loop.EV_*) is appended."""
+        if count is None:
+            count = np.zeros(4, dtype=np.int64)
+        rec = self._norec if rec is None else rec
+        dt = self.engine.dt
+        clock = np.array([st.t, st.t - st.n_steps * dt, float(st.n_steps - count[0])])
+        done0 = int(count[0])
+        with self._python_slots():
+            while True:
+                count[2] = 0
+                code = loop.run_steps(done0 + n_steps, clock, count, st.q, st.qd, st.c,
+                                      st.latch.engaged, st.latch.x_rest, self.model, self.P,
+                                      self.sched, self.scratch, self.work, every, rec[0],
+                                      rec[1], rec[2], self._ev, check_fall, record_fall)
+                if events is not None:
+                    events.extend(map(tuple, self._ev[:count[2], :3].tolist()))
+                if event_rows is not None:
+                    event_rows.extend(self._ev[:count[2]].copy())
+                if code != loop.EVENTS_FULL:
+                    break
+        st.n_steps += int(count[0]) - done0
+        st.t = float(clock[0])
+        self.engine.after_run(st)
+        return int(code)
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """A run's record.
+
+    Attributes:
+      t: (n,) record times [s].
+      q, qd: (n, 24) body state in the paper's inertial coordinates.
+      c: (n, n_state) controller state.
+      F_g: (n, 4, 2) ground forces per heel and toe (order body.CONTACTS).
+      T_p, T_a: (n, 7) passive and active joint torques.
+      extra: controller intermediates recorded at the same times (name -> (n, ...)).
+      status: "completed", "fell", "diverged" or "interrupted" (Ctrl-C; the run up to
+        there is kept); message says why.
+      t_fall: time of the fall or divergence, or None.
+      final: the complete state at the end (restore it to continue the run).
+      wall_s: wall-clock seconds of the run.
+      contact_initial: (4,) bool, the latches at the start.
+      dt: the engine's integration step [s].
+      contact_events: (m, 3) every change of a heel or toe latch (eq. 11) at the
+        integration step's resolution: time [s], contact index (order
+        body.CONTACTS), 1 for touchdown / 0 for lift-off. Gait events are timed
+        from these (see :mod:`taga_mj.gait`), not from the coarser records.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    c: np.ndarray
+    F_g: np.ndarray
+    T_p: np.ndarray
+    T_a: np.ndarray
+    extra: dict[str, np.ndarray]
+    status: str
+    message: str
+    t_fall: float | None
+    final: SimState
+    wall_s: float
+    engine: str
+    record_dt: float
+    contact_events: np.ndarray
+    contact_initial: np.ndarray
+    dt: float
+
+    @property
+    def success(self) -> bool:
+        return self.status == "completed"
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """All time series as a flat dict (the layout of ``trajectory.npz``)."""
+        out = {"t": self.t, "q": self.q, "qd": self.qd, "c": self.c, "F_g": self.F_g,
+               "T_p": self.T_p, "T_a": self.T_a}
+        out.update(self.extra)
+        out["contact_events"] = self.contact_events
+        out["contact_initial"] = self.contact_initial
+        for k, v in self.final.to_arrays().items():
+            out[f"final_{k}"] = v
+        return out
+
+
+def simulate(engine: Engine, controller: Controller, duration: float, *,
+             state: SimState | None = None, record_dt: float = 0.005,
+             stop_on_fall: bool = True, progress: bool | Callable[[str], None] = False,
+             progress_every: float = 5.0, schedule=None,
+             keep_interrupted: bool = False) -> SimResult:
+    """Run ``engine`` with ``controller`` for ``duration`` seconds in the compiled loop
+    (:mod:`taga_mj.loop`).
+
+    Args:
+      state: start here (a restored :class:`SimState`); default list K via
+        ``engine.initial``. The given state is not modified.
+      record_dt: recording interval, a whole multiple of the engine's step.
+      stop_on_fall: end the run at the first fall (see :func:`fall_reason`).
+      progress: True prints progress lines to stderr; a callable receives them.
+      schedule: perturbations (:class:`taga_mj.schedule.Schedule`): force pulses,
+        a u0 time course, periodic neural inputs, parameter changes.
+      keep_interrupted: on Ctrl-C, return the run up to there with status
+        "interrupted" (``taga-mj walk`` keeps it); otherwise KeyboardInterrupt is
+        raised once the loop has stopped cleanly between chunks (so no caller takes
+        a cut-short run for a result).
+    Returns:
+      The :class:`SimResult`; samples are taken at the start and every
+      ``record_dt`` after it, and at the fall that ends a run (``stop_on_fall``).
+    """
+    dt = engine.dt
+    every = int(round(record_dt / dt))
+    if every < 1 or abs(every * dt - record_dt) > 1e-9 * record_dt:
+        raise ValueError(f"record_dt {record_dt:g} is not a whole multiple of the time step {dt:g}")
+    if not (duration >= 0 and math.isfinite(duration)):
+        raise ValueError(f"duration must be a finite number >= 0, got {duration!r}")
+    st = engine.initial(controller) if state is None else state.copy()
+    n_steps = int(round(duration / dt))
+    say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress is True else (
+        progress if callable(progress) else None)
+    runner = Runner(engine, controller, schedule)
+    n_c = runner.scratch.c.shape[0]
+    n_rec = n_steps // every + 2
+    rec = (np.zeros((n_rec, loop.N_COLS)), np.zeros((n_rec, n_c)), np.zeros((n_rec, n_c)))
+    count = np.zeros(4, dtype=np.int64)
+    events: list[tuple[float, int, int]] = []
+    engaged0 = st.latch.engaged.copy()
+    status, message, t_fall = "completed", f"ran {duration:g} s", None
+    # at most CHUNK_S simulated per compiled call, so Ctrl-C is seen within a fraction of
+    # a second (the loop is restart-invariant: chunking changes no bit of the run)
+    chunk = max(1, int(round(min(progress_every if say is not None else math.inf,
+                                 CHUNK_S) / dt)))
+    t0 = time.perf_counter()
+    done = 0
+    check = True
+    every_say = max(1, int(round(progress_every / dt)))
+    next_say = every_say
+    with _ctrl_c() as stop:
+        while done < n_steps:
+            if stop[0]:             # Ctrl-C, seen between chunks: keep what was run
+                status, message = "interrupted", f"interrupted at t = {st.t:.3f} s"
+                break
+            n = min(chunk, n_steps - done)
+            before = int(count[0])
+            code = runner.advance(st, n, every=every, rec=rec, check_fall=check,
+                                  record_fall=stop_on_fall, events=events, count=count)
+            done += int(count[0]) - before
+            if code != loop.RUNNING:
+                reason = fall_reason(st) or ("diverged: non-finite state"
+                                             if code == loop.DIVERGED else "fell")
+                kind, _, why = reason.partition(": ")
+                if t_fall is None or kind == "diverged":
+                    status, message, t_fall = kind, f"{why} at t = {st.t:.3f} s", st.t
+                if stop_on_fall or kind == "diverged":
+                    break
+                check = False
+                continue
+            if say is not None and done >= next_say:
+                next_say += every_say
+                wall = time.perf_counter() - t0
+                say(f"  t = {st.t:6.1f} s   x_pelvis = {st.q[B.X][B.PELVIS]:7.2f} m   "
+                    f"wall {wall:6.1f} s ({done * dt / max(wall, 1e-9):4.2f}x real time)")
+    if status == "interrupted" and not keep_interrupted:
+        raise KeyboardInterrupt(message)
+    ended_by_fall = status in ("diverged", "interrupted") or (status == "fell" and stop_on_fall)
+    if done == n_steps and n_steps % every == 0 and not ended_by_fall:
+        runner.record(st, rec, count)            # the final state is a record time
+    wall = time.perf_counter() - t0
+    k = int(count[1])
+    rows, rows_c, rows_dc = rec[0][:k], rec[1][:k], rec[2][:k]
+    extra = _extras(rows, rows_c, rows_dc) if runner.kind == loop.NEURAL else {}
+    return SimResult(
+        t=rows[:, loop.R_T].copy(), q=rows[:, loop.R_Q:loop.R_Q + B.N_Q].copy(),
+        qd=rows[:, loop.R_QD:loop.R_QD + B.N_Q].copy(), c=rows_c.copy(),
+        F_g=rows[:, loop.R_FG:loop.R_FG + 8].reshape(k, 4, 2).copy(),
+        T_p=rows[:, loop.R_TP:loop.R_TP + B.N_JOINT].copy(),
+        T_a=rows[:, loop.R_TA:loop.R_TA + B.N_JOINT].copy(), extra=extra,
+        contact_events=np.array(events, dtype=float).reshape(-1, 3), contact_initial=engaged0,
+        dt=dt, status=status, message=message, t_fall=t_fall, final=st, wall_s=wall,
+        engine=engine.name, record_dt=record_dt)
+
+
+@contextmanager
+def _ctrl_c():
+    """A flag set by Ctrl-C (SIGINT) for the duration, instead of KeyboardInterrupt, so
+    that a run stops cleanly between chunks and keeps its records (main thread only;
+    elsewhere Ctrl-C is left as it is)."""
+    import signal
+    import threading
+    flag = [False]
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        flag[0] = True
+
+    old = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def concatenate(parts: list[SimResult]) -> SimResult:
+    """One record of runs that continue each other (each started from the previous one's
+    ``final``, e.g. before and after a change of the body): records joined without the
+    repeated sample at each seam, events joined; status, message, fall and end state of
+    the last part; wall time summed."""
+    if not parts:
+        raise ValueError("nothing to concatenate")
+    first, last = parts[0], parts[-1]
+    for a, b in zip(parts, parts[1:]):
+        if abs(b.t[0] - a.final.t) > 1e-9 or b.dt != a.dt:
+            raise ValueError(f"a run starting at t = {b.t[0]:g} s does not continue one that "
+                             f"ended at {a.final.t:g} s")
+    drop = [0] + [1 if len(a.t) and abs(b.t[0] - a.t[-1]) < 1e-12 else 0
+                  for a, b in zip(parts, parts[1:])]
+    cat = lambda get: np.concatenate([get(r)[d:] for r, d in zip(parts, drop)])  # noqa: E731
+    extra = {k: cat(lambda r, k=k: r.extra[k]) for k in first.extra}
+    return SimResult(
+        t=cat(lambda r: r.t), q=cat(lambda r: r.q), qd=cat(lambda r: r.qd),
+        c=cat(lambda r: r.c), F_g=cat(lambda r: r.F_g), T_p=cat(lambda r: r.T_p),
+        T_a=cat(lambda r: r.T_a), extra=extra,
+        contact_events=np.concatenate([r.contact_events for r in parts]),
+        contact_initial=first.contact_initial, dt=first.dt, status=last.status,
+        message=(f"ran {last.final.t - first.t[0]:g} s" if last.status == "completed"
+                 else last.message), t_fall=last.t_fall, final=last.final,
+        wall_s=float(sum(r.wall_s for r in parts)), engine=last.engine,
+        record_dt=first.record_dt)
+
+
+def _extras(rows: np.ndarray, c: np.ndarray, dc: np.ndarray) -> dict[str, np.ndarray]:
+    """The controller intermediates of the records (:class:`ControllerRecord` fields)."""
+    from ..model.neural.controller import record_fields
+    col = lambda a, w: rows[:, a:a + w]  # noqa: E731
+    return record_fields(c, dc, col(loop.R_Q27, 14), col(loop.R_S, 14), col(loop.R_ANGLE, 8),
+                         col(loop.R_CONTACT, 6), col(loop.R_SG, 8), col(loop.R_TMR, 20),
+                         col(loop.R_TMI, 20), col(loop.R_TM, 20), col(loop.R_TA, 7))._asdict()
+
+
+def save_state(path: str | os.PathLike, st: SimState) -> None:
+    """Save the complete state of a run (body, controller, latches, time) to ``.npz``."""
+    save_npz(path, st.to_arrays())
+
+
+def load_state(path: str | os.PathLike) -> SimState:
+    """Load a state written by :func:`save_state`."""
+    with np.load(path) as a:
+        return SimState.from_arrays(a)
+
+
+def read_state(path: str | os.PathLike, n_state: int, what: str = "--resume") -> SimState:
+    """:func:`load_state` of a file a user named (``what`` says where), checked: a
+    missing, damaged or foreign file, or one with another number of controller states
+    than ``n_state``, is a :class:`~taga_mj.errors.ConfigError` naming it."""
+    import zipfile
+    from ..errors import ConfigError
+    if not os.path.isfile(path):
+        raise ConfigError(f"{what}: {path} does not exist (give DIR/state.npz of a run)")
+    try:
+        st = load_state(path)
+    except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile) as e:
+        raise ConfigError(f"{what}: {path} is not a taga-mj state file ({e})") from None
+    if st.c.shape != (n_state,):
+        raise ConfigError(f"{what}: {path} holds {st.c.shape[0]} controller states; the "
+                          f"controller has {n_state}")
+    return st
+
+
+def settled_state(engine: Engine, controller: Controller, settle: float,
+                  what: str = "the configuration") -> SimState:
+    """The end state of ``settle`` s walked from list K (on or near the limit cycle):
+    the start the analyses perturb. RuntimeError when the walk falls."""
+    res = simulate(engine, controller, settle)
+    if not res.success:
+        raise RuntimeError(f"{what} does not walk {settle:g} s from list K: {res.message}")
+    return res.final
+
+
+#: The files of a run folder (:func:`write_run`, read by :func:`taga_mj.analysis.load_run`).
+RUN_FILES = ("metrics.json", "trajectory.npz", "state.npz")
+
+
+def write_run(out, res: SimResult, cfg: Config, **info) -> dict:
+    """``out``/metrics.json, trajectory.npz and state.npz of a run (:data:`RUN_FILES`, the
+    files of ``taga-mj walk``): the gait metrics (:func:`taga_mj.gait.run_metrics`), the
+    run's status, timing and configuration, and ``info`` (engine options, controller,
+    ...). Returns the metrics as written."""
+    from pathlib import Path
+    from ..files import save_json
+    from ..analysis.gait import nan_to_none, run_metrics
+    out = Path(out)
+    m = run_metrics(res)
+    metrics = {
+        "status": "interrupted" if res.status == "interrupted" else m["status"],
+        "message": res.message, "t_end": float(res.t[-1]), "t_fall": res.t_fall,
+        **{k: v for k, v in m.items() if k not in ("status", "t_end")},
+        "engine": res.engine, **info, "wall_s": res.wall_s,
+        "realtime_factor": (res.t[-1] - res.t[0]) / res.wall_s if res.wall_s > 0 else None,
+        "record_dt": res.record_dt, "config": cfg.to_dict()}
+    metrics = nan_to_none(metrics)
+    save_npz(out / "trajectory.npz", res.arrays())
+    save_state(out / "state.npz", res.final)
+    save_json(out / "metrics.json", metrics)
+    return metrics

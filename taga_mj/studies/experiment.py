@@ -1,0 +1,675 @@
+"""Experiments as files: a configuration, a start, a duration and perturbations,
+run on the one loop and summarised (``taga-mj experiment NAME|FILE.toml``).
+
+An experiment file (TOML; shipped examples in ``taga_mj/experiments/``)::
+
+    name = "push"
+    description = "what it shows"
+    config = "default"            # a named configuration or a TOML file
+    duration = 30.0               # [s] after the start
+    [set]                         # --set-style overrides, "group.name" = value
+    "oscillator.u0" = 6.0
+    [start]
+    from = "list_K"               # or "limit_cycle": `config` walks `settle` s from list K
+    settle = 20.0                 # first; [set], a sweep's values, the terrain apply after;
+    # run = "renders/walk"        # or from = "run": the end state (state.npz) of a run
+    [engine]                      # as the walk command's options
+    engine = "mujoco"             # mujoco | reference
+    mode = "coupled"              # coupled | native (default: native with implicitfast or
+                                  # MuJoCo's contact)
+    integrator = "rk4"            # rk4 | implicitfast
+    contact = "paper"             # paper | mujoco
+    [[push]]                      # a force pulse on a segment's centre of mass
+    segment = "hat"
+    impulse = [20.0, 0.0]         # (J_x, J_y) [N s] over `length`; or force = [F_x, F_y] [N]
+    length = 0.1                  # [s]
+    at = 12.0                     # [s] after the start; or phase = 30.0 (percent of the
+    # phase = 30.0                # cycle after the first right heel strike at or after
+    # after = 10.0                # `after` s, timed on the unperturbed run)
+    torque = 0.0                  # [N m], clockwise
+    [[load]]                      # added mass at a segment's centre of mass, from t on
+    segment = "hat"               # hat | pelvis (one thigh/shank/foot mass serves both legs)
+    mass = 10.0
+    t = 10.0
+    [terrain]                     # the ground profile (ground.* of the configuration)
+    kind = "slope"                # flat | slope | step | sine | bumps
+    slope = 0.05                  # [rad]; step/sine/bumps: amplitude, wavelength; bumps: seed
+    x0 = 15.0                     # where the profile departs from flat [m]
+    [u0]
+    course = [[0.0, 6.0], [10.0, 6.0], [12.0, 7.0]]   # (t, u0), piecewise linear
+    [[periodic]]                  # a rhythmic input added to chosen neurons (eq. 8)
+    neurons = ["hip_flex_r", "hip_ext_l"]
+    amplitude = 0.5
+    period = 1.05                 # [s] (or frequency [Hz])
+    t_on = 10.0
+    [sweep.grid]                  # optional: run the experiment at every point (added to
+    "oscillator.u0" = [5.5, 6.0]  # [set]); or [sweep.random] (see taga_mj.sweep)
+
+Every key is checked before anything runs: an unknown key, a wrong type or an
+impossible value is a :class:`~taga_mj.errors.ConfigError` naming it.
+
+Everything a file says is a few lines of Python (README, "Perturbation
+experiments")::
+
+    exp = experiment.load("push")                     # or experiment.Experiment(...)
+    result = experiment.run(exp)                      # baseline and perturbed runs
+    result.summary["recovered"], result.summary["strides_to_recover"]
+
+What is run: the experiment twice from the same start, without and with its
+perturbations (the unperturbed run times the phase of phase-timed pushes and gives
+the reference cycle period); a load splits the perturbed run at its time into a
+run on the unloaded and a run on the loaded body, continued from the same state.
+Recovery (the summary): the right-heel-strike cycle periods after the first
+perturbation; *recovered* when the periods come back within 1 % of the unperturbed
+run's and stay there, after ``strides_to_recover`` strides; *settled* when they come
+within 1 % of their own final value (for a lasting change: a load, a slope, a new
+u0), after ``strides_to_settle`` strides.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..model.body import segments as B
+from ..errors import ConfigError
+from ..config.params import Config, apply_overrides, load_config, read_toml
+from ..sim.schedule import PeriodicInput
+
+#: Cycle periods within this fraction of the reference count as recovered / settled.
+RECOVERY_TOL = 0.01
+#: Segments that can carry a load (the body has one mass per limb segment kind, for
+#: both legs, so a load on one leg cannot be represented).
+LOAD_SEGMENTS = {"hat": "m_H", "pelvis": "m_p"}
+TERRAIN_KEYS = ("kind", "slope", "amplitude", "wavelength", "x0", "seed", "height")
+
+
+# -- the experiment as data ------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Push:
+    """A force pulse (F_x, F_y) [N] and clockwise torque [N m] on ``segment`` for
+    ``length`` s, at time ``at`` or at ``phase`` percent of the cycle after the first
+    right heel strike at or after ``after``."""
+
+    segment: str
+    fx: float
+    fy: float
+    length: float = 0.1
+    torque: float = 0.0
+    at: float | None = None
+    phase: float | None = None
+    after: float = 0.0
+
+    @property
+    def impulse(self) -> tuple[float, float]:
+        return self.fx * self.length, self.fy * self.length
+
+
+@dataclass(frozen=True)
+class Load:
+    """``mass`` [kg] added at the centre of mass of ``segment`` from time ``t`` on."""
+
+    segment: str
+    mass: float
+    t: float
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """Everything an experiment file says (see the module docstring)."""
+
+    name: str
+    duration: float
+    config: str = "default"
+    description: str = ""
+    sets: dict[str, Any] = field(default_factory=dict)
+    start: str = "list_K"
+    settle: float = 20.0
+    start_run: str | None = None
+    engine: str = "mujoco"
+    mode: str = "coupled"
+    integrator: str = "rk4"
+    contact: str = "paper"
+    pushes: tuple[Push, ...] = ()
+    loads: tuple[Load, ...] = ()
+    terrain: dict[str, Any] = field(default_factory=dict)
+    u0: tuple[tuple[float, float], ...] = ()
+    periodic: tuple[PeriodicInput, ...] = ()
+    sweep: dict[str, Any] | None = None
+
+    def configuration(self, terrain: bool = True) -> Config:
+        """The configuration: ``config``, then ``sets``, then (with ``terrain``) the
+        terrain; the unperturbed run walks on the configuration's own ground."""
+        cfg = load_config(self.config, default="default")
+        if self.sets:
+            cfg = apply_overrides(cfg, self.sets, source=f"experiment {self.name}: [set]")
+        if self.terrain and terrain:
+            over = {f"ground.{'terrain' if k == 'kind' else k}": v for k, v in self.terrain.items()}
+            cfg = apply_overrides(cfg, over, source=f"experiment {self.name}: [terrain]")
+        return cfg
+
+    @property
+    def perturbed(self) -> bool:
+        return bool(self.pushes or self.loads or self.u0 or self.periodic or self.terrain)
+
+    def first_perturbation(self, push_times: list[float], base=None) -> float | None:
+        """The time of the first perturbation (pushes at their resolved times; the
+        terrain when the unperturbed run's leading toe reaches its x0)."""
+        ts = list(push_times) + [ld.t for ld in self.loads]
+        if self.terrain and base is not None:
+            x_toe = np.max(base.q[:, B.X][:, [B.FOOT_R, B.FOOT_L]], axis=1) + 0.2
+            reach = np.flatnonzero(x_toe >= self.terrain.get("x0", 0.0))
+            ts.append(float(base.t[reach[0]]) if len(reach) else math.inf)
+        ts += [p.t_on for p in self.periodic]
+        if self.u0:
+            u = np.asarray(self.u0)
+            changed = np.flatnonzero(np.abs(np.diff(u[:, 1])) > 0)
+            if len(changed):
+                ts.append(float(u[changed[0], 0]))
+        return min(ts) if ts else None
+
+
+# -- reading a file ------------------------------------------------------------------------
+
+_TOP = {"name": str, "description": str, "config": str, "duration": float, "set": dict,
+        "start": dict, "engine": dict, "push": list, "load": list, "terrain": dict, "u0": dict,
+        "periodic": list, "sweep": dict}
+_START = {"from": str, "settle": float, "run": str}
+_ENGINE = {"engine": str, "mode": str, "integrator": str, "contact": str}
+_PUSH = {"segment": str, "impulse": list, "force": list, "length": float, "torque": float,
+         "at": float, "phase": float, "after": float}
+_LOAD = {"segment": str, "mass": float, "t": float}
+_TERRAIN = {"kind": str, "slope": float, "amplitude": float, "wavelength": float, "x0": float,
+            "seed": float, "height": float}
+_U0 = {"course": list}
+_PERIODIC = {"neurons": list, "amplitude": float, "period": float, "frequency": float,
+             "phase": float, "t_on": float, "t_off": float}
+_STARTS = ("list_K", "limit_cycle", "run")
+
+
+def _choices() -> dict[str, tuple[str, ...]]:
+    """The allowed values of the choice keys: the starts, and the engines' own lists
+    (:data:`taga_mj.engine_model.ENGINES`, :data:`taga_mj.mj_engine.MODES`,
+    ``INTEGRATORS``, ``CONTACT_MODELS``)."""
+    from ..sim.engines.common import ENGINES
+    from ..sim.engines.mujoco import CONTACT_MODELS, INTEGRATORS, MODES
+    return {"start.from": _STARTS, "engine.engine": ENGINES, "engine.mode": MODES,
+            "engine.integrator": tuple(INTEGRATORS), "engine.contact": CONTACT_MODELS}
+
+
+def _check_table(where: str, table: dict, schema: dict[str, type]) -> dict:
+    """Every key of ``table`` known and of its type (ints count as floats)."""
+    for k, v in table.items():
+        if k not in schema:
+            raise ConfigError(f"{where}: unknown key {k!r}; allowed: {', '.join(schema)}")
+        want = schema[k]
+        ok = (isinstance(v, (int, float)) and not isinstance(v, bool)) if want is float else (
+            isinstance(v, want))
+        if not ok:
+            raise ConfigError(f"{where}.{k}: expected {want.__name__}, got "
+                              f"{type(v).__name__} {v!r}")
+        if want is float and not math.isfinite(float(v)) and k != "t_off":
+            raise ConfigError(f"{where}.{k}: {v} is not finite")
+        choice = _choices().get(f"{where.split('.')[-1]}.{k}")
+        if choice and v not in choice:
+            raise ConfigError(f"{where}.{k}: {v!r} is not allowed; choose one of "
+                              f"{', '.join(choice)}")
+    return table
+
+
+def _pair(where: str, v: list) -> tuple[float, float]:
+    if len(v) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                              and math.isfinite(x) for x in v):
+        raise ConfigError(f"{where}: expected two finite numbers [x, y], got {v!r}")
+    return float(v[0]), float(v[1])
+
+
+def _positive(where: str, v: float) -> float:
+    if not v > 0:
+        raise ConfigError(f"{where}: {v:g} must be > 0")
+    return float(v)
+
+
+def from_dict(data: dict, source: str = "experiment") -> Experiment:
+    """An :class:`Experiment` from the parsed TOML of an experiment file; every key is
+    checked (ConfigError naming it) and the configuration is built once, so a bad
+    ``[set]`` value or terrain is refused here too."""
+    from ..model.neural.rhythm import NEURONS
+    _check_table(source, data, _TOP)
+    for k in ("name", "duration"):
+        if k not in data:
+            raise ConfigError(f"{source}: missing key {k!r}")
+    duration = _positive(f"{source}: duration", data["duration"])
+    start = _check_table("start", data.get("start", {}), _START)
+    eng = _check_table("engine", data.get("engine", {}), _ENGINE)
+    pushes = []
+    for i, p in enumerate(data.get("push", [])):
+        where = f"push[{i + 1}]"
+        if not isinstance(p, dict):
+            raise ConfigError(f"{where}: expected a table ([[push]])")
+        _check_table(where, p, _PUSH)
+        if "segment" not in p or p["segment"] not in B.SEGMENTS:
+            raise ConfigError(f"{where}.segment: {p.get('segment')!r}; choose one of "
+                              f"{', '.join(B.SEGMENTS)}")
+        length = _positive(f"{where}.length", p.get("length", 0.1))
+        if ("impulse" in p) == ("force" in p):
+            raise ConfigError(f"{where}: give exactly one of impulse [N s] or force [N]")
+        fx, fy = (_pair(f"{where}.impulse", p["impulse"]) if "impulse" in p else
+                  _pair(f"{where}.force", p["force"]))
+        if "impulse" in p:
+            fx, fy = fx / length, fy / length
+        if ("at" in p) == ("phase" in p):
+            raise ConfigError(f"{where}: give exactly one of at [s] or phase [% of the cycle]")
+        if "phase" in p and not 0.0 <= p["phase"] < 100.0:
+            raise ConfigError(f"{where}.phase: {p['phase']:g} must be in [0, 100) percent")
+        t = p.get("at", p.get("after", 0.0))
+        if not 0.0 <= t < duration:
+            raise ConfigError(f"{where}: time {t:g} s must be within the duration [0, "
+                              f"{duration:g}) s")
+        pushes.append(Push(p["segment"], fx, fy, length, float(p.get("torque", 0.0)),
+                           None if "at" not in p else float(p["at"]),
+                           None if "phase" not in p else float(p["phase"]),
+                           float(p.get("after", 0.0))))
+    loads = []
+    for i, ld in enumerate(data.get("load", [])):
+        where = f"load[{i + 1}]"
+        _check_table(where, ld, _LOAD)
+        if ld.get("segment") not in LOAD_SEGMENTS:
+            raise ConfigError(f"{where}.segment: {ld.get('segment')!r}; a load can be carried "
+                              f"by {', '.join(LOAD_SEGMENTS)}")
+        for k in ("mass", "t"):
+            if k not in ld:
+                raise ConfigError(f"{where}: missing key {k!r}")
+        mass = _positive(f"{where}.mass", ld["mass"])
+        if not 0.0 < ld["t"] < duration:
+            raise ConfigError(f"{where}.t: {ld['t']:g} s must be within (0, {duration:g}) s")
+        loads.append(Load(ld["segment"], mass, float(ld["t"])))
+    terrain = _check_table("terrain", data.get("terrain", {}), _TERRAIN)
+    u0 = ()
+    if "u0" in data:
+        _check_table("u0", data["u0"], _U0)
+        rows = data["u0"].get("course", [])
+        u0 = tuple(_pair(f"u0.course[{i + 1}]", r) for i, r in enumerate(rows))
+        if any(b[0] <= a[0] for a, b in zip(u0, u0[1:])):
+            raise ConfigError("u0.course: times must increase strictly")
+    if "sweep" in data:         # checked as the sweep runner reads it, before anything runs
+        from .sweep import Sweep
+        Sweep.from_spec(data["sweep"], base=load_config(data.get("config", "default"),
+                                                        default="default"))
+    periodic = []
+    for i, p in enumerate(data.get("periodic", [])):
+        where = f"periodic[{i + 1}]"
+        _check_table(where, p, _PERIODIC)
+        neurons = p.get("neurons", [])
+        bad = [n for n in neurons if n not in NEURONS]
+        if not neurons or bad:
+            raise ConfigError(f"{where}.neurons: {bad or neurons!r}; choose from "
+                              f"{', '.join(NEURONS)}")
+        if ("period" in p) == ("frequency" in p):
+            raise ConfigError(f"{where}: give exactly one of period [s] or frequency [Hz]")
+        period = (_positive(f"{where}.period", p["period"]) if "period" in p else
+                  1.0 / _positive(f"{where}.frequency", p["frequency"]))
+        periodic.append(PeriodicInput(tuple(neurons), float(p.get("amplitude", 0.0)),
+                                      1.0 / period, float(p.get("phase", 0.0)),
+                                      float(p.get("t_on", 0.0)), float(p.get("t_off", math.inf))))
+    exp = Experiment(
+        name=data["name"], duration=duration, config=data.get("config", "default"),
+        description=data.get("description", ""), sets=dict(data.get("set", {})),
+        start=start.get("from", "list_K"),
+        settle=_positive("start.settle", start.get("settle", 20.0)),
+        start_run=_start_run(start),
+        engine=eng.get("engine", "mujoco"), mode=_mode(eng),
+        integrator=eng.get("integrator", "rk4"), contact=eng.get("contact", "paper"),
+        pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
+        periodic=tuple(periodic), sweep=data.get("sweep"))
+    exp.configuration()                         # refuses a bad [set] or [terrain] now
+    _engine_check(exp)
+    return exp
+
+
+def _mode(eng: dict) -> str:
+    """[engine] mode, or :func:`taga_mj.engine_model.default_mode`."""
+    from ..sim.engines.common import default_mode
+    if "mode" in eng:
+        return eng["mode"]
+    return default_mode(eng.get("integrator", "rk4"), eng.get("contact", "paper"),
+                        eng.get("engine", "mujoco"))
+
+
+def _start_run(start: dict) -> str | None:
+    """``start.run``: a run folder whose ``state.npz`` is the start (``from = "run"``)."""
+    if start.get("from") != "run":
+        if "run" in start:
+            raise ConfigError('start.run: given without from = "run"')
+        return None
+    if "run" not in start:
+        raise ConfigError('start: from = "run" needs run = "DIR" (a folder written by '
+                          "taga-mj walk or experiment)")
+    if not (Path(start["run"]) / "state.npz").is_file():
+        raise ConfigError(f"start.run: {start['run']} has no state.npz")
+    return start["run"]
+
+
+def _engine_check(exp: Experiment) -> None:
+    if exp.engine == "reference" and (exp.mode != "native" or exp.integrator != "rk4"
+                                      or exp.contact != "paper"):
+        raise ConfigError("engine: the reference engine takes no mode, integrator or contact "
+                          "(it is RK4 with the paper's contact)")
+    if exp.contact == "mujoco" and exp.mode == "coupled":
+        raise ConfigError("engine: contact = 'mujoco' needs mode = 'native'")
+
+
+def shipped() -> tuple[str, ...]:
+    """Names of the experiments shipped in ``taga_mj/experiments/``."""
+    d = resources.files("taga_mj.config") / "experiments"
+    return tuple(sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml")))
+
+
+def load(name_or_path: str) -> Experiment:
+    """An experiment from a shipped name or a TOML file."""
+    data, src = read_toml(name_or_path, "experiments", "experiment", shipped)
+    return from_dict(data, source=src)
+
+
+# -- running -------------------------------------------------------------------------------
+
+@dataclass
+class ExperimentResult:
+    """The runs of an experiment and its summary."""
+
+    experiment: Experiment
+    baseline: Any            # SimResult without perturbations
+    perturbed: Any           # SimResult with them (None when there are none)
+    summary: dict[str, Any]
+
+
+def _engine(exp: Experiment, cfg: Config):
+    from ..sim.engines.common import make_engine
+    return make_engine(cfg, exp.engine, mode=exp.mode, integrator=exp.integrator,
+                       contact=exp.contact)
+
+
+def right_heel_strikes(res) -> np.ndarray:
+    """Times of the right heel strikes of a run, at the integration step (from its
+    contact events; :func:`taga_mj.gait.foot_events`)."""
+    from ..analysis.gait import foot_events, loaded_from_events
+    t = np.arange(int(round(res.t[-1] / res.dt)) + 1) * res.dt + res.t[0]
+    loaded = loaded_from_events(res.contact_initial, res.contact_events, t)
+    return foot_events(t, loaded, "r").strike_t
+
+
+def start_state(exp: Experiment, controller, say=None):
+    """The start: None (list K), the end state of a named run (``start.run``), or the end
+    state of ``settle`` s walked from list K by the experiment's base configuration
+    ``config`` (without its ``[set]`` values, a sweep's values and its terrain, which
+    apply from the start on, as a change made on the limit cycle; a terrain's x0 is in
+    world metres, and the settled walker starts about 1.1 m/s x settle along). The clock
+    of a given start is set to 0."""
+    from ..sim.simulate import read_state
+    if exp.start == "list_K":
+        return None
+    if exp.start == "run":
+        st = read_state(Path(exp.start_run) / "state.npz", controller.n_state, "start.run")
+    else:
+        if say:
+            say(f"settling: {exp.settle:g} s from list K to the limit cycle")
+        base = load_config(exp.config, default="default")
+        st = _settled(base, exp.settle, exp.engine, exp.mode, exp.integrator,
+                      exp.contact, exp.config).copy()
+    st.t, st.n_steps = 0.0, 0
+    return st
+
+
+@functools.lru_cache(maxsize=8)
+def _settled(base: Config, settle: float, engine: str, mode: str, integrator: str,
+             contact: str, name: str):
+    """The limit-cycle start of :func:`start_state`, walked once per process for each
+    (configuration, settle, engine options): the walk is deterministic, so the points of
+    a sweep or a curve that share it (each a whole experiment) do not walk it again.
+    Callers copy it. ``name`` only labels the error of a configuration that falls."""
+    from ..model.neural.controller import NeuralController
+    from ..sim.engines.common import make_engine
+    from ..sim.simulate import settled_state
+    eng = make_engine(base, engine, mode=mode, integrator=integrator, contact=contact)
+    return settled_state(eng, NeuralController(base), settle, f"configuration {name!r}")
+
+
+def push_times(exp: Experiment, strikes: np.ndarray, period: float) -> list[float]:
+    """The start time of each push: ``at``, or ``phase`` percent of ``period`` after the
+    first right heel strike at or after ``after`` (on the unperturbed run)."""
+    out = []
+    for i, p in enumerate(exp.pushes):
+        if p.at is not None:
+            out.append(p.at)
+            continue
+        later = strikes[strikes >= p.after]
+        if not len(later) or not math.isfinite(period):
+            raise RuntimeError(f"push[{i + 1}]: no right heel strike after {p.after:g} s on the "
+                               "unperturbed run to time its phase from")
+        out.append(float(later[0] + p.phase / 100.0 * period))
+    return out
+
+
+def schedule_of(exp: Experiment, times: list[float]):
+    from ..sim.schedule import Pulse, Schedule
+    pulses = tuple(Pulse(p.segment, t, t + p.length, p.fx, p.fy, p.torque)
+                   for p, t in zip(exp.pushes, times))
+    return Schedule(pulses=pulses, u0=exp.u0, periodic=exp.periodic)
+
+
+def loaded_config(cfg: Config, loads: tuple[Load, ...]) -> Config:
+    """``cfg`` with each load's mass added to its segment (at its centre of mass)."""
+    body = cfg.body
+    add: dict[str, float] = {}
+    for ld in loads:
+        key = LOAD_SEGMENTS[ld.segment]
+        add[key] = add.get(key, getattr(body, key)) + ld.mass
+    return dataclasses.replace(cfg, body=dataclasses.replace(body, **add))
+
+
+def _simulate_with_loads(exp, cfg, controller_of, state, schedule, say):
+    """The perturbed run, split at each load's time into runs of the body as loaded so far."""
+    from ..sim.simulate import concatenate, simulate
+    times = sorted({ld.t for ld in exp.loads})
+    edges = [0.0] + times + [exp.duration]
+    parts, st = [], state
+    for k in range(len(edges) - 1):
+        c = loaded_config(cfg, tuple(ld for ld in exp.loads if ld.t <= edges[k]))
+        ctrl = controller_of(c)
+        res = simulate(_engine(exp, c), ctrl, edges[k + 1] - edges[k], state=st,
+                       record_dt=cfg.sim.record_dt, schedule=schedule, progress=say or False)
+        parts.append(res)
+        if not res.success:
+            break
+        st = res.final
+    return parts[0] if len(parts) == 1 else concatenate(parts)
+
+
+def run(exp: Experiment, *, progress: bool = False) -> ExperimentResult:
+    """Run ``exp``: the unperturbed run, then the perturbed one from the same start."""
+    import sys
+    from ..model.neural.controller import NeuralController
+    from ..sim.simulate import simulate
+    say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None
+    cfg, flat = exp.configuration(), exp.configuration(terrain=False)
+    ctrl = NeuralController(flat)
+    state = start_state(exp, ctrl, say)
+    if say:
+        say(f"experiment {exp.name}: unperturbed run, {exp.duration:g} s")
+    base = simulate(_engine(exp, flat), ctrl, exp.duration, state=state,
+                    record_dt=cfg.sim.record_dt, progress=say or False)
+    strikes0 = right_heel_strikes(base)
+    times = push_times(exp, strikes0, _period_before(strikes0, math.inf))
+    pert = None
+    if exp.perturbed:
+        if say:
+            say(f"experiment {exp.name}: perturbed run")
+        pert = _simulate_with_loads(exp, cfg, NeuralController, state,
+                                    schedule_of(exp, times), say)
+    return ExperimentResult(exp, base, pert, summarise(exp, base, pert, times))
+
+
+def _period_before(strikes: np.ndarray, t: float, n: int = 5) -> float:
+    """Mean of the last ``n`` complete cycle periods that end before ``t``."""
+    s = strikes[strikes <= t]
+    d = np.diff(s)[-n:]
+    return float(np.mean(d)) if len(d) else math.nan
+
+
+def recovery(periods_t: np.ndarray, periods: np.ndarray, t0: float, ref: float,
+             tol: float = RECOVERY_TOL) -> int | None:
+    """Strides from the first cycle that starts at or after ``t0`` until the cycle
+    periods are within ``tol`` of ``ref`` and stay there to the end; None if never
+    (or if fewer than 3 cycles remain within tolerance at the end)."""
+    after = periods_t >= t0
+    p = periods[after]
+    if len(p) == 0 or not math.isfinite(ref):
+        return None
+    ok = np.abs(p - ref) <= tol * ref
+    bad = np.flatnonzero(~ok)
+    first = 0 if len(bad) == 0 else int(bad[-1]) + 1
+    if len(p) - first < 3:
+        return None
+    return first
+
+
+def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]:
+    """What was applied; whether and when the gait recovered (see the module docstring)."""
+    from ..analysis.gait import run_metrics
+    m0 = run_metrics(base)
+    s0 = right_heel_strikes(base)
+    out: dict[str, Any] = {
+        "experiment": exp.name, "description": exp.description, "config": exp.config,
+        "set": exp.sets, "start": exp.start, "duration_s": exp.duration,
+        "engine": {"engine": exp.engine, "mode": exp.mode, "integrator": exp.integrator,
+                   "contact": exp.contact},
+        "applied": {
+            "pushes": [{"segment": p.segment, "t_on": t, "t_off": t + p.length,
+                        "force_N": [p.fx, p.fy], "impulse_Ns": list(p.impulse),
+                        "torque_Nm": p.torque, "phase_pct": p.phase}
+                       for p, t in zip(exp.pushes, times)],
+            "loads": [dataclasses.asdict(ld) for ld in exp.loads],
+            "terrain": exp.terrain, "u0": [list(r) for r in exp.u0],
+            "periodic": [{**dataclasses.asdict(p), "neurons": list(p.neurons),
+                          "period_s": 1.0 / p.frequency} for p in exp.periodic]},
+        "unperturbed": {"status": m0["status"], "message": base.message,
+                        "t_fall": base.t_fall, "speed_mps": m0.get("speed_mps"),
+                        "cycle_period_s": m0.get("cycle_period_s"),
+                        "cycle_period_cv": m0.get("cycle_period_cv"),
+                        "stride_length_m": m0.get("stride_length_m")},
+    }
+    if pert is None:
+        return out
+    m1 = run_metrics(pert)
+    t_p = exp.first_perturbation(times, base)
+    t_from = 0.0 if t_p is None else t_p      # nothing changes (a u0 course held constant)
+    ref = _period_before(s0, math.inf)
+    s1 = right_heel_strikes(pert)
+    periods = np.diff(s1)
+    k_rec = recovery(s1[:-1], periods, t_from, ref) if pert.success else None
+    final = float(np.mean(periods[-5:])) if len(periods) >= 5 and pert.success else math.nan
+    k_set = recovery(s1[:-1], periods, t_from, final) if pert.success else None
+    after = periods[s1[:-1] >= t_from]
+    out["perturbed"] = {
+        "status": m1["status"], "message": pert.message, "t_fall": pert.t_fall,
+        "first_perturbation_s": t_p,
+        "reference_period_s": ref,
+        "recovered": k_rec is not None, "strides_to_recover": k_rec,
+        "settled": k_set is not None, "strides_to_settle": k_set,
+        "final_period_s": final,
+        "final_period_change": (final - ref) / ref if math.isfinite(final) else None,
+        "final_speed_mps": m1.get("late_speed_mps"),
+        "speed_mps": m1.get("speed_mps"), "cycle_period_s": m1.get("cycle_period_s"),
+        "cycle_period_cv": m1.get("cycle_period_cv"),
+        "stride_length_m": m1.get("stride_length_m"),
+        "cycle_periods_after_s": [float(x) for x in after],
+    }
+    if exp.periodic:        # entrainment: the step cycle locked to the input's period
+        T_in = 1.0 / exp.periodic[0].frequency
+        out["perturbed"]["input_period_s"] = T_in
+        out["perturbed"]["locked"] = bool(
+            pert.success and recovery(s1[:-1], periods, t_from, T_in) is not None)
+    return out
+
+
+def write(result: ExperimentResult, out: str | Path) -> list[Path]:
+    """The usual run outputs of the perturbed run (or the unperturbed one, when there is
+    nothing to perturb) in ``out``, the unperturbed run in ``out/unperturbed``, and
+    ``out/experiment.json``."""
+    from ..files import save_json
+    from ..analysis.gait import nan_to_none
+    out = Path(out)
+    written = []
+    main = result.perturbed if result.perturbed is not None else result.baseline
+    written += write_run(main, result.experiment, out)
+    if result.perturbed is not None:
+        written += write_run(result.baseline, result.experiment, out / "unperturbed")
+    save_json(out / "experiment.json", _json_safe(result.summary))
+    written.append(out / "experiment.json")
+    return written
+
+
+def _json_safe(x):
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def write_run(res, exp: Experiment, out: Path) -> list[Path]:
+    """metrics.json, trajectory.npz and state.npz of one run (as ``taga-mj walk``,
+    :func:`taga_mj.simulate.write_run`)."""
+    from ..sim.simulate import RUN_FILES, write_run as write
+    write(out, res, exp.configuration(), mode=exp.mode, integrator=exp.integrator,
+          contact=exp.contact, controller="neural", experiment=exp.name)
+    return [Path(out) / f for f in RUN_FILES]
+
+
+# -- sweeps over an experiment ---------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ExperimentTask:
+    """One experiment run per sweep point (:mod:`taga_mj.sweep`): the experiment
+    ``source`` (a shipped name or a file) with the point's values added to its
+    ``[set]``; returns the summary's scalars (unperturbed and perturbed status, cycle
+    periods, recovered and after how many strides, settled, locked). Picklable; its
+    fields are recorded in the sweep's ``sweep.json``."""
+
+    source: str
+
+    def experiment(self, params: dict[str, Any] | None = None) -> Experiment:
+        exp = load(self.source)
+        return dataclasses.replace(exp, sets={**exp.sets, **(params or {})})
+
+    def check(self, points) -> None:
+        for p in points:
+            self.experiment(p.params).configuration()
+
+    def __call__(self, point) -> dict[str, Any]:
+        s = run(self.experiment(point.params)).summary
+        out = {f"unperturbed_{k}": v for k, v in s["unperturbed"].items() if k != "message"}
+        for k, v in s.get("perturbed", {}).items():
+            if k not in ("message", "cycle_periods_after_s"):
+                out[k] = v
+        return _json_safe(out)
+
+
+def run_sweep(exp: Experiment, source: str, out: str | Path, **kw) -> dict[str, Any]:
+    """Run the experiment at every point of its ``[sweep]`` table
+    (:func:`taga_mj.sweep.run_sweep`; ``kw``: jobs, dask, resume, progress)."""
+    from . import sweep
+    if not exp.sweep:
+        raise ConfigError(f"experiment {exp.name} has no [sweep] table")
+    spec = sweep.Sweep.from_spec(exp.sweep, base=exp.configuration())
+    return sweep.run_sweep(ExperimentTask(source), spec, out, **kw)

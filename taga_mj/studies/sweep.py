@@ -1,0 +1,811 @@
+"""Parameter sweeps: many runs of one task over a grid or seeded random samples, in
+parallel, each run written as it finishes, so that an interrupted sweep resumes.
+
+A sweep is data (an experiment's TOML file can hold it):
+
+* ``{"grid": {"sensory.q6": [2.5, 2.7, 2.9], "oscillator.u0": [5.5, 6.0]}}``: the
+  Cartesian product, in the order of nested loops over the keys as written (the
+  last key varies fastest, as :func:`itertools.product`);
+* ``{"random": {"n": 100, "seed": 1, "ranges": {"sensory.q6": [2.0, 3.5],
+  "impedance.pi1": [250, 1000]}, "log": ["impedance.pi1"]}}``: ``n`` seeded uniform
+  samples, ``U = numpy.random.default_rng(seed).random((n, k))`` over the ``k`` keys
+  as written; point i is row i, ``lo + U (hi - lo)``, or log-uniform
+  (``exp(log lo + U (log hi - log lo))``) for the keys listed in ``log``. The first m
+  points of a sweep of n are those of the same sweep with n = m.
+
+Keys are configuration keys (``group.name``, :mod:`taga_mj.params`); an unknown key or
+a value outside its range is refused (:class:`~taga_mj.errors.ConfigError` naming the
+key) before anything runs. Nested tables (``[sweep.grid.sensory]`` ``q6 = [...]``)
+read as their dotted keys. Point i has the id ``run-0007`` (its index, four digits or
+more) and its values; the same spec always gives the same points and ids.
+
+:func:`run_sweep` calls ``task(point) -> dict`` for every point: in a local process
+pool (``jobs`` workers), in this process (``jobs=1``) or on a Dask cluster
+(``dask="tcp://..."`` or a ``distributed.Client``). Output folder ``OUT``:
+
+* ``OUT/sweep.json``: the spec, the task (its type and fields) and the points; a
+  resume must match it.
+* ``OUT/runs/<id>.json``: one file per finished run, written atomically as soon as it
+  finishes: ``id``, ``index``, ``params``, ``status`` (``"ok"``, or ``"error"`` with
+  ``error`` and ``traceback``: a failing point does not stop the sweep), ``wall_s``,
+  ``worker`` (host:pid) and the task's ``result``.
+* ``OUT/summary.csv`` and ``OUT/summary.json``: one row per finished run (``id``, the
+  parameters, ``status``, ``error``, ``wall_s``, then the result's scalar fields as
+  ``result.<name>``, nested dicts flattened with dots), written at the end and when
+  interrupted.
+
+:class:`WalkTask` is the model's task: a walk from list K of a base configuration with
+the point's overrides, returning :func:`taga_mj.gait.run_metrics`'s metrics.
+
+    python -m taga_mj.sweep SWEEP.toml --out DIR [--jobs N | --dask tcp://HOST:8786] [--resume]
+
+reads ``[sweep]`` (``grid`` or ``random`` as above) and ``[task]`` (the fields of
+:class:`WalkTask`) from the file; Ctrl-C keeps every finished run, writes the summary
+and exits with status 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import io
+import itertools
+import json
+import math
+import os
+import signal
+import socket
+import sys
+import time
+import traceback
+import types
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterator, Mapping, Sequence
+
+from ..files import plain_json, save_json, write_text
+from ..analysis.gait import TRANSIENT_S
+from ..errors import ConfigError
+from ..config.params import apply_overrides, load_config, paper_config, read_toml
+
+#: Exit status of the command line after Ctrl-C (128 + SIGINT).
+EXIT_INTERRUPTED = 130
+_KINDS = ("grid", "random")
+_RANDOM_ENTRIES = ("n", "seed", "ranges", "log")
+
+
+class SweepError(ConfigError):
+    """An output folder that cannot take this sweep (another sweep's runs, a different
+    spec on resume); the message says what differs and what to do."""
+
+
+@dataclass(frozen=True)
+class Point:
+    """One point of a sweep: its stable id (``run-0007``), its index in the sweep's
+    order and its configuration overrides (``{"sensory.q6": 2.7, ...}``)."""
+
+    id: str
+    index: int
+    params: Mapping[str, Any] = field(hash=False)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A sweep's spec (normalised: dotted keys, lists) and its points, in order."""
+
+    spec: Mapping[str, Any]
+    points: tuple[Point, ...]
+
+    @classmethod
+    def from_spec(cls, spec: Mapping[str, Any], base=None) -> "Sweep":
+        """The points of ``spec`` (``{"grid": ...}`` or ``{"random": ...}``, see the
+        module docstring), each checked against ``base`` (a
+        :class:`~taga_mj.params.Config`; default the paper's values)."""
+        spec = _normalise(spec)
+        kind = next(iter(spec))
+        rows = _grid(spec["grid"]) if kind == "grid" else _random(spec["random"])
+        width = max(4, len(str(len(rows) - 1)))
+        points = tuple(Point(f"run-{i:0{width}d}", i, row) for i, row in enumerate(rows))
+        check_points(points, base)
+        return cls(spec, points)
+
+
+def check_points(points: Sequence[Point], base=None) -> None:
+    """Refuse (ConfigError naming the key and the point) any point whose overrides do
+    not apply to ``base`` (default: the paper's values)."""
+    cfg = paper_config() if base is None else base
+    for p in points:
+        for key in p.params:
+            if not isinstance(key, str) or key.count(".") != 1:
+                raise ConfigError(f"sweep: key {key!r} must have the form group.name "
+                                  "(e.g. sensory.q6)")
+        apply_overrides(cfg, p.params, source=f"sweep {p.id}")
+
+
+def _flat(table: Any, where: str) -> dict[str, Any]:
+    """``{"sensory": {"q6": v}}`` or ``{"sensory.q6": v}`` -> ``{"sensory.q6": v}``."""
+    if not isinstance(table, Mapping) or not table:
+        raise ConfigError(f"sweep {where}: expected a table of group.name = ..., got {table!r}")
+    out: dict[str, Any] = {}
+    for k, v in table.items():
+        if isinstance(v, Mapping):
+            out.update({f"{k}.{kk}": vv for kk, vv in v.items()})
+        else:
+            out[k] = v
+    return out
+
+
+def _normalise(spec: Mapping[str, Any]) -> dict[str, Any]:
+    """The spec with dotted keys and plain lists, every entry checked."""
+    if not isinstance(spec, Mapping):
+        raise ConfigError(f"sweep: expected a table with 'grid' or 'random', got {spec!r}")
+    kinds = [k for k in spec if k in _KINDS]
+    other = [k for k in spec if k not in _KINDS]
+    if other or len(kinds) != 1:
+        raise ConfigError(f"sweep: give exactly one of 'grid' or 'random'"
+                          + (f" (unknown entries: {', '.join(map(str, other))})" if other else ""))
+    if kinds[0] == "grid":
+        grid = _flat(spec["grid"], "grid")
+        for key, values in grid.items():
+            if not isinstance(values, (list, tuple)) or not values:
+                raise ConfigError(f"sweep grid: {key} must be a non-empty list of values, "
+                                  f"got {values!r}")
+        return {"grid": {k: list(v) for k, v in grid.items()}}
+    rnd = spec["random"]
+    if not isinstance(rnd, Mapping):
+        raise ConfigError(f"sweep random: expected a table with n, seed, ranges, got {rnd!r}")
+    unknown = [k for k in rnd if k not in _RANDOM_ENTRIES]
+    if unknown:
+        raise ConfigError(f"sweep random: unknown entries {', '.join(unknown)}; "
+                          f"entries are {', '.join(_RANDOM_ENTRIES)}")
+    for name in ("n", "seed"):
+        v = rnd.get(name)
+        if isinstance(v, bool) or not isinstance(v, int) or v < (1 if name == "n" else 0):
+            raise ConfigError(f"sweep random: {name} must be an integer "
+                              f"{'>= 1' if name == 'n' else '>= 0'}, got {v!r}")
+    ranges = _flat(rnd.get("ranges"), "random.ranges")
+    log = rnd.get("log", [])
+    if not isinstance(log, (list, tuple)) or any(k not in ranges for k in log):
+        raise ConfigError(f"sweep random: log must list keys of ranges ({', '.join(ranges)}), "
+                          f"got {log!r}")
+    for key, r in ranges.items():
+        ok = (isinstance(r, (list, tuple)) and len(r) == 2
+              and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                      and math.isfinite(x) for x in r) and r[0] < r[1])
+        if not ok:
+            raise ConfigError(f"sweep random: {key} must be a range [lo, hi] of two finite "
+                              f"numbers with lo < hi, got {r!r}")
+        if key in log and r[0] <= 0:
+            raise ConfigError(f"sweep random: {key} is sampled log-uniformly, so its range "
+                              f"must be > 0, got {list(r)}")
+    return {"random": {"n": rnd["n"], "seed": rnd["seed"],
+                       "ranges": {k: [float(a), float(b)] for k, (a, b) in ranges.items()},
+                       "log": list(log)}}
+
+
+def _grid(grid: Mapping[str, list]) -> list[dict[str, Any]]:
+    keys = list(grid)
+    return [dict(zip(keys, values)) for values in itertools.product(*grid.values())]
+
+
+def _random(rnd: Mapping[str, Any]) -> list[dict[str, Any]]:
+    import numpy as np
+    keys = list(rnd["ranges"])
+    u = np.random.default_rng(rnd["seed"]).random((rnd["n"], len(keys)))
+    cols = []
+    for j, key in enumerate(keys):
+        lo, hi = rnd["ranges"][key]
+        if key in rnd["log"]:
+            cols.append(np.exp(math.log(lo) + u[:, j] * (math.log(hi) - math.log(lo))))
+        else:
+            cols.append(lo + u[:, j] * (hi - lo))
+    return [dict(zip(keys, map(float, row))) for row in zip(*cols)]
+
+
+# -- the model's task ----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class WalkTask:
+    """Walk the base configuration ``config`` (with the fixed ``sets``, then the point's
+    overrides) from list K for ``duration`` s on ``engine`` and return the gait metrics
+    (:func:`taga_mj.gait.run_metrics`: status, speed, cycle period and CV, heel first,
+    state order, ...) with the run's message, ``t_end``, ``t_fall`` and ``sim_wall_s``.
+    Picklable; its fields are recorded in ``OUT/sweep.json``."""
+
+    config: str = "default"
+    duration: float = 20.0
+    engine: str = "mujoco"
+    mode: str | None = None          # None: engine_model.default_mode (recorded resolved)
+    integrator: str = "rk4"
+    contact: str = "paper"
+    sets: tuple[str, ...] = ()
+    transient: float = TRANSIENT_S
+
+    def __post_init__(self):
+        object.__setattr__(self, "sets", tuple(self.sets))
+        if self.mode is None:
+            from ..sim.engines.common import default_mode
+            object.__setattr__(self, "mode", default_mode(self.integrator, self.contact,
+                                                          self.engine))
+        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
+                and self.duration > 0):
+            raise ConfigError(f"task duration: {self.duration!r} must be a number > 0 s")
+
+    def base(self):
+        """The base configuration (``config`` with ``sets``)."""
+        return load_config(self.config, self.sets)
+
+    def check(self, points: Sequence[Point]) -> None:
+        """Refuse, before anything runs, a point that does not apply to the base
+        configuration or engine options that do not go together."""
+        from ..sim.engines.common import make_engine
+        cfg = self.base()
+        check_points(points, cfg)
+        try:
+            make_engine(cfg, self.engine, mode=self.mode, integrator=self.integrator,
+                        contact=self.contact)
+        except ValueError as e:
+            raise ConfigError(f"task: engine {self.engine}, mode {self.mode}, integrator "
+                              f"{self.integrator}, contact {self.contact}: {e}") from None
+
+    def __call__(self, point: Point) -> dict[str, Any]:
+        from ..model.neural.controller import NeuralController
+        from ..sim.engines.common import make_engine
+        from ..analysis.gait import nan_to_none, run_metrics
+        from ..sim.simulate import simulate
+        cfg = apply_overrides(self.base(), point.params, source=f"sweep {point.id}")
+        engine = make_engine(cfg, self.engine, mode=self.mode, integrator=self.integrator,
+                             contact=self.contact)
+        res = simulate(engine, NeuralController(cfg), self.duration,
+                       record_dt=cfg.sim.record_dt)
+        m = nan_to_none(run_metrics(res, transient=self.transient))
+        return {"status": m.pop("status"), "message": res.message, "t_fall": res.t_fall,
+                **m, "sim_wall_s": res.wall_s}
+
+
+# -- running -------------------------------------------------------------------------
+
+def execute(task: Callable[[Point], Mapping], point: Point) -> dict[str, Any]:
+    """Run ``task(point)`` and return its run record (what ``OUT/runs/<id>.json``
+    holds); an exception becomes ``status: "error"``. Runs in the worker."""
+    t0 = time.perf_counter()
+    rec: dict[str, Any] = {"id": point.id, "index": point.index, "params": dict(point.params)}
+    try:
+        result = task(point)
+        if not isinstance(result, Mapping):
+            raise TypeError(f"the task returned {type(result).__name__}, not a dict")
+        result = plain_json(dict(result))
+        rec.update(status="ok", result=result)
+    except Exception as e:
+        rec.update(status="error", error=f"{type(e).__name__}: {e}",
+                   traceback=traceback.format_exc())
+    rec["wall_s"] = time.perf_counter() - t0
+    rec["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    return rec
+
+
+def run_sweep(task: Callable[[Point], Mapping], sweep: Sweep | Mapping[str, Any],
+              out: str | os.PathLike, *, jobs: int | None = None, dask: Any = None,
+              resume: bool = False, retry_errors: bool = False,
+              progress: bool = True) -> dict[str, Any]:
+    """Run ``task`` at every point of ``sweep`` and write ``out`` (see the module
+    docstring for the layout).
+
+    Args:
+      task: ``task(point) -> dict``, picklable for a pool or a cluster (a module-level
+        function or an instance such as :class:`WalkTask`). A task with a
+        ``check(points)`` method has it called first (it raises ConfigError). A task
+        is known again on resume by its name, and a dataclass task also by its fields:
+        give a task with settings as a dataclass (not a ``functools.partial``).
+      sweep: a :class:`Sweep` or its spec (``{"grid": ...}`` / ``{"random": ...}``).
+      jobs: local worker processes (default ``os.cpu_count()``); ``1`` runs every point
+        in this process, without a pool.
+      dask: a scheduler address (``"tcp://host:8786"``) or a ``distributed.Client``;
+        the runs go to that cluster instead of local processes (not with ``jobs``).
+      resume: skip the points whose run file exists and reads back (a half-written or
+        unreadable one is run again); ``out`` must hold this same sweep.
+      retry_errors: with ``resume``, run again the points recorded as errors.
+      progress: a one-line progress bar on stderr.
+    Returns:
+      The summary (what ``OUT/summary.json`` holds).
+    Raises:
+      SweepError: ``out`` holds another sweep, or this one without ``resume``.
+      KeyboardInterrupt: after Ctrl-C, once the finished runs and the summary are written.
+    """
+    if not isinstance(sweep, Sweep):
+        sweep = Sweep.from_spec(sweep)
+    check_execution(jobs, dask)
+    check = getattr(task, "check", None)
+    if callable(check):
+        check(sweep.points)
+    out = Path(out)
+    runs = out / "runs"
+    _claim(out, _record_of(sweep, task), resume)
+    finished = _finished(sweep.points, runs, retry_errors) if resume else {}
+    todo = [p for p in sweep.points if p.id not in finished]
+    bar = Progress(len(sweep.points), len(finished), enabled=progress)
+    results = run_points(task, todo, jobs=jobs, dask=dask)
+    try:
+        for rec in results:
+            save_json(runs / f"{rec['id']}.json", rec)
+            finished[rec["id"]] = rec
+            bar.update(rec["status"] == "error")
+    except KeyboardInterrupt:
+        bar.close()
+        results.close()
+        _summarise(out, sweep, finished)
+        left = len(sweep.points) - len(finished)
+        print(f"sweep interrupted: {len(finished)} of {len(sweep.points)} runs done, in {out}; "
+              f"run it again with --resume (resume=True) to finish the other {left}",
+              file=sys.stderr, flush=True)
+        raise
+    except BaseException:
+        bar.close()
+        results.close()
+        _summarise(out, sweep, finished)
+        raise
+    bar.close()
+    return _summarise(out, sweep, finished)
+
+
+def check_execution(jobs: int | None, dask: Any) -> None:
+    """Raise ValueError unless ``jobs`` (None or an integer >= 1) and ``dask`` (None or
+    a scheduler) name one way of running (:func:`run_sweep`'s arguments)."""
+    if dask is not None and jobs is not None:
+        raise ValueError("give jobs (local processes) or dask (a cluster), not both")
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+
+
+class Workers:
+    """Where :func:`execute` runs, kept open across batches of points (the generations
+    of ``taga-mj tune``, so that their processes start once): on the Dask cluster
+    ``dask`` (an address, connected once, or a ``distributed.Client``), in this process
+    (``jobs=1``), or on a spawned pool of ``jobs`` processes (default one per core),
+    started at the first batch of more than one point. A batch closed early (Ctrl-C,
+    an error) stops the pool's workers; the next batch starts a new pool. Use as a
+    context manager, or call :meth:`close`."""
+
+    def __init__(self, jobs: int | None = None, dask: Any = None):
+        check_execution(jobs, dask)
+        self.jobs = (os.cpu_count() or 1) if jobs is None else jobs
+        self.dask = dask
+        self._pool: ProcessPoolExecutor | None = None
+        self._client = None
+
+    def map(self, task: Callable[[Point], Mapping], todo: Sequence[Point]
+            ) -> Iterator[dict[str, Any]]:
+        """The run records of ``task`` at the points ``todo``, as they finish; the
+        iterator's ``close()`` stops what has not finished."""
+        if self.dask is not None:
+            return _on_dask(task, todo, self._cluster())
+        if self.jobs == 1 or len(todo) <= 1:
+            return (execute(task, p) for p in todo)
+        return _on_pool(task, todo, self._local(len(todo)), self._stop_pool)
+
+    def ordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
+        """``fn(item)`` for each of ``items``, in their order, on the same processes or
+        cluster as :meth:`map` (``fn`` and the items picklable), for the analyses whose
+        jobs are not sweep points (robustness, push map, curves). An exception in ``fn``
+        is raised here; closed early (Ctrl-C), it stops the workers."""
+        if self.dask is not None:
+            client = self._cluster()
+            futures = client.map(fn, list(items), pure=False)
+            try:
+                for f in futures:
+                    yield f.result()
+            finally:
+                client.cancel(futures)
+            return
+        if self.jobs == 1 or len(items) <= 1:
+            yield from map(fn, items)
+            return
+        try:
+            yield from self._local(len(items)).map(fn, items)
+        except BaseException:
+            self._stop_pool()
+            raise
+
+    def _local(self, n: int) -> ProcessPoolExecutor:
+        """The pool of spawned processes (started for the first batch, ``n`` points:
+        at most ``jobs`` of them), each leaving Ctrl-C to this process."""
+        if self._pool is None:
+            import multiprocessing
+            self._pool = ProcessPoolExecutor(min(self.jobs, n),
+                                             mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_init_worker)
+        return self._pool
+
+    def _cluster(self):
+        if self._client is None:
+            try:
+                import distributed
+            except ImportError:
+                raise ImportError("running on a Dask cluster needs dask.distributed: "
+                                  "pip install 'taga-mj[dask]'") from None
+            self._client = (self.dask if isinstance(self.dask, distributed.Client)
+                            else distributed.Client(self.dask))
+        return self._client
+
+    def _stop_pool(self) -> None:
+        """Stop the pool's workers now (cancelling what has not started)."""
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        pool.shutdown(wait=False, cancel_futures=True)
+        stop = getattr(pool, "terminate_workers", None)        # Python >= 3.14
+        if stop is not None:
+            stop()
+        else:
+            for proc in list((getattr(pool, "_processes", None) or {}).values()):
+                proc.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+
+    def close(self) -> None:
+        """Shut the pool down (after its work) and close a client this object opened."""
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+        client, self._client = self._client, None
+        if client is not None and client is not self.dask:
+            client.close()
+
+    def __enter__(self) -> "Workers":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def run_points(task: Callable[[Point], Mapping], todo: Sequence[Point], *,
+               jobs: int | None = None, dask: Any = None) -> Iterator[dict[str, Any]]:
+    """The run records of ``task`` at the points ``todo`` (:func:`execute`), as they
+    finish, on :class:`Workers` opened for this batch alone. The iterator's
+    ``close()`` stops the workers (:func:`run_sweep` calls it on Ctrl-C)."""
+    workers = Workers(jobs, dask)
+
+    def records():
+        with workers:
+            yield from workers.map(task, todo)
+    return records()
+
+
+def add_execution_args(ap: argparse.ArgumentParser) -> None:
+    """``--jobs N | --dask ADDRESS`` (:func:`run_points`), for ``taga-mj sweep`` and
+    ``taga-mj tune``."""
+    where = ap.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=int, default=None, metavar="N",
+                       help="local worker processes (default: one per core)")
+    where.add_argument("--dask", default=None, metavar="ADDRESS",
+                       help="a Dask scheduler, tcp://host:8786 (needs taga-mj[dask])")
+
+
+def _init_worker() -> None:
+    """A pool worker leaves Ctrl-C to the parent, which stops it, and exits when the
+    parent dies (kill -9), instead of waiting for work forever."""
+    import multiprocessing
+    import threading
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+        threading.Thread(target=_exit_with, args=(parent.sentinel,), daemon=True).start()
+
+
+def _exit_with(sentinel: int) -> None:
+    from multiprocessing.connection import wait as wait_ready
+    wait_ready([sentinel])
+    os._exit(1)
+
+
+def _on_pool(task, todo: Sequence[Point], pool: ProcessPoolExecutor,
+             stop: Callable[[], None]) -> Iterator[dict[str, Any]]:
+    """Run records from a pool of spawned processes, as they finish. Closed early
+    (Ctrl-C, an error), it calls ``stop`` (cancel what has not started, stop the
+    workers); their unfinished runs are lost and run again on resume."""
+    clean = False
+    try:
+        pending = {pool.submit(execute, task, p): p for p in todo}
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for f in done:
+                point = pending.pop(f)
+                try:
+                    rec = f.result()
+                except BrokenProcessPool:
+                    raise RuntimeError(
+                        f"a worker process died (killed, out of memory, a crash in compiled "
+                        f"code) while running {point.id} or a point beside it, or could not "
+                        f"start (a script that runs a sweep needs the `if __name__ == "
+                        f"'__main__':` guard); the finished runs are kept: resume to go "
+                        f"on") from None
+                yield rec
+        clean = True
+    finally:
+        if not clean:
+            stop()
+
+
+def _on_dask(task, todo: Sequence[Point], client) -> Iterator[dict[str, Any]]:
+    """Run records from a Dask cluster (a ``distributed.Client``), as they finish. A
+    run whose worker died is recorded as an error; closed early, it cancels the rest."""
+    import distributed
+    futures = {}
+    try:
+        tag = os.urandom(4).hex()
+        futures = {client.submit(execute, task, p, key=f"taga-sweep-{p.id}-{tag}",
+                                 pure=False): p for p in todo}
+        for f in distributed.as_completed(futures):
+            if f.status == "error":
+                p, e = futures[f], f.exception()
+                yield {"id": p.id, "index": p.index, "params": dict(p.params),
+                       "status": "error", "error": f"{type(e).__name__}: {e}",
+                       "traceback": "", "wall_s": None, "worker": None}
+            else:
+                yield f.result()
+    finally:
+        if futures:
+            client.cancel(list(futures))
+
+
+# -- the output folder ---------------------------------------------------------------
+
+def _task_record(task) -> dict[str, Any]:
+    """What identifies a task in ``sweep.json``: the function's name, or the object's
+    type and, for a dataclass, its fields."""
+    if isinstance(task, (types.FunctionType, types.BuiltinFunctionType)):
+        return {"type": f"{task.__module__}.{task.__qualname__}"}
+    rec: dict[str, Any] = {"type": f"{type(task).__module__}.{type(task).__qualname__}"}
+    if dataclasses.is_dataclass(task):
+        rec["fields"] = dataclasses.asdict(task)
+    return rec
+
+
+def _record_of(sweep: Sweep, task) -> dict[str, Any]:
+    rec = {"spec": sweep.spec, "task": _task_record(task),
+           "points": [{"id": p.id, "params": dict(p.params)} for p in sweep.points]}
+    return plain_json(rec)
+
+
+def _differences(old: Any, new: Any, path: str, out: list[str]) -> None:
+    if isinstance(old, dict) and isinstance(new, dict):
+        for k in list(old) + [k for k in new if k not in old]:
+            where = f"{path}.{k}" if path else str(k)
+            if k not in old:
+                out.append(f"{where}: absent in sweep.json, {new[k]!r} now")
+            elif k not in new:
+                out.append(f"{where}: {old[k]!r} in sweep.json, absent now")
+            else:
+                _differences(old[k], new[k], where, out)
+    elif (isinstance(old, list) and isinstance(new, list) and len(old) == len(new)
+          and all(isinstance(x, dict) for x in old + new)):
+        for i, (a, b) in enumerate(zip(old, new)):
+            _differences(a, b, f"{path}[{i}]", out)
+    elif isinstance(old, list) and isinstance(new, list) and len(old) != len(new) \
+            and all(isinstance(x, dict) for x in old + new):
+        out.append(f"{path}: {len(old)} in sweep.json, {len(new)} now")
+    elif old != new:
+        out.append(f"{path}: {old!r} in sweep.json, {new!r} now")
+
+
+def _claim(out: Path, record: dict[str, Any], resume: bool) -> None:
+    """Make ``out`` this sweep's folder: write ``sweep.json``, or check the one there."""
+    meta = out / "sweep.json"
+    runs = out / "runs"
+    if not meta.exists():
+        if runs.is_dir() and any(runs.glob("*.json")):
+            raise SweepError(f"{runs} holds run files but {meta} is missing; give another "
+                             "output folder")
+        save_json(meta, record)
+        return
+    try:
+        old = json.loads(meta.read_text())
+    except (OSError, ValueError) as e:
+        raise SweepError(f"{meta} cannot be read ({e}); give another output folder") from None
+    diffs: list[str] = []
+    for part in ("spec", "task"):
+        _differences(old.get(part), record[part], part, diffs)
+    if not diffs:
+        _differences(old.get("points"), record["points"], "points", diffs)
+    if diffs:
+        more = f" (and {len(diffs) - 3} more)" if len(diffs) > 3 else ""
+        raise SweepError(f"{out} holds another sweep: {'; '.join(diffs[:3])}{more}. "
+                         + ("Resume it with the spec and task it was started with, or give "
+                            "another output folder" if resume else "Give another output folder"))
+    n = sum(1 for _ in runs.glob("*.json")) if runs.is_dir() else 0
+    if n and not resume:
+        raise SweepError(f"{out} already holds {n} of {len(record['points'])} runs of this "
+                         "sweep; pass --resume (resume=True) to finish it, or give another "
+                         "output folder")
+
+
+def read_run(path: Path) -> dict[str, Any] | None:
+    """A run record, or None where the file is missing, half-written or unreadable."""
+    try:
+        rec = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(rec, dict) or rec.get("status") not in ("ok", "error") \
+            or rec.get("id") != path.stem:
+        return None
+    return rec
+
+
+def _finished(points: Sequence[Point], runs: Path, retry_errors: bool) -> dict[str, dict]:
+    """The readable run records of ``points`` in ``runs`` (errors left out with
+    ``retry_errors``); stale temporary files of a killed write are removed."""
+    for tmp in runs.glob(".run-*.json.*"):
+        tmp.unlink(missing_ok=True)
+    out = {}
+    for p in points:
+        rec = read_run(runs / f"{p.id}.json")
+        if rec is not None and not (retry_errors and rec["status"] == "error"):
+            out[p.id] = rec
+    return out
+
+
+_SCALARS = (str, int, float, bool, type(None))
+
+
+def _flatten(d: Mapping[str, Any], prefix: str) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, Mapping):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        elif isinstance(v, _SCALARS):
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _summarise(out: Path, sweep: Sweep, finished: Mapping[str, dict]) -> dict[str, Any]:
+    """Write ``summary.csv`` and ``summary.json`` over the finished runs, in point
+    order; returns the summary."""
+    rows = []
+    for p in sweep.points:
+        rec = finished.get(p.id)
+        if rec is None:
+            continue
+        row = {"id": p.id, **dict(p.params), "status": rec["status"],
+               "error": rec.get("error"), "wall_s": rec.get("wall_s")}
+        row.update(_flatten(rec.get("result") or {}, "result."))
+        rows.append(row)
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    n_err = sum(r["status"] == "error" for r in rows)
+    summary = {"n_points": len(sweep.points), "n_done": len(rows), "n_ok": len(rows) - n_err,
+               "n_error": n_err, "columns": columns, "rows": rows}
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    write_text(out / "summary.csv", buf.getvalue())
+    save_json(out / "summary.json", summary)
+    return summary
+
+
+# -- progress ------------------------------------------------------------------------
+
+def _duration(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+
+def progress_line(done: int, total: int, new: int, elapsed: float, errors: int = 0) -> str:
+    """The progress bar: ``done`` of ``total`` runs, ``new`` of them in ``elapsed``
+    seconds of this session (the rate and the ETA come from those)."""
+    frac = done / total if total else 1.0
+    filled = int(20 * frac)
+    line = f"sweep [{'#' * filled}{'.' * (20 - filled)}] {done}/{total} {100 * frac:5.1f}%"
+    if new > 0 and elapsed > 0:
+        rate = new / elapsed
+        line += f"  {60 * rate:.1f} runs/min  ETA {_duration((total - done) / rate)}"
+    if errors:
+        line += f"  {errors} error{'s' if errors > 1 else ''}"
+    return line
+
+
+class Progress:
+    """A one-line progress bar on ``stream`` (stderr): rewritten in place on a terminal;
+    elsewhere (a log) one line per tenth of the sweep."""
+
+    def __init__(self, total: int, done: int = 0, *, enabled: bool = True, stream=None):
+        self.total, self.done, self.start = total, done, done
+        self.errors = 0
+        self.enabled = enabled
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = enabled and getattr(self.stream, "isatty", lambda: False)()
+        self.t0 = time.perf_counter()
+        self._tenth = -1
+        self._open = False
+        self._show()
+
+    def update(self, error: bool = False) -> None:
+        self.done += 1
+        self.errors += bool(error)
+        self._show()
+
+    def _show(self) -> None:
+        if not self.enabled:
+            return
+        line = progress_line(self.done, self.total, self.done - self.start,
+                             time.perf_counter() - self.t0, self.errors)
+        if self.tty:
+            self.stream.write(f"\r{line}\x1b[K")
+            self._open = True
+        else:
+            tenth = 10 * self.done // max(self.total, 1)
+            if tenth == self._tenth:
+                return
+            self._tenth = tenth
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self._open:
+            self.stream.write("\n")
+            self.stream.flush()
+            self._open = False
+
+
+# -- command line --------------------------------------------------------------------
+
+def read_sweep_file(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(``[sweep]``, ``[task]``) of a sweep file."""
+    data, src = read_toml(str(path), what="sweep")
+    unknown = [k for k in data if k not in ("sweep", "task")]
+    if unknown or "sweep" not in data:
+        raise ConfigError(f"{src}: expected the tables [sweep] and (optionally) [task]"
+                          + (f"; unknown: {', '.join(unknown)}" if unknown else ""))
+    return data["sweep"], data.get("task", {})
+
+
+def main(argv: Sequence[str] | None = None, *, task: Callable | None = None) -> int:
+    """``python -m taga_mj.sweep FILE --out DIR``; ``task`` replaces the file's
+    ``[task]`` (a :class:`WalkTask`). Returns the exit status: 0, 2 for a refused
+    input, 130 after Ctrl-C."""
+    ap = argparse.ArgumentParser(prog="taga-mj sweep",
+                                 description="Run a parameter sweep of taga-mj walks.")
+    ap.add_argument("file", metavar="SWEEP.toml",
+                    help="[sweep] grid or random, [task] the WalkTask fields")
+    ap.add_argument("--out", required=True, metavar="DIR")
+    add_execution_args(ap)
+    ap.add_argument("--resume", action="store_true", help="finish an interrupted sweep in DIR")
+    ap.add_argument("--retry-errors", action="store_true",
+                    help="with --resume, run again the points recorded as errors")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = ap.parse_args(argv)
+    try:
+        from ..files import writable_dir
+        writable_dir(args.out)
+        spec, task_fields = read_sweep_file(args.file)
+        if task is None:
+            names = {f.name for f in dataclasses.fields(WalkTask)}
+            bad = [k for k in task_fields if k not in names]
+            if bad:
+                raise ConfigError(f"{args.file} [task]: unknown {', '.join(bad)}; fields are "
+                                  f"{', '.join(sorted(names))}")
+            task = WalkTask(**task_fields)
+        sweep = Sweep.from_spec(spec, task.base() if isinstance(task, WalkTask) else None)
+        t0 = time.perf_counter()
+        summary = run_sweep(task, sweep, args.out, jobs=args.jobs, dask=args.dask,
+                            resume=args.resume, retry_errors=args.retry_errors,
+                            progress=not args.quiet)
+    except KeyboardInterrupt:
+        return EXIT_INTERRUPTED
+    except (ConfigError, ValueError) as e:
+        print(f"taga-mj sweep: error: {e}", file=sys.stderr)
+        return 2
+    except RuntimeError as e:
+        print(f"taga-mj sweep: {e}", file=sys.stderr)
+        return 1
+    print(f"sweep done: {summary['n_done']} runs ({summary['n_ok']} ok, {summary['n_error']} "
+          f"errors) in {time.perf_counter() - t0:.1f} s; wrote {Path(args.out) / 'summary.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    # through the module's import name, so that pickled tasks and sweep.json name
+    # taga_mj.sweep.WalkTask, not __main__.WalkTask
+    from taga_mj.studies.sweep import main as _main
+    sys.exit(_main())
