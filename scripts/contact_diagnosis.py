@@ -28,7 +28,8 @@ from taga_mj.model.neural.controller import NeuralController
 from taga_mj.sim.engines.common import make_engine
 from taga_mj.files import save_json
 from taga_mj.analysis.gait import run_metrics
-from taga_mj.config.params import apply_overrides, load_config
+from taga_mj.config.load import load_config
+from taga_mj.config.params import apply_overrides
 from taga_mj.sim.simulate import simulate
 
 #: The three departures of the 'mujoco' configuration (taga_mj/configs/mujoco.toml).

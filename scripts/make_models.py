@@ -18,7 +18,7 @@ import argparse
 from pathlib import Path
 
 from taga_mj.model.body.mjcf import write_models
-from taga_mj.config.params import load_config
+from taga_mj.config.load import load_config
 
 ROOT = Path(__file__).resolve().parent.parent
 

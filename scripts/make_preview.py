@@ -31,7 +31,7 @@ def simulate_default(out_dir: Path) -> Path:
     ``taga-mj walk --engine mujoco`` writes it."""
     from taga_mj.model.neural.controller import NeuralController
     from taga_mj.sim.engines.mujoco import MujocoEngine
-    from taga_mj.config.params import load_config
+    from taga_mj.config.load import load_config
     from taga_mj.files import save_json, save_npz
     from taga_mj.sim.simulate import simulate
     cfg = load_config("default")

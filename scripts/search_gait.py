@@ -45,7 +45,8 @@ from pathlib import Path
 import numpy as np
 
 from taga_mj.analysis.gait import run_metrics
-from taga_mj.config.params import load_config, paper_config
+from taga_mj.config.load import load_config
+from taga_mj.config.params import paper_config
 
 PAPER = paper_config()
 D_NAMES = [f"p{i}" for i in range(1, 19)]

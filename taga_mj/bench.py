@@ -169,7 +169,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     ratio keys of the coupled scheme and the reference engine are then absent.
     ``variants``: also each loop with located switching and the paper's schemes with
     Runge-Kutta-Gill (:data:`VARIANTS`)."""
-    from .config.params import load_config
+    from .config.load import load_config
     if duration < 10.0 or repeats < 3:
         say(f"taga-mj bench: note: duration {duration:g} s / {repeats} repeats is below the "
             "issue's 10 s x 3 (a quick look only)")

@@ -15,7 +15,8 @@ from pathlib import Path
 
 from .files import writable_dir, writable_file
 from .errors import ConfigError
-from .config.params import GROUPS, RK_METHODS, SWITCHING, load_config, named_configs
+from .config.load import load_config, named_configs
+from .config.params import GROUPS, RK_METHODS, SWITCHING
 
 DEFAULT_CONFIG = "default"
 
@@ -148,7 +149,7 @@ def cmd_experiment(args) -> int:
         raise ConfigError("--dask and --resume apply to an experiment with a [sweep] table")
     if args.set:
         import dataclasses
-        from .config.params import parse_set
+        from .config.load import parse_set
         exp = dataclasses.replace(exp, sets={**exp.sets, **dict(map(parse_set, args.set))})
         exp.configuration()                  # a bad --set is refused before anything runs
     out = writable_dir(args.out if args.out else f"renders/experiments/{exp.name}")

@@ -10,7 +10,8 @@ import pytest
 
 from taga_mj.model.body import segments as B
 from taga_mj.model.body import coords as C
-from taga_mj.config.params import Config, load_config, paper_config
+from taga_mj.config.load import load_config
+from taga_mj.config.params import Config, paper_config
 
 
 @pytest.fixture(scope="session")

@@ -14,7 +14,7 @@ import pytest
 
 from taga_mj.analysis.checks import kernel_probe
 from taga_mj.jit import COMPILED
-from taga_mj.config.params import load_config
+from taga_mj.config.load import load_config
 
 SEED, N_STATES = 11, 12
 

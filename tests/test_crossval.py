@@ -12,7 +12,7 @@ import pytest
 from taga_mj.model.body import segments as B
 from taga_mj.analysis import crossval
 from taga_mj.analysis.crossval import QUANTITIES, TOLERANCE, TRAJECTORY_TOLERANCE
-from taga_mj.config.params import load_config
+from taga_mj.config.load import load_config
 from taga_mj.model.body.passive import passive_torques_q
 from taga_mj.sim.engines.common import make_engine
 

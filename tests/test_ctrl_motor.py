@@ -12,7 +12,7 @@ from taga_mj.model.body import segments as B
 from taga_mj.model.neural.motor import (MUSCLES, impedance_torques, joint_matrix, joint_torques,
                                         muscle_torques, rhythmic_torques)
 from taga_mj.model.neural.rhythm import NEURONS
-from taga_mj.config.params import pack_group
+from taga_mj.config.packing import pack_group
 from taga_mj.model.neural.sensory import ContactSignals
 
 M = MUSCLES.index

@@ -14,7 +14,7 @@ from taga_mj.sim.state import BodyFrame
 from taga_mj.model.functions import f, f1, ramp, ramp1
 from taga_mj.model.body.ground import ContactLatch, ground_forces, update_latches
 from taga_mj.model.neural.rhythm import NEURONS
-from taga_mj.config.params import pack_group
+from taga_mj.config.packing import pack_group
 from taga_mj.model.neural.sensory import (GLOBAL_STATES, PHI_FLIGHT, ContactSignals, Sensory,
                                           contact_signals, global_angle_of, global_states,
                                           sensory_inputs, stance_halves)

@@ -13,7 +13,7 @@ import pytest
 
 from taga_mj.studies import experiment as E
 from taga_mj.errors import ConfigError
-from taga_mj.config.params import load_config
+from taga_mj.config.load import load_config
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 BASE = {"name": "t", "duration": 6.0}
@@ -136,7 +136,7 @@ def test_start_from_a_named_run(tmp_path):
     that run exactly (its first record is the saved state)."""
     from taga_mj.model.neural.controller import NeuralController
     from taga_mj.sim.engines.common import make_engine
-    from taga_mj.config.params import load_config
+    from taga_mj.config.load import load_config
     from taga_mj.sim.simulate import save_state, simulate
     cfg = load_config("default")
     r = simulate(make_engine(cfg), NeuralController(cfg), 2.0)

@@ -17,7 +17,8 @@ from taga_mj.model.body import segments as B
 from taga_mj.analysis import floquet as F
 from taga_mj.sim.engines.common import make_engine
 from taga_mj.model.functions import RAMP_WIDTH, ramp1
-from taga_mj.config.params import apply_overrides, load_config
+from taga_mj.config.load import load_config
+from taga_mj.config.params import apply_overrides
 from taga_mj.model.neural.sensory import CONTACT_SIGNALS
 
 #: Strides of P iterated from the 60 s walk's strike: the orbit contracts by ~0.6 per

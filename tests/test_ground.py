@@ -10,7 +10,7 @@ import pytest
 from taga_mj.model.functions import f, ramp
 from taga_mj.model.body.ground import (ContactLatch, Terrain, center_of_pressure, ground_forces,
                                        update_latches)
-from taga_mj.config.params import pack_group
+from taga_mj.config.packing import pack_group
 
 
 def test_ramp_as_printed():

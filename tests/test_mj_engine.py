@@ -17,7 +17,7 @@ from taga_mj.model.body import mjcf
 from taga_mj.sim.state import RandomTorques, ZeroTorques
 from taga_mj.analysis.checks import assert_restore_reproduces
 from taga_mj.sim.engines.mujoco import PAPER_DISABLED, MujocoEngine
-from taga_mj.config.params import load_config
+from taga_mj.config.load import load_config
 from taga_mj.model.body.dynamics import ReferenceEngine
 from taga_mj.sim.simulate import simulate
 
@@ -211,7 +211,7 @@ def test_mujoco_frame_from_sensors_equals_mujocos_own_readouts():
     sensors (grf_*, limit_*); at states of a walk on MuJoCo's contact they equal
     mj_contactForce summed per point and J^T efc_force of the limit rows plus damping."""
     from taga_mj.model.neural.controller import NeuralController
-    from taga_mj.config.params import load_config
+    from taga_mj.config.load import load_config
     from taga_mj.sim.simulate import simulate
     cfg = load_config("mujoco")
     e = MujocoEngine(cfg, contact="mujoco")

@@ -15,7 +15,8 @@ import pytest
 from taga_mj.model.body import segments as B
 from taga_mj.model.body import coords as C
 from taga_mj.model.body import mjcf
-from taga_mj.config.params import load_config, paper_config
+from taga_mj.config.load import load_config
+from taga_mj.config.params import paper_config
 from taga_mj.model.body.passive import joint_angles, joint_ranges, passive_torques_q
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -7,7 +7,8 @@ import math
 import pytest
 
 from taga_mj.errors import ConfigError
-from taga_mj.config.params import load_config, paper_config
+from taga_mj.config.load import load_config
+from taga_mj.config.params import paper_config
 
 
 def test_printed_inertias_are_uniform_rods_of_the_half_lengths(cfg):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from taga_mj.model.body import segments as B
-from taga_mj.config.params import pack_group
+from taga_mj.config.packing import pack_group
 from taga_mj.model.body.passive import joint_angles, joint_ranges, passive_torques
 
 J = {n: i for i, n in enumerate(B.JOINTS)}

@@ -19,7 +19,8 @@ from taga_mj.model.body import segments as B
 from taga_mj.media import render as R
 from taga_mj.model.body.ground import Terrain
 from taga_mj.model.neural.rhythm import NEURONS
-from taga_mj.config.params import apply_overrides, load_config, paper_config
+from taga_mj.config.load import load_config
+from taga_mj.config.params import apply_overrides, paper_config
 
 GL_OK, GL_WHY = R.gl_available()
 needs_gl = pytest.mark.skipif(not GL_OK, reason=f"no offscreen OpenGL: {GL_WHY}")

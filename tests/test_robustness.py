@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from taga_mj.studies import robustness as R
-from taga_mj.config.params import load_config
+from taga_mj.config.load import load_config
 
 
 def test_scaled_changes_only_the_group():
@@ -60,7 +60,7 @@ def test_robustness_from_the_limit_cycle_as_in_the_readme():
 
 def test_the_setup_chooses_the_scheme():
     from taga_mj.studies import robustness as Rb
-    from taga_mj.config.params import load_config as _load
+    from taga_mj.config.load import load_config as _load
     cfg = _load("default")
     from taga_mj.sim.engines.common import DEFAULT_MODE
     assert Rb._engine(cfg, Rb.Setup(mode="native")).mode == "native"

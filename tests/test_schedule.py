@@ -16,7 +16,8 @@ from taga_mj.sim.state import ZeroTorques
 from taga_mj.sim.engines.common import make_engine
 from taga_mj.model.neural.rhythm import NEURONS
 from taga_mj.errors import ConfigError
-from taga_mj.config.params import apply_overrides, load_config
+from taga_mj.config.load import load_config
+from taga_mj.config.params import apply_overrides
 from taga_mj.sim.schedule import ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule
 from taga_mj.sim.simulate import simulate
 

@@ -21,7 +21,7 @@ import pytest
 
 from taga_mj.studies import sweep as S
 from taga_mj.errors import ConfigError
-from taga_mj.config.params import load_config
+from taga_mj.config.load import load_config
 
 HERE = Path(__file__).resolve().parent
 GRID = {"grid": {"oscillator.u0": [5.5, 6.0, 6.5], "sensory": {"q6": [2.5, 2.7]}}}

@@ -17,7 +17,8 @@ from taga_mj.sim import switching as SW
 from taga_mj.model.neural.controller import NeuralController
 from taga_mj.sim.engines.common import make_engine
 from taga_mj.errors import ConfigError
-from taga_mj.config.params import load_config, pack_group
+from taga_mj.config.load import load_config
+from taga_mj.config.packing import pack_group
 from taga_mj.model.body.passive import limit_arguments, passive_torques
 from taga_mj.sim.simulate import simulate
 

@@ -18,7 +18,8 @@ from taga_mj.analysis import human
 from taga_mj.studies import sweep as S
 from taga_mj.studies import tune as T
 from taga_mj.errors import ConfigError
-from taga_mj.config.params import load_config, paper_config
+from taga_mj.config.load import load_config
+from taga_mj.config.params import paper_config
 
 DATA = Path(__file__).parent / "data"
 #: A tiny search: 3 generations of 3 candidates, 2 s walks, in this process.

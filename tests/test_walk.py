@@ -10,7 +10,7 @@ import pytest
 
 from taga_mj.model.neural.controller import NeuralController
 from taga_mj.analysis.gait import run_metrics
-from taga_mj.config.params import load_config
+from taga_mj.config.load import load_config
 from taga_mj.model.body.dynamics import ReferenceEngine
 from taga_mj.sim.simulate import load_state, save_state, simulate
 

@@ -188,7 +188,7 @@ def _probe_main() -> None:
     tests/test_compiled.py in a child process with ``NUMBA_DISABLE_JIT=1``)."""
     import sys
     from ..jit import COMPILED
-    from ..config.params import load_config
+    from ..config.load import load_config
     from ..files import save_npz
     out, seed, n = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
     res = kernel_probe(load_config("default"), seed, n)

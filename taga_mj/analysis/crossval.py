@@ -58,7 +58,8 @@ from ..files import atomic_write, write_text
 from ..sim.loop import rk4_combine, rk4_stage
 from ..model.body.ground import ContactLatch, Terrain, ground_forces, update_latches
 from ..sim.engines.mujoco import MujocoEngine
-from ..config.params import Config, apply_overrides, pack_group
+from ..config.packing import pack_group
+from ..config.params import Config, apply_overrides
 from ..model.body.passive import joint_angles
 from ..model.body.dynamics import generalized_forces
 from ..sim.simulate import simulate

@@ -125,7 +125,8 @@ from ..sim.state import SimState
 from ..model.functions import RAMP_WIDTH
 from ..model.body.ground import ContactLatch
 from ..model.neural.rhythm import NEURONS
-from ..config.params import Config, apply_overrides, load_config
+from ..config.load import load_config
+from ..config.params import Config, apply_overrides
 
 HEEL_R = B.CONTACTS.index("heel_r")
 TOE_R = B.CONTACTS.index("toe_r")

@@ -64,7 +64,8 @@ import numpy as np
 
 from ..model.body import segments as B
 from . import gait
-from ..config.params import Config, config_of_run
+from ..config.load import config_of_run
+from ..config.params import Config
 
 # -- constants of the analysis -----------------------------------------------------
 

@@ -1,4 +1,5 @@
-"""The paper's parameters (Appendix, lists J(a)-(f) and K) and their validation.
+"""The paper's parameters (Appendix, lists J(a)-(f) and K), their validation and
+overrides.
 
 Every number of Taga (1995), Appendix J and K, lives here once, in a frozen
 dataclass whose fields are named after the paper's symbols. The errata of
@@ -9,12 +10,11 @@ other than the pelvis, list K) are computed in :mod:`taga_mj.body`, never typed 
 Configurations:
 
 * ``paper_config()`` returns the published values exactly.
-* Named configurations are TOML files shipped in ``taga_mj/configs``; each holds
-  overrides on top of a base (``base = "paper"`` by default).
-* :func:`load_config` applies a user TOML file and ``--set group.name=value``
-  overrides on top, validating every key: an unknown key, a wrong type, a
-  non-finite or physically impossible value is refused with a
-  :class:`ConfigError` naming the key and the allowed range.
+* :func:`apply_overrides` changes values by key (``group.name``), validating every
+  key: an unknown key, a wrong type, a non-finite or physically impossible value is
+  refused with a :class:`~taga_mj.errors.ConfigError` naming the key and the allowed
+  range. Named configurations and TOML files are read by :mod:`taga_mj.config.load`;
+  the packed parameter vector of the compiled loop is :mod:`taga_mj.config.packing`.
 
 Units are SI throughout (kg, m, s, rad, N, N m).
 """
@@ -23,20 +23,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 from dataclasses import dataclass, field
-from importlib import resources
-from pathlib import Path
-from typing import Callable, Any, Iterable, Mapping
-
-import numpy as np
+from typing import Any, Mapping
 
 from ..errors import ConfigError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
 
 
 # -- field constraints -------------------------------------------------------
@@ -548,7 +538,7 @@ def paper_config() -> Config:
 
 # -- validation and overrides --------------------------------------------------
 
-def _check_value(key: str, f: dataclasses.Field, value: Any) -> Any:
+def check_value(key: str, f: dataclasses.Field, value: Any) -> Any:
     meta = f.metadata
     if meta["kind"] == "choice":
         if not isinstance(value, str) or value not in meta["choices"]:
@@ -581,7 +571,7 @@ def validate(cfg: Config) -> Config:
     for g in GROUPS:
         obj = getattr(cfg, g)
         for f in dataclasses.fields(obj):
-            _check_value(f"{g}.{f.name}", f, getattr(obj, f.name))
+            check_value(f"{g}.{f.name}", f, getattr(obj, f.name))
     ratio = cfg.sim.record_dt / cfg.sim.dt
     if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
         raise ConfigError(
@@ -623,169 +613,6 @@ def apply_overrides(cfg: Config, overrides: Mapping[str, Any], source: str = "ov
         if pname not in fields:
             raise ConfigError(f"{source}: unknown parameter {key!r}; {group} has "
                               f"{', '.join(fields)}")
-        changes.setdefault(group, {})[pname] = _check_value(key, fields[pname], value)
+        changes.setdefault(group, {})[pname] = check_value(key, fields[pname], value)
     new = {g: dataclasses.replace(getattr(cfg, g), **c) for g, c in changes.items()}
     return validate(dataclasses.replace(cfg, name=name, **new))
-
-
-def config_of_run(metrics: Mapping[str, Any]) -> Config:
-    """The exact configuration of a run, from its ``metrics.json`` (key ``config``,
-    written by ``taga-mj walk``)."""
-    if "config" not in metrics:
-        raise ConfigError("metrics.json has no 'config'; rerun `taga-mj walk` to write one")
-    return apply_overrides(paper_config(), metrics["config"], source="metrics.json config")
-
-
-def parse_set(expr: str) -> tuple[str, Any]:
-    """Parse one ``--set group.name=value`` expression; the value is read as TOML
-    (numbers, strings, booleans), a bare word as a string."""
-    if "=" not in expr:
-        raise ConfigError(f"--set {expr!r}: expected group.name=value")
-    key, raw = expr.split("=", 1)
-    key, raw = key.strip(), raw.strip()
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw
-    return key, value
-
-
-def named_configs() -> tuple[str, ...]:
-    """Names of the configurations shipped with the package."""
-    files = resources.files("taga_mj.config") / "configs"
-    shipped = {p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml")} if files.is_dir() else set()
-    return tuple(sorted(shipped | {"paper"}))
-
-
-def read_toml(path_or_name: str, folder: str = "configs", what: str = "configuration",
-              names: Callable[[], tuple[str, ...]] | None = None) -> tuple[dict[str, Any], str]:
-    """(parsed TOML, source) of a file path, or of a file shipped in ``taga_mj/<folder>/``
-    by name; ConfigError for a missing file, an unknown name (listing ``names()``) or
-    text that is not TOML."""
-    p = Path(path_or_name)
-    if p.suffix == ".toml" or p.exists():
-        if not p.is_file():
-            raise ConfigError(f"{what} file {p} does not exist")
-        text, src = p.read_text(), str(p)
-    else:
-        res = resources.files("taga_mj.config") / folder / f"{path_or_name}.toml"
-        if not res.is_file():
-            known = f"; shipped ones are {', '.join(names())}" if names else ""
-            raise ConfigError(f"unknown {what} {path_or_name!r}{known}, or give a .toml file")
-        text, src = res.read_text(), f"{folder}/{path_or_name}.toml"
-    try:
-        return tomllib.loads(text), src
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{src}: not valid TOML: {e}") from None
-
-
-def _read_toml(path_or_name: str) -> tuple[dict[str, Any], str]:
-    return read_toml(path_or_name, "configs", "configuration", named_configs)
-
-
-def load_config(config: str | None = None, sets: Iterable[str] = (), *, default: str = "paper") -> Config:
-    """Build a configuration.
-
-    Args:
-      config: a named configuration (``paper``, ...) or a path to a TOML file of
-        overrides. A file may name its base with ``base = "..."``; without one it
-        applies on top of ``default``.
-      sets: ``group.name=value`` overrides applied last.
-      default: the base when ``config`` is None or names no base.
-    """
-    cfg = _resolve(config if config is not None else default, default, depth=0)
-    pairs = dict(parse_set(s) for s in sets)
-    if pairs:
-        cfg = apply_overrides(cfg, pairs, source="--set")
-    return cfg
-
-
-def _resolve(name: str, default: str, depth: int) -> Config:
-    if depth > 8:
-        raise ConfigError(f"configuration {name!r}: base chain too deep (a cycle?)")
-    if name == "paper":
-        return validate(paper_config())
-    data, src = _read_toml(name)
-    base = data.get("base", "paper" if name == default else default)
-    if not isinstance(base, str):
-        raise ConfigError(f"{src}: base must be a configuration name")
-    cfg = _resolve(base, default, depth + 1)
-    data.setdefault("name", Path(name).stem)
-    return apply_overrides(cfg, data, source=src)
-
-
-# -- the packed parameter vector of the compiled loop -----------------------------
-#
-# The equations of the closed loop (taga_mj.loop) read their parameters from one
-# float64 vector P built once from the configuration, each group a contiguous
-# span in the order below and each field at its place in its dataclass; a
-# choice field is stored as its index among the choices. A parameter change at a
-# given time (taga_mj.schedule) is a write P[index] = value. The body (list J(a)'s
-# masses and lengths) is not in P: it is compiled into the MuJoCo model.
-
-#: Groups in P, in order.
-PACKED_GROUPS: tuple[str, ...] = ("passive", "muscle", "ground", "oscillator", "connections",
-                                  "rhythmic", "sensory", "impedance")
-_GROUP_CLASS = {"passive": PassiveParams, "muscle": MuscleParams, "ground": GroundParams,
-                "oscillator": OscillatorParams, "connections": ConnectionParams,
-                "rhythmic": RhythmicParams, "sensory": SensoryParams,
-                "impedance": ImpedanceParams}
-
-
-def _spans() -> dict[str, tuple[int, int]]:
-    out, k = {}, 0
-    for g in PACKED_GROUPS:
-        n = len(dataclasses.fields(_GROUP_CLASS[g]))
-        out[g] = (k, k + n)
-        k += n
-    return out
-
-
-#: (start, stop) of each group in P.
-SPANS: dict[str, tuple[int, int]] = _spans()
-N_PACKED = max(b for _, b in SPANS.values())
-PASSIVE0, PASSIVE1 = SPANS["passive"]
-MUSCLE0, MUSCLE1 = SPANS["muscle"]
-GROUND0, GROUND1 = SPANS["ground"]
-OSC0, OSC1 = SPANS["oscillator"]
-CONN0, CONN1 = SPANS["connections"]
-RHY0, RHY1 = SPANS["rhythmic"]
-SENS0, SENS1 = SPANS["sensory"]
-IMP0, IMP1 = SPANS["impedance"]
-
-
-def packed_index(key: str) -> int:
-    """Index in P of ``"group.name"`` (e.g. ``"oscillator.u0"``); ConfigError names the
-    groups and fields that can be changed."""
-    group, _, name = key.partition(".")
-    if group not in SPANS:
-        raise ConfigError(f"{key}: only the groups {', '.join(PACKED_GROUPS)} can change "
-                          "during a run")
-    names = [f.name for f in dataclasses.fields(_GROUP_CLASS[group])]
-    if name not in names:
-        raise ConfigError(f"{key}: unknown field of '{group}' (fields: {', '.join(names)})")
-    return SPANS[group][0] + names.index(name)
-
-
-def packed_value(key: str, value: Any) -> float:
-    """``value`` of ``"group.name"`` as stored in P, checked against the field's range."""
-    group, _, name = key.partition(".")
-    fld = {f.name: f for f in dataclasses.fields(_GROUP_CLASS[group])}[name]
-    v = _check_value(key, fld, value)
-    if fld.metadata["kind"] == "choice":
-        return float(fld.metadata["choices"].index(v))
-    return float(v)
-
-
-def pack(cfg: Config) -> np.ndarray:
-    """P, (N_PACKED,): every field of :data:`PACKED_GROUPS` of ``cfg``, in order."""
-    return np.concatenate([pack_group(getattr(cfg, g)) for g in PACKED_GROUPS])
-
-
-def pack_group(grp: Any) -> np.ndarray:
-    """One group's span of P (e.g. ``pack_group(cfg.ground)``)."""
-    out = np.empty(len(dataclasses.fields(grp)))
-    for k, fld in enumerate(dataclasses.fields(grp)):
-        v = getattr(grp, fld.name)
-        out[k] = fld.metadata["choices"].index(v) if fld.metadata["kind"] == "choice" else float(v)
-    return out

@@ -56,7 +56,8 @@ from ..analysis.gait import current_global_state
 from ..model.body.ground import Terrain
 from ..model.neural.rhythm import NEURONS, OSCILLATORS
 from ..errors import ConfigError
-from ..config.params import Config, config_of_run
+from ..config.load import config_of_run
+from ..config.params import Config
 
 # -- OpenGL backend --------------------------------------------------------------------
 

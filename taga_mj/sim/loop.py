@@ -49,7 +49,7 @@ from ..model.neural.controller import U0, Work, derive, neural_controller, neura
 from ..model.body.coords import CoordArrays, from_inertial, to_inertial
 from ..model.body.ground import ground_forces, update_latches
 from ..jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
-from ..config.params import GROUND0, GROUND1, PASSIVE0, PASSIVE1, SENS0, SENS1
+from ..config.packing import GROUND0, GROUND1, PASSIVE0, PASSIVE1, SENS0, SENS1
 from ..model.body.passive import joint_angle, passive_torques
 from ..model.body.dynamics import RefWork, accelerations, project_velocities
 from .switching import (KINDS, N_SWITCH, TOL_T, crossed_breakpoint, earliest_change,

@@ -31,7 +31,7 @@ from ..model.body import segments as B
 from . import loop
 from ..model.neural.rhythm import NEURONS
 from ..errors import ConfigError
-from ..config.params import packed_index, packed_value
+from ..config.packing import packed_index, packed_value
 
 
 @dataclass(frozen=True)

@@ -85,7 +85,7 @@ class Runner:
 
     def __init__(self, engine: Engine, controller: Controller, schedule=None):
         from ..model.neural.controller import new_work
-        from ..config.params import pack
+        from ..config.packing import pack
         from .schedule import Schedule, compile_schedule
         self.engine, self.controller = engine, controller
         kind, torque = controller_kind(controller)

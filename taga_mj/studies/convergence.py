@@ -28,7 +28,8 @@ import numpy as np
 
 from ..files import save_json, write_text
 from ..errors import ConfigError
-from ..config.params import SWITCHING, load_config
+from ..config.load import load_config
+from ..config.params import SWITCHING
 from .sweep import EXIT_INTERRUPTED, WalkTask, run_sweep
 
 #: The swept parameter, its range and number of points (list K, base configuration

@@ -80,7 +80,8 @@ import numpy as np
 
 from ..model.body import segments as B
 from ..errors import ConfigError
-from ..config.params import Config, apply_overrides, load_config, read_toml
+from ..config.load import load_config, read_toml
+from ..config.params import Config, apply_overrides
 from ..sim.schedule import PeriodicInput
 
 #: Cycle periods within this fraction of the reference count as recovered / settled.

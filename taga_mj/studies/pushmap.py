@@ -53,7 +53,7 @@ def reference(setup: Setup):
     later, and the mean of the unperturbed cycle periods after it."""
     from ..model.neural.controller import NeuralController
     from .experiment import right_heel_strikes
-    from ..config.params import load_config
+    from ..config.load import load_config
     from ..sim.simulate import settled_state, simulate
     cfg = load_config(setup.config)
     st = settled_state(_engine(cfg, setup), NeuralController(cfg), setup.settle,
@@ -69,7 +69,7 @@ def survives(setup: Setup, state, t_strike: float, period: float, phase: float,
     """One push of ``impulse`` N s (+ forward) at ``phase`` percent after ``t_strike``."""
     from ..model.neural.controller import NeuralController
     from .experiment import recovery, right_heel_strikes
-    from ..config.params import load_config
+    from ..config.load import load_config
     from ..sim.schedule import Schedule, impulse_pulse
     from ..sim.simulate import simulate
     cfg = load_config(setup.config)

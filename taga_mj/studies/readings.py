@@ -46,7 +46,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..config.params import apply_overrides, load_config
+from ..config.load import load_config
+from ..config.params import apply_overrides
 
 #: Simulated seconds of the screen, and of the confirmation of each survivor.
 SCREEN_S = 4.0

@@ -40,7 +40,8 @@ from typing import Any
 
 import numpy as np
 
-from ..config.params import Config, load_config
+from ..config.load import load_config
+from ..config.params import Config
 
 #: group label -> (configuration group, fields scaled together, the paper's range).
 GROUPS: dict[str, tuple[str, tuple[str, ...], tuple[float, float]]] = {

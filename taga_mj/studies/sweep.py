@@ -69,7 +69,8 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 from ..files import plain_json, save_json, write_text
 from ..analysis.gait import TRANSIENT_S
 from ..errors import ConfigError
-from ..config.params import apply_overrides, load_config, paper_config, read_toml
+from ..config.load import load_config, read_toml
+from ..config.params import apply_overrides, paper_config
 
 #: Exit status of the command line after Ctrl-C (128 + SIGINT).
 EXIT_INTERRUPTED = 130

@@ -71,7 +71,8 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 from ..errors import ConfigError
-from ..config.params import Config, apply_overrides, load_config
+from ..config.load import load_config
+from ..config.params import Config, apply_overrides
 
 #: Stage 1 walk [s] (the published values fall at 1.233 s).
 SHORT_S = 4.0

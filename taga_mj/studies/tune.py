@@ -125,9 +125,10 @@ from . import sweep
 from ..files import atomic_write, plain_json, save_json, writable_dir, write_text
 from ..analysis.gait import TRANSIENT_S
 from ..errors import ConfigError
+from ..config.load import load_config
 from ..config.params import (GROUPS, SWITCHING, Config, ConnectionParams, ImpedanceParams,
                              OscillatorParams, RhythmicParams, SensoryParams, apply_overrides,
-                             load_config, paper_config)
+                             paper_config)
 
 EXIT_INTERRUPTED = sweep.EXIT_INTERRUPTED
 OBJECTIVES = ("paper", "human")

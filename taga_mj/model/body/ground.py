@@ -35,7 +35,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...jit import inline_kernel, kernel
-from ...config.params import GroundParams, pack_group
+from ...config.packing import pack_group
+from ...config.params import GroundParams
 from ..functions import f1, ramp1
 
 N_CONTACT = 4

@@ -27,7 +27,8 @@ import numpy as np
 from .segments import JOINT_SEGMENTS, N_JOINT, TH
 from ..functions import f1
 from ...jit import inline_kernel, kernel
-from ...config.params import PassiveParams, pack_group
+from ...config.packing import pack_group
+from ...config.params import PassiveParams
 
 #: Code in P of PassiveParams.knee_flex_limit = "printed" (T_p4's last sign as printed).
 KNEE_LIMIT_PLUS, KNEE_LIMIT_PRINTED = 0, 1

@@ -33,7 +33,8 @@ from ..body.segments import N_JOINT, N_SEG, Geometry
 from ...sim.state import BodyFrame
 from ..functions import f1
 from ...jit import inline_kernel
-from ...config.params import CONN0, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0, RHY0, RHY1, Config, pack
+from ...config.packing import CONN0, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0, RHY0, RHY1, pack
+from ...config.params import Config
 from .sensory import ContactSignals, sensory_block
 
 N_NEURON = neural.N_NEURON

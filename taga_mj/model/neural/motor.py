@@ -37,7 +37,8 @@ import numpy as np
 from ..body.segments import JOINTS
 from ..functions import f1
 from ...jit import kernel
-from ...config.params import MuscleParams, pack_group
+from ...config.packing import pack_group
+from ...config.params import MuscleParams
 from .sensory import ContactSignals
 
 MUSCLES: tuple[str, ...] = (

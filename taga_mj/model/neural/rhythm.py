@@ -44,8 +44,8 @@ import numpy as np
 
 from ..functions import f1
 from ...jit import inline_kernel, kernel
-from ...config.params import (CONN0, CONN1, OSC0, OSC1, ConnectionParams, OscillatorParams,
-                              pack_group)
+from ...config.packing import CONN0, CONN1, OSC0, OSC1, pack_group
+from ...config.params import ConnectionParams, OscillatorParams
 
 NEURONS: tuple[str, ...] = (
     "trunk_flex", "trunk_ext",

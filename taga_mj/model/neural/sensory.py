@@ -44,7 +44,8 @@ from ...sim.state import BodyFrame
 from ..functions import RAMP_WIDTH, f1, ramp1
 from ..body.ground import center_of_pressure, terrain_height
 from ...jit import inline_kernel
-from ...config.params import GROUND0, GROUND1, SENS0, SENS1, Config, pack
+from ...config.packing import GROUND0, GROUND1, SENS0, SENS1, pack
+from ...config.params import Config
 
 #: Names of the contact signals of eq. 24, in the order of :class:`ContactSignals`.
 CONTACT_SIGNALS: tuple[str, ...] = ("s_ron", "s_roff", "s_lon", "s_loff", "s_r", "s_l")
