@@ -16,7 +16,7 @@ import numpy as np
 
 from taga_mj.model.body import segments as B
 from taga_mj.analysis.checks import StiffJoints, flight_energy_error, standing_state
-from taga_mj.sim.state import RandomTorques
+from taga_mj.model.torques import RandomTorques
 from taga_mj.config.params import paper_config
 from taga_mj.model.body.passive import joint_angles
 from taga_mj.model.body.dynamics import ReferenceEngine

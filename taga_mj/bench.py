@@ -71,7 +71,7 @@ class _Bare:
     from list K's pose."""
 
     def __init__(self, cfg, integrator: str, contact: str = "paper"):
-        from .sim.state import ZeroTorques
+        from .model.torques import ZeroTorques
         from .sim.engines.common import make_engine
         self.eng = make_engine(cfg, "mujoco", mode="native", integrator=integrator,
                                contact=contact)

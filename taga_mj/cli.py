@@ -90,7 +90,7 @@ def _make_engine(args, cfg):
 
 def _make_controller(args, cfg):
     if args.controller == "passive":
-        from .sim.state import ZeroTorques
+        from .model.torques import ZeroTorques
         return ZeroTorques()
     from .model.neural.controller import NeuralController
     return NeuralController(cfg)

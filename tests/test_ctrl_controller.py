@@ -10,7 +10,7 @@ import pytest
 
 from taga_mj.model.body import segments as B
 from taga_mj.model.neural.controller import ControllerRecord, NeuralController
-from taga_mj.sim.state import BodyFrame
+from taga_mj.model.frame import BodyFrame
 from taga_mj.sim.engines.common import make_engine
 from taga_mj.model.body.ground import ContactLatch
 from taga_mj.model.neural.motor import MUSCLES

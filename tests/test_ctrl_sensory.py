@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from taga_mj.model.body import segments as B
-from taga_mj.sim.state import BodyFrame
+from taga_mj.model.frame import BodyFrame
 from taga_mj.model.functions import f, f1, ramp, ramp1
 from taga_mj.model.body.ground import ContactLatch, ground_forces, update_latches
 from taga_mj.model.neural.rhythm import NEURONS

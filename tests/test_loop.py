@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from taga_mj.model.neural.controller import NeuralController
-from taga_mj.sim.state import RandomTorques
+from taga_mj.model.torques import RandomTorques
 from taga_mj.sim.engines.common import make_engine
 from taga_mj.sim.simulate import simulate
 
@@ -83,7 +83,7 @@ def test_records_hold_the_engines_own_evaluation(neural_walker):
 def test_mujoco_contact_applies_only_the_active_torques(held_cfg):
     """With MuJoCo's own contact its limits and damping act inside mj_step: the motors
     carry T_a alone (adding the T_p read back from MuJoCo would count them twice)."""
-    from taga_mj.sim.state import ZeroTorques
+    from taga_mj.model.torques import ZeroTorques
     eng = make_engine(held_cfg, "mujoco", mode="native", contact="mujoco")
     res = simulate(eng, ZeroTorques(), 0.05, record_dt=eng.dt, stop_on_fall=False)
     assert np.abs(res.T_p).max() > 1.0          # MuJoCo's limit/damping torques are there
@@ -96,7 +96,7 @@ def test_contact_and_joints_are_chosen_apart(held_cfg, contact, joints):
     """The diagnosis mixes: each half's MuJoCo mechanism is on exactly when chosen, and
     the other half's forces come from eq. 11 / eq. 12."""
     import mujoco
-    from taga_mj.sim.state import ZeroTorques
+    from taga_mj.model.torques import ZeroTorques
     eng = make_engine(held_cfg, "mujoco", mode="native", contact=contact, joints=joints)
     off = eng.model.opt.disableflags
     D = mujoco.mjtDisableBit

@@ -14,7 +14,7 @@ from taga_mj.model.body import segments as B
 from taga_mj.model.body import coords as C
 from taga_mj.analysis import crossval
 from taga_mj.model.body import mjcf
-from taga_mj.sim.state import RandomTorques, ZeroTorques
+from taga_mj.model.torques import RandomTorques, ZeroTorques
 from taga_mj.analysis.checks import assert_restore_reproduces
 from taga_mj.sim.engines.mujoco import PAPER_DISABLED, MujocoEngine
 from taga_mj.config.load import load_config

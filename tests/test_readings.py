@@ -138,7 +138,7 @@ def test_global_states_with_a_step_in_phi():
 
 
 def _list_k_frame(cfg):
-    from taga_mj.sim.state import BodyFrame
+    from taga_mj.model.frame import BodyFrame
     from taga_mj.model.body.ground import ground_forces
     geom = B.Geometry.from_params(cfg.body)
     q, qd = B.initial_state(cfg, geom)

@@ -8,7 +8,7 @@ from scipy.optimize import fsolve
 from taga_mj.analysis.checks import (StiffJoints, assert_restore_reproduces, flight_energy_error,
                                      standing_state)
 from taga_mj.model.body import segments as B
-from taga_mj.sim.state import RandomTorques, ZeroTorques
+from taga_mj.model.torques import RandomTorques, ZeroTorques
 from taga_mj.model.body.passive import joint_angles
 from taga_mj.model.body.dynamics import ReferenceEngine
 from taga_mj.sim.simulate import simulate

@@ -12,7 +12,7 @@ import dataclasses
 import numpy as np
 
 from ..model.body import segments as B
-from ..sim.state import ZeroTorques
+from ..model.torques import ZeroTorques
 from ..config.params import Config
 
 
@@ -51,7 +51,7 @@ class StiffJoints:
     def torque_spec(self) -> dict | None:
         """The same torques as data for the compiled loop (``extra`` must be the
         ``torques`` method of a :class:`~taga_mj.engine.RandomTorques`, or None)."""
-        from ..sim.state import RandomTorques, torque_spec
+        from ..model.torques import RandomTorques, torque_spec
         A = w = phi = None
         if self.extra is not None:
             owner = getattr(self.extra, "__self__", None)

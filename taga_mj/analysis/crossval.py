@@ -52,7 +52,9 @@ import numpy as np
 from ..model.body import segments as B
 from ..model.body import coords as C
 from ..model.body import mjcf
-from ..sim.state import BodyFrame, RandomTorques, SimState, torque_spec
+from ..model.frame import BodyFrame
+from ..model.torques import RandomTorques, torque_spec
+from ..sim.state import SimState
 from ..sim.engines.common import make_engine
 from ..files import atomic_write, write_text
 from ..sim.loop import rk4_combine, rk4_stage
@@ -337,7 +339,7 @@ class PostureHold:
 
     def torque_spec(self) -> dict:
         """The same torques as data for the compiled loop."""
-        from ..sim.state import torque_spec
+        from ..model.torques import torque_spec
         return torque_spec(self.d_ref, self.K, self.Bd, self.sign)
 
     def __call__(self, t: float, frame: BodyFrame, c: np.ndarray):

@@ -526,7 +526,7 @@ def make_engine(run: Run):
 
 def make_controller(run: Run):
     if run.metrics.get("controller", "neural") == "passive":
-        from ..sim.state import ZeroTorques
+        from ..model.torques import ZeroTorques
         return ZeroTorques()
     from ..model.neural.controller import NeuralController
     return NeuralController(run.cfg)

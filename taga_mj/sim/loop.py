@@ -260,7 +260,7 @@ def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, added: np.ndarray)
 
 def _python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc):
     """Object-mode call of the user's Python controller (slot set by simulate)."""
-    from .state import BodyFrame
+    from ..model.frame import BodyFrame
     from ..model.body.ground import ContactLatch
     fr = BodyFrame(q.copy(), qd.copy(), pos.copy(), vel.copy(), F_g.copy(),
                    ContactLatch(engaged.copy(), x_rest.copy()), T_p.copy())

@@ -18,32 +18,16 @@ import sys
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Callable
 
 import numpy as np
 
 from ..model.body import segments as B
 from . import loop
-from .state import Controller, SimState
+from .state import Controller, Engine, SimState
 from ..files import save_npz
 from ..config.params import Config
 from .loop import PELVIS_MIN_HEIGHT
-
-
-class Engine(Protocol):
-    """What :func:`simulate` (and :class:`Runner`) use of an engine."""
-
-    name: str
-    dt: float
-    cfg: Config
-
-    def initial(self, controller: Controller, q=None, qd=None, t: float = 0.0) -> SimState: ...
-
-    def kernel_model(self, ctrl_kind: int, n_c: int, torque: dict | None) -> loop.Model: ...
-
-    def after_run(self, st: SimState) -> None: ...
-
-    def evaluate(self, t, q, qd, c, latch, controller) -> dict[str, np.ndarray]: ...
 
 
 #: Longest stretch of simulated time per call of the compiled loop [s].

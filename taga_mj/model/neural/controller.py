@@ -30,7 +30,7 @@ import numpy as np
 from . import motor
 from . import rhythm as neural
 from ..body.segments import N_JOINT, N_SEG, Geometry
-from ...sim.state import BodyFrame
+from ..frame import BodyFrame
 from ..functions import f1
 from ...jit import inline_kernel
 from ...config.packing import CONN0, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0, RHY0, RHY1, pack

@@ -40,7 +40,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..body.segments import CONTACT_FOOT, N_SEG, TH, Geometry, cog, point_velocity
-from ...sim.state import BodyFrame
+from ..frame import BodyFrame
 from ..functions import RAMP_WIDTH, f1, ramp1
 from ..body.ground import center_of_pressure, terrain_height
 from ...jit import inline_kernel

@@ -8,7 +8,8 @@ import numpy as np
 
 from ...model.body import segments as B
 from .. import loop
-from ..state import BodyFrame, Controller, SimState
+from ...model.frame import BodyFrame
+from ..state import Controller, SimState
 from ...model.body.ground import ContactLatch, update_latches
 from ...errors import ConfigError
 from ...config.params import Config
@@ -76,7 +77,7 @@ def check_numerics(sim, scheme: str, contact: str) -> None:
 def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str) -> loop.Model:
     """The :class:`taga_mj.loop.Model` of ``engine`` for a controller of kind
     ``ctrl_kind`` with ``n_c`` states (``torque``: its data for the TORQUE kind)."""
-    from ..state import torque_spec
+    from ...model.torques import torque_spec
     tq = torque or torque_spec()
     hold = dict(hold_d0=tq["d0"], hold_K=tq["K"], hold_D=tq["D"], hold_sign=tq["sign"],
                 hold_balance=tq["balance"], sine_A=np.ascontiguousarray(tq["A"]),
@@ -168,7 +169,7 @@ def evaluate(engine, t, q, qd, c, latch: ContactLatch, controller: Controller) -
 def _runner(engine, controller):
     """A :class:`taga_mj.simulate.Runner` of ``engine`` for ``controller`` (cached by
     the controller's identity; None: no torques)."""
-    from ..state import ZeroTorques
+    from ...model.torques import ZeroTorques
     from ..simulate import Runner
     key = id(controller)
     r = engine._runners.get(key)

@@ -56,7 +56,8 @@ from ...model.body import segments as B
 from ...model.body import coords as C
 from ...model.body import mjcf
 from . import common as engine_model
-from ..state import BodyFrame, Controller, SimState
+from ...model.frame import BodyFrame
+from ..state import Controller, SimState
 from ...model.body.ground import ContactLatch, Terrain
 from ...config.params import Config
 
