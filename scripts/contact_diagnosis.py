@@ -25,7 +25,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 from taga_mj.model.neural.controller import NeuralController
-from taga_mj.sim.engines.common import make_engine
+from taga_mj.sim.engines.factory import make_engine
 from taga_mj.files import save_json
 from taga_mj.analysis.gait import run_metrics
 from taga_mj.config.load import load_config

@@ -19,7 +19,7 @@ from taga_mj.analysis.checks import StiffJoints, flight_energy_error, standing_s
 from taga_mj.model.torques import RandomTorques
 from taga_mj.config.params import paper_config
 from taga_mj.model.body.passive import joint_angles
-from taga_mj.model.body.dynamics import ReferenceEngine
+from taga_mj.sim.engines.reference import ReferenceEngine
 from taga_mj.sim.simulate import simulate
 from taga_mj.files import save_json
 

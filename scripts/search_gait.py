@@ -97,7 +97,7 @@ def evaluate(job: tuple) -> dict:
     from taga_mj.sim.simulate import simulate
     cfg = load_config("paper", sets_from_factors(factors, base_sets))
     if engine_name == "reference":
-        from taga_mj.model.body.dynamics import ReferenceEngine
+        from taga_mj.sim.engines.reference import ReferenceEngine
         eng = ReferenceEngine(cfg)
     else:
         from taga_mj.sim.engines.mujoco import MujocoEngine

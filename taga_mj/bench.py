@@ -72,7 +72,7 @@ class _Bare:
 
     def __init__(self, cfg, integrator: str, contact: str = "paper"):
         from .model.torques import ZeroTorques
-        from .sim.engines.common import make_engine
+        from .sim.engines.factory import make_engine
         self.eng = make_engine(cfg, "mujoco", mode="native", integrator=integrator,
                                contact=contact)
         self.st = self.eng.initial(ZeroTorques())
@@ -94,7 +94,7 @@ class _Loop:
 
     def __init__(self, cfg, opts: dict[str, str]):
         from .model.neural.controller import NeuralController
-        from .sim.engines.common import make_engine
+        from .sim.engines.factory import make_engine
         from .sim.simulate import simulate
         self.cfg, self.eng, self.simulate = cfg, make_engine(cfg, **opts), simulate
         self.ctl = NeuralController

@@ -66,7 +66,7 @@ def _config(args):
 
 
 def _make_engine(args, cfg):
-    from .sim.engines.common import make_engine
+    from .sim.engines.factory import make_engine
     if args.engine == "reference":
         extra = [f"--{k} {getattr(args, k)}" for k, default in
                  (("mode", "native"), ("integrator", "rk4"), ("contact", "paper"))
@@ -75,7 +75,7 @@ def _make_engine(args, cfg):
             raise ConfigError(f"{' '.join(extra)}: means nothing for --engine reference (the "
                               "reference engine is RK4 over eq. 10-19 with the paper's contact)")
     elif args.mode is None:
-        from .sim.engines.common import default_mode
+        from .sim.engines.factory import default_mode
         args.mode = default_mode(args.integrator, args.contact)
     if args.engine == "mujoco" and args.mode == "coupled" and args.integrator != "rk4":
         raise ConfigError(f"--integrator {args.integrator}: means nothing for --mode coupled "

@@ -14,7 +14,7 @@ from taga_mj.analysis import crossval
 from taga_mj.analysis.crossval import QUANTITIES, TOLERANCE, TRAJECTORY_TOLERANCE
 from taga_mj.config.load import load_config
 from taga_mj.model.body.passive import passive_torques_q
-from taga_mj.sim.engines.common import make_engine
+from taga_mj.sim.engines.factory import make_engine
 
 N_STATES = 1000
 SEED = 0

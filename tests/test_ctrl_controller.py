@@ -11,11 +11,11 @@ import pytest
 from taga_mj.model.body import segments as B
 from taga_mj.model.neural.controller import ControllerRecord, NeuralController
 from taga_mj.model.frame import BodyFrame
-from taga_mj.sim.engines.common import make_engine
+from taga_mj.sim.engines.factory import make_engine
 from taga_mj.model.body.ground import ContactLatch
 from taga_mj.model.neural.motor import MUSCLES
 from taga_mj.model.neural.rhythm import NEURONS
-from taga_mj.model.body.dynamics import ReferenceEngine
+from taga_mj.sim.engines.reference import ReferenceEngine
 from taga_mj.model.neural.sensory import CONTACT_SIGNALS, GLOBAL_STATES
 from taga_mj.sim.simulate import simulate
 

@@ -135,7 +135,7 @@ def test_start_from_a_named_run(tmp_path):
     """start.from = "run": the end state of a run folder; the experiment then continues
     that run exactly (its first record is the saved state)."""
     from taga_mj.model.neural.controller import NeuralController
-    from taga_mj.sim.engines.common import make_engine
+    from taga_mj.sim.engines.factory import make_engine
     from taga_mj.config.load import load_config
     from taga_mj.sim.simulate import save_state, simulate
     cfg = load_config("default")
@@ -153,7 +153,7 @@ def test_start_from_a_named_run(tmp_path):
 def test_a_limit_cycle_start_is_walked_once_per_process_and_handed_out_as_copies():
     from taga_mj.model.neural.controller import NeuralController
     from taga_mj.sim.simulate import settled_state
-    from taga_mj.sim.engines.common import make_engine
+    from taga_mj.sim.engines.factory import make_engine
     exp = E.from_dict({"name": "a", "duration": 1.0,
                        "start": {"from": "limit_cycle", "settle": 1.5}})
     E._settled.cache_clear()

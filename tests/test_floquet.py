@@ -15,7 +15,7 @@ import pytest
 
 from taga_mj.model.body import segments as B
 from taga_mj.analysis import floquet as F
-from taga_mj.sim.engines.common import make_engine
+from taga_mj.sim.engines.factory import make_engine
 from taga_mj.model.functions import RAMP_WIDTH, ramp1
 from taga_mj.config.load import load_config
 from taga_mj.config.params import apply_overrides

@@ -31,7 +31,8 @@ import sympy as sp
 
 from taga_mj.model.body import segments as B
 from taga_mj.config.params import paper_config
-from taga_mj.model.body.dynamics import ReferenceEngine, generalized_forces
+from taga_mj.model.body.dynamics import generalized_forces
+from taga_mj.sim.engines.reference import ReferenceEngine
 
 N_STATES = 256
 SEED = 20250802

@@ -9,7 +9,7 @@ import pytest
 
 from taga_mj.model.neural.controller import NeuralController
 from taga_mj.model.torques import RandomTorques
-from taga_mj.sim.engines.common import make_engine
+from taga_mj.sim.engines.factory import make_engine
 from taga_mj.sim.simulate import simulate
 
 SCHEMES = [("reference", {}), ("mujoco", {"mode": "coupled"}),

@@ -18,7 +18,7 @@ from taga_mj.model.torques import RandomTorques, ZeroTorques
 from taga_mj.analysis.checks import assert_restore_reproduces
 from taga_mj.sim.engines.mujoco import PAPER_DISABLED, MujocoEngine
 from taga_mj.config.load import load_config
-from taga_mj.model.body.dynamics import ReferenceEngine
+from taga_mj.sim.engines.reference import ReferenceEngine
 from taga_mj.sim.simulate import simulate
 
 MODEL_TEST_S = 2.0        # mujoco_menagerie-style run length

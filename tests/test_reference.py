@@ -10,7 +10,7 @@ from taga_mj.analysis.checks import (StiffJoints, assert_restore_reproduces, fli
 from taga_mj.model.body import segments as B
 from taga_mj.model.torques import RandomTorques, ZeroTorques
 from taga_mj.model.body.passive import joint_angles
-from taga_mj.model.body.dynamics import ReferenceEngine
+from taga_mj.sim.engines.reference import ReferenceEngine
 from taga_mj.sim.simulate import simulate
 
 

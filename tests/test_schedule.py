@@ -13,7 +13,7 @@ import pytest
 from taga_mj.model.body import segments as B
 from taga_mj.model.neural.controller import NeuralController
 from taga_mj.model.torques import ZeroTorques
-from taga_mj.sim.engines.common import make_engine
+from taga_mj.sim.engines.factory import make_engine
 from taga_mj.model.neural.rhythm import NEURONS
 from taga_mj.errors import ConfigError
 from taga_mj.config.load import load_config

@@ -406,7 +406,7 @@ def test_ctrl_c_keeps_the_finished_runs_writes_the_summary_and_exits_130(tmp_pat
 
 def test_walk_task_returns_the_gait_metrics_of_the_same_walk(tmp_path):
     from taga_mj.model.neural.controller import NeuralController
-    from taga_mj.sim.engines.common import make_engine
+    from taga_mj.sim.engines.factory import make_engine
     from taga_mj.analysis.gait import run_metrics
     from taga_mj.sim.simulate import simulate
     task = S.WalkTask(duration=0.5)

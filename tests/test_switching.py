@@ -15,7 +15,7 @@ import pytest
 from taga_mj.sim import loop
 from taga_mj.sim import switching as SW
 from taga_mj.model.neural.controller import NeuralController
-from taga_mj.sim.engines.common import make_engine
+from taga_mj.sim.engines.factory import make_engine
 from taga_mj.errors import ConfigError
 from taga_mj.config.load import load_config
 from taga_mj.config.packing import pack_group

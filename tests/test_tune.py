@@ -330,7 +330,7 @@ def _golden():
 @pytest.mark.parametrize("engine", ["mujoco", "reference"])
 def test_a_tuned_configuration_walks_like_its_golden_run(config, engine):
     from taga_mj.model.neural.controller import NeuralController
-    from taga_mj.sim.engines.common import make_engine
+    from taga_mj.sim.engines.factory import make_engine
     from taga_mj.analysis.gait import run_metrics
     from taga_mj.sim.simulate import simulate
     g = _golden()

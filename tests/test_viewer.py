@@ -8,7 +8,7 @@ import pytest
 
 from taga_mj.model.body import segments as B
 from taga_mj.model.neural.controller import NeuralController
-from taga_mj.sim.engines.common import make_engine
+from taga_mj.sim.engines.factory import make_engine
 from taga_mj.config.load import load_config
 from taga_mj.media.render import scene_parts
 from taga_mj.sim.schedule import Pulse, Schedule

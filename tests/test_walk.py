@@ -11,7 +11,7 @@ import pytest
 from taga_mj.model.neural.controller import NeuralController
 from taga_mj.analysis.gait import run_metrics
 from taga_mj.config.load import load_config
-from taga_mj.model.body.dynamics import ReferenceEngine
+from taga_mj.sim.engines.reference import ReferenceEngine
 from taga_mj.sim.simulate import load_state, save_state, simulate
 
 DATA = Path(__file__).parent / "data"
@@ -21,7 +21,7 @@ def _engine(name, cfg):
     """The engine of ``taga-mj walk --engine NAME`` (MuJoCo: the default scheme)."""
     if name == "reference":
         return ReferenceEngine(cfg)
-    from taga_mj.sim.engines.common import make_engine
+    from taga_mj.sim.engines.factory import make_engine
     return make_engine(cfg)
 
 
@@ -75,7 +75,7 @@ def test_mujoco_config_on_the_paper_contact_is_the_q6_tuned_walk():
     holds the switches, which MuJoCo's own contact needs): on the paper's contact (eq. 11,
     eq. 12 as forces) it runs the walk of its base, q6-tuned (the default before issue
     17), with held switches bit for bit."""
-    from taga_mj.sim.engines.common import make_engine
+    from taga_mj.sim.engines.factory import make_engine
     held = load_config("q6-tuned", ["sim.switching=held"])
     mj_cfg = load_config("mujoco")
     assert mj_cfg.sim.switching == "held"

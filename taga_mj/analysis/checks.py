@@ -88,7 +88,7 @@ def standing_state(cfg: Config, geom: B.Geometry, theta_foot: float = 0.9849,
 def flight_energy_error(cfg: Config, dt: float, duration: float = 2.0) -> float:
     """Max |E(t) - E(0)| [J] of the reference engine in flight from list K (gravity
     on; torques, damping and ground off) over ``duration`` at step ``dt``."""
-    from ..model.body.dynamics import ReferenceEngine
+    from ..sim.engines.reference import ReferenceEngine
     from ..sim.simulate import simulate
     eng = ReferenceEngine(with_dt(cfg, dt), ground=False, passive=False)
     g = eng.geom
@@ -124,7 +124,7 @@ def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 
     accelerations (coupled evaluation), and ``n_steps`` steps of each scheme.
     Returns name -> array stacked over the states.
     """
-    from ..sim.engines import common as engine_model
+    from ..sim.engines.factory import make_engine
     from ..model.neural.controller import NeuralController
     from ..sim.simulate import simulate
     from ..sim.state import SimState
@@ -132,22 +132,21 @@ def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 
     rng = np.random.default_rng(seed)
     geom = B.Geometry.from_params(cfg.body)
     ic = cfg.initial
-    engines = {"reference": engine_model.make_engine(cfg, "reference"),
-               "coupled": engine_model.make_engine(cfg, "mujoco", mode="coupled"),
-               "native_rk4": engine_model.make_engine(cfg, "mujoco", mode="native",
-                                                      integrator="rk4"),
-               "native_implicitfast": engine_model.make_engine(cfg, "mujoco", mode="native",
-                                                               integrator="implicitfast")}
+    engines = {"reference": make_engine(cfg, "reference"),
+               "coupled": make_engine(cfg, "mujoco", mode="coupled"),
+               "native_rk4": make_engine(cfg, "mujoco", mode="native", integrator="rk4"),
+               "native_implicitfast": make_engine(cfg, "mujoco", mode="native",
+                                                  integrator="implicitfast")}
     # the numerical variants (taga_mj.switching, loop.GILL_A): located switching on every
     # scheme, Runge-Kutta-Gill on the paper's two
     sim = lambda **kw: dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, **kw))  # noqa: E731
     loc, gill = sim(switching="located"), sim(rk="gill")
     engines.update({
-        "reference_located": engine_model.make_engine(loc, "reference"),
-        "coupled_located": engine_model.make_engine(loc, "mujoco", mode="coupled"),
-        "native_rk4_located": engine_model.make_engine(loc, "mujoco", mode="native"),
-        "reference_gill": engine_model.make_engine(gill, "reference"),
-        "coupled_gill": engine_model.make_engine(gill, "mujoco", mode="coupled")})
+        "reference_located": make_engine(loc, "reference"),
+        "coupled_located": make_engine(loc, "mujoco", mode="coupled"),
+        "native_rk4_located": make_engine(loc, "mujoco", mode="native"),
+        "reference_gill": make_engine(gill, "reference"),
+        "coupled_gill": make_engine(gill, "mujoco", mode="coupled")})
     ctl = NeuralController(cfg)
     out: dict[str, list] = {}
 

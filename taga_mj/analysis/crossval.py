@@ -55,7 +55,7 @@ from ..model.body import mjcf
 from ..model.frame import BodyFrame
 from ..model.torques import RandomTorques, torque_spec
 from ..sim.state import SimState
-from ..sim.engines.common import make_engine
+from ..sim.engines.factory import make_engine
 from ..files import atomic_write, write_text
 from ..sim.loop import rk4_combine, rk4_stage
 from ..model.body.ground import ContactLatch, Terrain, ground_forces, update_latches

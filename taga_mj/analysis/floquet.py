@@ -490,7 +490,7 @@ def make_runner(cfg: Config, options: dict[str, str]):
     """The loop (:class:`taga_mj.simulate.Runner`, the neural controller) on the engine of
     ``options`` (:func:`engine_options`): built once, for the walk and every map."""
     from ..model.neural.controller import NeuralController
-    from ..sim.engines.common import make_engine
+    from ..sim.engines.factory import make_engine
     from ..sim.simulate import Runner
     engine = make_engine(cfg, options["engine"], mode=options["mode"],
                          integrator=options["integrator"], contact=options["contact"])

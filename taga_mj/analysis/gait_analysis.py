@@ -510,7 +510,7 @@ def convergence_time(t: np.ndarray, x: np.ndarray, xd: np.ndarray, cycles: np.nd
 def make_engine(run: Run):
     """The engine a run was made with, from its metrics (engine, mode, integrator,
     contact)."""
-    from ..sim.engines.common import make_engine as factory
+    from ..sim.engines.factory import make_engine as factory
     name = str(run.metrics.get("engine", ""))
     if name == "reference":
         return factory(run.cfg, "reference")

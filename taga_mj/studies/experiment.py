@@ -200,7 +200,7 @@ def _choices() -> dict[str, tuple[str, ...]]:
     """The allowed values of the choice keys: the starts, and the engines' own lists
     (:data:`taga_mj.engine_model.ENGINES`, :data:`taga_mj.mj_engine.MODES`,
     ``INTEGRATORS``, ``CONTACT_MODELS``)."""
-    from ..sim.engines.common import ENGINES
+    from ..sim.engines.factory import ENGINES
     from ..sim.engines.mujoco import CONTACT_MODELS, INTEGRATORS, MODES
     return {"start.from": _STARTS, "engine.engine": ENGINES, "engine.mode": MODES,
             "engine.integrator": tuple(INTEGRATORS), "engine.contact": CONTACT_MODELS}
@@ -338,7 +338,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
 
 def _mode(eng: dict) -> str:
     """[engine] mode, or :func:`taga_mj.engine_model.default_mode`."""
-    from ..sim.engines.common import default_mode
+    from ..sim.engines.factory import default_mode
     if "mode" in eng:
         return eng["mode"]
     return default_mode(eng.get("integrator", "rk4"), eng.get("contact", "paper"),
@@ -393,7 +393,7 @@ class ExperimentResult:
 
 
 def _engine(exp: Experiment, cfg: Config):
-    from ..sim.engines.common import make_engine
+    from ..sim.engines.factory import make_engine
     return make_engine(cfg, exp.engine, mode=exp.mode, integrator=exp.integrator,
                        contact=exp.contact)
 
@@ -437,7 +437,7 @@ def _settled(base: Config, settle: float, engine: str, mode: str, integrator: st
     a sweep or a curve that share it (each a whole experiment) do not walk it again.
     Callers copy it. ``name`` only labels the error of a configuration that falls."""
     from ..model.neural.controller import NeuralController
-    from ..sim.engines.common import make_engine
+    from ..sim.engines.factory import make_engine
     from ..sim.simulate import settled_state
     eng = make_engine(base, engine, mode=mode, integrator=integrator, contact=contact)
     return settled_state(eng, NeuralController(base), settle, f"configuration {name!r}")

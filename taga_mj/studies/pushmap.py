@@ -43,7 +43,7 @@ class Setup:
 
 
 def _engine(cfg, setup):
-    from ..sim.engines.common import make_engine
+    from ..sim.engines.factory import make_engine
     return make_engine(cfg, integrator=setup.integrator)
 
 

@@ -92,7 +92,7 @@ class Setup:
 
 
 def _engine(cfg: Config, setup: Setup):
-    from ..sim.engines.common import make_engine
+    from ..sim.engines.factory import make_engine
     return make_engine(cfg, mode=setup.mode, integrator=setup.integrator)
 
 

@@ -228,7 +228,7 @@ class WalkTask:
     def __post_init__(self):
         object.__setattr__(self, "sets", tuple(self.sets))
         if self.mode is None:
-            from ..sim.engines.common import default_mode
+            from ..sim.engines.factory import default_mode
             object.__setattr__(self, "mode", default_mode(self.integrator, self.contact,
                                                           self.engine))
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
@@ -242,7 +242,7 @@ class WalkTask:
     def check(self, points: Sequence[Point]) -> None:
         """Refuse, before anything runs, a point that does not apply to the base
         configuration or engine options that do not go together."""
-        from ..sim.engines.common import make_engine
+        from ..sim.engines.factory import make_engine
         cfg = self.base()
         check_points(points, cfg)
         try:
@@ -254,7 +254,7 @@ class WalkTask:
 
     def __call__(self, point: Point) -> dict[str, Any]:
         from ..model.neural.controller import NeuralController
-        from ..sim.engines.common import make_engine
+        from ..sim.engines.factory import make_engine
         from ..analysis.gait import nan_to_none, run_metrics
         from ..sim.simulate import simulate
         cfg = apply_overrides(self.base(), point.params, source=f"sweep {point.id}")

@@ -404,7 +404,7 @@ class TuneTask:
 
     def __post_init__(self):
         if self.mode is None:
-            from ..sim.engines.common import default_mode
+            from ..sim.engines.factory import default_mode
             object.__setattr__(self, "mode", default_mode(self.integrator, self.contact,
                                                           self.engine))
         if self.objective not in OBJECTIVES:
@@ -426,7 +426,7 @@ class TuneTask:
         (Ctrl-C raises KeyboardInterrupt from :func:`~taga_mj.simulate.simulate`: an
         interrupted walk is no result)."""
         from ..model.neural.controller import NeuralController
-        from ..sim.engines.common import make_engine
+        from ..sim.engines.factory import make_engine
         from ..sim.simulate import simulate
         engine = make_engine(cfg, self.engine, mode=self.mode, integrator=self.integrator,
                              contact=self.contact)

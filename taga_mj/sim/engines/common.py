@@ -1,60 +1,22 @@
 """What the two engines share around the one loop: the kernel model of an engine, the
-start state, one instant evaluated for analysis, single steps, and the one factory
-from names to engines (:func:`make_engine`)."""
+start state, one instant evaluated for analysis, single steps, and the check of the
+numerical settings against the scheme. The engines are
+:mod:`taga_mj.sim.engines.reference` and :mod:`taga_mj.sim.engines.mujoco`;
+:mod:`taga_mj.sim.engines.factory` builds them by name."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ...model.body import segments as B
-from .. import loop
-from ...model.frame import BodyFrame
-from ..state import Controller, SimState
-from ...model.body.ground import ContactLatch, update_latches
 from ...errors import ConfigError
-from ...config.params import Config
-
-#: (engine, mode, integrator) names the factory accepts.
-ENGINES = ("mujoco", "reference")
-#: The MuJoCo engine's default scheme: ``coupled``, one RK4 over body and controller with
-#: every force (eq. 11, eq. 12, the muscle torques) evaluated at each stage. With located
-#: switching (params.SimParams) it is the default because its walk/fall outcomes agree
-#: at every step and its limit cycle is periodic to 3e-8 (issue 17; README, "Does the
-#: outcome converge?", the ranked claims table). Options that need MuJoCo's own step
-#: (an integrator other than RK4, MuJoCo's own contact) take ``native``.
-DEFAULT_MODE = "coupled"
-
-
-def default_mode(integrator: str = "rk4", contact: str = "paper",
-                 engine: str = "mujoco") -> str:
-    """The scheme when none is named: :data:`DEFAULT_MODE`, or ``native`` where
-    ``integrator`` or ``contact`` needs mj_step, and for the reference engine (which has
-    no modes; ``native`` is what its records say)."""
-    if engine == "reference" or integrator != "rk4" or contact != "paper":
-        return "native"
-    return DEFAULT_MODE
-
-
-def make_engine(cfg: Config, engine: str = "mujoco", *, mode: str | None = None,
-                integrator: str = "rk4", contact: str = "paper", joints: str | None = None,
-                **switches: bool):
-    """The one factory: an engine from its names (the CLI, analysis, cross-validation
-    and tests build engines here). ``mode`` None: :func:`default_mode`. ``switches``:
-    gravity, ground, passive."""
-    if mode is None:
-        mode = default_mode(integrator, contact)
-    if engine == "reference":
-        from ...model.body.dynamics import ReferenceEngine
-        if contact != "paper" or joints not in (None, "paper"):
-            raise ValueError("the reference engine has the paper's contact only (eq. 11, "
-                             "eq. 12)")
-        return ReferenceEngine(cfg, **switches)
-    if engine == "mujoco":
-        from .mujoco import MujocoEngine
-        return MujocoEngine(cfg, mode=mode, integrator=integrator, contact=contact,
-                            joints=joints, **switches)
-    raise ValueError(f"engine {engine!r}: choose one of {', '.join(ENGINES)}")
-
+from ...model.body import segments as B
+from ...model.body.dynamics import accelerations
+from ...model.body.ground import ContactLatch, update_latches
+from ...model.frame import BodyFrame
+from ...model.torques import ZeroTorques, torque_spec
+from .. import loop
+from ..simulate import Runner
+from ..state import Controller, SimState
 
 _EMPTY_F = np.zeros(0)
 
@@ -77,7 +39,6 @@ def check_numerics(sim, scheme: str, contact: str) -> None:
 def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str) -> loop.Model:
     """The :class:`taga_mj.loop.Model` of ``engine`` for a controller of kind
     ``ctrl_kind`` with ``n_c`` states (``torque``: its data for the TORQUE kind)."""
-    from ...model.torques import torque_spec
     tq = torque or torque_spec()
     hold = dict(hold_d0=tq["d0"], hold_K=tq["K"], hold_D=tq["D"], hold_sign=tq["sign"],
                 hold_balance=tq["balance"], sine_A=np.ascontiguousarray(tq["A"]),
@@ -156,7 +117,6 @@ def evaluate(engine, t, q, qd, c, latch: ContactLatch, controller: Controller) -
     out = {"F_g": s.F_g.copy(), "T_p": s.T_p.copy(), "T_a": s.T_a.copy(), "dc": dc,
            "pos": s.pos.copy(), "vel": s.vel.copy()}
     if m.scheme == loop.REFERENCE:
-        from ...model.body.dynamics import accelerations
         qdd = np.empty(B.N_Q)
         accelerations(q, qd, s.r, s.F_g, s.T_p, s.T_a, np.zeros(B.N_Q), m.body, m.use_gravity,
                       s.ref, qdd)
@@ -169,8 +129,6 @@ def evaluate(engine, t, q, qd, c, latch: ContactLatch, controller: Controller) -
 def _runner(engine, controller):
     """A :class:`taga_mj.simulate.Runner` of ``engine`` for ``controller`` (cached by
     the controller's identity; None: no torques)."""
-    from ...model.torques import ZeroTorques
-    from ..simulate import Runner
     key = id(controller)
     r = engine._runners.get(key)
     if r is None or r.controller is not controller and controller is not None:

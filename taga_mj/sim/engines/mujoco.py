@@ -49,17 +49,20 @@ Integration (``mode``):
 
 from __future__ import annotations
 
+import ctypes
+
 import mujoco
 import numpy as np
 
-from ...model.body import segments as B
+from ...config.params import Config
 from ...model.body import coords as C
 from ...model.body import mjcf
-from . import common as engine_model
-from ...model.frame import BodyFrame
-from ..state import Controller, SimState
+from ...model.body import segments as B
 from ...model.body.ground import ContactLatch, Terrain
-from ...config.params import Config
+from ...model.frame import BodyFrame
+from .. import loop
+from ..state import Controller, SimState
+from . import common
 
 MODES = ("native", "coupled")
 INTEGRATORS = {"rk4": mujoco.mjtIntegrator.mjINT_RK4,
@@ -84,7 +87,6 @@ def timestep_view(m: mujoco.MjModel) -> np.ndarray:
     can step part of a step (located switching, :func:`taga_mj.loop.step_native`). The
     field's place is found by writing a probe value through the bindings and searching
     the struct for it, then checked both ways."""
-    import ctypes
     old = m.opt.timestep
     probe = 0.000123456789012345
     m.opt.timestep = probe
@@ -136,7 +138,7 @@ class MujocoEngine:
         if contact == "mujoco" and ground and not self.terrain.is_flat:
             raise ValueError(f"contact='mujoco' has a flat floor only; terrain "
                              f"'{cfg.ground.terrain}' needs contact='paper'")
-        engine_model.check_numerics(cfg.sim, mode, contact if ground else "paper")
+        common.check_numerics(cfg.sim, mode, contact if ground else "paper")
         self.cfg = cfg
         self.mode, self.integrator, self.contact, self.joints = mode, integrator, contact, joints
         mixed = {("mujoco", "mujoco"): "_mjcontact", ("mujoco", "paper"): "_mjground",
@@ -190,7 +192,7 @@ class MujocoEngine:
 
     # -- the one loop's view of this engine ------------------------------------------------
     def kernel_model(self, ctrl_kind: int, n_c: int, torque: dict | None):
-        return engine_model.build(self, ctrl_kind, n_c, torque, scheme=self.mode)
+        return common.build(self, ctrl_kind, n_c, torque, scheme=self.mode)
 
     def after_run(self, st: SimState) -> None:
         """Leave ``self.data`` at the state ``st`` (qpos, qvel, time)."""
@@ -203,7 +205,7 @@ class MujocoEngine:
         """The start state, as :meth:`ReferenceEngine.initial`: list K's body unless
         given (projected onto the constraints by the coordinate map), the
         controller's initial state, latches for points already below the ground."""
-        st = engine_model.initial_state(self, controller, q, qd, t)
+        st = common.initial_state(self, controller, q, qd, t)
         self.sync(st)
         return st
 
@@ -214,7 +216,7 @@ class MujocoEngine:
         contact: MuJoCo's contact forces on heels and toes and its joint damping and
         limit torques, from ``mj_forward`` at (q, qd) with the last joint torques.
         """
-        return engine_model.frame(self, q, qd, latch)
+        return common.frame(self, q, qd, latch)
 
     def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                  latch: ContactLatch, controller: Controller) -> dict[str, np.ndarray]:
@@ -222,12 +224,11 @@ class MujocoEngine:
         ``qdd`` (24 inertial accelerations, J qacc + Jdot qvel), ``F`` (14 joint
         reaction forces F_x1..7, F_y1..7 of eq. 10, from MuJoCo's ``cfrc_int``),
         ``F_g``, ``T_p``, ``T_a``, ``dc``, ``pos``, ``vel``; plus ``qacc`` (10,)."""
-        return engine_model.evaluate(self, t, q, qd, c, latch, controller)
+        return common.evaluate(self, t, q, qd, c, latch, controller)
 
     def _accelerations(self, t, q, qd, model, sched, s) -> dict[str, np.ndarray]:
         """qdd, F and qacc at (q, qd) under the forces of the evaluation in ``s`` (for
-        :func:`taga_mj.engine_model.evaluate`)."""
-        from .. import loop
+        :func:`taga_mj.sim.engines.common.evaluate`)."""
         m, d = self.model, self.data
         qpos, qvel = self.coords.from_inertial(q, qd)
         loop.apply_mujoco(t, model, sched, s)
@@ -239,7 +240,7 @@ class MujocoEngine:
 
     def step(self, st: SimState, controller: Controller) -> SimState:
         """Advance ``st`` by one step of ``dt`` (in place; returns it), in the one loop."""
-        return engine_model.step(self, st, controller)
+        return common.step(self, st, controller)
 
     def contact_forces(self) -> np.ndarray:
         """(4, 2) MuJoCo's contact forces (F_x, F_y) on heels and toes (order
