@@ -21,7 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from taga_mj.analysis import gait_analysis as A
+from taga_mj.analysis.comparison import human_comparison
+from taga_mj.analysis.cycles import rms_difference
+from taga_mj.analysis.gait_analysis import analyse
+from taga_mj.analysis.run import load_run
 from taga_mj.cli import main as cli
 from taga_mj.files import save_json
 
@@ -46,7 +49,7 @@ def main() -> None:
                   f"{args.duration:g}", "--out", str(d)])
         if rc != 0:
             raise SystemExit(f"the walk on the {contact} contact failed (exit {rc})")
-        ga[contact] = A.analyse(A.load_run(d))
+        ga[contact] = analyse(load_run(d))
     out: dict = {"runs": {c: {"config": cfg, "dir": str(args.out / c)} for c, cfg in RUNS}}
     rows = []
     for key, label in SCALARS:
@@ -61,10 +64,10 @@ def main() -> None:
     between = {}
     for key, label in ANGLES:
         a, b = ga["paper"].profiles[key], ga["mujoco"].profiles[key]
-        between[key] = A.rms_difference(a.mean, b.mean)
+        between[key] = rms_difference(a.mean, b.mean)
     out["angle_rms_between_deg"] = between
     human = {c: {r.label: {"rms": r.rms, "r": r.r, "unit": r.unit}
-                 for r in A.human_comparison(ga[c])} for c, _ in RUNS}
+                 for r in human_comparison(ga[c])} for c, _ in RUNS}
     out["human"] = human
     print("| metric | paper contact (`default`) | MuJoCo contact (`mujoco`) |")
     print("|---|---|---|")

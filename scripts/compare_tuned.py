@@ -33,7 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from taga_mj.analysis import gait_analysis as A
+from taga_mj.analysis.gait_analysis import analyse
+from taga_mj.analysis.run import load_run
 from taga_mj.analysis import human
 from taga_mj.studies import tune
 from taga_mj.cli import main as cli
@@ -88,7 +89,7 @@ def table(summaries: dict[str, dict]) -> list[str]:
 
 def evidence(run_dir: Path) -> dict[str, float]:
     """Where the right side's mean cycle leaves the human band, and the torques there."""
-    ga = A.analyse(A.load_run(run_dir))
+    ga = analyse(load_run(run_dir))
     H = human.curves()
     stance = ga.phases["stance_r"]
     pct = ga.profiles["knee_r"].pct

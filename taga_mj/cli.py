@@ -174,7 +174,8 @@ def cmd_experiment(args) -> int:
 
 
 def cmd_walk(args) -> int:
-    from .sim.simulate import simulate, write_run
+    from .analysis.run import write_run
+    from .sim.simulate import simulate
 
     cfg = _config(args)
     if not (args.duration > 0):
@@ -222,7 +223,7 @@ def cmd_walk(args) -> int:
 def _run_dir(args) -> Path:
     """``--run DIR``, checked: its trajectory.npz and metrics.json exist and read back
     (a damaged or foreign file is refused naming it)."""
-    from .analysis.gait_analysis import load_run
+    from .analysis.run import load_run
     run = Path(args.run)
     if not (run / "trajectory.npz").is_file():
         raise ConfigError(f"--run: {run} has no trajectory.npz (write one with taga-mj walk --out {run})")

@@ -10,7 +10,16 @@ import numpy as np
 import pytest
 
 import taga_mj
-from taga_mj.analysis import gait_analysis as A
+from taga_mj.analysis.clinical import (clinical_joint_angles, clinical_moments, foot_grf,
+                                       joint_powers, leg_length, neutral_foot_angle, segment_angles)
+from taga_mj.analysis.comparison import HUMAN_CURVES, SCALAR_LABELS, compare_curve, human_comparison
+from taga_mj.analysis.cycles import (COLLISION_WINDOW_PCT, N_PCT, Profile, convergence_time,
+                                     count_peaks, cycle_phases, events_from_loaded, grf_peaks,
+                                     peaks_per_cycle, phase_lag, profile)
+from taga_mj.analysis.gait_analysis import GaitAnalysis, analyse
+from taga_mj.analysis.resim import FINE_FILE, fine_cycles
+from taga_mj.analysis.run import Run, load_run
+from taga_mj.analysis.gait import TRANSIENT_S
 from taga_mj.model.body import segments as B
 from taga_mj.analysis import human
 from taga_mj.model.body.passive import joint_angles
@@ -53,14 +62,14 @@ def synthetic_fx(pct: np.ndarray) -> np.ndarray:
 @pytest.fixture(scope="module")
 def sine_gait():
     t = np.arange(0.0, 6 * PERIOD + 0.05, DT)
-    return t, A.events_from_loaded(t, synthetic_loaded(t), transient=0.0)
+    return t, events_from_loaded(t, synthetic_loaded(t), transient=0.0)
 
 
 def test_events_give_the_known_period_stance_and_phases(sine_gait):
     t, ev = sine_gait
     assert len(ev.cycles) == 5                       # strikes at 1, 2, ..., 6 periods
     np.testing.assert_allclose(np.diff(ev.cycles, axis=1), PERIOD, atol=1.5 * DT)
-    ph = A.cycle_phases(ev)
+    ph = cycle_phases(ev)
     assert ph["toe_off_r"] == pytest.approx(100 * STANCE, abs=0.2)
     assert ph["strike_l"] == pytest.approx(50.0, abs=0.2)
     assert ph["toe_off_l"] == pytest.approx(100 * (STANCE - 0.5), abs=0.2)
@@ -70,16 +79,16 @@ def test_events_give_the_known_period_stance_and_phases(sine_gait):
 
 def test_steady_cycles_start_after_the_transient():
     t = np.arange(0.0, 14.0, DT)
-    ev = A.events_from_loaded(t, synthetic_loaded(t))
+    ev = events_from_loaded(t, synthetic_loaded(t))
     assert ev.steady.any() and not ev.steady.all()
-    assert np.all(ev.steady_cycles[:, 0] >= A.gait.TRANSIENT_S)
+    assert np.all(ev.steady_cycles[:, 0] >= TRANSIENT_S)
 
 
 def test_normalised_cycles_of_a_sine(sine_gait):
     t, ev = sine_gait
     x = np.sin(2 * np.pi * t / PERIOD) + 3.0
-    p = A.profile(t, x, ev.cycles, "1")
-    assert p.cycles.shape == (5, A.N_PCT)
+    p = profile(t, x, ev.cycles, "1")
+    assert p.cycles.shape == (5, N_PCT)
     expect = np.sin(2 * np.pi * p.pct / 100.0) + 3.0
     np.testing.assert_allclose(p.mean, expect, atol=0.01)
     assert p.sd.max() < 0.01
@@ -87,7 +96,7 @@ def test_normalised_cycles_of_a_sine(sine_gait):
 
 def test_grf_peaks_of_a_known_curve():
     pct = np.linspace(0, 100, 1001)
-    pk = A.grf_peaks(pct, synthetic_fy(pct), synthetic_fx(pct), 100 * STANCE)
+    pk = grf_peaks(pct, synthetic_fy(pct), synthetic_fx(pct), 100 * STANCE)
     assert pk["collision_vertical"] == pytest.approx(1.5, abs=0.01)
     assert pk["collision_vertical_pct"] == pytest.approx(2.5, abs=0.1)
     assert pk["first_peak_pct"] == pytest.approx(15.0, abs=0.3)
@@ -101,9 +110,9 @@ def test_grf_peaks_of_a_known_curve():
     assert pk["propulsive_peak"] == pytest.approx(0.20, abs=0.005)
     assert pk["propulsive_peak_pct"] == pytest.approx(52.0, abs=0.3)
     # without a collision window the spike would be the "first peak"
-    raw = A.grf_peaks(pct, synthetic_fy(pct), synthetic_fx(pct), 100 * STANCE, collision_pct=0.0)
+    raw = grf_peaks(pct, synthetic_fy(pct), synthetic_fx(pct), 100 * STANCE, collision_pct=0.0)
     assert raw["first_peak"] == pytest.approx(1.5, abs=0.01)
-    idx = A.count_peaks(synthetic_fy(pct)[pct <= 60])
+    idx = count_peaks(synthetic_fy(pct)[pct <= 60])
     assert len(idx) == 3
 
 
@@ -118,12 +127,12 @@ def test_peaks_per_cycle_keep_a_short_spike_that_the_cycle_grid_blunts(sine_gait
         pct = 100 * (((t / PERIOD) - shift) % 1.0)
         F[:, B.CONTACTS.index(f"heel_{side}"), 1] = synthetic_fy(pct) * weight
         F[:, B.CONTACTS.index(f"heel_{side}"), 0] = synthetic_fx(pct) * weight
-    run = A.Run({"t": t, "F_g": F}, {}, cfg)
-    pk = A.peaks_per_cycle(run, ev)
+    run = Run({"t": t, "F_g": F}, {}, cfg)
+    pk = peaks_per_cycle(run, ev)
     assert pk["collision_vertical"] == pytest.approx(1.5, abs=0.05)   # 1 ms samples of a 2 ms sigma
     assert pk["first_peak"] == pytest.approx(1.10, abs=0.01)
     assert pk["second_peak"] == pytest.approx(1.05, abs=0.01)
-    grid = A.profile(t, A.foot_grf(F, weight)["r"][:, 1], ev.cycles, "BW")
+    grid = profile(t, foot_grf(F, weight)["r"][:, 1], ev.cycles, "BW")
     assert grid.mean[grid.pct <= 10].max() < 1.3
 
 
@@ -132,27 +141,27 @@ def test_phase_lag_of_a_shifted_periodic_signal(lag):
     p = np.arange(100) / 100.0
     x = np.sin(2 * np.pi * p) + 0.4 * np.sin(4 * np.pi * p + 0.3)
     y = np.sin(2 * np.pi * (p - lag)) + 0.4 * np.sin(4 * np.pi * (p - lag) + 0.3)
-    assert A.phase_lag(x, y) == pytest.approx(lag, abs=0.004)
-    assert A.phase_lag(y, x) == pytest.approx(-lag, abs=0.004)
+    assert phase_lag(x, y) == pytest.approx(lag, abs=0.004)
+    assert phase_lag(y, x) == pytest.approx(-lag, abs=0.004)
 
 
 def test_antiphase_is_half_a_period():
     p = np.arange(200) / 200.0
     x = np.maximum(np.sin(2 * np.pi * p), 0.0)
-    assert abs(A.phase_lag(x, np.roll(x, 100))) == pytest.approx(0.5, abs=1e-9)
+    assert abs(phase_lag(x, np.roll(x, 100))) == pytest.approx(0.5, abs=1e-9)
 
 
 # -- comparison with a human curve -------------------------------------------------------
 
 def test_shifted_and_scaled_curve_against_the_human_mean():
     h = human.curves()["knee"].mean
-    rms, r = A.compare_curve(h + 5.0, h)
+    rms, r = compare_curve(h + 5.0, h)
     assert rms == pytest.approx(5.0, abs=1e-12)
     assert r == pytest.approx(1.0, abs=1e-12)
-    rms, r = A.compare_curve(2.0 * h - 3.0, h)
+    rms, r = compare_curve(2.0 * h - 3.0, h)
     assert r == pytest.approx(1.0, abs=1e-12)
     assert rms == pytest.approx(math.sqrt(np.mean((h - 3.0) ** 2)), rel=1e-12)
-    rms, r = A.compare_curve(-h, h)
+    rms, r = compare_curve(-h, h)
     assert r == pytest.approx(-1.0, abs=1e-12)
 
 
@@ -166,13 +175,13 @@ def test_curve_with_known_rms_and_correlation():
     e = rng.normal(size=n)
     e -= basis @ np.linalg.lstsq(basis, e, rcond=None)[0]
     e *= 8.0 / math.sqrt(np.mean(e * e))               # RMS of e = 8 deg
-    rms, r = A.compare_curve(h + e, h)
+    rms, r = compare_curve(h + e, h)
     assert rms == pytest.approx(8.0, rel=1e-10)
     sd_h = h.std()
     assert r == pytest.approx(sd_h / math.sqrt(sd_h ** 2 + 64.0), rel=1e-10)
     # the same over the part after a window: only those points count
     pct = np.linspace(0, 100, n)
-    rms_w, _ = A.compare_curve(h + np.where(pct <= 10, 100.0, 1.0), h, pct, exclude_below_pct=10)
+    rms_w, _ = compare_curve(h + np.where(pct <= 10, 100.0, 1.0), h, pct, exclude_below_pct=10)
     assert rms_w == pytest.approx(1.0)
 
 
@@ -182,7 +191,7 @@ def posture(cfg, **deg):
     """Inertial angles of a standing posture (segments vertical, feet at the neutral
     angle) changed by the given clinical rotations [deg]."""
     th = np.full(8, np.pi / 2)
-    th[[B.FOOT_R, B.FOOT_L]] = A.neutral_foot_angle(cfg)
+    th[[B.FOOT_R, B.FOOT_L]] = neutral_foot_angle(cfg)
     for name, d in deg.items():
         th[B.SEGMENTS.index(name)] += np.radians(d)
     return th
@@ -190,19 +199,19 @@ def posture(cfg, **deg):
 
 def test_standing_is_zero_everywhere(cfg):
     th = posture(cfg)
-    for v in A.clinical_joint_angles(th, cfg).values():
+    for v in clinical_joint_angles(th, cfg).values():
         assert v == pytest.approx(0.0, abs=1e-12)
-    for v in A.segment_angles(th, cfg).values():
+    for v in segment_angles(th, cfg).values():
         assert v == pytest.approx(0.0, abs=1e-12)
 
 
 def test_thigh_forward_is_hip_and_knee_flexion(cfg, geom):
     th = posture(cfg, thigh_r=-30.0)                    # smaller theta: the knee swings forward
-    ang = A.clinical_joint_angles(th, cfg)
+    ang = clinical_joint_angles(th, cfg)
     assert ang["hip_r"] == pytest.approx(30.0)
     assert ang["knee_r"] == pytest.approx(30.0)          # shank still vertical: knee bent
     assert ang["hip_l"] == pytest.approx(0.0, abs=1e-12)
-    assert A.segment_angles(th, cfg)["thigh_r"] == pytest.approx(30.0)
+    assert segment_angles(th, cfg)["thigh_r"] == pytest.approx(30.0)
     q, _ = B.assemble(0.0, 1.0, th, geom=geom)
     pa, _ = B.joint_points(q, geom)
     hip, knee = pa[B.JOINTS.index("hip_r")], pa[B.JOINTS.index("knee_r")]
@@ -212,34 +221,34 @@ def test_thigh_forward_is_hip_and_knee_flexion(cfg, geom):
 def test_shank_and_foot_rotations(cfg):
     # shank and thigh forward together: straight knee, the foot keeps its angle -> plantarflexion
     th = posture(cfg, thigh_r=-20.0, shank_r=-20.0)
-    ang = A.clinical_joint_angles(th, cfg)
+    ang = clinical_joint_angles(th, cfg)
     assert ang["knee_r"] == pytest.approx(0.0, abs=1e-12)
     assert ang["ankle_r"] == pytest.approx(-20.0)
     # toe up by 10 deg with a vertical shank: dorsiflexion
     th = posture(cfg, foot_r=-10.0)
-    assert A.clinical_joint_angles(th, cfg)["ankle_r"] == pytest.approx(10.0)
-    assert A.segment_angles(th, cfg)["foot_r"] == pytest.approx(10.0)
-    off0 = B.foot_offsets(A.neutral_foot_angle(cfg), cfg.body)
+    assert clinical_joint_angles(th, cfg)["ankle_r"] == pytest.approx(10.0)
+    assert segment_angles(th, cfg)["foot_r"] == pytest.approx(10.0)
+    off0 = B.foot_offsets(neutral_foot_angle(cfg), cfg.body)
     off = B.foot_offsets(th[B.FOOT_R], cfg.body)
     assert (off["toe"][1] - off["heel"][1]) > (off0["toe"][1] - off0["heel"][1])
 
 
 def test_pelvis_and_trunk(cfg):
     th = posture(cfg, pelvis=10.0)                       # anterior tilt, thighs vertical
-    ang = A.clinical_joint_angles(th, cfg)
+    ang = clinical_joint_angles(th, cfg)
     assert ang["hip_r"] == pytest.approx(10.0) and ang["hip_l"] == pytest.approx(10.0)
     assert ang["trunk"] == pytest.approx(-10.0)          # HAT upright over a tilted pelvis
-    assert A.segment_angles(th, cfg)["pelvis"] == pytest.approx(10.0)
+    assert segment_angles(th, cfg)["pelvis"] == pytest.approx(10.0)
     th = posture(cfg, hat=20.0)
-    assert A.clinical_joint_angles(th, cfg)["trunk"] == pytest.approx(20.0)
-    assert A.segment_angles(th, cfg)["hat"] == pytest.approx(20.0)
+    assert clinical_joint_angles(th, cfg)["trunk"] == pytest.approx(20.0)
+    assert segment_angles(th, cfg)["hat"] == pytest.approx(20.0)
 
 
 def test_clinical_angles_are_the_passive_d_j_with_clinical_signs(cfg):
     rng = np.random.default_rng(1)
     th = np.pi / 2 + rng.uniform(-0.8, 0.8, size=(200, 8))
-    ang = A.clinical_joint_angles(th, cfg)
-    seg = A.segment_angles(th, cfg)
+    ang = clinical_joint_angles(th, cfg)
+    seg = segment_angles(th, cfg)
     d = np.degrees(np.array([joint_angles(x) for x in th]))
     a0 = np.degrees(cfg.passive.ankle_neutral)
     for s in ("r", "l"):
@@ -260,14 +269,14 @@ def test_moment_signs_and_powers():
     T[B.JOINTS.index("hip_r")] = 10.0                   # extensor torques
     T[B.JOINTS.index("knee_r")] = 10.0
     T[B.JOINTS.index("ankle_r")] = 10.0
-    M = A.clinical_moments(T, mass)
+    M = clinical_moments(T, mass)
     assert M["hip_r"] == pytest.approx(-10.0 / mass)      # hip: flexor positive
     assert M["knee_r"] == pytest.approx(10.0 / mass)      # knee: extensor positive
     assert M["ankle_r"] == pytest.approx(10.0 / mass)     # ankle: plantarflexor positive
     # an extensor torque while the hip extends (thigh rotating back: theta_thigh grows)
     dth = np.zeros(8)
     dth[B.THIGH_R] = 2.0
-    assert A.joint_powers(T, dth, mass)["hip_r"] == pytest.approx(20.0 / mass)
+    assert joint_powers(T, dth, mass)["hip_r"] == pytest.approx(20.0 / mass)
     # in general: P = M_clinical x (clinical rate) with the sign of each joint's convention
     rng = np.random.default_rng(2)
     cfg = paper_config()
@@ -275,11 +284,11 @@ def test_moment_signs_and_powers():
     th = np.pi / 2 + rng.uniform(-0.5, 0.5, (50, 8))
     dth = rng.normal(size=(50, 8))
     h = 1e-6
-    rate = {k: np.radians(A.clinical_joint_angles(th + h * dth, cfg)[k]
-                          - A.clinical_joint_angles(th, cfg)[k]) / h
+    rate = {k: np.radians(clinical_joint_angles(th + h * dth, cfg)[k]
+                          - clinical_joint_angles(th, cfg)[k]) / h
             for k in ("hip_r", "knee_r", "ankle_r", "trunk")}
-    M = A.clinical_moments(T, mass)
-    P = A.joint_powers(T, dth, mass)
+    M = clinical_moments(T, mass)
+    P = joint_powers(T, dth, mass)
     np.testing.assert_allclose(P["hip_r"], M["hip_r"] * rate["hip_r"], rtol=1e-5, atol=1e-8)
     np.testing.assert_allclose(P["knee_r"], -M["knee_r"] * rate["knee_r"], rtol=1e-5, atol=1e-8)
     np.testing.assert_allclose(P["ankle_r"], -M["ankle_r"] * rate["ankle_r"], rtol=1e-5,
@@ -292,13 +301,13 @@ def test_grf_per_foot_in_body_weights():
     F[:, B.CONTACTS.index("heel_r"), 1] = 300.0
     F[:, B.CONTACTS.index("toe_r"), 1] = 386.0
     F[:, B.CONTACTS.index("toe_r"), 0] = 68.6
-    g = A.foot_grf(F, 686.0)
+    g = foot_grf(F, 686.0)
     np.testing.assert_allclose(g["r"], [[0.1, 1.0]] * 3)
     np.testing.assert_allclose(g["l"], 0.0)
 
 
 def test_leg_length_of_the_model(cfg):
-    L = A.leg_length(cfg)
+    L = leg_length(cfg)
     assert 0.8 + 0.08 < L < 0.8 + 0.11                  # thigh + shank + ankle height (~9.5 cm)
 
 
@@ -309,7 +318,7 @@ def test_convergence_time_orders_fast_and_slow_decay():
     for tau in (1.0, 4.0):
         x = (1 + 2 * np.exp(-t / tau)) * np.sin(2 * np.pi * t)
         xd = np.gradient(x, t)
-        tc, d = A.convergence_time(t, x, xd, cycles)
+        tc, d = convergence_time(t, x, xd, cycles)
         assert np.all(np.diff(d[:10]) < 0)
         times.append(tc)
     assert times[0] < times[1]
@@ -326,7 +335,7 @@ def test_human_data_is_shipped_with_attribution():
     H = human.curves()
     for k in ("hip", "knee", "ankle", "moment_hip", "moment_knee", "moment_ankle",
               "grf_vertical", "grf_fore_aft"):
-        assert H[k].mean.shape == (A.N_PCT,)
+        assert H[k].mean.shape == (N_PCT,)
         assert np.all(H[k].lo <= H[k].mean + 1e-12) and np.all(H[k].mean <= H[k].hi + 1e-12)
 
 
@@ -343,7 +352,7 @@ def test_human_grf_landmarks_match_the_reference_table():
     assert L["L"]["propulsive_peak"] == pytest.approx(0.20, abs=0.01)
     # the human curve has no collision spike: its early maximum is below the loading peak
     w = human.wbds01()
-    early = w["grf_vert_R_BW"][w["pct"] <= A.COLLISION_WINDOW_PCT].max()
+    early = w["grf_vert_R_BW"][w["pct"] <= COLLISION_WINDOW_PCT].max()
     assert early < L["R"]["first_peak"]
 
 
@@ -354,7 +363,7 @@ def test_normative_table():
     assert N["double_support_fraction"].value == pytest.approx(2 * N["stance_fraction"].value - 1)
     assert N["froude_speed"].value == pytest.approx(
         1.23 / math.sqrt(human.G_HUMAN * human.HUMAN_LEG_LENGTH_M))
-    for k, _ in A.SCALAR_LABELS:
+    for k, _ in SCALAR_LABELS:
         assert N[k].low <= N[k].value <= N[k].high, k
 
 
@@ -368,47 +377,47 @@ def short_run_dir(tmp_path):
 
 
 def test_analysis_of_the_stored_short_walk(short_run_dir):
-    ga = A.analyse(A.load_run(short_run_dir), fine=False)
+    ga = analyse(load_run(short_run_dir), fine=False)
     assert ga.grf_source == "record" and ga.fine is None
     assert len(ga.cycles) >= 2
     for p in ga.profiles.values():
-        assert p.mean.shape == (A.N_PCT,) and np.isfinite(p.mean).all()
+        assert p.mean.shape == (N_PCT,) and np.isfinite(p.mean).all()
     # the right foot is airborne in its swing, loaded again at the next strike (100 %)
     p = ga.profiles["grf_vertical"]
     swing = (p.pct > ga.phases["toe_off_r"] + 5) & (p.pct < 90)
     assert swing.any() and p.mean[swing].max() < 0.05
-    rows = A.human_comparison(ga)
-    assert [r.model for r in rows] == [m for m, _, _ in A.HUMAN_CURVES]
+    rows = human_comparison(ga)
+    assert [r.model for r in rows] == [m for m, _, _ in HUMAN_CURVES]
     assert all(-1 <= r.r <= 1 and r.rms >= 0 for r in rows)
 
 
 def test_fine_cycles_continue_from_the_end_state(short_run_dir):
     shutil.copy(DATA / "short_walk_state.npz", short_run_dir / "state.npz")
-    run = A.load_run(short_run_dir)
-    fr = A.fine_cycles(run, n_cycles=0)
+    run = load_run(short_run_dir)
+    fr = fine_cycles(run, n_cycles=0)
     assert fr is not None
     dt = run.cfg.sim.dt
     assert np.allclose(np.diff(fr.t), dt)
     assert fr.t[0] == pytest.approx(float(run["final_t"]))
-    assert (short_run_dir / A.FINE_FILE).exists()
-    again = A.fine_cycles(run, n_cycles=0)               # from the cache
+    assert (short_run_dir / FINE_FILE).exists()
+    again = fine_cycles(run, n_cycles=0)               # from the cache
     np.testing.assert_array_equal(again["F_g"], fr["F_g"])
 
 
 def test_offset_and_centred_rms_of_a_shifted_curve():
     cfg = paper_config()
     t = np.arange(0.0, 4 * PERIOD + 0.05, DT)
-    ev = A.events_from_loaded(t, synthetic_loaded(t), transient=0.0)
+    ev = events_from_loaded(t, synthetic_loaded(t), transient=0.0)
     h = human.curves()["knee"]
     profiles = {}
-    for mk, hk, _ in A.HUMAN_CURVES:
+    for mk, hk, _ in HUMAN_CURVES:
         hc = human.curves()[hk]
         shift = 4.0 if mk == "knee_r" else 0.0
         cyc = np.tile(hc.mean + shift, (len(ev.cycles), 1))
-        profiles[mk] = A.Profile(hc.pct, cyc, hc.unit)
-    ga = A.GaitAnalysis(A.Run({"t": t}, {}, cfg), ev, ev.cycles, A.cycle_phases(ev), profiles,
-                        None, None, "record", {}, {})
-    rows = {r.model: r for r in A.human_comparison(ga)}
+        profiles[mk] = Profile(hc.pct, cyc, hc.unit)
+    ga = GaitAnalysis(Run({"t": t}, {}, cfg), ev, ev.cycles, cycle_phases(ev), profiles,
+                      None, None, "record", {}, {})
+    rows = {r.model: r for r in human_comparison(ga)}
     assert rows["knee_r"].offset == pytest.approx(4.0)
     assert rows["knee_r"].rms == pytest.approx(4.0)
     assert rows["knee_r"].rms_centred == pytest.approx(0.0, abs=1e-12)

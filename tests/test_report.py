@@ -9,7 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from taga_mj.analysis import gait_analysis as A
+from taga_mj.analysis.comparison import HUMAN_CURVES, SCALAR_LABELS
+from taga_mj.analysis.gait_analysis import analyse
+from taga_mj.analysis.run import load_run
 from taga_mj.analysis import claims as C
 from taga_mj.media import report as R
 
@@ -38,9 +40,9 @@ def test_report_files_and_sections(written, run_dir):
                  "## The paper's claims, measured", "## Figures", "## Human data"):
         assert head in md, head
     assert "CC BY 4.0" in md
-    for label in (lab for _, _, lab in A.HUMAN_CURVES):
+    for label in (lab for _, _, lab in HUMAN_CURVES):
         assert f"| {label} |" in md, label
-    for _, label in A.SCALAR_LABELS:
+    for _, label in SCALAR_LABELS:
         assert f"| {label} |" in md, label
     # every linked figure exists
     links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
@@ -57,7 +59,7 @@ def test_html_has_the_tables_and_inline_figures(written):
 
 
 def test_claims_table_has_every_claim_with_a_verdict(run_dir):
-    ga = A.analyse(A.load_run(run_dir), fine=False)
+    ga = analyse(load_run(run_dir), fine=False)
     cl = C.claims(ga)
     keys = [c.key for c in cl]
     for k in ("hip_knee_phase", "trunk_twice", "ankle_extensor", "antiphase", "u_follows_input",

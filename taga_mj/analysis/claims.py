@@ -13,7 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import gait_analysis as A
+from ..model.body import segments as B
+from .cycles import (COLLISION_WINDOW_PCT, CONVERGENCE_TOL, PEAK_PROMINENCE_BW, REFERENCE_CYCLES,
+                     Profile, convergence_time, count_peaks, pearson_r, periodic, phase_lag,
+                     profile, rising_crossings)
+from .gait_analysis import GaitAnalysis, oscillator_state
 from .gait import CV_STRIDES, current_global_state, cycle_visits_states_in_order
 from ..model.neural.motor import MUSCLES
 from ..model.neural.rhythm import NEURONS
@@ -72,28 +76,28 @@ def _verdict(parts: list[bool]) -> str:
 
 # -- measures ------------------------------------------------------------------------
 
-def oscillator_profile(ga: A.GaitAnalysis, osc: str) -> np.ndarray:
+def oscillator_profile(ga: GaitAnalysis, osc: str) -> np.ndarray:
     """Mean steady-cycle profile of an oscillator's u_flexor - u_extensor (101,)."""
-    x, _ = A.oscillator_state(ga.run, osc)
-    return A.profile(ga.run.t, x, ga.cycles, "1").mean
+    x, _ = oscillator_state(ga.run, osc)
+    return profile(ga.run.t, x, ga.cycles, "1").mean
 
 
-def lag_between(ga: A.GaitAnalysis, a: str, b: str) -> float:
+def lag_between(ga: GaitAnalysis, a: str, b: str) -> float:
     """Lag of oscillator b behind oscillator a, fraction of the cycle, [-0.5, 0.5)."""
-    return A.phase_lag(A.periodic(oscillator_profile(ga, a)),
-                       A.periodic(oscillator_profile(ga, b)))
+    return phase_lag(periodic(oscillator_profile(ga, a)),
+                     periodic(oscillator_profile(ga, b)))
 
 
-def trunk_bursts(ga: A.GaitAnalysis) -> np.ndarray:
+def trunk_bursts(ga: GaitAnalysis) -> np.ndarray:
     """(k,) bursts of the trunk extensor per steady cycle: upward zero crossings of
     u_trunk_ext - u_trunk_flex within each cycle."""
     run = ga.run
     y = run["u"][:, NEURONS.index("trunk_ext")] - run["u"][:, NEURONS.index("trunk_flex")]
-    ups = run.t[A.rising_crossings(y)]
+    ups = run.t[rising_crossings(y)]
     return np.array([int(((ups >= a) & (ups < b)).sum()) for a, b in ga.cycles])
 
 
-def ankle_extensor_window(ga: A.GaitAnalysis) -> dict[str, float]:
+def ankle_extensor_window(ga: GaitAnalysis) -> dict[str, float]:
     """Activity (u > 0) of the right ankle extensor neuron within late right single
     support (left foot airborne, phi > pi/2: s_g3 of Fig. 3) and the double support
     that follows (left strike to right toe-off), and in the rest of the cycle."""
@@ -142,7 +146,7 @@ def active_interval(p: np.ndarray, pct: np.ndarray) -> tuple[float, float]:
     return float(pct[i0]), float(pct[i1])
 
 
-def input_correlation(ga: A.GaitAnalysis, max_lag_cycle: float = 0.25
+def input_correlation(ga: GaitAnalysis, max_lag_cycle: float = 0.25
                       ) -> dict[str, tuple[float, float, float]]:
     """Per neuron: (r of u_i with Q_i + S_i at zero lag, the largest r with u lagging
     the input by 0..max_lag_cycle of the cycle, that lag in % of the cycle), over
@@ -156,14 +160,14 @@ def input_correlation(ga: A.GaitAnalysis, max_lag_cycle: float = 0.25
     for i, name in enumerate(NEURONS):
         u = run["u"][m, i]
         x = run["Q"][m, i] + run["S"][m, i]
-        r0 = A.pearson_r(u, x)
-        rs = [A.pearson_r(u[k:], x[:len(x) - k]) for k in range(0, n_lag + 1)]
+        r0 = pearson_r(u, x)
+        rs = [pearson_r(u[k:], x[:len(x) - k]) for k in range(0, n_lag + 1)]
         k = int(np.nanargmax(rs))
         out[name] = (r0, float(rs[k]), 100.0 * k * dtr / period)
     return out
 
 
-def convergence(ga: A.GaitAnalysis, tol: float = A.CONVERGENCE_TOL) -> dict[str, float]:
+def convergence(ga: GaitAnalysis, tol: float = CONVERGENCE_TOL) -> dict[str, float]:
     """Convergence times [s] (:func:`taga_mj.analysis.convergence_time` at ``tol``)
     of the right thigh, shank and foot (theta, dtheta) and of the right hip, knee
     and ankle oscillators (u_f - u_e and its rate), over all cycles from the start."""
@@ -171,51 +175,51 @@ def convergence(ga: A.GaitAnalysis, tol: float = A.CONVERGENCE_TOL) -> dict[str,
     cyc = ga.events.cycles
     out = {}
     for seg in ("thigh_r", "shank_r", "foot_r"):
-        i = A.B.SEGMENTS.index(seg)
-        out[seg] = A.convergence_time(run.t, run.theta[:, i], run.dtheta[:, i], cyc,
-                                      tol=tol)[0]
+        i = B.SEGMENTS.index(seg)
+        out[seg] = convergence_time(run.t, run.theta[:, i], run.dtheta[:, i], cyc,
+                                    tol=tol)[0]
     for osc in ("hip_r", "knee_r", "ankle_r"):
-        x, xd = A.oscillator_state(run, osc)
-        out[f"{osc}_osc"] = A.convergence_time(run.t, x, xd, cyc, tol=tol)[0]
+        x, xd = oscillator_state(run, osc)
+        out[f"{osc}_osc"] = convergence_time(run.t, x, xd, cyc, tol=tol)[0]
     return out
 
 
-def passive_shares(ga: A.GaitAnalysis) -> dict[str, float]:
+def passive_shares(ga: GaitAnalysis) -> dict[str, float]:
     """sum|T_p| / (sum|T_a| + sum|T_p|) over the steady cycles, per joint."""
     run = ga.run
     m = (run.t >= ga.cycles[0, 0]) & (run.t < ga.cycles[-1, 1])
     Ta, Tp = np.abs(run["T_a"][m]).sum(axis=0), np.abs(run["T_p"][m]).sum(axis=0)
-    return {j: float(Tp[k] / (Ta[k] + Tp[k])) for k, j in enumerate(A.B.JOINTS)}
+    return {j: float(Tp[k] / (Ta[k] + Tp[k])) for k, j in enumerate(B.JOINTS)}
 
 
-def _grf(ga: A.GaitAnalysis) -> dict[str, A.Profile]:
+def _grf(ga: GaitAnalysis) -> dict[str, Profile]:
     return ga.grf_fine if ga.grf_fine is not None else {
         k: ga.profiles[k] for k in ("grf_vertical", "grf_fore_aft")}
 
 
-def vertical_peaks(ga: A.GaitAnalysis) -> tuple[np.ndarray, np.ndarray]:
+def vertical_peaks(ga: GaitAnalysis) -> tuple[np.ndarray, np.ndarray]:
     """(pct, value) of the prominent peaks of the mean vertical GRF in stance."""
     p = _grf(ga)["grf_vertical"]
     st = p.pct <= ga.phases["toe_off_r"]
     y = p.mean[st]
-    idx = A.count_peaks(y)
+    idx = count_peaks(y)
     return p.pct[st][idx], y[idx]
 
 
-def fore_aft_impulses(ga: A.GaitAnalysis) -> dict[str, float]:
+def fore_aft_impulses(ga: GaitAnalysis) -> dict[str, float]:
     """Mean fore-aft GRF [BW] over the first half of stance and over the second,
     after the collision window and including it."""
     p = _grf(ga)["grf_fore_aft"]
     to = ga.phases["toe_off_r"]
     mid = 0.5 * to
     y, pct = p.mean, p.pct
-    c = A.COLLISION_WINDOW_PCT
+    c = COLLISION_WINDOW_PCT
     return {"first_half": float(y[(pct > c) & (pct <= mid)].mean()),
             "second_half": float(y[(pct > mid) & (pct <= to)].mean()),
             "first_half_with_collision": float(y[pct <= mid].mean())}
 
 
-def swing_stance_ratio(ga: A.GaitAnalysis) -> dict[str, float]:
+def swing_stance_ratio(ga: GaitAnalysis) -> dict[str, float]:
     """Mean |T_a + T_p| in swing over that in stance, right hip, knee and ankle."""
     to = ga.phases["toe_off_r"]
     out = {}
@@ -226,7 +230,7 @@ def swing_stance_ratio(ga: A.GaitAnalysis) -> dict[str, float]:
     return out
 
 
-def impedance_shares(ga: A.GaitAnalysis) -> dict[str, float]:
+def impedance_shares(ga: GaitAnalysis) -> dict[str, float]:
     """sum T_mi / sum T_m over the steady cycles for the muscle groups of Fig. 12."""
     run = ga.run
     m = (run.t >= ga.cycles[0, 0]) & (run.t < ga.cycles[-1, 1])
@@ -241,7 +245,7 @@ def impedance_shares(ga: A.GaitAnalysis) -> dict[str, float]:
     return out
 
 
-def state_sequence(ga: A.GaitAnalysis) -> float:
+def state_sequence(ga: GaitAnalysis) -> float:
     """Fraction of steady cycles whose global states run 1..6 in order (Fig. 3)."""
     k = current_global_state(ga.run["s_g"])
     t = ga.run.t
@@ -255,7 +259,7 @@ def _f(x: float, spec: str = ".2f") -> str:
     return "-" if x is None or not np.isfinite(x) else format(x, spec)
 
 
-def claims(ga: A.GaitAnalysis) -> list[Claim]:
+def claims(ga: GaitAnalysis) -> list[Claim]:
     """Measure every claim on an analysed run."""
     out: list[Claim] = []
     add = out.append
@@ -267,8 +271,8 @@ def claims(ga: A.GaitAnalysis) -> list[Claim]:
     lead = "hip leads knee" if lag > 0 else "knee leads hip"
     ons = {}
     for osc in ("hip_r", "knee_r"):
-        x = A.profile(ga.run.t, A.oscillator_state(ga.run, osc)[0], ga.cycles, "1")
-        ons[osc] = active_interval(A.periodic(x.mean), x.pct[:-1])[0]
+        x = profile(ga.run.t, oscillator_state(ga.run, osc)[0], ga.cycles, "1")
+        ons[osc] = active_interval(periodic(x.mean), x.pct[:-1])[0]
     d_on = ((ons["knee_r"] - ons["hip_r"]) / 100.0 + 0.5) % 1.0 - 0.5
     add(Claim("hip_knee_phase", "4.3, 6", "Fig. 11",
               "The hip and knee oscillators differ in phase by 1/6 period.",
@@ -291,8 +295,8 @@ def claims(ga: A.GaitAnalysis) -> list[Claim]:
 
     # 3. ankle extensor active late single support -> double support
     w = ankle_extensor_window(ga)
-    prof = A.profile(ga.run.t, ga.run["u"][:, NEURONS.index("ankle_ext_r")], ga.cycles, "1")
-    on, off = active_interval(A.periodic(prof.mean), prof.pct[:-1])
+    prof = profile(ga.run.t, ga.run["u"][:, NEURONS.index("ankle_ext_r")], ga.cycles, "1")
+    on, off = active_interval(periodic(prof.mean), prof.pct[:-1])
     if w:
         parts = [w["inside"] >= ACTIVE_INSIDE_MIN, w["outside"] <= ACTIVE_OUTSIDE_MAX]
         meas = (f"active {w['inside']:.0%} of late single support + double support "
@@ -333,7 +337,7 @@ def claims(ga: A.GaitAnalysis) -> list[Claim]:
               {k: {"r0": v[0], "r_best": v[1], "lag_pct": v[2]} for k, v in rc.items()}))
 
     # 6. convergence (two tolerances: the first cannot separate a tie of whole cycles)
-    cvs = {tol: convergence(ga, tol) for tol in (A.CONVERGENCE_TOL, CONVERGENCE_TOL_TIGHT)}
+    cvs = {tol: convergence(ga, tol) for tol in (CONVERGENCE_TOL, CONVERGENCE_TOL_TIGHT)}
 
     def _conv_parts(cv):
         return [max(cv["thigh_r"], cv["shank_r"]) < cv["foot_r"],
@@ -350,10 +354,10 @@ def claims(ga: A.GaitAnalysis) -> list[Claim]:
               "Thigh and shank, and the hip and knee oscillators, converge to the limit cycle "
               "faster than the foot and the ankle oscillator.",
               f"time from which every cycle stays within {CONVERGENCE_TOL_TIGHT:.0%} (RMS / range "
-              f"of angle and of rate) of the mean of the last {A.REFERENCE_CYCLES} cycles: "
+              f"of angle and of rate) of the mean of the last {REFERENCE_CYCLES} cycles: "
               "thigh, shank < foot and hip, knee oscillators < ankle oscillator",
               f"at {CONVERGENCE_TOL_TIGHT:.0%}: {_conv_text(cv)}; at "
-              f"{A.CONVERGENCE_TOL:.0%}: {_conv_text(cvs[A.CONVERGENCE_TOL])}",
+              f"{CONVERGENCE_TOL:.0%}: {_conv_text(cvs[CONVERGENCE_TOL])}",
               verdict, {str(k): v for k, v in cvs.items()}))
 
     # 7. passive knee torque
@@ -369,14 +373,14 @@ def claims(ga: A.GaitAnalysis) -> list[Claim]:
 
     # 8. three vertical peaks
     ppct, pval = vertical_peaks(ga)
-    n_col = int((ppct <= A.COLLISION_WINDOW_PCT).sum())
+    n_col = int((ppct <= COLLISION_WINDOW_PCT).sum())
     n_after = len(ppct) - n_col
     parts = [n_col >= 1, n_after == 2]
     add(Claim("three_peaks", "6", "Fig. 14B",
               "The vertical GRF has three peaks: a collision spike, then two that match "
               "human data.",
-              f">= 1 peak (prominence >= {A.PEAK_PROMINENCE_BW} BW) in the collision window "
-              f"(0-{A.COLLISION_WINDOW_PCT:g} %) and exactly 2 after it in stance",
+              f">= 1 peak (prominence >= {PEAK_PROMINENCE_BW} BW) in the collision window "
+              f"(0-{COLLISION_WINDOW_PCT:g} %) and exactly 2 after it in stance",
               f"{len(ppct)} peaks: {n_col} in the window, {n_after} after ("
               + ", ".join(f"{v:.2f} BW at {p:.1f} %" for p, v in zip(ppct, pval)) + ")",
               _verdict(parts), {"pct": ppct.tolist(), "bw": pval.tolist()}))
@@ -444,7 +448,7 @@ def claims(ga: A.GaitAnalysis) -> list[Claim]:
               f"sum T_mi / sum T_m >= {IMPEDANCE_SHARE_MIN} for the trunk and right hip "
               "single-joint muscles",
               ", ".join(f"{g} {v:.2f}" for g, v in im.items()), _verdict(parts), im))
-    from .gait_analysis import human_comparison
+    from .comparison import human_comparison
     rows = {r.model: r for r in human_comparison(ga)}
     parts = [rows[k].r >= ANGLE_R_MIN and rows[k].rms <= ANGLE_RMS_MAX
              for k in ("hip_r", "knee_r", "ankle_r")]

@@ -23,7 +23,7 @@ from importlib import resources
 
 import numpy as np
 
-from . import gait_analysis as A
+from .cycles import N_PCT, Profile, grf_peaks, loading_flexion, resample_pct, swing_max
 
 ATTRIBUTION = ("Data: Fukuchi, Fukuchi & Duarte (2018), PeerJ 6:e4640, figshare "
                "10.6084/m9.figshare.5722711, CC BY 4.0; subset and unit conversion by this "
@@ -112,12 +112,12 @@ def curves() -> dict[str, HumanCurve]:
     """The reference curves by name: hip, knee, ankle (angles, group mean +- SD);
     moment_hip, moment_knee, moment_ankle, grf_vertical, grf_fore_aft (WBDS01, mean
     of the sides, band = the two sides); pelvis_tilt, foot (WBDS01 angles)."""
-    pct = np.linspace(0.0, 100.0, A.N_PCT)
+    pct = np.linspace(0.0, 100.0, N_PCT)
     g = group_angles()
     out: dict[str, HumanCurve] = {}
     for key, col in (("hip", "hip_flex"), ("knee", "knee_flex"), ("ankle", "ankle_dorsi")):
-        m = A.resample_pct(g["pct"], g[f"{col}_mean_deg"])
-        sd = A.resample_pct(g["pct"], g[f"{col}_sd_deg"])
+        m = resample_pct(g["pct"], g[f"{col}_mean_deg"])
+        sd = resample_pct(g["pct"], g[f"{col}_sd_deg"])
         out[key] = HumanCurve(key, "deg", pct, m, m - sd, m + sd, "mean +- 1 SD of 9 subjects",
                               GROUP_SOURCE)
     w = wbds01()
@@ -155,7 +155,7 @@ def grf_landmarks() -> dict[str, dict[str, float]]:
     out = {}
     for s in ("R", "L"):
         fy, fx = w[f"grf_vert_{s}_BW"], w[f"grf_ap_{s}_BW"]
-        out[s] = A.grf_peaks(w["pct"], fy, fx, toe_off_pct(fy, w["pct"]), collision_pct=0.0)
+        out[s] = grf_peaks(w["pct"], fy, fx, toe_off_pct(fy, w["pct"]), collision_pct=0.0)
     return out
 
 
@@ -183,11 +183,11 @@ def normative() -> dict[str, NormativeMetric]:
         "Perry & Burnfield ~0.20", sf.source)
     g = group_angles()
     knee, sd, pct = g["knee_flex_mean_deg"], g["knee_flex_sd_deg"], g["pct"]
-    prof = A.Profile(pct, knee[None, :], "deg")
+    prof = Profile(pct, knee[None, :], "deg")
     for key, value, what in (
-            ("knee_peak_swing_flexion_deg", A.swing_max(prof, GROUP_TOE_OFF_PCT),
+            ("knee_peak_swing_flexion_deg", swing_max(prof, GROUP_TOE_OFF_PCT),
              "treadmill group mean peak in swing"),
-            ("knee_loading_flexion_deg", A.loading_flexion(prof, GROUP_TOE_OFF_PCT),
+            ("knee_loading_flexion_deg", loading_flexion(prof, GROUP_TOE_OFF_PCT),
              "treadmill group mean loading-response peak")):
         i = int(np.flatnonzero(knee == value)[0])      # the same definitions as the model's
         extra = "; WBDS01 65.5-67.6" if key.startswith("knee_peak") else ""

@@ -21,7 +21,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..analysis import gait_analysis as A  # noqa: E402
+from ..analysis.comparison import human_comparison  # noqa: E402
+from ..analysis.cycles import COLLISION_WINDOW_PCT, Profile, pearson_r, profile  # noqa: E402
+from ..analysis.gait_analysis import GaitAnalysis, analyse, oscillator_state  # noqa: E402
+from ..analysis.run import load_run  # noqa: E402
 from ..model.body import segments as B  # noqa: E402
 from ..analysis.gait import TRANSIENT_S, current_global_state  # noqa: E402
 from ..model.neural.motor import MUSCLES  # noqa: E402
@@ -59,7 +62,7 @@ def save(fig, out_dir: Path, name: str) -> list[Path]:
     return paths
 
 
-def _mark_events(ax, ga: A.GaitAnalysis) -> None:
+def _mark_events(ax, ga: GaitAnalysis) -> None:
     ph = ga.phases
     ax.axvline(ph["toe_off_r"], color="k", lw=0.6)
     for k in ("toe_off_l", "strike_l"):
@@ -67,7 +70,7 @@ def _mark_events(ax, ga: A.GaitAnalysis) -> None:
     ax.set_xlim(0, 100)
 
 
-def _band(ax, p: A.Profile, color=None, label=None, lw=1.2, ls="-"):
+def _band(ax, p: Profile, color=None, label=None, lw=1.2, ls="-"):
     line, = ax.plot(p.pct, p.mean, color=color, lw=lw, ls=ls, label=label)
     ax.fill_between(p.pct, p.mean - p.sd, p.mean + p.sd, color=line.get_color(), alpha=0.25,
                     lw=0)
@@ -85,7 +88,7 @@ def _window(t: np.ndarray, lo: float, hi: float) -> np.ndarray:
     return (t >= lo) & (t <= hi)
 
 
-def _cycle_samples(ga: A.GaitAnalysis, k: int = -1) -> np.ndarray:
+def _cycle_samples(ga: GaitAnalysis, k: int = -1) -> np.ndarray:
     a, b = ga.cycles[k]
     return _window(ga.run.t, a, b)
 
@@ -130,7 +133,7 @@ def _draw_stick(ax, q, cfg, alpha=1.0, lw=0.6):
                 solid_capstyle="round")
 
 
-def fig6a(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
+def fig6a(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
     run = ga.run
     t, q = run.t, run["q"]
     t_hi = min(TRANSIENT_S, float(t[-1]))
@@ -160,7 +163,7 @@ def fig6a(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
     return save(fig, out_dir, "fig06a_stick_transient")
 
 
-def fig6b(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
+def fig6b(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
     run = ga.run
     t, q = run.t, run["q"]
     a, b = ga.cycles[-1]
@@ -183,7 +186,7 @@ def fig6b(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
 
 # -- time courses (Figs. 7, 9) -------------------------------------------------------------
 
-def fig7(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
+def fig7(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
     run = ga.run
     t = run.t
     m = _window(t, 0.0, TIME_WINDOW_S)
@@ -204,7 +207,7 @@ def fig7(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
     return save(fig, out_dir, "fig07_neurons")
 
 
-def fig9(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
+def fig9(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
     run = ga.run
     t = run.t
     m = _window(t, 0.0, TIME_WINDOW_S)
@@ -234,7 +237,7 @@ PHASE_SEGMENTS = ("hat", "thigh_r", "shank_r", "foot_r")
 PHASE_OSCILLATORS = ("trunk", "hip_r", "knee_r", "ankle_r")
 
 
-def fig8(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
+def fig8(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
     run = ga.run
     t = run.t
     wins = (("A  transient, t = 0-10 s", 0.0, TRANSIENT_S),
@@ -251,7 +254,7 @@ def fig8(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
                 name, xl, yl = PHASE_SEGMENTS[c], "theta [deg]", "dtheta/dt [deg/s]"
             else:
                 osc = PHASE_OSCILLATORS[c - len(PHASE_SEGMENTS)]
-                x, y = A.oscillator_state(run, osc)
+                x, y = oscillator_state(run, osc)
                 name, xl, yl = f"{osc} oscillator", "u_f - u_e [1]", "d(u_f - u_e)/dt [1/s]"
             if m.sum() > 1:
                 ax.plot(x[m], y[m], lw=0.4)
@@ -270,7 +273,7 @@ def fig8(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
 
 # -- neuron inputs (Fig. 10) and profiles (Fig. 11) -----------------------------------------
 
-def fig10(ga: A.GaitAnalysis, out_dir: Path, r_values: dict[str, float] | None = None
+def fig10(ga: GaitAnalysis, out_dir: Path, r_values: dict[str, float] | None = None
           ) -> list[Path]:
     run = ga.run
     t = run.t
@@ -300,25 +303,25 @@ def fig10(ga: A.GaitAnalysis, out_dir: Path, r_values: dict[str, float] | None =
     return save(fig, out_dir, "fig10_u_Q_S")
 
 
-def input_correlations(ga: A.GaitAnalysis) -> dict[str, float]:
+def input_correlations(ga: GaitAnalysis) -> dict[str, float]:
     """Pearson r of u_i with Q_i + S_i over the steady cycles, per neuron."""
     run = ga.run
     m = _window(run.t, ga.cycles[0, 0], ga.cycles[-1, 1])
-    return {name: A.pearson_r(run["u"][m, i], run["Q"][m, i] + run["S"][m, i])
+    return {name: pearson_r(run["u"][m, i], run["Q"][m, i] + run["S"][m, i])
             for i, name in enumerate(NEURONS)}
 
 
 FIG11_NEURONS = ("trunk", "hip_r", "knee_r", "ankle_r")
 
 
-def neuron_profiles(ga: A.GaitAnalysis) -> dict[str, A.Profile]:
+def neuron_profiles(ga: GaitAnalysis) -> dict[str, Profile]:
     """u_i of every neuron over the steady cycles."""
     run = ga.run
-    return {name: A.profile(run.t, run["u"][:, i], ga.cycles, "1")
+    return {name: profile(run.t, run["u"][:, i], ga.cycles, "1")
             for i, name in enumerate(NEURONS)}
 
 
-def fig11(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
+def fig11(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
     prof = neuron_profiles(ga)
     fig, axes = plt.subplots(len(FIG11_NEURONS), 1, figsize=(7, 8), sharex=True)
     for ax, osc in zip(axes, FIG11_NEURONS):
@@ -349,7 +352,7 @@ FIG12_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
 )
 
 
-def fig12(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
+def fig12(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
     run = ga.run
     kinds = (("T_mr", "A  rhythmic (eq. 29)"), ("T_mi", "B  impedance (eq. 30)"),
              ("T_m", "C  total (eq. 9)"))
@@ -358,7 +361,7 @@ def fig12(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
         for r, (group, muscles) in enumerate(FIG12_GROUPS):
             ax = axes[r, c]
             for mus, color in zip(muscles, ("tab:blue", "tab:red")):
-                p = A.profile(run.t, run[key][:, MUSCLES.index(mus)], ga.cycles, "N m")
+                p = profile(run.t, run[key][:, MUSCLES.index(mus)], ga.cycles, "N m")
                 _band(ax, p, color=color, label=mus)
             _cycle_axes(ax, ga, "torque [N m]", f"{title}: {group}")
             if c == 0:
@@ -374,7 +377,7 @@ def fig12(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
 FIG13_JOINTS = ("trunk", "hip_r", "knee_r", "ankle_r")
 
 
-def fig13(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
+def fig13(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
     P = ga.profiles
     kinds = (("T_a_", "A  active T_a (eq. 15)"), ("T_p_", "B  passive T_p (eq. 12)"),
              ("T_", "C  total T_a + T_p"))
@@ -400,7 +403,7 @@ FIG14_SEGMENTS = (("seg_hat", "HAT forward lean"), ("seg_pelvis", "pelvis anteri
                   ("seg_foot_r", "foot pitch (toe up +)"))
 
 
-def _grf_profiles(ga: A.GaitAnalysis) -> tuple[dict[str, A.Profile], str]:
+def _grf_profiles(ga: GaitAnalysis) -> tuple[dict[str, Profile], str]:
     if ga.grf_fine is not None:
         return ga.grf_fine, f"{ga.run.dt * 1e3:g} ms samples ({len(ga.fine_events.cycles)} " \
                             "cycles continued from the end state)"
@@ -409,7 +412,7 @@ def _grf_profiles(ga: A.GaitAnalysis) -> tuple[dict[str, A.Profile], str]:
             f"{rec * 1e3:g} ms records")
 
 
-def fig14(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
+def fig14(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
     P = ga.profiles
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     ax = axes[0]
@@ -424,7 +427,7 @@ def fig14(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
     ax.plot(G["grf_vertical"].pct, G["grf_vertical"].mean, label="vertical", color="k", lw=0.9)
     ax.plot(G["grf_fore_aft"].pct, G["grf_fore_aft"].mean, label="fore-aft (+ forward)",
             color="tab:green", lw=0.9)
-    ax.axvspan(0, A.COLLISION_WINDOW_PCT, color="0.85", lw=0, label="collision window")
+    ax.axvspan(0, COLLISION_WINDOW_PCT, color="0.85", lw=0, label="collision window")
     _cycle_axes(ax, ga, "force [body weights]", f"B  Ground reaction force, right foot\n({src})")
     ax.legend(loc="upper right")
     ax.set_xlabel("gait cycle [%]")
@@ -435,10 +438,10 @@ def fig14(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
 
 # -- the human comparison ------------------------------------------------------------------
 
-def fig_human(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
+def fig_human(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
     from ..analysis import human
     H = human.curves()
-    rows = {r.model: r for r in A.human_comparison(ga)}
+    rows = {r.model: r for r in human_comparison(ga)}
     layout = (("hip_r", "knee_r", "ankle_r"),
               ("moment_hip_r", "moment_knee_r", "moment_ankle_r"),
               ("grf_vertical", "grf_fore_aft", "seg_foot_r"))
@@ -456,7 +459,7 @@ def fig_human(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
             p = G[key] if key in G else ga.profiles[key]
             _band(ax, p, color="tab:red", label="model (mean +- SD)")
             if key.startswith("grf"):
-                ax.axvspan(0, A.COLLISION_WINDOW_PCT, color="0.9", lw=0, zorder=0)
+                ax.axvspan(0, COLLISION_WINDOW_PCT, color="0.9", lw=0, zorder=0)
             _cycle_axes(ax, ga, h.unit, f"{row.label} [{h.unit}]\nRMS {row.rms:.2f} {h.unit}, "
                         f"r = {row.r:.2f}")
             if r == 2 or c == 0:
@@ -470,7 +473,7 @@ def fig_human(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
     return save(fig, out_dir, "fig15_human_comparison")
 
 
-def fig_powers(ga: A.GaitAnalysis, out_dir: Path) -> list[Path]:
+def fig_powers(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
     P = ga.profiles
     fig, axes = plt.subplots(1, 3, figsize=(11, 3.2), sharey=True)
     for ax, j in zip(axes, ("hip_r", "knee_r", "ankle_r")):
@@ -491,7 +494,7 @@ FIGURES: tuple[tuple[str, Callable], ...] = (
 )
 
 
-def figures(ga: A.GaitAnalysis, out_dir: str | Path) -> list[Path]:
+def figures(ga: GaitAnalysis, out_dir: str | Path) -> list[Path]:
     """Write every figure of an analysed run to out_dir; returns the paths (PNG, SVG)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -505,5 +508,5 @@ def main(run_dir: Path, out_dir: Path, *, fine: bool = True) -> list[Path]:
     """``taga-mj figures --run DIR --out DIR``: analyse the run in run_dir and write
     its figures to out_dir. With ``fine`` the GRF comes from cycles re-simulated at
     the integration step (:func:`taga_mj.analysis.fine_cycles`)."""
-    ga = A.analyse(A.load_run(run_dir), fine=fine)
+    ga = analyse(load_run(run_dir), fine=fine)
     return figures(ga, out_dir)

@@ -18,7 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import gait_analysis as A
+from ..analysis.comparison import SCALAR_LABELS, human_comparison, scalar_comparison
+from ..analysis.cycles import COLLISION_WINDOW_PCT
+from ..analysis.gait_analysis import GaitAnalysis, analyse
+from ..analysis.resim import FINE_CYCLES
+from ..analysis.run import load_run
+from ..analysis.gait import TRANSIENT_S
 from ..analysis import claims as C
 from . import figures as F
 from ..analysis import human
@@ -60,7 +65,7 @@ def _f(x, spec: str = ".3g") -> str:
 
 # -- tables ---------------------------------------------------------------------------
 
-def metrics_table(ga: A.GaitAnalysis) -> Table:
+def metrics_table(ga: GaitAnalysis) -> Table:
     m, s, ph = ga.run.metrics, ga.scalars, ga.phases
     rows = [
         ("status", _f(m.get("status")), m.get("message", "")),
@@ -84,28 +89,28 @@ def metrics_table(ga: A.GaitAnalysis) -> Table:
     return Table(("metric", "value", "note"), rows)
 
 
-def curve_table(ga: A.GaitAnalysis) -> Table:
+def curve_table(ga: GaitAnalysis) -> Table:
     rows = []
-    for r in A.human_comparison(ga):
+    for r in human_comparison(ga):
         nc = (f"{_f(r.rms_no_collision)} / {_f(r.r_no_collision, '.2f')}"
               if r.rms_no_collision is not None else "")
         rows.append((r.label, r.unit, _f(r.rms), _f(r.r, ".2f"), _f(r.offset),
                      _f(r.rms_centred), nc, _f(r.model_range), _f(r.human_range), r.source))
     return Table(("curve", "unit", "RMS diff.", "r", "mean offset", "RMS offset removed",
-                  f"RMS / r after {A.COLLISION_WINDOW_PCT:g} %", "model range", "human range",
+                  f"RMS / r after {COLLISION_WINDOW_PCT:g} %", "model range", "human range",
                   "human data"), rows)
 
 
-def scalar_table(ga: A.GaitAnalysis) -> Table:
+def scalar_table(ga: GaitAnalysis) -> Table:
     rows = []
-    for r in A.scalar_comparison(ga):
+    for r in scalar_comparison(ga):
         rows.append((r.label, r.unit, _f(r.model), _f(r.human), f"{_f(r.low)} - {_f(r.high)}",
                      "yes" if r.within else "NO", r.basis))
     return Table(("metric", "unit", "model", "human", "human range", "within", "range basis"),
                  rows)
 
 
-def collision_table(ga: A.GaitAnalysis) -> Table:
+def collision_table(ga: GaitAnalysis) -> Table:
     p, pr = ga.peaks, ga.peaks_record
     rec = ga.run.metrics.get("record_dt") or float("nan")
     src = f"{ga.run.dt * 1e3:g} ms" if ga.grf_source == "fine" else f"{rec * 1e3:g} ms"
@@ -132,11 +137,11 @@ def claims_table(cl: list[C.Claim]) -> Table:
 LOW_R = 0.7
 
 
-def largest_differences(ga: A.GaitAnalysis, n: int = 8) -> Table:
+def largest_differences(ga: GaitAnalysis, n: int = 8) -> Table:
     """The scalar metrics outside their human range, largest relative difference
     first, then the curves whose shape differs most (r < LOW_R)."""
     rows = []
-    for r in A.scalar_comparison(ga):
+    for r in scalar_comparison(ga):
         if r.within or not math.isfinite(r.model):
             continue
         rel = (r.model - r.human) / abs(r.human) if r.human else float("inf")
@@ -145,7 +150,7 @@ def largest_differences(ga: A.GaitAnalysis, n: int = 8) -> Table:
                                 f"{rel:+.0%}")))
     rows.sort(key=lambda x: -x[0])
     out = [x[1] for x in rows[:n]]
-    for c in sorted(A.human_comparison(ga), key=lambda c: c.r):
+    for c in sorted(human_comparison(ga), key=lambda c: c.r):
         if c.r < LOW_R:
             out.append(("curve", c.label, f"r = {c.r:.2f}, RMS {_f(c.rms)} {c.unit}",
                         f"model range {_f(c.model_range)} vs human {_f(c.human_range)} {c.unit}"))
@@ -172,7 +177,7 @@ FIGURE_CAPTIONS = {
 DEFINITIONS = f"""\
 * Gait events and cycles: `taga_mj.gait` (heel strike = first heel contact after the foot
   was airborne; cycle = right heel strike to the next; steady = cycles after the
-  {A.gait.TRANSIENT_S:g} s transient). Curves are the mean over the steady cycles of the
+  {TRANSIENT_S:g} s transient). Curves are the mean over the steady cycles of the
   right side, 0-100 % from right heel strike.
 * Clinical conventions (`taga_mj.analysis`): hip flexion = theta_pelvis - theta_thigh
   (the thigh against the pelvis, which includes the pelvis tilt, as the human data's
@@ -183,10 +188,10 @@ DEFINITIONS = f"""\
   extensor positive; here (as in the human data) hip flexor, knee extensor, ankle
   plantarflexor positive. Powers: torque x joint angular velocity per kg, + generation.
 * GRF: heel + toe of the right foot in body weights (total mass x g), fore-aft +
-  forward. The model's collision window is the first {A.COLLISION_WINDOW_PCT:g} % of the
+  forward. The model's collision window is the first {COLLISION_WINDOW_PCT:g} % of the
   cycle (section 6: a collision-type impact that humans do not show); the human-like
   peaks and the braking peak are taken after it. Where the run has an end state, the
-  GRF curves and peaks come from {A.FINE_CYCLES} cycles continued from it at the
+  GRF curves and peaks come from {FINE_CYCLES} cycles continued from it at the
   integration step (its limit cycle), because the recorded samples blunt the spikes.
 * RMS difference and Pearson r: over the 101 points of the mean cycles. Human
   angles: a group of 9 (mean +- SD); moments and GRF: one subject (WBDS01, both sides).
@@ -197,17 +202,17 @@ def _figure_key(p: Path) -> str:
     return p.name.split("_")[0]
 
 
-def build(ga: A.GaitAnalysis, fig_paths: list[Path], run_dir: Path) -> tuple[str, str]:
+def build(ga: GaitAnalysis, fig_paths: list[Path], run_dir: Path) -> tuple[str, str]:
     """(markdown, html) of the report."""
     cl = C.claims(ga)
     m = ga.run.metrics
     title = f"Gait report: {run_dir.name} (config '{ga.run.cfg.name}', {m.get('engine')})"
     n_hold = sum(c.verdict == C.HOLDS for c in cl)
-    n_out = sum(not r.within for r in A.scalar_comparison(ga))
-    curves = A.human_comparison(ga)
+    n_out = sum(not r.within for r in scalar_comparison(ga))
+    curves = human_comparison(ga)
     summary = (f"{m.get('status')} at {ga.scalars['speed_mps']:.2f} m/s, cycle "
                f"{ga.scalars['cycle_period_s']:.3f} s, {m.get('n_strides')} steady strides. "
-               f"{len(A.SCALAR_LABELS) - n_out} of {len(A.SCALAR_LABELS)} scalar metrics lie in "
+               f"{len(SCALAR_LABELS) - n_out} of {len(SCALAR_LABELS)} scalar metrics lie in "
                f"the human range; curve correlations r = "
                + ", ".join(f"{c.label.split(' (')[0]} {c.r:.2f}" for c in curves[:8])
                + f". {n_hold} of {len(cl)} claims of the paper hold as measured.")
@@ -261,7 +266,7 @@ def report(run_dir: str | Path, *, fine: bool = True) -> tuple[Path, Path]:
     """Analyse the run in run_dir, write its figures to run_dir/figures and the
     report to run_dir/report.md and run_dir/report.html; returns both paths."""
     run_dir = Path(run_dir)
-    ga = A.analyse(A.load_run(run_dir), fine=fine)
+    ga = analyse(load_run(run_dir), fine=fine)
     figs = F.figures(ga, run_dir / FIGURE_DIR)
     md, ht = build(ga, figs, run_dir)
     out_md, out_html = run_dir / "report.md", run_dir / "report.html"

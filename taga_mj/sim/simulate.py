@@ -26,7 +26,6 @@ from ..model.body import segments as B
 from . import loop
 from .state import Controller, Engine, SimState
 from ..files import save_npz
-from ..config.params import Config
 from .loop import PELVIS_MIN_HEIGHT
 
 
@@ -401,31 +400,3 @@ def settled_state(engine: Engine, controller: Controller, settle: float,
     if not res.success:
         raise RuntimeError(f"{what} does not walk {settle:g} s from list K: {res.message}")
     return res.final
-
-
-#: The files of a run folder (:func:`write_run`, read by :func:`taga_mj.analysis.load_run`).
-RUN_FILES = ("metrics.json", "trajectory.npz", "state.npz")
-
-
-def write_run(out, res: SimResult, cfg: Config, **info) -> dict:
-    """``out``/metrics.json, trajectory.npz and state.npz of a run (:data:`RUN_FILES`, the
-    files of ``taga-mj walk``): the gait metrics (:func:`taga_mj.gait.run_metrics`), the
-    run's status, timing and configuration, and ``info`` (engine options, controller,
-    ...). Returns the metrics as written."""
-    from pathlib import Path
-    from ..files import save_json
-    from ..analysis.gait import nan_to_none, run_metrics
-    out = Path(out)
-    m = run_metrics(res)
-    metrics = {
-        "status": "interrupted" if res.status == "interrupted" else m["status"],
-        "message": res.message, "t_end": float(res.t[-1]), "t_fall": res.t_fall,
-        **{k: v for k, v in m.items() if k not in ("status", "t_end")},
-        "engine": res.engine, **info, "wall_s": res.wall_s,
-        "realtime_factor": (res.t[-1] - res.t[0]) / res.wall_s if res.wall_s > 0 else None,
-        "record_dt": res.record_dt, "config": cfg.to_dict()}
-    metrics = nan_to_none(metrics)
-    save_npz(out / "trajectory.npz", res.arrays())
-    save_state(out / "state.npz", res.final)
-    save_json(out / "metrics.json", metrics)
-    return metrics

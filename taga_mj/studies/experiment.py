@@ -631,7 +631,7 @@ def _json_safe(x):
 def write_run(res, exp: Experiment, out: Path) -> list[Path]:
     """metrics.json, trajectory.npz and state.npz of one run (as ``taga-mj walk``,
     :func:`taga_mj.simulate.write_run`)."""
-    from ..sim.simulate import RUN_FILES, write_run as write
+    from ..analysis.run import RUN_FILES, write_run as write
     write(out, res, exp.configuration(), mode=exp.mode, integrator=exp.integrator,
           contact=exp.contact, controller="neural", experiment=exp.name)
     return [Path(out) / f for f in RUN_FILES]

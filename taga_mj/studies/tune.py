@@ -123,7 +123,10 @@ import numpy as np
 
 from . import sweep
 from ..files import atomic_write, plain_json, save_json, writable_dir, write_text
+from ..analysis.comparison import compare_curve, human_comparison, scalar_comparison
 from ..analysis.gait import TRANSIENT_S
+from ..analysis.gait_analysis import analyse
+from ..analysis.run import Run, load_run
 from ..errors import ConfigError
 from ..config.load import load_config
 from ..config.params import (GROUPS, SWITCHING, Config, ConnectionParams, ImpedanceParams,
@@ -361,7 +364,6 @@ def human_terms(ga) -> dict[str, float]:
     (:class:`taga_mj.analysis.GaitAnalysis`), and for the record each joint's RMS [deg],
     r and the fraction of the cycle within one SD (``<joint>_rms_deg``, ``<joint>_r``,
     ``<joint>_within_1sd``), the GRF's RMS [BW] and r."""
-    from ..analysis import gait_analysis as A
     from ..analysis import human
     H, N = human.curves(), human.normative()
     out: dict[str, float] = {}
@@ -370,8 +372,8 @@ def human_terms(ga) -> dict[str, float]:
         z = h.sd_units(mean)
         out[joint] = float(np.sqrt(np.mean(z * z)))
         out[f"{joint}_within_1sd"] = float(np.mean(np.abs(z) <= 1.0))
-        out[f"{joint}_rms_deg"], out[f"{joint}_r"] = A.compare_curve(mean, h.mean)
-    rms, r = A.compare_curve(ga.profiles["grf_vertical"].mean, H["grf_vertical"].mean)
+        out[f"{joint}_rms_deg"], out[f"{joint}_r"] = compare_curve(mean, h.mean)
+    rms, r = compare_curve(ga.profiles["grf_vertical"].mean, H["grf_vertical"].mean)
     out["grf_vertical"] = rms / GRF_SCALE_BW
     out["grf_vertical_rms_bw"], out["grf_vertical_r"] = rms, r
     for k in SCALAR_TERMS:
@@ -434,7 +436,6 @@ class TuneTask:
                         record_dt=cfg.sim.record_dt)
 
     def __call__(self, point: sweep.Point) -> dict[str, Any]:
-        from ..analysis import gait_analysis as A
         from ..analysis.gait import run_metrics
         cfg = apply_overrides(paper_config(), {**point.params, "sim.switching": self.switching},
                               source=f"tune {point.id}")
@@ -450,7 +451,7 @@ class TuneTask:
         else:
             terms = None
             if not miss:
-                terms = human_terms(A.analyse(A.Run(res.arrays(), m, cfg, None), fine=False))
+                terms = human_terms(analyse(Run(res.arrays(), m, cfg, None), fine=False))
                 out["terms"] = terms
             out["objective"] = human_objective(m, terms, self.duration)
         return finite(out)
@@ -893,7 +894,6 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
     (:func:`taga_mj.analysis.human_comparison`) and the scalar metrics. With ``out``,
     the walk is written there as ``taga-mj walk`` writes it."""
     import tempfile
-    from ..analysis import gait_analysis as A
     from .experiment import Experiment, write_run
     task = TuneTask("human") if task is None else task
     cfg = load_config(str(config))
@@ -906,7 +906,7 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(out) if out is not None else Path(tmp)
         write_run(res, exp, writable_dir(folder))
-        run = A.load_run(folder)
+        run = load_run(folder)
         m = dict(run.metrics)
         miss = misses(m)
         summary: dict[str, Any] = {
@@ -915,17 +915,17 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
             "misses": miss, "metrics": {k: m.get(k) for k in _KEPT},
             "objective_paper": paper_objective(m, x, task.duration)}
         if not miss:
-            ga = A.analyse(run, fine=True)
+            ga = analyse(run, fine=True)
             terms = human_terms(ga)
             summary.update(
                 objective_human=human_objective(m, terms, task.duration), terms=terms,
                 grf_source=ga.grf_source,
                 curves={c.model: {"label": c.label, "rms": c.rms, "r": c.r, "unit": c.unit,
                                   "rms_no_collision": c.rms_no_collision}
-                        for c in A.human_comparison(ga)},
+                        for c in human_comparison(ga)},
                 scalars={s.metric: {"model": s.model, "human": s.human, "low": s.low,
                                     "high": s.high, "within": s.within}
-                         for s in A.scalar_comparison(ga)})
+                         for s in scalar_comparison(ga)})
     return finite(summary)
 
 

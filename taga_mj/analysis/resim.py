@@ -1,0 +1,78 @@
+"""Fine cycles: a run re-simulated at the integration step, for the GRF peaks.
+
+Sampling. A run records every ``sim.record_dt`` (5 ms by default); gait events
+come from the latch events at the 0.25 ms step. The model's heel-strike spike
+lasts a few ms, so 5 ms samples blunt it: :func:`fine_cycles` continues the run
+from its saved end state (``state.npz``, already on the limit cycle) for a few
+cycles recorded at every step, and the GRF peaks are read from that.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..files import save_npz
+from ..model.neural.controller import NeuralController
+from ..model.torques import ZeroTorques
+from ..sim.engines.factory import make_engine as factory
+from ..sim.simulate import load_state, simulate
+from .run import Run
+
+
+#: Cycles recorded at every step by :func:`fine_cycles`.
+FINE_CYCLES = 2
+FINE_FILE = "fine_cycles.npz"
+
+
+def make_engine(run: Run):
+    """The engine a run was made with, from its metrics (engine, mode, integrator,
+    contact)."""
+    name = str(run.metrics.get("engine", ""))
+    if name == "reference":
+        return factory(run.cfg, "reference")
+    if name.startswith("mujoco"):
+        eng = factory(run.cfg, "mujoco", mode=run.metrics.get("mode") or "native",
+                      integrator=run.metrics.get("integrator") or "rk4",
+                      contact=run.metrics.get("contact") or "paper")
+        if eng.name != name:
+            raise ValueError(f"cannot rebuild engine {name!r} (got {eng.name!r})")
+        return eng
+    raise ValueError(f"unknown engine {name!r} in metrics.json")
+
+
+def make_controller(run: Run):
+    if run.metrics.get("controller", "neural") == "passive":
+        return ZeroTorques()
+    return NeuralController(run.cfg)
+
+
+def fine_cycles(run: Run, *, n_cycles: int = FINE_CYCLES, cache: bool = True) -> Run | None:
+    """The run continued from its end state (``state.npz``) for ``n_cycles`` + 1
+    cycle periods, recorded at every integration step, or None when the run has no
+    end state or no steady walking.
+
+    :func:`taga_mj.simulate.simulate` continues bit-identically from a saved state;
+    the end of a walking run is on its limit cycle, so these cycles stand for the
+    steady cycles of the record at 0.25 ms. Cached in ``run_dir/fine_cycles.npz``
+    (remade when state.npz is newer).
+    """
+    if run.path is None:
+        return None
+    state_file = run.path / "state.npz"
+    period = run.metrics.get("cycle_period_s")
+    if not state_file.exists() or run.metrics.get("status") != "walking" or not period:
+        return None
+    out = run.path / FINE_FILE
+    if cache and out.exists() and out.stat().st_mtime >= state_file.stat().st_mtime:
+        with np.load(out) as z:
+            arrays = {k: z[k] for k in z.files}
+        return Run(arrays, run.metrics, run.cfg, None)
+    engine = make_engine(run)
+    controller = make_controller(run)
+    res = simulate(engine, controller, (n_cycles + 1) * float(period) + 0.1,
+                   state=load_state(state_file), record_dt=run.cfg.sim.dt)
+    keep = ("t", "F_g", "contact_events", "contact_initial")
+    arrays = {k: v for k, v in res.arrays().items() if k in keep}
+    if cache:
+        save_npz(out, arrays)
+    return Run(arrays, run.metrics, run.cfg, None)
