@@ -289,7 +289,7 @@ def test_every_reading_is_different_in_its_configuration(cfg):
 
 
 def test_paper_values_fall_at_1233_ms_and_the_runs_take_overrides(tmp_path, cfg):
-    from taga_mj.studies.sweep import Point
+    from taga_mj.studies.pool import Point
     task = R._task(1.5, ())
     rec = task(Point("run-0000", 0, R.overrides_of((0,) * len(R.READINGS))))
     assert rec["status"] == "fell" and rec["t_fall"] == pytest.approx(1.233, abs=0.002)

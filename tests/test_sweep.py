@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from taga_mj.studies import sweep as S
+from taga_mj.studies.pool import Workers
 from taga_mj.errors import ConfigError
 from taga_mj.config.load import load_config
 
@@ -186,7 +187,7 @@ def _in_order(records):
 
 def test_workers_keep_one_pool_across_batches_and_a_closed_batch_stops_it(in_process):
     pts = S.Sweep.from_spec(GRID).points
-    with S.Workers(jobs=2) as w:
+    with Workers(jobs=2) as w:
         first = list(w.map(poly, pts[:3]))
         pool = w._pool
         second = list(w.map(poly, pts[3:]))
@@ -206,7 +207,7 @@ def test_workers_keep_one_pool_across_batches_and_a_closed_batch_stops_it(in_pro
 
 def test_workers_keep_one_client_across_batches(in_process, dask_client):
     pts = S.Sweep.from_spec(GRID).points
-    with S.Workers(dask=dask_client.scheduler.address) as w:
+    with Workers(dask=dask_client.scheduler.address) as w:
         recs = list(w.map(poly, pts[:3])) + list(w.map(poly, pts[3:]))
         client = w._client
         assert client is not None and client is not dask_client
@@ -220,14 +221,14 @@ def square(x):
 
 def test_ordered_keeps_the_items_order_on_every_kind_of_workers(dask_client):
     items = list(range(7))
-    for w in (S.Workers(jobs=1), S.Workers(jobs=2), S.Workers(dask=dask_client)):
+    for w in (Workers(jobs=1), Workers(jobs=2), Workers(dask=dask_client)):
         with w:
             assert list(w.ordered(square, items)) == [x * x for x in items]
             assert list(w.ordered(square, items[:3])) == [0, 1, 4]     # the same workers again
 
 
 def test_ordered_raises_the_items_exception_and_stops_the_pool():
-    with S.Workers(jobs=2) as w:
+    with Workers(jobs=2) as w:
         with pytest.raises(ValueError, match="no gait at u0 = 6.0"):
             list(w.ordered(fail_at_6, S.Sweep.from_spec(GRID).points))
         assert w._pool is None

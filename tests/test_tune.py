@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from taga_mj.analysis import human
-from taga_mj.studies import sweep as S
+from taga_mj.studies.pool import Point
 from taga_mj.studies import tune as T
 from taga_mj.errors import ConfigError
 from taga_mj.config.load import load_config
@@ -152,7 +152,7 @@ def cube(point):
 
 
 def test_evaluate_returns_records_in_order_and_writes_each(tmp_path):
-    points = [S.Point(f"eval-{i:05d}", i, {"sensory.q6": 1.0 + 0.1 * i}) for i in range(5)]
+    points = [Point(f"eval-{i:05d}", i, {"sensory.q6": 1.0 + 0.1 * i}) for i in range(5)]
     recs = T.evaluate(cube, points, tmp_path, jobs=2)
     assert [r["id"] for r in recs] == [p.id for p in points]
     assert [r["result"]["y"] for r in recs] == [p.params["sensory.q6"] ** 3 for p in points]
@@ -245,10 +245,10 @@ def test_the_integrator_is_the_candidates_and_part_of_the_search(tiny, tmp_path)
     params = rec["params"]
     # the record is the implicitfast walk of that candidate, not the rk4 one
     task = T.TuneTask("paper", TINY["duration"], integrator="implicitfast", switching="held")
-    again = task(S.Point("eval-00000", 0, params))
+    again = task(Point("eval-00000", 0, params))
     assert rec["result"]["t_end"] == again["t_end"]
     assert rec["result"]["objective"] == again["objective"]
-    rk4 = T.TuneTask("paper", TINY["duration"], switching="held")(S.Point("eval-00000", 0,
+    rk4 = T.TuneTask("paper", TINY["duration"], switching="held")(Point("eval-00000", 0,
                                                                            params))
     assert (rk4["t_end"], rk4["objective"]) != (again["t_end"], again["objective"])
 

@@ -84,7 +84,7 @@ def run(*, jobs: int | None = None, progress: bool = True) -> dict[str, Any]:
     t0 = time.perf_counter()
     todo = [("speed", float(u)) for u in U0_GRID] + [("entrain", float(T)) for T in PERIOD_GRID]
     speed, entrain = [], []
-    from .sweep import Workers
+    from .pool import Workers
     with Workers(jobs) as workers:
         for i, (kind, r) in enumerate(workers.ordered(_job, todo), 1):
             (speed if kind == "speed" else entrain).append(r)

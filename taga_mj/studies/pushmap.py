@@ -119,7 +119,7 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
     state, t_strike, period = reference(setup)
     jobs_ = [(setup, state, t_strike, period, float(p), d) for p in phases for d in (1, -1)]
     rows = []
-    from .sweep import Workers
+    from .pool import Workers
     with Workers(jobs) as workers:
         for i, r in enumerate(workers.ordered(search, jobs_), 1):
             rows.append(r)

@@ -313,7 +313,8 @@ def run(out: Path, *, jobs: int | None = None, dask: Any = None, resume: bool = 
     survivors; returns what readings.json holds. ``engine``: WalkTask's engine fields
     over :data:`ENGINE` (e.g. ``{"mode": "coupled"}`` with ``sets`` holding
     ``sim.switching=located``)."""
-    from .sweep import Point, Sweep, run_sweep
+    from .pool import Point
+    from .sweep import Sweep, run_sweep
     readings = READINGS if readings is None else tuple(readings)
     t0 = time.perf_counter()
     base = load_config("paper", sets)

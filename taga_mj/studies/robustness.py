@@ -191,7 +191,7 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
                  for side in ("low", "high")]
     ic_jobs = [(s, k, setup, base["cycle_period_s"]) for s in ic_sigmas for k in range(ic_seeds)]
     sides, ics = [], []
-    from .sweep import Workers
+    from .pool import Workers
     with Workers(jobs) as workers:
         for i, r in enumerate(workers.ordered(bisect_side, side_jobs), 1):
             sides.append(r)

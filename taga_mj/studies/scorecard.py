@@ -282,7 +282,7 @@ def run(out: str | Path, *, jobs: int | None = None, resume: bool = False,
     """Run (or resume) the scorecard in ``out``; returns what scorecard.json holds.
     ``ranged``: labels of candidates whose ranges are measured besides the named and the
     ``n_ranged`` best (in every setting), in the settings ``range_settings``."""
-    from .sweep import Workers
+    from .pool import Workers
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else (lambda s: None)
     out = Path(out)
     t0 = time.perf_counter()

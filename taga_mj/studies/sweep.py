@@ -54,19 +54,15 @@ import itertools
 import json
 import math
 import os
-import signal
-import socket
 import sys
 import time
-import traceback
 import types
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from ..files import plain_json, save_json, write_text
+from .pool import Point, add_execution_args, check_execution, run_points
 from ..analysis.gait import TRANSIENT_S
 from ..errors import ConfigError
 from ..config.load import load_config, read_toml
@@ -81,16 +77,6 @@ _RANDOM_ENTRIES = ("n", "seed", "ranges", "log")
 class SweepError(ConfigError):
     """An output folder that cannot take this sweep (another sweep's runs, a different
     spec on resume); the message says what differs and what to do."""
-
-
-@dataclass(frozen=True)
-class Point:
-    """One point of a sweep: its stable id (``run-0007``), its index in the sweep's
-    order and its configuration overrides (``{"sensory.q6": 2.7, ...}``)."""
-
-    id: str
-    index: int
-    params: Mapping[str, Any] = field(hash=False)
 
 
 @dataclass(frozen=True)
@@ -269,25 +255,6 @@ class WalkTask:
 
 # -- running -------------------------------------------------------------------------
 
-def execute(task: Callable[[Point], Mapping], point: Point) -> dict[str, Any]:
-    """Run ``task(point)`` and return its run record (what ``OUT/runs/<id>.json``
-    holds); an exception becomes ``status: "error"``. Runs in the worker."""
-    t0 = time.perf_counter()
-    rec: dict[str, Any] = {"id": point.id, "index": point.index, "params": dict(point.params)}
-    try:
-        result = task(point)
-        if not isinstance(result, Mapping):
-            raise TypeError(f"the task returned {type(result).__name__}, not a dict")
-        result = plain_json(dict(result))
-        rec.update(status="ok", result=result)
-    except Exception as e:
-        rec.update(status="error", error=f"{type(e).__name__}: {e}",
-                   traceback=traceback.format_exc())
-    rec["wall_s"] = time.perf_counter() - t0
-    rec["worker"] = f"{socket.gethostname()}:{os.getpid()}"
-    return rec
-
-
 def run_sweep(task: Callable[[Point], Mapping], sweep: Sweep | Mapping[str, Any],
               out: str | os.PathLike, *, jobs: int | None = None, dask: Any = None,
               resume: bool = False, retry_errors: bool = False,
@@ -350,205 +317,6 @@ def run_sweep(task: Callable[[Point], Mapping], sweep: Sweep | Mapping[str, Any]
         raise
     bar.close()
     return _summarise(out, sweep, finished)
-
-
-def check_execution(jobs: int | None, dask: Any) -> None:
-    """Raise ValueError unless ``jobs`` (None or an integer >= 1) and ``dask`` (None or
-    a scheduler) name one way of running (:func:`run_sweep`'s arguments)."""
-    if dask is not None and jobs is not None:
-        raise ValueError("give jobs (local processes) or dask (a cluster), not both")
-    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
-        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
-
-
-class Workers:
-    """Where :func:`execute` runs, kept open across batches of points (the generations
-    of ``taga-mj tune``, so that their processes start once): on the Dask cluster
-    ``dask`` (an address, connected once, or a ``distributed.Client``), in this process
-    (``jobs=1``), or on a spawned pool of ``jobs`` processes (default one per core),
-    started at the first batch of more than one point. A batch closed early (Ctrl-C,
-    an error) stops the pool's workers; the next batch starts a new pool. Use as a
-    context manager, or call :meth:`close`."""
-
-    def __init__(self, jobs: int | None = None, dask: Any = None):
-        check_execution(jobs, dask)
-        self.jobs = (os.cpu_count() or 1) if jobs is None else jobs
-        self.dask = dask
-        self._pool: ProcessPoolExecutor | None = None
-        self._client = None
-
-    def map(self, task: Callable[[Point], Mapping], todo: Sequence[Point]
-            ) -> Iterator[dict[str, Any]]:
-        """The run records of ``task`` at the points ``todo``, as they finish; the
-        iterator's ``close()`` stops what has not finished."""
-        if self.dask is not None:
-            return _on_dask(task, todo, self._cluster())
-        if self.jobs == 1 or len(todo) <= 1:
-            return (execute(task, p) for p in todo)
-        return _on_pool(task, todo, self._local(len(todo)), self._stop_pool)
-
-    def ordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
-        """``fn(item)`` for each of ``items``, in their order, on the same processes or
-        cluster as :meth:`map` (``fn`` and the items picklable), for the analyses whose
-        jobs are not sweep points (robustness, push map, curves). An exception in ``fn``
-        is raised here; closed early (Ctrl-C), it stops the workers."""
-        if self.dask is not None:
-            client = self._cluster()
-            futures = client.map(fn, list(items), pure=False)
-            try:
-                for f in futures:
-                    yield f.result()
-            finally:
-                client.cancel(futures)
-            return
-        if self.jobs == 1 or len(items) <= 1:
-            yield from map(fn, items)
-            return
-        try:
-            yield from self._local(len(items)).map(fn, items)
-        except BaseException:
-            self._stop_pool()
-            raise
-
-    def _local(self, n: int) -> ProcessPoolExecutor:
-        """The pool of spawned processes (started for the first batch, ``n`` points:
-        at most ``jobs`` of them), each leaving Ctrl-C to this process."""
-        if self._pool is None:
-            import multiprocessing
-            self._pool = ProcessPoolExecutor(min(self.jobs, n),
-                                             mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_init_worker)
-        return self._pool
-
-    def _cluster(self):
-        if self._client is None:
-            try:
-                import distributed
-            except ImportError:
-                raise ImportError("running on a Dask cluster needs dask.distributed: "
-                                  "pip install 'taga-mj[dask]'") from None
-            self._client = (self.dask if isinstance(self.dask, distributed.Client)
-                            else distributed.Client(self.dask))
-        return self._client
-
-    def _stop_pool(self) -> None:
-        """Stop the pool's workers now (cancelling what has not started)."""
-        pool, self._pool = self._pool, None
-        if pool is None:
-            return
-        pool.shutdown(wait=False, cancel_futures=True)
-        stop = getattr(pool, "terminate_workers", None)        # Python >= 3.14
-        if stop is not None:
-            stop()
-        else:
-            for proc in list((getattr(pool, "_processes", None) or {}).values()):
-                proc.terminate()
-        pool.shutdown(wait=True, cancel_futures=True)
-
-    def close(self) -> None:
-        """Shut the pool down (after its work) and close a client this object opened."""
-        pool, self._pool = self._pool, None
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
-        client, self._client = self._client, None
-        if client is not None and client is not self.dask:
-            client.close()
-
-    def __enter__(self) -> "Workers":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-
-def run_points(task: Callable[[Point], Mapping], todo: Sequence[Point], *,
-               jobs: int | None = None, dask: Any = None) -> Iterator[dict[str, Any]]:
-    """The run records of ``task`` at the points ``todo`` (:func:`execute`), as they
-    finish, on :class:`Workers` opened for this batch alone. The iterator's
-    ``close()`` stops the workers (:func:`run_sweep` calls it on Ctrl-C)."""
-    workers = Workers(jobs, dask)
-
-    def records():
-        with workers:
-            yield from workers.map(task, todo)
-    return records()
-
-
-def add_execution_args(ap: argparse.ArgumentParser) -> None:
-    """``--jobs N | --dask ADDRESS`` (:func:`run_points`), for ``taga-mj sweep`` and
-    ``taga-mj tune``."""
-    where = ap.add_mutually_exclusive_group()
-    where.add_argument("--jobs", type=int, default=None, metavar="N",
-                       help="local worker processes (default: one per core)")
-    where.add_argument("--dask", default=None, metavar="ADDRESS",
-                       help="a Dask scheduler, tcp://host:8786 (needs taga-mj[dask])")
-
-
-def _init_worker() -> None:
-    """A pool worker leaves Ctrl-C to the parent, which stops it, and exits when the
-    parent dies (kill -9), instead of waiting for work forever."""
-    import multiprocessing
-    import threading
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    parent = multiprocessing.parent_process()
-    if parent is not None:
-        threading.Thread(target=_exit_with, args=(parent.sentinel,), daemon=True).start()
-
-
-def _exit_with(sentinel: int) -> None:
-    from multiprocessing.connection import wait as wait_ready
-    wait_ready([sentinel])
-    os._exit(1)
-
-
-def _on_pool(task, todo: Sequence[Point], pool: ProcessPoolExecutor,
-             stop: Callable[[], None]) -> Iterator[dict[str, Any]]:
-    """Run records from a pool of spawned processes, as they finish. Closed early
-    (Ctrl-C, an error), it calls ``stop`` (cancel what has not started, stop the
-    workers); their unfinished runs are lost and run again on resume."""
-    clean = False
-    try:
-        pending = {pool.submit(execute, task, p): p for p in todo}
-        while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for f in done:
-                point = pending.pop(f)
-                try:
-                    rec = f.result()
-                except BrokenProcessPool:
-                    raise RuntimeError(
-                        f"a worker process died (killed, out of memory, a crash in compiled "
-                        f"code) while running {point.id} or a point beside it, or could not "
-                        f"start (a script that runs a sweep needs the `if __name__ == "
-                        f"'__main__':` guard); the finished runs are kept: resume to go "
-                        f"on") from None
-                yield rec
-        clean = True
-    finally:
-        if not clean:
-            stop()
-
-
-def _on_dask(task, todo: Sequence[Point], client) -> Iterator[dict[str, Any]]:
-    """Run records from a Dask cluster (a ``distributed.Client``), as they finish. A
-    run whose worker died is recorded as an error; closed early, it cancels the rest."""
-    import distributed
-    futures = {}
-    try:
-        tag = os.urandom(4).hex()
-        futures = {client.submit(execute, task, p, key=f"taga-sweep-{p.id}-{tag}",
-                                 pure=False): p for p in todo}
-        for f in distributed.as_completed(futures):
-            if f.status == "error":
-                p, e = futures[f], f.exception()
-                yield {"id": p.id, "index": p.index, "params": dict(p.params),
-                       "status": "error", "error": f"{type(e).__name__}: {e}",
-                       "traceback": "", "wall_s": None, "worker": None}
-            else:
-                yield f.result()
-    finally:
-        if futures:
-            client.cancel(list(futures))
 
 
 # -- the output folder ---------------------------------------------------------------

@@ -321,7 +321,8 @@ def _walk_task(duration: float, sets: Sequence[str], engine: Mapping[str, str]):
 
 def _sweep(stage: str, points: list[tuple[str, dict[str, float]]], meta: Mapping[str, Any]):
     """A :class:`taga_mj.sweep.Sweep` of named points (``stage-0007``)."""
-    from .sweep import Point, Sweep
+    from .pool import Point
+    from .sweep import Sweep
     width = max(4, len(str(len(points) - 1)))
     pts = tuple(Point(f"{stage}-{i:0{width}d}", i, params) for i, (_, params) in
                 enumerate(points))

@@ -122,6 +122,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from . import sweep
+from .pool import Point, Workers, add_execution_args, check_execution, run_points
 from ..files import atomic_write, plain_json, save_json, writable_dir, write_text
 from ..analysis.comparison import compare_curve, human_comparison, scalar_comparison
 from ..analysis.gait import TRANSIENT_S
@@ -435,7 +436,7 @@ class TuneTask:
         return simulate(engine, NeuralController(cfg), self.duration,
                         record_dt=cfg.sim.record_dt)
 
-    def __call__(self, point: sweep.Point) -> dict[str, Any]:
+    def __call__(self, point: Point) -> dict[str, Any]:
         from ..analysis.gait import run_metrics
         cfg = apply_overrides(paper_config(), {**point.params, "sim.switching": self.switching},
                               source=f"tune {point.id}")
@@ -481,8 +482,8 @@ def objective_of(rec: Mapping[str, Any]) -> float:
 
 # -- evaluating points on the sweep's machinery ----------------------------------------
 
-def evaluate(task: Callable, points: Sequence[sweep.Point], runs: str | os.PathLike, *,
-             jobs: int | None = None, dask: Any = None, workers: sweep.Workers | None = None,
+def evaluate(task: Callable, points: Sequence[Point], runs: str | os.PathLike, *,
+             jobs: int | None = None, dask: Any = None, workers: Workers | None = None,
              on_result: Callable[[dict], None] | None = None) -> list[dict[str, Any]]:
     """Run ``task`` at every point with :mod:`taga_mj.sweep`'s execution and return the
     run records in the order of ``points``.
@@ -504,7 +505,7 @@ def evaluate(task: Callable, points: Sequence[sweep.Point], runs: str | os.PathL
             done[p.id] = rec
     todo = [p for p in points if p.id not in done]
     results = (workers.map(task, todo) if workers is not None
-               else sweep.run_points(task, todo, jobs=jobs, dask=dask))
+               else run_points(task, todo, jobs=jobs, dask=dask))
     for p in points:
         if p.id in done and on_result is not None:
             on_result(done[p.id])
@@ -713,7 +714,7 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         raise ConfigError(f"tune --evaluations: {evaluations!r} is less than one generation "
                           f"(popsize {popsize}); give more, or a smaller --popsize")
     try:
-        sweep.check_execution(jobs, dask)
+        check_execution(jobs, dask)
     except ValueError as e:
         raise ConfigError(f"tune: {e}") from None
     settings = settings_of(objective, space, seed=seed, popsize=popsize, sigma0=float(sigma0),
@@ -742,12 +743,12 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
     bar = Progress(popsize * (evaluations // popsize), len(history), enabled=progress)
     best = best_of(history)
     stop: dict[str, Any] = {}
-    workers = sweep.Workers(jobs, dask)       # one pool (or client) for every generation
+    workers = Workers(jobs, dask)       # one pool (or client) for every generation
     try:
         while len(history) + popsize <= evaluations and not stop:
             X = es.ask()
             n0 = len(history)
-            points = [sweep.Point(f"eval-{n0 + k:05d}", n0 + k, space.values(x))
+            points = [Point(f"eval-{n0 + k:05d}", n0 + k, space.values(x))
                       for k, x in enumerate(X)]
             recs = evaluate(task, points, out / "runs", workers=workers,
                             on_result=lambda r: bar.evaluation(
@@ -961,7 +962,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--groups", default=DEFAULT_GROUPS, metavar="G,G",
                     help=f"searched values: the paper's lists {', '.join(PAPER_LISTS)}, "
                          f"configuration groups or group.name (default {DEFAULT_GROUPS})")
-    sweep.add_execution_args(ap)
+    add_execution_args(ap)
     ap.add_argument("--resume", action="store_true", help="continue the search in DIR")
     ap.add_argument("--popsize", type=int, default=None, metavar="P",
                     help="candidates per generation (default 4 + 3 ln n)")
