@@ -29,6 +29,12 @@ from typing import Any
 
 import numpy as np
 
+from .config.load import load_config
+from .model.neural.controller import NeuralController
+from .model.torques import ZeroTorques
+from .sim.engines.factory import make_engine
+from .sim.simulate import simulate
+
 #: Thread-pool sizes set to 1 for the benchmark (numpy's BLAS must not spin beside it).
 ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -71,8 +77,6 @@ class _Bare:
     from list K's pose."""
 
     def __init__(self, cfg, integrator: str, contact: str = "paper"):
-        from .model.torques import ZeroTorques
-        from .sim.engines.factory import make_engine
         self.eng = make_engine(cfg, "mujoco", mode="native", integrator=integrator,
                                contact=contact)
         self.st = self.eng.initial(ZeroTorques())
@@ -93,9 +97,6 @@ class _Loop:
     controller's intermediates, contact events)."""
 
     def __init__(self, cfg, opts: dict[str, str]):
-        from .model.neural.controller import NeuralController
-        from .sim.engines.factory import make_engine
-        from .sim.simulate import simulate
         self.cfg, self.eng, self.simulate = cfg, make_engine(cfg, **opts), simulate
         self.ctl = NeuralController
         simulate(self.eng, NeuralController(cfg), 0.01)          # compiled (or loaded) here
@@ -169,7 +170,6 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     ratio keys of the coupled scheme and the reference engine are then absent.
     ``variants``: also each loop with located switching and the paper's schemes with
     Runge-Kutta-Gill (:data:`VARIANTS`)."""
-    from .config.load import load_config
     if duration < 10.0 or repeats < 3:
         say(f"taga-mj bench: note: duration {duration:g} s / {repeats} repeats is below the "
             "issue's 10 s x 3 (a quick look only)")

@@ -13,10 +13,21 @@ import sys
 import zipfile
 from pathlib import Path
 
-from .files import writable_dir, writable_file
-from .errors import ConfigError
-from .config.load import load_config, named_configs
+from . import bench
+from .analysis import crossval
+from .analysis.run import load_run, write_run
+from .config.load import load_config, named_configs, parse_set
 from .config.params import GROUPS, RK_METHODS, SWITCHING
+from .errors import ConfigError
+from .files import save_json, writable_dir, writable_file
+from .media import figures, render, report, viewer
+from .model.neural.controller import NeuralController
+from .model.torques import ZeroTorques
+from .sim.engines.factory import default_mode, make_engine
+from .sim.simulate import read_state, simulate
+from .studies import sweep, tune
+from .studies import experiment as E
+from .studies.sweep import EXIT_INTERRUPTED
 
 DEFAULT_CONFIG = "default"
 
@@ -66,7 +77,6 @@ def _config(args):
 
 
 def _make_engine(args, cfg):
-    from .sim.engines.factory import make_engine
     if args.engine == "reference":
         extra = [f"--{k} {getattr(args, k)}" for k, default in
                  (("mode", "native"), ("integrator", "rk4"), ("contact", "paper"))
@@ -75,7 +85,6 @@ def _make_engine(args, cfg):
             raise ConfigError(f"{' '.join(extra)}: means nothing for --engine reference (the "
                               "reference engine is RK4 over eq. 10-19 with the paper's contact)")
     elif args.mode is None:
-        from .sim.engines.factory import default_mode
         args.mode = default_mode(args.integrator, args.contact)
     if args.engine == "mujoco" and args.mode == "coupled" and args.integrator != "rk4":
         raise ConfigError(f"--integrator {args.integrator}: means nothing for --mode coupled "
@@ -90,9 +99,7 @@ def _make_engine(args, cfg):
 
 def _make_controller(args, cfg):
     if args.controller == "passive":
-        from .model.torques import ZeroTorques
         return ZeroTorques()
-    from .model.neural.controller import NeuralController
     return NeuralController(cfg)
 
 
@@ -100,7 +107,6 @@ def _resume_state(args, controller):
     """The state of ``--resume FILE`` (None without it), checked against the controller."""
     if not args.resume:
         return None
-    from .sim.simulate import read_state
     return read_state(args.resume, controller.n_state)
 
 
@@ -113,7 +119,6 @@ ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floqu
 
 
 def cmd_experiment(args) -> int:
-    from .studies import experiment as E
     if args.experiment in ANALYSES:
         import importlib
         import inspect
@@ -137,7 +142,6 @@ def cmd_experiment(args) -> int:
         if args.set:
             raise ConfigError("--set: give the values in the experiment's [set] or [sweep]")
         out = writable_dir(args.out if args.out else f"renders/experiments/{exp.name}")
-        from .studies.sweep import EXIT_INTERRUPTED
         try:
             s = E.run_sweep(exp, args.experiment, out, jobs=args.jobs, dask=args.dask,
                             resume=args.resume)
@@ -149,7 +153,6 @@ def cmd_experiment(args) -> int:
         raise ConfigError("--dask and --resume apply to an experiment with a [sweep] table")
     if args.set:
         import dataclasses
-        from .config.load import parse_set
         exp = dataclasses.replace(exp, sets={**exp.sets, **dict(map(parse_set, args.set))})
         exp.configuration()                  # a bad --set is refused before anything runs
     out = writable_dir(args.out if args.out else f"renders/experiments/{exp.name}")
@@ -174,8 +177,6 @@ def cmd_experiment(args) -> int:
 
 
 def cmd_walk(args) -> int:
-    from .analysis.run import write_run
-    from .sim.simulate import simulate
 
     cfg = _config(args)
     if not (args.duration > 0):
@@ -210,7 +211,6 @@ def cmd_walk(args) -> int:
               f"interrupted (continue it with --resume {out / 'state.npz'})", file=sys.stderr)
         return 130
     if args.video:
-        from .media import render
         video = Path(args.video) if args.video is not True else out / "walk.mp4"
         rc = render.main(out, video)
         if rc == 1:
@@ -223,7 +223,6 @@ def cmd_walk(args) -> int:
 def _run_dir(args) -> Path:
     """``--run DIR``, checked: its trajectory.npz and metrics.json exist and read back
     (a damaged or foreign file is refused naming it)."""
-    from .analysis.run import load_run
     run = Path(args.run)
     if not (run / "trajectory.npz").is_file():
         raise ConfigError(f"--run: {run} has no trajectory.npz (write one with taga-mj walk --out {run})")
@@ -234,7 +233,6 @@ def _run_dir(args) -> Path:
 
 
 def cmd_figures(args) -> int:
-    from .media import figures
     run = _run_dir(args)
     paths = figures.main(run, writable_dir(args.out if args.out else run / "figures"),
                          fine=not args.coarse)
@@ -243,7 +241,6 @@ def cmd_figures(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from .media import report
     run = writable_dir(_run_dir(args), what="--run")
     md = report.main(run, fine=not args.coarse)
     print(f"wrote {md} and {md.with_suffix('.html')}")
@@ -251,7 +248,6 @@ def cmd_report(args) -> int:
 
 
 def cmd_view(args) -> int:
-    from .media import viewer
     ok, why = viewer.display_available()
     if not ok:
         print(f"taga-mj view: {why}", file=sys.stderr)
@@ -263,7 +259,6 @@ def cmd_view(args) -> int:
 
 
 def cmd_render(args) -> int:
-    from .media import render
     video = writable_file(args.out)
     return render.main(_run_dir(args), video, width=args.width, height=args.height,
                        fps=args.fps, speed=args.speed, overlay=not args.no_overlay,
@@ -271,7 +266,6 @@ def cmd_render(args) -> int:
 
 
 def cmd_compare_engines(args) -> int:
-    from .analysis import crossval
     cfg = _config(args)
     out = crossval.run(cfg, writable_dir(args.out), n_states=args.n_states, duration=args.duration,
                        seed=args.seed)
@@ -281,8 +275,6 @@ def cmd_compare_engines(args) -> int:
 
 def cmd_bench(args) -> int:
     import os
-    from . import bench
-    from .files import save_json
     if any(os.environ.get(v) != "1" for v in bench.ONE_THREAD):
         # one core: BLAS thread pools (started when numpy was imported) must not spin
         # beside the timed loop; start again with them limited to one thread
@@ -430,10 +422,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["sweep"]:              # its own options (taga_mj.sweep.main)
-        from .studies import sweep
         return sweep.main(argv[1:])
     if argv[:1] == ["tune"]:               # its own options (taga_mj.tune.main)
-        from .studies import tune
         return tune.main(argv[1:])
     args = build_parser().parse_args(argv)
     try:

@@ -11,9 +11,19 @@ import dataclasses
 
 import numpy as np
 
-from ..model.body import segments as B
-from ..model.torques import ZeroTorques
+from ..config.load import load_config
 from ..config.params import Config
+from ..files import save_npz
+from ..jit import COMPILED
+from ..model.body import segments as B
+from ..model.body.ground import ContactLatch
+from ..model.body.passive import joint_angles
+from ..model.neural.controller import NeuralController
+from ..model.torques import RandomTorques, ZeroTorques, torque_spec
+from ..sim.engines.factory import make_engine
+from ..sim.engines.reference import ReferenceEngine
+from ..sim.simulate import simulate
+from ..sim.state import SimState
 
 
 def with_dt(cfg: Config, dt: float) -> Config:
@@ -39,7 +49,6 @@ class StiffJoints:
 
     def __init__(self, d0: np.ndarray, K: float = 20000.0, D: float = 50.0, extra=None,
                  D_balance: float = 0.0):
-        from ..model.body.passive import joint_angles
         self._angles = joint_angles
         self.d0 = np.asarray(d0, dtype=float)
         self.K, self.D, self.extra, self.D_balance = K, D, extra, D_balance
@@ -51,7 +60,6 @@ class StiffJoints:
     def torque_spec(self) -> dict | None:
         """The same torques as data for the compiled loop (``extra`` must be the
         ``torques`` method of a :class:`~taga_mj.engine.RandomTorques`, or None)."""
-        from ..model.torques import RandomTorques, torque_spec
         A = w = phi = None
         if self.extra is not None:
             owner = getattr(self.extra, "__self__", None)
@@ -88,8 +96,6 @@ def standing_state(cfg: Config, geom: B.Geometry, theta_foot: float = 0.9849,
 def flight_energy_error(cfg: Config, dt: float, duration: float = 2.0) -> float:
     """Max |E(t) - E(0)| [J] of the reference engine in flight from list K (gravity
     on; torques, damping and ground off) over ``duration`` at step ``dt``."""
-    from ..sim.engines.reference import ReferenceEngine
-    from ..sim.simulate import simulate
     eng = ReferenceEngine(with_dt(cfg, dt), ground=False, passive=False)
     g = eng.geom
     res = simulate(eng, ZeroTorques(), duration, record_dt=dt, stop_on_fall=False)
@@ -100,7 +106,6 @@ def flight_energy_error(cfg: Config, dt: float, duration: float = 2.0) -> float:
 def assert_restore_reproduces(engine, controller, n_steps: int) -> None:
     """Step ``n_steps``, snapshot, step ``n_steps`` more; restore the snapshot and
     step again: the two ends must be bit-identical (body, latches, time)."""
-    from ..sim.simulate import simulate
     dur = n_steps * engine.dt
     first = simulate(engine, controller, dur, record_dt=engine.dt, stop_on_fall=False)
     st = simulate(engine, controller, dur, state=first.final, record_dt=engine.dt,
@@ -124,11 +129,6 @@ def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 
     accelerations (coupled evaluation), and ``n_steps`` steps of each scheme.
     Returns name -> array stacked over the states.
     """
-    from ..sim.engines.factory import make_engine
-    from ..model.neural.controller import NeuralController
-    from ..sim.simulate import simulate
-    from ..sim.state import SimState
-    from ..model.body.ground import ContactLatch
     rng = np.random.default_rng(seed)
     geom = B.Geometry.from_params(cfg.body)
     ic = cfg.initial
@@ -186,9 +186,6 @@ def _probe_main() -> None:
     """``python -m taga_mj.checks OUT.npz SEED N``: write :func:`kernel_probe` (used by
     tests/test_compiled.py in a child process with ``NUMBA_DISABLE_JIT=1``)."""
     import sys
-    from ..jit import COMPILED
-    from ..config.load import load_config
-    from ..files import save_npz
     out, seed, n = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
     res = kernel_probe(load_config("default"), seed, n)
     res["compiled"] = np.array(COMPILED)

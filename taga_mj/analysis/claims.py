@@ -13,14 +13,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import human
 from ..model.body import segments as B
+from ..model.neural.motor import MUSCLES
+from ..model.neural.rhythm import NEURONS
+from .comparison import human_comparison
 from .cycles import (COLLISION_WINDOW_PCT, CONVERGENCE_TOL, PEAK_PROMINENCE_BW, REFERENCE_CYCLES,
                      Profile, convergence_time, count_peaks, pearson_r, periodic, phase_lag,
                      profile, rising_crossings)
-from .gait_analysis import GaitAnalysis, oscillator_state
 from .gait import CV_STRIDES, current_global_state, cycle_visits_states_in_order
-from ..model.neural.motor import MUSCLES
-from ..model.neural.rhythm import NEURONS
+from .gait_analysis import GaitAnalysis, oscillator_state
 
 # -- criteria ------------------------------------------------------------------------
 #: Hip-knee phase difference: 1/6 cycle, accepted within this many cycles.
@@ -399,7 +401,6 @@ def claims(ga: GaitAnalysis) -> list[Claim]:
     # 10. ankle extensor torque large in late stance
     p = ga.profiles["moment_ankle_r"]
     i = int(np.argmax(p.mean))
-    from . import human
     n = human.normative()["ankle_peak_plantarflexor_moment_Nm_kg"]
     late = 0.5 * ph["toe_off_r"] <= p.pct[i] <= ph["toe_off_r"]
     parts = [late, n.contains(float(p.mean[i]))]
@@ -448,7 +449,6 @@ def claims(ga: GaitAnalysis) -> list[Claim]:
               f"sum T_mi / sum T_m >= {IMPEDANCE_SHARE_MIN} for the trunk and right hip "
               "single-joint muscles",
               ", ".join(f"{g} {v:.2f}" for g, v in im.items()), _verdict(parts), im))
-    from .comparison import human_comparison
     rows = {r.model: r for r in human_comparison(ga)}
     parts = [rows[k].r >= ANGLE_R_MIN and rows[k].rms <= ANGLE_RMS_MAX
              for k in ("hip_r", "knee_r", "ankle_r")]

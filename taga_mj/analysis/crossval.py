@@ -49,22 +49,22 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from ..model.body import segments as B
-from ..model.body import coords as C
-from ..model.body import mjcf
-from ..model.frame import BodyFrame
-from ..model.torques import RandomTorques, torque_spec
-from ..sim.state import SimState
-from ..sim.engines.factory import make_engine
-from ..files import atomic_write, write_text
-from ..sim.loop import rk4_combine, rk4_stage
-from ..model.body.ground import ContactLatch, Terrain, ground_forces, update_latches
-from ..sim.engines.mujoco import MujocoEngine
 from ..config.packing import pack_group
 from ..config.params import Config, apply_overrides
-from ..model.body.passive import joint_angles
+from ..files import atomic_write, write_text
+from ..model.body import mjcf
+from ..model.body import coords as C
+from ..model.body import segments as B
 from ..model.body.dynamics import generalized_forces
+from ..model.body.ground import ContactLatch, Terrain, ground_forces, update_latches
+from ..model.body.passive import joint_angles
+from ..model.frame import BodyFrame
+from ..model.torques import RandomTorques, torque_spec
+from ..sim.engines.factory import make_engine
+from ..sim.engines.mujoco import MujocoEngine
+from ..sim.loop import rk4_combine, rk4_stage
 from ..sim.simulate import simulate
+from ..sim.state import SimState
 
 #: Relative tolerance of the state-by-state comparisons: |d| <= TOL (1 + |value|).
 TOLERANCE = 1e-9
@@ -339,7 +339,6 @@ class PostureHold:
 
     def torque_spec(self) -> dict:
         """The same torques as data for the compiled loop."""
-        from ..model.torques import torque_spec
         return torque_spec(self.d_ref, self.K, self.Bd, self.sign)
 
     def __call__(self, t: float, frame: BodyFrame, c: np.ndarray):

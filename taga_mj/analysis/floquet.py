@@ -117,16 +117,20 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import brentq
 
-from ..model.body import segments as B
-from ..model.body import coords as C
 from . import gait
-from ..sim import loop
-from ..sim.state import SimState
-from ..model.functions import RAMP_WIDTH
-from ..model.body.ground import ContactLatch
-from ..model.neural.rhythm import NEURONS
 from ..config.load import load_config
 from ..config.params import Config, apply_overrides
+from ..files import save_json
+from ..model.body import coords as C
+from ..model.body import segments as B
+from ..model.body.ground import ContactLatch
+from ..model.functions import RAMP_WIDTH
+from ..model.neural.controller import NeuralController
+from ..model.neural.rhythm import NEURONS
+from ..sim import loop
+from ..sim.engines.factory import make_engine
+from ..sim.simulate import Runner, fall_reason, settled_state
+from ..sim.state import SimState
 
 HEEL_R = B.CONTACTS.index("heel_r")
 TOE_R = B.CONTACTS.index("toe_r")
@@ -489,9 +493,6 @@ def engine_options(engine: str = "mujoco", mode: str = "native", integrator: str
 def make_runner(cfg: Config, options: dict[str, str]):
     """The loop (:class:`taga_mj.simulate.Runner`, the neural controller) on the engine of
     ``options`` (:func:`engine_options`): built once, for the walk and every map."""
-    from ..model.neural.controller import NeuralController
-    from ..sim.engines.factory import make_engine
-    from ..sim.simulate import Runner
     engine = make_engine(cfg, options["engine"], mode=options["mode"],
                          integrator=options["integrator"], contact=options["contact"])
     return Runner(engine, NeuralController(cfg))
@@ -598,7 +599,6 @@ def loop_strike(runner, st: SimState, t_min: float = 0.2, t_max: float = 3.0,
     heel strike (heel first, the toe free) at least ``t_min`` s after ``st`` (stepped
     in place, by ``chunk`` steps at a time), the heel latched there. Raises
     :class:`SectionError` on a fall or when none comes in ``t_max``."""
-    from ..sim.simulate import fall_reason
     t0, n_c = st.t, st.c.shape[0]
     rows: list = []
     while st.t - t0 < t_max:
@@ -622,7 +622,6 @@ def _settled(cfg: Config, switching: str, walk_s: float, options: dict[str, str]
     """(the loop of ``cfg`` with ``sim.switching = switching`` on the engine of
     ``options``, its state after ``walk_s`` s from list K). Raises :class:`SectionError`
     when the walk falls."""
-    from ..sim.simulate import settled_state
     cfg = apply_overrides(cfg, {"sim.switching": switching}, source="floquet")
     runner = make_runner(cfg, options)
     try:
@@ -993,7 +992,6 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
         "walk_s": walk_s,
     }
     if out is not None:
-        from ..files import save_json
         save_json(Path(out) / RESULT_FILE, result)
     return result
 
@@ -1035,7 +1033,6 @@ def main(out_dir: Path) -> int:
     except SectionError as e:
         print(f"floquet: {e}", file=sys.stderr)
         return 1
-    from ..files import save_json
     r["loop_maps"] = loops
     save_json(Path(out_dir) / RESULT_FILE, r)
     top = ", ".join(f"{complex(a, b):.4f}" for a, b in r["multipliers"][:4])

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.body.segments import CONTACTS
+from ..model.body.segments import CONTACTS, PELVIS, X
 
 TRANSIENT_S = 10.0
 #: Below this mean forward speed over the last 5 s a run that did not fall is "stalled".
@@ -256,7 +256,6 @@ def nan_to_none(d: dict) -> dict:
 def run_metrics(res, *, transient: float = TRANSIENT_S) -> dict:
     """:func:`gait_metrics` of a :class:`taga_mj.simulate.SimResult`, with gait events
     timed from its latch events at the integration step."""
-    from ..model.body.segments import PELVIS, X
     has_events = res.contact_events is not None and len(res.t) > 1
     return gait_metrics(
         res.t, res.q[:, X][:, PELVIS], res.F_g, res.extra.get("s_g"),

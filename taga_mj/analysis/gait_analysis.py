@@ -18,8 +18,8 @@ import numpy as np
 
 from ..model.body import segments as B
 from ..model.neural.rhythm import NEURONS
-from .clinical import (clinical_joint_angles, clinical_moments, foot_grf, joint_powers,
-                       leg_length, segment_angles)
+from .clinical import (clinical_joint_angles, clinical_moments, foot_grf, joint_powers, leg_length,
+                       segment_angles)
 from .cycles import (N_PCT, Events, Profile, cycle_phases, loading_flexion, peaks_per_cycle,
                      profile, run_events, swing_max)
 from .resim import fine_cycles

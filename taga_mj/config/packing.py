@@ -20,8 +20,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from .params import (Config, ConnectionParams, GroundParams, ImpedanceParams, MuscleParams,
-                     OscillatorParams, PassiveParams, RhythmicParams, SensoryParams,
-                     check_value)
+                     OscillatorParams, PassiveParams, RhythmicParams, SensoryParams, check_value)
 
 #: Groups in P, in order.
 PACKED_GROUPS: tuple[str, ...] = ("passive", "muscle", "ground", "oscillator", "connections",

@@ -21,15 +21,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..analysis import human  # noqa: E402
 from ..analysis.comparison import human_comparison  # noqa: E402
 from ..analysis.cycles import COLLISION_WINDOW_PCT, Profile, pearson_r, profile  # noqa: E402
+from ..analysis.gait import TRANSIENT_S, current_global_state  # noqa: E402
 from ..analysis.gait_analysis import GaitAnalysis, analyse, oscillator_state  # noqa: E402
 from ..analysis.run import load_run  # noqa: E402
+from ..files import write_bytes  # noqa: E402
 from ..model.body import segments as B  # noqa: E402
-from ..analysis.gait import TRANSIENT_S, current_global_state  # noqa: E402
 from ..model.neural.motor import MUSCLES  # noqa: E402
 from ..model.neural.rhythm import NEURONS, OSCILLATORS  # noqa: E402
-from ..files import write_bytes  # noqa: E402
 
 DPI = 110
 #: Fig. 6A: a stick figure every 0.2 s over the transient; Fig. 6B: every 0.01 s.
@@ -439,7 +440,6 @@ def fig14(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
 # -- the human comparison ------------------------------------------------------------------
 
 def fig_human(ga: GaitAnalysis, out_dir: Path) -> list[Path]:
-    from ..analysis import human
     H = human.curves()
     rows = {r.model: r for r in human_comparison(ga)}
     layout = (("hip_r", "knee_r", "ankle_r"),

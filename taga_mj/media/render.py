@@ -50,14 +50,17 @@ from typing import Any, Callable, NamedTuple, Sequence
 
 import numpy as np
 
-from ..model.body import segments as B
-from ..model.functions import f
 from ..analysis.gait import current_global_state
-from ..model.body.ground import Terrain
-from ..model.neural.rhythm import NEURONS, OSCILLATORS
-from ..errors import ConfigError
 from ..config.load import config_of_run
 from ..config.params import Config
+from ..errors import ConfigError
+from ..files import atomic_write
+from ..model.body import mjcf
+from ..model.body import segments as B
+from ..model.body.coords import Coordinates
+from ..model.body.ground import Terrain
+from ..model.functions import f
+from ..model.neural.rhythm import NEURONS, OSCILLATORS
 
 # -- OpenGL backend --------------------------------------------------------------------
 
@@ -648,8 +651,6 @@ class SceneParts(NamedTuple):
 
 def scene_parts(cfg: Config) -> SceneParts:
     import mujoco
-    from ..model.body import mjcf
-    from ..model.body.coords import Coordinates
     model = mjcf.load_model(cfg)
     geom = B.Geometry.from_params(cfg.body)
     return SceneParts(model, mujoco.MjData(model), Coordinates(cfg.body), Terrain(cfg.ground),
@@ -669,7 +670,6 @@ def _render(run: Run, out: Path, width, height, fps, speed, overlay, progress, t
     import imageio_ffmpeg
     import mediapy
     import mujoco
-    from ..files import atomic_write
 
     say = _say(progress)
     model, data, coords, terrain, body_weight, contact_geoms, floor_group = scene_parts(run.cfg)

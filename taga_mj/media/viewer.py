@@ -34,8 +34,12 @@ import time
 
 import numpy as np
 
-from ..model.body import segments as B
+from ..analysis.gait import current_global_state
 from ..config.params import Config
+from ..model.body import segments as B
+from ..sim.loop import RUNNING
+from ..sim.schedule import Pulse, Schedule
+from ..sim.simulate import Runner, fall_reason
 from .render import STATE_NAMES, add_force_arrows, add_terrain, scene_parts
 
 #: Screen refresh the loop aims at [Hz].
@@ -105,10 +109,6 @@ def main(cfg: Config, engine, controller, *, duration: float | None = None,
         raise ValueError(f"speed {speed:g} must be > 0")
     import mujoco
     import mujoco.viewer
-    from ..analysis.gait import current_global_state
-    from ..sim.loop import RUNNING
-    from ..sim.schedule import Pulse, Schedule
-    from ..sim.simulate import Runner, fall_reason
 
     model, data, coords, terrain, body_weight, contact_geoms, floor_group = scene_parts(cfg)
     recorder = getattr(controller, "record", None)

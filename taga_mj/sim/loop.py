@@ -43,15 +43,16 @@ from typing import NamedTuple
 import numpy as np
 from numba import objmode
 
-from ..model.body import segments as B
-from ..model.body.segments import N_JOINT, N_Q, N_SEG, BodyArrays, contact_points
-from ..model.neural.controller import U0, Work, derive, neural_controller, neural_rates
-from ..model.body.coords import CoordArrays, from_inertial, to_inertial
-from ..model.body.ground import ground_forces, update_latches
-from ..jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
 from ..config.packing import GROUND0, GROUND1, PASSIVE0, PASSIVE1, SENS0, SENS1
+from ..jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
+from ..model.body import segments as B
+from ..model.body.coords import CoordArrays, from_inertial, to_inertial
+from ..model.body.dynamics import RefWork, accelerations, new_ref_work, project_velocities
+from ..model.body.ground import ContactLatch, ground_forces, update_latches
 from ..model.body.passive import joint_angle, passive_torques
-from ..model.body.dynamics import RefWork, accelerations, project_velocities
+from ..model.body.segments import N_JOINT, N_Q, N_SEG, BodyArrays, contact_points
+from ..model.frame import BodyFrame
+from ..model.neural.controller import U0, Work, derive, neural_controller, neural_rates
 from .switching import (KINDS, N_SWITCH, TOL_T, crossed_breakpoint, earliest_change,
                         next_time_event, switch_values)
 
@@ -215,7 +216,6 @@ class Scratch(NamedTuple):
 def new_scratch(n_x: int, n_c: int) -> Scratch:
     """A zeroed :class:`Scratch` for n_x positions (and velocities) and n_c controller
     states."""
-    from ..model.body.dynamics import new_ref_work
     z = np.zeros
     fields = dict(pos=(4, 2), vel=(4, 2), r=(4, 2), F_g=(4, 2), T_p=N_JOINT, T_a=N_JOINT,
                   T_tmp=N_JOINT, added=14, kx=(4, n_x), kv=(4, n_x), kc=(4, n_c), x0=n_x,
@@ -260,8 +260,6 @@ def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, added: np.ndarray)
 
 def _python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc):
     """Object-mode call of the user's Python controller (slot set by simulate)."""
-    from ..model.frame import BodyFrame
-    from ..model.body.ground import ContactLatch
     fr = BodyFrame(q.copy(), qd.copy(), pos.copy(), vel.copy(), F_g.copy(),
                    ContactLatch(engaged.copy(), x_rest.copy()), T_p.copy())
     ta, rate = PYTHON_CONTROLLER[0](t, fr, c.copy())

@@ -22,11 +22,15 @@ from typing import Callable
 
 import numpy as np
 
-from ..model.body import segments as B
 from . import loop
-from .state import Controller, Engine, SimState
+from ..config.packing import pack
+from ..errors import ConfigError
 from ..files import save_npz
+from ..model.body import segments as B
+from ..model.neural.controller import NeuralController, new_work, record_fields
 from .loop import PELVIS_MIN_HEIGHT
+from .schedule import Schedule, compile_schedule
+from .state import Controller, Engine, SimState
 
 
 #: Longest stretch of simulated time per call of the compiled loop [s].
@@ -52,7 +56,6 @@ _REASONS = {
 
 def controller_kind(controller: Controller) -> tuple[int, dict | None]:
     """How the loop runs ``controller``: NEURAL, TORQUE (with its data) or PYTHON."""
-    from ..model.neural.controller import NeuralController
     if type(controller) is NeuralController:
         return loop.NEURAL, None
     spec = getattr(controller, "torque_spec", None)
@@ -67,9 +70,6 @@ class Runner:
     :class:`SimState` in place; :func:`simulate` and every engine's ``step`` use it."""
 
     def __init__(self, engine: Engine, controller: Controller, schedule=None):
-        from ..model.neural.controller import new_work
-        from ..config.packing import pack
-        from .schedule import Schedule, compile_schedule
         self.engine, self.controller = engine, controller
         kind, torque = controller_kind(controller)
         n_c = int(getattr(controller, "n_state", 0))
@@ -356,7 +356,6 @@ def concatenate(parts: list[SimResult]) -> SimResult:
 
 def _extras(rows: np.ndarray, c: np.ndarray, dc: np.ndarray) -> dict[str, np.ndarray]:
     """The controller intermediates of the records (:class:`ControllerRecord` fields)."""
-    from ..model.neural.controller import record_fields
     col = lambda a, w: rows[:, a:a + w]  # noqa: E731
     return record_fields(c, dc, col(loop.R_Q27, 14), col(loop.R_S, 14), col(loop.R_ANGLE, 8),
                          col(loop.R_CONTACT, 6), col(loop.R_SG, 8), col(loop.R_TMR, 20),
@@ -379,7 +378,6 @@ def read_state(path: str | os.PathLike, n_state: int, what: str = "--resume") ->
     missing, damaged or foreign file, or one with another number of controller states
     than ``n_state``, is a :class:`~taga_mj.errors.ConfigError` naming it."""
     import zipfile
-    from ..errors import ConfigError
     if not os.path.isfile(path):
         raise ConfigError(f"{what}: {path} does not exist (give DIR/state.npz of a run)")
     try:

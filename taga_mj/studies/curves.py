@@ -25,6 +25,10 @@ from typing import Any
 
 import numpy as np
 
+from . import experiment as E
+from ..files import atomic_write, save_json
+from .pool import Workers
+
 U0_GRID = tuple(np.round(np.arange(3.0, 12.01, 0.5), 2))
 PERIOD_GRID = tuple(np.round(np.arange(0.90, 1.401, 0.02), 3))
 AMPLITUDE = 1.0
@@ -34,7 +38,6 @@ CONVERGED_CV = 0.01
 
 
 def _speed(u0: float) -> dict[str, Any]:
-    from . import experiment as E
     exp = E.from_dict({"name": f"u0-{u0:g}", "duration": DURATION,
                        "start": {"from": "limit_cycle"},
                        "u0": {"course": [[0.0, 6.0], [2.0, 6.0], [4.0, u0]]}})
@@ -48,7 +51,6 @@ def _speed(u0: float) -> dict[str, Any]:
 
 
 def _entrain(period: float) -> dict[str, Any]:
-    from . import experiment as E
     exp = E.from_dict({"name": f"entrain-{period:g}", "duration": DURATION,
                        "start": {"from": "limit_cycle"},
                        "periodic": [{"neurons": ["hip_flex_r", "hip_ext_l"], "amplitude": AMPLITUDE,
@@ -84,7 +86,6 @@ def run(*, jobs: int | None = None, progress: bool = True) -> dict[str, Any]:
     t0 = time.perf_counter()
     todo = [("speed", float(u)) for u in U0_GRID] + [("entrain", float(T)) for T in PERIOD_GRID]
     speed, entrain = [], []
-    from .pool import Workers
     with Workers(jobs) as workers:
         for i, (kind, r) in enumerate(workers.ordered(_job, todo), 1):
             (speed if kind == "speed" else entrain).append(r)
@@ -105,7 +106,6 @@ def plot(result: dict[str, Any], path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from ..files import atomic_write
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
     sp = [r for r in result["speed"] if r["speed_mps"] is not None]
     fell = [r["u0"] for r in result["speed"] if r["speed_mps"] is None]
@@ -136,7 +136,6 @@ def plot(result: dict[str, Any], path: Path) -> None:
 
 
 def main(out: Path, *, jobs: int | None = None) -> int:
-    from ..files import save_json
     result = run(jobs=jobs)
     save_json(out / "curves.json", result)
     plot(result, out / "curves.png")

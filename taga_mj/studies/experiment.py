@@ -78,11 +78,21 @@ from typing import Any
 
 import numpy as np
 
-from ..model.body import segments as B
-from ..errors import ConfigError
+from . import sweep
+from ..analysis import run as stored_run
+from ..analysis.gait import foot_events, loaded_from_events, run_metrics
 from ..config.load import load_config, read_toml
 from ..config.params import Config, apply_overrides
-from ..sim.schedule import PeriodicInput
+from ..errors import ConfigError
+from ..files import save_json
+from ..model.body import segments as B
+from ..model.neural.controller import NeuralController
+from ..model.neural.rhythm import NEURONS
+from ..sim.engines.factory import ENGINES, default_mode, make_engine
+from ..sim.engines.mujoco import CONTACT_MODELS, INTEGRATORS, MODES
+from ..sim.schedule import PeriodicInput, Pulse, Schedule
+from ..sim.simulate import concatenate, read_state, settled_state, simulate
+from .sweep import Sweep
 
 #: Cycle periods within this fraction of the reference count as recovered / settled.
 RECOVERY_TOL = 0.01
@@ -200,8 +210,6 @@ def _choices() -> dict[str, tuple[str, ...]]:
     """The allowed values of the choice keys: the starts, and the engines' own lists
     (:data:`taga_mj.engine_model.ENGINES`, :data:`taga_mj.mj_engine.MODES`,
     ``INTEGRATORS``, ``CONTACT_MODELS``)."""
-    from ..sim.engines.factory import ENGINES
-    from ..sim.engines.mujoco import CONTACT_MODELS, INTEGRATORS, MODES
     return {"start.from": _STARTS, "engine.engine": ENGINES, "engine.mode": MODES,
             "engine.integrator": tuple(INTEGRATORS), "engine.contact": CONTACT_MODELS}
 
@@ -243,7 +251,6 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
     """An :class:`Experiment` from the parsed TOML of an experiment file; every key is
     checked (ConfigError naming it) and the configuration is built once, so a bad
     ``[set]`` value or terrain is refused here too."""
-    from ..model.neural.rhythm import NEURONS
     _check_table(source, data, _TOP)
     for k in ("name", "duration"):
         if k not in data:
@@ -302,7 +309,6 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         if any(b[0] <= a[0] for a, b in zip(u0, u0[1:])):
             raise ConfigError("u0.course: times must increase strictly")
     if "sweep" in data:         # checked as the sweep runner reads it, before anything runs
-        from .sweep import Sweep
         Sweep.from_spec(data["sweep"], base=load_config(data.get("config", "default"),
                                                         default="default"))
     periodic = []
@@ -338,7 +344,6 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
 
 def _mode(eng: dict) -> str:
     """[engine] mode, or :func:`taga_mj.engine_model.default_mode`."""
-    from ..sim.engines.factory import default_mode
     if "mode" in eng:
         return eng["mode"]
     return default_mode(eng.get("integrator", "rk4"), eng.get("contact", "paper"),
@@ -393,7 +398,6 @@ class ExperimentResult:
 
 
 def _engine(exp: Experiment, cfg: Config):
-    from ..sim.engines.factory import make_engine
     return make_engine(cfg, exp.engine, mode=exp.mode, integrator=exp.integrator,
                        contact=exp.contact)
 
@@ -401,7 +405,6 @@ def _engine(exp: Experiment, cfg: Config):
 def right_heel_strikes(res) -> np.ndarray:
     """Times of the right heel strikes of a run, at the integration step (from its
     contact events; :func:`taga_mj.gait.foot_events`)."""
-    from ..analysis.gait import foot_events, loaded_from_events
     t = np.arange(int(round(res.t[-1] / res.dt)) + 1) * res.dt + res.t[0]
     loaded = loaded_from_events(res.contact_initial, res.contact_events, t)
     return foot_events(t, loaded, "r").strike_t
@@ -414,7 +417,6 @@ def start_state(exp: Experiment, controller, say=None):
     apply from the start on, as a change made on the limit cycle; a terrain's x0 is in
     world metres, and the settled walker starts about 1.1 m/s x settle along). The clock
     of a given start is set to 0."""
-    from ..sim.simulate import read_state
     if exp.start == "list_K":
         return None
     if exp.start == "run":
@@ -436,9 +438,6 @@ def _settled(base: Config, settle: float, engine: str, mode: str, integrator: st
     (configuration, settle, engine options): the walk is deterministic, so the points of
     a sweep or a curve that share it (each a whole experiment) do not walk it again.
     Callers copy it. ``name`` only labels the error of a configuration that falls."""
-    from ..model.neural.controller import NeuralController
-    from ..sim.engines.factory import make_engine
-    from ..sim.simulate import settled_state
     eng = make_engine(base, engine, mode=mode, integrator=integrator, contact=contact)
     return settled_state(eng, NeuralController(base), settle, f"configuration {name!r}")
 
@@ -460,7 +459,6 @@ def push_times(exp: Experiment, strikes: np.ndarray, period: float) -> list[floa
 
 
 def schedule_of(exp: Experiment, times: list[float]):
-    from ..sim.schedule import Pulse, Schedule
     pulses = tuple(Pulse(p.segment, t, t + p.length, p.fx, p.fy, p.torque)
                    for p, t in zip(exp.pushes, times))
     return Schedule(pulses=pulses, u0=exp.u0, periodic=exp.periodic)
@@ -478,7 +476,6 @@ def loaded_config(cfg: Config, loads: tuple[Load, ...]) -> Config:
 
 def _simulate_with_loads(exp, cfg, controller_of, state, schedule, say):
     """The perturbed run, split at each load's time into runs of the body as loaded so far."""
-    from ..sim.simulate import concatenate, simulate
     times = sorted({ld.t for ld in exp.loads})
     edges = [0.0] + times + [exp.duration]
     parts, st = [], state
@@ -497,8 +494,6 @@ def _simulate_with_loads(exp, cfg, controller_of, state, schedule, say):
 def run(exp: Experiment, *, progress: bool = False) -> ExperimentResult:
     """Run ``exp``: the unperturbed run, then the perturbed one from the same start."""
     import sys
-    from ..model.neural.controller import NeuralController
-    from ..sim.simulate import simulate
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None
     cfg, flat = exp.configuration(), exp.configuration(terrain=False)
     ctrl = NeuralController(flat)
@@ -544,7 +539,6 @@ def recovery(periods_t: np.ndarray, periods: np.ndarray, t0: float, ref: float,
 
 def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]:
     """What was applied; whether and when the gait recovered (see the module docstring)."""
-    from ..analysis.gait import run_metrics
     m0 = run_metrics(base)
     s0 = right_heel_strikes(base)
     out: dict[str, Any] = {
@@ -605,8 +599,6 @@ def write(result: ExperimentResult, out: str | Path) -> list[Path]:
     """The usual run outputs of the perturbed run (or the unperturbed one, when there is
     nothing to perturb) in ``out``, the unperturbed run in ``out/unperturbed``, and
     ``out/experiment.json``."""
-    from ..files import save_json
-    from ..analysis.gait import nan_to_none
     out = Path(out)
     written = []
     main = result.perturbed if result.perturbed is not None else result.baseline
@@ -631,10 +623,9 @@ def _json_safe(x):
 def write_run(res, exp: Experiment, out: Path) -> list[Path]:
     """metrics.json, trajectory.npz and state.npz of one run (as ``taga-mj walk``,
     :func:`taga_mj.simulate.write_run`)."""
-    from ..analysis.run import RUN_FILES, write_run as write
-    write(out, res, exp.configuration(), mode=exp.mode, integrator=exp.integrator,
-          contact=exp.contact, controller="neural", experiment=exp.name)
-    return [Path(out) / f for f in RUN_FILES]
+    stored_run.write_run(out, res, exp.configuration(), mode=exp.mode, integrator=exp.integrator,
+                         contact=exp.contact, controller="neural", experiment=exp.name)
+    return [Path(out) / f for f in stored_run.RUN_FILES]
 
 
 # -- sweeps over an experiment ---------------------------------------------------------------
@@ -669,7 +660,6 @@ class ExperimentTask:
 def run_sweep(exp: Experiment, source: str, out: str | Path, **kw) -> dict[str, Any]:
     """Run the experiment at every point of its ``[sweep]`` table
     (:func:`taga_mj.sweep.run_sweep`; ``kw``: jobs, dask, resume, progress)."""
-    from . import sweep
     if not exp.sweep:
         raise ConfigError(f"experiment {exp.name} has no [sweep] table")
     spec = sweep.Sweep.from_spec(exp.sweep, base=exp.configuration())

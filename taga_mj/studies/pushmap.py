@@ -27,6 +27,15 @@ from typing import Any
 
 import numpy as np
 
+from ..config.load import load_config
+from ..files import atomic_write, save_json
+from ..model.neural.controller import NeuralController
+from ..sim.engines.factory import make_engine
+from ..sim.schedule import Schedule, impulse_pulse
+from ..sim.simulate import settled_state, simulate
+from .experiment import recovery, right_heel_strikes
+from .pool import Workers
+
 N_PHASES = 20
 PUSH_LENGTH = 0.1
 EXPAND_NS = (5.0, 10.0, 20.0, 40.0, 80.0)
@@ -43,7 +52,6 @@ class Setup:
 
 
 def _engine(cfg, setup):
-    from ..sim.engines.factory import make_engine
     return make_engine(cfg, integrator=setup.integrator)
 
 
@@ -51,10 +59,6 @@ def reference(setup: Setup):
     """(start state, time of the right heel strike the phases count from, period):
     the state after ``settle`` s from list K, the first right heel strike at least 0.5 s
     later, and the mean of the unperturbed cycle periods after it."""
-    from ..model.neural.controller import NeuralController
-    from .experiment import right_heel_strikes
-    from ..config.load import load_config
-    from ..sim.simulate import settled_state, simulate
     cfg = load_config(setup.config)
     st = settled_state(_engine(cfg, setup), NeuralController(cfg), setup.settle,
                        f"configuration {setup.config!r}")
@@ -67,11 +71,6 @@ def reference(setup: Setup):
 def survives(setup: Setup, state, t_strike: float, period: float, phase: float,
              impulse: float) -> dict[str, Any]:
     """One push of ``impulse`` N s (+ forward) at ``phase`` percent after ``t_strike``."""
-    from ..model.neural.controller import NeuralController
-    from .experiment import recovery, right_heel_strikes
-    from ..config.load import load_config
-    from ..sim.schedule import Schedule, impulse_pulse
-    from ..sim.simulate import simulate
     cfg = load_config(setup.config)
     t_on = t_strike + phase / 100.0 * period
     sched = Schedule(pulses=(impulse_pulse(SEGMENT, t_on, (impulse, 0.0), PUSH_LENGTH),))
@@ -119,7 +118,6 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
     state, t_strike, period = reference(setup)
     jobs_ = [(setup, state, t_strike, period, float(p), d) for p in phases for d in (1, -1)]
     rows = []
-    from .pool import Workers
     with Workers(jobs) as workers:
         for i, r in enumerate(workers.ordered(search, jobs_), 1):
             rows.append(r)
@@ -139,7 +137,6 @@ def plot(result: dict[str, Any], path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from ..files import atomic_write
     ph = np.asarray(result["phase_pct"])
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(ph, result["max_forward_Ns"], "o-", color="tab:red", label="forward")
@@ -156,7 +153,6 @@ def plot(result: dict[str, Any], path: Path) -> None:
 
 
 def main(out: Path, *, jobs: int | None = None) -> int:
-    from ..files import save_json
     result = run(jobs=jobs)
     save_json(out / "push_map.json", {k: v for k, v in result.items()})
     plot(result, out / "push_map.png")

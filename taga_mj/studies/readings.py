@@ -48,6 +48,9 @@ import numpy as np
 
 from ..config.load import load_config
 from ..config.params import apply_overrides
+from ..files import save_json, write_text
+from .pool import Point
+from .sweep import EXIT_INTERRUPTED, Sweep, WalkTask, run_sweep
 
 #: Simulated seconds of the screen, and of the confirmation of each survivor.
 SCREEN_S = 4.0
@@ -295,7 +298,6 @@ ENGINE = {"engine": "mujoco", "mode": "coupled", "integrator": "rk4"}
 
 
 def _task(duration: float, sets: Sequence[str], engine: Mapping[str, str] | None = None):
-    from .sweep import WalkTask
     return WalkTask(config="paper", duration=duration, sets=tuple(sets),
                     **{**ENGINE, **dict(engine or {})})
 
@@ -313,8 +315,6 @@ def run(out: Path, *, jobs: int | None = None, dask: Any = None, resume: bool = 
     survivors; returns what readings.json holds. ``engine``: WalkTask's engine fields
     over :data:`ENGINE` (e.g. ``{"mode": "coupled"}`` with ``sets`` holding
     ``sim.switching=located``)."""
-    from .pool import Point
-    from .sweep import Sweep, run_sweep
     readings = READINGS if readings is None else tuple(readings)
     t0 = time.perf_counter()
     base = load_config("paper", sets)
@@ -445,7 +445,6 @@ def results_markdown(result: Mapping[str, Any], longest: int = 10) -> str:
 
 
 def write_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
-    from ..files import write_text
     cols = list(dict.fromkeys(k for r in rows for k in r))
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
@@ -457,8 +456,6 @@ def write_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
 def main(out: Path, *, jobs: int | None = None, dask: Any = None, resume: bool = False,
          sets: Sequence[str] = ()) -> int:
     """``taga-mj experiment readings``: run, write OUT/readings.csv, .json and .md."""
-    from ..files import save_json, write_text
-    from .sweep import EXIT_INTERRUPTED
     out = Path(out)
     try:
         result = run(out, jobs=jobs, dask=dask, resume=resume, sets=sets)

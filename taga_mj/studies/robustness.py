@@ -40,8 +40,14 @@ from typing import Any
 
 import numpy as np
 
+from ..analysis.gait import run_metrics
 from ..config.load import load_config
-from ..config.params import Config
+from ..config.params import Config, apply_overrides
+from ..files import save_json, write_text
+from ..model.neural.controller import NeuralController
+from ..sim.engines.factory import make_engine
+from ..sim.simulate import settled_state, simulate
+from .pool import Workers
 
 #: group label -> (configuration group, fields scaled together, the paper's range).
 GROUPS: dict[str, tuple[str, tuple[str, ...], tuple[float, float]]] = {
@@ -92,16 +98,12 @@ class Setup:
 
 
 def _engine(cfg: Config, setup: Setup):
-    from ..sim.engines.factory import make_engine
     return make_engine(cfg, mode=setup.mode, integrator=setup.integrator)
 
 
 def walks(cfg: Config, setup: Setup, state=None) -> dict[str, Any]:
     """Run ``setup.horizon`` s from ``state`` (None: list K): no fall, and the strides
     after the first half of the run (at most 10 s) have a CV below CONVERGED_CV."""
-    from ..model.neural.controller import NeuralController
-    from ..analysis.gait import run_metrics
-    from ..sim.simulate import simulate
     res = simulate(_engine(cfg, setup), NeuralController(cfg), setup.horizon, state=state)
     t0 = 0.0 if state is None else state.t
     m = run_metrics(res, transient=t0 + min(10.0, setup.horizon / 2))
@@ -114,8 +116,6 @@ def walks(cfg: Config, setup: Setup, state=None) -> dict[str, Any]:
 
 def limit_cycle_state(setup: Setup):
     """The unchanged gait's state after ``settle`` s from list K."""
-    from ..model.neural.controller import NeuralController
-    from ..sim.simulate import settled_state
     cfg = setup.load()
     return settled_state(_engine(cfg, setup), NeuralController(cfg), setup.settle,
                          f"configuration {setup.config!r}")
@@ -161,7 +161,6 @@ def bisect_side(job) -> dict[str, Any]:
 def ic_run(job) -> dict[str, Any]:
     """One seeded perturbation of list K's angles and angular velocities."""
     sigma, seed, setup, period0 = job
-    from ..config.params import apply_overrides
     cfg = setup.load()
     rng = np.random.default_rng([seed, int(round(sigma * 1e6))])
     ic = cfg.initial
@@ -191,7 +190,6 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
                  for side in ("low", "high")]
     ic_jobs = [(s, k, setup, base["cycle_period_s"]) for s in ic_sigmas for k in range(ic_seeds)]
     sides, ics = [], []
-    from .pool import Workers
     with Workers(jobs) as workers:
         for i, r in enumerate(workers.ordered(bisect_side, side_jobs), 1):
             sides.append(r)
@@ -247,7 +245,6 @@ def markdown(result: dict[str, Any]) -> str:
 
 def main(out: Path, *, jobs: int | None = None) -> int:
     """``taga-mj experiment robustness``: run, write OUT/robustness.json and .md."""
-    from ..files import save_json, write_text
     result = run(jobs=jobs)
     save_json(out / "robustness.json", result)
     md = markdown(result)

@@ -51,7 +51,13 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 from . import robustness as R
+from ..analysis.gait import run_metrics
 from ..files import save_json, write_text
+from ..model.neural.controller import NeuralController
+from ..sim.simulate import simulate
+from .pool import Workers
+from .readings import READINGS
+from .sweep import EXIT_INTERRUPTED
 
 #: (name, words, engine options of robustness.Setup, overrides).
 SETTINGS: tuple[tuple[str, str, Mapping[str, str], tuple[str, ...]], ...] = (
@@ -145,7 +151,6 @@ def walkers_from(results: Mapping[str, Path]) -> list[dict[str, Any]]:
                         f"{b['symbol']} {b['printed']} -> {b['misread']}",
                         sets_of(a) + sets_of(b), "transcription pair", setting)
         else:                                            # readings.json
-            from .readings import READINGS
             for r in d["rows"]:
                 if r.get("confirm_status") == "walking":
                     over: dict[str, Any] = {}
@@ -165,9 +170,6 @@ def setup_of(c: Candidate, setting: str) -> R.Setup:
 
 
 def _walk(setup: R.Setup) -> dict[str, Any]:
-    from ..model.neural.controller import NeuralController
-    from ..analysis.gait import run_metrics
-    from ..sim.simulate import simulate
     cfg = setup.load()
     res = simulate(R._engine(cfg, setup), NeuralController(cfg), WALK_S)
     m = run_metrics(res)
@@ -282,7 +284,6 @@ def run(out: str | Path, *, jobs: int | None = None, resume: bool = False,
     """Run (or resume) the scorecard in ``out``; returns what scorecard.json holds.
     ``ranged``: labels of candidates whose ranges are measured besides the named and the
     ``n_ranged`` best (in every setting), in the settings ``range_settings``."""
-    from .pool import Workers
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else (lambda s: None)
     out = Path(out)
     t0 = time.perf_counter()
@@ -503,7 +504,6 @@ def csv_text(res: Mapping[str, Any]) -> str:
 
 def main(out: Path, *, jobs: int | None = None, resume: bool = False) -> int:
     """``taga-mj experiment scorecard``: run, write OUT/scorecard.json, .md and .csv."""
-    from .sweep import EXIT_INTERRUPTED
     try:
         res = run(out, jobs=jobs, resume=resume)
     except KeyboardInterrupt:

@@ -61,12 +61,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
-from ..files import plain_json, save_json, write_text
-from .pool import Point, add_execution_args, check_execution, run_points
-from ..analysis.gait import TRANSIENT_S
-from ..errors import ConfigError
+from ..analysis.gait import TRANSIENT_S, nan_to_none, run_metrics
 from ..config.load import load_config, read_toml
 from ..config.params import apply_overrides, paper_config
+from ..errors import ConfigError
+from ..files import plain_json, save_json, writable_dir, write_text
+from ..model.neural.controller import NeuralController
+from ..sim.engines.factory import default_mode, make_engine
+from ..sim.simulate import simulate
+from .pool import Point, add_execution_args, check_execution, run_points
 
 #: Exit status of the command line after Ctrl-C (128 + SIGINT).
 EXIT_INTERRUPTED = 130
@@ -214,7 +217,6 @@ class WalkTask:
     def __post_init__(self):
         object.__setattr__(self, "sets", tuple(self.sets))
         if self.mode is None:
-            from ..sim.engines.factory import default_mode
             object.__setattr__(self, "mode", default_mode(self.integrator, self.contact,
                                                           self.engine))
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
@@ -228,7 +230,6 @@ class WalkTask:
     def check(self, points: Sequence[Point]) -> None:
         """Refuse, before anything runs, a point that does not apply to the base
         configuration or engine options that do not go together."""
-        from ..sim.engines.factory import make_engine
         cfg = self.base()
         check_points(points, cfg)
         try:
@@ -239,10 +240,6 @@ class WalkTask:
                               f"{self.integrator}, contact {self.contact}: {e}") from None
 
     def __call__(self, point: Point) -> dict[str, Any]:
-        from ..model.neural.controller import NeuralController
-        from ..sim.engines.factory import make_engine
-        from ..analysis.gait import nan_to_none, run_metrics
-        from ..sim.simulate import simulate
         cfg = apply_overrides(self.base(), point.params, source=f"sweep {point.id}")
         engine = make_engine(cfg, self.engine, mode=self.mode, integrator=self.integrator,
                              contact=self.contact)
@@ -545,7 +542,6 @@ def main(argv: Sequence[str] | None = None, *, task: Callable | None = None) -> 
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     try:
-        from ..files import writable_dir
         writable_dir(args.out)
         spec, task_fields = read_sweep_file(args.file)
         if task is None:

@@ -70,9 +70,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
-from ..errors import ConfigError
 from ..config.load import load_config
 from ..config.params import Config, apply_overrides
+from ..errors import ConfigError
+from ..files import save_json, write_text
+from .pool import Point
+from .sweep import EXIT_INTERRUPTED, Sweep, WalkTask, read_run, run_sweep
 
 #: Stage 1 walk [s] (the published values fall at 1.233 s).
 SHORT_S = 4.0
@@ -315,14 +318,11 @@ def all_misreadings(base: Config | None = None,
 # -- the campaign ---------------------------------------------------------------------
 
 def _walk_task(duration: float, sets: Sequence[str], engine: Mapping[str, str]):
-    from .sweep import WalkTask
     return WalkTask(config="paper", duration=duration, sets=tuple(sets), **engine)
 
 
 def _sweep(stage: str, points: list[tuple[str, dict[str, float]]], meta: Mapping[str, Any]):
     """A :class:`taga_mj.sweep.Sweep` of named points (``stage-0007``)."""
-    from .pool import Point
-    from .sweep import Sweep
     width = max(4, len(str(len(points) - 1)))
     pts = tuple(Point(f"{stage}-{i:0{width}d}", i, params) for i, (_, params) in
                 enumerate(points))
@@ -333,14 +333,12 @@ def _sweep(stage: str, points: list[tuple[str, dict[str, float]]], meta: Mapping
 def _stage(name: str, task, points, out: Path, meta, *, jobs, dask, resume, progress,
            say) -> dict[str, dict]:
     """Run one stage (a sweep in ``out/name``); the run records by point label."""
-    from .sweep import run_sweep
     sweep = _sweep(name, points, meta)
     t0 = time.perf_counter()
     if points:
         run_sweep(task, sweep, out / name, jobs=jobs, dask=dask, resume=resume,
                   progress=progress)
     recs = {}
-    from .sweep import read_run
     for (label, _), p in zip(points, sweep.points):
         recs[label] = read_run(out / name / "runs" / f"{p.id}.json")
     say(f"transcriptions {name}: {len(points)} runs in {time.perf_counter() - t0:.0f} s")
@@ -571,8 +569,6 @@ def main(out: Path, *, jobs: int | None = None, dask: Any = None, resume: bool =
     """``taga-mj experiment transcriptions``: run (or resume) the campaign, write
     OUT/transcriptions.json, .csv, _pairs.csv and .md. Exit status 130 after Ctrl-C
     (the finished runs kept; rerun with --resume)."""
-    from ..files import save_json, write_text
-    from .sweep import EXIT_INTERRUPTED
     try:
         res = run(out, jobs=jobs, dask=dask, resume=resume, sets=sets)
     except KeyboardInterrupt:

@@ -122,17 +122,23 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from . import sweep
-from .pool import Point, Workers, add_execution_args, check_execution, run_points
-from ..files import atomic_write, plain_json, save_json, writable_dir, write_text
+from ..analysis import human
 from ..analysis.comparison import compare_curve, human_comparison, scalar_comparison
-from ..analysis.gait import TRANSIENT_S
+from ..analysis.gait import TRANSIENT_S, run_metrics
 from ..analysis.gait_analysis import analyse
 from ..analysis.run import Run, load_run
-from ..errors import ConfigError
 from ..config.load import load_config
 from ..config.params import (GROUPS, SWITCHING, Config, ConnectionParams, ImpedanceParams,
                              OscillatorParams, RhythmicParams, SensoryParams, apply_overrides,
                              paper_config)
+from ..errors import ConfigError
+from ..files import atomic_write, plain_json, save_json, writable_dir, write_text
+from ..model.neural.controller import NeuralController
+from ..sim.engines.factory import default_mode, make_engine
+from ..sim.engines.mujoco import INTEGRATORS
+from ..sim.simulate import simulate
+from .experiment import Experiment, write_run
+from .pool import Point, Workers, add_execution_args, check_execution, run_points
 
 EXIT_INTERRUPTED = sweep.EXIT_INTERRUPTED
 OBJECTIVES = ("paper", "human")
@@ -365,7 +371,6 @@ def human_terms(ga) -> dict[str, float]:
     (:class:`taga_mj.analysis.GaitAnalysis`), and for the record each joint's RMS [deg],
     r and the fraction of the cycle within one SD (``<joint>_rms_deg``, ``<joint>_r``,
     ``<joint>_within_1sd``), the GRF's RMS [BW] and r."""
-    from ..analysis import human
     H, N = human.curves(), human.normative()
     out: dict[str, float] = {}
     for joint, prof in ANGLE_TERMS:
@@ -407,7 +412,6 @@ class TuneTask:
 
     def __post_init__(self):
         if self.mode is None:
-            from ..sim.engines.factory import default_mode
             object.__setattr__(self, "mode", default_mode(self.integrator, self.contact,
                                                           self.engine))
         if self.objective not in OBJECTIVES:
@@ -416,7 +420,6 @@ class TuneTask:
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
                 and self.duration > 0):
             raise ConfigError(f"tune --duration: {self.duration!r} must be a number > 0 s")
-        from ..sim.engines.mujoco import INTEGRATORS
         if self.integrator not in INTEGRATORS:
             raise ConfigError(f"tune --integrator: {self.integrator!r}; choose one of "
                               f"{', '.join(INTEGRATORS)}")
@@ -428,16 +431,12 @@ class TuneTask:
         """The :class:`~taga_mj.simulate.SimResult` of ``cfg`` walked from list K
         (Ctrl-C raises KeyboardInterrupt from :func:`~taga_mj.simulate.simulate`: an
         interrupted walk is no result)."""
-        from ..model.neural.controller import NeuralController
-        from ..sim.engines.factory import make_engine
-        from ..sim.simulate import simulate
         engine = make_engine(cfg, self.engine, mode=self.mode, integrator=self.integrator,
                              contact=self.contact)
         return simulate(engine, NeuralController(cfg), self.duration,
                         record_dt=cfg.sim.record_dt)
 
     def __call__(self, point: Point) -> dict[str, Any]:
-        from ..analysis.gait import run_metrics
         cfg = apply_overrides(paper_config(), {**point.params, "sim.switching": self.switching},
                               source=f"tune {point.id}")
         res = self.walk(cfg)
@@ -895,7 +894,6 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
     (:func:`taga_mj.analysis.human_comparison`) and the scalar metrics. With ``out``,
     the walk is written there as ``taga-mj walk`` writes it."""
     import tempfile
-    from .experiment import Experiment, write_run
     task = TuneTask("human") if task is None else task
     cfg = load_config(str(config))
     diff = _changed(cfg)
@@ -968,7 +966,6 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="candidates per generation (default 4 + 3 ln n)")
     ap.add_argument("--sigma0", type=float, default=DEFAULT_SIGMA0, metavar="X",
                     help=f"initial step in log-factor units (default {DEFAULT_SIGMA0:g})")
-    from ..sim.engines.mujoco import INTEGRATORS
     ap.add_argument("--integrator", choices=tuple(INTEGRATORS), default="rk4",
                     help="MuJoCo's integrator for the candidates (default rk4; implicitfast "
                          "is about 2.5x faster a step: check the best on rk4)")
