@@ -27,6 +27,8 @@ import tempfile
 import time
 from typing import Any
 
+import mujoco
+import numba
 import numpy as np
 
 from .config.load import load_config
@@ -82,7 +84,6 @@ class _Bare:
         self.st = self.eng.initial(ZeroTorques())
 
     def us_per_step(self, n_steps: int) -> float:
-        import mujoco
         m = self.eng.model
         d = mujoco.MjData(m)
         d.qpos[:], d.qvel[:] = self.eng.coords.from_inertial(self.st.q, self.st.qd)
@@ -254,8 +255,6 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
             coupled_over_bare_ratio=s["coupled"]["over_bare"],
             reference_realtime_factor=s["reference"]["realtime_factor"],
             reference_over_bare_ratio=s["reference"]["over_bare"])
-    import mujoco
-    import numba
     out["machine"] = {"platform": platform.platform(), "processor": platform.processor(),
                       "threads_env": {v: os.environ.get(v) for v in ONE_THREAD},
                       "python": platform.python_version(), "cpu_pinned": cpu,

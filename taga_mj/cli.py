@@ -8,7 +8,11 @@ is written.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import importlib
+import inspect
 import json
+import os
 import sys
 import zipfile
 from pathlib import Path
@@ -120,8 +124,6 @@ ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floqu
 
 def cmd_experiment(args) -> int:
     if args.experiment in ANALYSES:
-        import importlib
-        import inspect
         mod = importlib.import_module(f".{ANALYSES[args.experiment]}", __package__)
         takes = inspect.signature(mod.main).parameters
         if args.set and "sets" not in takes:
@@ -152,7 +154,6 @@ def cmd_experiment(args) -> int:
     if args.dask or args.resume:
         raise ConfigError("--dask and --resume apply to an experiment with a [sweep] table")
     if args.set:
-        import dataclasses
         exp = dataclasses.replace(exp, sets={**exp.sets, **dict(map(parse_set, args.set))})
         exp.configuration()                  # a bad --set is refused before anything runs
     out = writable_dir(args.out if args.out else f"renders/experiments/{exp.name}")
@@ -274,7 +275,6 @@ def cmd_compare_engines(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    import os
     if any(os.environ.get(v) != "1" for v in bench.ONE_THREAD):
         # one core: BLAS thread pools (started when numpy was imported) must not spin
         # beside the timed loop; start again with them limited to one thread

@@ -30,8 +30,10 @@ import glob
 import hashlib
 import os
 import re
+import tempfile
 from pathlib import Path
 
+import mujoco
 import numba
 from numba import njit, types
 
@@ -78,7 +80,6 @@ def _cache_dir() -> str:
 def _writable_cache_dir() -> str:
     """:func:`_cache_dir`, or a folder under the system's temporary directory when the
     home cache cannot be written (a read-only home, a sandbox)."""
-    import tempfile
     for path in (_cache_dir(), os.path.join(tempfile.gettempdir(), "taga-mj-numba",
                                              _source_hash())):
         try:
@@ -133,7 +134,6 @@ def cache_dir() -> str:
 # -- MuJoCo's C API ---------------------------------------------------------------
 
 def _libmujoco() -> str:
-    import mujoco
     hits = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*")) +
                   glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*.dylib")) +
                   glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "mujoco*.dll")))

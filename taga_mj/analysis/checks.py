@@ -8,6 +8,7 @@ scripts/reference_invariants.py).
 from __future__ import annotations
 
 import dataclasses
+import sys
 
 import numpy as np
 
@@ -185,7 +186,6 @@ def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 
 def _probe_main() -> None:
     """``python -m taga_mj.checks OUT.npz SEED N``: write :func:`kernel_probe` (used by
     tests/test_compiled.py in a child process with ``NUMBA_DISABLE_JIT=1``)."""
-    import sys
     out, seed, n = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
     res = kernel_probe(load_config("default"), seed, n)
     res["compiled"] = np.array(COMPILED)

@@ -525,7 +525,7 @@ def _summary(stand: dict, drop: dict, weight: float, height: float) -> dict[str,
 # -- the command -------------------------------------------------------------------------
 
 def _plot(path: Path, traj: dict[str, Any], contact: dict[str, Any] | None) -> None:
-    import matplotlib
+    import matplotlib          # deferred: loaded only to draw (Agg, no display)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

@@ -29,9 +29,10 @@ floor plane of scene.xml).
 OpenGL: ``MUJOCO_GL`` must be set before mujoco is first imported, and an
 unusable backend can make that import itself fail, so :func:`select_gl` tries
 each backend (EGL, then OSMesa; or only the one the user set) in a fresh Python
-process first, then sets ``MUJOCO_GL`` for this one. If mujoco was already
-imported here with another backend, :func:`render` runs in a child process
-(``python -m taga_mj.render``). Nothing in this module imports mujoco at import time.
+process first, then sets ``MUJOCO_GL`` for this one if mujoco is not imported yet.
+mujoco is imported with the package (:mod:`taga_mj.jit` loads its library), so where
+it was imported here with another backend, :func:`render` runs in a child process
+(``python -m taga_mj.media.render``) started with the chosen one.
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, NamedTuple, Sequence
 
+import mujoco
 import numpy as np
 
 from ..analysis.gait import current_global_state
@@ -291,7 +293,6 @@ def add_force_arrows(scene, points: np.ndarray, F: np.ndarray, body_weight: floa
     """Append an arrow per heel and toe to ``scene`` (a ``mujoco.MjvScene``), from the
     contact point (``points`` (4, 3), world; drawn at y = :data:`ARROW_Y`) along its ground force (``F`` (4, 2),
     (F_x, F_y) of eq. 11, F_y along world z); returns how many were drawn."""
-    import mujoco
     scale = ARROW_M_PER_BODY_WEIGHT / body_weight
     n = 0
     for k in range(len(B.CONTACTS)):
@@ -337,7 +338,6 @@ def add_terrain(scene, terrain: Terrain, x_center: float,
     faces follow it (each box spans one piece of :func:`terrain_pieces` and reaches
     below the lowest point drawn), and a line along their front top edge; returns
     the number of pieces drawn."""
-    import mujoco
     xs = terrain_pieces(terrain, x_center - half_span, x_center + half_span,
                         fine=(x_center - FINE_HALF_SPAN_M, x_center + FINE_HALF_SPAN_M))
     # a step is vertical at x0: evaluate each piece just inside its ends
@@ -397,8 +397,8 @@ class _Fonts:
     rasterised once and kept, except those drawn with ``keep=False``."""
 
     def __init__(self):
-        from matplotlib import font_manager
-        from PIL import ImageFont
+        from matplotlib import font_manager     # deferred: the overlay's text only
+        from PIL import ImageFont               # deferred: the overlay's text only
         self._path = font_manager.findfont(font_manager.FontProperties(family="DejaVu Sans"))
         self._ImageFont = ImageFont
         self._fonts: dict[int, Any] = {}
@@ -413,7 +413,7 @@ class _Fonts:
         key = (text, size)
         if key in self._masks:
             return self._masks[key]
-        from PIL import Image, ImageDraw
+        from PIL import Image, ImageDraw        # deferred: the overlay's text only
         font = self.font(size)
         ascent, descent = font.getmetrics()
         w = max(1, int(math.ceil(font.getlength(text))) + 1)
@@ -448,7 +448,7 @@ class Strip:
 
     def __init__(self, width: int, height: int, vmax: float, window: float = WINDOW_S,
                  fonts: _Fonts | None = None, speed: float = 1.0):
-        from matplotlib import colormaps
+        from matplotlib import colormaps        # deferred: the overlay's raster only
         self.W, self.h, self.window, self.vmax = width, height, window, max(vmax, 1e-9)
         self.fonts = fonts or _Fonts()
         self.speed = speed
@@ -580,7 +580,7 @@ def _peak_rss_mib() -> float:
                 return int(line.split()[1]) / 1024.0
     except OSError:
         pass
-    import resource
+    import resource             # deferred: POSIX only, the fallback where /proc is absent
     r = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return r / 1024.0 if sys.platform != "darwin" else r / 2**20
 
@@ -650,7 +650,6 @@ class SceneParts(NamedTuple):
 
 
 def scene_parts(cfg: Config) -> SceneParts:
-    import mujoco
     model = mjcf.load_model(cfg)
     geom = B.Geometry.from_params(cfg.body)
     return SceneParts(model, mujoco.MjData(model), Coordinates(cfg.body), Terrain(cfg.ground),
@@ -667,9 +666,8 @@ def _say(progress) -> Callable[[str], None] | None:
 
 def _render(run: Run, out: Path, width, height, fps, speed, overlay, progress, t_start, n,
             window, shadows, backend) -> dict[str, Any]:
-    import imageio_ffmpeg
-    import mediapy
-    import mujoco
+    import imageio_ffmpeg           # deferred: the encoder, loaded only to write a video
+    import mediapy                  # deferred: the encoder, loaded only to write a video
 
     say = _say(progress)
     model, data, coords, terrain, body_weight, contact_geoms, floor_group = scene_parts(run.cfg)

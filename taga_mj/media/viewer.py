@@ -32,6 +32,7 @@ import sys
 import threading
 import time
 
+import mujoco
 import numpy as np
 
 from ..analysis.gait import current_global_state
@@ -73,7 +74,6 @@ def mouse_pulse(model, data, pert) -> tuple[int, float, float, float] | None:
     (a spring from the grabbed point to the mouse, damped by the body's velocity; written to ``data.xfrc_applied``, which acts at the body's centre of mass, so
     its x, z force and its torque about +y, clockwise seen from the side camera,
     are the paper's F_x, F_y and M)."""
-    import mujoco
     if not pert.active or pert.select <= 0:
         return None
     name = model.body(pert.select).name
@@ -107,8 +107,7 @@ def main(cfg: Config, engine, controller, *, duration: float | None = None,
         return 1
     if not speed > 0:
         raise ValueError(f"speed {speed:g} must be > 0")
-    import mujoco
-    import mujoco.viewer
+    import mujoco.viewer            # deferred: the interactive viewer's GL window (GLFW)
 
     model, data, coords, terrain, body_weight, contact_geoms, floor_group = scene_parts(cfg)
     recorder = getattr(controller, "record", None)

@@ -14,8 +14,11 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import sys
+import threading
 import time
+import zipfile
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable
@@ -309,8 +312,6 @@ def _ctrl_c():
     """A flag set by Ctrl-C (SIGINT) for the duration, instead of KeyboardInterrupt, so
     that a run stops cleanly between chunks and keeps its records (main thread only;
     elsewhere Ctrl-C is left as it is)."""
-    import signal
-    import threading
     flag = [False]
     if threading.current_thread() is not threading.main_thread():
         yield flag
@@ -377,7 +378,6 @@ def read_state(path: str | os.PathLike, n_state: int, what: str = "--resume") ->
     """:func:`load_state` of a file a user named (``what`` says where), checked: a
     missing, damaged or foreign file, or one with another number of controller states
     than ``n_state``, is a :class:`~taga_mj.errors.ConfigError` naming it."""
-    import zipfile
     if not os.path.isfile(path):
         raise ConfigError(f"{what}: {path} does not exist (give DIR/state.npz of a run)")
     try:

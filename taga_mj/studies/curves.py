@@ -103,7 +103,7 @@ def run(*, jobs: int | None = None, progress: bool = True) -> dict[str, Any]:
 
 
 def plot(result: dict[str, Any], path: Path) -> None:
-    import matplotlib
+    import matplotlib          # deferred: loaded only to draw (Agg, no display)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))

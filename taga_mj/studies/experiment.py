@@ -71,6 +71,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import sys
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -493,7 +494,6 @@ def _simulate_with_loads(exp, cfg, controller_of, state, schedule, say):
 
 def run(exp: Experiment, *, progress: bool = False) -> ExperimentResult:
     """Run ``exp``: the unperturbed run, then the perturbed one from the same start."""
-    import sys
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None
     cfg, flat = exp.configuration(), exp.configuration(terrain=False)
     ctrl = NeuralController(flat)

@@ -233,7 +233,7 @@ def _on_pool(task, todo: Sequence[Point], pool: ProcessPoolExecutor,
 def _on_dask(task, todo: Sequence[Point], client) -> Iterator[dict[str, Any]]:
     """Run records from a Dask cluster (a ``distributed.Client``), as they finish. A
     run whose worker died is recorded as an error; closed early, it cancels the rest."""
-    import distributed
+    import distributed                      # deferred: an optional extra (taga-mj[dask])
     futures = {}
     try:
         tag = os.urandom(4).hex()

@@ -134,7 +134,7 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
 
 
 def plot(result: dict[str, Any], path: Path) -> None:
-    import matplotlib
+    import matplotlib          # deferred: loaded only to draw (Agg, no display)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     ph = np.asarray(result["phase_pct"])

@@ -41,8 +41,10 @@ back. OUT/scorecard.json, .md and .csv hold the table.
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import hashlib
+import io
 import json
 import math
 import sys
@@ -478,8 +480,6 @@ def summary_markdown(res: Mapping[str, Any], top: int = 12) -> str:
 
 
 def csv_text(res: Mapping[str, Any]) -> str:
-    import csv
-    import io
     buf = io.StringIO()
     cols = ["rank", "label", "config", "sets", "origin", "found_by", "setting", "met", "of",
             "status", "t_fall", "speed_mps", "cycle_period_s", "cycle_period_cv", "heel_first",

@@ -61,6 +61,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
+import numpy as np
+
 from ..analysis.gait import TRANSIENT_S, nan_to_none, run_metrics
 from ..config.load import load_config, read_toml
 from ..config.params import apply_overrides, paper_config
@@ -182,7 +184,6 @@ def _grid(grid: Mapping[str, list]) -> list[dict[str, Any]]:
 
 
 def _random(rnd: Mapping[str, Any]) -> list[dict[str, Any]]:
-    import numpy as np
     keys = list(rnd["ranges"])
     u = np.random.default_rng(rnd["seed"]).random((rnd["n"], len(keys)))
     cols = []

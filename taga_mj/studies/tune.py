@@ -113,6 +113,7 @@ import math
 import os
 import pickle
 import sys
+import tempfile
 import textwrap
 import time
 from dataclasses import dataclass
@@ -597,7 +598,7 @@ def command_of(settings: Mapping[str, Any], out: str | os.PathLike, evaluations:
 
 def _new_search(x0: np.ndarray, sigma0: float, popsize: int, seed: int, bound: float):
     try:
-        import cma
+        import cma          # deferred: needed by the search alone (an optional dependency)
     except ImportError:
         raise ImportError("taga-mj tune needs the cma package: pip install 'cma>=3.3'") from None
     opts = {"popsize": popsize, "bounds": [-bound, bound], "randn": Randn(seed),
@@ -864,7 +865,7 @@ def generation_stats(history: Sequence[Mapping[str, Any]]) -> dict[str, np.ndarr
 def write_plot(path: Path, history: Sequence[Mapping[str, Any]]) -> None:
     """``convergence.png``: best and median objective per generation, best so far; the
     penalty's start (FAIL) marked."""
-    import matplotlib
+    import matplotlib          # deferred: loaded only to draw (Agg, no display)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     s = generation_stats(history)
@@ -893,7 +894,6 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
     objectives' values, the human terms, every curve's RMS and r
     (:func:`taga_mj.analysis.human_comparison`) and the scalar metrics. With ``out``,
     the walk is written there as ``taga-mj walk`` writes it."""
-    import tempfile
     task = TuneTask("human") if task is None else task
     cfg = load_config(str(config))
     diff = _changed(cfg)
