@@ -6,7 +6,7 @@
 
 1. Walks ``default``, ``tuned-paper`` and ``tuned-human`` 60 s from list K (MuJoCo native
    RK4, the ``taga-mj tune`` evaluation) into ``OUT/<name>`` with the fine (0.25 ms) GRF
-   analysis (:func:`taga_mj.tune.config_summary`) and writes each one's report there
+   analysis (:func:`taga_mj.studies.tune.config_summary`) and writes each one's report there
    (``taga-mj report``), so the three reports sit side by side.
 2. Prints a markdown table: distance to the published values (sum of squared
    log-ratios), both objectives, the scalar metrics against the human normative ranges,

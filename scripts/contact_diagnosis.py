@@ -32,7 +32,7 @@ from taga_mj.config.load import load_config
 from taga_mj.config.params import apply_overrides
 from taga_mj.sim.simulate import simulate
 
-#: The three departures of the 'mujoco' configuration (taga_mj/configs/mujoco.toml).
+#: The three departures of the 'mujoco' configuration (taga_mj/config/configs/mujoco.toml).
 MJ = {"mujoco_contact.friction": 10.0, "mujoco_contact.damping_scale": 0.5,
       "mujoco_contact.ramp_width": 0.002}
 _F, _D, _W = ({k: v} for k, v in MJ.items())

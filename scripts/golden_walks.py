@@ -1,6 +1,6 @@
 """Remake tests/data/golden_default.json and golden_tuned.json: 60 s from list K on
 each engine with its default scheme, as ``taga-mj walk --engine E --duration 60``
-runs it, and the metrics of ``taga_mj.gait.run_metrics``.
+runs it, and the metrics of ``taga_mj.analysis.gait.run_metrics``.
 
     python scripts/golden_walks.py            # both files
     python scripts/golden_walks.py default    # golden_default.json only
@@ -55,7 +55,7 @@ def main(which: list[str]) -> int:
         save_json(DATA / "golden_default.json", {
             "command": "taga-mj walk --engine {mujoco,reference} --duration 60 --out DIR "
                        "(default configuration; MuJoCo coupled RK4 / reference engine, "
-                       "switches located), metrics by taga_mj.gait.run_metrics; remade by "
+                       "switches located), metrics by taga_mj.analysis.gait.run_metrics; remade by "
                        "python scripts/golden_walks.py default",
             "made": made(), "duration_s": DURATION, "tolerances": TOLERANCES,
             "engines": {e: metrics("default", e) for e in engines}})
@@ -64,8 +64,8 @@ def main(which: list[str]) -> int:
             "command": "taga-mj walk --config {tuned-paper,tuned-human} --engine "
                        "{mujoco,reference} --duration 60 --out DIR (MuJoCo coupled RK4 / "
                        "reference engine, switches located), metrics by "
-                       "taga_mj.gait.run_metrics; remade by python scripts/golden_walks.py "
-                       "tuned",
+                       "taga_mj.analysis.gait.run_metrics; remade by python "
+                       "scripts/golden_walks.py tuned",
             "made": made(), "duration_s": DURATION, "tolerances": TOLERANCES,
             "configs": {c: {e: metrics(c, e) for e in engines}
                         for c in ("tuned-paper", "tuned-human")}})

@@ -6,7 +6,7 @@ transcription campaigns, the candidates of ``taga-mj experiment scorecard``.
         located=RUNS/transcriptions-coupled-located/transcriptions.json \
         located=RUNS/readings-coupled-located/readings.json
 
-Each argument is SETTING=FILE, SETTING a name of ``taga_mj.scorecard.SETTINGS`` (the
+Each argument is SETTING=FILE, SETTING a name of ``taga_mj.studies.scorecard.SETTINGS`` (the
 scheme and switching that campaign ran on).
 """
 

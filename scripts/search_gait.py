@@ -26,7 +26,7 @@ paper's robustness range for (d)) are flagged.
     python scripts/search_gait.py --check "rhythmic.p5=13.5" --horizon 60
 
 Kept as the provenance of the default configuration (stage "single" found its one
-change); for new searches ``taga-mj tune`` (:mod:`taga_mj.tune`) supersedes it:
+change); for new searches ``taga-mj tune`` (:mod:`taga_mj.studies.tune`) supersedes it:
 parallel candidates, checkpoints, a walking constraint and the human objective.
 """
 

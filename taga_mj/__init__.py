@@ -1,9 +1,38 @@
 """taga-mj: Taga's (1995) neuro-musculo-skeletal model of human walking, on MuJoCo.
 
-The paper's parameters are in :mod:`taga_mj.params`, its conventions and
-kinematics in :mod:`taga_mj.body`, the ground (eq. 11) in :mod:`taga_mj.ground`,
-the passive joints (eq. 12) in :mod:`taga_mj.passive`, and the reference
-Newton-Euler engine (eq. 10-19) in :mod:`taga_mj.reference`.
+The package is built like the paper's Fig. 5: the musculo-skeletal system and the
+neural system (the model, ``model/``), their interaction simulated (``sim/``), and the
+layers that read, vary and show the runs. Imports run down the layers only (a module
+imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
+
+    taga_mj/
+      errors.py  files.py  jit.py      0 base: ConfigError, atomic files, the kernel compiler
+      config/                          1 the parameters of lists J and K, configurations
+        params.py  load.py  packing.py
+        configs/*.toml  experiments/*.toml
+      model/                           2 the model, equations only (Fig. 5)
+        functions.py                     f and 1
+        body/                            the musculo-skeletal system (eq. 10-19)
+          segments.py  coords.py  ground.py  passive.py  dynamics.py  mjcf.py
+        neural/                          the neural system (eq. 3-9, 20-30)
+          sensory.py  rhythm.py  motor.py  controller.py
+        frame.py                         what the neural system sees of the body
+        torques.py                       prescribed joint torques (no neural system)
+      sim/                             3 the interaction, simulated: the one closed loop
+        state.py  switching.py  loop.py  schedule.py  simulate.py
+        engines/                         common.py  reference.py  mujoco.py  factory.py
+      analysis/                        4 one run read: gait, clinical curves, people, claims
+        gait.py  run.py  clinical.py  cycles.py  resim.py  gait_analysis.py  comparison.py
+        human.py  claims.py  floquet.py  crossval.py  checks.py
+      studies/                         5 many runs: experiments, sweeps, searches
+        experiment.py  sweep.py  pool.py  tune.py  robustness.py  pushmap.py  curves.py
+        convergence.py  readings.py  transcriptions.py  scorecard.py
+      media/                           6 figures, reports, videos, the live viewer
+        figures.py  report.py  render.py  viewer.py
+      cli.py  bench.py                 7 the command line and its benchmark
+      data/                              human gait data, the scorecard's walkers
+
+Each subpackage's docstring says what it holds and what it may import.
 """
 
 __version__ = "0.1.0"

@@ -128,7 +128,7 @@ def _child(code: str, env_extra: dict[str, str], timeout: float = 1800.0) -> dic
 _UNCOMPILED = """
 import json, sys
 from taga_mj.bench import pin_to_one_core, loop_us_per_step
-from taga_mj.params import load_config
+from taga_mj.config.load import load_config
 pin_to_one_core()
 cfg = load_config({config!r})
 r = loop_us_per_step(cfg, {{"engine": "mujoco", "mode": "native",
@@ -139,10 +139,10 @@ print(json.dumps(r))
 _COMPILE = """
 import json, time
 t0 = time.perf_counter()
-from taga_mj.params import load_config
-from taga_mj.controller import NeuralController
-from taga_mj.engine_model import make_engine
-from taga_mj.simulate import simulate
+from taga_mj.config.load import load_config
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.sim.engines.factory import make_engine
+from taga_mj.sim.simulate import simulate
 cfg = load_config({config!r})
 t1 = time.perf_counter()
 for opts in {schemes!r}:

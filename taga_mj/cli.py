@@ -117,9 +117,10 @@ def _resume_state(args, controller):
 #: Experiments that are analyses (many runs, a table or map), by name -> module with
 #: ``main(out: Path, *, jobs) -> int``; a main that also takes ``resume``, ``dask`` or
 #: ``sets`` (the --set overrides, applied to every run) is given them.
-ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floquet",
-            "curves": "curves", "readings": "readings", "transcriptions": "transcriptions",
-            "convergence": "convergence", "scorecard": "scorecard"}
+ANALYSES = {"robustness": "studies.robustness", "push-map": "studies.pushmap",
+            "floquet": "analysis.floquet", "curves": "studies.curves",
+            "readings": "studies.readings", "transcriptions": "studies.transcriptions",
+            "convergence": "studies.convergence", "scorecard": "studies.scorecard"}
 
 
 def cmd_experiment(args) -> int:
@@ -332,7 +333,8 @@ def build_parser() -> argparse.ArgumentParser:
                                  "random, [task]); see `taga-mj sweep --help`", add_help=False)
 
     e = sub.add_parser("experiment", help="run a perturbation experiment described in TOML "
-                                          "(a shipped name or a file; see taga_mj/experiments/)")
+                                          "(a shipped name or a file; see "
+                                          "taga_mj/config/experiments/)")
     e.add_argument("experiment", metavar="NAME|FILE.toml",
                    help="a shipped experiment, an analysis (robustness, push-map, floquet, curves, "
                         "readings, transcriptions, convergence, scorecard) or an experiment file")
@@ -421,9 +423,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["sweep"]:              # its own options (taga_mj.sweep.main)
+    if argv[:1] == ["sweep"]:              # its own options (taga_mj.studies.sweep.main)
         return sweep.main(argv[1:])
-    if argv[:1] == ["tune"]:               # its own options (taga_mj.tune.main)
+    if argv[:1] == ["tune"]:               # its own options (taga_mj.studies.tune.main)
         return tune.main(argv[1:])
     args = build_parser().parse_args(argv)
     try:

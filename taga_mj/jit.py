@@ -3,7 +3,7 @@
 Every equation of the model is a plain Python function on floats and numpy
 arrays, decorated with :func:`kernel`. With numba available (the default) the
 decorator compiles it in nopython mode, so that the whole closed loop
-(:mod:`taga_mj.loop`) runs without returning to the interpreter; the compiled
+(:mod:`taga_mj.sim.loop`) runs without returning to the interpreter; the compiled
 code is cached on disk, so only the first run after an install (or after an
 edit of the package) pays the compile time. With ``NUMBA_DISABLE_JIT=1`` numba
 makes the decorator the identity and the very same source runs as ordinary

@@ -1,4 +1,5 @@
-"""Gait-cycle analysis (taga_mj.analysis, taga_mj.human) on signals with known answers."""
+"""Gait-cycle analysis (taga_mj.analysis: clinical, cycles, gait_analysis, comparison, human)
+on signals with known answers."""
 
 from __future__ import annotations
 

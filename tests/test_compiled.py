@@ -25,8 +25,8 @@ def both(tmp_path_factory):
         pytest.skip("this process runs uncompiled already")
     path = tmp_path_factory.mktemp("probe") / "uncompiled.npz"
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    subprocess.run([sys.executable, "-m", "taga_mj.checks", str(path), str(SEED), str(N_STATES)],
-                   check=True, env=env, timeout=1200)
+    subprocess.run([sys.executable, "-m", "taga_mj.analysis.checks", str(path), str(SEED),
+                    str(N_STATES)], check=True, env=env, timeout=1200)
     with np.load(path) as f:
         slow = dict(f)
     fast = kernel_probe(load_config("default"), SEED, N_STATES)

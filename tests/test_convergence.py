@@ -1,4 +1,4 @@
-"""taga-mj experiment convergence (taga_mj/convergence.py): outcomes read from a sweep's
+"""taga-mj experiment convergence (taga_mj/studies/convergence.py): outcomes read from a sweep's
 rows, agreement with the finest step, the table, and a tiny real run."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The map between MuJoCo's coordinates and the paper's (taga_mj.coords): round
+"""The map between MuJoCo's coordinates and the paper's (taga_mj.model.body.coords): round
 trips, agreement with body.assemble, the constraints, the Jacobian. Where MuJoCo's
 compiled model is the other side of a check (frames, the tree, gears), the test is
 in test_mjcf.py."""

@@ -1,4 +1,4 @@
-"""The composed controller (taga_mj.controller): the Controller protocol, list K's
+"""The composed controller (taga_mj.model.neural.controller): the Controller protocol, list K's
 neural state, and left-right mirror symmetry of every index of eq. 27-30 and 15."""
 
 from __future__ import annotations

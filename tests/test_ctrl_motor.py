@@ -1,4 +1,4 @@
-"""Motor commands (taga_mj.motor): eq. 29 (rhythmic), eq. 30 (impedance), eq. 9, and
+"""Motor commands (taga_mj.model.neural.motor): eq. 29 (rhythmic), eq. 30 (impedance), eq. 9, and
 the muscles' action on the joints (eq. 15, Fig. 4B)."""
 
 from __future__ import annotations

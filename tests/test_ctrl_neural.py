@@ -1,4 +1,5 @@
-"""The rhythm generator (taga_mj.neural): eq. 4 and 8, the weights of J(b)-(c), Q of eq. 27."""
+"""The rhythm generator (taga_mj.model.neural.rhythm): eq. 4 and 8, the weights of J(b)-(c),
+Q of eq. 27."""
 
 from __future__ import annotations
 
@@ -103,7 +104,7 @@ def test_eq8_hand_case():
 def _rk4_oscillators(a: np.ndarray, tau: float, tau_p: float, beta: float, u0: float,
                      t_end: float, dt: float = 0.00025):
     """K independent two-neuron oscillators (inhibition a_k) integrated together through
-    taga_mj.neural.neuron_rates by classical RK4 at the controller's 0.25 ms step,
+    taga_mj.model.neural.rhythm.neuron_rates by classical RK4 at the controller's 0.25 ms step,
     from u = (1, -1), v = 1. Returns t (n,) and u (n, 2K)."""
     K = len(a)
     W = np.zeros((2 * K, 2 * K))

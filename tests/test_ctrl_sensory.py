@@ -1,4 +1,4 @@
-"""Sensory processing (taga_mj.sensory): COG, COP, the global angle (eq. 5, 20-23),
+"""Sensory processing (taga_mj.model.neural.sensory): COG, COP, the global angle (eq. 5, 20-23),
 contact signals and global states (eq. 24-26, Fig. 3), sensory inputs (eq. 28)."""
 
 from __future__ import annotations

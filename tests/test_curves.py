@@ -1,4 +1,4 @@
-"""Speed and entrainment curves (taga_mj.curves): the ranges read off a grid, and one
+"""Speed and entrainment curves (taga_mj.studies.curves): the ranges read off a grid, and one
 point of each curve run as the analysis runs it."""
 
 from taga_mj.studies import curves as C

@@ -1,4 +1,4 @@
-"""Experiments as files (taga_mj.experiment): every key checked, the shipped examples
+"""Experiments as files (taga_mj.studies.experiment): every key checked, the shipped examples
 valid, the runs deterministic up to the perturbation, pushes timed by phase, loads
 split the run, and the README's worked example runs."""
 

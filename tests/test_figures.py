@@ -1,4 +1,4 @@
-"""Figure commands (taga_mj.figures) on the stored short walk."""
+"""Figure commands (taga_mj.media.figures) on the stored short walk."""
 
 from __future__ import annotations
 

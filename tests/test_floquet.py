@@ -1,4 +1,4 @@
-"""Limit-cycle stability (taga_mj.floquet): the section's coordinates round-trip
+"""Limit-cycle stability (taga_mj.analysis.floquet): the section's coordinates round-trip
 exactly, the strike is located inside its step, the return map forgets translations,
 has a fixed point and is smooth at the finite-difference step; Newton, the multipliers
 and the decay measurement on maps with known answers; and (slow) the whole analysis:

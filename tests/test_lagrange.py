@@ -1,7 +1,7 @@
 """Issue 2: eq. 18 against an independent Lagrangian formulation, and eq. 10 as printed.
 
-The reference engine (:mod:`taga_mj.reference`) builds eq. 10 generically from the
-joint table of :mod:`taga_mj.body` (``Omega = M^-1 Phi^T``, ``JOINT_TORQUE_MAP``,
+The reference engine (:mod:`taga_mj.sim.engines.reference`) builds eq. 10 generically from the
+joint table of :mod:`taga_mj.model.body.segments` (``Omega = M^-1 Phi^T``, ``JOINT_TORQUE_MAP``,
 ``clockwise_moment``) and solves eq. 18. This file checks it against things written
 here from the paper alone, sharing no code with the package's kinematics:
 
@@ -289,7 +289,7 @@ def random_cases(n=N_STATES, seed=SEED):
 
 
 def reference_solution(eng, model, p, s, sd, T_p, T_a, F_g):
-    """State from the independent chain, Q from taga_mj.reference.generalized_forces
+    """State from the independent chain, Q from taga_mj.model.body.dynamics.generalized_forces
     (the reference engine's eq. 10 kernel), eq. 18."""
     q = model["pos"](s, sd, p)
     qd = model["vel"](s, sd, p)
@@ -304,8 +304,9 @@ def reference_solution(eng, model, p, s, sd, T_p, T_a, F_g):
 
 
 def test_chain_matches_body_module(setup):
-    """Sanity: the independent chain places segments and contacts as taga_mj.body does
-    (so that the comparisons below are of the dynamics, not of a different layout)."""
+    """Sanity: the independent chain places segments and contacts as
+    taga_mj.model.body.segments does (so that the comparisons below are of the dynamics,
+    not of a different layout)."""
     cfg, eng, model, p = setup
     worst = 0.0
     for s, sd, *_ in random_cases(32, seed=SEED + 1):

@@ -1,4 +1,4 @@
-"""The one loop (taga_mj.loop): a user's own Python controller runs through it (numba's
+"""The one loop (taga_mj.sim.loop): a user's own Python controller runs through it (numba's
 object mode) like the same torques given as data; single steps and whole runs agree;
 every scheme records what its own evaluation gives."""
 

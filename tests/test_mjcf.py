@@ -1,5 +1,5 @@
 """The MJCF body and scene: generated from the parameters, named, placed where
-taga_mj.body says, with joint ranges where eq. 12's limits begin."""
+taga_mj.model.body.segments says, with joint ranges where eq. 12's limits begin."""
 
 from __future__ import annotations
 
@@ -254,7 +254,7 @@ def test_override_of_a_body_parameter_reaches_the_model():
     assert mujoco.mj_getTotalmass(m1) == pytest.approx(mujoco.mj_getTotalmass(m0) + 20.0)
 
 
-# -- frames: MuJoCo's bodies and sites are where taga_mj.body puts them ------------------
+# -- frames: MuJoCo's bodies and sites are where taga_mj.model.body.segments puts them ---------
 
 def test_standing_pose_at_qpos0(cfg, model, coords):
     d = mujoco.MjData(model)

@@ -1,4 +1,4 @@
-"""The push-recovery map's search (taga_mj.pushmap): the bisection against a synthetic
+"""The push-recovery map's search (taga_mj.studies.pushmap): the bisection against a synthetic
 survival threshold, and one real push evaluated as the map does."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The readings of the printed paper (taga_mj.readings): each switch at taga-mj's
+"""The readings of the printed paper (taga_mj.studies.readings): each switch at taga-mj's
 reading is the configuration as it was, each other reading changes what it should,
 and the campaign's design covers every pair of readings."""
 

@@ -1,4 +1,4 @@
-"""Videos (taga_mj.render) and the live viewer's guard (taga_mj.viewer).
+"""Videos (taga_mj.media.render) and the live viewer's guard (taga_mj.media.viewer).
 
 The overlay, the interpolation and the scene decorations are checked without
 OpenGL; the tests that render are skipped, with the reason, where no offscreen
@@ -229,8 +229,9 @@ def test_no_overlay_is_the_scene_alone(short_run, tmp_path):
 
 
 def _peak_rss(run_dir: Path, out: Path, duration: float) -> dict:
-    cmd = [sys.executable, "-m", "taga_mj.render", str(run_dir), str(out), "--json", "--quiet",
-           "--width", "480", "--height", "270", "--speed", "0.25", "--duration", str(duration)]
+    cmd = [sys.executable, "-m", "taga_mj.media.render", str(run_dir), str(out), "--json",
+           "--quiet", "--width", "480", "--height", "270", "--speed", "0.25", "--duration",
+           str(duration)]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     return json.loads(p.stdout.strip().splitlines()[-1])

@@ -1,4 +1,4 @@
-"""The report (taga_mj.report) and the claims table (taga_mj.claims) on the stored
+"""The report (taga_mj.media.report) and the claims table (taga_mj.analysis.claims) on the stored
 short walk and on synthetic tables."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The robustness analysis (taga_mj.robustness): scaling a group, the bisection, and
+"""The robustness analysis (taga_mj.studies.robustness): scaling a group, the bisection, and
 (slow) the measured ranges against the ones in the README."""
 
 from __future__ import annotations

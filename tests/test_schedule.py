@@ -1,4 +1,4 @@
-"""Perturbations as data (taga_mj.schedule): pulses carry their impulse on both engines,
+"""Perturbations as data (taga_mj.sim.schedule): pulses carry their impulse on both engines,
 a u0 time course and a parameter change act exactly like the configuration value,
 periodic inputs enter eq. 8 where they should, bad entries are refused by name."""
 

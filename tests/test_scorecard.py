@@ -1,4 +1,4 @@
-"""The ranked claims table (taga_mj.scorecard): the candidates, the scoring rules and
+"""The ranked claims table (taga_mj.studies.scorecard): the candidates, the scoring rules and
 the tables, on synthetic results (the campaign itself: README, `taga-mj experiment
 scorecard`)."""
 

@@ -302,7 +302,7 @@ def _start(tmp_path, n, sleep):
     markers.mkdir()
     f = _sweep_file(tmp_path, n)
     code = (f"import sys; sys.path.insert(0, {str(HERE)!r})\n"
-            "from test_sweep import SleepTask\nfrom taga_mj.sweep import main\n"
+            "from test_sweep import SleepTask\nfrom taga_mj.studies.sweep import main\n"
             f"sys.exit(main([{str(f)!r}, '--out', {str(out)!r}, '--jobs', '2', '--quiet'], "
             f"task=SleepTask({sleep}, {str(markers)!r})))\n")
     with open(tmp_path / "stderr", "w") as err:       # a file, not a pipe a worker could hold

@@ -1,4 +1,4 @@
-"""Located switching (taga_mj.switching, loop.step_located) and the Runge-Kutta-Gill
+"""Located switching (taga_mj.sim.switching, loop.step_located) and the Runge-Kutta-Gill
 method (loop.GILL_A, GILL_B): the tableau's order conditions, the switching
 functions' regions and breakpoints, the kinks of eq. 12 where limit_arguments puts
 them, touchdowns located to the same instant at any step, fourth-order convergence

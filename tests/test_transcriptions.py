@@ -1,4 +1,4 @@
-"""The transcription-doubt campaign (taga_mj.transcriptions): the table of printed
+"""The transcription-doubt campaign (taga_mj.studies.transcriptions): the table of printed
 numbers, the misreading generator, and the campaign's stages on a stand-in task (no
 simulation; the campaign itself is `taga-mj experiment transcriptions`, README
 "Transcription doubts")."""
@@ -98,7 +98,7 @@ def test_the_table_covers_every_value_of_lists_J_and_K_once():
                     "ground.tangential", "ground.b_t", "ground.seed"}
     groups = ("body", "passive", "muscle", "ground", "oscillator", "connections",
               "rhythmic", "sensory", "impedance", "initial")
-    # ... and the readings (choice fields: switches of taga_mj.readings), not numbers
+    # ... and the readings (choice fields: switches of taga_mj.studies.readings), not numbers
     expected = {f"{g}.{f.name}" for g in groups for f in dataclasses.fields(getattr(cfg, g))
                 if f.metadata.get("kind") != "choice"}
     keys = [k for tok in T.TOKENS for k in tok.keys]

@@ -1,4 +1,4 @@
-"""Tuning (taga_mj.tune): the search space and its refusals, the walking constraint and
+"""Tuning (taga_mj.studies.tune): the search space and its refusals, the walking constraint and
 the two objectives, evaluation on the sweep's machinery, a tiny search's files, resume
 after Ctrl-C giving the uninterrupted history, and (slow) the shipped tuned gaits."""
 

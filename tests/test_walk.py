@@ -110,10 +110,10 @@ def test_ctrl_c_raises_unless_the_run_is_to_be_kept():
     import subprocess
     import sys
     code = ("import sys, time\n"
-            "from taga_mj.params import load_config\n"
-            "from taga_mj.controller import NeuralController\n"
-            "from taga_mj.engine_model import make_engine\n"
-            "from taga_mj.simulate import simulate\n"
+            "from taga_mj.config.load import load_config\n"
+            "from taga_mj.model.neural.controller import NeuralController\n"
+            "from taga_mj.sim.engines.factory import make_engine\n"
+            "from taga_mj.sim.simulate import simulate\n"
             "cfg = load_config('default'); eng = make_engine(cfg)\n"
             "simulate(eng, NeuralController(cfg), 0.1)\n"
             "print('go', flush=True)\n"

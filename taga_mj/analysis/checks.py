@@ -37,7 +37,7 @@ class StiffJoints:
 
     With eq. 12's sign convention (positive torque extends), an extensor torque
     decreases d_j = theta_a - theta_b at trunk, hips and ankles and increases it at
-    the knees (see :func:`taga_mj.passive.joint_angles`), so the restoring torque is
+    the knees (see :func:`taga_mj.model.body.passive.joint_angles`), so the restoring torque is
     +K (d - d0) there and -K (d - d0) at the knees. Optional extra torques (a
     function of t) are added.
 
@@ -60,7 +60,7 @@ class StiffJoints:
 
     def torque_spec(self) -> dict | None:
         """The same torques as data for the compiled loop (``extra`` must be the
-        ``torques`` method of a :class:`~taga_mj.engine.RandomTorques`, or None)."""
+        ``torques`` method of a :class:`~taga_mj.model.torques.RandomTorques`, or None)."""
         A = w = phi = None
         if self.extra is not None:
             owner = getattr(self.extra, "__self__", None)
@@ -125,7 +125,7 @@ def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 
     States: list K's posture with every angle moved by up to 0.3 rad and every rate by up
     to 3 rad/s, the pelvis lowered so that some heels and toes are below the ground,
     random latches, a random neural state. Per state: the frame (heel/toe kinematics,
-    eq. 11, eq. 12), every controller intermediate (:class:`taga_mj.controller.Work`,
+    eq. 11, eq. 12), every controller intermediate (:class:`taga_mj.model.neural.controller.Work`,
     dc/dt), the reference engine's accelerations and constraint forces, MuJoCo's
     accelerations (coupled evaluation), and ``n_steps`` steps of each scheme.
     Returns name -> array stacked over the states.
@@ -138,7 +138,7 @@ def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 
                "native_rk4": make_engine(cfg, "mujoco", mode="native", integrator="rk4"),
                "native_implicitfast": make_engine(cfg, "mujoco", mode="native",
                                                   integrator="implicitfast")}
-    # the numerical variants (taga_mj.switching, loop.GILL_A): located switching on every
+    # the numerical variants (taga_mj.sim.switching, loop.GILL_A): located switching on every
     # scheme, Runge-Kutta-Gill on the paper's two
     sim = lambda **kw: dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, **kw))  # noqa: E731
     loc, gill = sim(switching="located"), sim(rk="gill")
@@ -184,7 +184,7 @@ def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 
 
 
 def _probe_main() -> None:
-    """``python -m taga_mj.checks OUT.npz SEED N``: write :func:`kernel_probe` (used by
+    """``python -m taga_mj.analysis.checks OUT.npz SEED N``: write :func:`kernel_probe` (used by
     tests/test_compiled.py in a child process with ``NUMBA_DISABLE_JIT=1``)."""
     out, seed, n = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
     res = kernel_probe(load_config("default"), seed, n)

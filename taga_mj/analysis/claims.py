@@ -170,7 +170,7 @@ def input_correlation(ga: GaitAnalysis, max_lag_cycle: float = 0.25
 
 
 def convergence(ga: GaitAnalysis, tol: float = CONVERGENCE_TOL) -> dict[str, float]:
-    """Convergence times [s] (:func:`taga_mj.analysis.convergence_time` at ``tol``)
+    """Convergence times [s] (:func:`taga_mj.analysis.cycles.convergence_time` at ``tol``)
     of the right thigh, shank and foot (theta, dtheta) and of the right hip, knee
     and ankle oscillators (u_f - u_e and its rate), over all cycles from the start."""
     run = ga.run

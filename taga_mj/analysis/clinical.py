@@ -5,7 +5,7 @@ the conversion written once.
 Conventions (the conversion from the paper's inertial angles, written once)
 --------------------------------------------------------------------------
 The paper's theta_i is clockwise from the forward horizontal, pi/2 vertical, the
-segment axis (cos, -sin) running proximal -> distal (:mod:`taga_mj.body`).
+segment axis (cos, -sin) running proximal -> distal (:mod:`taga_mj.model.body.segments`).
 Clinical angles, in degrees:
 
 * **Segment angles** (Fig. 14A). Thigh and shank: inclination from the vertical,
@@ -20,7 +20,7 @@ Clinical angles, in degrees:
   ``theta_shank - theta_thigh``; ankle dorsiflexion = ``theta_shank - theta_foot -
   ankle_neutral`` (= foot pitch - shank inclination; 0 = shank vertical with the
   foot at 0.9948, eq. 12's 0.5760 = pi/2 - 0.9948); trunk flexion =
-  ``theta_hat - theta_pelvis``. These are :func:`taga_mj.passive.joint_angles`'
+  ``theta_hat - theta_pelvis``. These are :func:`taga_mj.model.body.passive.joint_angles`'
   d_j with the signs and offset of clinical gait analysis. The human data's 0 is
   each subject's own neutral standing posture (Visual3D), and its hip angle
   includes the pelvis' anatomical tilt (about 15 deg in the lab frame); the
@@ -28,12 +28,12 @@ Clinical angles, in degrees:
   angle likewise includes.
 * **Joint moments** are the net internal joint torques T_a + T_p (eq. 10's only
   torques at a joint) per kg of body mass. The paper plots extensor positive
-  (Fig. 13, :data:`taga_mj.body.JOINTS`); clinical (and the human data) is hip
+  (Fig. 13, :data:`taga_mj.model.body.segments.JOINTS`); clinical (and the human data) is hip
   flexor, knee extensor, ankle plantarflexor positive. :data:`CLINICAL_MOMENT_SIGN`
   converts: hip -1, knee +1, ankle +1 (plantarflexor = extensor); the trunk keeps
   extensor positive.
 * **Joint powers** per kg, positive = generation: P_j = sum_i C_ij T_j
-  dtheta_i/dt with C = :data:`taga_mj.body.JOINT_TORQUE_MAP` (the rate of work of
+  dtheta_i/dt with C = :data:`taga_mj.model.body.segments.JOINT_TORQUE_MAP` (the rate of work of
   joint torque j on the two segments it joins).
 * **Ground reaction forces** per foot (heel + toe) in body weights (total mass
   times g of the configuration); x = fore-aft, positive forward (propulsive),
@@ -106,7 +106,7 @@ def _joint_kind(name: str) -> str:
 
 def clinical_moments(T: np.ndarray, mass: float) -> dict[str, np.ndarray]:
     """Joint moments [N m/kg] in clinical signs from extensor-positive joint torques
-    T (..., 7) (order :data:`taga_mj.body.JOINTS`): trunk extensor +, hip flexor +,
+    T (..., 7) (order :data:`taga_mj.model.body.segments.JOINTS`): trunk extensor +, hip flexor +,
     knee extensor +, ankle plantarflexor +."""
     T = np.asarray(T, dtype=float)
     return {j: CLINICAL_MOMENT_SIGN[_joint_kind(j)] * T[..., k] / mass

@@ -120,7 +120,7 @@ SCALAR_LABELS: tuple[tuple[str, str], ...] = (
 
 
 def scalar_comparison(ga: GaitAnalysis) -> list[ScalarComparison]:
-    """The model's scalar metrics against :func:`taga_mj.human.normative`."""
+    """The model's scalar metrics against :func:`taga_mj.analysis.human.normative`."""
     N = human.normative()
     rows = []
     for k, label in SCALAR_LABELS:

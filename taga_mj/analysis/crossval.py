@@ -18,7 +18,7 @@
      ``xfrc_applied`` vs ``J^T`` of the reference's ground terms of eq. 10, and vs
      eq. 11's forces applied at the MJCF heel and toe sites with ``mj_applyFT``;
    * ``contact_points``: site positions and velocities vs
-     :func:`taga_mj.body.contact_kinematics`;
+     :func:`taga_mj.model.body.segments.contact_kinematics`;
    * ``joint_reactions``: the 14 constraint forces F of eq. 18 vs MuJoCo's
      ``cfrc_int``;
    * ``qacc``: MuJoCo's ``qacc`` vs the reference's accelerations (eq. 18) in qpos
@@ -26,7 +26,7 @@
      ``J qacc + Jdot qvel`` vs eq. 18.
 
 2. **Trajectories** (:func:`compare_trajectories`): ``duration`` seconds from list K
-   under the same seeded :class:`~taga_mj.engine.RandomTorques`, the reference
+   under the same seeded :class:`~taga_mj.model.torques.RandomTorques`, the reference
    against MuJoCo coupled, native RK4 and native implicitfast: the largest
    difference of the 8 inertial angles, and the wall time per simulated second of
    each engine.
@@ -173,7 +173,7 @@ class StateComparison:
 
     def _eq10(self, q, r, F_g, T_p, T_a) -> np.ndarray:
         """The reference's terms of eq. 10 without gravity and constraint forces, (24,)
-        (:func:`taga_mj.reference.generalized_forces`)."""
+        (:func:`taga_mj.model.body.dynamics.generalized_forces`)."""
         Q = np.empty(B.N_Q)
         generalized_forces(q, r, F_g, T_p, T_a, np.zeros(B.N_Q), self.ref.body_arrays, False, Q)
         return Q
@@ -253,7 +253,7 @@ TRAJECTORY_ENGINES: dict[str, dict[str, str]] = {
 
 def every_step(engine, controller, duration: float, st: SimState | None = None):
     """``duration`` s of ``engine`` from list K (or ``st``) in the one loop
-    (:func:`taga_mj.simulate.simulate`, a record at every step, a fall not stopping
+    (:func:`taga_mj.sim.simulate.simulate`, a record at every step, a fall not stopping
     the run). Returns the result and the indices of its n+1 records at steps 0..n
     (simulate adds a record at the state after a fall, which at this record rate is
     the next step's record once more; it is left out)."""
@@ -321,7 +321,7 @@ HOLD_DAMPING = np.array([100.0, 50.0, 50.0, 50.0, 50.0, 20.0, 20.0])            
 class PostureHold:
     """Joint PD, T = -s (K (d - d_ref) + B w), holding the joint angles d_ref (eq. 12's
     d_j = theta_a - theta_b); s_j = +1 where a positive (extensor) torque increases
-    d_j, read off C (:data:`taga_mj.body.JOINT_TORQUE_MAP`)."""
+    d_j, read off C (:data:`taga_mj.model.body.segments.JOINT_TORQUE_MAP`)."""
 
     n_state = 0
 
@@ -350,7 +350,7 @@ class PostureHold:
 
 def _rigid_foot_model(cfg: Config, mass: float) -> mujoco.MjModel:
     """A rigid foot (translation only) with the heel and toe spheres and ground pairs
-    of scene.xml (the same :func:`taga_mj.mjcf.add_contact_pair`), their solref
+    of scene.xml (the same :func:`taga_mj.model.body.mjcf.add_contact_pair`), their solref
     scaled by the foot's own inverse weight: compiled once for ``body_invweight0``,
     then again with the pairs."""
     fp = C.foot_points(cfg.body)
@@ -414,7 +414,7 @@ def rigid_foot(cfg: Config, mass: float, height: float, duration: float
     y = np.array([0.0, y0, 0.0, 0.0])
     k, ys = np.empty((4, 4)), np.empty(4)
     Fy, pen = np.empty(n), np.empty(n)
-    for i in range(n):          # classical RK4, the loop's own (taga_mj.loop.rk4_*)
+    for i in range(n):          # classical RK4, the loop's own (taga_mj.sim.loop.rk4_*)
         k[0] = rate(y)
         for st in range(1, 4):
             rk4_stage(y, k, st, h, ys)

@@ -38,13 +38,13 @@ CONVERGENCE_TOL = 0.05
 
 @dataclass(frozen=True)
 class Events:
-    """Gait events of a run (from :func:`taga_mj.gait.foot_events`).
+    """Gait events of a run (from :func:`taga_mj.analysis.gait.foot_events`).
 
     Attributes:
       strike, toe_off: side ("r", "l") -> (k,) event times [s].
       cycles: (m, 2) start and end time of every right-strike-to-right-strike cycle.
       steady: (m,) bool, the cycles that count (start after ``gait.TRANSIENT_S``, or
-        all cycles of a run shorter than that, as in :func:`taga_mj.gait.gait_metrics`).
+        all cycles of a run shorter than that, as in :func:`taga_mj.analysis.gait.gait_metrics`).
       resolution: the time grid of the events [s] (the step, or the record interval).
     """
 
@@ -74,7 +74,7 @@ def events_from_loaded(t: np.ndarray, loaded: np.ndarray, *, t_end: float | None
 
 def run_events(run: Run, *, transient: float = gait.TRANSIENT_S) -> Events:
     """Gait events of a run, timed from its latch events at the integration step
-    (as :func:`taga_mj.gait.run_metrics` does), else from the recorded forces."""
+    (as :func:`taga_mj.analysis.gait.run_metrics` does), else from the recorded forces."""
     t = run.t
     ce = run.arrays.get("contact_events")
     ci = run.arrays.get("contact_initial")

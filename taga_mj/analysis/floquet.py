@@ -3,17 +3,17 @@ decay of a small perturbation (``taga-mj experiment floquet``; :func:`main`).
 
 The section. The Poincare section is the **right heel strike**: the right heel's height
 above the ground, h = y_heel_r - y_g(x_heel_r), crossing zero downward, the heel landing
-alone: the heel-first right strike of :func:`taga_mj.gait.foot_events` on the loop's
+alone: the heel-first right strike of :func:`taga_mj.analysis.gait.foot_events` on the loop's
 latch events (the whole right foot free, heel and toe unlatched, before the step; the
 right heel latched by the loop at its end with the right toe still free: a step that
 latches heel and toe together is no strike), located within that integration step.
 
 The coordinates z on it (:class:`Section`), 19 + 28 + n_latched of them:
 
-* ``qpos[1:]`` (9,): MuJoCo's minimal coordinates of the body (:mod:`taga_mj.coords`:
+* ``qpos[1:]`` (9,): MuJoCo's minimal coordinates of the body (:mod:`taga_mj.model.body.coords`:
   rootz, rooty and the 7 joint hinges) without the forward position rootx = the pelvis
   x; ``qvel`` (10,): all of MuJoCo's velocities, the forward speed included. The 24
-  inertial coordinates of :class:`~taga_mj.engine.SimState` are a function of these
+  inertial coordinates of :class:`~taga_mj.sim.state.SimState` are a function of these
   (eq. 13), so nothing of the body is lost (for the reference engine, which integrates
   the 24 directly, its constraint drift of eq. 13 is dropped).
 * ``c`` (28,): the controller's whole state, u_1..u_14 then v_1..v_14. The sensory
@@ -40,8 +40,8 @@ end of that step, at its x there, as it latches every point. So z has no rest po
 the right heel.
 
 The return map (:class:`ReturnMap`). P(z): the state made from z (pelvis at x = 0,
-t = 0) is stepped through the one loop (:class:`taga_mj.simulate.Runner`, the engine of
-:func:`taga_mj.engine_model.make_engine`) to the next right heel strike. The loop
+t = 0) is stepped through the one loop (:class:`taga_mj.sim.simulate.Runner`, the engine of
+:func:`taga_mj.sim.engines.factory.make_engine`) to the next right heel strike. The loop
 latches the heel at the end of the step in which it went below the ground; the crossing
 is placed inside that step: (qpos, qvel, c) interpolated linearly between the step's
 ends, at the fraction a of the step at which the heel's height in that state is zero
@@ -70,7 +70,7 @@ such switch inside the stride, located as the strike is:
   the next step (as at the strike);
 * every foot's unloading before its lift-off: the state interpolated to where the
   foot's vertical force (heel + toe, eq. 11, as the loop evaluates it: :func:`foot_force`)
-  falls through eq. 24's ramp width 0.01 N (:data:`taga_mj.functions.RAMP_WIDTH`;
+  falls through eq. 24's ramp width 0.01 N (:data:`taga_mj.model.functions.RAMP_WIDTH`;
   Brent's method), from which on its contact signal s_ron or s_lon leaves 1.
 
 Between switches the dynamics are the loop's own; the switches are timed to the root
@@ -166,7 +166,7 @@ class Section:
     """The coordinates z of the right-heel-strike section (module docstring).
 
     Args:
-      engine: the engine the loop steps (:func:`taga_mj.engine_model.make_engine`): its
+      engine: the engine the loop steps (:func:`taga_mj.sim.engines.factory.make_engine`): its
         ``cfg``, its coordinate map ``coords`` and its ``terrain``, which must be flat.
       engaged: (4,) bool, the latch pattern on the section (order CONTACTS); the right
         heel must be free in it.
@@ -275,10 +275,10 @@ class Crossing:
 
 def find_crossing(runner, st: SimState, *, t_min: float = 0.2, t_max: float = 3.0,
                   chunk: int = 200, located: bool = True, log: list | None = None) -> Crossing:
-    """Step ``st`` (in place, through ``runner``, a :class:`taga_mj.simulate.Runner`)
+    """Step ``st`` (in place, through ``runner``, a :class:`taga_mj.sim.simulate.Runner`)
     to the next right heel strike at least ``t_min`` s later and return it.
 
-    A strike is the heel-first strike of :func:`taga_mj.gait.foot_events` on the loop's
+    A strike is the heel-first strike of :func:`taga_mj.analysis.gait.foot_events` on the loop's
     latch events with the toe still free: a step after which the right heel is latched
     and the right toe free, both having been free before it (the foot airborne); it is
     located within that step (:func:`interpolate_touchdown`). Steps in chunks of
@@ -398,7 +398,7 @@ def _same_latch(a: ContactLatch, b: ContactLatch) -> bool:
 def _latch_steps(start: SimState, events: list) -> tuple[np.ndarray, np.ndarray]:
     """(t, loaded) of a chunk stepped from ``start`` with latch ``events`` (t, k, on):
     t (m + 1,) the start's time, then the end of each step that changed a latch;
-    loaded (m + 1, 4) bool, the latches there (:func:`taga_mj.gait.loaded_from_events`:
+    loaded (m + 1, 4) bool, the latches there (:func:`taga_mj.analysis.gait.loaded_from_events`:
     a latched point carries load)."""
     ev = np.array(events, dtype=float).reshape(-1, 3)
     t = np.r_[start.t, np.unique(ev[:, 0])]
@@ -463,7 +463,8 @@ def foot_force(runner, st: SimState, side: str, latch: ContactLatch | None = Non
     """The vertical ground force on one foot at ``st`` with ``latch`` (default: st's own)
     [N], as the loop evaluates it (:meth:`Runner.evaluate`: eq. 11 into its scratch
     F_g): heel + toe, the force whose ramp 1(.) is the foot's contact signal s_ron or
-    s_lon (eq. 24, :func:`taga_mj.sensory.contact_signals`), full from RAMP_WIDTH on."""
+    s_lon (eq. 24, :func:`taga_mj.model.neural.sensory.contact_signals`), full from
+    RAMP_WIDTH on."""
     runner.evaluate(st.t, st.q, st.qd, st.c, st.latch if latch is None else latch)
     heel, toe = FEET[side]
     return float(runner.scratch.F_g[heel, 1] + runner.scratch.F_g[toe, 1])
@@ -473,7 +474,7 @@ def interpolate_unloading(runner, st0: SimState, st1: SimState, side: str
                           ) -> tuple[SimState, float]:
     """(state, a): the state inside the step from ``st0`` to ``st1`` (linear, latches of
     ``st0``) where the foot's vertical force (:func:`foot_force`) falls through eq. 24's
-    ramp width :data:`~taga_mj.functions.RAMP_WIDTH`, its contact signal leaving 1
+    ramp width :data:`~taga_mj.model.functions.RAMP_WIDTH`, its contact signal leaving 1
     (Brent's method on the force: the signal itself is flat at 1 above it)."""
     at = _between(st0, st1, runner.engine)
     a = _root(lambda a: foot_force(runner, at(a), side) - RAMP_WIDTH)
@@ -491,7 +492,7 @@ def engine_options(engine: str = "mujoco", mode: str = "native", integrator: str
 
 
 def make_runner(cfg: Config, options: dict[str, str]):
-    """The loop (:class:`taga_mj.simulate.Runner`, the neural controller) on the engine of
+    """The loop (:class:`taga_mj.sim.simulate.Runner`, the neural controller) on the engine of
     ``options`` (:func:`engine_options`): built once, for the walk and every map."""
     engine = make_engine(cfg, options["engine"], mode=options["mode"],
                          integrator=options["integrator"], contact=options["contact"])
@@ -544,10 +545,10 @@ class ReturnMap:
 
 class LoopMap:
     """P(z) by the loop's own located switching (``sim.switching = "located"``,
-    :mod:`taga_mj.switching`): the state made from z is stepped through the loop, which
+    :mod:`taga_mj.sim.switching`): the state made from z is stepped through the loop, which
     locates every crossing inside its steps itself, to its next right heel strike, and
     P(z) is the state the loop landed on there (within switching.TOL_T of the crossing;
-    the loop's event row, :data:`taga_mj.loop.EV_C`), the heel read as free (as on the
+    the loop's event row, :data:`taga_mj.sim.loop.EV_C`), the heel read as free (as on the
     section). Nothing is interpolated and no step grid is restarted by this module: this
     is the loop's return map, against which :class:`ReturnMap` (this module's own
     location on the held loop) is checked.
@@ -676,7 +677,7 @@ def loop_multipliers(config: str = "default", *, walk_s: float = WALK_S,
 def walk_to_section(cfg: Config, walk_s: float = WALK_S, *, located: bool = True,
                     engine: str = "mujoco", mode: str = "native", integrator: str = "rk4"
                     ) -> tuple[ReturnMap, Crossing]:
-    """Walk ``walk_s`` s from list K (:func:`taga_mj.simulate.settled_state`), then on to
+    """Walk ``walk_s`` s from list K (:func:`taga_mj.sim.simulate.settled_state`), then on to
     the next right heel strike: the :class:`ReturnMap` of that strike's latch pattern
     (on the walk's runner) and the strike. ``engine``, ``mode``, ``integrator``:
     :func:`engine_options`. The loop holds its switches (``sim.switching = "held"``,
@@ -813,8 +814,8 @@ def heel_gradient(section: Section, z: np.ndarray) -> np.ndarray:
     """(n,) dh/dz at z, the right heel's height (the section's normal), exact. On the
     flat ground h depends on z through qpos alone, and dh/dqpos_j is the heel's vertical
     velocity at qvel = e_j, i.e. at qd = J e_j with J = dq/dqpos the coordinate
-    Jacobian (:meth:`taga_mj.coords.Coordinates.jacobian`): the heel's velocity
-    (:func:`taga_mj.body.contact_kinematics`) is linear in qd."""
+    Jacobian (:meth:`taga_mj.model.body.coords.Coordinates.jacobian`): the heel's velocity
+    (:func:`taga_mj.model.body.segments.contact_kinematics`) is linear in qd."""
     st = section.from_z(z)
     J = section.coords.jacobian(section.coords.from_inertial(st.q, st.qd)[0])
     g = np.zeros(section.n)
@@ -894,7 +895,7 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
     (``half_decay_strides`` is None when max_abs >= 1: never).
 
     Args:
-      config: a named configuration or a TOML file (:func:`taga_mj.params.load_config`).
+      config: a named configuration or a TOML file (:func:`taga_mj.config.load.load_config`).
       progress: progress lines on stderr (each Newton iteration, the Jacobian's columns,
         each simulated stride); nothing with False.
       walk_s: the walk from list K before the first strike [s].
@@ -907,7 +908,7 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
 
     This module locates the switches itself (module docstring, "Located switches") on the
     loop with ``sim.switching = "held"``, whatever the configuration says: the loop's own
-    located switching (:mod:`taga_mj.switching`) latches a touchdown inside its step,
+    located switching (:mod:`taga_mj.sim.switching`) latches a touchdown inside its step,
     which this module's restarts and its free-heel section do not expect.
     """
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None

@@ -173,7 +173,7 @@ def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray,
     ev = {s: foot_events(t, loaded, s) for s in ("r", "l")}
     r_strikes = ev["r"].strike_idx
     # each strike's time: the heel's own touchdown event where the run has one (off the
-    # grid with located switching, taga_mj.switching), else the grid time
+    # grid with located switching, taga_mj.sim.switching), else the grid time
     t_strike = t.copy()
     if contact_events is not None:
         for side, heel in (("r", 0), ("l", 1)):
@@ -254,7 +254,7 @@ def nan_to_none(d: dict) -> dict:
 
 
 def run_metrics(res, *, transient: float = TRANSIENT_S) -> dict:
-    """:func:`gait_metrics` of a :class:`taga_mj.simulate.SimResult`, with gait events
+    """:func:`gait_metrics` of a :class:`taga_mj.sim.simulate.SimResult`, with gait events
     timed from its latch events at the integration step."""
     has_events = res.contact_events is not None and len(res.t) > 1
     return gait_metrics(

@@ -1,12 +1,16 @@
 """Gait-cycle analysis of a run: cycles, clinical angles, moments, powers, GRF, and
-the scalar gait metrics.
+the scalar gait metrics, in one :class:`GaitAnalysis`.
 
-Everything that turns a run's record (``trajectory.npz``, ``metrics.json``)
-into the numbers and curves of clinical gait analysis is written here once;
-:mod:`taga_mj.figures`, :mod:`taga_mj.claims` and :mod:`taga_mj.report` use it.
-Gait events and cycle definitions are those of :mod:`taga_mj.gait` (heel strike,
-toe-off, cycle = right strike to right strike, steady = cycles that start after
-``gait.TRANSIENT_S``); nothing here re-defines them.
+Everything that turns a run's record (``trajectory.npz``, ``metrics.json``,
+:mod:`taga_mj.analysis.run`) into the numbers and curves of clinical gait analysis is
+written once: the conventions in :mod:`taga_mj.analysis.clinical`, cycles, profiles and
+peaks in :mod:`taga_mj.analysis.cycles`, the fine cycles in
+:mod:`taga_mj.analysis.resim`; :func:`analyse` puts them together for
+:mod:`taga_mj.media.figures`, :mod:`taga_mj.analysis.claims` and
+:mod:`taga_mj.media.report`. Gait events and cycle definitions are those of
+:mod:`taga_mj.analysis.gait` (heel strike, toe-off, cycle = right strike to right
+strike, steady = cycles that start after ``gait.TRANSIENT_S``); nothing here re-defines
+them.
 """
 
 from __future__ import annotations
@@ -127,7 +131,7 @@ def analyse(run: Run, *, fine: bool = True) -> GaitAnalysis:
 
 def scalar_metrics(ga: GaitAnalysis) -> dict[str, float]:
     """The scalar gait metrics compared with the normative table
-    (:func:`taga_mj.human.normative`): the run's metrics (``gait.gait_metrics``),
+    (:func:`taga_mj.analysis.human.normative`): the run's metrics (``gait.gait_metrics``),
     their Froude-normalised forms, and landmarks of the cycle profiles."""
     m, cfg = ga.run.metrics, ga.run.cfg
     g = cfg.body.g

@@ -2,7 +2,7 @@
 
 See ``taga_mj/data/ATTRIBUTION.md`` for the files, their origin and the license.
 Curves are on 0..100 % of the gait cycle from the side's own heel strike, in the
-signs of clinical gait analysis (:mod:`taga_mj.analysis`): hip flexion, knee
+signs of clinical gait analysis (:mod:`taga_mj.analysis.clinical`): hip flexion, knee
 flexion and ankle dorsiflexion positive [deg]; internal moments with hip flexor,
 knee extensor and ankle plantarflexor positive [N m/kg]; GRF in body weights,
 fore-aft positive forward.
@@ -149,7 +149,7 @@ def toe_off_pct(fy: np.ndarray, pct: np.ndarray, threshold: float = 0.02) -> flo
 
 @lru_cache(maxsize=1)
 def grf_landmarks() -> dict[str, dict[str, float]]:
-    """:func:`taga_mj.analysis.grf_peaks` of WBDS01's right and left curves, with no
+    """:func:`taga_mj.analysis.cycles.grf_peaks` of WBDS01's right and left curves, with no
     collision window (humans show no collision spike, section 6)."""
     w = wbds01()
     out = {}

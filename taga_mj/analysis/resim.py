@@ -51,7 +51,7 @@ def fine_cycles(run: Run, *, n_cycles: int = FINE_CYCLES, cache: bool = True) ->
     cycle periods, recorded at every integration step, or None when the run has no
     end state or no steady walking.
 
-    :func:`taga_mj.simulate.simulate` continues bit-identically from a saved state;
+    :func:`taga_mj.sim.simulate.simulate` continues bit-identically from a saved state;
     the end of a walking run is on its limit cycle, so these cycles stand for the
     steady cycles of the record at 0.25 ms. Cached in ``run_dir/fine_cycles.npz``
     (remade when state.npz is newer).

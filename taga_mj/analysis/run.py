@@ -21,13 +21,13 @@ from ..sim.simulate import SimResult, save_state
 from .gait import nan_to_none, run_metrics
 
 
-#: The files of a run folder (:func:`write_run`, read by :func:`taga_mj.analysis.load_run`).
+#: The files of a run folder (:func:`write_run`, read by :func:`taga_mj.analysis.run.load_run`).
 RUN_FILES = ("metrics.json", "trajectory.npz", "state.npz")
 
 
 def write_run(out, res: SimResult, cfg: Config, **info) -> dict:
     """``out``/metrics.json, trajectory.npz and state.npz of a run (:data:`RUN_FILES`, the
-    files of ``taga-mj walk``): the gait metrics (:func:`taga_mj.gait.run_metrics`), the
+    files of ``taga-mj walk``): the gait metrics (:func:`taga_mj.analysis.gait.run_metrics`), the
     run's status, timing and configuration, and ``info`` (engine options, controller,
     ...). Returns the metrics as written."""
     out = Path(out)
@@ -51,7 +51,7 @@ class Run:
     """A run's record: the arrays of ``trajectory.npz`` and its ``metrics.json``.
 
     Attributes:
-      arrays: name -> array (see :meth:`taga_mj.simulate.SimResult.arrays`).
+      arrays: name -> array (see :meth:`taga_mj.sim.simulate.SimResult.arrays`).
       metrics: the metrics dict; cfg: its configuration; path: the run folder.
     """
 

@@ -5,7 +5,7 @@ Every number of Taga (1995), Appendix J and K, lives here once, in a frozen
 dataclass whose fields are named after the paper's symbols. The errata of
 ``shared/paper/ERRATA.md`` are applied and each correction cites its entry
 ("ERRATA n"). Derived quantities (the positions and velocities of the segments
-other than the pelvis, list K) are computed in :mod:`taga_mj.body`, never typed in.
+other than the pelvis, list K) are computed in :mod:`taga_mj.model.body.segments`, never typed in.
 
 Configurations:
 
@@ -125,7 +125,7 @@ class MuscleParams:
 class GroundParams:
     """Ground contact, eq. 11 (list J(a)), and the terrain profile y_g(x).
 
-    ``terrain`` selects y_g(x) (see :mod:`taga_mj.ground`): ``flat`` (y = height),
+    ``terrain`` selects y_g(x) (see :mod:`taga_mj.model.body.ground`): ``flat`` (y = height),
     ``slope`` (y = height + tan(slope) (x - x0) beyond x0), ``step`` (y = height
     below x0, height + amplitude beyond), ``sine`` (height + amplitude
     sin(2 pi (x - x0) / wavelength) beyond x0) or ``bumps`` (random bumps beyond x0:
@@ -164,7 +164,7 @@ class GroundParams:
 class MujocoContactParams:
     """The MJCF's own soft contact and joint limits (the ``mujoco`` contact mode; not
     the paper's: see models/README.md). Compiled into scene.xml and taga8.xml by
-    :mod:`taga_mj.mjcf`; the paper-exact mode disables both mechanisms.
+    :mod:`taga_mj.model.body.mjcf`; the paper-exact mode disables both mechanisms.
 
     The contact's solref is derived from eq. 11's k_g and b_g (scaled by MuJoCo's
     inverse weight so that the normal force approaches k_g s^2 r + b_g s v), the
@@ -200,7 +200,8 @@ class OscillatorParams:
     Neurons 1-2 are the trunk oscillator, 3-14 the limbs. The second printed
     ``tau_i = 1/1.494`` is tau'_i, the adaptation time constant (ERRATA 2), and
     eq. 8 reads tau'_i dv_i/dt = -v_i + f(u_i) (ERRATA 4); ``tau_limb_line`` and
-    ``adaptation`` select the readings as printed (see :func:`taga_mj.neural.time_constants`).
+    ``adaptation`` select the readings as printed (see
+    :func:`taga_mj.model.neural.rhythm.time_constants`).
     """
 
     tau_trunk: float = _positive("tau_1 = tau_2 [s]")
@@ -272,7 +273,7 @@ def _q(i: int) -> Any:
 class SensoryParams:
     """Strength of the sensory inputs, list J(e) (eq. 28), and the readings that
     eq. 22-25 and 28 leave open (each choice's first value is taga-mj's; all are run
-    by :mod:`taga_mj.readings`).
+    by :mod:`taga_mj.studies.readings`).
 
     ``theta_f0`` is the neutral foot angle 0.9948 printed in eq. 28 (ERRATA 11;
     alternative 0.9849). ``cop_x`` chooses x_r of eq. 22 (ERRATA 15): the contact
@@ -340,7 +341,7 @@ class InitialConditions:
     Only the pelvis position and velocity and the eight inertial angles and
     rates are given; the other segments' positions and velocities follow from
     the kinematic constraints (eq. 13) and are computed by
-    :func:`taga_mj.body.initial_state`. Neurons start at ``u_i`` with all
+    :func:`taga_mj.model.body.segments.initial_state`. Neurons start at ``u_i`` with all
     ``v_i = v``.
     """
 
@@ -399,7 +400,7 @@ class InitialConditions:
 # -- numerics ------------------------------------------------------------------
 
 #: sim.switching: how the loop treats the places where the right-hand side is not smooth
-#: (:mod:`taga_mj.switching`); sim.rk: the explicit 4-stage method of the paper's schemes.
+#: (:mod:`taga_mj.sim.switching`); sim.rk: the explicit 4-stage method of the paper's schemes.
 SWITCHING: tuple[str, ...] = ("held", "located")
 RK_METHODS: tuple[str, ...] = ("classic", "gill")
 
@@ -410,9 +411,9 @@ class SimParams:
 
     "We used the fourth-order Runge-Kutta-Gill method for this integration. The time
     step for the integration was 0.25 ms." ``rk`` chooses the coupled and reference
-    schemes' method (:data:`taga_mj.loop.GILL_A`): classical RK4 (taga-mj's first
+    schemes' method (:data:`taga_mj.sim.loop.GILL_A`): classical RK4 (taga-mj's first
     choice) or Gill's; both are fourth order with the same stage times and differ in
-    their coefficients. ``switching`` (:mod:`taga_mj.switching`): ``held`` samples the
+    their coefficients. ``switching`` (:mod:`taga_mj.sim.switching`): ``held`` samples the
     model's switches (latches, contact signals, global states, the kinks of f and 1)
     at step boundaries; ``located`` finds each crossing inside a step and splits the
     step there.

@@ -3,7 +3,7 @@
 ``taga-mj figures --run DIR --out DIR`` calls :func:`main`. Each figure is written
 as PNG and SVG (atomically, :func:`taga_mj.files.atomic_write`); the file
 names start with the paper's figure number. Cycle plots are the mean (line) and
-+- 1 SD (band) over the steady cycles (:mod:`taga_mj.analysis`), 0 % = right
++- 1 SD (band) over the steady cycles (:mod:`taga_mj.analysis.gait_analysis`), 0 % = right
 heel strike, with the right toe-off (solid) and the left foot's strike and
 toe-off (dotted) marked. Joint torques are drawn in the paper's sign (extensor
 positive, Figs. 12-13); the human comparison in clinical signs.
@@ -507,6 +507,6 @@ def figures(ga: GaitAnalysis, out_dir: str | Path) -> list[Path]:
 def main(run_dir: Path, out_dir: Path, *, fine: bool = True) -> list[Path]:
     """``taga-mj figures --run DIR --out DIR``: analyse the run in run_dir and write
     its figures to out_dir. With ``fine`` the GRF comes from cycles re-simulated at
-    the integration step (:func:`taga_mj.analysis.fine_cycles`)."""
+    the integration step (:func:`taga_mj.analysis.resim.fine_cycles`)."""
     ga = analyse(load_run(run_dir), fine=fine)
     return figures(ga, out_dir)

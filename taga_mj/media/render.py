@@ -4,7 +4,7 @@ Each video frame at time ``t_video`` shows the run at simulated time
 ``t_start + t_video * speed``: q, F_g and the neuron states are linearly
 interpolated between the recorded samples (the global state is taken from the
 sample at or before it). The body is posed through the paper-to-MuJoCo
-coordinate map (:class:`taga_mj.coords.Coordinates`; only the pelvis and the
+coordinate map (:class:`taga_mj.model.body.coords.Coordinates`; only the pelvis and the
 eight angles are read, the other segments follow from eq. 13), drawn by
 ``mujoco.Renderer`` from scene.xml's ``side`` camera (it tracks the centre of
 mass), and streamed frame by frame to an H.264 encoder (mediapy, with
@@ -17,7 +17,7 @@ Overlays (``overlay=True``), which the other tools do not show:
   scene from the point of contact, :data:`ARROW_M_PER_BODY_WEIGHT` long per body
   weight, light red on the right foot and light blue on the left (the legs' colours);
 * a strip below the view: the outputs f(u_i) of the 14 neurons (order
-  :data:`taga_mj.neural.NEURONS`) as a raster over the last :data:`WINDOW_S`
+  :data:`taga_mj.model.neural.rhythm.NEURONS`) as a raster over the last :data:`WINDOW_S`
   seconds, the global state (eq. 25, Fig. 3) as a colour bar on the same time
   axis, and the current state, simulated time and legends beside it. Runs
   without a neural controller (no ``u`` recorded) get the arrows only.
@@ -753,11 +753,11 @@ def _args(run_dir, out_file, width, height, fps, speed, overlay, start, duration
 
 def _render_in_child(run_dir, out_file, width, height, fps, speed, overlay, progress, *,
                      start, duration, window, shadows) -> dict[str, Any]:
-    """Render in a fresh ``python -m taga_mj.render`` (mujoco is loaded here with
+    """Render in a fresh ``python -m taga_mj.media.render`` (mujoco is loaded here with
     another OpenGL backend, and MUJOCO_GL is read only at mujoco's first import)."""
     backend = select_gl()
     say = _say(progress)
-    cmd = [sys.executable, "-m", "taga_mj.render", "--json"] + _args(
+    cmd = [sys.executable, "-m", "taga_mj.media.render", "--json"] + _args(
         run_dir, out_file, width, height, fps, speed, overlay, start, duration, window, shadows)
     if say is None:
         cmd.append("--quiet")
@@ -808,7 +808,7 @@ def main(run_dir: str | os.PathLike, out_file: str | os.PathLike, width: int = 1
 
 
 def _cli(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m taga_mj.render",
+    ap = argparse.ArgumentParser(prog="python -m taga_mj.media.render",
                                  description="Render a run directory to an MP4 video.")
     ap.add_argument("run_dir")
     ap.add_argument("out_file")

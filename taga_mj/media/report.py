@@ -4,8 +4,8 @@ Writes DIR/report.md (figures linked from DIR/figures/) and DIR/report.html (the
 same content, figures inline as base64 PNG), atomically. Sections: the run and
 its gait metrics, the comparison with human data (curves: RMS difference and
 Pearson r; scalars against the normative ranges), the largest differences, the
-paper's claims measured (:mod:`taga_mj.claims`), the figures
-(:mod:`taga_mj.figures`), and the definitions and data attribution.
+paper's claims measured (:mod:`taga_mj.analysis.claims`), the figures
+(:mod:`taga_mj.media.figures`), and the definitions and data attribution.
 """
 
 from __future__ import annotations
@@ -175,11 +175,11 @@ FIGURE_CAPTIONS = {
 }
 
 DEFINITIONS = f"""\
-* Gait events and cycles: `taga_mj.gait` (heel strike = first heel contact after the foot
+* Gait events and cycles: `taga_mj.analysis.gait` (heel strike = first heel contact after the foot
   was airborne; cycle = right heel strike to the next; steady = cycles after the
   {TRANSIENT_S:g} s transient). Curves are the mean over the steady cycles of the
   right side, 0-100 % from right heel strike.
-* Clinical conventions (`taga_mj.analysis`): hip flexion = theta_pelvis - theta_thigh
+* Clinical conventions (`taga_mj.analysis.clinical`): hip flexion = theta_pelvis - theta_thigh
   (the thigh against the pelvis, which includes the pelvis tilt, as the human data's
   does); knee flexion = theta_shank - theta_thigh; ankle dorsiflexion = theta_shank -
   theta_foot - 0.5760 (0 = shank vertical, foot at the paper's 0.9948); the human data's

@@ -3,7 +3,7 @@
 The simulation is the one ``taga-mj walk`` runs (any engine, the same
 controller, stepped by this thread); MuJoCo's passive viewer
 (``mujoco.viewer.launch_passive``) only draws it. The body is posed in a model
-of its own from the paper's coordinates, as in :mod:`taga_mj.render`, so the
+of its own from the paper's coordinates, as in :mod:`taga_mj.media.render`, so the
 reference engine can be watched too and the engine's own MjData is never
 touched by the viewer. The ground forces are drawn as arrows and a non-flat
 terrain as its profile (the same decorations as the videos); the time, the
@@ -20,7 +20,7 @@ double-click a segment to select it, then Ctrl + right-drag pulls it (Ctrl +
 left-drag turns it). The force is MuJoCo's (``mjv_applyPerturbForce`` on the
 selected body, the spring the viewer draws between the body and the mouse), and
 it enters the run as an external force on that segment's centre of mass
-(:func:`mouse_pulse`; a :class:`~taga_mj.schedule.Pulse` row of the run's
+(:func:`mouse_pulse`; a :class:`~taga_mj.sim.schedule.Pulse` row of the run's
 schedule, rewritten every frame), so it acts on any engine and contact model;
 the status text shows it while it acts.
 """
@@ -66,7 +66,7 @@ def display_available() -> tuple[bool, str]:
 
 def mouse_pulse(model, data, pert) -> tuple[int, float, float, float] | None:
     """The viewer's mouse perturbation as a force on a segment: (segment index in
-    :data:`taga_mj.body.SEGMENTS`, F_x [N], F_y [N], clockwise M [N m]) at its centre
+    :data:`taga_mj.model.body.segments.SEGMENTS`, F_x [N], F_y [N], clockwise M [N m]) at its centre
     of mass, or None when nothing is being dragged.
 
     ``model``/``data`` are the drawn body, posed (after ``mj_forward``); ``pert`` is
@@ -93,12 +93,12 @@ def main(cfg: Config, engine, controller, *, duration: float | None = None,
 
     Args:
       cfg: the configuration (the drawn body and terrain are built from it).
-      engine, controller: as for :func:`taga_mj.simulate.simulate` (the CLI's
+      engine, controller: as for :func:`taga_mj.sim.simulate.simulate` (the CLI's
         ``--engine/--mode/--integrator/--controller``).
       duration: simulate this many seconds, then close the window (None: until the
         window is closed). After a fall the window stays open on the last pose.
       speed: at most this many simulated seconds per wall-clock second.
-      state: start from this :class:`~taga_mj.engine.SimState` (``--resume``).
+      state: start from this :class:`~taga_mj.sim.state.SimState` (``--resume``).
       overlay: draw the ground-force arrows and the status text.
     """
     ok, why = display_available()

@@ -30,7 +30,7 @@ class ZeroTorques:
 
 def torque_spec(d0=None, K=0.0, D=0.0, sign=None, balance: float = 0.0, A=None, w=None,
                 phi=None) -> dict:
-    """Joint torques as data for the compiled loop (taga_mj.loop.hold_torques):
+    """Joint torques as data for the compiled loop (taga_mj.sim.loop.hold_torques):
     T = -sign (K (d - d0) + D w_j) + balance (shank rates at the ankles)
     + sum_k A sin(w t + phi). Omitted parts are zero."""
     z7 = np.zeros(N_JOINT)

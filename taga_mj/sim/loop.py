@@ -4,10 +4,10 @@ A run is a call of :func:`run_steps`, a kernel (:mod:`taga_mj.jit`) that advance
 the body, the controller and the ground latches step after step, checks for a fall
 after every step, notes every touchdown and lift-off (at the step's end with
 ``sim.switching = "held"``; at the crossing itself with ``"located"``, where
-:func:`step_located` splits the step at every switch of :mod:`taga_mj.switching`), and
+:func:`step_located` splits the step at every switch of :mod:`taga_mj.sim.switching`), and
 writes a record every ``record_dt`` into preallocated arrays; it returns to Python
 only when the run (or a chunk of it, for progress output) is done, at a fall, or
-when the event buffer is full. :func:`taga_mj.simulate.simulate` drives it.
+when the event buffer is full. :func:`taga_mj.sim.simulate.simulate` drives it.
 
 The three schemes (``Model.scheme``):
 
@@ -19,20 +19,20 @@ The three schemes (``Model.scheme``):
 * ``COUPLED``: the paper's scheme in MuJoCo's minimal coordinates, one classical
   RK4 over (qpos, qvel) and the controller state, every stage evaluating eq. 11,
   eq. 12 and the controller and calling ``mj_forward`` for the accelerations.
-* ``REFERENCE``: the paper's Appendix (eq. 16-19, :mod:`taga_mj.reference`), the
+* ``REFERENCE``: the paper's Appendix (eq. 16-19, :mod:`taga_mj.model.body.dynamics`), the
   same RK4 over (q, qd, c) with the velocity projection of eq. 19 after each step.
 
 RK4 is written once, :func:`rk4_combine`, for all of them.
 
-Controllers (``Model.ctrl_kind``): ``NEURAL`` (:func:`taga_mj.controller.
+Controllers (``Model.ctrl_kind``): ``NEURAL`` (:func:`taga_mj.model.neural.controller.
 neural_controller`), ``TORQUE`` (joint torques as data: a PD hold of a posture
 plus a sum of sines, which covers the passive body, the seeded random torques and
 the posture holds of the checks) and ``PYTHON`` (any object with the
-:class:`~taga_mj.engine.Controller` protocol, called from the compiled loop
+:class:`~taga_mj.sim.state.Controller` protocol, called from the compiled loop
 through numba's object mode at every stage: the interpreted path for users' own
 controllers).
 
-Perturbations are data (:class:`taga_mj.schedule.Schedule`), not callbacks.
+Perturbations are data (:class:`taga_mj.sim.schedule.Schedule`), not callbacks.
 """
 
 from __future__ import annotations
@@ -98,7 +98,7 @@ N_COLS = R_TM + 20
 # body.CONTACTS), 1 touchdown / 0 lift-off, then the state just after the change: the
 # latches (engaged, x_rest), q, qd (inertial, N_Q each) and c (the rest of the row).
 # With sim.switching = located that state is where the loop landed on the crossing
-# (within switching.TOL_T of it); held, the end of the step. taga_mj.floquet's loop map
+# (within switching.TOL_T of it); held, the end of the step. taga_mj.analysis.floquet's loop map
 # reads it.
 EV_T, EV_POINT, EV_ON = 0, 1, 2
 EV_ENGAGED = 3
@@ -114,7 +114,7 @@ XFRC_FX, XFRC_FZ, XFRC_TY = 0, 2, 4
 
 
 class Model(NamedTuple):
-    """Everything fixed for a run (see :func:`taga_mj.simulate.simulate`)."""
+    """Everything fixed for a run (see :func:`taga_mj.sim.simulate.simulate`)."""
 
     scheme: int
     dt: float
@@ -143,7 +143,7 @@ class Model(NamedTuple):
     hinge_mid: np.ndarray       # (7,) middle of each hinge's range (which limit is near)
     ctrl_kind: int
     n_c: int                    # controller state size
-    located: bool               # sim.switching == "located" (taga_mj.switching)
+    located: bool               # sim.switching == "located" (taga_mj.sim.switching)
     rk: int                     # CLASSIC or GILL (coupled and reference schemes)
     timestep: np.ndarray        # (1,) view of MjModel.opt.timestep (native; size 0 else)
     hold_d0: np.ndarray         # TORQUE: (7,) posture, K, D (7,) gains, sign (7,)
@@ -157,7 +157,7 @@ class Model(NamedTuple):
 
 
 class Schedule(NamedTuple):
-    """Perturbations as arrays (built by :mod:`taga_mj.schedule`).
+    """Perturbations as arrays (built by :mod:`taga_mj.sim.schedule`).
 
     pulses: (n, 6) rows (segment, t_on, t_off, F_x [N], F_y [N], M [N m, clockwise]) at
       the segment's centre of mass, active for t_on <= t < t_off.
@@ -626,7 +626,7 @@ def scheme_step_once(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.nd
     scheme_step(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
 
 
-# -- located switching (taga_mj.switching) ---------------------------------------------
+# -- located switching (taga_mj.sim.switching) ---------------------------------------------
 
 @inline_kernel
 def located_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
@@ -718,7 +718,7 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
                  sched: Schedule, s: Scratch, w: Work, events: np.ndarray,
                  count: np.ndarray) -> None:
     """From t to t_end with every crossing of a switching function (and every scheduled
-    time) inside located and the step split there (:mod:`taga_mj.switching`).
+    time) inside located and the step split there (:mod:`taga_mj.sim.switching`).
 
     Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0]. Each sub-step
     is tried whole; if a function's region differs at its end, the earliest crossing is
@@ -728,7 +728,7 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
     time) and the rest of the step follows. Leaves the evaluation at t_end in s, w."""
     g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
     if m.use_ground and latch_events(t, q, qd, c, engaged, x_rest, m, P, s, events, count):
-        # a state set from outside (a restart, a section of taga_mj.floquet) may hold a
+        # a state set from outside (a restart, a section of taga_mj.analysis.floquet) may hold a
         # free point below the ground: latched here, as held switching does after a step
         evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
     located_values(q, qd, c, engaged, x_rest, m, P, s, w, g0)
@@ -873,7 +873,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
     written, events written, next parameter change]. Records are written at the start of
     every ``every``-th step (counted from the run's start), each from the stage-1
     evaluation at that state; the record of a run's final state is the caller's
-    (:meth:`taga_mj.simulate.Runner.record`), since n_end may end a chunk only. Returns
+    (:meth:`taga_mj.sim.simulate.Runner.record`), since n_end may end a chunk only. Returns
     RUNNING when n_end is reached, a FELL_* or DIVERGED code after the step that fell
     (the state after a fall is recorded when ``record_fall``: the run ends there),
     EVENTS_FULL after a step when the event buffer has no room left for the

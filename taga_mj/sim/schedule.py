@@ -1,7 +1,7 @@
 """Perturbations as data: what the loop applies, and when.
 
 A :class:`Schedule` is a small frozen record of frozen records; the loop
-(:mod:`taga_mj.loop`) reads it as arrays (:func:`compile_schedule`), so a
+(:mod:`taga_mj.sim.loop`) reads it as arrays (:func:`compile_schedule`), so a
 perturbation costs no Python call per step and an experiment is a file of
 numbers. Every entry is checked when the schedule is compiled: a bad value names
 the entry and the allowed range.
@@ -15,7 +15,7 @@ the entry and the allowed range.
 * :class:`PeriodicInput`: amplitude sin(2 pi f t + phase) added to the input of
   the named neurons (eq. 8's Q_i + S_i), over t_on <= t < t_off.
 * :class:`ParameterChange`: ``"group.name" = value`` from time t on (any field of
-  :data:`taga_mj.params.PACKED_GROUPS`; the derived w0, tau, tau' and C are
+  :data:`taga_mj.config.packing.PACKED_GROUPS`; the derived w0, tau, tau' and C are
   recomputed), at the first step that starts at or after t.
 """
 
@@ -94,7 +94,7 @@ def _finite(where: str, **values: float) -> None:
 
 
 def compile_schedule(s: Schedule) -> loop.Schedule:
-    """The arrays of :class:`taga_mj.loop.Schedule` for ``s`` (checked)."""
+    """The arrays of :class:`taga_mj.sim.loop.Schedule` for ``s`` (checked)."""
     pulses = np.zeros((len(s.pulses), 6))
     for i, p in enumerate(s.pulses):
         where = f"pulse {i + 1}"

@@ -1,8 +1,8 @@
 """Runs: an engine and a controller stepped through the one compiled loop
-(:mod:`taga_mj.loop`), falls detected, records kept.
+(:mod:`taga_mj.sim.loop`), falls detected, records kept.
 
 :class:`Runner` prepares the loop for an engine, a controller and a perturbation
-schedule (:mod:`taga_mj.schedule`) and advances a :class:`SimState` in place;
+schedule (:mod:`taga_mj.sim.schedule`) and advances a :class:`SimState` in place;
 every stepping caller (``simulate``, each engine's ``step``, the viewer, the
 cross-validation, the checks) goes through it. Shaped like ``scipy.integrate.solve_ivp``: :func:`simulate` takes an engine, a
 controller and a duration with keyword-only options and returns a frozen
@@ -42,7 +42,7 @@ CHUNK_S = 1.0
 
 def fall_reason(st: SimState) -> str | None:
     """Why the body counts as fallen (or diverged) in state ``st``, or None
-    (:func:`taga_mj.loop.fall_code`)."""
+    (:func:`taga_mj.sim.loop.fall_code`)."""
     return _REASONS[loop.fall_code(st.q, st.qd, st.c)](st)
 
 
@@ -99,7 +99,7 @@ class Runner:
 
     def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                  latch) -> np.ndarray:
-        """One evaluation at (t, q, qd, c) (:func:`taga_mj.loop.evaluate`): the forces and
+        """One evaluation at (t, q, qd, c) (:func:`taga_mj.sim.loop.evaluate`): the forces and
         the controller's intermediates into the scratch and work arrays; returns dc/dt."""
         dc = np.zeros(self.scratch.c.shape[0])
         self.scratch.kin_ok[0] = False
@@ -110,7 +110,7 @@ class Runner:
 
     def record(self, st: SimState, rec, count: np.ndarray) -> None:
         """Write the record of the state ``st`` (the final state of a run) into row
-        count[1] of ``rec`` (:func:`taga_mj.loop.write_record`), from one evaluation."""
+        count[1] of ``rec`` (:func:`taga_mj.sim.loop.write_record`), from one evaluation."""
         k = int(count[1])
         dc = self.evaluate(st.t, st.q, st.qd, st.c, st.latch)
         loop.write_record(rec[0][k], st.t, st.q, st.qd, self.scratch, self.work,
@@ -122,7 +122,7 @@ class Runner:
                 check_fall: bool = True, record_fall: bool = True,
                 events: list | None = None, count: np.ndarray | None = None,
                 event_rows: list | None = None) -> int:
-        """Step ``st`` ``n_steps`` times (in place) through :func:`taga_mj.loop.run_steps`;
+        """Step ``st`` ``n_steps`` times (in place) through :func:`taga_mj.sim.loop.run_steps`;
         returns its code (RUNNING, a fall, DIVERGED). ``rec``: (rows, rows_c, rows_dc)
         record arrays; ``count`` the run's counters (kept across calls); ``events``:
         a list to which each latch change's (t, point, on) is appended; ``event_rows``:
@@ -173,7 +173,7 @@ class SimResult:
       contact_events: (m, 3) every change of a heel or toe latch (eq. 11) at the
         integration step's resolution: time [s], contact index (order
         body.CONTACTS), 1 for touchdown / 0 for lift-off. Gait events are timed
-        from these (see :mod:`taga_mj.gait`), not from the coarser records.
+        from these (see :mod:`taga_mj.analysis.gait`), not from the coarser records.
     """
 
     t: np.ndarray
@@ -217,7 +217,7 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
              progress_every: float = 5.0, schedule=None,
              keep_interrupted: bool = False) -> SimResult:
     """Run ``engine`` with ``controller`` for ``duration`` seconds in the compiled loop
-    (:mod:`taga_mj.loop`).
+    (:mod:`taga_mj.sim.loop`).
 
     Args:
       state: start here (a restored :class:`SimState`); default list K via
@@ -225,7 +225,7 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
       record_dt: recording interval, a whole multiple of the engine's step.
       stop_on_fall: end the run at the first fall (see :func:`fall_reason`).
       progress: True prints progress lines to stderr; a callable receives them.
-      schedule: perturbations (:class:`taga_mj.schedule.Schedule`): force pulses,
+      schedule: perturbations (:class:`taga_mj.sim.schedule.Schedule`): force pulses,
         a u0 time course, periodic neural inputs, parameter changes.
       keep_interrupted: on Ctrl-C, return the run up to there with status
         "interrupted" (``taga-mj walk`` keeps it); otherwise KeyboardInterrupt is

@@ -38,7 +38,7 @@ class Controller(Protocol):
         ...
 
     # Optional: ``torque_spec() -> dict`` (keys d0, K, D, sign, balance, A, w, phi:
-    # joint torques as data, see taga_mj.loop.hold_torques) lets the compiled loop
+    # joint torques as data, see taga_mj.sim.loop.hold_torques) lets the compiled loop
     # run the controller without calling Python.
 
 

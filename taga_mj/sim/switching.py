@@ -1,5 +1,5 @@
 """Where the model's right-hand side is not smooth: the switching functions that
-``sim.switching = "located"`` finds inside a step (:func:`taga_mj.loop.step_located`).
+``sim.switching = "located"`` finds inside a step (:func:`taga_mj.sim.loop.step_located`).
 
 Every nonlinearity of the model is one of the paper's two functions, f(x) = max(0, x)
 and the ramp 1(x) (0 below 0, 100 x up to 0.01, 1 above), or a discrete event (the

@@ -12,7 +12,7 @@ published values otherwise) at each step of :data:`DTS`, 10 s walks. Outcome: wa
 * the wall time per simulated second of each sweep (this machine at that moment; the
   ratios of ``taga-mj bench`` are the comparable figures).
 
-Every sweep runs on the sweep machinery (:func:`taga_mj.sweep.run_sweep`: each run
+Every sweep runs on the sweep machinery (:func:`taga_mj.studies.sweep.run_sweep`: each run
 written as it finishes, ``--jobs``, ``--resume``); OUT/<scheme>-<mode>/ holds each
 sweep's runs and summary, OUT/convergence.json and .md the table.
 """

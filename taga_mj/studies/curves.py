@@ -8,10 +8,10 @@
 * Entrainment: a rhythmic input of each period of :data:`PERIOD_GRID` (amplitude
   :data:`AMPLITUDE`, to the hip oscillators as in the ``entrainment`` experiment,
   from 5 s on); locked when the cycle periods come within 1 % of the input's period
-  and stay there (:func:`taga_mj.experiment.recovery`).
+  and stay there (:func:`taga_mj.studies.experiment.recovery`).
 
-Every point is an experiment (:mod:`taga_mj.experiment`), run on the sweep's workers
-(:class:`taga_mj.sweep.Workers`); they share one settle to the limit cycle per process.
+Every point is an experiment (:mod:`taga_mj.studies.experiment`), run on the sweep's workers
+(:class:`taga_mj.studies.pool.Workers`); they share one settle to the limit cycle per process.
 Writes ``curves.json`` and ``curves.png``.
 """
 

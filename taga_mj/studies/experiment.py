@@ -1,7 +1,7 @@
 """Experiments as files: a configuration, a start, a duration and perturbations,
 run on the one loop and summarised (``taga-mj experiment NAME|FILE.toml``).
 
-An experiment file (TOML; shipped examples in ``taga_mj/experiments/``)::
+An experiment file (TOML; shipped examples in ``taga_mj/config/experiments/``)::
 
     name = "push"
     description = "what it shows"
@@ -43,7 +43,7 @@ An experiment file (TOML; shipped examples in ``taga_mj/experiments/``)::
     period = 1.05                 # [s] (or frequency [Hz])
     t_on = 10.0
     [sweep.grid]                  # optional: run the experiment at every point (added to
-    "oscillator.u0" = [5.5, 6.0]  # [set]); or [sweep.random] (see taga_mj.sweep)
+    "oscillator.u0" = [5.5, 6.0]  # [set]); or [sweep.random] (see taga_mj.studies.sweep)
 
 Every key is checked before anything runs: an unknown key, a wrong type or an
 impossible value is a :class:`~taga_mj.errors.ConfigError` naming it.
@@ -209,7 +209,7 @@ _STARTS = ("list_K", "limit_cycle", "run")
 
 def _choices() -> dict[str, tuple[str, ...]]:
     """The allowed values of the choice keys: the starts, and the engines' own lists
-    (:data:`taga_mj.engine_model.ENGINES`, :data:`taga_mj.mj_engine.MODES`,
+    (:data:`taga_mj.sim.engines.factory.ENGINES`, :data:`taga_mj.sim.engines.mujoco.MODES`,
     ``INTEGRATORS``, ``CONTACT_MODELS``)."""
     return {"start.from": _STARTS, "engine.engine": ENGINES, "engine.mode": MODES,
             "engine.integrator": tuple(INTEGRATORS), "engine.contact": CONTACT_MODELS}
@@ -344,7 +344,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
 
 
 def _mode(eng: dict) -> str:
-    """[engine] mode, or :func:`taga_mj.engine_model.default_mode`."""
+    """[engine] mode, or :func:`taga_mj.sim.engines.factory.default_mode`."""
     if "mode" in eng:
         return eng["mode"]
     return default_mode(eng.get("integrator", "rk4"), eng.get("contact", "paper"),
@@ -375,7 +375,7 @@ def _engine_check(exp: Experiment) -> None:
 
 
 def shipped() -> tuple[str, ...]:
-    """Names of the experiments shipped in ``taga_mj/experiments/``."""
+    """Names of the experiments shipped in ``taga_mj/config/experiments/``."""
     d = resources.files("taga_mj.config") / "experiments"
     return tuple(sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml")))
 
@@ -405,7 +405,7 @@ def _engine(exp: Experiment, cfg: Config):
 
 def right_heel_strikes(res) -> np.ndarray:
     """Times of the right heel strikes of a run, at the integration step (from its
-    contact events; :func:`taga_mj.gait.foot_events`)."""
+    contact events; :func:`taga_mj.analysis.gait.foot_events`)."""
     t = np.arange(int(round(res.t[-1] / res.dt)) + 1) * res.dt + res.t[0]
     loaded = loaded_from_events(res.contact_initial, res.contact_events, t)
     return foot_events(t, loaded, "r").strike_t
@@ -622,7 +622,7 @@ def _json_safe(x):
 
 def write_run(res, exp: Experiment, out: Path) -> list[Path]:
     """metrics.json, trajectory.npz and state.npz of one run (as ``taga-mj walk``,
-    :func:`taga_mj.simulate.write_run`)."""
+    :func:`taga_mj.analysis.run.write_run`)."""
     stored_run.write_run(out, res, exp.configuration(), mode=exp.mode, integrator=exp.integrator,
                          contact=exp.contact, controller="neural", experiment=exp.name)
     return [Path(out) / f for f in stored_run.RUN_FILES]
@@ -632,7 +632,7 @@ def write_run(res, exp: Experiment, out: Path) -> list[Path]:
 
 @dataclass(frozen=True)
 class ExperimentTask:
-    """One experiment run per sweep point (:mod:`taga_mj.sweep`): the experiment
+    """One experiment run per sweep point (:mod:`taga_mj.studies.sweep`): the experiment
     ``source`` (a shipped name or a file) with the point's values added to its
     ``[set]``; returns the summary's scalars (unperturbed and perturbed status, cycle
     periods, recovered and after how many strides, settled, locked). Picklable; its
@@ -659,7 +659,7 @@ class ExperimentTask:
 
 def run_sweep(exp: Experiment, source: str, out: str | Path, **kw) -> dict[str, Any]:
     """Run the experiment at every point of its ``[sweep]`` table
-    (:func:`taga_mj.sweep.run_sweep`; ``kw``: jobs, dask, resume, progress)."""
+    (:func:`taga_mj.studies.sweep.run_sweep`; ``kw``: jobs, dask, resume, progress)."""
     if not exp.sweep:
         raise ConfigError(f"experiment {exp.name} has no [sweep] table")
     spec = sweep.Sweep.from_spec(exp.sweep, base=exp.configuration())

@@ -5,7 +5,7 @@ force pulse at its centre of mass, its size the impulse in N s) that the gait
 survives, at :data:`N_PHASES` phases of the cycle (percent of the cycle after a
 right heel strike). Survives: no fall in the ``after`` s after the push, and the
 cycle period back within 1 % of the unperturbed period and staying there to the
-end (:func:`taga_mj.experiment.recovery`, at least 3 cycles). The largest size is
+end (:func:`taga_mj.studies.experiment.recovery`, at least 3 cycles). The largest size is
 found by expanding (:data:`EXPAND_NS`) until a push is not survived and bisecting to
 :data:`TOLERANCE_NS`. Survival need not be monotonic in the size (a larger push can
 land the swing foot better); the map gives the first boundary from 0, and every size

@@ -5,10 +5,11 @@ careful reader could defend (ERRATA.md's corrections each against the text as pr
 and the places ERRATA.md settles by choice or does not cover) is a :class:`Reading`:
 the configuration values that select each of its readings, the paper's printed line
 and why each reading can be defended. The switches themselves live with their
-equations (``_choice`` fields of :mod:`taga_mj.params`, read by the compiled kernels
-of :mod:`taga_mj.neural`, :mod:`taga_mj.passive`, :mod:`taga_mj.motor`,
-:mod:`taga_mj.ground`, :mod:`taga_mj.sensory`); a reading of a printed *number*
-(ERRATA 11, list K(b)) is that number's value. The first level of each reading is
+equations (``_choice`` fields of :mod:`taga_mj.config.params`, read by the compiled
+kernels of :mod:`taga_mj.model.neural.rhythm`, :mod:`taga_mj.model.body.passive`,
+:mod:`taga_mj.model.neural.motor`, :mod:`taga_mj.model.body.ground`,
+:mod:`taga_mj.model.neural.sensory`); a reading of a printed *number* (ERRATA 11, list
+K(b)) is that number's value. The first level of each reading is
 taga-mj's, so the design's first point is the ``paper`` configuration bit for bit.
 
 The campaign, from list K with the published values:
@@ -25,7 +26,7 @@ The design (:func:`design`): the full factorial when it has at most
 covering design of all readings; otherwise the covering design alone. The covering
 design (:func:`covering_design`) is the all-default point, every reading changed alone,
 and rows chosen greedily (seeded) until every pair of levels of every two readings
-appears in some point. Both stages are sweeps (:mod:`taga_mj.sweep`):
+appears in some point. Both stages are sweeps (:mod:`taga_mj.studies.sweep`):
 one file per run, ``--jobs``, ``--resume``, Ctrl-C keeps what finished (exit 130).
 ``--set group.name=value`` overrides apply to every run (e.g. a simulation setting).
 
@@ -148,7 +149,7 @@ READINGS: tuple[Reading, ...] = (
             "cop_fixed: eq. 23 as printed, the derivative of eq. 5 with the COP held fixed; "
             "cop_moving: 'the global angular velocity' as the full derivative of eq. 5, "
             "with the COP's motion (its force rates through the penetration; "
-            "`taga_mj.sensory.cop_velocity`)."),
+            "`taga_mj.model.neural.sensory.cop_velocity`)."),
     Reading("contact_ramp", "eq. 24 (ERRATA 14)",
             "'s_ron = 1(F_gy1 + F_gy3), ..., s_lon = 1(F_gy2 + F_gy4)'; 1(x) is defined in eq. 11 "
             "as a ramp to 1 at 0.01",
@@ -293,7 +294,7 @@ def label_of(row: Sequence[int], readings: Sequence[Reading] | None = None) -> s
 # -- the campaign --------------------------------------------------------------------
 
 #: The campaign's engine unless ``run(engine=...)`` says otherwise (WalkTask's fields).
-#: (engine_model.DEFAULT_MODE; the configuration's sim.switching, located by default)
+#: (factory.DEFAULT_MODE; the configuration's sim.switching, located by default)
 ENGINE = {"engine": "mujoco", "mode": "coupled", "integrator": "rk4"}
 
 

@@ -87,7 +87,7 @@ class Setup:
     horizon: float = 20.0
     settle: float = 20.0
     integrator: str = "rk4"
-    mode: str = "coupled"            # engine_model.DEFAULT_MODE
+    mode: str = "coupled"            # factory.DEFAULT_MODE
     #: ``group.name=value`` overrides of ``config`` (``taga-mj --set``), e.g. a
     #: misreading of the scorecard or ``sim.switching=located``.
     sets: tuple[str, ...] = ()

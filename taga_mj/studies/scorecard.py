@@ -13,14 +13,14 @@ section 5 that a run can test, each fixed here before any run:
 5. "robust against a small change in the initial conditions": at least
    :data:`PERTURBED_MIN` of :data:`IC_SEEDS` seeded perturbations of list K (sigma
    :data:`IC_SIGMA` rad on the angles, 10 sigma rad/s on the rates; the draws of
-   :func:`taga_mj.robustness.ic_run`) reach the same cycle (walk and a period within
+   :func:`taga_mj.studies.robustness.ic_run`) reach the same cycle (walk and a period within
    1 % of list K's); run in rounds of :data:`IC_ROUND` seeds, stopped for a candidate
    once the claim is out of reach (more than :data:`IC_FAILS_MAX` failed), except for
    the named and the ranged candidates, which run all seeds;
 6-15. the five group ranges of section 5 (connections -50..+100 %, sensory inputs
    -15..+35 %, impedance -20..+50 %, rhythmic coefficients and time constants +-10 %),
    from list K and from the limit cycle, each met when the bisection of
-   :func:`taga_mj.robustness.bisect_side` walks at both of the paper's bounds.
+   :func:`taga_mj.studies.robustness.bisect_side` walks at both of the paper's bounds.
 
 The candidates: the default configuration of before (``q6-tuned``: q6 -10 %; the table
 moved the default to the pair p_i3 = 8000, p_12 = 0.30, one of its walkers), the printed values (list K, and

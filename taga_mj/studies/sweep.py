@@ -13,7 +13,7 @@ A sweep is data (an experiment's TOML file can hold it):
   (``exp(log lo + U (log hi - log lo))``) for the keys listed in ``log``. The first m
   points of a sweep of n are those of the same sweep with n = m.
 
-Keys are configuration keys (``group.name``, :mod:`taga_mj.params`); an unknown key or
+Keys are configuration keys (``group.name``, :mod:`taga_mj.config.params`); an unknown key or
 a value outside its range is refused (:class:`~taga_mj.errors.ConfigError` naming the
 key) before anything runs. Nested tables (``[sweep.grid.sensory]`` ``q6 = [...]``)
 read as their dotted keys. Point i has the id ``run-0007`` (its index, four digits or
@@ -35,9 +35,10 @@ pool (``jobs`` workers), in this process (``jobs=1``) or on a Dask cluster
   interrupted.
 
 :class:`WalkTask` is the model's task: a walk from list K of a base configuration with
-the point's overrides, returning :func:`taga_mj.gait.run_metrics`'s metrics.
+the point's overrides, returning :func:`taga_mj.analysis.gait.run_metrics`'s metrics.
 
-    python -m taga_mj.sweep SWEEP.toml --out DIR [--jobs N | --dask tcp://HOST:8786] [--resume]
+    python -m taga_mj.studies.sweep SWEEP.toml --out DIR [--jobs N | --dask tcp://HOST:8786]
+        [--resume]
 
 reads ``[sweep]`` (``grid`` or ``random`` as above) and ``[task]`` (the fields of
 :class:`WalkTask`) from the file; Ctrl-C keeps every finished run, writes the summary
@@ -95,7 +96,7 @@ class Sweep:
     def from_spec(cls, spec: Mapping[str, Any], base=None) -> "Sweep":
         """The points of ``spec`` (``{"grid": ...}`` or ``{"random": ...}``, see the
         module docstring), each checked against ``base`` (a
-        :class:`~taga_mj.params.Config`; default the paper's values)."""
+        :class:`~taga_mj.config.params.Config`; default the paper's values)."""
         spec = _normalise(spec)
         kind = next(iter(spec))
         rows = _grid(spec["grid"]) if kind == "grid" else _random(spec["random"])
@@ -202,14 +203,14 @@ def _random(rnd: Mapping[str, Any]) -> list[dict[str, Any]]:
 class WalkTask:
     """Walk the base configuration ``config`` (with the fixed ``sets``, then the point's
     overrides) from list K for ``duration`` s on ``engine`` and return the gait metrics
-    (:func:`taga_mj.gait.run_metrics`: status, speed, cycle period and CV, heel first,
+    (:func:`taga_mj.analysis.gait.run_metrics`: status, speed, cycle period and CV, heel first,
     state order, ...) with the run's message, ``t_end``, ``t_fall`` and ``sim_wall_s``.
     Picklable; its fields are recorded in ``OUT/sweep.json``."""
 
     config: str = "default"
     duration: float = 20.0
     engine: str = "mujoco"
-    mode: str | None = None          # None: engine_model.default_mode (recorded resolved)
+    mode: str | None = None          # None: factory.default_mode (recorded resolved)
     integrator: str = "rk4"
     contact: str = "paper"
     sets: tuple[str, ...] = ()
@@ -528,7 +529,7 @@ def read_sweep_file(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, 
 
 
 def main(argv: Sequence[str] | None = None, *, task: Callable | None = None) -> int:
-    """``python -m taga_mj.sweep FILE --out DIR``; ``task`` replaces the file's
+    """``python -m taga_mj.studies.sweep FILE --out DIR``; ``task`` replaces the file's
     ``[task]`` (a :class:`WalkTask`). Returns the exit status: 0, 2 for a refused
     input, 130 after Ctrl-C."""
     ap = argparse.ArgumentParser(prog="taga-mj sweep",
@@ -572,6 +573,6 @@ def main(argv: Sequence[str] | None = None, *, task: Callable | None = None) -> 
 
 if __name__ == "__main__":
     # through the module's import name, so that pickled tasks and sweep.json name
-    # taga_mj.sweep.WalkTask, not __main__.WalkTask
+    # taga_mj.studies.sweep.WalkTask, not __main__.WalkTask
     from taga_mj.studies.sweep import main as _main
     sys.exit(_main())

@@ -9,7 +9,7 @@ values walk 60 s from list K, then which pairs of the leading candidates do.
 **The table** (:data:`TOKENS`, the one home of it): each printed number as the token
 string printed in the paper (``"1.1399"``, ``"0.0933"``, ``"1/32"``, ``"-2.0"``), the
 list it is printed in, the symbol printed beside it, the configuration keys
-(``group.name`` of :mod:`taga_mj.params`) it sets and how the token becomes the value
+(``group.name`` of :mod:`taga_mj.config.params`) it sets and how the token becomes the value
 (``value``: the number itself; ``reciprocal``: the time constants, printed ``1/x``,
 of which only ``x`` is misread). The errata decide the keys: J(a)'s second "l_t" is
 ``body.I_t`` (ERRATA 1), J(b)'s second "tau_i" is ``oscillator.tau_prime_limb``
@@ -31,7 +31,7 @@ printed value itself is left out (dropping the last 0 of "1000.0" reads the same
 number). A value that the configuration refuses (:class:`~taga_mj.errors.ConfigError`:
 a negative mass, a foot angle beyond pi, 1/0) is listed as refused, not run.
 
-**The campaign**, each stage a sweep (:func:`taga_mj.sweep.run_sweep`: every run
+**The campaign**, each stage a sweep (:func:`taga_mj.studies.sweep.run_sweep`: every run
 written atomically as it finishes, ``--jobs``, ``--resume``; Ctrl-C keeps the finished
 runs and exits with status 130) in its own folder under ``OUT``:
 
@@ -39,7 +39,7 @@ runs and exits with status 130) in its own folder under ``OUT``:
    change, walked :data:`SHORT_S` s from list K (the published values fall at
    t = 1.233 s). A *survivor* neither fell nor diverged.
 2. ``OUT/stage2``: every survivor walked :data:`LONG_S` s. A *walker* is a run of
-   status ``walking`` (:func:`taga_mj.gait.gait_metrics`: no fall in 60 s, not
+   status ``walking`` (:func:`taga_mj.analysis.gait.gait_metrics`: no fall in 60 s, not
    stalled, strides after the 10 s transient).
 3. ``OUT/stage3``: every pair of two of the :data:`N_LEAD` leading candidates (the
    stage-2 runs ranked by :func:`lead_rank`: walkers first, then the longest
@@ -322,7 +322,7 @@ def _walk_task(duration: float, sets: Sequence[str], engine: Mapping[str, str]):
 
 
 def _sweep(stage: str, points: list[tuple[str, dict[str, float]]], meta: Mapping[str, Any]):
-    """A :class:`taga_mj.sweep.Sweep` of named points (``stage-0007``)."""
+    """A :class:`taga_mj.studies.sweep.Sweep` of named points (``stage-0007``)."""
     width = max(4, len(str(len(points) - 1)))
     pts = tuple(Point(f"{stage}-{i:0{width}d}", i, params) for i, (_, params) in
                 enumerate(points))
@@ -386,7 +386,7 @@ def run(out: str | Path, *, jobs: int | None = None, dask: Any = None, resume: b
         tokens: Sequence[Printed] | None = None, progress: bool = True) -> dict[str, Any]:
     """Run (or resume) the campaign in ``out``; returns what ``transcriptions.json``
     holds. ``sets``: ``group.name=value`` applied to every run; ``engine``: the
-    :class:`~taga_mj.sweep.WalkTask` engine fields (default MuJoCo native RK4, the
+    :class:`~taga_mj.studies.sweep.WalkTask` engine fields (default MuJoCo native RK4, the
     paper's contact); ``tokens``: a subset of :data:`TOKENS` (tests)."""
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else (lambda s: None)
     out = Path(out)

@@ -7,7 +7,7 @@ the gait to the human data shipped in the package, a search.
 
 Search space
     The log-factors x_k = log(v_k / v_k^paper) of the searched values v_k against the
-    published ones (:func:`taga_mj.params.paper_config`); every other value is the
+    published ones (:func:`taga_mj.config.params.paper_config`); every other value is the
     published one. ``--groups`` names what is searched, comma-separated: the paper's
     lists ``b`` (list J(b), the oscillator: tau, tau', w_flex_ext, beta, u0), ``c``
     (connections), ``d`` (rhythmic p1..p18), ``e`` (sensory q1..q8), ``f`` (impedance
@@ -22,7 +22,7 @@ Walking (the constraint of both objectives)
     RK4 or ``--integrator implicitfast``, the paper's contact) does not fall, is not stalled, has a converged cycle
     (cycle-period CV of the last 10 steady strides below :data:`CONVERGED_CV`, 0.5 %),
     strikes heel first and visits the global states of Fig. 3 in order in every steady
-    cycle (:func:`taga_mj.gait.run_metrics`). A candidate that does not walk scores
+    cycle (:func:`taga_mj.analysis.gait.run_metrics`). A candidate that does not walk scores
     :data:`FAIL` (1000) plus a grade, so that every walking candidate ranks above
     (lower than) every other one (CMA-ES uses only the ranks):
 
@@ -38,7 +38,7 @@ Objectives (lower is better; for walking candidates)
     configuration's one change, q6 x 0.9, is at 0.0111).
 
     ``human``: the gait as close as the model allows to the human data
-    (:mod:`taga_mj.human`), the weighted sum of (weights :data:`HUMAN_WEIGHTS`):
+    (:mod:`taga_mj.analysis.human`), the weighted sum of (weights :data:`HUMAN_WEIGHTS`):
 
     * ``hip``, ``knee``, ``ankle`` (weight 1 each): the RMS over 0..100 % of the cycle of
       (model - human mean) / human SD, the right side's mean steady cycle against the
@@ -48,11 +48,11 @@ Objectives (lower is better; for walking candidates)
       subject, so the data give no spread and this scale stands in for one);
     * ``stance_fraction``, ``double_support_fraction``, ``speed_mps``,
       ``cadence_steps_per_min`` (weight 1/4 each): |model - human value| divided by
-      the half-width of the normative range (:func:`taga_mj.human.normative`; 1 = at
+      the half-width of the normative range (:func:`taga_mj.analysis.human.normative`; 1 = at
       the range's edge).
 
     The walking candidates' objective is capped just below FAIL. The search reads the
-    walk's own 5 ms record (:func:`taga_mj.analysis.analyse` with ``fine=False``); the
+    walk's own 5 ms record (:func:`taga_mj.analysis.gait_analysis.analyse` with ``fine=False``); the
     best candidate is walked again at the end and analysed with the 0.25 ms GRF cycles
     (``OUT/best.json``).
 
@@ -66,7 +66,7 @@ Search
     search state: the same seed gives the same search, resumed or not.
 
 Evaluation
-    The candidates of a generation are points of :mod:`taga_mj.sweep` (id
+    The candidates of a generation are points of :mod:`taga_mj.studies.sweep` (id
     ``eval-00042``, the evaluation's index; params the absolute values) run by its
     machinery: in this process (``--jobs 1``), a spawned process pool (``--jobs N``,
     default one per core) or a Dask cluster (``--dask ADDR``); each run record is
@@ -98,8 +98,8 @@ Resume
 
 ::
 
-    python -m taga_mj.tune paper --out renders/tune-paper --evaluations 600
-    python -m taga_mj.tune human --out renders/tune-human --start default --sigma0 0.15
+    python -m taga_mj.studies.tune paper --out renders/tune-paper --evaluations 600
+    python -m taga_mj.studies.tune human --out renders/tune-human --start default --sigma0 0.15
 """
 
 from __future__ import annotations
@@ -181,7 +181,7 @@ def _names(cls, keep: Callable[[str], bool] = lambda n: True) -> tuple[str, ...]
 
 def _numbers(cls, keep: Callable[[str], bool] = lambda n: True) -> tuple[str, ...]:
     """The real-valued fields of ``cls`` (a paper list's numbers; its readings, choice
-    fields of :mod:`taga_mj.readings`, are not searched)."""
+    fields of :mod:`taga_mj.studies.readings`, are not searched)."""
     return tuple(f.name for f in dataclasses.fields(cls)
                  if keep(f.name) and f.metadata.get("kind") == "real")
 
@@ -321,7 +321,7 @@ def log_ratios(params: Mapping[str, float]) -> np.ndarray:
 
 def misses(m: Mapping[str, Any]) -> list[str]:
     """The walking criteria (:data:`CRITERIA`) that gait metrics ``m``
-    (:func:`taga_mj.gait.run_metrics`) miss; [] for a walking candidate."""
+    (:func:`taga_mj.analysis.gait.run_metrics`) miss; [] for a walking candidate."""
     out = []
     if m.get("status") in ("fell", "diverged"):
         out.append("survives")
@@ -369,9 +369,9 @@ def human_objective(m: Mapping[str, Any], terms: Mapping[str, float] | None,
 
 def human_terms(ga) -> dict[str, float]:
     """The human objective's terms (:data:`HUMAN_WEIGHTS`) of a gait analysis
-    (:class:`taga_mj.analysis.GaitAnalysis`), and for the record each joint's RMS [deg],
-    r and the fraction of the cycle within one SD (``<joint>_rms_deg``, ``<joint>_r``,
-    ``<joint>_within_1sd``), the GRF's RMS [BW] and r."""
+    (:class:`taga_mj.analysis.gait_analysis.GaitAnalysis`), and for the record each
+    joint's RMS [deg], r and the fraction of the cycle within one SD (``<joint>_rms_deg``,
+    ``<joint>_r``, ``<joint>_within_1sd``), the GRF's RMS [BW] and r."""
     H, N = human.curves(), human.normative()
     out: dict[str, float] = {}
     for joint, prof in ANGLE_TERMS:
@@ -397,7 +397,7 @@ _KEPT = ("status", "t_end", "speed_mps", "cycle_period_s", "cycle_period_cv", "n
 
 @dataclass(frozen=True)
 class TuneTask:
-    """One evaluation (a :mod:`taga_mj.sweep` task): the published values with the
+    """One evaluation (a :mod:`taga_mj.studies.sweep` task): the published values with the
     point's overrides, walked ``duration`` s from list K, scored by ``objective``.
     Returns the gait metrics, ``walks``, ``misses``, ``distance``, ``objective`` and, for
     a walking candidate of the human objective, the human terms (``terms``)."""
@@ -405,7 +405,7 @@ class TuneTask:
     objective: str
     duration: float = DEFAULT_DURATION
     engine: str = "mujoco"
-    mode: str | None = None          # None: engine_model.default_mode (recorded resolved)
+    mode: str | None = None          # None: factory.default_mode (recorded resolved)
     integrator: str = "rk4"
     contact: str = "paper"
     transient: float = TRANSIENT_S
@@ -429,8 +429,8 @@ class TuneTask:
                               f"{', '.join(SWITCHING)}")
 
     def walk(self, cfg: Config):
-        """The :class:`~taga_mj.simulate.SimResult` of ``cfg`` walked from list K
-        (Ctrl-C raises KeyboardInterrupt from :func:`~taga_mj.simulate.simulate`: an
+        """The :class:`~taga_mj.sim.simulate.SimResult` of ``cfg`` walked from list K
+        (Ctrl-C raises KeyboardInterrupt from :func:`~taga_mj.sim.simulate.simulate`: an
         interrupted walk is no result)."""
         engine = make_engine(cfg, self.engine, mode=self.mode, integrator=self.integrator,
                              contact=self.contact)
@@ -472,7 +472,7 @@ def finite(v: Any) -> Any:
 
 
 def objective_of(rec: Mapping[str, Any]) -> float:
-    """The objective of a run record (:func:`taga_mj.sweep.execute`'s): the task's, or
+    """The objective of a run record (:func:`taga_mj.studies.pool.execute`'s): the task's, or
     ERROR_OBJECTIVE for an evaluation that failed."""
     if rec.get("status") != "ok":
         return ERROR_OBJECTIVE
@@ -485,12 +485,12 @@ def objective_of(rec: Mapping[str, Any]) -> float:
 def evaluate(task: Callable, points: Sequence[Point], runs: str | os.PathLike, *,
              jobs: int | None = None, dask: Any = None, workers: Workers | None = None,
              on_result: Callable[[dict], None] | None = None) -> list[dict[str, Any]]:
-    """Run ``task`` at every point with :mod:`taga_mj.sweep`'s execution and return the
+    """Run ``task`` at every point with :mod:`taga_mj.studies.sweep`'s execution and return the
     run records in the order of ``points``.
 
     In this process (``jobs=1``), a spawned pool of ``jobs`` processes (default one per
     core) or on a Dask cluster (``dask``: an address or a Client), or on open
-    ``workers`` (:class:`taga_mj.sweep.Workers`, whose processes stay up for the next
+    ``workers`` (:class:`taga_mj.studies.pool.Workers`, whose processes stay up for the next
     call: :func:`tune` keeps one for all its generations); each record is
     written atomically to ``runs/<id>.json`` as it finishes. A record already there
     with the same params is reused (a resumed generation). ``on_result(record)`` is
@@ -834,7 +834,7 @@ def write_best(path: Path, best: Mapping[str, Any], space: SearchSpace, command:
     """The best evaluation as a configuration file (``base = "paper"``, the searched
     values), with where it came from in comments."""
     walks = "walks" if best["walks"] else f"does NOT walk (misses {', '.join(best['misses'])})"
-    text = (f"The best of {n} evaluations of the search (taga_mj/tune.py): {best['id']}, "
+    text = (f"The best of {n} evaluations of the search (taga_mj/studies/tune.py): {best['id']}, "
             f"generation {best['generation']}, objective {best['objective']:.6g}; {walks} from "
             f"list K; distance to the published values sum(log^2) = {best['distance']:.6g}. "
             f"Searched: {space.describe()} (log-factors on the published values); every other "
@@ -892,7 +892,7 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
     native RK4) and analysed finely (GRF from 0.25 ms cycles): distance to the published
     values (over every numeric value that differs), the walking criteria, both
     objectives' values, the human terms, every curve's RMS and r
-    (:func:`taga_mj.analysis.human_comparison`) and the scalar metrics. With ``out``,
+    (:func:`taga_mj.analysis.comparison.human_comparison`) and the scalar metrics. With ``out``,
     the walk is written there as ``taga-mj walk`` writes it."""
     task = TuneTask("human") if task is None else task
     cfg = load_config(str(config))
@@ -949,7 +949,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         prog="taga-mj tune",
         description="CMA-ES search of the model's parameters from list K: 'paper', the "
                     "configuration nearest the published values that walks; 'human', the "
-                    "walking gait nearest the human data (see taga_mj/tune.py).")
+                    "walking gait nearest the human data (see taga_mj/studies/tune.py).")
     ap.add_argument("objective", choices=OBJECTIVES)
     ap.add_argument("--out", required=True, metavar="DIR")
     ap.add_argument("--evaluations", type=int, default=DEFAULT_EVALUATIONS, metavar="N",
@@ -975,7 +975,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="configuration whose searched values are the initial mean "
                          "(default paper)")
     ap.add_argument("--switching", choices=SWITCHING, default="located",
-                    help="the candidates' sim.switching (taga_mj.switching; default located)")
+                    help="the candidates' sim.switching (taga_mj.sim.switching; default located)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     try:
@@ -1002,6 +1002,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    # through the module's import name, so that pickled tasks name taga_mj.tune.TuneTask
+    # through the module's import name, so that pickled tasks name taga_mj.studies.tune.TuneTask
     from taga_mj.studies.tune import main as _main
     sys.exit(_main())

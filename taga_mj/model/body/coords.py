@@ -1,8 +1,8 @@
 """The map between MuJoCo's coordinates and the paper's 24 inertial coordinates.
 
-MuJoCo integrates the body of models/taga8.xml (built by :mod:`taga_mj.mjcf`) in
+MuJoCo integrates the body of models/taga8.xml (built by :mod:`taga_mj.model.body.mjcf`) in
 10 minimal coordinates (qpos, qvel); the paper's equations and the reference engine
-use the 24 inertial coordinates q = (x_i, y_i, theta_i) of :mod:`taga_mj.body`.
+use the 24 inertial coordinates q = (x_i, y_i, theta_i) of :mod:`taga_mj.model.body.segments`.
 This module is the one place where the two meet: the kinematic tree, the body
 frames, the map both ways (compiled kernels and a :class:`Coordinates` object),
 its Jacobian, and the motor gears that follow from it.
@@ -42,14 +42,14 @@ from the root to segment i. ``A`` is unit lower-triangular in tree order, so the
 inverse is the difference of a child's and its parent's angle,
 ``qpos_k = (theta_child - theta0_child) - (theta_parent - theta0_parent)``. The
 other segments' centres follow from eq. 13: ``c_i = c_2 + sum_k S[i, k] u(theta_k)``
-with signed half-lengths ``S`` read off :data:`taga_mj.body.JOINT_SEGMENTS`
-(the same walk as :func:`taga_mj.body.assemble`). Velocities and accelerations
+with signed half-lengths ``S`` read off :data:`taga_mj.model.body.segments.JOINT_SEGMENTS`
+(the same walk as :func:`taga_mj.model.body.segments.assemble`). Velocities and accelerations
 are the derivatives of that map: ``qd = J(qpos) qvel`` and
 ``qdd = J qacc + Jdot qvel`` with the centripetal term
 ``Jdot qvel = (-S (cos theta thetadot^2), S (sin theta thetadot^2), 0)``.
 
 Joint torques. A joint torque T_j (extensor positive) acts on the segments through
-:data:`taga_mj.body.JOINT_TORQUE_MAP` C (clockwise torques, eq. 10); by virtual
+:data:`taga_mj.model.body.segments.JOINT_TORQUE_MAP` C (clockwise torques, eq. 10); by virtual
 work its generalized force is ``A^T C T``. For this tree ``A^T C`` is a signed
 identity on the 7 hinges (an internal torque only loads the hinge between its two
 segments), so each joint gets a MuJoCo ``motor`` whose ``gear`` is that sign,
@@ -248,7 +248,7 @@ class Coordinates:
     """MuJoCo's qpos, qvel (10,) and the paper's inertial coordinates q, qd (24,).
 
     See the module docstring for the derivation. All methods take and return
-    plain arrays in :data:`QPOS_JOINTS` order and the layout of :mod:`taga_mj.body`.
+    plain arrays in :data:`QPOS_JOINTS` order and the layout of :mod:`taga_mj.model.body.segments`.
     """
 
     def __init__(self, body: BodyParams):

@@ -10,9 +10,9 @@ Equations (with M the diagonal of masses and inertias, eq. 1):
   eq. 10 that multiply the 14 constraint forces F = (F_x1..7, F_y1..7)) and
   ``Psi = M^-1 (Q_ground + Q_gravity + C (T_p + T_a))`` (the remaining terms of
   eq. 10: ground forces and their moments, gravity, and joint torques through
-  :data:`taga_mj.body.JOINT_TORQUE_MAP`).
+  :data:`taga_mj.model.body.segments.JOINT_TORQUE_MAP`).
 * eq. 17: ``Phi phi'' = eta``, the constraints of eq. 13 differentiated twice
-  (eq. 14), from :class:`taga_mj.body.ConstraintMatrices`.
+  (eq. 14), from :class:`taga_mj.model.body.segments.ConstraintMatrices`.
 * eq. 18: ``F = (Phi Omega)^-1 (eta - Phi Psi)`` and ``phi'' = Omega F + Psi``.
   The paper inverts ``Phi Omega`` by Gauss-Jordan elimination; here the system is
   solved by Gaussian elimination with partial pivoting (:func:`gauss_solve`): the
@@ -35,7 +35,7 @@ from .segments import N_JOINT, N_Q, N_SEG, BodyArrays, constraint_jacobian, cons
 from ...jit import inline_kernel, kernel
 
 N_F = 2 * N_JOINT
-#: C of eq. 10 (taga_mj.body.JOINT_TORQUE_MAP) as a kernel constant.
+#: C of eq. 10 (taga_mj.model.body.segments.JOINT_TORQUE_MAP) as a kernel constant.
 _JTM = np.ascontiguousarray(B.JOINT_TORQUE_MAP)
 
 

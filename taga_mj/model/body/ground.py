@@ -1,9 +1,9 @@
 """The ground: eq. 11 with latched rest points, the terrain y_g(x), and the COP (eq. 22).
 
 Written once for every engine, as kernels (:mod:`taga_mj.jit`): the closed loop of
-:mod:`taga_mj.loop` calls :func:`ground_forces` and :func:`update_latches` for the
+:mod:`taga_mj.sim.loop` calls :func:`ground_forces` and :func:`update_latches` for the
 reference engine and the MuJoCo engine alike. The ground's parameters arrive as the
-``ground`` span of the packed vector (:func:`taga_mj.params.pack`): ``g = (k_g, b_g,
+``ground`` span of the packed vector (:func:`taga_mj.config.packing.pack`): ``g = (k_g, b_g,
 terrain, height, slope, amplitude, wavelength, x0, damping, spring_ramp, tangential,
 b_t, seed, latch)`` with each choice as its index (:data:`TERRAINS`, :data:`ONE_SIDED`, ...).
 
@@ -11,7 +11,7 @@ The variants of eq. 11 (``damping``, ``spring_ramp``, ``tangential``) are not th
 paper's: they isolate, one at a time, what MuJoCo's soft contact does differently
 (the diagnosis of models/README.md). As printed: one-sided, linear, latched.
 
-Eq. 11, for each heel and toe k = 1..4 (order :data:`taga_mj.body.CONTACTS`)::
+Eq. 11, for each heel and toe k = 1..4 (order :data:`taga_mj.model.body.segments.CONTACTS`)::
 
     F_gx,k = {-k_g (x_f,k - x_ft,k) - b_g xdot_f,k}            1(y_g(x_ft,k) - y_f,k)
     F_gy,k = {-k_g (y_f,k - y_g(x_ft,k)) + b_g f(-ydot_f,k)}   1(y_g(x_ft,k) - y_f,k)

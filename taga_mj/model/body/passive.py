@@ -1,7 +1,7 @@
 """Passive joint torques, eq. 12 (with ERRATA 6), written once for every engine.
 
 Each joint j has the relative angle ``d_j = theta_a - theta_b`` of its upper and
-lower segment (see :mod:`taga_mj.body`) and its rate ``w_j``. In these terms
+lower segment (see :mod:`taga_mj.model.body.segments`) and its rate ``w_j``. In these terms
 eq. 12 reads (positive torque is extensor)::
 
     trunk  T_p1 = b1 w + b3 f(d - 7pi/18) w + k1 f(d - 7pi/18) + b3 f(-d - pi/9) w - k1 f(-d - pi/9)
@@ -40,7 +40,8 @@ _JB = tuple(int(j[2]) for j in JOINT_SEGMENTS)
 @inline_kernel
 def joint_angle(theta: np.ndarray, j: int) -> float:
     """d_j = theta_a - theta_b of joint j (eq. 12; a, b its upper and lower segment,
-    :data:`taga_mj.body.JOINT_SEGMENTS`); with rates in place of angles, its rate w_j."""
+    :data:`taga_mj.model.body.segments.JOINT_SEGMENTS`); with rates in place of angles,
+    its rate w_j."""
     return theta[_JA[j]] - theta[_JB[j]]
 
 
@@ -77,7 +78,7 @@ def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
       theta, dtheta: (8,) inertial angles and rates.
       pp: the packed passive parameters (k1, k2, b1, b2, b3, b4, ankle_neutral,
         knee_flex_limit),
-        :func:`taga_mj.params.pack_group` of :class:`PassiveParams`.
+        :func:`taga_mj.config.packing.pack_group` of :class:`PassiveParams`.
       T: (7,) out.
     """
     k1, k2, b1, b2, b3, b4, a0 = pp[0], pp[1], pp[2], pp[3], pp[4], pp[5], pp[6]
@@ -115,7 +116,7 @@ def limit_arguments(theta: np.ndarray, pp: np.ndarray, out: np.ndarray) -> None:
     one of the upper limit (trunk d - 7pi/18, hips d - pi/2, knees d, ankles
     d - a0 - 2pi/9) and out[2 j + 1] the lower (trunk and hips -d - pi/9, knees
     -d - 5pi/6, ankles a0 - d - 5pi/18): where :func:`passive_torques` has its kinks
-    (:mod:`taga_mj.switching`)."""
+    (:mod:`taga_mj.sim.switching`)."""
     a0 = pp[6]
     for j in range(N_JOINT):
         d = joint_angle(theta, j)

@@ -1,23 +1,23 @@
 """The neural controller of Fig. 5: sensory processing -> rhythm generator -> motor
-commands, behind the :class:`taga_mj.engine.Controller` protocol that both
+commands, behind the :class:`taga_mj.sim.state.Controller` protocol that both
 engines (reference and MuJoCo) call.
 
 State (28,): the neurons' inner states u_1..u_14, then their adaptation states
-v_1..v_14 (order :data:`taga_mj.neural.NEURONS`). One call evaluates, for the
+v_1..v_14 (order :data:`taga_mj.model.neural.rhythm.NEURONS`). One call evaluates, for the
 body at one instant,
 
-1. the sensory block (:mod:`taga_mj.sensory`): COG, COP, phi, phidot (eq. 5,
+1. the sensory block (:mod:`taga_mj.model.neural.sensory`): COG, COP, phi, phidot (eq. 5,
    20-23), contact signals and global states (eq. 24-26), inputs S (eq. 28);
-2. the rhythm generator (:mod:`taga_mj.neural`): couplings Q (eq. 27) and the
+2. the rhythm generator (:mod:`taga_mj.model.neural.rhythm`): couplings Q (eq. 27) and the
    rates of eq. 8;
-3. the motor commands (:mod:`taga_mj.motor`): T_mr (eq. 29), T_mi (eq. 30),
+3. the motor commands (:mod:`taga_mj.model.neural.motor`): T_mr (eq. 29), T_mi (eq. 30),
    T_m (eq. 9) and T_a = C T_m (eq. 15),
 
 and returns (T_a, dc/dt). The composition is the kernel
 :func:`neural_controller` (with :func:`neural_rates` alone for the inner RK4
 stages of the MuJoCo native scheme), which the compiled loop of
-:mod:`taga_mj.loop` calls; :class:`NeuralController` wraps the same kernels
-behind the :class:`~taga_mj.engine.Controller` protocol for Python callers, and
+:mod:`taga_mj.sim.loop` calls; :class:`NeuralController` wraps the same kernels
+behind the :class:`~taga_mj.sim.state.Controller` protocol for Python callers, and
 :meth:`NeuralController.record` returns every intermediate.
 """
 
@@ -166,9 +166,9 @@ def neural_controller(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.nd
 
 class NeuralController:
     """Taga's neural system (eq. 5, 8, 9, 15, 20-30) for one configuration, behind the
-    :class:`~taga_mj.engine.Controller` protocol (:func:`neural_controller`).
+    :class:`~taga_mj.sim.state.Controller` protocol (:func:`neural_controller`).
 
-    :func:`taga_mj.simulate.simulate` recognises it and runs the compiled loop; a
+    :func:`taga_mj.sim.simulate.simulate` recognises it and runs the compiled loop; a
     call from Python evaluates the same kernels.
     """
 

@@ -17,11 +17,11 @@ right hip, takes muscles 3, 4, 7, 8)::
     19 gastrocnemius_r      ankle extensor, knee flexor (eps3)   20 gastrocnemius_l
 
 A muscle torque T_mi >= 0 is the muscle's pull; eq. 15 turns the 20 into the 7
-joint torques, positive extensor (the convention of :mod:`taga_mj.body`).
+joint torques, positive extensor (the convention of :mod:`taga_mj.model.body.segments`).
 
 Every function is a kernel (:mod:`taga_mj.jit`) on the packed parameter spans
 ``rhythmic`` (p1..p18), ``impedance`` (pi1..pi7) and ``muscle`` (eps1..eps3) of
-:func:`taga_mj.params.pack`.
+:func:`taga_mj.config.packing.pack`.
 
 Errata applied: ERRATA 7 (eq. 29's right-limb terms T_mr3, T_mr4, T_mr7, T_mr8,
 T_mr12, T_mr15, T_mr16 read s_ron where s_lon is printed), ERRATA 5 (eq. 15's
@@ -170,7 +170,7 @@ def fill_joint_matrix(mp: np.ndarray, C: np.ndarray) -> None:
 
 
 def joint_matrix(m: MuscleParams) -> np.ndarray:
-    """C of eq. 3, (7, 20): T_a = C T_m, rows :data:`taga_mj.body.JOINTS`, columns
+    """C of eq. 3, (7, 20): T_a = C T_m, rows :data:`taga_mj.model.body.segments.JOINTS`, columns
     :data:`MUSCLES`.
 
     Notes:

@@ -33,7 +33,7 @@ with w0_ij the weight *from neuron j to neuron i* (the paper's convention, eq. 4
 The engines integrate u and v together with the body at ``sim.dt`` = 0.25 ms.
 Every function here is a kernel (:mod:`taga_mj.jit`); parameters come as the
 ``oscillator`` and ``connections`` spans of the packed vector
-(:func:`taga_mj.params.pack`), fixed weights and time constants are derived from
+(:func:`taga_mj.config.packing.pack`), fixed weights and time constants are derived from
 them once per configuration (and again after a parameter change) by
 :func:`fixed_weights` and :func:`time_constants`.
 """

@@ -4,13 +4,14 @@ sensory inputs to the neurons (eq. 5, 20-26, 28).
 Everything here is a function of one instant of the body (its 24 inertial
 coordinates, the heel and toe positions, the ground forces and latches); the same
 kernels (:mod:`taga_mj.jit`) serve both engines, compiled in the closed loop of
-:mod:`taga_mj.loop` and wrapped for Python by :class:`Sensory`. Angles follow :mod:`taga_mj.body` (ERRATA 9): inertial, clockwise from
-the forward horizontal, pi/2 vertical.
+:mod:`taga_mj.sim.loop` and wrapped for Python by :class:`Sensory`. Angles follow
+:mod:`taga_mj.model.body.segments` (ERRATA 9): inertial, clockwise from the forward
+horizontal, pi/2 vertical.
 
 The pipeline, in the order :func:`sensory_block` runs it:
 
-* COG and its velocity, eq. 20-21 (:func:`taga_mj.body.center_of_gravity`).
-* COP, eq. 22 (:func:`taga_mj.ground.center_of_pressure`), with the place of
+* COG and its velocity, eq. 20-21 (:func:`taga_mj.model.body.segments.center_of_gravity`).
+* COP, eq. 22 (:func:`taga_mj.model.body.ground.center_of_pressure`), with the place of
   pressure x_r of each heel and toe chosen by ``cfg.sensory.cop_x`` (ERRATA 15):
   its ``current`` x or its ``latched`` rest x.
 * The global angle phi of the line from the COG to the COP, eq. 5, and its rate,
@@ -274,7 +275,7 @@ def stance_halves(s_g) -> tuple[float, float]:
 def sensory_inputs(theta: np.ndarray, dtheta: np.ndarray, phi: float, phidot: float,
                    c: ContactSignals, s_g, s_rst: float, s_lst: float, sp: np.ndarray,
                    S: np.ndarray) -> None:
-    """The sensory inputs S_1..S_14 of eq. 28, order :data:`taga_mj.neural.NEURONS`,
+    """The sensory inputs S_1..S_14 of eq. 28, order :data:`taga_mj.model.neural.rhythm.NEURONS`,
     into ``S`` (14,).
 
     Args:

@@ -37,7 +37,7 @@ def check_numerics(sim, scheme: str, contact: str) -> None:
 
 
 def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str) -> loop.Model:
-    """The :class:`taga_mj.loop.Model` of ``engine`` for a controller of kind
+    """The :class:`taga_mj.sim.loop.Model` of ``engine`` for a controller of kind
     ``ctrl_kind`` with ``n_c`` states (``torque``: its data for the TORQUE kind)."""
     tq = torque or torque_spec()
     hold = dict(hold_d0=tq["d0"], hold_K=tq["K"], hold_D=tq["D"], hold_sign=tq["sign"],
@@ -94,7 +94,7 @@ def initial_state(engine, controller: Controller, q=None, qd=None, t: float = 0.
 
 
 def frame(engine, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFrame:
-    """The body at one instant as a controller sees it (:func:`taga_mj.loop.body_forces`;
+    """The body at one instant as a controller sees it (:func:`taga_mj.sim.loop.body_forces`;
     for MuJoCo's contact, MuJoCo's own contact forces and limit torques)."""
     runner = _runner(engine, None)
     s = runner.scratch
@@ -127,7 +127,7 @@ def evaluate(engine, t, q, qd, c, latch: ContactLatch, controller: Controller) -
 
 
 def _runner(engine, controller):
-    """A :class:`taga_mj.simulate.Runner` of ``engine`` for ``controller`` (cached by
+    """A :class:`taga_mj.sim.simulate.Runner` of ``engine`` for ``controller`` (cached by
     the controller's identity; None: no torques)."""
     key = id(controller)
     r = engine._runners.get(key)

@@ -1,24 +1,24 @@
 """The MuJoCo engine: the body of models/taga8.xml driven by the paper's forces.
 
-Same interface as :class:`taga_mj.reference.ReferenceEngine` (``name``, ``cfg``,
+Same interface as :class:`taga_mj.sim.engines.reference.ReferenceEngine` (``name``, ``cfg``,
 ``geom``, ``dt``, :meth:`~MujocoEngine.initial`, :meth:`~MujocoEngine.step`,
 :meth:`~MujocoEngine.frame`, :meth:`~MujocoEngine.evaluate`); the run state
-:class:`~taga_mj.engine.SimState` keeps the engine-neutral 24 inertial
+:class:`~taga_mj.sim.state.SimState` keeps the engine-neutral 24 inertial
 coordinates, and MuJoCo's qpos/qvel are derived from them at every step through
-:class:`taga_mj.coords.Coordinates` (so a step is a pure function of the state:
+:class:`taga_mj.model.body.coords.Coordinates` (so a step is a pure function of the state:
 restoring a snapshot and stepping on reproduces a run bit for bit).
 
 Forces (``contact="paper"``, the default, paper-exact):
 
 * ground, eq. 11: heel and toe positions and velocities from
-  :func:`taga_mj.body.contact_kinematics`, forces from
-  :func:`taga_mj.ground.ground_forces` (the reference engine's code), applied
+  :func:`taga_mj.model.body.segments.contact_kinematics`, forces from
+  :func:`taga_mj.model.body.ground.ground_forces` (the reference engine's code), applied
   to each foot body as ``xfrc_applied`` (the sum of its heel and toe forces at the
   foot's centre of mass and their clockwise moment about it, which is MuJoCo's
   torque about +y); latches updated after each step with
-  :func:`taga_mj.ground.update_latches`, as the reference engine does.
+  :func:`taga_mj.model.body.ground.update_latches`, as the reference engine does.
 * joints, eq. 12 plus the controller: ``ctrl = T_p + T_a`` on the motors of
-  taga8.xml, whose gears are the signs of ``A^T C`` (:func:`taga_mj.coords.joint_gears`).
+  taga8.xml, whose gears are the signs of ``A^T C`` (:func:`taga_mj.model.body.coords.joint_gears`).
 * MuJoCo's own contact, joint limits, joint damping and springs are disabled
   (``mjDSBL_CONTACT | mjDSBL_LIMIT | mjDSBL_DAMPER | mjDSBL_SPRING``); armature is
   0, gravity is ``cfg.body.g`` along -z, the time step ``cfg.sim.dt``.
@@ -29,7 +29,7 @@ joint damping (eq. 12's linear b1, b2); eq. 11 and eq. 12 are then not applied
 and the controller gets MuJoCo's contact forces as ``F_g``. See models/README.md
 for how solref/solimp are chosen and how far this mode is from the paper.
 
-Every step runs in the one compiled loop (:mod:`taga_mj.loop`), which calls
+Every step runs in the one compiled loop (:mod:`taga_mj.sim.loop`), which calls
 ``mj_step`` / ``mj_forward`` from compiled code on this engine's ``MjModel`` and
 ``MjData``; this class builds the model and reads MuJoCo's results for analysis.
 
@@ -39,7 +39,7 @@ Integration (``mode``):
   integrator (``integrator``). Ground and joint torques are computed once at the
   start of the step and held over it (MuJoCo's RK4 re-evaluates only its own
   forces at the inner stages), and the controller state is advanced by RK4 with
-  the body held (:func:`taga_mj.loop.step_native`).
+  the body held (:func:`taga_mj.sim.loop.step_native`).
 * ``coupled``: the paper's scheme, one classical RK4 over body (qpos, qvel) and
   controller state together, every stage evaluating eq. 11, eq. 12 and the
   controller and calling ``mj_forward`` for the accelerations. On hinge and slide
@@ -84,7 +84,7 @@ _CFRC_FORCE = 3
 
 def timestep_view(m: mujoco.MjModel) -> np.ndarray:
     """A (1,) float64 array over ``m.opt.timestep`` in the C struct, so that compiled code
-    can step part of a step (located switching, :func:`taga_mj.loop.step_native`). The
+    can step part of a step (located switching, :func:`taga_mj.sim.loop.step_native`). The
     field's place is found by writing a probe value through the bindings and searching
     the struct for it, then checked both ways."""
     old = m.opt.timestep

@@ -27,7 +27,7 @@ from . import common
 
 class ReferenceEngine:
     """Eq. 10-19 integrated by classical RK4 with velocity projection, in the one loop
-    (:func:`taga_mj.loop.step_reference`).
+    (:func:`taga_mj.sim.loop.step_reference`).
 
     Args:
       cfg: the configuration (body, passive, ground, sim).
