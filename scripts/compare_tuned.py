@@ -6,7 +6,7 @@
 
 1. Walks ``default``, ``tuned-paper`` and ``tuned-human`` 60 s from list K (MuJoCo native
    RK4, the ``taga-mj tune`` evaluation) into ``OUT/<name>`` with the fine (0.25 ms) GRF
-   analysis (:func:`taga_mj.tune.config_summary`) and writes each one's report there
+   analysis (:func:`taga_mj.studies.tune.config_summary`) and writes each one's report there
    (``taga-mj report``), so the three reports sit side by side.
 2. Prints a markdown table: distance to the published values (sum of squared
    log-ratios), both objectives, the scalar metrics against the human normative ranges,
@@ -33,8 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from taga_mj import analysis as A
-from taga_mj import human, tune
+from taga_mj.analysis.gait_analysis import analyse
+from taga_mj.analysis.run import load_run
+from taga_mj.analysis import human
+from taga_mj.studies import tune
 from taga_mj.cli import main as cli
 from taga_mj.files import save_json
 
@@ -87,7 +89,7 @@ def table(summaries: dict[str, dict]) -> list[str]:
 
 def evidence(run_dir: Path) -> dict[str, float]:
     """Where the right side's mean cycle leaves the human band, and the torques there."""
-    ga = A.analyse(A.load_run(run_dir))
+    ga = analyse(load_run(run_dir))
     H = human.curves()
     stance = ga.phases["stance_r"]
     pct = ga.profiles["knee_r"].pct

@@ -6,7 +6,7 @@ transcription campaigns, the candidates of ``taga-mj experiment scorecard``.
         located=RUNS/transcriptions-coupled-located/transcriptions.json \
         located=RUNS/readings-coupled-located/readings.json
 
-Each argument is SETTING=FILE, SETTING a name of ``taga_mj.scorecard.SETTINGS`` (the
+Each argument is SETTING=FILE, SETTING a name of ``taga_mj.studies.scorecard.SETTINGS`` (the
 scheme and switching that campaign ran on).
 """
 
@@ -16,7 +16,7 @@ import datetime
 import sys
 from pathlib import Path
 
-from taga_mj import scorecard as S
+from taga_mj.studies import scorecard as S
 from taga_mj.files import save_json
 
 

@@ -26,7 +26,7 @@ paper's robustness range for (d)) are flagged.
     python scripts/search_gait.py --check "rhythmic.p5=13.5" --horizon 60
 
 Kept as the provenance of the default configuration (stage "single" found its one
-change); for new searches ``taga-mj tune`` (:mod:`taga_mj.tune`) supersedes it:
+change); for new searches ``taga-mj tune`` (:mod:`taga_mj.studies.tune`) supersedes it:
 parallel candidates, checkpoints, a walking constraint and the human objective.
 """
 
@@ -44,8 +44,9 @@ from pathlib import Path
 
 import numpy as np
 
-from taga_mj.gait import run_metrics
-from taga_mj.params import load_config, paper_config
+from taga_mj.analysis.gait import run_metrics
+from taga_mj.config.load import load_config
+from taga_mj.config.params import paper_config
 
 PAPER = paper_config()
 D_NAMES = [f"p{i}" for i in range(1, 19)]
@@ -92,14 +93,14 @@ def score(m: dict, horizon: float) -> float:
 def evaluate(job: tuple) -> dict:
     """Run one candidate; returns a JSON-able record."""
     factors, base_sets, horizon, engine_name = job
-    from taga_mj.controller import NeuralController
-    from taga_mj.simulate import simulate
+    from taga_mj.model.neural.controller import NeuralController
+    from taga_mj.sim.simulate import simulate
     cfg = load_config("paper", sets_from_factors(factors, base_sets))
     if engine_name == "reference":
-        from taga_mj.reference import ReferenceEngine
+        from taga_mj.sim.engines.reference import ReferenceEngine
         eng = ReferenceEngine(cfg)
     else:
-        from taga_mj.mj_engine import MujocoEngine
+        from taga_mj.sim.engines.mujoco import MujocoEngine
         eng = MujocoEngine(cfg)
     t0 = time.perf_counter()
     res = simulate(eng, NeuralController(cfg), horizon, record_dt=0.005)

@@ -27,7 +27,15 @@ import tempfile
 import time
 from typing import Any
 
+import mujoco
+import numba
 import numpy as np
+
+from .config.load import load_config
+from .model.neural.controller import NeuralController
+from .model.torques import ZeroTorques
+from .sim.engines.factory import make_engine
+from .sim.simulate import simulate
 
 #: Thread-pool sizes set to 1 for the benchmark (numpy's BLAS must not spin beside it).
 ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -78,14 +86,11 @@ class _Bare:
     from list K's pose."""
 
     def __init__(self, cfg, integrator: str, contact: str = "paper"):
-        from .engine import ZeroTorques
-        from .engine_model import make_engine
         self.eng = make_engine(cfg, "mujoco", mode="native", integrator=integrator,
                                contact=contact)
         self.st = self.eng.initial(ZeroTorques())
 
     def us_per_step(self, n_steps: int) -> float:
-        import mujoco
         m = self.eng.model
         d = mujoco.MjData(m)
         d.qpos[:], d.qvel[:] = self.eng.coords.from_inertial(self.st.q, self.st.qd)
@@ -100,9 +105,6 @@ class _Loop:
     controller's intermediates, contact events)."""
 
     def __init__(self, cfg, opts: dict[str, str]):
-        from .controller import NeuralController
-        from .engine_model import make_engine
-        from .simulate import simulate
         self.cfg, self.eng, self.simulate = cfg, make_engine(cfg, **opts), simulate
         self.ctl = NeuralController
         simulate(self.eng, NeuralController(cfg), 0.01)          # compiled (or loaded) here
@@ -133,7 +135,7 @@ def _child(code: str, env_extra: dict[str, str], timeout: float = 1800.0) -> dic
 _UNCOMPILED = """
 import json, sys
 from taga_mj.bench import pin_to_one_core, loop_us_per_step
-from taga_mj.params import load_config
+from taga_mj.config.load import load_config
 pin_to_one_core()
 cfg = load_config({config!r})
 r = loop_us_per_step(cfg, {{"engine": "mujoco", "mode": "native",
@@ -144,10 +146,10 @@ print(json.dumps(r))
 _COMPILE = """
 import json, time
 t0 = time.perf_counter()
-from taga_mj.params import load_config
-from taga_mj.controller import NeuralController
-from taga_mj.engine_model import make_engine
-from taga_mj.simulate import simulate
+from taga_mj.config.load import load_config
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.sim.engines.factory import make_engine
+from taga_mj.sim.simulate import simulate
 cfg = load_config({config!r})
 t1 = time.perf_counter()
 for opts in {schemes!r}:
@@ -176,7 +178,6 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     ratio keys of the coupled scheme and the reference engine are then absent.
     ``variants``: also each loop with located switching and the paper's schemes with
     Runge-Kutta-Gill (:data:`VARIANTS`)."""
-    from .params import load_config
     if duration < 10.0 or repeats < 3:
         say(f"taga-mj bench: note: duration {duration:g} s / {repeats} repeats is below the "
             "issue's 10 s x 3 (a quick look only)")
@@ -281,8 +282,6 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
             coupled_over_bare_ratio=s["coupled"]["over_bare"],
             reference_realtime_factor=s["reference"]["realtime_factor"],
             reference_over_bare_ratio=s["reference"]["over_bare"])
-    import mujoco
-    import numba
     out["machine"] = {"platform": platform.platform(), "processor": platform.processor(),
                       "threads_env": {v: os.environ.get(v) for v in ONE_THREAD},
                       "python": platform.python_version(), "cpu_pinned": cpu,

@@ -8,13 +8,30 @@ is written.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import importlib
+import inspect
 import json
+import os
 import sys
 import zipfile
 from pathlib import Path
 
-from .files import writable_dir, writable_file
-from .params import GROUPS, RK_METHODS, SWITCHING, ConfigError, load_config, named_configs
+from . import bench
+from .analysis import crossval
+from .analysis.run import load_run, write_run
+from .config.load import load_config, named_configs, parse_set
+from .config.params import GROUPS, RK_METHODS, SWITCHING
+from .errors import ConfigError
+from .files import save_json, writable_dir, writable_file
+from .media import figures, render, report, viewer
+from .model.neural.controller import NeuralController
+from .model.torques import ZeroTorques
+from .sim.engines.factory import default_mode, make_engine
+from .sim.simulate import read_state, simulate
+from .studies import sweep, tune
+from .studies import experiment as E
+from .studies.sweep import EXIT_INTERRUPTED
 
 DEFAULT_CONFIG = "default"
 
@@ -64,7 +81,6 @@ def _config(args):
 
 
 def _make_engine(args, cfg):
-    from .engine_model import make_engine
     if args.engine == "reference":
         extra = [f"--{k} {getattr(args, k)}" for k, default in
                  (("mode", "native"), ("integrator", "rk4"), ("contact", "paper"))
@@ -73,7 +89,6 @@ def _make_engine(args, cfg):
             raise ConfigError(f"{' '.join(extra)}: means nothing for --engine reference (the "
                               "reference engine is RK4 over eq. 10-19 with the paper's contact)")
     elif args.mode is None:
-        from .engine_model import default_mode
         args.mode = default_mode(args.integrator, args.contact)
     if args.engine == "mujoco" and args.mode == "coupled" and args.integrator != "rk4":
         raise ConfigError(f"--integrator {args.integrator}: means nothing for --mode coupled "
@@ -88,9 +103,7 @@ def _make_engine(args, cfg):
 
 def _make_controller(args, cfg):
     if args.controller == "passive":
-        from .engine import ZeroTorques
         return ZeroTorques()
-    from .controller import NeuralController
     return NeuralController(cfg)
 
 
@@ -98,23 +111,20 @@ def _resume_state(args, controller):
     """The state of ``--resume FILE`` (None without it), checked against the controller."""
     if not args.resume:
         return None
-    from .simulate import read_state
     return read_state(args.resume, controller.n_state)
 
 
 #: Experiments that are analyses (many runs, a table or map), by name -> module with
 #: ``main(out: Path, *, jobs) -> int``; a main that also takes ``resume``, ``dask`` or
 #: ``sets`` (the --set overrides, applied to every run) is given them.
-ANALYSES = {"robustness": "robustness", "push-map": "pushmap", "floquet": "floquet",
-            "curves": "curves", "readings": "readings", "transcriptions": "transcriptions",
-            "convergence": "convergence", "scorecard": "scorecard"}
+ANALYSES = {"robustness": "studies.robustness", "push-map": "studies.pushmap",
+            "floquet": "analysis.floquet", "curves": "studies.curves",
+            "readings": "studies.readings", "transcriptions": "studies.transcriptions",
+            "convergence": "studies.convergence", "scorecard": "studies.scorecard"}
 
 
 def cmd_experiment(args) -> int:
-    from . import experiment as E
     if args.experiment in ANALYSES:
-        import importlib
-        import inspect
         mod = importlib.import_module(f".{ANALYSES[args.experiment]}", __package__)
         takes = inspect.signature(mod.main).parameters
         if args.set and "sets" not in takes:
@@ -135,7 +145,6 @@ def cmd_experiment(args) -> int:
         if args.set:
             raise ConfigError("--set: give the values in the experiment's [set] or [sweep]")
         out = writable_dir(args.out if args.out else f"renders/experiments/{exp.name}")
-        from .sweep import EXIT_INTERRUPTED
         try:
             s = E.run_sweep(exp, args.experiment, out, jobs=args.jobs, dask=args.dask,
                             resume=args.resume)
@@ -146,8 +155,6 @@ def cmd_experiment(args) -> int:
     if args.dask or args.resume:
         raise ConfigError("--dask and --resume apply to an experiment with a [sweep] table")
     if args.set:
-        import dataclasses
-        from .params import parse_set
         exp = dataclasses.replace(exp, sets={**exp.sets, **dict(map(parse_set, args.set))})
         exp.configuration()                  # a bad --set is refused before anything runs
     out = writable_dir(args.out if args.out else f"renders/experiments/{exp.name}")
@@ -172,7 +179,6 @@ def cmd_experiment(args) -> int:
 
 
 def cmd_walk(args) -> int:
-    from .simulate import simulate, write_run
 
     cfg = _config(args)
     if not (args.duration > 0):
@@ -207,7 +213,6 @@ def cmd_walk(args) -> int:
               f"interrupted (continue it with --resume {out / 'state.npz'})", file=sys.stderr)
         return 130
     if args.video:
-        from . import render
         video = Path(args.video) if args.video is not True else out / "walk.mp4"
         rc = render.main(out, video)
         if rc == 1:
@@ -220,7 +225,6 @@ def cmd_walk(args) -> int:
 def _run_dir(args) -> Path:
     """``--run DIR``, checked: its trajectory.npz and metrics.json exist and read back
     (a damaged or foreign file is refused naming it)."""
-    from .analysis import load_run
     run = Path(args.run)
     if not (run / "trajectory.npz").is_file():
         raise ConfigError(f"--run: {run} has no trajectory.npz (write one with taga-mj walk --out {run})")
@@ -231,7 +235,6 @@ def _run_dir(args) -> Path:
 
 
 def cmd_figures(args) -> int:
-    from . import figures
     run = _run_dir(args)
     paths = figures.main(run, writable_dir(args.out if args.out else run / "figures"),
                          fine=not args.coarse)
@@ -240,7 +243,6 @@ def cmd_figures(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from . import report
     run = writable_dir(_run_dir(args), what="--run")
     md = report.main(run, fine=not args.coarse)
     print(f"wrote {md} and {md.with_suffix('.html')}")
@@ -248,7 +250,6 @@ def cmd_report(args) -> int:
 
 
 def cmd_view(args) -> int:
-    from . import viewer
     ok, why = viewer.display_available()
     if not ok:
         print(f"taga-mj view: {why}", file=sys.stderr)
@@ -260,7 +261,6 @@ def cmd_view(args) -> int:
 
 
 def cmd_render(args) -> int:
-    from . import render
     video = writable_file(args.out)
     return render.main(_run_dir(args), video, width=args.width, height=args.height,
                        fps=args.fps, speed=args.speed, overlay=not args.no_overlay,
@@ -268,7 +268,6 @@ def cmd_render(args) -> int:
 
 
 def cmd_compare_engines(args) -> int:
-    from . import crossval
     cfg = _config(args)
     out = crossval.run(cfg, writable_dir(args.out), n_states=args.n_states, duration=args.duration,
                        seed=args.seed)
@@ -277,9 +276,6 @@ def cmd_compare_engines(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    import os
-    from . import bench
-    from .files import save_json
     if any(os.environ.get(v) != "1" for v in bench.ONE_THREAD):
         # one core: BLAS thread pools (started when numpy was imported) must not spin
         # beside the timed loop; start again with them limited to one thread
@@ -337,7 +333,8 @@ def build_parser() -> argparse.ArgumentParser:
                                  "random, [task]); see `taga-mj sweep --help`", add_help=False)
 
     e = sub.add_parser("experiment", help="run a perturbation experiment described in TOML "
-                                          "(a shipped name or a file; see taga_mj/experiments/)")
+                                          "(a shipped name or a file; see "
+                                          "taga_mj/config/experiments/)")
     e.add_argument("experiment", metavar="NAME|FILE.toml",
                    help="a shipped experiment, an analysis (robustness, push-map, floquet, curves, "
                         "readings, transcriptions, convergence, scorecard) or an experiment file")
@@ -426,11 +423,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["sweep"]:              # its own options (taga_mj.sweep.main)
-        from . import sweep
+    if argv[:1] == ["sweep"]:              # its own options (taga_mj.studies.sweep.main)
         return sweep.main(argv[1:])
-    if argv[:1] == ["tune"]:               # its own options (taga_mj.tune.main)
-        from . import tune
+    if argv[:1] == ["tune"]:               # its own options (taga_mj.studies.tune.main)
         return tune.main(argv[1:])
     args = build_parser().parse_args(argv)
     try:

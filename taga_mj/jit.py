@@ -3,7 +3,7 @@
 Every equation of the model is a plain Python function on floats and numpy
 arrays, decorated with :func:`kernel`. With numba available (the default) the
 decorator compiles it in nopython mode, so that the whole closed loop
-(:mod:`taga_mj.loop`) runs without returning to the interpreter; the compiled
+(:mod:`taga_mj.sim.loop`) runs without returning to the interpreter; the compiled
 code is cached on disk, so only the first run after an install (or after an
 edit of the package) pays the compile time. With ``NUMBA_DISABLE_JIT=1`` numba
 makes the decorator the identity and the very same source runs as ordinary
@@ -29,23 +29,46 @@ import ctypes
 import glob
 import hashlib
 import os
+import re
+import tempfile
 from pathlib import Path
 
+import mujoco
 import numba
 from numba import njit, types
 
 _PKG = Path(__file__).resolve().parent
 
 
+#: Hashed whatever they import: this file, and the modules of the packed parameter
+#: vector (its spans are compile-time constants of the kernels; params.py's dataclasses
+#: fix their sizes).
+_ALWAYS = ("jit.py", "config/params.py", "config/packing.py")
+#: An import of this module, in any subpackage: ``from .jit import``, ``from ..jit
+#: import``, ``from ...jit import``, ``from taga_mj.jit import``, ``from .. import jit``.
+_IMPORTS_JIT = re.compile(rb"^[ \t]*from[ \t]+(?:\.+|taga_mj\.)jit[ \t]+import\b"
+                          rb"|^[ \t]*from[ \t]+(?:\.+|taga_mj)[ \t]+import[ \t(]+[^\n]*\bjit\b"
+                          rb"|^[ \t]*import[ \t]+taga_mj\.jit\b", re.M)
+
+
+def kernel_sources() -> list[str]:
+    """The kernel source files, by their path relative to the package (sorted): the
+    :data:`_ALWAYS` files and every module, in every subpackage, that imports this one."""
+    out = []
+    for p in _PKG.rglob("*.py"):
+        rel = p.relative_to(_PKG).as_posix()
+        if rel in _ALWAYS or _IMPORTS_JIT.search(p.read_bytes()):
+            out.append(rel)
+    return sorted(out)
+
+
 def _source_hash() -> str:
-    """Hash of the kernel sources: this file, params.py (its spans are kernel constants)
-    and every module that imports from it."""
+    """Hash of the kernel sources (:func:`kernel_sources`), each with its path relative
+    to the package, so that a file moved between subpackages changes it too."""
     h = hashlib.sha256(numba.__version__.encode())
-    for p in sorted(_PKG.glob("*.py")):
-        text = p.read_bytes()
-        if p.name in ("jit.py", "params.py") or b"from .jit import" in text:
-            h.update(p.name.encode())
-            h.update(text)
+    for rel in kernel_sources():
+        h.update(rel.encode())
+        h.update((_PKG / rel).read_bytes())
     return h.hexdigest()[:16]
 
 
@@ -57,7 +80,6 @@ def _cache_dir() -> str:
 def _writable_cache_dir() -> str:
     """:func:`_cache_dir`, or a folder under the system's temporary directory when the
     home cache cannot be written (a read-only home, a sandbox)."""
-    import tempfile
     for path in (_cache_dir(), os.path.join(tempfile.gettempdir(), "taga-mj-numba",
                                              _source_hash())):
         try:
@@ -112,7 +134,6 @@ def cache_dir() -> str:
 # -- MuJoCo's C API ---------------------------------------------------------------
 
 def _libmujoco() -> str:
-    import mujoco
     hits = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*")) +
                   glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*.dylib")) +
                   glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "mujoco*.dll")))

@@ -1,4 +1,4 @@
-"""taga-mj experiment convergence (taga_mj/convergence.py): outcomes read from a sweep's
+"""taga-mj experiment convergence (taga_mj/studies/convergence.py): outcomes read from a sweep's
 rows, agreement with the finest step, the table, and a tiny real run."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from taga_mj import convergence as CV
-from taga_mj.params import ConfigError
+from taga_mj.studies import convergence as CV
+from taga_mj.errors import ConfigError
 
 
 def _row(v, dt, fell, status="ok"):

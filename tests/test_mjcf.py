@@ -1,5 +1,5 @@
 """The MJCF body and scene: generated from the parameters, named, placed where
-taga_mj.body says, with joint ranges where eq. 12's limits begin."""
+taga_mj.model.body.segments says, with joint ranges where eq. 12's limits begin."""
 
 from __future__ import annotations
 
@@ -12,11 +12,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj import coords as C
-from taga_mj import mjcf
-from taga_mj.params import load_config, paper_config
-from taga_mj.passive import joint_angles, joint_ranges, passive_torques_q
+from taga_mj.model.body import segments as B
+from taga_mj.model.body import coords as C
+from taga_mj.model.body import mjcf
+from taga_mj.config.load import load_config
+from taga_mj.config.params import paper_config
+from taga_mj.model.body.passive import joint_angles, joint_ranges, passive_torques_q
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ROOT / "models"
@@ -253,7 +254,7 @@ def test_override_of_a_body_parameter_reaches_the_model():
     assert mujoco.mj_getTotalmass(m1) == pytest.approx(mujoco.mj_getTotalmass(m0) + 20.0)
 
 
-# -- frames: MuJoCo's bodies and sites are where taga_mj.body puts them ------------------
+# -- frames: MuJoCo's bodies and sites are where taga_mj.model.body.segments puts them ---------
 
 def test_standing_pose_at_qpos0(cfg, model, coords):
     d = mujoco.MjData(model)

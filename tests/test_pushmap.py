@@ -1,11 +1,11 @@
-"""The push-recovery map's search (taga_mj.pushmap): the bisection against a synthetic
+"""The push-recovery map's search (taga_mj.studies.pushmap): the bisection against a synthetic
 survival threshold, and one real push evaluated as the map does."""
 
 from __future__ import annotations
 
 import pytest
 
-from taga_mj import pushmap as P
+from taga_mj.studies import pushmap as P
 
 
 @pytest.mark.parametrize("threshold", [0.0, 3.3, 17.77, 500.0])

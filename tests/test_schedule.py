@@ -1,4 +1,4 @@
-"""Perturbations as data (taga_mj.schedule): pulses carry their impulse on both engines,
+"""Perturbations as data (taga_mj.sim.schedule): pulses carry their impulse on both engines,
 a u0 time course and a parameter change act exactly like the configuration value,
 periodic inputs enter eq. 8 where they should, bad entries are refused by name."""
 
@@ -10,14 +10,16 @@ import math
 import numpy as np
 import pytest
 
-from taga_mj import body as B
-from taga_mj.controller import NeuralController
-from taga_mj.engine import ZeroTorques
-from taga_mj.engine_model import make_engine
-from taga_mj.neural import NEURONS
-from taga_mj.params import ConfigError, apply_overrides, load_config
-from taga_mj.schedule import ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule
-from taga_mj.simulate import simulate
+from taga_mj.model.body import segments as B
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.model.torques import ZeroTorques
+from taga_mj.sim.engines.factory import make_engine
+from taga_mj.model.neural.rhythm import NEURONS
+from taga_mj.errors import ConfigError
+from taga_mj.config.load import load_config
+from taga_mj.config.params import apply_overrides
+from taga_mj.sim.schedule import ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule
+from taga_mj.sim.simulate import simulate
 
 FREE = dict(gravity=False, ground=False, passive=False)
 ENGINES = [("reference", {}), ("mujoco", {"mode": "coupled"}),

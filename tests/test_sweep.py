@@ -19,8 +19,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taga_mj import sweep as S
-from taga_mj.params import ConfigError, load_config
+from taga_mj.studies import sweep as S
+from taga_mj.studies.pool import Workers
+from taga_mj.errors import ConfigError
+from taga_mj.config.load import load_config
 
 HERE = Path(__file__).resolve().parent
 GRID = {"grid": {"oscillator.u0": [5.5, 6.0, 6.5], "sensory": {"q6": [2.5, 2.7]}}}
@@ -185,7 +187,7 @@ def _in_order(records):
 
 def test_workers_keep_one_pool_across_batches_and_a_closed_batch_stops_it(in_process):
     pts = S.Sweep.from_spec(GRID).points
-    with S.Workers(jobs=2) as w:
+    with Workers(jobs=2) as w:
         first = list(w.map(poly, pts[:3]))
         pool = w._pool
         second = list(w.map(poly, pts[3:]))
@@ -205,7 +207,7 @@ def test_workers_keep_one_pool_across_batches_and_a_closed_batch_stops_it(in_pro
 
 def test_workers_keep_one_client_across_batches(in_process, dask_client):
     pts = S.Sweep.from_spec(GRID).points
-    with S.Workers(dask=dask_client.scheduler.address) as w:
+    with Workers(dask=dask_client.scheduler.address) as w:
         recs = list(w.map(poly, pts[:3])) + list(w.map(poly, pts[3:]))
         client = w._client
         assert client is not None and client is not dask_client
@@ -219,14 +221,14 @@ def square(x):
 
 def test_ordered_keeps_the_items_order_on_every_kind_of_workers(dask_client):
     items = list(range(7))
-    for w in (S.Workers(jobs=1), S.Workers(jobs=2), S.Workers(dask=dask_client)):
+    for w in (Workers(jobs=1), Workers(jobs=2), Workers(dask=dask_client)):
         with w:
             assert list(w.ordered(square, items)) == [x * x for x in items]
             assert list(w.ordered(square, items[:3])) == [0, 1, 4]     # the same workers again
 
 
 def test_ordered_raises_the_items_exception_and_stops_the_pool():
-    with S.Workers(jobs=2) as w:
+    with Workers(jobs=2) as w:
         with pytest.raises(ValueError, match="no gait at u0 = 6.0"):
             list(w.ordered(fail_at_6, S.Sweep.from_spec(GRID).points))
         assert w._pool is None
@@ -300,7 +302,7 @@ def _start(tmp_path, n, sleep):
     markers.mkdir()
     f = _sweep_file(tmp_path, n)
     code = (f"import sys; sys.path.insert(0, {str(HERE)!r})\n"
-            "from test_sweep import SleepTask\nfrom taga_mj.sweep import main\n"
+            "from test_sweep import SleepTask\nfrom taga_mj.studies.sweep import main\n"
             f"sys.exit(main([{str(f)!r}, '--out', {str(out)!r}, '--jobs', '2', '--quiet'], "
             f"task=SleepTask({sleep}, {str(markers)!r})))\n")
     with open(tmp_path / "stderr", "w") as err:       # a file, not a pipe a worker could hold
@@ -404,10 +406,10 @@ def test_ctrl_c_keeps_the_finished_runs_writes_the_summary_and_exits_130(tmp_pat
 # -- the model's task ------------------------------------------------------------------------
 
 def test_walk_task_returns_the_gait_metrics_of_the_same_walk(tmp_path):
-    from taga_mj.controller import NeuralController
-    from taga_mj.engine_model import make_engine
-    from taga_mj.gait import run_metrics
-    from taga_mj.simulate import simulate
+    from taga_mj.model.neural.controller import NeuralController
+    from taga_mj.sim.engines.factory import make_engine
+    from taga_mj.analysis.gait import run_metrics
+    from taga_mj.sim.simulate import simulate
     task = S.WalkTask(duration=0.5)
     assert pickle.loads(pickle.dumps(task)) == task
     S.run_sweep(task, {"grid": {"oscillator.u0": [6.2]}}, tmp_path, jobs=1, progress=False)

@@ -1,4 +1,4 @@
-"""Tuning (taga_mj.tune): the search space and its refusals, the walking constraint and
+"""Tuning (taga_mj.studies.tune): the search space and its refusals, the walking constraint and
 the two objectives, evaluation on the sweep's machinery, a tiny search's files, resume
 after Ctrl-C giving the uninterrupted history, and (slow) the shipped tuned gaits."""
 
@@ -14,10 +14,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from taga_mj import human
-from taga_mj import sweep as S
-from taga_mj import tune as T
-from taga_mj.params import ConfigError, load_config, paper_config
+from taga_mj.analysis import human
+from taga_mj.studies.pool import Point
+from taga_mj.studies import tune as T
+from taga_mj.errors import ConfigError
+from taga_mj.config.load import load_config
+from taga_mj.config.params import paper_config
 
 DATA = Path(__file__).parent / "data"
 #: A tiny search: 3 generations of 3 candidates, 2 s walks, in this process.
@@ -150,7 +152,7 @@ def cube(point):
 
 
 def test_evaluate_returns_records_in_order_and_writes_each(tmp_path):
-    points = [S.Point(f"eval-{i:05d}", i, {"sensory.q6": 1.0 + 0.1 * i}) for i in range(5)]
+    points = [Point(f"eval-{i:05d}", i, {"sensory.q6": 1.0 + 0.1 * i}) for i in range(5)]
     recs = T.evaluate(cube, points, tmp_path, jobs=2)
     assert [r["id"] for r in recs] == [p.id for p in points]
     assert [r["result"]["y"] for r in recs] == [p.params["sensory.q6"] ** 3 for p in points]
@@ -243,10 +245,10 @@ def test_the_integrator_is_the_candidates_and_part_of_the_search(tiny, tmp_path)
     params = rec["params"]
     # the record is the implicitfast walk of that candidate, not the rk4 one
     task = T.TuneTask("paper", TINY["duration"], integrator="implicitfast", switching="held")
-    again = task(S.Point("eval-00000", 0, params))
+    again = task(Point("eval-00000", 0, params))
     assert rec["result"]["t_end"] == again["t_end"]
     assert rec["result"]["objective"] == again["objective"]
-    rk4 = T.TuneTask("paper", TINY["duration"], switching="held")(S.Point("eval-00000", 0,
+    rk4 = T.TuneTask("paper", TINY["duration"], switching="held")(Point("eval-00000", 0,
                                                                            params))
     assert (rk4["t_end"], rk4["objective"]) != (again["t_end"], again["objective"])
 
@@ -327,10 +329,10 @@ def _golden():
 @pytest.mark.parametrize("config", ["tuned-paper", "tuned-human"])
 @pytest.mark.parametrize("engine", ["mujoco", "reference"])
 def test_a_tuned_configuration_walks_like_its_golden_run(config, engine):
-    from taga_mj.controller import NeuralController
-    from taga_mj.engine_model import make_engine
-    from taga_mj.gait import run_metrics
-    from taga_mj.simulate import simulate
+    from taga_mj.model.neural.controller import NeuralController
+    from taga_mj.sim.engines.factory import make_engine
+    from taga_mj.analysis.gait import run_metrics
+    from taga_mj.sim.simulate import simulate
     g = _golden()
     ref = g["configs"][config][engine]
     cfg = load_config(config)
