@@ -47,6 +47,7 @@ DEFERRED: dict[str, str] = {
     "dask": "an optional extra (taga-mj[dask])",
     "mujoco.viewer": "the interactive viewer's GL window",
     "resource": "POSIX only",
+    "scipy.signal": "one second to import; the peak counts only (every command imports cycles)",
 }
 
 

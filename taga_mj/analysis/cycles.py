@@ -12,7 +12,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from . import gait
 from .clinical import foot_grf
@@ -236,6 +235,7 @@ def count_peaks(y: np.ndarray, prominence: float = PEAK_PROMINENCE_BW) -> np.nda
     so that a stance curve's peaks at its edges count."""
     y = np.asarray(y, dtype=float)
     pad = np.r_[y.min(), y, y.min()]
+    from scipy.signal import find_peaks  # deferred: 1 s to import; every command imports this
     idx, _ = find_peaks(pad, prominence=prominence)
     return idx - 1
 
