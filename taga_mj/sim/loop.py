@@ -68,6 +68,10 @@ MAX_LOCATED = 64
 #: Regula-falsi iterations per crossing at most (each halves the bracket at least every
 #: second one).
 MAX_ITER = 80
+#: Each estimate of a crossing is moved this many TOL_T later, so that once the estimates
+#: have converged the trial lands past the crossing and the residual test ends the search
+#: without a trial on the near side.
+AIM = 0.25
 NEURAL, TORQUE, PYTHON = 0, 1, 2
 
 #: Fall criteria: pelvis below 0.6 m, trunk tilted over 45 deg.
@@ -760,11 +764,13 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
         copy_into(g1, ghi)
         bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
         flo, fhi = glo[j] - bp, ghi[j] - bp
+        t_p, f_p = hi, fhi                 # the last point tried: (time, g_j - bp) there
         side = 0
         for _ in range(MAX_ITER):
             if hi - lo <= TOL_T:
                 break
             tau = (lo * fhi - hi * flo) / (fhi - flo) if fhi != flo else 0.5 * (lo + hi)
+            tau += AIM * TOL_T             # a converged estimate lands past the crossing
             if not (lo < tau < hi):
                 tau = 0.5 * (lo + hi)
             if tau - lo < 0.5 * TOL_T:
@@ -782,9 +788,16 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
                     j = jn
                     bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
                     flo, fhi = glo[j] - bp, ghi[j] - bp
+                    t_p, f_p = lo, flo
                     side = 0
                 else:
                     fhi = ghi[j] - bp
+                    # landed past the crossing: done when it is within TOL_T / 2 of it
+                    # by the secant through the last point tried (the residual test)
+                    slope = (fhi - f_p) / (hi - t_p) if hi != t_p else 0.0
+                    if abs(fhi) <= 0.5 * TOL_T * abs(slope):
+                        break
+                    t_p, f_p = hi, fhi
                     if side == 1:
                         flo *= 0.5
                     side = 1
@@ -792,6 +805,7 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
                 lo = tau
                 copy_into(g1, glo)
                 flo = glo[j] - bp
+                t_p, f_p = lo, flo
                 if side == -1:
                     fhi *= 0.5
                 side = -1
