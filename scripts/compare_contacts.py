@@ -28,7 +28,9 @@ from taga_mj.analysis.run import load_run
 from taga_mj.cli import main as cli
 from taga_mj.files import save_json
 
-RUNS = (("paper", "default"), ("mujoco", "mujoco"))
+#: The mujoco configuration against its base, q6-tuned (the default before issue 17), on
+#: the paper's contact.
+RUNS = (("paper", "q6-tuned"), ("mujoco", "mujoco"))
 SCALARS = (("speed_mps", "speed [m/s]"), ("cycle_period_s", "cycle period [s]"),
            ("cadence_steps_per_min", "cadence [steps/min]"), ("stride_length_m", "stride [m]"),
            ("stance_fraction", "stance [cycle]"), ("double_support_fraction",

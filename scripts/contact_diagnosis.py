@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Which feature of MuJoCo's contact loses the gait: eq. 11 changed one feature at a time.
 
-    python scripts/contact_diagnosis.py [--config default] [--duration 20] [--jobs N]
+    python scripts/contact_diagnosis.py [--config q6-tuned] [--duration 20] [--jobs N]
                                         [--out renders/contact_diagnosis.json]
 
 Each row runs the configuration for ``--duration`` s on MuJoCo native implicitfast
@@ -64,7 +64,7 @@ ROWS: tuple[tuple[str, dict, str, str], ...] = (
      "mujoco", "paper"),
     ("MuJoCo's contact as in 'mujoco' (friction 10, b = b_g / 2, 2 mm ramp) + eq. 12 joints",
      MJ, "mujoco", "paper"),
-    ("MuJoCo's contact and limits as derived (`--contact mujoco --config default`)", {},
+    ("MuJoCo's contact and limits as derived (`--contact mujoco --config q6-tuned`)", {},
      "mujoco", "mujoco"),
     ("... friction 10", _F, "mujoco", "mujoco"),
     ("... b = b_g / 2", _D, "mujoco", "mujoco"),
@@ -126,7 +126,7 @@ def _cell(o: dict) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--config", default="default")
+    ap.add_argument("--config", default="q6-tuned")
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                     help="rows run in parallel (processes)")
