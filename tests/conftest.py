@@ -4,6 +4,8 @@ seeded random MuJoCo states."""
 from __future__ import annotations
 
 import dataclasses
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -62,3 +64,36 @@ def _random_qpos(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarr
 def random_qpos():
     """``random_qpos(rng, n)``: ``n`` seeded random (qpos, qvel), each (n, 10)."""
     return _random_qpos
+
+
+# -- the stored run ----------------------------------------------------------------------
+#: tests/data's 4 s walk (tests/data/README.md) as a run folder: stored file -> run file.
+DATA = Path(__file__).parent / "data"
+SHORT_WALK = {"short_walk.npz": "trajectory.npz", "short_walk_metrics.json": "metrics.json"}
+
+
+def _stored_run(dest: Path, state: bool = False) -> Path:
+    """Copy the stored short walk into ``dest`` as a run folder (``walk --out``'s files;
+    with ``state`` its end state too, for what re-simulates from it); returns ``dest``."""
+    files = dict(SHORT_WALK, **({"short_walk_state.npz": "state.npz"} if state else {}))
+    for src, name in files.items():
+        shutil.copy(DATA / src, dest / name)
+    return dest
+
+
+@pytest.fixture()
+def short_run_dir(tmp_path) -> Path:
+    """The stored short walk as a run folder of this test's own (it may write into it)."""
+    return _stored_run(tmp_path)
+
+
+@pytest.fixture()
+def short_run_dir_with_state(tmp_path) -> Path:
+    """:func:`short_run_dir` with the run's end state (``state.npz``)."""
+    return _stored_run(tmp_path, state=True)
+
+
+@pytest.fixture(scope="module")
+def shared_short_run_dir(tmp_path_factory) -> Path:
+    """The stored short walk as a run folder shared by one test module."""
+    return _stored_run(tmp_path_factory.mktemp("run"))

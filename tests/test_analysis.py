@@ -4,7 +4,6 @@ on signals with known answers."""
 from __future__ import annotations
 
 import math
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,6 @@ from taga_mj.analysis import human
 from taga_mj.model.body.passive import joint_angles
 from taga_mj.config.params import paper_config
 
-DATA = Path(__file__).parent / "data"
 PERIOD = 1.1
 STANCE = 0.6
 DT = 0.001
@@ -370,13 +368,6 @@ def test_normative_table():
 
 # -- a stored run ------------------------------------------------------------------------------
 
-@pytest.fixture()
-def short_run_dir(tmp_path):
-    shutil.copy(DATA / "short_walk.npz", tmp_path / "trajectory.npz")
-    shutil.copy(DATA / "short_walk_metrics.json", tmp_path / "metrics.json")
-    return tmp_path
-
-
 def test_analysis_of_the_stored_short_walk(short_run_dir):
     ga = analyse(load_run(short_run_dir), fine=False)
     assert ga.grf_source == "record" and ga.fine is None
@@ -392,8 +383,8 @@ def test_analysis_of_the_stored_short_walk(short_run_dir):
     assert all(-1 <= r.r <= 1 and r.rms >= 0 for r in rows)
 
 
-def test_fine_cycles_continue_from_the_end_state(short_run_dir):
-    shutil.copy(DATA / "short_walk_state.npz", short_run_dir / "state.npz")
+def test_fine_cycles_continue_from_the_end_state(short_run_dir_with_state):
+    short_run_dir = short_run_dir_with_state
     run = load_run(short_run_dir)
     fr = fine_cycles(run, n_cycles=0)
     assert fr is not None

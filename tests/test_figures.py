@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import hashlib
-import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,15 +10,12 @@ import pytest
 from taga_mj.model.body import segments as B
 from taga_mj.media import figures as F
 
-DATA = Path(__file__).parent / "data"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
-def written(tmp_path_factory):
-    run_dir = tmp_path_factory.mktemp("run")
-    shutil.copy(DATA / "short_walk.npz", run_dir / "trajectory.npz")
-    shutil.copy(DATA / "short_walk_metrics.json", run_dir / "metrics.json")
+def written(shared_short_run_dir):
+    run_dir = shared_short_run_dir
     out = run_dir / "figs"
     return F.main(run_dir, out, fine=False), out
 

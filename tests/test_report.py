@@ -4,8 +4,6 @@ short walk and on synthetic tables."""
 from __future__ import annotations
 
 import re
-import shutil
-from pathlib import Path
 
 import pytest
 
@@ -15,15 +13,11 @@ from taga_mj.analysis.run import load_run
 from taga_mj.analysis import claims as C
 from taga_mj.media import report as R
 
-DATA = Path(__file__).parent / "data"
 
 
 @pytest.fixture(scope="module")
-def run_dir(tmp_path_factory):
-    d = tmp_path_factory.mktemp("run")
-    shutil.copy(DATA / "short_walk.npz", d / "trajectory.npz")
-    shutil.copy(DATA / "short_walk_metrics.json", d / "metrics.json")
-    return d
+def run_dir(shared_short_run_dir):
+    return shared_short_run_dir
 
 
 @pytest.fixture(scope="module")
