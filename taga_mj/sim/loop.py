@@ -642,16 +642,16 @@ def located_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.nda
                   P[PASSIVE0:PASSIVE1], P[SENS0:SENS1], out)
 
 
-@inline_kernel
+@kernel
 def advance_and_check(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                       engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
                       sched: Schedule, s: Scratch, w: Work, out: np.ndarray) -> None:
     """A step of length h from (t, q, qd, c) (stage-1 evaluation in s, w, s.kc[0]), the
-    evaluation at its end and the switching functions there into ``out``. Inlined (as is
-    :func:`step_located` into :func:`run_steps`): passing the run's records to an
-    out-of-line call cost 1.6 us of each located step (``taga-mj bench``: coupled located
-    28.9 -> 27.2 us per step, bit for bit the same runs); the scheme's step itself stays
-    out of line, :func:`scheme_step_once`, its one compiled copy."""
+    evaluation at its end and the switching functions there into ``out``. Out of line:
+    the one compiled copy of the scheme's step that located switching calls. (Inlined,
+    with :func:`step_located`, it saved 1.6 us of each located step, coupled located
+    28.9 -> 27.2 us, but a fresh clone's first ``make test`` compiled for 26 min instead
+    of about 11: every specialization of the loop recompiled the inlined step.)"""
     scheme_step_once(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
     evaluate(t + h, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
     located_values(q, qd, c, engaged, x_rest, m, P, s, w, out)
@@ -719,7 +719,7 @@ def latch_events(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
     return changed
 
 
-@inline_kernel
+@kernel
 def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
                  engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
                  sched: Schedule, s: Scratch, w: Work, events: np.ndarray,
