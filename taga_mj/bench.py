@@ -185,11 +185,17 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     cfg = load_config(config)
     out: dict[str, Any] = {"config": config, "duration_s": duration, "repeats": repeats,
                            "dt": cfg.sim.dt, "record_dt": cfg.sim.record_dt, "contact": contact}
+    # (name, engine options, bare integrator, overrides, configuration) of every loop timed
     schemes_run = [(name + suffix, dict(opts, contact=contact) if opts["engine"] == "mujoco"
-                    else opts, integ, sets) for name, opts, integ in SCHEMES
+                    else opts, integ, sets, config) for name, opts, integ in SCHEMES
                    for suffix, sets, which in VARIANTS
                    if name in which and (not suffix or (variants and contact == "paper"))
                    and (contact == "paper" or name.startswith("native"))]
+    prev_name, prev_config, prev_sets, prev_opts = PREVIOUS_DEFAULT_RUN
+    whole_prev = (config == "default" and contact == "paper"
+                  and any(r[0] == "coupled_located" for r in schemes_run))
+    if whole_prev:
+        schemes_run.append((prev_name, prev_opts, "rk4", prev_sets, prev_config))
     if measure_compile and contact == "paper":
         say("compiling every kernel in a fresh process with an empty cache ...")
         cold = compile_seconds(config, cached=False)
@@ -202,12 +208,8 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     # loop, so that a change of the machine's load between repeats hits both sides of a
     # ratio; each ratio is taken within its repeat, then the median over the repeats.
     bares = {integ: _Bare(cfg, integ, contact) for integ in ("implicitfast", "rk4")}
-    loops = {name: _Loop(load_config(config, list(sets)), opts)
-             for name, opts, _, sets in schemes_run}
-    prev_name, prev_config, prev_sets, prev_opts = PREVIOUS_DEFAULT_RUN
-    whole_prev = config == "default" and contact == "paper" and "coupled_located" in loops
-    if whole_prev:
-        loops[prev_name] = _Loop(load_config(prev_config, list(prev_sets)), prev_opts)
+    loops = {name: _Loop(load_config(cname, list(sets)), opts)
+             for name, opts, _, sets, cname in schemes_run}
     t_bare: dict[str, list[float]] = {k: [] for k in bares}
     t_loop: dict[str, list[float]] = {k: [] for k in loops}
     ratio: dict[str, list[float]] = {k: [] for k in loops}
@@ -216,14 +218,10 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     for rep in range(repeats):
         for integ, b in bares.items():
             t_bare[integ].append(b.us_per_step(n))
-        for name, _, integ, _ in schemes_run:
+        for name, _, integ, _, _ in schemes_run:
             us, status[name] = loops[name].us_per_step(duration)
             t_loop[name].append(us)
             ratio[name].append(us / t_bare[integ][-1])
-        if whole_prev:
-            us, status[prev_name] = loops[prev_name].us_per_step(duration)
-            t_loop[prev_name].append(us)
-            ratio[prev_name].append(us / t_bare["rk4"][-1])
         if PREVIOUS_DEFAULT in t_loop:
             for name in loops:
                 over_prev[name].append(t_loop[name][-1] / t_loop[PREVIOUS_DEFAULT][-1])
@@ -235,12 +233,12 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     for integ in bare:
         say(f"bare mj_step {integ:13s} {bare[integ]:7.2f} us/step")
     schemes: dict[str, Any] = {}
-    for name, _, integ, sets in schemes_run:
+    for name, opts, integ, sets, cname in schemes_run:
         us = statistics.median(t_loop[name])
         r = {"us_per_step": us, "realtime_factor": cfg.sim.dt / (us * 1e-6),
              "over_bare": statistics.median(ratio[name]), "bare_integrator": integ,
              "steps": n, "status": status[name], "repeats_us_per_step": t_loop[name],
-             "repeats_over_bare": ratio[name], "sets": list(sets)}
+             "repeats_over_bare": ratio[name], "sets": list(sets), "config": cname, **opts}
         if over_prev[name]:
             r["over_previous_default"] = statistics.median(over_prev[name])
         schemes[name] = r
@@ -248,6 +246,8 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
             f"{r['over_bare']:5.2f}x bare {integ}"
             + (f"  {r['over_previous_default']:5.2f}x {PREVIOUS_DEFAULT} (held)"
                if "over_previous_default" in r else "") + f"  ({r['status']})")
+    if whole_prev:                 # the default before: beside the schemes, not one of them
+        out["previous_default"] = schemes.pop(prev_name)
     out["schemes"] = schemes
     if uncompiled_s > 0 and contact == "paper":
         say(f"the native implicitfast loop uncompiled (NUMBA_DISABLE_JIT=1), {uncompiled_s:g} s ...")
@@ -263,11 +263,6 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         native_rk4_over_bare_ratio=s["native_rk4"]["over_bare"])
     if whole_prev:
         per_rep = [a / b for a, b in zip(t_loop["coupled_located"], t_loop[prev_name])]
-        out["previous_default"] = {
-            "config": prev_config, "sets": list(prev_sets), **prev_opts,
-            "us_per_step": statistics.median(t_loop[prev_name]),
-            "over_bare": statistics.median(ratio[prev_name]), "bare_integrator": "rk4",
-            "repeats_us_per_step": t_loop[prev_name], "status": status[prev_name]}
         out["default_over_previous_default"] = statistics.median(per_rep)
         out["default_over_previous_default_repeats"] = per_rep
         say(f"the default before issue 17 ({prev_config}, native RK4, held) "

@@ -34,9 +34,13 @@ def test_the_ratios_are_taken_within_each_repeat(tiny):
                                      prev["repeats_us_per_step"])]
     assert tiny["default_over_previous_default_repeats"] == per_rep
     assert tiny["default_over_previous_default"] == pytest.approx(sum(per_rep) / 2)
-    r = s["coupled"]
+    r, nat = s["coupled"], s["native_rk4"]
     assert r["over_bare"] == pytest.approx(sum(r["repeats_over_bare"]) / 2)
-    assert r["over_previous_default"] > 0
+    # over native RK4 held of the same configuration, within each repeat
+    assert r["over_previous_default"] == pytest.approx(sum(
+        a / b for a, b in zip(r["repeats_us_per_step"], nat["repeats_us_per_step"])) / 2)
+    assert nat["over_previous_default"] == 1.0
+    assert "previous_default" not in s        # beside the schemes, not one of them
 
 
 def test_another_configuration_has_no_whole_previous_default(monkeypatch):

@@ -650,8 +650,8 @@ def advance_and_check(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.n
     evaluation at its end and the switching functions there into ``out``. Out of line:
     the one compiled copy of the scheme's step that located switching calls. (Inlined,
     with :func:`step_located`, it saved 1.6 us of each located step, coupled located
-    28.9 -> 27.2 us, but a fresh clone's first ``make test`` compiled for 26 min instead
-    of about 11: every specialization of the loop recompiled the inlined step.)"""
+    28.9 -> 27.2 us per step, bit for bit; a fresh clone's first ``make test``, compile
+    included, then took 25 min 48 s against 20 min 30 s out of line, on a shared machine.)"""
     scheme_step_once(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
     evaluate(t + h, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
     located_values(q, qd, c, engaged, x_rest, m, P, s, w, out)
@@ -729,8 +729,10 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
 
     Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0]. Each sub-step
     is tried whole; if a function's region differs at its end, the earliest crossing is
-    bracketed to TOL_T by the Illinois variant of regula falsi, the state is taken at the
-    bracket's far end, the latches are updated there (a
+    bracketed by the Illinois variant of regula falsi, each estimate aimed AIM * TOL_T
+    past it, until the bracket is TOL_T wide or a trial past the crossing is within
+    TOL_T / 2 of it by the secant through the last point tried (the residual test); the
+    state is taken at that far end, the latches are updated there (a
     touchdown latches its rest point at the crossing; the event is written with that
     time) and the rest of the step follows. Leaves the evaluation at t_end in s, w."""
     g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
