@@ -62,6 +62,6 @@ def test_the_setup_chooses_the_scheme():
     from taga_mj.studies import robustness as Rb
     from taga_mj.config.load import load_config as _load
     cfg = _load("default")
-    from taga_mj.sim.engines.factory import DEFAULT_MODE
-    assert Rb._engine(cfg, Rb.Setup(mode="native")).mode == "native"
-    assert Rb._engine(cfg, Rb.Setup()).mode == DEFAULT_MODE == "coupled"
+    from taga_mj.sim.engines.factory import DEFAULT_MODE, Scheme
+    assert Rb.Setup(scheme=Scheme(mode="native")).engine(cfg).mode == "native"
+    assert Rb.Setup().engine(cfg).mode == DEFAULT_MODE == "coupled"

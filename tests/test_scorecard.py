@@ -36,9 +36,9 @@ def test_every_candidate_of_the_shipped_list_is_a_valid_configuration():
         for s in S.SETTINGS:
             S.setup_of(c, s[0]).load()          # raises ConfigError on a bad override
     located = S.setup_of(S.NAMED[0], "located")
-    assert located.mode == "coupled" and located.load().sim.switching == "located"
+    assert located.scheme.mode == "coupled" and located.load().sim.switching == "located"
     held = S.setup_of(S.NAMED[0], "held")
-    assert held.mode == "native" and held.load().sim.switching == "held"
+    assert held.scheme.mode == "native" and held.load().sim.switching == "held"
 
 
 def test_a_fall_meets_no_claim_and_a_perfect_walker_meets_all():

@@ -27,12 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from ..config.load import load_config
 from ..files import atomic_write, save_json
 from ..model.neural.controller import NeuralController
-from ..sim.engines.factory import make_engine
 from ..sim.schedule import Schedule, impulse_pulse
 from ..sim.simulate import settled_state, simulate
+from . import common
 from .experiment import recovery, right_heel_strikes
 from .pool import Workers
 
@@ -44,25 +43,21 @@ SEGMENT = "hat"
 
 
 @dataclasses.dataclass(frozen=True)
-class Setup:
-    config: str = "default"
-    settle: float = 20.0
+class Setup(common.Setup):
+    """The map's evaluations: :class:`taga_mj.studies.common.Setup` (configuration,
+    settle, scheme, overrides) and ``after``, the run after each push [s]."""
+
     after: float = 10.0
-    integrator: str = "rk4"
-
-
-def _engine(cfg, setup):
-    return make_engine(cfg, integrator=setup.integrator)
 
 
 def reference(setup: Setup):
     """(start state, time of the right heel strike the phases count from, period):
     the state after ``settle`` s from list K, the first right heel strike at least 0.5 s
     later, and the mean of the unperturbed cycle periods after it."""
-    cfg = load_config(setup.config)
-    st = settled_state(_engine(cfg, setup), NeuralController(cfg), setup.settle,
+    cfg = setup.load()
+    st = settled_state(setup.engine(cfg), NeuralController(cfg), setup.settle,
                        f"configuration {setup.config!r}")
-    ahead = simulate(_engine(cfg, setup), NeuralController(cfg), 2.0 + setup.after, state=st)
+    ahead = simulate(setup.engine(cfg), NeuralController(cfg), 2.0 + setup.after, state=st)
     s = right_heel_strikes(ahead)
     s = s[s >= st.t + 0.5]
     return st, float(s[0]), float(np.mean(np.diff(s)))
@@ -71,10 +66,10 @@ def reference(setup: Setup):
 def survives(setup: Setup, state, t_strike: float, period: float, phase: float,
              impulse: float) -> dict[str, Any]:
     """One push of ``impulse`` N s (+ forward) at ``phase`` percent after ``t_strike``."""
-    cfg = load_config(setup.config)
+    cfg = setup.load()
     t_on = t_strike + phase / 100.0 * period
     sched = Schedule(pulses=(impulse_pulse(SEGMENT, t_on, (impulse, 0.0), PUSH_LENGTH),))
-    res = simulate(_engine(cfg, setup), NeuralController(cfg), t_on - state.t + setup.after,
+    res = simulate(setup.engine(cfg), NeuralController(cfg), t_on - state.t + setup.after,
                    state=state, schedule=sched)
     if not res.success:
         return {"impulse_Ns": impulse, "survives": False, "fell_at": res.t_fall}
@@ -127,7 +122,8 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
     fwd = [r["max_Ns"] for r in rows if r["direction"] > 0]
     bwd = [r["max_Ns"] for r in rows if r["direction"] < 0]
     return {"config": setup.config, "segment": SEGMENT, "push_length_s": PUSH_LENGTH,
-            "after_s": setup.after, "integrator": setup.integrator,
+            "after_s": setup.after, "integrator": setup.scheme.integrator,
+            "scheme": setup.scheme.as_dict(),
             "tolerance_Ns": TOLERANCE_NS, "period_s": period, "t_strike_s": t_strike,
             "phase_pct": [float(p) for p in phases], "max_forward_Ns": fwd,
             "max_backward_Ns": bwd, "searches": rows, "wall_s": time.perf_counter() - t0}

@@ -41,12 +41,11 @@ from typing import Any
 import numpy as np
 
 from ..analysis.gait import run_metrics
-from ..config.load import load_config
 from ..config.params import Config, apply_overrides
 from ..files import save_json, write_text
 from ..model.neural.controller import NeuralController
-from ..sim.engines.factory import make_engine
 from ..sim.simulate import settled_state, simulate
+from . import common
 from .pool import Workers
 
 #: group label -> (configuration group, fields scaled together, the paper's range).
@@ -80,31 +79,18 @@ def scaled(cfg: Config, group: str, factor: float) -> Config:
 
 
 @dataclasses.dataclass(frozen=True)
-class Setup:
-    """What every evaluation shares: configuration, horizon, engine, the start state."""
+class Setup(common.Setup):
+    """What every evaluation shares: :class:`taga_mj.studies.common.Setup` (configuration,
+    overrides, scheme, the start ``settle`` s from list K) and the ``horizon`` of each
+    walk [s]."""
 
-    config: str = "default"
     horizon: float = 20.0
-    settle: float = 20.0
-    integrator: str = "rk4"
-    mode: str = "coupled"            # factory.DEFAULT_MODE
-    #: ``group.name=value`` overrides of ``config`` (``taga-mj --set``), e.g. a
-    #: misreading of the scorecard or ``sim.switching=located``.
-    sets: tuple[str, ...] = ()
-
-    def load(self) -> Config:
-        """The configuration every evaluation starts from: ``config`` with ``sets``."""
-        return load_config(self.config, self.sets)
-
-
-def _engine(cfg: Config, setup: Setup):
-    return make_engine(cfg, mode=setup.mode, integrator=setup.integrator)
 
 
 def walks(cfg: Config, setup: Setup, state=None) -> dict[str, Any]:
     """Run ``setup.horizon`` s from ``state`` (None: list K): no fall, and the strides
     after the first half of the run (at most 10 s) have a CV below CONVERGED_CV."""
-    res = simulate(_engine(cfg, setup), NeuralController(cfg), setup.horizon, state=state)
+    res = simulate(setup.engine(cfg), NeuralController(cfg), setup.horizon, state=state)
     t0 = 0.0 if state is None else state.t
     m = run_metrics(res, transient=t0 + min(10.0, setup.horizon / 2))
     cv = m.get("cycle_period_cv")
@@ -117,7 +103,7 @@ def walks(cfg: Config, setup: Setup, state=None) -> dict[str, Any]:
 def limit_cycle_state(setup: Setup):
     """The unchanged gait's state after ``settle`` s from list K."""
     cfg = setup.load()
-    return settled_state(_engine(cfg, setup), NeuralController(cfg), setup.settle,
+    return settled_state(setup.engine(cfg), NeuralController(cfg), setup.settle,
                          f"configuration {setup.config!r}")
 
 
@@ -218,7 +204,8 @@ def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = Tru
                                                  if r["sigma"] == s])),
            "runs": [r for r in ics if r["sigma"] == s]} for s in ic_sigmas]
     return {"config": setup.config, "sets": list(setup.sets), "horizon_s": setup.horizon, "settle_s": setup.settle,
-            "integrator": setup.integrator, "mode": setup.mode, "tolerance": TOLERANCE,
+            "integrator": setup.scheme.integrator, "mode": setup.scheme.mode,
+            "scheme": setup.scheme.as_dict(), "tolerance": TOLERANCE,
             "converged_cv": CONVERGED_CV, "unperturbed": base, "groups": table,
             "initial_conditions": ic, "wall_s": time.perf_counter() - t0}
 

@@ -56,18 +56,18 @@ from . import robustness as R
 from ..analysis.gait import run_metrics
 from ..files import save_json, write_text
 from ..model.neural.controller import NeuralController
+from ..sim.engines.factory import Scheme
 from ..sim.simulate import simulate
 from .pool import Workers
 from .readings import READINGS
 from .sweep import EXIT_INTERRUPTED
 
-#: (name, words, engine options of robustness.Setup, overrides).
-SETTINGS: tuple[tuple[str, str, Mapping[str, str], tuple[str, ...]], ...] = (
-    ("held", "MuJoCo native RK4, switches held (the default before issue 17)",
-     {"mode": "native", "integrator": "rk4"}, ("sim.switching=held",)),
-    ("located", "MuJoCo coupled RK4, switches located",
-     {"mode": "coupled", "integrator": "rk4"}, ("sim.switching=located",)),
-)
+#: (name, words, scheme) of the settings: the scheme of every run of a candidate
+#: (robustness.Setup's).
+SETTINGS: tuple[tuple[str, str, Scheme], ...] = tuple(
+    (name, scheme.words() + note, scheme) for name, note, scheme in (
+        ("held", " (the default before issue 17)", Scheme(mode="native", switching="held")),
+        ("located", "", Scheme(mode="coupled", switching="located"))))
 WALK_S = 60.0
 CV_MAX = 1e-4
 IC_SIGMA = 0.01
@@ -167,13 +167,13 @@ def walkers_from(results: Mapping[str, Path]) -> list[dict[str, Any]]:
 
 def setup_of(c: Candidate, setting: str) -> R.Setup:
     """The robustness setup of a candidate in a setting."""
-    _, _, engine, sets = next(s for s in SETTINGS if s[0] == setting)
-    return R.Setup(config=c.config, sets=c.sets + sets, **engine)
+    _, _, scheme = next(s for s in SETTINGS if s[0] == setting)
+    return R.Setup(config=c.config, sets=c.sets, scheme=scheme)
 
 
 def _walk(setup: R.Setup) -> dict[str, Any]:
     cfg = setup.load()
-    res = simulate(R._engine(cfg, setup), NeuralController(cfg), WALK_S)
+    res = simulate(setup.engine(cfg), NeuralController(cfg), WALK_S)
     m = run_metrics(res)
     keep = ("status", "speed_mps", "cycle_period_s", "cycle_period_cv", "n_strides",
             "heel_first", "state_sequence_ok")
@@ -400,8 +400,8 @@ def run(out: str | Path, *, jobs: int | None = None, resume: bool = False,
                       "origin": c.origin, "found_by": list(c.found_by), "setting": s,
                       **{k: v for k, v in e.items()}})
     table.sort(key=rank_key)
-    return {"settings": [{"name": n, "words": w, **dict(e), "sets": list(st)}
-                         for n, w, e, st in SETTINGS if n in names],
+    return {"settings": [{"name": n, "words": w, **sc.as_dict(), "sets": list(sc.sets())}
+                         for n, w, sc in SETTINGS if n in names],
             "walk_s": WALK_S, "cv_max": CV_MAX, "ic_sigma": IC_SIGMA, "ic_seeds": IC_SEEDS,
             "perturbed_min": PERTURBED_MIN, "n_ranged": n_ranged, "ranged": list(ranged),
             "range_settings": list(rnames),
