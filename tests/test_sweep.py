@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from taga_mj.studies import sweep as S
+from taga_mj.sim.engines.factory import Scheme
 from taga_mj.studies.pool import Workers
 from taga_mj.errors import ConfigError
 from taga_mj.config.load import load_config
@@ -426,7 +427,7 @@ def test_walk_task_returns_the_gait_metrics_of_the_same_walk(tmp_path):
 
 def test_walk_task_refuses_engine_options_that_do_not_go_together(tmp_path):
     with pytest.raises(ConfigError, match="contact mujoco"):
-        S.run_sweep(S.WalkTask(duration=0.5, engine="reference", contact="mujoco"),
+        S.run_sweep(S.WalkTask(duration=0.5, scheme=Scheme(engine="reference", contact="mujoco")),
                     {"grid": {"oscillator.u0": [6.0]}}, tmp_path / "out", jobs=1,
                     progress=False)
     assert not (tmp_path / "out").exists()

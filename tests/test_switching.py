@@ -15,7 +15,7 @@ import pytest
 from taga_mj.sim import loop
 from taga_mj.sim import switching as SW
 from taga_mj.model.neural.controller import NeuralController
-from taga_mj.sim.engines.factory import make_engine
+from taga_mj.sim.engines.factory import Scheme, make_engine
 from taga_mj.errors import ConfigError
 from taga_mj.config.load import load_config
 from taga_mj.config.packing import pack_group
@@ -195,9 +195,10 @@ def test_switching_reaches_the_command_line_and_tuning():
                           "rk": "gill"})()
     cfg = cli._config(args)
     assert (cfg.sim.switching, cfg.sim.rk, cfg.sim.dt) == ("located", "gill", 0.000125)
-    assert TuneTask("paper", switching="located").switching == "located"
+    assert TuneTask("paper").scheme.switching == "located"          # the candidates' default
+    assert TuneTask("paper", scheme=Scheme(switching="held")).scheme.switching == "held"
     with pytest.raises(ConfigError, match="switching"):
-        TuneTask("paper", switching="sampled")
+        TuneTask("paper", scheme=Scheme(switching="sampled"))
     with pytest.raises(ConfigError, match="sim.switching"):
         load_config("default", ["sim.switching=sampled"])
 

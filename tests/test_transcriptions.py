@@ -13,6 +13,7 @@ import pytest
 
 from taga_mj import cli
 from taga_mj.studies import transcriptions as T
+from taga_mj.sim.engines.factory import Scheme
 from taga_mj.errors import ConfigError
 from taga_mj.config.params import apply_overrides, paper_config
 
@@ -143,10 +144,7 @@ class FakeTask:
     duration: float
     sets: tuple = ()
     log: str = ""
-    engine: str = "fake"
-    mode: str = "-"
-    integrator: str = "-"
-    contact: str = "-"
+    scheme: Scheme = Scheme()          # as WalkTask's (the campaign records it)
 
     def __call__(self, point):
         with open(self.log, "a") as f:

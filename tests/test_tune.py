@@ -17,6 +17,7 @@ import pytest
 from taga_mj.analysis import human
 from taga_mj.studies.pool import Point
 from taga_mj.studies import tune as T
+from taga_mj.sim.engines.factory import Scheme
 from taga_mj.errors import ConfigError
 from taga_mj.config.load import load_config
 from taga_mj.config.params import paper_config
@@ -244,12 +245,13 @@ def test_the_integrator_is_the_candidates_and_part_of_the_search(tiny, tmp_path)
     rec = json.loads((tmp_path / "fast" / "runs" / "eval-00000.json").read_text())
     params = rec["params"]
     # the record is the implicitfast walk of that candidate, not the rk4 one
-    task = T.TuneTask("paper", TINY["duration"], integrator="implicitfast", switching="held")
+    task = T.TuneTask("paper", TINY["duration"],
+                      scheme=Scheme(integrator="implicitfast", switching="held"))
     again = task(Point("eval-00000", 0, params))
     assert rec["result"]["t_end"] == again["t_end"]
     assert rec["result"]["objective"] == again["objective"]
-    rk4 = T.TuneTask("paper", TINY["duration"], switching="held")(Point("eval-00000", 0,
-                                                                           params))
+    rk4 = T.TuneTask("paper", TINY["duration"], scheme=Scheme(switching="held"))(
+        Point("eval-00000", 0, params))
     assert (rk4["t_end"], rk4["objective"]) != (again["t_end"], again["objective"])
 
 

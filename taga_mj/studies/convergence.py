@@ -30,6 +30,7 @@ from ..files import save_json, write_text
 from ..errors import ConfigError
 from ..config.load import load_config
 from ..config.params import SWITCHING
+from ..sim.engines.factory import Scheme
 from .sweep import EXIT_INTERRUPTED, WalkTask, run_sweep
 
 #: The swept parameter, its range and number of points (list K, base configuration
@@ -39,12 +40,13 @@ RANGE = (2.4, 3.2)
 N_POINTS = 81
 DTS = (0.00025, 0.000125, 0.0000625)
 DURATION = 10.0
-#: (name, engine options) of the schemes.
-SCHEMES: tuple[tuple[str, dict[str, str]], ...] = (
-    ("native_rk4", {"engine": "mujoco", "mode": "native", "integrator": "rk4"}),
-    ("coupled", {"engine": "mujoco", "mode": "coupled", "integrator": "rk4"}),
-    ("reference", {"engine": "reference", "mode": "native", "integrator": "rk4"}),
-    ("native_implicitfast", {"engine": "mujoco", "mode": "native", "integrator": "implicitfast"}),
+#: (name, scheme) of the schemes; each runs with either switching (``sim.switching`` in
+#: the task's overrides, as the sweeps' records have it).
+SCHEMES: tuple[tuple[str, Scheme], ...] = (
+    ("native_rk4", Scheme(mode="native")),
+    ("coupled", Scheme(mode="coupled")),
+    ("reference", Scheme(engine="reference")),
+    ("native_implicitfast", Scheme(mode="native", integrator="implicitfast")),
 )
 
 
@@ -95,12 +97,11 @@ def run(out: Path, *, jobs: int | None = None, resume: bool = False,
                              "duration_s": duration, "config": config, "sets": list(sets),
                              "rows": []}
     walkers: dict[str, list[float]] = {}
-    for name, opts in SCHEMES:
+    for name, scheme in SCHEMES:
         if name not in chosen:
             continue
         for md in modes:
-            task = WalkTask(config=config, duration=duration, engine=opts["engine"],
-                            mode=opts["mode"], integrator=opts["integrator"],
+            task = WalkTask(config=config, duration=duration, scheme=scheme,
                             sets=tuple(sets) + (f"sim.switching={md}",), transient=5.0)
             print(f"convergence: {name}, switching {md}: {len(vals)} x {len(dts)} walks of "
                   f"{duration:g} s", file=sys.stderr)

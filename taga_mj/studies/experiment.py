@@ -13,12 +13,14 @@ An experiment file (TOML; shipped examples in ``taga_mj/config/experiments/``)::
     from = "list_K"               # or "limit_cycle": `config` walks `settle` s from list K
     settle = 20.0                 # first; [set], a sweep's values, the terrain apply after;
     # run = "renders/walk"        # or from = "run": the end state (state.npz) of a run
-    [engine]                      # as the walk command's options
+    [engine]                      # as the walk command's options (the run's Scheme)
     engine = "mujoco"             # mujoco | reference
     mode = "coupled"              # coupled | native (default: native with implicitfast or
                                   # MuJoCo's contact)
     integrator = "rk4"            # rk4 | implicitfast
     contact = "paper"             # paper | mujoco
+    # switching = "held"          # held | located (default: the configuration's)
+    # rk = "gill"                 # classic | gill (default: the configuration's)
     [[push]]                      # a force pulse on a segment's centre of mass
     segment = "hat"
     impulse = [20.0, 0.0]         # (J_x, J_y) [N s] over `length`; or force = [F_x, F_y] [N]
@@ -89,8 +91,7 @@ from ..files import save_json
 from ..model.body import segments as B
 from ..model.neural.controller import NeuralController
 from ..model.neural.rhythm import NEURONS
-from ..sim.engines.factory import ENGINES, default_mode, make_engine
-from ..sim.engines.mujoco import CONTACT_MODELS, INTEGRATORS, MODES
+from ..sim.engines.factory import Scheme
 from ..sim.schedule import PeriodicInput, Pulse, Schedule
 from ..sim.simulate import concatenate, read_state, settled_state, simulate
 from .sweep import Sweep
@@ -146,10 +147,7 @@ class Experiment:
     start: str = "list_K"
     settle: float = 20.0
     start_run: str | None = None
-    engine: str = "mujoco"
-    mode: str = "coupled"
-    integrator: str = "rk4"
-    contact: str = "paper"
+    scheme: Scheme = Scheme()
     pushes: tuple[Push, ...] = ()
     loads: tuple[Load, ...] = ()
     terrain: dict[str, Any] = field(default_factory=dict)
@@ -159,14 +157,15 @@ class Experiment:
 
     def configuration(self, terrain: bool = True) -> Config:
         """The configuration: ``config``, then ``sets``, then (with ``terrain``) the
-        terrain; the unperturbed run walks on the configuration's own ground."""
+        terrain, then the scheme's switching and rk; the unperturbed run walks on the
+        configuration's own ground."""
         cfg = load_config(self.config, default="default")
         if self.sets:
             cfg = apply_overrides(cfg, self.sets, source=f"experiment {self.name}: [set]")
         if self.terrain and terrain:
             over = {f"ground.{'terrain' if k == 'kind' else k}": v for k, v in self.terrain.items()}
             cfg = apply_overrides(cfg, over, source=f"experiment {self.name}: [terrain]")
-        return cfg
+        return self.scheme.configure(cfg)
 
     @property
     def perturbed(self) -> bool:
@@ -195,7 +194,6 @@ _TOP = {"name": str, "description": str, "config": str, "duration": float, "set"
         "start": dict, "engine": dict, "push": list, "load": list, "terrain": dict, "u0": dict,
         "periodic": list, "sweep": dict}
 _START = {"from": str, "settle": float, "run": str}
-_ENGINE = {"engine": str, "mode": str, "integrator": str, "contact": str}
 _PUSH = {"segment": str, "impulse": list, "force": list, "length": float, "torque": float,
          "at": float, "phase": float, "after": float}
 _LOAD = {"segment": str, "mass": float, "t": float}
@@ -208,11 +206,9 @@ _STARTS = ("list_K", "limit_cycle", "run")
 
 
 def _choices() -> dict[str, tuple[str, ...]]:
-    """The allowed values of the choice keys: the starts, and the engines' own lists
-    (:data:`taga_mj.sim.engines.factory.ENGINES`, :data:`taga_mj.sim.engines.mujoco.MODES`,
-    ``INTEGRATORS``, ``CONTACT_MODELS``)."""
-    return {"start.from": _STARTS, "engine.engine": ENGINES, "engine.mode": MODES,
-            "engine.integrator": tuple(INTEGRATORS), "engine.contact": CONTACT_MODELS}
+    """The allowed values of the choice keys: the starts (the [engine] table's are the
+    Scheme's, :meth:`taga_mj.sim.engines.factory.Scheme.from_dict`)."""
+    return {"start.from": _STARTS}
 
 
 def _check_table(where: str, table: dict, schema: dict[str, type]) -> dict:
@@ -258,7 +254,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
             raise ConfigError(f"{source}: missing key {k!r}")
     duration = _positive(f"{source}: duration", data["duration"])
     start = _check_table("start", data.get("start", {}), _START)
-    eng = _check_table("engine", data.get("engine", {}), _ENGINE)
+    scheme = Scheme.from_dict(data.get("engine", {}), "engine")
     pushes = []
     for i, p in enumerate(data.get("push", [])):
         where = f"push[{i + 1}]"
@@ -334,21 +330,10 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         start=start.get("from", "list_K"),
         settle=_positive("start.settle", start.get("settle", 20.0)),
         start_run=_start_run(start),
-        engine=eng.get("engine", "mujoco"), mode=_mode(eng),
-        integrator=eng.get("integrator", "rk4"), contact=eng.get("contact", "paper"),
-        pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
+        scheme=scheme, pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
         periodic=tuple(periodic), sweep=data.get("sweep"))
     exp.configuration()                         # refuses a bad [set] or [terrain] now
-    _engine_check(exp)
     return exp
-
-
-def _mode(eng: dict) -> str:
-    """[engine] mode, or :func:`taga_mj.sim.engines.factory.default_mode`."""
-    if "mode" in eng:
-        return eng["mode"]
-    return default_mode(eng.get("integrator", "rk4"), eng.get("contact", "paper"),
-                        eng.get("engine", "mujoco"))
 
 
 def _start_run(start: dict) -> str | None:
@@ -363,15 +348,6 @@ def _start_run(start: dict) -> str | None:
     if not (Path(start["run"]) / "state.npz").is_file():
         raise ConfigError(f"start.run: {start['run']} has no state.npz")
     return start["run"]
-
-
-def _engine_check(exp: Experiment) -> None:
-    if exp.engine == "reference" and (exp.mode != "native" or exp.integrator != "rk4"
-                                      or exp.contact != "paper"):
-        raise ConfigError("engine: the reference engine takes no mode, integrator or contact "
-                          "(it is RK4 with the paper's contact)")
-    if exp.contact == "mujoco" and exp.mode == "coupled":
-        raise ConfigError("engine: contact = 'mujoco' needs mode = 'native'")
 
 
 def shipped() -> tuple[str, ...]:
@@ -399,8 +375,7 @@ class ExperimentResult:
 
 
 def _engine(exp: Experiment, cfg: Config):
-    return make_engine(cfg, exp.engine, mode=exp.mode, integrator=exp.integrator,
-                       contact=exp.contact)
+    return exp.scheme.make_engine(cfg)
 
 
 def right_heel_strikes(res) -> np.ndarray:
@@ -425,22 +400,20 @@ def start_state(exp: Experiment, controller, say=None):
     else:
         if say:
             say(f"settling: {exp.settle:g} s from list K to the limit cycle")
-        base = load_config(exp.config, default="default")
-        st = _settled(base, exp.settle, exp.engine, exp.mode, exp.integrator,
-                      exp.contact, exp.config).copy()
+        base = exp.scheme.configure(load_config(exp.config, default="default"))
+        st = _settled(base, exp.settle, exp.scheme, exp.config).copy()
     st.t, st.n_steps = 0.0, 0
     return st
 
 
 @functools.lru_cache(maxsize=8)
-def _settled(base: Config, settle: float, engine: str, mode: str, integrator: str,
-             contact: str, name: str):
+def _settled(base: Config, settle: float, scheme: Scheme, name: str):
     """The limit-cycle start of :func:`start_state`, walked once per process for each
-    (configuration, settle, engine options): the walk is deterministic, so the points of
-    a sweep or a curve that share it (each a whole experiment) do not walk it again.
-    Callers copy it. ``name`` only labels the error of a configuration that falls."""
-    eng = make_engine(base, engine, mode=mode, integrator=integrator, contact=contact)
-    return settled_state(eng, NeuralController(base), settle, f"configuration {name!r}")
+    (configuration, settle, scheme): the walk is deterministic, so the points of a sweep
+    or a curve that share it (each a whole experiment) do not walk it again. Callers
+    copy it. ``name`` only labels the error of a configuration that falls."""
+    return settled_state(scheme.make_engine(base), NeuralController(base), settle,
+                         f"configuration {name!r}")
 
 
 def push_times(exp: Experiment, strikes: np.ndarray, period: float) -> list[float]:
@@ -544,8 +517,7 @@ def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]
     out: dict[str, Any] = {
         "experiment": exp.name, "description": exp.description, "config": exp.config,
         "set": exp.sets, "start": exp.start, "duration_s": exp.duration,
-        "engine": {"engine": exp.engine, "mode": exp.mode, "integrator": exp.integrator,
-                   "contact": exp.contact},
+        "engine": exp.scheme.as_dict(),
         "applied": {
             "pushes": [{"segment": p.segment, "t_on": t, "t_off": t + p.length,
                         "force_N": [p.fx, p.fy], "impulse_Ns": list(p.impulse),
@@ -623,8 +595,9 @@ def _json_safe(x):
 def write_run(res, exp: Experiment, out: Path) -> list[Path]:
     """metrics.json, trajectory.npz and state.npz of one run (as ``taga-mj walk``,
     :func:`taga_mj.analysis.run.write_run`)."""
-    stored_run.write_run(out, res, exp.configuration(), mode=exp.mode, integrator=exp.integrator,
-                         contact=exp.contact, controller="neural", experiment=exp.name)
+    s = exp.scheme
+    stored_run.write_run(out, res, exp.configuration(), mode=s.mode, integrator=s.integrator,
+                         contact=s.contact, controller="neural", experiment=exp.name)
     return [Path(out) / f for f in stored_run.RUN_FILES]
 
 

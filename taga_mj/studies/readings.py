@@ -50,6 +50,7 @@ import numpy as np
 from ..config.load import load_config
 from ..config.params import apply_overrides
 from ..files import save_json, write_text
+from ..sim.engines.factory import Scheme
 from .pool import Point
 from .sweep import EXIT_INTERRUPTED, Sweep, WalkTask, run_sweep
 
@@ -293,14 +294,15 @@ def label_of(row: Sequence[int], readings: Sequence[Reading] | None = None) -> s
 
 # -- the campaign --------------------------------------------------------------------
 
-#: The campaign's engine unless ``run(engine=...)`` says otherwise (WalkTask's fields).
+#: The campaign's engine unless ``run(engine=...)`` says otherwise (the keys of its
+#: WalkTask's :class:`~taga_mj.sim.engines.factory.Scheme`).
 #: (factory.DEFAULT_MODE; the configuration's sim.switching, located by default)
 ENGINE = {"engine": "mujoco", "mode": "coupled", "integrator": "rk4"}
 
 
 def _task(duration: float, sets: Sequence[str], engine: Mapping[str, str] | None = None):
     return WalkTask(config="paper", duration=duration, sets=tuple(sets),
-                    **{**ENGINE, **dict(engine or {})})
+                    scheme=Scheme.from_dict({**ENGINE, **dict(engine or {})}, "engine"))
 
 
 def _engine_words(engine: str) -> str:

@@ -41,7 +41,8 @@ the point's overrides, returning :func:`taga_mj.analysis.gait.run_metrics`'s met
         [--resume]
 
 reads ``[sweep]`` (``grid`` or ``random`` as above) and ``[task]`` (the fields of
-:class:`WalkTask`) from the file; Ctrl-C keeps every finished run, writes the summary
+:class:`WalkTask`, its scheme by the keys engine, mode, integrator, contact, switching,
+rk: :meth:`WalkTask.from_table`) from the file; Ctrl-C keeps every finished run, writes the summary
 and exits with status 130.
 """
 
@@ -70,7 +71,7 @@ from ..config.params import apply_overrides, paper_config
 from ..errors import ConfigError
 from ..files import plain_json, save_json, writable_dir, write_text
 from ..model.neural.controller import NeuralController
-from ..sim.engines.factory import default_mode, make_engine
+from ..sim.engines.factory import SCHEME_KEYS, Scheme, record_fields
 from ..sim.simulate import simulate
 from .pool import Point, add_execution_args, check_execution, run_points
 
@@ -202,49 +203,70 @@ def _random(rnd: Mapping[str, Any]) -> list[dict[str, Any]]:
 @dataclass(frozen=True)
 class WalkTask:
     """Walk the base configuration ``config`` (with the fixed ``sets``, then the point's
-    overrides) from list K for ``duration`` s on ``engine`` and return the gait metrics
+    overrides) from list K for ``duration`` s on ``scheme`` and return the gait metrics
     (:func:`taga_mj.analysis.gait.run_metrics`: status, speed, cycle period and CV, heel first,
     state order, ...) with the run's message, ``t_end``, ``t_fall`` and ``sim_wall_s``.
-    Picklable; its fields are recorded in ``OUT/sweep.json``."""
+    Picklable; its fields are recorded in ``OUT/sweep.json``, the scheme by its keys
+    (engine, mode resolved, integrator, contact, and switching and rk where it sets
+    them: :func:`taga_mj.sim.engines.factory.record_fields`), as a ``[task]`` table
+    gives them (:meth:`from_table`)."""
 
     config: str = "default"
     duration: float = 20.0
-    engine: str = "mujoco"
-    mode: str | None = None          # None: factory.default_mode (recorded resolved)
-    integrator: str = "rk4"
-    contact: str = "paper"
+    scheme: Scheme = Scheme()
     sets: tuple[str, ...] = ()
     transient: float = TRANSIENT_S
 
     def __post_init__(self):
         object.__setattr__(self, "sets", tuple(self.sets))
-        if self.mode is None:
-            object.__setattr__(self, "mode", default_mode(self.integrator, self.contact,
-                                                          self.engine))
+        if not isinstance(self.scheme, Scheme):
+            raise ConfigError(f"task scheme: {self.scheme!r} is not a Scheme")
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
                 and self.duration > 0):
             raise ConfigError(f"task duration: {self.duration!r} must be a number > 0 s")
 
+    @classmethod
+    def from_table(cls, table: Mapping[str, Any], where: str = "task") -> "WalkTask":
+        """The task of a sweep file's ``[task]`` table: the fields, and the scheme by its
+        keys (:data:`taga_mj.sim.engines.factory.SCHEME_KEYS`); an unknown key is refused
+        naming it."""
+        names = [f.name for f in dataclasses.fields(cls) if f.name != "scheme"]
+        bad = [k for k in table if k not in names and k not in SCHEME_KEYS]
+        if bad:
+            raise ConfigError(f"{where}: unknown {', '.join(bad)}; fields are "
+                              f"{', '.join(sorted(names + list(SCHEME_KEYS)))}")
+        scheme = Scheme.from_dict({k: v for k, v in table.items() if k in SCHEME_KEYS}, where)
+        return cls(**{k: v for k, v in table.items() if k in names}, scheme=scheme)
+
     def base(self):
-        """The base configuration (``config`` with ``sets``)."""
-        return load_config(self.config, self.sets)
+        """The base configuration (``config`` with ``sets``, then the scheme's
+        switching and rk)."""
+        return load_config(self.config, [*self.sets, *self.scheme.sets()])
 
     def check(self, points: Sequence[Point]) -> None:
         """Refuse, before anything runs, a point that does not apply to the base
-        configuration or engine options that do not go together."""
+        configuration or sets what the scheme sets (its switching or rk, which apply
+        last), or a scheme that the configuration cannot run."""
         cfg = self.base()
         check_points(points, cfg)
+        fixed = {s.split("=")[0] for s in self.scheme.sets()}
+        for p in points:
+            both = sorted(fixed & set(p.params))
+            if both:
+                raise ConfigError(f"sweep {p.id}: {', '.join(both)} is the task's scheme's "
+                                  f"({self.scheme.words()}); leave it to the configuration "
+                                  "(no switching or rk in [task]) to sweep it")
         try:
-            make_engine(cfg, self.engine, mode=self.mode, integrator=self.integrator,
-                        contact=self.contact)
+            self.scheme.make_engine(cfg)
         except ValueError as e:
-            raise ConfigError(f"task: engine {self.engine}, mode {self.mode}, integrator "
-                              f"{self.integrator}, contact {self.contact}: {e}") from None
+            s = self.scheme
+            raise ConfigError(f"task: engine {s.engine}, mode {s.mode}, integrator "
+                              f"{s.integrator}, contact {s.contact}: {e}") from None
 
     def __call__(self, point: Point) -> dict[str, Any]:
-        cfg = apply_overrides(self.base(), point.params, source=f"sweep {point.id}")
-        engine = make_engine(cfg, self.engine, mode=self.mode, integrator=self.integrator,
-                             contact=self.contact)
+        cfg = self.scheme.configure(apply_overrides(self.base(), point.params,
+                                                    source=f"sweep {point.id}"))
+        engine = self.scheme.make_engine(cfg)
         res = simulate(engine, NeuralController(cfg), self.duration,
                        record_dt=cfg.sim.record_dt)
         m = nan_to_none(run_metrics(res, transient=self.transient))
@@ -322,12 +344,12 @@ def run_sweep(task: Callable[[Point], Mapping], sweep: Sweep | Mapping[str, Any]
 
 def _task_record(task) -> dict[str, Any]:
     """What identifies a task in ``sweep.json``: the function's name, or the object's
-    type and, for a dataclass, its fields."""
+    type and, for a dataclass, its fields (a scheme by its keys)."""
     if isinstance(task, (types.FunctionType, types.BuiltinFunctionType)):
         return {"type": f"{task.__module__}.{task.__qualname__}"}
     rec: dict[str, Any] = {"type": f"{type(task).__module__}.{type(task).__qualname__}"}
     if dataclasses.is_dataclass(task):
-        rec["fields"] = dataclasses.asdict(task)
+        rec["fields"] = record_fields(task)
     return rec
 
 
@@ -535,7 +557,7 @@ def main(argv: Sequence[str] | None = None, *, task: Callable | None = None) -> 
     ap = argparse.ArgumentParser(prog="taga-mj sweep",
                                  description="Run a parameter sweep of taga-mj walks.")
     ap.add_argument("file", metavar="SWEEP.toml",
-                    help="[sweep] grid or random, [task] the WalkTask fields")
+                    help="[sweep] grid or random, [task] the WalkTask fields and scheme")
     ap.add_argument("--out", required=True, metavar="DIR")
     add_execution_args(ap)
     ap.add_argument("--resume", action="store_true", help="finish an interrupted sweep in DIR")
@@ -547,12 +569,7 @@ def main(argv: Sequence[str] | None = None, *, task: Callable | None = None) -> 
         writable_dir(args.out)
         spec, task_fields = read_sweep_file(args.file)
         if task is None:
-            names = {f.name for f in dataclasses.fields(WalkTask)}
-            bad = [k for k in task_fields if k not in names]
-            if bad:
-                raise ConfigError(f"{args.file} [task]: unknown {', '.join(bad)}; fields are "
-                                  f"{', '.join(sorted(names))}")
-            task = WalkTask(**task_fields)
+            task = WalkTask.from_table(task_fields, f"{args.file} [task]")
         sweep = Sweep.from_spec(spec, task.base() if isinstance(task, WalkTask) else None)
         t0 = time.perf_counter()
         summary = run_sweep(task, sweep, args.out, jobs=args.jobs, dask=args.dask,

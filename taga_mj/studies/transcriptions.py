@@ -74,6 +74,7 @@ from ..config.load import load_config
 from ..config.params import Config, apply_overrides
 from ..errors import ConfigError
 from ..files import save_json, write_text
+from ..sim.engines.factory import Scheme
 from .pool import Point
 from .sweep import EXIT_INTERRUPTED, Sweep, WalkTask, read_run, run_sweep
 
@@ -318,7 +319,8 @@ def all_misreadings(base: Config | None = None,
 # -- the campaign ---------------------------------------------------------------------
 
 def _walk_task(duration: float, sets: Sequence[str], engine: Mapping[str, str]):
-    return WalkTask(config="paper", duration=duration, sets=tuple(sets), **engine)
+    return WalkTask(config="paper", duration=duration, sets=tuple(sets),
+                    scheme=Scheme.from_dict(engine, "engine"))
 
 
 def _sweep(stage: str, points: list[tuple[str, dict[str, float]]], meta: Mapping[str, Any]):
@@ -385,9 +387,8 @@ def run(out: str | Path, *, jobs: int | None = None, dask: Any = None, resume: b
         short_s: float = SHORT_S, long_s: float = LONG_S, n_lead: int = N_LEAD,
         tokens: Sequence[Printed] | None = None, progress: bool = True) -> dict[str, Any]:
     """Run (or resume) the campaign in ``out``; returns what ``transcriptions.json``
-    holds. ``sets``: ``group.name=value`` applied to every run; ``engine``: the
-    :class:`~taga_mj.studies.sweep.WalkTask` engine fields (default MuJoCo native RK4, the
-    paper's contact); ``tokens``: a subset of :data:`TOKENS` (tests)."""
+    holds. ``sets``: ``group.name=value`` applied to every run; ``engine``: the keys of
+    the runs' :class:`~taga_mj.sim.engines.factory.Scheme` (default the default scheme); ``tokens``: a subset of :data:`TOKENS` (tests)."""
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else (lambda s: None)
     out = Path(out)
     t0 = time.perf_counter()
@@ -447,7 +448,7 @@ def run(out: str | Path, *, jobs: int | None = None, dask: Any = None, resume: b
               "pair_walkers_60s": sum(walker(p["outcome"]) for p in pair_rows),
               "errors": len(errors)}
     task = _walk_task(short_s, sets, engine)
-    return {"engine": {k: getattr(task, k) for k in ("engine", "mode", "integrator", "contact")},
+    return {"engine": task.scheme.as_dict(),
             "sets": list(sets), "short_s": short_s, "long_s": long_s, "n_lead": n_lead,
             "counts": counts, "misreadings": [row(m) for m in allm],
             "leading": [_label(m) for m in lead], "pairs": pair_rows,

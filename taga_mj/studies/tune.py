@@ -135,7 +135,7 @@ from ..config.params import (GROUPS, SWITCHING, Config, ConnectionParams, Impeda
 from ..errors import ConfigError
 from ..files import atomic_write, plain_json, save_json, writable_dir, write_text
 from ..model.neural.controller import NeuralController
-from ..sim.engines.factory import default_mode, make_engine
+from ..sim.engines.factory import Scheme, record_fields
 from ..sim.engines.mujoco import INTEGRATORS
 from ..sim.simulate import simulate
 from .experiment import Experiment, write_run
@@ -404,42 +404,31 @@ class TuneTask:
 
     objective: str
     duration: float = DEFAULT_DURATION
-    engine: str = "mujoco"
-    mode: str | None = None          # None: factory.default_mode (recorded resolved)
-    integrator: str = "rk4"
-    contact: str = "paper"
+    #: how the candidates walk (their switching located unless it says otherwise)
+    scheme: Scheme = Scheme(switching="located")
     transient: float = TRANSIENT_S
-    switching: str = "located"
 
     def __post_init__(self):
-        if self.mode is None:
-            object.__setattr__(self, "mode", default_mode(self.integrator, self.contact,
-                                                          self.engine))
         if self.objective not in OBJECTIVES:
             raise ConfigError(f"tune: unknown objective {self.objective!r}; objectives are "
                               f"{', '.join(OBJECTIVES)}")
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
                 and self.duration > 0):
             raise ConfigError(f"tune --duration: {self.duration!r} must be a number > 0 s")
-        if self.integrator not in INTEGRATORS:
-            raise ConfigError(f"tune --integrator: {self.integrator!r}; choose one of "
-                              f"{', '.join(INTEGRATORS)}")
-        if self.switching not in SWITCHING:
-            raise ConfigError(f"tune --switching: {self.switching!r}; choose one of "
-                              f"{', '.join(SWITCHING)}")
+        if not isinstance(self.scheme, Scheme):
+            raise ConfigError(f"tune: scheme {self.scheme!r} is not a Scheme")
 
     def walk(self, cfg: Config):
-        """The :class:`~taga_mj.sim.simulate.SimResult` of ``cfg`` walked from list K
-        (Ctrl-C raises KeyboardInterrupt from :func:`~taga_mj.sim.simulate.simulate`: an
-        interrupted walk is no result)."""
-        engine = make_engine(cfg, self.engine, mode=self.mode, integrator=self.integrator,
-                             contact=self.contact)
-        return simulate(engine, NeuralController(cfg), self.duration,
+        """The :class:`~taga_mj.sim.simulate.SimResult` of ``cfg`` (with the scheme's
+        switching and rk) walked from list K (Ctrl-C raises KeyboardInterrupt from
+        :func:`~taga_mj.sim.simulate.simulate`: an interrupted walk is no result)."""
+        cfg = self.scheme.configure(cfg)
+        return simulate(self.scheme.make_engine(cfg), NeuralController(cfg), self.duration,
                         record_dt=cfg.sim.record_dt)
 
     def __call__(self, point: Point) -> dict[str, Any]:
-        cfg = apply_overrides(paper_config(), {**point.params, "sim.switching": self.switching},
-                              source=f"tune {point.id}")
+        cfg = self.scheme.configure(apply_overrides(paper_config(), point.params,
+                                                    source=f"tune {point.id}"))
         res = self.walk(cfg)
         m = run_metrics(res, transient=self.transient)
         miss = misses(m)
@@ -582,7 +571,7 @@ def settings_of(objective: str, space: SearchSpace, *, seed: int, popsize: int,
     return {"objective": objective, "keys": list(space.keys),
             "published": list(space.published), "bound": space.bound, "seed": seed,
             "popsize": popsize, "sigma0": sigma0, "start": start,
-            "x0": [float(v) for v in x0], "task": dataclasses.asdict(task)}
+            "x0": [float(v) for v in x0], "task": record_fields(task)}
 
 
 def command_of(settings: Mapping[str, Any], out: str | os.PathLike, evaluations: int,
@@ -695,7 +684,8 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         written.
     """
     t_start = time.perf_counter()
-    task = TuneTask(objective, duration, integrator=integrator, switching=switching)
+    task = TuneTask(objective, duration, scheme=Scheme(integrator=integrator, switching=switching,
+                                                       where="tune --"))
     space = SearchSpace.parse(groups)
     group_text = groups if isinstance(groups, str) else ",".join(groups)
     x0 = space.log_factors({k: published(k, load_config(start)) for k in space.keys})
@@ -895,13 +885,15 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
     (:func:`taga_mj.analysis.comparison.human_comparison`) and the scalar metrics. With ``out``,
     the walk is written there as ``taga-mj walk`` writes it."""
     task = TuneTask("human") if task is None else task
+    # the configuration's own switching (and rk): the file's walk, whatever the search's
+    task = dataclasses.replace(task, scheme=dataclasses.replace(task.scheme, switching=None,
+                                                                rk=None))
     cfg = load_config(str(config))
     diff = _changed(cfg)
     x = log_ratios(diff)
     res = task.walk(cfg)
     exp = Experiment(name=f"tune {Path(str(config)).stem}", duration=task.duration,
-                     config=str(config), engine=task.engine, mode=task.mode,
-                     integrator=task.integrator, contact=task.contact)
+                     config=str(config), scheme=task.scheme)
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(out) if out is not None else Path(tmp)
         write_run(res, exp, writable_dir(folder))
