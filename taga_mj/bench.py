@@ -17,6 +17,7 @@ child process, over 1 s) for the record, and the compile time of every kernel
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import platform
@@ -34,31 +35,28 @@ import numpy as np
 from .config.load import load_config
 from .model.neural.controller import NeuralController
 from .model.torques import ZeroTorques
-from .sim.engines.factory import make_engine
+from .sim.engines.factory import Scheme
 from .sim.simulate import simulate
 
 #: Thread-pool sizes set to 1 for the benchmark (numpy's BLAS must not spin beside it).
 ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
-#: (name, engine options) of the closed loops, and the integrator of their bare baseline.
-SCHEMES: tuple[tuple[str, dict[str, str], str], ...] = (
-    ("native_implicitfast", {"engine": "mujoco", "mode": "native", "integrator": "implicitfast"},
-     "implicitfast"),
-    ("native_rk4", {"engine": "mujoco", "mode": "native", "integrator": "rk4"}, "rk4"),
-    ("coupled", {"engine": "mujoco", "mode": "coupled"}, "rk4"),
-    ("reference", {"engine": "reference"}, "rk4"),
+#: (name, scheme) of the closed loops, and the integrator of their bare baseline.
+SCHEMES: tuple[tuple[str, Scheme, str], ...] = (
+    ("native_implicitfast", Scheme(mode="native", integrator="implicitfast"), "implicitfast"),
+    ("native_rk4", Scheme(mode="native"), "rk4"),
+    ("coupled", Scheme(mode="coupled"), "rk4"),
+    ("reference", Scheme(engine="reference"), "rk4"),
 )
-#: Numerical variants of each paper-contact loop (name suffix, configuration overrides):
-#: held switching (no suffix) and located on every scheme, Runge-Kutta-Gill on the
-#: paper's schemes. ``coupled_located`` is the default since issue 17, ``native_rk4``
-#: (held) the default before it.
-VARIANTS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
-    ("", ("sim.switching=held",), ("native_implicitfast", "native_rk4", "coupled",
-                                   "reference")),
-    ("_located", ("sim.switching=located",),
-     ("native_implicitfast", "native_rk4", "coupled", "reference")),
-    ("_gill", ("sim.rk=gill", "sim.switching=held"), ("coupled", "reference")),
-    ("_gill_located", ("sim.rk=gill", "sim.switching=located"), ("coupled", "reference")),
+#: Numerical variants of each paper-contact loop (name suffix, switching, rk of the
+#: scheme, the loops): held switching (no suffix) and located on every scheme,
+#: Runge-Kutta-Gill on the paper's schemes. ``coupled_located`` is the default since
+#: issue 17, ``native_rk4`` (held) the default before it.
+VARIANTS: tuple[tuple[str, str, str | None, tuple[str, ...]], ...] = (
+    ("", "held", None, ("native_implicitfast", "native_rk4", "coupled", "reference")),
+    ("_located", "located", None, ("native_implicitfast", "native_rk4", "coupled", "reference")),
+    ("_gill", "held", "gill", ("coupled", "reference")),
+    ("_gill_located", "located", "gill", ("coupled", "reference")),
 )
 #: The scheme of the default before issue 17, against which every loop's cost is also
 #: given (on the same configuration).
@@ -67,8 +65,7 @@ PREVIOUS_DEFAULT = "native_rk4"
 #: with held switches. With ``config="default"`` it is timed in every repeat too, and
 #: ``default_over_previous_default`` is today's default (``coupled_located`` of the
 #: default configuration) over it, within each repeat (issue 17's cost bound).
-PREVIOUS_DEFAULT_RUN = ("previous_default", "q6-tuned", ("sim.switching=held",),
-                        {"engine": "mujoco", "mode": "native", "integrator": "rk4"})
+PREVIOUS_DEFAULT_RUN = ("previous_default", "q6-tuned", Scheme(mode="native", switching="held"))
 
 
 def pin_to_one_core() -> int | None:
@@ -86,8 +83,8 @@ class _Bare:
     from list K's pose."""
 
     def __init__(self, cfg, integrator: str, contact: str = "paper"):
-        self.eng = make_engine(cfg, "mujoco", mode="native", integrator=integrator,
-                               contact=contact)
+        self.eng = Scheme(mode="native", integrator=integrator,
+                          contact=contact).make_engine(cfg)
         self.st = self.eng.initial(ZeroTorques())
 
     def us_per_step(self, n_steps: int) -> float:
@@ -101,11 +98,13 @@ class _Bare:
 
 
 class _Loop:
-    """The closed loop walking from list K with full recording (every record_dt, the
-    controller's intermediates, contact events)."""
+    """The closed loop of ``cfg`` on ``scheme`` (with its switching and rk) walking from
+    list K with full recording (every record_dt, the controller's intermediates, contact
+    events)."""
 
-    def __init__(self, cfg, opts: dict[str, str]):
-        self.cfg, self.eng, self.simulate = cfg, make_engine(cfg, **opts), simulate
+    def __init__(self, cfg, scheme: Scheme):
+        cfg = scheme.configure(cfg)
+        self.cfg, self.eng, self.simulate = cfg, scheme.make_engine(cfg), simulate
         self.ctl = NeuralController
         simulate(self.eng, NeuralController(cfg), 0.01)          # compiled (or loaded) here
 
@@ -116,9 +115,9 @@ class _Loop:
         return 1e6 * res.wall_s / n, ("walked" if res.success else res.message)
 
 
-def loop_us_per_step(cfg, opts: dict[str, str], duration: float, repeats: int) -> dict[str, Any]:
+def loop_us_per_step(cfg, scheme: Scheme, duration: float, repeats: int) -> dict[str, Any]:
     """Median us per step of the closed loop over ``repeats`` runs of ``duration`` s."""
-    lp = _Loop(cfg, opts)
+    lp = _Loop(cfg, scheme)
     runs = [lp.us_per_step(duration) for _ in range(repeats)]
     return {"us_per_step": statistics.median(u for u, _ in runs), "status": runs[-1][1]}
 
@@ -136,10 +135,10 @@ _UNCOMPILED = """
 import json, sys
 from taga_mj.bench import pin_to_one_core, loop_us_per_step
 from taga_mj.config.load import load_config
+from taga_mj.sim.engines.factory import Scheme
 pin_to_one_core()
 cfg = load_config({config!r})
-r = loop_us_per_step(cfg, {{"engine": "mujoco", "mode": "native",
-                           "integrator": "implicitfast"}}, {duration!r}, 1)
+r = loop_us_per_step(cfg, Scheme(mode="native", integrator="implicitfast"), {duration!r}, 1)
 print(json.dumps(r))
 """
 
@@ -148,12 +147,12 @@ import json, time
 t0 = time.perf_counter()
 from taga_mj.config.load import load_config
 from taga_mj.model.neural.controller import NeuralController
-from taga_mj.sim.engines.factory import make_engine
+from taga_mj.sim.engines.factory import Scheme
 from taga_mj.sim.simulate import simulate
 cfg = load_config({config!r})
 t1 = time.perf_counter()
-for opts in {schemes!r}:
-    simulate(make_engine(cfg, **opts), NeuralController(cfg), 0.01)
+for record in {schemes!r}:
+    simulate(Scheme.from_dict(record).make_engine(cfg), NeuralController(cfg), 0.01)
 print(json.dumps({{"import_s": t1 - t0, "first_runs_s": time.perf_counter() - t1}}))
 """
 
@@ -161,7 +160,7 @@ print(json.dumps({{"import_s": t1 - t0, "first_runs_s": time.perf_counter() - t1
 def compile_seconds(config: str, cached: bool) -> dict[str, float]:
     """Wall time of the first 10 ms run on every scheme in a fresh process: with an empty
     numba cache (``cached=False``: the compile time) or with the package's cache."""
-    code = _COMPILE.format(config=config, schemes=[o for _, o, _ in SCHEMES])
+    code = _COMPILE.format(config=config, schemes=[s.as_dict() for _, s, _ in SCHEMES])
     if cached:
         return _child(code, {})
     with tempfile.TemporaryDirectory(prefix="taga-mj-numba-") as tmp:
@@ -185,17 +184,19 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     cfg = load_config(config)
     out: dict[str, Any] = {"config": config, "duration_s": duration, "repeats": repeats,
                            "dt": cfg.sim.dt, "record_dt": cfg.sim.record_dt, "contact": contact}
-    # (name, engine options, bare integrator, overrides, configuration) of every loop timed
-    schemes_run = [(name + suffix, dict(opts, contact=contact) if opts["engine"] == "mujoco"
-                    else opts, integ, sets, config) for name, opts, integ in SCHEMES
-                   for suffix, sets, which in VARIANTS
+    # (name, scheme, bare integrator, configuration) of every loop timed
+    schemes_run = [(name + suffix, dataclasses.replace(
+                        scheme, switching=switching, rk=rk,
+                        **({"contact": contact} if scheme.engine == "mujoco" else {})),
+                    integ, config) for name, scheme, integ in SCHEMES
+                   for suffix, switching, rk, which in VARIANTS
                    if name in which and (not suffix or (variants and contact == "paper"))
                    and (contact == "paper" or name.startswith("native"))]
-    prev_name, prev_config, prev_sets, prev_opts = PREVIOUS_DEFAULT_RUN
+    prev_name, prev_config, prev_scheme = PREVIOUS_DEFAULT_RUN
     whole_prev = (config == "default" and contact == "paper"
                   and any(r[0] == "coupled_located" for r in schemes_run))
     if whole_prev:
-        schemes_run.append((prev_name, prev_opts, "rk4", prev_sets, prev_config))
+        schemes_run.append((prev_name, prev_scheme, "rk4", prev_config))
     if measure_compile and contact == "paper":
         say("compiling every kernel in a fresh process with an empty cache ...")
         cold = compile_seconds(config, cached=False)
@@ -208,8 +209,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     # loop, so that a change of the machine's load between repeats hits both sides of a
     # ratio; each ratio is taken within its repeat, then the median over the repeats.
     bares = {integ: _Bare(cfg, integ, contact) for integ in ("implicitfast", "rk4")}
-    loops = {name: _Loop(load_config(cname, list(sets)), opts)
-             for name, opts, _, sets, cname in schemes_run}
+    loops = {name: _Loop(load_config(cname), scheme) for name, scheme, _, cname in schemes_run}
     t_bare: dict[str, list[float]] = {k: [] for k in bares}
     t_loop: dict[str, list[float]] = {k: [] for k in loops}
     ratio: dict[str, list[float]] = {k: [] for k in loops}
@@ -218,7 +218,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     for rep in range(repeats):
         for integ, b in bares.items():
             t_bare[integ].append(b.us_per_step(n))
-        for name, _, integ, _, _ in schemes_run:
+        for name, _, integ, _ in schemes_run:
             us, status[name] = loops[name].us_per_step(duration)
             t_loop[name].append(us)
             ratio[name].append(us / t_bare[integ][-1])
@@ -233,12 +233,13 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     for integ in bare:
         say(f"bare mj_step {integ:13s} {bare[integ]:7.2f} us/step")
     schemes: dict[str, Any] = {}
-    for name, opts, integ, sets, cname in schemes_run:
+    for name, scheme, integ, cname in schemes_run:
         us = statistics.median(t_loop[name])
         r = {"us_per_step": us, "realtime_factor": cfg.sim.dt / (us * 1e-6),
              "over_bare": statistics.median(ratio[name]), "bare_integrator": integ,
              "steps": n, "status": status[name], "repeats_us_per_step": t_loop[name],
-             "repeats_over_bare": ratio[name], "sets": list(sets), "config": cname, **opts}
+             "repeats_over_bare": ratio[name], "sets": list(scheme.sets()), "config": cname,
+             **scheme.as_dict()}
         if over_prev[name]:
             r["over_previous_default"] = statistics.median(over_prev[name])
         schemes[name] = r

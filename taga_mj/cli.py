@@ -27,7 +27,7 @@ from .files import save_json, writable_dir, writable_file
 from .media import figures, render, report, viewer
 from .model.neural.controller import NeuralController
 from .model.torques import ZeroTorques
-from .sim.engines.factory import default_mode, make_engine
+from .sim.engines.factory import Scheme
 from .sim.simulate import read_state, simulate
 from .studies import sweep, tune
 from .studies import experiment as E
@@ -72,33 +72,28 @@ def _add_analysis_args(p: argparse.ArgumentParser) -> None:
                    help="use the 5 ms records only (no re-simulation of steady cycles at 0.25 ms)")
 
 
-def _config(args):
-    sets = list(args.set)
-    for opt in ("switching", "rk"):                # sugar for --set sim.switching=...
-        if getattr(args, opt, None):
-            sets.append(f"sim.{opt}={getattr(args, opt)}")
-    return load_config(args.config, sets, default=DEFAULT_CONFIG)
+def _scheme(args) -> Scheme:
+    """The scheme of ``--engine --mode --integrator --contact --switching --rk`` (each
+    left out: its default); an option that means nothing for the others is refused
+    naming the options."""
+    given = {k: getattr(args, k, None) for k in ("engine", "mode", "integrator", "contact",
+                                                  "switching", "rk")}
+    return Scheme(**{k: v for k, v in given.items() if v is not None}, where="--")
 
 
-def _make_engine(args, cfg):
-    if args.engine == "reference":
-        extra = [f"--{k} {getattr(args, k)}" for k, default in
-                 (("mode", "native"), ("integrator", "rk4"), ("contact", "paper"))
-                 if getattr(args, k) not in (default, None)]
-        if extra:
-            raise ConfigError(f"{' '.join(extra)}: means nothing for --engine reference (the "
-                              "reference engine is RK4 over eq. 10-19 with the paper's contact)")
-    elif args.mode is None:
-        args.mode = default_mode(args.integrator, args.contact)
-    if args.engine == "mujoco" and args.mode == "coupled" and args.integrator != "rk4":
-        raise ConfigError(f"--integrator {args.integrator}: means nothing for --mode coupled "
-                          "(one RK4 over body and neurons)")
+def _config(args, scheme: Scheme | None = None):
+    """``--config`` with ``--set``, then the scheme's ``--switching`` and ``--rk`` (sugar
+    for ``--set sim.switching=...``)."""
+    scheme = _scheme(args) if scheme is None else scheme
+    return load_config(args.config, [*args.set, *scheme.sets()], default=DEFAULT_CONFIG)
+
+
+def _make_engine(scheme: Scheme, cfg):
     try:
-        return make_engine(cfg, args.engine, mode=args.mode, integrator=args.integrator,
-                           contact=args.contact)
+        return scheme.make_engine(cfg)
     except ValueError as e:     # an impossible combination: say which, before any output
-        raise ConfigError(f"--engine {args.engine} --mode {args.mode} --contact "
-                          f"{args.contact}: {e}") from None
+        raise ConfigError(f"--engine {scheme.engine} --mode {scheme.mode} --contact "
+                          f"{scheme.contact}: {e}") from None
 
 
 def _make_controller(args, cfg):
@@ -179,27 +174,26 @@ def cmd_experiment(args) -> int:
 
 
 def cmd_walk(args) -> int:
-
-    cfg = _config(args)
+    scheme = _scheme(args)
+    cfg = _config(args, scheme)
     if not (args.duration > 0):
         raise ConfigError(f"--duration: {args.duration:g} must be > 0 s")
-    engine = _make_engine(args, cfg)
+    engine = _make_engine(scheme, cfg)
     controller = _make_controller(args, cfg)
     state = _resume_state(args, controller)
     out = writable_dir(args.out)              # after every check: nothing made for a refusal
+    mujoco = scheme.engine == "mujoco"
     print(f"taga-mj walk: config '{cfg.name}', engine {engine.name}"
-          + (f" ({args.mode}, {args.integrator}, contact {args.contact})"
-             if args.engine == "mujoco" else "")
+          + (f" ({scheme.mode}, {scheme.integrator}, contact {scheme.contact})" if mujoco else "")
           + f", controller {args.controller}, {args.duration:g} s at dt = {cfg.sim.dt * 1e3:g} ms"
           + f", switching {cfg.sim.switching}"
-          + (f", {cfg.sim.rk} RK" if args.engine == "reference" or args.mode == "coupled" else ""),
+          + (f", {cfg.sim.rk} RK" if not mujoco or scheme.mode == "coupled" else ""),
           file=sys.stderr)
     res = simulate(engine, controller, args.duration, state=state,
                    record_dt=cfg.sim.record_dt, progress=True, keep_interrupted=True)
-    m = write_run(out, res, cfg, mode=args.mode if args.engine == "mujoco" else None,
-                  integrator=(args.integrator if args.engine == "mujoco"
-                              and args.mode == "native" else "rk4"),
-                  contact=args.contact, controller=args.controller)
+    m = write_run(out, res, cfg, mode=scheme.mode if mujoco else None,
+                  integrator=scheme.integrator if mujoco and scheme.mode == "native" else "rk4",
+                  contact=scheme.contact, controller=args.controller)
     fmt = lambda v, spec: "-" if v is None else format(v, spec)  # noqa: E731
     print(f"{m['status']}: {res.message}; {m['distance_m']:.2f} m in "
           f"{m['duration_s']:.2f} s, speed {fmt(m['speed_mps'], '.3f')} m/s, "
@@ -254,9 +248,10 @@ def cmd_view(args) -> int:
     if not ok:
         print(f"taga-mj view: {why}", file=sys.stderr)
         return 1
-    cfg = _config(args)
+    scheme = _scheme(args)
+    cfg = _config(args, scheme)
     controller = _make_controller(args, cfg)
-    return viewer.main(cfg, _make_engine(args, cfg), controller, duration=args.duration,
+    return viewer.main(cfg, _make_engine(scheme, cfg), controller, duration=args.duration,
                        speed=args.speed, state=_resume_state(args, controller))
 
 

@@ -279,4 +279,4 @@ def test_the_loops_own_map_lands_on_the_section():
     assert 1.0 < period < 1.3
     with pytest.raises(ValueError, match="located"):
         F.LoopMap(F.make_runner(load_config("default", ["sim.switching=held"]),
-                                F.engine_options()), pmap.section.engaged)
+                                F.SCHEME), pmap.section.engaged)

@@ -107,6 +107,7 @@ states decay as exp(-t / tau)); the largest is a complex pair, |lambda| ~ 0.6, t
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -120,6 +121,7 @@ from scipy.optimize import brentq
 from . import gait
 from ..config.load import load_config
 from ..config.params import Config, apply_overrides
+from ..errors import ConfigError
 from ..files import save_json
 from ..model.body import coords as C
 from ..model.body import segments as B
@@ -128,7 +130,7 @@ from ..model.functions import RAMP_WIDTH
 from ..model.neural.controller import NeuralController
 from ..model.neural.rhythm import NEURONS
 from ..sim import loop
-from ..sim.engines.factory import make_engine
+from ..sim.engines.factory import Scheme
 from ..sim.simulate import Runner, fall_reason, settled_state
 from ..sim.state import SimState
 
@@ -483,20 +485,22 @@ def interpolate_unloading(runner, st0: SimState, st1: SimState, side: str
 
 # -- the return map ------------------------------------------------------------------------
 
-def engine_options(engine: str = "mujoco", mode: str = "native", integrator: str = "rk4"
-                   ) -> dict[str, str]:
-    """The engine options of the analysis (the ``taga-mj walk`` defaults); the contact is
-    always the paper's: the section and its located switches are eq. 11's latches and
-    forces."""
-    return {"engine": engine, "mode": mode, "integrator": integrator, "contact": "paper"}
+#: The scheme of :func:`run` (and :func:`walk_to_section`): MuJoCo native RK4, the switches
+#: located by this module; the loop's own return map (:class:`LoopMap`) is on the default
+#: scheme (``Scheme()``, coupled). The contact is always the paper's: the section and its
+#: located switches are eq. 11's latches and forces.
+SCHEME = Scheme(mode="native")
 
 
-def make_runner(cfg: Config, options: dict[str, str]):
-    """The loop (:class:`taga_mj.sim.simulate.Runner`, the neural controller) on the engine of
-    ``options`` (:func:`engine_options`): built once, for the walk and every map."""
-    engine = make_engine(cfg, options["engine"], mode=options["mode"],
-                         integrator=options["integrator"], contact=options["contact"])
-    return Runner(engine, NeuralController(cfg))
+def make_runner(cfg: Config, scheme: Scheme):
+    """The loop (:class:`taga_mj.sim.simulate.Runner`, the neural controller) of ``cfg``
+    with the scheme's switching and rk, on its engine: built once, for the walk and every
+    map. Refuses (ConfigError) a scheme with another contact than the paper's."""
+    if scheme.contact != "paper":
+        raise ConfigError(f"floquet: contact {scheme.contact}: the section and its switches "
+                          "are eq. 11's latches (contact paper only)")
+    cfg = scheme.configure(cfg)
+    return Runner(scheme.make_engine(cfg), NeuralController(cfg))
 
 
 class ReturnMap:
@@ -619,12 +623,10 @@ def loop_strike(runner, st: SimState, t_min: float = 0.2, t_max: float = 3.0,
     raise SectionError(f"no right heel strike within {t_max:g} s")
 
 
-def _settled(cfg: Config, switching: str, walk_s: float, options: dict[str, str]):
-    """(the loop of ``cfg`` with ``sim.switching = switching`` on the engine of
-    ``options``, its state after ``walk_s`` s from list K). Raises :class:`SectionError`
-    when the walk falls."""
-    cfg = apply_overrides(cfg, {"sim.switching": switching}, source="floquet")
-    runner = make_runner(cfg, options)
+def _settled(cfg: Config, switching: str, walk_s: float, scheme: Scheme):
+    """(the loop of ``cfg`` on ``scheme`` with ``sim.switching = switching``, its state
+    after ``walk_s`` s from list K). Raises :class:`SectionError` when the walk falls."""
+    runner = make_runner(cfg, dataclasses.replace(scheme, switching=switching))
     try:
         st = settled_state(runner.engine, runner.controller, walk_s,
                            f"the configuration {cfg.name!r}")
@@ -633,12 +635,12 @@ def _settled(cfg: Config, switching: str, walk_s: float, options: dict[str, str]
     return runner, st
 
 
-def loop_to_section(cfg: Config, walk_s: float = WALK_S, *, engine: str = "mujoco",
-                    mode: str = "coupled", integrator: str = "rk4"
+def loop_to_section(cfg: Config, walk_s: float = WALK_S, *, scheme: Scheme = Scheme()
                     ) -> tuple[LoopMap, SimState]:
-    """Walk ``walk_s`` s from list K with ``cfg``'s switches located, then on to the next
-    right heel strike: the :class:`LoopMap` of its latch pattern and the strike state."""
-    runner, st = _settled(cfg, "located", walk_s, engine_options(engine, mode, integrator))
+    """Walk ``walk_s`` s from list K on ``scheme`` with the switches located, then on to
+    the next right heel strike: the :class:`LoopMap` of its latch pattern and the strike
+    state."""
+    runner, st = _settled(cfg, "located", walk_s, scheme)
     hit = loop_strike(runner, st, t_min=0.0)
     engaged = hit.latch.engaged.copy()
     engaged[HEEL_R] = False
@@ -646,8 +648,7 @@ def loop_to_section(cfg: Config, walk_s: float = WALK_S, *, engine: str = "mujoc
 
 
 def loop_multipliers(config: str = "default", *, walk_s: float = WALK_S,
-                     fd_step: float = FD_STEP, tol: float = TOL, engine: str = "mujoco",
-                     mode: str = "coupled", integrator: str = "rk4",
+                     fd_step: float = FD_STEP, tol: float = TOL, scheme: Scheme = Scheme(),
                      progress: bool = True) -> dict:
     """The Floquet multipliers from the loop's own return map (:class:`LoopMap`): the
     fixed point by Newton (:func:`fixed_point`) from the strike after ``walk_s`` s, DP
@@ -656,7 +657,7 @@ def loop_multipliers(config: str = "default", *, walk_s: float = WALK_S,
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None
     t0 = time.perf_counter()
     cfg = load_config(config, default="default")
-    pmap, hit = loop_to_section(cfg, walk_s, engine=engine, mode=mode, integrator=integrator)
+    pmap, hit = loop_to_section(cfg, walk_s, scheme=scheme)
     z0 = pmap.to_z(hit)
     first = pmap.stride(z0)
     scale = orbit_scales(pmap, z0, period=first[1])
@@ -670,21 +671,19 @@ def loop_multipliers(config: str = "default", *, walk_s: float = WALK_S,
             "max_abs": float(np.abs(lam[0])), "period_s": fp.period,
             "fixed_point_residual": fp.residual, "newton_residuals": list(fp.history),
             "evaluations_of_P": pmap.evaluations, "config": cfg.name,
-            "engine": {**engine_options(engine, mode, integrator), "switching": "located"},
+            "engine": dataclasses.replace(scheme, switching="located").as_dict(),
             "dt": pmap.engine.dt, "fd_step": fd_step, "wall_s": time.perf_counter() - t0}
 
 
 def walk_to_section(cfg: Config, walk_s: float = WALK_S, *, located: bool = True,
-                    engine: str = "mujoco", mode: str = "native", integrator: str = "rk4"
-                    ) -> tuple[ReturnMap, Crossing]:
+                    scheme: Scheme = SCHEME) -> tuple[ReturnMap, Crossing]:
     """Walk ``walk_s`` s from list K (:func:`taga_mj.sim.simulate.settled_state`), then on to
     the next right heel strike: the :class:`ReturnMap` of that strike's latch pattern
-    (on the walk's runner) and the strike. ``engine``, ``mode``, ``integrator``:
-    :func:`engine_options`. The loop holds its switches (``sim.switching = "held"``,
-    whatever ``cfg`` says): this module locates them itself (module docstring; the
-    loop's own located switching is :class:`LoopMap`'s). Raises :class:`SectionError`
-    when the walk falls."""
-    runner, st = _settled(cfg, "held", walk_s, engine_options(engine, mode, integrator))
+    (on the walk's runner) and the strike. ``scheme``: the engine (:data:`SCHEME`). The
+    loop holds its switches (``sim.switching = "held"``, whatever ``cfg`` and the scheme
+    say): this module locates them itself (module docstring; the loop's own located
+    switching is :class:`LoopMap`'s). Raises :class:`SectionError` when the walk falls."""
+    runner, st = _settled(cfg, "held", walk_s, scheme)
     cr = find_crossing(runner, st, located=located)
     return ReturnMap(runner, cr.state.latch.engaged, located=located), cr
 
@@ -888,8 +887,7 @@ def simulated_decay(stride: Callable[[np.ndarray], tuple[np.ndarray, float]],
 def run(config: str = "default", out: str | Path | None = None, progress: bool = True, *,
         walk_s: float = WALK_S, fd_step: float = FD_STEP, tol: float = TOL,
         n_strides: int = N_STRIDES, perturbation: float = PERTURBATION, seed: int = 0,
-        check_step: bool = True, engine: str = "mujoco", mode: str = "native",
-        integrator: str = "rk4") -> dict:
+        check_step: bool = True, scheme: Scheme = SCHEME) -> dict:
     """The whole analysis: the orbit, its multipliers and the simulated check; writes
     ``out/floquet.json`` (atomically) when ``out`` is given and returns its contents
     (``half_decay_strides`` is None when max_abs >= 1: never).
@@ -904,7 +902,7 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
       tol: Newton stops below this scaled residual (or when it stops decreasing).
       n_strides, perturbation, seed: the simulated check (:func:`simulated_decay`).
       check_step: DP once more at 10 x ``fd_step`` and how far it differs.
-      engine, mode, integrator: the engine (:func:`engine_options`).
+      scheme: the engine (:data:`SCHEME`; its switching is held, below).
 
     This module locates the switches itself (module docstring, "Located switches") on the
     loop with ``sim.switching = "held"``, whatever the configuration says: the loop's own
@@ -915,11 +913,10 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
     t0 = time.perf_counter()
     cfg = load_config(config, default="default")
     cfg = apply_overrides(cfg, {"sim.switching": "held"}, source="floquet")
-    opts = engine_options(engine, mode, integrator)
     if say:
-        say(f"floquet: walking {walk_s:g} s from list K ({cfg.name}, {opts['engine']} "
-            f"{opts['mode']} {opts['integrator']})")
-    pmap, cr0 = walk_to_section(cfg, walk_s, engine=engine, mode=mode, integrator=integrator)
+        say(f"floquet: walking {walk_s:g} s from list K ({cfg.name}, {scheme.engine} "
+            f"{scheme.mode} {scheme.integrator})")
+    pmap, cr0 = walk_to_section(cfg, walk_s, scheme=scheme)
     sec = pmap.section
     switches: dict[bytes, list] = {}          # each Newton stride's located switches, by z
 
@@ -988,7 +985,7 @@ def run(config: str = "default", out: str | Path | None = None, progress: bool =
         "evaluations_of_P": pmap.evaluations,
         "wall_s": time.perf_counter() - t0,
         "config": cfg.name,
-        "engine": opts,
+        "engine": scheme.as_dict(),
         "dt": pmap.engine.dt,
         "walk_s": walk_s,
     }
@@ -1012,11 +1009,11 @@ def _raw_loop(pmap: ReturnMap, fp: FixedPoint, scale: np.ndarray) -> dict:
 
 
 #: The loops whose own return map (:class:`LoopMap`) main() sets beside the analysis:
-#: (label, engine options).
-LOOP_MAPS: tuple[tuple[str, dict[str, str]], ...] = (
-    ("MuJoCo coupled RK4, located", {"engine": "mujoco", "mode": "coupled"}),
-    ("reference engine, located", {"engine": "reference", "mode": "native"}),
-    ("MuJoCo native RK4, located", {"engine": "mujoco", "mode": "native"}),
+#: (label, scheme; its switching located).
+LOOP_MAPS: tuple[tuple[str, Scheme], ...] = (
+    ("MuJoCo coupled RK4, located", Scheme(mode="coupled")),
+    ("reference engine, located", Scheme(engine="reference")),
+    ("MuJoCo native RK4, located", Scheme(mode="native")),
 )
 
 
@@ -1028,9 +1025,9 @@ def main(out_dir: Path) -> int:
     try:
         r = run(out=out_dir)
         loops = []
-        for label, opts in LOOP_MAPS:
+        for label, scheme in LOOP_MAPS:
             print(f"floquet: the loop's own return map, {label}", file=sys.stderr, flush=True)
-            loops.append({"label": label, **loop_multipliers(r["config"], **opts)})
+            loops.append({"label": label, **loop_multipliers(r["config"], scheme=scheme)})
     except SectionError as e:
         print(f"floquet: {e}", file=sys.stderr)
         return 1

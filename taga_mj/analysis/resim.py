@@ -14,7 +14,7 @@ import numpy as np
 from ..files import save_npz
 from ..model.neural.controller import NeuralController
 from ..model.torques import ZeroTorques
-from ..sim.engines.factory import make_engine as factory
+from ..sim.engines.factory import Scheme
 from ..sim.simulate import load_state, simulate
 from .run import Run
 
@@ -24,20 +24,27 @@ FINE_CYCLES = 2
 FINE_FILE = "fine_cycles.npz"
 
 
-def make_engine(run: Run):
-    """The engine a run was made with, from its metrics (engine, mode, integrator,
-    contact)."""
+def scheme_of(run: Run) -> Scheme:
+    """The scheme a run was made with, from its metrics (engine, mode, integrator,
+    contact; a record without a mode is native's, of before the coupled scheme); its
+    switching and rk are its configuration's."""
     name = str(run.metrics.get("engine", ""))
     if name == "reference":
-        return factory(run.cfg, "reference")
+        return Scheme(engine="reference")
     if name.startswith("mujoco"):
-        eng = factory(run.cfg, "mujoco", mode=run.metrics.get("mode") or "native",
+        return Scheme(mode=run.metrics.get("mode") or "native",
                       integrator=run.metrics.get("integrator") or "rk4",
                       contact=run.metrics.get("contact") or "paper")
-        if eng.name != name:
-            raise ValueError(f"cannot rebuild engine {name!r} (got {eng.name!r})")
-        return eng
     raise ValueError(f"unknown engine {name!r} in metrics.json")
+
+
+def make_engine(run: Run):
+    """The engine a run was made with (:func:`scheme_of`), checked by its name."""
+    eng = scheme_of(run).make_engine(run.cfg)
+    name = str(run.metrics.get("engine", ""))
+    if eng.name != name:
+        raise ValueError(f"cannot rebuild engine {name!r} (got {eng.name!r})")
+    return eng
 
 
 def make_controller(run: Run):
