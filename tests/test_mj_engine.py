@@ -223,3 +223,26 @@ def test_mujoco_frame_from_sensors_equals_mujocos_own_readouts():
         assert np.allclose(F, e.contact_forces(), rtol=1e-9, atol=1e-9)
         assert np.allclose(T, e.passive_from_data(), rtol=1e-9, atol=1e-9)
     assert np.abs(r.F_g[:, :, 1]).max() > 100.0          # the contact carried the body
+
+
+def test_mujocos_profiling_timers_are_off_unless_asked_for(cfg):
+    """jit.mujoco_timers: an engine built with the default leaves MuJoCo's timer
+    callback cleared (MjData.timer stays zero over steps); asked for, the package's
+    callback is back and the step timer counts."""
+    from taga_mj import jit
+
+    eng = MujocoEngine(cfg, mode="native")
+    m, d = eng.model, eng.data
+    try:
+        for on in (False, True, False):
+            jit.mujoco_timers(on)
+            d.timer[mujoco.mjtTimer.mjTIMER_STEP].duration = 0.0
+            d.timer[mujoco.mjtTimer.mjTIMER_STEP].number = 0
+            for _ in range(3):
+                mujoco.mj_step(m, d)
+            counted = d.timer[mujoco.mjtTimer.mjTIMER_STEP].duration > 0
+            assert counted == on
+        MujocoEngine(cfg, mode="native")          # built again: the last choice holds
+        assert jit.mujoco_timers() is False
+    finally:
+        jit.mujoco_timers(False)

@@ -91,3 +91,42 @@ def test_config_round_trips_through_its_dict(tmp_path):
     f = tmp_path / "all.toml"
     f.write_text("\n".join(lines) + "\n")
     assert load_config(str(f)) == c
+
+
+def test_packed_fields_are_read_by_name():
+    """Every field of a packed group sits at its index record's place in P (a config
+    whose values are all different finds each by name), and no kernel reads a packed
+    span by a literal index (config/packing.py: the index records)."""
+    import dataclasses
+    import re
+    from pathlib import Path
+
+    from taga_mj.config import packing as pk
+
+    cfg = load_config("default")
+    groups = {}
+    for k, g in enumerate(pk.PACKED_GROUPS):
+        grp = getattr(cfg, g)
+        vals = {f.name: 1000.0 * k + i + 0.5 for i, f in enumerate(dataclasses.fields(grp))
+                if f.metadata["kind"] != "choice"}
+        groups[g] = dataclasses.replace(grp, **vals)
+    P = pk.pack(dataclasses.replace(cfg, **groups))
+    at = {"passive": pk.PASSIVE_AT, "muscle": pk.MUSCLE_AT, "ground": pk.GROUND_AT,
+          "oscillator": pk.OSC_AT, "connections": pk.CONN_AT, "rhythmic": pk.RHY_AT,
+          "sensory": pk.SENS_AT, "impedance": pk.IMP_AT}
+    n = 0
+    for g, rec in at.items():
+        assert rec._fields == tuple(f.name for f in dataclasses.fields(groups[g]))
+        for name in rec._fields:
+            i = pk.SPANS[g][0] + getattr(rec, name)
+            assert i == pk.packed_index(f"{g}.{name}")
+            fld = {f.name: f for f in dataclasses.fields(groups[g])}[name]
+            if fld.metadata["kind"] != "choice":
+                assert P[i] == getattr(groups[g], name)
+                n += 1
+    assert n > 50
+    root = Path(pk.__file__).resolve().parent.parent
+    literal = re.compile(r"\b(?:g|gp|pp|sp|op|rp|mp|ip)\[\d+\]|[A-Z]+0 \+ \d")
+    hits = [f"{p.relative_to(root)}:{k + 1}" for p in (root / "model").rglob("*.py")
+            for k, line in enumerate(p.read_text().splitlines()) if literal.search(line)]
+    assert hits == []

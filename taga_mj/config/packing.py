@@ -13,6 +13,7 @@ The spans (``PASSIVE0``, ``PASSIVE1``, ...) are compile-time constants of the ke
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 from typing import Any
 
@@ -53,6 +54,28 @@ SENS0, SENS1 = SPANS["sensory"]
 IMP0, IMP1 = SPANS["impedance"]
 
 
+def field_index(cls: type) -> Any:
+    """Each field's place in its group's span, by name: a named tuple of ints generated
+    from the dataclass ``cls`` (``GROUND_AT.k_g`` is 0). The kernels read a span ``g``
+    as ``g[GROUND_AT.k_g]``; the index is a compile-time constant, and reordering or
+    adding a field in params.py moves it with the field instead of rewiring a kernel."""
+    names = [f.name for f in dataclasses.fields(cls)]
+    return collections.namedtuple(cls.__name__.replace("Params", "At"), names)(
+        *range(len(names)))
+
+
+#: The index records of the packed groups (``P[SENS0 + SENS_AT.cop_x]``, or
+#: ``sp[SENS_AT.cop_x]`` within the span ``sp = P[SENS0:SENS1]``).
+PASSIVE_AT = field_index(PassiveParams)
+MUSCLE_AT = field_index(MuscleParams)
+GROUND_AT = field_index(GroundParams)
+OSC_AT = field_index(OscillatorParams)
+CONN_AT = field_index(ConnectionParams)
+RHY_AT = field_index(RhythmicParams)
+SENS_AT = field_index(SensoryParams)
+IMP_AT = field_index(ImpedanceParams)
+
+
 def packed_index(key: str) -> int:
     """Index in P of ``"group.name"`` (e.g. ``"oscillator.u0"``); ConfigError names the
     groups and fields that can be changed."""
@@ -63,7 +86,7 @@ def packed_index(key: str) -> int:
     names = [f.name for f in dataclasses.fields(_GROUP_CLASS[group])]
     if name not in names:
         raise ConfigError(f"{key}: unknown field of '{group}' (fields: {', '.join(names)})")
-    return SPANS[group][0] + names.index(name)
+    return SPANS[group][0] + getattr(field_index(_GROUP_CLASS[group]), name)
 
 
 def packed_value(key: str, value: Any) -> float:

@@ -54,7 +54,7 @@ from ..model.body.segments import N_JOINT, N_Q, N_SEG, BodyArrays, contact_point
 from ..model.frame import BodyFrame
 from ..model.neural.controller import U0, Work, derive, neural_controller, neural_rates
 from .switching import (KINDS, N_SWITCH, TOL_T, crossed_breakpoint, earliest_change,
-                        next_time_event, switch_values)
+                        switch_values)
 
 NATIVE, COUPLED, REFERENCE = 0, 1, 2
 SCHEMES = {"native": NATIVE, "coupled": COUPLED, "reference": REFERENCE}
@@ -160,6 +160,20 @@ class Model(NamedTuple):
     sine_phi: np.ndarray
 
 
+class LoopState(NamedTuple):
+    """The state the loop advances, in place: the 24 inertial coordinates and their rates
+    (:mod:`taga_mj.model.body.coords`), the controller state c (the neurons' u, v of eq.
+    8 for the neural controller) and the ground latches of eq. 11 (``engaged`` (4,)
+    bool, ``x_rest`` (4,) the rest point latched at each heel's and toe's touchdown).
+    A stage of a step evaluates another (q, qd, c) with the same latches."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    c: np.ndarray
+    engaged: np.ndarray
+    x_rest: np.ndarray
+
+
 class Schedule(NamedTuple):
     """Perturbations as arrays (built by :mod:`taga_mj.sim.schedule`).
 
@@ -177,6 +191,14 @@ class Schedule(NamedTuple):
     u0: np.ndarray
     periodic: np.ndarray
     changes: np.ndarray
+
+
+#: Columns of Schedule.pulses, .periodic, .u0 and .changes rows.
+PULSE_SEGMENT, PULSE_ON, PULSE_OFF, PULSE_FX, PULSE_FY, PULSE_M = range(6)
+PERIODIC_NEURON, PERIODIC_AMPLITUDE, PERIODIC_FREQUENCY, PERIODIC_PHASE = range(4)
+PERIODIC_ON, PERIODIC_OFF = 4, 5
+U0_T, U0_VALUE = 0, 1
+CHANGE_T, CHANGE_INDEX, CHANGE_VALUE = 0, 1, 2
 
 
 class Scratch(NamedTuple):
@@ -241,23 +263,48 @@ def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, added: np.ndarray)
     n = sched.u0.shape[0]
     if n > 0:
         tab = sched.u0
-        if t <= tab[0, 0]:
-            P[U0] = tab[0, 1]
-        elif t >= tab[n - 1, 0]:
-            P[U0] = tab[n - 1, 1]
+        T, V = U0_T, U0_VALUE
+        if t <= tab[0, T]:
+            P[U0] = tab[0, V]
+        elif t >= tab[n - 1, T]:
+            P[U0] = tab[n - 1, V]
         else:
             k = 0
-            while tab[k + 1, 0] < t:
+            while tab[k + 1, T] < t:
                 k += 1
-            a = (t - tab[k, 0]) / (tab[k + 1, 0] - tab[k, 0])
-            P[U0] = tab[k, 1] + a * (tab[k + 1, 1] - tab[k, 1])
+            a = (t - tab[k, T]) / (tab[k + 1, T] - tab[k, T])
+            P[U0] = tab[k, V] + a * (tab[k + 1, V] - tab[k, V])
     if sched.periodic.shape[0] == 0:
         return                          # added stays zero
     added[:] = 0.0
     for k in range(sched.periodic.shape[0]):
         row = sched.periodic[k]
-        if row[4] <= t < row[5]:
-            added[int(row[0])] += row[1] * math.sin(2.0 * math.pi * row[2] * t + row[3])
+        if row[PERIODIC_ON] <= t < row[PERIODIC_OFF]:
+            added[int(row[PERIODIC_NEURON])] += row[PERIODIC_AMPLITUDE] * math.sin(
+                2.0 * math.pi * row[PERIODIC_FREQUENCY] * t + row[PERIODIC_PHASE])
+
+
+@inline_kernel
+def next_time_event(t: float, t_end: float, sched: Schedule) -> float:
+    """The first scheduled time strictly inside (t, t_end): a pulse's or a periodic
+    input's onset or end, a knot of the u0 course (t_end when there is none); located
+    switching splits a step there (:mod:`taga_mj.sim.switching`)."""
+    best = t_end
+    for k in range(sched.pulses.shape[0]):
+        for col in (PULSE_ON, PULSE_OFF):
+            te = sched.pulses[k, col]
+            if t < te < best:
+                best = te
+    for k in range(sched.periodic.shape[0]):
+        for col in (PERIODIC_ON, PERIODIC_OFF):
+            te = sched.periodic[k, col]
+            if t < te < best:
+                best = te
+    for k in range(sched.u0.shape[0]):
+        te = sched.u0[k, U0_T]
+        if t < te < best:
+            best = te
+    return best
 
 
 # -- the controllers ---------------------------------------------------------------------
@@ -321,10 +368,10 @@ def body_forces(q: np.ndarray, qd: np.ndarray, engaged: np.ndarray, x_rest: np.n
 
 
 @inline_kernel
-def evaluate(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
-             x_rest: np.ndarray, m: Model, P: np.ndarray, sched: Schedule,
+def evaluate(t: float, state: LoopState, m: Model, P: np.ndarray, sched: Schedule,
              s: Scratch, w: Work, dc: np.ndarray) -> None:
     """One stage: the body's forces, then the controller (T_a into s.T_a, dc/dt into dc)."""
+    q, qd, c, engaged, x_rest = state
     body_forces(q, qd, engaged, x_rest, m, P, s)
     if m.mj_ground or m.mj_joints:
         mujoco_frame(q, qd, m, s.F_g, s.T_p)
@@ -366,12 +413,12 @@ def mujoco_frame(q: np.ndarray, qd: np.ndarray, m: Model, F_g: np.ndarray,
 
 
 @inline_kernel
-def state_rate_held(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                    engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+def state_rate_held(t: float, state: LoopState, m: Model, P: np.ndarray,
                     sched: Schedule, s: Scratch, w: Work,
                     dc: np.ndarray) -> None:
     """dc/dt with the body held at the start of the step (inner RK4 stages of NATIVE):
     the sensory state in ``w`` is kept, eq. 8 (with eq. 27) is re-evaluated."""
+    q, qd, c, engaged, x_rest = state
     if m.ctrl_kind == NEURAL:
         schedule_inputs(t, sched, P, s.added)
         neural_rates(c, P, w, s.added, dc)
@@ -399,11 +446,11 @@ def apply_mujoco(t: float, m: Model, sched: Schedule, s: Scratch) -> None:
                                                      s.F_g[k, 1])
     for k in range(sched.pulses.shape[0]):
         row = sched.pulses[k]
-        if row[1] <= t < row[2]:
-            b = m.seg_body[int(row[0])]
-            m.xfrc[b, XFRC_FX] += row[3]
-            m.xfrc[b, XFRC_FZ] += row[4]
-            m.xfrc[b, XFRC_TY] += row[5]
+        if row[PULSE_ON] <= t < row[PULSE_OFF]:
+            b = m.seg_body[int(row[PULSE_SEGMENT])]
+            m.xfrc[b, XFRC_FX] += row[PULSE_FX]
+            m.xfrc[b, XFRC_FZ] += row[PULSE_FY]
+            m.xfrc[b, XFRC_TY] += row[PULSE_M]
 
 
 @inline_kernel
@@ -411,11 +458,11 @@ def pulse_forces(t: float, sched: Schedule, Qg: np.ndarray) -> None:
     """The scheduled pulses as generalised forces on (x, y, theta) of their segments."""
     for k in range(sched.pulses.shape[0]):
         row = sched.pulses[k]
-        if row[1] <= t < row[2]:
-            i = int(row[0])
-            Qg[i] += row[3]
-            Qg[N_SEG + i] += row[4]
-            Qg[2 * N_SEG + i] += row[5]
+        if row[PULSE_ON] <= t < row[PULSE_OFF]:
+            i = int(row[PULSE_SEGMENT])
+            Qg[i] += row[PULSE_FX]
+            Qg[N_SEG + i] += row[PULSE_FY]
+            Qg[2 * N_SEG + i] += row[PULSE_M]
 
 
 @kernel
@@ -526,18 +573,18 @@ _STAGE_T = (0.0, 0.5, 0.5, 1.0)
 
 
 @inline_kernel
-def step_native(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+def step_native(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
                 sched: Schedule, s: Scratch, w: Work) -> None:
     """One mj_step of length h (MuJoCo's timestep set to h for a part of a step, then
     back to dt); the controller advanced by RK4 with the body held. Expects the
     stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps` makes
     it): the forces held over the step."""
+    q, qd, c, engaged, x_rest = state
     if m.n_c > 0:
         for st in range(1, 4):
             rk4_stage(c, s.kc, st, h, s.c)
-            state_rate_held(t + _STAGE_T[st] * h, q, qd, s.c, engaged, x_rest, m, P, sched,
-                            s, w, s.kc[st])
+            state_rate_held(t + _STAGE_T[st] * h, LoopState(q, qd, s.c, engaged, x_rest), m,
+                            P, sched, s, w, s.kc[st])
     apply_mujoco(t, m, sched, s)
     from_inertial(q, qd, m.coords, m.qpos, m.qvel)
     if h != m.dt:
@@ -551,12 +598,12 @@ def step_native(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray
 
 
 @inline_kernel
-def step_coupled(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                 engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+def step_coupled(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
                  sched: Schedule, s: Scratch, w: Work) -> None:
     """One step of length h of the method m.rk over (qpos, qvel, c), mj_forward at each
     stage. Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0]
     (:func:`run_steps` makes it)."""
+    q, qd, c, engaged, x_rest = state
     p0 = s.x0
     v0 = s.v0
     from_inertial(q, qd, m.coords, p0, v0)
@@ -565,7 +612,7 @@ def step_coupled(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarra
         stage_state(st, h, p0, v0, c, m.rk, s)
         if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
             to_inertial(s.x, s.v, m.coords, s.q, s.qd)
-            evaluate(ts, s.q, s.qd, s.c, engaged, x_rest, m, P, sched, s, w,
+            evaluate(ts, LoopState(s.q, s.qd, s.c, engaged, x_rest), m, P, sched, s, w,
                      s.kc[st])
         apply_mujoco(ts, m, sched, s)
         copy_into(s.x, m.qpos)
@@ -580,17 +627,17 @@ def step_coupled(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarra
 
 
 @inline_kernel
-def step_reference(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                   engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+def step_reference(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
                    sched: Schedule, s: Scratch, w: Work) -> None:
     """One step of length h of the method m.rk of eq. 16-18 over (q, qd, c), then the
     projection of eq. 19. Expects the stage-1 evaluation at (t, q, qd, c) in s, w and
     s.kc[0] (:func:`run_steps`)."""
+    q, qd, c, engaged, x_rest = state
     for st in range(4):
         ts = t + _STAGE_T[st] * h
         stage_state(st, h, q, qd, c, m.rk, s)
         if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
-            evaluate(ts, s.x, s.v, s.c, engaged, x_rest, m, P, sched, s, w,
+            evaluate(ts, LoopState(s.x, s.v, s.c, engaged, x_rest), m, P, sched, s, w,
                      s.kc[st])
         s.Q_ext[:] = 0.0
         pulse_forces(ts, sched, s.Q_ext)
@@ -608,43 +655,40 @@ def step_reference(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndar
 
 
 @inline_kernel
-def scheme_step(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+def scheme_step(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
                 sched: Schedule, s: Scratch, w: Work) -> None:
     """One step of length h of the model's scheme (stage-1 evaluation in s, w, s.kc[0])."""
     if m.scheme == NATIVE:
-        step_native(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+        step_native(t, h, state, m, P, sched, s, w)
     elif m.scheme == COUPLED:
-        step_coupled(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+        step_coupled(t, h, state, m, P, sched, s, w)
     else:
-        step_reference(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+        step_reference(t, h, state, m, P, sched, s, w)
 
 
 @kernel
-def scheme_step_once(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                     engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+def scheme_step_once(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
                      sched: Schedule, s: Scratch, w: Work) -> None:
     """:func:`scheme_step` out of line: the one compiled copy of the three schemes'
     step, which the held loop and located switching both call (inlined in both, the
     loop took several minutes to compile)."""
-    scheme_step(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+    scheme_step(t, h, state, m, P, sched, s, w)
 
 
 # -- located switching (taga_mj.sim.switching) ---------------------------------------------
 
 @inline_kernel
-def located_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, engaged: np.ndarray,
-                   x_rest: np.ndarray, m: Model, P: np.ndarray, s: Scratch, w: Work,
+def located_values(state: LoopState, m: Model, P: np.ndarray, s: Scratch, w: Work,
                    out: np.ndarray) -> None:
     """The switching functions at the state just evaluated (s, w hold its evaluation)."""
+    q, qd, c, engaged, x_rest = state
     switch_values(q, qd, c, s.pos, s.vel, s.F_g, engaged, x_rest, w.angle[0], m.use_ground,
                   m.ctrl_kind == NEURAL, m.use_passive, P[GROUND0:GROUND1],
                   P[PASSIVE0:PASSIVE1], P[SENS0:SENS1], out)
 
 
 @kernel
-def advance_and_check(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                      engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+def advance_and_check(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
                       sched: Schedule, s: Scratch, w: Work, out: np.ndarray) -> None:
     """A step of length h from (t, q, qd, c) (stage-1 evaluation in s, w, s.kc[0]), the
     evaluation at its end and the switching functions there into ``out``. Out of line:
@@ -652,23 +696,23 @@ def advance_and_check(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.n
     with :func:`step_located`, it saved 1.6 us of each located step, coupled located
     28.9 -> 27.2 us per step, bit for bit; a fresh clone's first ``make test``, compile
     included, then took 25 min 48 s against 20 min 30 s out of line, on a shared machine.)"""
-    scheme_step_once(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w)
-    evaluate(t + h, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
-    located_values(q, qd, c, engaged, x_rest, m, P, s, w, out)
+    scheme_step_once(t, h, state, m, P, sched, s, w)
+    evaluate(t + h, state, m, P, sched, s, w, s.kc[0])
+    located_values(state, m, P, s, w, out)
     s.stats[1] += 1
 
 
 @inline_kernel
-def from_start(t: float, h: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-               engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+def from_start(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
                sched: Schedule, s: Scratch, w: Work, out: np.ndarray) -> None:
     """:func:`advance_and_check` of length h from the sub-step's start (s.q_s, s.qd_s,
     s.c_s), evaluated there again."""
+    q, qd, c, engaged, x_rest = state
     copy_into(s.q_s, q)
     copy_into(s.qd_s, qd)
     copy_into(s.c_s, c)
-    evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
-    advance_and_check(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w, out)
+    evaluate_once(t, state, m, P, sched, s, w, s.kc[0])
+    advance_and_check(t, h, state, m, P, sched, s, w, out)
 
 
 @inline_kernel
@@ -680,10 +724,11 @@ def keep_far_end(q: np.ndarray, qd: np.ndarray, c: np.ndarray, s: Scratch) -> No
 
 
 @inline_kernel
-def write_event(events: np.ndarray, count: np.ndarray, t: float, k: int, engaged: np.ndarray,
-                x_rest: np.ndarray, q: np.ndarray, qd: np.ndarray, c: np.ndarray) -> None:
+def write_event(events: np.ndarray, count: np.ndarray, t: float, k: int,
+                state: LoopState) -> None:
     """One latch change of point k at t into row count[2] of ``events`` (the EV_*
     columns), if there is room."""
+    q, qd, c, engaged, x_rest = state
     e = count[2]
     if e >= events.shape[0]:
         return
@@ -703,11 +748,11 @@ def write_event(events: np.ndarray, count: np.ndarray, t: float, k: int, engaged
 
 
 @inline_kernel
-def latch_events(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                 engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+def latch_events(t: float, state: LoopState, m: Model, P: np.ndarray,
                  s: Scratch, events: np.ndarray, count: np.ndarray) -> bool:
     """update_latches at the state whose heel/toe kinematics s.pos holds (eq. 11), each
     change written as an event at t with that state; True when a latch changed."""
+    q, qd, c, engaged, x_rest = state
     for k in range(4):
         s.prev[k] = engaged[k]
     update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
@@ -715,13 +760,12 @@ def latch_events(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
     for k in range(4):
         if engaged[k] != s.prev[k]:
             changed = True
-            write_event(events, count, t, k, engaged, x_rest, q, qd, c)
+            write_event(events, count, t, k, state)
     return changed
 
 
 @kernel
-def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                 engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarray,
                  sched: Schedule, s: Scratch, w: Work, events: np.ndarray,
                  count: np.ndarray) -> None:
     """From t to t_end with every crossing of a switching function (and every scheduled
@@ -735,20 +779,21 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
     state is taken at that far end, the latches are updated there (a
     touchdown latches its rest point at the crossing; the event is written with that
     time) and the rest of the step follows. Leaves the evaluation at t_end in s, w."""
+    q, qd, c, engaged, x_rest = state
     g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
-    if m.use_ground and latch_events(t, q, qd, c, engaged, x_rest, m, P, s, events, count):
+    if m.use_ground and latch_events(t, state, m, P, s, events, count):
         # a state set from outside (a restart, a section of taga_mj.analysis.floquet) may hold a
         # free point below the ground: latched here, as held switching does after a step
-        evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
-    located_values(q, qd, c, engaged, x_rest, m, P, s, w, g0)
+        evaluate_once(t, state, m, P, sched, s, w, s.kc[0])
+    located_values(state, m, P, s, w, g0)
     n_located = 0
     while t < t_end:
-        t_stop = next_time_event(t, t_end, sched.pulses, sched.periodic, sched.u0)
+        t_stop = next_time_event(t, t_end, sched)
         h = t_stop - t
         copy_into(q, s.q_s)
         copy_into(qd, s.qd_s)
         copy_into(c, s.c_s)
-        advance_and_check(t, h, q, qd, c, engaged, x_rest, m, P, sched, s, w, g1)
+        advance_and_check(t, h, state, m, P, sched, s, w, g1)
         j, frac = earliest_change(g0, g1)
         if j < 0 or n_located >= MAX_LOCATED:
             if j >= 0:
@@ -779,7 +824,7 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
                 tau = lo + 0.5 * TOL_T
             elif hi - tau < 0.5 * TOL_T:
                 tau = hi - 0.5 * TOL_T
-            from_start(t, tau, q, qd, c, engaged, x_rest, m, P, sched, s, w, g1)
+            from_start(t, tau, state, m, P, sched, s, w, g1)
             jj, _f = earliest_change(g0, g1)
             if jj >= 0:
                 hi = tau
@@ -823,18 +868,17 @@ def step_located(t: float, t_end: float, q: np.ndarray, qd: np.ndarray, c: np.nd
         s.stats[3 + j] += 1
         if m.use_ground:
             contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
-            latch_events(t, q, qd, c, engaged, x_rest, m, P, s, events, count)
-        evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, s.kc[0])
-        located_values(q, qd, c, engaged, x_rest, m, P, s, w, g0)
+            latch_events(t, state, m, P, s, events, count)
+        evaluate_once(t, state, m, P, sched, s, w, s.kc[0])
+        located_values(state, m, P, s, w, g0)
 
 
 @kernel
-def evaluate_once(t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                  engaged: np.ndarray, x_rest: np.ndarray, m: Model, P: np.ndarray,
+def evaluate_once(t: float, state: LoopState, m: Model, P: np.ndarray,
                   sched: Schedule, s: Scratch, w: Work, dc: np.ndarray) -> None:
     """:func:`evaluate`, not inlined: for the record at a fall (rare; keeping it out of
     line keeps the step's code small)."""
-    evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, dc)
+    evaluate(t, state, m, P, sched, s, w, dc)
 
 
 # -- the loop ----------------------------------------------------------------------------
@@ -879,10 +923,8 @@ def write_record(row: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, s: Sc
 
 
 @kernel
-def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
-              qd: np.ndarray, c: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
-              m: Model, P: np.ndarray, sched: Schedule, s: Scratch,
-              w: Work, every: int, rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray,
+def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState, m: Model,
+              P: np.ndarray, sched: Schedule, s: Scratch, w: Work, every: int, rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray,
               events: np.ndarray, check_fall: bool, record_fall: bool) -> int:
     """Advance the run to step ``n_end`` (or a fall), in place.
 
@@ -898,6 +940,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
     EVENTS_FULL after a step when the event buffer has no room left for the
     next step's events (the caller empties it and calls again).
     """
+    q, qd, c, engaged, x_rest = state
     neural = m.ctrl_kind == NEURAL
     dc = s.kc[0]
     s.kin_ok[0] = False              # the state may have been changed since the last call
@@ -908,8 +951,8 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
         # parameter changes due at the start of this step
         nch = sched.changes.shape[0]
         changed = False
-        while count[3] < nch and sched.changes[count[3], 0] <= t + 1e-12:
-            P[int(sched.changes[count[3], 1])] = sched.changes[count[3], 2]
+        while count[3] < nch and sched.changes[count[3], CHANGE_T] <= t + 1e-12:
+            P[int(sched.changes[count[3], CHANGE_INDEX])] = sched.changes[count[3], CHANGE_VALUE]
             count[3] += 1
             changed = True
         if changed:
@@ -925,7 +968,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
         if s.eval_ok[0] and not changed:
             s.kin_ok[0] = False
         else:
-            evaluate(t, q, qd, c, engaged, x_rest, m, P, sched, s, w, dc)
+            evaluate(t, state, m, P, sched, s, w, dc)
         s.eval_ok[0] = False
         if want_record:
             write_record(rec[count[1]], t, q, qd, s, w, neural)
@@ -935,8 +978,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
         t_next = clock[1] + (i + 1 + clock[2]) * m.dt
         if m.located:
             # latches and events inside the step; s.pos etc. hold the end state's
-            step_located(t, t_next, q, qd, c, engaged, x_rest, m, P, sched, s, w, events,
-                         count)
+            step_located(t, t_next, state, m, P, sched, s, w, events, count)
             count[0] = i + 1
             clock[0] = t_next
             t = t_next
@@ -945,7 +987,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
             if count[2] + 4 + MAX_LOCATED > events.shape[0]:
                 return EVENTS_FULL
         else:
-            scheme_step_once(t, m.dt, q, qd, c, engaged, x_rest, m, P, sched, s, w)
+            scheme_step_once(t, m.dt, state, m, P, sched, s, w)
             count[0] = i + 1
             clock[0] = t_next
             t = t_next
@@ -958,15 +1000,14 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, q: np.ndarray,
             update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
             for k in range(4):
                 if engaged[k] != s.prev[k]:
-                    write_event(events, count, t, k, engaged, x_rest, q, qd, c)
+                    write_event(events, count, t, k, state)
             if count[2] + 4 > events.shape[0]:
                 return EVENTS_FULL           # no room left for a step's events (four at most)
         if check_fall:
             code = fall_code(q, qd, c)
             if code != RUNNING:
                 if record_fall and code != DIVERGED and count[1] < rec.shape[0]:
-                    evaluate_once(t, q, qd, c, engaged, x_rest, m, P, sched, s, w,
-                                  dc)
+                    evaluate_once(t, state, m, P, sched, s, w, dc)
                     write_record(rec[count[1]], t, q, qd, s, w, neural)
                     copy_into(c, rec_c[count[1]])
                     copy_into(dc, rec_dc[count[1]])

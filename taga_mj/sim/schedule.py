@@ -104,7 +104,9 @@ def compile_schedule(s: Schedule) -> loop.Schedule:
         _finite(where, t_on=p.t_on, t_off=p.t_off, fx=p.fx, fy=p.fy, torque=p.torque)
         if not p.t_off > p.t_on:
             raise ConfigError(f"{where}: t_off ({p.t_off:g}) must be after t_on ({p.t_on:g})")
-        pulses[i] = (B.SEGMENTS.index(p.segment), p.t_on, p.t_off, p.fx, p.fy, p.torque)
+        pulses[i, [loop.PULSE_SEGMENT, loop.PULSE_ON, loop.PULSE_OFF, loop.PULSE_FX,
+                   loop.PULSE_FY, loop.PULSE_M]] = (B.SEGMENTS.index(p.segment), p.t_on,
+                                                    p.t_off, p.fx, p.fy, p.torque)
     u0 = np.array(s.u0, dtype=float).reshape(-1, 2)
     if len(u0):
         if not np.isfinite(u0).all():
@@ -120,14 +122,21 @@ def compile_schedule(s: Schedule) -> loop.Schedule:
         for n in p.neurons:
             if n not in NEURONS:
                 raise ConfigError(f"{where}: neuron {n!r}; choose from {', '.join(NEURONS)}")
-            rows.append((NEURONS.index(n), p.amplitude, p.frequency, p.phase, p.t_on, p.t_off))
+            row = np.empty(6)
+            row[[loop.PERIODIC_NEURON, loop.PERIODIC_AMPLITUDE, loop.PERIODIC_FREQUENCY,
+                 loop.PERIODIC_PHASE, loop.PERIODIC_ON, loop.PERIODIC_OFF]] = (
+                NEURONS.index(n), p.amplitude, p.frequency, p.phase, p.t_on, p.t_off)
+            rows.append(row)
     periodic = np.array(rows, dtype=float).reshape(-1, 6)
     ch = []
     for i, c in enumerate(sorted(s.changes, key=lambda c: c.t)):
         _finite(f"parameter change {c.key}", t=c.t)
-        ch.append((c.t, packed_index(c.key), packed_value(c.key, c.value)))
+        row = np.empty(3)
+        row[[loop.CHANGE_T, loop.CHANGE_INDEX, loop.CHANGE_VALUE]] = (
+            c.t, packed_index(c.key), packed_value(c.key, c.value))
+        ch.append(row)
     changes = np.array(ch, dtype=float).reshape(-1, 3)
-    return loop.Schedule(pulses, u0, periodic, changes)
+    return loop.Schedule(pulses=pulses, u0=u0, periodic=periodic, changes=changes)
 
 
 def impulse_pulse(segment: str, t_on: float, impulse: tuple[float, float],

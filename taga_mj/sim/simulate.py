@@ -104,8 +104,8 @@ class Runner:
         dc = np.zeros(self.scratch.c.shape[0])
         self.scratch.kin_ok[0] = False
         with self._python_slots():
-            loop.evaluate(t, q, qd, c, latch.engaged, latch.x_rest, self.model, self.P,
-                          self.sched, self.scratch, self.work, dc)
+            loop.evaluate(t, loop.LoopState(q, qd, c, latch.engaged, latch.x_rest), self.model,
+                          self.P, self.sched, self.scratch, self.work, dc)
         return dc
 
     def record(self, st: SimState, rec, count: np.ndarray) -> None:
@@ -136,8 +136,8 @@ class Runner:
         with self._python_slots():
             while True:
                 count[2] = 0
-                code = loop.run_steps(done0 + n_steps, clock, count, st.q, st.qd, st.c,
-                                      st.latch.engaged, st.latch.x_rest, self.model, self.P,
+                state = loop.LoopState(st.q, st.qd, st.c, st.latch.engaged, st.latch.x_rest)
+                code = loop.run_steps(done0 + n_steps, clock, count, state, self.model, self.P,
                                       self.sched, self.scratch, self.work, every, rec[0],
                                       rec[1], rec[2], self._ev, check_fall, record_fall)
                 if events is not None:

@@ -48,9 +48,9 @@ eq. 30 come in antagonist pairs whose difference is linear (T_a1 = T_m2 - T_m1 h
 p_i1 (f(x) - f(-x)) = p_i1 x, and so on for the hips' and ankles' terms), so the joint
 torques T_a of eq. 15 have no kink there; they are not listed. Scheduled pulses and
 periodic inputs (their onsets and ends) and the knots of a u0 time course are time
-events: the step is split at them exactly (:func:`next_time_event`). Parameter changes
-(experiment ``[[change]]`` rows) take effect at the first step boundary at or after their
-time, in both modes.
+events: the step is split at them exactly (:func:`taga_mj.sim.loop.next_time_event`).
+Parameter changes (experiment ``[[change]]`` rows) take effect at the first step
+boundary at or after their time, in both modes.
 
 Not located: a function that crosses a breakpoint and crosses back within one step (the
 step's ends agree), and the sign of the constraint solve's pivots (smooth). The fall
@@ -204,25 +204,3 @@ def earliest_change(a: np.ndarray, b: np.ndarray) -> tuple[int, float]:
             frac = f
     return best, frac
 
-
-@inline_kernel
-def next_time_event(t: float, t_end: float, pulses: np.ndarray, periodic: np.ndarray,
-                    u0: np.ndarray) -> float:
-    """The first scheduled time strictly inside (t, t_end): a pulse's or a periodic
-    input's onset or end, a knot of the u0 course (t_end when there is none)."""
-    best = t_end
-    for k in range(pulses.shape[0]):
-        for col in (1, 2):
-            te = pulses[k, col]
-            if t < te < best:
-                best = te
-    for k in range(periodic.shape[0]):
-        for col in (4, 5):
-            te = periodic[k, col]
-            if t < te < best:
-                best = te
-    for k in range(u0.shape[0]):
-        te = u0[k, 0]
-        if t < te < best:
-            best = te
-    return best

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...jit import inline_kernel, kernel
-from ...config.packing import pack_group
+from ...config.packing import GROUND_AT as I, pack_group
 from ...config.params import GroundParams
 from ..functions import f1, ramp1
 
@@ -70,7 +70,8 @@ def terrain_height(x: float, g: np.ndarray) -> float:
     height + amplitude beyond x0; ``sine`` height + amplitude sin(2 pi (x - x0) /
     wavelength) beyond x0; ``bumps`` height + amplitude b_k joined linearly between the
     bumps k = 0, 1, ... every wavelength beyond x0, b_k = :func:`bump_height`)."""
-    kind, height, slope, amplitude, wavelength, x0 = g[2], g[3], g[4], g[5], g[6], g[7]
+    kind, height, slope = g[I.terrain], g[I.height], g[I.slope]
+    amplitude, wavelength, x0 = g[I.amplitude], g[I.wavelength], g[I.x0]
     beyond = x - x0
     if kind == FLAT or beyond < 0.0:
         return height
@@ -81,8 +82,8 @@ def terrain_height(x: float, g: np.ndarray) -> float:
     if kind == BUMPS:
         s = beyond / wavelength
         k = math.floor(s)
-        a = bump_height(k, g[12])
-        return height + amplitude * (a + (s - k) * (bump_height(k + 1.0, g[12]) - a))
+        a = bump_height(k, g[I.seed])
+        return height + amplitude * (a + (s - k) * (bump_height(k + 1.0, g[I.seed]) - a))
     return height + amplitude * math.sin(2.0 * math.pi * beyond / wavelength)
 
 
@@ -146,8 +147,9 @@ def ground_forces(pos: np.ndarray, vel: np.ndarray, engaged: np.ndarray, x_rest:
       g: the packed ground parameters.
       F: (4, 2) out: forces (F_gx, F_gy) [N].
     """
-    k_g, b_g = g[0], g[1]
-    damping, spring_ramp, tangential, b_t = g[8], g[9], g[10], g[11]
+    k_g, b_g = g[I.k_g], g[I.b_g]
+    damping, spring_ramp = g[I.damping], g[I.spring_ramp]
+    tangential, b_t = g[I.tangential], g[I.b_t]
     for k in range(N_CONTACT):
         if not engaged[k]:
             F[k, 0] = 0.0
@@ -177,13 +179,13 @@ def update_latches(pos: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
 
     Notes:
       Eq. 11: the rest positions "are reset each time the heels and/or the toes touch
-      the ground". ``g[13]`` (ground.latch) = point: each heel and toe is released as
+      the ground". ``g[I.latch]`` (ground.latch) = point: each heel and toe is released as
       soon as it rises above its rest point and latches anew at its next touchdown;
       foot: a point that rises keeps its rest point (its force is zero above the
       ground) while the other point of its foot is still on the ground, so its rest
       point is reset only at a touchdown after the whole foot was off.
     """
-    by_foot = g[13] == LATCH_FOOT
+    by_foot = g[I.latch] == LATCH_FOOT
     for k in range(N_CONTACT):
         if engaged[k] and pos[k, 1] > terrain_height(x_rest[k], g):
             j = (k + 2) % N_CONTACT             # the other point of the same foot

@@ -27,7 +27,7 @@ import numpy as np
 from .segments import JOINT_SEGMENTS, N_JOINT, TH
 from ..functions import f1
 from ...jit import inline_kernel, kernel
-from ...config.packing import pack_group
+from ...config.packing import PASSIVE_AT as I, pack_group
 from ...config.params import PassiveParams
 
 #: Code in P of PassiveParams.knee_flex_limit = "printed" (T_p4's last sign as printed).
@@ -81,8 +81,9 @@ def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
         :func:`taga_mj.config.packing.pack_group` of :class:`PassiveParams`.
       T: (7,) out.
     """
-    k1, k2, b1, b2, b3, b4, a0 = pp[0], pp[1], pp[2], pp[3], pp[4], pp[5], pp[6]
-    knee_printed = pp[7] == KNEE_LIMIT_PRINTED
+    k1, k2, b1, b2 = pp[I.k1], pp[I.k2], pp[I.b1], pp[I.b2]
+    b3, b4, a0 = pp[I.b3], pp[I.b4], pp[I.ankle_neutral]
+    knee_printed = pp[I.knee_flex_limit] == KNEE_LIMIT_PRINTED
     for j in range(N_JOINT):
         d = joint_angle(theta, j)
         w = joint_angle(dtheta, j)
@@ -117,7 +118,7 @@ def limit_arguments(theta: np.ndarray, pp: np.ndarray, out: np.ndarray) -> None:
     d - a0 - 2pi/9) and out[2 j + 1] the lower (trunk and hips -d - pi/9, knees
     -d - 5pi/6, ankles a0 - d - 5pi/18): where :func:`passive_torques` has its kinks
     (:mod:`taga_mj.sim.switching`)."""
-    a0 = pp[6]
+    a0 = pp[I.ankle_neutral]
     for j in range(N_JOINT):
         d = joint_angle(theta, j)
         if j == 0:

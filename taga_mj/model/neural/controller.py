@@ -33,16 +33,17 @@ from ..body.segments import N_JOINT, N_SEG, Geometry
 from ..frame import BodyFrame
 from ..functions import f1
 from ...jit import inline_kernel
-from ...config.packing import CONN0, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0, RHY0, RHY1, pack
+from ...config.packing import (CONN0, CONN_AT, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0, OSC_AT, RHY0,
+                               RHY1, pack)
 from ...config.params import Config
 from .sensory import ContactSignals, sensory_block
 
 N_NEURON = neural.N_NEURON
 N_STATE = 2 * N_NEURON
 #: Index of u0 in P (a u0 time course writes it), and of beta, w1, w2.
-BETA = OSC0 + 5
-U0 = OSC0 + 6
-W1, W2 = CONN0 + 4, CONN0 + 5
+BETA = OSC0 + OSC_AT.beta
+U0 = OSC0 + OSC_AT.u0
+W1, W2 = CONN0 + CONN_AT.w1, CONN0 + CONN_AT.w2
 
 
 class ControllerRecord(NamedTuple):

@@ -37,7 +37,7 @@ import numpy as np
 from ..body.segments import JOINTS
 from ..functions import f1
 from ...jit import kernel
-from ...config.packing import pack_group
+from ...config.packing import IMP_AT, MUSCLE_AT, RHY_AT as R, pack_group
 from ...config.params import MuscleParams
 from .sensory import ContactSignals
 
@@ -72,17 +72,18 @@ def rhythmic_torques(fu: np.ndarray, c: ContactSignals, s_rst: float, s_lst: flo
       rp: p1..p18 (list J(d)).
     Notes:
       Eq. 29 with ERRATA 7: the right limb's terms use s_ron with s_roff, the
-      left limb's s_lon with s_loff. ``rp[18]`` (rhythmic.right_contact) = printed
+      left limb's s_lon with s_loff. ``rp[R.right_contact]`` (rhythmic.right_contact) = printed
       reads them as printed: "T_mr3 = (s_lon p3 + s_roff p4) f(u3)", and likewise
       T_mr4, T_mr7, T_mr8, T_mr12, T_mr15, T_mr16 (T_mr19 keeps its printed s_ron).
     """
     f1_, f2, f3, f4, f5, f6, f7, f8, f9, f10, f11, f12, f13, f14 = fu
-    p1, p2, p3, p4, p5, p6, p7, p8, p9 = rp[0], rp[1], rp[2], rp[3], rp[4], rp[5], rp[6], rp[7], rp[8]
-    p10, p11, p12, p13, p14, p15, p16, p17, p18 = (rp[9], rp[10], rp[11], rp[12], rp[13], rp[14],
-                                                   rp[15], rp[16], rp[17])
+    p1, p2, p3, p4, p5, p6 = rp[R.p1], rp[R.p2], rp[R.p3], rp[R.p4], rp[R.p5], rp[R.p6]
+    p7, p8, p9, p10, p11, p12 = rp[R.p7], rp[R.p8], rp[R.p9], rp[R.p10], rp[R.p11], rp[R.p12]
+    p13, p14, p15, p16 = rp[R.p13], rp[R.p14], rp[R.p15], rp[R.p16]
+    p17, p18 = rp[R.p17], rp[R.p18]
     roff, lon, loff = c.s_roff, c.s_lon, c.s_loff
     # rhythmic.right_contact: s_ron (ERRATA 7), or s_lon as printed in the right-limb terms
-    ron = lon if rp[18] == RIGHT_CONTACT_PRINTED else c.s_ron
+    ron = lon if rp[R.right_contact] == RIGHT_CONTACT_PRINTED else c.s_ron
     T[0] = p1 * f1_                               # T_mr1
     T[1] = p2 * f2                                # T_mr2
     T[2] = (ron * p3 + roff * p4) * f3            # T_mr3
@@ -122,7 +123,8 @@ def impedance_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
     """
     th1, th2, th3, th4, th5, th6 = theta[0], theta[1], theta[2], theta[3], theta[4], theta[5]
     w1, w2, w3, w4, w5, w6, w7, w8 = dtheta
-    pi1, pi2, pi3, pi4, pi5, pi6, pi7 = ip
+    pi1, pi2, pi3, pi4 = ip[IMP_AT.pi1], ip[IMP_AT.pi2], ip[IMP_AT.pi3], ip[IMP_AT.pi4]
+    pi5, pi6, pi7 = ip[IMP_AT.pi5], ip[IMP_AT.pi6], ip[IMP_AT.pi7]
     ron, lon = c.s_ron, c.s_lon
     flex_pelvis = pi3 * f1(PELVIS_REFERENCE - th2) + pi4 * f1(-w2)
     ext_pelvis = pi3 * f1(th2 - PELVIS_REFERENCE) + pi4 * f1(w2)
@@ -150,7 +152,7 @@ def muscle_torques(T_mr: np.ndarray, T_mi: np.ndarray, T_m: np.ndarray) -> None:
 def fill_joint_matrix(mp: np.ndarray, C: np.ndarray) -> None:
     """C of eq. 3, (7, 20), into ``C``; ``mp`` = (eps1, eps2, eps3, second_Ta5). See
     :func:`joint_matrix`."""
-    e1, e2, e3 = mp[0], mp[1], mp[2]
+    e1, e2, e3 = mp[MUSCLE_AT.eps1], mp[MUSCLE_AT.eps2], mp[MUSCLE_AT.eps3]
     C[:, :] = 0.0
     # (joint, muscle) in the paper's 1-based numbering, eq. 15 with ERRATA 5
     C[1 - 1, 2 - 1], C[1 - 1, 1 - 1] = 1.0, -1.0
@@ -161,7 +163,7 @@ def fill_joint_matrix(mp: np.ndarray, C: np.ndarray) -> None:
     C[5 - 1, 14 - 1], C[5 - 1, 13 - 1] = 1.0, -1.0
     C[5 - 1, 9 - 1], C[5 - 1, 10 - 1], C[5 - 1, 20 - 1] = e1, -e2, -e3
     C[6 - 1, 16 - 1], C[6 - 1, 15 - 1], C[6 - 1, 19 - 1] = 1.0, -1.0, 1.0
-    if mp[3] == SECOND_TA5_PRINTED:
+    if mp[MUSCLE_AT.second_Ta5] == SECOND_TA5_PRINTED:
         # muscle.second_Ta5 = printed: eq. 15 prints "T_a5 = T_m16 - T_m15 + T_m19" a second
         # time and no T_a6; the first T_a5 (the left knee, T_a4's mirror) is kept and the
         # right ankle has no active torque

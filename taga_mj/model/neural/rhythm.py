@@ -44,7 +44,7 @@ import numpy as np
 
 from ..functions import f1
 from ...jit import inline_kernel, kernel
-from ...config.packing import CONN0, CONN1, OSC0, OSC1, pack_group
+from ...config.packing import CONN0, CONN1, OSC0, OSC1, OSC_AT as I, pack_group
 from ...config.params import ConnectionParams, OscillatorParams
 
 NEURONS: tuple[str, ...] = (
@@ -80,8 +80,9 @@ def _time_constants(op: np.ndarray, tau: np.ndarray, tau_prime: np.ndarray) -> N
       ERRATA 4 reads tau'_i dv_i/dt (``adaptation`` = tau_prime); as printed in eq. 8,
       tau' = 1 s (unit); as printed in eq. 4, tau' = tau (tau).
     """
-    tau_trunk, tau_limb, tau_prime_trunk, tau_prime_limb = op[0], op[1], op[2], op[3]
-    adaptation, tau_line = op[7], op[8]
+    tau_trunk, tau_limb = op[I.tau_trunk], op[I.tau_limb]
+    tau_prime_trunk, tau_prime_limb = op[I.tau_prime_trunk], op[I.tau_prime_limb]
+    adaptation, tau_line = op[I.adaptation], op[I.tau_limb_line]
     if tau_line == TAU_LINE_SECOND:
         tau_limb = tau_prime_limb
     for i in range(tau.shape[0]):
@@ -112,7 +113,7 @@ _ANKLES = ((11, 13), (12, 14))
 
 @kernel
 def _fixed_weights(op: np.ndarray, cp: np.ndarray, W: np.ndarray) -> None:
-    w_flex_ext = op[4]
+    w_flex_ext = op[I.w_flex_ext]
     w_hip_lr, w_knee_lr, w_ankle_lr, w_trunk_hip, _w1, _w2 = cp
     W[:, :] = 0.0
     for k in range(N_NEURON // 2):              # w0_{2i-1,2i} = w0_{2i,2i-1}

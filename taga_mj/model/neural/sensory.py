@@ -45,7 +45,7 @@ from ..frame import BodyFrame
 from ..functions import RAMP_WIDTH, f1, ramp1
 from ..body.ground import center_of_pressure, terrain_height
 from ...jit import inline_kernel
-from ...config.packing import GROUND0, GROUND1, SENS0, SENS1, pack
+from ...config.packing import GROUND0, GROUND1, GROUND_AT, SENS0, SENS1, SENS_AT as I, pack
 from ...config.params import Config
 
 #: Names of the contact signals of eq. 24, in the order of :class:`ContactSignals`.
@@ -70,8 +70,6 @@ COP_CURRENT, COP_LATCHED = 0, 1
 COP_FIXED, COP_MOVING = 0, 1
 RAMP, STEP = 0, 1
 AHEAD_HEELS, AHEAD_FEET = 0, 1
-#: Places in the sensory span of P (SensoryParams' field order).
-_THETA_F0, _COP_X, _PHIDOT, _CONTACT_RAMP, _AHEAD_RAMP, _AHEAD_POINTS, _PHASE_RAMP = range(8, 15)
 
 
 # -- eq. 20-23: the global angle -------------------------------------------------------
@@ -141,7 +139,7 @@ def cop_velocity(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray
       rate b_g 1(p) d f(-ydot)/dt needs the accelerations, which the sensory block does
       not see: it is left out. yd_cp = y_g'(x_cp) xd_cp.
     """
-    k_g, b_g = g[0], g[1]
+    k_g, b_g = g[GROUND_AT.k_g], g[GROUND_AT.b_g]
     total = 0.0
     num = 0.0
     for k in range(4):
@@ -233,7 +231,7 @@ def contact_signals_read(F_g: np.ndarray, dx: float, contact_ramp: float,
 def ahead_difference(q: np.ndarray, pos: np.ndarray, sp: np.ndarray) -> float:
     """x_f1 - x_f2 of eq. 24 (s_r, s_l) under ``sensory.ahead_points`` (``sp``: the
     packed sensory span): the heels (eq. 11's numbering) or the feet's centres x_7 - x_8."""
-    if sp[_AHEAD_POINTS] == AHEAD_FEET:
+    if sp[I.ahead_points] == AHEAD_FEET:
         return q[CONTACT_FOOT[0]] - q[CONTACT_FOOT[1]]
     return pos[0, 0] - pos[1, 0]
 
@@ -288,8 +286,9 @@ def sensory_inputs(theta: np.ndarray, dtheta: np.ndarray, phi: float, phidot: fl
     th1, th2, th3, th4, th5, th6, th7, th8 = theta
     dth1 = dtheta[0]
     g1, g2, g3, g4, g5, g6 = s_g
-    q1, q2, q3, q4, q5, q6, q7, q8 = sp[0], sp[1], sp[2], sp[3], sp[4], sp[5], sp[6], sp[7]
-    theta_f0 = sp[_THETA_F0]
+    q1, q2, q3, q4 = sp[I.q1], sp[I.q2], sp[I.q3], sp[I.q4]
+    q5, q6, q7, q8 = sp[I.q5], sp[I.q6], sp[I.q7], sp[I.q8]
+    theta_f0 = sp[I.theta_f0]
     dphi = phi - _HALF_PI
     fphi = f1(_HALF_PI - phi)
     S1 = -q1 * (th1 - HAT_REFERENCE) - q2 * dth1
@@ -327,19 +326,19 @@ def sensory_block(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarra
     g = P[GROUND0:GROUND1]
     x_cg, y_cg = cog(q, mass)
     xd_cg, yd_cg = cog(qd, mass)
-    pressure_points(pos, x_rest, sp[_COP_X], x_r)
+    pressure_points(pos, x_rest, sp[I.cop_x], x_r)
     x_cp, y_cp = center_of_pressure(F_g, x_r, g)
     phi, phidot = global_angle_of(x_cg, y_cg, xd_cg, yd_cg, x_cp, y_cp)
-    if sp[_PHIDOT] == COP_MOVING:
-        xd_cp, yd_cp = cop_velocity(q, qd, pos, F_g, x_rest, x_r, x_cp, sp[_COP_X], g)
+    if sp[I.phidot] == COP_MOVING:
+        xd_cp, yd_cp = cop_velocity(q, qd, pos, F_g, x_rest, x_r, x_cp, sp[I.cop_x], g)
         phidot += moving_cop_correction(x_cg, y_cg, x_cp, y_cp, xd_cp, yd_cp)
     angle[0], angle[1], angle[2], angle[3] = phi, phidot, x_cg, y_cg
     angle[4], angle[5], angle[6], angle[7] = xd_cg, yd_cg, x_cp, y_cp
     dx = ahead_difference(q, pos, sp)
-    c = contact_signals_read(F_g, dx, sp[_CONTACT_RAMP], sp[_AHEAD_RAMP])
+    c = contact_signals_read(F_g, dx, sp[I.contact_ramp], sp[I.ahead_ramp])
     for k in range(6):
         contact[k] = c[k]
-    gs = global_states_read(c, phi, sp[_PHASE_RAMP])
+    gs = global_states_read(c, phi, sp[I.phase_ramp])
     for k in range(6):
         s_g[k] = gs[k]
     s_rst, s_lst = stance_halves(gs)

@@ -46,31 +46,34 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
     sim = engine.cfg.sim
     check_numerics(sim, scheme, getattr(engine, "contact", "paper"))
     num = dict(located=sim.switching == "located", rk=loop.RK[sim.rk])
+    common = dict(dt=engine.dt, body=engine.body_arrays, coords=engine.coords.arrays,
+                  use_ground=engine.use_ground, use_passive=engine.use_passive,
+                  use_gravity=engine.use_gravity, ctrl_kind=ctrl_kind, n_c=n_c,
+                  **num, **hold)
     if scheme == "reference":
-        co = engine.coords.arrays
-        empty2 = np.zeros((0, 6))
         no_i = lambda n: np.zeros(n, dtype=np.int64)  # noqa: E731
-        return loop.Model(loop.REFERENCE, engine.dt, engine.body_arrays, co,
-                          engine.use_ground, engine.use_passive, engine.use_gravity,
-                          engine.project_velocities, False, False, 0, 0, _EMPTY_F, _EMPTY_F,
-                          _EMPTY_F, _EMPTY_F, empty2, no_i(B.N_SEG), _EMPTY_F, no_i(4),
-                          no_i(B.N_JOINT), no_i(B.N_JOINT), np.zeros(B.N_JOINT),
-                          np.zeros(B.N_JOINT), np.zeros(B.N_JOINT), ctrl_kind, n_c,
-                          timestep=_EMPTY_F, **num, **hold)
+        return loop.Model(
+            scheme=loop.REFERENCE, project=engine.project_velocities, mj_ground=False,
+            mj_joints=False, m_ptr=0, d_ptr=0, qpos=_EMPTY_F, qvel=_EMPTY_F, qacc=_EMPTY_F,
+            ctrl=_EMPTY_F, xfrc=np.zeros((0, 6)), seg_body=no_i(B.N_SEG),
+            sensordata=_EMPTY_F, grf_adr=no_i(4), limit_adr=no_i(B.N_JOINT),
+            hinge_dof=no_i(B.N_JOINT), gear=np.zeros(B.N_JOINT),
+            hinge_damping=np.zeros(B.N_JOINT), hinge_mid=np.zeros(B.N_JOINT),
+            timestep=_EMPTY_F, **common)
     m, d = engine.model, engine.data
     adr = lambda names: np.array([m.sensor_adr[m.sensor(n).id] for n in names],  # noqa: E731
                                  dtype=np.int64)
     dof = engine.hinge_dof
-    return loop.Model(loop.SCHEMES[scheme], engine.dt, engine.body_arrays, engine.coords.arrays,
-                      engine.use_ground, engine.use_passive, engine.use_gravity, False,
-                      engine.contact == "mujoco", engine.joints == "mujoco", m._address,
-                      d._address, d.qpos, d.qvel,
-                      d.qacc, d.ctrl, d.xfrc_applied, engine.seg_body, d.sensordata,
-                      adr([f"grf_{s}" for s in B.CONTACTS]),
-                      adr([f"limit_{j}" for j in B.JOINTS]), dof,
-                      engine.gear, m.dof_damping[dof].copy(),
-                      np.array([m.joint(j).range.mean() for j in B.JOINTS]),
-                      ctrl_kind, n_c, timestep=engine.timestep_view, **num, **hold)
+    return loop.Model(
+        scheme=loop.SCHEMES[scheme], project=False, mj_ground=engine.contact == "mujoco",
+        mj_joints=engine.joints == "mujoco", m_ptr=m._address, d_ptr=d._address,
+        qpos=d.qpos, qvel=d.qvel, qacc=d.qacc, ctrl=d.ctrl, xfrc=d.xfrc_applied,
+        seg_body=engine.seg_body, sensordata=d.sensordata,
+        grf_adr=adr([f"grf_{s}" for s in B.CONTACTS]),
+        limit_adr=adr([f"limit_{j}" for j in B.JOINTS]), hinge_dof=dof, gear=engine.gear,
+        hinge_damping=m.dof_damping[dof].copy(),
+        hinge_mid=np.array([m.joint(j).range.mean() for j in B.JOINTS]),
+        timestep=engine.timestep_view, **common)
 
 
 def initial_state(engine, controller: Controller, q=None, qd=None, t: float = 0.0) -> SimState:
