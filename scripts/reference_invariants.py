@@ -15,8 +15,8 @@ import time
 import numpy as np
 
 from taga_mj.model.body import segments as B
-from taga_mj.analysis.checks import StiffJoints, flight_energy_error, standing_state
-from taga_mj.model.torques import RandomTorques
+from taga_mj.analysis.checks import flight_energy_error, standing_state
+from taga_mj.model.torques import PostureHold, RandomTorques
 from taga_mj.config.params import paper_config
 from taga_mj.model.body.passive import joint_angles
 from taga_mj.sim.engines.reference import ReferenceEngine
@@ -37,8 +37,8 @@ def main():
     eng = ReferenceEngine(cfg)
     geom = eng.geom
     q, qd = standing_state(cfg, geom, sink=0.008)
-    ctrl = StiffJoints(joint_angles(q[B.TH]), extra=RandomTorques(np.random.default_rng(20),
-                                                                  amplitude=60.0).torques)
+    ctrl = PostureHold(joint_angles(q[B.TH]),
+                       extra=RandomTorques(np.random.default_rng(20), amplitude=60.0))
     st = eng.initial(ctrl, q, qd)
     t0 = time.perf_counter()
     res = simulate(eng, ctrl, 20.0, state=st, record_dt=eng.dt, stop_on_fall=False)

@@ -6,7 +6,8 @@ layers that read, vary and show the runs. Imports run down the layers only (a mo
 imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
 
     taga_mj/
-      errors.py  files.py  jit.py      0 base: ConfigError, atomic files, the kernel compiler
+      errors.py  files.py  jit.py      0 base: ConfigError, atomic files, the kernel compiler,
+      mjlib.py                           libmujoco and its profiling-timer switch
       config/                          1 the parameters of lists J and K, configurations
         params.py  load.py  packing.py
         configs/*.toml  experiments/*.toml

@@ -32,6 +32,7 @@ import mujoco
 import numba
 import numpy as np
 
+from .mjlib import mujoco_timers as _mujoco_timers
 from .config.load import load_config
 from .model.neural.controller import NeuralController
 from .model.torques import ZeroTorques
@@ -169,21 +170,27 @@ def compile_seconds(config: str, cached: bool) -> dict[str, float]:
 
 def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         uncompiled_s: float = 1.0, measure_compile: bool = True,
-        say=print, contact: str = "paper", variants: bool = True) -> dict[str, Any]:
+        say=print, contact: str = "paper", variants: bool = True,
+        mujoco_timers: bool = False) -> dict[str, Any]:
     """The benchmark (see the module docstring); returns the FILE.json content.
 
     ``contact="mujoco"``: the MJCF's own contact and limits (MuJoCo native only; the
     bare baseline steps the same model with contact and limits on); the top-level
     ratio keys of the coupled scheme and the reference engine are then absent.
     ``variants``: also each loop with located switching and the paper's schemes with
-    Runge-Kutta-Gill (:data:`VARIANTS`)."""
+    Runge-Kutta-Gill (:data:`VARIANTS`). ``mujoco_timers``: MuJoCo's profiling timers on
+    for the loops and bare stepping alike (:func:`taga_mj.mjlib.mujoco_timers`; off, the
+    default of taga-mj's engines); bare RK4 stepping is also timed in each repeat with the
+    other setting, for the timers' own cost."""
     if duration < 10.0 or repeats < 3:
         say(f"taga-mj bench: note: duration {duration:g} s / {repeats} repeats is below the "
             "issue's 10 s x 3 (a quick look only)")
     cpu = pin_to_one_core()
     cfg = load_config(config)
+    _mujoco_timers(mujoco_timers)
     out: dict[str, Any] = {"config": config, "duration_s": duration, "repeats": repeats,
-                           "dt": cfg.sim.dt, "record_dt": cfg.sim.record_dt, "contact": contact}
+                           "dt": cfg.sim.dt, "record_dt": cfg.sim.record_dt, "contact": contact,
+                           "mujoco_timers": mujoco_timers}
     # (name, scheme, bare integrator, configuration) of every loop timed
     schemes_run = [(name + suffix, dataclasses.replace(
                         scheme, switching=switching, rk=rk,
@@ -211,6 +218,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     bares = {integ: _Bare(cfg, integ, contact) for integ in ("implicitfast", "rk4")}
     loops = {name: _Loop(load_config(cname), scheme) for name, scheme, _, cname in schemes_run}
     t_bare: dict[str, list[float]] = {k: [] for k in bares}
+    t_bare_other: list[float] = []        # bare RK4 with the timers the other way
     t_loop: dict[str, list[float]] = {k: [] for k in loops}
     ratio: dict[str, list[float]] = {k: [] for k in loops}
     over_prev: dict[str, list[float]] = {k: [] for k in loops}
@@ -218,6 +226,9 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     for rep in range(repeats):
         for integ, b in bares.items():
             t_bare[integ].append(b.us_per_step(n))
+        _mujoco_timers(not mujoco_timers)
+        t_bare_other.append(bares["rk4"].us_per_step(n))
+        _mujoco_timers(mujoco_timers)
         for name, _, integ, _ in schemes_run:
             us, status[name] = loops[name].us_per_step(duration)
             t_loop[name].append(us)
@@ -232,6 +243,12 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     out["bare_us_per_step_repeats"] = t_bare
     for integ in bare:
         say(f"bare mj_step {integ:13s} {bare[integ]:7.2f} us/step")
+    other = "on" if not mujoco_timers else "off"
+    out["bare_rk4_other_timers"] = {"mujoco_timers": not mujoco_timers,
+                                    "us_per_step": statistics.median(t_bare_other),
+                                    "repeats_us_per_step": t_bare_other}
+    say(f"bare mj_step rk4, MuJoCo's timers {other}: "
+        f"{out['bare_rk4_other_timers']['us_per_step']:7.2f} us/step")
     schemes: dict[str, Any] = {}
     for name, scheme, integ, cname in schemes_run:
         us = statistics.median(t_loop[name])

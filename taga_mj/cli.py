@@ -283,7 +283,7 @@ def cmd_bench(args) -> int:
     writable_file(args.out)
     out = bench.run(args.config or DEFAULT_CONFIG, args.duration, args.repeats,
                     uncompiled_s=args.uncompiled, measure_compile=not args.no_compile,
-                    contact=args.contact)
+                    contact=args.contact, mujoco_timers=args.mujoco_timers)
     save_json(args.out, out)
     print(f"wrote {args.out}")
     return 0
@@ -407,6 +407,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "MJCF's own contact, against bare mj_step with contact on")
     b.add_argument("--no-compile", action="store_true",
                    help="skip measuring the compile time (a child process with an empty cache)")
+    b.add_argument("--mujoco-timers", action="store_true",
+                   help="keep MuJoCo's profiling timers on (taga-mj's engines turn them off: "
+                        "about a third of a bare RK4 mj_step)")
     b.set_defaults(func=cmd_bench)
 
     k = sub.add_parser("config", help="print the resolved configuration (TOML, or --json)")

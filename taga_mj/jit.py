@@ -26,7 +26,6 @@ source file of the package (``NUMBA_CACHE_DIR`` set by the user wins).
 from __future__ import annotations
 
 import ctypes
-import glob
 import hashlib
 import os
 import re
@@ -36,6 +35,8 @@ from pathlib import Path
 import mujoco
 import numba
 from numba import njit, types
+
+from .mjlib import LIB
 
 _PKG = Path(__file__).resolve().parent
 
@@ -133,17 +134,7 @@ def cache_dir() -> str:
 
 # -- MuJoCo's C API ---------------------------------------------------------------
 
-def _libmujoco() -> str:
-    hits = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*")) +
-                  glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*.dylib")) +
-                  glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "mujoco*.dll")))
-    if not hits:
-        raise ImportError("libmujoco not found next to the mujoco package; taga-mj's compiled "
-                          "loop calls mj_step/mj_forward from it")
-    return hits[0]
-
-
-_LIB = _libmujoco()
+_LIB = LIB
 
 if COMPILED:
     import llvmlite.binding as _llvm
@@ -159,27 +150,3 @@ else:
     for _f in (mj_step, mj_forward):
         _f.argtypes = (ctypes.c_void_p, ctypes.c_void_p)
         _f.restype = None
-
-#: mjcb_time as the mujoco package set it, and whether taga-mj's engines keep it.
-_TIMER = {"installed": None, "on": False}
-
-
-def mujoco_timers(on: bool | None = None) -> bool:
-    """MuJoCo's profiling timers for this process: off (the default) or on; ``None``
-    applies the last choice. Returns the choice.
-
-    The mujoco package installs a timer callback (``mjcb_time``) that ``mj_step`` and
-    ``mj_forward`` call at the start and end of each of their stages to fill
-    ``MjData.timer``. In this model's bare RK4 ``mj_step`` it took about a third of the
-    step (measured 9.2 -> 5.9 us with it cleared). taga-mj reads no timer, so each of
-    its MuJoCo engines applies this choice when it is built (:mod:`taga_mj.sim.engines.
-    mujoco`); ``MjData.timer`` then stays zero. ``mujoco_timers(True)`` puts the
-    package's callback back, for the engines built after it too. The callback is one
-    global of libmujoco: the choice holds for every MuJoCo model of the process."""
-    cell = ctypes.c_void_p.in_dll(ctypes.CDLL(_LIB), "mjcb_time")
-    if _TIMER["installed"] is None:
-        _TIMER["installed"] = cell.value
-    if on is not None:
-        _TIMER["on"] = bool(on)
-    cell.value = _TIMER["installed"] if _TIMER["on"] else None
-    return _TIMER["on"]

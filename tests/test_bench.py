@@ -59,3 +59,23 @@ def test_the_mjcf_contact_times_the_native_loops_held(monkeypatch):
                  say=lambda s: None, contact="mujoco")
     assert set(out["schemes"]) == {"native_implicitfast", "native_rk4"}
     assert "coupled_over_bare_ratio" not in out
+
+
+def test_mujocos_timers_are_off_and_their_cost_is_timed_beside(tiny, monkeypatch):
+    """The loops and bare stepping run with MuJoCo's timers off (taga-mj's engines'
+    default), and bare RK4 is timed with them on in each repeat too; --mujoco-timers
+    swaps the two and leaves them on."""
+    from taga_mj import mjlib
+
+    assert tiny["mujoco_timers"] is False
+    other = tiny["bare_rk4_other_timers"]
+    assert other["mujoco_timers"] is True and len(other["repeats_us_per_step"]) == 2
+    monkeypatch.setattr(Bn, "pin_to_one_core", lambda: None)
+    try:
+        out = Bn.run("q6-tuned", duration=0.02, repeats=1, uncompiled_s=0.0,
+                     measure_compile=False, say=lambda s: None, variants=False,
+                     mujoco_timers=True)
+        assert out["mujoco_timers"] is True and mjlib.mujoco_timers() is True
+        assert out["bare_rk4_other_timers"]["mujoco_timers"] is False
+    finally:
+        mjlib.mujoco_timers(False)

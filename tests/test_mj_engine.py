@@ -226,16 +226,16 @@ def test_mujoco_frame_from_sensors_equals_mujocos_own_readouts():
 
 
 def test_mujocos_profiling_timers_are_off_unless_asked_for(cfg):
-    """jit.mujoco_timers: an engine built with the default leaves MuJoCo's timer
+    """mjlib.mujoco_timers: an engine built with the default leaves MuJoCo's timer
     callback cleared (MjData.timer stays zero over steps); asked for, the package's
     callback is back and the step timer counts."""
-    from taga_mj import jit
+    from taga_mj import mjlib
 
     eng = MujocoEngine(cfg, mode="native")
     m, d = eng.model, eng.data
     try:
         for on in (False, True, False):
-            jit.mujoco_timers(on)
+            mjlib.mujoco_timers(on)
             d.timer[mujoco.mjtTimer.mjTIMER_STEP].duration = 0.0
             d.timer[mujoco.mjtTimer.mjTIMER_STEP].number = 0
             for _ in range(3):
@@ -243,6 +243,6 @@ def test_mujocos_profiling_timers_are_off_unless_asked_for(cfg):
             counted = d.timer[mujoco.mjtTimer.mjTIMER_STEP].duration > 0
             assert counted == on
         MujocoEngine(cfg, mode="native")          # built again: the last choice holds
-        assert jit.mujoco_timers() is False
+        assert mjlib.mujoco_timers() is False
     finally:
-        jit.mujoco_timers(False)
+        mjlib.mujoco_timers(False)

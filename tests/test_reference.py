@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import fsolve
 
-from taga_mj.analysis.checks import (StiffJoints, assert_restore_reproduces, flight_energy_error,
-                                     standing_state)
+from taga_mj.analysis.checks import assert_restore_reproduces, flight_energy_error, standing_state
 from taga_mj.model.body import segments as B
-from taga_mj.model.torques import RandomTorques, ZeroTorques
+from taga_mj.model.torques import PostureHold, RandomTorques, ZeroTorques
 from taga_mj.model.body.passive import joint_angles
 from taga_mj.sim.engines.reference import ReferenceEngine
 from taga_mj.sim.simulate import simulate
@@ -32,7 +31,7 @@ def test_constraints_hold_over_20_s_of_driven_motion(cfg, geom):
     eng = ReferenceEngine(cfg)
     q, qd = standing_state(cfg, geom, sink=0.008)
     rt = RandomTorques(np.random.default_rng(20), amplitude=60.0)
-    ctrl = StiffJoints(joint_angles(q[B.TH]), extra=rt.torques)
+    ctrl = PostureHold(joint_angles(q[B.TH]), extra=rt)
     st = eng.initial(ctrl, q, qd)
     worst, y_min, moved = 0.0, np.inf, 0.0
     th0 = st.q[B.TH].copy()
@@ -83,7 +82,7 @@ def test_standing_body_settles_at_the_predicted_penetration(cfg, geom):
     assert np.all(predicted > 0) and np.all(predicted < 0.01)   # on the ramp
 
     eng = ReferenceEngine(cfg)
-    ctrl = StiffJoints(joint_angles(th0))
+    ctrl = PostureHold(joint_angles(th0))
     st = eng.initial(ctrl, q, qd)
     # the one loop, the state recorded every 10 steps
     res = simulate(eng, ctrl, 2.0, state=st, record_dt=10 * eng.dt, stop_on_fall=False)
@@ -119,3 +118,24 @@ def test_state_copy_restores_bit_identically(cfg):
 def test_initial_latches_the_left_foot(cfg):
     st = ReferenceEngine(cfg).initial(ZeroTorques())
     assert st.latch.engaged.tolist() == [False, True, False, True]
+
+
+def test_the_posture_hold_is_the_loops_torque_controller(cfg, geom):
+    """model.torques.PostureHold: its Python call and the compiled loop's TORQUE
+    controller are the one kernel (hold_torques); the extensor signs are eq. 15's (a
+    positive knee torque increases d, the others decrease it), and a joint displaced
+    from d0 is pushed back."""
+    from taga_mj.model.torques import EXTENSOR_SIGN
+    from taga_mj.model.frame import BodyFrame
+
+    assert EXTENSOR_SIGN.tolist() == [-1.0, -1.0, -1.0, 1.0, 1.0, -1.0, -1.0]
+    q, qd = standing_state(cfg, geom)
+    d0 = joint_angles(q[B.TH])
+    hold = PostureHold(d0 + 0.1, K=100.0, D=0.0)
+    T, _ = hold(0.0, BodyFrame(q, qd, None, None, None, None, None), np.zeros(0))
+    # d = d0 - 0.1 of the hold's posture: each torque moves d up (T sign_j > 0)
+    assert np.all(T * EXTENSOR_SIGN > 0) and np.allclose(np.abs(T), 10.0)
+    eng = ReferenceEngine(cfg)
+    res = simulate(eng, hold, 0.01, state=eng.initial(hold, q, qd), record_dt=eng.dt,
+                   stop_on_fall=False)
+    assert np.array_equal(res.T_a[0], T)

@@ -20,7 +20,7 @@ from ..model.body import segments as B
 from ..model.body.ground import ContactLatch
 from ..model.body.passive import joint_angles
 from ..model.neural.controller import NeuralController
-from ..model.torques import RandomTorques, ZeroTorques, torque_spec
+from ..model.torques import ZeroTorques
 from ..sim.engines.factory import make_engine
 from ..sim.engines.reference import ReferenceEngine
 from ..sim.simulate import simulate
@@ -31,55 +31,6 @@ def with_dt(cfg: Config, dt: float) -> Config:
     """``cfg`` with another integration step."""
     return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt, record_dt=dt))
 
-
-class StiffJoints:
-    """PD joint torques holding a posture: T = -K (d - d0) - D w (extensor positive).
-
-    With eq. 12's sign convention (positive torque extends), an extensor torque
-    decreases d_j = theta_a - theta_b at trunk, hips and ankles and increases it at
-    the knees (see :func:`taga_mj.model.body.passive.joint_angles`), so the restoring torque is
-    +K (d - d0) there and -K (d - d0) at the knees. Optional extra torques (a
-    function of t) are added.
-
-    ``D_balance`` damps the whole body's rocking on its feet (the "ankle
-    strategy"): a plantarflexor torque proportional to the shank's absolute rate
-    (theta_shank grows as the body leans forward).
-    """
-
-    n_state = 0
-
-    def __init__(self, d0: np.ndarray, K: float = 20000.0, D: float = 50.0, extra=None,
-                 D_balance: float = 0.0):
-        self._angles = joint_angles
-        self.d0 = np.asarray(d0, dtype=float)
-        self.K, self.D, self.extra, self.D_balance = K, D, extra, D_balance
-        self.sign = np.array([-1.0, -1.0, -1.0, 1.0, 1.0, -1.0, -1.0])
-
-    def initial_state(self):
-        return np.zeros(0)
-
-    def torque_spec(self) -> dict | None:
-        """The same torques as data for the compiled loop (``extra`` must be the
-        ``torques`` method of a :class:`~taga_mj.model.torques.RandomTorques`, or None)."""
-        A = w = phi = None
-        if self.extra is not None:
-            owner = getattr(self.extra, "__self__", None)
-            if not isinstance(owner, RandomTorques):
-                raise TypeError("StiffJoints.extra: only RandomTorques.torques runs compiled")
-            A, w, phi = owner.A, owner.w, owner.phi
-        return torque_spec(self.d0, self.K, self.D, self.sign, self.D_balance, A, w, phi)
-
-    def __call__(self, t, frame, c):
-        th, dth = frame.q[B.TH], frame.qd[B.TH]
-        d = self._angles(th)
-        w = self._angles(dth)
-        T = -self.sign * (self.K * (d - self.d0) + self.D * w)
-        if self.D_balance:
-            T[5] += self.D_balance * dth[B.SHANK_R]
-            T[6] += self.D_balance * dth[B.SHANK_L]
-        if self.extra is not None:
-            T = T + self.extra(t)
-        return T, np.zeros(0)
 
 
 def standing_state(cfg: Config, geom: B.Geometry, theta_foot: float = 0.9849,

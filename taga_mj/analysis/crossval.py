@@ -59,7 +59,7 @@ from ..model.body.dynamics import generalized_forces
 from ..model.body.ground import ContactLatch, Terrain, ground_forces, update_latches
 from ..model.body.passive import joint_angles
 from ..model.frame import BodyFrame
-from ..model.torques import RandomTorques, torque_spec
+from ..model.torques import PostureHold, RandomTorques, torque_spec
 from ..sim.engines.factory import make_engine
 from ..sim.engines.mujoco import MujocoEngine
 from ..sim.loop import rk4_combine, rk4_stage
@@ -318,35 +318,6 @@ HOLD_STIFFNESS = np.array([3000.0, 3000.0, 3000.0, 3000.0, 3000.0, 5000.0, 5000.
 HOLD_DAMPING = np.array([100.0, 50.0, 50.0, 50.0, 50.0, 20.0, 20.0])                   # N m s/rad
 
 
-class PostureHold:
-    """Joint PD, T = -s (K (d - d_ref) + B w), holding the joint angles d_ref (eq. 12's
-    d_j = theta_a - theta_b); s_j = +1 where a positive (extensor) torque increases
-    d_j, read off C (:data:`taga_mj.model.body.segments.JOINT_TORQUE_MAP`)."""
-
-    n_state = 0
-
-    def __init__(self, d_ref: np.ndarray, K: np.ndarray, Bd: np.ndarray):
-        C = B.JOINT_TORQUE_MAP
-        ja = np.array([j[0] for j in B.JOINT_SEGMENTS])
-        jb = np.array([j[2] for j in B.JOINT_SEGMENTS])
-        cols = np.arange(B.N_JOINT)
-        self.sign = np.sign(C[ja, cols] - C[jb, cols])
-        self.d_ref, self.K, self.Bd = d_ref, K, Bd
-        self._ja, self._jb = ja, jb
-
-    def initial_state(self) -> np.ndarray:
-        return np.zeros(0)
-
-    def torque_spec(self) -> dict:
-        """The same torques as data for the compiled loop."""
-        return torque_spec(self.d_ref, self.K, self.Bd, self.sign)
-
-    def __call__(self, t: float, frame: BodyFrame, c: np.ndarray):
-        th, w = frame.q[B.TH], frame.qd[B.TH]
-        d = joint_angles(th)
-        dw = w[self._ja] - w[self._jb]
-        return -self.sign * (self.K * (d - self.d_ref) + self.Bd * dw), np.zeros(0)
-
 
 def _rigid_foot_model(cfg: Config, mass: float) -> mujoco.MjModel:
     """A rigid foot (translation only) with the heel and toe spheres and ground pairs
@@ -453,8 +424,9 @@ def rigid_foot(cfg: Config, mass: float, height: float, duration: float
 
 def whole_body(cfg: Config, height: float, duration: float) -> dict[str, np.ndarray]:
     """The body upright (qpos = 0: joints straight, soles flat), held by
-    :class:`PostureHold`, released with its soles ``height`` above the ground, on the
-    reference engine (eq. 11) and on MuJoCo native RK4 with MuJoCo's soft contact.
+    :class:`~taga_mj.model.torques.PostureHold`, released with its soles ``height``
+    above the ground, on the reference engine (eq. 11) and on MuJoCo native RK4 with
+    MuJoCo's soft contact.
     Returns ``t`` and per model the total vertical ground force and the mean
     heel/toe penetration, each (n,). Both hold their switches (``sim.switching =
     "held"``): MuJoCo's own contact cannot locate them, and the comparison is of the

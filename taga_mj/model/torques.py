@@ -1,13 +1,25 @@
 """Prescribed joint torques: controllers that are not the neural system (the passive
-body, seeded random torques), as data the compiled loop runs (:func:`torque_spec`,
-:func:`taga_mj.sim.loop.hold_torques`).
+body, seeded random torques, a PD posture hold), as data the compiled loop runs
+(:func:`torque_spec`, :func:`hold_torques`).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from ..jit import inline_kernel, kernel
+from .body import segments as B
+from .body.passive import joint_angle
 from .body.segments import N_JOINT
+
+#: s_j: the sign with which a positive (extensor) torque of joint j moves eq. 12's joint
+#: angle d_j = theta_a - theta_b, read off eq. 15's map of joint torques onto the
+#: segments (:data:`~taga_mj.model.body.segments.JOINT_TORQUE_MAP`): -1 at the trunk,
+#: hips and ankles (an extensor decreases d), +1 at the knees.
+EXTENSOR_SIGN = np.sign(B.JOINT_TORQUE_MAP[[j[0] for j in B.JOINT_SEGMENTS], range(N_JOINT)]
+                        - B.JOINT_TORQUE_MAP[[j[2] for j in B.JOINT_SEGMENTS], range(N_JOINT)])
 
 
 _EMPTY = np.zeros(0)
@@ -28,9 +40,39 @@ class ZeroTorques:
         return torque_spec()
 
 
+@inline_kernel
+def hold_torques(t: float, th: np.ndarray, dth: np.ndarray, d0: np.ndarray, K: np.ndarray,
+                 D: np.ndarray, sign: np.ndarray, balance: float, A: np.ndarray,
+                 w: np.ndarray, phi: np.ndarray, T: np.ndarray) -> None:
+    """Prescribed joint torques (7,) into T, from the 8 angles ``th`` and rates ``dth``:
+    T_j = -sign_j (K_j (d_j - d0_j) + D_j w_j) + sum_k A_jk sin(w_jk t + phi_jk), with d_j,
+    w_j eq. 12's joint angles and rates, plus ``balance`` times the shank's absolute
+    rate at each ankle (a plantarflexor torque as the body leans forward: damps its
+    rocking on the feet, the "ankle strategy"). The compiled loop's TORQUE controller
+    (:func:`taga_mj.sim.loop.evaluate`) and :class:`PostureHold` both call it."""
+    for j in range(N_JOINT):
+        d = joint_angle(th, j)
+        wj = joint_angle(dth, j)
+        s = 0.0
+        for k in range(A.shape[1]):
+            s += A[j, k] * math.sin(w[j, k] * t + phi[j, k])
+        T[j] = -sign[j] * (K[j] * (d - d0[j]) + D[j] * wj) + s
+    if balance != 0.0:
+        T[5] += balance * dth[B.SHANK_R]
+        T[6] += balance * dth[B.SHANK_L]
+
+
+@kernel
+def hold_torques_once(t: float, th: np.ndarray, dth: np.ndarray, d0: np.ndarray,
+                      K: np.ndarray, D: np.ndarray, sign: np.ndarray, balance: float,
+                      A: np.ndarray, w: np.ndarray, phi: np.ndarray, T: np.ndarray) -> None:
+    """:func:`hold_torques` called from Python (:meth:`PostureHold.__call__`)."""
+    hold_torques(t, th, dth, d0, K, D, sign, balance, A, w, phi, T)
+
+
 def torque_spec(d0=None, K=0.0, D=0.0, sign=None, balance: float = 0.0, A=None, w=None,
                 phi=None) -> dict:
-    """Joint torques as data for the compiled loop (taga_mj.sim.loop.hold_torques):
+    """Joint torques as data for the compiled loop (:func:`hold_torques`):
     T = -sign (K (d - d0) + D w_j) + balance (shank rates at the ankles)
     + sum_k A sin(w t + phi). Omitted parts are zero."""
     z7 = np.zeros(N_JOINT)
@@ -71,3 +113,38 @@ class RandomTorques:
 
     def torque_spec(self) -> dict:
         return torque_spec(A=self.A, w=self.w, phi=self.phi)
+
+
+class PostureHold:
+    """A joint PD holding the joint angles ``d0`` (eq. 12's d_j): T = -s (K (d - d0) + D w)
+    with s = :data:`EXTENSOR_SIGN`, ``balance`` damping the body's rocking on its feet, and
+    ``extra`` seeded random torques added (:func:`hold_torques`). K, D: one value or one
+    per joint [N m/rad, N m s/rad]. The posture hold of the reference engine's
+    invariants (:mod:`taga_mj.analysis.checks`) and of the engines' cross-validation
+    (:mod:`taga_mj.analysis.crossval`)."""
+
+    n_state = 0
+
+    def __init__(self, d0: np.ndarray, K=20000.0, D=50.0, balance: float = 0.0,
+                 extra: RandomTorques | None = None):
+        if extra is not None and not isinstance(extra, RandomTorques):
+            raise TypeError("PostureHold.extra: a RandomTorques (or None)")
+        self.d0 = np.asarray(d0, dtype=float)
+        self.K, self.D, self.balance, self.extra = K, D, float(balance), extra
+
+    def initial_state(self) -> np.ndarray:
+        return _EMPTY.copy()
+
+    def torque_spec(self) -> dict:
+        e = self.extra
+        return torque_spec(self.d0, self.K, self.D, EXTENSOR_SIGN, self.balance,
+                           *((e.A, e.w, e.phi) if e is not None else ()))
+
+    def __call__(self, t, frame, c):
+        sp = self.torque_spec()
+        T = np.zeros(N_JOINT)
+        hold_torques_once(float(t), np.ascontiguousarray(frame.q[B.TH]),
+                          np.ascontiguousarray(frame.qd[B.TH]), sp["d0"], sp["K"], sp["D"],
+                          sp["sign"], sp["balance"], np.ascontiguousarray(sp["A"]),
+                          np.ascontiguousarray(sp["w"]), np.ascontiguousarray(sp["phi"]), T)
+        return T, _EMPTY

@@ -49,10 +49,11 @@ from ..model.body import segments as B
 from ..model.body.coords import CoordArrays, from_inertial, to_inertial
 from ..model.body.dynamics import RefWork, accelerations, new_ref_work, project_velocities
 from ..model.body.ground import ContactLatch, ground_forces, update_latches
-from ..model.body.passive import joint_angle, passive_torques
+from ..model.body.passive import passive_torques
 from ..model.body.segments import N_JOINT, N_Q, N_SEG, BodyArrays, contact_points
 from ..model.frame import BodyFrame
 from ..model.neural.controller import U0, Work, derive, neural_controller, neural_rates
+from ..model.torques import hold_torques
 from .switching import (KINDS, N_SWITCH, TOL_T, crossed_breakpoint, earliest_change,
                         switch_values)
 
@@ -331,23 +332,6 @@ def python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc) -> N
 
 
 @inline_kernel
-def hold_torques(t: float, q: np.ndarray, qd: np.ndarray, m: Model, T_a: np.ndarray) -> None:
-    """TORQUE controller: T = -sign (K (d - d0) + D w) + balance + sum_k A sin(w t + phi),
-    with d, w the joint angles and rates of eq. 12."""
-    th = 2 * N_SEG
-    for j in range(N_JOINT):
-        d = joint_angle(q[th:], j)
-        w = joint_angle(qd[th:], j)
-        s = 0.0
-        for k in range(m.sine_A.shape[1]):
-            s += m.sine_A[j, k] * math.sin(m.sine_w[j, k] * t + m.sine_phi[j, k])
-        T_a[j] = -m.hold_sign[j] * (m.hold_K[j] * (d - m.hold_d0[j]) + m.hold_D[j] * w) + s
-    if m.hold_balance != 0.0:
-        T_a[5] += m.hold_balance * qd[th + B.SHANK_R]
-        T_a[6] += m.hold_balance * qd[th + B.SHANK_L]
-
-
-@inline_kernel
 def body_forces(q: np.ndarray, qd: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
                 m: Model, P: np.ndarray, s: Scratch) -> None:
     """The body at one instant: heel/toe kinematics, ground forces (eq. 11) and passive
@@ -380,7 +364,8 @@ def evaluate(t: float, state: LoopState, m: Model, P: np.ndarray, sched: Schedul
         neural_controller(q, qd, s.pos, s.F_g, x_rest, c, m.body.mass, P, w, s.added, dc)
         copy_into(w.T_a, s.T_a)
     elif m.ctrl_kind == TORQUE:
-        hold_torques(t, q, qd, m, s.T_a)
+        hold_torques(t, q[2 * N_SEG:], qd[2 * N_SEG:], m.hold_d0, m.hold_K, m.hold_D,
+                     m.hold_sign, m.hold_balance, m.sine_A, m.sine_w, m.sine_phi, s.T_a)
     else:
         python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_a, dc)
 

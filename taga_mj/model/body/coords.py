@@ -169,18 +169,12 @@ def angle_matrix() -> np.ndarray:
 
 
 def _length_matrix(geom: B.Geometry) -> np.ndarray:
-    """S (8, 8): c_i - c_pelvis = sum_k S[i, k] u(theta_k) (eq. 13, as body.assemble)."""
+    """S (8, 8): c_i - c_pelvis = sum_k S[i, k] u(theta_k) (eq. 13, :func:`segments.chain_links`)."""
     S = np.zeros((B.N_SEG, B.N_SEG))
-    for j, (a, _, b, _) in enumerate(B.JOINT_SEGMENTS):
-        la, lb = geom.la[j], geom.lb[j]
-        if b == B.PELVIS:        # trunk joint: the HAT sits above the pelvis
-            S[a] = S[b]
-            S[a, b] -= lb
-            S[a, a] -= la
-        else:                    # limbs: b hangs below a
-            S[b] = S[a]
-            S[b, a] += la
-            S[b, b] += lb
+    for t, src, ((s1, k1), (s2, k2)) in B.chain_links(geom):
+        S[t] = S[src]
+        S[t, s1] += k1
+        S[t, s2] += k2
     return S
 
 

@@ -359,6 +359,24 @@ def potential_energy(q: np.ndarray, geom: Geometry) -> float:
 
 # -- assembling a state from the pelvis and the angles (eq. 13) ------------------
 
+def chain_links(geom: Geometry) -> tuple[tuple[int, int, tuple[tuple[int, float],
+                                                                 tuple[int, float]]], ...]:
+    """Eq. 13 walked out from the pelvis, one joint at a time: (segment, the segment it
+    hangs from, ((s1, k1), (s2, k2))) with c_segment = c_from + k1 u(theta_s1) +
+    k2 u(theta_s2). The trunk joint places the HAT above the pelvis (k = -l_p, -l_H2),
+    each limb joint its lower segment below the upper one (k = +l_a, +l_b). Every
+    segment's place follows from one already placed, in this order (:func:`assemble`,
+    :func:`taga_mj.model.body.coords._length_matrix`)."""
+    out = []
+    for j, (a, _, b, _) in enumerate(JOINT_SEGMENTS):
+        la, lb = float(geom.la[j]), float(geom.lb[j])
+        if b == PELVIS:      # the trunk joint: the HAT above the pelvis
+            out.append((a, b, ((b, -lb), (a, -la))))
+        else:                # the limbs: b below a
+            out.append((b, a, ((a, la), (b, lb))))
+    return tuple(out)
+
+
 def assemble(x2: float, y2: float, theta: np.ndarray, dx2: float = 0.0, dy2: float = 0.0,
              dtheta: np.ndarray | None = None, *, geom: Geometry) -> tuple[np.ndarray, np.ndarray]:
     """Positions and velocities of all segments from the pelvis and the 8 angles.
@@ -377,14 +395,9 @@ def assemble(x2: float, y2: float, theta: np.ndarray, dx2: float = 0.0, dy2: flo
     dc = np.zeros((N_SEG, 2))
     c[PELVIS] = (x2, y2)
     dc[PELVIS] = (dx2, dy2)
-    for j, (a, _, b, _) in enumerate(JOINT_SEGMENTS):
-        la, lb = geom.la[j], geom.lb[j]
-        if b == PELVIS:      # the trunk joint: place the HAT above the pelvis
-            c[a] = c[b] - lb * u[b] - la * u[a]
-            dc[a] = dc[b] - lb * du[b] - la * du[a]
-        else:                # the limbs: place b below a
-            c[b] = c[a] + la * u[a] + lb * u[b]
-            dc[b] = dc[a] + la * du[a] + lb * du[b]
+    for t, src, ((s1, k1), (s2, k2)) in chain_links(geom):
+        c[t] = c[src] + k1 * u[s1] + k2 * u[s2]
+        dc[t] = dc[src] + k1 * du[s1] + k2 * du[s2]
     q = np.concatenate([c[:, 0], c[:, 1], theta])
     qd = np.concatenate([dc[:, 0], dc[:, 1], dtheta])
     return q, qd

@@ -55,7 +55,7 @@ import mujoco
 import numpy as np
 
 from ...config.params import Config
-from ...jit import mujoco_timers
+from ...mjlib import mujoco_timers
 from ...model.body import coords as C
 from ...model.body import mjcf
 from ...model.body import segments as B
@@ -140,7 +140,7 @@ class MujocoEngine:
             raise ValueError(f"contact='mujoco' has a flat floor only; terrain "
                              f"'{cfg.ground.terrain}' needs contact='paper'")
         common.check_numerics(cfg.sim, mode, contact if ground else "paper")
-        mujoco_timers()          # MuJoCo's profiling timers off unless asked for (jit.py)
+        mujoco_timers()          # MuJoCo's profiling timers off unless asked for (mjlib.py)
         self.cfg = cfg
         self.mode, self.integrator, self.contact, self.joints = mode, integrator, contact, joints
         mixed = {("mujoco", "mujoco"): "_mjcontact", ("mujoco", "paper"): "_mjground",
