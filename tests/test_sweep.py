@@ -22,6 +22,7 @@ import pytest
 from taga_mj.studies import sweep as S
 from taga_mj.sim.engines.factory import Scheme
 from taga_mj.studies.pool import Workers
+from taga_mj.studies.progress import progress_line
 from taga_mj.errors import ConfigError
 from taga_mj.config.load import load_config
 
@@ -284,7 +285,7 @@ def test_progress_is_one_line_per_tenth_off_a_terminal_and_silent_when_off(tmp_p
 
 
 def test_progress_line_rate_and_eta():
-    line = S.progress_line(done=30, total=40, new=20, elapsed=60.0, errors=2)
+    line = progress_line(done=30, total=40, new=20, elapsed=60.0, errors=2)
     assert line == "sweep [###############.....] 30/40  75.0%  20.0 runs/min  ETA 0:30  2 errors"
 
 

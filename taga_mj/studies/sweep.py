@@ -74,6 +74,7 @@ from ..model.neural.controller import NeuralController
 from ..sim.engines.factory import SCHEME_KEYS, Scheme, record_fields
 from ..sim.simulate import simulate
 from .pool import Point, add_execution_args, check_execution, run_points
+from .progress import Progress
 
 #: Exit status of the command line after Ctrl-C (128 + SIGINT).
 EXIT_INTERRUPTED = 130
@@ -316,6 +317,7 @@ def run_sweep(task: Callable[[Point], Mapping], sweep: Sweep | Mapping[str, Any]
     finished = _finished(sweep.points, runs, retry_errors) if resume else {}
     todo = [p for p in sweep.points if p.id not in finished]
     bar = Progress(len(sweep.points), len(finished), enabled=progress)
+    bar.show()
     results = run_points(task, todo, jobs=jobs, dask=dask)
     try:
         for rec in results:
@@ -472,70 +474,6 @@ def _summarise(out: Path, sweep: Sweep, finished: Mapping[str, dict]) -> dict[st
     write_text(out / "summary.csv", buf.getvalue())
     save_json(out / "summary.json", summary)
     return summary
-
-
-# -- progress ------------------------------------------------------------------------
-
-def _duration(s: float) -> str:
-    s = int(round(s))
-    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
-
-
-def progress_line(done: int, total: int, new: int, elapsed: float, errors: int = 0) -> str:
-    """The progress bar: ``done`` of ``total`` runs, ``new`` of them in ``elapsed``
-    seconds of this session (the rate and the ETA come from those)."""
-    frac = done / total if total else 1.0
-    filled = int(20 * frac)
-    line = f"sweep [{'#' * filled}{'.' * (20 - filled)}] {done}/{total} {100 * frac:5.1f}%"
-    if new > 0 and elapsed > 0:
-        rate = new / elapsed
-        line += f"  {60 * rate:.1f} runs/min  ETA {_duration((total - done) / rate)}"
-    if errors:
-        line += f"  {errors} error{'s' if errors > 1 else ''}"
-    return line
-
-
-class Progress:
-    """A one-line progress bar on ``stream`` (stderr): rewritten in place on a terminal;
-    elsewhere (a log) one line per tenth of the sweep."""
-
-    def __init__(self, total: int, done: int = 0, *, enabled: bool = True, stream=None):
-        self.total, self.done, self.start = total, done, done
-        self.errors = 0
-        self.enabled = enabled
-        self.stream = stream if stream is not None else sys.stderr
-        self.tty = enabled and getattr(self.stream, "isatty", lambda: False)()
-        self.t0 = time.perf_counter()
-        self._tenth = -1
-        self._open = False
-        self._show()
-
-    def update(self, error: bool = False) -> None:
-        self.done += 1
-        self.errors += bool(error)
-        self._show()
-
-    def _show(self) -> None:
-        if not self.enabled:
-            return
-        line = progress_line(self.done, self.total, self.done - self.start,
-                             time.perf_counter() - self.t0, self.errors)
-        if self.tty:
-            self.stream.write(f"\r{line}\x1b[K")
-            self._open = True
-        else:
-            tenth = 10 * self.done // max(self.total, 1)
-            if tenth == self._tenth:
-                return
-            self._tenth = tenth
-            self.stream.write(line + "\n")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self._open:
-            self.stream.write("\n")
-            self.stream.flush()
-            self._open = False
 
 
 # -- command line --------------------------------------------------------------------

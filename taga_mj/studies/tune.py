@@ -140,6 +140,7 @@ from ..sim.engines.mujoco import INTEGRATORS
 from ..sim.simulate import simulate
 from .experiment import Experiment, write_run
 from .pool import Point, Workers, add_execution_args, check_execution, run_points
+from .progress import Progress
 
 EXIT_INTERRUPTED = sweep.EXIT_INTERRUPTED
 OBJECTIVES = ("paper", "human")
@@ -509,45 +510,6 @@ def evaluate(task: Callable, points: Sequence[Point], runs: str | os.PathLike, *
     return [done[p.id] for p in points]
 
 
-# -- progress ----------------------------------------------------------------------------
-
-class Progress:
-    """The search's progress bar on stderr: evaluations done of the budget, rate, ETA,
-    generation and best objective; rewritten at each evaluation on a terminal, one line
-    per generation elsewhere (a log)."""
-
-    def __init__(self, total: int, done: int, *, enabled: bool = True, stream=None):
-        self.total, self.done, self.start = total, done, done
-        self.enabled = enabled
-        self.stream = stream if stream is not None else sys.stderr
-        self.tty = enabled and getattr(self.stream, "isatty", lambda: False)()
-        self.t0 = time.perf_counter()
-        self.errors = 0
-
-    def line(self, generation: int, best: float | None) -> str:
-        bar = sweep.progress_line(self.done, self.total, self.done - self.start,
-                                  time.perf_counter() - self.t0, self.errors)
-        bar = "tune" + bar[len("sweep"):]
-        return bar + f"  gen {generation}" + ("" if best is None else f"  best {best:.6g}")
-
-    def evaluation(self, rec: Mapping, generation: int, best: float | None) -> None:
-        self.done += 1
-        self.errors += rec.get("status") != "ok"
-        if self.tty:
-            self.stream.write(f"\r{self.line(generation, best)}\x1b[K")
-            self.stream.flush()
-
-    def generation(self, generation: int, best: float | None) -> None:
-        if self.enabled and not self.tty:
-            self.stream.write(self.line(generation, best) + "\n")
-            self.stream.flush()
-
-    def close(self) -> None:
-        if self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
 # -- the search ------------------------------------------------------------------------
 
 class Randn:
@@ -650,6 +612,11 @@ def best_of(history: Sequence[Mapping[str, Any]]) -> Mapping[str, Any] | None:
     return min(history, key=lambda e: (e["objective"], e["eval"])) if history else None
 
 
+def _search_state(generation: int, best: Mapping[str, Any] | None) -> str:
+    """What the progress bar adds: the generation and the best objective so far."""
+    return f"  gen {generation}" + ("" if best is None else f"  best {best['objective']:.6g}")
+
+
 def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] = DEFAULT_GROUPS,
          evaluations: int = DEFAULT_EVALUATIONS, seed: int = 1, jobs: int | None = None,
          dask: Any = None, resume: bool = False, popsize: int | None = None,
@@ -730,7 +697,8 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
     command = command_of(settings, out, evaluations, group_text)
     meta = {"command": command, "settings": settings, "evaluations": evaluations,
             "searched": space.describe()}
-    bar = Progress(popsize * (evaluations // popsize), len(history), enabled=progress)
+    bar = Progress(popsize * (evaluations // popsize), len(history), label="tune",
+                   per_tenth=False, enabled=progress)
     best = best_of(history)
     stop: dict[str, Any] = {}
     workers = Workers(jobs, dask)       # one pool (or client) for every generation
@@ -741,8 +709,8 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
             points = [Point(f"eval-{n0 + k:05d}", n0 + k, space.values(x))
                       for k, x in enumerate(X)]
             recs = evaluate(task, points, out / "runs", workers=workers,
-                            on_result=lambda r: bar.evaluation(
-                                r, generation, None if best is None else best["objective"]))
+                            on_result=lambda r: bar.update(
+                                r.get("status") != "ok", _search_state(generation, best)))
             es.tell(X, [objective_of(r) for r in recs])
             history += [entry(generation, r, x) for r, x in zip(recs, X)]
             generation += 1
@@ -751,7 +719,7 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
                                        "es": es, "history": history, "generation": generation,
                                        "wall_s": time.perf_counter() - t_start})
             write_history(out, history, space)
-            bar.generation(generation, best["objective"])
+            bar.log(_search_state(generation, best))
             stop = dict(es.stop())
     except KeyboardInterrupt:
         bar.close()
