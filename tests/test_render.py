@@ -19,7 +19,8 @@ from taga_mj.model.body import segments as B
 from taga_mj.media import render as R
 from taga_mj.model.body.ground import Terrain
 from taga_mj.model.neural.rhythm import NEURONS
-from taga_mj.config.load import load_config
+from taga_mj.analysis.run import Run
+from taga_mj.config.load import config_of_run, load_config
 from taga_mj.config.params import apply_overrides, paper_config
 
 GL_OK, GL_WHY = R.gl_available()
@@ -63,7 +64,7 @@ def test_frame_count():
     assert R.frame_count(0.02, 30, 1.0) == 0
 
 
-def _synthetic_run(n: int = 801, dt: float = 0.005) -> R.Run:
+def _synthetic_run(n: int = 801, dt: float = 0.005) -> Run:
     t = np.arange(n) * dt
     q = np.outer(t, np.arange(1, 25, dtype=float))          # linear in t
     F = np.zeros((n, 4, 2))
@@ -73,7 +74,7 @@ def _synthetic_run(n: int = 801, dt: float = 0.005) -> R.Run:
     for i in range(len(NEURONS)):                           # neuron i fires in [0.2 i, 0.2 i + 0.1)
         u[(t >= 0.2 * i) & (t < 0.2 * i + 0.1), i] = 2.0
     s_g[t >= 1.0, 2] = 1.0                                  # state 3 from t = 1 s
-    return R.Run(paper_config(), t, q, F, u, s_g, {})
+    return Run({"t": t, "q": q, "F_g": F, "u": u, "s_g": s_g}, {}, paper_config())
 
 
 def test_sampler_interpolates_linearly_and_holds_states():
@@ -181,9 +182,17 @@ def test_render_refuses_bad_arguments_before_any_work(tmp_path, capsys):
     assert not (tmp_path / "v.mp4").exists()
 
 
+def test_a_video_reads_only_its_arrays_of_the_stored_run(shared_short_run_dir):
+    """load_video_run: analysis.run's reader, asked for VIDEO_ARRAYS alone."""
+    run = R.load_video_run(shared_short_run_dir)
+    assert set(run.arrays) == set(R.VIDEO_ARRAYS)           # the short walk has u and s_g
+    assert run.q.shape == (len(run.t), 24) and run.F_g.shape == (len(run.t), 4, 2)
+    assert run.get("qd") is None and run.cfg.name == run.metrics["config"]["name"]
+
+
 def test_config_of_run_round_trips():
     cfg = load_config("default")
-    assert R.config_of_run({"config": cfg.to_dict()}) == cfg
+    assert config_of_run({"config": cfg.to_dict()}) == cfg
 
 
 def test_view_without_a_display_says_so(monkeypatch, capsys):

@@ -8,7 +8,7 @@ import json
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -23,6 +23,8 @@ from .gait import nan_to_none, run_metrics
 
 #: The files of a run folder (:func:`write_run`, read by :func:`taga_mj.analysis.run.load_run`).
 RUN_FILES = ("metrics.json", "trajectory.npz", "state.npz")
+#: The arrays every trajectory holds (:func:`load_run` refuses a file without one).
+REQUIRED_ARRAYS = ("t", "q", "qd", "F_g")
 
 
 def write_run(out, res: SimResult, cfg: Config, **info) -> dict:
@@ -66,9 +68,24 @@ class Run:
     def __contains__(self, k: str) -> bool:
         return k in self.arrays
 
+    def get(self, k: str) -> np.ndarray | None:
+        """The array ``k``, or None where the run has none (``u``, ``s_g``: no neural
+        controller)."""
+        return self.arrays.get(k)
+
     @property
     def t(self) -> np.ndarray:
         return self.arrays["t"]
+
+    @property
+    def q(self) -> np.ndarray:
+        """(n, 24) inertial coordinates (x, y, theta of the 8 segments)."""
+        return self.arrays["q"]
+
+    @property
+    def F_g(self) -> np.ndarray:
+        """(n, 4, 2) ground forces, order :data:`taga_mj.model.body.segments.CONTACTS`."""
+        return self.arrays["F_g"]
 
     @property
     def theta(self) -> np.ndarray:
@@ -94,8 +111,10 @@ class Run:
         return self.cfg.sim.dt
 
 
-def load_run(run_dir: str | Path) -> Run:
-    """Read ``run_dir/trajectory.npz`` and ``run_dir/metrics.json``."""
+def load_run(run_dir: str | Path, keys: Sequence[str] | None = None) -> Run:
+    """Read ``run_dir/trajectory.npz`` and ``run_dir/metrics.json``: every array, or only
+    those of ``keys`` that the file holds (a video reads a few of them); the file must
+    hold :data:`REQUIRED_ARRAYS` either way."""
     run_dir = Path(run_dir)
     for f in ("trajectory.npz", "metrics.json"):
         if not (run_dir / f).exists():
@@ -103,12 +122,13 @@ def load_run(run_dir: str | Path) -> Run:
                                     f"`taga-mj walk --out {run_dir}`")
     try:
         with np.load(run_dir / "trajectory.npz") as z:
-            arrays = {k: z[k] for k in z.files}
+            names = z.files
+            arrays = {k: z[k] for k in names if keys is None or k in keys}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
         raise ConfigError(f"{run_dir / 'trajectory.npz'}: not a readable .npz file (truncated "
                           f"or damaged? {e})") from None
-    for k in ("t", "q", "qd", "F_g"):
-        if k not in arrays:
+    for k in REQUIRED_ARRAYS:
+        if k not in names:
             raise ConfigError(f"{run_dir / 'trajectory.npz'}: not a taga-mj trajectory (no "
                               f"'{k}'; write one with taga-mj walk)")
     try:

@@ -45,7 +45,6 @@ import os
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, NamedTuple, Sequence
 
@@ -53,7 +52,7 @@ import mujoco
 import numpy as np
 
 from ..analysis.gait import current_global_state
-from ..config.load import config_of_run
+from ..analysis.run import Run, load_run
 from ..config.params import Config
 from ..errors import ConfigError
 from ..files import atomic_write
@@ -169,44 +168,19 @@ def gl_available() -> tuple[bool, str]:
 
 # -- the run ---------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class Run:
-    """The parts of a run directory a video needs.
-
-    Attributes:
-      cfg: the run's configuration (rebuilt from ``metrics.json``).
-      t: (n,) record times [s]; q: (n, 24) inertial coordinates;
-      F_g: (n, 4, 2) ground forces, order body.CONTACTS;
-      u: (n, 14) neuron inner states, or None (no neural controller);
-      s_g: (n, 6) global states, or None.
-      metrics: the rest of metrics.json (status, message, ...).
-    """
-
-    cfg: Config
-    t: np.ndarray
-    q: np.ndarray
-    F_g: np.ndarray
-    u: np.ndarray | None
-    s_g: np.ndarray | None
-    metrics: dict[str, Any]
+#: The arrays of ``trajectory.npz`` a video reads (:func:`taga_mj.analysis.run.load_run`):
+#: q, F_g, and the neurons' u and the global states s_g where the run has them.
+VIDEO_ARRAYS = ("t", "q", "F_g", "u", "s_g")
 
 
-def load_run(run_dir: str | os.PathLike) -> Run:
-    """Read ``DIR/metrics.json`` and the arrays of ``DIR/trajectory.npz`` a video uses."""
-    d = Path(run_dir)
-    for name in ("metrics.json", "trajectory.npz"):
-        if not (d / name).is_file():
-            raise FileNotFoundError(f"{d / name} does not exist; make it with "
-                                    f"`taga-mj walk --out {d}`")
-    metrics = json.loads((d / "metrics.json").read_text())
-    cfg = config_of_run(metrics)
-    with np.load(d / "trajectory.npz") as a:      # only these keys are read from the file
-        t, q, F_g = a["t"], a["q"], a["F_g"]
-        u = a["u"] if "u" in a.files else None
-        s_g = a["s_g"] if "s_g" in a.files else None
-    if len(t) < 2:
-        raise ValueError(f"{d / 'trajectory.npz'} has {len(t)} sample(s); a video needs two")
-    return Run(cfg, t, q, F_g, u, s_g, {k: v for k, v in metrics.items() if k != "config"})
+def load_video_run(run_dir: str | os.PathLike) -> Run:
+    """The run in ``run_dir`` (:func:`taga_mj.analysis.run.load_run`, the arrays of
+    :data:`VIDEO_ARRAYS`); ValueError when it has fewer than two samples."""
+    run = load_run(run_dir, keys=VIDEO_ARRAYS)
+    if len(run.t) < 2:
+        raise ValueError(f"{Path(run_dir) / 'trajectory.npz'} has {len(run.t)} sample(s); "
+                         "a video needs two")
+    return run
 
 
 def frame_count(span: float, fps: float, speed: float) -> int:
@@ -221,7 +195,7 @@ class Sampler:
 
     def __init__(self, run: Run):
         self.t = run.t
-        self.q, self.F_g, self.u, self.s_g = run.q, run.F_g, run.u, run.s_g
+        self.q, self.F_g, self.u, self.s_g = run.q, run.F_g, run.get("u"), run.get("s_g")
 
     def _bracket(self, tf: float) -> tuple[int, float]:
         t = self.t
@@ -614,7 +588,7 @@ def render(run_dir: str | os.PathLike, out_file: str | os.PathLike, width: int =
                          "and at least 16 (H.264 with 4:2:0 chroma)")
     if not (fps > 0 and speed > 0 and window > 0):
         raise ValueError(f"fps {fps:g}, speed {speed:g}, window {window:g}: each must be > 0")
-    run = load_run(run_dir)
+    run = load_video_run(run_dir)
     t0, t1 = float(run.t[0]), float(run.t[-1])
     a = t0 if start is None else float(start)
     b = t1 if duration is None else a + float(duration)
@@ -672,7 +646,8 @@ def _render(run: Run, out: Path, width, height, fps, speed, overlay, progress, t
     say = _say(progress)
     model, data, coords, terrain, body_weight, contact_geoms, floor_group = scene_parts(run.cfg)
 
-    with_strip = overlay and run.u is not None
+    u = run.get("u")
+    with_strip = overlay and u is not None
     h_view = height
     if with_strip:
         h_view = height - 2 * round(height * STRIP_FRACTION / 2)
@@ -686,7 +661,7 @@ def _render(run: Run, out: Path, width, height, fps, speed, overlay, progress, t
     sampler = Sampler(run)
     strip = None
     if with_strip:
-        vmax = float(np.max(f(run.u))) if run.u.size else 1.0
+        vmax = float(np.max(f(u))) if u.size else 1.0
         strip = Strip(width, height - h_view, vmax, window=window, speed=speed)
 
     mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
