@@ -5,12 +5,28 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from taga_mj.model.body import segments as B
 from taga_mj.model.body.segments import CONTACTS
-from taga_mj.analysis.gait import (current_global_state, cycle_visits_states_in_order, foot_events,
-                                   gait_metrics)
+from taga_mj.analysis.gait import (CONTACT_SIDE, FEET, SIDES, current_global_state,
+                                   cycle_visits_states_in_order, foot_events, gait_metrics,
+                                   side_segment)
 
 H = {s: CONTACTS.index(f"heel_{s}") for s in "rl"}
 T_ = {s: CONTACTS.index(f"toe_{s}") for s in "rl"}
+
+
+def test_the_sides_read_the_bodys_contact_table():
+    """gait's feet (heel, toe) per side come from segments.CONTACT_FOOT and CONTACT_IS_HEEL
+    and agree with the points' names; each point's side is its foot's."""
+    assert SIDES == ("r", "l")
+    assert FEET == {s: (H[s], T_[s]) for s in SIDES} == {"r": (0, 2), "l": (1, 3)}
+    for s in SIDES:
+        heel, toe = FEET[s]
+        foot = side_segment("foot", s)
+        assert B.CONTACT_FOOT[heel] == B.CONTACT_FOOT[toe] == foot == B.SEGMENTS.index(f"foot_{s}")
+        assert B.CONTACT_IS_HEEL[heel] and not B.CONTACT_IS_HEEL[toe]
+    assert CONTACT_SIDE == tuple(name[-1] for name in CONTACTS)
+    assert side_segment("thigh", "l") == B.THIGH_L and side_segment("shank", "r") == B.SHANK_R
 
 
 def synthetic(period=1.1, stance=0.62, speed=1.2, duration=30.0, dt=0.001, toe_first=False,

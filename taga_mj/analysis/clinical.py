@@ -48,6 +48,7 @@ import numpy as np
 
 from ..config.params import Config
 from ..model.body import segments as B
+from .gait import FEET, SIDES, side_segment
 
 
 #: Clinical sign of each joint's moment relative to the paper's extensor-positive
@@ -56,10 +57,9 @@ CLINICAL_MOMENT_SIGN: dict[str, float] = {"trunk": 1.0, "hip": -1.0, "knee": 1.0
 MOMENT_POSITIVE: dict[str, str] = {"trunk": "extensor", "hip": "flexor", "knee": "extensor",
                                    "ankle": "plantarflexor"}
 
-_SIDE_SEG = {"r": {"thigh": B.THIGH_R, "shank": B.SHANK_R, "foot": B.FOOT_R},
-             "l": {"thigh": B.THIGH_L, "shank": B.SHANK_L, "foot": B.FOOT_L}}
-_HEEL = {"r": B.CONTACTS.index("heel_r"), "l": B.CONTACTS.index("heel_l")}
-_TOE = {"r": B.CONTACTS.index("toe_r"), "l": B.CONTACTS.index("toe_l")}
+#: Each side's leg segments (:func:`taga_mj.analysis.gait.side_segment`).
+_SIDE_SEG = {s: {part: side_segment(part, s) for part in ("thigh", "shank", "foot")}
+             for s in SIDES}
 
 
 def neutral_foot_angle(cfg: Config) -> float:
@@ -125,7 +125,7 @@ def foot_grf(F_g: np.ndarray, weight: float) -> dict[str, np.ndarray]:
     """Ground reaction force of each foot (heel + toe) in body weights, from F_g
     (n, 4, 2): {"r": (n, 2), "l": (n, 2)}, columns fore-aft (+forward), vertical."""
     F = np.asarray(F_g, dtype=float)
-    return {s: (F[:, _HEEL[s]] + F[:, _TOE[s]]) / weight for s in ("r", "l")}
+    return {s: (F[:, FEET[s][0]] + F[:, FEET[s][1]]) / weight for s in SIDES}
 
 
 def leg_length(cfg: Config) -> float:

@@ -119,6 +119,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import gait
+from .gait import CONTACT_SIDE, FEET
 from ..config.load import load_config
 from ..config.params import Config, apply_overrides
 from ..errors import ConfigError
@@ -134,12 +135,9 @@ from ..sim.engines.factory import Scheme
 from ..sim.simulate import Runner, fall_reason, settled_state
 from ..sim.state import SimState
 
-HEEL_R = B.CONTACTS.index("heel_r")
-TOE_R = B.CONTACTS.index("toe_r")
-#: The feet: the (heel, toe) indices in CONTACTS of each side (gait's sides).
-FEET: dict[str, tuple[int, int]] = {"r": (HEEL_R, TOE_R),
-                                    "l": (B.CONTACTS.index("heel_l"), B.CONTACTS.index("toe_l"))}
-_SIDE = {k: side for side, pts in FEET.items() for k in pts}
+#: The right heel and toe (the section's foot): their indices in CONTACTS
+#: (:data:`taga_mj.analysis.gait.FEET`, each side's heel and toe).
+HEEL_R, TOE_R = FEET["r"]
 #: The body part of z: qpos without rootx, then qvel.
 QPOS_KEPT: tuple[int, ...] = tuple(i for i in range(C.NQ) if i != C.IX)
 N_BODY = len(QPOS_KEPT) + C.NQ
@@ -327,7 +325,7 @@ class _Stride:
                     continue
                 touched = np.flatnonzero(loaded[i] & ~loaded[i - 1]).tolist()
                 for k in touched:
-                    self.unloaded[_SIDE[k]] = False
+                    self.unloaded[CONTACT_SIDE[k]] = False
                 if touched and te > self.t_restart + 1.5 * dt:   # not the restart's own latch
                     self._touchdown(snap, te, touched)
                     break

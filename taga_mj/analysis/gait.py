@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.body.segments import CONTACTS, PELVIS, X
+from ..model.body.segments import CONTACT_FOOT, CONTACT_IS_HEEL, CONTACTS, PELVIS, SEGMENTS, X
 
 TRANSIENT_S = 10.0
 #: Below this mean forward speed over the last 5 s a run that did not fall is "stalled".
@@ -34,8 +34,28 @@ STALL_SPEED = 0.2
 STALL_WINDOW_S = 5.0
 CV_STRIDES = 10
 
-_HEEL = {"r": CONTACTS.index("heel_r"), "l": CONTACTS.index("heel_l")}
-_TOE = {"r": CONTACTS.index("toe_r"), "l": CONTACTS.index("toe_l")}
+#: The sides of the gait events, right then left (the suffixes of the body's segments).
+SIDES: tuple[str, ...] = ("r", "l")
+
+
+def side_segment(part: str, side: str) -> int:
+    """The index of the body segment ``part`` (thigh, shank, foot) of ``side``
+    (:data:`taga_mj.model.body.segments.SEGMENTS`)."""
+    return SEGMENTS.index(f"{part}_{side}")
+
+
+def _point(side: str, heel: bool) -> int:
+    foot = side_segment("foot", side)
+    return next(k for k in range(len(CONTACTS))
+                if CONTACT_FOOT[k] == foot and CONTACT_IS_HEEL[k] == heel)
+
+
+#: Each side's (heel, toe): their indices in CONTACTS, read off the body's own table
+#: (:data:`~taga_mj.model.body.segments.CONTACT_FOOT`, ``CONTACT_IS_HEEL``).
+FEET: dict[str, tuple[int, int]] = {s: (_point(s, True), _point(s, False)) for s in SIDES}
+#: The side of each contact point, order CONTACTS.
+CONTACT_SIDE: tuple[str, ...] = tuple(next(s for s in SIDES if k in FEET[s])
+                                      for k in range(len(CONTACTS)))
 
 
 @dataclass(frozen=True)
@@ -70,8 +90,9 @@ def loaded_from_events(initial: np.ndarray, events: np.ndarray, t: np.ndarray) -
 
 def foot_contact(loaded: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
     """(foot in contact, heel loaded), each (n,) bool, from (n, 4) loaded flags."""
-    heel = loaded[:, _HEEL[side]]
-    toe = loaded[:, _TOE[side]]
+    heel_k, toe_k = FEET[side]
+    heel = loaded[:, heel_k]
+    toe = loaded[:, toe_k]
     return heel | toe, heel
 
 
@@ -170,15 +191,15 @@ def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray,
         t = tf
     else:
         loaded = loaded_from_forces(F_g)
-    ev = {s: foot_events(t, loaded, s) for s in ("r", "l")}
+    ev = {s: foot_events(t, loaded, s) for s in SIDES}
     r_strikes = ev["r"].strike_idx
     # each strike's time: the heel's own touchdown event where the run has one (off the
     # grid with located switching, taga_mj.sim.switching), else the grid time
     t_strike = t.copy()
     if contact_events is not None:
-        for side, heel in (("r", 0), ("l", 1)):
+        for side in SIDES:
             idx = ev[side].strike_idx
-            t_strike[idx] = strike_times(t[idx], contact_events, heel, dt)
+            t_strike[idx] = strike_times(t[idx], contact_events, FEET[side][0], dt)
     cycles = [(a, b) for a, b in zip(r_strikes[:-1], r_strikes[1:])]
     if t_end > transient:
         steady = [(a, b) for a, b in cycles if t[a] >= transient]
@@ -221,7 +242,7 @@ def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray,
         else:
             out["step_time_left_s"] = out["step_time_right_s"] = out["step_asymmetry"] = None
         t_lo, t_hi = t[steady[0][0]], t[steady[-1][1]]
-        hf = [h for s in ("r", "l") for tt, h in zip(ev[s].strike_t, ev[s].heel_first)
+        hf = [h for s in SIDES for tt, h in zip(ev[s].strike_t, ev[s].heel_first)
               if t_lo <= tt <= t_hi]
         out["heel_first"] = bool(len(hf) > 0 and all(hf))
     else:
