@@ -48,6 +48,7 @@ import numpy as np
 
 from ..config.params import Config
 from ..model.body import segments as B
+from ..model.body.passive import joint_angles
 from .gait import FEET, SIDES, side_segment
 
 
@@ -86,17 +87,28 @@ def segment_angles(theta: np.ndarray, cfg: Config) -> dict[str, np.ndarray]:
     return out
 
 
+def relative_angles(theta: np.ndarray) -> np.ndarray:
+    """(..., 7) the joint angles d_j of eq. 12 (:func:`taga_mj.model.body.passive.joint_angles`)
+    of inertial angles theta (..., 8), at every instant."""
+    th = np.asarray(theta, dtype=float)
+    flat = th.reshape(-1, B.N_SEG)
+    d = np.array([joint_angles(x) for x in flat]).reshape(th.shape[:-1] + (B.N_JOINT,))
+    return d
+
+
 def clinical_joint_angles(theta: np.ndarray, cfg: Config) -> dict[str, np.ndarray]:
     """Clinical joint angles [deg] from inertial angles theta (..., 8): trunk (flexion),
-    hip_r/l (flexion), knee_r/l (flexion), ankle_r/l (dorsiflexion)."""
-    th = np.asarray(theta, dtype=float)
+    hip_r/l (flexion), knee_r/l (flexion), ankle_r/l (dorsiflexion): eq. 12's d_j
+    (:func:`relative_angles`) with the signs and offset of the module docstring."""
+    d = relative_angles(theta)
     deg = np.degrees
     a0 = cfg.passive.ankle_neutral
-    out = {"trunk": deg(th[..., B.HAT] - th[..., B.PELVIS])}
-    for s, seg in _SIDE_SEG.items():
-        out[f"hip_{s}"] = deg(th[..., B.PELVIS] - th[..., seg["thigh"]])
-        out[f"knee_{s}"] = deg(th[..., seg["shank"]] - th[..., seg["thigh"]])
-        out[f"ankle_{s}"] = deg(th[..., seg["shank"]] - th[..., seg["foot"]] - a0)
+    j = B.JOINTS.index
+    out = {"trunk": deg(d[..., j("trunk")])}
+    for s in SIDES:
+        out[f"hip_{s}"] = deg(d[..., j(f"hip_{s}")])
+        out[f"knee_{s}"] = deg(-d[..., j(f"knee_{s}")])
+        out[f"ankle_{s}"] = deg(d[..., j(f"ankle_{s}")] - a0)
     return out
 
 
