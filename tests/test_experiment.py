@@ -50,6 +50,24 @@ def test_bad_experiment_refused_naming_the_key(data, key):
         E.from_dict({**BASE, **data})
 
 
+def test_a_push_is_a_schedule_pulse_timed_from_its_start():
+    """A push holds its sim.schedule.Pulse (from 0 to its length; an impulse made a force
+    by schedule.impulse_pulse), started at its time by applied; the pulse's own checks
+    name the push."""
+    from taga_mj.sim.schedule import Pulse
+    exp = E.from_dict({**BASE, "push": [
+        {"segment": "hat", "impulse": [4.0, -1.0], "length": 0.2, "torque": 1.5, "at": 3.0},
+        {"segment": "pelvis", "force": [30.0, 0.0], "phase": 20.0, "after": 2.0}]})
+    a, b = exp.pushes
+    assert a.pulse == Pulse("hat", 0.0, 0.2, 20.0, -5.0, 1.5) and a.pulse.impulse == (4.0, -1.0)
+    assert (a.at, a.phase, a.after) == (3.0, None, 0.0)
+    assert b.pulse == Pulse("pelvis", 0.0, 0.1, 30.0, 0.0, 0.0) and b.phase == 20.0
+    assert a.applied(3.0) == Pulse("hat", 3.0, 3.2, 20.0, -5.0, 1.5)
+    assert E.schedule_of(exp, [3.0, 4.5]).pulses == (a.applied(3.0), b.applied(4.5))
+    with pytest.raises(ConfigError, match=re.escape("push[1]: segment 'arm'; choose one of hat")):
+        E.from_dict({**BASE, "push": [{"segment": "arm", "force": [1, 0], "at": 1.0}]})
+
+
 def test_unknown_experiment_and_bad_toml(tmp_path):
     with pytest.raises(ConfigError, match="unknown experiment"):
         E.load("no-such-experiment")

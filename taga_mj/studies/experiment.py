@@ -92,7 +92,7 @@ from ..model.body import segments as B
 from ..model.neural.controller import NeuralController
 from ..model.neural.rhythm import NEURONS
 from ..sim.engines.factory import Scheme
-from ..sim.schedule import PeriodicInput, Pulse, Schedule
+from ..sim.schedule import PeriodicInput, Pulse, Schedule, compile_schedule, impulse_pulse
 from ..sim.simulate import concatenate, read_state, settled_state, simulate
 from .sweep import Sweep
 
@@ -108,22 +108,20 @@ TERRAIN_KEYS = ("kind", "slope", "amplitude", "wavelength", "x0", "seed", "heigh
 
 @dataclass(frozen=True)
 class Push:
-    """A force pulse (F_x, F_y) [N] and clockwise torque [N m] on ``segment`` for
-    ``length`` s, at time ``at`` or at ``phase`` percent of the cycle after the first
+    """A force pulse (a :class:`taga_mj.sim.schedule.Pulse`: force (F_x, F_y) [N] and
+    clockwise torque [N m] on a segment, its times counted from the push's start: t_on 0,
+    t_off its length) at time ``at`` or at ``phase`` percent of the cycle after the first
     right heel strike at or after ``after``."""
 
-    segment: str
-    fx: float
-    fy: float
-    length: float = 0.1
-    torque: float = 0.0
+    pulse: Pulse
     at: float | None = None
     phase: float | None = None
     after: float = 0.0
 
-    @property
-    def impulse(self) -> tuple[float, float]:
-        return self.fx * self.length, self.fy * self.length
+    def applied(self, t: float) -> Pulse:
+        """The pulse of the push started at time ``t``."""
+        return dataclasses.replace(self.pulse, t_on=t + self.pulse.t_on,
+                                   t_off=t + self.pulse.t_off)
 
 
 @dataclass(frozen=True)
@@ -261,16 +259,19 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         if not isinstance(p, dict):
             raise ConfigError(f"{where}: expected a table ([[push]])")
         _check_table(where, p, _PUSH)
-        if "segment" not in p or p["segment"] not in B.SEGMENTS:
-            raise ConfigError(f"{where}.segment: {p.get('segment')!r}; choose one of "
-                              f"{', '.join(B.SEGMENTS)}")
         length = _positive(f"{where}.length", p.get("length", 0.1))
         if ("impulse" in p) == ("force" in p):
             raise ConfigError(f"{where}: give exactly one of impulse [N s] or force [N]")
-        fx, fy = (_pair(f"{where}.impulse", p["impulse"]) if "impulse" in p else
-                  _pair(f"{where}.force", p["force"]))
+        segment = p.get("segment")
         if "impulse" in p:
-            fx, fy = fx / length, fy / length
+            pulse = impulse_pulse(segment, 0.0, _pair(f"{where}.impulse", p["impulse"]), length)
+        else:
+            pulse = Pulse(segment, 0.0, length, *_pair(f"{where}.force", p["force"]))
+        pulse = dataclasses.replace(pulse, torque=float(p.get("torque", 0.0)))
+        try:
+            compile_schedule(Schedule(pulses=(pulse,)))       # the pulse's own checks
+        except ConfigError as e:
+            raise ConfigError(f"{where}: {str(e).removeprefix('pulse 1: ')}") from None
         if ("at" in p) == ("phase" in p):
             raise ConfigError(f"{where}: give exactly one of at [s] or phase [% of the cycle]")
         if "phase" in p and not 0.0 <= p["phase"] < 100.0:
@@ -279,8 +280,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         if not 0.0 <= t < duration:
             raise ConfigError(f"{where}: time {t:g} s must be within the duration [0, "
                               f"{duration:g}) s")
-        pushes.append(Push(p["segment"], fx, fy, length, float(p.get("torque", 0.0)),
-                           None if "at" not in p else float(p["at"]),
+        pushes.append(Push(pulse, None if "at" not in p else float(p["at"]),
                            None if "phase" not in p else float(p["phase"]),
                            float(p.get("after", 0.0))))
     loads = []
@@ -433,9 +433,16 @@ def push_times(exp: Experiment, strikes: np.ndarray, period: float) -> list[floa
 
 
 def schedule_of(exp: Experiment, times: list[float]):
-    pulses = tuple(Pulse(p.segment, t, t + p.length, p.fx, p.fy, p.torque)
-                   for p, t in zip(exp.pushes, times))
+    pulses = tuple(p.applied(t) for p, t in zip(exp.pushes, times))
     return Schedule(pulses=pulses, u0=exp.u0, periodic=exp.periodic)
+
+
+def _applied_push(push: Push, t: float) -> dict[str, Any]:
+    """The summary's record of ``push`` started at ``t``."""
+    pulse, on = push.pulse, push.applied(t)
+    return {"segment": pulse.segment, "t_on": on.t_on, "t_off": on.t_off,
+            "force_N": [pulse.fx, pulse.fy], "impulse_Ns": list(pulse.impulse),
+            "torque_Nm": pulse.torque, "phase_pct": push.phase}
 
 
 def loaded_config(cfg: Config, loads: tuple[Load, ...]) -> Config:
@@ -519,10 +526,7 @@ def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]
         "set": exp.sets, "start": exp.start, "duration_s": exp.duration,
         "engine": exp.scheme.as_dict(),
         "applied": {
-            "pushes": [{"segment": p.segment, "t_on": t, "t_off": t + p.length,
-                        "force_N": [p.fx, p.fy], "impulse_Ns": list(p.impulse),
-                        "torque_Nm": p.torque, "phase_pct": p.phase}
-                       for p, t in zip(exp.pushes, times)],
+            "pushes": [_applied_push(p, t) for p, t in zip(exp.pushes, times)],
             "loads": [dataclasses.asdict(ld) for ld in exp.loads],
             "terrain": exp.terrain, "u0": [list(r) for r in exp.u0],
             "periodic": [{**dataclasses.asdict(p), "neurons": list(p.neurons),
