@@ -206,22 +206,57 @@ def test_mujoco_joint_limits_push_like_eq12(cfg):
                     assert T_mj == pytest.approx(T_12, rel=0.01), (name, bound)
 
 
-def test_mujoco_frame_from_sensors_equals_mujocos_own_readouts():
+def _contact_forces_by_api(e: MujocoEngine) -> np.ndarray:
+    """(4, 2) MuJoCo's contact forces (F_x, F_y) on heels and toes (order CONTACTS) from
+    the last mj_forward: mj_contactForce of each contact, in the world frame, summed per
+    point (the other readout of what the loop reads from the grf_* sensors)."""
+    m, d = e.model, e.data
+    point = {m.geom(s).id: k for k, s in enumerate(mjcf.CONTACT_SITES)}
+    F, f6 = np.zeros((len(B.CONTACTS), 2)), np.zeros(6)
+    for i in range(d.ncon):
+        con = d.contact[i]
+        k = point.get(int(con.geom2), point.get(int(con.geom1)))
+        if k is None or con.efc_address < 0:
+            continue
+        mujoco.mj_contactForce(m, d, i, f6)
+        fw = con.frame.reshape(3, 3).T @ f6[:3]             # on geom2, world frame
+        if int(con.geom2) not in point:
+            fw = -fw
+        F[k] += (fw[0], fw[2])
+    return F
+
+
+def _limit_torques_by_api(e: MujocoEngine) -> np.ndarray:
+    """(7,) MuJoCo's joint damping and limit torques as T_p (extensor positive) from the
+    last mj_forward: J^T efc_force of the limit rows plus damping and springs, through
+    each motor's gear (the other readout of the loop's limit_* sensors)."""
+    m, d = e.model, e.data
+    lim = np.zeros(m.nv)
+    if d.nefc:
+        f = np.where(d.efc_type == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT, d.efc_force, 0.0)
+        mujoco.mj_mulJacTVec(m, d, lim, f)
+    return e.gear * (d.qfrc_damper + d.qfrc_spring + lim)[e.hinge_dof]
+
+
+def test_the_loops_mujoco_contact_records_equal_mujocos_own_readouts():
     """The compiled loop reads MuJoCo's contact forces and limit torques from the MJCF's
-    sensors (grf_*, limit_*); at states of a walk on MuJoCo's contact they equal
-    mj_contactForce summed per point and J^T efc_force of the limit rows plus damping."""
+    sensors (grf_*, limit_*; loop.mujoco_frame): the F_g and T_p a walk on MuJoCo's
+    contact records at a step equal mj_contactForce summed per point and J^T efc_force
+    of the limit rows plus damping, from mj_forward at that step's state with the joint
+    torques then on the motors (the previous step's T_a) and no applied forces."""
     from taga_mj.model.neural.controller import NeuralController
-    from taga_mj.config.load import load_config
-    from taga_mj.sim.simulate import simulate
     cfg = load_config("mujoco")
     e = MujocoEngine(cfg, contact="mujoco")
-    r = simulate(e, NeuralController(cfg), 3.0, record_dt=0.25)
-    for k in range(1, len(r.t)):
-        q, qd = r.q[k], r.qd[k]
-        fr = e.frame(q, qd, r.final.latch)
-        F, T = fr.F_g, fr.T_p
-        assert np.allclose(F, e.contact_forces(), rtol=1e-9, atol=1e-9)
-        assert np.allclose(T, e.passive_from_data(), rtol=1e-9, atol=1e-9)
+    r = simulate(e, NeuralController(cfg), 3.0, record_dt=cfg.sim.dt)   # every step
+    assert len(r.t) > 1000
+    m, d = e.model, e.data
+    for k in range(1, len(r.t) - 1, 250):
+        d.qpos[:], d.qvel[:] = e.coords.from_inertial(r.q[k], r.qd[k])
+        d.ctrl[:] = r.T_a[k - 1]
+        d.xfrc_applied[:] = 0.0
+        mujoco.mj_forward(m, d)
+        assert np.allclose(r.F_g[k], _contact_forces_by_api(e), rtol=1e-9, atol=1e-9), k
+        assert np.allclose(r.T_p[k], _limit_torques_by_api(e), rtol=1e-9, atol=1e-9), k
     assert np.abs(r.F_g[:, :, 1]).max() > 100.0          # the contact carried the body
 
 

@@ -180,14 +180,12 @@ class MujocoEngine:
             raise RuntimeError("taga8.xml actuators are not in body.JOINTS order")
         self.gear = m.actuator_gear[self._act, 0].copy()      # sign of each joint's motor
         self.hinge_dof = np.array([m.joint(j).dofadr[0] for j in B.JOINTS], dtype=np.int64)
-        self._contact_geom = {m.geom(s).id: k for k, s in enumerate(mjcf.CONTACT_SITES)}
         self._cfrc_child = np.array([m.body(B.SEGMENTS[a] if C.SEGMENT_HINGE[B.SEGMENTS[a]] == j
                                             else B.SEGMENTS[b]).id
                                      for (a, _, b, _), j in zip(B.JOINT_SEGMENTS, B.JOINTS)])
         # force on joint j's upper segment a = +cfrc_int of the child if the child is a.
         self._cfrc_sign = np.array([1.0 if C.SEGMENT_HINGE[B.SEGMENTS[a]] == j else -1.0
                                     for (a, _, b, _), j in zip(B.JOINT_SEGMENTS, B.JOINTS)])
-        self._f6 = np.zeros(6)
         self.body_arrays = self.geom.arrays()
         self.seg_body = np.array([m.body(name).id for name in B.SEGMENTS], dtype=np.int64)
         self._runners: dict = {}
@@ -243,34 +241,6 @@ class MujocoEngine:
     def step(self, st: SimState, controller: Controller) -> SimState:
         """Advance ``st`` by one step of ``dt`` (in place; returns it), in the one loop."""
         return common.step(self, st, controller)
-
-    def contact_forces(self) -> np.ndarray:
-        """(4, 2) MuJoCo's contact forces (F_x, F_y) on heels and toes (order
-        body.CONTACTS), from the last ``mj_forward``."""
-        m, d = self.model, self.data
-        F = np.zeros((len(B.CONTACTS), 2))
-        for i in range(d.ncon):
-            con = d.contact[i]
-            k = self._contact_geom.get(int(con.geom2), self._contact_geom.get(int(con.geom1)))
-            if k is None or con.efc_address < 0:
-                continue
-            mujoco.mj_contactForce(m, d, i, self._f6)
-            fw = con.frame.reshape(3, 3).T @ self._f6[:3]     # on geom2, world frame
-            if int(con.geom2) not in self._contact_geom:
-                fw = -fw
-            F[k] += (fw[_AX_X], fw[_AX_Z])
-        return F
-
-    def passive_from_data(self) -> np.ndarray:
-        """(7,) MuJoCo's joint damping and limit torques as joint torques T_p
-        (extensor positive), from the last ``mj_forward``."""
-        m, d = self.model, self.data
-        lim = np.zeros(m.nv)
-        if d.nefc:
-            f = np.where(d.efc_type == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT, d.efc_force, 0.0)
-            mujoco.mj_mulJacTVec(m, d, lim, f)
-        qf = d.qfrc_damper + d.qfrc_spring + lim
-        return self.gear * qf[self.hinge_dof]
 
     def joint_forces(self) -> np.ndarray:
         """(14,) F = (F_x1..7, F_y1..7): joint j's force on its upper segment (eq. 10),
