@@ -25,8 +25,11 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
         gait.py  run.py  clinical.py  cycles.py  resim.py  gait_analysis.py  comparison.py
         human.py  claims.py  floquet.py  crossval.py  checks.py
       studies/                         5 many runs: experiments, sweeps, searches
-        experiment.py  sweep.py  pool.py  progress.py  tune.py  common.py  robustness.py
-        pushmap.py  curves.py  convergence.py  readings.py  transcriptions.py  scorecard.py
+        experiment.py  sweep.py  pool.py  progress.py  common.py  robustness.py  pushmap.py
+        curves.py  convergence.py  readings.py  transcriptions.py  scorecard.py
+        tune/                            the CMA-ES search
+          space.py  objectives.py  task.py  checkpoint.py  search.py  outputs.py
+          summary.py  command.py  __main__.py
       media/                           6 figures, reports, videos, the live viewer
         figures.py  report.py  render.py  viewer.py
       cli.py  bench.py                 7 the command line and its benchmark

@@ -275,7 +275,7 @@ def test_resume_after_an_interruption_gives_the_uninterrupted_history(tmp_path, 
     monkeypatch.setattr(T.TuneTask, "__call__", interrupted)
     with pytest.raises(KeyboardInterrupt):
         T.tune("paper", tmp_path / "cut", evaluations=9, **TINY)
-    ck = T._load_checkpoint(tmp_path / "cut" / T.CHECKPOINT)
+    ck = T.load_checkpoint(tmp_path / "cut" / T.CHECKPOINT)
     assert ck["generation"] == 1 and len(ck["history"]) == 3
     assert (tmp_path / "cut" / "runs" / "eval-00003.json").is_file()   # kept, reused below
     calls.clear()
@@ -303,7 +303,7 @@ def test_ctrl_c_exits_130_with_the_checkpoint_written(tmp_path, monkeypatch, cap
                  "--duration", "1", "--jobs", "1", "--quiet"])
     assert rc == T.EXIT_INTERRUPTED
     assert "--resume" in capsys.readouterr().err
-    assert len(T._load_checkpoint(out / T.CHECKPOINT)["history"]) == 3
+    assert len(T.load_checkpoint(out / T.CHECKPOINT)["history"]) == 3
     assert len(list(csv.DictReader((out / "history.csv").open()))) == 3
     assert (out / "best.toml").is_file()
 
@@ -311,7 +311,7 @@ def test_ctrl_c_exits_130_with_the_checkpoint_written(tmp_path, monkeypatch, cap
 # -- the shipped tuned configurations (slow) ----------------------------------------------
 
 def _distance(config):
-    return T.distance(T.log_ratios(T._changed(load_config(config))))
+    return T.distance(T.log_ratios(T.changed_values(load_config(config))))
 
 
 def test_tuned_paper_is_nearer_the_published_values_than_the_default():
@@ -319,7 +319,7 @@ def test_tuned_paper_is_nearer_the_published_values_than_the_default():
     nearer than the default's single one (q6 x 0.9, 0.0111), everything else as
     published."""
     cfg = load_config("tuned-paper")
-    assert set(T._changed(cfg)) == set(T.SearchSpace.parse("d,e").keys)
+    assert set(T.changed_values(cfg)) == set(T.SearchSpace.parse("d,e").keys)
     assert _distance("tuned-paper") < 0.5 * _distance("default")
 
 

@@ -1,0 +1,245 @@
+"""The CMA-ES search (:mod:`taga_mj.studies.tune`, "Search" and "Resume"): whole
+generations of candidates asked of cma, evaluated, told back, checkpointed, until the
+budget or cma's own stopping rules end it; Ctrl-C keeps what is done."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .. import sweep
+from ...config.load import load_config
+from ...errors import ConfigError
+from ...files import save_json, writable_dir
+from ...sim.engines.factory import Scheme, record_fields
+from ..pool import Point, Workers, check_execution
+from ..progress import Progress
+from .checkpoint import (CHECKPOINT, CHECKPOINT_VERSION, load_checkpoint, save_checkpoint,
+                         setting_differences)
+from .objectives import CRITERIA, distance, objective_of
+from .outputs import write_best, write_history, write_plot
+from .space import DEFAULT_GROUPS, SearchSpace, published
+from .summary import config_summary
+from .task import DEFAULT_DURATION, KEPT, TuneTask, evaluate
+
+EXIT_INTERRUPTED = sweep.EXIT_INTERRUPTED
+#: The budget of evaluations, and the initial step in log-factor units, by default.
+DEFAULT_EVALUATIONS = 300
+DEFAULT_SIGMA0 = 0.1
+
+
+class Randn:
+    """cma's ``randn(lam, n)`` option from a seeded ``numpy.random.Generator`` (its state
+    is pickled with the search)."""
+
+    def __init__(self, seed: int):
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, *shape: int) -> np.ndarray:
+        return self.rng.standard_normal(shape)
+
+
+def _default_popsize(n: int) -> int:
+    return 4 + int(3 * math.log(n))
+
+
+def settings_of(objective: str, space: SearchSpace, *, seed: int, popsize: int,
+                sigma0: float, start: str, x0: np.ndarray, task: TuneTask) -> dict[str, Any]:
+    """What identifies a search (a resume must match it)."""
+    return {"objective": objective, "keys": list(space.keys),
+            "published": list(space.published), "bound": space.bound, "seed": seed,
+            "popsize": popsize, "sigma0": sigma0, "start": start,
+            "x0": [float(v) for v in x0], "task": record_fields(task)}
+
+
+def command_of(settings: Mapping[str, Any], out: str | os.PathLike, evaluations: int,
+               groups: str) -> str:
+    """The command line that makes this search."""
+    cmd = (f"taga-mj tune {settings['objective']} --out {out} --evaluations {evaluations} "
+           f"--seed {settings['seed']} --groups {groups} --popsize {settings['popsize']} "
+           f"--sigma0 {settings['sigma0']:g} --duration {settings['task']['duration']:g}")
+    cmd += f" --start {settings['start']}" if settings["start"] != "paper" else ""
+    integrator = settings["task"].get("integrator", "rk4")
+    return cmd + (f" --integrator {integrator}" if integrator != "rk4" else "")
+
+
+def _new_search(x0: np.ndarray, sigma0: float, popsize: int, seed: int, bound: float):
+    try:
+        import cma          # deferred: needed by the search alone (an optional dependency)
+    except ImportError:
+        raise ImportError("taga-mj tune needs the cma package: pip install 'cma>=3.3'") from None
+    opts = {"popsize": popsize, "bounds": [-bound, bound], "randn": Randn(seed),
+            "seed": float("nan"), "verbose": -9}
+    return cma.CMAEvolutionStrategy(list(x0), sigma0, opts)
+
+
+def entry(generation: int, rec: Mapping[str, Any], x: Sequence[float]) -> dict[str, Any]:
+    """One evaluation of the history, from its run record and log-factors x."""
+    res = rec.get("result") or {}
+    return {"generation": generation, "eval": rec["index"], "id": rec["id"],
+            "objective": objective_of(rec), "walks": bool(res.get("walks", False)),
+            "status": res.get("status") if rec.get("status") == "ok" else "error",
+            "misses": res.get("misses", list(CRITERIA)), "distance": distance(x),
+            **{k: res.get(k) for k in KEPT if k != "status"},
+            "terms": res.get("terms"), "error": rec.get("error"),
+            "params": dict(rec["params"]), "x": [float(v) for v in x],
+            "wall_s": rec.get("wall_s")}
+
+
+def best_of(history: Sequence[Mapping[str, Any]]) -> Mapping[str, Any] | None:
+    """The evaluation with the lowest objective (the first of equals), or None."""
+    return min(history, key=lambda e: (e["objective"], e["eval"])) if history else None
+
+
+def _search_state(generation: int, best: Mapping[str, Any] | None) -> str:
+    """What the progress bar adds: the generation and the best objective so far."""
+    return f"  gen {generation}" + ("" if best is None else f"  best {best['objective']:.6g}")
+
+
+def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] = DEFAULT_GROUPS,
+         evaluations: int = DEFAULT_EVALUATIONS, seed: int = 1, jobs: int | None = None,
+         dask: Any = None, resume: bool = False, popsize: int | None = None,
+         sigma0: float = DEFAULT_SIGMA0, duration: float = DEFAULT_DURATION,
+         start: str = "paper", integrator: str = "rk4", switching: str = "located",
+         progress: bool = True,
+         final: bool = True) -> dict[str, Any]:
+    """Run (or resume) a CMA-ES search; see the package docstring (taga_mj.studies.tune).
+
+    Args:
+      objective: ``"paper"`` or ``"human"``.
+      out: the output folder.
+      groups: the searched groups and values (``"d,e"``; the package docstring).
+      evaluations: the budget: whole generations of ``popsize`` while they fit in it.
+      seed: the seed of CMA-ES's random numbers.
+      jobs, dask: where candidates run (:func:`evaluate`).
+      resume: continue the search in ``out`` from its checkpoint.
+      popsize: candidates per generation (default 4 + 3 ln n).
+      sigma0: the initial step, in log-factor units.
+      duration: each candidate's walk [s].
+      start: the configuration whose searched values are the initial mean.
+      integrator: MuJoCo's integrator for the candidates' walks, ``"rk4"`` (the
+        default, as ``taga-mj walk``) or ``"implicitfast"`` (about 2.5x faster a step;
+        check the result on RK4 with ``taga-mj walk --config best.toml``).
+      progress: the progress bar on stderr.
+      final: walk the best again and analyse it finely (``best/``, ``best.json``).
+    Returns:
+      The summary (what ``tune.json`` holds).
+    Raises:
+      ConfigError: a bad setting, or ``out`` holds another search (or this one without
+        ``resume``); KeyboardInterrupt after Ctrl-C, once checkpoint and history are
+        written.
+    """
+    t_start = time.perf_counter()
+    task = TuneTask(objective, duration, scheme=Scheme(integrator=integrator, switching=switching,
+                                                       where="tune --"))
+    space = SearchSpace.parse(groups)
+    group_text = groups if isinstance(groups, str) else ",".join(groups)
+    x0 = space.log_factors({k: published(k, load_config(start)) for k in space.keys})
+    outside = [k for k, v in zip(space.keys, x0) if abs(v) > space.bound]
+    if outside:
+        raise ConfigError(f"tune --start {start}: {', '.join(outside)} lie beyond the bound "
+                          f"of the search (factors 1/{math.exp(space.bound):g} .. "
+                          f"{math.exp(space.bound):g} of the published values)")
+    popsize = _default_popsize(space.n) if popsize is None else popsize
+    if isinstance(popsize, bool) or not isinstance(popsize, int) or popsize < 2:
+        raise ConfigError(f"tune --popsize: {popsize!r} must be an integer >= 2")
+    if not (isinstance(sigma0, (int, float)) and math.isfinite(sigma0) and 0 < sigma0 <= space.bound):
+        raise ConfigError(f"tune --sigma0: {sigma0!r} must be > 0 and <= {space.bound:.3g} "
+                          "(log-factor units)")
+    if isinstance(evaluations, bool) or not isinstance(evaluations, int) or evaluations < popsize:
+        raise ConfigError(f"tune --evaluations: {evaluations!r} is less than one generation "
+                          f"(popsize {popsize}); give more, or a smaller --popsize")
+    try:
+        check_execution(jobs, dask)
+    except ValueError as e:
+        raise ConfigError(f"tune: {e}") from None
+    settings = settings_of(objective, space, seed=seed, popsize=popsize, sigma0=float(sigma0),
+                           start=start, x0=x0, task=task)
+    out = writable_dir(out)
+    ck_path = out / CHECKPOINT
+    if ck_path.exists() and resume:
+        ck = load_checkpoint(ck_path)
+        diffs = setting_differences(ck["settings"], settings)
+        if diffs:
+            more = f" (and {len(diffs) - 3} more)" if len(diffs) > 3 else ""
+            raise ConfigError(f"{out} holds another search: {'; '.join(diffs[:3])}{more}. "
+                              "Resume it with the settings it was started with, or give "
+                              "another output folder")
+        es, history, generation = ck["es"], list(ck["history"]), int(ck["generation"])
+        t_start -= float(ck.get("wall_s", 0.0))        # wall time counts over the sessions
+    else:
+        held = ck_path.exists() or any((out / "runs").glob("*.json"))
+        if held and not resume:
+            raise ConfigError(f"{out} already holds a search; pass --resume to continue it, "
+                              "or give another output folder")
+        es, history, generation = _new_search(x0, float(sigma0), popsize, seed, space.bound), [], 0
+    command = command_of(settings, out, evaluations, group_text)
+    meta = {"command": command, "settings": settings, "evaluations": evaluations,
+            "searched": space.describe()}
+    bar = Progress(popsize * (evaluations // popsize), len(history), label="tune",
+                   per_tenth=False, enabled=progress)
+    best = best_of(history)
+    stop: dict[str, Any] = {}
+    workers = Workers(jobs, dask)       # one pool (or client) for every generation
+    try:
+        while len(history) + popsize <= evaluations and not stop:
+            X = es.ask()
+            n0 = len(history)
+            points = [Point(f"eval-{n0 + k:05d}", n0 + k, space.values(x))
+                      for k, x in enumerate(X)]
+            recs = evaluate(task, points, out / "runs", workers=workers,
+                            on_result=lambda r: bar.update(
+                                r.get("status") != "ok", _search_state(generation, best)))
+            es.tell(X, [objective_of(r) for r in recs])
+            history += [entry(generation, r, x) for r, x in zip(recs, X)]
+            generation += 1
+            best = best_of(history)
+            save_checkpoint(ck_path, {"version": CHECKPOINT_VERSION, "settings": settings,
+                                       "es": es, "history": history, "generation": generation,
+                                       "wall_s": time.perf_counter() - t_start})
+            write_history(out, history, space)
+            bar.log(_search_state(generation, best))
+            stop = dict(es.stop())
+    except KeyboardInterrupt:
+        bar.close()
+        _finish(out, history, space, meta, t_start, {"interrupted": True}, False)
+        kept = (f"{len(history)} evaluations in {generation} generations kept in {out} "
+                f"({CHECKPOINT})" if history else f"no generation finished; the finished runs "
+                f"are kept in {out / 'runs'}")
+        print(f"tune interrupted: {kept}; run it again with --resume to go on", file=sys.stderr,
+              flush=True)
+        raise
+    finally:
+        workers.close()
+    bar.close()
+    reason = stop or {"evaluations": evaluations}
+    return _finish(out, history, space, meta, t_start, reason, final, task)
+
+
+def _finish(out: Path, history: list, space: SearchSpace, meta: dict, t_start: float,
+            reason: Mapping, final: bool, task: TuneTask | None = None) -> dict[str, Any]:
+    """Write history, best.toml, the plot and tune.json (and, with ``final``, the best's
+    fine analysis)."""
+    write_history(out, history, space)
+    best = best_of(history)
+    summary: dict[str, Any] = {**meta, "n_evaluations": len(history),
+                               "n_generations": (history[-1]["generation"] + 1) if history else 0,
+                               "n_walking": sum(e["walks"] for e in history),
+                               "wall_s": time.perf_counter() - t_start,
+                               "stopped": {k: str(v) for k, v in reason.items()}}
+    if best is not None:
+        write_best(out / "best.toml", best, space, meta["command"], len(history))
+        summary["best"] = {k: best[k] for k in ("eval", "id", "generation", "objective", "walks",
+                                                "distance", "params")}
+        write_plot(out / "convergence.png", history)
+        if final and task is not None and best["walks"]:
+            summary["best_fine"] = config_summary(out / "best.toml", task, out / "best")
+            save_json(out / "best.json", summary["best_fine"])
+    save_json(out / "tune.json", summary)
+    return summary

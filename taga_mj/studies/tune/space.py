@@ -1,0 +1,171 @@
+"""The search space (:mod:`taga_mj.studies.tune`, "Search space"): the searched
+values named by ``--groups`` (the paper's lists, configuration groups, single values),
+their published values, and a point of the space as log-factors on them."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from ...config.params import (GROUPS, Config, ConnectionParams, ImpedanceParams,
+                              OscillatorParams, RhythmicParams, SensoryParams, apply_overrides,
+                              paper_config)
+from ...errors import ConfigError
+from .objectives import FAIL
+
+#: What ``--groups`` searches by default: the paper's lists (d) and (e).
+DEFAULT_GROUPS = "d,e"
+#: Bound on every log-factor: factors from 1/3 to 3 of the published value.
+BOUND = math.log(3.0)
+
+
+def _names(cls, keep: Callable[[str], bool] = lambda n: True) -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls) if keep(f.name))
+
+
+def _numbers(cls, keep: Callable[[str], bool] = lambda n: True) -> tuple[str, ...]:
+    """The real-valued fields of ``cls`` (a paper list's numbers; its readings, choice
+    fields of :mod:`taga_mj.studies.readings`, are not searched)."""
+    return tuple(f.name for f in dataclasses.fields(cls)
+                 if keep(f.name) and f.metadata.get("kind") == "real")
+
+
+#: The paper's lists J(b)-(f) by letter: (configuration group, fields).
+PAPER_LISTS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "b": ("oscillator", _numbers(OscillatorParams)),
+    "c": ("connections", _numbers(ConnectionParams)),
+    "d": ("rhythmic", _numbers(RhythmicParams)),
+    "e": ("sensory", _numbers(SensoryParams, lambda n: n.startswith("q"))),
+    "f": ("impedance", _numbers(ImpedanceParams)),
+}
+
+
+def published(key: str, cfg: Config | None = None) -> Any:
+    """The value of ``"group.name"`` in ``cfg`` (default: the published values)."""
+    group, name = key.split(".")
+    return getattr(getattr(paper_config() if cfg is None else cfg, group), name)
+
+
+def _field(group: str, name: str) -> dataclasses.Field:
+    return {f.name: f for f in dataclasses.fields(getattr(paper_config(), group))}[name]
+
+
+def _searchable(key: str) -> str | None:
+    """Why ``key`` cannot be searched by a log-factor, or None."""
+    group, name = key.split(".")
+    if _field(group, name).metadata["kind"] != "real":
+        return "it is a choice, not a number"
+    if published(key) == 0:
+        return "its published value is 0, which no factor moves"
+    return None
+
+
+def _keys_of(name: str) -> list[str]:
+    if name in PAPER_LISTS:
+        group, fields = PAPER_LISTS[name]
+        return [f"{group}.{f}" for f in fields]
+    if name in GROUPS:
+        keys = [f"{name}.{f.name}" for f in dataclasses.fields(getattr(paper_config(), name))]
+        keys = [k for k in keys if _searchable(k) is None]
+        if not keys:
+            raise ConfigError(f"tune --groups: group {name!r} has no value a log-factor can "
+                              "search (only choices and zeros)")
+        return keys
+    group, dot, field_name = name.partition(".")
+    if dot and group in GROUPS:
+        fields = _names(type(getattr(paper_config(), group)))
+        if field_name not in fields:
+            raise ConfigError(f"tune --groups: unknown value {name!r}; {group} has "
+                              f"{', '.join(fields)}")
+        why = _searchable(name)
+        if why:
+            raise ConfigError(f"tune --groups: {name} cannot be searched: {why}")
+        return [name]
+    raise ConfigError(f"tune --groups: unknown group {name!r}; give the paper's lists "
+                      f"{', '.join(PAPER_LISTS)}, a configuration group ({', '.join(GROUPS)}) "
+                      "or one value as group.name (e.g. sensory.q6)")
+
+
+@dataclass(frozen=True)
+class SearchSpace:
+    """The searched values (``keys``, ``"group.name"``) and their published values;
+    a point of the space is x, (n,), the log-factors on the published values, each in
+    [-bound, bound]."""
+
+    keys: tuple[str, ...]
+    published: tuple[float, ...]
+    bound: float = BOUND
+
+    @classmethod
+    def parse(cls, groups: str | Sequence[str] = DEFAULT_GROUPS, *,
+              bound: float = BOUND) -> "SearchSpace":
+        """The space of ``groups`` ("d,e" or a list; the package docstring, "Search space").
+        ConfigError names a name that is not a group or a searchable value."""
+        names = groups.split(",") if isinstance(groups, str) else list(groups)
+        names = [n.strip() for n in names if n.strip()]
+        if not names:
+            raise ConfigError("tune --groups: give at least one group (e.g. d,e)")
+        keys = list(dict.fromkeys(k for n in names for k in _keys_of(n)))
+        if len(keys) * bound ** 2 >= FAIL:
+            raise ConfigError(f"tune --groups: {len(keys)} values are too many (the distance "
+                              f"could reach {FAIL:g}, where the penalty starts)")
+        return cls(tuple(keys), tuple(float(published(k)) for k in keys), bound)
+
+    @property
+    def n(self) -> int:
+        return len(self.keys)
+
+    def values(self, x: Sequence[float]) -> dict[str, float]:
+        """``{key: published * exp(x_k)}``: the configuration overrides of x."""
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.n,):
+            raise ValueError(f"x has shape {x.shape}, the space {self.n} values")
+        return {k: float(p * math.exp(xi)) for k, p, xi in zip(self.keys, self.published, x)}
+
+    def log_factors(self, values: Mapping[str, float]) -> np.ndarray:
+        """x, (n,), of the values of every key (a mapping ``{key: value}``)."""
+        out = np.empty(self.n)
+        for i, (k, p) in enumerate(zip(self.keys, self.published)):
+            if k not in values:
+                raise ConfigError(f"no value for {k}")
+            ratio = float(values[k]) / p
+            if not ratio > 0:
+                raise ConfigError(f"{k} = {values[k]!r} has not the sign of the published "
+                                  f"{p:g}; a log-factor cannot reach it")
+            out[i] = math.log(ratio)
+        return out
+
+    def config(self, x: Sequence[float], base: Config | None = None) -> Config:
+        """The published values (or ``base``) with the values of x."""
+        return apply_overrides(paper_config() if base is None else base, self.values(x),
+                               source="tune")
+
+    def describe(self) -> str:
+        """"rhythmic.p1..p18, sensory.q1..q8"-style summary of the keys."""
+        by: dict[str, list[str]] = {}
+        for k in self.keys:
+            g, n = k.split(".")
+            by.setdefault(g, []).append(n)
+        return ", ".join(f"{g}.{v[0]}..{v[-1]}" if len(v) > 2 else ", ".join(f"{g}.{n}" for n in v)
+                         for g, v in by.items())
+
+
+def log_ratios(params: Mapping[str, float]) -> np.ndarray:
+    """log(value / published) of every override in ``params``."""
+    return np.array([math.log(float(v) / float(published(k))) for k, v in params.items()])
+
+
+def changed_values(cfg: Config) -> dict[str, float]:
+    """The numeric values of ``cfg`` that differ from the published ones."""
+    paper = paper_config()
+    out = {}
+    for g in GROUPS:
+        for f in dataclasses.fields(getattr(cfg, g)):
+            v, p = getattr(getattr(cfg, g), f.name), getattr(getattr(paper, g), f.name)
+            if f.metadata["kind"] == "real" and v != p:
+                out[f"{g}.{f.name}"] = float(v)
+    return out
