@@ -15,6 +15,7 @@ import pytest
 
 from taga_mj.model.body import segments as B
 from taga_mj.analysis import floquet as F
+from taga_mj.analysis.gait import SIDES
 from taga_mj.sim.engines.factory import make_engine
 from taga_mj.model.functions import RAMP_WIDTH, ramp1
 from taga_mj.config.load import load_config
@@ -100,7 +101,7 @@ def test_strike_is_located_inside_its_step(orbit):
 def test_return_map_has_the_refined_fixed_point(orbit):
     pmap, z, scale, _ = orbit
     Pz, T = pmap.stride(z)
-    assert F._scaled(Pz - z, scale) < 1e-8
+    assert F.scaled_max(Pz - z, scale) < 1e-8
     assert 1.0 < T < 1.3
     assert T == pytest.approx(PERIOD_S, abs=1e-8)
 
@@ -109,7 +110,7 @@ def test_translation_leaves_P_unchanged(orbit):
     pmap, z, scale, _ = orbit
     at0, cr0 = pmap.apply(z, x_pelvis=0.0)
     at12, cr12 = pmap.apply(z, x_pelvis=12.3)
-    assert F._scaled(at12 - at0, scale) < 1e-10      # measured 2e-13
+    assert F.scaled_max(at12 - at0, scale) < 1e-10      # measured 2e-13
     assert abs(cr12.state.t - cr0.state.t) < 1e-12
     dx = cr12.state.q[B.X][B.PELVIS] - cr0.state.q[B.X][B.PELVIS]
     assert abs(dx - 12.3) < 1e-9
@@ -164,7 +165,7 @@ def test_foot_force_is_the_argument_of_the_loops_contact_signals(orbit):
     seen = set()
     for _ in range(300):
         runner.advance(st, 15, check_fall=False)
-        for side in F.FEET:
+        for side in SIDES:
             f = F.foot_force(runner, st, side)
             s_on = runner.work.contact[CONTACT_SIGNALS.index(f"s_{side}on")]
             assert ramp1(f) == s_on
