@@ -33,7 +33,9 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
           space.py  objectives.py  task.py  checkpoint.py  search.py  outputs.py
           summary.py  command.py  __main__.py
       media/                           6 figures, reports, videos, the live viewer
-        figures.py  report.py  render.py  viewer.py
+        figures.py  report.py  viewer.py
+        render/                          videos of a run
+          gl.py  sampler.py  scene.py  overlay.py  encoder.py  __main__.py
       cli.py  bench.py                 7 the command line and its benchmark
       data/                              human gait data, the scorecard's walkers
 

@@ -41,7 +41,8 @@ from ..model.body import segments as B
 from ..sim.loop import RUNNING
 from ..sim.schedule import Pulse, Schedule
 from ..sim.simulate import Runner, fall_reason
-from .render import STATE_NAMES, add_force_arrows, add_terrain, scene_parts
+from .render.overlay import STATE_NAMES
+from .render.scene import add_force_arrows, add_terrain, scene_parts
 
 #: Screen refresh the loop aims at [Hz].
 VIEW_HZ = 60.0
