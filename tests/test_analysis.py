@@ -392,6 +392,10 @@ def test_fine_cycles_continue_from_the_end_state(short_run_dir_with_state):
     assert np.allclose(np.diff(fr.t), dt)
     assert fr.t[0] == pytest.approx(float(run["final_t"]))
     assert (short_run_dir / FINE_FILE).exists()
+    with np.load(short_run_dir / FINE_FILE) as z:      # the cache: what the cycles need
+        assert sorted(z.files) == ["F_g", "contact_events", "contact_initial", "t"]
+        np.testing.assert_array_equal(z["t"], fr.t)
+        np.testing.assert_array_equal(z["F_g"], fr["F_g"])
     again = fine_cycles(run, n_cycles=0)               # from the cache
     np.testing.assert_array_equal(again["F_g"], fr["F_g"])
 

@@ -3,13 +3,19 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from taga_mj.cli import main
+from taga_mj.cli import build_parser, main
+
+
+#: The commands of ``taga-mj`` (README, "Commands").
+COMMANDS = ("walk", "tune", "sweep", "experiment", "figures", "report", "view", "render",
+            "compare-engines", "bench", "config")
 
 
 def test_help_lists_the_commands():
@@ -17,6 +23,38 @@ def test_help_lists_the_commands():
                          capture_output=True, text=True, check=True).stdout
     for cmd in ("walk", "compare-engines", "config"):
         assert cmd in out
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    assert tuple(sub.choices) == COMMANDS
+    listed = out.split("COMMAND", 1)[1]
+    for cmd in COMMANDS:                       # each with its one-line help
+        assert re.search(rf"^\s+{re.escape(cmd)}\s+\S", listed, re.M), cmd
+
+
+def _help(argv, capsys) -> str:
+    with pytest.raises(SystemExit) as e:
+        main([*argv, "--help"])
+    assert e.value.code == 0
+    return capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, options", [
+    (["walk"], ("--config", "--set", "--engine {mujoco,reference}", "--mode {native,coupled}",
+                "--integrator {rk4,implicitfast}", "--switching {held,located}", "--rk",
+                "--contact {paper,mujoco}", "--controller {neural,passive}", "--duration",
+                "--out", "--resume", "--video")),
+    (["render"], ("--run", "--out", "--width", "--height", "--fps", "--speed", "--start",
+                  "--duration", "--no-overlay")),
+    (["experiment"], ("--jobs", "--dask", "--resume", "--out", "--set")),
+    (["tune"], ("{paper,human}", "--out", "--evaluations", "--seed", "--groups", "--jobs",
+                "--dask", "--resume", "--popsize", "--sigma0", "--integrator {rk4,implicitfast}",
+                "--duration", "--start", "--switching {held,located}", "--quiet")),
+    (["sweep"], ("SWEEP.toml", "--out", "--jobs", "--dask", "--resume", "--quiet")),
+])
+def test_each_commands_help_lists_its_options(argv, options, capsys):
+    out = _help(argv, capsys)
+    assert out.startswith(f"usage: taga-mj {argv[0]}")
+    for opt in options:
+        assert opt in out, opt
 
 
 def test_bad_set_is_refused_and_nothing_is_written(tmp_path, capsys):
@@ -104,6 +142,14 @@ def test_walk_interrupted_keeps_what_was_run(tmp_path):
     assert m["status"] == "interrupted" and 0 < m["t_end"] < 600
     assert "interrupted at t =" in rest_err and "--resume" in rest_err
     assert (out / "state.npz").is_file() and (out / "trajectory.npz").is_file()
+    from taga_mj.analysis.run import load_run
+    from taga_mj.sim.simulate import read_state
+    st = read_state(out / "state.npz", 28)               # resumable: the neural controller's
+    run = load_run(out)
+    assert run.t[-1] == m["t_end"]
+    # the state where the loop stopped: at the last record or within a record after it
+    assert run.t[-1] <= st.t <= run.t[-1] + m["record_dt"] + 1e-9
+    assert m["config"]["name"] == "default" and m["controller"] == "neural"
 
 
 @pytest.mark.parametrize("argv, expect", [

@@ -5,12 +5,14 @@ split the run, and the README's worked example runs."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from taga_mj.analysis.run import RUN_FILES, load_run
 from taga_mj.studies import experiment as E
 from taga_mj.errors import ConfigError
 from taga_mj.config.load import load_config
@@ -113,8 +115,21 @@ def test_load_splits_the_run_and_weighs(tmp_path):
     late = (t > 1.05) & (t <= 1.3)
     Fy = lambda res: res.F_g[:, :, 1].sum(1)  # noqa: E731
     assert Fy(r.perturbed)[late].mean() > Fy(r.baseline)[late].mean() + 0.5 * 8.0 * 9.8
-    paths = E.write(r, tmp_path / "out")
+    out = tmp_path / "out"
+    paths = E.write(r, out)
     assert all(p.is_file() for p in paths)
+    assert sorted(p.relative_to(out).as_posix() for p in paths) == sorted(
+        [*RUN_FILES, *(f"unperturbed/{f}" for f in RUN_FILES), "experiment.json"])
+    summary = json.loads((out / "experiment.json").read_text())
+    assert summary["experiment"] == "t" and summary["duration_s"] == 2.0
+    assert summary["applied"]["loads"] == [{"segment": "hat", "mass": 8.0, "t": 1.0}]
+    assert summary["applied"]["pushes"] == []
+    assert summary["unperturbed"]["status"] == r.summary["unperturbed"]["status"]
+    for folder, res in ((out, r.perturbed), (out / "unperturbed", r.baseline)):
+        stored = load_run(folder)                  # as `taga-mj walk` writes a run
+        assert np.array_equal(stored.q, res.q) and np.array_equal(stored.F_g, res.F_g)
+        assert stored.metrics["experiment"] == "t" and stored.metrics["t_end"] == res.t[-1]
+        assert stored.metrics["controller"] == "neural"
 
 
 def test_readme_worked_example_runs(tmp_path):
@@ -128,6 +143,13 @@ def test_readme_worked_example_runs(tmp_path):
     exec(compile(code, "README.md", "exec"), ns)
     assert ns["result"].summary["perturbed"]["status"] == "walking"
     assert (tmp_path / "my-push" / "experiment.json").is_file()
+    written = json.loads((tmp_path / "my-push" / "experiment.json").read_text())
+    assert written["experiment"] == "my-push" and written["duration_s"] == 8.0
+    (push,) = written["applied"]["pushes"]
+    assert push["segment"] == "hat" and push["impulse_Ns"] == [8.0, 0.0]
+    assert push["phase_pct"] == 30.0 and push["t_on"] > 5.0
+    assert push["t_off"] == pytest.approx(push["t_on"] + 0.1)
+    assert written["perturbed"]["status"] == "walking"
 
 
 def test_experiment_with_a_sweep_runs_every_point(tmp_path):

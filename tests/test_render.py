@@ -32,16 +32,15 @@ needs_gl = pytest.mark.skipif(not GL_OK, reason=f"no offscreen OpenGL: {GL_WHY}"
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory) -> Path:
     """1.05 s of the default configuration on the MuJoCo engine, written as
-    ``taga-mj walk`` writes it (trajectory.npz, metrics.json with the config)."""
+    ``taga-mj walk`` writes it (:func:`taga_mj.analysis.run.write_run`)."""
+    from taga_mj.analysis.run import write_run
     from taga_mj.model.neural.controller import NeuralController
     from taga_mj.sim.engines.mujoco import MujocoEngine
-    from taga_mj.files import save_json, save_npz
     from taga_mj.sim.simulate import simulate
     cfg = load_config("default")
     res = simulate(MujocoEngine(cfg), NeuralController(cfg), 1.05, record_dt=cfg.sim.record_dt)
     d = tmp_path_factory.mktemp("run")
-    save_npz(d / "trajectory.npz", res.arrays())
-    save_json(d / "metrics.json", {"status": res.status, "config": cfg.to_dict()})
+    write_run(d, res, cfg)
     return d
 
 

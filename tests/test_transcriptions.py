@@ -232,6 +232,15 @@ def test_main_writes_the_tables_and_ctrl_c_exits_130(monkeypatch, tmp_path, caps
     for name in ("transcriptions.json", "transcriptions.csv", "transcriptions_pairs.csv",
                  "transcriptions.md"):
         assert (tmp_path / "m" / name).is_file()
+    m = tmp_path / "m"
+    res = json.loads((m / "transcriptions.json").read_text())
+    n = len(T.misreadings("1.0")) + len(T.misreadings("0.984"))
+    assert res["counts"]["tokens"] == 2 and res["counts"]["misreadings"] == n
+    assert len(res["misreadings"]) == n and res["counts"]["pairs"] == len(res["pairs"])
+    assert (m / "transcriptions.csv").read_text() == T.csv_text(res)
+    assert (m / "transcriptions_pairs.csv").read_text() == T.pairs_csv_text(res)
+    assert (m / "transcriptions.md").read_text() == T.markdown(res) + "\n"
+    assert "| K(b) | u_7 | `initial.u7` | 1.0 -> -1.0 | -1 | sign gained |" in T.markdown(res)
 
     def interrupted(out, **kw):
         raise KeyboardInterrupt

@@ -199,6 +199,19 @@ def test_a_tiny_search_writes_all_its_files(tiny):
     assert [float(r["objective"]) for r in rows] == [e["objective"] for e in hist]
     assert [r["generation"] for r in rows] == ["0"] * 3 + ["1"] * 3
     assert all(float(r["rhythmic.p5"]) == e["params"]["rhythmic.p5"] for r, e in zip(rows, hist))
+    # tune.json is the summary returned; the checkpoint holds the whole history
+    assert json.loads((out / "tune.json").read_text()) == json.loads(json.dumps(summary))
+    assert summary["settings"]["popsize"] == 3 and summary["settings"]["objective"] == "paper"
+    assert summary["settings"]["keys"] == list(T.SearchSpace.parse("d,e").keys)
+    assert summary["evaluations"] == 6 and summary["stopped"]
+    assert summary["command"].startswith(f"taga-mj tune paper --out {out} --evaluations 6")
+    ck = T.load_checkpoint(out / T.CHECKPOINT)
+    assert ck["version"] == T.CHECKPOINT_VERSION and ck["generation"] == 2
+    assert ck["history"] == hist and ck["settings"] == summary["settings"]
+    run = json.loads((out / "runs" / "eval-00004.json").read_text())
+    assert run["id"] == "eval-00004" and run["params"] == hist[4]["params"]
+    assert (out / "best.toml").read_text().startswith(f"# {summary['command']}\n")
+    assert (out / "convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_the_best_configuration_loads_with_load_config(tiny):
@@ -306,6 +319,11 @@ def test_ctrl_c_exits_130_with_the_checkpoint_written(tmp_path, monkeypatch, cap
     assert len(T.load_checkpoint(out / T.CHECKPOINT)["history"]) == 3
     assert len(list(csv.DictReader((out / "history.csv").open()))) == 3
     assert (out / "best.toml").is_file()
+    best = min(T.load_checkpoint(out / T.CHECKPOINT)["history"], key=lambda e: e["objective"])
+    cfg = load_config(str(out / "best.toml"))              # the best of the kept generation
+    assert all(getattr(getattr(cfg, k.split(".")[0]), k.split(".")[1]) == v
+               for k, v in best["params"].items())
+    assert json.loads((out / "tune.json").read_text())["stopped"] == {"interrupted": "True"}
 
 
 # -- the shipped tuned configurations (slow) ----------------------------------------------
