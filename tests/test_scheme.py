@@ -14,6 +14,7 @@ import pytest
 
 from taga_mj import bench, cli
 from taga_mj.analysis import floquet, resim
+from taga_mj.analysis.gait import TRANSIENT_S
 from taga_mj.analysis.run import Run
 from taga_mj.config.load import load_config
 from taga_mj.errors import ConfigError
@@ -169,7 +170,7 @@ def test_task_records_read_as_before_the_scheme():
                                                              switching="located")))
     assert fields == {"objective": "paper", "duration": T.DEFAULT_DURATION, "engine": "mujoco",
                       "mode": "native", "integrator": "implicitfast", "contact": "paper",
-                      "switching": "located", "transient": T.TRANSIENT_S}
+                      "switching": "located", "transient": TRANSIENT_S}
 
 
 def test_a_sweep_folder_of_before_the_scheme_resumes(tmp_path):
