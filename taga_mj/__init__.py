@@ -24,12 +24,19 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
         engines/                         common.py  reference.py  mujoco.py  factory.py
       analysis/                        4 one run read: gait, clinical curves, people, claims
         gait.py  run.py  clinical.py  cycles.py  resim.py  gait_analysis.py  comparison.py
-        human.py  claims.py  floquet.py  crossval.py  checks.py
+        human.py  claims.py  crossval.py  checks.py
+        floquet/                         the walk's limit cycle and its multipliers
+          section.py  crossing.py  returnmap.py  newton.py  decay.py  stability.py
       studies/                         5 many runs: experiments, sweeps, searches
-        experiment.py  sweep.py  pool.py  tune.py  common.py  robustness.py  pushmap.py
+        experiment.py  sweep.py  pool.py  progress.py  common.py  robustness.py  pushmap.py
         curves.py  convergence.py  readings.py  transcriptions.py  scorecard.py
+        tune/                            the CMA-ES search
+          space.py  objectives.py  task.py  checkpoint.py  search.py  outputs.py
+          summary.py  command.py  __main__.py
       media/                           6 figures, reports, videos, the live viewer
-        figures.py  report.py  render.py  viewer.py
+        figures.py  report.py  viewer.py
+        render/                          videos of a run
+          gl.py  sampler.py  scene.py  overlay.py  encoder.py  __main__.py
       cli.py  bench.py                 7 the command line and its benchmark
       data/                              human gait data, the scorecard's walkers
 

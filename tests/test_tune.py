@@ -199,6 +199,19 @@ def test_a_tiny_search_writes_all_its_files(tiny):
     assert [float(r["objective"]) for r in rows] == [e["objective"] for e in hist]
     assert [r["generation"] for r in rows] == ["0"] * 3 + ["1"] * 3
     assert all(float(r["rhythmic.p5"]) == e["params"]["rhythmic.p5"] for r, e in zip(rows, hist))
+    # tune.json is the summary returned; the checkpoint holds the whole history
+    assert json.loads((out / "tune.json").read_text()) == json.loads(json.dumps(summary))
+    assert summary["settings"]["popsize"] == 3 and summary["settings"]["objective"] == "paper"
+    assert summary["settings"]["keys"] == list(T.SearchSpace.parse("d,e").keys)
+    assert summary["evaluations"] == 6 and summary["stopped"]
+    assert summary["command"].startswith(f"taga-mj tune paper --out {out} --evaluations 6")
+    ck = T.load_checkpoint(out / T.CHECKPOINT)
+    assert ck["version"] == T.CHECKPOINT_VERSION and ck["generation"] == 2
+    assert ck["history"] == hist and ck["settings"] == summary["settings"]
+    run = json.loads((out / "runs" / "eval-00004.json").read_text())
+    assert run["id"] == "eval-00004" and run["params"] == hist[4]["params"]
+    assert (out / "best.toml").read_text().startswith(f"# {summary['command']}\n")
+    assert (out / "convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_the_best_configuration_loads_with_load_config(tiny):
@@ -275,7 +288,7 @@ def test_resume_after_an_interruption_gives_the_uninterrupted_history(tmp_path, 
     monkeypatch.setattr(T.TuneTask, "__call__", interrupted)
     with pytest.raises(KeyboardInterrupt):
         T.tune("paper", tmp_path / "cut", evaluations=9, **TINY)
-    ck = T._load_checkpoint(tmp_path / "cut" / T.CHECKPOINT)
+    ck = T.load_checkpoint(tmp_path / "cut" / T.CHECKPOINT)
     assert ck["generation"] == 1 and len(ck["history"]) == 3
     assert (tmp_path / "cut" / "runs" / "eval-00003.json").is_file()   # kept, reused below
     calls.clear()
@@ -303,15 +316,20 @@ def test_ctrl_c_exits_130_with_the_checkpoint_written(tmp_path, monkeypatch, cap
                  "--duration", "1", "--jobs", "1", "--quiet"])
     assert rc == T.EXIT_INTERRUPTED
     assert "--resume" in capsys.readouterr().err
-    assert len(T._load_checkpoint(out / T.CHECKPOINT)["history"]) == 3
+    assert len(T.load_checkpoint(out / T.CHECKPOINT)["history"]) == 3
     assert len(list(csv.DictReader((out / "history.csv").open()))) == 3
     assert (out / "best.toml").is_file()
+    best = min(T.load_checkpoint(out / T.CHECKPOINT)["history"], key=lambda e: e["objective"])
+    cfg = load_config(str(out / "best.toml"))              # the best of the kept generation
+    assert all(getattr(getattr(cfg, k.split(".")[0]), k.split(".")[1]) == v
+               for k, v in best["params"].items())
+    assert json.loads((out / "tune.json").read_text())["stopped"] == {"interrupted": "True"}
 
 
 # -- the shipped tuned configurations (slow) ----------------------------------------------
 
 def _distance(config):
-    return T.distance(T.log_ratios(T._changed(load_config(config))))
+    return T.distance(T.log_ratios(T.changed_values(load_config(config))))
 
 
 def test_tuned_paper_is_nearer_the_published_values_than_the_default():
@@ -319,7 +337,7 @@ def test_tuned_paper_is_nearer_the_published_values_than_the_default():
     nearer than the default's single one (q6 x 0.9, 0.0111), everything else as
     published."""
     cfg = load_config("tuned-paper")
-    assert set(T._changed(cfg)) == set(T.SearchSpace.parse("d,e").keys)
+    assert set(T.changed_values(cfg)) == set(T.SearchSpace.parse("d,e").keys)
     assert _distance("tuned-paper") < 0.5 * _distance("default")
 
 

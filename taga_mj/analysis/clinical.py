@@ -48,6 +48,8 @@ import numpy as np
 
 from ..config.params import Config
 from ..model.body import segments as B
+from ..model.body.passive import joint_angles
+from .gait import FEET, SIDES, side_segment
 
 
 #: Clinical sign of each joint's moment relative to the paper's extensor-positive
@@ -56,10 +58,9 @@ CLINICAL_MOMENT_SIGN: dict[str, float] = {"trunk": 1.0, "hip": -1.0, "knee": 1.0
 MOMENT_POSITIVE: dict[str, str] = {"trunk": "extensor", "hip": "flexor", "knee": "extensor",
                                    "ankle": "plantarflexor"}
 
-_SIDE_SEG = {"r": {"thigh": B.THIGH_R, "shank": B.SHANK_R, "foot": B.FOOT_R},
-             "l": {"thigh": B.THIGH_L, "shank": B.SHANK_L, "foot": B.FOOT_L}}
-_HEEL = {"r": B.CONTACTS.index("heel_r"), "l": B.CONTACTS.index("heel_l")}
-_TOE = {"r": B.CONTACTS.index("toe_r"), "l": B.CONTACTS.index("toe_l")}
+#: Each side's leg segments (:func:`taga_mj.analysis.gait.side_segment`).
+_SIDE_SEG = {s: {part: side_segment(part, s) for part in ("thigh", "shank", "foot")}
+             for s in SIDES}
 
 
 def neutral_foot_angle(cfg: Config) -> float:
@@ -86,17 +87,28 @@ def segment_angles(theta: np.ndarray, cfg: Config) -> dict[str, np.ndarray]:
     return out
 
 
+def relative_angles(theta: np.ndarray) -> np.ndarray:
+    """(..., 7) the joint angles d_j of eq. 12 (:func:`taga_mj.model.body.passive.joint_angles`)
+    of inertial angles theta (..., 8), at every instant."""
+    th = np.asarray(theta, dtype=float)
+    flat = th.reshape(-1, B.N_SEG)
+    d = np.array([joint_angles(x) for x in flat]).reshape(th.shape[:-1] + (B.N_JOINT,))
+    return d
+
+
 def clinical_joint_angles(theta: np.ndarray, cfg: Config) -> dict[str, np.ndarray]:
     """Clinical joint angles [deg] from inertial angles theta (..., 8): trunk (flexion),
-    hip_r/l (flexion), knee_r/l (flexion), ankle_r/l (dorsiflexion)."""
-    th = np.asarray(theta, dtype=float)
+    hip_r/l (flexion), knee_r/l (flexion), ankle_r/l (dorsiflexion): eq. 12's d_j
+    (:func:`relative_angles`) with the signs and offset of the module docstring."""
+    d = relative_angles(theta)
     deg = np.degrees
     a0 = cfg.passive.ankle_neutral
-    out = {"trunk": deg(th[..., B.HAT] - th[..., B.PELVIS])}
-    for s, seg in _SIDE_SEG.items():
-        out[f"hip_{s}"] = deg(th[..., B.PELVIS] - th[..., seg["thigh"]])
-        out[f"knee_{s}"] = deg(th[..., seg["shank"]] - th[..., seg["thigh"]])
-        out[f"ankle_{s}"] = deg(th[..., seg["shank"]] - th[..., seg["foot"]] - a0)
+    j = B.JOINTS.index
+    out = {"trunk": deg(d[..., j("trunk")])}
+    for s in SIDES:
+        out[f"hip_{s}"] = deg(d[..., j(f"hip_{s}")])
+        out[f"knee_{s}"] = deg(-d[..., j(f"knee_{s}")])
+        out[f"ankle_{s}"] = deg(d[..., j(f"ankle_{s}")] - a0)
     return out
 
 
@@ -125,7 +137,7 @@ def foot_grf(F_g: np.ndarray, weight: float) -> dict[str, np.ndarray]:
     """Ground reaction force of each foot (heel + toe) in body weights, from F_g
     (n, 4, 2): {"r": (n, 2), "l": (n, 2)}, columns fore-aft (+forward), vertical."""
     F = np.asarray(F_g, dtype=float)
-    return {s: (F[:, _HEEL[s]] + F[:, _TOE[s]]) / weight for s in ("r", "l")}
+    return {s: (F[:, FEET[s][0]] + F[:, FEET[s][1]]) / weight for s in SIDES}
 
 
 def leg_length(cfg: Config) -> float:
