@@ -21,15 +21,16 @@ import numpy as np
 
 from ..errors import ConfigError
 from .params import (Config, ConnectionParams, GroundParams, ImpedanceParams, MuscleParams,
-                     OscillatorParams, PassiveParams, RhythmicParams, SensoryParams, check_value)
+                     OscillatorParams, PassiveParams, PostureParams, RhythmicParams, SensoryParams,
+                     check_value)
 
 #: Groups in P, in order.
 PACKED_GROUPS: tuple[str, ...] = ("passive", "muscle", "ground", "oscillator", "connections",
-                                  "rhythmic", "sensory", "impedance")
+                                  "rhythmic", "sensory", "impedance", "posture")
 _GROUP_CLASS = {"passive": PassiveParams, "muscle": MuscleParams, "ground": GroundParams,
                 "oscillator": OscillatorParams, "connections": ConnectionParams,
                 "rhythmic": RhythmicParams, "sensory": SensoryParams,
-                "impedance": ImpedanceParams}
+                "impedance": ImpedanceParams, "posture": PostureParams}
 
 
 def _spans() -> dict[str, tuple[int, int]]:
@@ -52,6 +53,7 @@ CONN0, CONN1 = SPANS["connections"]
 RHY0, RHY1 = SPANS["rhythmic"]
 SENS0, SENS1 = SPANS["sensory"]
 IMP0, IMP1 = SPANS["impedance"]
+POST0, POST1 = SPANS["posture"]
 
 
 def field_index(cls: type) -> Any:
@@ -74,6 +76,7 @@ CONN_AT = field_index(ConnectionParams)
 RHY_AT = field_index(RhythmicParams)
 SENS_AT = field_index(SensoryParams)
 IMP_AT = field_index(ImpedanceParams)
+POSTURE_AT = field_index(PostureParams)
 
 
 def packed_index(key: str) -> int:

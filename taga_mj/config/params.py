@@ -328,6 +328,32 @@ class ImpedanceParams:
     pi7: float = _pi(7)
 
 
+@dataclass(frozen=True)
+class PostureParams:
+    """A posture term for quiet standing, **not in Taga (1995)** (issue 19): stiffness and
+    viscosity of the knees and ankles of each limb while its foot is on the ground. The
+    paper (section 3.2.3): "In case there is no output from the neural rhythm generator
+    and both limbs touch the ground, the model could maintain a standing posture by
+    increasing the stiffness and viscosity at all of the joints". Eq. 30 alone cannot:
+    its knee and ankle terms act in the limb's half of the cycle (s_rst, s_lst), which
+    is zero in quiet double stance, and the ankles have viscosity only, so the upright
+    body buckles at the knees (``taga-mj experiment standing``). Every gain 0 (all
+    shipped configurations) is the paper's model, bit for bit; a change of a gain at a
+    given time (an experiment's ``[[change]]``, a descending command) turns it off or on
+    during a run (:func:`taga_mj.model.neural.motor.posture_torques`)."""
+
+    k_knee: float = _nonneg("knee stiffness [N m/rad] while the foot is on the ground "
+                            "(0: off, the paper)")
+    b_knee: float = _nonneg("knee viscosity [N m s/rad] while the foot is on the ground")
+    knee_angle: float = _bounded(-math.pi, 0.0, "knee set angle theta_thigh - theta_shank "
+                                                "[rad] (0: straight)")
+    k_ankle: float = _nonneg("ankle stiffness [N m/rad] while the foot is on the ground "
+                             "(0: off, the paper)")
+    b_ankle: float = _nonneg("ankle viscosity [N m s/rad] while the foot is on the ground")
+    ankle_angle: float = _bounded(0.0, math.pi, "ankle set angle theta_shank - theta_foot "
+                                                "[rad]")
+
+
 # -- K: initial conditions ----------------------------------------------------
 
 def _ic(doc: str) -> Any:
@@ -440,6 +466,7 @@ class Config:
     rhythmic: RhythmicParams
     sensory: SensoryParams
     impedance: ImpedanceParams
+    posture: PostureParams
     initial: InitialConditions
     sim: SimParams
     mujoco_contact: MujocoContactParams
@@ -455,7 +482,7 @@ class Config:
 
 GROUPS: tuple[str, ...] = (
     "body", "passive", "muscle", "ground", "oscillator", "connections",
-    "rhythmic", "sensory", "impedance", "initial", "sim", "mujoco_contact",
+    "rhythmic", "sensory", "impedance", "posture", "initial", "sim", "mujoco_contact",
 )
 
 
@@ -515,6 +542,10 @@ def paper_config() -> Config:
         impedance=ImpedanceParams(
             pi1=500.0, pi2=10.0, pi3=800.0, pi4=20.0, pi5=150.0, pi6=10.0, pi7=10.0,
         ),
+        # not in the paper (issue 19): off; the ankle's set angle is the shank vertical
+        # over a flat foot (pi/2 - 0.9849, ERRATA 11)
+        posture=PostureParams(k_knee=0.0, b_knee=0.0, knee_angle=0.0, k_ankle=0.0,
+                              b_ankle=0.0, ankle_angle=0.5859),
         initial=InitialConditions(
             x2=1.000, y2=0.984, dx2=0.7, dy2=0.0,
             theta1=1.714, theta2=1.588, theta3=0.653, theta4=1.618,

@@ -33,8 +33,8 @@ from ..body.segments import N_JOINT, N_SEG, Geometry
 from ..frame import BodyFrame
 from ..functions import f1
 from ...jit import inline_kernel
-from ...config.packing import (CONN0, CONN_AT, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0, OSC_AT, RHY0,
-                               RHY1, pack)
+from ...config.packing import (CONN0, CONN_AT, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0, OSC_AT, POST0,
+                               POST1, RHY0, RHY1, pack)
 from ...config.params import Config
 from .sensory import ContactSignals, sensory_block
 
@@ -149,6 +149,7 @@ def motor_commands(q: np.ndarray, qd: np.ndarray, P: np.ndarray, w: Work) -> Non
     th, dth = q[2 * N_SEG:], qd[2 * N_SEG:]
     motor.rhythmic_torques(w.fu, c, s_rst, s_lst, P[RHY0:RHY1], w.T_mr)
     motor.impedance_torques(th, dth, c, s_rst, s_lst, P[IMP0:IMP1], w.T_mi)
+    motor.posture_torques(th, dth, c, P[POST0:POST1], w.T_mi)        # not in the paper
     motor.muscle_torques(w.T_mr, w.T_mi, w.T_m)
     motor.joint_torques(w.C, w.T_m, w.T_a)
 

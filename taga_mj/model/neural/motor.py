@@ -37,7 +37,7 @@ import numpy as np
 from ..body.segments import JOINTS
 from ..functions import f1
 from ...jit import kernel
-from ...config.packing import IMP_AT, MUSCLE_AT, RHY_AT as R, pack_group
+from ...config.packing import IMP_AT, MUSCLE_AT, POSTURE_AT, RHY_AT as R, pack_group
 from ...config.params import MuscleParams
 from .sensory import ContactSignals
 
@@ -139,6 +139,35 @@ def impedance_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
     T[15] = s_rst * pi7 * f1(w5 - w7)                      # T_mi16
     T[16] = s_lst * pi7 * f1(w8 - w6)                      # T_mi17
     T[17] = s_lst * pi7 * f1(w6 - w8)                      # T_mi18
+
+
+@kernel
+def posture_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
+                    pp: np.ndarray, T: np.ndarray) -> None:
+    """The posture term, **not in Taga (1995)** (:class:`~taga_mj.config.params.
+    PostureParams`), added to the impedance torques ``T`` (20,): stiffness and viscosity
+    of each knee and ankle about its set angle while that foot is on the ground (s_ron,
+    s_lon of eq. 24), on the muscles of eq. 30's knee and ankle terms. With d the joint
+    angle of eq. 12 (knee theta_thigh - theta_shank, ankle theta_shank - theta_foot), w
+    its rate and a the set angle, the muscle that raises d takes k f(a - d) + b f(-w) and
+    the one that lowers it k f(d - a) + b f(w): at the knees the extensors T_mi12, T_mi14
+    and the flexors T_mi11, T_mi13; at the ankles the flexors T_mi15, T_mi17 and the
+    extensors T_mi16, T_mi18 (as p_i7 f(dtheta7 - dtheta5) on T_mi15 resists d falling).
+    Nothing when every gain is 0, the paper's model."""
+    kk, bk, ak = pp[POSTURE_AT.k_knee], pp[POSTURE_AT.b_knee], pp[POSTURE_AT.knee_angle]
+    ka, ba, aa = pp[POSTURE_AT.k_ankle], pp[POSTURE_AT.b_ankle], pp[POSTURE_AT.ankle_angle]
+    if kk == 0.0 and bk == 0.0 and ka == 0.0 and ba == 0.0:
+        return
+    for side in range(2):                       # 0 right, 1 left
+        on = c.s_ron if side == 0 else c.s_lon
+        d = theta[2 + side] - theta[4 + side]       # knee
+        w = dtheta[2 + side] - dtheta[4 + side]
+        T[11 + 2 * side] += on * (kk * f1(ak - d) + bk * f1(-w))     # T_mi12, T_mi14
+        T[10 + 2 * side] += on * (kk * f1(d - ak) + bk * f1(w))      # T_mi11, T_mi13
+        d = theta[4 + side] - theta[6 + side]       # ankle
+        w = dtheta[4 + side] - dtheta[6 + side]
+        T[14 + 2 * side] += on * (ka * f1(aa - d) + ba * f1(-w))     # T_mi15, T_mi17
+        T[15 + 2 * side] += on * (ka * f1(d - aa) + ba * f1(w))      # T_mi16, T_mi18
 
 
 @kernel

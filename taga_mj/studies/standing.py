@@ -1,0 +1,162 @@
+"""Quiet standing (issue 19, item 1): where the paper's "future study" starts.
+
+"How a steady gait is generated starting from a quiet-standing posture should be the
+subject of a future study" (section 5). Before a gait can start from standing, the
+model has to stand. This module finds the standing start and measures whether the
+closed loop holds it.
+
+**The standing start** (:func:`quiet_standing_state`), found in three steps:
+
+1. **The posture.** HAT and pelvis at eq. 30's pelvis reference angle, 0.55 pi, so
+   that the trunk and hip terms of eq. 30 are at rest. Both legs straight (the knees
+   at eq. 12's extension limit) and parallel, at the one lean that puts the centre of
+   gravity (eq. 20) ``cog_ahead`` metres ahead of the middle between heel and toe.
+   Both feet flat (theta_f = 0.9849, where the printed alpha_1 and alpha_2 make the
+   sole level, ERRATA 11). The lean is found by a root-find (brentq).
+2. **The ground.** The soles sink W / (4 k_g) below the ground: with the COG over
+   the middle of the feet, the four springs of eq. 11 carry the weight W. Every heel
+   and toe is latched where it stands.
+3. **The neurons.** The state of eq. 8 at which du/dt = dv/dt = 0 with the body held
+   in that posture, with the sensory inputs and couplings of that frame (eq. 27, 28)
+   and the tonic input ``u0``. It is found by a root-find (scipy.optimize.fsolve from
+   u = v = 0; the residual is reported).
+
+The closed loop then runs from that state with zero velocities, for ``duration``
+seconds. It reports whether it stands (no fall, by the loop's own criteria) and,
+after ``settle`` s:
+- the COG's sway (its range and SD in x);
+- the COP's excursion (eq. 22 over the four points, its range in x);
+- the range of each joint angle (eq. 12);
+- the range of the neurons' u (zero: no rhythm).
+
+**What the paper's equations do.** With every posture gain 0, the paper's model, the
+body buckles at the knees within about 1.2 s on either engine. Eq. 30's knee and
+ankle terms act only in each limb's half of the cycle (s_rst, s_lst of eq. 26),
+which is zero in quiet double stance; the knees then have nothing but eq. 12's
+extension limit, and the ankles viscosity only. The paper says what it would take:
+"In case there is no output from the neural rhythm generator and both limbs touch
+the ground, the model could maintain a standing posture by increasing the stiffness
+and viscosity at all of the joints". The smallest such term is
+:class:`taga_mj.config.params.PostureParams`: stiffness and viscosity of the knees
+and ankles while that foot is on the ground. It is off in every shipped
+configuration and named in :data:`POSTURE`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.optimize import brentq, fsolve
+
+from ..config.load import load_config
+from ..config.params import Config
+from ..files import save_json, write_text
+from ..model.body import segments as B
+from ..model.body.passive import joint_angles
+from ..model.neural.controller import NeuralController
+from ..model.neural.motor import PELVIS_REFERENCE
+from ..sim.engines.factory import Scheme
+from ..sim.simulate import simulate
+from ..sim.state import SimState
+
+#: The sole is level at this foot angle with the printed alpha_1, alpha_2 (ERRATA 11).
+FLAT_FOOT = 0.9849
+#: The tonic input of quiet standing: low enough that the rhythm generator stays at
+#: its fixed point (u0 = 6 walks).
+STAND_U0 = 0.0
+#: The posture term that lets the model stand, with the configuration's set angles
+#: set to the standing posture's (:func:`standing_config`). These are the values
+#: this module measures, not values found by a search.
+POSTURE = {"k_knee": 1000.0, "b_knee": 50.0, "k_ankle": 1000.0, "b_ankle": 50.0}
+#: The engines the standing is measured on.
+SCHEMES: tuple[tuple[str, Scheme], ...] = (
+    ("reference", Scheme(engine="reference")),
+    ("mujoco coupled", Scheme(mode="coupled")),
+)
+
+
+def standing_posture(cfg: Config, cog_ahead: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(q, qd) of quiet standing (the module docstring, steps 1-2): the lean of the
+    straight legs that puts the COG ``cog_ahead`` m ahead of the middle between heel
+    and toe, feet flat, soles sunk W / (4 k_g), at rest."""
+    geom = B.Geometry.from_params(cfg.body)
+
+    def pose(lean: float):
+        th = np.array([PELVIS_REFERENCE, PELVIS_REFERENCE, lean, lean, lean, lean,
+                       FLAT_FOOT, FLAT_FOOT])
+        return B.assemble(0.0, 1.0, th, geom=geom)
+
+    def ahead(lean: float) -> float:
+        q, qd = pose(lean)
+        pos, _, _ = B.contact_kinematics(q, qd, cfg.body)
+        return B.cog(q, geom.mass)[0] - 0.5 * (pos[0, 0] + pos[2, 0]) - cog_ahead
+
+    lean = brentq(ahead, 0.35 * math.pi, 0.65 * math.pi, xtol=1e-12)
+    q, qd = pose(lean)
+    pos, _, _ = B.contact_kinematics(q, qd, cfg.body)
+    weight = float(geom.mass.sum()) * cfg.body.g
+    q[B.Y] -= pos[:, 1].min() + weight / (4.0 * cfg.ground.k_g)
+    return q, qd
+
+
+def standing_config(cfg: Config, q: np.ndarray, u0: float = STAND_U0,
+                    posture: dict[str, float] | None = None) -> Config:
+    """``cfg`` with the tonic input ``u0`` and the posture term ``posture`` (None: the
+    configuration's own, the paper's 0), its set angles the posture's (knees straight,
+    the ankle angle of ``q``)."""
+    th = q[B.TH]
+    post = dataclasses.replace(cfg.posture, **(posture or {}), knee_angle=0.0,
+                               ankle_angle=float(th[B.SHANK_R] - th[B.FOOT_R]))
+    return dataclasses.replace(cfg, oscillator=dataclasses.replace(cfg.oscillator, u0=u0),
+                               posture=post)
+
+
+def quiet_standing_state(cfg: Config, engine, controller, q: np.ndarray,
+                         qd: np.ndarray) -> tuple[SimState, float]:
+    """The standing start (step 3): latches where each point stands, and the neurons at
+    the fixed point of eq. 8 with the body held at (q, qd). Returns it with the largest
+    |du/dt|, |dv/dt| left by the root-find."""
+    st = engine.initial(controller, q, qd)
+    frame = engine.frame(st.q, st.qd, st.latch)
+
+    def rates(c):
+        return controller(0.0, frame, c)[1]
+
+    c = fsolve(rates, np.zeros(controller.n_state), xtol=1e-13)
+    return SimState(0.0, st.q, st.qd, c, st.latch), float(np.abs(rates(c)).max())
+
+
+def stand(cfg: Config, scheme: Scheme, duration: float = 10.0, settle: float = 2.0,
+          cog_ahead: float = 0.0) -> dict[str, Any]:
+    """The closed loop of ``cfg`` from its standing start on ``scheme`` for ``duration``
+    s: whether it stands, and sway, COP, joint and neuron ranges after ``settle`` s."""
+    q, qd = standing_posture(cfg, cog_ahead)
+    cfg = standing_config(cfg, q, cfg.oscillator.u0, None)
+    ctl = NeuralController(cfg)
+    eng = scheme.make_engine(cfg)
+    st, resid = quiet_standing_state(cfg, eng, ctl, q, qd)
+    t0 = time.perf_counter()
+    res = simulate(eng, ctl, duration, state=st, record_dt=0.01)
+    wall = time.perf_counter() - t0
+    out: dict[str, Any] = {
+        "stands": bool(res.success), "message": res.message, "t_end": float(res.t[-1]),
+        "fixed_point_residual": resid, "wall_s": wall,
+        "lean_deg": math.degrees(float(q[B.TH][B.SHANK_R]) - math.pi / 2),
+        "neurons_active": int(np.sum(st.c[:14] > 0.0))}
+    keep = res.t >= settle
+    if res.success and keep.any():
+        cog = res.extra["cog"][keep, 0]          # eq. 20, as the controller saw it
+        cop = res.extra["cop"][keep, 0]          # eq. 22
+        ja = np.degrees(np.array([joint_angles(x[B.TH]) for x in res.q[keep]]))
+        out.update(
+            cog_x_range_mm=1e3 * float(np.ptp(cog)), cog_x_sd_mm=1e3 * float(cog.std()),
+            cop_x_range_mm=1e3 * float(np.nanmax(cop) - np.nanmin(cop)),
+            joint_range_deg=dict(zip(B.JOINTS, map(float, np.ptp(ja, axis=0)))),
+            joint_mean_deg=dict(zip(B.JOINTS, map(float, ja.mean(axis=0)))),
+            neuron_u_range=float(np.ptp(res.c[keep, :14], axis=0).max()))
+    return out
