@@ -115,7 +115,8 @@ def _resume_state(args, controller):
 ANALYSES = {"robustness": "studies.robustness", "push-map": "studies.pushmap",
             "floquet": "analysis.floquet", "curves": "studies.curves",
             "readings": "studies.readings", "transcriptions": "studies.transcriptions",
-            "convergence": "studies.convergence", "scorecard": "studies.scorecard"}
+            "convergence": "studies.convergence", "scorecard": "studies.scorecard",
+            "standing": "studies.standing"}
 
 
 def cmd_experiment(args) -> int:

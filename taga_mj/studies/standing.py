@@ -30,16 +30,18 @@ after ``settle`` s:
 - the range of the neurons' u (zero: no rhythm).
 
 **What the paper's equations do.** With every posture gain 0, the paper's model, the
-body buckles at the knees within about 1.2 s on either engine. Eq. 30's knee and
-ankle terms act only in each limb's half of the cycle (s_rst, s_lst of eq. 26),
-which is zero in quiet double stance; the knees then have nothing but eq. 12's
-extension limit, and the ankles viscosity only. The paper says what it would take:
+body falls forward about its ankles and then folds at the knees: the pelvis is below
+0.6 m at 1.212 s on either engine. Eq. 30 gives the ankles viscosity only, and its knee
+and ankle terms act only in each limb's half of the cycle (s_rst, s_lst of eq. 26),
+which is zero in quiet double stance; the trunk and hip terms hold the upper body,
+and the rest is an inverted pendulum on the feet. The paper says what it would take:
 "In case there is no output from the neural rhythm generator and both limbs touch
 the ground, the model could maintain a standing posture by increasing the stiffness
-and viscosity at all of the joints". The smallest such term is
-:class:`taga_mj.config.params.PostureParams`: stiffness and viscosity of the knees
-and ankles while that foot is on the ground. It is off in every shipped
-configuration and named in :data:`POSTURE`.
+and viscosity at all of the joints". :class:`taga_mj.config.params.PostureParams`
+gives the knees and ankles stiffness and viscosity while that foot is on the ground.
+The smallest part of it that stands is the ankles' (:data:`POSTURE`); the knees'
+alone falls (``taga-mj experiment standing`` measures each). It is off in every
+shipped configuration.
 """
 
 from __future__ import annotations
@@ -69,10 +71,13 @@ FLAT_FOOT = 0.9849
 #: The tonic input of quiet standing: low enough that the rhythm generator stays at
 #: its fixed point (u0 = 6 walks).
 STAND_U0 = 0.0
-#: The posture term that lets the model stand, with the configuration's set angles
-#: set to the standing posture's (:func:`standing_config`). These are the values
-#: this module measures, not values found by a search.
-POSTURE = {"k_knee": 1000.0, "b_knee": 50.0, "k_ankle": 1000.0, "b_ankle": 50.0}
+#: The posture term that lets the model stand: the ankles' stiffness and viscosity, about
+#: the standing posture's ankle angle (:func:`standing_config`). Chosen by hand, not by a
+#: search: k 300, 500 and 2000 N m/rad with b 100 fall, and b 100 or more at 0.25 ms
+#: overdrives the light feet (b 200 diverges within 20 ms); k 1000, b 50 stands.
+POSTURE = {"k_ankle": 1000.0, "b_ankle": 50.0}
+#: Knee gains of the ablation (:data:`VARIANTS`).
+KNEES = {"k_knee": 1000.0, "b_knee": 50.0}
 #: The engines the standing is measured on.
 SCHEMES: tuple[tuple[str, Scheme], ...] = (
     ("reference", Scheme(engine="reference")),
@@ -131,7 +136,7 @@ def quiet_standing_state(cfg: Config, engine, controller, q: np.ndarray,
     return SimState(0.0, st.q, st.qd, c, st.latch), float(np.abs(rates(c)).max())
 
 
-def stand(cfg: Config, scheme: Scheme, duration: float = 10.0, settle: float = 2.0,
+def stand(cfg: Config, scheme: Scheme, duration: float = 15.0, settle: float = 5.0,
           cog_ahead: float = 0.0) -> dict[str, Any]:
     """The closed loop of ``cfg`` from its standing start on ``scheme`` for ``duration``
     s: whether it stands, and sway, COP, joint and neuron ranges after ``settle`` s."""
@@ -160,3 +165,64 @@ def stand(cfg: Config, scheme: Scheme, duration: float = 10.0, settle: float = 2
             joint_mean_deg=dict(zip(B.JOINTS, map(float, ja.mean(axis=0)))),
             neuron_u_range=float(np.ptp(res.c[keep, :14], axis=0).max()))
     return out
+
+
+#: The variants of the posture term measured (name -> gains), from the paper's 0 up.
+VARIANTS: tuple[tuple[str, dict[str, float]], ...] = (
+    ("the paper (no posture term)", {}),
+    ("knees only", dict(KNEES)),
+    ("ankles only (POSTURE)", dict(POSTURE)),
+    ("knees and ankles", {**KNEES, **POSTURE}),
+)
+
+
+def run(config: str = "default", sets: tuple[str, ...] = (), duration: float = 15.0,
+        settle: float = 5.0, say=print) -> dict[str, Any]:
+    """Every variant of :data:`VARIANTS` on every scheme of :data:`SCHEMES`, from the
+    standing start of ``config`` (with ``sets``) at u0 = :data:`STAND_U0`."""
+    base = load_config(config, sets)
+    rows = []
+    t0 = time.perf_counter()
+    for vname, gains in VARIANTS:
+        for sname, scheme in SCHEMES:
+            cfg = dataclasses.replace(
+                base, oscillator=dataclasses.replace(base.oscillator, u0=STAND_U0),
+                posture=dataclasses.replace(base.posture, **gains))
+            r = stand(cfg, scheme, duration, settle)
+            rows.append({"variant": vname, "posture": gains, "engine": sname, **r})
+            say(f"  {vname:30s} {sname:15s} "
+                + (f"stands {duration:g} s: COG sway {r['cog_x_range_mm']:.1f} mm "
+                   f"(SD {r['cog_x_sd_mm']:.2f}), COP {r['cop_x_range_mm']:.1f} mm"
+                   if r["stands"] else f"falls: {r['message']}"))
+    return {"config": config, "sets": list(sets), "u0": STAND_U0, "duration_s": duration,
+            "settle_s": settle, "rows": rows, "wall_s": time.perf_counter() - t0}
+
+
+def markdown(result: dict[str, Any]) -> str:
+    """The table of :func:`run`."""
+    lines = [f"Quiet standing from the standing start of '{result['config']}', u0 = "
+             f"{result['u0']:g}, {result['duration_s']:g} s (ranges after "
+             f"{result['settle_s']:g} s)", "",
+             "| posture term | engine | stands | COG x range / SD [mm] | COP x range [mm] "
+             "| largest joint range [deg] | neurons' u range |",
+             "|---|---|---|---|---|---|---|"]
+    for r in result["rows"]:
+        if r["stands"]:
+            j = max(r["joint_range_deg"].items(), key=lambda kv: kv[1])
+            lines.append(f"| {r['variant']} | {r['engine']} | yes | {r['cog_x_range_mm']:.1f} / "
+                         f"{r['cog_x_sd_mm']:.2f} | {r['cop_x_range_mm']:.1f} | "
+                         f"{j[1]:.2f} ({j[0]}) | {r['neuron_u_range']:.3g} |")
+        else:
+            lines.append(f"| {r['variant']} | {r['engine']} | no: {r['message']} | | | | |")
+    return "\n".join(lines)
+
+
+def main(out: Path, *, sets: tuple[str, ...] = ()) -> int:
+    """``taga-mj experiment standing``: run, write OUT/standing.json and .md."""
+    result = run(sets=sets)
+    save_json(out / "standing.json", result)
+    md = markdown(result)
+    write_text(out / "standing.md", md + "\n")
+    print(md)
+    print(f"wrote {out / 'standing.json'}, {out / 'standing.md'} ({result['wall_s']:.0f} s)")
+    return 0

@@ -1,0 +1,71 @@
+"""Quiet standing (taga_mj.studies.standing, issue 19 item 1): the standing start is at
+rest, the paper's equations fall from it, the posture term (config group 'posture', not
+in Taga 1995) holds it.
+
+Golden values from `taga-mj experiment standing --out DIR` (DIR/standing.json,
+2026-12-21): the paper falls at t = 1.21175 s on both engines; the ankles' term
+stands 15 s, COG SD 7.442 mm (reference) / 7.480 mm (MuJoCo coupled) over 5-15 s."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from taga_mj.config.load import load_config
+from taga_mj.model.body import segments as B
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.model.neural.motor import PELVIS_REFERENCE
+from taga_mj.sim.engines.factory import Scheme
+from taga_mj.studies import standing as S
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    base = load_config("default")
+    return dataclasses.replace(base, oscillator=dataclasses.replace(base.oscillator,
+                                                                    u0=S.STAND_U0))
+
+
+def test_the_standing_start_is_at_rest(cfg):
+    q, qd = S.standing_posture(cfg)
+    geom = B.Geometry.from_params(cfg.body)
+    pos, _, _ = B.contact_kinematics(q, qd, cfg.body)
+    th = q[B.TH]
+    assert th[B.HAT] == th[B.PELVIS] == PELVIS_REFERENCE        # eq. 30's set points
+    assert th[B.THIGH_R] == th[B.SHANK_R] == th[B.THIGH_L] == th[B.SHANK_L]  # straight legs
+    assert np.ptp(pos[:, 1]) < 1e-6       # feet flat (0.9849 is the flat angle to 4 digits)
+    assert B.cog(q, geom.mass)[0] == pytest.approx(0.5 * (pos[0, 0] + pos[2, 0]), abs=1e-9)
+    weight = geom.mass.sum() * cfg.body.g
+    assert -pos[:, 1].min() == pytest.approx(weight / (4 * cfg.ground.k_g), rel=1e-9)
+    assert not np.any(qd)
+    scfg = S.standing_config(cfg, q, S.STAND_U0, S.POSTURE)
+    assert scfg.posture.ankle_angle == pytest.approx(th[B.SHANK_R] - th[B.FOOT_R])
+    ctl = NeuralController(scfg)
+    eng = Scheme(engine="reference").make_engine(scfg)
+    st, resid = S.quiet_standing_state(scfg, eng, ctl, q, qd)
+    assert st.latch.engaged.all() and resid < 1e-12
+    # the fixed point of eq. 8: v_i = y_i = max(0, u_i) at rest
+    n = 14
+    assert np.allclose(st.c[n:], np.maximum(st.c[:n], 0.0), atol=1e-12)
+
+
+def test_the_paper_falls_and_the_ankles_term_stands(cfg):
+    paper = S.stand(cfg, Scheme(engine="reference"))
+    assert not paper["stands"] and paper["t_end"] == pytest.approx(1.21175, abs=1e-5)
+    post = dataclasses.replace(cfg, posture=dataclasses.replace(cfg.posture, **S.POSTURE))
+    r = S.stand(post, Scheme(engine="reference"))
+    assert r["stands"] and r["t_end"] == 15.0
+    assert r["cog_x_sd_mm"] == pytest.approx(7.442, abs=0.005)
+    assert r["cop_x_range_mm"] == pytest.approx(57.39, abs=0.05)
+    assert r["neuron_u_range"] < 0.2 and max(r["joint_range_deg"].values()) < 3.0
+
+
+def test_the_posture_term_is_off_in_every_shipped_configuration():
+    from taga_mj.config.load import named_configs
+    names = named_configs()
+    assert "default" in names and "paper" in names
+    for name in names:
+        p = load_config(name).posture
+        assert p.k_knee == p.b_knee == p.k_ankle == p.b_ankle == 0.0, name
