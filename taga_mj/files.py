@@ -98,3 +98,14 @@ def write_text(path: str | os.PathLike, text: str) -> None:
 def write_bytes(path: str | os.PathLike, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically."""
     atomic_write(path, lambda tmp: Path(tmp).write_bytes(data), suffix=Path(path).suffix)
+
+
+def write_analysis(out: str | os.PathLike, name: str, result: Any, md: str) -> None:
+    """An analysis' outputs (``taga-mj experiment NAME``): OUT/NAME.json holding ``result``
+    and OUT/NAME.md holding the table ``md``; prints the table, then the files written
+    with the run's wall time (``result["wall_s"]``)."""
+    out = Path(out)
+    save_json(out / f"{name}.json", result)
+    write_text(out / f"{name}.md", md + "\n")
+    print(md)
+    print(f"wrote {out / (name + '.json')}, {out / (name + '.md')} ({result['wall_s']:.0f} s)")

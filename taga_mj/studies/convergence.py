@@ -26,7 +26,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..files import save_json, write_text
+from ..files import write_analysis
 from ..errors import ConfigError
 from ..config.load import load_config
 from ..config.params import SWITCHING
@@ -181,9 +181,5 @@ def main(out: Path, *, jobs: int | None = None, resume: bool = False,
         t = run(out, jobs=jobs, resume=resume, sets=sets)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
-    save_json(out / "convergence.json", t)
-    md = markdown(t)
-    write_text(out / "convergence.md", md + "\n")
-    print(md)
-    print(f"wrote {out / 'convergence.json'}, {out / 'convergence.md'} ({t['wall_s']:.0f} s)")
+    write_analysis(out, "convergence", t, markdown(t))
     return 0

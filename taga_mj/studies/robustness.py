@@ -42,7 +42,7 @@ import numpy as np
 
 from ..analysis.gait import run_metrics
 from ..config.params import Config, apply_overrides
-from ..files import save_json, write_text
+from ..files import write_analysis
 from ..model.neural.controller import NeuralController
 from ..sim.simulate import settled_state, simulate
 from . import common
@@ -233,10 +233,5 @@ def markdown(result: dict[str, Any]) -> str:
 def main(out: Path, *, jobs: int | None = None) -> int:
     """``taga-mj experiment robustness``: run, write OUT/robustness.json and .md."""
     result = run(jobs=jobs)
-    save_json(out / "robustness.json", result)
-    md = markdown(result)
-    write_text(out / "robustness.md", md + "\n")
-    print(md)
-    print(f"wrote {out / 'robustness.json'}, {out / 'robustness.md'} "
-          f"({result['wall_s']:.0f} s)")
+    write_analysis(out, "robustness", result, markdown(result))
     return 0

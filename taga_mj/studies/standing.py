@@ -57,7 +57,7 @@ from scipy.optimize import brentq, fsolve
 
 from ..config.load import load_config
 from ..config.params import Config
-from ..files import save_json, write_text
+from ..files import write_analysis
 from ..model.body import segments as B
 from ..model.body.passive import joint_angles
 from ..model.neural.controller import NeuralController
@@ -220,9 +220,5 @@ def markdown(result: dict[str, Any]) -> str:
 def main(out: Path, *, sets: tuple[str, ...] = ()) -> int:
     """``taga-mj experiment standing``: run, write OUT/standing.json and .md."""
     result = run(sets=sets)
-    save_json(out / "standing.json", result)
-    md = markdown(result)
-    write_text(out / "standing.md", md + "\n")
-    print(md)
-    print(f"wrote {out / 'standing.json'}, {out / 'standing.md'} ({result['wall_s']:.0f} s)")
+    write_analysis(out, "standing", result, markdown(result))
     return 0
