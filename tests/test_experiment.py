@@ -43,7 +43,13 @@ def test_shipped_experiments_are_valid(name):
     ({"set": {"oscillator.u00": 1.0}}, "oscillator.u00"),
     ({"periodic": [{"neurons": ["hip_r"], "amplitude": 1.0, "period": 1.0}]}, "neurons"),
     ({"u0": {"course": [[1.0, 6.0], [0.5, 7.0]]}}, "u0.course"),
-    ({"start": {"from": "standing"}}, "start.from"),
+    ({"start": {"from": "sitting"}}, "start.from"),
+    ({"change": [{"key": "posture.k_ankle", "value": 0.0, "t": 1.0, "when": 2}]}, "when"),
+    ({"change": [{"key": "posture.k_ankle", "value": 0.0}]}, "change[1]: missing key 't'"),
+    ({"change": [{"key": "posture.k_ankle", "value": -1.0, "t": 1.0}]}, "posture.k_ankle"),
+    ({"change": [{"key": "body.m_H", "value": 40.0, "t": 1.0}]}, "change[1]: body.m_H"),
+    ({"change": [{"key": "oscillator.u0", "value": 6.0, "t": 9.0}]}, "change[1].t"),
+    ({"change": [{"key": "oscillator.u0", "value": "six", "t": 1.0}]}, "change[1].value"),
     ({"engine": {"engine": "reference", "mode": "coupled"}}, "engine"),
     ({"duration": "long"}, "duration"),
 ])
@@ -210,3 +216,27 @@ def test_a_limit_cycle_start_is_walked_once_per_process_and_handed_out_as_copies
         assert st.t == 0.0 and st.n_steps == 0
     a.q[:] = 0.0                                   # a caller's change stays its own
     assert np.array_equal(E.start_state(exp, ctl).q, fresh.q)
+
+
+def test_a_standing_start_and_a_change(tmp_path):
+    """start.from = "standing": the configuration with [set] stands ``settle`` s from its
+    standing start (studies/standing.py), the posture term's set angles the posture's;
+    a [[change]] sets a packed parameter at its time in the perturbed run only."""
+    exp = E.from_dict({**BASE, "duration": 1.0,
+                       "set": {"oscillator.u0": 0.0, "posture.k_ankle": 1000.0,
+                               "posture.b_ankle": 50.0},
+                       "start": {"from": "standing", "settle": 1.0},
+                       "change": [{"key": "posture.k_ankle", "value": 0.0, "t": 0.5}]})
+    assert exp.changes[0].t == 0.5 and exp.perturbed and exp.first_perturbation([]) == 0.5
+    cfg = exp.configuration()
+    from taga_mj.studies.standing import standing_posture
+    q, _ = standing_posture(cfg)
+    assert cfg.posture.ankle_angle == pytest.approx(q[2 * 8 + 4] - q[2 * 8 + 6])
+    assert E.schedule_of(exp, []).changes == exp.changes
+    res = E.run(exp)
+    assert res.baseline.success                          # stands on
+    assert res.baseline.q[0, 1] == res.perturbed.q[0, 1]  # the same start
+    # the release at 0.5 s: the same run before it, another after
+    before = res.baseline.t <= 0.5
+    assert np.array_equal(res.baseline.q[before], res.perturbed.q[before])
+    assert not np.array_equal(res.baseline.q[-1], res.perturbed.q[-1])

@@ -12,7 +12,9 @@ An experiment file (TOML; shipped examples in ``taga_mj/config/experiments/``)::
     [start]
     from = "list_K"               # or "limit_cycle": `config` walks `settle` s from list K
     settle = 20.0                 # first; [set], a sweep's values, the terrain apply after;
-    # run = "renders/walk"        # or from = "run": the end state (state.npz) of a run
+    # run = "renders/walk"        # or from = "run": the end state (state.npz) of a run;
+                                  # or from = "standing": quiet standing (studies/standing.py)
+                                  # of the configuration with [set], stood `settle` s
     [engine]                      # as the walk command's options (the run's Scheme)
     engine = "mujoco"             # mujoco | reference
     mode = "coupled"              # coupled | native (default: native with implicitfast or
@@ -39,6 +41,10 @@ An experiment file (TOML; shipped examples in ``taga_mj/config/experiments/``)::
     x0 = 15.0                     # where the profile departs from flat [m]
     [u0]
     course = [[0.0, 6.0], [10.0, 6.0], [12.0, 7.0]]   # (t, u0), piecewise linear
+    [[change]]                    # a packed parameter set to a value at t (a descending
+    key = "posture.k_ankle"       # command: e.g. the posture term released)
+    value = 0.0
+    t = 1.0
     [[periodic]]                  # a rhythmic input added to chosen neurons (eq. 8)
     neurons = ["hip_flex_r", "hip_ext_l"]
     amplitude = 0.5
@@ -92,8 +98,10 @@ from ..model.body import segments as B
 from ..model.neural.controller import NeuralController
 from ..model.neural.rhythm import NEURONS
 from ..sim.engines.factory import Scheme
-from ..sim.schedule import PeriodicInput, Pulse, Schedule, compile_schedule, impulse_pulse
+from ..sim.schedule import (ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule,
+                            impulse_pulse)
 from ..sim.simulate import concatenate, read_state, settled_state, simulate
+from .standing import quiet_standing_state, standing_config, standing_posture
 from .sweep import Sweep
 
 #: Cycle periods within this fraction of the reference count as recovered / settled.
@@ -151,6 +159,7 @@ class Experiment:
     terrain: dict[str, Any] = field(default_factory=dict)
     u0: tuple[tuple[float, float], ...] = ()
     periodic: tuple[PeriodicInput, ...] = ()
+    changes: tuple[ParameterChange, ...] = ()
     sweep: dict[str, Any] | None = None
 
     def configuration(self, terrain: bool = True) -> Config:
@@ -163,11 +172,14 @@ class Experiment:
         if self.terrain and terrain:
             over = {f"ground.{'terrain' if k == 'kind' else k}": v for k, v in self.terrain.items()}
             cfg = apply_overrides(cfg, over, source=f"experiment {self.name}: [terrain]")
+        if self.start == "standing":           # the posture term's set angles: the posture's
+            cfg = standing_config(cfg, standing_posture(cfg)[0], cfg.oscillator.u0)
         return self.scheme.configure(cfg)
 
     @property
     def perturbed(self) -> bool:
-        return bool(self.pushes or self.loads or self.u0 or self.periodic or self.terrain)
+        return bool(self.pushes or self.loads or self.u0 or self.periodic or self.terrain
+                    or self.changes)
 
     def first_perturbation(self, push_times: list[float], base=None) -> float | None:
         """The time of the first perturbation (pushes at their resolved times; the
@@ -177,7 +189,7 @@ class Experiment:
             x_toe = np.max(base.q[:, B.X][:, [B.FOOT_R, B.FOOT_L]], axis=1) + 0.2
             reach = np.flatnonzero(x_toe >= self.terrain.get("x0", 0.0))
             ts.append(float(base.t[reach[0]]) if len(reach) else math.inf)
-        ts += [p.t_on for p in self.periodic]
+        ts += [p.t_on for p in self.periodic] + [c.t for c in self.changes]
         if self.u0:
             u = np.asarray(self.u0)
             changed = np.flatnonzero(np.abs(np.diff(u[:, 1])) > 0)
@@ -190,8 +202,9 @@ class Experiment:
 
 _TOP = {"name": str, "description": str, "config": str, "duration": float, "set": dict,
         "start": dict, "engine": dict, "push": list, "load": list, "terrain": dict, "u0": dict,
-        "periodic": list, "sweep": dict}
+        "periodic": list, "change": list, "sweep": dict}
 _START = {"from": str, "settle": float, "run": str}
+_CHANGE = {"key": str, "value": float, "t": float}
 _PUSH = {"segment": str, "impulse": list, "force": list, "length": float, "torque": float,
          "at": float, "phase": float, "after": float}
 _LOAD = {"segment": str, "mass": float, "t": float}
@@ -200,7 +213,7 @@ _TERRAIN = {"kind": str, "slope": float, "amplitude": float, "wavelength": float
 _U0 = {"course": list}
 _PERIODIC = {"neurons": list, "amplitude": float, "period": float, "frequency": float,
              "phase": float, "t_on": float, "t_off": float}
-_STARTS = ("list_K", "limit_cycle", "run")
+_STARTS = ("list_K", "limit_cycle", "run", "standing")
 
 
 def _choices() -> dict[str, tuple[str, ...]]:
@@ -324,6 +337,23 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         periodic.append(PeriodicInput(tuple(neurons), float(p.get("amplitude", 0.0)),
                                       1.0 / period, float(p.get("phase", 0.0)),
                                       float(p.get("t_on", 0.0)), float(p.get("t_off", math.inf))))
+    changes = []
+    for i, c in enumerate(data.get("change", [])):
+        where = f"change[{i + 1}]"
+        if not isinstance(c, dict):
+            raise ConfigError(f"{where}: expected a table ([[change]])")
+        _check_table(where, c, _CHANGE)
+        for k in _CHANGE:
+            if k not in c:
+                raise ConfigError(f"{where}: missing key {k!r}")
+        if not 0.0 <= c["t"] < duration:
+            raise ConfigError(f"{where}.t: {c['t']:g} s must be within [0, {duration:g}) s")
+        change = ParameterChange(float(c["t"]), c["key"], float(c["value"]))
+        try:
+            compile_schedule(Schedule(changes=(change,)))      # the key and value's checks
+        except ConfigError as e:
+            raise ConfigError(f"{where}: {e}") from None
+        changes.append(change)
     exp = Experiment(
         name=data["name"], duration=duration, config=data.get("config", "default"),
         description=data.get("description", ""), sets=dict(data.get("set", {})),
@@ -331,7 +361,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         settle=_positive("start.settle", start.get("settle", 20.0)),
         start_run=_start_run(start),
         scheme=scheme, pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
-        periodic=tuple(periodic), sweep=data.get("sweep"))
+        periodic=tuple(periodic), changes=tuple(changes), sweep=data.get("sweep"))
     exp.configuration()                         # refuses a bad [set] or [terrain] now
     return exp
 
@@ -397,6 +427,10 @@ def start_state(exp: Experiment, controller, say=None):
         return None
     if exp.start == "run":
         st = read_state(Path(exp.start_run) / "state.npz", controller.n_state, "start.run")
+    elif exp.start == "standing":
+        if say:
+            say(f"standing: the standing start, then {exp.settle:g} s of standing")
+        st = _stood(exp.configuration(terrain=False), exp.settle, exp.scheme).copy()
     else:
         if say:
             say(f"settling: {exp.settle:g} s from list K to the limit cycle")
@@ -404,6 +438,22 @@ def start_state(exp: Experiment, controller, say=None):
         st = _settled(base, exp.settle, exp.scheme, exp.config).copy()
     st.t, st.n_steps = 0.0, 0
     return st
+
+
+@functools.lru_cache(maxsize=8)
+def _stood(cfg: Config, settle: float, scheme: Scheme):
+    """The standing start of :func:`start_state` (:func:`taga_mj.studies.standing.
+    quiet_standing_state` of ``cfg``), then ``settle`` s of standing without the
+    experiment's schedule; RuntimeError when it falls. Callers copy it."""
+    q, qd = standing_posture(cfg)
+    eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
+    st, _ = quiet_standing_state(cfg, eng, ctl, q, qd)
+    res = simulate(eng, ctl, settle, state=st)
+    if not res.success:
+        raise RuntimeError(f"the configuration does not stand {settle:g} s from its standing "
+                           f"start: {res.message} (a posture term: posture.k_ankle, "
+                           "taga-mj experiment standing)")
+    return res.final
 
 
 @functools.lru_cache(maxsize=8)
@@ -434,7 +484,7 @@ def push_times(exp: Experiment, strikes: np.ndarray, period: float) -> list[floa
 
 def schedule_of(exp: Experiment, times: list[float]):
     pulses = tuple(p.applied(t) for p, t in zip(exp.pushes, times))
-    return Schedule(pulses=pulses, u0=exp.u0, periodic=exp.periodic)
+    return Schedule(pulses=pulses, u0=exp.u0, periodic=exp.periodic, changes=exp.changes)
 
 
 def _applied_push(push: Push, t: float) -> dict[str, Any]:
