@@ -333,7 +333,8 @@ def build_parser() -> argparse.ArgumentParser:
                                           "taga_mj/config/experiments/)")
     e.add_argument("experiment", metavar="NAME|FILE.toml",
                    help="a shipped experiment, an analysis (robustness, push-map, floquet, curves, "
-                        "readings, transcriptions, convergence, scorecard) or an experiment file")
+                        "readings, transcriptions, convergence, scorecard, standing) or an "
+                        "experiment file")
     e.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="parallel processes for the analyses and sweeps (default: all cores)")
     e.add_argument("--dask", default=None, metavar="tcp://HOST:PORT",
