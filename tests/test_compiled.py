@@ -64,3 +64,28 @@ def test_steps_of_every_scheme_agree(both, scheme):
     for part in ("q", "c"):
         k = f"{scheme}_steps_{part}"
         assert _rel_err(fast[k], slow[k]) <= 1e-12, k
+
+
+def test_the_one_time_compile_is_announced_and_a_warm_cache_is_quiet(tmp_path, monkeypatch,
+                                                                    capsys):
+    """simulate.announce_compile (issue 20): with numba's cache holding no compiled loop
+    it says so once, naming the folder; with one it says nothing."""
+    import numba
+
+    from taga_mj.sim import simulate as S
+
+    if numba.config.DISABLE_JIT:
+        pytest.skip("uncompiled")
+    warm = tmp_path / "warm" / "sim_0123"
+    warm.mkdir(parents=True)
+    (warm / "loop.run_steps-881.py311.nbi").write_bytes(b"")   # numba's index of the loop
+    monkeypatch.setattr(S, "_LOOKED", [False])
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "warm"))
+    S.announce_compile()
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(S, "_LOOKED", [False])
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "cold"))
+    S.announce_compile()
+    S.announce_compile()                       # once per process
+    err = capsys.readouterr().err
+    assert err.count("compiling the closed loop once") == 1 and str(tmp_path / "cold") in err

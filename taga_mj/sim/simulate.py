@@ -12,6 +12,7 @@ controller and a duration with keyword-only options and returns a frozen
 
 from __future__ import annotations
 
+import glob
 import math
 import os
 import signal
@@ -23,6 +24,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable
 
+import numba
 import numpy as np
 
 from . import loop
@@ -67,12 +69,31 @@ def controller_kind(controller: Controller) -> tuple[int, dict | None]:
     return loop.PYTHON, None
 
 
+#: Whether this process has looked for the compiled loop yet (:func:`announce_compile`).
+_LOOKED = [False]
+
+
+def announce_compile() -> None:
+    """Once per process, before the first closed loop is built: when numba's cache holds
+    no compiled loop (the first run after an install, or after an edit of a kernel module,
+    :func:`taga_mj.jit.kernel_sources`), say on stderr that the next minutes are the
+    one-time compile, and where it is cached."""
+    if _LOOKED[0] or numba.config.DISABLE_JIT:
+        return
+    _LOOKED[0] = True
+    where = str(numba.config.CACHE_DIR)
+    if not glob.glob(os.path.join(where, "**", "loop.run_steps-*.nbi"), recursive=True):
+        print("taga-mj: compiling the closed loop once, about 4-6 min on 2 cores "
+              f"(cached in {where}; later runs start in a second)", file=sys.stderr, flush=True)
+
+
 class Runner:
     """The one loop prepared for an engine, a controller and a schedule: the kernel's
     model, the packed parameters, the work arrays. :meth:`advance` steps a
     :class:`SimState` in place; :func:`simulate` and every engine's ``step`` use it."""
 
     def __init__(self, engine: Engine, controller: Controller, schedule=None):
+        announce_compile()
         self.engine, self.controller = engine, controller
         kind, torque = controller_kind(controller)
         n_c = int(getattr(controller, "n_state", 0))
