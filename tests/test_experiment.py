@@ -45,6 +45,12 @@ def test_shipped_experiments_are_valid(name):
     ({"u0": {"course": [[1.0, 6.0], [0.5, 7.0]]}}, "u0.course"),
     ({"start": {"from": "sitting"}}, "start.from"),
     ({"change": [{"key": "posture.k_ankle", "value": 0.0, "t": 1.0, "when": 2}]}, "when"),
+    ({"input": [{"neurons": ["hip_r"], "amplitude": 1.0, "t_on": 0.0, "t_off": 1.0}]},
+     "input[1].neurons"),
+    ({"input": [{"neurons": ["hip_ext_r"], "amplitude": 1.0, "t_on": 1.0, "t_off": 0.5}]},
+     "input[1]: t_on"),
+    ({"input": [{"neurons": ["hip_ext_r"], "amplitude": 1.0, "t_on": 1.0}]},
+     "input[1]: missing key 't_off'"),
     ({"change": [{"key": "posture.k_ankle", "value": 0.0}]}, "change[1]: missing key 't'"),
     ({"change": [{"key": "posture.k_ankle", "value": -1.0, "t": 1.0}]}, "posture.k_ankle"),
     ({"change": [{"key": "body.m_H", "value": 40.0, "t": 1.0}]}, "change[1]: body.m_H"),
@@ -240,3 +246,17 @@ def test_a_standing_start_and_a_change(tmp_path):
     before = res.baseline.t <= 0.5
     assert np.array_equal(res.baseline.q[before], res.perturbed.q[before])
     assert not np.array_equal(res.baseline.q[-1], res.perturbed.q[-1])
+
+
+def test_an_input_is_constant_over_its_window():
+    """[[input]]: a constant added to the chosen neurons over [t_on, t_off) (a periodic
+    input of frequency 0 and phase pi/2), in the schedule beside the periodic ones and
+    recorded apart from them."""
+    import math
+    exp = E.from_dict({**BASE, "input": [{"neurons": ["hip_ext_r", "knee_flex_l"],
+                                          "amplitude": 1.25, "t_on": 0.5, "t_off": 1.0}]})
+    (p,) = exp.inputs
+    assert exp.periodic == () and exp.perturbed and exp.first_perturbation([]) == 0.5
+    assert (p.frequency, p.phase, p.amplitude) == (0.0, math.pi / 2, 1.25)
+    assert p.amplitude * math.sin(2 * math.pi * p.frequency * 0.7 + p.phase) == 1.25
+    assert E.schedule_of(exp, []).periodic == (p,)

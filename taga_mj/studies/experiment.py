@@ -41,6 +41,11 @@ An experiment file (TOML; shipped examples in ``taga_mj/config/experiments/``)::
     x0 = 15.0                     # where the profile departs from flat [m]
     [u0]
     course = [[0.0, 6.0], [10.0, 6.0], [12.0, 7.0]]   # (t, u0), piecewise linear
+    [[input]]                     # a constant input added to chosen neurons (eq. 8) over
+    neurons = ["hip_ext_r"]       # [t_on, t_off): a brief command to start the rhythm
+    amplitude = 1.3
+    t_on = 0.8
+    t_off = 1.3
     [[change]]                    # a packed parameter set to a value at t (a descending
     key = "posture.k_ankle"       # command: e.g. the posture term released)
     value = 0.0
@@ -160,6 +165,7 @@ class Experiment:
     u0: tuple[tuple[float, float], ...] = ()
     periodic: tuple[PeriodicInput, ...] = ()
     changes: tuple[ParameterChange, ...] = ()
+    inputs: tuple[PeriodicInput, ...] = ()      # constant: frequency 0, phase pi/2
     sweep: dict[str, Any] | None = None
 
     def configuration(self, terrain: bool = True) -> Config:
@@ -179,7 +185,7 @@ class Experiment:
     @property
     def perturbed(self) -> bool:
         return bool(self.pushes or self.loads or self.u0 or self.periodic or self.terrain
-                    or self.changes)
+                    or self.changes or self.inputs)
 
     def first_perturbation(self, push_times: list[float], base=None) -> float | None:
         """The time of the first perturbation (pushes at their resolved times; the
@@ -189,7 +195,7 @@ class Experiment:
             x_toe = np.max(base.q[:, B.X][:, [B.FOOT_R, B.FOOT_L]], axis=1) + 0.2
             reach = np.flatnonzero(x_toe >= self.terrain.get("x0", 0.0))
             ts.append(float(base.t[reach[0]]) if len(reach) else math.inf)
-        ts += [p.t_on for p in self.periodic] + [c.t for c in self.changes]
+        ts += [p.t_on for p in self.periodic + self.inputs] + [c.t for c in self.changes]
         if self.u0:
             u = np.asarray(self.u0)
             changed = np.flatnonzero(np.abs(np.diff(u[:, 1])) > 0)
@@ -202,9 +208,10 @@ class Experiment:
 
 _TOP = {"name": str, "description": str, "config": str, "duration": float, "set": dict,
         "start": dict, "engine": dict, "push": list, "load": list, "terrain": dict, "u0": dict,
-        "periodic": list, "change": list, "sweep": dict}
+        "periodic": list, "input": list, "change": list, "sweep": dict}
 _START = {"from": str, "settle": float, "run": str}
 _CHANGE = {"key": str, "value": float, "t": float}
+_INPUT = {"neurons": list, "amplitude": float, "t_on": float, "t_off": float}
 _PUSH = {"segment": str, "impulse": list, "force": list, "length": float, "torque": float,
          "at": float, "phase": float, "after": float}
 _LOAD = {"segment": str, "mass": float, "t": float}
@@ -337,6 +344,26 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         periodic.append(PeriodicInput(tuple(neurons), float(p.get("amplitude", 0.0)),
                                       1.0 / period, float(p.get("phase", 0.0)),
                                       float(p.get("t_on", 0.0)), float(p.get("t_off", math.inf))))
+    inputs = []
+    for i, p in enumerate(data.get("input", [])):
+        where = f"input[{i + 1}]"
+        if not isinstance(p, dict):
+            raise ConfigError(f"{where}: expected a table ([[input]])")
+        _check_table(where, p, _INPUT)
+        for k in _INPUT:
+            if k not in p:
+                raise ConfigError(f"{where}: missing key {k!r}")
+        neurons = p["neurons"]
+        bad = [n for n in neurons if n not in NEURONS]
+        if not neurons or bad:
+            raise ConfigError(f"{where}.neurons: {bad or neurons!r}; choose from "
+                              f"{', '.join(NEURONS)}")
+        if not 0.0 <= p["t_on"] < p["t_off"]:
+            raise ConfigError(f"{where}: t_on ({p['t_on']:g}) must be >= 0 and before t_off "
+                              f"({p['t_off']:g})")
+        # a constant: amplitude sin(2 pi 0 t + pi/2) over [t_on, t_off)
+        inputs.append(PeriodicInput(tuple(neurons), float(p["amplitude"]), 0.0, math.pi / 2,
+                                    float(p["t_on"]), float(p["t_off"])))
     changes = []
     for i, c in enumerate(data.get("change", [])):
         where = f"change[{i + 1}]"
@@ -361,7 +388,8 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         settle=_positive("start.settle", start.get("settle", 20.0)),
         start_run=_start_run(start),
         scheme=scheme, pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
-        periodic=tuple(periodic), changes=tuple(changes), sweep=data.get("sweep"))
+        periodic=tuple(periodic), changes=tuple(changes), inputs=tuple(inputs),
+        sweep=data.get("sweep"))
     exp.configuration()                         # refuses a bad [set] or [terrain] now
     return exp
 
@@ -484,7 +512,8 @@ def push_times(exp: Experiment, strikes: np.ndarray, period: float) -> list[floa
 
 def schedule_of(exp: Experiment, times: list[float]):
     pulses = tuple(p.applied(t) for p, t in zip(exp.pushes, times))
-    return Schedule(pulses=pulses, u0=exp.u0, periodic=exp.periodic, changes=exp.changes)
+    return Schedule(pulses=pulses, u0=exp.u0, periodic=exp.periodic + exp.inputs,
+                    changes=exp.changes)
 
 
 def _applied_push(push: Push, t: float) -> dict[str, Any]:
@@ -580,7 +609,10 @@ def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]
             "loads": [dataclasses.asdict(ld) for ld in exp.loads],
             "terrain": exp.terrain, "u0": [list(r) for r in exp.u0],
             "periodic": [{**dataclasses.asdict(p), "neurons": list(p.neurons),
-                          "period_s": 1.0 / p.frequency} for p in exp.periodic]},
+                          "period_s": 1.0 / p.frequency} for p in exp.periodic],
+            "inputs": [{"neurons": list(p.neurons), "amplitude": p.amplitude, "t_on": p.t_on,
+                        "t_off": p.t_off} for p in exp.inputs],
+            "changes": [dataclasses.asdict(c) for c in exp.changes]},
         "unperturbed": {"status": m0["status"], "message": base.message,
                         "t_fall": base.t_fall, "speed_mps": m0.get("speed_mps"),
                         "cycle_period_s": m0.get("cycle_period_s"),
