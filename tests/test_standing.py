@@ -69,3 +69,22 @@ def test_the_posture_term_is_off_in_every_shipped_configuration():
     for name in names:
         p = load_config(name).posture
         assert p.k_knee == p.b_knee == p.k_ankle == p.b_ankle == 0.0, name
+
+
+@pytest.mark.slow
+def test_the_first_initiation_protocol_found_walks_with_its_exact_values():
+    """docs/initiation-first-found.toml (docs/results.md, "Quiet standing"): from quiet
+    standing to a settled gait on MuJoCo coupled, golden values of `taga-mj experiment
+    docs/initiation-first-found.toml` (2026-12-21). A knife edge: any 1 % spread of
+    its numbers falls, so this golden moves with any change of the loop's bits."""
+    from pathlib import Path
+
+    from taga_mj.studies import experiment as E
+
+    exp = E.load(str(Path(__file__).parent.parent / "docs" / "initiation-first-found.toml"))
+    res = E.run(exp)
+    p = res.summary["perturbed"]
+    assert res.baseline.success and p["status"] == "walking" and p["settled"]
+    assert p["strides_to_settle"] == 5
+    assert p["cycle_period_s"] == pytest.approx(1.0679772458920156, abs=1e-9)
+    assert p["speed_mps"] == pytest.approx(1.106161781997791, abs=1e-9)
