@@ -37,7 +37,7 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
         figures.py  report.py  viewer.py
         render/                          videos of a run
           gl.py  sampler.py  scene.py  overlay.py  encoder.py  __main__.py
-      cli.py  bench.py                 7 the command line and its benchmark
+      cli.py  bench.py  entry.py       7 the command line, its benchmark, the console script
       data/                              human gait data, the scorecard's walkers
 
 Each subpackage's docstring says what it holds and what it may import.

@@ -203,3 +203,26 @@ def test_unwritable_output_folder(tmp_path, monkeypatch, capsys):
                         real(p, mode))
     assert main(["walk", "--duration", "0.1", "--out", str(tmp_path / "ro")]) == 2
     assert "is not writable" in capsys.readouterr().err
+
+
+def test_a_bad_mujoco_gl_is_one_line_and_exit_2(tmp_path):
+    """taga_mj.entry (the console script): mujoco's import raises on a MUJOCO_GL it does
+    not know; the command says so in one line, names the allowed values, exits 2 and
+    writes nothing (issue 20)."""
+    import os
+    import subprocess
+    import sys
+
+    from taga_mj.entry import mujoco_gl_problem
+
+    assert mujoco_gl_problem({"MUJOCO_GL": "egl"}, "Linux") is None
+    assert mujoco_gl_problem({}, "Linux") is None
+    assert "cgl" in mujoco_gl_problem({"MUJOCO_GL": "egl"}, "Darwin")
+    code = ("from taga_mj.entry import main; raise SystemExit(main(['walk', '--duration', "
+            f"'0.1', '--out', {str(tmp_path / 'w')!r}]))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env={**os.environ, "MUJOCO_GL": "nonsense"}, timeout=120)
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+    assert p.stderr.strip().splitlines() == [p.stderr.strip()]
+    assert "MUJOCO_GL='nonsense'" in p.stderr and "osmesa" in p.stderr
+    assert not (tmp_path / "w").exists()
