@@ -120,6 +120,16 @@ ANALYSES = {"robustness": "studies.robustness", "push-map": "studies.pushmap",
 
 
 def cmd_experiment(args) -> int:
+    if args.check:
+        if args.experiment in ANALYSES:
+            raise ConfigError(f"--check: {args.experiment} is an analysis; --check reads "
+                              "experiment files")
+        exp = E.load(args.experiment)       # every key, the [set] and the terrain checked
+        if args.set:
+            dataclasses.replace(exp, sets={**exp.sets, **dict(map(parse_set, args.set))}
+                                ).configuration()
+        print(f"{args.experiment}: valid")      # a [sweep] table is checked by load too
+        return 0
     if args.experiment in ANALYSES:
         mod = importlib.import_module(f".{ANALYSES[args.experiment]}", __package__)
         takes = inspect.signature(mod.main).parameters
@@ -335,6 +345,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a shipped experiment, an analysis (robustness, push-map, floquet, curves, "
                         "readings, transcriptions, convergence, scorecard, standing) or an "
                         "experiment file")
+    e.add_argument("--check", action="store_true",
+                   help="check the experiment file (every key, value and the configuration) "
+                        "and stop: nothing runs or is written")
     e.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="parallel processes for the analyses and sweeps (default: all cores)")
     e.add_argument("--dask", default=None, metavar="tcp://HOST:PORT",

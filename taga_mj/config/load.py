@@ -87,6 +87,8 @@ def load_config(config: str | None = None, sets: Iterable[str] = (), *, default:
       sets: ``group.name=value`` overrides applied last.
       default: the base when ``config`` is None or names no base.
     """
+    if config is not None and not isinstance(config, str):
+        raise ConfigError(f"config: {config!r} must be a configuration's name or a TOML file")
     cfg = _resolve(config if config is not None else default, default, depth=0)
     pairs = dict(parse_set(s) for s in sets)
     if pairs:

@@ -231,6 +231,8 @@ def _choices() -> dict[str, tuple[str, ...]]:
 
 def _check_table(where: str, table: dict, schema: dict[str, type]) -> dict:
     """Every key of ``table`` known and of its type (ints count as floats)."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where}: expected a table, got {type(table).__name__} {table!r}")
     for k, v in table.items():
         if k not in schema:
             raise ConfigError(f"{where}: unknown key {k!r}; allowed: {', '.join(schema)}")

@@ -219,7 +219,17 @@ class WalkTask:
     transient: float = TRANSIENT_S
 
     def __post_init__(self):
+        if not isinstance(self.config, str):
+            raise ConfigError(f"task config: {self.config!r} must be a configuration's name "
+                              "or a TOML file")
+        if not isinstance(self.sets, (list, tuple)) or not all(isinstance(x, str)
+                                                                for x in self.sets):
+            raise ConfigError(f"task sets: {self.sets!r} must be a list of "
+                              "'group.name=value' strings")
         object.__setattr__(self, "sets", tuple(self.sets))
+        if not (isinstance(self.transient, (int, float)) and not isinstance(self.transient, bool)
+                and math.isfinite(self.transient) and self.transient >= 0):
+            raise ConfigError(f"task transient: {self.transient!r} must be a number >= 0 s")
         if not isinstance(self.scheme, Scheme):
             raise ConfigError(f"task scheme: {self.scheme!r} is not a Scheme")
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
@@ -231,6 +241,8 @@ class WalkTask:
         """The task of a sweep file's ``[task]`` table: the fields, and the scheme by its
         keys (:data:`taga_mj.sim.engines.factory.SCHEME_KEYS`); an unknown key is refused
         naming it."""
+        if not isinstance(table, Mapping):
+            raise ConfigError(f"{where}: expected a table, got {type(table).__name__} {table!r}")
         names = [f.name for f in dataclasses.fields(cls) if f.name != "scheme"]
         bad = [k for k in table if k not in names and k not in SCHEME_KEYS]
         if bad:
@@ -485,6 +497,9 @@ def read_sweep_file(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, 
     if unknown or "sweep" not in data:
         raise ConfigError(f"{src}: expected the tables [sweep] and (optionally) [task]"
                           + (f"; unknown: {', '.join(unknown)}" if unknown else ""))
+    for k in ("sweep", "task"):
+        if k in data and not isinstance(data[k], dict):
+            raise ConfigError(f"{src}: [{k}] must be a table, got {type(data[k]).__name__}")
     return data["sweep"], data.get("task", {})
 
 
@@ -496,7 +511,11 @@ def main(argv: Sequence[str] | None = None, *, task: Callable | None = None) -> 
                                  description="Run a parameter sweep of taga-mj walks.")
     ap.add_argument("file", metavar="SWEEP.toml",
                     help="[sweep] grid or random, [task] the WalkTask fields and scheme")
-    ap.add_argument("--out", required=True, metavar="DIR")
+    ap.add_argument("--out", default=None, metavar="DIR", help="where the runs go (required "
+                    "unless --check)")
+    ap.add_argument("--check", action="store_true",
+                    help="check the file (every key, the grid, the task) and stop: nothing runs "
+                         "or is written")
     add_execution_args(ap)
     ap.add_argument("--resume", action="store_true", help="finish an interrupted sweep in DIR")
     ap.add_argument("--retry-errors", action="store_true",
@@ -504,11 +523,18 @@ def main(argv: Sequence[str] | None = None, *, task: Callable | None = None) -> 
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     try:
-        writable_dir(args.out)
+        if args.out is None and not args.check:
+            raise ConfigError("--out DIR is required (or --check)")
         spec, task_fields = read_sweep_file(args.file)
         if task is None:
             task = WalkTask.from_table(task_fields, f"{args.file} [task]")
         sweep = Sweep.from_spec(spec, task.base() if isinstance(task, WalkTask) else None)
+        if args.check:
+            if hasattr(task, "check"):
+                task.check(sweep.points)
+            print(f"{args.file}: valid ({len(sweep.points)} points)")
+            return 0
+        writable_dir(args.out)
         t0 = time.perf_counter()
         summary = run_sweep(task, sweep, args.out, jobs=args.jobs, dask=args.dask,
                             resume=args.resume, retry_errors=args.retry_errors,
