@@ -28,7 +28,7 @@ from .media import figures, render, report, viewer
 from .model.neural.controller import NeuralController
 from .model.torques import ZeroTorques
 from .sim.engines.factory import Scheme
-from .sim.simulate import read_state, simulate
+from .sim.simulate import check_record_size, read_state, simulate
 from .studies import sweep, tune
 from .studies import experiment as E
 from .studies.sweep import EXIT_INTERRUPTED
@@ -192,6 +192,8 @@ def cmd_walk(args) -> int:
     engine = _make_engine(scheme, cfg)
     controller = _make_controller(args, cfg)
     state = _resume_state(args, controller)
+    check_record_size(args.duration, cfg.sim.record_dt, int(getattr(controller, "n_state", 0)),
+                      args.out)
     out = writable_dir(args.out)              # after every check: nothing made for a refusal
     mujoco = scheme.engine == "mujoco"
     print(f"taga-mj walk: config '{cfg.name}', engine {engine.name}"

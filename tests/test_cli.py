@@ -226,3 +226,17 @@ def test_a_bad_mujoco_gl_is_one_line_and_exit_2(tmp_path):
     assert p.stderr.strip().splitlines() == [p.stderr.strip()]
     assert "MUJOCO_GL='nonsense'" in p.stderr and "osmesa" in p.stderr
     assert not (tmp_path / "w").exists()
+
+
+def test_a_run_too_long_for_memory_is_refused_before_anything_is_made(tmp_path, capsys):
+    """--duration 1e9: its records (held in memory for the run) are named and refused
+    with exit 2 before the output folder is made, not a numpy allocation traceback."""
+    from taga_mj.cli import main
+    from taga_mj.sim import simulate as S
+
+    out = tmp_path / "long"
+    assert main(["walk", "--duration", "1e9", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--duration 1e+09 s: its records take" in err and "TiB" in err
+    assert not out.exists()
+    assert S.record_bytes(120.0, 0.005, 28) > 1.99 * S.record_bytes(60.0, 0.005, 28)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import glob
 import math
 import os
+import shutil
 import signal
 import sys
 import threading
@@ -22,6 +23,7 @@ import time
 import zipfile
 from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Callable
 
 import numba
@@ -232,6 +234,37 @@ class SimResult:
         return out
 
 
+def record_bytes(duration: float, record_dt: float, n_c: int) -> int:
+    """The bytes a run's records take, in memory and in its trajectory.npz: one row of
+    the loop's columns (loop.N_COLS) and the controller's state and rate (2 n_c) every
+    ``record_dt`` over ``duration`` (float64)."""
+    return int((duration / record_dt + 2) * (loop.N_COLS + 2 * n_c) * 8)
+
+
+def check_record_size(duration: float, record_dt: float, n_c: int, out=None) -> None:
+    """Refuse (ConfigError naming the size) a run whose records would not fit in half
+    of this machine's memory, or, with ``out`` (its folder), on that disk. The records
+    are held in memory for the whole run; writing them in chunks as the run goes is
+    issue 20's item 1, not done yet."""
+    need = record_bytes(duration, record_dt, n_c)
+    gib = lambda b: f"{b / 2**30:,.1f} GiB" if b < 2**40 else f"{b / 2**40:,.1f} TiB"  # noqa: E731
+    if hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
+        mem = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        if need > mem // 2:
+            raise ConfigError(f"--duration {duration:g} s: its records take {gib(need)} at "
+                              f"record_dt {record_dt * 1e3:g} ms, more than half of this "
+                              f"machine's {gib(mem)} of memory; a shorter --duration or a "
+                              "longer sim.record_dt fits")
+    if out is not None:
+        where = Path(out)
+        while not where.exists() and where != where.parent:
+            where = where.parent
+        free = shutil.disk_usage(where).free
+        if need > free:
+            raise ConfigError(f"--duration {duration:g} s: its trajectory takes {gib(need)}, "
+                              f"more than the {gib(free)} free on {where}")
+
+
 def simulate(engine: Engine, controller: Controller, duration: float, *,
              state: SimState | None = None, record_dt: float = 0.005,
              stop_on_fall: bool = True, progress: bool | Callable[[str], None] = False,
@@ -266,6 +299,7 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
     n_steps = int(round(duration / dt))
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress is True else (
         progress if callable(progress) else None)
+    check_record_size(duration, record_dt, int(getattr(controller, "n_state", 0)))
     runner = Runner(engine, controller, schedule)
     n_c = runner.scratch.c.shape[0]
     n_rec = n_steps // every + 2
