@@ -49,6 +49,7 @@ DEFERRED: dict[str, str] = {
     "mujoco.viewer": "the interactive viewer's GL window",
     "resource": "POSIX only",
     "scipy.signal": "one second to import; the peak counts only (every command imports cycles)",
+    "scipy.optimize": "the standing start's root-finds only (0.3 s; every command imports it)",
 }
 
 

@@ -15,22 +15,43 @@ import io
 from pathlib import Path
 from typing import Callable
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from ..analysis import human
+from ..analysis.comparison import human_comparison
+from ..analysis.cycles import COLLISION_WINDOW_PCT, Profile, pearson_r, profile
+from ..analysis.gait import TRANSIENT_S, current_global_state
+from ..analysis.gait_analysis import GaitAnalysis, analyse, oscillator_state
+from ..analysis.run import load_run
+from ..files import write_bytes
+from ..model.body import segments as B
+from ..model.neural.motor import MUSCLES
+from ..model.neural.rhythm import NEURONS, OSCILLATORS
 
-from ..analysis import human  # noqa: E402
-from ..analysis.comparison import human_comparison  # noqa: E402
-from ..analysis.cycles import COLLISION_WINDOW_PCT, Profile, pearson_r, profile  # noqa: E402
-from ..analysis.gait import TRANSIENT_S, current_global_state  # noqa: E402
-from ..analysis.gait_analysis import GaitAnalysis, analyse, oscillator_state  # noqa: E402
-from ..analysis.run import load_run  # noqa: E402
-from ..files import write_bytes  # noqa: E402
-from ..model.body import segments as B  # noqa: E402
-from ..model.neural.motor import MUSCLES  # noqa: E402
-from ..model.neural.rhythm import NEURONS, OSCILLATORS  # noqa: E402
+
+#: The figures' matplotlib settings (small type; SVG output the same bytes every run).
+RC = {"font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8, "legend.fontsize": 7,
+      "svg.hashsalt": "taga-mj", "svg.fonttype": "none"}
+
+
+class _Pyplot:
+    """matplotlib.pyplot on first use (Agg: files only, no display), with :data:`RC`:
+    importing it takes half a second, which every command paid when this module imported
+    it at the top."""
+
+    _ready = False          # RC applied (a class attribute: never looked up here)
+
+    def __getattr__(self, name: str):
+        import matplotlib                     # deferred: plots only, half a second to import
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as pyplot    # deferred: plots only
+        if not self._ready:
+            pyplot.rcParams.update(RC)
+            self._ready = True
+        return getattr(pyplot, name)
+
+
+plt = _Pyplot()
 
 DPI = 110
 #: Fig. 6A: a stick figure every 0.2 s over the transient; Fig. 6B: every 0.01 s.
@@ -42,9 +63,6 @@ TIME_WINDOW_S = 20.0
 FIG10_CYCLES = 2
 COLORS = {"r": "tab:red", "l": "tab:blue", "trunk": "0.2"}
 
-plt.rcParams.update({"font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8,
-                     "legend.fontsize": 7, "svg.hashsalt": "taga-mj",
-                     "svg.fonttype": "none"})
 
 
 # -- helpers ------------------------------------------------------------------------

@@ -53,7 +53,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq, fsolve
 
 from ..config.load import load_config
 from ..config.params import Config
@@ -101,6 +100,7 @@ def standing_posture(cfg: Config, cog_ahead: float = 0.0) -> tuple[np.ndarray, n
         pos, _, _ = B.contact_kinematics(q, qd, cfg.body)
         return B.cog(q, geom.mass)[0] - 0.5 * (pos[0, 0] + pos[2, 0]) - cog_ahead
 
+    from scipy.optimize import brentq     # deferred: 0.3 s to import; every command imports this
     lean = brentq(ahead, 0.35 * math.pi, 0.65 * math.pi, xtol=1e-12)
     q, qd = pose(lean)
     pos, _, _ = B.contact_kinematics(q, qd, cfg.body)
@@ -132,6 +132,7 @@ def quiet_standing_state(cfg: Config, engine, controller, q: np.ndarray,
     def rates(c):
         return controller(0.0, frame, c)[1]
 
+    from scipy.optimize import fsolve     # deferred: 0.3 s to import; every command imports this
     c = fsolve(rates, np.zeros(controller.n_state), xtol=1e-13)
     return SimState(0.0, st.q, st.qd, c, st.latch), float(np.abs(rates(c)).max())
 
