@@ -14,7 +14,6 @@ import inspect
 import json
 import os
 import sys
-import zipfile
 from pathlib import Path
 
 from . import bench

@@ -32,7 +32,6 @@ import re
 import tempfile
 from pathlib import Path
 
-import mujoco
 import numba
 from numba import njit, types
 

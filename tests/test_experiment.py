@@ -4,7 +4,6 @@ split the run, and the README's worked example runs."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import re
 from pathlib import Path

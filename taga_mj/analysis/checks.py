@@ -18,7 +18,6 @@ from ..files import save_npz
 from ..jit import COMPILED
 from ..model.body import segments as B
 from ..model.body.ground import ContactLatch
-from ..model.body.passive import joint_angles
 from ..model.neural.controller import NeuralController
 from ..model.torques import ZeroTorques
 from ..sim.engines.factory import make_engine

@@ -251,6 +251,29 @@ def _check_table(where: str, table: dict, schema: dict[str, type]) -> dict:
     return table
 
 
+def _rows(data: dict, key: str, schema: dict[str, type],
+          required: tuple[str, ...] = ()) -> list[tuple[str, dict]]:
+    """(where, row) of each ``[[key]]`` row of ``data``, checked against ``schema``, with
+    the ``required`` keys present."""
+    out = []
+    for i, row in enumerate(data.get(key, [])):
+        where = f"{key}[{i + 1}]"
+        _check_table(where, row, schema)
+        for k in required:
+            if k not in row:
+                raise ConfigError(f"{where}: missing key {k!r}")
+        out.append((where, row))
+    return out
+
+
+def _neurons(where: str, names: list) -> tuple[str, ...]:
+    """The neurons a row names (eq. 8, :data:`NEURONS`), at least one, each known."""
+    bad = [n for n in names if n not in NEURONS]
+    if not names or bad:
+        raise ConfigError(f"{where}.neurons: {bad or names!r}; choose from {', '.join(NEURONS)}")
+    return tuple(names)
+
+
 def _pair(where: str, v: list) -> tuple[float, float]:
     if len(v) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
                               and math.isfinite(x) for x in v):
@@ -276,11 +299,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
     start = _check_table("start", data.get("start", {}), _START)
     scheme = Scheme.from_dict(data.get("engine", {}), "engine")
     pushes = []
-    for i, p in enumerate(data.get("push", [])):
-        where = f"push[{i + 1}]"
-        if not isinstance(p, dict):
-            raise ConfigError(f"{where}: expected a table ([[push]])")
-        _check_table(where, p, _PUSH)
+    for where, p in _rows(data, "push", _PUSH):
         length = _positive(f"{where}.length", p.get("length", 0.1))
         if ("impulse" in p) == ("force" in p):
             raise ConfigError(f"{where}: give exactly one of impulse [N s] or force [N]")
@@ -306,9 +325,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
                            None if "phase" not in p else float(p["phase"]),
                            float(p.get("after", 0.0))))
     loads = []
-    for i, ld in enumerate(data.get("load", [])):
-        where = f"load[{i + 1}]"
-        _check_table(where, ld, _LOAD)
+    for where, ld in _rows(data, "load", _LOAD):
         if ld.get("segment") not in LOAD_SEGMENTS:
             raise ConfigError(f"{where}.segment: {ld.get('segment')!r}; a load can be carried "
                               f"by {', '.join(LOAD_SEGMENTS)}")
@@ -331,50 +348,26 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         Sweep.from_spec(data["sweep"], base=load_config(data.get("config", "default"),
                                                         default="default"))
     periodic = []
-    for i, p in enumerate(data.get("periodic", [])):
-        where = f"periodic[{i + 1}]"
-        _check_table(where, p, _PERIODIC)
-        neurons = p.get("neurons", [])
-        bad = [n for n in neurons if n not in NEURONS]
-        if not neurons or bad:
-            raise ConfigError(f"{where}.neurons: {bad or neurons!r}; choose from "
-                              f"{', '.join(NEURONS)}")
+    for where, p in _rows(data, "periodic", _PERIODIC):
+        neurons = _neurons(where, p.get("neurons", []))
         if ("period" in p) == ("frequency" in p):
             raise ConfigError(f"{where}: give exactly one of period [s] or frequency [Hz]")
         period = (_positive(f"{where}.period", p["period"]) if "period" in p else
                   1.0 / _positive(f"{where}.frequency", p["frequency"]))
-        periodic.append(PeriodicInput(tuple(neurons), float(p.get("amplitude", 0.0)),
+        periodic.append(PeriodicInput(neurons, float(p.get("amplitude", 0.0)),
                                       1.0 / period, float(p.get("phase", 0.0)),
                                       float(p.get("t_on", 0.0)), float(p.get("t_off", math.inf))))
     inputs = []
-    for i, p in enumerate(data.get("input", [])):
-        where = f"input[{i + 1}]"
-        if not isinstance(p, dict):
-            raise ConfigError(f"{where}: expected a table ([[input]])")
-        _check_table(where, p, _INPUT)
-        for k in _INPUT:
-            if k not in p:
-                raise ConfigError(f"{where}: missing key {k!r}")
-        neurons = p["neurons"]
-        bad = [n for n in neurons if n not in NEURONS]
-        if not neurons or bad:
-            raise ConfigError(f"{where}.neurons: {bad or neurons!r}; choose from "
-                              f"{', '.join(NEURONS)}")
+    for where, p in _rows(data, "input", _INPUT, tuple(_INPUT)):
+        neurons = _neurons(where, p["neurons"])
         if not 0.0 <= p["t_on"] < p["t_off"]:
             raise ConfigError(f"{where}: t_on ({p['t_on']:g}) must be >= 0 and before t_off "
                               f"({p['t_off']:g})")
         # a constant: amplitude sin(2 pi 0 t + pi/2) over [t_on, t_off)
-        inputs.append(PeriodicInput(tuple(neurons), float(p["amplitude"]), 0.0, math.pi / 2,
+        inputs.append(PeriodicInput(neurons, float(p["amplitude"]), 0.0, math.pi / 2,
                                     float(p["t_on"]), float(p["t_off"])))
     changes = []
-    for i, c in enumerate(data.get("change", [])):
-        where = f"change[{i + 1}]"
-        if not isinstance(c, dict):
-            raise ConfigError(f"{where}: expected a table ([[change]])")
-        _check_table(where, c, _CHANGE)
-        for k in _CHANGE:
-            if k not in c:
-                raise ConfigError(f"{where}: missing key {k!r}")
+    for where, c in _rows(data, "change", _CHANGE, tuple(_CHANGE)):
         if not 0.0 <= c["t"] < duration:
             raise ConfigError(f"{where}.t: {c['t']:g} s must be within [0, {duration:g}) s")
         change = ParameterChange(float(c["t"]), c["key"], float(c["value"]))

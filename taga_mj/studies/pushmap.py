@@ -19,7 +19,6 @@ the runs differ only by the push.
 from __future__ import annotations
 
 import dataclasses
-import math
 import sys
 import time
 from pathlib import Path

@@ -442,7 +442,6 @@ def markdown(res: Mapping[str, Any]) -> str:
         walk = ("yes, %.3f m/s" % w["speed_mps"] if w["status"] == "walking"
                 else f"{w['status']}" + (f" at {w['t_fall']:.3f} s" if w.get("t_fall") else ""))
         cv = w.get("cycle_period_cv")
-        p, pn = e.get("perturbed"), e.get("perturbed_n")
         lines.append(
             f"| {i} | {e['label']} | {e['setting']} | {s['met']} of {s['of']} | {walk} | "
             f"{_yn(s['claims']['heel_first'])}, {_yn(s['claims']['state_order'])} | "

@@ -140,7 +140,7 @@ def _normalise(spec: Mapping[str, Any]) -> dict[str, Any]:
     kinds = [k for k in spec if k in _KINDS]
     other = [k for k in spec if k not in _KINDS]
     if other or len(kinds) != 1:
-        raise ConfigError(f"sweep: give exactly one of 'grid' or 'random'"
+        raise ConfigError("sweep: give exactly one of 'grid' or 'random'"
                           + (f" (unknown entries: {', '.join(map(str, other))})" if other else ""))
     if kinds[0] == "grid":
         grid = _flat(spec["grid"], "grid")
