@@ -749,36 +749,51 @@ def latch_events(t: float, state: LoopState, m: Model, P: np.ndarray,
     return changed
 
 
-@kernel
-def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarray,
-                 sched: Schedule, s: Scratch, w: Work, events: np.ndarray,
-                 count: np.ndarray) -> None:
-    """From t to t_end with every crossing of a switching function (and every scheduled
-    time) inside located and the step split there (:mod:`taga_mj.sim.switching`).
-
-    Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0]. Each sub-step
-    is tried whole; if a function's region differs at its end, the earliest crossing is
-    bracketed by the Illinois variant of regula falsi, each estimate aimed AIM * TOL_T
-    past it, until the bracket is TOL_T wide or a trial past the crossing is within
-    TOL_T / 2 of it by the secant through the last point tried (the residual test); the
-    state is taken at that far end, the latches are updated there (a
-    touchdown latches its rest point at the crossing; the event is written with that
-    time) and the rest of the step follows. Leaves the evaluation at t_end in s, w."""
-    q, qd, c, engaged, x_rest = state
-    g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
+@inline_kernel
+def located_start(t: float, state: LoopState, m: Model, P: np.ndarray, sched: Schedule,
+                  s: Scratch, w: Work, events: np.ndarray, count: np.ndarray) -> None:
+    """The start of a located step at (t, state), evaluated in s, w: the latches there
+    (eq. 11) and the switching functions there into s.sw[0]."""
     if m.use_ground and latch_events(t, state, m, P, s, events, count):
         # a state set from outside (a restart, a section of taga_mj.analysis.floquet) may hold a
         # free point below the ground: latched here, as held switching does after a step
         evaluate_once(t, state, m, P, sched, s, w, s.kc[0])
-    located_values(state, m, P, s, w, g0)
+    located_values(state, m, P, s, w, s.sw[0])
+
+
+@kernel
+def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarray,
+                 sched: Schedule, s: Scratch, w: Work, events: np.ndarray,
+                 count: np.ndarray, tried: bool) -> None:
+    """From t to t_end with every crossing of a switching function (and every scheduled
+    time) inside located and the step split there (:mod:`taga_mj.sim.switching`).
+
+    Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0], and the step's
+    start made (:func:`located_start`: the latches there, the functions in s.sw[0]).
+    Each sub-step is tried whole; if a function's region differs at its end, the
+    earliest crossing is bracketed by the Illinois variant of regula falsi, each
+    estimate aimed AIM * TOL_T past it, until the bracket is TOL_T wide or a trial past
+    the crossing is within TOL_T / 2 of it by the secant through the last point tried
+    (the residual test); the state is taken at that far end, the latches are updated
+    there (a touchdown latches its rest point at the crossing; the event is written with
+    that time) and the rest of the step follows. Leaves the evaluation at t_end in s, w.
+
+    ``tried``: the step's first trial, whole from t to t_end, is done already (:func:`run_steps` takes every step so, and calls this
+    only when that trial crossed): the state and the evaluation are the trial's end,
+    s.sw[0] and s.sw[1] the functions at its two ends, s.q_s, ... its start."""
+    q, qd, c, engaged, x_rest = state
+    g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
     n_located = 0
     while t < t_end:
         t_stop = next_time_event(t, t_end, sched)
         h = t_stop - t
-        copy_into(q, s.q_s)
-        copy_into(qd, s.qd_s)
-        copy_into(c, s.c_s)
-        advance_and_check(t, h, state, m, P, sched, s, w, g1)
+        if tried:
+            tried = False
+        else:
+            copy_into(q, s.q_s)
+            copy_into(qd, s.qd_s)
+            copy_into(c, s.c_s)
+            advance_and_check(t, h, state, m, P, sched, s, w, g1)
         j, frac = earliest_change(g0, g1)
         if j < 0 or n_located >= MAX_LOCATED:
             if j >= 0:
@@ -930,64 +945,100 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
     dc = s.kc[0]
     s.kin_ok[0] = False              # the state may have been changed since the last call
     s.eval_ok[0] = False
+    # located: a step with no scheduled time inside is first tried whole, out of line as
+    # held takes it ("pending"); the evaluation at the top of the loop is then the one
+    # at the trial's end, and the switching functions there tell whether step_located
+    # must split the step
+    pending = False
+    t_trial = 0.0                    # a pending trial's start time
+    t_ev = 0.0                       # the time of the evaluation at the top of the loop
     while True:
         i = count[0]
         t = clock[0]
-        # parameter changes due at the start of this step
-        nch = sched.changes.shape[0]
         changed = False
-        while count[3] < nch and sched.changes[count[3], CHANGE_T] <= t + 1e-12:
-            P[int(sched.changes[count[3], CHANGE_INDEX])] = sched.changes[count[3], CHANGE_VALUE]
-            count[3] += 1
-            changed = True
-        if changed:
-            derive(P, w)
-        want_record = i % every == 0 and count[1] < rec.shape[0]
-        if i >= n_end:
-            return RUNNING
-        for k in range(4):
-            s.prev[k] = engaged[k]
-        # stage 1 of every scheme: the evaluation at the start of the step, which is
-        # also what a record at this instant holds (located: the last step's evaluation
-        # at its end is it, unless a parameter changed)
-        if s.eval_ok[0] and not changed:
+        if not pending:
+            # parameter changes due at the start of this step
+            nch = sched.changes.shape[0]
+            while count[3] < nch and sched.changes[count[3], CHANGE_T] <= t + 1e-12:
+                P[int(sched.changes[count[3], CHANGE_INDEX])] = \
+                    sched.changes[count[3], CHANGE_VALUE]
+                count[3] += 1
+                changed = True
+            if changed:
+                derive(P, w)
+            t_ev = t
+        # the loop's one evaluation: a pending trial's end, or stage 1 of every scheme at
+        # the start of the step, which is also what a record at this instant holds
+        # (located: the last step's evaluation at its end is it, unless a parameter changed)
+        if s.eval_ok[0] and not changed and not pending:
             s.kin_ok[0] = False
         else:
-            evaluate(t, state, m, P, sched, s, w, dc)
-        s.eval_ok[0] = False
-        if want_record:
-            write_record(rec[count[1]], t, q, qd, s, w, neural)
-            copy_into(c, rec_c[count[1]])
-            copy_into(dc, rec_dc[count[1]])
-            count[1] += 1
-        t_next = clock[1] + (i + 1 + clock[2]) * m.dt
-        if m.located:
-            # latches and events inside the step; s.pos etc. hold the end state's
-            step_located(t, t_next, state, m, P, sched, s, w, events, count)
-            count[0] = i + 1
-            clock[0] = t_next
-            t = t_next
-            s.kin_ok[0] = True
-            s.eval_ok[0] = True          # step_located ends with the evaluation at t_next
-            if count[2] + 4 + MAX_LOCATED > events.shape[0]:
-                return EVENTS_FULL
+            evaluate(t_ev, state, m, P, sched, s, w, dc)
+        stepped = False
+        if pending:
+            pending = False
+            located_values(state, m, P, s, w, s.sw[1])
+            s.stats[1] += 1
+            j, _f = earliest_change(s.sw[0], s.sw[1])
+            if j >= 0:
+                step_located(t_trial, t, state, m, P, sched, s, w, events, count, True)
+            s.kin_ok[0] = False
+            s.eval_ok[0] = True          # the evaluation at t (or step_located's last)
+            stepped = True
         else:
-            scheme_step_once(t, m.dt, state, m, P, sched, s, w)
+            s.eval_ok[0] = False
+            want_record = i % every == 0 and count[1] < rec.shape[0]
+            if i >= n_end:
+                return RUNNING
+            for k in range(4):
+                s.prev[k] = engaged[k]
+            if want_record:
+                write_record(rec[count[1]], t, q, qd, s, w, neural)
+                copy_into(c, rec_c[count[1]])
+                copy_into(dc, rec_dc[count[1]])
+                count[1] += 1
+            t_next = clock[1] + (i + 1 + clock[2]) * m.dt
             count[0] = i + 1
             clock[0] = t_next
-            t = t_next
-            # ground latches (eq. 11) and contact events at the step's resolution
-            contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
-            s.kin_ok[0] = True           # the next evaluation is at this state
-        if m.use_ground and not m.located:
-            # with MuJoCo's contact the latches carry no force; they still mark each
-            # heel's and toe's touchdown and lift-off (the gait events)
-            update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
-            for k in range(4):
-                if engaged[k] != s.prev[k]:
-                    write_event(events, count, t, k, state)
-            if count[2] + 4 > events.shape[0]:
-                return EVENTS_FULL           # no room left for a step's events (four at most)
+            if m.located:
+                # latches and events inside the step
+                located_start(t, state, m, P, sched, s, w, events, count)
+                if next_time_event(t, t_next, sched) < t_next:
+                    # a scheduled time inside the step: split there from the start
+                    step_located(t, t_next, state, m, P, sched, s, w, events, count, False)
+                    t = t_next
+                    s.kin_ok[0] = False
+                    s.eval_ok[0] = True  # step_located ends with the evaluation at t_next
+                    stepped = True
+                else:
+                    copy_into(q, s.q_s)
+                    copy_into(qd, s.qd_s)
+                    copy_into(c, s.c_s)
+                    h = t_next - t
+                    scheme_step_once(t, h, state, m, P, sched, s, w)
+                    pending = True
+                    t_trial = t
+                    t_ev = t + h
+            else:
+                scheme_step_once(t, m.dt, state, m, P, sched, s, w)
+                t = t_next
+                # ground latches (eq. 11) and contact events at the step's resolution
+                contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
+                s.kin_ok[0] = True       # the next evaluation is at this state
+                if m.use_ground:
+                    # with MuJoCo's contact the latches carry no force; they still mark
+                    # each heel's and toe's touchdown and lift-off (the gait events)
+                    update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
+                    for k in range(4):
+                        if engaged[k] != s.prev[k]:
+                            write_event(events, count, t, k, state)
+                    if count[2] + 4 > events.shape[0]:
+                        return EVENTS_FULL   # no room left for a step's events (four at most)
+                stepped = True
+        if not stepped:
+            continue
+        if m.located and count[2] + 4 + MAX_LOCATED > events.shape[0]:
+            return EVENTS_FULL
         if check_fall:
             code = fall_code(q, qd, c)
             if code != RUNNING:
