@@ -751,14 +751,18 @@ def latch_events(t: float, state: LoopState, m: Model, P: np.ndarray,
 
 @inline_kernel
 def located_start(t: float, state: LoopState, m: Model, P: np.ndarray, sched: Schedule,
-                  s: Scratch, w: Work, events: np.ndarray, count: np.ndarray) -> None:
+                  s: Scratch, w: Work, events: np.ndarray, count: np.ndarray,
+                  known: bool) -> None:
     """The start of a located step at (t, state), evaluated in s, w: the latches there
-    (eq. 11) and the switching functions there into s.sw[0]."""
+    (eq. 11) and the switching functions there into s.sw[0] (``known``: s.sw[0] holds
+    them already, from the end of the step before, unless a latch changes here)."""
     if m.use_ground and latch_events(t, state, m, P, s, events, count):
         # a state set from outside (a restart, a section of taga_mj.analysis.floquet) may hold a
         # free point below the ground: latched here, as held switching does after a step
         evaluate_once(t, state, m, P, sched, s, w, s.kc[0])
-    located_values(state, m, P, s, w, s.sw[0])
+        known = False
+    if not known:
+        located_values(state, m, P, s, w, s.sw[0])
 
 
 @kernel
@@ -950,6 +954,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
     # at the trial's end, and the switching functions there tell whether step_located
     # must split the step
     pending = False
+    known = False                    # located: s.sw[0] holds the functions at this state
     t_trial = 0.0                    # a pending trial's start time
     t_ev = 0.0                       # the time of the evaluation at the top of the loop
     while True:
@@ -974,6 +979,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
             s.kin_ok[0] = False
         else:
             evaluate(t_ev, state, m, P, sched, s, w, dc)
+            known = False
         stepped = False
         if pending:
             pending = False
@@ -982,6 +988,9 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
             j, _f = earliest_change(s.sw[0], s.sw[1])
             if j >= 0:
                 step_located(t_trial, t, state, m, P, sched, s, w, events, count, True)
+            else:
+                copy_into(s.sw[1], s.sw[0])
+            known = True                 # s.sw[0]: the functions at t (step_located's too)
             s.kin_ok[0] = False
             s.eval_ok[0] = True          # the evaluation at t (or step_located's last)
             stepped = True
@@ -1002,11 +1011,12 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
             clock[0] = t_next
             if m.located:
                 # latches and events inside the step
-                located_start(t, state, m, P, sched, s, w, events, count)
+                located_start(t, state, m, P, sched, s, w, events, count, known)
                 if next_time_event(t, t_next, sched) < t_next:
                     # a scheduled time inside the step: split there from the start
                     step_located(t, t_next, state, m, P, sched, s, w, events, count, False)
                     t = t_next
+                    known = True
                     s.kin_ok[0] = False
                     s.eval_ok[0] = True  # step_located ends with the evaluation at t_next
                     stepped = True
