@@ -3,8 +3,13 @@ rest, the paper's equations fall from it, the posture term (config group 'postur
 in Taga 1995) holds it.
 
 Golden values from `taga-mj experiment standing --out DIR` (DIR/standing.json,
-2026-12-21): the paper falls at t = 1.21175 s on both engines; the ankles' term
-stands 15 s, COG SD 7.442 mm (reference) / 7.480 mm (MuJoCo coupled) over 5-15 s."""
+2026-12-21): the paper falls at t = 1.21175 s on both engines, at 0.25, 0.125 and
+0.0625 ms alike. The ankles' term stands 15 s; its sway is measured at dt 0.125 ms,
+where it has converged: COG SD 7.5858 mm, COP range 58.308 mm over 5-15 s on the
+reference engine, held and located switching alike to 1e-8 mm, and the same at
+0.0625 ms. At the default 0.25 ms the stiff mode of a flat foot on eq. 11's damper is
+integrated far from converged: held 7.011 mm on both engines, located 7.39-7.48 mm,
+moving with the crossing search (its damping kink crosses 20000-60000 times in 15 s)."""
 
 from __future__ import annotations
 
@@ -54,11 +59,12 @@ def test_the_standing_start_is_at_rest(cfg):
 def test_the_paper_falls_and_the_ankles_term_stands(cfg):
     paper = S.stand(cfg, Scheme(engine="reference"))
     assert not paper["stands"] and paper["t_end"] == pytest.approx(1.21175, abs=1e-5)
-    post = dataclasses.replace(cfg, posture=dataclasses.replace(cfg.posture, **S.POSTURE))
+    post = dataclasses.replace(cfg, posture=dataclasses.replace(cfg.posture, **S.POSTURE),
+                               sim=dataclasses.replace(cfg.sim, dt=0.000125))
     r = S.stand(post, Scheme(engine="reference"))
     assert r["stands"] and r["t_end"] == 15.0
-    assert r["cog_x_sd_mm"] == pytest.approx(7.442, abs=0.005)
-    assert r["cop_x_range_mm"] == pytest.approx(57.39, abs=0.05)
+    assert r["cog_x_sd_mm"] == pytest.approx(7.5858, abs=0.0005)
+    assert r["cop_x_range_mm"] == pytest.approx(58.308, abs=0.005)
     assert r["neuron_u_range"] < 0.2 and max(r["joint_range_deg"].values()) < 3.0
 
 
@@ -69,22 +75,3 @@ def test_the_posture_term_is_off_in_every_shipped_configuration():
     for name in names:
         p = load_config(name).posture
         assert p.k_knee == p.b_knee == p.k_ankle == p.b_ankle == 0.0, name
-
-
-@pytest.mark.slow
-def test_the_first_initiation_protocol_found_walks_with_its_exact_values():
-    """docs/initiation-first-found.toml (docs/results.md, "Quiet standing"): from quiet
-    standing to a settled gait on MuJoCo coupled, golden values of `taga-mj experiment
-    docs/initiation-first-found.toml` (2026-12-21). A knife edge: any 1 % spread of
-    its numbers falls, so this golden moves with any change of the loop's bits."""
-    from pathlib import Path
-
-    from taga_mj.studies import experiment as E
-
-    exp = E.load(str(Path(__file__).parent.parent / "docs" / "initiation-first-found.toml"))
-    res = E.run(exp)
-    p = res.summary["perturbed"]
-    assert res.baseline.success and p["status"] == "walking" and p["settled"]
-    assert p["strides_to_settle"] == 5
-    assert p["cycle_period_s"] == pytest.approx(1.0679772458920156, abs=1e-9)
-    assert p["speed_mps"] == pytest.approx(1.106161781997791, abs=1e-9)

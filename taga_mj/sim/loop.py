@@ -775,8 +775,8 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
     Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0], and the step's
     start made (:func:`located_start`: the latches there, the functions in s.sw[0]).
     Each sub-step is tried whole; if a function's region differs at its end, the
-    earliest crossing is bracketed by the Illinois variant of regula falsi, each
-    estimate aimed AIM * TOL_T past it, until the bracket is TOL_T wide or a trial past
+    earliest crossing is bracketed by inverse quadratic interpolation (the Illinois
+    variant of regula falsi as its safeguard), each estimate aimed AIM * TOL_T past it, until the bracket is TOL_T wide or a trial past
     the crossing is within TOL_T / 2 of it by the secant through the last point tried
     (the residual test); the state is taken at that far end, the latches are updated
     there (a touchdown latches its rest point at the crossing; the event is written with
@@ -805,22 +805,35 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
             t = t_stop
             copy_into(g1, g0)
             continue
-        # a crossing inside (t, t_stop): bracket it in [lo, hi] by the Illinois variant
-        # of regula falsi on the earliest function j (its value less the breakpoint
-        # crossed), a trial closing the bracket once the estimate has converged; the
-        # state at hi is kept (s.q_h, ...) to land on
+        # a crossing inside (t, t_stop): bracket it in [lo, hi] on the earliest function
+        # j (its value less the breakpoint crossed), by inverse quadratic interpolation
+        # through the bracket's ends and the point it last dropped, or the Illinois
+        # variant of regula falsi where that falls outside the bracket or an end has
+        # been kept twice running, a trial closing the bracket once the estimate has
+        # converged; the state at hi is kept (s.q_h, ...) to land on
         keep_far_end(q, qd, c, s)
         lo, hi = 0.0, h
         copy_into(g0, glo)
         copy_into(g1, ghi)
         bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
-        flo, fhi = glo[j] - bp, ghi[j] - bp
-        t_p, f_p = hi, fhi                 # the last point tried: (time, g_j - bp) there
-        side = 0
+        flo, fhi = glo[j] - bp, ghi[j] - bp     # g_j - bp at lo and hi
+        wlo, whi = flo, fhi                     # the same, as Illinois weighs them
+        t_c, f_c = -1.0, 0.0                    # the end point the bracket last dropped
+        t_p, f_p = hi, fhi                      # the last point tried
+        side = 0                                # the side the last trial moved
+        side_count = 0                          # how many trials in a row moved it
         for _ in range(MAX_ITER):
             if hi - lo <= TOL_T:
                 break
-            tau = (lo * fhi - hi * flo) / (fhi - flo) if fhi != flo else 0.5 * (lo + hi)
+            tau = -1.0
+            if t_c >= 0.0 and f_c != flo and f_c != fhi and flo != fhi:
+                # inverse quadratic interpolation through the bracket's ends and the
+                # point it last dropped
+                tau = (lo * fhi * f_c / ((flo - fhi) * (flo - f_c))
+                       + hi * flo * f_c / ((fhi - flo) * (fhi - f_c))
+                       + t_c * flo * fhi / ((f_c - flo) * (f_c - fhi)))
+            if not (lo < tau < hi) or side_count >= 2:
+                tau = (lo * whi - hi * wlo) / (whi - wlo) if whi != wlo else 0.5 * (lo + hi)
             tau += AIM * TOL_T             # a converged estimate lands past the crossing
             if not (lo < tau < hi):
                 tau = 0.5 * (lo + hi)
@@ -831,6 +844,7 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
             from_start(t, tau, state, m, P, sched, s, w, g1)
             jj, _f = earliest_change(g0, g1)
             if jj >= 0:
+                t_c, f_c = hi, fhi
                 hi = tau
                 copy_into(g1, ghi)
                 keep_far_end(q, qd, c, s)
@@ -839,10 +853,14 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
                     j = jn
                     bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
                     flo, fhi = glo[j] - bp, ghi[j] - bp
+                    wlo, whi = flo, fhi
+                    t_c, f_c = -1.0, 0.0
                     t_p, f_p = lo, flo
                     side = 0
+                    side_count = 0
                 else:
                     fhi = ghi[j] - bp
+                    whi = fhi
                     # landed past the crossing: done when it is within TOL_T / 2 of it
                     # by the secant through the last point tried (the residual test)
                     slope = (fhi - f_p) / (hi - t_p) if hi != t_p else 0.0
@@ -850,15 +868,23 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
                         break
                     t_p, f_p = hi, fhi
                     if side == 1:
-                        flo *= 0.5
+                        wlo *= 0.5
+                        side_count += 1
+                    else:
+                        side_count = 1
                     side = 1
             else:
+                t_c, f_c = lo, flo
                 lo = tau
                 copy_into(g1, glo)
                 flo = glo[j] - bp
+                wlo = flo
                 t_p, f_p = lo, flo
                 if side == -1:
-                    fhi *= 0.5
+                    whi *= 0.5
+                    side_count += 1
+                else:
+                    side_count = 1
                 side = -1
         # land just past the crossing (the state kept at hi), switch there, and go on
         copy_into(s.q_h, q)
@@ -971,6 +997,8 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
                 changed = True
             if changed:
                 derive(P, w)
+            if i >= n_end:
+                return RUNNING
             t_ev = t
         # the loop's one evaluation: a pending trial's end, or stage 1 of every scheme at
         # the start of the step, which is also what a record at this instant holds
@@ -997,8 +1025,6 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
         else:
             s.eval_ok[0] = False
             want_record = i % every == 0 and count[1] < rec.shape[0]
-            if i >= n_end:
-                return RUNNING
             for k in range(4):
                 s.prev[k] = engaged[k]
             if want_record:

@@ -16,10 +16,11 @@ loop as it was) the model's switches are sampled at step boundaries:
   placed by the step grid;
 
 and every kink below falls wherever the grid puts it. ``located`` finds the first
-crossing inside each step (regula falsi on the switching function, safeguarded by
-bisection, on the scheme's own step from the step's start, to :data:`TOL_T`), steps to
-just past it, applies the switch (a latch: its rest point at the crossing), and goes on
-with the rest of the step; the step grid itself is kept. The switching functions, each
+crossing inside each step (inverse quadratic interpolation on the switching function,
+safeguarded by regula falsi and bisection, on the scheme's own step from the step's
+start, to :data:`TOL_T`), steps to just past it, applies the switch (a latch: its rest
+point at the crossing), and goes on with the rest of the step; the step grid itself is
+kept. The switching functions, each
 with the breakpoints where its f or 1 changes form (``ZERO``: {0}; ``RAMP``: {0, 0.01};
 ``SYMMETRIC``: {-0.01, 0, 0.01}), in the order of the vector :func:`switch_values`
 writes:
