@@ -4,6 +4,7 @@ short walk and on synthetic tables."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 
@@ -88,3 +89,69 @@ def test_markdown_table_escapes_pipes():
     t = R.Table(("a", "b"), [("x|y", "1")])
     assert "x\\|y" in t.md()
     assert "<td>x|y</td>" in t.html()
+
+
+def test_mean_cycle_csv_is_the_reports_curves_in_the_human_files_layout(written, run_dir):
+    """mean_cycle.csv (taga_mj.analysis.export): 101 rows, the human files' column names,
+    the right side's curves those of the analysis the report shows, each side over its
+    own strike-to-strike cycles."""
+    import csv
+
+    import numpy as np
+
+    from taga_mj.analysis import export as X
+    from taga_mj.analysis import human
+
+    with open(run_dir / X.MEAN_CYCLE_FILE) as f:
+        rows = list(csv.reader(f))
+    head, data = rows[0], np.array(rows[1:], dtype=float)
+    assert data.shape == (101, 1 + 4 * len(X.QUANTITIES))
+    np.testing.assert_array_equal(data[:, 0], np.arange(101))
+    # the human files' stems and units: the WBDS01 file's side columns, the group's mean/sd
+    for stem, _, unit in X.QUANTITIES:
+        for side in ("R", "L"):
+            assert f"{stem}_{side}_mean_{unit}" in head and f"{stem}_{side}_sd_{unit}" in head
+    with open(Path(human.__file__).parent.parent / "data" / human.WBDS01_FILE) as f:
+        human_head = next(csv.reader(f))
+    for stem, _, unit in X.QUANTITIES[:6] + X.QUANTITIES[9:]:
+        assert f"{stem}_R_{unit}" in human_head, stem
+    ga = analyse(load_run(run_dir), fine=False)
+    col = {k: data[:, i] for i, k in enumerate(head)}
+    np.testing.assert_allclose(col["knee_flex_R_mean_deg"], ga.profiles["knee_r"].mean,
+                               rtol=1e-9)
+    np.testing.assert_allclose(col["ankle_mom_R_sd_Nm_kg"], ga.profiles["moment_ankle_r"].sd,
+                               rtol=1e-9, atol=1e-12)
+    # the left side over its own cycles: at 0 % and 100 % the left hip's angle at the
+    # left heel's strikes (from the first steady right cycle on), not at the right's
+    from taga_mj.analysis.clinical import clinical_joint_angles
+
+    run = load_run(run_dir)
+    hip_l = clinical_joint_angles(run.theta, run.cfg)["hip_l"]
+    s = ga.events.strike["l"]
+    s = s[s >= ga.events.steady_cycles[0, 0]]
+    assert len(s) >= 2
+    at = np.interp(s, run.t, hip_l)
+    assert col["hip_flex_L_mean_deg"][0] == pytest.approx(at[:-1].mean(), rel=1e-9)
+    assert col["hip_flex_L_mean_deg"][100] == pytest.approx(at[1:].mean(), rel=1e-9)
+    assert abs(col["hip_flex_L_mean_deg"][0] - ga.profiles["hip_l"].mean[0]) > 1.0
+
+
+def test_gait_events_csv_lists_every_strike_and_toe_off(written, run_dir):
+    import csv
+
+    from taga_mj.analysis import export as X
+    from taga_mj.analysis.cycles import run_events
+
+    with open(run_dir / X.EVENTS_FILE) as f:
+        rows = list(csv.DictReader(f))
+    ev = run_events(load_run(run_dir))
+    for side, s in (("R", "r"), ("L", "l")):
+        strikes = [float(r["time_s"]) for r in rows if r["side"] == side
+                   and r["event"] == "heel_strike"]
+        assert strikes == pytest.approx(list(ev.strike[s]), abs=1e-9)
+        offs = [float(r["time_s"]) for r in rows if r["side"] == side and r["event"] == "toe_off"]
+        assert offs == pytest.approx(list(ev.toe_off[s]), abs=1e-9)
+    t = [float(r["time_s"]) for r in rows]
+    assert t == sorted(t)
+    first_steady = ev.steady_cycles[0, 0]
+    assert all((r["steady"] == "1") == (float(r["time_s"]) >= first_steady) for r in rows)

@@ -21,6 +21,7 @@ import numpy as np
 from ..analysis.comparison import SCALAR_LABELS, human_comparison, scalar_comparison
 from ..analysis.cycles import COLLISION_WINDOW_PCT
 from ..analysis.gait_analysis import GaitAnalysis, analyse
+from ..analysis.export import write_csv
 from ..analysis.resim import FINE_CYCLES
 from ..analysis.run import load_run
 from ..analysis.gait import TRANSIENT_S
@@ -263,13 +264,15 @@ def build(ga: GaitAnalysis, fig_paths: list[Path], run_dir: Path) -> tuple[str, 
 
 
 def report(run_dir: str | Path, *, fine: bool = True) -> tuple[Path, Path]:
-    """Analyse the run in run_dir, write its figures to run_dir/figures and the
-    report to run_dir/report.md and run_dir/report.html; returns both paths."""
+    """Analyse the run in run_dir, write its figures to run_dir/figures, the report to
+    run_dir/report.md and run_dir/report.html, and the mean cycle and gait events as CSV
+    (:mod:`taga_mj.analysis.export`); returns the two report paths."""
     run_dir = Path(run_dir)
     ga = analyse(load_run(run_dir), fine=fine)
     figs = F.figures(ga, run_dir / FIGURE_DIR)
     md, ht = build(ga, figs, run_dir)
     out_md, out_html = run_dir / "report.md", run_dir / "report.html"
+    write_csv(ga, run_dir)
     write_text(out_md, md + "\n")
     write_text(out_html, ht + "\n")
     return out_md, out_html
