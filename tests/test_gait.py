@@ -123,3 +123,97 @@ def test_a_run_resumed_late_has_no_transient_and_the_same_metrics():
     for k in ("cycle_period_s", "speed_mps", "stance_fraction", "n_strides"):
         assert late[k] == pytest.approx(ref[k])
     assert late["duration_s"] == pytest.approx(t[-1] - t[0])
+
+
+def _dense_foot_events(loaded, side):
+    """The strike definition on a dense (n, 4) array, written out sample by sample (the
+    definition of the module docstring): the oracle of :func:`foot_events`."""
+    heel_k, toe_k = FEET[side]
+    c = loaded[:, heel_k] | loaded[:, toe_k]
+    rise = [i for i in range(1, len(c)) if c[i] and not c[i - 1]]
+    fall = [i for i in range(len(c) - 1) if c[i] and not c[i + 1]]
+    strike = []
+    for i in rise:
+        j = i
+        while j < len(c) and c[j] and not loaded[j, heel_k]:
+            j += 1
+        strike.append(j if j < len(c) and c[j] else i)
+    # heel first: nothing of the foot touched before the strike (the strike is the rise)
+    return strike, [s == r for s, r in zip(strike, rise)], fall
+
+
+def _random_gait(rng, n):
+    """Random load flags (n, 4) on a 0.25 ms grid: runs of random length, heel and toe
+    of each foot switching independently (so strikes, toe-first landings, stances without
+    a heel and single-sample blips all occur)."""
+    loaded = np.zeros((n, 4), dtype=bool)
+    for k in range(4):
+        i, on = 0, bool(rng.integers(2))
+        while i < n:
+            length = int(rng.choice([1, 2, rng.integers(3, 400), rng.integers(400, 3000)]))
+            loaded[i:i + length, k] = on
+            i, on = i + length, not on
+    return loaded
+
+
+def test_foot_events_follow_the_definition_sample_by_sample():
+    rng = np.random.default_rng(4)
+    for _ in range(40):
+        loaded = _random_gait(rng, int(rng.integers(2, 6000)))
+        t = np.arange(len(loaded)) * 0.00025
+        for side in SIDES:
+            ev = foot_events(t, loaded, side)
+            strike, heel_first, fall = _dense_foot_events(loaded, side)
+            assert ev.strike_idx.tolist() == strike and ev.heel_first.tolist() == heel_first
+            assert ev.toe_off_idx.tolist() == fall and ev.strike_t.tolist() == t[strike].tolist()
+
+
+def test_metrics_from_latch_events_equal_those_on_the_whole_grid():
+    """With latch events, gait_metrics works on the change points of the 0.25 ms grid, not
+    on the grid (an hour's run has 14.4 million steps): every metric equals, bit for bit,
+    that of the same run given as records at every grid step (events at grid times, the
+    pelvis x interpolated and the global state looked up at each step, as the definition
+    reads them)."""
+    rng = np.random.default_rng(11)
+    dt, every = 0.00025, 20
+    for trial in range(12):
+        n = every * int(rng.integers(50, 1200)) + 1
+        loaded = _random_gait(rng, n)
+        t0 = float(rng.choice([0.0, 60.0, 12.3456]))
+        tf = t0 + np.arange(n) * dt
+        change = np.diff(loaded.astype(int), axis=0)
+        ev = np.array(sorted((tf[i + 1], k, float(change[i, k] > 0))
+                             for i, k in zip(*np.nonzero(change))), dtype=float).reshape(-1, 3)
+        rec = slice(None, None, every)
+        t, x = tf[rec], np.cumsum(rng.uniform(0.0, 0.01, len(tf[rec])))
+        s_g = np.zeros((len(t), 6))
+        s_g[np.arange(len(t)), rng.integers(0, 6, len(t))] = rng.uniform(0, 1, len(t))
+        F = np.where(loaded[:, :, None], 1.0, 0.0) * np.array([0.0, 1.0])
+        on_grid = dict(s_g=s_g[np.clip(np.searchsorted(t, tf, side="right") - 1, 0, len(t) - 1)])
+        for transient in (0.0, 1.0, 100.0):
+            fine = gait_metrics(t, x, None, s_g, transient=transient, contact_events=ev,
+                                contact_initial=loaded[0], dt=dt)
+            dense = gait_metrics(tf, np.interp(tf, t, x), F, on_grid["s_g"],
+                                 transient=transient)
+            assert fine.keys() == dense.keys()
+            for k in fine:
+                assert type(fine[k]) is type(dense[k]) and fine[k] == dense[k], (trial, k)
+            # and the definition, read off the grid directly
+            xf = np.interp(tf, t, x)
+            i0 = np.flatnonzero(tf >= t[-1] - 5.0)[0]
+            assert fine["late_speed_mps"] == (xf[-1] - xf[i0]) / max(t[-1] - tf[i0], 1e-12)
+            r = _dense_foot_events(loaded, "r")[0]
+            cycles = [(a, b) for a, b in zip(r, r[1:]) if t[-1] <= transient or tf[a] >= transient]
+            assert fine["n_strides"] == len(cycles)
+            if cycles:
+                a0, b1 = cycles[0][0], cycles[-1][1]
+                assert fine["cycle_period_s"] == np.mean([tf[b] - tf[a] for a, b in cycles])
+                contact = {sd: loaded[a0:b1, FEET[sd][0]] | loaded[a0:b1, FEET[sd][1]]
+                           for sd in SIDES}
+                assert fine["stance_fraction"] == 0.5 * (contact["r"].mean() + contact["l"].mean())
+                assert fine["double_support_fraction"] == (contact["r"] & contact["l"]).mean()
+                assert fine["speed_mps"] == (xf[b1] - xf[a0]) / (tf[b1] - tf[a0])
+            states = gait_metrics(t, x, None, current_global_state(s_g).astype(np.int8),
+                                  transient=transient, contact_events=ev,
+                                  contact_initial=loaded[0], dt=dt)
+            assert states == fine

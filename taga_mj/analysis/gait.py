@@ -103,18 +103,46 @@ def foot_events(t: np.ndarray, loaded: np.ndarray, side: str) -> FootEvents:
     heel-first when nothing touched before it. A stance without any heel contact
     counts its touchdown as the strike, not heel-first.
     """
+    loaded = np.asarray(loaded)
+    _, strike, heel_first, toe_off = _foot(np.arange(len(t)), loaded, len(t), side)
+    return FootEvents(strike, t[strike], heel_first, toe_off, t[toe_off],
+                      foot_contact(loaded, side)[0])
+
+
+def _runs(at: np.ndarray, value: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The maximal runs [start, stop) of True of a signal on samples 0 .. n - 1 that holds
+    ``value[j]`` from sample ``at[j]`` (``at[0]`` = 0, increasing) up to the next."""
+    stop = np.r_[at[1:], n]
+    s, e = at[value], stop[value]
+    join = s[1:] == e[:-1]                     # a run that goes on across a change point
+    return np.r_[s[:1], s[1:][~join]], np.r_[e[:-1][~join], e[-1:]]
+
+
+def _count(runs: tuple[np.ndarray, np.ndarray], lo: int, hi: int) -> int:
+    """How many samples of [lo, hi) the runs ``runs`` (:func:`_runs`) cover."""
+    s, e = runs
+    return int(np.maximum(0, np.minimum(e, hi) - np.maximum(s, lo)).sum())
+
+
+def _foot(at: np.ndarray, loaded: np.ndarray, n: int, side: str):
+    """:func:`foot_events` of the (n, 4) loaded flags that hold ``loaded[j]`` from sample
+    ``at[j]`` up to the next (a run's latch events: a few thousand changes for millions
+    of steps): (the foot's contact runs (:func:`_runs`), strike indices, heel first,
+    toe-off indices). A rise is a contact run starting after sample 0; its strike is the
+    start of the first heel run inside it (heel runs lie inside contact runs), or the
+    rise itself; its toe-off is the run's last sample when the foot lifts before n."""
     contact, heel = foot_contact(loaded, side)
-    c = contact.astype(np.int8)
-    rise = np.flatnonzero(np.diff(c) == 1) + 1       # airborne at i-1, contact at i
-    fall = np.flatnonzero(np.diff(c) == -1)          # contact at i, airborne at i+1
+    cs, ce = _runs(at, contact, n)
+    hs, he = _runs(at, heel, n)
+    rising = cs >= 1
+    rise, stop = cs[rising], ce[rising]
     strike = rise.copy()
-    for n, i in enumerate(rise):
-        end = fall[fall >= i]
-        stop = int(end[0]) + 1 if len(end) else len(t)
-        h = np.flatnonzero(heel[i:stop])
-        if len(h):
-            strike[n] = i + h[0]
-    return FootEvents(strike, t[strike], strike == rise, fall, t[fall], contact)
+    j = np.searchsorted(he, rise, side="right")       # the first heel run ending after it
+    has = np.flatnonzero(j < len(hs))
+    first = np.maximum(rise[has], hs[j[has]])
+    inside = first < stop[has]
+    strike[has[inside]] = first[inside]
+    return (cs, ce), strike, strike == rise, ce[ce < n] - 1
 
 
 def strike_times(t_grid: np.ndarray, contact_events: np.ndarray, heel: int,
@@ -156,7 +184,42 @@ def cycle_visits_states_in_order(states: np.ndarray) -> bool:
     return runs.tolist()[start:] + runs.tolist()[:start] == [1, 2, 3, 4, 5, 6]
 
 
-def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray,
+class _Samples:
+    """The samples gait events are found on when they are the records ``t`` themselves."""
+
+    def __init__(self, t: np.ndarray):
+        self.t, self.n = t, len(t)
+
+    def time(self, i):
+        return self.t[i]
+
+    def index(self, times):
+        """How many samples lie before each of ``times`` (``np.searchsorted``, left)."""
+        return np.searchsorted(self.t, times, side="left")
+
+
+class _Steps(_Samples):
+    """The integration-step grid t0 + i dt, i = 0 .. n - 1, held as its numbers, not as an
+    array (an hour's run has 14.4 million steps of 0.25 ms)."""
+
+    def __init__(self, t0: float, dt: float, n: int):
+        self.t0, self.dt, self.n = t0, dt, n
+
+    def time(self, i):
+        return self.t0 + np.asarray(i, dtype=np.int64) * self.dt
+
+    def index(self, times):
+        times = np.asarray(times, dtype=float)
+        i = np.clip(np.ceil((times - self.t0) / self.dt), 0, self.n).astype(np.int64)
+        while True:                 # the rounding of t0 + i dt decides at the boundaries
+            down = (i > 0) & (self.time(np.maximum(i - 1, 0)) >= times)
+            up = (i < self.n) & (self.time(np.minimum(i, self.n - 1)) < times)
+            if not (down.any() or up.any()):
+                return i
+            i = i - down + up
+
+
+def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray | None,
                  s_g: np.ndarray | None = None, *, fell: bool = False,
                  diverged: bool = False, transient: float = TRANSIENT_S,
                  contact_events: np.ndarray | None = None,
@@ -165,12 +228,17 @@ def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray,
 
     Args:
       t: (n,) sample times [s]; x_pelvis: (n,) pelvis x [m];
-      F_g: (n, 4, 2) ground forces; s_g: (n, 6) global states, or None.
+      F_g: (n, 4, 2) ground forces (unused, may be None, with ``contact_events``);
+      s_g: (n, 6) global states, or their current global state (n,)
+        (:func:`current_global_state`), or None.
       fell, diverged: how the run ended (its status wins over "walking").
       contact_events, contact_initial, dt: a run's latch events and the
         integration step; when given, gait events are timed on a grid of ``dt``
         (0.25 ms) instead of the samples ``t``. Pelvis x and s_g are then
-        interpolated (x) or looked up (s_g) at that grid.
+        interpolated (x) or looked up (s_g) at that grid. The grid is never held
+        whole: the loaded flags change only at the events, so events, contact
+        fractions and cycles come from the change points, in memory that does not
+        grow with the run's length beyond the records themselves.
     Returns:
       A dict with ``status``, ``distance_m``, ``speed_mps``, ``n_strides``,
       ``cycle_period_s``, ``stride_length_m``, ``stance_fraction``,
@@ -178,71 +246,89 @@ def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray,
       ``cycle_period_cv``, ``state_sequence_ok``, ``cadence_steps_per_min``.
       Cycle metrics are None where there are no cycles.
     """
-    t = np.asarray(t)
+    t, x_pelvis = np.asarray(t), np.asarray(x_pelvis)
     t0, t_end = float(t[0]), float(t[-1])
     span = t_end - t0
     dist = float(x_pelvis[-1] - x_pelvis[0])
+    state = None if s_g is None else np.asarray(s_g)
+    if state is not None and state.ndim == 2:
+        state = current_global_state(state)
     if contact_events is not None:
-        tf = t0 + np.arange(int(round(span / dt)) + 1) * dt
-        loaded = loaded_from_events(contact_initial, contact_events, tf)
-        x_pelvis = np.interp(tf, t, x_pelvis)
-        if s_g is not None:
-            s_g = np.asarray(s_g)[np.clip(np.searchsorted(t, tf, side="right") - 1, 0, len(t) - 1)]
-        t = tf
+        grid = _Steps(t0, dt, int(round(span / dt)) + 1)
+        at = np.unique(np.r_[0, grid.index(np.asarray(contact_events).reshape(-1, 3)[:, 0])])
+        at = at[at < grid.n]                   # where the loaded flags may change
+        loaded = loaded_from_events(contact_initial, contact_events, grid.time(at))
+        x_at = lambda i: np.interp(grid.time(i), t, x_pelvis)  # noqa: E731
+        last_record = lambda i: np.clip(np.searchsorted(t, grid.time(i), side="right") - 1,  # noqa: E731
+                                        0, len(t) - 1)
     else:
-        loaded = loaded_from_forces(F_g)
-    ev = {s: foot_events(t, loaded, s) for s in SIDES}
-    r_strikes = ev["r"].strike_idx
+        grid = _Samples(t)
+        at, loaded = np.arange(len(t)), loaded_from_forces(F_g)
+        x_at = lambda i: x_pelvis[i]  # noqa: E731
+        last_record = lambda i: i  # noqa: E731
+    n = grid.n
+    feet = {s: _foot(at, loaded, n, s) for s in SIDES}   # contact runs, strikes, heel first, toe-offs
     # each strike's time: the heel's own touchdown event where the run has one (off the
     # grid with located switching, taga_mj.sim.switching), else the grid time
-    t_strike = t.copy()
+    struck = {s: grid.time(feet[s][1]) for s in SIDES}
     if contact_events is not None:
-        for side in SIDES:
-            idx = ev[side].strike_idx
-            t_strike[idx] = strike_times(t[idx], contact_events, FEET[side][0], dt)
-    cycles = [(a, b) for a, b in zip(r_strikes[:-1], r_strikes[1:])]
+        struck = {s: strike_times(struck[s], contact_events, FEET[s][0], dt) for s in SIDES}
+
+    def t_strike(i):
+        """The strike time at grid samples ``i`` (the left's where both feet strike at one)."""
+        out = np.array(grid.time(i), dtype=float)
+        for s in SIDES:
+            idx = feet[s][1]
+            k = np.minimum(np.searchsorted(idx, i), max(len(idx) - 1, 0))
+            hit = idx[k] == i if len(idx) else np.zeros(np.shape(i), bool)
+            out[hit] = struck[s][k[hit]]
+        return out
+
+    r_strikes = feet["r"][1]
+    A, B = r_strikes[:-1], r_strikes[1:]            # the cycles, strike to strike
     if t_end > transient:
-        steady = [(a, b) for a, b in cycles if t[a] >= transient]
-    else:
-        steady = cycles
+        keep = grid.time(A) >= transient
+        A, B = A[keep], B[keep]
+    steady = len(A) > 0
     out: dict = {"t_end": t_end, "duration_s": span, "distance_m": dist}
-    window = t >= t_end - STALL_WINDOW_S
-    i0 = int(np.flatnonzero(window)[0])
-    late_speed = (x_pelvis[-1] - x_pelvis[i0]) / max(t_end - t[i0], 1e-12)
+    i0 = int(grid.index(np.array([t_end - STALL_WINDOW_S]))[0])
+    late_speed = (x_at(n - 1) - x_at(i0)) / max(t_end - grid.time(i0), 1e-12)
     if steady:
-        a0, b1 = steady[0][0], steady[-1][1]
-        out["speed_mps"] = float((x_pelvis[b1] - x_pelvis[a0]) / (t[b1] - t[a0]))
+        a0, b1 = A[0], B[-1]
+        out["speed_mps"] = float((x_at(b1) - x_at(a0)) / (grid.time(b1) - grid.time(a0)))
     else:
         out["speed_mps"] = dist / span if span > 0 else 0.0
-    periods = np.array([t_strike[b] - t_strike[a] for a, b in steady])
-    out["n_strides"] = len(steady)
+    ta, tb = t_strike(A), t_strike(B)
+    periods = tb - ta
+    out["n_strides"] = len(A)
     out["cycle_period_s"] = float(periods.mean()) if len(periods) else None
     out["cadence_steps_per_min"] = float(120.0 / periods.mean()) if len(periods) else None
-    out["stride_length_m"] = (float(np.mean([x_pelvis[b] - x_pelvis[a] for a, b in steady]))
-                              if steady else None)
+    out["stride_length_m"] = float(np.mean(x_at(B) - x_at(A))) if steady else None
     last = periods[-CV_STRIDES:]
     out["cycle_period_cv"] = float(last.std() / last.mean()) if len(last) >= 2 else None
-    cr, cl = ev["r"].contact, ev["l"].contact
     if steady:
-        sl = slice(steady[0][0], steady[-1][1])
-        out["stance_fraction"] = float(0.5 * (cr[sl].mean() + cl[sl].mean()))
-        out["double_support_fraction"] = float((cr[sl] & cl[sl]).mean())
+        lo, hi = int(A[0]), int(B[-1])
+        cr, cl = feet["r"][0], feet["l"][0]
+        out["stance_fraction"] = float(0.5 * (_count(cr, lo, hi) / (hi - lo)
+                                              + _count(cl, lo, hi) / (hi - lo)))
+        both = _runs(at, foot_contact(loaded, "r")[0] & foot_contact(loaded, "l")[0], n)
+        out["double_support_fraction"] = float(_count(both, lo, hi) / (hi - lo))
         # step times: right strike -> next left strike (left step) and left -> next right
         steps_l, steps_r = [], []
-        ls = t_strike[ev["l"].strike_idx]
-        for a, b in steady:
-            mid = ls[(ls > t_strike[a]) & (ls < t_strike[b])]
+        ls = t_strike(feet["l"][1])
+        for a, b in zip(ta, tb):
+            mid = ls[(ls > a) & (ls < b)]
             if len(mid):
-                steps_l.append(mid[0] - t_strike[a])
-                steps_r.append(t_strike[b] - mid[0])
+                steps_l.append(mid[0] - a)
+                steps_r.append(b - mid[0])
         if steps_l:
             tl, tr = float(np.mean(steps_l)), float(np.mean(steps_r))
             out["step_time_left_s"], out["step_time_right_s"] = tl, tr
             out["step_asymmetry"] = abs(tl - tr) / (0.5 * (tl + tr))
         else:
             out["step_time_left_s"] = out["step_time_right_s"] = out["step_asymmetry"] = None
-        t_lo, t_hi = t[steady[0][0]], t[steady[-1][1]]
-        hf = [h for s in SIDES for tt, h in zip(ev[s].strike_t, ev[s].heel_first)
+        t_lo, t_hi = grid.time(lo), grid.time(hi)
+        hf = [h for s in SIDES for tt, h in zip(grid.time(feet[s][1]), feet[s][2])
               if t_lo <= tt <= t_hi]
         out["heel_first"] = bool(len(hf) > 0 and all(hf))
     else:
@@ -250,10 +336,10 @@ def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray,
                   "step_time_left_s", "step_time_right_s"):
             out[k] = None
         out["heel_first"] = False
-    if s_g is not None and steady:
-        k = current_global_state(np.asarray(s_g))
-        out["state_sequence_ok"] = bool(all(cycle_visits_states_in_order(k[a:b])
-                                            for a, b in steady))
+    if state is not None and steady:
+        out["state_sequence_ok"] = bool(all(
+            cycle_visits_states_in_order(state[last_record(np.arange(a, b))])
+            for a, b in zip(A, B)))
     else:
         out["state_sequence_ok"] = False
     if diverged:
@@ -274,12 +360,17 @@ def nan_to_none(d: dict) -> dict:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
 
 
-def run_metrics(res, *, transient: float = TRANSIENT_S) -> dict:
+def run_metrics(res, *, transient: float = TRANSIENT_S, track=None) -> dict:
     """:func:`gait_metrics` of a :class:`taga_mj.sim.simulate.SimResult`, with gait events
-    timed from its latch events at the integration step."""
-    has_events = res.contact_events is not None and len(res.t) > 1
+    timed from its latch events at the integration step. ``track``: (t, pelvis x,
+    current global state or None) of its records, for a run whose records went to disk
+    as it went (:class:`taga_mj.analysis.run.RunWriter`; ``res`` then holds none)."""
+    if track is None:
+        track = (res.t, res.q[:, X][:, PELVIS], res.extra.get("s_g"))
+    t, x_pelvis, s_g = track
+    has_events = res.contact_events is not None
     return gait_metrics(
-        res.t, res.q[:, X][:, PELVIS], res.F_g, res.extra.get("s_g"),
+        t, x_pelvis, res.F_g, s_g,
         fell=res.status == "fell", diverged=res.status == "diverged", transient=transient,
         contact_events=res.contact_events if has_events else None,
         contact_initial=res.contact_initial if has_events else None,
