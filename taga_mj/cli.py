@@ -12,17 +12,18 @@ import dataclasses
 import importlib
 import inspect
 import json
+import math
 import os
 import sys
 from pathlib import Path
 
 from . import bench
 from .analysis import crossval
-from .analysis.run import load_run, write_run
+from .analysis.run import RunWriter, load_run
 from .config.load import load_config, named_configs, parse_set
 from .config.params import GROUPS, RK_METHODS, SWITCHING
 from .errors import ConfigError
-from .files import save_json, writable_dir, writable_file
+from .files import output_dir, save_json, writable_dir, writable_file
 from .media import figures, render, report, viewer
 from .model.neural.controller import NeuralController
 from .model.torques import ZeroTorques
@@ -186,26 +187,30 @@ def cmd_experiment(args) -> int:
 def cmd_walk(args) -> int:
     scheme = _scheme(args)
     cfg = _config(args, scheme)
-    if not (args.duration > 0):
-        raise ConfigError(f"--duration: {args.duration:g} must be > 0 s")
+    if not (args.duration > 0 and math.isfinite(args.duration)):
+        raise ConfigError(f"--duration: {args.duration:g} must be a finite number > 0 s")
     engine = _make_engine(scheme, cfg)
     controller = _make_controller(args, cfg)
     state = _resume_state(args, controller)
     check_record_size(args.duration, cfg.sim.record_dt, int(getattr(controller, "n_state", 0)),
-                      args.out)
-    out = writable_dir(args.out)              # after every check: nothing made for a refusal
+                      memory=False, disk=args.out)
+    # after every check, so that nothing is made for a refusal; the records go to disk as
+    # the run goes (flat memory), and a failed write leaves nothing behind
     mujoco = scheme.engine == "mujoco"
-    print(f"taga-mj walk: config '{cfg.name}', engine {engine.name}"
-          + (f" ({scheme.mode}, {scheme.integrator}, contact {scheme.contact})" if mujoco else "")
-          + f", controller {args.controller}, {args.duration:g} s at dt = {cfg.sim.dt * 1e3:g} ms"
-          + f", switching {cfg.sim.switching}"
-          + (f", {cfg.sim.rk} RK" if not mujoco or scheme.mode == "coupled" else ""),
-          file=sys.stderr)
-    res = simulate(engine, controller, args.duration, state=state,
-                   record_dt=cfg.sim.record_dt, progress=True, keep_interrupted=True)
-    m = write_run(out, res, cfg, mode=scheme.mode if mujoco else None,
-                  integrator=scheme.integrator if mujoco and scheme.mode == "native" else "rk4",
-                  contact=scheme.contact, controller=args.controller)
+    with output_dir(args.out) as out, RunWriter(out) as run:
+        print(f"taga-mj walk: config '{cfg.name}', engine {engine.name}"
+              + (f" ({scheme.mode}, {scheme.integrator}, contact {scheme.contact})"
+                 if mujoco else "")
+              + f", controller {args.controller}, {args.duration:g} s at dt = "
+              + f"{cfg.sim.dt * 1e3:g} ms, switching {cfg.sim.switching}"
+              + (f", {cfg.sim.rk} RK" if not mujoco or scheme.mode == "coupled" else ""),
+              file=sys.stderr)
+        res = simulate(engine, controller, args.duration, state=state,
+                       record_dt=cfg.sim.record_dt, progress=True, keep_interrupted=True,
+                       sink=run)
+        m = run.finish(res, cfg, mode=scheme.mode if mujoco else None,
+                       integrator=scheme.integrator if mujoco and scheme.mode == "native"
+                       else "rk4", contact=scheme.contact, controller=args.controller)
     fmt = lambda v, spec: "-" if v is None else format(v, spec)  # noqa: E731
     print(f"{m['status']}: {res.message}; {m['distance_m']:.2f} m in "
           f"{m['duration_s']:.2f} s, speed {fmt(m['speed_mps'], '.3f')} m/s, "
@@ -242,8 +247,8 @@ def _run_dir(args) -> Path:
 
 def cmd_figures(args) -> int:
     run = _run_dir(args)
-    paths = figures.main(run, writable_dir(args.out if args.out else run / "figures"),
-                         fine=not args.coarse)
+    with output_dir(args.out if args.out else run / "figures") as out:
+        paths = figures.main(run, out, fine=not args.coarse)
     print(f"wrote {len(paths)} figure files to {paths[0].parent if paths else args.out}")
     return 0
 
@@ -268,8 +273,11 @@ def cmd_view(args) -> int:
 
 
 def cmd_render(args) -> int:
-    video = writable_file(args.out)
-    return render.main(_run_dir(args), video, width=args.width, height=args.height,
+    # the video's folder, made before the run is read, is removed again if that is refused
+    with output_dir(Path(args.out).parent, what=f"--out {args.out}: folder"):
+        video = writable_file(args.out)
+        run = _run_dir(args)
+    return render.main(run, video, width=args.width, height=args.height,
                        fps=args.fps, speed=args.speed, overlay=not args.no_overlay,
                        start=args.start, duration=args.duration)
 

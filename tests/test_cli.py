@@ -147,8 +147,8 @@ def test_walk_interrupted_keeps_what_was_run(tmp_path):
     st = read_state(out / "state.npz", 28)               # resumable: the neural controller's
     run = load_run(out)
     assert run.t[-1] == m["t_end"]
-    # the state where the loop stopped: at the last record or within a record after it
-    assert run.t[-1] <= st.t <= run.t[-1] + m["record_dt"] + 1e-9
+    # the loop stops between chunks, at a record time: the trajectory ends at the state
+    assert run.t[-1] == st.t and run.q[-1].tobytes() == st.q.tobytes()
     assert m["config"]["name"] == "default" and m["controller"] == "neural"
 
 
@@ -229,14 +229,23 @@ def test_a_bad_mujoco_gl_is_one_line_and_exit_2(tmp_path):
 
 
 def test_a_run_too_long_for_memory_is_refused_before_anything_is_made(tmp_path, capsys):
-    """--duration 1e9: its records (held in memory for the run) are named and refused
-    with exit 2 before the output folder is made, not a numpy allocation traceback."""
+    """--duration 1e9: a walk's records, written as it goes, would not fit on the disk
+    (named and refused with exit 2 before the output folder is made); a run kept in
+    memory (simulate without a sink) is refused for its size in memory, not with a
+    numpy allocation traceback (tests/test_run_files.py: the disk's free space)."""
     from taga_mj.cli import main
+    from taga_mj.config.load import load_config
+    from taga_mj.errors import ConfigError
+    from taga_mj.model.neural.controller import NeuralController
     from taga_mj.sim import simulate as S
+    from taga_mj.sim.engines.factory import make_engine
 
     out = tmp_path / "long"
     assert main(["walk", "--duration", "1e9", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "--duration 1e+09 s: its records take" in err and "TiB" in err
+    assert "--duration 1e+09 s: writing its trajectory takes up to" in err and "TiB" in err
     assert not out.exists()
+    cfg = load_config("default")
+    with pytest.raises(ConfigError, match=r"its records take .* TiB .* half of this machine"):
+        S.simulate(make_engine(cfg), NeuralController(cfg), 1e9)
     assert S.record_bytes(120.0, 0.005, 28) > 1.99 * S.record_bytes(60.0, 0.005, 28)

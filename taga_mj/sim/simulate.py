@@ -23,7 +23,6 @@ import time
 import zipfile
 from contextlib import contextmanager
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Callable
 
 import numba
@@ -32,7 +31,7 @@ import numpy as np
 from . import loop
 from ..config.packing import pack
 from ..errors import ConfigError
-from ..files import save_npz
+from ..files import existing_ancestor, save_npz
 from ..model.body import segments as B
 from ..model.neural.controller import NeuralController, new_work, record_fields
 from .loop import PELVIS_MIN_HEIGHT
@@ -222,11 +221,14 @@ class SimResult:
     def success(self) -> bool:
         return self.status == "completed"
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        """All time series as a flat dict (the layout of ``trajectory.npz``)."""
+    def arrays(self, series: bool = True) -> dict[str, np.ndarray]:
+        """All time series as a flat dict (the layout of ``trajectory.npz``), then the
+        contact events, the start latches and the final state; ``series=False``: those
+        last only (what a run whose records went to a ``sink`` adds at its end)."""
         out = {"t": self.t, "q": self.q, "qd": self.qd, "c": self.c, "F_g": self.F_g,
-               "T_p": self.T_p, "T_a": self.T_a}
-        out.update(self.extra)
+               "T_p": self.T_p, "T_a": self.T_a} if series else {}
+        if series:
+            out.update(self.extra)
         out["contact_events"] = self.contact_events
         out["contact_initial"] = self.contact_initial
         for k, v in self.final.to_arrays().items():
@@ -235,41 +237,52 @@ class SimResult:
 
 
 def record_bytes(duration: float, record_dt: float, n_c: int) -> int:
-    """The bytes a run's records take, in memory and in its trajectory.npz: one row of
-    the loop's columns (loop.N_COLS) and the controller's state and rate (2 n_c) every
+    """The bytes a run's records take, in memory or raw on disk: one row of the loop's
+    columns (loop.N_COLS) and the controller's state and rate (2 n_c) every
     ``record_dt`` over ``duration`` (float64)."""
     return int((duration / record_dt + 2) * (loop.N_COLS + 2 * n_c) * 8)
 
 
-def check_record_size(duration: float, record_dt: float, n_c: int, out=None) -> None:
-    """Refuse (ConfigError naming the size) a run whose records would not fit in half
-    of this machine's memory, or, with ``out`` (its folder), on that disk. The records
-    are held in memory for the whole run; writing them in chunks as the run goes is
-    issue 20's item 1, not done yet."""
+def check_record_size(duration: float, record_dt: float, n_c: int, *, memory: bool = True,
+                      disk=None) -> None:
+    """Refuse (ConfigError naming the size) a run whose records would not fit: with
+    ``memory``, in half of this machine's memory (a run kept whole, :func:`simulate`
+    without a sink); with ``disk`` (the run's folder), on that folder's file system,
+    where a run written as it goes (:class:`taga_mj.analysis.run.RunWriter`) holds its
+    raw records and, at the end, their compressed copy as well (at most as large)."""
     need = record_bytes(duration, record_dt, n_c)
-    gib = lambda b: f"{b / 2**30:,.1f} GiB" if b < 2**40 else f"{b / 2**40:,.1f} TiB"  # noqa: E731
-    if hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
+    if memory and hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
         mem = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
         if need > mem // 2:
-            raise ConfigError(f"--duration {duration:g} s: its records take {gib(need)} at "
+            raise ConfigError(f"--duration {duration:g} s: its records take {_size(need)} at "
                               f"record_dt {record_dt * 1e3:g} ms, more than half of this "
-                              f"machine's {gib(mem)} of memory; a shorter --duration or a "
+                              f"machine's {_size(mem)} of memory; a shorter --duration or a "
                               "longer sim.record_dt fits")
-    if out is not None:
-        where = Path(out)
-        while not where.exists() and where != where.parent:
-            where = where.parent
+    if disk is not None:
+        where = existing_ancestor(disk)
         free = shutil.disk_usage(where).free
-        if need > free:
-            raise ConfigError(f"--duration {duration:g} s: its trajectory takes {gib(need)}, "
-                              f"more than the {gib(free)} free on {where}")
+        if 2 * need > free:
+            raise ConfigError(f"--duration {duration:g} s: writing its trajectory takes up to "
+                              f"{_size(2 * need)} of disk ({_size(need)} of records at record_dt "
+                              f"{record_dt * 1e3:g} ms, and their compressed copy), more "
+                              f"than the {_size(free)} free on {where}")
+
+
+def _size(b: float) -> str:
+    """``b`` bytes in B, KiB, MiB, GiB or TiB (one decimal)."""
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if b < 1024:
+            return f"{b:,.1f} {unit}" if unit != "B" else f"{b:,.0f} B"
+        b /= 1024
+    return f"{b:,.1f} TiB"
 
 
 def simulate(engine: Engine, controller: Controller, duration: float, *,
              state: SimState | None = None, record_dt: float = 0.005,
              stop_on_fall: bool = True, progress: bool | Callable[[str], None] = False,
              progress_every: float = 5.0, schedule=None,
-             keep_interrupted: bool = False) -> SimResult:
+             keep_interrupted: bool = False,
+             sink: Callable[[dict[str, np.ndarray]], None] | None = None) -> SimResult:
     """Run ``engine`` with ``controller`` for ``duration`` seconds in the compiled loop
     (:mod:`taga_mj.sim.loop`).
 
@@ -285,9 +298,14 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
         "interrupted" (``taga-mj walk`` keeps it); otherwise KeyboardInterrupt is
         raised once the loop has stopped cleanly between chunks (so no caller takes
         a cut-short run for a result).
+      sink: each chunk's records are handed to ``sink(arrays)`` as the run goes (the
+        time series of :meth:`SimResult.arrays`, in order) instead of being kept, so
+        that memory does not grow with ``duration``; the result's time series then have
+        no rows (:class:`taga_mj.analysis.run.RunWriter` writes them to a run folder).
     Returns:
       The :class:`SimResult`; samples are taken at the start and every
-      ``record_dt`` after it, and at the fall that ends a run (``stop_on_fall``).
+      ``record_dt`` after it, at the fall that ends a run (``stop_on_fall``), and at
+      the end of an interrupted run that stopped at a record time.
     """
     dt = engine.dt
     every = int(round(record_dt / dt))
@@ -299,19 +317,35 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
     n_steps = int(round(duration / dt))
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress is True else (
         progress if callable(progress) else None)
-    check_record_size(duration, record_dt, int(getattr(controller, "n_state", 0)))
+    if sink is None:
+        check_record_size(duration, record_dt, int(getattr(controller, "n_state", 0)))
     runner = Runner(engine, controller, schedule)
     n_c = runner.scratch.c.shape[0]
-    n_rec = n_steps // every + 2
-    rec = (np.zeros((n_rec, loop.N_COLS)), np.zeros((n_rec, n_c)), np.zeros((n_rec, n_c)))
-    count = np.zeros(4, dtype=np.int64)
-    events: list[tuple[float, int, int]] = []
-    engaged0 = st.latch.engaged.copy()
-    status, message, t_fall = "completed", f"ran {duration:g} s", None
+    neural = runner.kind == loop.NEURAL
     # at most CHUNK_S simulated per compiled call, so Ctrl-C is seen within a fraction of
     # a second (the loop is restart-invariant: chunking changes no bit of the run)
     chunk = max(1, int(round(min(progress_every if say is not None else math.inf,
                                  CHUNK_S) / dt)))
+    # the records of the whole run, or (sink) of one chunk: a record every `every` steps,
+    # at a fall, and at the end
+    n_rec = (n_steps if sink is None else min(chunk, n_steps)) // every + 3
+    rec = (np.zeros((n_rec, loop.N_COLS)), np.zeros((n_rec, n_c)), np.zeros((n_rec, n_c)))
+    count = np.zeros(4, dtype=np.int64)
+
+    events: list[tuple[float, int, int]] = []
+    event_parts: list[np.ndarray] = []         # each chunk's events, as (m, 3) arrays
+
+    def flush():
+        event_parts.append(np.array(events, dtype=float).reshape(-1, 3))
+        events.clear()
+        if sink is not None and count[1] > 0:
+            k = int(count[1])
+            main, extra = _series(rec[0][:k], rec[1][:k], rec[2][:k], neural)
+            sink({**main, **extra})
+            count[1] = 0
+
+    engaged0 = st.latch.engaged.copy()
+    status, message, t_fall = "completed", f"ran {duration:g} s", None
     t0 = time.perf_counter()
     done = 0
     check = True
@@ -327,6 +361,7 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
             code = runner.advance(st, n, every=every, rec=rec, check_fall=check,
                                   record_fall=stop_on_fall, events=events, count=count)
             done += int(count[0]) - before
+            flush()
             if code != loop.RUNNING:
                 reason = fall_reason(st) or ("diverged: non-finite state"
                                              if code == loop.DIVERGED else "fell")
@@ -344,22 +379,31 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
                     f"wall {wall:6.1f} s ({done * dt / max(wall, 1e-9):4.2f}x real time)")
     if status == "interrupted" and not keep_interrupted:
         raise KeyboardInterrupt(message)
-    ended_by_fall = status in ("diverged", "interrupted") or (status == "fell" and stop_on_fall)
-    if done == n_steps and n_steps % every == 0 and not ended_by_fall:
+    ended_by_fall = status == "diverged" or (status == "fell" and stop_on_fall)
+    if done % every == 0 and not ended_by_fall:
         runner.record(st, rec, count)            # the final state is a record time
+    flush()
     wall = time.perf_counter() - t0
     k = int(count[1])
-    rows, rows_c, rows_dc = rec[0][:k], rec[1][:k], rec[2][:k]
-    extra = _extras(rows, rows_c, rows_dc) if runner.kind == loop.NEURAL else {}
+    main, extra = _series(rec[0][:k], rec[1][:k], rec[2][:k], neural)
     return SimResult(
-        t=rows[:, loop.R_T].copy(), q=rows[:, loop.R_Q:loop.R_Q + B.N_Q].copy(),
-        qd=rows[:, loop.R_QD:loop.R_QD + B.N_Q].copy(), c=rows_c.copy(),
-        F_g=rows[:, loop.R_FG:loop.R_FG + 8].reshape(k, 4, 2).copy(),
-        T_p=rows[:, loop.R_TP:loop.R_TP + B.N_JOINT].copy(),
-        T_a=rows[:, loop.R_TA:loop.R_TA + B.N_JOINT].copy(), extra=extra,
-        contact_events=np.array(events, dtype=float).reshape(-1, 3), contact_initial=engaged0,
+        **main, extra=extra,
+        contact_events=np.concatenate(event_parts), contact_initial=engaged0,
         dt=dt, status=status, message=message, t_fall=t_fall, final=st, wall_s=wall,
         engine=engine.name, record_dt=record_dt)
+
+
+def _series(rows: np.ndarray, rows_c: np.ndarray, rows_dc: np.ndarray,
+            neural: bool) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """The time series of records (copies): the :class:`SimResult` fields (t, q, qd, c,
+    F_g, T_p, T_a), and the controller intermediates (``extra``; none unless
+    ``neural``)."""
+    col = lambda a, w: rows[:, a:a + w].copy()  # noqa: E731
+    main = {"t": rows[:, loop.R_T].copy(), "q": col(loop.R_Q, B.N_Q),
+            "qd": col(loop.R_QD, B.N_Q), "c": rows_c.copy(),
+            "F_g": col(loop.R_FG, 8).reshape(len(rows), 4, 2), "T_p": col(loop.R_TP, B.N_JOINT),
+            "T_a": col(loop.R_TA, B.N_JOINT)}
+    return main, (_extras(rows, rows_c, rows_dc) if neural else {})
 
 
 @contextmanager
@@ -434,7 +478,8 @@ def read_state(path: str | os.PathLike, n_state: int, what: str = "--resume") ->
     missing, damaged or foreign file, or one with another number of controller states
     than ``n_state``, is a :class:`~taga_mj.errors.ConfigError` naming it."""
     if not os.path.isfile(path):
-        raise ConfigError(f"{what}: {path} does not exist (give DIR/state.npz of a run)")
+        why = "is a folder" if os.path.isdir(path) else "does not exist"
+        raise ConfigError(f"{what}: {path} {why} (give DIR/state.npz of a run)")
     try:
         st = load_state(path)
     except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile) as e:
