@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..model.body import segments as B
 from ..model.neural.rhythm import NEURONS
 from .clinical import (clinical_joint_angles, clinical_moments, foot_grf, joint_powers, leg_length,
@@ -103,8 +104,9 @@ def analyse(run: Run, *, fine: bool = True) -> GaitAnalysis:
     ev = run_events(run)
     cycles = ev.steady_cycles
     if len(cycles) == 0:
-        raise ValueError("no complete gait cycle in the run (two right heel strikes needed); "
-                         f"status {run.metrics.get('status')!r}")
+        raise ConfigError("no complete gait cycle in the run (two right heel strikes needed; "
+                          f"status {run.metrics.get('status')!r}): the gait analysis, figures "
+                          "and report need a longer walk")
     phases = cycle_phases(ev, cycles)
     profiles = cycle_profiles(run, cycles)
     peaks_record = peaks_per_cycle(run, ev, "r", cycles)

@@ -9,13 +9,17 @@ cycles recorded at every step, and the GRF peaks are read from that.
 
 from __future__ import annotations
 
+import zipfile
+import zlib
+
 import numpy as np
 
+from ..errors import ConfigError
 from ..files import save_npz
 from ..model.neural.controller import NeuralController
 from ..model.torques import ZeroTorques
 from ..sim.engines.factory import Scheme
-from ..sim.simulate import load_state, simulate
+from ..sim.simulate import read_state, simulate
 from .run import Run
 
 
@@ -35,7 +39,7 @@ def scheme_of(run: Run) -> Scheme:
         return Scheme(mode=run.metrics.get("mode") or "native",
                       integrator=run.metrics.get("integrator") or "rk4",
                       contact=run.metrics.get("contact") or "paper")
-    raise ValueError(f"unknown engine {name!r} in metrics.json")
+    raise ConfigError(f"metrics.json: unknown engine {name!r} (damaged?)")
 
 
 def make_engine(run: Run):
@@ -43,7 +47,8 @@ def make_engine(run: Run):
     eng = scheme_of(run).make_engine(run.cfg)
     name = str(run.metrics.get("engine", ""))
     if eng.name != name:
-        raise ValueError(f"cannot rebuild engine {name!r} (got {eng.name!r})")
+        raise ConfigError(f"metrics.json: cannot rebuild engine {name!r} from its mode, "
+                          f"integrator and contact (got {eng.name!r}; damaged?)")
     return eng
 
 
@@ -71,13 +76,16 @@ def fine_cycles(run: Run, *, n_cycles: int = FINE_CYCLES, cache: bool = True) ->
         return None
     out = run.path / FINE_FILE
     if cache and out.exists() and out.stat().st_mtime >= state_file.stat().st_mtime:
-        with np.load(out) as z:
-            arrays = {k: z[k] for k in z.files}
-        return Run(arrays, run.metrics, run.cfg, None)
+        try:
+            with np.load(out) as z:
+                return Run({k: z[k] for k in z.files}, run.metrics, run.cfg, None)
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error):
+            pass                                 # a damaged cache: made again
     engine = make_engine(run)
     controller = make_controller(run)
+    state = read_state(state_file, int(getattr(controller, "n_state", 0)), "--run")
     res = simulate(engine, controller, (n_cycles + 1) * float(period) + 0.1,
-                   state=load_state(state_file), record_dt=run.cfg.sim.dt)
+                   state=state, record_dt=run.cfg.sim.dt)
     keep = ("t", "F_g", "contact_events", "contact_initial")
     arrays = {k: v for k, v in res.arrays().items() if k in keep}
     if cache:

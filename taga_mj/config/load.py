@@ -27,6 +27,9 @@ def config_of_run(metrics: Mapping[str, Any]) -> Config:
     written by ``taga-mj walk``)."""
     if "config" not in metrics:
         raise ConfigError("metrics.json has no 'config'; rerun `taga-mj walk` to write one")
+    if not isinstance(metrics["config"], dict):
+        raise ConfigError(f"metrics.json: config is {metrics['config']!r}, not a table of "
+                          "groups (damaged?)")
     return apply_overrides(paper_config(), metrics["config"], source="metrics.json config")
 
 
