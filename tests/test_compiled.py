@@ -69,20 +69,24 @@ def test_steps_of_every_scheme_agree(both, scheme):
 def test_the_one_time_compile_is_announced_and_a_warm_cache_is_quiet(tmp_path, monkeypatch,
                                                                     capsys):
     """simulate.announce_compile (issue 20): with numba's cache holding no compiled loop
-    it says so once, naming the folder; with one it says nothing."""
+    of this checkout it says so once, naming the folder (another checkout's loop, in its
+    own subfolder of the cache, does not count); with one it says nothing."""
     import numba
+    from numba.core.caching import UserProvidedCacheLocator
 
+    from taga_mj.sim import loop
     from taga_mj.sim import simulate as S
 
     if numba.config.DISABLE_JIT:
         pytest.skip("uncompiled")
-    warm = tmp_path / "warm" / "sim_0123"
-    warm.mkdir(parents=True)
-    (warm / "loop.run_steps-881.py311.nbi").write_bytes(b"")   # numba's index of the loop
-    monkeypatch.setattr(S, "_LOOKED", [False])
-    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "warm"))
-    S.announce_compile()
-    assert capsys.readouterr().err == ""
+    ours = UserProvidedCacheLocator.get_suitable_cache_subpath(loop.__file__)
+    for sub, says in (("sim_0123", 1), (ours, 0)):     # numba's index of the loop in each
+        (tmp_path / "cache" / sub).mkdir(parents=True)
+        (tmp_path / "cache" / sub / "loop.run_steps-881.py311.nbi").write_bytes(b"")
+        monkeypatch.setattr(S, "_LOOKED", [False])
+        monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "cache"))
+        S.announce_compile()
+        assert capsys.readouterr().err.count("compiling the closed loop once") == says, sub
     monkeypatch.setattr(S, "_LOOKED", [False])
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "cold"))
     S.announce_compile()

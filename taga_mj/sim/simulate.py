@@ -27,6 +27,7 @@ from typing import Callable
 
 import numba
 import numpy as np
+from numba.core.caching import UserProvidedCacheLocator
 
 from . import loop
 from ..config.packing import pack
@@ -76,14 +77,17 @@ _LOOKED = [False]
 
 def announce_compile() -> None:
     """Once per process, before the first closed loop is built: when numba's cache holds
-    no compiled loop (the first run after an install, or after an edit of a kernel module,
-    :func:`taga_mj.jit.kernel_sources`), say on stderr that the next minutes are the
-    one-time compile, and where it is cached."""
+    no compiled loop of this copy of the package (the first run after an install, or after
+    an edit of a kernel module, :func:`taga_mj.jit.kernel_sources`; numba keeps each
+    source folder's kernels in a subfolder of its own, so another checkout's loop does not
+    count), say on stderr that the next minutes are the one-time compile, and where it is
+    cached."""
     if _LOOKED[0] or numba.config.DISABLE_JIT:
         return
     _LOOKED[0] = True
     where = str(numba.config.CACHE_DIR)
-    if not glob.glob(os.path.join(where, "**", "loop.run_steps-*.nbi"), recursive=True):
+    sub = UserProvidedCacheLocator.get_suitable_cache_subpath(loop.__file__)
+    if not glob.glob(os.path.join(glob.escape(os.path.join(where, sub)), "loop.run_steps-*.nbi")):
         print("taga-mj: compiling the closed loop once, about 4-6 min on 2 cores "
               f"(cached in {where}; later runs start in a second)", file=sys.stderr, flush=True)
 
