@@ -229,10 +229,10 @@ class SimResult:
         """All time series as a flat dict (the layout of ``trajectory.npz``), then the
         contact events, the start latches and the final state; ``series=False``: those
         last only (what a run whose records went to a ``sink`` adds at its end)."""
-        out = {"t": self.t, "q": self.q, "qd": self.qd, "c": self.c, "F_g": self.F_g,
-               "T_p": self.T_p, "T_a": self.T_a} if series else {}
+        out = {}
         if series:
-            out.update(self.extra)
+            out = {"t": self.t, "q": self.q, "qd": self.qd, "c": self.c, "F_g": self.F_g,
+                   "T_p": self.T_p, "T_a": self.T_a, **self.extra}
         out["contact_events"] = self.contact_events
         out["contact_initial"] = self.contact_initial
         for k, v in self.final.to_arrays().items():
