@@ -177,21 +177,31 @@ VARIANTS: tuple[tuple[str, dict[str, float]], ...] = (
 )
 
 
+#: Each variant is measured once more at half the configuration's step on this scheme:
+#: with the feet flat, a foot's stiff mode on eq. 11's damper keeps the sway at 0.25 ms
+#: from converging (7.01 mm held, 7.4-7.5 located; 7.5858 at 0.125 and 0.0625 ms).
+HALF_STEP = ("reference", Scheme(engine="reference"))
+
+
 def run(config: str = "default", sets: tuple[str, ...] = (), duration: float = 15.0,
         settle: float = 5.0, say=print) -> dict[str, Any]:
-    """Every variant of :data:`VARIANTS` on every scheme of :data:`SCHEMES`, from the
-    standing start of ``config`` (with ``sets``) at u0 = :data:`STAND_U0`."""
+    """Every variant of :data:`VARIANTS` on every scheme of :data:`SCHEMES` at the
+    configuration's step, and on :data:`HALF_STEP` at half of it, from the standing
+    start of ``config`` (with ``sets``) at u0 = :data:`STAND_U0`."""
     base = load_config(config, sets)
     rows = []
     t0 = time.perf_counter()
+    dt = base.sim.dt
     for vname, gains in VARIANTS:
-        for sname, scheme in SCHEMES:
+        for sname, scheme, h in [(n, sc, dt) for n, sc in SCHEMES] + [(*HALF_STEP, dt / 2)]:
             cfg = dataclasses.replace(
                 base, oscillator=dataclasses.replace(base.oscillator, u0=STAND_U0),
-                posture=dataclasses.replace(base.posture, **gains))
+                posture=dataclasses.replace(base.posture, **gains),
+                sim=dataclasses.replace(base.sim, dt=h))
             r = stand(cfg, scheme, duration, settle)
-            rows.append({"variant": vname, "posture": gains, "engine": sname, **r})
-            say(f"  {vname:30s} {sname:15s} "
+            rows.append({"variant": vname, "posture": gains, "engine": sname, "dt": h, **r})
+            sname = f"{sname}, {h * 1e3:g} ms"
+            say(f"  {vname:30s} {sname:25s} "
                 + (f"stands {duration:g} s: COG sway {r['cog_x_range_mm']:.1f} mm "
                    f"(SD {r['cog_x_sd_mm']:.2f}), COP {r['cop_x_range_mm']:.1f} mm"
                    if r["stands"] else f"falls: {r['message']}"))
@@ -204,17 +214,18 @@ def markdown(result: dict[str, Any]) -> str:
     lines = [f"Quiet standing from the standing start of '{result['config']}', u0 = "
              f"{result['u0']:g}, {result['duration_s']:g} s (ranges after "
              f"{result['settle_s']:g} s)", "",
-             "| posture term | engine | stands | COG x range / SD [mm] | COP x range [mm] "
-             "| largest joint range [deg] | neurons' u range |",
-             "|---|---|---|---|---|---|---|"]
+             "| posture term | engine | step [ms] | stands | COG x range / SD [mm] "
+             "| COP x range [mm] | largest joint range [deg] | neurons' u range |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in result["rows"]:
+        head = f"| {r['variant']} | {r['engine']} | {r['dt'] * 1e3:g} |"
         if r["stands"]:
             j = max(r["joint_range_deg"].items(), key=lambda kv: kv[1])
-            lines.append(f"| {r['variant']} | {r['engine']} | yes | {r['cog_x_range_mm']:.1f} / "
-                         f"{r['cog_x_sd_mm']:.2f} | {r['cop_x_range_mm']:.1f} | "
+            lines.append(f"{head} yes | {r['cog_x_range_mm']:.1f} / "
+                         f"{r['cog_x_sd_mm']:.3f} | {r['cop_x_range_mm']:.1f} | "
                          f"{j[1]:.2f} ({j[0]}) | {r['neuron_u_range']:.3g} |")
         else:
-            lines.append(f"| {r['variant']} | {r['engine']} | no: {r['message']} | | | | |")
+            lines.append(f"{head} no: {r['message']} | | | | |")
     return "\n".join(lines)
 
 
