@@ -24,7 +24,7 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
         engines/                         common.py  reference.py  mujoco.py  factory.py
       analysis/                        4 one run read: gait, clinical curves, people, claims
         gait.py  run.py  clinical.py  cycles.py  resim.py  gait_analysis.py  comparison.py
-        human.py  claims.py  crossval.py  checks.py
+        human.py  claims.py  crossval.py  checks.py  export.py
         floquet/                         the walk's limit cycle and its multipliers
           section.py  crossing.py  returnmap.py  newton.py  decay.py  stability.py
       studies/                         5 many runs: experiments, sweeps, searches
