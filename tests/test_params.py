@@ -113,7 +113,8 @@ def test_packed_fields_are_read_by_name():
     P = pk.pack(dataclasses.replace(cfg, **groups))
     at = {"passive": pk.PASSIVE_AT, "muscle": pk.MUSCLE_AT, "ground": pk.GROUND_AT,
           "oscillator": pk.OSC_AT, "connections": pk.CONN_AT, "rhythmic": pk.RHY_AT,
-          "sensory": pk.SENS_AT, "impedance": pk.IMP_AT, "posture": pk.POSTURE_AT}
+          "sensory": pk.SENS_AT, "impedance": pk.IMP_AT, "posture": pk.POSTURE_AT,
+          "extensions": pk.EXT_AT}
     n = 0
     for g, rec in at.items():
         assert rec._fields == tuple(f.name for f in dataclasses.fields(groups[g]))

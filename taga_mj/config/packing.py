@@ -20,17 +20,18 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from .params import (Config, ConnectionParams, GroundParams, ImpedanceParams, MuscleParams,
-                     OscillatorParams, PassiveParams, PostureParams, RhythmicParams, SensoryParams,
-                     check_value)
+from .params import (Config, ConnectionParams, ExtensionParams, GroundParams, ImpedanceParams,
+                     MuscleParams, OscillatorParams, PassiveParams, PostureParams, RhythmicParams,
+                     SensoryParams, check_value)
 
 #: Groups in P, in order.
 PACKED_GROUPS: tuple[str, ...] = ("passive", "muscle", "ground", "oscillator", "connections",
-                                  "rhythmic", "sensory", "impedance", "posture")
+                                  "rhythmic", "sensory", "impedance", "posture", "extensions")
 _GROUP_CLASS = {"passive": PassiveParams, "muscle": MuscleParams, "ground": GroundParams,
                 "oscillator": OscillatorParams, "connections": ConnectionParams,
                 "rhythmic": RhythmicParams, "sensory": SensoryParams,
-                "impedance": ImpedanceParams, "posture": PostureParams}
+                "impedance": ImpedanceParams, "posture": PostureParams,
+                "extensions": ExtensionParams}
 
 
 def _spans() -> dict[str, tuple[int, int]]:
@@ -54,6 +55,7 @@ RHY0, RHY1 = SPANS["rhythmic"]
 SENS0, SENS1 = SPANS["sensory"]
 IMP0, IMP1 = SPANS["impedance"]
 POST0, POST1 = SPANS["posture"]
+EXT0, EXT1 = SPANS["extensions"]
 
 
 def field_index(cls: type) -> Any:
@@ -77,6 +79,7 @@ RHY_AT = field_index(RhythmicParams)
 SENS_AT = field_index(SensoryParams)
 IMP_AT = field_index(ImpedanceParams)
 POSTURE_AT = field_index(PostureParams)
+EXT_AT = field_index(ExtensionParams)
 
 
 def packed_index(key: str) -> int:

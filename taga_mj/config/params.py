@@ -354,6 +354,59 @@ class PostureParams:
                                                 "[rad]")
 
 
+@dataclass(frozen=True)
+class ExtensionParams:
+    """Extensions of the model, **not in Taga (1995)** (issue 21): the smallest terms that
+    eq. 30 and eq. 11 lack for a human gait, each written once in the module of the block
+    it extends, with its own equation (ext. 1-4):
+
+    * ext. 1, swing ankle impedance: a stiffness and viscosity of the ankle of each limb
+      while its foot is off the ground (s_roff, s_loff of eq. 24) about a dorsiflexor set
+      angle (eq. 30 gives the ankles viscosity only, and only in stance);
+    * ext. 2, swing hip impedance: the same at the hip of the swinging limb (eq. 30's hip
+      terms act only while that foot is on the ground);
+    * ext. 3, a stance knee set point: a stiffness and viscosity of the knee in that limb's
+      half of the cycle (s_rst, s_lst of eq. 26, eq. 30's own knee gate) about a flexed set
+      angle, so that the knee can flex in loading response instead of resting on its
+      eq. 12 limit; a term of its own beside eq. 30's p_i5, p_i6;
+    * ext. 4, a heel pad: the heels' vertical ground stiffness and damping of eq. 11 ramped
+      in over a penetration depth (:func:`taga_mj.model.body.ground.heel_pad`), in place of
+      eq. 11's collision at full k_g and b_g.
+
+    Ext. 1-3 act on the muscles of eq. 30 as the ``posture`` term does
+    (:func:`taga_mj.model.neural.motor.extension_torques`). Every gain 0 and ``heel_pad_depth`` 0 (all shipped configurations) is the paper's model
+    bit for bit (tests/test_extensions.py); the set angles act only through their gains.
+    The group is packed, so an experiment's ``[[change]]`` can switch a term on or off at a
+    given time. Angles are eq. 12's joint angles d (:mod:`taga_mj.model.body.passive`):
+    hip theta_pelvis - theta_thigh (hip flexion), knee theta_thigh - theta_shank (0
+    straight, flexion negative), ankle theta_shank - theta_foot (``passive.ankle_neutral``
+    is 0 deg clinical dorsiflexion)."""
+
+    k_swing_ankle: float = _nonneg("ext. 1: swing ankle stiffness [N m/rad] while the foot "
+                                   "is off the ground (0: off, the paper)")
+    b_swing_ankle: float = _nonneg("ext. 1: swing ankle viscosity [N m s/rad] while the foot "
+                                   "is off the ground (0: off, the paper)")
+    swing_ankle_angle: float = _bounded(0.0, math.pi, "ext. 1: swing ankle set angle "
+                                        "theta_shank - theta_foot [rad] (ankle_neutral + "
+                                        "dorsiflexion)")
+    k_swing_hip: float = _nonneg("ext. 2: swing hip stiffness [N m/rad] while the foot is off "
+                                 "the ground (0: off, the paper)")
+    b_swing_hip: float = _nonneg("ext. 2: swing hip viscosity [N m s/rad] while the foot is "
+                                 "off the ground (0: off, the paper)")
+    swing_hip_angle: float = _bounded(-math.pi / 2, math.pi / 2, "ext. 2: swing hip set angle "
+                                      "theta_pelvis - theta_thigh [rad] (hip flexion)")
+    k_stance_knee: float = _nonneg("ext. 3: stance knee stiffness [N m/rad] in the limb's half "
+                                   "of the cycle, s_rst, s_lst (0: off, the paper)")
+    b_stance_knee: float = _nonneg("ext. 3: stance knee viscosity [N m s/rad] in the limb's "
+                                   "half of the cycle, s_rst, s_lst (0: off, the paper)")
+    stance_knee_angle: float = _bounded(-math.pi, 0.0, "ext. 3: stance knee set angle "
+                                        "theta_thigh - theta_shank [rad] (0: straight, "
+                                        "flexion negative)")
+    heel_pad_depth: float = _bounded(0.0, 0.05, "ext. 4: heel pad depth [m], the penetration "
+                                     "over which the heels' vertical k_g, b_g of eq. 11 ramp "
+                                     "in as 1 - exp(-p/depth) (0: eq. 11, the paper)")
+
+
 # -- K: initial conditions ----------------------------------------------------
 
 def _ic(doc: str) -> Any:
@@ -467,6 +520,7 @@ class Config:
     sensory: SensoryParams
     impedance: ImpedanceParams
     posture: PostureParams
+    extensions: ExtensionParams
     initial: InitialConditions
     sim: SimParams
     mujoco_contact: MujocoContactParams
@@ -482,7 +536,8 @@ class Config:
 
 GROUPS: tuple[str, ...] = (
     "body", "passive", "muscle", "ground", "oscillator", "connections",
-    "rhythmic", "sensory", "impedance", "posture", "initial", "sim", "mujoco_contact",
+    "rhythmic", "sensory", "impedance", "posture", "extensions", "initial", "sim",
+    "mujoco_contact",
 )
 
 
@@ -546,6 +601,13 @@ def paper_config() -> Config:
         # over a flat foot (pi/2 - 0.9849, ERRATA 11)
         posture=PostureParams(k_knee=0.0, b_knee=0.0, knee_angle=0.0, k_ankle=0.0,
                               b_ankle=0.0, ankle_angle=0.5859),
+        # not in the paper (issue 21): every term off; the set angles act through their
+        # gains only: the ankle at 0 deg dorsiflexion (eq. 12's 0.5760), the hip at 0,
+        # the knee straight
+        extensions=ExtensionParams(k_swing_ankle=0.0, b_swing_ankle=0.0,
+                                   swing_ankle_angle=0.5760, k_swing_hip=0.0, b_swing_hip=0.0,
+                                   swing_hip_angle=0.0, k_stance_knee=0.0, b_stance_knee=0.0,
+                                   stance_knee_angle=0.0, heel_pad_depth=0.0),
         initial=InitialConditions(
             x2=1.000, y2=0.984, dx2=0.7, dy2=0.0,
             theta1=1.714, theta2=1.588, theta3=0.653, theta4=1.618,
