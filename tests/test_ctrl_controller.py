@@ -121,6 +121,27 @@ def test_mirroring_the_body_mirrors_the_controller(cfg, cop_x):
     assert (fractional >= 5).all(), fractional
 
 
+def test_mirroring_the_body_mirrors_the_extensions(cfg):
+    """The impedance extensions (ext. 1-3, not in the paper), every gain on, keep the
+    controller's left-right symmetry: their right/left segments, gates and muscles."""
+    ext = dataclasses.replace(cfg.extensions, k_swing_ankle=30.0, b_swing_ankle=2.0,
+                              k_swing_hip=40.0, b_swing_hip=3.0, swing_hip_angle=0.5,
+                              k_stance_knee=200.0, b_stance_knee=5.0, stance_knee_angle=-0.3)
+    on = NeuralController(dataclasses.replace(cfg, extensions=ext))
+    off = NeuralController(cfg)
+    rng = np.random.default_rng(2731)
+    tol = dict(rtol=1e-12, atol=1e-12)
+    acted = 0
+    for _ in range(100):
+        fr, c = random_frame(rng, cfg)
+        a = on.record(0.0, fr, c)
+        b = on.record(0.0, mirror_frame(fr), mirror_state(c))
+        acted += not np.array_equal(a.T_mi, off.record(0.0, fr, c).T_mi)
+        np.testing.assert_allclose(b.T_mi, a.T_mi[MUSCLE], **tol)
+        np.testing.assert_allclose(b.T_a, a.T_a[JOINT], **tol)
+    assert acted > 90
+
+
 def test_initial_state_list_K(cfg):
     ctl = NeuralController(cfg)
     c = ctl.initial_state()

@@ -33,8 +33,8 @@ from ..body.segments import N_JOINT, N_SEG, Geometry
 from ..frame import BodyFrame
 from ..functions import f1
 from ...jit import inline_kernel
-from ...config.packing import (CONN0, CONN_AT, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0, OSC_AT, POST0,
-                               POST1, RHY0, RHY1, pack)
+from ...config.packing import (CONN0, CONN_AT, EXT0, EXT1, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0,
+                               OSC_AT, POST0, POST1, RHY0, RHY1, pack)
 from ...config.params import Config
 from .sensory import ContactSignals, sensory_block
 
@@ -141,8 +141,9 @@ def neural_rates(c: np.ndarray, P: np.ndarray, w: Work, added: np.ndarray,
 
 @inline_kernel
 def motor_commands(q: np.ndarray, qd: np.ndarray, P: np.ndarray, w: Work) -> None:
-    """T_mr (eq. 29), T_mi (eq. 30), T_m (eq. 9) and T_a = C T_m (eq. 15) into ``w``,
-    from w.fu and the sensory state in ``w``."""
+    """T_mr (eq. 29), T_mi (eq. 30, with the posture term and the extensions ext. 1-3 added,
+    both not in the paper and 0 unless configured), T_m (eq. 9) and T_a = C T_m (eq. 15)
+    into ``w``, from w.fu and the sensory state in ``w``."""
     c = ContactSignals(w.contact[0], w.contact[1], w.contact[2], w.contact[3],
                        w.contact[4], w.contact[5])
     s_rst, s_lst = w.s_g[6], w.s_g[7]
@@ -150,6 +151,7 @@ def motor_commands(q: np.ndarray, qd: np.ndarray, P: np.ndarray, w: Work) -> Non
     motor.rhythmic_torques(w.fu, c, s_rst, s_lst, P[RHY0:RHY1], w.T_mr)
     motor.impedance_torques(th, dth, c, s_rst, s_lst, P[IMP0:IMP1], w.T_mi)
     motor.posture_torques(th, dth, c, P[POST0:POST1], w.T_mi)        # not in the paper
+    motor.extension_torques(th, dth, c, s_rst, s_lst, P[EXT0:EXT1], w.T_mi)  # not in the paper
     motor.muscle_torques(w.T_mr, w.T_mi, w.T_m)
     motor.joint_torques(w.C, w.T_m, w.T_a)
 

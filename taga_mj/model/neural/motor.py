@@ -21,7 +21,10 @@ joint torques, positive extensor (the convention of :mod:`taga_mj.model.body.seg
 
 Every function is a kernel (:mod:`taga_mj.jit`) on the packed parameter spans
 ``rhythmic`` (p1..p18), ``impedance`` (pi1..pi7) and ``muscle`` (eps1..eps3) of
-:func:`taga_mj.config.packing.pack`.
+:func:`taga_mj.config.packing.pack`. Two terms here are **not in Taga (1995)**, each 0
+(off) in every shipped configuration: the ``posture`` term (:func:`posture_torques`,
+issue 19) and the impedance extensions ext. 1-3 (:func:`extension_torques`, group
+``extensions``, issue 21), both added to eq. 30's T_mi.
 
 Errata applied: ERRATA 7 (eq. 29's right-limb terms T_mr3, T_mr4, T_mr7, T_mr8,
 T_mr12, T_mr15, T_mr16 read s_ron where s_lon is printed), ERRATA 5 (eq. 15's
@@ -34,10 +37,11 @@ import math
 
 import numpy as np
 
-from ..body.segments import JOINTS
+from ..body.segments import (FOOT_L, FOOT_R, JOINTS, PELVIS, SHANK_L, SHANK_R, THIGH_L,
+                             THIGH_R)
 from ..functions import f1
-from ...jit import kernel
-from ...config.packing import IMP_AT, MUSCLE_AT, POSTURE_AT, RHY_AT as R, pack_group
+from ...jit import inline_kernel, kernel
+from ...config.packing import EXT_AT, IMP_AT, MUSCLE_AT, POSTURE_AT, RHY_AT as R, pack_group
 from ...config.params import MuscleParams
 from .sensory import ContactSignals
 
@@ -58,6 +62,16 @@ SECOND_TA5_T_A6, SECOND_TA5_PRINTED = 0, 1
 
 #: Reference angle of the pelvis in eq. 30 (T_mi3..T_mi6): 0.55 pi.
 PELVIS_REFERENCE = 0.55 * math.pi
+
+#: The muscles of the extensions (ext. 1-3, :func:`extension_torques`), by name.
+_ILIOPSOAS_R, _ILIOPSOAS_L = MUSCLES.index("iliopsoas_r"), MUSCLES.index("iliopsoas_l")
+_GLUTEUS_R, _GLUTEUS_L = MUSCLES.index("gluteus_maximus_r"), MUSCLES.index("gluteus_maximus_l")
+_VASTUS_R, _VASTUS_L = MUSCLES.index("vastus_r"), MUSCLES.index("vastus_l")
+_BF_SHORT_R, _BF_SHORT_L = (MUSCLES.index("biceps_femoris_short_r"),
+                            MUSCLES.index("biceps_femoris_short_l"))
+_TIBIALIS_R, _TIBIALIS_L = (MUSCLES.index("tibialis_anterior_r"),
+                            MUSCLES.index("tibialis_anterior_l"))
+_SOLEUS_R, _SOLEUS_L = MUSCLES.index("soleus_r"), MUSCLES.index("soleus_l")
 
 
 @kernel
@@ -168,6 +182,83 @@ def posture_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
         w = dtheta[4 + side] - dtheta[6 + side]
         T[14 + 2 * side] += on * (ka * f1(aa - d) + ba * f1(-w))     # T_mi15, T_mi17
         T[15 + 2 * side] += on * (ka * f1(d - aa) + ba * f1(w))      # T_mi16, T_mi18
+
+
+@inline_kernel
+def _restoring_pair(gate: float, k: float, b: float, a: float, d: float, w: float,
+                    T: np.ndarray, raise_d: int, lower_d: int) -> None:
+    """Add a stiffness k and viscosity b of a joint angle d (rate w) about its set angle
+    a, gated by ``gate``, to the antagonist pair of muscles ``raise_d`` (the one whose pull
+    raises d) and ``lower_d``: T[raise_d] += gate (k f(a - d) + b f(-w)), T[lower_d] +=
+    gate (k f(d - a) + b f(w)). The pair's net pull is gate (k (a - d) - b w), linear in
+    d and w (no kink but the gate's)."""
+    T[raise_d] += gate * (k * f1(a - d) + b * f1(-w))
+    T[lower_d] += gate * (k * f1(d - a) + b * f1(w))
+
+
+@inline_kernel
+def _extension_limb(swing: float, stance: float, ep: np.ndarray, theta: np.ndarray,
+                    dtheta: np.ndarray, thigh: int, shank: int, foot: int, hip_flexor: int,
+                    hip_extensor: int, knee_extensor: int, knee_flexor: int,
+                    ankle_flexor: int, ankle_extensor: int, T: np.ndarray) -> None:
+    """Ext. 1-3 of :func:`extension_torques` for one limb (its segments and muscles), with
+    its swing gate (s_roff or s_loff) and stance gate (s_rst or s_lst)."""
+    ka, ba = ep[EXT_AT.k_swing_ankle], ep[EXT_AT.b_swing_ankle]
+    kh, bh = ep[EXT_AT.k_swing_hip], ep[EXT_AT.b_swing_hip]
+    kk, bk = ep[EXT_AT.k_stance_knee], ep[EXT_AT.b_stance_knee]
+    if ka != 0.0 or ba != 0.0:                  # ext. 1, the swing ankle
+        _restoring_pair(swing, ka, ba, ep[EXT_AT.swing_ankle_angle],
+                        theta[shank] - theta[foot], dtheta[shank] - dtheta[foot], T,
+                        ankle_flexor, ankle_extensor)
+    if kh != 0.0 or bh != 0.0:                  # ext. 2, the swing hip
+        _restoring_pair(swing, kh, bh, ep[EXT_AT.swing_hip_angle],
+                        theta[PELVIS] - theta[thigh], dtheta[PELVIS] - dtheta[thigh], T,
+                        hip_flexor, hip_extensor)
+    if kk != 0.0 or bk != 0.0:                  # ext. 3, the stance knee
+        _restoring_pair(stance, kk, bk, ep[EXT_AT.stance_knee_angle],
+                        theta[thigh] - theta[shank], dtheta[thigh] - dtheta[shank], T,
+                        knee_extensor, knee_flexor)
+
+
+@kernel
+def extension_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
+                      s_rst: float, s_lst: float, ep: np.ndarray, T: np.ndarray) -> None:
+    """The impedance extensions, **not in Taga (1995)** (:class:`~taga_mj.config.params.
+    ExtensionParams`, ext. 1-3), added to the impedance torques ``T`` (20,) on the muscles
+    of eq. 30, as :func:`posture_torques` adds its term.
+
+    With d the joint angle of eq. 12 (hip theta_pelvis - theta_thigh, knee theta_thigh -
+    theta_shank, ankle theta_shank - theta_foot), w its rate, a the set angle and k, b
+    the term's gains, the muscle whose pull raises d takes g (k f(a - d) + b f(-w)) and
+    its antagonist g (k f(d - a) + b f(w)) (:func:`_restoring_pair`), g the gate. For the
+    right limb (the left: s_loff, s_lst and the muscles 5, 6, 13, 14, 17, 18)::
+
+        ext. 1  swing ankle   g = s_roff   T_mi15 (raises d), T_mi16   k_swing_ankle, ...
+        ext. 2  swing hip     g = s_roff   T_mi3  (raises d), T_mi4    k_swing_hip, ...
+        ext. 3  stance knee   g = s_rst    T_mi12 (raises d), T_mi11   k_stance_knee, ...
+
+    so that eq. 15's joint torques (extensor positive) gain, on the right limb,
+
+        ext. 1  T_a6 += s_roff (k (d - a) + b w)      (an extensor lowers the ankle's d)
+        ext. 2  T_a2 += s_roff (k (d - a) + b w)      (an extensor lowers the hip's d)
+        ext. 3  T_a4 += s_rst (k (a - d) - b w)       (an extensor raises the knee's d)
+
+    each a restoring spring and damper about a. The gates are the paper's own: s_roff =
+    1 - s_ron of eq. 24 (the foot off the ground, eq. 29's swing gate) for the swing
+    terms; s_rst of eq. 26 (eq. 30's knee gate: from that foot's contact ahead of the
+    other through single stance, not in the push-off's double stance) for the stance
+    knee. The pairs' net torques are linear in d and w, so the located switching
+    (:mod:`taga_mj.sim.switching`) has no new kink to find: the gates' ramps are listed
+    there already. Nothing when every gain is 0, the paper's model."""
+    ka, ba = ep[EXT_AT.k_swing_ankle], ep[EXT_AT.b_swing_ankle]
+    kh, bh = ep[EXT_AT.k_swing_hip], ep[EXT_AT.b_swing_hip]
+    kk, bk = ep[EXT_AT.k_stance_knee], ep[EXT_AT.b_stance_knee]
+    if ka == 0.0 and ba == 0.0 and kh == 0.0 and bh == 0.0 and kk == 0.0 and bk == 0.0:
+        return
+    _extension_limb(c.s_roff, s_rst, ep, theta, dtheta, THIGH_R, SHANK_R, FOOT_R, _ILIOPSOAS_R,
+                    _GLUTEUS_R, _VASTUS_R, _BF_SHORT_R, _TIBIALIS_R, _SOLEUS_R, T)
+    _extension_limb(c.s_loff, s_lst, ep, theta, dtheta, THIGH_L, SHANK_L, FOOT_L, _ILIOPSOAS_L,
+                    _GLUTEUS_L, _VASTUS_L, _BF_SHORT_L, _TIBIALIS_L, _SOLEUS_L, T)
 
 
 @kernel
