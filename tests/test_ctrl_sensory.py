@@ -166,7 +166,7 @@ def _posture(cfg, geom, theta, sink=0.005) -> BodyFrame:
     latch = ContactLatch()
     update_latches(pos, latch.engaged, latch.x_rest, g)
     F = np.full((4, 2), np.nan)
-    ground_forces(pos, vel, latch.engaged, latch.x_rest, g, F)
+    ground_forces(pos, vel, latch.engaged, latch.x_rest, g, pack_group(cfg.extensions), F)
     return BodyFrame(q, qd, pos, vel, F, latch, np.zeros(7))
 
 

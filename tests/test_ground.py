@@ -26,7 +26,8 @@ def _one_point(cfg, x, y, vx, vy, x_rest, engaged=True):
     latch = ContactLatch(np.array([engaged, False, False, False]),
                          np.array([x_rest, 0, 0, 0], dtype=float))
     F = np.full((4, 2), np.nan)
-    ground_forces(pos, vel, latch.engaged, latch.x_rest, pack_group(cfg.ground), F)
+    ground_forces(pos, vel, latch.engaged, latch.x_rest, pack_group(cfg.ground),
+                  pack_group(cfg.extensions), F)
     return F[0]
 
 
@@ -117,7 +118,8 @@ def test_ground_on_a_step_uses_the_height_at_the_rest_point(cfg):
     latch = ContactLatch()
     update_latches(pos, latch.engaged, latch.x_rest, gp)
     F = np.full((4, 2), np.nan)
-    ground_forces(pos, np.zeros((4, 2)), latch.engaged, latch.x_rest, gp, F)
+    ground_forces(pos, np.zeros((4, 2)), latch.engaged, latch.x_rest, gp,
+                  pack_group(cfg.extensions), F)
     assert F[0, 1] == pytest.approx(g.k_g * 0.01 * 1.0)
 
 
@@ -139,7 +141,8 @@ def _one_point_force(cfg, pen, vy, vx=0.0, dx=0.0):
     vel = np.array([[vx, vy], [0, 0], [0, 0], [0, 0]], float)
     engaged = np.array([True, False, False, False])
     F = np.full((4, 2), np.nan)
-    ground_forces(pos, vel, engaged, np.zeros(4), pack_group(cfg.ground), F)
+    ground_forces(pos, vel, engaged, np.zeros(4), pack_group(cfg.ground),
+                  pack_group(cfg.extensions), F)
     return F[0]
 
 

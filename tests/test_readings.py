@@ -147,7 +147,7 @@ def _list_k_frame(cfg):
     latch = ContactLatch()
     update_latches(pos, latch.engaged, latch.x_rest, g)
     F = np.empty((4, 2))
-    ground_forces(pos, vel, latch.engaged, latch.x_rest, g, F)
+    ground_forces(pos, vel, latch.engaged, latch.x_rest, g, pack_group(cfg.extensions), F)
     return BodyFrame(q, qd, pos, vel, F, latch, np.zeros(7)), vel
 
 
@@ -174,14 +174,15 @@ def test_cop_velocity_of_one_loaded_point_is_its_velocity(cfg):
     x_r = frame.pos[:, 0].copy()
     g = pack_group(cfg.ground)
     xd, yd = cop_velocity(np.asarray(frame.q), np.asarray(frame.qd), frame.pos, F,
-                          frame.latch.x_rest, x_r, x_r[k], 0.0, g)
+                          frame.latch.x_rest, x_r, x_r[k], 0.0, g, 0.0)
     assert xd == pytest.approx(vel[k, 0], rel=1e-12) and yd == 0.0      # flat ground
     xd_l, _ = cop_velocity(np.asarray(frame.q), np.asarray(frame.qd), frame.pos, F,
                            frame.latch.x_rest, frame.latch.x_rest.copy(),
-                           frame.latch.x_rest[k], 1.0, g)
+                           frame.latch.x_rest[k], 1.0, g, 0.0)
     assert xd_l == 0.0                                     # a latched place does not move
     assert math.isnan(cop_velocity(np.asarray(frame.q), np.asarray(frame.qd), frame.pos,
-                                   np.zeros((4, 2)), frame.latch.x_rest, x_r, 0.0, 0.0, g)[0])
+                                   np.zeros((4, 2)), frame.latch.x_rest, x_r, 0.0, 0.0, g,
+                                   0.0)[0])
 
 
 def test_moving_cop_phidot_is_the_full_derivative_of_eq5():

@@ -361,7 +361,7 @@ def rigid_foot(cfg: Config, mass: float, height: float, duration: float
     n = int(round(duration / cfg.sim.dt))
     h, g = cfg.sim.dt, cfg.body.g
     terrain = Terrain(cfg.ground)
-    gp = pack_group(cfg.ground)
+    gp, ep = pack_group(cfg.ground), pack_group(cfg.extensions)
     out: dict[str, np.ndarray] = {"t": h * np.arange(1, n + 1)}
 
     # eq. 11 (only two points; ground_forces takes the four of body.CONTACTS, so pad)
@@ -372,7 +372,7 @@ def rigid_foot(cfg: Config, mass: float, height: float, duration: float
         pos[:2] = x + offs
         vel[:2] = v
         F = np.empty((len(B.CONTACTS), 2))
-        ground_forces(pos, vel, latch.engaged, latch.x_rest, gp, F)
+        ground_forces(pos, vel, latch.engaged, latch.x_rest, gp, ep, F)
         return F[:2]
 
     def acc(x, v, latch):

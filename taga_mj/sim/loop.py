@@ -43,7 +43,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import objmode
 
-from ..config.packing import GROUND0, GROUND1, PASSIVE0, PASSIVE1, SENS0, SENS1
+from ..config.packing import EXT0, EXT1, GROUND0, GROUND1, PASSIVE0, PASSIVE1, SENS0, SENS1
 from ..jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
 from ..model.body import segments as B
 from ..model.body.coords import CoordArrays, from_inertial, to_inertial
@@ -342,7 +342,7 @@ def body_forces(q: np.ndarray, qd: np.ndarray, engaged: np.ndarray, x_rest: np.n
         contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
     s.kin_ok[0] = False
     if m.use_ground and not m.mj_ground:
-        ground_forces(s.pos, s.vel, engaged, x_rest, P[GROUND0:GROUND1], s.F_g)
+        ground_forces(s.pos, s.vel, engaged, x_rest, P[GROUND0:GROUND1], P[EXT0:EXT1], s.F_g)
     else:
         s.F_g[:, :] = 0.0
     if m.use_passive and not m.mj_joints:

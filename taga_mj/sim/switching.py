@@ -47,7 +47,10 @@ A free point's RAMP and DAMP functions (no force), and the controller's function
 controller other than the neural one, are held at -1 (never cross). The other f's of
 eq. 30 come in antagonist pairs whose difference is linear (T_a1 = T_m2 - T_m1 holds
 p_i1 (f(x) - f(-x)) = p_i1 x, and so on for the hips' and ankles' terms), so the joint
-torques T_a of eq. 15 have no kink there; they are not listed. Scheduled pulses and
+torques T_a of eq. 15 have no kink there; they are not listed. The same holds for the
+posture term and the impedance extensions (ext. 1-3, not in the paper), antagonist pairs
+under the gates of eq. 24 and 26; the heel pad (ext. 4) is smooth for a penetration
+p > 0 and has its one kink at p = 0, the LATCH function. Scheduled pulses and
 periodic inputs (their onsets and ends) and the knots of a u0 time course are time
 events: the step is split at them exactly (:func:`taga_mj.sim.loop.next_time_event`).
 Parameter changes (experiment ``[[change]]`` rows) take effect at the first step

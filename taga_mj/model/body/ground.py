@@ -22,6 +22,15 @@ only in compression, and both scale with the ramp 1(penetration), full strength
 at 1 cm. Below 1 cm of penetration d a point's vertical spring force is therefore
 k_g d 100 d = 100 k_g d^2.
 
+The heel pad, ext. 4, **not in Taga (1995)** (``extensions.heel_pad_depth`` = d, 0 in
+every shipped configuration; :func:`heel_pad`): for the heels only, eq. 11's vertical
+k_g and b_g are multiplied by h(p) = 1 - exp(-p / d) of the penetration p::
+
+    F_gy,k = {-k_g (y_f,k - y_g(x_ft,k)) + b_g f(-ydot_f,k)} h(p) 1(p),   k = heels
+
+so that a heel strike starts soft (h(d) = 0.63, h(3 d) = 0.95) and a loaded heel is
+eq. 11's. d = 0 is eq. 11 exactly (h = 1, not evaluated). The horizontal force is eq. 11's.
+
 Latching (a discrete event between integration steps): a point that is free and
 below the ground latches its rest point at its current x; a latched point that
 has risen above y_g(x_ft) is released. Within a step the latches are held.
@@ -35,9 +44,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...jit import inline_kernel, kernel
-from ...config.packing import GROUND_AT as I, pack_group
+from ...config.packing import EXT_AT, GROUND_AT as I, pack_group
 from ...config.params import GroundParams
 from ..functions import f1, ramp1
+from .segments import CONTACTS
 
 N_CONTACT = 4
 #: Terrain kinds, in the order of GroundParams.terrain's choices (their code in P).
@@ -50,6 +60,27 @@ LINEAR, SQUARE = 0, 1
 LATCHED, VISCOUS = 0, 1
 #: Codes in P of GroundParams.latch (when the rest points of eq. 11 are reset).
 LATCH_POINT, LATCH_FOOT = 0, 1
+#: The heels among the contact points (the heel pad, ext. 4, acts on these).
+HEEL_R, HEEL_L = CONTACTS.index("heel_r"), CONTACTS.index("heel_l")
+
+
+@inline_kernel
+def heel_pad(pen: float, depth: float) -> tuple[float, float]:
+    """Ext. 4, the heel pad, **not in Taga (1995)**: (h, dh/dp) of the factor h(p) = 1 -
+    exp(-p / depth) on a heel's vertical k_g and b_g of eq. 11 at penetration ``pen`` = p
+    [m] (0 for p <= 0, where eq. 11's ramp 1(p) is 0 anyway); ``depth`` > 0 [m].
+
+    Notes:
+      The form is smooth for p > 0, so that its only kink is at p = 0, the heel's
+      touchdown, which the located switching already finds (switching's LATCH
+      function): the pad adds no unlocated kink. A ramp min(1, p / depth) would add one
+      at p = depth, a polynomial onset one in a higher derivative there. h(depth) = 1 -
+      1/e; near p = 0 the heel's spring force grows as 100 k_g p^3 / depth instead of
+      eq. 11's 100 k_g p^2."""
+    if pen <= 0.0:
+        return 0.0, 1.0 / depth
+    e = math.exp(-pen / depth)
+    return 1.0 - e, e / depth
 
 
 @inline_kernel
@@ -138,18 +169,23 @@ class ContactLatch:
 
 @kernel
 def ground_forces(pos: np.ndarray, vel: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
-                  g: np.ndarray, F: np.ndarray) -> None:
-    """Eq. 11: ground reaction forces on heels and toes, written into ``F``.
+                  g: np.ndarray, ep: np.ndarray, F: np.ndarray) -> None:
+    """Eq. 11: ground reaction forces on heels and toes, written into ``F``; with the
+    heel pad (ext. 4, not in the paper) when ``extensions.heel_pad_depth`` > 0.
 
     Args:
       pos, vel: (4, 2) positions and velocities of the contact points.
       engaged, x_rest: (4,) the latches (bool) and latched rest x_ft.
-      g: the packed ground parameters.
+      g: the packed ground parameters; ep: the packed ``extensions`` (heel_pad_depth).
       F: (4, 2) out: forces (F_gx, F_gy) [N].
+    Notes:
+      The heel pad multiplies a heel's vertical k_g and b_g by h(p) of :func:`heel_pad`,
+      in every variant of the vertical force; its depth 0 is eq. 11 exactly.
     """
     k_g, b_g = g[I.k_g], g[I.b_g]
     damping, spring_ramp = g[I.damping], g[I.spring_ramp]
     tangential, b_t = g[I.tangential], g[I.b_t]
+    pad = ep[EXT_AT.heel_pad_depth]
     for k in range(N_CONTACT):
         if not engaged[k]:
             F[k, 0] = 0.0
@@ -161,14 +197,18 @@ def ground_forces(pos: np.ndarray, vel: np.ndarray, engaged: np.ndarray, x_rest:
             F[k, 0] = (-k_g * (pos[k, 0] - x_rest[k]) - b_g * vel[k, 0]) * s
         else:                                    # diagnosis: a viscous tangential damper
             F[k, 0] = -b_t * vel[k, 0] * s
+        k_y, b_y = k_g, b_g                      # the vertical k_g, b_g of eq. 11
+        if pad > 0.0 and (k == HEEL_R or k == HEEL_L):      # ext. 4, the heel pad
+            h = heel_pad(pen, pad)[0]
+            k_y, b_y = k_g * h, b_g * h
         if damping == ONE_SIDED and spring_ramp == LINEAR:      # eq. 11 as printed
-            F[k, 1] = (k_g * pen + b_g * f1(-vel[k, 1])) * s
+            F[k, 1] = (k_y * pen + b_y * f1(-vel[k, 1])) * s
         else:                                    # diagnosis variants
-            spring = k_g * pen * (s if spring_ramp == LINEAR else s * s)
+            spring = k_y * pen * (s if spring_ramp == LINEAR else s * s)
             if damping == ONE_SIDED:
-                F[k, 1] = spring + b_g * f1(-vel[k, 1]) * s
+                F[k, 1] = spring + b_y * f1(-vel[k, 1]) * s
             else:                                # two-sided, the total clamped at 0
-                F[k, 1] = f1(spring - b_g * vel[k, 1] * s)
+                F[k, 1] = f1(spring - b_y * vel[k, 1] * s)
 
 
 @kernel

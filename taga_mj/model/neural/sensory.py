@@ -43,9 +43,10 @@ import numpy as np
 from ..body.segments import CONTACT_FOOT, N_SEG, TH, Geometry, cog, point_velocity
 from ..frame import BodyFrame
 from ..functions import RAMP_WIDTH, f1, ramp1
-from ..body.ground import center_of_pressure, terrain_height
+from ..body.ground import HEEL_L, HEEL_R, center_of_pressure, heel_pad, terrain_height
 from ...jit import inline_kernel
-from ...config.packing import GROUND0, GROUND1, GROUND_AT, SENS0, SENS1, SENS_AT as I, pack
+from ...config.packing import (EXT0, EXT_AT, GROUND0, GROUND1, GROUND_AT, SENS0, SENS1,
+                               SENS_AT as I, pack)
 from ...config.params import Config
 
 #: Names of the contact signals of eq. 24, in the order of :class:`ContactSignals`.
@@ -127,9 +128,10 @@ def global_angle_of(x_cg: float, y_cg: float, xd_cg: float, yd_cg: float,
 @inline_kernel
 def cop_velocity(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray,
                  x_rest: np.ndarray, x_r: np.ndarray, x_cp: float, cop_x: float,
-                 g: np.ndarray) -> tuple[float, float]:
+                 g: np.ndarray, pad: float) -> tuple[float, float]:
     """(xd_cp, yd_cp), the rate of the COP of eq. 22, for the reading
-    sensory.phidot = cop_moving (nan in flight).
+    sensory.phidot = cop_moving (nan in flight); ``pad``: extensions.heel_pad_depth (ext. 4,
+    not in the paper; 0: eq. 11).
 
     Notes:
       d/dt [sum F_k x_r,k / sum F_k] = sum {Fdot_k (x_r,k - x_cp) + F_k xdot_r,k} / sum F_k,
@@ -137,7 +139,9 @@ def cop_velocity(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray
       rate of eq. 11's vertical force as printed through the penetration p (pdot =
       -ydot_k): k_g pdot 1(p) + (k_g p + b_g f(-ydot_k)) 1'(p) pdot. The damper's own
       rate b_g 1(p) d f(-ydot)/dt needs the accelerations, which the sensory block does
-      not see: it is left out. yd_cp = y_g'(x_cp) xd_cp.
+      not see: it is left out. yd_cp = y_g'(x_cp) xd_cp. With the heel pad (ext. 4) a heel's
+      1(p) is h(p) 1(p) (:func:`taga_mj.model.body.ground.heel_pad`), and 1'(p) its
+      derivative h'(p) 1(p) + h(p) 1'(p).
     """
     k_g, b_g = g[GROUND_AT.k_g], g[GROUND_AT.b_g]
     total = 0.0
@@ -152,8 +156,12 @@ def cop_velocity(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray
         vx, vy = point_velocity(qd[seg], qd[N_SEG + seg], qd[2 * N_SEG + seg], rx, ry)
         p = terrain_height(x_rest[k], g) - pos[k, 1]
         pdot = -vy
+        ramp = ramp1(p)
         dramp = 1.0 / RAMP_WIDTH if 0.0 < p < RAMP_WIDTH else 0.0
-        Fdot = k_g * pdot * ramp1(p) + (k_g * p + b_g * f1(-vy)) * dramp * pdot
+        if pad > 0.0 and (k == HEEL_R or k == HEEL_L):      # ext. 4, the heel pad
+            h, dh = heel_pad(p, pad)
+            ramp, dramp = h * ramp, dh * ramp + h * dramp
+        Fdot = k_g * pdot * ramp + (k_g * p + b_g * f1(-vy)) * dramp * pdot
         total += F
         num += Fdot * (x_r[k] - x_cp)
         if cop_x == COP_CURRENT:
@@ -330,7 +338,8 @@ def sensory_block(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarra
     x_cp, y_cp = center_of_pressure(F_g, x_r, g)
     phi, phidot = global_angle_of(x_cg, y_cg, xd_cg, yd_cg, x_cp, y_cp)
     if sp[I.phidot] == COP_MOVING:
-        xd_cp, yd_cp = cop_velocity(q, qd, pos, F_g, x_rest, x_r, x_cp, sp[I.cop_x], g)
+        xd_cp, yd_cp = cop_velocity(q, qd, pos, F_g, x_rest, x_r, x_cp, sp[I.cop_x], g,
+                                    P[EXT0 + EXT_AT.heel_pad_depth])
         phidot += moving_cop_correction(x_cg, y_cg, x_cp, y_cp, xd_cp, yd_cp)
     angle[0], angle[1], angle[2], angle[3] = phi, phidot, x_cg, y_cg
     angle[4], angle[5], angle[6], angle[7] = xd_cg, yd_cg, x_cp, y_cp

@@ -139,6 +139,11 @@ class MujocoEngine:
         if contact == "mujoco" and ground and not self.terrain.is_flat:
             raise ValueError(f"contact='mujoco' has a flat floor only; terrain "
                              f"'{cfg.ground.terrain}' needs contact='paper'")
+        if contact == "mujoco" and ground and cfg.extensions.heel_pad_depth > 0.0:
+            raise ValueError("contact='mujoco' is MuJoCo's own contact, without the heel pad "
+                             "of eq. 11 (extensions.heel_pad_depth = "
+                             f"{cfg.extensions.heel_pad_depth:g}); use contact='paper' or set "
+                             "it to 0")
         common.check_numerics(cfg.sim, mode, contact if ground else "paper")
         mujoco_timers()          # MuJoCo's profiling timers off unless asked for (mjlib.py)
         self.cfg = cfg
