@@ -1,0 +1,450 @@
+"""A robust initiation protocol from quiet standing, by CMA-ES over a spread score
+(issue 19, item 2; docs/results.md, "Quiet standing").
+
+    python scripts/initiation_robust.py --seed 1 --random 40 --generations 200 \
+        --budget-min 36 --out renders/init-robust          # a search (x0: --x0 FILE.json)
+    python scripts/initiation_robust.py --check renders/init-robust/search.json \
+        --spreads 20 --spread-seed 99 --cog-spread 0.002 --out renders/init-check
+
+How docs/initiation-robust.toml was found (docs/results.md, "A robust initiation
+search"): ``--seed 1 --random 40`` (stopped; the first walker), ``--seed 1 --x0`` that
+walker (stopped after 15 generations), then ``--wide --seed 3 --x0`` the best of that
+``--popsize 8 --spreads 5 --sigma 0.15 --budget-min 30`` (93 generations); its
+search.json "best" is the file. Each search is reproducible from its seed and x0 (one
+process; the evaluations do not depend on the wall clock except where --budget-min
+stops it).
+
+Only descending commands (issue 19): no push. A protocol, from t = 0 (after STAND_S s
+of quiet standing with the posture term of standing.POSTURE):
+
+- **a forward lean** (the anticipatory postural adjustment as a command): from
+  ``t_lean`` over ``lean_len`` s, in LEAN_STEPS equal steps, the posture term's ankle
+  set angle ``posture.ankle_angle`` goes up by ``lean`` rad (dorsiflexion: the shank
+  rotates forward over the foot) and its ankle stiffness down to ``k_frac`` of its own;
+- **a u0 time course**: 0 until ``t_u``, up to ``u_peak`` over ``u_len`` s, down to the
+  default's u0 (6) over ``u_dec`` s, then held (the steady cycle is the default's);
+- **brief constant inputs** ``amp1``, ``amp2``, ``amp3`` to hip_flex_l, hip_ext_r and
+  knee_flex_l over [t_in, t_in + len_in) (the left leg swings first);
+- **the posture term released**: its ankle k and b to 0 in REL_STEPS equal steps from
+  ``t_rel`` over ``rel_len`` s.
+
+The score of a protocol is the mean over N spreads (the same N for every candidate:
+common random numbers from ``--spread-seed``) of a per-run score in [0, 3]:
+- progress: 0.5 t_up / DURATION + 0.5 min(1, steps after the first toe-off / 12)
+  (standing still without a fall scores 0.5);
+- 2 + max(0, 1 - k / 15) instead when it is up at DURATION with its right-heel-strike
+  cycle periods within 1 % of the default's steady period (computed once from list K
+  on the same scheme) from k strides after the first toe-off on (and at least 3 of them).
+A spread: the standing posture's ``cog_ahead`` uniform in +-COG_SPREAD (its own set
+angle: a person standing a little further forward or back) and every protocol number
+times (1 + N(0, TIME_SPREAD)). The nominal protocol is spread 0.
+CMA-ES minimises minus the score. OUT/search.json keeps every evaluation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import cma
+import numpy as np
+
+from taga_mj.config.load import load_config
+from taga_mj.files import save_json, write_text
+from taga_mj.model.neural.controller import NeuralController
+from taga_mj.sim.engines.factory import Scheme
+from taga_mj.sim.schedule import ParameterChange, PeriodicInput, Schedule
+from taga_mj.sim.simulate import simulate
+from taga_mj.analysis.gait import foot_events, loaded_from_events
+from taga_mj.model.body import segments as B
+from taga_mj.studies import standing as S
+from taga_mj.studies.experiment import recovery, right_heel_strikes
+
+NAMES = ("lean", "t_lean", "lean_len", "k_frac", "t_u", "u_len", "u_peak", "u_dec",
+         "t_rel", "rel_len", "amp1", "amp2", "amp3", "t_in", "len_in")
+LO = np.array([0.0, 0.0, 0.05, 0.1, 0.0, 0.05, 6.0, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0,
+               0.0, 0.05])
+HI = np.array([0.25, 1.0, 1.0, 1.0, 2.0, 2.0, 9.0, 3.0, 3.0, 1.0, 4.0, 4.0, 4.0,
+               3.0, 1.0])
+NEURONS = ("hip_flex_l", "hip_ext_r", "knee_flex_l")
+U0 = 6.0                   # the default's tonic input
+LEAN_STEPS = 5
+REL_STEPS = 5
+DURATION = 15.0            # search; --check runs CHECK_DURATION
+CHECK_DURATION = 20.0
+STAND_S = 3.0
+COG_SPREAD = 0.005         # [m], uniform
+TIME_SPREAD = 0.01         # relative, normal, on every protocol number
+TOL = 0.01
+K_SCALE = 15.0
+
+
+# -- the protocol ---------------------------------------------------------------------
+
+def params(x: np.ndarray) -> dict[str, float]:
+    return dict(zip(NAMES, (LO + np.clip(x, 0, 1) * (HI - LO)).tolist()))
+
+
+def events(p: dict[str, float], a0: float) -> tuple[list, list, list]:
+    """(u0 course, changes [(t, key, value)], inputs [(neuron, amp, t_on, t_off)])."""
+    k0, b0 = S.POSTURE["k_ankle"], S.POSTURE["b_ankle"]
+    t1 = p["t_u"] + p["u_len"]
+    u0 = [(0.0, 0.0)] + ([(p["t_u"], 0.0)] if p["t_u"] > 1e-9 else []) + [
+        (t1, p["u_peak"]), (t1 + p["u_dec"], U0)]
+    ch: list[tuple[float, str, float]] = []
+    for i in range(LEAN_STEPS):
+        f = (i + 1) / LEAN_STEPS
+        t = p["t_lean"] + p["lean_len"] * i / (LEAN_STEPS - 1)
+        ch.append((t, "posture.ankle_angle", a0 + f * p["lean"]))
+        if t < p["t_rel"]:          # the release below sets k from t_rel on
+            ch.append((t, "posture.k_ankle", k0 * (1 - f * (1 - p["k_frac"]))))
+    for i in range(REL_STEPS):
+        f = 1.0 - (i + 1) / REL_STEPS
+        t = p["t_rel"] + p["rel_len"] * i / (REL_STEPS - 1)
+        ch.append((t, "posture.k_ankle", k0 * p["k_frac"] * f))
+        ch.append((t, "posture.b_ankle", b0 * f))
+    ins = [(n, p[a], p["t_in"], p["t_in"] + p["len_in"])
+           for n, a in zip(NEURONS, ("amp1", "amp2", "amp3"))]
+    return u0, ch, ins
+
+
+def schedule(p: dict[str, float], a0: float) -> Schedule:
+    u0, ch, ins = events(p, a0)
+    # equal times: the loop applies changes sorted by time (stable), release rows last
+    return Schedule(u0=tuple(u0),
+                    changes=tuple(ParameterChange(t, k, v) for t, k, v in ch),
+                    periodic=tuple(PeriodicInput((n,), a, 0.0, math.pi / 2, on, off)
+                                   for n, a, on, off in ins))
+
+
+def experiment_toml(p: dict[str, float], a0: float, name: str, note: str = "",
+                    duration: float = CHECK_DURATION) -> str:
+    u0, ch, ins = events(p, a0)
+    r = repr
+    head = "".join(f"# {line}\n" for line in note.splitlines())
+    rows = [head + f'''name = "{name}"
+description = "quiet standing to the default's walking: a forward lean, a u0 course, brief inputs, the posture term released (scripts/initiation_robust.py)"
+config = "default"
+duration = {duration!r}
+[set]
+"oscillator.u0" = 0.0
+"posture.k_ankle" = {S.POSTURE["k_ankle"]!r}
+"posture.b_ankle" = {S.POSTURE["b_ankle"]!r}
+[start]
+from = "standing"
+settle = {STAND_S!r}
+[u0]
+course = [{", ".join(f"[{r(t)}, {r(v)}]" for t, v in u0)}]''']
+    for n, a, on, off in ins:
+        rows.append(f'[[input]]\nneurons = ["{n}"]\namplitude = {r(a)}\nt_on = {r(on)}\n'
+                    f't_off = {r(off)}')
+    for t, k, v in sorted(ch, key=lambda c: c[0]):
+        rows.append(f'[[change]]\nkey = "{k}"\nvalue = {r(v)}\nt = {r(t)}')
+    return "\n".join(rows) + "\n"
+
+
+# -- the standing starts and the reference cycle ----------------------------------------
+
+def base_config(dt: float | None = None):
+    cfg = load_config("default")
+    cfg = dataclasses.replace(cfg, oscillator=dataclasses.replace(cfg.oscillator, u0=0.0),
+                              posture=dataclasses.replace(cfg.posture, **S.POSTURE))
+    if dt is not None:
+        cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt))
+    return cfg
+
+
+def standing_start(scheme: Scheme, cog_ahead: float = 0.0, dt: float | None = None,
+                   stand_s: float = STAND_S):
+    """(engine, controller, state after stand_s s of standing, its ankle set angle)."""
+    cfg = base_config(dt)
+    q, qd = S.standing_posture(cfg, cog_ahead)
+    cfg = scheme.configure(S.standing_config(cfg, q, 0.0, S.POSTURE))
+    eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
+    st, _ = S.quiet_standing_state(cfg, eng, ctl, q, qd)
+    r = simulate(eng, ctl, stand_s, state=st)
+    if not r.success:
+        raise RuntimeError(f"does not stand: {r.message}")
+    st = r.final
+    st.t, st.n_steps = 0.0, 0
+    return eng, ctl, st, cfg.posture.ankle_angle
+
+
+def steady_period(scheme: Scheme, dt: float | None = None) -> float:
+    """The default's steady cycle period on ``scheme``: 30 s from list K, the mean of
+    the last 5 right-heel-strike periods."""
+    cfg = load_config("default")
+    if dt is not None:
+        cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt))
+    cfg = scheme.configure(cfg)
+    r = simulate(scheme.make_engine(cfg), NeuralController(cfg), 30.0)
+    return float(np.mean(np.diff(right_heel_strikes(r))[-5:]))
+
+
+# -- one run and its score ---------------------------------------------------------------
+
+def first_toe_off(r) -> float:
+    t = np.arange(int(round((r.t[-1] - r.t[0]) / r.dt)) + 1) * r.dt + r.t[0]
+    loaded = loaded_from_events(r.contact_initial, r.contact_events, t)
+    offs = [foot_events(t, loaded, s).toe_off_t for s in ("r", "l")]
+    offs = np.concatenate(offs)
+    return float(offs.min()) if len(offs) else math.nan
+
+
+def run_one(start, p, duration, ref, record_dt=0.01):
+    eng, ctl, st, a0 = start
+    r = simulate(eng, ctl, duration, state=st.copy(), schedule=schedule(p, a0),
+                 record_dt=record_dt)
+    return r, judge(r, duration, ref)
+
+
+def strike_count(r, t0: float, gap: float = 0.2) -> int:
+    """Steps after ``t0``: heel strikes of either foot, each at least ``gap`` s after the
+    last one counted (a foot's chatter on eq. 11's springs is not a step)."""
+    t = np.arange(int(round((r.t[-1] - r.t[0]) / r.dt)) + 1) * r.dt + r.t[0]
+    loaded = loaded_from_events(r.contact_initial, r.contact_events, t)
+    ts = np.sort(np.concatenate([foot_events(t, loaded, s).strike_t for s in ("r", "l")]))
+    n, last = 0, t0
+    for x in ts[ts > t0]:
+        if x - last >= gap:
+            n, last = n + 1, x
+    return n
+
+
+def judge(r, duration, ref) -> dict:
+    """The run's score: progress (half the time up, half the steps up to 12) in [0, 1];
+    2 + (1 - k / 15) when it is up at the end with the cycle reached k strides after the
+    first toe-off (its periods within TOL of ``ref`` and staying there)."""
+    t_end = float(r.t_fall) if r.t_fall is not None else float(r.t[-1])
+    out = {"status": r.status, "t_end": t_end}
+    t0 = first_toe_off(r) if len(r.contact_events) else math.nan
+    out["t_first_toe_off"] = t0
+    n = strike_count(r, t0) if math.isfinite(t0) else 0
+    out["strikes"] = n
+    score = 0.5 * t_end / duration + 0.5 * min(1.0, n / 12.0)
+    if r.status == "completed":
+        s = right_heel_strikes(r)
+        periods = np.diff(s)
+        k = (recovery(s[:-1], periods, t0, ref, TOL)
+             if len(periods) and math.isfinite(t0) else None)
+        out["strides_to_cycle"] = k
+        out["last_period"] = float(periods[-1]) if len(periods) else None
+        if k is not None:
+            score = 2.0 + max(0.0, 1.0 - k / K_SCALE)
+            after = s[:-1][s[:-1] >= t0]
+            out["t_cycle_from_toe_off"] = float(after[k] - t0) if k < len(after) else None
+    out["score"] = score
+    return out
+
+
+class Spreads:
+    """N fixed spreads (common random numbers): cog_ahead and a relative factor per
+    protocol number; spread 0 is the nominal one when ``nominal``."""
+
+    def __init__(self, n: int, seed: int, nominal: bool = True):
+        rng = np.random.default_rng(seed)
+        self.cog = rng.uniform(-COG_SPREAD, COG_SPREAD, n)
+        self.fac = 1.0 + rng.normal(0.0, TIME_SPREAD, (n, len(NAMES)))
+        if nominal:
+            self.cog[0], self.fac[0] = 0.0, 1.0
+        self.n = n
+
+    def apply(self, i: int, p: dict[str, float]) -> dict[str, float]:
+        return {k: v * f for (k, v), f in zip(p.items(), self.fac[i])}
+
+
+def steps(r, t0: float) -> list[dict]:
+    """The first steps after the first toe-off ``t0``: step k ends at the k-th heel strike
+    (either foot) after t0 and starts at the previous one (the first at t0); its speed is
+    the pelvis's advance over it divided by its time."""
+    t = np.arange(int(round((r.t[-1] - r.t[0]) / r.dt)) + 1) * r.dt + r.t[0]
+    loaded = loaded_from_events(r.contact_initial, r.contact_events, t)
+    strikes = sorted((float(x), sd) for sd in ("r", "l")
+                     for x in foot_events(t, loaded, sd).strike_t if x > t0)
+    xp = r.q[:, B.X][:, B.PELVIS]
+    out, prev = [], t0
+    for ts, sd in strikes[:5]:
+        dx = float(np.interp(ts, r.t, xp) - np.interp(prev, r.t, xp))
+        out.append({"side": sd, "t_strike": ts, "duration_s": ts - prev,
+                    "speed_mps": dx / (ts - prev)})
+        prev = ts
+    return out
+
+
+def apa(r, t0: float) -> dict:
+    """The COP (eq. 22) and COG in x before the first toe-off ``t0``: its value at the
+    protocol's start, its least value before t0 and when, its value at t0."""
+    cop, cog = r.extra["cop"][:, 0], r.extra["cog"][:, 0]
+    before = (r.t <= t0) & np.isfinite(cop)
+    i = int(np.flatnonzero(before)[np.argmin(cop[before])])
+    j = int(np.flatnonzero(before)[-1])
+    return {"cop_start_mm": 1e3 * float(cop[0]), "cop_min_mm": 1e3 * float(cop[i]),
+            "t_cop_min": float(r.t[i]), "cop_at_toe_off_mm": 1e3 * float(cop[j]),
+            "cop_back_mm": 1e3 * float(cop[0] - cop[i]),
+            "cog_start_mm": 1e3 * float(cog[0]), "cog_at_toe_off_mm": 1e3 * float(cog[j]),
+            "cog_at_cop_min_mm": 1e3 * float(cog[i])}
+
+
+def check(p: dict[str, float], n: int, seed: int, out: Path) -> dict:
+    """The protocol ``p`` over ``n`` spreads (seed ``seed``, no nominal among them) on
+    MuJoCo coupled and the reference engine at 0.25 ms and on MuJoCo coupled at
+    0.125 ms, CHECK_DURATION s each; the nominal run's steps and APA on each."""
+    sp = Spreads(n, seed, nominal=False)
+    result = {"protocol": p, "spreads": {"n": n, "seed": seed, "cog_ahead_m": sp.cog.tolist(),
+                                         "cog_spread_m": COG_SPREAD,
+                                         "time_spread": TIME_SPREAD},
+              "settings": []}
+    for name, scheme, dt in (("mujoco coupled", Scheme(mode="coupled"), None),
+                             ("reference", Scheme(engine="reference"), None),
+                             ("mujoco coupled dt 0.125 ms", Scheme(mode="coupled"), 1.25e-4)):
+        t0 = time.time()
+        ref = steady_period(scheme, dt)
+        nom_start = standing_start(scheme, 0.0, dt)
+        r, j = run_one(nom_start, p, CHECK_DURATION, ref)
+        nominal = dict(j)
+        if r.status == "completed" and math.isfinite(j.get("t_first_toe_off", math.nan)):
+            nominal["steps"] = steps(r, j["t_first_toe_off"])
+            nominal["apa"] = apa(r, j["t_first_toe_off"])
+        elif len(r.contact_events):
+            tt = first_toe_off(r)
+            if math.isfinite(tt):
+                nominal["t_first_toe_off"] = tt
+                nominal["apa"] = apa(r, tt)
+        runs = []
+        for i in range(n):
+            _, ji = run_one(standing_start(scheme, sp.cog[i], dt), sp.apply(i, p),
+                            CHECK_DURATION, ref, record_dt=0.05)
+            runs.append(ji)
+            print(f"  {name} spread {i}: {ji['status']} {ji['t_end']:.2f} s, strides "
+                  f"{ji.get('strides_to_cycle')}", flush=True)
+        ok = [x.get("strides_to_cycle") is not None for x in runs]
+        row = {"setting": name, "ref_period_s": ref, "nominal": nominal, "runs": runs,
+               "reached": int(sum(ok)), "fraction": float(np.mean(ok)),
+               "fell": int(sum(x["status"] != "completed" for x in runs)),
+               "wall_s": time.time() - t0}
+        result["settings"].append(row)
+        print(f"{name}: reference period {ref:.5f} s; nominal {nominal['status']} "
+              f"{nominal['t_end']:.2f} s strides {nominal.get('strides_to_cycle')}; spreads "
+              f"reach the cycle {sum(ok)}/{n}", flush=True)
+        save_json(out / "check.json", result)
+    return result
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=1, help="CMA-ES seed")
+    ap.add_argument("--generations", type=int, default=10)
+    ap.add_argument("--popsize", type=int, default=8)
+    ap.add_argument("--sigma", type=float, default=0.2)
+    ap.add_argument("--spreads", type=int, default=5, help="spreads per candidate (N)")
+    ap.add_argument("--spread-seed", type=int, default=2026)
+    ap.add_argument("--x0", default=None, help="JSON dict of protocol numbers to start at")
+    ap.add_argument("--random", type=int, default=0,
+                    help="first score this many uniform random protocols (nominal only) "
+                         "and start CMA-ES from the best")
+    ap.add_argument("--budget-min", type=float, default=math.inf,
+                    help="stop after this many minutes (wall)")
+    ap.add_argument("--out", default="renders/init-robust", metavar="DIR")
+    ap.add_argument("--check", default=None, metavar="SEARCH_JSON",
+                    help="check the best protocol of a search.json (or a JSON dict of its "
+                         "numbers) over --spreads spreads of --spread-seed; writes "
+                         "OUT/check.json")
+    ap.add_argument("--wide", action="store_true",
+                    help="wider bounds: u_peak to 12, u_dec to 6 s, inputs to 8, rel_len to 2 s")
+    ap.add_argument("--cog-spread", type=float, default=COG_SPREAD,
+                    help="half-width of the uniform cog_ahead spread [m] (quiet standing "
+                         "itself falls within 3 s from cog_ahead >= +3 mm)")
+    args = ap.parse_args(argv)
+    globals()["COG_SPREAD"] = args.cog_spread
+    if args.wide:
+        for k, v in (("u_peak", 12.0), ("u_dec", 6.0), ("amp1", 8.0), ("amp2", 8.0),
+                     ("amp3", 8.0), ("rel_len", 2.0)):
+            HI[NAMES.index(k)] = v
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.check:
+        d = json.loads(Path(args.check).read_text())
+        check(d["best"]["protocol"] if "best" in d else d, args.spreads, args.spread_seed, out)
+        return 0
+    t_start = time.time()
+    scheme = Scheme(mode="coupled")
+    ref = steady_period(scheme)
+    print(f"default's steady period on MuJoCo coupled: {ref:.5f} s", flush=True)
+    sp = Spreads(args.spreads, args.spread_seed)
+    starts = [standing_start(scheme, c) for c in sp.cog]
+    print(f"{sp.n} standing starts (cog_ahead mm: "
+          f"{', '.join(f'{1e3 * c:+.2f}' for c in sp.cog)})", flush=True)
+    evals: list[dict] = []
+
+    def score(x, n=None):
+        """Mean spread score; a protocol whose nominal run falls within 3 s is not spread
+        (every spread is counted at the nominal's score: it saves 4 runs of a loser)."""
+        p = params(x)
+        n = sp.n if n is None else n
+        rows = []
+        for i in range(n):
+            _, j = run_one(starts[i], sp.apply(i, p), DURATION, ref, record_dt=0.05)
+            rows.append(j)
+            if i == 0 and j["status"] != "completed" and j["t_end"] < 3.0:
+                break
+        f = float(np.mean([j["score"] for j in rows] + [rows[0]["score"]] * (n - len(rows))))
+        evals.append({"protocol": p, "score": f, "runs": rows})
+        return f
+
+    rng = np.random.default_rng(args.seed)
+    x0 = np.full(len(NAMES), 0.5)
+    if args.x0:
+        d = json.loads(Path(args.x0).read_text()) if Path(args.x0).is_file() else json.loads(args.x0)
+        x0 = (np.array([d[k] for k in NAMES]) - LO) / (HI - LO)
+    if args.random:
+        best_r = (-1.0, x0)
+        for k in range(args.random):
+            x = rng.uniform(0, 1, len(NAMES))
+            f = score(x, n=1)
+            if f > best_r[0]:
+                best_r = (f, x)
+            print(f"random {k}: {f:.3f} ({evals[-1]['runs'][0]['status']} "
+                  f"{evals[-1]['runs'][0]['t_end']:.2f} s) best {best_r[0]:.3f}", flush=True)
+        x0 = best_r[1]
+    es = cma.CMAEvolutionStrategy(x0, args.sigma, {"bounds": [0, 1], "popsize": args.popsize,
+                                                   "seed": args.seed, "verbose": -9})
+    history, best = [], (-math.inf, x0)
+    for g in range(args.generations):
+        if (time.time() - t_start) / 60 > args.budget_min:
+            print("budget spent", flush=True)
+            break
+        xs = es.ask()
+        fs = [score(x) for x in xs]
+        es.tell(xs, [-f for f in fs])
+        i = int(np.argmax(fs))
+        if fs[i] > best[0]:
+            best = (fs[i], xs[i])
+        history.append({"generation": g, "best_score": fs[i], "mean_score": float(np.mean(fs)),
+                        "protocol": params(xs[i])})
+        print(f"generation {g}: best {fs[i]:.3f} mean {np.mean(fs):.3f} (overall "
+              f"{best[0]:.3f}) [{(time.time() - t_start) / 60:.1f} min]", flush=True)
+        save_json(out / "search.json", {"seed": args.seed, "spreads": args.spreads,
+                                        "spread_seed": args.spread_seed, "ref_period": ref,
+                                        "names": NAMES, "lo": LO.tolist(), "hi": HI.tolist(),
+                                        "history": history,
+                                        "best": {"score": best[0], "protocol": params(best[1])},
+                                        "evaluations": evals})
+    p = params(best[1])
+    write_text(out / "best.toml", experiment_toml(p, starts[0][3], "initiation-robust-found"))
+    save_json(out / "search.json", {"seed": args.seed, "spreads": args.spreads,
+                                    "spread_seed": args.spread_seed, "ref_period": ref,
+                                    "names": NAMES, "lo": LO.tolist(), "hi": HI.tolist(),
+                                    "history": history,
+                                    "best": {"score": best[0], "protocol": p},
+                                    "evaluations": evals})
+    print(f"best score {best[0]:.3f}: {p}; wrote {out / 'search.json'}, {out / 'best.toml'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
