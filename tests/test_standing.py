@@ -75,3 +75,21 @@ def test_the_posture_term_is_off_in_every_shipped_configuration():
     for name in names:
         p = load_config(name).posture
         assert p.k_knee == p.b_knee == p.k_ankle == p.b_ankle == 0.0, name
+
+
+@pytest.mark.slow
+def test_the_initiation_protocol_found_reaches_the_default_cycle():
+    """docs/initiation-robust.toml (docs/results.md, "A robust initiation search"; found
+    by `python scripts/initiation_robust.py --wide --seed 3 ...`, its check in
+    docs/initiation-robust-check.json): from quiet standing to the default's cycle within
+    2 strides on MuJoCo coupled, golden values of `taga-mj experiment
+    docs/initiation-robust.toml` (2026-12-21). 13 of 20 spread starts reach the cycle,
+    so a change of the loop's bits may move this run: then rerun the check."""
+    from pathlib import Path
+
+    from taga_mj.studies import experiment as E
+
+    exp = E.load(str(Path(__file__).parent.parent / "docs" / "initiation-robust.toml"))
+    p = E.run(exp).summary["perturbed"]
+    assert p["status"] == "walking" and p["settled"] and p["strides_to_settle"] == 2
+    assert p["cycle_period_s"] == pytest.approx(1.08392, abs=2e-5)
