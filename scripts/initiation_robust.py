@@ -127,17 +127,10 @@ def experiment_toml(p: dict[str, float], a0: float, name: str, note: str = "",
     u0, ch, ins = events(p, a0)
     r = repr
     head = "".join(f"# {line}\n" for line in note.splitlines())
-    rows = [head + f'''name = "{name}"
-description = "quiet standing to the default's walking: a forward lean, a u0 course, brief inputs, the posture term released (scripts/initiation_robust.py)"
-config = "default"
-duration = {duration!r}
-[set]
-"oscillator.u0" = 0.0
-"posture.k_ankle" = {S.POSTURE["k_ankle"]!r}
-"posture.b_ankle" = {S.POSTURE["b_ankle"]!r}
-[start]
-from = "standing"
-settle = {STAND_S!r}
+    rows = [head + S.experiment_head(
+        name, "quiet standing to the default's walking: a forward lean, a u0 course, brief "
+        "inputs, the posture term released (scripts/initiation_robust.py)", duration,
+        STAND_S) + f'''
 [u0]
 course = [{", ".join(f"[{r(t)}, {r(v)}]" for t, v in u0)}]''']
     for n, a, on, off in ins:

@@ -101,17 +101,8 @@ def score(start, x: np.ndarray) -> tuple[float, str, dict]:
 def experiment_toml(p: dict[str, float]) -> str:
     """The protocol as an experiment file (start.from = "standing")."""
     r = repr
-    rows = [f'''name = "initiation-found"
-description = "quiet standing to walking with a protocol of scripts/initiation_search.py"
-config = "default"
-duration = {DURATION!r}
-[set]
-"oscillator.u0" = 0.0
-"posture.k_ankle" = {S.POSTURE["k_ankle"]!r}
-"posture.b_ankle" = {S.POSTURE["b_ankle"]!r}
-[start]
-from = "standing"
-settle = {STAND_S!r}
+    rows = [S.experiment_head("initiation-found", "quiet standing to walking with a protocol "
+                              "of scripts/initiation_search.py", DURATION, STAND_S) + f'''
 [u0]
 course = [[0.0, 0.0], [{r(p["t_ramp"])}, {r(p["u_end"])}]]
 [[push]]

@@ -168,6 +168,25 @@ def stand(cfg: Config, scheme: Scheme, duration: float = 15.0, settle: float = 5
     return out
 
 
+
+def experiment_head(name: str, description: str, duration: float, settle: float) -> str:
+    """The head of an experiment file that starts from quiet standing with the posture
+    term :data:`POSTURE` at u0 = 0 (``[start] from = "standing"``), settled ``settle``
+    s: name, description, the default configuration, ``[set]`` and ``[start]``; the
+    protocol's rows follow (scripts/initiation_search.py, scripts/initiation_robust.py)."""
+    return f'''name = "{name}"
+description = "{description}"
+config = "default"
+duration = {duration!r}
+[set]
+"oscillator.u0" = 0.0
+"posture.k_ankle" = {POSTURE["k_ankle"]!r}
+"posture.b_ankle" = {POSTURE["b_ankle"]!r}
+[start]
+from = "standing"
+settle = {settle!r}'''
+
+
 #: The variants of the posture term measured (name -> gains), from the paper's 0 up.
 VARIANTS: tuple[tuple[str, dict[str, float]], ...] = (
     ("the paper (no posture term)", {}),
