@@ -45,12 +45,37 @@ def test_search_space_maps_factors_to_values_and_back(groups, n):
         g, name = k.split(".")
         assert values[k] == pytest.approx(getattr(getattr(paper, g), name) * math.exp(xi),
                                           rel=1e-15)
-    assert np.allclose(space.log_factors(values), x, rtol=0, atol=1e-14)
+    assert np.allclose(space.coordinates(values), x, rtol=0, atol=1e-14)
     cfg = space.config(x)
     for k in space.keys:
         g, name = k.split(".")
         assert getattr(getattr(cfg, g), name) == values[k]
     assert cfg.body == paper.body and cfg.initial == paper.initial
+
+
+def test_the_extensions_are_searched_linearly_over_their_stated_ranges():
+    """Issue 21: a published 0 (an extension off) is searched by linear steps over the
+    range of space.RANGES, x = 0 at the published value, the range spanning 2 BOUND."""
+    from taga_mj.studies.tune.space import RANGES
+    space = T.SearchSpace.parse("extensions,impedance.pi1")
+    assert space.linear == tuple(k for k in space.keys if k.startswith("extensions."))
+    assert len(space.linear) == 10 and set(space.linear) == set(RANGES)
+    values = space.values(np.zeros(space.n))
+    assert values["extensions.k_stance_knee"] == 0.0 and values["impedance.pi1"] == 500.0
+    assert values["extensions.swing_ankle_angle"] == paper_config().extensions.swing_ankle_angle
+    lo, hi = space.values(space.lower), space.values(space.upper)
+    for k in space.linear:
+        assert lo[k] == pytest.approx(RANGES[k][0], abs=1e-12)
+        assert hi[k] == pytest.approx(RANGES[k][1], abs=1e-12)
+    width = space.upper - space.lower
+    assert np.allclose(width[:-1], 2 * T.BOUND) and width[-1] == pytest.approx(2 * T.BOUND)
+    x = np.random.default_rng(5).uniform(space.lower, space.upper)
+    assert np.allclose(space.coordinates(space.values(x)), x, rtol=0, atol=1e-12)
+    assert T.coordinates({"extensions.k_swing_ankle": 50.0})[0] == pytest.approx(T.BOUND)
+    with pytest.raises(ConfigError, match="posture.k_ankle"):
+        T.coordinates({"posture.k_ankle": 10.0})          # a 0 without a range
+    with pytest.raises(ConfigError, match="no search range"):
+        T.SearchSpace.parse("posture.k_ankle")            # a 0 without a range
 
 
 def test_the_paper_lists_and_groups_hold_what_they_say():
@@ -101,7 +126,7 @@ def test_the_paper_objective_grows_with_the_distance():
     f = [T.paper_objective(WALKING, s * x, 20.0) for s in (0.0, 0.5, 1.0, 2.0)]
     assert f[0] == 0.0 and f == sorted(f) and len(set(f)) == 4
     assert f[2] == pytest.approx(float(x @ x), rel=1e-14)
-    q6 = T.log_ratios({"sensory.q6": 2.7})        # the default configuration's one change
+    q6 = T.coordinates({"sensory.q6": 2.7})        # the default configuration's one change
     assert T.distance(q6) == pytest.approx(0.0111, abs=5e-5)
 
 
@@ -329,7 +354,7 @@ def test_ctrl_c_exits_130_with_the_checkpoint_written(tmp_path, monkeypatch, cap
 # -- the shipped tuned configurations (slow) ----------------------------------------------
 
 def _distance(config):
-    return T.distance(T.log_ratios(T.changed_values(load_config(config))))
+    return T.distance(T.coordinates(T.changed_values(load_config(config))))
 
 
 def test_tuned_paper_is_nearer_the_published_values_than_the_default():

@@ -6,14 +6,17 @@ input strengths (e) "through a trial-and-error process", with the initial condit
 the gait to the human data shipped in the package, a search.
 
 Search space
-    The log-factors x_k = log(v_k / v_k^paper) of the searched values v_k against the
-    published ones (:func:`taga_mj.config.params.paper_config`); every other value is the
-    published one. ``--groups`` names what is searched, comma-separated: the paper's
+    The coordinates x_k of the searched values v_k against the published ones: the
+    log-factors x_k = log(v_k / v_k^paper), or, for the extensions of issue 21 (not in
+    Taga 1995; their published value is 0 or a set angle), linear steps x_k = 2 log 3
+    (v_k - v_k^paper) / (high - low) over the stated search range [low, high] of
+    :data:`~taga_mj.studies.tune.space.RANGES`, bounded to it (the published values:
+    :func:`taga_mj.config.params.paper_config`); every other value is the published one. ``--groups`` names what is searched, comma-separated: the paper's
     lists ``b`` (list J(b), the oscillator: tau, tau', w_flex_ext, beta, u0), ``c``
     (connections), ``d`` (rhythmic p1..p18), ``e`` (sensory q1..q8), ``f`` (impedance
     pi1..pi7); a configuration group (``body``, ``passive``, ...: its real-valued fields
-    whose published value is not 0; a log-factor cannot move a 0); or single values
-    ``group.name``. Each x_k is bounded to [-log 3, log 3] (factors 1/3 .. 3, cma's
+    whose published value is not 0, or that have a search range; a log-factor cannot move
+    a 0); or single values ``group.name``. Each log-factor is bounded to [-log 3, log 3] (factors 1/3 .. 3, cma's
     BoundTransform). A candidate outside a field's allowed range (a foot angle beyond
     pi) is an evaluation error, ranked below every walk (below).
 
@@ -77,7 +80,7 @@ Output folder ``OUT``
       generation, the CMA-ES state (pickled) and every evaluation so far;
     * ``history.csv`` / ``history.json``: every evaluation: generation, index, id,
       objective, walks, status, the criteria missed, distance, gait metrics, the human
-      terms, and the searched values (``history.json`` also the log-factors);
+      terms, and the searched values (``history.json`` also the coordinates x);
     * ``best.toml``: the best configuration (``base = "paper"`` and the searched
       values), for ``--config OUT/best.toml``;
     * ``convergence.png``: the best and median objective per generation and the best so
@@ -104,7 +107,7 @@ Resume
 Modules (each one purpose; this package holds their public names)::
 
     tune/
-      space.py        the search space: --groups, the published values, log-factors
+      space.py        the search space: --groups, the published values, coordinates
       objectives.py   walking, the penalty, the paper and human objectives
       task.py         one evaluation (TuneTask) and a generation's on the sweep's machinery
       checkpoint.py   the checkpoint: written each generation, read back by --resume
@@ -125,6 +128,6 @@ from .outputs import generation_stats, write_best, write_history, write_plot
 from .search import (DEFAULT_EVALUATIONS, DEFAULT_SIGMA0, EXIT_INTERRUPTED, Randn, best_of,
                      command_of, entry, settings_of, tune)
 from .space import (BOUND, DEFAULT_GROUPS, PAPER_LISTS, SearchSpace, changed_values,
-                    log_ratios, published)
+                    coordinates, published)
 from .summary import config_summary
 from .task import DEFAULT_DURATION, KEPT, TuneTask, evaluate, finite

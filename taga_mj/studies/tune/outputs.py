@@ -14,7 +14,7 @@ import numpy as np
 
 from ...files import atomic_write, save_json, write_text
 from .objectives import FAIL, HUMAN_WEIGHTS
-from .space import SearchSpace
+from .space import RANGES, SearchSpace
 from .task import KEPT
 
 
@@ -43,6 +43,14 @@ def write_history(out: Path, history: Sequence[Mapping[str, Any]], space: Search
     write_text(out / "history.csv", buf.getvalue())
 
 
+def _coordinates_text(space: SearchSpace) -> str:
+    if not space.linear:
+        return "log-factors on the published values"
+    return ("log-factors on the published values; linear steps over their search ranges for "
+            + ", ".join(f"{k.split('.')[1]} {RANGES[k][0]:g}..{RANGES[k][1]:g}"
+                        for k in space.linear))
+
+
 def write_best(path: Path, best: Mapping[str, Any], space: SearchSpace, command: str,
                n: int) -> None:
     """The best evaluation as a configuration file (``base = "paper"``, the searched
@@ -50,8 +58,8 @@ def write_best(path: Path, best: Mapping[str, Any], space: SearchSpace, command:
     walks = "walks" if best["walks"] else f"does NOT walk (misses {', '.join(best['misses'])})"
     text = (f"The best of {n} evaluations of the search (taga_mj/studies/tune/): {best['id']}, "
             f"generation {best['generation']}, objective {best['objective']:.6g}; {walks} from "
-            f"list K; distance to the published values sum(log^2) = {best['distance']:.6g}. "
-            f"Searched: {space.describe()} (log-factors on the published values); every other "
+            f"list K; distance to the published values sum(x^2) = {best['distance']:.6g}. "
+            f"Searched: {space.describe()} ({_coordinates_text(space)}); every other "
             "value as published.")
     lines = [f"# {command}"]
     lines += [f"# {line}" for line in textwrap.wrap(text, 86, break_on_hyphens=False)]

@@ -24,7 +24,7 @@ from .checkpoint import (CHECKPOINT, CHECKPOINT_VERSION, load_checkpoint, save_c
                          setting_differences)
 from .objectives import CRITERIA, distance, objective_of
 from .outputs import write_best, write_history, write_plot
-from .space import DEFAULT_GROUPS, SearchSpace, published
+from .space import DEFAULT_GROUPS, RANGES, SearchSpace, published
 from .summary import config_summary
 from .task import DEFAULT_DURATION, KEPT, TuneTask, evaluate
 
@@ -52,10 +52,13 @@ def _default_popsize(n: int) -> int:
 def settings_of(objective: str, space: SearchSpace, *, seed: int, popsize: int,
                 sigma0: float, start: str, x0: np.ndarray, task: TuneTask) -> dict[str, Any]:
     """What identifies a search (a resume must match it)."""
-    return {"objective": objective, "keys": list(space.keys),
-            "published": list(space.published), "bound": space.bound, "seed": seed,
-            "popsize": popsize, "sigma0": sigma0, "start": start,
-            "x0": [float(v) for v in x0], "task": record_fields(task)}
+    out = {"objective": objective, "keys": list(space.keys),
+           "published": list(space.published), "bound": space.bound, "seed": seed,
+           "popsize": popsize, "sigma0": sigma0, "start": start,
+           "x0": [float(v) for v in x0], "task": record_fields(task)}
+    if space.linear:                    # the ranges of the linear keys (space.RANGES)
+        out["ranges"] = {k: list(RANGES[k]) for k in space.linear}
+    return out
 
 
 def command_of(settings: Mapping[str, Any], out: str | os.PathLike, evaluations: int,
@@ -69,12 +72,14 @@ def command_of(settings: Mapping[str, Any], out: str | os.PathLike, evaluations:
     return cmd + (f" --integrator {integrator}" if integrator != "rk4" else "")
 
 
-def _new_search(x0: np.ndarray, sigma0: float, popsize: int, seed: int, bound: float):
+def _new_search(x0: np.ndarray, sigma0: float, popsize: int, seed: int, space: SearchSpace):
     try:
         import cma          # deferred: needed by the search alone (an optional dependency)
     except ImportError:
         raise ImportError("taga-mj tune needs the cma package: pip install 'cma>=3.3'") from None
-    opts = {"popsize": popsize, "bounds": [-bound, bound], "randn": Randn(seed),
+    bounds = ([-space.bound, space.bound] if not space.linear     # as every search before
+              else [space.lower.tolist(), space.upper.tolist()])
+    opts = {"popsize": popsize, "bounds": bounds, "randn": Randn(seed),
             "seed": float("nan"), "verbose": -9}
     return cma.CMAEvolutionStrategy(list(x0), sigma0, opts)
 
@@ -140,12 +145,14 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
                                                        where="tune --"))
     space = SearchSpace.parse(groups)
     group_text = groups if isinstance(groups, str) else ",".join(groups)
-    x0 = space.log_factors({k: published(k, load_config(start)) for k in space.keys})
-    outside = [k for k, v in zip(space.keys, x0) if abs(v) > space.bound]
+    x0 = space.coordinates({k: published(k, load_config(start)) for k in space.keys})
+    outside = [k for k, v, lo, hi in zip(space.keys, x0, space.lower, space.upper)
+               if not lo <= v <= hi]
     if outside:
         raise ConfigError(f"tune --start {start}: {', '.join(outside)} lie beyond the bound "
                           f"of the search (factors 1/{math.exp(space.bound):g} .. "
-                          f"{math.exp(space.bound):g} of the published values)")
+                          f"{math.exp(space.bound):g} of the published values, or the "
+                          "search range of an extension, space.RANGES)")
     popsize = _default_popsize(space.n) if popsize is None else popsize
     if isinstance(popsize, bool) or not isinstance(popsize, int) or popsize < 2:
         raise ConfigError(f"tune --popsize: {popsize!r} must be an integer >= 2")
@@ -178,7 +185,7 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         if held and not resume:
             raise ConfigError(f"{out} already holds a search; pass --resume to continue it, "
                               "or give another output folder")
-        es, history, generation = _new_search(x0, float(sigma0), popsize, seed, space.bound), [], 0
+        es, history, generation = _new_search(x0, float(sigma0), popsize, seed, space), [], 0
     command = command_of(settings, out, evaluations, group_text)
     meta = {"command": command, "settings": settings, "evaluations": evaluations,
             "searched": space.describe()}

@@ -17,7 +17,7 @@ from ...config.load import load_config
 from ...files import writable_dir
 from ..experiment import Experiment, write_run
 from .objectives import distance, human_objective, human_terms, misses, paper_objective
-from .space import changed_values, log_ratios
+from .space import changed_values, coordinates
 from .task import KEPT, TuneTask, finite
 
 
@@ -35,7 +35,7 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
                                                                 rk=None))
     cfg = load_config(str(config))
     diff = changed_values(cfg)
-    x = log_ratios(diff)
+    x = coordinates(diff)
     res = task.walk(cfg)
     exp = Experiment(name=f"tune {Path(str(config)).stem}", duration=task.duration,
                      config=str(config), scheme=task.scheme)

@@ -26,7 +26,7 @@ from ...sim.simulate import simulate
 from ..pool import Point, Workers, run_points
 from .objectives import (OBJECTIVES, distance, human_objective, human_terms, misses,
                          paper_objective)
-from .space import log_ratios
+from .space import coordinates
 
 #: Each candidate's walk from list K [s].
 DEFAULT_DURATION = 60.0
@@ -73,7 +73,7 @@ class TuneTask:
         res = self.walk(cfg)
         m = run_metrics(res, transient=self.transient)
         miss = misses(m)
-        x = log_ratios(point.params)
+        x = coordinates(point.params)
         out: dict[str, Any] = {k: m.get(k) for k in KEPT}
         out.update(message=res.message, walks=not miss, misses=miss, distance=distance(x),
                    sim_wall_s=res.wall_s)
