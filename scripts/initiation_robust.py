@@ -60,10 +60,15 @@ from taga_mj.model.neural.controller import NeuralController
 from taga_mj.sim.engines.factory import Scheme
 from taga_mj.sim.schedule import ParameterChange, PeriodicInput, Schedule
 from taga_mj.sim.simulate import simulate
-from taga_mj.analysis.gait import foot_events, loaded_from_events
-from taga_mj.model.body import segments as B
 from taga_mj.studies import standing as S
 from taga_mj.studies.experiment import recovery, right_heel_strikes
+from taga_mj.studies.initiation import apa, first_toe_off, step_strikes, steps
+
+
+def steady_period(scheme: Scheme, dt: float | None = None) -> float:
+    """The default's steady cycle period on ``scheme`` (studies/initiation.py)."""
+    from taga_mj.studies.initiation import steady_period as period
+    return period("default", scheme, dt)
 
 NAMES = ("lean", "t_lean", "lean_len", "k_frac", "t_u", "u_len", "u_peak", "u_dec",
          "t_rel", "rel_len", "amp1", "amp2", "amp3", "t_in", "len_in")
@@ -168,45 +173,13 @@ def standing_start(scheme: Scheme, cog_ahead: float = 0.0, dt: float | None = No
     return eng, ctl, st, cfg.posture.ankle_angle
 
 
-def steady_period(scheme: Scheme, dt: float | None = None) -> float:
-    """The default's steady cycle period on ``scheme``: 30 s from list K, the mean of
-    the last 5 right-heel-strike periods."""
-    cfg = load_config("default")
-    if dt is not None:
-        cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt))
-    cfg = scheme.configure(cfg)
-    r = simulate(scheme.make_engine(cfg), NeuralController(cfg), 30.0)
-    return float(np.mean(np.diff(right_heel_strikes(r))[-5:]))
-
-
 # -- one run and its score ---------------------------------------------------------------
-
-def first_toe_off(r) -> float:
-    t = np.arange(int(round((r.t[-1] - r.t[0]) / r.dt)) + 1) * r.dt + r.t[0]
-    loaded = loaded_from_events(r.contact_initial, r.contact_events, t)
-    offs = [foot_events(t, loaded, s).toe_off_t for s in ("r", "l")]
-    offs = np.concatenate(offs)
-    return float(offs.min()) if len(offs) else math.nan
-
 
 def run_one(start, p, duration, ref, record_dt=0.01):
     eng, ctl, st, a0 = start
     r = simulate(eng, ctl, duration, state=st.copy(), schedule=schedule(p, a0),
                  record_dt=record_dt)
     return r, judge(r, duration, ref)
-
-
-def strike_count(r, t0: float, gap: float = 0.2) -> int:
-    """Steps after ``t0``: heel strikes of either foot, each at least ``gap`` s after the
-    last one counted (a foot's chatter on eq. 11's springs is not a step)."""
-    t = np.arange(int(round((r.t[-1] - r.t[0]) / r.dt)) + 1) * r.dt + r.t[0]
-    loaded = loaded_from_events(r.contact_initial, r.contact_events, t)
-    ts = np.sort(np.concatenate([foot_events(t, loaded, s).strike_t for s in ("r", "l")]))
-    n, last = 0, t0
-    for x in ts[ts > t0]:
-        if x - last >= gap:
-            n, last = n + 1, x
-    return n
 
 
 def judge(r, duration, ref) -> dict:
@@ -217,7 +190,7 @@ def judge(r, duration, ref) -> dict:
     out = {"status": r.status, "t_end": t_end}
     t0 = first_toe_off(r) if len(r.contact_events) else math.nan
     out["t_first_toe_off"] = t0
-    n = strike_count(r, t0) if math.isfinite(t0) else 0
+    n = len(step_strikes(r, t0)) if math.isfinite(t0) else 0
     out["strikes"] = n
     score = 0.5 * t_end / duration + 0.5 * min(1.0, n / 12.0)
     if r.status == "completed":
@@ -249,38 +222,6 @@ class Spreads:
 
     def apply(self, i: int, p: dict[str, float]) -> dict[str, float]:
         return {k: v * f for (k, v), f in zip(p.items(), self.fac[i])}
-
-
-def steps(r, t0: float) -> list[dict]:
-    """The first steps after the first toe-off ``t0``: step k ends at the k-th heel strike
-    (either foot) after t0 and starts at the previous one (the first at t0); its speed is
-    the pelvis's advance over it divided by its time."""
-    t = np.arange(int(round((r.t[-1] - r.t[0]) / r.dt)) + 1) * r.dt + r.t[0]
-    loaded = loaded_from_events(r.contact_initial, r.contact_events, t)
-    strikes = sorted((float(x), sd) for sd in ("r", "l")
-                     for x in foot_events(t, loaded, sd).strike_t if x > t0)
-    xp = r.q[:, B.X][:, B.PELVIS]
-    out, prev = [], t0
-    for ts, sd in strikes[:5]:
-        dx = float(np.interp(ts, r.t, xp) - np.interp(prev, r.t, xp))
-        out.append({"side": sd, "t_strike": ts, "duration_s": ts - prev,
-                    "speed_mps": dx / (ts - prev)})
-        prev = ts
-    return out
-
-
-def apa(r, t0: float) -> dict:
-    """The COP (eq. 22) and COG in x before the first toe-off ``t0``: its value at the
-    protocol's start, its least value before t0 and when, its value at t0."""
-    cop, cog = r.extra["cop"][:, 0], r.extra["cog"][:, 0]
-    before = (r.t <= t0) & np.isfinite(cop)
-    i = int(np.flatnonzero(before)[np.argmin(cop[before])])
-    j = int(np.flatnonzero(before)[-1])
-    return {"cop_start_mm": 1e3 * float(cop[0]), "cop_min_mm": 1e3 * float(cop[i]),
-            "t_cop_min": float(r.t[i]), "cop_at_toe_off_mm": 1e3 * float(cop[j]),
-            "cop_back_mm": 1e3 * float(cop[0] - cop[i]),
-            "cog_start_mm": 1e3 * float(cog[0]), "cog_at_toe_off_mm": 1e3 * float(cog[j]),
-            "cog_at_cop_min_mm": 1e3 * float(cog[i])}
 
 
 def check(p: dict[str, float], n: int, seed: int, out: Path) -> dict:

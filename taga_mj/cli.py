@@ -29,7 +29,7 @@ from .model.neural.controller import NeuralController
 from .model.torques import ZeroTorques
 from .sim.engines.factory import Scheme
 from .sim.simulate import check_record_size, read_state, simulate
-from .studies import sweep, tune
+from .studies import initiation, sweep, tune
 from .studies import experiment as E
 from .studies.sweep import EXIT_INTERRUPTED
 
@@ -176,10 +176,17 @@ def cmd_experiment(args) -> int:
         if p["status"] == "walking":
             line += (f"; recovered {p['recovered']} (strides {p['strides_to_recover']}), "
                      f"settled {p['settled']} (strides {p['strides_to_settle']}), final cycle "
-                     f"{p['final_period_s']:.4f} s ({p['final_period_change']:+.2%})")
+                     f"{p['final_period_s']:.4f} s")
+            if p["final_period_change"] is not None and math.isfinite(p["final_period_change"]):
+                line += f" ({p['final_period_change']:+.2%})"
             if "locked" in p:
                 line += f"; locked to the {p['input_period_s']:g} s input: {p['locked']}"
         print(line)
+    if "initiation" in s:
+        print(initiation.describe(s["initiation"]))
+    if "stop" in s:
+        from .studies import stopping
+        print(stopping.describe(s["stop"]))
     print(f"wrote {', '.join(str(q) for q in paths)}")
     return 0
 

@@ -6,6 +6,9 @@ An experiment file (TOML; shipped examples in ``taga_mj/config/experiments/``)::
     name = "push"
     description = "what it shows"
     config = "default"            # a named configuration or a TOML file
+    # measure = "initiation"      # optional: the measures of a start from standing
+                                  # (studies/initiation.py) or of a stop
+                                  # (studies/stopping.py), added to the summary
     duration = 30.0               # [s] after the start
     [set]                         # --set-style overrides, "group.name" = value
     "oscillator.u0" = 6.0
@@ -106,6 +109,7 @@ from ..sim.engines.factory import Scheme
 from ..sim.schedule import (ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule,
                             impulse_pulse)
 from ..sim.simulate import concatenate, read_state, settled_state, simulate
+from . import initiation
 from .standing import quiet_standing_state, standing_config, standing_posture
 from .sweep import Sweep
 
@@ -167,6 +171,7 @@ class Experiment:
     changes: tuple[ParameterChange, ...] = ()
     inputs: tuple[PeriodicInput, ...] = ()      # constant: frequency 0, phase pi/2
     sweep: dict[str, Any] | None = None
+    measure: str | None = None
 
     def configuration(self, terrain: bool = True) -> Config:
         """The configuration: ``config``, then ``sets``, then (with ``terrain``) the
@@ -206,7 +211,8 @@ class Experiment:
 
 # -- reading a file ------------------------------------------------------------------------
 
-_TOP = {"name": str, "description": str, "config": str, "duration": float, "set": dict,
+_TOP = {"name": str, "description": str, "config": str, "duration": float, "measure": str,
+        "set": dict,
         "start": dict, "engine": dict, "push": list, "load": list, "terrain": dict, "u0": dict,
         "periodic": list, "input": list, "change": list, "sweep": dict}
 _START = {"from": str, "settle": float, "run": str}
@@ -221,6 +227,9 @@ _U0 = {"course": list}
 _PERIODIC = {"neurons": list, "amplitude": float, "period": float, "frequency": float,
              "phase": float, "t_on": float, "t_off": float}
 _STARTS = ("list_K", "limit_cycle", "run", "standing")
+#: The measures an experiment file can ask for (``measure``), by the module that makes
+#: them: a start from quiet standing, a stop from walking.
+MEASURES = ("initiation", "stop")
 
 
 def _choices() -> dict[str, tuple[str, ...]]:
@@ -296,6 +305,9 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         if k not in data:
             raise ConfigError(f"{source}: missing key {k!r}")
     duration = _positive(f"{source}: duration", data["duration"])
+    if data.get("measure", MEASURES[0]) not in MEASURES:
+        raise ConfigError(f"{source}: measure = {data['measure']!r}; allowed: "
+                          f"{', '.join(MEASURES)}")
     start = _check_table("start", data.get("start", {}), _START)
     scheme = Scheme.from_dict(data.get("engine", {}), "engine")
     pushes = []
@@ -384,7 +396,9 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         start_run=_start_run(start),
         scheme=scheme, pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
         periodic=tuple(periodic), changes=tuple(changes), inputs=tuple(inputs),
-        sweep=data.get("sweep"))
+        sweep=data.get("sweep"), measure=data.get("measure"))
+    if exp.measure == "initiation" and exp.start != "standing":
+        raise ConfigError(f'{source}: measure = "initiation" needs start.from = "standing"')
     exp.configuration()                         # refuses a bad [set] or [terrain] now
     return exp
 
@@ -640,6 +654,12 @@ def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]
         "stride_length_m": m1.get("stride_length_m"),
         "cycle_periods_after_s": [float(x) for x in after],
     }
+    if exp.measure == "initiation":     # the start from standing (studies/initiation.py)
+        out["initiation"] = initiation.measure(
+            pert, initiation.steady_period(exp.config, exp.scheme, exp.configuration().sim.dt))
+    elif exp.measure == "stop":         # the stop from walking (studies/stopping.py)
+        from . import stopping
+        out["stop"] = stopping.measure(pert, t_from)
     if exp.periodic:        # entrainment: the step cycle locked to the input's period
         T_in = 1.0 / exp.periodic[0].frequency
         out["perturbed"]["input_period_s"] = T_in
