@@ -481,15 +481,18 @@ def start_state(exp: Experiment, controller, say=None):
 def _stood(cfg: Config, settle: float, scheme: Scheme):
     """The standing start of :func:`start_state` (:func:`taga_mj.studies.standing.
     quiet_standing_state` of ``cfg``), then ``settle`` s of standing without the
-    experiment's schedule; RuntimeError when it falls. Callers copy it."""
+    experiment's schedule; ConfigError (the start the file asks for cannot be made) when
+    it falls. Callers copy it."""
     q, qd = standing_posture(cfg)
     eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
     st, _ = quiet_standing_state(cfg, eng, ctl, q, qd)
     res = simulate(eng, ctl, settle, state=st)
     if not res.success:
-        raise RuntimeError(f"the configuration does not stand {settle:g} s from its standing "
-                           f"start: {res.message} (a posture term: posture.k_ankle, "
-                           "taga-mj experiment standing)")
+        raise ConfigError(f'start.from = "standing": the configuration does not stand '
+                          f"{settle:g} s (start.settle) from its standing start ("
+                          f"{', '.join(f'{k} {v}' for k, v in scheme.as_dict().items())}): "
+                          f"{res.message} (give it a posture term, posture.k_ankle; "
+                          "taga-mj experiment standing measures which stand)")
     return res.final
 
 

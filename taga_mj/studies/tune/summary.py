@@ -21,6 +21,12 @@ from .space import changed_values, coordinates
 from .task import KEPT, TuneTask, finite
 
 
+#: The vertical GRF's peaks a summary reports [BW] (:mod:`taga_mj.analysis.cycles`): the
+#: collision spike in the window after heel strike, then the loading peak, the
+#: mid-stance trough and the push-off peak.
+GRF_PEAKS = ("collision_vertical", "first_peak", "trough", "second_peak")
+
+
 def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
                    out: str | os.PathLike | None = None) -> dict[str, Any]:
     """A configuration (name or file) walked as ``task`` walks (default: 60 s, MuJoCo
@@ -56,6 +62,7 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
             summary.update(
                 objective_human=human_objective(m, terms, task.duration), terms=terms,
                 grf_source=ga.grf_source,
+                grf_peaks_bw={k: ga.scalars.get(f"grf_{k}_bw") for k in GRF_PEAKS},
                 curves={c.model: {"label": c.label, "rms": c.rms, "r": c.r, "unit": c.unit,
                                   "rms_no_collision": c.rms_no_collision}
                         for c in human_comparison(ga)},
