@@ -23,8 +23,8 @@ def written(shared_short_run_dir):
 def test_every_figure_is_written_as_png_and_svg(written):
     paths, out = written
     names = {p.stem for p in paths}
-    assert len(names) == len(F.FIGURES)
-    for prefix, _ in F.FIGURES:
+    assert len(names) == len(F.FIGURES) + 1                 # and Fig. 17, how it starts
+    for prefix, _ in F.FIGURES + (("fig17", F.fig_start),):
         assert any(n.startswith(prefix) for n in names), prefix
     for p in paths:
         assert p.exists() and p.parent == out
@@ -50,6 +50,8 @@ def test_titles_name_what_is_plotted_with_units(written):
     assert "[body weights]" in svg["fig14_segments_grf"]
     assert "[deg/s]" in svg["fig08_phase_portraits"]
     assert "CC BY 4.0" in svg["fig15_human_comparison"]
+    assert "speed and length of each step" in svg["fig17_steps_and_start"]
+    assert "COP and COG" in svg["fig17_steps_and_start"]
 
 
 def test_stick_figure_segments_meet_at_the_joints(cfg, geom):

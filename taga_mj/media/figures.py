@@ -522,9 +522,72 @@ def figures(ga: GaitAnalysis, out_dir: str | Path) -> list[Path]:
     return paths
 
 
+#: How long after the first toe-off the start figure shows the COP, COG and neurons [s].
+START_WINDOW_S = 6.0
+
+
+def fig_start(run, out_dir: Path, window: float = START_WINDOW_S) -> list[Path]:
+    """Fig. 17, how walking starts (issue 19): every step's speed and length (a step ends
+    at a heel strike, :func:`taga_mj.studies.initiation.steps`), and from 1 s before the
+    first toe-off for ``window`` s the COP (eq. 22) and COG (eq. 20) in x with both
+    feet, and the neurons' outputs max(0, u) (eq. 8)."""
+    from ..studies import initiation
+    r = initiation.as_result(run)
+    t0 = initiation.first_toe_off(r)
+    fig, axes = plt.subplots(3, 1, figsize=(7, 8.5), gridspec_kw={"height_ratios": [1, 1.2, 2]})
+    if not np.isfinite(t0):
+        for ax in axes:
+            _note_missing(ax, "no toe-off in this run")
+        return save(fig, out_dir, "fig17_steps_and_start")
+    st = initiation.steps(r, t0, n=10 ** 6)
+    ax = axes[0]
+    k = np.arange(1, len(st) + 1)
+    colors = [COLORS[s["side"]] for s in st]
+    ax.bar(k - 0.2, [s["speed_mps"] for s in st], 0.4, color=colors, label="speed [m/s]")
+    ax.bar(k + 0.2, [s["length_m"] for s in st], 0.4, color=colors, alpha=0.45,
+           label="step length [m]")
+    ax.set_xlabel("step (ends at a heel strike; red right, blue left)")
+    ax.set_ylabel("m/s (dark), m (light)")
+    ax.set_title(f"speed and length of each step after the first toe-off ({t0:.2f} s)")
+    lo, hi = max(float(r.t[0]), t0 - 1.5), t0 + window
+    w = _window(r.t, lo, t0 + 1.5)            # the APA and the first steps
+    ax = axes[1]
+    ax.plot(r.t[w], run.arrays["cop"][w, 0], color="k", lw=1.0, label="COP x (eq. 22)")
+    ax.plot(r.t[w], run.arrays["cog"][w, 0], color="tab:green", lw=1.2, label="COG x (eq. 20)")
+    for side, seg in (("r", B.FOOT_R), ("l", B.FOOT_L)):
+        ax.plot(r.t[w], r.q[w, B.X][:, seg], color=COLORS[side], lw=0.6, ls=":",
+                label=f"foot {side} centre of mass x")
+    ax.axvline(t0, color="0.5", lw=0.6)
+    ax.set_xlim(lo, t0 + 1.5)
+    ax.set_ylim(np.nanmin(run.arrays["cop"][w, 0]) - 0.1, float(run.arrays["cog"][w, 0][-1]) + 0.3)
+    ax.set_ylabel("x [m]")
+    ax.legend(loc="upper left", ncol=2)
+    ax.set_title("COP and COG before and through the first steps (grey line: the first "
+                 "toe-off)")
+    ax = axes[2]
+    w = _window(r.t, lo, hi)
+    u = run.arrays["u"][w]
+    for i, name in enumerate(NEURONS):
+        ax.plot(r.t[w], np.maximum(u[:, i], 0.0) / 5.0 - i, lw=0.7,
+                color=COLORS["r"] if name.endswith("_r") else COLORS["l"]
+                if name.endswith("_l") else COLORS["trunk"])
+    ax.set_yticks(0.1 - np.arange(len(NEURONS)), NEURONS)        # at each baseline
+    ax.axvline(t0, color="0.5", lw=0.6)
+    ax.set_xlim(lo, hi)
+    ax.set_xlabel("t [s]")
+    ax.set_title("neuron outputs max(0, u_i) (eq. 8), each scaled by 1/5 above its baseline")
+    fig.tight_layout()
+    return save(fig, out_dir, "fig17_steps_and_start")
+
+
 def main(run_dir: Path, out_dir: Path, *, fine: bool = True) -> list[Path]:
     """``taga-mj figures --run DIR --out DIR``: analyse the run in run_dir and write
-    its figures to out_dir. With ``fine`` the GRF comes from cycles re-simulated at
-    the integration step (:func:`taga_mj.analysis.resim.fine_cycles`)."""
-    ga = analyse(load_run(run_dir), fine=fine)
-    return figures(ga, out_dir)
+    its figures to out_dir, and Fig. 17, how it starts (:func:`fig_start`). With
+    ``fine`` the GRF comes from cycles re-simulated at the integration step
+    (:func:`taga_mj.analysis.resim.fine_cycles`)."""
+    run = load_run(run_dir)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = fig_start(run, out_dir)
+    ga = analyse(run, fine=fine)
+    return figures(ga, out_dir) + paths

@@ -48,6 +48,17 @@ STEP_GAP = 0.2
 N_STEPS = 5
 
 
+def as_result(run):
+    """What the measures read of a run folder's :class:`~taga_mj.analysis.run.Run`
+    (``trajectory.npz``): its records, contact events and step, as a simulate() result
+    holds them."""
+    from types import SimpleNamespace
+    a = run.arrays
+    return SimpleNamespace(t=a["t"], q=a["q"], dt=run.cfg.sim.dt, extra=a,
+                           contact_initial=a["contact_initial"],
+                           contact_events=a["contact_events"])
+
+
 def _samples(r) -> np.ndarray:
     """The times of every loop step of ``r`` (the contact events' grid)."""
     return np.arange(int(round((r.t[-1] - r.t[0]) / r.dt)) + 1) * r.dt + r.t[0]
