@@ -30,10 +30,23 @@ def test_the_shipped_initiation_is_a_start_from_standing_that_asks_for_its_measu
     ({"measure": "walking"}, "measure = 'walking'; allowed: initiation, stop"),
     ({"measure": "initiation"}, 'needs start.from = "standing"'),
     ({"measure": 3}, "measure"),
+    ({"start": {"cog_ahead": 0.01}}, 'start.cog_ahead: given without from = "standing"'),
+    ({"start": {"from": "standing", "cog_ahead": 0.2}}, r"must be within \+-0.05 m"),
 ])
 def test_a_bad_measure_is_refused_naming_the_key(data, match):
     with pytest.raises(ConfigError, match=match):
         E.from_dict({"name": "x", "duration": 1.0, **data})
+
+
+def test_a_standing_start_leans_by_its_cog_ahead():
+    """start.cog_ahead moves the standing posture (and the posture term's set angle with
+    it, studies/standing.standing_config): a lean back plantarflexes the ankle's set angle
+    (d = theta_shank - theta_foot, eq. 12, smaller)."""
+    base = {"name": "x", "duration": 1.0, "set": {"posture.k_ankle": 1000.0}}
+    a = E.from_dict({**base, "start": {"from": "standing"}})
+    b = E.from_dict({**base, "start": {"from": "standing", "cog_ahead": -0.02}})
+    assert a.cog_ahead == 0.0 and b.cog_ahead == -0.02
+    assert b.configuration().posture.ankle_angle < a.configuration().posture.ankle_angle
 
 
 def test_the_apa_is_the_cop_s_backward_shift_before_the_toe_off():

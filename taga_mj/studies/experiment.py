@@ -17,7 +17,8 @@ An experiment file (TOML; shipped examples in ``taga_mj/config/experiments/``)::
     settle = 20.0                 # first; [set], a sweep's values, the terrain apply after;
     # run = "renders/walk"        # or from = "run": the end state (state.npz) of a run;
                                   # or from = "standing": quiet standing (studies/standing.py)
-                                  # of the configuration with [set], stood `settle` s
+                                  # of the configuration with [set], stood `settle` s;
+    # cog_ahead = 0.0             # with the COG this far [m] ahead of the feet's middle
     [engine]                      # as the walk command's options (the run's Scheme)
     engine = "mujoco"             # mujoco | reference
     mode = "coupled"              # coupled | native (default: native with implicitfast or
@@ -162,6 +163,7 @@ class Experiment:
     start: str = "list_K"
     settle: float = 20.0
     start_run: str | None = None
+    cog_ahead: float = 0.0                      # [m], a standing start's lean
     scheme: Scheme = Scheme()
     pushes: tuple[Push, ...] = ()
     loads: tuple[Load, ...] = ()
@@ -184,7 +186,8 @@ class Experiment:
             over = {f"ground.{'terrain' if k == 'kind' else k}": v for k, v in self.terrain.items()}
             cfg = apply_overrides(cfg, over, source=f"experiment {self.name}: [terrain]")
         if self.start == "standing":           # the posture term's set angles: the posture's
-            cfg = standing_config(cfg, standing_posture(cfg)[0], cfg.oscillator.u0)
+            cfg = standing_config(cfg, standing_posture(cfg, self.cog_ahead)[0],
+                                  cfg.oscillator.u0)
         return self.scheme.configure(cfg)
 
     @property
@@ -215,7 +218,9 @@ _TOP = {"name": str, "description": str, "config": str, "duration": float, "meas
         "set": dict,
         "start": dict, "engine": dict, "push": list, "load": list, "terrain": dict, "u0": dict,
         "periodic": list, "input": list, "change": list, "sweep": dict}
-_START = {"from": str, "settle": float, "run": str}
+_START = {"from": str, "settle": float, "run": str, "cog_ahead": float}
+#: The largest lean of a standing start [m] (|start.cog_ahead|): the feet are 0.2 m long.
+MAX_COG_AHEAD = 0.05
 _CHANGE = {"key": str, "value": float, "t": float}
 _INPUT = {"neurons": list, "amplitude": float, "t_on": float, "t_off": float}
 _PUSH = {"segment": str, "impulse": list, "force": list, "length": float, "torque": float,
@@ -393,7 +398,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         description=data.get("description", ""), sets=dict(data.get("set", {})),
         start=start.get("from", "list_K"),
         settle=_positive("start.settle", start.get("settle", 20.0)),
-        start_run=_start_run(start),
+        start_run=_start_run(start), cog_ahead=_cog_ahead(start),
         scheme=scheme, pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
         periodic=tuple(periodic), changes=tuple(changes), inputs=tuple(inputs),
         sweep=data.get("sweep"), measure=data.get("measure"))
@@ -401,6 +406,18 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         raise ConfigError(f'{source}: measure = "initiation" needs start.from = "standing"')
     exp.configuration()                         # refuses a bad [set] or [terrain] now
     return exp
+
+
+def _cog_ahead(start: dict) -> float:
+    """``start.cog_ahead``: a standing start's lean [m] (``from = "standing"`` only)."""
+    if "cog_ahead" not in start:
+        return 0.0
+    if start.get("from") != "standing":
+        raise ConfigError('start.cog_ahead: given without from = "standing"')
+    v = float(start["cog_ahead"])
+    if not abs(v) <= MAX_COG_AHEAD:
+        raise ConfigError(f"start.cog_ahead: {v:g} m must be within +-{MAX_COG_AHEAD:g} m")
+    return v
 
 
 def _start_run(start: dict) -> str | None:
@@ -467,7 +484,8 @@ def start_state(exp: Experiment, controller, say=None):
     elif exp.start == "standing":
         if say:
             say(f"standing: the standing start, then {exp.settle:g} s of standing")
-        st = _stood(exp.configuration(terrain=False), exp.settle, exp.scheme).copy()
+        st = _stood(exp.configuration(terrain=False), exp.settle, exp.scheme,
+                    exp.cog_ahead).copy()
     else:
         if say:
             say(f"settling: {exp.settle:g} s from list K to the limit cycle")
@@ -478,12 +496,12 @@ def start_state(exp: Experiment, controller, say=None):
 
 
 @functools.lru_cache(maxsize=8)
-def _stood(cfg: Config, settle: float, scheme: Scheme):
+def _stood(cfg: Config, settle: float, scheme: Scheme, cog_ahead: float = 0.0):
     """The standing start of :func:`start_state` (:func:`taga_mj.studies.standing.
     quiet_standing_state` of ``cfg``), then ``settle`` s of standing without the
     experiment's schedule; ConfigError (the start the file asks for cannot be made) when
     it falls. Callers copy it."""
-    q, qd = standing_posture(cfg)
+    q, qd = standing_posture(cfg, cog_ahead)
     eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
     st, _ = quiet_standing_state(cfg, eng, ctl, q, qd)
     res = simulate(eng, ctl, settle, state=st)
