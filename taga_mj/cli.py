@@ -136,16 +136,21 @@ def cmd_experiment(args) -> int:
         if args.set and "sets" not in takes:
             raise ConfigError(f"--set: the {args.experiment} analysis runs the default "
                               "configuration; it takes no overrides")
-        for flag, name in (("--resume", "resume"), ("--dask", "dask")):
+        for flag, name in (("--resume", "resume"), ("--dask", "dask"), ("--config", "config")):
             if getattr(args, name) and name not in takes:
                 raise ConfigError(f"{flag}: the {args.experiment} analysis does not take it")
         if args.set:
             load_config("paper", args.set)   # a bad --set is refused before anything runs
+        if args.config:
+            load_config(args.config)         # a bad name is refused before anything runs
         out = writable_dir(args.out if args.out else f"renders/experiments/{args.experiment}")
         given = {"jobs": args.jobs, "resume": args.resume, "dask": args.dask,
-                 "sets": tuple(args.set)}
-        kw = {k: v for k, v in given.items() if k in takes}
+                 "sets": tuple(args.set), "config": args.config}
+        kw = {k: v for k, v in given.items() if k in takes and (k != "config" or v)}
         return mod.main(out, **kw)
+    if args.config:
+        raise ConfigError("--config: an experiment file names its configuration (config = "
+                          "...); --config is for the analyses push-map, robustness, floquet")
     exp = E.load(args.experiment)
     if exp.sweep:
         if args.set:
@@ -375,6 +380,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="default renders/experiments/NAME")
     e.add_argument("--set", action="append", default=[], metavar="GROUP.NAME=VALUE",
                    help="override one configuration value (repeatable), after the file's [set]")
+    e.add_argument("--config", default=None, metavar="NAME|FILE.toml",
+                   help="the configuration of the analyses push-map, robustness and floquet "
+                        "(default: default); an experiment file names its own")
     e.set_defaults(func=cmd_experiment)
 
     fg = sub.add_parser("figures", help="the paper's Figs. 6-14 (and human comparison) from a run, "

@@ -147,8 +147,10 @@ def plot(result: dict[str, Any], path: Path) -> None:
     plt.close(fig)
 
 
-def main(out: Path, *, jobs: int | None = None) -> int:
-    result = run(jobs=jobs)
+def main(out: Path, *, jobs: int | None = None, config: str = "default") -> int:
+    """``taga-mj experiment push-map [--config NAME]``: run, write OUT/push_map.json and
+    .png."""
+    result = run(Setup(config=config), jobs=jobs)
     save_json(out / "push_map.json", {k: v for k, v in result.items()})
     plot(result, out / "push_map.png")
     f, b = result["max_forward_Ns"], result["max_backward_Ns"]

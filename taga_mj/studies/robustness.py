@@ -230,8 +230,9 @@ def markdown(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def main(out: Path, *, jobs: int | None = None) -> int:
-    """``taga-mj experiment robustness``: run, write OUT/robustness.json and .md."""
-    result = run(jobs=jobs)
+def main(out: Path, *, jobs: int | None = None, config: str = "default") -> int:
+    """``taga-mj experiment robustness [--config NAME]``: run, write OUT/robustness.json
+    and .md."""
+    result = run(Setup(config=config), jobs=jobs)
     write_analysis(out, "robustness", result, markdown(result))
     return 0

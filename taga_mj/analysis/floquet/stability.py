@@ -192,13 +192,14 @@ LOOP_MAPS: tuple[tuple[str, Scheme], ...] = (
 )
 
 
-def main(out_dir: Path) -> int:
-    """``taga-mj experiment floquet --out DIR``: :func:`run` into ``out_dir``, then the
+def main(out_dir: Path, *, config: str = "default") -> int:
+    """``taga-mj experiment floquet [--config NAME] --out DIR``: :func:`run` of ``config``
+    into ``out_dir``, then the
     multipliers from the loop's own return map (:func:`loop_multipliers`) on each of
     :data:`LOOP_MAPS` beside them (``loop_maps`` in the file); a short summary on
     stdout; 0 on success, 1 if the orbit could not be analysed."""
     try:
-        r = run(out=out_dir)
+        r = run(config, out=out_dir)
         loops = []
         for label, scheme in LOOP_MAPS:
             print(f"floquet: the loop's own return map, {label}", file=sys.stderr, flush=True)
