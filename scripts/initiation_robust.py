@@ -65,10 +65,10 @@ from taga_mj.studies.experiment import recovery, right_heel_strikes
 from taga_mj.studies.initiation import apa, first_toe_off, step_strikes, steps
 
 
-def steady_period(scheme: Scheme, dt: float | None = None) -> float:
-    """The default's steady cycle period on ``scheme`` (studies/initiation.py)."""
+def steady_period(scheme: Scheme, dt: float | None = None, config: str = "default") -> float:
+    """The steady cycle period of ``config`` on ``scheme`` (studies/initiation.py)."""
     from taga_mj.studies.initiation import steady_period as period
-    return period("default", scheme, dt)
+    return period(config, scheme, dt)
 
 NAMES = ("lean", "t_lean", "lean_len", "k_frac", "t_u", "u_len", "u_peak", "u_dec",
          "t_rel", "rel_len", "amp1", "amp2", "amp3", "t_in", "len_in")
@@ -148,8 +148,8 @@ course = [{", ".join(f"[{r(t)}, {r(v)}]" for t, v in u0)}]''']
 
 # -- the standing starts and the reference cycle ----------------------------------------
 
-def base_config(dt: float | None = None):
-    cfg = load_config("default")
+def base_config(dt: float | None = None, config: str = "default"):
+    cfg = load_config(config)
     cfg = dataclasses.replace(cfg, oscillator=dataclasses.replace(cfg.oscillator, u0=0.0),
                               posture=dataclasses.replace(cfg.posture, **S.POSTURE))
     if dt is not None:
@@ -158,9 +158,9 @@ def base_config(dt: float | None = None):
 
 
 def standing_start(scheme: Scheme, cog_ahead: float = 0.0, dt: float | None = None,
-                   stand_s: float = STAND_S):
+                   stand_s: float = STAND_S, config: str = "default"):
     """(engine, controller, state after stand_s s of standing, its ankle set angle)."""
-    cfg = base_config(dt)
+    cfg = base_config(dt, config)
     q, qd = S.standing_posture(cfg, cog_ahead)
     cfg = scheme.configure(S.standing_config(cfg, q, 0.0, S.POSTURE))
     eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
@@ -224,21 +224,34 @@ class Spreads:
         return {k: v * f for (k, v), f in zip(p.items(), self.fac[i])}
 
 
-def check(p: dict[str, float], n: int, seed: int, out: Path) -> dict:
+#: The settings of a check: name -> (scheme, dt, configuration, the standing start's lean
+#: cog_ahead about which the spreads are drawn). MuJoCo's own contact (the ``mujoco``
+#: configuration) does not stand 10 s from cog_ahead 0 or -10 mm with the posture term of
+#: standing.POSTURE (it falls forward at 2.1-2.5 s, the knee term added or not); from -20 mm
+#: it stands, swaying +-4 cm.
+SETTINGS = {
+    "coupled": ("mujoco coupled", Scheme(mode="coupled"), None, "default", 0.0),
+    "reference": ("reference", Scheme(engine="reference"), None, "default", 0.0),
+    "fine": ("mujoco coupled dt 0.125 ms", Scheme(mode="coupled"), 1.25e-4, "default", 0.0),
+    "mujoco-contact": ("mujoco contact (config mujoco, cog_ahead -20 mm)",
+                       Scheme(contact="mujoco"), None, "mujoco", -0.02),
+}
+
+
+def check(p: dict[str, float], n: int, seed: int, out: Path,
+          settings: tuple[str, ...] = ("coupled", "reference", "fine")) -> dict:
     """The protocol ``p`` over ``n`` spreads (seed ``seed``, no nominal among them) on
-    MuJoCo coupled and the reference engine at 0.25 ms and on MuJoCo coupled at
-    0.125 ms, CHECK_DURATION s each; the nominal run's steps and APA on each."""
+    each of ``settings`` (:data:`SETTINGS`), CHECK_DURATION s each; the nominal run's
+    steps and APA on each."""
     sp = Spreads(n, seed, nominal=False)
     result = {"protocol": p, "spreads": {"n": n, "seed": seed, "cog_ahead_m": sp.cog.tolist(),
                                          "cog_spread_m": COG_SPREAD,
                                          "time_spread": TIME_SPREAD},
               "settings": []}
-    for name, scheme, dt in (("mujoco coupled", Scheme(mode="coupled"), None),
-                             ("reference", Scheme(engine="reference"), None),
-                             ("mujoco coupled dt 0.125 ms", Scheme(mode="coupled"), 1.25e-4)):
+    for name, scheme, dt, config, cog0 in (SETTINGS[s] for s in settings):
         t0 = time.time()
-        ref = steady_period(scheme, dt)
-        nom_start = standing_start(scheme, 0.0, dt)
+        ref = steady_period(scheme, dt, config)
+        nom_start = standing_start(scheme, cog0, dt, config=config)
         r, j = run_one(nom_start, p, CHECK_DURATION, ref)
         nominal = dict(j)
         if r.status == "completed" and math.isfinite(j.get("t_first_toe_off", math.nan)):
@@ -251,7 +264,8 @@ def check(p: dict[str, float], n: int, seed: int, out: Path) -> dict:
                 nominal["apa"] = apa(r, tt)
         runs = []
         for i in range(n):
-            _, ji = run_one(standing_start(scheme, sp.cog[i], dt), sp.apply(i, p),
+            _, ji = run_one(standing_start(scheme, cog0 + sp.cog[i], dt, config=config),
+                            sp.apply(i, p),
                             CHECK_DURATION, ref, record_dt=0.05)
             runs.append(ji)
             print(f"  {name} spread {i}: {ji['status']} {ji['t_end']:.2f} s, strides "
@@ -288,6 +302,8 @@ def main(argv=None) -> int:
                     help="check the best protocol of a search.json (or a JSON dict of its "
                          "numbers) over --spreads spreads of --spread-seed; writes "
                          "OUT/check.json")
+    ap.add_argument("--settings", default="coupled,reference,fine",
+                    help=f"--check's settings, comma-separated, of {', '.join(SETTINGS)}")
     ap.add_argument("--wide", action="store_true",
                     help="wider bounds: u_peak to 12, u_dec to 6 s, inputs to 8, rel_len to 2 s")
     ap.add_argument("--cog-spread", type=float, default=COG_SPREAD,
@@ -303,7 +319,8 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if args.check:
         d = json.loads(Path(args.check).read_text())
-        check(d["best"]["protocol"] if "best" in d else d, args.spreads, args.spread_seed, out)
+        check(d["best"]["protocol"] if "best" in d else d, args.spreads, args.spread_seed, out,
+              tuple(args.settings.split(",")))
         return 0
     t_start = time.time()
     scheme = Scheme(mode="coupled")
