@@ -1,5 +1,5 @@
 """The extensions (config group 'extensions', issue 21), **not in Taga 1995**: off in every
-shipped configuration and then the default's run bit for bit as before they existed; each
+shipped configuration but human-extended (issue 21's fit) and then the default's run bit for bit as before they existed; each
 term, when on, what its equation says (ext. 1-3: taga_mj.model.neural.motor.
 extension_torques; ext. 4, the heel pad: taga_mj.model.body.ground.heel_pad).
 
@@ -38,12 +38,16 @@ J = B.JOINTS.index
 
 # -- off by default, and then the paper's model bit for bit ---------------------------------
 
-def test_the_extensions_are_off_in_every_shipped_configuration():
+#: The one shipped configuration that switches the extensions on, and says so in its name.
+EXTENDED = ("human-extended",)
+
+
+def test_the_extensions_are_off_in_every_shipped_configuration_but_human_extended():
     names = named_configs()
-    assert "default" in names and "paper" in names
+    assert "default" in names and "paper" in names and set(EXTENDED) <= set(names)
     for name in names:
         e = load_config(name).extensions
-        assert all(getattr(e, g) == 0.0 for g in GAINS), name
+        assert all(getattr(e, g) == 0.0 for g in GAINS) != (name in EXTENDED), name
 
 
 @pytest.fixture(scope="module")

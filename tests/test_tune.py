@@ -366,12 +366,22 @@ def test_tuned_paper_is_nearer_the_published_values_than_the_default():
     assert _distance("tuned-paper") < 0.5 * _distance("default")
 
 
+def test_human_extended_searched_d_e_f_and_every_extension():
+    """human-extended (issue 21): the values of its search, d, e, f and the extensions
+    (not in Taga 1995), changed and nothing else; each extension on."""
+    cfg = load_config("human-extended")
+    assert set(T.changed_values(cfg)) == set(T.SearchSpace.parse("d,e,f,extensions").keys)
+    ext = cfg.extensions
+    assert min(ext.k_swing_ankle, ext.k_swing_hip, ext.k_stance_knee, ext.heel_pad_depth) > 0
+    assert ext.stance_knee_angle < 0                      # a flexed stance knee set point
+
+
 def _golden():
     return json.loads((DATA / "golden_tuned.json").read_text())
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("config", ["tuned-paper", "tuned-human"])
+@pytest.mark.parametrize("config", ["tuned-paper", "tuned-human", "human-extended"])
 @pytest.mark.parametrize("engine", ["mujoco", "reference"])
 def test_a_tuned_configuration_walks_like_its_golden_run(config, engine):
     from taga_mj.model.neural.controller import NeuralController
