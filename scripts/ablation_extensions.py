@@ -56,7 +56,10 @@ def ablated_toml(config: str, ext: str) -> str:
 
 
 def row(label: str, s: dict) -> dict:
-    out = {"row": label, "walks": s.get("walks"), "objective": s.get("objective_human")}
+    m = s.get("metrics") or {}
+    out = {"row": label, "walks": s.get("walks"), "objective": s.get("objective_human"),
+           "status": m.get("status"), "t_end": m.get("t_end"),
+           "misses": " ".join(s.get("misses") or [])}
     terms = s.get("terms") or {}
     for j in JOINTS:
         out[f"{j}_rms_deg"] = terms.get(f"{j}_rms_deg")
@@ -78,10 +81,13 @@ def markdown(rows: list[dict]) -> str:
         + " | GRF 1st peak | 2nd peak | collision [BW] | speed |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
-        joints = " | ".join(f"{f(r[f'{j}_rms_deg'], 1)} / {f(r[f'{j}_r'])} / "
-                            f"{f(None if r[f'{j}_within_1sd'] is None else 100 * r[f'{j}_within_1sd'], 0)} %"
-                            for j in JOINTS)
-        lines.append(f"| {r['row']} | {'yes' if r['walks'] else 'no'} | {f(r['objective'])} | "
+        joints = " | ".join("-" if r[f"{j}_rms_deg"] is None else
+                            f"{f(r[f'{j}_rms_deg'], 1)} / {f(r[f'{j}_r'])} / "
+                            f"{f(100 * r[f'{j}_within_1sd'], 0)} %" for j in JOINTS)
+        walks = "yes" if r["walks"] else (
+            f"no: falls at {r['t_end']:.2f} s" if r.get("status") == "fell" and r.get("t_end")
+            else f"no ({r.get('status')}; misses {r.get('misses')})")
+        lines.append(f"| {r['row']} | {walks} | {f(r['objective'])} | "
                      f"{joints} | {f(r['grf_first_peak_bw'])} | {f(r['grf_second_peak_bw'])} | "
                      f"{f(r['grf_collision_bw'])} | {f(r['speed_mps'])} |")
     return "\n".join(lines) + "\n"
@@ -94,8 +100,14 @@ def main(argv=None) -> int:
     ap.add_argument("--retune-evaluations", type=int, default=90,
                     help="the budget of each re-tune (0: no re-tunes)")
     ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--table", action="store_true",
+                    help="only write OUT/ablation.csv and .md again from OUT/ablation.json")
     args = ap.parse_args(argv)
     out = Path(args.out)
+    if args.table:
+        import json
+        d = json.loads((out / "ablation.json").read_text())
+        return write_tables(out, [row(k, s) for k, s in d["summaries"].items()])
     out.mkdir(parents=True, exist_ok=True)
     load_config(args.config)                     # a bad name fails before anything runs
     summaries: dict[str, dict] = {}
@@ -128,6 +140,10 @@ def main(argv=None) -> int:
                    resume=(tdir / "checkpoint.pkl").exists())
             if (tdir / "best.toml").exists():
                 add(f"{ext} removed, re-tuned", str(tdir / "best.toml"))
+    return write_tables(out, rows)
+
+
+def write_tables(out: Path, rows: list[dict]) -> int:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(rows[0]))
     w.writeheader()
