@@ -61,7 +61,7 @@ from taga_mj.sim.engines.factory import Scheme
 from taga_mj.sim.schedule import ParameterChange, PeriodicInput, Schedule
 from taga_mj.sim.simulate import simulate
 from taga_mj.studies import standing as S
-from taga_mj.studies.experiment import recovery, right_heel_strikes
+from taga_mj.analysis.gait import recovery, right_heel_strikes
 from taga_mj.studies.initiation import apa, first_toe_off, step_strikes, steps
 
 

@@ -29,7 +29,7 @@ from .model.neural.controller import NeuralController
 from .model.torques import ZeroTorques
 from .sim.engines.factory import Scheme
 from .sim.simulate import check_record_size, read_state, simulate
-from .studies import initiation, sweep, tune
+from .studies import initiation, stopping, sweep, tune
 from .studies import experiment as E
 from .studies.sweep import EXIT_INTERRUPTED
 
@@ -190,7 +190,6 @@ def cmd_experiment(args) -> int:
     if "initiation" in s:
         print(initiation.describe(s["initiation"]))
     if "stop" in s:
-        from .studies import stopping
         print(stopping.describe(s["stop"]))
     print(f"wrote {', '.join(str(q) for q in paths)}")
     return 0

@@ -17,6 +17,7 @@ from taga_mj.sim.engines.factory import Scheme
 from taga_mj.sim.simulate import simulate
 from taga_mj.studies import experiment as E
 from taga_mj.studies import initiation as I
+from taga_mj.analysis.gait import right_heel_strikes
 
 
 def test_the_shipped_initiation_is_a_start_from_standing_that_asks_for_its_measures():
@@ -88,7 +89,6 @@ def test_steps_alternate_sides_each_a_heel_strike_after_the_last(walk):
 def test_a_walk_from_list_k_is_at_its_own_cycle_from_its_first_stride(walk):
     """strides_to_cycle against the walk's own late period: 0 or a few; against a period
     10 % off: never (None)."""
-    from taga_mj.studies.experiment import right_heel_strikes
     s = right_heel_strikes(walk)
     ref = float(np.diff(s)[-1])
     k, dt = I.strides_to_cycle(walk, 0.0, ref, tol=0.05)

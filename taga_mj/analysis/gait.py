@@ -375,3 +375,34 @@ def run_metrics(res, *, transient: float = TRANSIENT_S, track=None) -> dict:
         contact_events=res.contact_events if has_events else None,
         contact_initial=res.contact_initial if has_events else None,
         dt=res.dt if has_events else None)
+
+
+# -- a run's cycle periods against a reference (the experiments' recovery) ---------------
+
+#: Cycle periods within this fraction of the reference count as recovered / settled.
+RECOVERY_TOL = 0.01
+
+
+def right_heel_strikes(res) -> np.ndarray:
+    """Times of the right heel strikes of a run, at the integration step (from its
+    contact events; :func:`taga_mj.analysis.gait.foot_events`)."""
+    t = np.arange(int(round(res.t[-1] / res.dt)) + 1) * res.dt + res.t[0]
+    loaded = loaded_from_events(res.contact_initial, res.contact_events, t)
+    return foot_events(t, loaded, "r").strike_t
+
+
+def recovery(periods_t: np.ndarray, periods: np.ndarray, t0: float, ref: float,
+             tol: float = RECOVERY_TOL) -> int | None:
+    """Strides from the first cycle that starts at or after ``t0`` until the cycle
+    periods are within ``tol`` of ``ref`` and stay there to the end; None if never
+    (or if fewer than 3 cycles remain within tolerance at the end)."""
+    after = periods_t >= t0
+    p = periods[after]
+    if len(p) == 0 or not math.isfinite(ref):
+        return None
+    ok = np.abs(p - ref) <= tol * ref
+    bad = np.flatnonzero(~ok)
+    first = 0 if len(bad) == 0 else int(bad[-1]) + 1
+    if len(p) - first < 3:
+        return None
+    return first

@@ -27,6 +27,7 @@ from ..files import write_bytes
 from ..model.body import segments as B
 from ..model.neural.motor import MUSCLES
 from ..model.neural.rhythm import NEURONS, OSCILLATORS
+from ..studies import initiation
 
 
 #: The figures' matplotlib settings (small type; SVG output the same bytes every run).
@@ -531,7 +532,6 @@ def fig_start(run, out_dir: Path, window: float = START_WINDOW_S) -> list[Path]:
     at a heel strike, :func:`taga_mj.studies.initiation.steps`), and from 1 s before the
     first toe-off for ``window`` s the COP (eq. 22) and COG (eq. 20) in x with both
     feet, and the neurons' outputs max(0, u) (eq. 8)."""
-    from ..studies import initiation
     r = initiation.as_result(run)
     t0 = initiation.first_toe_off(r)
     fig, axes = plt.subplots(3, 1, figsize=(7, 8.5), gridspec_kw={"height_ratios": [1, 1.2, 2]})

@@ -98,7 +98,7 @@ import numpy as np
 
 from . import sweep
 from ..analysis import run as stored_run
-from ..analysis.gait import foot_events, loaded_from_events, run_metrics
+from ..analysis.gait import recovery, right_heel_strikes, run_metrics
 from ..config.load import load_config, read_toml
 from ..config.params import Config, apply_overrides
 from ..errors import ConfigError
@@ -110,12 +110,10 @@ from ..sim.engines.factory import Scheme
 from ..sim.schedule import (ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule,
                             impulse_pulse)
 from ..sim.simulate import concatenate, read_state, settled_state, simulate
-from . import initiation
+from . import initiation, stopping
 from .standing import quiet_standing_state, standing_config, standing_posture
 from .sweep import Sweep
 
-#: Cycle periods within this fraction of the reference count as recovered / settled.
-RECOVERY_TOL = 0.01
 #: Segments that can carry a load (the body has one mass per limb segment kind, for
 #: both legs, so a load on one leg cannot be represented).
 LOAD_SEGMENTS = {"hat": "m_H", "pelvis": "m_p"}
@@ -462,14 +460,6 @@ def _engine(exp: Experiment, cfg: Config):
     return exp.scheme.make_engine(cfg)
 
 
-def right_heel_strikes(res) -> np.ndarray:
-    """Times of the right heel strikes of a run, at the integration step (from its
-    contact events; :func:`taga_mj.analysis.gait.foot_events`)."""
-    t = np.arange(int(round(res.t[-1] / res.dt)) + 1) * res.dt + res.t[0]
-    loaded = loaded_from_events(res.contact_initial, res.contact_events, t)
-    return foot_events(t, loaded, "r").strike_t
-
-
 def start_state(exp: Experiment, controller, say=None):
     """The start: None (list K), the end state of a named run (``start.run``), or the end
     state of ``settle`` s walked from list K by the experiment's base configuration
@@ -609,23 +599,6 @@ def _period_before(strikes: np.ndarray, t: float, n: int = 5) -> float:
     return float(np.mean(d)) if len(d) else math.nan
 
 
-def recovery(periods_t: np.ndarray, periods: np.ndarray, t0: float, ref: float,
-             tol: float = RECOVERY_TOL) -> int | None:
-    """Strides from the first cycle that starts at or after ``t0`` until the cycle
-    periods are within ``tol`` of ``ref`` and stay there to the end; None if never
-    (or if fewer than 3 cycles remain within tolerance at the end)."""
-    after = periods_t >= t0
-    p = periods[after]
-    if len(p) == 0 or not math.isfinite(ref):
-        return None
-    ok = np.abs(p - ref) <= tol * ref
-    bad = np.flatnonzero(~ok)
-    first = 0 if len(bad) == 0 else int(bad[-1]) + 1
-    if len(p) - first < 3:
-        return None
-    return first
-
-
 def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]:
     """What was applied; whether and when the gait recovered (see the module docstring)."""
     m0 = run_metrics(base)
@@ -679,7 +652,6 @@ def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]
         out["initiation"] = initiation.measure(
             pert, initiation.steady_period(exp.config, exp.scheme, exp.configuration().sim.dt))
     elif exp.measure == "stop":         # the stop from walking (studies/stopping.py)
-        from . import stopping
         out["stop"] = stopping.measure(pert, t_from)
     if exp.periodic:        # entrainment: the step cycle locked to the input's period
         T_in = 1.0 / exp.periodic[0].frequency

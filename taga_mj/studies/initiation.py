@@ -28,11 +28,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
-from ..analysis.gait import foot_events, loaded_from_events
+from ..analysis.gait import foot_events, loaded_from_events, recovery, right_heel_strikes
 from ..config.load import load_config
 from ..model.body import segments as B
 from ..model.neural.controller import NeuralController
@@ -52,7 +53,6 @@ def as_result(run):
     """What the measures read of a run folder's :class:`~taga_mj.analysis.run.Run`
     (``trajectory.npz``): its records, contact events and step, as a simulate() result
     holds them."""
-    from types import SimpleNamespace
     a = run.arrays
     return SimpleNamespace(t=a["t"], q=a["q"], dt=run.cfg.sim.dt, extra=a,
                            contact_initial=a["contact_initial"],
@@ -125,7 +125,6 @@ def steady_period(config: str, scheme: Scheme, dt: float | None = None,
                   duration: float = 30.0) -> float:
     """The steady cycle period of ``config`` on ``scheme``: ``duration`` s from list K,
     the mean of its last 5 right-heel-strike periods."""
-    from .experiment import right_heel_strikes
     cfg = load_config(config, default="default")
     if dt is not None:
         cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt))
@@ -139,7 +138,6 @@ def strides_to_cycle(r, t0: float, ref: float, tol: float = TOLERANCE
     """Right-heel-strike strides from the first one at or after ``t0`` until the cycle
     periods are within ``tol`` of ``ref`` to the end, and the time from ``t0`` to the
     start of that stride; (None, None) if never or ``r`` fell."""
-    from .experiment import recovery, right_heel_strikes
     if not r.success or not math.isfinite(t0):
         return None, None
     s = right_heel_strikes(r)

@@ -31,7 +31,7 @@ from ..model.neural.controller import NeuralController
 from ..sim.schedule import Schedule, impulse_pulse
 from ..sim.simulate import settled_state, simulate
 from . import common
-from .experiment import recovery, right_heel_strikes
+from ..analysis.gait import recovery, right_heel_strikes
 from .pool import Workers
 
 N_PHASES = 20
