@@ -167,6 +167,7 @@ class Experiment:
     changes: tuple[ParameterChange, ...] = ()
     inputs: tuple[PeriodicInput, ...] = ()      # constant: frequency 0, phase pi/2
     sweep: dict[str, Any] | None = None
+    measure: str | None = None                  # one of MEASURES (None: recovery only)
 
     def configuration(self, terrain: bool = True) -> Config:
         """The configuration: ``config``, then ``sets``, then (with ``terrain``) the
@@ -208,7 +209,9 @@ class Experiment:
 
 _TOP = {"name": str, "description": str, "config": str, "duration": float, "set": dict,
         "start": dict, "engine": dict, "push": list, "load": list, "terrain": dict, "u0": dict,
-        "periodic": list, "input": list, "change": list, "sweep": dict}
+        "periodic": list, "input": list, "change": list, "sweep": dict, "measure": str}
+#: The values of the top-level ``measure`` key: the study whose measures the summary adds.
+MEASURES = ("initiation", "stop")
 _START = {"from": str, "settle": float, "run": str}
 _CHANGE = {"key": str, "value": float, "t": float}
 _INPUT = {"neurons": list, "amplitude": float, "t_on": float, "t_off": float}
@@ -296,6 +299,9 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         if k not in data:
             raise ConfigError(f"{source}: missing key {k!r}")
     duration = _positive(f"{source}: duration", data["duration"])
+    if data.get("measure", MEASURES[0]) not in MEASURES:
+        raise ConfigError(f"{source}: measure {data['measure']!r} is not allowed; choose one "
+                          f"of {', '.join(MEASURES)}")
     start = _check_table("start", data.get("start", {}), _START)
     scheme = Scheme.from_dict(data.get("engine", {}), "engine")
     pushes = []
@@ -384,7 +390,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         start_run=_start_run(start),
         scheme=scheme, pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
         periodic=tuple(periodic), changes=tuple(changes), inputs=tuple(inputs),
-        sweep=data.get("sweep"))
+        sweep=data.get("sweep"), measure=data.get("measure"))
     exp.configuration()                         # refuses a bad [set] or [terrain] now
     return exp
 

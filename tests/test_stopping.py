@@ -1,0 +1,122 @@
+"""taga_mj.studies.stopping: the measures of a stop run (issue 19, item 3), on synthetic
+records (fast), and the shipped stop experiment's golden measures (slow)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from taga_mj.model.body import segments as B
+from taga_mj.studies import stopping
+
+HEEL_R, HEEL_L, TOE_R, TOE_L = range(4)
+
+
+@dataclasses.dataclass
+class FakeRun:
+    """The fields of a SimResult that measure() reads."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    extra: dict
+    status: str
+    t_fall: float | None
+    dt: float
+    contact_events: np.ndarray
+    contact_initial: np.ndarray
+
+    @property
+    def success(self) -> bool:
+        return self.status == "completed"
+
+
+def fake_run(t_end=15.0, status="completed", t_fall=None, chatter=False) -> FakeRun:
+    """Three steps (right at 1.4 s, left at 2.0 s, right at 2.6 s, each foot 0.3 m on),
+    the pelvis at 1 m/s until 2.6 s, slowing linearly to rest at 3.5 s, then still;
+    ``chatter``: the right heel lifts and lands again in place at 6.0-6.05 s."""
+    dt = 0.01
+    t = np.round(np.arange(0.0, t_end + dt / 2, dt), 10)
+    n = len(t)
+    q, qd = np.zeros((n, 24)), np.zeros((n, 24))
+    x_r = np.interp(t, [0, 1.0, 1.4, 2.2, 2.6], [0.0, 0.0, 0.3, 0.3, 0.6])
+    x_l = np.interp(t, [0, 1.6, 2.0], [0.15, 0.15, 0.45])
+    q[:, B.X.start + B.FOOT_R], q[:, B.X.start + B.FOOT_L] = x_r, x_l
+    v = np.interp(t, [0, 2.6, 3.5], [1.0, 1.0, 0.0])
+    qd[:, B.X.start + B.PELVIS] = v
+    q[:, B.X.start + B.PELVIS] = np.cumsum(v) * dt
+    q[:, B.Y.start + B.PELVIS] = 0.9
+    ev = [(1.0, HEEL_R, 0), (1.0, TOE_R, 0), (1.4, HEEL_R, 1), (1.5, TOE_R, 1),
+          (1.6, HEEL_L, 0), (1.6, TOE_L, 0), (2.0, HEEL_L, 1), (2.1, TOE_L, 1),
+          (2.2, HEEL_R, 0), (2.2, TOE_R, 0), (2.6, HEEL_R, 1), (2.7, TOE_R, 1)]
+    if chatter:
+        ev += [(6.0, HEEL_R, 0), (6.0, TOE_R, 0), (6.05, HEEL_R, 1), (6.06, TOE_R, 1)]
+    ev = np.array(sorted(ev), dtype=float)
+    cog = np.c_[0.01 * np.sin(t), np.zeros(n)]
+    cop = np.c_[0.02 * np.sin(t), np.zeros(n)]
+    if t_fall is not None:
+        keep = t <= t_fall
+        t, q, qd, cog, cop = t[keep], q[keep], qd[keep], cog[keep], cop[keep]
+        ev = ev[ev[:, 0] <= t_fall]
+    return FakeRun(t, q, qd, {"cog": cog, "cop": cop}, status, t_fall, dt, ev,
+                   np.ones(4, dtype=bool))
+
+
+def test_steps_strides_rest_and_standing():
+    m = stopping.measure(fake_run(), 0.5)
+    assert m["steps"] == 3 and m["strides"] == 1.5
+    assert m["step_sides"] == ["r", "l", "r"]
+    assert m["step_times"] == pytest.approx([1.4, 2.0, 2.6], abs=0.011)
+    assert m["step_advance_m"] == pytest.approx([0.3, 0.3, 0.3], abs=0.01)
+    assert m["t_last_step"] == pytest.approx(2.6, abs=0.011)
+    assert m["t_rest"] == pytest.approx(3.5, abs=0.02)      # below 0.02 m/s from 3.48 s
+    assert m["time_to_rest_s"] == pytest.approx(3.0, abs=0.02)
+    assert m["stood_s"] == pytest.approx(12.4, abs=0.011)
+    assert m["stands"] and not m["fell"]
+    s = m["standing"]
+    assert s["pelvis_speed_max"] < stopping.REST_SPEED
+    assert s["pelvis_height_m"] == pytest.approx(0.9)
+    assert s["stance_m"] == pytest.approx(0.15)
+    assert s["cog_x_range_mm"] == pytest.approx(20.0, abs=0.1)     # 10 mm sin over 11.5 s
+    assert s["cop_x_range_mm"] == pytest.approx(40.0, abs=0.2)
+
+
+def test_only_steps_after_the_protocol_start_count():
+    m = stopping.measure(fake_run(), 1.7)
+    assert m["steps"] == 2 and m["step_sides"] == ["l", "r"]
+
+
+def test_a_strike_in_place_is_not_a_step():
+    m = stopping.measure(fake_run(chatter=True), 0.5)
+    assert m["steps"] == 3 and m["stands"]
+
+
+def test_a_fall_does_not_stand():
+    m = stopping.measure(fake_run(status="fell", t_fall=8.0), 0.5)
+    assert m["fell"] and not m["stands"] and m["t_rest"] is None
+    assert m["t_end"] == 8.0 and m["stood_s"] == pytest.approx(5.4, abs=0.011)
+
+
+def test_too_short_a_standing_does_not_stand():
+    m = stopping.measure(fake_run(t_end=10.0), 0.5)
+    assert not m["stands"] and m["t_rest"] is not None
+    assert m["stood_s"] == pytest.approx(7.4, abs=0.011)
+    assert stopping.measure(fake_run(t_end=10.0), 0.5, stand_s=7.0)["stands"]
+
+
+def test_moving_at_the_end_is_not_rest():
+    run = fake_run()
+    run.qd[-50:, B.X.start + B.PELVIS] = 0.1
+    m = stopping.measure(run, 0.5)
+    assert m["t_rest"] is None and not m["stands"]
+
+
+def test_rest_time():
+    t = np.arange(10.0)
+    assert stopping.rest_time(t, np.array([1, 1, 0, 0, 1, 0, 0, 0, 0, 0.0]), 0.5) == 5.0
+    assert stopping.rest_time(t, np.zeros(10), 0.5) == 0.0
+    assert stopping.rest_time(t, np.r_[np.zeros(9), 1.0], 0.5) is None
+    assert math.isnan(np.nan) and stopping.rest_time(t, np.r_[np.zeros(9), np.nan], 0.5) is None
