@@ -35,7 +35,11 @@ per-run score, the run RUN_AFTER s long after t_0, read by
   10 s) (stood: from the last step to the end);
 - it stands (``measure``'s ``stands``: no fall, 10 s after the last step, the pelvis
   below 0.02 m/s from a time on to the end): 2 + max(0, 1 - steps / 12) (steps after
-  t_0; 6 steps, 3 strides, scores 2.5).
+  t_0; 6 steps, 3 strides, scores 2.5);
+- with ``--tiebreak`` (the many protocols that stand in 2 steps tie at 2.83): a standing
+  run scores TIEBREAK (1 - time to rest / RUN_AFTER) + TIEBREAK (1 - min(1, |stance| /
+  1 m)) more (stance: the feet's mean x distance while it stands; sooner at rest, feet
+  closer together).
 
 A spread: ``phase`` + U(-PHASE_SPREAD, PHASE_SPREAD) (the stop onset's phase), every
 other protocol number times (1 + N(0, TIME_SPREAD)). The nominal protocol is spread 0.
@@ -79,6 +83,7 @@ HS_AFTER = 0.3             # [s]: t_hs is the first right heel strike after this
 P_STEPS = 4
 RUN_AFTER = 13.0           # [s] after t_0, search; --check runs CHECK_AFTER
 CHECK_AFTER = 15.0
+TIEBREAK = 0.05            # --tiebreak: the weight of each tie-breaking term
 PHASE_SPREAD = 0.05        # [cycles], uniform
 TIME_SPREAD = 0.01         # relative, normal, on every other protocol number
 
@@ -177,14 +182,15 @@ def limit_cycle_start(scheme: Scheme, dt: float | None = None,
 
 # -- one run and its score ---------------------------------------------------------------
 
-def run_one(ref: dict, p: dict[str, float], after: float, record_dt: float = 0.02):
+def run_one(ref: dict, p: dict[str, float], after: float, record_dt: float = 0.02,
+            tiebreak: bool = False):
     t0 = t_zero(p, ref)
     r = simulate(ref["eng"], ref["ctl"], t0 + after, state=ref["state"].copy(),
                  schedule=schedule(p, ref), record_dt=record_dt)
-    return r, judge(r, t0, after)
+    return r, judge(r, t0, after, tiebreak)
 
 
-def judge(r, t0: float, after: float) -> dict:
+def judge(r, t0: float, after: float, tiebreak: bool = False) -> dict:
     """The run's score (the module docstring) and its measures."""
     m = stopping.measure(r, t0)
     out = {k: m[k] for k in ("status", "t_end", "steps", "strides", "t_last_step", "t_rest",
@@ -200,6 +206,11 @@ def judge(r, t0: float, after: float) -> dict:
         if m["stands"]:
             score = 2.0 + max(0.0, 1.0 - m["steps"] / 12.0)
             out["standing"] = m.get("standing")
+            out["time_to_rest_s"] = m["time_to_rest_s"]
+            if tiebreak:
+                stance = abs((m.get("standing") or {}).get("stance_m", 1.0))
+                score += TIEBREAK * (max(0.0, 1.0 - m["time_to_rest_s"] / after)
+                                     + max(0.0, 1.0 - stance))
     out["score"] = score
     return out
 
@@ -285,6 +296,9 @@ def main(argv=None) -> int:
     ap.add_argument("--toml", default=None, metavar="SEARCH_JSON",
                     help="write the best protocol of a search.json as OUT/stop.toml")
     ap.add_argument("--note", default="", help="--toml: the comment header")
+    ap.add_argument("--tiebreak", action="store_true",
+                    help="add the tie-breaking terms to standing runs (sooner at rest, feet "
+                         "closer together; the module docstring)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -318,7 +332,7 @@ def main(argv=None) -> int:
         n = sp.n if n is None else n
         rows = []
         for i in range(n):
-            _, j = run_one(ref, sp.apply(i, p), RUN_AFTER)
+            _, j = run_one(ref, sp.apply(i, p), RUN_AFTER, tiebreak=args.tiebreak)
             rows.append(j)
             if i == 0 and j["status"] != "completed" and j["t_end"] - j["t0"] < 2.0:
                 break
@@ -330,6 +344,7 @@ def main(argv=None) -> int:
         save_json(out / "search.json", {
             "seed": args.seed, "spreads": args.spreads, "spread_seed": args.spread_seed,
             "sigma": args.sigma, "popsize": args.popsize, "x0": args.x0,
+            "tiebreak": args.tiebreak,
             "random": args.random, "t_hs": ref["t_hs"], "period": ref["period"],
             "names": NAMES, "lo": LO.tolist(), "hi": HI.tolist(), "history": history,
             "best": {"score": best[0], "protocol": params(best[1])}, "evaluations": evals})

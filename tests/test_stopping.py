@@ -120,3 +120,53 @@ def test_rest_time():
     assert stopping.rest_time(t, np.zeros(10), 0.5) == 0.0
     assert stopping.rest_time(t, np.r_[np.zeros(9), 1.0], 0.5) is None
     assert math.isnan(np.nan) and stopping.rest_time(t, np.r_[np.zeros(9), np.nan], 0.5) is None
+
+
+def test_an_experiment_file_names_its_measure():
+    from taga_mj.errors import ConfigError
+    from taga_mj.studies import experiment as E
+
+    base = {"name": "x", "duration": 5.0}
+    assert E.from_dict(base).measure is None
+    assert E.from_dict({**base, "measure": "stop"}).measure == "stop"
+    assert E.from_dict({**base, "measure": "initiation"}).measure == "initiation"
+    with pytest.raises(ConfigError, match="measure 'walk' is not allowed"):
+        E.from_dict({**base, "measure": "walk"})
+    with pytest.raises(ConfigError, match="measure: expected str"):
+        E.from_dict({**base, "measure": 1.0})
+
+
+def test_the_stop_experiment_is_shipped():
+    from taga_mj.studies import experiment as E
+
+    exp = E.load("stop")
+    assert "stop" in E.shipped() and exp.measure == "stop"
+    assert exp.start == "limit_cycle" and not exp.pushes and exp.perturbed
+
+
+@pytest.mark.slow
+def test_the_stop_protocol_stands_after_one_stride():
+    """taga_mj/config/experiments/stop.toml (found by scripts/stop_search.py; its header
+    gives the commands; its check over 20 spreads in docs/stop-check.json: 20/20 stand on
+    MuJoCo coupled and on the reference engine): from the default's limit cycle to
+    standing in 2 steps, the pelvis at rest from 4.26 s, 15.3 s standing. Golden values
+    of `python -c "from taga_mj.studies import experiment as E, stopping; exp =
+    E.load('stop'); r = E.run(exp); print(stopping.measure(r.perturbed,
+    exp.first_perturbation([], r.baseline)))"` (2026-12-21, MuJoCo coupled)."""
+    from taga_mj.studies import experiment as E
+
+    exp = E.load("stop")
+    r = E.run(exp)
+    t_stop = exp.first_perturbation([], r.baseline)
+    assert t_stop == pytest.approx(0.9174764507856095, abs=1e-12)
+    m = stopping.measure(r.perturbed, t_stop)
+    assert m["stands"] and not m["fell"] and m["t_end"] == pytest.approx(17.0)
+    assert m["steps"] == 2 and m["strides"] == 1.0 and m["step_sides"] == ["l", "r"]
+    assert m["step_times"] == pytest.approx([1.347, 1.70775], abs=1e-6)
+    assert m["t_rest"] == pytest.approx(4.26, abs=0.011)
+    assert m["stood_s"] == pytest.approx(15.29225, abs=1e-6)
+    s = m["standing"]
+    assert s["stance_m"] == pytest.approx(-0.6012, abs=1e-3)
+    assert s["pelvis_height_m"] == pytest.approx(0.9611, abs=1e-3)
+    assert s["cog_x_range_mm"] == pytest.approx(6.04, abs=0.05)
+    assert s["cop_x_range_mm"] == pytest.approx(44.2, abs=0.2)
