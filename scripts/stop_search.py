@@ -233,7 +233,8 @@ class Spreads:
         return out
 
 
-def check(p: dict[str, float], n: int, seed: int, out: Path, mujoco_contact: bool) -> dict:
+def check(p: dict[str, float], n: int, seed: int, out: Path, mujoco_contact: bool,
+          only_coupled: bool = False) -> dict:
     """The protocol ``p`` over ``n`` spreads (seed ``seed``, no nominal among them), and
     nominal, on MuJoCo coupled, the reference engine and (``mujoco_contact``) MuJoCo's own
     contact (native, the "mujoco" configuration), CHECK_AFTER s after t_0 each; on each,
@@ -245,6 +246,8 @@ def check(p: dict[str, float], n: int, seed: int, out: Path, mujoco_contact: boo
               "check_after_s": CHECK_AFTER, "settings": []}
     settings = [("mujoco coupled", Scheme(mode="coupled"), "default"),
                 ("reference", Scheme(engine="reference"), "default")]
+    if only_coupled:
+        settings = settings[:1]
     if mujoco_contact:      # the configuration whose walk MuJoCo's own contact carries
         settings.append(("mujoco contact, config mujoco", Scheme(contact="mujoco"), "mujoco"))
     for name, scheme, config in settings:
@@ -293,6 +296,15 @@ def main(argv=None) -> int:
                          "OUT/stop-check.json")
     ap.add_argument("--mujoco-contact", action="store_true",
                     help="--check: MuJoCo's own contact too")
+    ap.add_argument("--phase-spread", type=float, default=PHASE_SPREAD,
+                    help="half-width of the uniform onset phase spread [cycles]")
+    ap.add_argument("--time-spread", type=float, default=TIME_SPREAD,
+                    help="SD of the relative spread of every other protocol number")
+    ap.add_argument("--only-coupled", action="store_true",
+                    help="--check: MuJoCo coupled only")
+    ap.add_argument("--without", default="", metavar="PARTS",
+                    help="--check: the protocol without these parts (comma-separated: "
+                         "inputs, knee, ankle; an ablation)")
     ap.add_argument("--toml", default=None, metavar="SEARCH_JSON",
                     help="write the best protocol of a search.json as OUT/stop.toml")
     ap.add_argument("--note", default="", help="--toml: the comment header")
@@ -300,6 +312,7 @@ def main(argv=None) -> int:
                     help="add the tie-breaking terms to standing runs (sooner at rest, feet "
                          "closer together; the module docstring)")
     args = ap.parse_args(argv)
+    globals()["PHASE_SPREAD"], globals()["TIME_SPREAD"] = args.phase_spread, args.time_spread
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -308,8 +321,12 @@ def main(argv=None) -> int:
         return d["best"]["protocol"] if "best" in d else d
 
     if args.check:
-        check(protocol_of(args.check), args.spreads, args.spread_seed, out,
-              args.mujoco_contact)
+        p = dict(protocol_of(args.check))
+        for part in filter(None, args.without.split(",")):
+            zero = {"inputs": ("amp_r", "amp_l"), "knee": ("k_knee", "b_knee"),
+                    "ankle": ("k_ankle", "b_ankle")}[part]
+            p.update(dict.fromkeys(zero, 0.0))
+        check(p, args.spreads, args.spread_seed, out, args.mujoco_contact, args.only_coupled)
         return 0
     if args.toml:
         ref = limit_cycle_start(Scheme(mode="coupled"))

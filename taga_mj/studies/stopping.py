@@ -2,7 +2,9 @@
 
 :func:`measure` reads a stop run (a :class:`taga_mj.sim.simulate.SimResult`, e.g. the
 perturbed run of :func:`taga_mj.studies.experiment.run`) from the protocol's start
-``t_stop`` on:
+``t_stop`` on (for an experiment file with ``measure = "stop"``: its first perturbation,
+``exp.first_perturbation([], result.baseline)``, the onset of its u0 course; for
+taga_mj/config/experiments/stop.toml 0.9175 s):
 
 - **steps**: heel strikes of either foot after ``t_stop`` (:func:`taga_mj.analysis.gait.
   foot_events`, timed at the integration step from the latch events) that move that
