@@ -129,8 +129,7 @@ def test_an_experiment_file_names_its_measure():
     base = {"name": "x", "duration": 5.0}
     assert E.from_dict(base).measure is None
     assert E.from_dict({**base, "measure": "stop"}).measure == "stop"
-    assert E.from_dict({**base, "measure": "initiation"}).measure == "initiation"
-    with pytest.raises(ConfigError, match="measure 'walk' is not allowed"):
+    with pytest.raises(ConfigError, match="measure = 'walk'; allowed"):
         E.from_dict({**base, "measure": "walk"})
     with pytest.raises(ConfigError, match="measure: expected str"):
         E.from_dict({**base, "measure": 1.0})

@@ -6,6 +6,9 @@ An experiment file (TOML; shipped examples in ``taga_mj/config/experiments/``)::
     name = "push"
     description = "what it shows"
     config = "default"            # a named configuration or a TOML file
+    # measure = "initiation"      # optional: the measures of a start from standing
+                                  # (studies/initiation.py) or of a stop
+                                  # (studies/stopping.py), added to the summary
     duration = 30.0               # [s] after the start
     [set]                         # --set-style overrides, "group.name" = value
     "oscillator.u0" = 6.0
@@ -14,7 +17,8 @@ An experiment file (TOML; shipped examples in ``taga_mj/config/experiments/``)::
     settle = 20.0                 # first; [set], a sweep's values, the terrain apply after;
     # run = "renders/walk"        # or from = "run": the end state (state.npz) of a run;
                                   # or from = "standing": quiet standing (studies/standing.py)
-                                  # of the configuration with [set], stood `settle` s
+                                  # of the configuration with [set], stood `settle` s;
+    # cog_ahead = 0.0             # with the COG this far [m] ahead of the feet's middle
     [engine]                      # as the walk command's options (the run's Scheme)
     engine = "mujoco"             # mujoco | reference
     mode = "coupled"              # coupled | native (default: native with implicitfast or
@@ -106,6 +110,7 @@ from ..sim.engines.factory import Scheme
 from ..sim.schedule import (ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule,
                             impulse_pulse)
 from ..sim.simulate import concatenate, read_state, settled_state, simulate
+from . import initiation
 from .standing import quiet_standing_state, standing_config, standing_posture
 from .sweep import Sweep
 
@@ -158,6 +163,7 @@ class Experiment:
     start: str = "list_K"
     settle: float = 20.0
     start_run: str | None = None
+    cog_ahead: float = 0.0                      # [m], a standing start's lean
     scheme: Scheme = Scheme()
     pushes: tuple[Push, ...] = ()
     loads: tuple[Load, ...] = ()
@@ -167,7 +173,7 @@ class Experiment:
     changes: tuple[ParameterChange, ...] = ()
     inputs: tuple[PeriodicInput, ...] = ()      # constant: frequency 0, phase pi/2
     sweep: dict[str, Any] | None = None
-    measure: str | None = None                  # one of MEASURES (None: recovery only)
+    measure: str | None = None
 
     def configuration(self, terrain: bool = True) -> Config:
         """The configuration: ``config``, then ``sets``, then (with ``terrain``) the
@@ -180,7 +186,8 @@ class Experiment:
             over = {f"ground.{'terrain' if k == 'kind' else k}": v for k, v in self.terrain.items()}
             cfg = apply_overrides(cfg, over, source=f"experiment {self.name}: [terrain]")
         if self.start == "standing":           # the posture term's set angles: the posture's
-            cfg = standing_config(cfg, standing_posture(cfg)[0], cfg.oscillator.u0)
+            cfg = standing_config(cfg, standing_posture(cfg, self.cog_ahead)[0],
+                                  cfg.oscillator.u0)
         return self.scheme.configure(cfg)
 
     @property
@@ -207,12 +214,13 @@ class Experiment:
 
 # -- reading a file ------------------------------------------------------------------------
 
-_TOP = {"name": str, "description": str, "config": str, "duration": float, "set": dict,
+_TOP = {"name": str, "description": str, "config": str, "duration": float, "measure": str,
+        "set": dict,
         "start": dict, "engine": dict, "push": list, "load": list, "terrain": dict, "u0": dict,
-        "periodic": list, "input": list, "change": list, "sweep": dict, "measure": str}
-#: The values of the top-level ``measure`` key: the study whose measures the summary adds.
-MEASURES = ("initiation", "stop")
-_START = {"from": str, "settle": float, "run": str}
+        "periodic": list, "input": list, "change": list, "sweep": dict}
+_START = {"from": str, "settle": float, "run": str, "cog_ahead": float}
+#: The largest lean of a standing start [m] (|start.cog_ahead|): the feet are 0.2 m long.
+MAX_COG_AHEAD = 0.05
 _CHANGE = {"key": str, "value": float, "t": float}
 _INPUT = {"neurons": list, "amplitude": float, "t_on": float, "t_off": float}
 _PUSH = {"segment": str, "impulse": list, "force": list, "length": float, "torque": float,
@@ -224,6 +232,9 @@ _U0 = {"course": list}
 _PERIODIC = {"neurons": list, "amplitude": float, "period": float, "frequency": float,
              "phase": float, "t_on": float, "t_off": float}
 _STARTS = ("list_K", "limit_cycle", "run", "standing")
+#: The measures an experiment file can ask for (``measure``), by the module that makes
+#: them: a start from quiet standing, a stop from walking.
+MEASURES = ("initiation", "stop")
 
 
 def _choices() -> dict[str, tuple[str, ...]]:
@@ -300,8 +311,8 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
             raise ConfigError(f"{source}: missing key {k!r}")
     duration = _positive(f"{source}: duration", data["duration"])
     if data.get("measure", MEASURES[0]) not in MEASURES:
-        raise ConfigError(f"{source}: measure {data['measure']!r} is not allowed; choose one "
-                          f"of {', '.join(MEASURES)}")
+        raise ConfigError(f"{source}: measure = {data['measure']!r}; allowed: "
+                          f"{', '.join(MEASURES)}")
     start = _check_table("start", data.get("start", {}), _START)
     scheme = Scheme.from_dict(data.get("engine", {}), "engine")
     pushes = []
@@ -387,12 +398,26 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         description=data.get("description", ""), sets=dict(data.get("set", {})),
         start=start.get("from", "list_K"),
         settle=_positive("start.settle", start.get("settle", 20.0)),
-        start_run=_start_run(start),
+        start_run=_start_run(start), cog_ahead=_cog_ahead(start),
         scheme=scheme, pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
         periodic=tuple(periodic), changes=tuple(changes), inputs=tuple(inputs),
         sweep=data.get("sweep"), measure=data.get("measure"))
+    if exp.measure == "initiation" and exp.start != "standing":
+        raise ConfigError(f'{source}: measure = "initiation" needs start.from = "standing"')
     exp.configuration()                         # refuses a bad [set] or [terrain] now
     return exp
+
+
+def _cog_ahead(start: dict) -> float:
+    """``start.cog_ahead``: a standing start's lean [m] (``from = "standing"`` only)."""
+    if "cog_ahead" not in start:
+        return 0.0
+    if start.get("from") != "standing":
+        raise ConfigError('start.cog_ahead: given without from = "standing"')
+    v = float(start["cog_ahead"])
+    if not abs(v) <= MAX_COG_AHEAD:
+        raise ConfigError(f"start.cog_ahead: {v:g} m must be within +-{MAX_COG_AHEAD:g} m")
+    return v
 
 
 def _start_run(start: dict) -> str | None:
@@ -459,7 +484,8 @@ def start_state(exp: Experiment, controller, say=None):
     elif exp.start == "standing":
         if say:
             say(f"standing: the standing start, then {exp.settle:g} s of standing")
-        st = _stood(exp.configuration(terrain=False), exp.settle, exp.scheme).copy()
+        st = _stood(exp.configuration(terrain=False), exp.settle, exp.scheme,
+                    exp.cog_ahead).copy()
     else:
         if say:
             say(f"settling: {exp.settle:g} s from list K to the limit cycle")
@@ -470,18 +496,21 @@ def start_state(exp: Experiment, controller, say=None):
 
 
 @functools.lru_cache(maxsize=8)
-def _stood(cfg: Config, settle: float, scheme: Scheme):
+def _stood(cfg: Config, settle: float, scheme: Scheme, cog_ahead: float = 0.0):
     """The standing start of :func:`start_state` (:func:`taga_mj.studies.standing.
     quiet_standing_state` of ``cfg``), then ``settle`` s of standing without the
-    experiment's schedule; RuntimeError when it falls. Callers copy it."""
-    q, qd = standing_posture(cfg)
+    experiment's schedule; ConfigError (the start the file asks for cannot be made) when
+    it falls. Callers copy it."""
+    q, qd = standing_posture(cfg, cog_ahead)
     eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
     st, _ = quiet_standing_state(cfg, eng, ctl, q, qd)
     res = simulate(eng, ctl, settle, state=st)
     if not res.success:
-        raise RuntimeError(f"the configuration does not stand {settle:g} s from its standing "
-                           f"start: {res.message} (a posture term: posture.k_ankle, "
-                           "taga-mj experiment standing)")
+        raise ConfigError(f'start.from = "standing": the configuration does not stand '
+                          f"{settle:g} s (start.settle) from its standing start ("
+                          f"{', '.join(f'{k} {v}' for k, v in scheme.as_dict().items())}): "
+                          f"{res.message} (give it a posture term, posture.k_ankle; "
+                          "taga-mj experiment standing measures which stand)")
     return res.final
 
 
@@ -646,6 +675,12 @@ def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]
         "stride_length_m": m1.get("stride_length_m"),
         "cycle_periods_after_s": [float(x) for x in after],
     }
+    if exp.measure == "initiation":     # the start from standing (studies/initiation.py)
+        out["initiation"] = initiation.measure(
+            pert, initiation.steady_period(exp.config, exp.scheme, exp.configuration().sim.dt))
+    elif exp.measure == "stop":         # the stop from walking (studies/stopping.py)
+        from . import stopping
+        out["stop"] = stopping.measure(pert, t_from)
     if exp.periodic:        # entrainment: the step cycle locked to the input's period
         T_in = 1.0 / exp.periodic[0].frequency
         out["perturbed"]["input_period_s"] = T_in

@@ -17,8 +17,14 @@ from ...config.load import load_config
 from ...files import writable_dir
 from ..experiment import Experiment, write_run
 from .objectives import distance, human_objective, human_terms, misses, paper_objective
-from .space import changed_values, log_ratios
+from .space import changed_values, coordinates
 from .task import KEPT, TuneTask, finite
+
+
+#: The vertical GRF's peaks a summary reports [BW] (:mod:`taga_mj.analysis.cycles`): the
+#: collision spike in the window after heel strike, then the loading peak, the
+#: mid-stance trough and the push-off peak.
+GRF_PEAKS = ("collision_vertical", "first_peak", "trough", "second_peak")
 
 
 def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
@@ -35,7 +41,7 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
                                                                 rk=None))
     cfg = load_config(str(config))
     diff = changed_values(cfg)
-    x = log_ratios(diff)
+    x = coordinates(diff)
     res = task.walk(cfg)
     exp = Experiment(name=f"tune {Path(str(config)).stem}", duration=task.duration,
                      config=str(config), scheme=task.scheme)
@@ -56,6 +62,7 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
             summary.update(
                 objective_human=human_objective(m, terms, task.duration), terms=terms,
                 grf_source=ga.grf_source,
+                grf_peaks_bw={k: ga.scalars.get(f"grf_{k}_bw") for k in GRF_PEAKS},
                 curves={c.model: {"label": c.label, "rms": c.rms, "r": c.r, "unit": c.unit,
                                   "rms_no_collision": c.rms_no_collision}
                         for c in human_comparison(ga)},
