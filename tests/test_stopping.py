@@ -169,3 +169,15 @@ def test_the_stop_protocol_stands_after_one_stride():
     assert s["pelvis_height_m"] == pytest.approx(0.9611, abs=1e-3)
     assert s["cog_x_range_mm"] == pytest.approx(6.04, abs=0.05)
     assert s["cop_x_range_mm"] == pytest.approx(44.2, abs=0.2)
+
+
+def test_describe_says_it_in_one_line():
+    line = stopping.describe(stopping.measure(fake_run(), 0.5))
+    assert line.startswith("stop: from 0.500 s, 3 steps (1.5 strides), the last at 2.60")
+    assert "at rest (pelvis below 0.02 m/s) from 3.4" in line
+    assert "stands 12.4 s after the last step" in line and "stance +0.15 m" in line
+    assert "\n" not in line
+    fell = stopping.describe(stopping.measure(fake_run(status="fell", t_fall=8.0), 0.5))
+    assert "fell at 8.00 s (fell)" in fell
+    short = stopping.describe(stopping.measure(fake_run(t_end=10.0), 0.5))
+    assert "does not stand 10 s (7.4 s after the last step)" in short

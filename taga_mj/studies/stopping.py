@@ -141,3 +141,25 @@ def measure(result, t_stop: float, *, stand_s: float = STAND_S,
                     out["standing"][f"{name}_x_range_mm"] = 1e3 * float(np.ptp(v))
                     out["standing"][f"{name}_x_sd_mm"] = 1e3 * float(np.std(v))
     return out
+
+
+def describe(m: dict[str, Any]) -> str:
+    """One line of the measures ``m`` (:func:`measure`) for the command line."""
+    line = (f"stop: from {m['t_stop']:.3f} s, {m['steps']} steps ({m['strides']:g} strides), "
+            f"the last at {m['t_last_step']:.3f} s")
+    if m["fell"]:
+        return line + f"; fell at {m['t_end']:.2f} s ({m['status']}), {m['stood_s']:.2f} s after it"
+    line += ("; at rest (pelvis below "
+             f"{m['rest_speed']:g} m/s) from {m['t_rest']:.2f} s" if m["t_rest"] is not None
+             else "; not at rest at the end")
+    line += (f"; stands {m['stood_s']:.1f} s after the last step" if m["stands"] else
+             f"; does not stand {m['stand_s']:g} s ({m['stood_s']:.1f} s after the last step)")
+    s = m.get("standing")
+    if s:
+        line += (f"; stance {s['stance_m']:+.2f} m (right foot minus left), pelvis "
+                 f"{s['pelvis_height_m']:.3f} m high")
+        if "cog_x_range_mm" in s:
+            line += f", COG x range {s['cog_x_range_mm']:.1f} mm"
+        if "cop_x_range_mm" in s:
+            line += f", COP x range {s['cop_x_range_mm']:.1f} mm"
+    return line
