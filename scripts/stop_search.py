@@ -68,7 +68,7 @@ from taga_mj.sim.schedule import ParameterChange, PeriodicInput, Schedule
 from taga_mj.sim.simulate import settled_state, simulate
 from taga_mj.studies import standing as S
 from taga_mj.studies import stopping
-from taga_mj.studies.experiment import right_heel_strikes
+from taga_mj.analysis.gait import right_heel_strikes
 
 NAMES = ("phase", "u_len", "u_end", "t_post", "post_len", "k_ankle", "b_ankle", "a_ankle",
          "k_knee", "b_knee", "knee_angle", "amp_r", "amp_l", "t_in", "len_in")

@@ -585,9 +585,6 @@ def main(run_dir: Path, out_dir: Path, *, fine: bool = True) -> list[Path]:
     its figures to out_dir, and Fig. 17, how it starts (:func:`fig_start`). With
     ``fine`` the GRF comes from cycles re-simulated at the integration step
     (:func:`taga_mj.analysis.resim.fine_cycles`)."""
-    run = load_run(run_dir)
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = fig_start(run, out_dir)
-    ga = analyse(run, fine=fine)
-    return figures(ga, out_dir) + paths
+    ga = analyse(load_run(run_dir), fine=fine)       # a refusal writes nothing
+    paths = figures(ga, out_dir)
+    return paths + fig_start(ga.run, Path(out_dir))
