@@ -67,3 +67,27 @@ def test_stick_figure_segments_meet_at_the_joints(cfg, geom):
     # the HAT's head end is l_H1 + l_H2 above the trunk joint along its axis
     assert np.linalg.norm(seg["hat"][1] - seg["hat"][0]) == pytest.approx(
         cfg.body.l_H1 + cfg.body.l_H2)
+
+
+def test_a_run_with_cycles_but_none_steady_gets_fig17_only(shared_short_run_dir, tmp_path,
+                                                            monkeypatch, capsys):
+    """A start or a stop (issue 19): gait cycles, none after the transient; the cycle
+    figures need a steady cycle, so only Fig. 17 is written, and stderr says why. A run
+    without any cycle is still refused (tests/test_run_files.py)."""
+    from types import SimpleNamespace
+
+    from taga_mj.errors import ConfigError
+
+    def refuse(run, fine=True):
+        raise ConfigError("no complete gait cycle in the run")
+
+    monkeypatch.setattr(F, "analyse", refuse)
+    monkeypatch.setattr(F, "run_events", lambda run: SimpleNamespace(cycles=np.ones((2, 2))))
+    paths = F.main(shared_short_run_dir, tmp_path / "f", fine=False)
+    assert sorted(p.name for p in paths) == ["fig17_steps_and_start.png",
+                                             "fig17_steps_and_start.svg"]
+    assert "Fig. 17 only" in capsys.readouterr().err
+    monkeypatch.setattr(F, "run_events", lambda run: SimpleNamespace(cycles=np.zeros((0, 2))))
+    with pytest.raises(ConfigError):
+        F.main(shared_short_run_dir, tmp_path / "g", fine=False)
+    assert not (tmp_path / "g").exists()

@@ -28,7 +28,10 @@ def test_the_shipped_initiation_is_a_start_from_standing_that_asks_for_its_measu
 
 
 @pytest.mark.parametrize("data, match", [
-    ({"measure": "walking"}, "measure = 'walking'; allowed: initiation, stop"),
+    ({"measure": "walking"}, "measure = 'walking'; allowed: initiation, stop, initiation"),
+    ({"measure": "initiation+stop"}, 'needs start.from = "standing"'),
+    ({"stop_at": 0.5}, "stop_at = 0.5 s needs a measure with a stop"),
+    ({"measure": "stop", "stop_at": 2.0}, "within the duration"),
     ({"measure": "initiation"}, 'needs start.from = "standing"'),
     ({"measure": 3}, "measure"),
     ({"start": {"cog_ahead": 0.01}}, 'start.cog_ahead: given without from = "standing"'),

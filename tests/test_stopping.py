@@ -181,3 +181,21 @@ def test_describe_says_it_in_one_line():
     assert "fell at 8.00 s (fell)" in fell
     short = stopping.describe(stopping.measure(fake_run(t_end=10.0), 0.5))
     assert "does not stand 10 s (7.4 s after the last step)" in short
+
+
+@pytest.mark.slow
+def test_start_walk_stop_starts_walks_stops_and_stands():
+    """`taga-mj experiment start-walk-stop` (taga_mj/config/experiments/start-walk-stop.toml,
+    made by `python scripts/start_walk_stop.py --walk 8 --stand 12`): the shipped initiation
+    and stop protocols in one run. Golden values of `taga-mj experiment start-walk-stop`
+    (2026-12-21, MuJoCo coupled): the steady cycle 2 strides after the first toe-off at
+    1.288 s; the stop from 8.405 s in 2 steps, the last at 9.195 s; 11.2 s standing."""
+    from taga_mj.studies import experiment as E
+
+    s = E.run(E.load("start-walk-stop")).summary
+    i, st = s["initiation"], s["stop"]
+    assert i["reached_cycle"] and i["strides_to_cycle"] == 2
+    assert i["t_first_toe_off"] == pytest.approx(1.28825, abs=1e-3)
+    assert st["stands"] and st["steps"] == 2 and st["strides"] == 1.0
+    assert st["t_last_step"] == pytest.approx(9.195, abs=2e-3)
+    assert st["stood_s"] == pytest.approx(11.2, abs=0.05)

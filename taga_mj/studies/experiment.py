@@ -8,7 +8,10 @@ An experiment file (TOML; shipped examples in ``taga_mj/config/experiments/``)::
     config = "default"            # a named configuration or a TOML file
     # measure = "initiation"      # optional: the measures of a start from standing
                                   # (studies/initiation.py) or of a stop
-                                  # (studies/stopping.py), added to the summary
+                                  # (studies/stopping.py), added to the summary; or
+                                  # "initiation+stop", both, with the stop's protocol
+    # stop_at = 10.0              # starting at stop_at [s] (a stop: its first
+                                  # perturbation by default)
     duration = 30.0               # [s] after the start
     [set]                         # --set-style overrides, "group.name" = value
     "oscillator.u0" = 6.0
@@ -172,6 +175,7 @@ class Experiment:
     inputs: tuple[PeriodicInput, ...] = ()      # constant: frequency 0, phase pi/2
     sweep: dict[str, Any] | None = None
     measure: str | None = None
+    stop_at: float | None = None
 
     def configuration(self, terrain: bool = True) -> Config:
         """The configuration: ``config``, then ``sets``, then (with ``terrain``) the
@@ -213,6 +217,7 @@ class Experiment:
 # -- reading a file ------------------------------------------------------------------------
 
 _TOP = {"name": str, "description": str, "config": str, "duration": float, "measure": str,
+        "stop_at": float,
         "set": dict,
         "start": dict, "engine": dict, "push": list, "load": list, "terrain": dict, "u0": dict,
         "periodic": list, "input": list, "change": list, "sweep": dict}
@@ -232,7 +237,7 @@ _PERIODIC = {"neurons": list, "amplitude": float, "period": float, "frequency": 
 _STARTS = ("list_K", "limit_cycle", "run", "standing")
 #: The measures an experiment file can ask for (``measure``), by the module that makes
 #: them: a start from quiet standing, a stop from walking.
-MEASURES = ("initiation", "stop")
+MEASURES = ("initiation", "stop", "initiation+stop")
 
 
 def _choices() -> dict[str, tuple[str, ...]]:
@@ -399,9 +404,14 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         start_run=_start_run(start), cog_ahead=_cog_ahead(start),
         scheme=scheme, pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
         periodic=tuple(periodic), changes=tuple(changes), inputs=tuple(inputs),
-        sweep=data.get("sweep"), measure=data.get("measure"))
-    if exp.measure == "initiation" and exp.start != "standing":
-        raise ConfigError(f'{source}: measure = "initiation" needs start.from = "standing"')
+        sweep=data.get("sweep"), measure=data.get("measure"),
+        stop_at=None if "stop_at" not in data else float(data["stop_at"]))
+    if exp.measure and "initiation" in exp.measure and exp.start != "standing":
+        raise ConfigError(f'{source}: measure = "{exp.measure}" needs start.from = "standing"')
+    if exp.stop_at is not None and not (exp.measure and "stop" in exp.measure
+                                        and 0.0 <= exp.stop_at < duration):
+        raise ConfigError(f"{source}: stop_at = {exp.stop_at:g} s needs a measure with a stop "
+                          f"and a time within the duration [0, {duration:g}) s")
     exp.configuration()                         # refuses a bad [set] or [terrain] now
     return exp
 
@@ -648,11 +658,12 @@ def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]
         "stride_length_m": m1.get("stride_length_m"),
         "cycle_periods_after_s": [float(x) for x in after],
     }
-    if exp.measure == "initiation":     # the start from standing (studies/initiation.py)
+    if exp.measure in ("initiation", "initiation+stop"):   # studies/initiation.py
         out["initiation"] = initiation.measure(
-            pert, initiation.steady_period(exp.config, exp.scheme, exp.configuration().sim.dt))
-    elif exp.measure == "stop":         # the stop from walking (studies/stopping.py)
-        out["stop"] = stopping.measure(pert, t_from)
+            pert, initiation.steady_period(exp.config, exp.scheme, exp.configuration().sim.dt),
+            until=math.inf if exp.stop_at is None else exp.stop_at)
+    if exp.measure in ("stop", "initiation+stop"):         # studies/stopping.py
+        out["stop"] = stopping.measure(pert, t_from if exp.stop_at is None else exp.stop_at)
     if exp.periodic:        # entrainment: the step cycle locked to the input's period
         T_in = 1.0 / exp.periodic[0].frequency
         out["perturbed"]["input_period_s"] = T_in

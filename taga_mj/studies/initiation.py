@@ -133,14 +133,16 @@ def steady_period(config: str, scheme: Scheme, dt: float | None = None,
     return float(np.mean(np.diff(right_heel_strikes(r))[-5:]))
 
 
-def strides_to_cycle(r, t0: float, ref: float, tol: float = TOLERANCE
-                     ) -> tuple[int | None, float | None]:
+def strides_to_cycle(r, t0: float, ref: float, tol: float = TOLERANCE,
+                     until: float = math.inf) -> tuple[int | None, float | None]:
     """Right-heel-strike strides from the first one at or after ``t0`` until the cycle
-    periods are within ``tol`` of ``ref`` to the end, and the time from ``t0`` to the
-    start of that stride; (None, None) if never or ``r`` fell."""
+    periods are within ``tol`` of ``ref`` to the end (or to ``until``, a stop's onset),
+    and the time from ``t0`` to the start of that stride; (None, None) if never or ``r``
+    fell."""
     if not r.success or not math.isfinite(t0):
         return None, None
     s = right_heel_strikes(r)
+    s = s[s <= until]
     periods = np.diff(s)
     k = recovery(s[:-1], periods, t0, ref, tol) if len(periods) else None
     if k is None:
@@ -169,13 +171,13 @@ def describe(m: dict[str, Any]) -> str:
     return line
 
 
-def measure(r, ref: float) -> dict[str, Any]:
+def measure(r, ref: float, until: float = math.inf) -> dict[str, Any]:
     """The initiation measures of the run ``r`` (the module docstring) against the steady
-    period ``ref`` [s]."""
+    period ``ref`` [s], its cycles counted up to ``until`` [s] (a stop's onset)."""
     t0 = first_toe_off(r)
     out: dict[str, Any] = {"status": r.status, "t_fall": r.t_fall, "steady_period_s": ref,
                            "t_first_toe_off": t0 if math.isfinite(t0) else None}
-    k, t_k = strides_to_cycle(r, t0, ref)
+    k, t_k = strides_to_cycle(r, t0, ref, until=until)
     out.update(strides_to_cycle=k, t_cycle_from_toe_off=t_k, reached_cycle=k is not None)
     if math.isfinite(t0):
         out["steps"] = steps(r, t0)
