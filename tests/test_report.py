@@ -155,3 +155,14 @@ def test_gait_events_csv_lists_every_strike_and_toe_off(written, run_dir):
     assert t == sorted(t)
     first_steady = ev.steady_cycles[0, 0]
     assert all((r["steady"] == "1") == (float(r["time_s"]) >= first_steady) for r in rows)
+
+
+def test_a_configuration_with_terms_not_in_taga_says_so():
+    """human-extended's report opens with the terms the paper does not have (issue 21);
+    the paper's model (every shipped configuration but human-extended) names none."""
+    from taga_mj.config.load import load_config
+    from taga_mj.media.report import added_terms
+    assert added_terms(load_config("default")) == [] == added_terms(load_config("paper"))
+    added = added_terms(load_config("human-extended"))
+    assert any(a.startswith("extensions.k_stance_knee = ") for a in added)
+    assert len(added) == 7 and not any(a.startswith("posture.") for a in added)

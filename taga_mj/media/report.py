@@ -203,6 +203,20 @@ def _figure_key(p: Path) -> str:
     return p.name.split("_")[0]
 
 
+#: The terms of groups that are not in Taga (1995) (issues 19 and 21), named for the report.
+NOT_IN_TAGA = {
+    "extensions": ("k_swing_ankle", "b_swing_ankle", "k_swing_hip", "b_swing_hip",
+                   "k_stance_knee", "b_stance_knee", "heel_pad_depth"),
+    "posture": ("k_knee", "b_knee", "k_ankle", "b_ankle"),
+}
+
+
+def added_terms(cfg) -> list[str]:
+    """``group.name = value`` of every term on in ``cfg`` that is not in Taga (1995)."""
+    return [f"{g}.{k} = {getattr(getattr(cfg, g), k):g}" for g, ks in NOT_IN_TAGA.items()
+            for k in ks if getattr(getattr(cfg, g), k) != 0.0]
+
+
 def build(ga: GaitAnalysis, fig_paths: list[Path], run_dir: Path) -> tuple[str, str]:
     """(markdown, html) of the report."""
     cl = C.claims(ga)
@@ -217,6 +231,11 @@ def build(ga: GaitAnalysis, fig_paths: list[Path], run_dir: Path) -> tuple[str, 
                f"the human range; curve correlations r = "
                + ", ".join(f"{c.label.split(' (')[0]} {c.r:.2f}" for c in curves[:8])
                + f". {n_hold} of {len(cl)} claims of the paper hold as measured.")
+    added = added_terms(ga.run.cfg)
+    if added:       # a run that is not the paper's model says so first
+        summary = (f"NOT THE MODEL OF TAGA (1995): this configuration switches on terms that "
+                   f"the paper does not have ({', '.join(added)}; taga_mj/config/params.py: "
+                   f"ExtensionParams, PostureParams). " + summary)
     sections: list[tuple[str, str | Table | list]] = [
         ("Summary", summary),
         ("Gait metrics", metrics_table(ga)),
