@@ -82,12 +82,14 @@ def test_a_run_with_cycles_but_none_steady_gets_fig17_only(shared_short_run_dir,
         raise ConfigError("no complete gait cycle in the run")
 
     monkeypatch.setattr(F, "analyse", refuse)
-    monkeypatch.setattr(F, "run_events", lambda run: SimpleNamespace(cycles=np.ones((2, 2))))
+    monkeypatch.setattr(F, "run_events", lambda run: SimpleNamespace(
+        cycles=np.ones((2, 2)), steady_cycles=np.zeros((0, 2))))
     paths = F.main(shared_short_run_dir, tmp_path / "f", fine=False)
     assert sorted(p.name for p in paths) == ["fig17_steps_and_start.png",
                                              "fig17_steps_and_start.svg"]
     assert "Fig. 17 only" in capsys.readouterr().err
-    monkeypatch.setattr(F, "run_events", lambda run: SimpleNamespace(cycles=np.zeros((0, 2))))
+    monkeypatch.setattr(F, "run_events", lambda run: SimpleNamespace(
+        cycles=np.zeros((0, 2)), steady_cycles=np.zeros((0, 2))))
     with pytest.raises(ConfigError):
         F.main(shared_short_run_dir, tmp_path / "g", fine=False)
     assert not (tmp_path / "g").exists()

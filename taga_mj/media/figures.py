@@ -24,7 +24,6 @@ from ..analysis.cycles import COLLISION_WINDOW_PCT, Profile, pearson_r, profile,
 from ..analysis.gait import TRANSIENT_S, current_global_state
 from ..analysis.gait_analysis import GaitAnalysis, analyse, oscillator_state
 from ..analysis.run import load_run
-from ..errors import ConfigError
 from ..files import write_bytes
 from ..model.body import segments as B
 from ..model.neural.motor import MUSCLES
@@ -588,16 +587,14 @@ def main(run_dir: Path, out_dir: Path, *, fine: bool = True) -> list[Path]:
     ``fine`` the GRF comes from cycles re-simulated at the integration step
     (:func:`taga_mj.analysis.resim.fine_cycles`)."""
     run = load_run(run_dir)
-    try:
-        ga = analyse(run, fine=fine)                 # a refusal writes nothing
-    except ConfigError:
-        if not len(run_events(run).cycles):
-            raise
+    ev = run_events(run)
+    if len(ev.cycles) and not len(ev.steady_cycles):
         # cycles, none of them steady: a start or a stop (issue 19), where the cycle
         # figures mean nothing and Fig. 17 is the figure
         print(f"figures: {run_dir}: no steady gait cycle (none starts after "
               f"{TRANSIENT_S:g} s); Fig. 17 only", file=sys.stderr)
         Path(out_dir).mkdir(parents=True, exist_ok=True)
         return fig_start(run, Path(out_dir))
+    ga = analyse(run, fine=fine)                     # a refusal writes nothing
     paths = figures(ga, out_dir)
     return paths + fig_start(ga.run, Path(out_dir))
