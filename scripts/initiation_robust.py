@@ -45,13 +45,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import sys
 import time
 from pathlib import Path
 
-import cma
 import numpy as np
 
 from taga_mj.config.load import load_config
@@ -60,6 +58,7 @@ from taga_mj.model.neural.controller import NeuralController
 from taga_mj.sim.engines.factory import Scheme
 from taga_mj.sim.schedule import ParameterChange, PeriodicInput, Schedule
 from taga_mj.sim.simulate import simulate
+from taga_mj.studies import protocols as P
 from taga_mj.studies import standing as S
 from taga_mj.analysis.gait import recovery, right_heel_strikes
 from taga_mj.studies.initiation import apa, first_toe_off, step_strikes, steps
@@ -91,8 +90,12 @@ K_SCALE = 15.0
 
 # -- the protocol ---------------------------------------------------------------------
 
+#: The protocol's box (HI is widened in place by --wide).
+BOX = P.Box(NAMES, LO, HI)
+
+
 def params(x: np.ndarray) -> dict[str, float]:
-    return dict(zip(NAMES, (LO + np.clip(x, 0, 1) * (HI - LO)).tolist()))
+    return BOX.params(x)
 
 
 def events(p: dict[str, float], a0: float) -> tuple[list, list, list]:
@@ -285,23 +288,7 @@ def check(p: dict[str, float], n: int, seed: int, out: Path,
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=1, help="CMA-ES seed")
-    ap.add_argument("--generations", type=int, default=10)
-    ap.add_argument("--popsize", type=int, default=8)
-    ap.add_argument("--sigma", type=float, default=0.2)
-    ap.add_argument("--spreads", type=int, default=5, help="spreads per candidate (N)")
-    ap.add_argument("--spread-seed", type=int, default=2026)
-    ap.add_argument("--x0", default=None, help="JSON dict of protocol numbers to start at")
-    ap.add_argument("--random", type=int, default=0,
-                    help="first score this many uniform random protocols (nominal only) "
-                         "and start CMA-ES from the best")
-    ap.add_argument("--budget-min", type=float, default=math.inf,
-                    help="stop after this many minutes (wall)")
-    ap.add_argument("--out", default="renders/init-robust", metavar="DIR")
-    ap.add_argument("--check", default=None, metavar="SEARCH_JSON",
-                    help="check the best protocol of a search.json (or a JSON dict of its "
-                         "numbers) over --spreads spreads of --spread-seed; writes "
-                         "OUT/check.json")
+    P.add_arguments(ap, sigma=0.2, spreads=5, out="renders/init-robust", check_file="check.json")
     ap.add_argument("--settings", default="coupled,reference,fine",
                     help=f"--check's settings, comma-separated, of {', '.join(SETTINGS)}")
     ap.add_argument("--wide", action="store_true",
@@ -318,11 +305,9 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.check:
-        d = json.loads(Path(args.check).read_text())
-        check(d["best"]["protocol"] if "best" in d else d, args.spreads, args.spread_seed, out,
+        check(P.protocol_of(args.check), args.spreads, args.spread_seed, out,
               tuple(args.settings.split(",")))
         return 0
-    t_start = time.time()
     scheme = Scheme(mode="coupled")
     ref = steady_period(scheme)
     print(f"default's steady period on MuJoCo coupled: {ref:.5f} s", flush=True)
@@ -347,52 +332,27 @@ def main(argv=None) -> int:
         evals.append({"protocol": p, "score": f, "runs": rows})
         return f
 
-    rng = np.random.default_rng(args.seed)
-    x0 = np.full(len(NAMES), 0.5)
-    if args.x0:
-        d = json.loads(Path(args.x0).read_text()) if Path(args.x0).is_file() else json.loads(args.x0)
-        x0 = (np.array([d[k] for k in NAMES]) - LO) / (HI - LO)
-    if args.random:
-        best_r = (-1.0, x0)
-        for k in range(args.random):
-            x = rng.uniform(0, 1, len(NAMES))
-            f = score(x, n=1)
-            if f > best_r[0]:
-                best_r = (f, x)
-            print(f"random {k}: {f:.3f} ({evals[-1]['runs'][0]['status']} "
-                  f"{evals[-1]['runs'][0]['t_end']:.2f} s) best {best_r[0]:.3f}", flush=True)
-        x0 = best_r[1]
-    es = cma.CMAEvolutionStrategy(x0, args.sigma, {"bounds": [0, 1], "popsize": args.popsize,
-                                                   "seed": args.seed, "verbose": -9})
-    history, best = [], (-math.inf, x0)
-    for g in range(args.generations):
-        if (time.time() - t_start) / 60 > args.budget_min:
-            print("budget spent", flush=True)
-            break
-        xs = es.ask()
-        fs = [score(x) for x in xs]
-        es.tell(xs, [-f for f in fs])
-        i = int(np.argmax(fs))
-        if fs[i] > best[0]:
-            best = (fs[i], xs[i])
-        history.append({"generation": g, "best_score": fs[i], "mean_score": float(np.mean(fs)),
-                        "protocol": params(xs[i])})
-        print(f"generation {g}: best {fs[i]:.3f} mean {np.mean(fs):.3f} (overall "
-              f"{best[0]:.3f}) [{(time.time() - t_start) / 60:.1f} min]", flush=True)
+    def on_random(k, f, best):
+        j = evals[-1]["runs"][0]
+        print(f"random {k}: {f:.3f} ({j['status']} {j['t_end']:.2f} s) best {best:.3f}",
+              flush=True)
+
+    def dump(best, history):
         save_json(out / "search.json", {"seed": args.seed, "spreads": args.spreads,
                                         "spread_seed": args.spread_seed, "ref_period": ref,
                                         "names": NAMES, "lo": LO.tolist(), "hi": HI.tolist(),
                                         "history": history,
                                         "best": {"score": best[0], "protocol": params(best[1])},
                                         "evaluations": evals})
+
+    x0 = BOX.x_of(P.protocol_of(args.x0)) if args.x0 else np.full(len(NAMES), 0.5)
+    best, history = P.search(score, BOX, x0, seed=args.seed, sigma=args.sigma,
+                             popsize=args.popsize, generations=args.generations,
+                             random=args.random, budget_min=args.budget_min,
+                             on_random=on_random, on_generation=dump)
     p = params(best[1])
     write_text(out / "best.toml", experiment_toml(p, starts[0][3], "initiation-robust-found"))
-    save_json(out / "search.json", {"seed": args.seed, "spreads": args.spreads,
-                                    "spread_seed": args.spread_seed, "ref_period": ref,
-                                    "names": NAMES, "lo": LO.tolist(), "hi": HI.tolist(),
-                                    "history": history,
-                                    "best": {"score": best[0], "protocol": p},
-                                    "evaluations": evals})
+    dump(best, history)
     print(f"best score {best[0]:.3f}: {p}; wrote {out / 'search.json'}, {out / 'best.toml'}")
     return 0
 

@@ -51,13 +51,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import sys
 import time
 from pathlib import Path
 
-import cma
 import numpy as np
 
 from taga_mj.config.load import load_config
@@ -67,6 +65,7 @@ from taga_mj.sim.engines.factory import Scheme
 from taga_mj.sim.schedule import ParameterChange, PeriodicInput, Schedule
 from taga_mj.sim.simulate import settled_state, simulate
 from taga_mj.studies import standing as S
+from taga_mj.studies import protocols as P
 from taga_mj.studies import stopping
 from taga_mj.analysis.gait import right_heel_strikes
 
@@ -90,8 +89,12 @@ TIME_SPREAD = 0.01         # relative, normal, on every other protocol number
 
 # -- the protocol ---------------------------------------------------------------------
 
+#: The protocol's box.
+BOX = P.Box(NAMES, LO, HI)
+
+
 def params(x: np.ndarray) -> dict[str, float]:
-    return dict(zip(NAMES, (LO + np.clip(x, 0, 1) * (HI - LO)).tolist()))
+    return BOX.params(x)
 
 
 def stand_ankle_angle() -> float:
@@ -277,23 +280,8 @@ def check(p: dict[str, float], n: int, seed: int, out: Path, mujoco_contact: boo
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=1, help="CMA-ES seed")
-    ap.add_argument("--generations", type=int, default=10)
-    ap.add_argument("--popsize", type=int, default=8)
-    ap.add_argument("--sigma", type=float, default=0.25)
-    ap.add_argument("--spreads", type=int, default=4, help="spreads per candidate (N)")
-    ap.add_argument("--spread-seed", type=int, default=2026)
-    ap.add_argument("--x0", default=None, help="JSON dict of protocol numbers to start at")
-    ap.add_argument("--random", type=int, default=0,
-                    help="first score this many uniform random protocols (nominal only) "
-                         "and start CMA-ES from the best")
-    ap.add_argument("--budget-min", type=float, default=math.inf,
-                    help="stop after this many minutes (wall)")
-    ap.add_argument("--out", default="renders/stop-search", metavar="DIR")
-    ap.add_argument("--check", default=None, metavar="SEARCH_JSON",
-                    help="check the best protocol of a search.json (or a JSON dict of its "
-                         "numbers) over --spreads spreads of --spread-seed; writes "
-                         "OUT/stop-check.json")
+    P.add_arguments(ap, sigma=0.25, spreads=4, out="renders/stop-search",
+                    check_file="stop-check.json")
     ap.add_argument("--mujoco-contact", action="store_true",
                     help="--check: MuJoCo's own contact too")
     ap.add_argument("--phase-spread", type=float, default=PHASE_SPREAD,
@@ -316,12 +304,8 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    def protocol_of(path):
-        d = json.loads(Path(path).read_text()) if Path(path).is_file() else json.loads(path)
-        return d["best"]["protocol"] if "best" in d else d
-
     if args.check:
-        p = dict(protocol_of(args.check))
+        p = dict(P.protocol_of(args.check))
         for part in filter(None, args.without.split(",")):
             zero = {"inputs": ("amp_r", "amp_l"), "knee": ("k_knee", "b_knee"),
                     "ankle": ("k_ankle", "b_ankle")}[part]
@@ -330,11 +314,10 @@ def main(argv=None) -> int:
         return 0
     if args.toml:
         ref = limit_cycle_start(Scheme(mode="coupled"))
-        write_text(out / "stop.toml", experiment_toml(protocol_of(args.toml), ref,
+        write_text(out / "stop.toml", experiment_toml(P.protocol_of(args.toml), ref,
                                                       note=args.note))
         print(f"wrote {out / 'stop.toml'}")
         return 0
-    t_start = time.time()
     scheme = Scheme(mode="coupled")
     ref = limit_cycle_start(scheme)
     print(f"limit cycle on MuJoCo coupled: t_hs {ref['t_hs']:.4f} s, period "
@@ -366,40 +349,16 @@ def main(argv=None) -> int:
             "names": NAMES, "lo": LO.tolist(), "hi": HI.tolist(), "history": history,
             "best": {"score": best[0], "protocol": params(best[1])}, "evaluations": evals})
 
-    rng = np.random.default_rng(args.seed)
-    x0 = np.full(len(NAMES), 0.5)
-    if args.x0:
-        d = protocol_of(args.x0)
-        x0 = (np.array([d[k] for k in NAMES]) - LO) / (HI - LO)
-    history, best = [], (-math.inf, x0)
-    if args.random:
-        best_r = (-1.0, x0)
-        for k in range(args.random):
-            x = rng.uniform(0, 1, len(NAMES))
-            f = score(x, n=1)
-            if f > best_r[0]:
-                best_r = (f, x)
-            j = evals[-1]["runs"][0]
-            print(f"random {k}: {f:.3f} ({j['status']} {j['t_end']:.2f} s, steps "
-                  f"{j['steps']}) best {best_r[0]:.3f}", flush=True)
-        x0 = best_r[1]
-    es = cma.CMAEvolutionStrategy(x0, args.sigma, {"bounds": [0, 1], "popsize": args.popsize,
-                                                   "seed": args.seed, "verbose": -9})
-    for g in range(args.generations):
-        if (time.time() - t_start) / 60 > args.budget_min:
-            print("budget spent", flush=True)
-            break
-        xs = es.ask()
-        fs = [score(x) for x in xs]
-        es.tell(xs, [-f for f in fs])
-        i = int(np.argmax(fs))
-        if fs[i] > best[0]:
-            best = (fs[i], xs[i])
-        history.append({"generation": g, "best_score": fs[i], "mean_score": float(np.mean(fs)),
-                        "protocol": params(xs[i])})
-        print(f"generation {g}: best {fs[i]:.3f} mean {np.mean(fs):.3f} (overall "
-              f"{best[0]:.3f}) [{(time.time() - t_start) / 60:.1f} min]", flush=True)
-        dump(best, history)
+    def on_random(k, f, best):
+        j = evals[-1]["runs"][0]
+        print(f"random {k}: {f:.3f} ({j['status']} {j['t_end']:.2f} s, steps "
+              f"{j['steps']}) best {best:.3f}", flush=True)
+
+    x0 = BOX.x_of(P.protocol_of(args.x0)) if args.x0 else np.full(len(NAMES), 0.5)
+    best, history = P.search(score, BOX, x0, seed=args.seed, sigma=args.sigma,
+                             popsize=args.popsize, generations=args.generations,
+                             random=args.random, budget_min=args.budget_min,
+                             on_random=on_random, on_generation=dump)
     dump(best, history)
     print(f"best score {best[0]:.3f}: {params(best[1])}; wrote {out / 'search.json'}")
     return 0

@@ -30,7 +30,7 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
       studies/                         5 many runs: experiments, sweeps, searches
         experiment.py  sweep.py  pool.py  progress.py  common.py  robustness.py  pushmap.py
         curves.py  convergence.py  readings.py  transcriptions.py  scorecard.py  standing.py
-        initiation.py  stopping.py
+        initiation.py  stopping.py  protocols.py
         tune/                            the CMA-ES search
           space.py  objectives.py  task.py  checkpoint.py  search.py  outputs.py
           summary.py  command.py  __main__.py
