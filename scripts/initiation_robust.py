@@ -291,6 +291,10 @@ def main(argv=None) -> int:
     P.add_arguments(ap, sigma=0.2, spreads=5, out="renders/init-robust", check_file="check.json")
     ap.add_argument("--settings", default="coupled,reference,fine",
                     help=f"--check's settings, comma-separated, of {', '.join(SETTINGS)}")
+    ap.add_argument("--setting", default="coupled", choices=tuple(SETTINGS),
+                    help="the search's scheme, configuration and standing lean (SETTINGS)")
+    ap.add_argument("--resample", action="store_true",
+                    help="new spreads each generation (seeded), instead of fixed ones")
     ap.add_argument("--wide", action="store_true",
                     help="wider bounds: u_peak to 12, u_dec to 6 s, inputs to 8, rel_len to 2 s")
     ap.add_argument("--cog-spread", type=float, default=COG_SPREAD,
@@ -308,18 +312,31 @@ def main(argv=None) -> int:
         check(P.protocol_of(args.check), args.spreads, args.spread_seed, out,
               tuple(args.settings.split(",")))
         return 0
-    scheme = Scheme(mode="coupled")
-    ref = steady_period(scheme)
-    print(f"default's steady period on MuJoCo coupled: {ref:.5f} s", flush=True)
+    label, scheme, dt, config, cog0 = SETTINGS[args.setting]
+    ref = steady_period(scheme, dt, config)
+    print(f"{config}'s steady period on {label}: {ref:.5f} s", flush=True)
     sp = Spreads(args.spreads, args.spread_seed)
-    starts = [standing_start(scheme, c) for c in sp.cog]
+    starts = [standing_start(scheme, cog0 + c, dt, config=config) for c in sp.cog]
     print(f"{sp.n} standing starts (cog_ahead mm: "
-          f"{', '.join(f'{1e3 * c:+.2f}' for c in sp.cog)})", flush=True)
+          f"{', '.join(f'{1e3 * (cog0 + c):+.2f}' for c in sp.cog)})", flush=True)
     evals: list[dict] = []
+    drawn = {"generation": 0}
+
+    def redraw(n_done: int) -> None:
+        """--resample: new spreads (no nominal) for each generation, seeded by the spread
+        seed and the generation, so that no fixed set of spreads is fitted."""
+        nonlocal sp, starts
+        g = max(0, n_done - args.random) // args.popsize
+        if g != drawn["generation"]:
+            drawn["generation"] = g
+            sp = Spreads(args.spreads, args.spread_seed + 1000 * g, nominal=False)
+            starts = [standing_start(scheme, cog0 + c, dt, config=config) for c in sp.cog]
 
     def score(x, n=None):
         """Mean spread score; a protocol whose nominal run falls within 3 s is not spread
         (every spread is counted at the nominal's score: it saves 4 runs of a loser)."""
+        if args.resample and n is None:
+            redraw(len(evals))
         p = params(x)
         n = sp.n if n is None else n
         rows = []

@@ -12,7 +12,9 @@ random numbers) of a per-run score, stated in each script's docstring. :func:`se
 2. runs CMA-ES (``popsize``, ``sigma`` in unit-cube units) for ``generations`` whole
    generations, or until ``budget_min`` minutes of wall time are spent;
 3. after every generation calls ``on_generation(best, history)`` (the script saves its
-   search.json there); returns (best score, best x) and the per-generation history.
+   search.json there); returns (best score, best x) and the per-generation history (each
+   generation's best protocol and score, and CMA-ES's mean, ``mean_protocol``: with
+   spreads drawn anew each generation the best is a lucky draw, the mean the estimate).
 
 The same seed, x0 and budget give the same search (one process; only ``budget_min`` reads
 the clock). :func:`add_arguments` gives both scripts the same options for it.
@@ -114,7 +116,8 @@ def search(score: Callable[..., float], box: Box, x0: np.ndarray, *, seed: int,
         if fs[i] > best[0]:
             best = (fs[i], xs[i])
         history.append({"generation": g, "best_score": fs[i], "mean_score": float(np.mean(fs)),
-                        "protocol": box.params(xs[i])})
+                        "protocol": box.params(xs[i]),
+                        "mean_protocol": box.params(np.asarray(es.result.xfavorite))})
         print(f"generation {g}: best {fs[i]:.3f} mean {np.mean(fs):.3f} (overall "
               f"{best[0]:.3f}) [{(time.time() - t_start) / 60:.1f} min]", flush=True)
         if on_generation:
