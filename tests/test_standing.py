@@ -100,3 +100,19 @@ def test_the_shipped_initiation_reaches_the_default_cycle_in_two_strides():
     assert [st["speed_mps"] for st in m["steps"]] == pytest.approx(
         [0.2638, 0.6269, 0.7856, 0.9420, 0.9686], abs=5e-3)
     assert m["apa"]["cop_back_mm"] == pytest.approx(34.66, abs=0.5)
+
+
+@pytest.mark.slow
+def test_the_initiation_on_mujoco_s_own_contact_reaches_its_cycle():
+    """`taga-mj experiment initiation-mujoco` (found by scripts/initiation_robust.py
+    --setting mujoco-contact ..., its header; 16 of 20 spreads reach the cycle,
+    docs/initiation-mujoco-check.json): golden values of `taga-mj experiment
+    initiation-mujoco` (2026-12-21): first toe-off 1.134 s, the mujoco configuration's
+    cycle (1.1183 s) 5 strides after it, the COP 91.8 mm back before the toe-off."""
+    from taga_mj.studies import experiment as E
+
+    m = E.run(E.load("initiation-mujoco")).summary["initiation"]
+    assert m["reached_cycle"] and m["strides_to_cycle"] == 5
+    assert m["steady_period_s"] == pytest.approx(1.1183, abs=1e-4)
+    assert m["t_first_toe_off"] == pytest.approx(1.134, abs=1e-3)
+    assert m["apa"]["cop_back_mm"] == pytest.approx(91.8, abs=0.5)
