@@ -61,13 +61,8 @@ from taga_mj.sim.simulate import simulate
 from taga_mj.studies import protocols as P
 from taga_mj.studies import standing as S
 from taga_mj.analysis.gait import recovery, right_heel_strikes
-from taga_mj.studies.initiation import apa, first_toe_off, step_strikes, steps
+from taga_mj.studies.initiation import apa, first_toe_off, steady_period, step_strikes, steps
 
-
-def steady_period(scheme: Scheme, dt: float | None = None, config: str = "default") -> float:
-    """The steady cycle period of ``config`` on ``scheme`` (studies/initiation.py)."""
-    from taga_mj.studies.initiation import steady_period as period
-    return period(config, scheme, dt)
 
 NAMES = ("lean", "t_lean", "lean_len", "k_frac", "t_u", "u_len", "u_peak", "u_dec",
          "t_rel", "rel_len", "amp1", "amp2", "amp3", "t_in", "len_in")
@@ -238,6 +233,8 @@ SETTINGS = {
     "fine": ("mujoco coupled dt 0.125 ms", Scheme(mode="coupled"), 1.25e-4, "default", 0.0),
     "mujoco-contact": ("mujoco contact (config mujoco, cog_ahead -20 mm)",
                        Scheme(contact="mujoco"), None, "mujoco", -0.02),
+    "mujoco-contact-fine": ("mujoco contact (config mujoco, cog_ahead -20 mm), dt 0.125 ms",
+                            Scheme(contact="mujoco"), 1.25e-4, "mujoco", -0.02),
 }
 
 
@@ -253,7 +250,7 @@ def check(p: dict[str, float], n: int, seed: int, out: Path,
               "settings": []}
     for name, scheme, dt, config, cog0 in (SETTINGS[s] for s in settings):
         t0 = time.time()
-        ref = steady_period(scheme, dt, config)
+        ref = steady_period(config, scheme, dt)
         nom_start = standing_start(scheme, cog0, dt, config=config)
         r, j = run_one(nom_start, p, CHECK_DURATION, ref)
         nominal = dict(j)
@@ -313,7 +310,7 @@ def main(argv=None) -> int:
               tuple(args.settings.split(",")))
         return 0
     label, scheme, dt, config, cog0 = SETTINGS[args.setting]
-    ref = steady_period(scheme, dt, config)
+    ref = steady_period(config, scheme, dt)
     print(f"{config}'s steady period on {label}: {ref:.5f} s", flush=True)
     sp = Spreads(args.spreads, args.spread_seed)
     starts = [standing_start(scheme, cog0 + c, dt, config=config) for c in sp.cog]

@@ -108,7 +108,9 @@ def test_the_initiation_on_mujoco_s_own_contact_reaches_its_cycle():
     --setting mujoco-contact ..., its header; 16 of 20 spreads reach the cycle,
     docs/initiation-mujoco-check.json): golden values of `taga-mj experiment
     initiation-mujoco` (2026-12-21): first toe-off 1.134 s, the mujoco configuration's
-    cycle (1.1183 s) 5 strides after it, the COP 91.8 mm back before the toe-off."""
+    cycle (1.1183 s) 5 strides after it, the COP 91.8 mm back before the toe-off. At
+    0.25 ms only: at 0.125 ms the same file falls at 5.30 s (its header), so this golden
+    holds the step's result, not the model's."""
     from taga_mj.studies import experiment as E
 
     m = E.run(E.load("initiation-mujoco")).summary["initiation"]

@@ -383,12 +383,21 @@ def run_metrics(res, *, transient: float = TRANSIENT_S, track=None) -> dict:
 RECOVERY_TOL = 0.01
 
 
-def right_heel_strikes(res) -> np.ndarray:
-    """Times of the right heel strikes of a run, at the integration step (from its
-    contact events; :func:`taga_mj.analysis.gait.foot_events`)."""
-    t = np.arange(int(round(res.t[-1] / res.dt)) + 1) * res.dt + res.t[0]
+def step_foot_events(res) -> dict[str, FootEvents]:
+    """Each foot's :func:`foot_events` of a run (a simulate() result, or what
+    ``studies.initiation.as_result`` reads of a run folder), timed at the integration
+    step ``res.dt`` over the record's span from its contact events: the one grid of the
+    experiments' strikes, toe-offs and steps."""
+    n = int(round((res.t[-1] - res.t[0]) / res.dt)) + 1
+    t = np.arange(n) * res.dt + res.t[0]
     loaded = loaded_from_events(res.contact_initial, res.contact_events, t)
-    return foot_events(t, loaded, "r").strike_t
+    return {s: foot_events(t, loaded, s) for s in SIDES}
+
+
+def right_heel_strikes(res) -> np.ndarray:
+    """Times of the right heel strikes of a run, at the integration step
+    (:func:`step_foot_events`)."""
+    return step_foot_events(res)["r"].strike_t
 
 
 def recovery(periods_t: np.ndarray, periods: np.ndarray, t0: float, ref: float,

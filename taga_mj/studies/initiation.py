@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.gait import foot_events, loaded_from_events, recovery, right_heel_strikes
+from ..analysis.gait import recovery, right_heel_strikes, step_foot_events
 from ..config.load import load_config
 from ..model.body import segments as B
 from ..model.neural.controller import NeuralController
@@ -59,33 +59,21 @@ def as_result(run):
                            contact_events=a["contact_events"])
 
 
-def _samples(r) -> np.ndarray:
-    """The times of every loop step of ``r`` (the contact events' grid)."""
-    return np.arange(int(round((r.t[-1] - r.t[0]) / r.dt)) + 1) * r.dt + r.t[0]
-
-
-def _strikes(r, t: np.ndarray, loaded: np.ndarray) -> list[tuple[float, str]]:
-    return sorted((float(x), side) for side in ("r", "l")
-                  for x in foot_events(t, loaded, side).strike_t)
-
-
 def first_toe_off(r) -> float:
     """The first toe-off of either foot of ``r`` (NaN if none)."""
     if not len(r.contact_events):
         return math.nan
-    t = _samples(r)
-    loaded = loaded_from_events(r.contact_initial, r.contact_events, t)
-    offs = np.concatenate([foot_events(t, loaded, s).toe_off_t for s in ("r", "l")])
+    offs = np.concatenate([ev.toe_off_t for ev in step_foot_events(r).values()])
     return float(offs.min()) if len(offs) else math.nan
 
 
 def step_strikes(r, t0: float, gap: float = STEP_GAP) -> list[tuple[float, str]]:
     """The heel strikes (time, side) of either foot after ``t0`` that are steps: each at
     least ``gap`` s after the last one counted."""
-    t = _samples(r)
-    loaded = loaded_from_events(r.contact_initial, r.contact_events, t)
+    strikes = sorted((float(x), side) for side, ev in step_foot_events(r).items()
+                     for x in ev.strike_t)
     out, last = [], t0
-    for ts, side in _strikes(r, t, loaded):
+    for ts, side in strikes:
         if ts > t0 and ts - last >= gap:
             out.append((ts, side))
             last = ts

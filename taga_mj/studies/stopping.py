@@ -7,7 +7,7 @@ perturbed run of :func:`taga_mj.studies.experiment.run`) from the protocol's sta
 taga_mj/config/experiments/stop.toml 0.9175 s):
 
 - **steps**: heel strikes of either foot after ``t_stop`` (:func:`taga_mj.analysis.gait.
-  foot_events`, timed at the integration step from the latch events) that move that
+  step_foot_events`, timed at the integration step from the latch events) that move that
   foot: its centre advanced more than :data:`STEP_MIN` m between its previous lift-off
   and the strike (a foot that chatters on eq. 11's springs in place is not a step), and
   at least :data:`GAP` s after the previous step counted. ``strides`` is steps / 2 (a
@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.gait import foot_events, loaded_from_events
+from ..analysis.gait import step_foot_events
 from ..model.body import segments as B
 
 #: A strike counts as a step when its foot advanced at least this far [m] since it lifted.
@@ -46,21 +46,15 @@ STAND_S = 10.0
 _FOOT = {"r": B.FOOT_R, "l": B.FOOT_L}
 
 
-def _fine_times(res) -> np.ndarray:
-    n = int(round((res.t[-1] - res.t[0]) / res.dt)) + 1
-    return np.arange(n) * res.dt + res.t[0]
-
-
 def steps(res, t_stop: float, step_min: float = STEP_MIN, gap: float = GAP) -> list[dict]:
     """The steps after ``t_stop`` (the module docstring): side, strike time, the foot's
     advance [m] since its lift-off."""
     if len(res.t) < 2:
         return []
-    t = _fine_times(res)
-    loaded = loaded_from_events(res.contact_initial, res.contact_events, t)
+    events = step_foot_events(res)
     rows = []
     for side, seg in _FOOT.items():
-        ev = foot_events(t, loaded, side)
+        ev = events[side]
         x = res.q[:, B.X][:, seg]
         offs = np.asarray(ev.toe_off_t)
         for ts in ev.strike_t:

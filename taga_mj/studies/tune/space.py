@@ -104,9 +104,12 @@ def coordinates(params: Mapping[str, float], bound: float = BOUND) -> np.ndarray
     out = []
     for k, v in params.items():
         p, s = float(published(k)), _scale(k, bound)
-        if s is None and not (p != 0 and float(v) / p > 0):
-            raise ConfigError(f"{k} = {v!r}: no log-factor on the published {p:g} reaches it "
+        if s is None and p == 0:
+            raise ConfigError(f"{k} = {v!r}: no log-factor on the published 0 reaches it "
                               "(and it has no search range)")
+        if s is None and not float(v) / p > 0:
+            raise ConfigError(f"{k} = {v!r} has not the sign of the published {p:g}; a "
+                              "log-factor cannot reach it")
         out.append((float(v) - p) / s if s is not None else math.log(float(v) / p))
     return np.array(out)
 
@@ -201,21 +204,12 @@ class SearchSpace:
         return out
 
     def coordinates(self, values: Mapping[str, float]) -> np.ndarray:
-        """x, (n,), of the values of every key (a mapping ``{key: value}``)."""
-        out = np.empty(self.n)
-        for i, (k, p) in enumerate(zip(self.keys, self.published)):
-            if k not in values:
-                raise ConfigError(f"no value for {k}")
-            s = _scale(k, self.bound)
-            if s is not None:
-                out[i] = (float(values[k]) - p) / s
-                continue
-            ratio = float(values[k]) / p
-            if not ratio > 0:
-                raise ConfigError(f"{k} = {values[k]!r} has not the sign of the published "
-                                  f"{p:g}; a log-factor cannot reach it")
-            out[i] = math.log(ratio)
-        return out
+        """x, (n,), of the values of every key (a mapping ``{key: value}``;
+        :func:`coordinates`)."""
+        missing = [k for k in self.keys if k not in values]
+        if missing:
+            raise ConfigError(f"no value for {missing[0]}")
+        return coordinates({k: values[k] for k in self.keys}, self.bound)
 
     def config(self, x: Sequence[float], base: Config | None = None) -> Config:
         """The published values (or ``base``) with the values of x."""
