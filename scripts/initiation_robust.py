@@ -14,8 +14,10 @@ search.json "best" is the file. Each search is reproducible from its seed and x0
 process; the evaluations do not depend on the wall clock except where --budget-min
 stops it).
 
-Only descending commands (issue 19): no push. A protocol, from t = 0 (after STAND_S s
-of quiet standing with the posture term of standing.POSTURE):
+The protocol, its standing starts, spreads and score are taga_mj/studies/initiation.py's
+(one home, also of ``taga-mj tune initiation``); this script is their CMA-ES search on
+one process (taga_mj/studies/protocols.py) and their check. Only descending commands
+(issue 19): no push. A protocol, from t = 0 (after the standing start):
 
 - **a forward lean** (the anticipatory postural adjustment as a command): from
   ``t_lean`` over ``lean_len`` s, in LEAN_STEPS equal steps, the posture term's ankle
@@ -44,7 +46,6 @@ CMA-ES minimises minus the score. OUT/search.json keeps every evaluation.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 import sys
 import time
@@ -52,206 +53,32 @@ from pathlib import Path
 
 import numpy as np
 
-from taga_mj.config.load import load_config
 from taga_mj.files import save_json, write_text
-from taga_mj.model.neural.controller import NeuralController
-from taga_mj.sim.engines.factory import Scheme
-from taga_mj.sim.schedule import ParameterChange, PeriodicInput, Schedule
-from taga_mj.sim.simulate import simulate
 from taga_mj.studies import protocols as P
-from taga_mj.studies import standing as S
-from taga_mj.analysis.gait import recovery, right_heel_strikes
-from taga_mj.studies.initiation import apa, first_toe_off, steady_period, step_strikes, steps
-
-
-NAMES = ("lean", "t_lean", "lean_len", "k_frac", "t_u", "u_len", "u_peak", "u_dec",
-         "t_rel", "rel_len", "amp1", "amp2", "amp3", "t_in", "len_in")
-LO = np.array([0.0, 0.0, 0.05, 0.1, 0.0, 0.05, 6.0, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0,
-               0.0, 0.05])
-HI = np.array([0.25, 1.0, 1.0, 1.0, 2.0, 2.0, 9.0, 3.0, 3.0, 1.0, 4.0, 4.0, 4.0,
-               3.0, 1.0])
-NEURONS = ("hip_flex_l", "hip_ext_r", "knee_flex_l")
-U0 = 6.0                   # the default's tonic input
-LEAN_STEPS = 5
-REL_STEPS = 5
-DURATION = 15.0            # search; --check runs CHECK_DURATION
-CHECK_DURATION = 20.0
-STAND_S = 3.0
-COG_SPREAD = 0.005         # [m], uniform
-TIME_SPREAD = 0.01         # relative, normal, on every protocol number
-TOL = 0.01
-K_SCALE = 15.0
-
-
-# -- the protocol ---------------------------------------------------------------------
-
-#: The protocol's box (HI is widened in place by --wide).
-BOX = P.Box(NAMES, LO, HI)
-
-
-def params(x: np.ndarray) -> dict[str, float]:
-    return BOX.params(x)
-
-
-def events(p: dict[str, float], a0: float) -> tuple[list, list, list]:
-    """(u0 course, changes [(t, key, value)], inputs [(neuron, amp, t_on, t_off)])."""
-    k0, b0 = S.POSTURE["k_ankle"], S.POSTURE["b_ankle"]
-    t1 = p["t_u"] + p["u_len"]
-    u0 = [(0.0, 0.0)] + ([(p["t_u"], 0.0)] if p["t_u"] > 1e-9 else []) + [
-        (t1, p["u_peak"]), (t1 + p["u_dec"], U0)]
-    ch: list[tuple[float, str, float]] = []
-    for i in range(LEAN_STEPS):
-        f = (i + 1) / LEAN_STEPS
-        t = p["t_lean"] + p["lean_len"] * i / (LEAN_STEPS - 1)
-        ch.append((t, "posture.ankle_angle", a0 + f * p["lean"]))
-        if t < p["t_rel"]:          # the release below sets k from t_rel on
-            ch.append((t, "posture.k_ankle", k0 * (1 - f * (1 - p["k_frac"]))))
-    for i in range(REL_STEPS):
-        f = 1.0 - (i + 1) / REL_STEPS
-        t = p["t_rel"] + p["rel_len"] * i / (REL_STEPS - 1)
-        ch.append((t, "posture.k_ankle", k0 * p["k_frac"] * f))
-        ch.append((t, "posture.b_ankle", b0 * f))
-    ins = [(n, p[a], p["t_in"], p["t_in"] + p["len_in"])
-           for n, a in zip(NEURONS, ("amp1", "amp2", "amp3"))]
-    return u0, ch, ins
-
-
-def schedule(p: dict[str, float], a0: float) -> Schedule:
-    u0, ch, ins = events(p, a0)
-    # equal times: the loop applies changes sorted by time (stable), release rows last
-    return Schedule(u0=tuple(u0),
-                    changes=tuple(ParameterChange(t, k, v) for t, k, v in ch),
-                    periodic=tuple(PeriodicInput((n,), a, 0.0, math.pi / 2, on, off)
-                                   for n, a, on, off in ins))
-
-
-def experiment_toml(p: dict[str, float], a0: float, name: str, note: str = "",
-                    duration: float = CHECK_DURATION) -> str:
-    u0, ch, ins = events(p, a0)
-    r = repr
-    head = "".join(f"# {line}\n" for line in note.splitlines())
-    rows = [head + S.experiment_head(
-        name, "quiet standing to the default's walking: a forward lean, a u0 course, brief "
-        "inputs, the posture term released (scripts/initiation_robust.py)", duration,
-        STAND_S) + f'''
-[u0]
-course = [{", ".join(f"[{r(t)}, {r(v)}]" for t, v in u0)}]''']
-    for n, a, on, off in ins:
-        rows.append(f'[[input]]\nneurons = ["{n}"]\namplitude = {r(a)}\nt_on = {r(on)}\n'
-                    f't_off = {r(off)}')
-    for t, k, v in sorted(ch, key=lambda c: c[0]):
-        rows.append(f'[[change]]\nkey = "{k}"\nvalue = {r(v)}\nt = {r(t)}')
-    return "\n".join(rows) + "\n"
-
-
-# -- the standing starts and the reference cycle ----------------------------------------
-
-def base_config(dt: float | None = None, config: str = "default"):
-    cfg = load_config(config)
-    cfg = dataclasses.replace(cfg, oscillator=dataclasses.replace(cfg.oscillator, u0=0.0),
-                              posture=dataclasses.replace(cfg.posture, **S.POSTURE))
-    if dt is not None:
-        cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt))
-    return cfg
-
-
-def standing_start(scheme: Scheme, cog_ahead: float = 0.0, dt: float | None = None,
-                   stand_s: float = STAND_S, config: str = "default"):
-    """(engine, controller, state after stand_s s of standing, its ankle set angle)."""
-    cfg = base_config(dt, config)
-    q, qd = S.standing_posture(cfg, cog_ahead)
-    cfg = scheme.configure(S.standing_config(cfg, q, 0.0, S.POSTURE))
-    eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
-    st, _ = S.quiet_standing_state(cfg, eng, ctl, q, qd)
-    r = simulate(eng, ctl, stand_s, state=st)
-    if not r.success:
-        raise RuntimeError(f"does not stand: {r.message}")
-    st = r.final
-    st.t, st.n_steps = 0.0, 0
-    return eng, ctl, st, cfg.posture.ankle_angle
-
-
-# -- one run and its score ---------------------------------------------------------------
-
-def run_one(start, p, duration, ref, record_dt=0.01):
-    eng, ctl, st, a0 = start
-    r = simulate(eng, ctl, duration, state=st.copy(), schedule=schedule(p, a0),
-                 record_dt=record_dt)
-    return r, judge(r, duration, ref)
-
-
-def judge(r, duration, ref) -> dict:
-    """The run's score: progress (half the time up, half the steps up to 12) in [0, 1];
-    2 + (1 - k / 15) when it is up at the end with the cycle reached k strides after the
-    first toe-off (its periods within TOL of ``ref`` and staying there)."""
-    t_end = float(r.t_fall) if r.t_fall is not None else float(r.t[-1])
-    out = {"status": r.status, "t_end": t_end}
-    t0 = first_toe_off(r) if len(r.contact_events) else math.nan
-    out["t_first_toe_off"] = t0
-    n = len(step_strikes(r, t0)) if math.isfinite(t0) else 0
-    out["strikes"] = n
-    score = 0.5 * t_end / duration + 0.5 * min(1.0, n / 12.0)
-    if r.status == "completed":
-        s = right_heel_strikes(r)
-        periods = np.diff(s)
-        k = (recovery(s[:-1], periods, t0, ref, TOL)
-             if len(periods) and math.isfinite(t0) else None)
-        out["strides_to_cycle"] = k
-        out["last_period"] = float(periods[-1]) if len(periods) else None
-        if k is not None:
-            score = 2.0 + max(0.0, 1.0 - k / K_SCALE)
-            after = s[:-1][s[:-1] >= t0]
-            out["t_cycle_from_toe_off"] = float(after[k] - t0) if k < len(after) else None
-    out["score"] = score
-    return out
-
-
-class Spreads:
-    """N fixed spreads (common random numbers): cog_ahead and a relative factor per
-    protocol number; spread 0 is the nominal one when ``nominal``."""
-
-    def __init__(self, n: int, seed: int, nominal: bool = True):
-        rng = np.random.default_rng(seed)
-        self.cog = rng.uniform(-COG_SPREAD, COG_SPREAD, n)
-        self.fac = 1.0 + rng.normal(0.0, TIME_SPREAD, (n, len(NAMES)))
-        if nominal:
-            self.cog[0], self.fac[0] = 0.0, 1.0
-        self.n = n
-
-    def apply(self, i: int, p: dict[str, float]) -> dict[str, float]:
-        return {k: v * f for (k, v), f in zip(p.items(), self.fac[i])}
-
-
-#: The settings of a check: name -> (scheme, dt, configuration, the standing start's lean
-#: cog_ahead about which the spreads are drawn). MuJoCo's own contact (the ``mujoco``
-#: configuration) does not stand 10 s from cog_ahead 0 or -10 mm with the posture term of
-#: standing.POSTURE (it falls forward at 2.1-2.5 s, the knee term added or not); from -20 mm
-#: it stands, swaying +-4 cm.
-SETTINGS = {
-    "coupled": ("mujoco coupled", Scheme(mode="coupled"), None, "default", 0.0),
-    "reference": ("reference", Scheme(engine="reference"), None, "default", 0.0),
-    "fine": ("mujoco coupled dt 0.125 ms", Scheme(mode="coupled"), 1.25e-4, "default", 0.0),
-    "mujoco-contact": ("mujoco contact (config mujoco, cog_ahead -20 mm)",
-                       Scheme(contact="mujoco"), None, "mujoco", -0.02),
-    "mujoco-contact-fine": ("mujoco contact (config mujoco, cog_ahead -20 mm), dt 0.125 ms",
-                            Scheme(contact="mujoco"), 1.25e-4, "mujoco", -0.02),
-}
+from taga_mj.studies.initiation import (CHECK_DURATION, COG_SPREAD, DURATION, NAMES, REST_S,
+                                        SPREAD_REST_S,
+                                        SETTINGS, Spreading, Spreads, apa, box,
+                                        experiment_toml, first_toe_off, run_one,
+                                        steady_period, steps)
 
 
 def check(p: dict[str, float], n: int, seed: int, out: Path,
-          settings: tuple[str, ...] = ("coupled", "reference", "fine")) -> dict:
+          settings: tuple[str, ...] = ("coupled", "reference", "fine"),
+          spreading: Spreading = Spreading()) -> dict:
     """The protocol ``p`` over ``n`` spreads (seed ``seed``, no nominal among them) on
     each of ``settings`` (:data:`SETTINGS`), CHECK_DURATION s each; the nominal run's
     steps and APA on each."""
-    sp = Spreads(n, seed, nominal=False)
+    sp = Spreads(n, seed, nominal=False, spreading=spreading)
     result = {"protocol": p, "spreads": {"n": n, "seed": seed, "cog_ahead_m": sp.cog.tolist(),
-                                         "cog_spread_m": COG_SPREAD,
-                                         "time_spread": TIME_SPREAD},
+                                         "cog_spread_m": spreading.cog_spread,
+                                         "time_spread": spreading.time_spread,
+                                         "lean_from": spreading.lean_from,
+                                         "rest": spreading.rest},
               "settings": []}
     for name, scheme, dt, config, cog0 in (SETTINGS[s] for s in settings):
         t0 = time.time()
         ref = steady_period(config, scheme, dt)
-        nom_start = standing_start(scheme, cog0, dt, config=config)
+        nom_start = spreading.start(scheme, cog0, 0.0, dt, config)
         r, j = run_one(nom_start, p, CHECK_DURATION, ref)
         nominal = dict(j)
         if r.status == "completed" and math.isfinite(j.get("t_first_toe_off", math.nan)):
@@ -264,7 +91,7 @@ def check(p: dict[str, float], n: int, seed: int, out: Path,
                 nominal["apa"] = apa(r, tt)
         runs = []
         for i in range(n):
-            _, ji = run_one(standing_start(scheme, cog0 + sp.cog[i], dt, config=config),
+            _, ji = run_one(spreading.start(scheme, cog0, sp.cog[i], dt, config),
                             sp.apply(i, p),
                             CHECK_DURATION, ref, record_dt=0.05)
             runs.append(ji)
@@ -297,23 +124,28 @@ def main(argv=None) -> int:
     ap.add_argument("--cog-spread", type=float, default=COG_SPREAD,
                     help="half-width of the uniform cog_ahead spread [m] (quiet standing "
                          "itself falls within 3 s from cog_ahead >= +3 mm)")
+    ap.add_argument("--lean-from", choices=("own", "nominal"), default="own",
+                    help="a spread's lean from its own standing set angle (a relative "
+                         "command) or from the nominal one (an absolute target; "
+                         "initiation.Spreading)")
+    ap.add_argument("--rest", action="store_true",
+                    help=f"start from the closed loop's rest (the nominal stands {REST_S:g} "
+                         f"s, a spread {SPREAD_REST_S:g} s more with its own set angle)")
     args = ap.parse_args(argv)
-    globals()["COG_SPREAD"] = args.cog_spread
-    if args.wide:
-        for k, v in (("u_peak", 12.0), ("u_dec", 6.0), ("amp1", 8.0), ("amp2", 8.0),
-                     ("amp3", 8.0), ("rel_len", 2.0)):
-            HI[NAMES.index(k)] = v
+    spreading = Spreading(cog_spread=args.cog_spread, lean_from=args.lean_from,
+                          rest=args.rest)
+    BOX = box(args.wide)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.check:
         check(P.protocol_of(args.check), args.spreads, args.spread_seed, out,
-              tuple(args.settings.split(",")))
+              tuple(args.settings.split(",")), spreading)
         return 0
     label, scheme, dt, config, cog0 = SETTINGS[args.setting]
     ref = steady_period(config, scheme, dt)
     print(f"{config}'s steady period on {label}: {ref:.5f} s", flush=True)
-    sp = Spreads(args.spreads, args.spread_seed)
-    starts = [standing_start(scheme, cog0 + c, dt, config=config) for c in sp.cog]
+    sp = Spreads(args.spreads, args.spread_seed, spreading=spreading)
+    starts = [spreading.start(scheme, cog0, c, dt, config) for c in sp.cog]
     print(f"{sp.n} standing starts (cog_ahead mm: "
           f"{', '.join(f'{1e3 * (cog0 + c):+.2f}' for c in sp.cog)})", flush=True)
     evals: list[dict] = []
@@ -326,15 +158,16 @@ def main(argv=None) -> int:
         g = max(0, n_done - args.random) // args.popsize
         if g != drawn["generation"]:
             drawn["generation"] = g
-            sp = Spreads(args.spreads, args.spread_seed + 1000 * g, nominal=False)
-            starts = [standing_start(scheme, cog0 + c, dt, config=config) for c in sp.cog]
+            sp = Spreads(args.spreads, args.spread_seed + 1000 * g, nominal=False,
+                         spreading=spreading)
+            starts = [spreading.start(scheme, cog0, c, dt, config) for c in sp.cog]
 
     def score(x, n=None):
         """Mean spread score; a protocol whose nominal run falls within 3 s is not spread
         (every spread is counted at the nominal's score: it saves 4 runs of a loser)."""
         if args.resample and n is None:
             redraw(len(evals))
-        p = params(x)
+        p = BOX.params(x)
         n = sp.n if n is None else n
         rows = []
         for i in range(n):
@@ -354,9 +187,11 @@ def main(argv=None) -> int:
     def dump(best, history):
         save_json(out / "search.json", {"seed": args.seed, "spreads": args.spreads,
                                         "spread_seed": args.spread_seed, "ref_period": ref,
-                                        "names": NAMES, "lo": LO.tolist(), "hi": HI.tolist(),
+                                        "names": NAMES, "lo": BOX.lo.tolist(),
+                                        "hi": BOX.hi.tolist(),
                                         "history": history,
-                                        "best": {"score": best[0], "protocol": params(best[1])},
+                                        "best": {"score": best[0],
+                                                 "protocol": BOX.params(best[1])},
                                         "evaluations": evals})
 
     x0 = BOX.x_of(P.protocol_of(args.x0)) if args.x0 else np.full(len(NAMES), 0.5)
@@ -364,8 +199,9 @@ def main(argv=None) -> int:
                              popsize=args.popsize, generations=args.generations,
                              random=args.random, budget_min=args.budget_min,
                              on_random=on_random, on_generation=dump)
-    p = params(best[1])
-    write_text(out / "best.toml", experiment_toml(p, starts[0][3], "initiation-robust-found"))
+    p = BOX.params(best[1])
+    write_text(out / "best.toml", experiment_toml(p, starts[0][3], "initiation-robust-found",
+                                                  settle=spreading.settle))
     dump(best, history)
     print(f"best score {best[0]:.3f}: {p}; wrote {out / 'search.json'}, {out / 'best.toml'}")
     return 0

@@ -100,3 +100,89 @@ def test_a_walk_from_list_k_is_at_its_own_cycle_from_its_first_stride(walk):
     fell = SimpleNamespace(success=False)
     assert I.strides_to_cycle(fell, 0.0, ref) == (None, None)
     assert I.strides_to_cycle(walk, math.nan, ref) == (None, None)
+
+
+# -- the protocol (studies/initiation.py, "the protocol") ---------------------------------
+
+def _shipped_protocol() -> dict:
+    import json
+    from pathlib import Path
+    doc = Path(__file__).resolve().parents[1] / "docs" / "initiation-robust-check.json"
+    return json.loads(doc.read_text())["protocol"]
+
+
+def _body(text: str) -> list[str]:
+    """An experiment file's lines without comments and the description."""
+    return [ln for ln in text.splitlines()
+            if ln and not ln.startswith("#") and not ln.startswith("description")]
+
+
+def test_the_shipped_initiation_file_is_the_protocol_module_s_rendering_of_its_numbers():
+    """taga_mj/config/experiments/initiation.toml is experiment_toml of the protocol
+    its check measured (docs/initiation-robust-check.json), from the nominal set angle:
+    the file, the check and the search share one definition of the protocol."""
+    from pathlib import Path
+    import taga_mj
+    p = _shipped_protocol()
+    text = I.experiment_toml(p, I.set_angle("default", 0.0), "initiation")
+    shipped = (Path(taga_mj.__file__).parent / "config" / "experiments"
+               / "initiation.toml").read_text()
+    want = [ln for ln in _body(shipped) if not ln.startswith("measure")]
+    assert _body(text) == want
+
+
+def test_the_protocol_s_events_lean_start_the_rhythm_and_release_the_posture_term():
+    p = _shipped_protocol()
+    u0, changes, inputs = I.events(p, 0.5)
+    assert u0[0] == (0.0, 0.0) and u0[-1][1] == I.U0                  # to the default's u0
+    lean = [v for t, k, v in changes if k == "posture.ankle_angle"]
+    assert len(lean) == I.LEAN_STEPS and lean[-1] == pytest.approx(0.5 + p["lean"])
+    last = {k: v for t, k, v in sorted(changes, key=lambda c: c[0])}
+    assert last["posture.k_ankle"] == 0.0 and last["posture.b_ankle"] == 0.0   # released
+    assert [n for n, *_ in inputs] == list(I.NEURONS)
+    assert all(on == p["t_in"] and off == pytest.approx(p["t_in"] + p["len_in"])
+               for _, _, on, off in inputs)
+
+
+def test_the_box_s_wide_upper_ends_and_the_unit_cube():
+    narrow, wide = I.box(), I.box(wide=True)
+    assert wide.hi[I.NAMES.index("u_peak")] == 12.0 > narrow.hi[I.NAMES.index("u_peak")]
+    x = wide.x_of(_shipped_protocol())
+    assert np.all((x >= 0) & (x <= 1))               # the shipped protocol lies in it
+    assert wide.params(x) == pytest.approx(_shipped_protocol())
+
+
+def test_spreads_are_seeded_and_their_nominal_is_the_protocol():
+    s1 = I.Spreads(5, 7, spreading=I.Spreading(cog_spread=0.002))
+    s2 = I.Spreads(5, 7, spreading=I.Spreading(cog_spread=0.002))
+    assert np.array_equal(s1.cog, s2.cog) and np.array_equal(s1.fac, s2.fac)
+    assert s1.cog[0] == 0.0 and np.all(s1.fac[0] == 1.0)
+    assert np.all(np.abs(s1.cog) <= 0.002) and not np.all(s1.fac[1:] == 1.0)
+    p = _shipped_protocol()
+    assert s1.apply(0, p) == p
+    s3 = I.Spreads(5, 7, nominal=False)
+    assert s3.cog[0] != 0.0
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"cog_spread": -0.001}, "cog_spread"), ({"cog_spread": 0.05}, "cog_spread"),
+    ({"time_spread": 0.5}, "time_spread"), ({"lean_from": "ahead"}, "lean_from"),
+])
+def test_a_bad_spreading_is_refused_naming_it(kw, match):
+    with pytest.raises(ValueError, match=match):
+        I.Spreading(**kw)
+
+
+def test_the_rest_start_is_at_rest_and_a_spread_s_own_set_angle_moves_it():
+    """The rest start (Spreading.rest): the standing start stood REST_S s is at rest
+    (it was not after STAND_S s), and a spread of +2 mm stands from it with its own,
+    larger set angle (from the geometric posture +2 mm falls within 4 s)."""
+    sch = Scheme(mode="coupled")
+    _, _, st3, _ = I.standing_start(sch, 0.0)
+    _, _, st, a0 = I.rest_start(sch, 0.0, 0.0)
+    assert np.abs(st3.qd).max() > 1e-2 and np.abs(st.qd).max() < 1e-3
+    _, _, sp, a = I.rest_start(sch, 0.0, 0.002)
+    assert a > a0 and np.abs(sp.qd).max() < 1e-2
+    nominal = I.Spreading(rest=True, lean_from="nominal").start(sch, 0.0, 0.002, None,
+                                                                "default")
+    assert nominal[3] == a0                          # the lean from the nominal set angle

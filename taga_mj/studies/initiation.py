@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any
 
@@ -171,3 +172,296 @@ def measure(r, ref: float, until: float = math.inf) -> dict[str, Any]:
         out["steps"] = steps(r, t0)
         out["apa"] = apa(r, t0)
     return out
+
+
+# -- the protocol (issue 19, item 2) ----------------------------------------------------
+#
+# Only descending commands: no push. A protocol, from t = 0 (after the standing start of
+# :func:`standing_start`, with the posture term of standing.POSTURE):
+#
+# - a forward lean (the anticipatory postural adjustment as a command): from ``t_lean``
+#   over ``lean_len`` s, in LEAN_STEPS equal steps, the posture term's ankle set angle
+#   ``posture.ankle_angle`` goes up by ``lean`` rad (dorsiflexion: the shank rotates
+#   forward over the foot) and its ankle stiffness down to ``k_frac`` of its own;
+# - a u0 time course: 0 until ``t_u``, up to ``u_peak`` over ``u_len`` s, down to the
+#   default's u0 (6) over ``u_dec`` s, then held (the steady cycle is the default's);
+# - brief constant inputs ``amp1``, ``amp2``, ``amp3`` to hip_flex_l, hip_ext_r and
+#   knee_flex_l over [t_in, t_in + len_in) (the left leg swings first);
+# - the posture term released: its ankle k and b to 0 in REL_STEPS equal steps from
+#   ``t_rel`` over ``rel_len`` s.
+
+#: The protocol's numbers, and the box they are searched in (:func:`box`).
+NAMES = ("lean", "t_lean", "lean_len", "k_frac", "t_u", "u_len", "u_peak", "u_dec",
+         "t_rel", "rel_len", "amp1", "amp2", "amp3", "t_in", "len_in")
+LO = (0.0, 0.0, 0.05, 0.1, 0.0, 0.05, 6.0, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05)
+HI = (0.25, 1.0, 1.0, 1.0, 2.0, 2.0, 9.0, 3.0, 3.0, 1.0, 4.0, 4.0, 4.0, 3.0, 1.0)
+#: The wider box's upper ends (``wide``).
+WIDE_HI = {"u_peak": 12.0, "u_dec": 6.0, "amp1": 8.0, "amp2": 8.0, "amp3": 8.0,
+           "rel_len": 2.0}
+NEURONS = ("hip_flex_l", "hip_ext_r", "knee_flex_l")
+U0 = 6.0                   # the default's tonic input
+LEAN_STEPS = 5
+REL_STEPS = 5
+#: A searched run's length [s]; a check's runs are CHECK_DURATION.
+DURATION = 15.0
+CHECK_DURATION = 20.0
+#: The standing before the protocol [s] (the searches before the rest start).
+STAND_S = 3.0
+#: The rest start (``Spreading.rest``). The posture of standing.standing_posture is not
+#: the closed loop's rest: from it the body leans 45 mm forward over the first 2 s and
+#: comes to rest only after about 30 s (max |qd| 5e-5 at 40 s), so that STAND_S s after
+#: it the body is still moving. With ``rest`` the nominal start stands REST_S s; a spread
+#: starts from that rest with its own set angle (that of the posture cog_ahead + c) and
+#: stands SPREAD_REST_S s more (from the geometric posture a spread of +2 mm falls within
+#: 4 s).
+REST_S = 40.0
+SPREAD_REST_S = 20.0
+#: The spreads' sizes by default: cog_ahead uniform +-COG_SPREAD [m]; every protocol
+#: number x (1 + N(0, TIME_SPREAD)).
+COG_SPREAD = 0.005
+TIME_SPREAD = 0.01
+#: A run that reaches the cycle k strides after the first toe-off scores 2 + (1 - k / K_SCALE).
+K_SCALE = 15.0
+
+
+def box(wide: bool = False):
+    """The protocol's box (:class:`taga_mj.studies.protocols.Box`); ``wide``: WIDE_HI."""
+    from .protocols import Box
+    hi = np.array(HI)
+    if wide:
+        for k, v in WIDE_HI.items():
+            hi[NAMES.index(k)] = v
+    return Box(NAMES, np.array(LO), hi)
+
+
+def events(p: dict[str, float], a0: float) -> tuple[list, list, list]:
+    """The protocol ``p`` from the set angle ``a0``: (u0 course [(t, u0)], changes
+    [(t, key, value)], inputs [(neuron, amplitude, t_on, t_off)])."""
+    from .standing import POSTURE
+    k0, b0 = POSTURE["k_ankle"], POSTURE["b_ankle"]
+    t1 = p["t_u"] + p["u_len"]
+    u0 = [(0.0, 0.0)] + ([(p["t_u"], 0.0)] if p["t_u"] > 1e-9 else []) + [
+        (t1, p["u_peak"]), (t1 + p["u_dec"], U0)]
+    ch: list[tuple[float, str, float]] = []
+    for i in range(LEAN_STEPS):
+        f = (i + 1) / LEAN_STEPS
+        t = p["t_lean"] + p["lean_len"] * i / (LEAN_STEPS - 1)
+        ch.append((t, "posture.ankle_angle", a0 + f * p["lean"]))
+        if t < p["t_rel"]:          # the release below sets k from t_rel on
+            ch.append((t, "posture.k_ankle", k0 * (1 - f * (1 - p["k_frac"]))))
+    for i in range(REL_STEPS):
+        f = 1.0 - (i + 1) / REL_STEPS
+        t = p["t_rel"] + p["rel_len"] * i / (REL_STEPS - 1)
+        ch.append((t, "posture.k_ankle", k0 * p["k_frac"] * f))
+        ch.append((t, "posture.b_ankle", b0 * f))
+    ins = [(n, p[a], p["t_in"], p["t_in"] + p["len_in"])
+           for n, a in zip(NEURONS, ("amp1", "amp2", "amp3"))]
+    return u0, ch, ins
+
+
+def schedule(p: dict[str, float], a0: float):
+    """The protocol as the loop's :class:`~taga_mj.sim.schedule.Schedule`."""
+    from ..sim.schedule import ParameterChange, PeriodicInput, Schedule
+    u0, ch, ins = events(p, a0)
+    # equal times: the loop applies changes sorted by time (stable), release rows last
+    return Schedule(u0=tuple(u0),
+                    changes=tuple(ParameterChange(t, k, v) for t, k, v in ch),
+                    periodic=tuple(PeriodicInput((n,), a, 0.0, math.pi / 2, on, off)
+                                   for n, a, on, off in ins))
+
+
+def experiment_toml(p: dict[str, float], a0: float, name: str, note: str = "",
+                    duration: float = CHECK_DURATION, settle: float = STAND_S) -> str:
+    """The protocol as an experiment file (``start.from = "standing"``, stood ``settle``
+    s), ``note`` as its head comment."""
+    from .standing import experiment_head
+    u0, ch, ins = events(p, a0)
+    r = repr
+    head = "".join(f"# {line}\n" for line in note.splitlines())
+    rows = [head + experiment_head(
+        name, "quiet standing to the default's walking: a forward lean, a u0 course, brief "
+        "inputs, the posture term released (taga_mj/studies/initiation.py)", duration,
+        settle) + f'''
+[u0]
+course = [{", ".join(f"[{r(t)}, {r(v)}]" for t, v in u0)}]''']
+    for n, a, on, off in ins:
+        rows.append(f'[[input]]\nneurons = ["{n}"]\namplitude = {r(a)}\nt_on = {r(on)}\n'
+                    f't_off = {r(off)}')
+    for t, k, v in sorted(ch, key=lambda c: c[0]):
+        rows.append(f'[[change]]\nkey = "{k}"\nvalue = {r(v)}\nt = {r(t)}')
+    return "\n".join(rows) + "\n"
+
+
+# -- the standing starts -----------------------------------------------------------------
+
+def base_config(dt: float | None = None, config: str = "default"):
+    """``config`` at u0 = 0 with the posture term of standing.POSTURE (and step ``dt``)."""
+    from .standing import POSTURE
+    cfg = load_config(config)
+    cfg = dataclasses.replace(cfg, oscillator=dataclasses.replace(cfg.oscillator, u0=0.0),
+                              posture=dataclasses.replace(cfg.posture, **POSTURE))
+    if dt is not None:
+        cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt))
+    return cfg
+
+
+def _standing_config(scheme: Scheme, cog_ahead: float, dt: float | None, config: str):
+    from . import standing as S
+    cfg = base_config(dt, config)
+    q, qd = S.standing_posture(cfg, cog_ahead)
+    return scheme.configure(S.standing_config(cfg, q, 0.0, S.POSTURE)), q, qd
+
+
+def set_angle(config: str, cog_ahead: float) -> float:
+    """The posture term's ankle set angle of the standing posture ``cog_ahead``."""
+    return _standing_config(Scheme(), cog_ahead, None, config)[0].posture.ankle_angle
+
+
+def standing_start(scheme: Scheme, cog_ahead: float = 0.0, dt: float | None = None,
+                   stand_s: float = STAND_S, config: str = "default"):
+    """(engine, controller, state after ``stand_s`` s of standing from the standing start
+    of the posture ``cog_ahead``, its ankle set angle); the state's clock at 0."""
+    from .standing import quiet_standing_state
+    cfg, q, qd = _standing_config(scheme, cog_ahead, dt, config)
+    eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
+    st, _ = quiet_standing_state(cfg, eng, ctl, q, qd)
+    return _stood(eng, ctl, st, stand_s, cfg.posture.ankle_angle)
+
+
+def _stood(eng, ctl, st, stand_s: float, a0: float):
+    r = simulate(eng, ctl, stand_s, state=st)
+    if not r.success:
+        raise RuntimeError(f"does not stand: {r.message}")
+    st = r.final
+    st.t, st.n_steps = 0.0, 0
+    return eng, ctl, st, a0
+
+
+_RESTS: dict = {}
+
+
+def rest_start(scheme: Scheme, cog_ahead: float, c: float, dt: float | None = None,
+               config: str = "default"):
+    """As :func:`standing_start`, at rest (:data:`REST_S`): the posture ``cog_ahead``
+    stood REST_S s (once per process), then for ``c`` != 0 SPREAD_REST_S s more with the
+    set angle of the posture ``cog_ahead + c``."""
+    key = (scheme, cog_ahead, dt, config)
+    if key not in _RESTS:
+        _RESTS[key] = standing_start(scheme, cog_ahead, dt, REST_S, config)
+    eng, ctl, st0, a0 = _RESTS[key]
+    if c == 0.0:
+        return eng, ctl, st0, a0
+    cfg, _, _ = _standing_config(scheme, cog_ahead + c, dt, config)
+    eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
+    return _stood(eng, ctl, st0.copy(), SPREAD_REST_S, cfg.posture.ankle_angle)
+
+
+# -- spreads, one run and its score ------------------------------------------------------
+
+@dataclass(frozen=True)
+class Spreading:
+    """How a protocol's spreads are drawn and started: the standing posture's cog_ahead
+    uniform in +-``cog_spread`` [m] (its own set angle: a person standing a little
+    further forward or back) and every protocol number x (1 + N(0, ``time_spread``));
+    ``lean_from`` "own" (the lean a command relative to the spread's own set angle) or
+    "nominal" (an absolute target posture, as an experiment file's changes are: the
+    posture term brings every spread to the same leaned set angle); ``rest``: start
+    from the closed loop's rest (:func:`rest_start`), else :data:`STAND_S` s after the
+    standing start."""
+
+    cog_spread: float = COG_SPREAD
+    time_spread: float = TIME_SPREAD
+    lean_from: str = "own"
+    rest: bool = False
+
+    def __post_init__(self):
+        if not (math.isfinite(self.cog_spread) and 0 <= self.cog_spread <= 0.02):
+            raise ValueError(f"cog_spread {self.cog_spread!r} m must be in [0, 0.02]")
+        if not (math.isfinite(self.time_spread) and 0 <= self.time_spread <= 0.1):
+            raise ValueError(f"time_spread {self.time_spread!r} must be in [0, 0.1]")
+        if self.lean_from not in ("own", "nominal"):
+            raise ValueError(f"lean_from {self.lean_from!r} must be 'own' or 'nominal'")
+
+    def start(self, scheme: Scheme, cog0: float, c: float, dt: float | None, config: str):
+        """The standing start of the spread ``c`` about ``cog0``: (engine, controller,
+        state, the set angle its lean starts from)."""
+        eng, ctl, st, a0 = (rest_start(scheme, cog0, c, dt, config) if self.rest
+                            else standing_start(scheme, cog0 + c, dt, config=config))
+        if self.lean_from == "nominal":
+            a0 = set_angle(config, cog0)
+        return eng, ctl, st, a0
+
+    @property
+    def settle(self) -> float:
+        """The experiment file's start.settle for the nominal start."""
+        return REST_S if self.rest else STAND_S
+
+
+class Spreads:
+    """``n`` seeded spreads (common random numbers): cog_ahead and a relative factor per
+    protocol number; spread 0 is the nominal one when ``nominal``."""
+
+    def __init__(self, n: int, seed: int, nominal: bool = True,
+                 spreading: Spreading = Spreading()):
+        rng = np.random.default_rng(seed)
+        self.cog = rng.uniform(-spreading.cog_spread, spreading.cog_spread, n)
+        self.fac = 1.0 + rng.normal(0.0, spreading.time_spread, (n, len(NAMES)))
+        if nominal:
+            self.cog[0], self.fac[0] = 0.0, 1.0
+        self.n = n
+
+    def apply(self, i: int, p: dict[str, float]) -> dict[str, float]:
+        return {k: v * f for (k, v), f in zip(p.items(), self.fac[i])}
+
+
+def run_one(start, p: dict[str, float], duration: float, ref: float,
+            record_dt: float = 0.01):
+    """The protocol ``p`` from ``start`` (:meth:`Spreading.start`) for ``duration`` s:
+    (the simulate() result, :func:`judge`)."""
+    eng, ctl, st, a0 = start
+    r = simulate(eng, ctl, duration, state=st.copy(), schedule=schedule(p, a0),
+                 record_dt=record_dt)
+    return r, judge(r, duration, ref)
+
+
+def judge(r, duration: float, ref: float) -> dict:
+    """A run's score in [0, 3]: progress, 0.5 t_up / duration + 0.5 min(1, steps after
+    the first toe-off / 12) (standing still without a fall scores 0.5); or 2 + max(0,
+    1 - k / K_SCALE) when it is up at the end with its right-heel-strike cycle periods
+    within TOLERANCE of ``ref`` from k strides after the first toe-off on."""
+    t_end = float(r.t_fall) if r.t_fall is not None else float(r.t[-1])
+    out: dict[str, Any] = {"status": r.status, "t_end": t_end}
+    t0 = first_toe_off(r) if len(r.contact_events) else math.nan
+    out["t_first_toe_off"] = t0
+    n = len(step_strikes(r, t0)) if math.isfinite(t0) else 0
+    out["strikes"] = n
+    score = 0.5 * t_end / duration + 0.5 * min(1.0, n / 12.0)
+    if r.status == "completed":
+        s = right_heel_strikes(r)
+        periods = np.diff(s)
+        k = (recovery(s[:-1], periods, t0, ref, TOLERANCE)
+             if len(periods) and math.isfinite(t0) else None)
+        out["strides_to_cycle"] = k
+        out["last_period"] = float(periods[-1]) if len(periods) else None
+        if k is not None:
+            score = 2.0 + max(0.0, 1.0 - k / K_SCALE)
+            after = s[:-1][s[:-1] >= t0]
+            out["t_cycle_from_toe_off"] = float(after[k] - t0) if k < len(after) else None
+    out["score"] = score
+    return out
+
+
+#: Where a protocol is run: name -> (label, scheme, dt, configuration, the standing
+#: start's cog_ahead about which the spreads are drawn). MuJoCo's own contact (the
+#: ``mujoco`` configuration) does not stand 10 s from cog_ahead 0 or -10 mm with the
+#: posture term of standing.POSTURE (it falls forward at 2.1-2.5 s, the knee term added or
+#: not); from -20 mm it stands.
+SETTINGS = {
+    "coupled": ("mujoco coupled", Scheme(mode="coupled"), None, "default", 0.0),
+    "reference": ("reference", Scheme(engine="reference"), None, "default", 0.0),
+    "fine": ("mujoco coupled dt 0.125 ms", Scheme(mode="coupled"), 1.25e-4, "default", 0.0),
+    "mujoco-contact": ("mujoco contact (config mujoco, cog_ahead -20 mm)",
+                       Scheme(contact="mujoco"), None, "mujoco", -0.02),
+    "mujoco-contact-fine": ("mujoco contact (config mujoco, cog_ahead -20 mm), dt 0.125 ms",
+                            Scheme(contact="mujoco"), 1.25e-4, "mujoco", -0.02),
+}
