@@ -53,8 +53,8 @@ class Box:
 def protocol_of(path_or_json: str) -> dict[str, float]:
     """A protocol from a JSON file or text: a dict of its numbers, or a search.json (its
     ``best`` protocol)."""
-    p = Path(path_or_json)
-    d = json.loads(p.read_text()) if p.is_file() else json.loads(path_or_json)
+    text = path_or_json.strip()
+    d = json.loads(text if text.startswith("{") else Path(text).read_text())
     return d["best"]["protocol"] if "best" in d else d
 
 

@@ -59,6 +59,16 @@ Objectives (lower is better; for walking candidates)
     best candidate is walked again at the end and analysed with the 0.25 ms GRF cycles
     (``OUT/best.json``).
 
+Protocol objectives
+    ``initiation``: not the model's parameters but the numbers of a protocol of
+    descending commands that takes the default configuration from quiet standing to its
+    cycle (issue 19), scored over seeded spreads of the standing posture and of the
+    protocol's numbers: :mod:`taga_mj.studies.tune.protocol` (its space, task, objective
+    and options ``--setting``, ``--spreads``, ``--spread-seed``, ``--cog-spread``,
+    ``--time-spread``, ``--lean-from``, ``--rest``, ``--resample``, ``--wide``). The search,
+    its checkpoint, resume, execution and files are the same; ``best.toml`` is an
+    experiment file.
+
 Search
     CMA-ES (the ``cma`` package) from the mean ``--start`` (default: the published
     values, x = 0) with step ``--sigma0`` (in log units: 0.1 is about 10 %) and
@@ -114,6 +124,7 @@ Modules (each one purpose; this package holds their public names)::
       search.py       the CMA-ES search (tune)
       outputs.py      history.csv/.json, best.toml, convergence.png
       summary.py      a configuration's gait against the human data (best.json)
+      protocol.py     the protocol objectives: their space, task and best experiment file
       command.py      the command line (main); __main__.py: python -m taga_mj.studies.tune
 """
 
@@ -131,3 +142,4 @@ from .space import (BOUND, DEFAULT_GROUPS, PAPER_LISTS, SearchSpace, changed_val
                     coordinates, published)
 from .summary import config_summary
 from .task import DEFAULT_DURATION, KEPT, TuneTask, evaluate, finite
+from .protocol import PROTOCOL_OBJECTIVES, ProtocolSpace, ProtocolTask

@@ -23,12 +23,14 @@ _TERM_COLUMNS = tuple(HUMAN_WEIGHTS) + ("hip_rms_deg", "knee_rms_deg", "ankle_rm
                                         "grf_vertical_rms_bw")
 
 
-def write_history(out: Path, history: Sequence[Mapping[str, Any]], space: SearchSpace) -> None:
-    """``history.json`` (every entry) and ``history.csv`` (one row per evaluation)."""
+def write_history(out: Path, history: Sequence[Mapping[str, Any]], space,
+                  kept: Sequence[str] = KEPT) -> None:
+    """``history.json`` (every entry) and ``history.csv`` (one row per evaluation):
+    ``kept``, the evaluation's own columns (a protocol search's are its own)."""
     save_json(out / "history.json", {"keys": list(space.keys), "published": list(space.published),
                                      "evaluations": list(history)})
     head = ["generation", "eval", "id", "objective", "walks", "status", "misses", "distance",
-            *[k for k in KEPT if k != "status"]]
+            *[k for k in kept if k != "status"]]
     with_terms = any(e.get("terms") for e in history)
     cols = head + ([f"term.{k}" for k in _TERM_COLUMNS] if with_terms else []) + list(space.keys)
     buf = io.StringIO()
@@ -84,9 +86,9 @@ def generation_stats(history: Sequence[Mapping[str, Any]]) -> dict[str, np.ndarr
             "best_so_far": np.minimum.accumulate(best)}
 
 
-def write_plot(path: Path, history: Sequence[Mapping[str, Any]]) -> None:
+def write_plot(path: Path, history: Sequence[Mapping[str, Any]], fail_line: bool = True) -> None:
     """``convergence.png``: best and median objective per generation, best so far; the
-    penalty's start (FAIL) marked."""
+    penalty's start (FAIL) marked (``fail_line``: not for a protocol's objective)."""
     import matplotlib          # deferred: loaded only to draw (Agg, no display)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -95,7 +97,8 @@ def write_plot(path: Path, history: Sequence[Mapping[str, Any]]) -> None:
     ax.plot(s["generation"], s["median"], "o-", ms=3, label="median of the generation")
     ax.plot(s["generation"], s["best"], "o-", ms=3, label="best of the generation")
     ax.plot(s["generation"], s["best_so_far"], "k--", lw=1, label="best so far")
-    ax.axhline(FAIL, color="r", lw=0.8, ls=":", label=f"{FAIL:g}: not walking above")
+    if fail_line:
+        ax.axhline(FAIL, color="r", lw=0.8, ls=":", label=f"{FAIL:g}: not walking above")
     ax.set_yscale("log")
     ax.set_xlabel("generation")
     ax.set_ylabel("objective (lower is better)")

@@ -24,6 +24,8 @@ from .checkpoint import (CHECKPOINT, CHECKPOINT_VERSION, load_checkpoint, save_c
                          setting_differences)
 from .objectives import CRITERIA, distance, objective_of
 from .outputs import write_best, write_history, write_plot
+from .protocol import (PROTOCOL_DURATION, PROTOCOL_KEPT, PROTOCOL_OBJECTIVES, ProtocolSpace,
+                       ProtocolTask, protocol_start)
 from .space import DEFAULT_GROUPS, RANGES, SearchSpace, published
 from .summary import config_summary
 from .task import DEFAULT_DURATION, KEPT, TuneTask, evaluate
@@ -49,9 +51,14 @@ def _default_popsize(n: int) -> int:
     return 4 + int(3 * math.log(n))
 
 
-def settings_of(objective: str, space: SearchSpace, *, seed: int, popsize: int,
-                sigma0: float, start: str, x0: np.ndarray, task: TuneTask) -> dict[str, Any]:
+def settings_of(objective: str, space: SearchSpace | ProtocolSpace, *, seed: int,
+                popsize: int, sigma0: float, start: str | None, x0: np.ndarray,
+                task: TuneTask | ProtocolTask) -> dict[str, Any]:
     """What identifies a search (a resume must match it)."""
+    if isinstance(space, ProtocolSpace):
+        return {"objective": objective, **space.settings(), "seed": seed, "popsize": popsize,
+                "sigma0": sigma0, "start": start, "x0": [float(v) for v in x0],
+                "task": record_fields(task)}
     out = {"objective": objective, "keys": list(space.keys),
            "published": list(space.published), "bound": space.bound, "seed": seed,
            "popsize": popsize, "sigma0": sigma0, "start": start,
@@ -62,8 +69,19 @@ def settings_of(objective: str, space: SearchSpace, *, seed: int, popsize: int,
 
 
 def command_of(settings: Mapping[str, Any], out: str | os.PathLike, evaluations: int,
-               groups: str) -> str:
+               groups: str | None) -> str:
     """The command line that makes this search."""
+    if settings["objective"] in PROTOCOL_OBJECTIVES:
+        t = settings["task"]
+        cmd = (f"taga-mj tune {settings['objective']} --out {out} --evaluations {evaluations} "
+               f"--seed {settings['seed']} --popsize {settings['popsize']} --sigma0 "
+               f"{settings['sigma0']:g} --duration {t['duration']:g} --setting {t['setting']} "
+               f"--spreads {t['spreads']} --spread-seed {t['spread_seed']} --cog-spread "
+               f"{t['cog_spread']:g} --time-spread {t['time_spread']:g} --lean-from "
+               f"{t['lean_from']}")
+        cmd += "".join(f" --{k}" for k in ("rest", "resample") if t[k])
+        cmd += " --wide" if settings["hi"] != list(ProtocolSpace.of(settings["objective"]).hi) else ""
+        return cmd + (f" --start {settings['start']}" if settings["start"] else "")
     cmd = (f"taga-mj tune {settings['objective']} --out {out} --evaluations {evaluations} "
            f"--seed {settings['seed']} --groups {groups} --popsize {settings['popsize']} "
            f"--sigma0 {settings['sigma0']:g} --duration {settings['task']['duration']:g}")
@@ -77,21 +95,27 @@ def _new_search(x0: np.ndarray, sigma0: float, popsize: int, seed: int, space: S
         import cma          # deferred: needed by the search alone (an optional dependency)
     except ImportError:
         raise ImportError("taga-mj tune needs the cma package: pip install 'cma>=3.3'") from None
-    bounds = ([-space.bound, space.bound] if not space.linear     # as every search before
-              else [space.lower.tolist(), space.upper.tolist()])
+    if isinstance(space, ProtocolSpace):
+        bounds = space.cma_bounds()
+    else:
+        bounds = ([-space.bound, space.bound] if not space.linear     # as every search before
+                  else [space.lower.tolist(), space.upper.tolist()])
     opts = {"popsize": popsize, "bounds": bounds, "randn": Randn(seed),
             "seed": float("nan"), "verbose": -9}
     return cma.CMAEvolutionStrategy(list(x0), sigma0, opts)
 
 
-def entry(generation: int, rec: Mapping[str, Any], x: Sequence[float]) -> dict[str, Any]:
-    """One evaluation of the history, from its run record and log-factors x."""
+def entry(generation: int, rec: Mapping[str, Any], x: Sequence[float],
+          kept: Sequence[str] = KEPT, with_distance: bool = True) -> dict[str, Any]:
+    """One evaluation of the history, from its run record and coordinates x (the
+    distance only for a search of the model's parameters)."""
     res = rec.get("result") or {}
     return {"generation": generation, "eval": rec["index"], "id": rec["id"],
             "objective": objective_of(rec), "walks": bool(res.get("walks", False)),
             "status": res.get("status") if rec.get("status") == "ok" else "error",
-            "misses": res.get("misses", list(CRITERIA)), "distance": distance(x),
-            **{k: res.get(k) for k in KEPT if k != "status"},
+            "misses": res.get("misses", list(CRITERIA)),
+            "distance": distance(x) if with_distance else None,
+            **{k: res.get(k) for k in kept if k != "status"},
             "terms": res.get("terms"), "error": rec.get("error"),
             "params": dict(rec["params"]), "x": [float(v) for v in x],
             "wall_s": rec.get("wall_s")}
@@ -110,14 +134,15 @@ def _search_state(generation: int, best: Mapping[str, Any] | None) -> str:
 def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] = DEFAULT_GROUPS,
          evaluations: int = DEFAULT_EVALUATIONS, seed: int = 1, jobs: int | None = None,
          dask: Any = None, resume: bool = False, popsize: int | None = None,
-         sigma0: float = DEFAULT_SIGMA0, duration: float = DEFAULT_DURATION,
-         start: str = "paper", integrator: str = "rk4", switching: str = "located",
-         progress: bool = True,
-         final: bool = True) -> dict[str, Any]:
+         sigma0: float = DEFAULT_SIGMA0, duration: float | None = None,
+         start: str | None = None, integrator: str = "rk4", switching: str = "located",
+         progress: bool = True, final: bool = True,
+         protocol: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Run (or resume) a CMA-ES search; see the package docstring (taga_mj.studies.tune).
 
     Args:
-      objective: ``"paper"`` or ``"human"``.
+      objective: ``"paper"`` or ``"human"`` (the model's parameters), or a protocol
+        objective, ``"initiation"`` (:mod:`taga_mj.studies.tune.protocol`).
       out: the output folder.
       groups: the searched groups and values (``"d,e"``; the package docstring).
       evaluations: the budget: whole generations of ``popsize`` while they fit in it.
@@ -126,13 +151,18 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
       resume: continue the search in ``out`` from its checkpoint.
       popsize: candidates per generation (default 4 + 3 ln n).
       sigma0: the initial step, in log-factor units.
-      duration: each candidate's walk [s].
-      start: the configuration whose searched values are the initial mean.
+      duration: each candidate's walk [s] (default 60; a protocol's runs 15).
+      start: the configuration whose searched values are the initial mean (default
+        ``paper``); for a protocol objective a protocol's JSON (default the box's centre).
       integrator: MuJoCo's integrator for the candidates' walks, ``"rk4"`` (the
         default, as ``taga-mj walk``) or ``"implicitfast"`` (about 2.5x faster a step;
         check the result on RK4 with ``taga-mj walk --config best.toml``).
       progress: the progress bar on stderr.
       final: walk the best again and analyse it finely (``best/``, ``best.json``).
+      protocol: a protocol objective's settings, :class:`~taga_mj.studies.tune.protocol.
+        ProtocolTask`'s fields (setting, spreads, spread_seed, cog_spread, time_spread,
+        lean_from, rest, resample) and ``wide`` (the box); ``groups``, ``integrator``
+        and ``switching`` do not apply to it.
     Returns:
       The summary (what ``tune.json`` holds).
     Raises:
@@ -141,24 +171,45 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         written.
     """
     t_start = time.perf_counter()
-    task = TuneTask(objective, duration, scheme=Scheme(integrator=integrator, switching=switching,
-                                                       where="tune --"))
-    space = SearchSpace.parse(groups)
-    group_text = groups if isinstance(groups, str) else ",".join(groups)
-    x0 = space.coordinates({k: published(k, load_config(start)) for k in space.keys})
+    is_protocol = objective in PROTOCOL_OBJECTIVES
+    if is_protocol:
+        opts = dict(protocol or {})
+        space = ProtocolSpace.of(objective, bool(opts.pop("wide", False)))
+        group_text = None
+        x0 = protocol_start(space, start)
+    else:
+        if protocol:
+            raise ConfigError(f"tune {objective}: the protocol options are for a protocol "
+                              f"objective ({', '.join(PROTOCOL_OBJECTIVES)})")
+        start = "paper" if start is None else start
+        task = TuneTask(objective, DEFAULT_DURATION if duration is None else duration,
+                        scheme=Scheme(integrator=integrator, switching=switching,
+                                      where="tune --"))
+        space = SearchSpace.parse(groups)
+        group_text = groups if isinstance(groups, str) else ",".join(groups)
+        x0 = space.coordinates({k: published(k, load_config(start)) for k in space.keys})
     outside = [k for k, v, lo, hi in zip(space.keys, x0, space.lower, space.upper)
                if not lo <= v <= hi]
     if outside:
         raise ConfigError(f"tune --start {start}: {', '.join(outside)} lie beyond the bound "
                           f"of the search (factors 1/{math.exp(space.bound):g} .. "
                           f"{math.exp(space.bound):g} of the published values, or the "
-                          "search range of an extension, space.RANGES)")
-    popsize = _default_popsize(space.n) if popsize is None else popsize
+                          "search range of an extension, space.RANGES)" if not is_protocol
+                          else f"tune --start {start}: {', '.join(outside)} lie beyond the "
+                          "protocol's box (--wide widens it)")
+    popsize = (8 if is_protocol else _default_popsize(space.n)) if popsize is None else popsize
     if isinstance(popsize, bool) or not isinstance(popsize, int) or popsize < 2:
         raise ConfigError(f"tune --popsize: {popsize!r} must be an integer >= 2")
+    if is_protocol:
+        try:
+            task = ProtocolTask(objective, popsize=popsize,
+                                duration=PROTOCOL_DURATION if duration is None else duration,
+                                **opts)
+        except TypeError as e:
+            raise ConfigError(f"tune {objective}: {e}") from None
     if not (isinstance(sigma0, (int, float)) and math.isfinite(sigma0) and 0 < sigma0 <= space.bound):
         raise ConfigError(f"tune --sigma0: {sigma0!r} must be > 0 and <= {space.bound:.3g} "
-                          "(log-factor units)")
+                          + ("(log-factor units)" if not is_protocol else "(unit-cube units)"))
     if isinstance(evaluations, bool) or not isinstance(evaluations, int) or evaluations < popsize:
         raise ConfigError(f"tune --evaluations: {evaluations!r} is less than one generation "
                           f"(popsize {popsize}); give more, or a smaller --popsize")
@@ -187,6 +238,7 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
                               "or give another output folder")
         es, history, generation = _new_search(x0, float(sigma0), popsize, seed, space), [], 0
     command = command_of(settings, out, evaluations, group_text)
+    kept = PROTOCOL_KEPT if is_protocol else KEPT
     meta = {"command": command, "settings": settings, "evaluations": evaluations,
             "searched": space.describe()}
     bar = Progress(popsize * (evaluations // popsize), len(history), label="tune",
@@ -204,18 +256,19 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
                             on_result=lambda r: bar.update(
                                 r.get("status") != "ok", _search_state(generation, best)))
             es.tell(X, [objective_of(r) for r in recs])
-            history += [entry(generation, r, x) for r, x in zip(recs, X)]
+            history += [entry(generation, r, x, kept, not is_protocol)
+                        for r, x in zip(recs, X)]
             generation += 1
             best = best_of(history)
             save_checkpoint(ck_path, {"version": CHECKPOINT_VERSION, "settings": settings,
                                        "es": es, "history": history, "generation": generation,
                                        "wall_s": time.perf_counter() - t_start})
-            write_history(out, history, space)
+            write_history(out, history, space, kept)
             bar.log(_search_state(generation, best))
             stop = dict(es.stop())
     except KeyboardInterrupt:
         bar.close()
-        _finish(out, history, space, meta, t_start, {"interrupted": True}, False)
+        _finish(out, history, space, meta, t_start, {"interrupted": True}, False, task)
         kept = (f"{len(history)} evaluations in {generation} generations kept in {out} "
                 f"({CHECKPOINT})" if history else f"no generation finished; the finished runs "
                 f"are kept in {out / 'runs'}")
@@ -229,11 +282,13 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
     return _finish(out, history, space, meta, t_start, reason, final, task)
 
 
-def _finish(out: Path, history: list, space: SearchSpace, meta: dict, t_start: float,
-            reason: Mapping, final: bool, task: TuneTask | None = None) -> dict[str, Any]:
+def _finish(out: Path, history: list, space: SearchSpace | ProtocolSpace, meta: dict,
+            t_start: float, reason: Mapping, final: bool,
+            task: TuneTask | ProtocolTask) -> dict[str, Any]:
     """Write history, best.toml, the plot and tune.json (and, with ``final``, the best's
-    fine analysis)."""
-    write_history(out, history, space)
+    fine analysis; a protocol's best is an experiment file)."""
+    is_protocol = isinstance(task, ProtocolTask)
+    write_history(out, history, space, PROTOCOL_KEPT if is_protocol else KEPT)
     best = best_of(history)
     summary: dict[str, Any] = {**meta, "n_evaluations": len(history),
                                "n_generations": (history[-1]["generation"] + 1) if history else 0,
@@ -241,11 +296,15 @@ def _finish(out: Path, history: list, space: SearchSpace, meta: dict, t_start: f
                                "wall_s": time.perf_counter() - t_start,
                                "stopped": {k: str(v) for k, v in reason.items()}}
     if best is not None:
-        write_best(out / "best.toml", best, space, meta["command"], len(history))
-        summary["best"] = {k: best[k] for k in ("eval", "id", "generation", "objective", "walks",
-                                                "distance", "params")}
-        write_plot(out / "convergence.png", history)
-        if final and task is not None and best["walks"]:
+        keys = ("eval", "id", "generation", "objective", "walks", "distance", "params")
+        summary["best"] = {k: best[k] for k in keys + (("reached", "n_spreads", "mean_score")
+                                                        if is_protocol else ())}
+        if is_protocol:
+            task.write_best(out / "best.toml", best, meta["command"], len(history))
+        else:
+            write_best(out / "best.toml", best, space, meta["command"], len(history))
+        write_plot(out / "convergence.png", history, fail_line=not is_protocol)
+        if final and not is_protocol and best["walks"]:
             summary["best_fine"] = config_summary(out / "best.toml", task, out / "best")
             save_json(out / "best.json", summary["best_fine"])
     save_json(out / "tune.json", summary)

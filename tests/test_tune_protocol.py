@@ -1,0 +1,114 @@
+"""``taga-mj tune initiation``: the tuning machinery searching a protocol of descending
+commands (taga_mj/studies/tune/protocol.py, issue 19 item 2): its space, its task's
+score against the protocol module's, the files it writes (best.toml an experiment
+file), reproducibility, resume, and bad options refused naming them."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from taga_mj.errors import ConfigError
+from taga_mj.studies import experiment as E
+from taga_mj.studies import initiation as I
+from taga_mj.studies.pool import Point
+from taga_mj.studies.tune import command, tune
+from taga_mj.studies.tune.protocol import ProtocolSpace, ProtocolTask
+
+
+def _shipped() -> dict:
+    from pathlib import Path
+    doc = Path(__file__).resolve().parents[1] / "docs" / "initiation-robust-check.json"
+    return json.loads(doc.read_text())["protocol"]
+
+
+def test_the_protocol_space_is_the_unit_cube_of_the_protocol_s_box():
+    sp = ProtocolSpace.of("initiation", wide=True)
+    assert sp.keys == I.NAMES and sp.n == len(I.NAMES)
+    x = sp.coordinates(_shipped())
+    assert np.all((x >= sp.lower) & (x <= sp.upper))
+    assert sp.values(x) == pytest.approx(_shipped())
+    with pytest.raises(ConfigError, match="no lean"):
+        sp.coordinates({"t_lean": 0.1})
+
+
+def test_the_task_scores_a_protocol_as_the_protocol_module_does():
+    """One evaluation = the protocol's runs over the spreads, scored by initiation.judge;
+    the objective is 3 - their mean score."""
+    task = ProtocolTask(spreads=2, duration=3.0)
+    rec = task(Point("eval-00000", 0, _shipped()))
+    sp = I.Spreads(2, 2026)
+    ref = task.reference()
+    want = [I.run_one(I.standing_start(I.SETTINGS["coupled"][1], c), sp.apply(i, _shipped()),
+                      3.0, ref, record_dt=0.05)[1]["score"] for i, c in enumerate(sp.cog)]
+    assert rec["objective"] == pytest.approx(3.0 - np.mean(want), abs=0, rel=0)
+    assert rec["n_spreads"] == 2 and rec["reached"] == 0 and not rec["walks"]
+    assert [r["score"] for r in rec["runs"]] == want
+
+
+def test_resampled_spreads_change_by_generation_not_within_one():
+    t = ProtocolTask(spreads=3, resample=True, popsize=4)
+    a, b, c = t.spreads_of(0), t.spreads_of(3), t.spreads_of(4)
+    assert np.array_equal(a.cog, b.cog) and not np.array_equal(a.cog, c.cog)
+    assert a.cog[0] != 0.0                      # no nominal among resampled spreads
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tune-initiation")
+    start = tmp_path_factory.mktemp("start") / "protocol.json"
+    start.write_text(json.dumps(_shipped()))
+    kw = dict(popsize=2, seed=3, jobs=1, progress=False, duration=3.0, start=str(start),
+              protocol={"spreads": 1, "wide": True})
+    return out, tune("initiation", out, evaluations=4, **kw), kw
+
+
+def test_a_protocol_search_writes_its_files_and_an_experiment_file(small):
+    out, s, _ = small
+    for f in ("history.csv", "history.json", "tune.json", "checkpoint.pkl", "best.toml",
+              "convergence.png"):
+        assert (out / f).is_file(), f
+    assert s["n_evaluations"] == 4 and s["best"]["n_spreads"] == 1
+    assert s["command"].startswith("taga-mj tune initiation") and "--wide" in s["command"]
+    exp = E.load(str(out / "best.toml"))          # the best protocol, as an experiment
+    assert exp.start == "standing" and exp.u0[-1][1] == I.U0
+    best = s["best"]["params"]
+    want = I.experiment_toml(best, I.set_angle("default", 0.0), "x")
+    body = [ln for ln in want.splitlines() if ln.startswith(("t =", "value =", "amplitude"))]
+    got = [ln for ln in (out / "best.toml").read_text().splitlines()
+           if ln.startswith(("t =", "value =", "amplitude"))]
+    assert got == body
+
+
+def test_the_same_seed_gives_the_same_search_and_resume_extends_it(small, tmp_path):
+    out, _, kw = small
+    tune("initiation", tmp_path, evaluations=2, **kw)
+    s = tune("initiation", tmp_path, evaluations=4, resume=True, **kw)
+    a = json.loads((out / "history.json").read_text())["evaluations"]
+    b = json.loads((tmp_path / "history.json").read_text())["evaluations"]
+    assert [e["objective"] for e in a] == [e["objective"] for e in b]
+    assert [e["params"] for e in a] == [e["params"] for e in b]
+    assert s["n_evaluations"] == 4
+    with pytest.raises(ConfigError, match="spreads"):
+        tune("initiation", tmp_path, evaluations=4, resume=True,
+             **{**kw, "protocol": {"spreads": 2, "wide": True}})
+
+
+@pytest.mark.parametrize("argv, named", [
+    (["--spreads", "0"], "--spreads"),
+    (["--cog-spread", "0.5"], "cog_spread"),
+    (["--duration", "1"], "--duration"),
+    (["--start", "/nonexistent.json"], "--start"),
+    (["--sigma0", "2"], "--sigma0"),
+])
+def test_a_bad_protocol_option_exits_2_naming_it(tmp_path, capsys, argv, named):
+    rc = command.main(["initiation", "--out", str(tmp_path / "o"), "--quiet", "--jobs", "1",
+                       *argv])
+    assert rc == 2 and named in capsys.readouterr().err
+
+
+def test_protocol_options_are_refused_for_a_search_of_the_parameters(tmp_path):
+    with pytest.raises(ConfigError, match="protocol options"):
+        tune("paper", tmp_path, protocol={"spreads": 2}, progress=False)
