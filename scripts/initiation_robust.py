@@ -200,8 +200,10 @@ def main(argv=None) -> int:
                              random=args.random, budget_min=args.budget_min,
                              on_random=on_random, on_generation=dump)
     p = BOX.params(best[1])
-    write_text(out / "best.toml", experiment_toml(p, starts[0][3], "initiation-robust-found",
-                                                  settle=spreading.settle))
+    a0 = spreading.start(scheme, cog0, 0.0, dt, config)[3]     # the nominal's set angle
+    write_text(out / "best.toml", experiment_toml(p, a0, "initiation-robust-found",
+                                                  settle=spreading.settle,
+                                                  rest=spreading.rest))
     dump(best, history)
     print(f"best score {best[0]:.3f}: {p}; wrote {out / 'search.json'}, {out / 'best.toml'}")
     return 0

@@ -173,10 +173,13 @@ def test_a_bad_spreading_is_refused_naming_it(kw, match):
         I.Spreading(**kw)
 
 
+@pytest.mark.slow
 def test_the_rest_start_is_at_rest_and_a_spread_s_own_set_angle_moves_it():
-    """The rest start (Spreading.rest): the standing start stood REST_S s is at rest
-    (it was not after STAND_S s), and a spread of +2 mm stands from it with its own,
-    larger set angle (from the geometric posture +2 mm falls within 4 s)."""
+    """The rest start (Spreading.rest): the standing start with the set angle of
+    standing.rest_offset stood REST_S s is at rest over the feet's middle (the plain
+    start was not after STAND_S s), and a spread of +2 mm stands from it with its own,
+    larger set angle (from the geometric posture +2 mm falls within 4 s). Slow: the
+    root-find stands 40 s a try."""
     sch = Scheme(mode="coupled")
     _, _, st3, _ = I.standing_start(sch, 0.0)
     _, _, st, a0 = I.rest_start(sch, 0.0, 0.0)
@@ -186,3 +189,34 @@ def test_the_rest_start_is_at_rest_and_a_spread_s_own_set_angle_moves_it():
     nominal = I.Spreading(rest=True, lean_from="nominal").start(sch, 0.0, 0.002, None,
                                                                 "default")
     assert nominal[3] == a0                          # the lean from the nominal set angle
+
+
+def test_start_rest_needs_a_standing_start():
+    with pytest.raises(ConfigError, match='start.rest: given without from = "standing"'):
+        E.from_dict({"name": "x", "duration": 1.0, "start": {"rest": True}})
+
+
+def test_a_rest_start_lowers_the_set_angle_to_the_loop_s_rest_over_the_feet():
+    """start.rest: the posture term's ankle set angle is offset (standing.rest_offset) so
+    that after the settle the COG is cog_ahead over the feet's middle; without it the
+    body leans tens of mm forward over the same settle (the ankle spring carries the
+    weight only when deflected). A 5 s settle keeps the test short."""
+    from taga_mj.studies import standing as S
+    base = {"name": "x", "duration": 1.0,
+            "set": {"oscillator.u0": 0.0, "posture.k_ankle": 1000.0, "posture.b_ankle": 50.0}}
+    plain = E.from_dict({**base, "start": {"from": "standing", "settle": 5.0}})
+    rest = E.from_dict({**base, "start": {"from": "standing", "settle": 5.0, "rest": True,
+                                          "cog_ahead": -0.005}})
+    a_plain = plain.configuration().posture.ankle_angle
+    a_rest = rest.configuration().posture.ankle_angle
+    a_geom = E.from_dict({**base, "start": {"from": "standing", "cog_ahead": -0.005}}
+                         ).configuration().posture.ankle_angle
+    assert a_rest < a_geom < a_plain                  # lowered below the posture's own
+    cfg = load_config("default")
+    cfg = E.apply_overrides(cfg, base["set"], source="test")
+    off = S.rest_offset(cfg, rest.scheme, -0.005, 5.0)
+    assert a_rest == pytest.approx(a_geom + off, abs=1e-12)
+    _, _, ahead = S.settle_with_offset(cfg, rest.scheme, -0.005, off, 5.0)
+    assert ahead == pytest.approx(-0.005, abs=1e-5)
+    _, _, ahead0 = S.settle_with_offset(cfg, rest.scheme, -0.005, 0.0, 5.0)
+    assert ahead0 > 0.01                              # the posture alone leans forward

@@ -22,6 +22,8 @@ An experiment file (TOML; shipped examples in ``taga_mj/config/experiments/``)::
                                   # or from = "standing": quiet standing (studies/standing.py)
                                   # of the configuration with [set], stood `settle` s;
     # cog_ahead = 0.0             # with the COG this far [m] ahead of the feet's middle
+    # rest = false                # true: at the closed loop's rest there (the posture
+                                  # term's set angle offset by standing.rest_offset)
     [engine]                      # as the walk command's options (the run's Scheme)
     engine = "mujoco"             # mujoco | reference
     mode = "coupled"              # coupled | native (default: native with implicitfast or
@@ -114,7 +116,7 @@ from ..sim.schedule import (ParameterChange, PeriodicInput, Pulse, Schedule, com
                             impulse_pulse)
 from ..sim.simulate import concatenate, read_state, settled_state, simulate
 from . import initiation, stopping
-from .standing import quiet_standing_state, standing_config, standing_posture
+from .standing import quiet_standing_state, rest_offset, standing_config, standing_posture
 from .sweep import Sweep
 
 #: Segments that can carry a load (the body has one mass per limb segment kind, for
@@ -165,6 +167,7 @@ class Experiment:
     settle: float = 20.0
     start_run: str | None = None
     cog_ahead: float = 0.0                      # [m], a standing start's lean
+    rest: bool = False                          # a standing start at the loop's rest
     scheme: Scheme = Scheme()
     pushes: tuple[Push, ...] = ()
     loads: tuple[Load, ...] = ()
@@ -188,8 +191,13 @@ class Experiment:
             over = {f"ground.{'terrain' if k == 'kind' else k}": v for k, v in self.terrain.items()}
             cfg = apply_overrides(cfg, over, source=f"experiment {self.name}: [terrain]")
         if self.start == "standing":           # the posture term's set angles: the posture's
+            base = cfg
             cfg = standing_config(cfg, standing_posture(cfg, self.cog_ahead)[0],
                                   cfg.oscillator.u0)
+            if self.rest:                      # ... lowered to the loop's rest over the feet
+                off = rest_offset(base, self.scheme, self.cog_ahead, self.settle)
+                cfg = dataclasses.replace(cfg, posture=dataclasses.replace(
+                    cfg.posture, ankle_angle=cfg.posture.ankle_angle + off))
         return self.scheme.configure(cfg)
 
     @property
@@ -221,7 +229,7 @@ _TOP = {"name": str, "description": str, "config": str, "duration": float, "meas
         "set": dict,
         "start": dict, "engine": dict, "push": list, "load": list, "terrain": dict, "u0": dict,
         "periodic": list, "input": list, "change": list, "sweep": dict}
-_START = {"from": str, "settle": float, "run": str, "cog_ahead": float}
+_START = {"from": str, "settle": float, "run": str, "cog_ahead": float, "rest": bool}
 #: The largest lean of a standing start [m] (|start.cog_ahead|): the feet are 0.2 m long.
 MAX_COG_AHEAD = 0.05
 _CHANGE = {"key": str, "value": float, "t": float}
@@ -401,7 +409,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
         description=data.get("description", ""), sets=dict(data.get("set", {})),
         start=start.get("from", "list_K"),
         settle=_positive("start.settle", start.get("settle", 20.0)),
-        start_run=_start_run(start), cog_ahead=_cog_ahead(start),
+        start_run=_start_run(start), cog_ahead=_cog_ahead(start), rest=_rest(start),
         scheme=scheme, pushes=tuple(pushes), loads=tuple(loads), terrain=dict(terrain), u0=u0,
         periodic=tuple(periodic), changes=tuple(changes), inputs=tuple(inputs),
         sweep=data.get("sweep"), measure=data.get("measure"),
@@ -426,6 +434,15 @@ def _cog_ahead(start: dict) -> float:
     if not abs(v) <= MAX_COG_AHEAD:
         raise ConfigError(f"start.cog_ahead: {v:g} m must be within +-{MAX_COG_AHEAD:g} m")
     return v
+
+
+def _rest(start: dict) -> bool:
+    """``start.rest``: a standing start at the closed loop's rest (``from = "standing"``)."""
+    if "rest" not in start:
+        return False
+    if start.get("from") != "standing":
+        raise ConfigError('start.rest: given without from = "standing"')
+    return bool(start["rest"])
 
 
 def _start_run(start: dict) -> str | None:

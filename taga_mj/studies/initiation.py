@@ -209,11 +209,12 @@ CHECK_DURATION = 20.0
 STAND_S = 3.0
 #: The rest start (``Spreading.rest``). The posture of standing.standing_posture is not
 #: the closed loop's rest: from it the body leans 45 mm forward over the first 2 s and
-#: comes to rest only after about 30 s (max |qd| 5e-5 at 40 s), so that STAND_S s after
-#: it the body is still moving. With ``rest`` the nominal start stands REST_S s; a spread
-#: starts from that rest with its own set angle (that of the posture cog_ahead + c) and
-#: stands SPREAD_REST_S s more (from the geometric posture a spread of +2 mm falls within
-#: 4 s).
+#: comes to rest only after about 30 s, so that STAND_S s after it the body is still
+#: moving. With ``rest`` the nominal start is standing.rest_offset's: the set angle
+#: lowered so that the body comes to rest with its COG over the feet's middle (its
+#: cog_ahead), stood REST_S s; a spread starts from that rest with the set angle of the
+#: posture cog_ahead + c (with the same offset) and stands SPREAD_REST_S s more (from the
+#: geometric posture a spread of +2 mm falls within 4 s).
 REST_S = 40.0
 SPREAD_REST_S = 20.0
 #: The spreads' sizes by default: cog_ahead uniform +-COG_SPREAD [m]; every protocol
@@ -271,9 +272,11 @@ def schedule(p: dict[str, float], a0: float):
 
 
 def experiment_toml(p: dict[str, float], a0: float, name: str, note: str = "",
-                    duration: float = CHECK_DURATION, settle: float = STAND_S) -> str:
+                    duration: float = CHECK_DURATION, settle: float = STAND_S,
+                    rest: bool = False) -> str:
     """The protocol as an experiment file (``start.from = "standing"``, stood ``settle``
-    s), ``note`` as its head comment."""
+    s; ``rest``: at the closed loop's rest, ``start.rest``), ``note`` as its head
+    comment; ``a0`` the set angle the lean starts from."""
     from .standing import experiment_head
     u0, ch, ins = events(p, a0)
     r = repr
@@ -281,7 +284,7 @@ def experiment_toml(p: dict[str, float], a0: float, name: str, note: str = "",
     rows = [head + experiment_head(
         name, "quiet standing to the default's walking: a forward lean, a u0 course, brief "
         "inputs, the posture term released (taga_mj/studies/initiation.py)", duration,
-        settle) + f'''
+        settle) + ("\nrest = true" if rest else "") + f'''
 [u0]
 course = [{", ".join(f"[{r(t)}, {r(v)}]" for t, v in u0)}]''']
     for n, a, on, off in ins:
@@ -305,11 +308,16 @@ def base_config(dt: float | None = None, config: str = "default"):
     return cfg
 
 
-def _standing_config(scheme: Scheme, cog_ahead: float, dt: float | None, config: str):
+def _standing_config(scheme: Scheme, cog_ahead: float, dt: float | None, config: str,
+                     offset: float = 0.0):
     from . import standing as S
     cfg = base_config(dt, config)
     q, qd = S.standing_posture(cfg, cog_ahead)
-    return scheme.configure(S.standing_config(cfg, q, 0.0, S.POSTURE)), q, qd
+    c = S.standing_config(cfg, q, 0.0, S.POSTURE)
+    if offset:
+        c = dataclasses.replace(c, posture=dataclasses.replace(
+            c.posture, ankle_angle=c.posture.ankle_angle + offset))
+    return scheme.configure(c), q, qd
 
 
 def set_angle(config: str, cog_ahead: float) -> float:
@@ -318,11 +326,12 @@ def set_angle(config: str, cog_ahead: float) -> float:
 
 
 def standing_start(scheme: Scheme, cog_ahead: float = 0.0, dt: float | None = None,
-                   stand_s: float = STAND_S, config: str = "default"):
+                   stand_s: float = STAND_S, config: str = "default", offset: float = 0.0):
     """(engine, controller, state after ``stand_s`` s of standing from the standing start
-    of the posture ``cog_ahead``, its ankle set angle); the state's clock at 0."""
+    of the posture ``cog_ahead``, its ankle set angle, ``offset`` rad off the posture's);
+    the state's clock at 0."""
     from .standing import quiet_standing_state
-    cfg, q, qd = _standing_config(scheme, cog_ahead, dt, config)
+    cfg, q, qd = _standing_config(scheme, cog_ahead, dt, config, offset)
     eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
     st, _ = quiet_standing_state(cfg, eng, ctl, q, qd)
     return _stood(eng, ctl, st, stand_s, cfg.posture.ankle_angle)
@@ -342,16 +351,19 @@ _RESTS: dict = {}
 
 def rest_start(scheme: Scheme, cog_ahead: float, c: float, dt: float | None = None,
                config: str = "default"):
-    """As :func:`standing_start`, at rest (:data:`REST_S`): the posture ``cog_ahead``
+    """As :func:`standing_start`, at rest over the feet (:data:`REST_S`): the posture
+    ``cog_ahead`` with the set angle of :func:`taga_mj.studies.standing.rest_offset`
     stood REST_S s (once per process), then for ``c`` != 0 SPREAD_REST_S s more with the
-    set angle of the posture ``cog_ahead + c``."""
+    set angle of the posture ``cog_ahead + c`` and the same offset."""
+    from .standing import rest_offset
     key = (scheme, cog_ahead, dt, config)
     if key not in _RESTS:
-        _RESTS[key] = standing_start(scheme, cog_ahead, dt, REST_S, config)
-    eng, ctl, st0, a0 = _RESTS[key]
+        offset = rest_offset(base_config(dt, config), scheme, cog_ahead, REST_S)
+        _RESTS[key] = (offset, standing_start(scheme, cog_ahead, dt, REST_S, config, offset))
+    offset, (eng, ctl, st0, a0) = _RESTS[key]
     if c == 0.0:
         return eng, ctl, st0, a0
-    cfg, _, _ = _standing_config(scheme, cog_ahead + c, dt, config)
+    cfg, _, _ = _standing_config(scheme, cog_ahead + c, dt, config, offset)
     eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
     return _stood(eng, ctl, st0.copy(), SPREAD_REST_S, cfg.posture.ankle_angle)
 
@@ -385,8 +397,12 @@ class Spreading:
     def start(self, scheme: Scheme, cog0: float, c: float, dt: float | None, config: str):
         """The standing start of the spread ``c`` about ``cog0``: (engine, controller,
         state, the set angle its lean starts from)."""
-        eng, ctl, st, a0 = (rest_start(scheme, cog0, c, dt, config) if self.rest
-                            else standing_start(scheme, cog0 + c, dt, config=config))
+        if self.rest:
+            eng, ctl, st, a0 = rest_start(scheme, cog0, c, dt, config)
+            if self.lean_from == "nominal":
+                a0 = rest_start(scheme, cog0, 0.0, dt, config)[3]
+            return eng, ctl, st, a0
+        eng, ctl, st, a0 = standing_start(scheme, cog0 + c, dt, config=config)
         if self.lean_from == "nominal":
             a0 = set_angle(config, cog0)
         return eng, ctl, st, a0

@@ -47,6 +47,7 @@ shipped configuration.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from pathlib import Path
@@ -135,6 +136,64 @@ def quiet_standing_state(cfg: Config, engine, controller, q: np.ndarray,
     from scipy.optimize import fsolve     # deferred: 0.3 s to import; every command imports this
     c = fsolve(rates, np.zeros(controller.n_state), xtol=1e-13)
     return SimState(0.0, st.q, st.qd, c, st.latch), float(np.abs(rates(c)).max())
+
+
+#: The settle of a rest start [s] (:func:`rest_offset`): from the standing start the
+#: closed loop comes to rest within about 30 s (max |qd| 3e-6 at 40 s).
+REST_S = 40.0
+#: The first two guesses of the rest's set-angle offset [rad] (:func:`rest_offset`):
+#: about the ankles' deflection under the weight (offset -0.0294 rad for cog_ahead 0 on
+#: MuJoCo coupled).
+REST_GUESS = (-0.03, -0.028)
+
+
+def _feet_middle(cfg: Config, q: np.ndarray, qd: np.ndarray) -> float:
+    pos, _, _ = B.contact_kinematics(q, qd, cfg.body)
+    return 0.5 * float(pos[0, 0] + pos[2, 0])
+
+
+def settle_with_offset(cfg: Config, scheme: Scheme, cog_ahead: float, offset: float,
+                       settle: float = REST_S):
+    """The standing start of ``cog_ahead`` (``cfg`` with its posture term) with the
+    posture term's ankle set angle ``offset`` rad off the posture's own, stood
+    ``settle`` s: (its configuration, the simulate() result, the COG's x at the end
+    less the feet's middle [m])."""
+    q, qd = standing_posture(cfg, cog_ahead)
+    c = standing_config(cfg, q, cfg.oscillator.u0, None)
+    c = scheme.configure(dataclasses.replace(
+        c, posture=dataclasses.replace(c.posture, ankle_angle=c.posture.ankle_angle + offset)))
+    eng, ctl = scheme.make_engine(c), NeuralController(c)
+    st, _ = quiet_standing_state(c, eng, ctl, q, qd)
+    r = simulate(eng, ctl, settle, state=st, record_dt=0.05)
+    return c, r, float(r.extra["cog"][-1, 0]) - _feet_middle(cfg, q, qd)
+
+
+@functools.lru_cache(maxsize=16)
+def rest_offset(cfg: Config, scheme: Scheme, cog_ahead: float = 0.0,
+                settle: float = REST_S, xtol: float = 1e-6) -> float:
+    """The offset of the posture term's ankle set angle [rad] at which the standing start
+    of ``cog_ahead`` comes to rest with its COG ``cog_ahead`` m ahead of the feet's middle.
+
+    The standing start's posture (:func:`standing_posture`) puts the COG there with every
+    spring at rest, but it is not the closed loop's rest: the ankles' set-angle spring
+    (:data:`POSTURE`) carries the body's weight only when deflected, so that from it the
+    body leans about 45 mm forward and settles there after about 30 s (the heels carry a
+    quarter of the weight). The rest over the feet's middle needs the set angle lowered
+    by that deflection: a root-find of the offset (the secant method from
+    :data:`REST_GUESS` to ``xtol``; the COG's rest is nearly linear in it, 4-5
+    evaluations), each evaluation the closed loop stood ``settle`` s (a fall counts with
+    its COG at the fall). RuntimeError when it does not converge."""
+    from scipy.optimize import root_scalar    # deferred: 0.3 s to import
+
+    def ahead(offset: float) -> float:
+        return settle_with_offset(cfg, scheme, cog_ahead, offset, settle)[2] - cog_ahead
+
+    sol = root_scalar(ahead, x0=REST_GUESS[0], x1=REST_GUESS[1], method="secant",
+                      xtol=xtol, maxiter=12)
+    if not sol.converged or not -0.2 < sol.root < 0.2:
+        raise RuntimeError(f"the standing start of cog_ahead {cog_ahead:g} m has no rest over "
+                           f"the feet's middle near the set angle ({sol.flag})")
+    return float(sol.root)
 
 
 def stand(cfg: Config, scheme: Scheme, duration: float = 15.0, settle: float = 5.0,

@@ -214,8 +214,12 @@ class ProtocolTask:
                 f"{best['id']}, generation {best['generation']}, objective "
                 f"{best['objective']:.6g} (3 - the mean run score); "
                 f"{best.get('reached')} of {best.get('n_spreads')} spreads reach the cycle.")
-        text = I.experiment_toml(dict(best["params"]), I.set_angle(config, cog0),
-                                 f"{self.objective}-tuned", note, settle=self.spreading.settle)
+        _, scheme, dt, _, _ = I.SETTINGS[self.setting]
+        a0 = (I.rest_start(scheme, cog0, 0.0, dt, config)[3] if self.rest
+              else I.set_angle(config, cog0))
+        text = I.experiment_toml(dict(best["params"]), a0,
+                                 f"{self.objective}-tuned", note, settle=self.spreading.settle,
+                                 rest=self.rest)
         if config != "default":
             text = text.replace('config = "default"', f'config = "{config}"', 1)
         if cog0:
