@@ -134,19 +134,25 @@ def schedule(p: dict[str, float], ref: dict) -> Schedule:
                                    for n, a, on, off in ins if a != 0.0))
 
 
+#: Where a stop is searched (--setting): name -> (scheme, configuration, the experiment
+#: file's [engine] rows).
+SETTINGS = {"coupled": (Scheme(mode="coupled"), "default", ""),
+            "mujoco-contact": (Scheme(contact="mujoco"), "mujoco", '[engine]\ncontact = "mujoco"\n')}
+
+
 def experiment_toml(p: dict[str, float], ref: dict, name: str = "stop", note: str = "",
-                    duration: float | None = None) -> str:
+                    duration: float | None = None, setting: str = "coupled") -> str:
     u0, ch, ins = events(p, ref)
     t0 = t_zero(p, ref)
     duration = float(round(t0 + CHECK_AFTER + 1.0)) if duration is None else duration
     r = repr
     head = "".join(f"# {line}\n" for line in note.splitlines())
     rows = [head + f'''name = "{name}"
-description = "the default's limit cycle back to quiet standing: u0 down, the posture term on, brief hip inputs (scripts/stop_search.py)"
-config = "default"
+description = "the {SETTINGS[setting][1]} configuration's limit cycle back to quiet standing: u0 down, the posture term on, brief hip inputs (scripts/stop_search.py)"
+config = "{SETTINGS[setting][1]}"
 duration = {duration!r}
 measure = "stop"
-[start]
+{SETTINGS[setting][2]}[start]
 from = "limit_cycle"
 settle = {SETTLE!r}
 [u0]
@@ -296,6 +302,9 @@ def main(argv=None) -> int:
     ap.add_argument("--toml", default=None, metavar="SEARCH_JSON",
                     help="write the best protocol of a search.json as OUT/stop.toml")
     ap.add_argument("--note", default="", help="--toml: the comment header")
+    ap.add_argument("--setting", choices=tuple(SETTINGS), default="coupled",
+                    help="the search's (and --toml's) scheme and configuration: MuJoCo "
+                         "coupled with the default, or MuJoCo's own contact with mujoco")
     ap.add_argument("--tiebreak", action="store_true",
                     help="add the tie-breaking terms to standing runs (sooner at rest, feet "
                          "closer together; the module docstring)")
@@ -313,14 +322,15 @@ def main(argv=None) -> int:
         check(p, args.spreads, args.spread_seed, out, args.mujoco_contact, args.only_coupled)
         return 0
     if args.toml:
-        ref = limit_cycle_start(Scheme(mode="coupled"))
+        scheme, config, _ = SETTINGS[args.setting]
+        ref = limit_cycle_start(scheme, config=config)
         write_text(out / "stop.toml", experiment_toml(P.protocol_of(args.toml), ref,
-                                                      note=args.note))
+                                                      note=args.note, setting=args.setting))
         print(f"wrote {out / 'stop.toml'}")
         return 0
-    scheme = Scheme(mode="coupled")
-    ref = limit_cycle_start(scheme)
-    print(f"limit cycle on MuJoCo coupled: t_hs {ref['t_hs']:.4f} s, period "
+    scheme, config, _ = SETTINGS[args.setting]
+    ref = limit_cycle_start(scheme, config=config)
+    print(f"limit cycle of {config} on {scheme.words()}: t_hs {ref['t_hs']:.4f} s, period "
           f"{ref['period']:.5f} s", flush=True)
     sp = Spreads(args.spreads, args.spread_seed)
     evals: list[dict] = []

@@ -197,11 +197,19 @@ def rest_offset(cfg: Config, scheme: Scheme, cog_ahead: float = 0.0,
 
 
 def stand(cfg: Config, scheme: Scheme, duration: float = 15.0, settle: float = 5.0,
-          cog_ahead: float = 0.0) -> dict[str, Any]:
+          cog_ahead: float = 0.0, rest: bool = False) -> dict[str, Any]:
     """The closed loop of ``cfg`` from its standing start on ``scheme`` for ``duration``
-    s: whether it stands, and sway, COP, joint and neuron ranges after ``settle`` s."""
+    s: whether it stands, and sway, COP, joint and neuron ranges after ``settle`` s.
+    With ``rest`` the set angle is offset by :func:`rest_offset` and the ranges are
+    taken over ``duration`` s after REST_S s (``settle`` is then REST_S)."""
+    offset = rest_offset(cfg, scheme, cog_ahead) if rest else 0.0
     q, qd = standing_posture(cfg, cog_ahead)
+    base = cfg
     cfg = standing_config(cfg, q, cfg.oscillator.u0, None)
+    if rest:
+        cfg = dataclasses.replace(cfg, posture=dataclasses.replace(
+            cfg.posture, ankle_angle=cfg.posture.ankle_angle + offset))
+        settle, duration = REST_S, REST_S + duration
     ctl = NeuralController(cfg)
     eng = scheme.make_engine(cfg)
     st, resid = quiet_standing_state(cfg, eng, ctl, q, qd)
@@ -213,6 +221,10 @@ def stand(cfg: Config, scheme: Scheme, duration: float = 15.0, settle: float = 5
         "fixed_point_residual": resid, "wall_s": wall,
         "lean_deg": math.degrees(float(q[B.TH][B.SHANK_R]) - math.pi / 2),
         "neurons_active": int(np.sum(st.c[:14] > 0.0))}
+    if rest:
+        out.update(rest_offset_rad=offset, qd_max_at_rest=float(np.abs(res.final.qd).max()),
+                   cog_ahead_at_rest_mm=1e3 * (float(res.extra["cog"][-1, 0])
+                                               - _feet_middle(base, q, qd)))
     keep = res.t >= settle
     if res.success and keep.any():
         cog = res.extra["cog"][keep, 0]          # eq. 20, as the controller saw it
@@ -265,7 +277,8 @@ def run(config: str = "default", sets: tuple[str, ...] = (), duration: float = 1
         settle: float = 5.0, say=print) -> dict[str, Any]:
     """Every variant of :data:`VARIANTS` on every scheme of :data:`SCHEMES` at the
     configuration's step, and on :data:`HALF_STEP` at half of it, from the standing
-    start of ``config`` (with ``sets``) at u0 = :data:`STAND_U0`."""
+    start of ``config`` (with ``sets``) at u0 = :data:`STAND_U0`; then the POSTURE
+    variant at rest over the feet (:func:`rest_offset`; ``stand(..., rest=True)``)."""
     base = load_config(config, sets)
     rows = []
     t0 = time.perf_counter()
@@ -279,19 +292,36 @@ def run(config: str = "default", sets: tuple[str, ...] = (), duration: float = 1
             r = stand(cfg, scheme, duration, settle)
             rows.append({"variant": vname, "posture": gains, "engine": sname, "dt": h, **r})
             sname = f"{sname}, {h * 1e3:g} ms"
-            say(f"  {vname:30s} {sname:25s} "
-                + (f"stands {duration:g} s: COG sway {r['cog_x_range_mm']:.1f} mm "
-                   f"(SD {r['cog_x_sd_mm']:.2f}), COP {r['cop_x_range_mm']:.1f} mm"
-                   if r["stands"] else f"falls: {r['message']}"))
+            _say_row(say, vname, sname, duration, r)
+    vname = "ankles only (POSTURE), at rest"
+    for sname, scheme, h in [(n, sc, dt) for n, sc in SCHEMES] + [(*HALF_STEP, dt / 2)]:
+        cfg = dataclasses.replace(
+            base, oscillator=dataclasses.replace(base.oscillator, u0=STAND_U0),
+            posture=dataclasses.replace(base.posture, **POSTURE),
+            sim=dataclasses.replace(base.sim, dt=h))
+        r = stand(cfg, scheme, duration, settle, rest=True)
+        rows.append({"variant": vname, "posture": dict(POSTURE), "engine": sname, "dt": h,
+                     **r})
+        _say_row(say, vname, f"{sname}, {h * 1e3:g} ms", duration, r)
     return {"config": config, "sets": list(sets), "u0": STAND_U0, "duration_s": duration,
             "settle_s": settle, "rows": rows, "wall_s": time.perf_counter() - t0}
+
+
+def _say_row(say, vname: str, sname: str, duration: float, r: dict) -> None:
+    say(f"  {vname:30s} {sname:25s} "
+        + (f"stands {duration:g} s: COG sway {r['cog_x_range_mm']:.3g} mm "
+           f"(SD {r['cog_x_sd_mm']:.3g}), COP {r['cop_x_range_mm']:.3g} mm"
+           if r["stands"] else f"falls: {r['message']}")
+        + (f"; set angle {r['rest_offset_rad']:+.5f} rad, at rest |qd| <= "
+           f"{r['qd_max_at_rest']:.1e}" if "rest_offset_rad" in r else ""))
 
 
 def markdown(result: dict[str, Any]) -> str:
     """The table of :func:`run`."""
     lines = [f"Quiet standing from the standing start of '{result['config']}', u0 = "
              f"{result['u0']:g}, {result['duration_s']:g} s (ranges after "
-             f"{result['settle_s']:g} s)", "",
+             f"{result['settle_s']:g} s; the rows 'at rest' over {result['duration_s']:g} s "
+             f"after {REST_S:g} s, with the set angle of standing.rest_offset)", "",
              "| posture term | engine | step [ms] | stands | COG x range / SD [mm] "
              "| COP x range [mm] | largest joint range [deg] | neurons' u range |",
              "|---|---|---|---|---|---|---|---|"]
@@ -299,9 +329,9 @@ def markdown(result: dict[str, Any]) -> str:
         head = f"| {r['variant']} | {r['engine']} | {r['dt'] * 1e3:g} |"
         if r["stands"]:
             j = max(r["joint_range_deg"].items(), key=lambda kv: kv[1])
-            lines.append(f"{head} yes | {r['cog_x_range_mm']:.1f} / "
-                         f"{r['cog_x_sd_mm']:.3f} | {r['cop_x_range_mm']:.1f} | "
-                         f"{j[1]:.2f} ({j[0]}) | {r['neuron_u_range']:.3g} |")
+            lines.append(f"{head} yes | {r['cog_x_range_mm']:.3g} / "
+                         f"{r['cog_x_sd_mm']:.3g} | {r['cop_x_range_mm']:.3g} | "
+                         f"{j[1]:.3g} ({j[0]}) | {r['neuron_u_range']:.3g} |")
         else:
             lines.append(f"{head} no: {r['message']} | | | | |")
     return "\n".join(lines)
