@@ -26,8 +26,9 @@ Objective (lower is better)
     3 minus the mean over the spreads of the run score of
     :func:`taga_mj.studies.initiation.judge` (in [0, 3]: 2 + (1 - k / 15) for a run up at
     the end in the default's cycle k strides after the first toe-off, else a progress
-    score below 1). A candidate *walks* when every spread reaches the cycle; ``reached``
-    counts them. The best protocol is written as an experiment file (``best.toml``,
+    score below 1). A candidate whose nominal run falls within :data:`NOMINAL_CUTOFF` s
+    is not spread (fixed spreads only): every spread counts at its score. A candidate
+    *walks* when every spread reaches the cycle; ``reached`` counts them. The best protocol is written as an experiment file (``best.toml``,
     ``taga-mj experiment best.toml``).
 """
 
@@ -50,6 +51,10 @@ PROTOCOL_KEPT = ("reached", "n_spreads", "mean_score", "status", "t_end",
                  "strides_to_cycle", "t_first_toe_off")
 #: A protocol run's length [s] by default.
 PROTOCOL_DURATION = I.DURATION
+#: A candidate whose nominal run (spread 0, fixed spreads only) falls within this many
+#: seconds is not spread: every spread counts at the nominal's score (it saves the runs
+#: of a loser; as scripts/initiation_robust.py).
+NOMINAL_CUTOFF = 3.0
 
 
 @dataclass(frozen=True)
@@ -191,7 +196,10 @@ class ProtocolTask:
             _, j = I.run_one(self.start(sp.cog[i]), sp.apply(i, p), self.duration, ref,
                              record_dt=0.05)
             runs.append(j)
-        scores = [j["score"] for j in runs]
+            if (i == 0 and not self.resample and j["status"] != "completed"
+                    and j["t_end"] < NOMINAL_CUTOFF):
+                break                   # a loser: its nominal falls early (the docstring)
+        scores = [j["score"] for j in runs] + [runs[0]["score"]] * (sp.n - len(runs))
         reached = sum(j.get("strides_to_cycle") is not None for j in runs)
         first = runs[0]
         out = {"objective": 3.0 - float(np.mean(scores)), "mean_score": float(np.mean(scores)),
