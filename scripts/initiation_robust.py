@@ -56,7 +56,7 @@ import numpy as np
 from taga_mj.files import save_json, write_text
 from taga_mj.studies import protocols as P
 from taga_mj.studies.initiation import (CHECK_DURATION, COG_SPREAD, DURATION, NAMES, REST_S,
-                                        SPREAD_REST_S,
+                                        SPREAD_REST_S, TIMINGS, absolute, relative,
                                         SETTINGS, Spreading, Spreads, apa, box,
                                         experiment_toml, first_toe_off, run_one,
                                         steady_period, steps)
@@ -64,12 +64,13 @@ from taga_mj.studies.initiation import (CHECK_DURATION, COG_SPREAD, DURATION, NA
 
 def check(p: dict[str, float], n: int, seed: int, out: Path,
           settings: tuple[str, ...] = ("coupled", "reference", "fine"),
-          spreading: Spreading = Spreading()) -> dict:
+          spreading: Spreading = Spreading(), timing: str = "absolute") -> dict:
     """The protocol ``p`` over ``n`` spreads (seed ``seed``, no nominal among them) on
     each of ``settings`` (:data:`SETTINGS`), CHECK_DURATION s each; the nominal run's
     steps and APA on each."""
     sp = Spreads(n, seed, nominal=False, spreading=spreading)
-    result = {"protocol": p, "spreads": {"n": n, "seed": seed, "cog_ahead_m": sp.cog.tolist(),
+    q = relative(p) if timing == "relative" else p      # the numbers that are spread
+    result = {"protocol": p, "timing": timing, "spreads": {"n": n, "seed": seed, "cog_ahead_m": sp.cog.tolist(),
                                          "cog_spread_m": spreading.cog_spread,
                                          "time_spread": spreading.time_spread,
                                          "lean_from": spreading.lean_from,
@@ -79,7 +80,7 @@ def check(p: dict[str, float], n: int, seed: int, out: Path,
         t0 = time.time()
         ref = steady_period(config, scheme, dt)
         nom_start = spreading.start(scheme, cog0, 0.0, dt, config)
-        r, j = run_one(nom_start, p, CHECK_DURATION, ref)
+        r, j = run_one(nom_start, absolute(q, timing), CHECK_DURATION, ref)
         nominal = dict(j)
         if r.status == "completed" and math.isfinite(j.get("t_first_toe_off", math.nan)):
             nominal["steps"] = steps(r, j["t_first_toe_off"])
@@ -92,7 +93,7 @@ def check(p: dict[str, float], n: int, seed: int, out: Path,
         runs = []
         for i in range(n):
             _, ji = run_one(spreading.start(scheme, cog0, sp.cog[i], dt, config),
-                            sp.apply(i, p),
+                            absolute(sp.apply(i, q), timing),
                             CHECK_DURATION, ref, record_dt=0.05)
             runs.append(ji)
             print(f"  {name} spread {i}: {ji['status']} {ji['t_end']:.2f} s, strides "
@@ -128,18 +129,23 @@ def main(argv=None) -> int:
                     help="a spread's lean from its own standing set angle (a relative "
                          "command) or from the nominal one (an absolute target; "
                          "initiation.Spreading)")
+    ap.add_argument("--timing", choices=TIMINGS, default="absolute",
+                    help="the protocol's times from t = 0, or the release and inputs from "
+                         "the rhythm's onset (initiation.TIMINGS): which numbers are spread "
+                         "and searched; --x0, --check and best.toml are absolute protocols")
     ap.add_argument("--rest", action="store_true",
                     help=f"start from the closed loop's rest (the nominal stands {REST_S:g} "
                          f"s, a spread {SPREAD_REST_S:g} s more with its own set angle)")
     args = ap.parse_args(argv)
     spreading = Spreading(cog_spread=args.cog_spread, lean_from=args.lean_from,
                           rest=args.rest)
-    BOX = box(args.wide)
+    BOX = box(args.wide, args.timing)
+    timing = args.timing
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.check:
         check(P.protocol_of(args.check), args.spreads, args.spread_seed, out,
-              tuple(args.settings.split(",")), spreading)
+              tuple(args.settings.split(",")), spreading, args.timing)
         return 0
     label, scheme, dt, config, cog0 = SETTINGS[args.setting]
     ref = steady_period(config, scheme, dt)
@@ -171,7 +177,8 @@ def main(argv=None) -> int:
         n = sp.n if n is None else n
         rows = []
         for i in range(n):
-            _, j = run_one(starts[i], sp.apply(i, p), DURATION, ref, record_dt=0.05)
+            _, j = run_one(starts[i], absolute(sp.apply(i, p), timing), DURATION, ref,
+                           record_dt=0.05)
             rows.append(j)
             if i == 0 and j["status"] != "completed" and j["t_end"] < 3.0:
                 break
@@ -190,16 +197,19 @@ def main(argv=None) -> int:
                                         "names": NAMES, "lo": BOX.lo.tolist(),
                                         "hi": BOX.hi.tolist(),
                                         "history": history,
+                                        "timing": timing,
                                         "best": {"score": best[0],
-                                                 "protocol": BOX.params(best[1])},
+                                                 "protocol": absolute(BOX.params(best[1]),
+                                                                      timing)},
                                         "evaluations": evals})
 
-    x0 = BOX.x_of(P.protocol_of(args.x0)) if args.x0 else np.full(len(NAMES), 0.5)
+    x0 = (BOX.x_of((relative if timing == "relative" else dict)(P.protocol_of(args.x0)))
+          if args.x0 else np.full(len(NAMES), 0.5))
     best, history = P.search(score, BOX, x0, seed=args.seed, sigma=args.sigma,
                              popsize=args.popsize, generations=args.generations,
                              random=args.random, budget_min=args.budget_min,
                              on_random=on_random, on_generation=dump)
-    p = BOX.params(best[1])
+    p = absolute(BOX.params(best[1]), timing)
     a0 = spreading.start(scheme, cog0, 0.0, dt, config)[3]     # the nominal's set angle
     write_text(out / "best.toml", experiment_toml(p, a0, "initiation-robust-found",
                                                   settle=spreading.settle,

@@ -48,6 +48,8 @@ def onset_offset(stop: dict) -> tuple[float, float]:
 
 
 def toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
     if isinstance(v, str):
         return f'"{v}"'
     if isinstance(v, list):

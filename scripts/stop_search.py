@@ -243,7 +243,7 @@ class Spreads:
 
 
 def check(p: dict[str, float], n: int, seed: int, out: Path, mujoco_contact: bool,
-          only_coupled: bool = False) -> dict:
+          only_coupled: bool = False, dt: float | None = None) -> dict:
     """The protocol ``p`` over ``n`` spreads (seed ``seed``, no nominal among them), and
     nominal, on MuJoCo coupled, the reference engine and (``mujoco_contact``) MuJoCo's own
     contact (native, the "mujoco" configuration), CHECK_AFTER s after t_0 each; on each,
@@ -261,7 +261,8 @@ def check(p: dict[str, float], n: int, seed: int, out: Path, mujoco_contact: boo
         settings.append(("mujoco contact, config mujoco", Scheme(contact="mujoco"), "mujoco"))
     for name, scheme, config in settings:
         t_start = time.time()
-        ref = limit_cycle_start(scheme, config=config)
+        ref = limit_cycle_start(scheme, dt, config=config)
+        name = name if dt is None else f"{name}, dt {dt * 1e3:g} ms"
         _, nominal = run_one(ref, p, CHECK_AFTER)
         runs = []
         for i in range(n):
@@ -294,6 +295,8 @@ def main(argv=None) -> int:
                     help="half-width of the uniform onset phase spread [cycles]")
     ap.add_argument("--time-spread", type=float, default=TIME_SPREAD,
                     help="SD of the relative spread of every other protocol number")
+    ap.add_argument("--dt", type=float, default=None,
+                    help="--check at this step [s] (a finer step: is it the model's result?)")
     ap.add_argument("--only-coupled", action="store_true",
                     help="--check: MuJoCo coupled only")
     ap.add_argument("--without", default="", metavar="PARTS",
@@ -319,7 +322,8 @@ def main(argv=None) -> int:
             zero = {"inputs": ("amp_r", "amp_l"), "knee": ("k_knee", "b_knee"),
                     "ankle": ("k_ankle", "b_ankle")}[part]
             p.update(dict.fromkeys(zero, 0.0))
-        check(p, args.spreads, args.spread_seed, out, args.mujoco_contact, args.only_coupled)
+        check(p, args.spreads, args.spread_seed, out, args.mujoco_contact, args.only_coupled,
+              args.dt)
         return 0
     if args.toml:
         scheme, config, _ = SETTINGS[args.setting]

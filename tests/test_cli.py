@@ -45,7 +45,7 @@ def _help(argv, capsys) -> str:
     (["render"], ("--run", "--out", "--width", "--height", "--fps", "--speed", "--start",
                   "--duration", "--no-overlay")),
     (["experiment"], ("--jobs", "--dask", "--resume", "--out", "--set", "--config")),
-    (["tune"], ("{paper,human}", "--out", "--evaluations", "--seed", "--groups", "--jobs",
+    (["tune"], ("{paper,human,initiation}", "--setting", "--spreads", "--rest", "--resample", "--out", "--evaluations", "--seed", "--groups", "--jobs",
                 "--dask", "--resume", "--popsize", "--sigma0", "--integrator {rk4,implicitfast}",
                 "--duration", "--start", "--switching {held,located}", "--quiet")),
     (["sweep"], ("SWEEP.toml", "--out", "--jobs", "--dask", "--resume", "--quiet")),

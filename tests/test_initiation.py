@@ -22,7 +22,7 @@ from taga_mj.analysis.gait import right_heel_strikes
 
 def test_the_shipped_initiation_is_a_start_from_standing_that_asks_for_its_measures():
     exp = E.load("initiation")
-    assert exp.start == "standing" and exp.measure == "initiation"
+    assert exp.start == "standing" and exp.measure == "initiation" and exp.rest
     assert exp.sets["oscillator.u0"] == 0.0 and exp.u0[-1][1] == 6.0   # to the default's u0
     assert not exp.pushes                                  # descending commands only
 
@@ -105,10 +105,19 @@ def test_a_walk_from_list_k_is_at_its_own_cycle_from_its_first_stride(walk):
 # -- the protocol (studies/initiation.py, "the protocol") ---------------------------------
 
 def _shipped_protocol() -> dict:
+    """The earlier protocol (docs/initiation-robust.toml), from 3 s of standing."""
     import json
     from pathlib import Path
     doc = Path(__file__).resolve().parents[1] / "docs" / "initiation-robust-check.json"
     return json.loads(doc.read_text())["protocol"]
+
+
+def _rest_protocol() -> dict:
+    """The shipped protocol (initiation.toml), from the rest."""
+    import json
+    from pathlib import Path
+    doc = Path(__file__).resolve().parents[1] / "docs" / "initiation-rest" / "protocol.json"
+    return json.loads(doc.read_text())
 
 
 def _body(text: str) -> list[str]:
@@ -118,17 +127,24 @@ def _body(text: str) -> list[str]:
 
 
 def test_the_shipped_initiation_file_is_the_protocol_module_s_rendering_of_its_numbers():
-    """taga_mj/config/experiments/initiation.toml is experiment_toml of the protocol
-    its check measured (docs/initiation-robust-check.json), from the nominal set angle:
-    the file, the check and the search share one definition of the protocol."""
+    """taga_mj/config/experiments/initiation.toml is experiment_toml of the protocol its
+    checks measured (docs/initiation-rest/protocol.json), from the rest (its set angle read
+    back from the file's first lean step): the file, the checks and the search share one
+    definition of the protocol."""
+    import tomllib
     from pathlib import Path
     import taga_mj
-    p = _shipped_protocol()
-    text = I.experiment_toml(p, I.set_angle("default", 0.0), "initiation")
+    p = _rest_protocol()
     shipped = (Path(taga_mj.__file__).parent / "config" / "experiments"
                / "initiation.toml").read_text()
+    first = next(c for c in tomllib.loads(shipped)["change"]
+                 if c["key"] == "posture.ankle_angle")
+    a0 = first["value"] - p["lean"] / I.LEAN_STEPS
+    text = I.experiment_toml(p, a0, "initiation", settle=I.REST_S, rest=True)
     want = [ln for ln in _body(shipped) if not ln.startswith("measure")]
     assert _body(text) == want
+    assert tomllib.loads(shipped)["start"] == {"from": "standing", "settle": I.REST_S,
+                                               "rest": True}
 
 
 def test_the_protocol_s_events_lean_start_the_rhythm_and_release_the_posture_term():

@@ -78,28 +78,28 @@ def test_the_posture_term_is_off_in_every_shipped_configuration():
 
 
 @pytest.mark.slow
-def test_the_shipped_initiation_reaches_the_default_cycle_in_two_strides():
+def test_the_shipped_initiation_reaches_the_default_cycle_from_rest():
     """`taga-mj experiment initiation` (taga_mj/config/experiments/initiation.toml, the
-    protocol of docs/initiation-robust.toml, found by `python scripts/initiation_robust.py
-    --wide --seed 3 ...`; its check in docs/initiation-robust-check.json): from quiet
-    standing to the default's cycle 2 strides after the first toe-off on MuJoCo coupled.
+    protocol of docs/initiation-rest/protocol.json, found by `taga-mj tune initiation ...
+    --rest`, its header; from the rest over the feet, standing.rest_offset): from quiet
+    standing to the default's cycle 4 strides after the first toe-off on MuJoCo coupled.
     Golden values of `taga-mj experiment initiation --out renders/experiments/initiation`
-    (2026-12-21): first toe-off 1.28825 s, the cycle 2.596 s after it, step speeds 0.264,
-    0.627, 0.786, 0.942, 0.969 m/s, the COP 34.66 mm back before the toe-off. 13 of 20
-    spread starts reach the cycle, so a change of the loop's bits may move this run: then
-    rerun the check."""
+    (2026-12-21): first toe-off 1.0455 s, the cycle 4.787 s after it, step speeds 0.281,
+    0.694, 0.718, 0.768, 0.724 m/s, the COP 93.8 mm back before the toe-off. 19 of 20
+    spread starts reach the cycle (17 of 20 with the absolute timing spread), so a change
+    of the loop's bits may move this run: then rerun the check."""
     from taga_mj.studies import experiment as E
 
     s = E.run(E.load("initiation")).summary
     m = s["initiation"]
     assert s["perturbed"]["status"] == "walking" and m["reached_cycle"]
-    assert m["strides_to_cycle"] == 2
+    assert m["strides_to_cycle"] == 4
     assert m["steady_period_s"] == pytest.approx(1.08395, abs=2e-5)
-    assert m["t_first_toe_off"] == pytest.approx(1.28825, abs=1e-3)
-    assert m["t_cycle_from_toe_off"] == pytest.approx(2.596, abs=2e-3)
+    assert m["t_first_toe_off"] == pytest.approx(1.0455, abs=1e-3)
+    assert m["t_cycle_from_toe_off"] == pytest.approx(4.787, abs=2e-3)
     assert [st["speed_mps"] for st in m["steps"]] == pytest.approx(
-        [0.2638, 0.6269, 0.7856, 0.9420, 0.9686], abs=5e-3)
-    assert m["apa"]["cop_back_mm"] == pytest.approx(34.66, abs=0.5)
+        [0.2813, 0.6938, 0.7178, 0.7684, 0.7244], abs=5e-3)
+    assert m["apa"]["cop_back_mm"] == pytest.approx(93.81, abs=0.5)
 
 
 @pytest.mark.slow

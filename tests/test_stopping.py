@@ -186,16 +186,32 @@ def test_describe_says_it_in_one_line():
 @pytest.mark.slow
 def test_start_walk_stop_starts_walks_stops_and_stands():
     """`taga-mj experiment start-walk-stop` (taga_mj/config/experiments/start-walk-stop.toml,
-    made by `python scripts/start_walk_stop.py --walk 8 --stand 12`): the shipped initiation
-    and stop protocols in one run. Golden values of `taga-mj experiment start-walk-stop`
-    (2026-12-21, MuJoCo coupled): the steady cycle 2 strides after the first toe-off at
-    1.288 s; the stop from 8.405 s in 2 steps, the last at 9.195 s; 11.2 s standing."""
+    made by `python scripts/start_walk_stop.py --walk 10 --stand 12`): the shipped initiation
+    (from the rest) and stop protocols in one run. Golden values of `taga-mj experiment
+    start-walk-stop` (2026-12-21, MuJoCo coupled): the steady cycle 4 strides after the first
+    toe-off at 1.0455 s; the stop from 10.368 s in 2 steps, the last at 11.158 s; 11.2 s
+    standing."""
     from taga_mj.studies import experiment as E
 
     s = E.run(E.load("start-walk-stop")).summary
     i, st = s["initiation"], s["stop"]
-    assert i["reached_cycle"] and i["strides_to_cycle"] == 2
-    assert i["t_first_toe_off"] == pytest.approx(1.28825, abs=1e-3)
+    assert i["reached_cycle"] and i["strides_to_cycle"] == 4
+    assert i["t_first_toe_off"] == pytest.approx(1.0455, abs=1e-3)
     assert st["stands"] and st["steps"] == 2 and st["strides"] == 1.0
-    assert st["t_last_step"] == pytest.approx(9.195, abs=2e-3)
+    assert st["t_last_step"] == pytest.approx(11.158, abs=2e-3)
     assert st["stood_s"] == pytest.approx(11.2, abs=0.05)
+
+
+@pytest.mark.slow
+def test_the_stop_on_mujoco_s_own_contact_stands():
+    """`taga-mj experiment stop-mujoco` (found by `python scripts/stop_search.py --setting
+    mujoco-contact ...`, its header; 20 of 20 spreads stand, docs/stop-mujoco-check.json).
+    Golden values of `taga-mj experiment stop-mujoco` (2026-12-21): 2 steps from the onset
+    at 1.642 s, the last at 2.576 s; 15.4 s standing, in a 0.87 m split stance."""
+    from taga_mj.studies import experiment as E
+
+    st = E.run(E.load("stop-mujoco")).summary["stop"]
+    assert st["stands"] and st["steps"] == 2 and st["strides"] == 1.0
+    assert st["t_last_step"] == pytest.approx(2.576, abs=2e-3)
+    assert st["stood_s"] == pytest.approx(15.4, abs=0.05)
+    assert st["standing"]["stance_m"] == pytest.approx(-0.87, abs=0.01)

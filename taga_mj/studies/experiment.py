@@ -180,10 +180,12 @@ class Experiment:
     measure: str | None = None
     stop_at: float | None = None
 
-    def configuration(self, terrain: bool = True) -> Config:
+    def configuration(self, terrain: bool = True, rest: bool = True) -> Config:
         """The configuration: ``config``, then ``sets``, then (with ``terrain``) the
         terrain, then the scheme's switching and rk; the unperturbed run walks on the
-        configuration's own ground."""
+        configuration's own ground. A standing start's set angles are its posture's,
+        lowered to the loop's rest with ``start.rest`` (a root-find of 40 s settles;
+        ``rest=False`` leaves it out, for checking a file)."""
         cfg = load_config(self.config, default="default")
         if self.sets:
             cfg = apply_overrides(cfg, self.sets, source=f"experiment {self.name}: [set]")
@@ -194,7 +196,7 @@ class Experiment:
             base = cfg
             cfg = standing_config(cfg, standing_posture(cfg, self.cog_ahead)[0],
                                   cfg.oscillator.u0)
-            if self.rest:                      # ... lowered to the loop's rest over the feet
+            if self.rest and rest:             # ... lowered to the loop's rest over the feet
                 off = rest_offset(base, self.scheme, self.cog_ahead, self.settle)
                 cfg = dataclasses.replace(cfg, posture=dataclasses.replace(
                     cfg.posture, ankle_angle=cfg.posture.ankle_angle + off))
@@ -420,7 +422,7 @@ def from_dict(data: dict, source: str = "experiment") -> Experiment:
                                         and 0.0 <= exp.stop_at < duration):
         raise ConfigError(f"{source}: stop_at = {exp.stop_at:g} s needs a measure with a stop "
                           f"and a time within the duration [0, {duration:g}) s")
-    exp.configuration()                         # refuses a bad [set] or [terrain] now
+    exp.configuration(rest=False)               # refuses a bad [set] or [terrain] now
     return exp
 
 

@@ -39,7 +39,10 @@ from ..config.load import load_config
 from ..model.body import segments as B
 from ..model.neural.controller import NeuralController
 from ..sim.engines.factory import Scheme
+from ..sim.schedule import ParameterChange, PeriodicInput, Schedule
 from ..sim.simulate import simulate
+from . import standing as S
+from .protocols import Box
 
 #: The cycle is reached when the periods are within this fraction of the steady one.
 TOLERANCE = 0.01
@@ -225,21 +228,47 @@ TIME_SPREAD = 0.01
 K_SCALE = 15.0
 
 
-def box(wide: bool = False):
-    """The protocol's box (:class:`taga_mj.studies.protocols.Box`); ``wide``: WIDE_HI."""
-    from .protocols import Box
-    hi = np.array(HI)
+#: How the protocol's times are numbered (``timing``): "absolute", each from t = 0; or
+#: "relative", the release ``t_rel`` and the inputs' ``t_in`` counted from the rhythm's
+#: onset ``t_u`` (a motor program with one trigger; a spread of each number is then a
+#: spread of that interval, in proportion to it). Their box in "relative": RELATIVE_BOX.
+TIMINGS = ("absolute", "relative")
+RELATIVE_BOX = {"t_rel": (-1.0, 2.0), "t_in": (-1.0, 2.0)}
+_FROM_ONSET = ("t_rel", "t_in")
+
+
+def box(wide: bool = False, timing: str = "absolute"):
+    """The protocol's box (:class:`taga_mj.studies.protocols.Box`); ``wide``: WIDE_HI;
+    ``timing`` "relative": RELATIVE_BOX for the times counted from t_u."""
+    lo, hi = np.array(LO), np.array(HI)
     if wide:
         for k, v in WIDE_HI.items():
             hi[NAMES.index(k)] = v
-    return Box(NAMES, np.array(LO), hi)
+    if timing == "relative":
+        for k, (a, b) in RELATIVE_BOX.items():
+            lo[NAMES.index(k)], hi[NAMES.index(k)] = a, b
+    return Box(NAMES, lo, hi)
+
+
+def absolute(p: dict[str, float], timing: str = "absolute") -> dict[str, float]:
+    """The protocol ``p`` of the ``timing`` family with every time from t = 0 (a time
+    before 0 is 0)."""
+    if timing == "absolute":
+        return p
+    if timing != "relative":
+        raise ValueError(f"timing {timing!r}; allowed: {', '.join(TIMINGS)}")
+    return {k: (max(0.0, p["t_u"] + v) if k in _FROM_ONSET else v) for k, v in p.items()}
+
+
+def relative(p: dict[str, float]) -> dict[str, float]:
+    """The absolute protocol ``p`` in the "relative" family's numbers."""
+    return {k: (v - p["t_u"] if k in _FROM_ONSET else v) for k, v in p.items()}
 
 
 def events(p: dict[str, float], a0: float) -> tuple[list, list, list]:
     """The protocol ``p`` from the set angle ``a0``: (u0 course [(t, u0)], changes
     [(t, key, value)], inputs [(neuron, amplitude, t_on, t_off)])."""
-    from .standing import POSTURE
-    k0, b0 = POSTURE["k_ankle"], POSTURE["b_ankle"]
+    k0, b0 = S.POSTURE["k_ankle"], S.POSTURE["b_ankle"]
     t1 = p["t_u"] + p["u_len"]
     u0 = [(0.0, 0.0)] + ([(p["t_u"], 0.0)] if p["t_u"] > 1e-9 else []) + [
         (t1, p["u_peak"]), (t1 + p["u_dec"], U0)]
@@ -262,7 +291,6 @@ def events(p: dict[str, float], a0: float) -> tuple[list, list, list]:
 
 def schedule(p: dict[str, float], a0: float):
     """The protocol as the loop's :class:`~taga_mj.sim.schedule.Schedule`."""
-    from ..sim.schedule import ParameterChange, PeriodicInput, Schedule
     u0, ch, ins = events(p, a0)
     # equal times: the loop applies changes sorted by time (stable), release rows last
     return Schedule(u0=tuple(u0),
@@ -277,11 +305,10 @@ def experiment_toml(p: dict[str, float], a0: float, name: str, note: str = "",
     """The protocol as an experiment file (``start.from = "standing"``, stood ``settle``
     s; ``rest``: at the closed loop's rest, ``start.rest``), ``note`` as its head
     comment; ``a0`` the set angle the lean starts from."""
-    from .standing import experiment_head
     u0, ch, ins = events(p, a0)
     r = repr
     head = "".join(f"# {line}\n" for line in note.splitlines())
-    rows = [head + experiment_head(
+    rows = [head + S.experiment_head(
         name, "quiet standing to the default's walking: a forward lean, a u0 course, brief "
         "inputs, the posture term released (taga_mj/studies/initiation.py)", duration,
         settle) + ("\nrest = true" if rest else "") + f'''
@@ -299,10 +326,9 @@ course = [{", ".join(f"[{r(t)}, {r(v)}]" for t, v in u0)}]''']
 
 def base_config(dt: float | None = None, config: str = "default"):
     """``config`` at u0 = 0 with the posture term of standing.POSTURE (and step ``dt``)."""
-    from .standing import POSTURE
     cfg = load_config(config)
     cfg = dataclasses.replace(cfg, oscillator=dataclasses.replace(cfg.oscillator, u0=0.0),
-                              posture=dataclasses.replace(cfg.posture, **POSTURE))
+                              posture=dataclasses.replace(cfg.posture, **S.POSTURE))
     if dt is not None:
         cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt))
     return cfg
@@ -310,7 +336,6 @@ def base_config(dt: float | None = None, config: str = "default"):
 
 def _standing_config(scheme: Scheme, cog_ahead: float, dt: float | None, config: str,
                      offset: float = 0.0):
-    from . import standing as S
     cfg = base_config(dt, config)
     q, qd = S.standing_posture(cfg, cog_ahead)
     c = S.standing_config(cfg, q, 0.0, S.POSTURE)
@@ -330,10 +355,9 @@ def standing_start(scheme: Scheme, cog_ahead: float = 0.0, dt: float | None = No
     """(engine, controller, state after ``stand_s`` s of standing from the standing start
     of the posture ``cog_ahead``, its ankle set angle, ``offset`` rad off the posture's);
     the state's clock at 0."""
-    from .standing import quiet_standing_state
     cfg, q, qd = _standing_config(scheme, cog_ahead, dt, config, offset)
     eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
-    st, _ = quiet_standing_state(cfg, eng, ctl, q, qd)
+    st, _ = S.quiet_standing_state(cfg, eng, ctl, q, qd)
     return _stood(eng, ctl, st, stand_s, cfg.posture.ankle_angle)
 
 
@@ -355,10 +379,9 @@ def rest_start(scheme: Scheme, cog_ahead: float, c: float, dt: float | None = No
     ``cog_ahead`` with the set angle of :func:`taga_mj.studies.standing.rest_offset`
     stood REST_S s (once per process), then for ``c`` != 0 SPREAD_REST_S s more with the
     set angle of the posture ``cog_ahead + c`` and the same offset."""
-    from .standing import rest_offset
     key = (scheme, cog_ahead, dt, config)
     if key not in _RESTS:
-        offset = rest_offset(base_config(dt, config), scheme, cog_ahead, REST_S)
+        offset = S.rest_offset(base_config(dt, config), scheme, cog_ahead, REST_S)
         _RESTS[key] = (offset, standing_start(scheme, cog_ahead, dt, REST_S, config, offset))
     offset, (eng, ctl, st0, a0) = _RESTS[key]
     if c == 0.0:

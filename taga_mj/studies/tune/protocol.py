@@ -41,8 +41,11 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ...errors import ConfigError
+from ...files import write_text
 from .. import initiation as I
 from ..pool import Point
+from ..protocols import Box, protocol_of
+from .task import finite
 
 #: The protocol objectives, and their families' modules.
 PROTOCOL_OBJECTIVES = ("initiation",)
@@ -75,7 +78,6 @@ class ProtocolSpace:
 
     @property
     def box(self):
-        from ..protocols import Box
         return Box(self.keys, np.array(self.lo), np.array(self.hi))
 
     @property
@@ -211,12 +213,10 @@ class ProtocolTask:
                "reference_period_s": ref,
                "runs": [{k: j.get(k) for k in ("status", "t_end", "strides_to_cycle", "score")}
                         for j in runs]}
-        from .task import finite
         return finite(out)
 
     def write_best(self, path, best: Mapping[str, Any], command: str, n: int) -> None:
         """The best protocol as an experiment file, with where it came from."""
-        from ...files import write_text
         _, _, _, config, cog0 = I.SETTINGS[self.setting]
         note = (f"{command}\nThe best of {n} evaluations (taga_mj/studies/tune/protocol.py): "
                 f"{best['id']}, generation {best['generation']}, objective "
@@ -244,7 +244,6 @@ def protocol_start(space: ProtocolSpace, start: str | None) -> np.ndarray:
     text: a dict of the numbers, a search.json's best)."""
     if start is None:
         return np.full(space.n, 0.5)
-    from ..protocols import protocol_of
     try:
         p = protocol_of(start)
     except (OSError, ValueError) as e:
