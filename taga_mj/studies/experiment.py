@@ -116,7 +116,8 @@ from ..sim.schedule import (ParameterChange, PeriodicInput, Pulse, Schedule, com
                             impulse_pulse)
 from ..sim.simulate import concatenate, read_state, settled_state, simulate
 from . import initiation, stopping
-from .standing import quiet_standing_state, rest_offset, standing_config, standing_posture
+from .standing import (offset_set_angle, quiet_standing_state, rest_offset, standing_config,
+                       standing_posture)
 from .sweep import Sweep
 
 #: Segments that can carry a load (the body has one mass per limb segment kind, for
@@ -197,9 +198,8 @@ class Experiment:
             cfg = standing_config(cfg, standing_posture(cfg, self.cog_ahead)[0],
                                   cfg.oscillator.u0)
             if self.rest and rest:             # ... lowered to the loop's rest over the feet
-                off = rest_offset(base, self.scheme, self.cog_ahead, self.settle)
-                cfg = dataclasses.replace(cfg, posture=dataclasses.replace(
-                    cfg.posture, ankle_angle=cfg.posture.ankle_angle + off))
+                cfg = offset_set_angle(cfg, rest_offset(base, self.scheme, self.cog_ahead,
+                                                        self.settle))
         return self.scheme.configure(cfg)
 
     @property

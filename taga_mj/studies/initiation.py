@@ -218,7 +218,7 @@ STAND_S = 3.0
 #: cog_ahead), stood REST_S s; a spread starts from that rest with the set angle of the
 #: posture cog_ahead + c (with the same offset) and stands SPREAD_REST_S s more (from the
 #: geometric posture a spread of +2 mm falls within 4 s).
-REST_S = 40.0
+REST_S = S.REST_S
 SPREAD_REST_S = 20.0
 #: The spreads' sizes by default: cog_ahead uniform +-COG_SPREAD [m]; every protocol
 #: number x (1 + N(0, TIME_SPREAD)).
@@ -338,10 +338,7 @@ def _standing_config(scheme: Scheme, cog_ahead: float, dt: float | None, config:
                      offset: float = 0.0):
     cfg = base_config(dt, config)
     q, qd = S.standing_posture(cfg, cog_ahead)
-    c = S.standing_config(cfg, q, 0.0, S.POSTURE)
-    if offset:
-        c = dataclasses.replace(c, posture=dataclasses.replace(
-            c.posture, ankle_angle=c.posture.ankle_angle + offset))
+    c = S.offset_set_angle(S.standing_config(cfg, q, 0.0, S.POSTURE), offset)
     return scheme.configure(c), q, qd
 
 

@@ -147,6 +147,15 @@ REST_S = 40.0
 REST_GUESS = (-0.03, -0.028)
 
 
+def offset_set_angle(cfg: Config, offset: float) -> Config:
+    """``cfg`` with the posture term's ankle set angle ``offset`` rad higher (the rest's
+    offset of :func:`rest_offset`; 0 leaves ``cfg`` as it is)."""
+    if not offset:
+        return cfg
+    return dataclasses.replace(cfg, posture=dataclasses.replace(
+        cfg.posture, ankle_angle=cfg.posture.ankle_angle + offset))
+
+
 def _feet_middle(cfg: Config, q: np.ndarray, qd: np.ndarray) -> float:
     pos, _, _ = B.contact_kinematics(q, qd, cfg.body)
     return 0.5 * float(pos[0, 0] + pos[2, 0])
@@ -159,9 +168,8 @@ def settle_with_offset(cfg: Config, scheme: Scheme, cog_ahead: float, offset: fl
     ``settle`` s: (its configuration, the simulate() result, the COG's x at the end
     less the feet's middle [m])."""
     q, qd = standing_posture(cfg, cog_ahead)
-    c = standing_config(cfg, q, cfg.oscillator.u0, None)
-    c = scheme.configure(dataclasses.replace(
-        c, posture=dataclasses.replace(c.posture, ankle_angle=c.posture.ankle_angle + offset)))
+    c = scheme.configure(offset_set_angle(standing_config(cfg, q, cfg.oscillator.u0, None),
+                                          offset))
     eng, ctl = scheme.make_engine(c), NeuralController(c)
     st, _ = quiet_standing_state(c, eng, ctl, q, qd)
     r = simulate(eng, ctl, settle, state=st, record_dt=0.05)
@@ -205,10 +213,8 @@ def stand(cfg: Config, scheme: Scheme, duration: float = 15.0, settle: float = 5
     offset = rest_offset(cfg, scheme, cog_ahead) if rest else 0.0
     q, qd = standing_posture(cfg, cog_ahead)
     base = cfg
-    cfg = standing_config(cfg, q, cfg.oscillator.u0, None)
+    cfg = offset_set_angle(standing_config(cfg, q, cfg.oscillator.u0, None), offset)
     if rest:
-        cfg = dataclasses.replace(cfg, posture=dataclasses.replace(
-            cfg.posture, ankle_angle=cfg.posture.ankle_angle + offset))
         settle, duration = REST_S, REST_S + duration
     ctl = NeuralController(cfg)
     eng = scheme.make_engine(cfg)
