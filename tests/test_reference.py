@@ -139,3 +139,78 @@ def test_the_posture_hold_is_the_loops_torque_controller(cfg, geom):
     res = simulate(eng, hold, 0.01, state=eng.initial(hold, q, qd), record_dt=eng.dt,
                    stop_on_fall=False)
     assert np.array_equal(res.T_a[0], T)
+
+
+def _dense_phi_omega(Phi, minv):
+    """Phi M^-1 Phi^T summed over all 24 columns, skipping zero products (the sum the
+    sparse kernel must reproduce to the bit)."""
+    n = Phi.shape[0]
+    out = np.zeros((n, n))
+    for a in range(n):
+        for b in range(a, n):
+            s = 0.0
+            for i in range(Phi.shape[1]):
+                if Phi[a, i] != 0.0 and Phi[b, i] != 0.0:
+                    s += Phi[a, i] * minv[i] * Phi[b, i]
+            out[a, b] = out[b, a] = s
+    return out
+
+
+def _dense_gauss(A, b):
+    """Gaussian elimination with partial pivoting over every entry (no zero skipped)."""
+    A, b = A.copy(), b.copy()
+    n = A.shape[0]
+    for k in range(n):
+        p = k + int(np.argmax(np.abs(A[k:, k]))) if np.abs(A[k:, k]).max() > abs(A[k, k]) else k
+        if p != k:
+            A[[k, p], k:] = A[[p, k], k:]
+            b[[k, p]] = b[[p, k]]
+        for i in range(k + 1, n):
+            f = A[i, k] / A[k, k]
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    A[i, j] -= f * A[k, j]
+                b[i] -= f * b[k]
+    x = np.zeros(n)
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= A[i, j] * x[j]
+        x[i] = s / A[i, i]
+    return x
+
+
+def test_eq18s_sparse_sums_are_the_dense_sums_to_the_bit(cfg, geom):
+    """Phi Omega over each row's four columns (eq. 17), Phi psi the same, and the
+    elimination that skips the pivot row's zeros: equal, bit for bit, to the sums over
+    all 24 columns and the dense elimination, at seeded random postures; and the
+    solution solves the system (numpy)."""
+    from taga_mj.model.body.dynamics import (N_F, gauss_solve, new_ref_work, phi_columns,
+                                             phi_omega, phi_row_dot)
+    from taga_mj.model.body.segments import constraint_jacobian
+    arr = geom.arrays()
+    rng = np.random.default_rng(18)
+    ws = new_ref_work()
+    for _ in range(20):
+        th = rng.uniform(-np.pi, np.pi, B.N_SEG)
+        constraint_jacobian(th, arr.ja, arr.jb, arr.la, arr.lb, ws.Phi)
+        phi_columns(arr.ja, arr.jb, ws.cols)
+        nonzero = {(a, i) for a, i in zip(*np.nonzero(ws.Phi))}
+        assert nonzero <= {(a, int(i)) for a in range(N_F) for i in ws.cols[a]}
+        assert np.all(np.diff(ws.cols, axis=1) > 0)
+        phi_omega(ws.Phi, ws.cols, arr.minv, ws.PhiOm)
+        dense = _dense_phi_omega(ws.Phi, arr.minv)
+        assert np.array_equal(ws.PhiOm, dense)
+        x = rng.normal(size=B.N_Q)
+        for a in range(N_F):
+            want = 0.0
+            for i in range(B.N_Q):
+                if ws.Phi[a, i] != 0.0:
+                    want += ws.Phi[a, i] * x[i]
+            assert phi_row_dot(ws.Phi, ws.cols, a, x) == want
+        rhs = rng.normal(size=N_F)
+        want = _dense_gauss(dense, rhs)
+        A, b, got = dense.copy(), rhs.copy(), np.zeros(N_F)
+        gauss_solve(A, b, got, ws.nz)
+        assert np.array_equal(got, want)
+        np.testing.assert_allclose(dense @ got, rhs, rtol=0, atol=1e-9 * np.abs(rhs).max())

@@ -41,7 +41,9 @@ _JTM = np.ascontiguousarray(B.JOINT_TORQUE_MAP)
 
 class RefWork(NamedTuple):
     """Work arrays of eq. 16-19 (:func:`new_ref_work`): Phi (14, 24), PhiOm (14, 14),
-    rhs, F, eta (14,), Q, Psi (24,)."""
+    rhs, F, eta (14,), Q, Psi (24,); cols (14, 4) int, the columns of each row of Phi
+    that eq. 17 can make non-zero, ascending (:func:`phi_columns`); nz (14,) int, the
+    elimination's list of a pivot row's non-zeros (:func:`gauss_solve`)."""
 
     Phi: np.ndarray
     PhiOm: np.ndarray
@@ -50,17 +52,22 @@ class RefWork(NamedTuple):
     eta: np.ndarray
     Q: np.ndarray
     Psi: np.ndarray
+    cols: np.ndarray
+    nz: np.ndarray
 
 
 def new_ref_work() -> RefWork:
     return RefWork(np.zeros((N_F, N_Q)), np.zeros((N_F, N_F)), np.zeros(N_F), np.zeros(N_F),
-                   np.zeros(N_F), np.zeros(N_Q), np.zeros(N_Q))
+                   np.zeros(N_F), np.zeros(N_Q), np.zeros(N_Q),
+                   np.zeros((N_F, 4), dtype=np.int64), np.zeros(N_F, dtype=np.int64))
 
 
 @kernel
-def gauss_solve(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
+def gauss_solve(A: np.ndarray, b: np.ndarray, x: np.ndarray, nz: np.ndarray) -> None:
     """Solve A x = b by Gaussian elimination with partial pivoting (A and b are
-    overwritten)."""
+    overwritten; ``nz`` (n,) int is work space). The row operations skip the pivot
+    row's zeros: subtracting f * 0 leaves every entry's value as it was, so the
+    solution is the dense elimination's to the bit."""
     n = A.shape[0]
     for k in range(n):
         p = k
@@ -74,16 +81,23 @@ def gauss_solve(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
                 A[k, j], A[p, j] = A[p, j], A[k, j]
             b[k], b[p] = b[p], b[k]
         piv = A[k, k]
+        n_nz = 0
+        for j in range(k + 1, n):
+            if A[k, j] != 0.0:
+                nz[n_nz] = j
+                n_nz += 1
         for i in range(k + 1, n):
             f = A[i, k] / piv
             if f != 0.0:
-                for j in range(k + 1, n):
+                for t in range(n_nz):
+                    j = nz[t]
                     A[i, j] -= f * A[k, j]
                 b[i] -= f * b[k]
     for i in range(n - 1, -1, -1):
         s = b[i]
         for j in range(i + 1, n):
-            s -= A[i, j] * x[j]
+            if A[i, j] != 0.0:
+                s -= A[i, j] * x[j]
         x[i] = s / A[i, i]
 
 
@@ -112,10 +126,26 @@ def generalized_forces(q: np.ndarray, r: np.ndarray, F_g: np.ndarray, T_p: np.nd
 
 
 @kernel
-def phi_row_dot(Phi: np.ndarray, a: int, x: np.ndarray) -> float:
-    """(Phi x)_a, skipping Phi's zeros (four non-zeros per row, eq. 17)."""
+def phi_columns(ja: np.ndarray, jb: np.ndarray, cols: np.ndarray) -> None:
+    """The columns of each row of Phi (eq. 17) that can be non-zero, ascending, into
+    ``cols`` (14, 4): row j (x) x_a, x_b, theta_a, theta_b of joint j's segments a, b;
+    row 7 + j (y) y_a, y_b, theta_a, theta_b (:func:`taga_mj.model.body.segments.
+    constraint_jacobian`)."""
+    n = ja.shape[0]
+    for j in range(n):
+        lo, hi = min(ja[j], jb[j]), max(ja[j], jb[j])
+        cols[j, 0], cols[j, 1] = lo, hi
+        cols[n + j, 0], cols[n + j, 1] = N_SEG + lo, N_SEG + hi
+        for r in (j, n + j):
+            cols[r, 2], cols[r, 3] = 2 * N_SEG + lo, 2 * N_SEG + hi
+
+
+@kernel
+def phi_row_dot(Phi: np.ndarray, cols: np.ndarray, a: int, x: np.ndarray) -> float:
+    """(Phi x)_a over row a's columns (:func:`phi_columns`), skipping zeros."""
     s = 0.0
-    for i in range(N_Q):
+    for t in range(4):
+        i = cols[a, t]
         if Phi[a, i] != 0.0:
             s += Phi[a, i] * x[i]
     return s
@@ -132,13 +162,15 @@ def phi_column_dot(Phi: np.ndarray, i: int, F: np.ndarray) -> float:
 
 
 @kernel
-def phi_omega(Phi: np.ndarray, minv: np.ndarray, out: np.ndarray) -> None:
+def phi_omega(Phi: np.ndarray, cols: np.ndarray, minv: np.ndarray, out: np.ndarray) -> None:
     """Phi Omega = Phi M^-1 Phi^T of eq. 18, (14, 14), into ``out``. Phi has four
-    non-zeros per row (eq. 17); the zero products are skipped."""
+    non-zeros per row (eq. 17, :func:`phi_columns`); only those products are summed,
+    in ascending column order as a dense sum that skips zeros would."""
     for a in range(N_F):
         for b in range(a, N_F):
             s = 0.0
-            for i in range(N_Q):
+            for t in range(4):
+                i = cols[a, t]
                 if Phi[a, i] != 0.0 and Phi[b, i] != 0.0:
                     s += Phi[a, i] * minv[i] * Phi[b, i]
             out[a, b] = s
@@ -153,14 +185,15 @@ def solve_eq18(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefWork,
     th, dth = q[2 * N_SEG:], qd[2 * N_SEG:]
     constraint_jacobian(th, body.ja, body.jb, body.la, body.lb, ws.Phi)
     constraint_rhs(th, dth, body.ja, body.jb, body.la, body.lb, ws.eta)
-    Phi, eta = ws.Phi, ws.eta
+    phi_columns(body.ja, body.jb, ws.cols)
+    Phi, eta, cols = ws.Phi, ws.eta, ws.cols
     minv = body.minv
     for i in range(N_Q):
         ws.Psi[i] = minv[i] * ws.Q[i]
     for a in range(N_F):
-        ws.rhs[a] = eta[a] - phi_row_dot(Phi, a, ws.Psi)
-    phi_omega(Phi, minv, ws.PhiOm)
-    gauss_solve(ws.PhiOm, ws.rhs, ws.F)
+        ws.rhs[a] = eta[a] - phi_row_dot(Phi, cols, a, ws.Psi)
+    phi_omega(Phi, cols, minv, ws.PhiOm)
+    gauss_solve(ws.PhiOm, ws.rhs, ws.F, ws.nz)
     for i in range(N_Q):
         qdd[i] = minv[i] * phi_column_dot(Phi, i, ws.F) + ws.Psi[i]
 
@@ -181,11 +214,12 @@ def project_velocities(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefW
     """Eq. 19: out = qd - Omega (Phi Omega)^-1 Phi qd, the velocities projected onto the
     constraint subspace."""
     constraint_jacobian(q[2 * N_SEG:], body.ja, body.jb, body.la, body.lb, ws.Phi)
-    Phi = ws.Phi
+    phi_columns(body.ja, body.jb, ws.cols)
+    Phi, cols = ws.Phi, ws.cols
     minv = body.minv
     for a in range(N_F):
-        ws.rhs[a] = phi_row_dot(Phi, a, qd)
-    phi_omega(Phi, minv, ws.PhiOm)
-    gauss_solve(ws.PhiOm, ws.rhs, ws.F)
+        ws.rhs[a] = phi_row_dot(Phi, cols, a, qd)
+    phi_omega(Phi, cols, minv, ws.PhiOm)
+    gauss_solve(ws.PhiOm, ws.rhs, ws.F, ws.nz)
     for i in range(N_Q):
         out[i] = qd[i] - minv[i] * phi_column_dot(Phi, i, ws.F)
