@@ -144,7 +144,7 @@ print(json.dumps(r))
 """
 
 _COMPILE = """
-import json, time
+import json, resource, time
 t0 = time.perf_counter()
 from taga_mj.config.load import load_config
 from taga_mj.model.neural.controller import NeuralController
@@ -152,16 +152,29 @@ from taga_mj.sim.engines.factory import Scheme
 from taga_mj.sim.simulate import simulate
 cfg = load_config({config!r})
 t1 = time.perf_counter()
-for record in {schemes!r}:
+by = {{}}
+peak = {{}}
+for name, record in {schemes!r}:
+    t = time.perf_counter()
     simulate(Scheme.from_dict(record).make_engine(cfg), NeuralController(cfg), 0.01)
-print(json.dumps({{"import_s": t1 - t0, "first_runs_s": time.perf_counter() - t1}}))
+    by[name] = time.perf_counter() - t
+    peak[name] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+print(json.dumps({{"import_s": t1 - t0, "first_runs_s": time.perf_counter() - t1,
+                  "first_run_s_by_scheme": by, "peak_rss_mb_after": peak}}))
 """
 
+#: The order of the compile child's first runs: the default's scheme first (its time is
+#: a first walk's compile), then the others (each compiled when first used).
+COMPILE_ORDER = ("coupled", "reference", "native_implicitfast", "native_rk4")
 
-def compile_seconds(config: str, cached: bool) -> dict[str, float]:
-    """Wall time of the first 10 ms run on every scheme in a fresh process: with an empty
-    numba cache (``cached=False``: the compile time) or with the package's cache."""
-    code = _COMPILE.format(config=config, schemes=[s.as_dict() for _, s, _ in SCHEMES])
+
+def compile_seconds(config: str, cached: bool) -> dict[str, Any]:
+    """Wall time of the first 10 ms run of each scheme in turn (:data:`COMPILE_ORDER`) in a
+    fresh process, and the process's peak resident memory after each: with an empty numba
+    cache (``cached=False``: the compile time) or with the package's cache."""
+    by_name = {name: s for name, s, _ in SCHEMES}
+    code = _COMPILE.format(config=config,
+                           schemes=[(n, by_name[n].as_dict()) for n in COMPILE_ORDER])
     if cached:
         return _child(code, {})
     with tempfile.TemporaryDirectory(prefix="taga-mj-numba-") as tmp:
@@ -209,8 +222,17 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         cold = compile_seconds(config, cached=False)
         warm = compile_seconds(config, cached=True)
         out["compile_s"] = cold["first_runs_s"]
+        out["compile_s_by_scheme"] = cold["first_run_s_by_scheme"]
+        out["compile_peak_rss_mb"] = cold["peak_rss_mb_after"]
         out["cached_first_run_s"] = warm["first_runs_s"]
-        say(f"  compile {cold['first_runs_s']:.1f} s; with the cache {warm['first_runs_s']:.2f} s")
+        first = COMPILE_ORDER[0]
+        say(f"  compile {cold['first_runs_s']:.1f} s in all; the first walk ({first}) "
+            f"{cold['first_run_s_by_scheme'][first]:.1f} s, peak resident "
+            f"{cold['peak_rss_mb_after'][first]:.0f} MB; with the cache "
+            f"{warm['first_runs_s']:.2f} s")
+        for name in COMPILE_ORDER[1:]:
+            say(f"    then {name}: {cold['first_run_s_by_scheme'][name]:.1f} s, peak "
+                f"{cold['peak_rss_mb_after'][name]:.0f} MB")
     n = int(round(duration / cfg.sim.dt))
     # Interleaved: each repeat times bare stepping with both integrators and then every
     # loop, so that a change of the machine's load between repeats hits both sides of a

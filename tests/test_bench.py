@@ -79,3 +79,17 @@ def test_mujocos_timers_are_off_and_their_cost_is_timed_beside(tiny, monkeypatch
         assert out["bare_rk4_other_timers"]["mujoco_timers"] is False
     finally:
         mjlib.mujoco_timers(False)
+
+
+def test_the_compile_child_times_each_scheme_in_turn_and_its_peak_memory():
+    """bench.compile_seconds (here with the package's cache, so it loads rather than
+    compiles): one first run per scheme, the default's first, each with the child's peak
+    resident memory after it (never falling: a peak)."""
+    out = Bn.compile_seconds("default", cached=True)
+    by, peak = out["first_run_s_by_scheme"], out["peak_rss_mb_after"]
+    assert list(by) == list(Bn.COMPILE_ORDER) == list(peak)
+    assert Bn.COMPILE_ORDER[0] == "coupled"
+    assert all(v > 0 for v in by.values())
+    assert 0 < sum(by.values()) <= out["first_runs_s"] + 1e-6
+    values = [peak[n] for n in Bn.COMPILE_ORDER]
+    assert values == sorted(values) and values[0] > 50        # MB: at least numpy and MuJoCo

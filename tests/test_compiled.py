@@ -66,11 +66,12 @@ def test_steps_of_every_scheme_agree(both, scheme):
         assert _rel_err(fast[k], slow[k]) <= 1e-12, k
 
 
-def test_the_one_time_compile_is_announced_and_a_warm_cache_is_quiet(tmp_path, monkeypatch,
-                                                                    capsys):
-    """simulate.announce_compile (issue 20): with numba's cache holding no compiled loop
-    of this checkout it says so once, naming the folder (another checkout's loop, in its
-    own subfolder of the cache, does not count); with one it says nothing."""
+def test_the_one_time_compile_is_announced_per_scheme_and_a_warm_cache_is_quiet(
+        tmp_path, monkeypatch, capsys):
+    """simulate.announce_compile: with numba's cache holding no compiled loop of a scheme
+    for this checkout it says so once per process, naming the scheme and the folder
+    (another checkout's loop, in its own subfolder of the cache, does not count); with
+    one it says nothing; mark_compiled leaves the marker a later process reads."""
     import numba
     from numba.core.caching import UserProvidedCacheLocator
 
@@ -80,16 +81,24 @@ def test_the_one_time_compile_is_announced_and_a_warm_cache_is_quiet(tmp_path, m
     if numba.config.DISABLE_JIT:
         pytest.skip("uncompiled")
     ours = UserProvidedCacheLocator.get_suitable_cache_subpath(loop.__file__)
-    for sub, says in (("sim_0123", 1), (ours, 0)):     # numba's index of the loop in each
+    for sub, says in (("sim_0123", 1), (ours, 0)):     # the marker in each subfolder
         (tmp_path / "cache" / sub).mkdir(parents=True)
-        (tmp_path / "cache" / sub / "loop.run_steps-881.py311.nbi").write_bytes(b"")
-        monkeypatch.setattr(S, "_LOOKED", [False])
+        (tmp_path / "cache" / sub / "loop.run_steps.coupled.compiled").write_bytes(b"")
+        monkeypatch.setattr(S, "_LOOKED", set())
         monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "cache"))
-        S.announce_compile()
-        assert capsys.readouterr().err.count("compiling the closed loop once") == says, sub
-    monkeypatch.setattr(S, "_LOOKED", [False])
+        S.announce_compile("coupled")
+        assert capsys.readouterr().err.count("compiling the closed loop of the coupled") \
+            == says, sub
+    S.announce_compile("reference")                   # another scheme: not compiled yet
+    assert "compiling the closed loop of the reference scheme" in capsys.readouterr().err
+    monkeypatch.setattr(S, "_LOOKED", set())
+    monkeypatch.setattr(S, "_MARKED", set())
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "cold"))
-    S.announce_compile()
-    S.announce_compile()                       # once per process
+    S.announce_compile("coupled")
+    S.announce_compile("coupled")                     # once per process
     err = capsys.readouterr().err
-    assert err.count("compiling the closed loop once") == 1 and str(tmp_path / "cold") in err
+    assert err.count("compiling the closed loop") == 1 and str(tmp_path / "cold") in err
+    S.mark_compiled("coupled")
+    monkeypatch.setattr(S, "_LOOKED", set())
+    S.announce_compile("coupled")                     # a later process: quiet
+    assert capsys.readouterr().err == ""

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ..jit import inline_kernel, kernel
+from ..jit import kernel
 from .body import segments as B
 from .body.passive import joint_angle
 from .body.segments import N_JOINT
@@ -40,7 +40,7 @@ class ZeroTorques:
         return torque_spec()
 
 
-@inline_kernel
+@kernel
 def hold_torques(t: float, th: np.ndarray, dth: np.ndarray, d0: np.ndarray, K: np.ndarray,
                  D: np.ndarray, sign: np.ndarray, balance: float, A: np.ndarray,
                  w: np.ndarray, phi: np.ndarray, T: np.ndarray) -> None:

@@ -22,7 +22,9 @@ The three schemes (``Model.scheme``):
 * ``REFERENCE``: the paper's Appendix (eq. 16-19, :mod:`taga_mj.model.body.dynamics`), the
   same RK4 over (q, qd, c) with the velocity projection of eq. 19 after each step.
 
-RK4 is written once, :func:`rk4_combine`, for all of them.
+RK4 is written once, :func:`rk4_combine`, for all of them. The scheme is also the type
+of ``Model.scheme_tag``, so numba compiles :func:`run_steps` once per scheme, when a run
+first uses it, with only that scheme's step inside (:func:`scheme_step`).
 
 Controllers (``Model.ctrl_kind``): ``NEURAL`` (:func:`taga_mj.model.neural.controller.
 neural_controller`), ``TORQUE`` (joint torques as data: a PD hold of a posture
@@ -42,6 +44,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import objmode
+from numba.extending import overload
 
 from ..config.packing import EXT0, EXT1, GROUND0, GROUND1, PASSIVE0, PASSIVE1, SENS0, SENS1
 from ..jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
@@ -59,6 +62,7 @@ from .switching import (KINDS, N_SWITCH, TOL_T, crossed_breakpoint, earliest_cha
 
 NATIVE, COUPLED, REFERENCE = 0, 1, 2
 SCHEMES = {"native": NATIVE, "coupled": COUPLED, "reference": REFERENCE}
+SCHEME_NAMES = {v: k for k, v in SCHEMES.items()}
 #: The 4-stage method of the coupled and reference schemes (sim.rk; native's controller
 #: stages are classical RK4 always).
 CLASSIC, GILL = 0, 1
@@ -74,6 +78,25 @@ MAX_ITER = 80
 #: without a trial on the near side.
 AIM = 0.25
 NEURAL, TORQUE, PYTHON = 0, 1, 2
+
+
+# Compile-time tags: the scheme travels in Model both as an int (for Python) and as the
+# *type* of an empty tuple, so that numba compiles a separate loop for each scheme a run
+# uses, when it is first used, holding only that scheme's code (:func:`scheme_step`).
+class NativeScheme(NamedTuple):
+    """Tag of the NATIVE scheme."""
+
+
+class CoupledScheme(NamedTuple):
+    """Tag of the COUPLED scheme."""
+
+
+class ReferenceScheme(NamedTuple):
+    """Tag of the REFERENCE scheme."""
+
+
+#: The tag of each scheme, by its int.
+SCHEME_TAGS = {NATIVE: NativeScheme(), COUPLED: CoupledScheme(), REFERENCE: ReferenceScheme()}
 
 #: Fall criteria: pelvis below 0.6 m, trunk tilted over 45 deg.
 PELVIS_MIN_HEIGHT = 0.6
@@ -159,6 +182,7 @@ class Model(NamedTuple):
     sine_A: np.ndarray          # TORQUE: (7, m) sum of A sin(w t + phi)
     sine_w: np.ndarray
     sine_phi: np.ndarray
+    scheme_tag: NamedTuple      # SCHEME_TAGS[scheme]
 
 
 class LoopState(NamedTuple):
@@ -370,7 +394,24 @@ def evaluate(t: float, state: LoopState, m: Model, P: np.ndarray, sched: Schedul
         python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_a, dc)
 
 
-@inline_kernel
+@kernel
+def evaluate_once(t: float, state: LoopState, m: Model, P: np.ndarray,
+                  sched: Schedule, s: Scratch, w: Work, dc: np.ndarray) -> None:
+    """:func:`evaluate`, not inlined: for the rare evaluations (a crossing landed on, the
+    record at a fall; keeping them out of line keeps the step's code small)."""
+    evaluate(t, state, m, P, sched, s, w, dc)
+
+
+#: numba's options for the compiled form of a tag-dispatched function (as kernel's).
+_TAGGED = {"_nrt": False, "fastmath": False, "error_model": "numpy"}
+
+
+def _tag(m, field: str):
+    """The class of the tag ``field`` of the numba type of a Model ``m``."""
+    return m.types[m.fields.index(field)].instance_class
+
+
+@kernel
 def mujoco_frame(q: np.ndarray, qd: np.ndarray, m: Model, F_g: np.ndarray,
                  T_p: np.ndarray) -> None:
     """MuJoCo's own contact forces into F_g (``m.mj_ground``) and its joint limit and
@@ -639,10 +680,10 @@ def step_reference(t: float, h: float, state: LoopState, m: Model, P: np.ndarray
         copy_into(s.qd, qd)
 
 
-@inline_kernel
-def scheme_step(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
-                sched: Schedule, s: Scratch, w: Work) -> None:
-    """One step of length h of the model's scheme (stage-1 evaluation in s, w, s.kc[0])."""
+def scheme_step(t, h, state, m, P, sched, s, w):
+    """One step of length h of the model's scheme (stage-1 evaluation in s, w, s.kc[0]).
+    Compiled, the scheme is chosen when the loop is compiled (by the type of
+    ``m.scheme_tag``), so a loop holds one scheme's code."""
     if m.scheme == NATIVE:
         step_native(t, h, state, m, P, sched, s, w)
     elif m.scheme == COUPLED:
@@ -651,13 +692,17 @@ def scheme_step(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
         step_reference(t, h, state, m, P, sched, s, w)
 
 
-@kernel
-def scheme_step_once(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
-                     sched: Schedule, s: Scratch, w: Work) -> None:
-    """:func:`scheme_step` out of line: the one compiled copy of the three schemes'
-    step, which the held loop and located switching both call (inlined in both, the
-    loop took several minutes to compile)."""
-    scheme_step(t, h, state, m, P, sched, s, w)
+@overload(scheme_step, jit_options=_TAGGED)
+def _scheme_step_typed(t, h, state, m, P, sched, s, w):
+    scheme = _tag(m, "scheme_tag")
+    if scheme is NativeScheme:
+        return lambda t, h, state, m, P, sched, s, w: step_native(t, h, state, m, P, sched, s,
+                                                                  w)
+    if scheme is CoupledScheme:
+        return lambda t, h, state, m, P, sched, s, w: step_coupled(t, h, state, m, P, sched,
+                                                                   s, w)
+    return lambda t, h, state, m, P, sched, s, w: step_reference(t, h, state, m, P, sched, s,
+                                                                 w)
 
 
 # -- located switching (taga_mj.sim.switching) ---------------------------------------------
@@ -676,12 +721,8 @@ def located_values(state: LoopState, m: Model, P: np.ndarray, s: Scratch, w: Wor
 def advance_and_check(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
                       sched: Schedule, s: Scratch, w: Work, out: np.ndarray) -> None:
     """A step of length h from (t, q, qd, c) (stage-1 evaluation in s, w, s.kc[0]), the
-    evaluation at its end and the switching functions there into ``out``. Out of line:
-    the one compiled copy of the scheme's step that located switching calls. (Inlined,
-    with :func:`step_located`, it saved 1.6 us of each located step, coupled located
-    28.9 -> 27.2 us per step, bit for bit; a fresh clone's first ``make test``, compile
-    included, then took 25 min 48 s against 20 min 30 s out of line, on a shared machine.)"""
-    scheme_step_once(t, h, state, m, P, sched, s, w)
+    evaluation at its end and the switching functions there into ``out``."""
+    scheme_step(t, h, state, m, P, sched, s, w)
     evaluate(t + h, state, m, P, sched, s, w, s.kc[0])
     located_values(state, m, P, s, w, out)
     s.stats[1] += 1
@@ -903,14 +944,6 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
         located_values(state, m, P, s, w, g0)
 
 
-@kernel
-def evaluate_once(t: float, state: LoopState, m: Model, P: np.ndarray,
-                  sched: Schedule, s: Scratch, w: Work, dc: np.ndarray) -> None:
-    """:func:`evaluate`, not inlined: for the record at a fall (rare; keeping it out of
-    line keeps the step's code small)."""
-    evaluate(t, state, m, P, sched, s, w, dc)
-
-
 # -- the loop ----------------------------------------------------------------------------
 
 @kernel
@@ -929,7 +962,7 @@ def fall_code(q: np.ndarray, qd: np.ndarray, c: np.ndarray) -> int:
     return RUNNING
 
 
-@inline_kernel
+@kernel
 def write_record(row: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, s: Scratch,
                  w: Work, neural: bool) -> None:
     """One record row (columns R_*) from the stage-1 evaluation in s and w."""
@@ -1015,7 +1048,9 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
             s.stats[1] += 1
             j, _f = earliest_change(s.sw[0], s.sw[1])
             if j >= 0:
-                step_located(t_trial, t, state, m, P, sched, s, w, events, count, True)
+                # ``tried`` is passed as a variable, never as a literal True or False:
+                # numba compiles a separate step_located for each literal it is given
+                step_located(t_trial, t, state, m, P, sched, s, w, events, count, j >= 0)
             else:
                 copy_into(s.sw[1], s.sw[0])
             known = True                 # s.sw[0]: the functions at t (step_located's too)
@@ -1038,9 +1073,12 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
             if m.located:
                 # latches and events inside the step
                 located_start(t, state, m, P, sched, s, w, events, count, known)
-                if next_time_event(t, t_next, sched) < t_next:
-                    # a scheduled time inside the step: split there from the start
-                    step_located(t, t_next, state, m, P, sched, s, w, events, count, False)
+                split = next_time_event(t, t_next, sched) < t_next
+                if split:
+                    # a scheduled time inside the step: split there from the start (not
+                    # tried whole: ``not split``, False, as a variable, see above)
+                    step_located(t, t_next, state, m, P, sched, s, w, events, count,
+                                 not split)
                     t = t_next
                     known = True
                     s.kin_ok[0] = False
@@ -1051,12 +1089,12 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
                     copy_into(qd, s.qd_s)
                     copy_into(c, s.c_s)
                     h = t_next - t
-                    scheme_step_once(t, h, state, m, P, sched, s, w)
+                    scheme_step(t, h, state, m, P, sched, s, w)
                     pending = True
                     t_trial = t
                     t_ev = t + h
             else:
-                scheme_step_once(t, m.dt, state, m, P, sched, s, w)
+                scheme_step(t, m.dt, state, m, P, sched, s, w)
                 t = t_next
                 # ground latches (eq. 11) and contact events at the step's resolution
                 contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)

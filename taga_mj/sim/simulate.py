@@ -12,7 +12,6 @@ controller and a duration with keyword-only options and returns a frozen
 
 from __future__ import annotations
 
-import glob
 import math
 import os
 import shutil
@@ -71,25 +70,50 @@ def controller_kind(controller: Controller) -> tuple[int, dict | None]:
     return loop.PYTHON, None
 
 
-#: Whether this process has looked for the compiled loop yet (:func:`announce_compile`).
-_LOOKED = [False]
+#: The schemes whose compiled loop this process has looked for (:func:`announce_compile`).
+_LOOKED: set[str] = set()
+#: The schemes whose compiled loop this process has run (:func:`mark_compiled`).
+_MARKED: set[str] = set()
 
 
-def announce_compile() -> None:
-    """Once per process, before the first closed loop is built: when numba's cache holds
-    no compiled loop of this copy of the package (the first run after an install, or after
-    an edit of a kernel module, :func:`taga_mj.jit.kernel_sources`; numba keeps each
-    source folder's kernels in a subfolder of its own, so another checkout's loop does not
-    count), say on stderr that the next minutes are the one-time compile, and where it is
-    cached."""
-    if _LOOKED[0] or numba.config.DISABLE_JIT:
-        return
-    _LOOKED[0] = True
+def _compiled_marker(scheme: str) -> str:
+    """The file that says the loop of ``scheme`` is in numba's cache for this copy of the
+    package (in the cache folder numba keeps for loop.py's own source folder, so that
+    another checkout's loop does not count)."""
     where = str(numba.config.CACHE_DIR)
     sub = UserProvidedCacheLocator.get_suitable_cache_subpath(loop.__file__)
-    if not glob.glob(os.path.join(glob.escape(os.path.join(where, sub)), "loop.run_steps-*.nbi")):
-        print("taga-mj: compiling the closed loop once, about 4-6 min on 2 cores "
-              f"(cached in {where}; later runs start in a second)", file=sys.stderr, flush=True)
+    return os.path.join(where, sub, f"loop.run_steps.{scheme}.compiled")
+
+
+def announce_compile(scheme: str) -> None:
+    """Once per process and scheme, before the first closed loop of that scheme is built:
+    when numba's cache holds no compiled loop of it for this copy of the package (the first
+    run after an install, or after an edit of a kernel module,
+    :func:`taga_mj.jit.kernel_sources`), say on stderr that the next minute or two is the
+    one-time compile, and where it is cached. Each scheme (``native``, ``coupled``,
+    ``reference``) is compiled when first used."""
+    if scheme in _LOOKED or numba.config.DISABLE_JIT:
+        return
+    _LOOKED.add(scheme)
+    if not os.path.exists(_compiled_marker(scheme)):
+        print(f"taga-mj: compiling the closed loop of the {scheme} scheme once, about 1-2 min "
+              f"on 2 cores (cached in {numba.config.CACHE_DIR}; later runs start in a "
+              "second)", file=sys.stderr, flush=True)
+
+
+def mark_compiled(scheme: str) -> None:
+    """After a loop of ``scheme`` has run: its marker for :func:`announce_compile`."""
+    if scheme in _MARKED or numba.config.DISABLE_JIT:
+        return
+    _MARKED.add(scheme)
+    path = _compiled_marker(scheme)
+    try:
+        if not os.path.exists(path):
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            with open(path, "w"):
+                pass
+    except OSError:          # a read-only cache: the announcement is only a courtesy
+        pass
 
 
 class Runner:
@@ -98,12 +122,13 @@ class Runner:
     :class:`SimState` in place; :func:`simulate` and every engine's ``step`` use it."""
 
     def __init__(self, engine: Engine, controller: Controller, schedule=None):
-        announce_compile()
         self.engine, self.controller = engine, controller
         kind, torque = controller_kind(controller)
         n_c = int(getattr(controller, "n_state", 0))
         self.kind = kind
         self.model = engine.kernel_model(kind, n_c, torque)
+        self.scheme_name = loop.SCHEME_NAMES[self.model.scheme]
+        announce_compile(self.scheme_name)
         P = getattr(controller, "P", None)
         self.P = pack(engine.cfg) if P is None else P.copy()
         self.work = new_work(self.P)
@@ -172,6 +197,7 @@ class Runner:
                     event_rows.extend(self._ev[:count[2]].copy())
                 if code != loop.EVENTS_FULL:
                     break
+        mark_compiled(self.scheme_name)
         st.n_steps += int(count[0]) - done0
         st.t = float(clock[0])
         self.engine.after_run(st)

@@ -70,7 +70,7 @@ import numpy as np
 from ..model.body.segments import N_SEG
 from ..model.functions import RAMP_WIDTH
 from ..model.body.ground import terrain_height
-from ..jit import inline_kernel
+from ..jit import inline_kernel, kernel
 from ..model.body.passive import N_LIMIT_ARGS, limit_arguments
 from ..model.neural.sensory import ahead_difference
 
@@ -134,7 +134,7 @@ def crossed_breakpoint(a: float, b: float, kind: int) -> float:
     return 0.0 if a > 0.0 else -RAMP_WIDTH
 
 
-@inline_kernel
+@kernel
 def switch_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, pos: np.ndarray,
                   vel: np.ndarray, F_g: np.ndarray, engaged: np.ndarray,
                   x_rest: np.ndarray, phi: float, ground: bool, neural: bool, passive: bool,

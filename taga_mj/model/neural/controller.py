@@ -32,7 +32,7 @@ from . import rhythm as neural
 from ..body.segments import N_JOINT, N_SEG, Geometry
 from ..frame import BodyFrame
 from ..functions import f1
-from ...jit import inline_kernel
+from ...jit import inline_kernel, kernel
 from ...config.packing import (CONN0, CONN_AT, EXT0, EXT1, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0,
                                OSC_AT, POST0, POST1, RHY0, RHY1, pack)
 from ...config.params import Config
@@ -156,13 +156,18 @@ def motor_commands(q: np.ndarray, qd: np.ndarray, P: np.ndarray, w: Work) -> Non
     motor.joint_torques(w.C, w.T_m, w.T_a)
 
 
-@inline_kernel
+@kernel
 def neural_controller(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray,
                       x_rest: np.ndarray, c: np.ndarray, mass: np.ndarray, P: np.ndarray,
                       w: Work, added: np.ndarray, dc: np.ndarray) -> None:
     """The whole neural system of Fig. 5 at one instant: the sensory block (eq. 5,
     20-26, 28), the rhythm generator (eq. 8, 27) and the motor commands (eq. 9, 15,
-    29, 30). Writes dc/dt (28,) into ``dc``, T_a and every intermediate into ``w``."""
+    29, 30). Writes dc/dt (28,) into ``dc``, T_a and every intermediate into ``w``.
+
+    Not inlined into the loop: its arguments are arrays and the controller's Work, not
+    the loop's Model, so one compiled copy serves every scheme and every call site
+    (inlined at each of the loop's evaluations, it was most of the loop's compile time;
+    the call costs nothing measurable a stage)."""
     sensory_block(q, qd, pos, F_g, x_rest, mass, P, w.angle, w.contact, w.s_g, w.S, w.x_r)
     neural_rates(c, P, w, added, dc)
     motor_commands(q, qd, P, w)

@@ -53,7 +53,8 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
     if scheme == "reference":
         no_i = lambda n: np.zeros(n, dtype=np.int64)  # noqa: E731
         return loop.Model(
-            scheme=loop.REFERENCE, project=engine.project_velocities, mj_ground=False,
+            scheme=loop.REFERENCE, scheme_tag=loop.SCHEME_TAGS[loop.REFERENCE],
+            project=engine.project_velocities, mj_ground=False,
             mj_joints=False, m_ptr=0, d_ptr=0, qpos=_EMPTY_F, qvel=_EMPTY_F, qacc=_EMPTY_F,
             ctrl=_EMPTY_F, xfrc=np.zeros((0, 6)), seg_body=no_i(B.N_SEG),
             sensordata=_EMPTY_F, grf_adr=no_i(4), limit_adr=no_i(B.N_JOINT),
@@ -65,7 +66,8 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
                                  dtype=np.int64)
     dof = engine.hinge_dof
     return loop.Model(
-        scheme=loop.SCHEMES[scheme], project=False, mj_ground=engine.contact == "mujoco",
+        scheme=loop.SCHEMES[scheme], scheme_tag=loop.SCHEME_TAGS[loop.SCHEMES[scheme]],
+        project=False, mj_ground=engine.contact == "mujoco",
         mj_joints=engine.joints == "mujoco", m_ptr=m._address, d_ptr=d._address,
         qpos=d.qpos, qvel=d.qvel, qacc=d.qacc, ctrl=d.ctrl, xfrc=d.xfrc_applied,
         seg_body=engine.seg_body, sensordata=d.sensordata,
