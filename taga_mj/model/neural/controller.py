@@ -165,9 +165,8 @@ def neural_controller(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.nd
     29, 30). Writes dc/dt (28,) into ``dc``, T_a and every intermediate into ``w``.
 
     Not inlined into the loop: its arguments are arrays and the controller's Work, not
-    the loop's Model, so one compiled copy serves every scheme and every call site
-    (inlined at each of the loop's evaluations, it was most of the loop's compile time;
-    the call costs nothing measurable a stage)."""
+    the loop's Model, so one compiled copy serves every scheme and every evaluation of
+    the loop, where an inlined one would be compiled again at each."""
     sensory_block(q, qd, pos, F_g, x_rest, mass, P, w.angle, w.contact, w.s_g, w.S, w.x_r)
     neural_rates(c, P, w, added, dc)
     motor_commands(q, qd, P, w)
