@@ -181,6 +181,34 @@ def compile_seconds(config: str, cached: bool) -> dict[str, Any]:
         return _child(code, {"NUMBA_CACHE_DIR": tmp})
 
 
+def _compile_key(scheme: Scheme) -> str:
+    """The :data:`COMPILE_ORDER` name whose first run compiled ``scheme``'s loop: one
+    loop per scheme, so both native integrators share the first native run's."""
+    if scheme.engine == "reference":
+        return "reference"
+    return "coupled" if scheme.mode == "coupled" else "native_implicitfast"
+
+
+def table(schemes: dict[str, Any]) -> list[str]:
+    """The bench's one table, a line a row: us per simulated 0.25 ms step, the ratio to
+    bare RK4 and to bare implicitfast ``mj_step`` (medians of the within-repeat ratios),
+    the real-time factor, the compile seconds and peak resident memory of the row's
+    scheme (its first run in the compile child; '-' when not measured), the ratio to
+    native RK4 held of the same configuration, and whether it walked."""
+    head = (f"{'loop':28s} {'us/step':>8s} {'x RK4':>6s} {'x impl':>6s} {'x real':>7s} "
+            f"{'compile s':>9s} {'peak MB':>8s} {'x ' + PREVIOUS_DEFAULT:>13s}  status")
+    out = [head, "-" * len(head)]
+    for name, r in schemes.items():
+        c, m = r.get("compile_s"), r.get("compile_peak_rss_mb")
+        p = r.get("over_previous_default")
+        out.append(f"{name:28s} {r['us_per_step']:8.2f} {r['over_bare_rk4']:6.2f} "
+                   f"{r['over_bare_implicitfast']:6.2f} {r['realtime_factor']:7.1f} "
+                   f"{'-' if c is None else f'{c:.1f}':>9s} "
+                   f"{'-' if m is None else f'{m:.0f}':>8s} "
+                   f"{'-' if p is None else f'{p:.2f}':>13s}  {r['status']}")
+    return out
+
+
 def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         uncompiled_s: float = 1.0, measure_compile: bool = True,
         say=print, contact: str = "paper", variants: bool = True,
@@ -245,6 +273,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     ratio: dict[str, list[float]] = {k: [] for k in loops}
     over_prev: dict[str, list[float]] = {k: [] for k in loops}
     status: dict[str, str] = {}
+    both: dict[str, dict[str, list[float]]] = {k: {i: [] for i in bares} for k in loops}
     for rep in range(repeats):
         for integ, b in bares.items():
             t_bare[integ].append(b.us_per_step(n))
@@ -255,6 +284,8 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
             us, status[name] = loops[name].us_per_step(duration)
             t_loop[name].append(us)
             ratio[name].append(us / t_bare[integ][-1])
+            for i in bares:
+                both[name][i].append(us / t_bare[i][-1])
         if PREVIOUS_DEFAULT in t_loop:
             for name in loops:
                 over_prev[name].append(t_loop[name][-1] / t_loop[PREVIOUS_DEFAULT][-1])
@@ -279,16 +310,20 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
              "steps": n, "status": status[name], "repeats_us_per_step": t_loop[name],
              "repeats_over_bare": ratio[name], "sets": list(scheme.sets()), "config": cname,
              **scheme.as_dict()}
+        for i in bares:                          # the row against each bare integrator
+            r[f"over_bare_{i}"] = statistics.median(both[name][i])
+        if "compile_s_by_scheme" in out:         # its scheme's first compile
+            key = _compile_key(scheme)
+            r["compile_s"] = out["compile_s_by_scheme"].get(key)
+            r["compile_peak_rss_mb"] = out["compile_peak_rss_mb"].get(key)
         if over_prev[name]:
             r["over_previous_default"] = statistics.median(over_prev[name])
         schemes[name] = r
-        say(f"{name:20s} {us:7.2f} us/step  {r['realtime_factor']:6.1f}x real time  "
-            f"{r['over_bare']:5.2f}x bare {integ}"
-            + (f"  {r['over_previous_default']:5.2f}x {PREVIOUS_DEFAULT} (held)"
-               if "over_previous_default" in r else "") + f"  ({r['status']})")
     if whole_prev:                 # the default before: beside the schemes, not one of them
         out["previous_default"] = schemes.pop(prev_name)
     out["schemes"] = schemes
+    for line in table(schemes):
+        say(line)
     if uncompiled_s > 0 and contact == "paper":
         say(f"the native implicitfast loop uncompiled (NUMBA_DISABLE_JIT=1), {uncompiled_s:g} s ...")
         u = _child(_UNCOMPILED.format(config=config, duration=uncompiled_s),

@@ -93,3 +93,21 @@ def test_the_compile_child_times_each_scheme_in_turn_and_its_peak_memory():
     assert 0 < sum(by.values()) <= out["first_runs_s"] + 1e-6
     values = [peak[n] for n in Bn.COMPILE_ORDER]
     assert values == sorted(values) and values[0] > 50        # MB: at least numpy and MuJoCo
+
+
+def test_every_row_has_both_ratios_and_the_table_prints_each(tiny):
+    """Each row against bare RK4 and bare implicitfast (medians of the within-repeat
+    ratios), and one printed line per row."""
+    s = tiny["schemes"]
+    for name, r in s.items():
+        for integ in ("rk4", "implicitfast"):
+            per_rep = [u / b for u, b in zip(r["repeats_us_per_step"],
+                                             tiny["bare_us_per_step_repeats"][integ])]
+            assert r[f"over_bare_{integ}"] == pytest.approx(sum(per_rep) / 2), (name, integ)
+        assert r["over_bare"] == r[f"over_bare_{r['bare_integrator']}"]
+        assert "compile_s" not in r                  # measure_compile=False
+    lines = Bn.table(s)
+    assert len(lines) == 2 + len(s) and all(any(ln.startswith(n + " ") for ln in lines)
+                                             for n in s)
+    assert [Bn._compile_key(sc) for _, sc, _ in Bn.SCHEMES] == [
+        "native_implicitfast", "native_implicitfast", "coupled", "reference"]
