@@ -183,11 +183,12 @@ def switch_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, pos: np.ndarray,
             out[i] = INACTIVE
 
 
-@inline_kernel
+@kernel
 def earliest_change(a: np.ndarray, b: np.ndarray) -> tuple[int, float]:
     """(index, fraction) of the function whose region differs between the values ``a``
     and ``b`` with the earliest crossing by linear interpolation (fraction in [0, 1]
-    of the way from a to b); (-1, 1.0) when no region differs."""
+    of the way from a to b); (-1, 1.0) when no region differs. Out of line: the
+    crossing search calls it at many places, and an inlined copy is compiled at each."""
     best = -1
     frac = 1.0
     for i in range(a.shape[0]):
