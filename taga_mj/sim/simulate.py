@@ -89,14 +89,14 @@ def announce_compile(scheme: str) -> None:
     """Once per process and scheme, before the first closed loop of that scheme is built:
     when numba's cache holds no compiled loop of it for this copy of the package (the first
     run after an install, or after an edit of a kernel module,
-    :func:`taga_mj.jit.kernel_sources`), say on stderr that the next minute or two is the
+    :func:`taga_mj.jit.kernel_sources`), say on stderr that the next minute or so is the
     one-time compile, and where it is cached. Each scheme (``native``, ``coupled``,
     ``reference``) is compiled when first used."""
     if scheme in _LOOKED or numba.config.DISABLE_JIT:
         return
     _LOOKED.add(scheme)
     if not os.path.exists(_compiled_marker(scheme)):
-        print(f"taga-mj: compiling the closed loop of the {scheme} scheme once, about 1-2 min "
+        print(f"taga-mj: compiling the closed loop of the {scheme} scheme once, about a minute "
               f"on 2 cores (cached in {numba.config.CACHE_DIR}; later runs start in a "
               "second)", file=sys.stderr, flush=True)
 
