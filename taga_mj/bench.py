@@ -270,10 +270,11 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     t_bare: dict[str, list[float]] = {k: [] for k in bares}
     t_bare_other: list[float] = []        # bare RK4 with the timers the other way
     t_loop: dict[str, list[float]] = {k: [] for k in loops}
-    ratio: dict[str, list[float]] = {k: [] for k in loops}
     over_prev: dict[str, list[float]] = {k: [] for k in loops}
     status: dict[str, str] = {}
-    both: dict[str, dict[str, list[float]]] = {k: {i: [] for i in bares} for k in loops}
+    # each loop over each bare integrator, within each repeat (its own integrator's: the
+    # ratio the row is compared by)
+    ratio: dict[str, dict[str, list[float]]] = {k: {i: [] for i in bares} for k in loops}
     for rep in range(repeats):
         for integ, b in bares.items():
             t_bare[integ].append(b.us_per_step(n))
@@ -283,14 +284,13 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         for name, _, integ, _ in schemes_run:
             us, status[name] = loops[name].us_per_step(duration)
             t_loop[name].append(us)
-            ratio[name].append(us / t_bare[integ][-1])
             for i in bares:
-                both[name][i].append(us / t_bare[i][-1])
+                ratio[name][i].append(us / t_bare[i][-1])
         if PREVIOUS_DEFAULT in t_loop:
             for name in loops:
                 over_prev[name].append(t_loop[name][-1] / t_loop[PREVIOUS_DEFAULT][-1])
         say(f"repeat {rep + 1}/{repeats}: " + ", ".join(
-            f"{k} {ratio[k][-1]:.2f}x" for k in loops))
+            f"{k} {ratio[k][integ][-1]:.2f}x" for k, _, integ, _ in schemes_run))
     bare = {k: statistics.median(v) for k, v in t_bare.items()}
     out["bare_us_per_step"] = bare
     out["bare_us_per_step_repeats"] = t_bare
@@ -306,12 +306,12 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     for name, scheme, integ, cname in schemes_run:
         us = statistics.median(t_loop[name])
         r = {"us_per_step": us, "realtime_factor": cfg.sim.dt / (us * 1e-6),
-             "over_bare": statistics.median(ratio[name]), "bare_integrator": integ,
+             "over_bare": statistics.median(ratio[name][integ]), "bare_integrator": integ,
              "steps": n, "status": status[name], "repeats_us_per_step": t_loop[name],
-             "repeats_over_bare": ratio[name], "sets": list(scheme.sets()), "config": cname,
-             **scheme.as_dict()}
+             "repeats_over_bare": ratio[name][integ], "sets": list(scheme.sets()),
+             "config": cname, **scheme.as_dict()}
         for i in bares:                          # the row against each bare integrator
-            r[f"over_bare_{i}"] = statistics.median(both[name][i])
+            r[f"over_bare_{i}"] = statistics.median(ratio[name][i])
         if "compile_s_by_scheme" in out:         # its scheme's first compile
             key = _compile_key(scheme)
             r["compile_s"] = out["compile_s_by_scheme"].get(key)

@@ -7,6 +7,8 @@ from scipy.optimize import fsolve
 
 from taga_mj.analysis.checks import assert_restore_reproduces, flight_energy_error, standing_state
 from taga_mj.model.body import segments as B
+from taga_mj.model.body.dynamics import N_F, gauss_solve, new_ref_work, phi_omega, phi_row_dot
+from taga_mj.model.body.segments import constraint_jacobian
 from taga_mj.model.torques import PostureHold, RandomTorques, ZeroTorques
 from taga_mj.model.body.passive import joint_angles
 from taga_mj.sim.engines.reference import ReferenceEngine
@@ -161,7 +163,7 @@ def _dense_gauss(A, b):
     A, b = A.copy(), b.copy()
     n = A.shape[0]
     for k in range(n):
-        p = k + int(np.argmax(np.abs(A[k:, k]))) if np.abs(A[k:, k]).max() > abs(A[k, k]) else k
+        p = k + int(np.argmax(np.abs(A[k:, k])))       # the first largest pivot
         if p != k:
             A[[k, p], k:] = A[[p, k], k:]
             b[[k, p]] = b[[p, k]]
@@ -181,24 +183,21 @@ def _dense_gauss(A, b):
 
 
 def test_eq18s_sparse_sums_are_the_dense_sums_to_the_bit(cfg, geom):
-    """Phi Omega over each row's four columns (eq. 17), Phi psi the same, and the
+    """Phi Omega over each row's four columns (eq. 17), Phi x the same, and the
     elimination that skips the pivot row's zeros: equal, bit for bit, to the sums over
     all 24 columns and the dense elimination, at seeded random postures; and the
     solution solves the system (numpy)."""
-    from taga_mj.model.body.dynamics import (N_F, gauss_solve, new_ref_work, phi_columns,
-                                             phi_omega, phi_row_dot)
-    from taga_mj.model.body.segments import constraint_jacobian
     arr = geom.arrays()
     rng = np.random.default_rng(18)
     ws = new_ref_work()
     for _ in range(20):
         th = rng.uniform(-np.pi, np.pi, B.N_SEG)
         constraint_jacobian(th, arr.ja, arr.jb, arr.la, arr.lb, ws.Phi)
-        phi_columns(arr.ja, arr.jb, ws.cols)
+        cols = arr.phi_cols
         nonzero = {(a, i) for a, i in zip(*np.nonzero(ws.Phi))}
-        assert nonzero <= {(a, int(i)) for a in range(N_F) for i in ws.cols[a]}
-        assert np.all(np.diff(ws.cols, axis=1) > 0)
-        phi_omega(ws.Phi, ws.cols, arr.minv, ws.PhiOm)
+        assert nonzero <= {(a, int(i)) for a in range(N_F) for i in cols[a]}
+        assert np.all(np.diff(cols, axis=1) > 0)
+        phi_omega(ws.Phi, cols, arr.minv, ws.PhiOm)
         dense = _dense_phi_omega(ws.Phi, arr.minv)
         assert np.array_equal(ws.PhiOm, dense)
         x = rng.normal(size=B.N_Q)
@@ -207,7 +206,7 @@ def test_eq18s_sparse_sums_are_the_dense_sums_to_the_bit(cfg, geom):
             for i in range(B.N_Q):
                 if ws.Phi[a, i] != 0.0:
                     want += ws.Phi[a, i] * x[i]
-            assert phi_row_dot(ws.Phi, ws.cols, a, x) == want
+            assert phi_row_dot(ws.Phi, cols, a, x) == want
         rhs = rng.normal(size=N_F)
         want = _dense_gauss(dense, rhs)
         A, b, got = dense.copy(), rhs.copy(), np.zeros(N_F)

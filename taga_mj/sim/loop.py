@@ -1075,10 +1075,10 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
                 located_start(t, state, m, P, sched, s, w, events, count, known)
                 split = next_time_event(t, t_next, sched) < t_next
                 if split:
-                    # a scheduled time inside the step: split there from the start (not
-                    # tried whole: ``not split``, False, as a variable, see above)
-                    step_located(t, t_next, state, m, P, sched, s, w, events, count,
-                                 not split)
+                    # a scheduled time inside the step: split there from the start, not
+                    # tried whole (tried is False, passed as a variable: see above)
+                    tried = not split
+                    step_located(t, t_next, state, m, P, sched, s, w, events, count, tried)
                     t = t_next
                     known = True
                     s.kin_ok[0] = False

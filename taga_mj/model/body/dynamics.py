@@ -41,9 +41,8 @@ _JTM = np.ascontiguousarray(B.JOINT_TORQUE_MAP)
 
 class RefWork(NamedTuple):
     """Work arrays of eq. 16-19 (:func:`new_ref_work`): Phi (14, 24), PhiOm (14, 14),
-    rhs, F, eta (14,), Q, Psi (24,); cols (14, 4) int, the columns of each row of Phi
-    that eq. 17 can make non-zero, ascending (:func:`phi_columns`); nz (14,) int, the
-    elimination's list of a pivot row's non-zeros (:func:`gauss_solve`)."""
+    rhs, F, eta (14,), Q, Psi (24,); nz (14,) int, the elimination's list of a pivot
+    row's non-zeros (:func:`gauss_solve`)."""
 
     Phi: np.ndarray
     PhiOm: np.ndarray
@@ -52,14 +51,12 @@ class RefWork(NamedTuple):
     eta: np.ndarray
     Q: np.ndarray
     Psi: np.ndarray
-    cols: np.ndarray
     nz: np.ndarray
 
 
 def new_ref_work() -> RefWork:
     return RefWork(np.zeros((N_F, N_Q)), np.zeros((N_F, N_F)), np.zeros(N_F), np.zeros(N_F),
-                   np.zeros(N_F), np.zeros(N_Q), np.zeros(N_Q),
-                   np.zeros((N_F, 4), dtype=np.int64), np.zeros(N_F, dtype=np.int64))
+                   np.zeros(N_F), np.zeros(N_Q), np.zeros(N_Q), np.zeros(N_F, dtype=np.int64))
 
 
 @kernel
@@ -126,23 +123,9 @@ def generalized_forces(q: np.ndarray, r: np.ndarray, F_g: np.ndarray, T_p: np.nd
 
 
 @kernel
-def phi_columns(ja: np.ndarray, jb: np.ndarray, cols: np.ndarray) -> None:
-    """The columns of each row of Phi (eq. 17) that can be non-zero, ascending, into
-    ``cols`` (14, 4): row j (x) x_a, x_b, theta_a, theta_b of joint j's segments a, b;
-    row 7 + j (y) y_a, y_b, theta_a, theta_b (:func:`taga_mj.model.body.segments.
-    constraint_jacobian`)."""
-    n = ja.shape[0]
-    for j in range(n):
-        lo, hi = min(ja[j], jb[j]), max(ja[j], jb[j])
-        cols[j, 0], cols[j, 1] = lo, hi
-        cols[n + j, 0], cols[n + j, 1] = N_SEG + lo, N_SEG + hi
-        for r in (j, n + j):
-            cols[r, 2], cols[r, 3] = 2 * N_SEG + lo, 2 * N_SEG + hi
-
-
-@kernel
 def phi_row_dot(Phi: np.ndarray, cols: np.ndarray, a: int, x: np.ndarray) -> float:
-    """(Phi x)_a over row a's columns (:func:`phi_columns`), skipping zeros."""
+    """(Phi x)_a over row a's columns ``cols`` (BodyArrays.phi_cols,
+    :func:`taga_mj.model.body.segments.phi_columns`), skipping zeros."""
     s = 0.0
     for t in range(4):
         i = cols[a, t]
@@ -164,8 +147,9 @@ def phi_column_dot(Phi: np.ndarray, i: int, F: np.ndarray) -> float:
 @kernel
 def phi_omega(Phi: np.ndarray, cols: np.ndarray, minv: np.ndarray, out: np.ndarray) -> None:
     """Phi Omega = Phi M^-1 Phi^T of eq. 18, (14, 14), into ``out``. Phi has four
-    non-zeros per row (eq. 17, :func:`phi_columns`); only those products are summed,
-    in ascending column order as a dense sum that skips zeros would."""
+    non-zeros per row (eq. 17; their columns ``cols``, BodyArrays.phi_cols); only those
+    products are summed, in ascending column order as a dense sum that skips zeros
+    would."""
     for a in range(N_F):
         for b in range(a, N_F):
             s = 0.0
@@ -185,8 +169,7 @@ def solve_eq18(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefWork,
     th, dth = q[2 * N_SEG:], qd[2 * N_SEG:]
     constraint_jacobian(th, body.ja, body.jb, body.la, body.lb, ws.Phi)
     constraint_rhs(th, dth, body.ja, body.jb, body.la, body.lb, ws.eta)
-    phi_columns(body.ja, body.jb, ws.cols)
-    Phi, eta, cols = ws.Phi, ws.eta, ws.cols
+    Phi, eta, cols = ws.Phi, ws.eta, body.phi_cols
     minv = body.minv
     for i in range(N_Q):
         ws.Psi[i] = minv[i] * ws.Q[i]
@@ -214,8 +197,7 @@ def project_velocities(q: np.ndarray, qd: np.ndarray, body: BodyArrays, ws: RefW
     """Eq. 19: out = qd - Omega (Phi Omega)^-1 Phi qd, the velocities projected onto the
     constraint subspace."""
     constraint_jacobian(q[2 * N_SEG:], body.ja, body.jb, body.la, body.lb, ws.Phi)
-    phi_columns(body.ja, body.jb, ws.cols)
-    Phi, cols = ws.Phi, ws.cols
+    Phi, cols = ws.Phi, body.phi_cols
     minv = body.minv
     for a in range(N_F):
         ws.rhs[a] = phi_row_dot(Phi, cols, a, qd)

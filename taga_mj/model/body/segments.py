@@ -145,16 +145,17 @@ class Geometry:
     def arrays(self) -> "BodyArrays":
         """The geometry as the kernels take it."""
         b = self.body
-        return BodyArrays(self.mass.copy(), 1.0 / self.m_diag, self.ja.astype(np.int64),
-                          self.jb.astype(np.int64), self.la.copy(), self.lb.copy(),
-                          foot_params(b), float(b.g))
+        ja, jb = self.ja.astype(np.int64), self.jb.astype(np.int64)
+        return BodyArrays(self.mass.copy(), 1.0 / self.m_diag, ja, jb, self.la.copy(),
+                          self.lb.copy(), foot_params(b), float(b.g), phi_columns(ja, jb))
 
 
 class BodyArrays(NamedTuple):
     """:class:`Geometry` as plain arrays for the kernels (built once per configuration).
 
     mass (8,); minv (24,) the inverse of eq. 1's diagonal M; ja, jb (7,) int; la, lb
-    (7,); foot (5,) = (l_f1, l_f2, l_f3, alpha1, alpha2); g [m/s^2].
+    (7,); foot (5,) = (l_f1, l_f2, l_f3, alpha1, alpha2); g [m/s^2]; phi_cols (14, 4)
+    int, the columns of each row of eq. 17's Phi that can be non-zero (:func:`phi_columns`).
     """
 
     mass: np.ndarray
@@ -165,6 +166,7 @@ class BodyArrays(NamedTuple):
     lb: np.ndarray
     foot: np.ndarray
     g: float
+    phi_cols: np.ndarray
 
 
 def foot_params(body: BodyParams) -> np.ndarray:
@@ -218,6 +220,20 @@ def constraint_jacobian(theta: np.ndarray, ja: np.ndarray, jb: np.ndarray, la: n
         Phi[j, 2 * N_SEG + b] = -lb[j] * np.sin(theta[b])
         Phi[n + j, 2 * N_SEG + a] = -la[j] * np.cos(theta[a])
         Phi[n + j, 2 * N_SEG + b] = -lb[j] * np.cos(theta[b])
+
+
+def phi_columns(ja: np.ndarray, jb: np.ndarray) -> np.ndarray:
+    """The columns of each row of Phi (eq. 17) that :func:`constraint_jacobian` can make
+    non-zero, ascending, (14, 4) int: row j (x) x_a, x_b, theta_a, theta_b of joint j's
+    segments a, b; row 7 + j (y) y_a, y_b, theta_a, theta_b. Fixed by the body's tree,
+    so built once per configuration (:meth:`Geometry.arrays`)."""
+    n = len(ja)
+    lo, hi = np.minimum(ja, jb), np.maximum(ja, jb)
+    cols = np.empty((2 * n, 4), dtype=np.int64)
+    cols[:n, 0], cols[:n, 1] = lo, hi
+    cols[n:, 0], cols[n:, 1] = N_SEG + lo, N_SEG + hi
+    cols[:, 2], cols[:, 3] = 2 * N_SEG + np.tile(lo, 2), 2 * N_SEG + np.tile(hi, 2)
+    return cols
 
 
 @kernel

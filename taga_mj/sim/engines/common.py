@@ -46,14 +46,15 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
     sim = engine.cfg.sim
     check_numerics(sim, scheme, getattr(engine, "contact", "paper"))
     num = dict(located=sim.switching == "located", rk=loop.RK[sim.rk])
-    common = dict(dt=engine.dt, body=engine.body_arrays, coords=engine.coords.arrays,
+    code = loop.SCHEMES[scheme]                   # the scheme as an int and as a type
+    common = dict(scheme=code, scheme_tag=loop.SCHEME_TAGS[code],
+                  dt=engine.dt, body=engine.body_arrays, coords=engine.coords.arrays,
                   use_ground=engine.use_ground, use_passive=engine.use_passive,
                   use_gravity=engine.use_gravity, ctrl_kind=ctrl_kind, n_c=n_c,
                   **num, **hold)
     if scheme == "reference":
         no_i = lambda n: np.zeros(n, dtype=np.int64)  # noqa: E731
         return loop.Model(
-            scheme=loop.REFERENCE, scheme_tag=loop.SCHEME_TAGS[loop.REFERENCE],
             project=engine.project_velocities, mj_ground=False,
             mj_joints=False, m_ptr=0, d_ptr=0, qpos=_EMPTY_F, qvel=_EMPTY_F, qacc=_EMPTY_F,
             ctrl=_EMPTY_F, xfrc=np.zeros((0, 6)), seg_body=no_i(B.N_SEG),
@@ -66,7 +67,6 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
                                  dtype=np.int64)
     dof = engine.hinge_dof
     return loop.Model(
-        scheme=loop.SCHEMES[scheme], scheme_tag=loop.SCHEME_TAGS[loop.SCHEMES[scheme]],
         project=False, mj_ground=engine.contact == "mujoco",
         mj_joints=engine.joints == "mujoco", m_ptr=m._address, d_ptr=d._address,
         qpos=d.qpos, qvel=d.qvel, qacc=d.qacc, ctrl=d.ctrl, xfrc=d.xfrc_applied,
