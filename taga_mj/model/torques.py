@@ -62,40 +62,6 @@ def hold_torques(t: float, th: np.ndarray, dth: np.ndarray, d0: np.ndarray, K: n
         T[6] += balance * dth[B.SHANK_L]
 
 
-def torque_spec(self) -> dict:
-        return torque_spec()
-
-
-@kernel
-def hold_torques(t: float, th: np.ndarray, dth: np.ndarray, d0: np.ndarray, K: np.ndarray,
-                 D: np.ndarray, sign: np.ndarray, balance: float, A: np.ndarray,
-                 w: np.ndarray, phi: np.ndarray, T: np.ndarray) -> None:
-    """Prescribed joint torques (7,) into T, from the 8 angles ``th`` and rates ``dth``:
-    T_j = -sign_j (K_j (d_j - d0_j) + D_j w_j) + sum_k A_jk sin(w_jk t + phi_jk), with d_j,
-    w_j eq. 12's joint angles and rates, plus ``balance`` times the shank's absolute
-    rate at each ankle (a plantarflexor torque as the body leans forward: damps its
-    rocking on the feet, the "ankle strategy"). The compiled loop's TORQUE controller
-    (:func:`taga_mj.sim.loop.evaluate`) and :class:`PostureHold` both call it."""
-    for j in range(N_JOINT):
-        d = joint_angle(th, j)
-        wj = joint_angle(dth, j)
-        s = 0.0
-        for k in range(A.shape[1]):
-            s += A[j, k] * math.sin(w[j, k] * t + phi[j, k])
-        T[j] = -sign[j] * (K[j] * (d - d0[j]) + D[j] * wj) + s
-    if balance != 0.0:
-        T[5] += balance * dth[B.SHANK_R]
-        T[6] += balance * dth[B.SHANK_L]
-
-
-@kernel
-def hold_torques_once(t: float, th: np.ndarray, dth: np.ndarray, d0: np.ndarray,
-                      K: np.ndarray, D: np.ndarray, sign: np.ndarray, balance: float,
-                      A: np.ndarray, w: np.ndarray, phi: np.ndarray, T: np.ndarray) -> None:
-    """:func:`hold_torques` called from Python (:meth:`PostureHold.__call__`)."""
-    hold_torques(t, th, dth, d0, K, D, sign, balance, A, w, phi, T)
-
-
 def torque_spec(d0=None, K=0.0, D=0.0, sign=None, balance: float = 0.0, A=None, w=None,
                 phi=None) -> dict:
     """Joint torques as data for the compiled loop (:func:`hold_torques`):
