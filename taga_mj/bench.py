@@ -51,14 +51,19 @@ SCHEMES: tuple[tuple[str, Scheme, str], ...] = (
 )
 #: Numerical variants of each paper-contact loop (name suffix, switching, rk of the
 #: scheme, the loops): held switching (no suffix) and located on every scheme,
-#: Runge-Kutta-Gill on the paper's schemes. ``coupled_located`` is the default since
-#: issue 17, ``native_rk4`` (held) the default before it.
+#: Runge-Kutta-Gill on the paper's schemes, and the paper's schemes on the error-controlled
+#: step (located). ``coupled_located`` is the default since issue 17, ``native_rk4``
+#: (held) the default before it.
 VARIANTS: tuple[tuple[str, str, str | None, tuple[str, ...]], ...] = (
     ("", "held", None, ("native_implicitfast", "native_rk4", "coupled", "reference")),
     ("_located", "located", None, ("native_implicitfast", "native_rk4", "coupled", "reference")),
     ("_gill", "held", "gill", ("coupled", "reference")),
     ("_gill_located", "located", "gill", ("coupled", "reference")),
+    ("_adaptive", "located", None, ("coupled", "reference")),
 )
+#: The variants on the error-controlled step (``sim.step = "adaptive"``, at the
+#: configuration's tolerances); the others are on the fixed step.
+ADAPTIVE_SUFFIX = "_adaptive"
 #: The scheme of the default before issue 17, against which every loop's cost is also
 #: given (on the same configuration).
 PREVIOUS_DEFAULT = "native_rk4"
@@ -165,7 +170,8 @@ print(json.dumps({{"import_s": t1 - t0, "first_runs_s": time.perf_counter() - t1
 
 #: The order of the compile child's first runs: the default's scheme first (its time is
 #: a first walk's compile), then the others (each compiled when first used).
-COMPILE_ORDER = ("coupled", "reference", "native_implicitfast", "native_rk4")
+COMPILE_ORDER = ("coupled", "reference", "native_implicitfast", "native_rk4", "coupled_adaptive",
+                 "reference_adaptive")
 
 
 def compile_seconds(config: str, cached: bool) -> dict[str, Any]:
@@ -173,6 +179,8 @@ def compile_seconds(config: str, cached: bool) -> dict[str, Any]:
     fresh process, and the process's peak resident memory after each: with an empty numba
     cache (``cached=False``: the compile time) or with the package's cache."""
     by_name = {name: s for name, s, _ in SCHEMES}
+    for name in ("coupled", "reference"):
+        by_name[name + ADAPTIVE_SUFFIX] = dataclasses.replace(by_name[name], step="adaptive")
     code = _COMPILE.format(config=config,
                            schemes=[(n, by_name[n].as_dict()) for n in COMPILE_ORDER])
     if cached:
@@ -184,9 +192,10 @@ def compile_seconds(config: str, cached: bool) -> dict[str, Any]:
 def _compile_key(scheme: Scheme) -> str:
     """The :data:`COMPILE_ORDER` name whose first run compiled ``scheme``'s loop: one
     loop per scheme, so both native integrators share the first native run's."""
+    tail = ADAPTIVE_SUFFIX if scheme.step == "adaptive" else ""
     if scheme.engine == "reference":
-        return "reference"
-    return "coupled" if scheme.mode == "coupled" else "native_implicitfast"
+        return "reference" + tail
+    return "coupled" + tail if scheme.mode == "coupled" else "native_implicitfast"
 
 
 def table(schemes: dict[str, Any]) -> list[str]:
@@ -235,6 +244,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     # (name, scheme, bare integrator, configuration) of every loop timed
     schemes_run = [(name + suffix, dataclasses.replace(
                         scheme, switching=switching, rk=rk,
+                        step="adaptive" if suffix == ADAPTIVE_SUFFIX else None,
                         **({"contact": contact} if scheme.engine == "mujoco" else {})),
                     integ, config) for name, scheme, integ in SCHEMES
                    for suffix, switching, rk, which in VARIANTS

@@ -21,7 +21,7 @@ from . import bench
 from .analysis import crossval
 from .analysis.run import RunWriter, load_run
 from .config.load import load_config, named_configs, parse_set
-from .config.params import GROUPS, RK_METHODS, SWITCHING
+from .config.params import GROUPS, RK_METHODS, STEPS, SWITCHING
 from .errors import ConfigError
 from .files import output_dir, save_json, writable_dir, writable_file
 from .media import figures, render, report, viewer
@@ -59,6 +59,10 @@ def _add_engine_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rk", choices=RK_METHODS, default=None,
                    help="sim.rk of --mode coupled and --engine reference: classic RK4 or "
                         "Runge-Kutta-Gill (gill); default: the configuration's")
+    p.add_argument("--step", choices=STEPS, default=None,
+                   help="sim.step: the paper's fixed step (fixed) or an error-controlled one "
+                        "(adaptive: sim.rtol, sim.atol, sim.h_max; --mode coupled or --engine "
+                        "reference); default: the configuration's")
     p.add_argument("--contact", choices=("paper", "mujoco"), default="paper",
                    help="paper: eq. 11 and eq. 12 as applied forces (default); mujoco: the "
                         "MJCF's own soft contact, joint limits and damping (MuJoCo native only)")
@@ -73,17 +77,17 @@ def _add_analysis_args(p: argparse.ArgumentParser) -> None:
 
 
 def _scheme(args) -> Scheme:
-    """The scheme of ``--engine --mode --integrator --contact --switching --rk`` (each
-    left out: its default); an option that means nothing for the others is refused
+    """The scheme of ``--engine --mode --integrator --contact --switching --rk --step``
+    (each left out: its default); an option that means nothing for the others is refused
     naming the options."""
     given = {k: getattr(args, k, None) for k in ("engine", "mode", "integrator", "contact",
-                                                  "switching", "rk")}
+                                                  "switching", "rk", "step")}
     return Scheme(**{k: v for k, v in given.items() if v is not None}, where="--")
 
 
 def _config(args, scheme: Scheme | None = None):
-    """``--config`` with ``--set``, then the scheme's ``--switching`` and ``--rk`` (sugar
-    for ``--set sim.switching=...``)."""
+    """``--config`` with ``--set``, then the scheme's ``--switching``, ``--rk`` and
+    ``--step`` (sugar for ``--set sim.switching=...``)."""
     scheme = _scheme(args) if scheme is None else scheme
     return load_config(args.config, [*args.set, *scheme.sets()], default=DEFAULT_CONFIG)
 
@@ -212,9 +216,13 @@ def cmd_walk(args) -> int:
         print(f"taga-mj walk: config '{cfg.name}', engine {engine.name}"
               + (f" ({scheme.mode}, {scheme.integrator}, contact {scheme.contact})"
                  if mujoco else "")
-              + f", controller {args.controller}, {args.duration:g} s at dt = "
-              + f"{cfg.sim.dt * 1e3:g} ms, switching {cfg.sim.switching}"
-              + (f", {cfg.sim.rk} RK" if not mujoco or scheme.mode == "coupled" else ""),
+              + f", controller {args.controller}, {args.duration:g} s "
+              + (f"at dt = {cfg.sim.dt * 1e3:g} ms" if cfg.sim.step == "fixed" else
+                 f"on the adaptive step (rtol {cfg.sim.rtol:g}, atol {cfg.sim.atol:g}, "
+                 f"h_max {cfg.sim.h_max * 1e3:g} ms)")
+              + f", switching {cfg.sim.switching}"
+              + (f", {cfg.sim.rk} RK" if cfg.sim.step == "fixed" and (
+                  not mujoco or scheme.mode == "coupled") else ""),
               file=sys.stderr)
         res = simulate(engine, controller, args.duration, state=state,
                        record_dt=cfg.sim.record_dt, progress=True, keep_interrupted=True,

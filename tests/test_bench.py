@@ -1,6 +1,8 @@
 """`taga-mj bench` (taga_mj/bench.py): the file's layout and its ratios, on a tiny run.
 Speed itself is measured by the command and reported, never asserted here."""
 
+import dataclasses
+
 import pytest
 
 from taga_mj import bench as Bn
@@ -20,7 +22,8 @@ def tiny():
 def test_every_loop_and_the_default_before_issue_17_are_timed(tiny):
     s = tiny["schemes"]
     for name in ("native_rk4", "native_rk4_located", "coupled", "coupled_located",
-                 "native_implicitfast", "reference_located", "coupled_gill_located"):
+                 "native_implicitfast", "reference_located", "coupled_gill_located",
+                 "coupled_adaptive", "reference_adaptive"):
         assert s[name]["status"] == "walked" and len(s[name]["repeats_us_per_step"]) == 2
     prev = tiny["previous_default"]
     assert (prev["config"], prev["mode"], prev["sets"]) == ("q6-tuned", "native",
@@ -111,3 +114,5 @@ def test_every_row_has_both_ratios_and_the_table_prints_each(tiny):
                                              for n in s)
     assert [Bn._compile_key(sc) for _, sc, _ in Bn.SCHEMES] == [
         "native_implicitfast", "native_implicitfast", "coupled", "reference"]
+    assert [Bn._compile_key(dataclasses.replace(sc, step="adaptive"))
+            for _, sc, _ in Bn.SCHEMES[2:]] == ["coupled_adaptive", "reference_adaptive"]

@@ -482,6 +482,8 @@ class InitialConditions:
 #: (:mod:`taga_mj.sim.switching`); sim.rk: the explicit 4-stage method of the paper's schemes.
 SWITCHING: tuple[str, ...] = ("held", "located")
 RK_METHODS: tuple[str, ...] = ("classic", "gill")
+#: sim.step: the paper's fixed step, or an error-controlled one (:mod:`taga_mj.sim.adaptive`).
+STEPS: tuple[str, ...] = ("fixed", "adaptive")
 
 
 @dataclass(frozen=True)
@@ -496,6 +498,12 @@ class SimParams:
     model's switches (latches, contact signals, global states, the kinks of f and 1)
     at step boundaries; ``located`` finds each crossing inside a step and splits the
     step there.
+
+    ``step``: ``fixed`` is the paper's, every step ``dt`` long; ``adaptive`` is an
+    error-controlled step (:mod:`taga_mj.sim.adaptive`: the Bogacki-Shampine 3(2) pair over
+    body and controller, every switch located, the step's estimated error within
+    ``atol + rtol |y|`` in each component, at most ``h_max`` long); ``dt`` is then its
+    first step and the grid of records and chunks. ``rk`` is the fixed step's method.
     """
 
     dt: float = _bounded(1e-6, 0.01, "integration time step [s]")
@@ -504,6 +512,12 @@ class SimParams:
                              "step boundaries) or 'located' (found and the step split there)")
     rk: str = _choice(RK_METHODS, "the 4-stage Runge-Kutta method of the coupled and reference "
                       "schemes: 'classic' RK4 or 'gill' (Runge-Kutta-Gill, section 4.6)")
+    step: str = _choice(STEPS, "the step: 'fixed' (dt, the paper's) or 'adaptive' (error-"
+                        "controlled: rtol, atol, h_max)")
+    rtol: float = _bounded(1e-12, 0.1, "adaptive step: relative error tolerance per step")
+    atol: float = _bounded(1e-14, 0.1, "adaptive step: absolute error tolerance per step "
+                           "(the units of each state: m, rad, m/s, rad/s, the neurons')")
+    h_max: float = _bounded(1e-6, 0.01, "adaptive step: the longest step [s]")
 
 
 @dataclass(frozen=True)
@@ -620,7 +634,8 @@ def paper_config() -> Config:
         ),
         # located switching: the default since issue 17 (README, "Does the outcome
         # converge?"); "held" is the loop as it was, bit for bit
-        sim=SimParams(dt=0.00025, record_dt=0.005, switching="located", rk="classic"),
+        sim=SimParams(dt=0.00025, record_dt=0.005, switching="located", rk="classic",
+                      step="fixed", rtol=1e-5, atol=1e-7, h_max=0.002),
         # The MJCF's own contact as derived from eq. 11 and eq. 12 (no departure); the
         # 'mujoco' configuration holds the values with which it walks.
         mujoco_contact=MujocoContactParams(friction=1.0, damping_scale=1.0, ramp_width=0.01,

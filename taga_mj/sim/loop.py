@@ -65,7 +65,7 @@ SCHEMES = {"native": NATIVE, "coupled": COUPLED, "reference": REFERENCE}
 SCHEME_NAMES = {v: k for k, v in SCHEMES.items()}
 #: The 4-stage method of the coupled and reference schemes (sim.rk; native's controller
 #: stages are classical RK4 always).
-CLASSIC, GILL = 0, 1
+CLASSIC, GILL, BS3 = 0, 1, 2
 RK = {"classic": CLASSIC, "gill": GILL}
 #: Located switching: at most this many crossings are located in one step (the rest of
 #: a step that has more is taken as one, held; Scratch.stats counts both).
@@ -172,7 +172,11 @@ class Model(NamedTuple):
     ctrl_kind: int
     n_c: int                    # controller state size
     located: bool               # sim.switching == "located" (taga_mj.sim.switching)
-    rk: int                     # CLASSIC or GILL (coupled and reference schemes)
+    rk: int                     # CLASSIC, GILL, or BS3 (adaptive; coupled and reference)
+    adaptive: bool              # sim.step == "adaptive" (taga_mj.sim.adaptive)
+    rtol: float                 # adaptive: the error tolerances and the longest step [s]
+    atol: float
+    h_max: float
     timestep: np.ndarray        # (1,) view of MjModel.opt.timestep (native; size 0 else)
     hold_d0: np.ndarray         # TORQUE: (7,) posture, K, D (7,) gains, sign (7,)
     hold_K: np.ndarray
@@ -262,6 +266,11 @@ class Scratch(NamedTuple):
     eval_ok: np.ndarray  # (1,) bool: s, w hold the evaluation at the current state (located)
     stats: np.ndarray   # (3 + N_SWITCH,) int: crossings located, trial sub-steps, steps over
     #                     MAX_LOCATED, then the crossings located of each function
+    ad: np.ndarray      # (2,) adaptive: the next step's length [s] (0: not chosen yet), and
+    #                     the last accepted step's error estimate
+    k0_ok: np.ndarray   # (1,) bool adaptive: kx[0], kv[0] hold stage 1's rates at this state
+    mid: np.ndarray     # (1,) bool adaptive: inside a record interval (a return before its end)
+    ad_stats: np.ndarray  # (3,) int adaptive: steps accepted, rejected, taken at H_MIN
 
 
 def new_scratch(n_x: int, n_c: int) -> Scratch:
@@ -275,7 +284,9 @@ def new_scratch(n_x: int, n_c: int) -> Scratch:
     return Scratch(**{k: z(v) for k, v in fields.items()}, ref=new_ref_work(),
                    prev=z(4, dtype=np.bool_), kin_ok=z(1, dtype=np.bool_),
                    eval_ok=z(1, dtype=np.bool_),
-                   stats=z(3 + N_SWITCH, dtype=np.int64))
+                   stats=z(3 + N_SWITCH, dtype=np.int64), ad=z(2),
+                   k0_ok=z(1, dtype=np.bool_),
+                   mid=z(1, dtype=np.bool_), ad_stats=z(3, dtype=np.int64))
 
 
 # -- the schedule ------------------------------------------------------------------------
@@ -307,6 +318,21 @@ def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, added: np.ndarray)
         if row[PERIODIC_ON] <= t < row[PERIODIC_OFF]:
             added[int(row[PERIODIC_NEURON])] += row[PERIODIC_AMPLITUDE] * math.sin(
                 2.0 * math.pi * row[PERIODIC_FREQUENCY] * t + row[PERIODIC_PHASE])
+
+
+@inline_kernel
+def apply_changes(t: float, count: np.ndarray, sched: Schedule, P: np.ndarray, w: Work) -> bool:
+    """The parameter changes due at t (``sched.changes`` from row count[3] on) into P,
+    the derived constants remade (True when any was due)."""
+    changed = False
+    nch = sched.changes.shape[0]
+    while count[3] < nch and sched.changes[count[3], CHANGE_T] <= t + 1e-12:
+        P[int(sched.changes[count[3], CHANGE_INDEX])] = sched.changes[count[3], CHANGE_VALUE]
+        count[3] += 1
+        changed = True
+    if changed:
+        derive(P, w)
+    return changed
 
 
 @inline_kernel
@@ -531,12 +557,14 @@ GILL_B = np.array([1.0 / 6.0, (2.0 - _SQRT2) / 6.0, (2.0 + _SQRT2) / 6.0, 1.0 / 
 
 
 @kernel
-def gill_stage(y0: np.ndarray, k: np.ndarray, stage: int, h: float, out: np.ndarray) -> None:
-    """The state at Runge-Kutta-Gill stage ``stage`` (1..3): y0 + h sum_j a_sj k_j."""
+def tableau_stage(A: np.ndarray, y0: np.ndarray, k: np.ndarray, stage: int, h: float,
+                  out: np.ndarray) -> None:
+    """The state at stage ``stage`` (1..3) of the tableau A (Gill's, Bogacki-Shampine's):
+    y0 + h sum_j a_sj k_j."""
     for i in range(y0.shape[0]):
         acc = 0.0
         for j in range(stage):
-            acc += GILL_A[stage, j] * k[j, i]
+            acc += A[stage, j] * k[j, i]
         out[i] = y0[i] + h * acc
 
 
@@ -548,21 +576,57 @@ def gill_combine(y0: np.ndarray, k: np.ndarray, h: float, out: np.ndarray) -> No
                               + GILL_B[2] * k[2, i] + GILL_B[3] * k[3, i])
 
 
+#: The Bogacki-Shampine 3(2) pair (Bogacki and Shampine 1989; ``solve_ivp``'s RK23), the
+#: error-controlled step's method (``sim.step = "adaptive"``): stage times 0, 1/2, 3/4, 1,
+#: a_21 = 1/2, a_32 = 3/4, a_4j = the third-order weights 2/9, 1/3, 4/9 (so that the fourth
+#: stage is evaluated at the step's end: first same as last), and the error of the step,
+#: h sum_s e_s k_s, with e = the third-order less the second-order weights (7/24, 1/4,
+#: 1/3, 1/8).
+BS3_A = np.array([[0.0, 0.0, 0.0],
+                  [0.5, 0.0, 0.0],
+                  [0.0, 0.75, 0.0],
+                  [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0]])
+BS3_E = np.array([2.0 / 9.0 - 7.0 / 24.0, 1.0 / 3.0 - 1.0 / 4.0, 4.0 / 9.0 - 1.0 / 3.0,
+                  -1.0 / 8.0])
+
+
+@kernel
+def step_error(y0: np.ndarray, y1: np.ndarray, k: np.ndarray, h: float, rtol: float,
+               atol: float) -> float:
+    """The Bogacki-Shampine step's error estimate h sum_s e_s k_s, each component over
+    atol + rtol max(|y0|, |y1|), in the largest of them (the max norm)."""
+    worst = 0.0
+    for i in range(y0.shape[0]):
+        e = h * (BS3_E[0] * k[0, i] + BS3_E[1] * k[1, i] + BS3_E[2] * k[2, i]
+                 + BS3_E[3] * k[3, i])
+        sc = atol + rtol * max(abs(y0[i]), abs(y1[i]))
+        r = abs(e) / sc
+        if r != r:
+            return math.inf         # a non-finite step is rejected
+        if r > worst:
+            worst = r
+    return worst
+
+
 @inline_kernel
 def rk_stage(rk: int, y0: np.ndarray, k: np.ndarray, stage: int, h: float,
              out: np.ndarray) -> None:
-    """Stage ``stage`` (1..3) of the method ``rk`` (CLASSIC or GILL)."""
+    """Stage ``stage`` (1..3) of the method ``rk`` (CLASSIC, GILL or BS3)."""
     if rk == GILL:
-        gill_stage(y0, k, stage, h, out)
+        tableau_stage(GILL_A, y0, k, stage, h, out)
+    elif rk == BS3:
+        tableau_stage(BS3_A, y0, k, stage, h, out)
     else:
         rk4_stage(y0, k, stage, h, out)
 
 
 @inline_kernel
 def rk_combine(rk: int, y0: np.ndarray, k: np.ndarray, h: float, out: np.ndarray) -> None:
-    """The step of the method ``rk`` (CLASSIC or GILL) from the stage rates k (4, n)."""
+    """The step of the method ``rk`` (CLASSIC, GILL or BS3) from the stage rates k (4, n)."""
     if rk == GILL:
         gill_combine(y0, k, h, out)
+    elif rk == BS3:
+        tableau_stage(BS3_A, y0, k, 3, h, out)   # the fourth stage's state: a_4j = b_j
     else:
         rk4_combine(y0, k, h, out)
 
@@ -595,7 +659,10 @@ def advance_controller_state(c: np.ndarray, h: float, rk: int, m: "Model",
 
 # -- the three schemes -----------------------------------------------------------------
 
-_STAGE_T = (0.0, 0.5, 0.5, 1.0)
+#: The stage times c_s of each method (rows CLASSIC, GILL, BS3).
+STAGE_C = np.array([[0.0, 0.5, 0.5, 1.0],
+                    [0.0, 0.5, 0.5, 1.0],
+                    [0.0, 0.5, 0.75, 1.0]])
 
 
 @inline_kernel
@@ -609,8 +676,8 @@ def step_native(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
     if m.n_c > 0:
         for st in range(1, 4):
             rk4_stage(c, s.kc, st, h, s.c)
-            state_rate_held(t + _STAGE_T[st] * h, LoopState(q, qd, s.c, engaged, x_rest), m,
-                            P, sched, s, w, s.kc[st])
+            state_rate_held(t + STAGE_C[CLASSIC, st] * h,
+                            LoopState(q, qd, s.c, engaged, x_rest), m, P, sched, s, w, s.kc[st])
     apply_mujoco(t, m, sched, s)
     from_inertial(q, qd, m.coords, m.qpos, m.qvel)
     if h != m.dt:
@@ -634,7 +701,9 @@ def step_coupled(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
     v0 = s.v0
     from_inertial(q, qd, m.coords, p0, v0)
     for st in range(4):
-        ts = t + _STAGE_T[st] * h
+        if st == 0 and s.k0_ok[0]:
+            continue                    # stage 1's rates known (the adaptive step)
+        ts = t + STAGE_C[m.rk, st] * h
         stage_state(st, h, p0, v0, c, m.rk, s)
         if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
             to_inertial(s.x, s.v, m.coords, s.q, s.qd)
@@ -660,7 +729,9 @@ def step_reference(t: float, h: float, state: LoopState, m: Model, P: np.ndarray
     s.kc[0] (:func:`run_steps`)."""
     q, qd, c, engaged, x_rest = state
     for st in range(4):
-        ts = t + _STAGE_T[st] * h
+        if st == 0 and s.k0_ok[0]:
+            continue                    # stage 1's rates known (the adaptive step)
+        ts = t + STAGE_C[m.rk, st] * h
         stage_state(st, h, q, qd, c, m.rk, s)
         if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
             evaluate(ts, LoopState(s.x, s.v, s.c, engaged, x_rest), m, P, sched, s, w,
@@ -793,23 +864,27 @@ def latch_events(t: float, state: LoopState, m: Model, P: np.ndarray,
 @inline_kernel
 def located_start(t: float, state: LoopState, m: Model, P: np.ndarray, sched: Schedule,
                   s: Scratch, w: Work, events: np.ndarray, count: np.ndarray,
-                  known: bool) -> None:
+                  known: bool) -> bool:
     """The start of a located step at (t, state), evaluated in s, w: the latches there
     (eq. 11) and the switching functions there into s.sw[0] (``known``: s.sw[0] holds
-    them already, from the end of the step before, unless a latch changes here)."""
+    them already, from the end of the step before, unless a latch changes here). True
+    when a latch changed here (and the state was evaluated again)."""
+    latched = False
     if m.use_ground and latch_events(t, state, m, P, s, events, count):
         # a state set from outside (a restart, a section of taga_mj.analysis.floquet) may hold a
         # free point below the ground: latched here, as held switching does after a step
         evaluate_once(t, state, m, P, sched, s, w, s.kc[0])
         known = False
+        latched = True
     if not known:
         located_values(state, m, P, s, w, s.sw[0])
+    return latched
 
 
 @kernel
 def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarray,
                  sched: Schedule, s: Scratch, w: Work, events: np.ndarray,
-                 count: np.ndarray, tried: bool) -> None:
+                 count: np.ndarray, tried: bool, stop_at_crossing: bool) -> float:
     """From t to t_end with every crossing of a switching function (and every scheduled
     time) inside located and the step split there (:mod:`taga_mj.sim.switching`).
 
@@ -825,7 +900,11 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
 
     ``tried``: the step's first trial, whole from t to t_end, is done already (:func:`run_steps` takes every step so, and calls this
     only when that trial crossed): the state and the evaluation are the trial's end,
-    s.sw[0] and s.sw[1] the functions at its two ends, s.q_s, ... its start."""
+    s.sw[0] and s.sw[1] the functions at its two ends, s.q_s, ... its start.
+
+    ``stop_at_crossing``: end at the first crossing located, not at t_end (the
+    error-controlled step goes on from there with a step of its own choosing). Returns
+    the time reached (t_end, or that crossing's)."""
     q, qd, c, engaged, x_rest = state
     g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
     n_located = 0
@@ -942,6 +1021,9 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
             latch_events(t, state, m, P, s, events, count)
         evaluate_once(t, state, m, P, sched, s, w, s.kc[0])
         located_values(state, m, P, s, w, g0)
+        if stop_at_crossing:
+            return t
+    return t
 
 
 # -- the loop ----------------------------------------------------------------------------
@@ -1021,15 +1103,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
         t = clock[0]
         changed = False
         if not pending:
-            # parameter changes due at the start of this step
-            nch = sched.changes.shape[0]
-            while count[3] < nch and sched.changes[count[3], CHANGE_T] <= t + 1e-12:
-                P[int(sched.changes[count[3], CHANGE_INDEX])] = \
-                    sched.changes[count[3], CHANGE_VALUE]
-                count[3] += 1
-                changed = True
-            if changed:
-                derive(P, w)
+            changed = apply_changes(t, count, sched, P, w)
             if i >= n_end:
                 return RUNNING
             t_ev = t
@@ -1048,9 +1122,11 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
             s.stats[1] += 1
             j, _f = earliest_change(s.sw[0], s.sw[1])
             if j >= 0:
-                # ``tried`` is passed as a variable, never as a literal True or False:
-                # numba compiles a separate step_located for each literal it is given
-                step_located(t_trial, t, state, m, P, sched, s, w, events, count, j >= 0)
+                # ``tried`` and ``stop_at_crossing`` are passed as variables, never as
+                # literal True or False: numba compiles a separate step_located for each
+                # literal it is given
+                step_located(t_trial, t, state, m, P, sched, s, w, events, count, j >= 0,
+                             j < 0)
             else:
                 copy_into(s.sw[1], s.sw[0])
             known = True                 # s.sw[0]: the functions at t (step_located's too)
@@ -1078,7 +1154,8 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
                     # a scheduled time inside the step: split there from the start, not
                     # tried whole (tried is False, passed as a variable: see above)
                     tried = not split
-                    step_located(t, t_next, state, m, P, sched, s, w, events, count, tried)
+                    step_located(t, t_next, state, m, P, sched, s, w, events, count, tried,
+                                 not split)
                     t = t_next
                     known = True
                     s.kin_ok[0] = False

@@ -28,7 +28,7 @@ import numba
 import numpy as np
 from numba.core.caching import UserProvidedCacheLocator
 
-from . import loop
+from . import adaptive, loop
 from ..config.packing import pack
 from ..errors import ConfigError
 from ..files import existing_ancestor, save_npz
@@ -128,6 +128,13 @@ class Runner:
         self.kind = kind
         self.model = engine.kernel_model(kind, n_c, torque)
         self.scheme_name = loop.SCHEME_NAMES[self.model.scheme]
+        self._run = loop.run_steps
+        if self.model.adaptive:
+            self.scheme_name += "-adaptive"
+            self._run = adaptive.run_adaptive
+        # adaptive: the state, time and grid origin the loop last returned (a call that
+        # goes on from there keeps the step's own state: its length, its first stage)
+        self._resume: tuple = (math.nan, 0.0, None)
         announce_compile(self.scheme_name)
         P = getattr(controller, "P", None)
         self.P = pack(engine.cfg) if P is None else P.copy()
@@ -182,15 +189,27 @@ class Runner:
             count = np.zeros(4, dtype=np.int64)
         rec = self._norec if rec is None else rec
         dt = self.engine.dt
-        clock = np.array([st.t, st.t - st.n_steps * dt, float(st.n_steps - count[0])])
+        origin = st.t - st.n_steps * dt
+        if self.model.adaptive:
+            t_r, origin_r, y_r = self._resume
+            if st.t == t_r and np.array_equal(y_r, _whole(st)):
+                # going on from the state the loop returned: the step's state stands (a
+                # chunked run is the same to the bit), and a return inside a record
+                # interval (a fall) goes on on its grid
+                if self.scratch.mid[0]:
+                    origin = origin_r
+            else:
+                self.scratch.mid[0] = False
+                self.scratch.k0_ok[0] = False
+        clock = np.array([st.t, origin, float(st.n_steps - count[0])])
         done0 = int(count[0])
         with self._python_slots():
             while True:
                 count[2] = 0
                 state = loop.LoopState(st.q, st.qd, st.c, st.latch.engaged, st.latch.x_rest)
-                code = loop.run_steps(done0 + n_steps, clock, count, state, self.model, self.P,
-                                      self.sched, self.scratch, self.work, every, rec[0],
-                                      rec[1], rec[2], self._ev, check_fall, record_fall)
+                code = self._run(done0 + n_steps, clock, count, state, self.model, self.P,
+                                 self.sched, self.scratch, self.work, every, rec[0], rec[1],
+                                 rec[2], self._ev, check_fall, record_fall)
                 if events is not None:
                     events.extend(map(tuple, self._ev[:count[2], :3].tolist()))
                 if event_rows is not None:
@@ -200,8 +219,15 @@ class Runner:
         mark_compiled(self.scheme_name)
         st.n_steps += int(count[0]) - done0
         st.t = float(clock[0])
+        if self.model.adaptive:
+            self._resume = (st.t, float(clock[1]), _whole(st))
         self.engine.after_run(st)
         return int(code)
+
+
+def _whole(st: SimState) -> np.ndarray:
+    """Every number of a state but its time: body, controller, latches."""
+    return np.concatenate([st.q, st.qd, st.c, st.latch.engaged, st.latch.x_rest])
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,19 @@ def check_numerics(sim, scheme: str, contact: str) -> None:
         raise ConfigError(f"sim.rk = {sim.rk!r}: the native scheme steps with MuJoCo's own "
                           "integrator (--integrator); choose 'classic', or --mode coupled or "
                           "--engine reference")
+    if sim.step == "adaptive":
+        if scheme == "native":
+            raise ConfigError("sim.step = 'adaptive': the native scheme steps with MuJoCo's own "
+                              "fixed-step integrator; use --mode coupled or --engine reference, "
+                              "or sim.step = 'fixed'")
+        if sim.switching != "located":
+            raise ConfigError("sim.step = 'adaptive' locates every switch inside its step: it "
+                              "needs sim.switching = 'located' (a switch held to a step of "
+                              "varying length is an error of that length)")
+        if sim.rk != "classic":
+            raise ConfigError(f"sim.rk = {sim.rk!r}: the adaptive step has its own method "
+                              "(Bogacki-Shampine 3(2)); sim.rk is the fixed step's, leave it "
+                              "'classic'")
     if sim.switching == "located" and contact != "paper":
         raise ConfigError("sim.switching = 'located' (the default): MuJoCo's own contact "
                           "(--contact mujoco) switches inside mj_step, where it cannot be "
@@ -45,7 +58,10 @@ def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str)
                 sine_w=np.ascontiguousarray(tq["w"]), sine_phi=np.ascontiguousarray(tq["phi"]))
     sim = engine.cfg.sim
     check_numerics(sim, scheme, getattr(engine, "contact", "paper"))
-    num = dict(located=sim.switching == "located", rk=loop.RK[sim.rk])
+    adaptive = sim.step == "adaptive"
+    num = dict(located=sim.switching == "located",
+               rk=loop.BS3 if adaptive else loop.RK[sim.rk], adaptive=adaptive,
+               rtol=sim.rtol, atol=sim.atol, h_max=sim.h_max)
     code = loop.SCHEMES[scheme]                   # the scheme as an int and as a type
     common = dict(scheme=code, scheme_tag=loop.SCHEME_TAGS[code],
                   dt=engine.dt, body=engine.body_arrays, coords=engine.coords.arrays,

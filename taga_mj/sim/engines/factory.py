@@ -10,7 +10,7 @@ import dataclasses
 from dataclasses import InitVar, dataclass
 from typing import Any, Mapping
 
-from ...config.params import RK_METHODS, SWITCHING, Config
+from ...config.params import RK_METHODS, STEPS, SWITCHING, Config
 from ...errors import ConfigError
 from .mujoco import CONTACT_MODELS, INTEGRATORS, MODES, MujocoEngine
 from .reference import ReferenceEngine
@@ -58,12 +58,14 @@ def make_engine(cfg: Config, engine: str = "mujoco", *, mode: str | None = None,
 # -- the scheme: how a run is simulated ----------------------------------------------------
 
 #: The keys of a :class:`Scheme`, as a TOML table or a JSON record gives them.
-SCHEME_KEYS = ("engine", "mode", "integrator", "contact", "switching", "rk")
+SCHEME_KEYS = ("engine", "mode", "integrator", "contact", "switching", "rk", "step")
 #: The allowed values of each key (None: the key may be left out).
 _CHOICES: dict[str, tuple[str, ...]] = {
     "engine": ENGINES, "mode": MODES, "integrator": tuple(INTEGRATORS),
-    "contact": CONTACT_MODELS, "switching": SWITCHING, "rk": RK_METHODS}
-_OPTIONAL = ("mode", "switching", "rk")
+    "contact": CONTACT_MODELS, "switching": SWITCHING, "rk": RK_METHODS, "step": STEPS}
+_OPTIONAL = ("mode", "switching", "rk", "step")
+#: The scheme's fields that are ``cfg.sim`` settings.
+_SIM_FIELDS = ("switching", "rk", "step")
 
 
 @dataclass(frozen=True)
@@ -86,6 +88,8 @@ class Scheme:
         configuration's.
       rk: ``sim.rk`` of the coupled and reference schemes, ``"classic"`` or ``"gill"``;
         None: the configuration's.
+      step: ``sim.step``, ``"fixed"`` (the paper's) or ``"adaptive"`` (error-controlled,
+        :mod:`taga_mj.sim.adaptive`); None: the configuration's.
       where: how a refusal names a field: ``""`` (``mode coupled``), a table's name and
         a dot (``"engine."``: ``engine.mode = 'coupled'``) or a command line's dashes
         (``"--"``: ``--mode coupled``). Not a field: not recorded or compared.
@@ -103,6 +107,7 @@ class Scheme:
     contact: str = "paper"
     switching: str | None = None
     rk: str | None = None
+    step: str | None = None
     where: InitVar[str] = ""
 
     def __post_init__(self, where: str) -> None:
@@ -146,13 +151,13 @@ class Scheme:
         """The ``group.name=value`` overrides the scheme implies (``sim.switching``,
         ``sim.rk``; none for what it leaves to the configuration), for
         :func:`taga_mj.config.load.load_config` after any others."""
-        return tuple(f"sim.{f}={getattr(self, f)}" for f in ("switching", "rk")
+        return tuple(f"sim.{f}={getattr(self, f)}" for f in _SIM_FIELDS
                      if getattr(self, f) is not None)
 
     def configure(self, cfg: Config) -> Config:
         """``cfg`` with the scheme's switching and Runge-Kutta method (``cfg`` itself when
         the scheme leaves both to it)."""
-        changes = {f: getattr(self, f) for f in ("switching", "rk") if getattr(self, f) is not None}
+        changes = {f: getattr(self, f) for f in _SIM_FIELDS if getattr(self, f) is not None}
         if not changes:
             return cfg
         return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, **changes))
@@ -199,6 +204,8 @@ class Scheme:
             out += f", switches {self.switching}"
         if self.rk is not None:
             out += f", {self.rk} RK"
+        if self.step is not None:
+            out += f", {self.step} step"
         return out
 
 

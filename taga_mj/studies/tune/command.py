@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from ...config.params import SWITCHING
+from ...config.params import STEPS, SWITCHING
 from ...errors import ConfigError
 from ...sim.engines.mujoco import INTEGRATORS
 from ..pool import add_execution_args
@@ -57,6 +57,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "search's search.json (default the box's centre)")
     ap.add_argument("--switching", choices=SWITCHING, default="located",
                     help="the candidates' sim.switching (taga_mj.sim.switching; default located)")
+    ap.add_argument("--step", choices=STEPS, default="fixed",
+                    help="the candidates' sim.step: the paper's fixed step (default) or the "
+                         "error-controlled one at the configuration's sim.rtol, sim.atol "
+                         "(taga_mj.sim.adaptive)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     pg = ap.add_argument_group("protocol objectives (initiation; tune/protocol.py)")
     pg.add_argument("--setting", choices=tuple(initiation.SETTINGS), default="coupled",
@@ -88,7 +92,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         s = tune(args.objective, args.out, groups=args.groups, evaluations=args.evaluations,
                  seed=args.seed, jobs=args.jobs, dask=args.dask, resume=args.resume,
                  popsize=args.popsize, sigma0=args.sigma0, duration=args.duration,
-                 integrator=args.integrator, switching=args.switching,
+                 integrator=args.integrator, switching=args.switching, step=args.step,
                  start=args.start, progress=not args.quiet, protocol=protocol)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED

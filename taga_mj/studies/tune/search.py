@@ -136,7 +136,7 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
          dask: Any = None, resume: bool = False, popsize: int | None = None,
          sigma0: float = DEFAULT_SIGMA0, duration: float | None = None,
          start: str | None = None, integrator: str = "rk4", switching: str = "located",
-         progress: bool = True, final: bool = True,
+         step: str = "fixed", progress: bool = True, final: bool = True,
          protocol: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Run (or resume) a CMA-ES search; see the package docstring (taga_mj.studies.tune).
 
@@ -157,12 +157,13 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
       integrator: MuJoCo's integrator for the candidates' walks, ``"rk4"`` (the
         default, as ``taga-mj walk``) or ``"implicitfast"`` (about 2.5x faster a step;
         check the result on RK4 with ``taga-mj walk --config best.toml``).
+      switching, step: the candidates' ``sim.switching`` and ``sim.step``.
       progress: the progress bar on stderr.
       final: walk the best again and analyse it finely (``best/``, ``best.json``).
       protocol: a protocol objective's settings, :class:`~taga_mj.studies.tune.protocol.
         ProtocolTask`'s fields (setting, spreads, spread_seed, cog_spread, time_spread,
-        lean_from, rest, resample) and ``wide`` (the box); ``groups``, ``integrator``
-        and ``switching`` do not apply to it.
+        lean_from, rest, resample) and ``wide`` (the box); ``groups``, ``integrator``,
+        ``switching`` and ``step`` do not apply to it.
     Returns:
       The summary (what ``tune.json`` holds).
     Raises:
@@ -184,6 +185,7 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         start = "paper" if start is None else start
         task = TuneTask(objective, DEFAULT_DURATION if duration is None else duration,
                         scheme=Scheme(integrator=integrator, switching=switching,
+                                      step=None if step == "fixed" else step,
                                       where="tune --"))
         space = SearchSpace.parse(groups)
         group_text = groups if isinstance(groups, str) else ",".join(groups)

@@ -36,9 +36,9 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
     (:func:`taga_mj.analysis.comparison.human_comparison`) and the scalar metrics. With ``out``,
     the walk is written there as ``taga-mj walk`` writes it."""
     task = TuneTask("human") if task is None else task
-    # the configuration's own switching (and rk): the file's walk, whatever the search's
+    # the configuration's own switching, rk and step: the file's walk, whatever the search's
     task = dataclasses.replace(task, scheme=dataclasses.replace(task.scheme, switching=None,
-                                                                rk=None))
+                                                                rk=None, step=None))
     cfg = load_config(str(config))
     diff = changed_values(cfg)
     x = coordinates(diff)
