@@ -491,11 +491,15 @@ def judge(r, duration: float, ref: float) -> dict:
 #: start's cog_ahead about which the spreads are drawn). MuJoCo's own contact (the
 #: ``mujoco`` configuration) does not stand 10 s from cog_ahead 0 or -10 mm with the
 #: posture term of standing.POSTURE (it falls forward at 2.1-2.5 s, the knee term added or
-#: not); from -20 mm it stands.
+#: not); from -20 mm it stands. ``adaptive``: the error-controlled step at the configuration's
+#: tolerances, where the standing is 4x cheaper than on the fixed step (whose standing heels
+#: and toes chatter, the damper of eq. 11 on and off at every step).
 SETTINGS = {
     "coupled": ("mujoco coupled", Scheme(mode="coupled"), None, "default", 0.0),
     "reference": ("reference", Scheme(engine="reference"), None, "default", 0.0),
     "fine": ("mujoco coupled dt 0.125 ms", Scheme(mode="coupled"), 1.25e-4, "default", 0.0),
+    "adaptive": ("mujoco coupled, adaptive step", Scheme(mode="coupled", step="adaptive"), None,
+                 "default", 0.0),
     "mujoco-contact": ("mujoco contact (config mujoco, cog_ahead -20 mm)",
                        Scheme(contact="mujoco"), None, "mujoco", -0.02),
     "mujoco-contact-fine": ("mujoco contact (config mujoco, cog_ahead -20 mm), dt 0.125 ms",
