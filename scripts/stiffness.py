@@ -2,6 +2,7 @@
 the default's limit cycle.
 
   python scripts/stiffness.py [--out docs/stiffness.json] [--every 0.02] [--settle 10]
+      [--orders]
 
 The default walks ``--settle`` s on MuJoCo coupled (the fixed step), then one cycle is
 sampled every ``--every`` s. At each sample, the right-hand side of the coupled scheme
@@ -11,7 +12,10 @@ the most negative real part, the body's and the neurons' blocks alone, the engag
 and toe points, and the degrees of freedom that carry the stiffest mode (its
 eigenvector's largest components); and the longest stable step of classical RK4 (its
 real stability interval 2.785) and of the Bogacki-Shampine pair (2.512) at the largest
-|lambda|.
+|lambda|. ``--orders``: also the evaluations of the right-hand side per simulated ms that
+``scipy.integrate.solve_ivp``'s explicit pairs of order 3, 5 and 8 (RK23, RK45, DOP853) take
+at rtol 1e-5, atol 1e-7 over six 4 ms windows 0.09 s apart (the latches held over each):
+whether a higher order would buy longer steps.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="docs/stiffness.json")
     ap.add_argument("--every", type=float, default=0.02)
     ap.add_argument("--settle", type=float, default=10.0)
+    ap.add_argument("--orders", action="store_true")
     a = ap.parse_args(argv)
     cfg = load_config("default")
     eng = Scheme(mode="coupled").make_engine(cfg)
@@ -83,10 +88,31 @@ def main(argv=None) -> int:
     print(f"largest |lambda| {worst:.0f} 1/s: classical RK4 stable to "
           f"{out['rk4_stable_step_ms']:.2f} ms, Bogacki-Shampine to "
           f"{out['bs3_stable_step_ms']:.2f} ms")
+    if a.orders:
+        out["orders"] = _orders(eng, ctl, st, f)
     p = Path(a.out)
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(json.dumps(out, indent=1))
     return 0
+
+
+def _orders(eng, ctl, st, f, window=0.004, gap=0.09, n=6):
+    """solve_ivp's evaluations per simulated ms, by method, over ``n`` windows."""
+    from scipy.integrate import solve_ivp
+    co, nv = eng.coords, eng.model.nv
+    rows = []
+    for _ in range(n):
+        st = simulate(eng, ctl, gap, state=st, record_dt=gap).final
+        y0 = np.concatenate([*co.from_inertial(st.q, st.qd), st.c])
+        row = {"t": st.t}
+        for meth in ("RK23", "RK45", "DOP853"):
+            r = solve_ivp(lambda t, y: f(y, t, st.latch), (st.t, st.t + window), y0,
+                          method=meth, rtol=1e-5, atol=1e-7)
+            row[meth] = r.nfev / (window * 1e3)
+        rows.append(row)
+        print(f"t {st.t:6.2f}  evaluations per ms: " + ", ".join(
+            f"{k} {row[k]:.1f}" for k in ("RK23", "RK45", "DOP853")), flush=True)
+    return rows
 
 
 if __name__ == "__main__":
