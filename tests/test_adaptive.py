@@ -166,3 +166,20 @@ def test_scheme_carries_the_step():
 def test_controller_constants():
     assert adaptive.SHRINK_MAX < 1 < adaptive.GROW_MAX
     assert adaptive.EXPONENT == pytest.approx(1 / 3)
+
+
+def test_an_experiment_file_and_a_sweep_task_carry_the_step():
+    """The step is one of the scheme's keys: an experiment's [engine] table and a sweep's
+    [task] give it, and the configuration the runs get says it."""
+    from taga_mj.studies import experiment as E
+    from taga_mj.studies.sweep import WalkTask
+
+    exp = E.from_dict({"name": "t", "duration": 6.0, "engine": {"mode": "coupled",
+                                                                 "step": "adaptive"}})
+    assert exp.scheme.step == "adaptive"
+    assert exp.configuration().sim.step == "adaptive"
+    with pytest.raises(ConfigError, match="engine.step"):
+        E.from_dict({"name": "t", "duration": 6.0, "engine": {"step": "variable"}})
+    task = WalkTask.from_table({"config": "default", "duration": 1.0, "mode": "coupled",
+                                "step": "adaptive"})
+    assert task.scheme.step == "adaptive" and task.base().sim.step == "adaptive"

@@ -6,9 +6,11 @@ over the body's coordinates and the controller's state together, in the scheme's
 coordinates (MuJoCo's qpos, qvel for the coupled scheme; q, qd of eq. 16-18 for the
 reference engine, projected by eq. 19 after each step). A step is accepted when its
 error estimate, each component over ``atol + rtol max(|y0|, |y1|)``, is at most 1 in
-the largest of them; otherwise it is taken again from its start at a shorter length.
-The next step's length is the standard controller's, ``0.9 err^(-1/3)`` of this one's
-(at most 5 times longer, at least 5 times shorter), at most ``h_max``.
+the largest of them; otherwise it is taken again from its start, ``0.9 err^(-1/3)`` as
+long (at least a fifth), its first stage kept. After an accepted step the next length is
+Gustafsson's PI controller's, ``0.9 err^-(K_I + K_P) err_prev^K_P`` times this one (at
+most 5 times), at most ``h_max``. On the coupled scheme the fourth stage, at the step's
+end, is the next step's first (first same as last).
 
 Where the step stops:
 
@@ -26,7 +28,8 @@ limit dampers) is found by the error control itself: a step past it has a growin
 error estimate and is rejected. The fall check follows every step.
 
 Outcomes on it are a numerical scheme's, validated against the fixed step
-(``scripts/adaptive_validation.py``), not the paper's.
+(``scripts/adaptive_validation.py``; docs/results.md, "The error-controlled step"), not
+the paper's. The defaults (rtol 1e-5, atol 1e-7) are that validation's.
 """
 
 from __future__ import annotations

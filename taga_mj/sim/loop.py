@@ -22,7 +22,9 @@ The three schemes (``Model.scheme``):
 * ``REFERENCE``: the paper's Appendix (eq. 16-19, :mod:`taga_mj.model.body.dynamics`), the
   same RK4 over (q, qd, c) with the velocity projection of eq. 19 after each step.
 
-RK4 is written once, :func:`rk4_combine`, for all of them. The scheme is also the type
+RK4 is written once, :func:`rk4_combine`, for all of them; Gill's tableau and the
+Bogacki-Shampine pair of the error-controlled step (:mod:`taga_mj.sim.adaptive`, the same
+loop on a step of its own length) beside it. The scheme is also the type
 of ``Model.scheme_tag``, so numba compiles :func:`run_steps` once per scheme, when a run
 first uses it, with only that scheme's step inside (:func:`scheme_step`).
 

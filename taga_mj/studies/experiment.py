@@ -183,7 +183,7 @@ class Experiment:
 
     def configuration(self, terrain: bool = True, rest: bool = True) -> Config:
         """The configuration: ``config``, then ``sets``, then (with ``terrain``) the
-        terrain, then the scheme's switching and rk; the unperturbed run walks on the
+        terrain, then the scheme's switching, rk and step; the unperturbed run walks on the
         configuration's own ground. A standing start's set angles are its posture's,
         lowered to the loop's rest with ``start.rest`` (a root-find of 40 s settles;
         ``rest=False`` leaves it out, for checking a file)."""

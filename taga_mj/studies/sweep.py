@@ -208,8 +208,8 @@ class WalkTask:
     (:func:`taga_mj.analysis.gait.run_metrics`: status, speed, cycle period and CV, heel first,
     state order, ...) with the run's message, ``t_end``, ``t_fall`` and ``sim_wall_s``.
     Picklable; its fields are recorded in ``OUT/sweep.json``, the scheme by its keys
-    (engine, mode resolved, integrator, contact, and switching and rk where it sets
-    them: :func:`taga_mj.sim.engines.factory.record_fields`), as a ``[task]`` table
+    (engine, mode resolved, integrator, contact, and switching, rk and step where it
+    sets them: :func:`taga_mj.sim.engines.factory.record_fields`), as a ``[task]`` table
     gives them (:meth:`from_table`)."""
 
     config: str = "default"
@@ -253,7 +253,7 @@ class WalkTask:
 
     def base(self):
         """The base configuration (``config`` with ``sets``, then the scheme's
-        switching and rk)."""
+        switching, rk and step)."""
         return load_config(self.config, [*self.sets, *self.scheme.sets()])
 
     def check(self, points: Sequence[Point]) -> None:
