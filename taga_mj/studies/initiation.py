@@ -492,8 +492,8 @@ def judge(r, duration: float, ref: float) -> dict:
 #: ``mujoco`` configuration) does not stand 10 s from cog_ahead 0 or -10 mm with the
 #: posture term of standing.POSTURE (it falls forward at 2.1-2.5 s, the knee term added or
 #: not); from -20 mm it stands. ``adaptive``: the error-controlled step at the configuration's
-#: tolerances, where the standing is 4x cheaper than on the fixed step (whose standing heels
-#: and toes chatter, the damper of eq. 11 on and off at every step).
+#: tolerances, where the standing is 4x cheaper than on the fixed step (on which the standing
+#: heels' and toes' one-sided damper of eq. 11 switches on and off about twice a step).
 SETTINGS = {
     "coupled": ("mujoco coupled", Scheme(mode="coupled"), None, "default", 0.0),
     "reference": ("reference", Scheme(engine="reference"), None, "default", 0.0),
