@@ -237,6 +237,11 @@ def cmd_walk(args) -> int:
           f"{m['n_strides']} strides, heel first {m['heel_first']}, states in order "
           f"{m['state_sequence_ok']}; wall {res.wall_s:.1f} s "
           f"({m['realtime_factor']:.2f}x real time)")
+    if res.steps.get("step") == "adaptive":
+        st = res.steps
+        mean = None if st["mean_s"] is None else 1e3 * st["mean_s"]
+        print(f"adaptive step: {st['taken']} steps, mean {fmt(mean, '.3f')} ms, "
+              f"{st['rejected']} rejected, {st['located']} switches located")
     print(f"wrote {out / 'metrics.json'}, {out / 'trajectory.npz'}, {out / 'state.npz'}")
     if res.status == "interrupted":
         print(f"taga-mj walk: {res.message}; the run up to there is written, marked "

@@ -183,3 +183,23 @@ def test_an_experiment_file_and_a_sweep_task_carry_the_step():
     task = WalkTask.from_table({"config": "default", "duration": 1.0, "mode": "coupled",
                                 "step": "adaptive"})
     assert task.scheme.step == "adaptive" and task.base().sim.step == "adaptive"
+
+
+def test_a_result_says_how_it_was_stepped():
+    """SimResult.steps (metrics.json's "steps"): the fixed step's count is the grid's; the
+    adaptive step's its own, with the mean step over the run; runs joined add up."""
+    from taga_mj.sim.simulate import concatenate
+
+    f = _walk([], 0.5)
+    assert (f.steps["step"], f.steps["taken"], f.steps["rejected"]) == ("fixed", 2000, 0)
+    assert f.steps["mean_s"] == pytest.approx(0.00025) and f.steps["located"] > 0
+    cfg = load_config("default", [*ADAPTIVE, "sim.rtol=1e-4", "sim.atol=1e-6"])
+    eng = Scheme(mode="coupled").make_engine(cfg)
+    ctl = NeuralController(cfg)
+    a = simulate(eng, ctl, 0.5)
+    b = simulate(eng, ctl, 0.5, state=a.final)
+    assert a.steps["step"] == "adaptive" and 0 < a.steps["taken"] < 2000
+    assert a.steps["mean_s"] == pytest.approx(0.5 / a.steps["taken"])
+    both = concatenate([a, b]).steps
+    assert both["taken"] == a.steps["taken"] + b.steps["taken"]
+    assert both["mean_s"] == pytest.approx(1.0 / both["taken"])

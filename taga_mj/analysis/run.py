@@ -66,7 +66,7 @@ def _write_rest(out: Path, res: SimResult, m: dict, t: np.ndarray, cfg: Config,
         **{k: v for k, v in m.items() if k not in ("status", "t_end")},
         "engine": res.engine, **info, "wall_s": res.wall_s,
         "realtime_factor": (t[-1] - t[0]) / res.wall_s if res.wall_s > 0 else None,
-        "record_dt": res.record_dt, "config": cfg.to_dict()}
+        "record_dt": res.record_dt, "steps": res.steps, "config": cfg.to_dict()}
     metrics = nan_to_none(metrics)
     save_state(out / "state.npz", res.final)
     save_json(out / "metrics.json", metrics)

@@ -21,7 +21,7 @@ import threading
 import time
 import zipfile
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numba
@@ -252,6 +252,9 @@ class SimResult:
         integration step's resolution: time [s], contact index (order
         body.CONTACTS), 1 for touchdown / 0 for lift-off. Gait events are timed
         from these (see :mod:`taga_mj.analysis.gait`), not from the coarser records.
+      steps: how the run was stepped: ``step`` ("fixed" or "adaptive"), the steps
+        ``taken`` (accepted), ``rejected`` (adaptive), their ``mean_s`` and the switches
+        ``located`` inside them (``sim.switching = "located"``).
     """
 
     t: np.ndarray
@@ -272,6 +275,7 @@ class SimResult:
     contact_events: np.ndarray
     contact_initial: np.ndarray
     dt: float
+    steps: dict = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -401,6 +405,7 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
             count[1] = 0
 
     engaged0 = st.latch.engaged.copy()
+    t_start = st.t
     status, message, t_fall = "completed", f"ran {duration:g} s", None
     t0 = time.perf_counter()
     done = 0
@@ -446,7 +451,18 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
         **main, extra=extra,
         contact_events=np.concatenate(event_parts), contact_initial=engaged0,
         dt=dt, status=status, message=message, t_fall=t_fall, final=st, wall_s=wall,
-        engine=engine.name, record_dt=record_dt)
+        engine=engine.name, record_dt=record_dt,
+        steps=_step_counts(runner, done, st.t - t_start))
+
+
+def _step_counts(runner: Runner, done: int, sim_s: float) -> dict:
+    """:attr:`SimResult.steps` of a run over ``sim_s`` simulated seconds, ``done`` steps of
+    ``dt`` on the run's grid, on ``runner``."""
+    s, m = runner.scratch, runner.model
+    taken = int(s.ad_stats[adaptive.AD_ACCEPTED]) if m.adaptive else done
+    return {"step": "adaptive" if m.adaptive else "fixed", "taken": taken,
+            "rejected": int(s.ad_stats[adaptive.AD_REJECTED]),
+            "mean_s": sim_s / taken if taken else None, "located": int(s.stats[0])}
 
 
 def _series(rows: np.ndarray, rows_c: np.ndarray, rows_dc: np.ndarray,
@@ -507,7 +523,20 @@ def concatenate(parts: list[SimResult]) -> SimResult:
         message=(f"ran {last.final.t - first.t[0]:g} s" if last.status == "completed"
                  else last.message), t_fall=last.t_fall, final=last.final,
         wall_s=float(sum(r.wall_s for r in parts)), engine=last.engine,
-        record_dt=first.record_dt)
+        record_dt=first.record_dt, steps=_joined_steps([r.steps for r in parts]))
+
+
+def _joined_steps(parts: list[dict]) -> dict:
+    """The step counts of runs that continue each other (:func:`concatenate`)."""
+    if not parts or not all(parts):
+        return {}
+    taken = sum(p["taken"] for p in parts)
+    sim_s = sum(p["taken"] * p["mean_s"] for p in parts if p["mean_s"] is not None)
+    kinds = {p["step"] for p in parts}
+    return {"step": kinds.pop() if len(kinds) == 1 else "mixed", "taken": taken,
+            "rejected": sum(p["rejected"] for p in parts),
+            "mean_s": sim_s / taken if taken else None,
+            "located": sum(p["located"] for p in parts)}
 
 
 def _extras(rows: np.ndarray, c: np.ndarray, dc: np.ndarray) -> dict[str, np.ndarray]:
