@@ -52,8 +52,8 @@ SCHEMES: tuple[tuple[str, Scheme, str], ...] = (
 #: Numerical variants of each paper-contact loop (name suffix, switching, rk of the
 #: scheme, the loops): held switching (no suffix) and located on every scheme,
 #: Runge-Kutta-Gill on the paper's schemes, and the paper's schemes on the error-controlled
-#: step (located). ``coupled_located`` is the default since issue 17, ``native_rk4``
-#: (held) the default before it.
+#: step (located). ``coupled_located`` is the default scheme; ``native_rk4`` (held) is
+#: the row every loop is also compared with (:data:`PREVIOUS_DEFAULT`).
 VARIANTS: tuple[tuple[str, str, str | None, tuple[str, ...]], ...] = (
     ("", "held", None, ("native_implicitfast", "native_rk4", "coupled", "reference")),
     ("_located", "located", None, ("native_implicitfast", "native_rk4", "coupled", "reference")),
