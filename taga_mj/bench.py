@@ -49,20 +49,21 @@ SCHEMES: tuple[tuple[str, Scheme, str], ...] = (
     ("coupled", Scheme(mode="coupled"), "rk4"),
     ("reference", Scheme(engine="reference"), "rk4"),
 )
-#: Numerical variants of each paper-contact loop (name suffix, switching, rk of the
-#: scheme, the loops): held switching (no suffix) and located on every scheme,
+#: Numerical variants of each paper-contact loop (name suffix, switching, rk and step of
+#: the scheme, the loops): held switching (no suffix) and located on every scheme,
 #: Runge-Kutta-Gill on the paper's schemes, and the paper's schemes on the error-controlled
 #: step (located). ``coupled_located`` is the default scheme; ``native_rk4`` (held) is
 #: the row every loop is also compared with (:data:`PREVIOUS_DEFAULT`).
-VARIANTS: tuple[tuple[str, str, str | None, tuple[str, ...]], ...] = (
-    ("", "held", None, ("native_implicitfast", "native_rk4", "coupled", "reference")),
-    ("_located", "located", None, ("native_implicitfast", "native_rk4", "coupled", "reference")),
-    ("_gill", "held", "gill", ("coupled", "reference")),
-    ("_gill_located", "located", "gill", ("coupled", "reference")),
-    ("_adaptive", "located", None, ("coupled", "reference")),
+VARIANTS: tuple[tuple[str, str, str | None, str | None, tuple[str, ...]], ...] = (
+    ("", "held", None, None, ("native_implicitfast", "native_rk4", "coupled", "reference")),
+    ("_located", "located", None, None,
+     ("native_implicitfast", "native_rk4", "coupled", "reference")),
+    ("_gill", "held", "gill", None, ("coupled", "reference")),
+    ("_gill_located", "located", "gill", None, ("coupled", "reference")),
+    ("_adaptive", "located", None, "adaptive", ("coupled", "reference")),
 )
-#: The variants on the error-controlled step (``sim.step = "adaptive"``, at the
-#: configuration's tolerances); the others are on the fixed step.
+#: The name suffix of a loop on the error-controlled step (``sim.step = "adaptive"``, at
+#: the configuration's tolerances): a loop of its own to compile.
 ADAPTIVE_SUFFIX = "_adaptive"
 #: The scheme of the default before issue 17, against which every loop's cost is also
 #: given (on the same configuration).
@@ -243,11 +244,10 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
                            "mujoco_timers": mujoco_timers}
     # (name, scheme, bare integrator, configuration) of every loop timed
     schemes_run = [(name + suffix, dataclasses.replace(
-                        scheme, switching=switching, rk=rk,
-                        step="adaptive" if suffix == ADAPTIVE_SUFFIX else None,
+                        scheme, switching=switching, rk=rk, step=step,
                         **({"contact": contact} if scheme.engine == "mujoco" else {})),
                     integ, config) for name, scheme, integ in SCHEMES
-                   for suffix, switching, rk, which in VARIANTS
+                   for suffix, switching, rk, step, which in VARIANTS
                    if name in which and (not suffix or (variants and contact == "paper"))
                    and (contact == "paper" or name.startswith("native"))]
     prev_name, prev_config, prev_scheme = PREVIOUS_DEFAULT_RUN

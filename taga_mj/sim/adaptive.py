@@ -41,7 +41,7 @@ from ..model.neural.controller import Work
 from .loop import (COUPLED, EVENTS_FULL, MAX_LOCATED, NEURAL, RUNNING, DIVERGED, CHANGE_T,
                    LoopState, Model, Schedule, Scratch, apply_changes, copy_into,
                    evaluate, evaluate_once, fall_code, located_start, located_values,
-                   next_time_event, scheme_step, step_error, step_located, write_record)
+                   next_time_event, scheme_step, step_error, step_located, append_record)
 from .switching import earliest_change
 
 #: A step this short is accepted whatever its error (the state then diverges, or the
@@ -166,10 +166,7 @@ def run_adaptive(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopSt
             if i >= n_end:
                 return RUNNING
             if i % every == 0 and count[1] < rec.shape[0]:
-                write_record(rec[count[1]], t, q, qd, s, w, neural)
-                copy_into(c, rec_c[count[1]])
-                copy_into(dc, rec_dc[count[1]])
-                count[1] += 1
+                append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
         target = min(n_end, (i // every + 1) * every)
         t_target = clock[1] + (target + clock[2]) * m.dt
         s.mid[0] = True
@@ -190,11 +187,10 @@ def run_adaptive(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopSt
         s.stats[1] += 1
         j, _f = earliest_change(g0, g1)
         if j >= 0:
-            # a switch inside: to the first crossing, from the step's start (stop and
-            # tried passed as variables: see loop.run_steps)
+            # a switch inside: to the first crossing (step_located stops there on this
+            # step), from the step's start (tried passed as a variable: see loop.run_steps)
             s.k0_ok[0] = False          # the search steps from the start again
-            t_new = step_located(t, t_new, state, m, P, sched, s, w, events, count, j >= 0,
-                                 j >= 0)
+            t_new = step_located(t, t_new, state, m, P, sched, s, w, events, count, j >= 0)
         else:
             copy_into(g1, g0)
         t = t_new
@@ -213,10 +209,7 @@ def run_adaptive(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopSt
             code = fall_code(q, qd, c)
             if code != RUNNING:
                 if record_fall and code != DIVERGED and count[1] < rec.shape[0]:
-                    write_record(rec[count[1]], t, q, qd, s, w, neural)
-                    copy_into(c, rec_c[count[1]])
-                    copy_into(dc, rec_dc[count[1]])
-                    count[1] += 1
+                    append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
                 return code
         if count[2] + 4 + MAX_LOCATED > events.shape[0]:
             return EVENTS_FULL

@@ -886,7 +886,7 @@ def located_start(t: float, state: LoopState, m: Model, P: np.ndarray, sched: Sc
 @kernel
 def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarray,
                  sched: Schedule, s: Scratch, w: Work, events: np.ndarray,
-                 count: np.ndarray, tried: bool, stop_at_crossing: bool) -> float:
+                 count: np.ndarray, tried: bool) -> float:
     """From t to t_end with every crossing of a switching function (and every scheduled
     time) inside located and the step split there (:mod:`taga_mj.sim.switching`).
 
@@ -904,8 +904,8 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
     only when that trial crossed): the state and the evaluation are the trial's end,
     s.sw[0] and s.sw[1] the functions at its two ends, s.q_s, ... its start.
 
-    ``stop_at_crossing``: end at the first crossing located, not at t_end (the
-    error-controlled step goes on from there with a step of its own choosing). Returns
+    On the error-controlled step (``m.adaptive``) it ends at the first crossing located,
+    not at t_end: the step goes on from there with a length of its own choosing. Returns
     the time reached (t_end, or that crossing's)."""
     q, qd, c, engaged, x_rest = state
     g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
@@ -1023,8 +1023,8 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
             latch_events(t, state, m, P, s, events, count)
         evaluate_once(t, state, m, P, sched, s, w, s.kc[0])
         located_values(state, m, P, s, w, g0)
-        if stop_at_crossing:
-            return t
+        if m.adaptive:
+            break
     return t
 
 
@@ -1067,6 +1067,18 @@ def write_record(row: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, s: Sc
         copy_into(w.T_mr, row[R_TMR:R_TMR + 20])
         copy_into(w.T_mi, row[R_TMI:R_TMI + 20])
         copy_into(w.T_m, row[R_TM:R_TM + 20])
+
+
+@inline_kernel
+def append_record(rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray, count: np.ndarray,
+                  t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, dc: np.ndarray,
+                  s: Scratch, w: Work, neural: bool) -> None:
+    """The record of the state at t (its evaluation in s, w and dc) into row count[1] of
+    ``rec``, ``rec_c``, ``rec_dc``, and count[1] on by one (the caller checks the room)."""
+    write_record(rec[count[1]], t, q, qd, s, w, neural)
+    copy_into(c, rec_c[count[1]])
+    copy_into(dc, rec_dc[count[1]])
+    count[1] += 1
 
 
 @kernel
@@ -1124,11 +1136,9 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
             s.stats[1] += 1
             j, _f = earliest_change(s.sw[0], s.sw[1])
             if j >= 0:
-                # ``tried`` and ``stop_at_crossing`` are passed as variables, never as
-                # literal True or False: numba compiles a separate step_located for each
-                # literal it is given
-                step_located(t_trial, t, state, m, P, sched, s, w, events, count, j >= 0,
-                             j < 0)
+                # ``tried`` is passed as a variable, never as a literal True or False:
+                # numba compiles a separate step_located for each literal it is given
+                step_located(t_trial, t, state, m, P, sched, s, w, events, count, j >= 0)
             else:
                 copy_into(s.sw[1], s.sw[0])
             known = True                 # s.sw[0]: the functions at t (step_located's too)
@@ -1141,10 +1151,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
             for k in range(4):
                 s.prev[k] = engaged[k]
             if want_record:
-                write_record(rec[count[1]], t, q, qd, s, w, neural)
-                copy_into(c, rec_c[count[1]])
-                copy_into(dc, rec_dc[count[1]])
-                count[1] += 1
+                append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
             t_next = clock[1] + (i + 1 + clock[2]) * m.dt
             count[0] = i + 1
             clock[0] = t_next
@@ -1156,8 +1163,7 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
                     # a scheduled time inside the step: split there from the start, not
                     # tried whole (tried is False, passed as a variable: see above)
                     tried = not split
-                    step_located(t, t_next, state, m, P, sched, s, w, events, count, tried,
-                                 not split)
+                    step_located(t, t_next, state, m, P, sched, s, w, events, count, tried)
                     t = t_next
                     known = True
                     s.kin_ok[0] = False
@@ -1197,8 +1203,5 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
             if code != RUNNING:
                 if record_fall and code != DIVERGED and count[1] < rec.shape[0]:
                     evaluate_once(t, state, m, P, sched, s, w, dc)
-                    write_record(rec[count[1]], t, q, qd, s, w, neural)
-                    copy_into(c, rec_c[count[1]])
-                    copy_into(dc, rec_dc[count[1]])
-                    count[1] += 1
+                    append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
                 return code

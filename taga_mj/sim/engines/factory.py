@@ -149,14 +149,14 @@ class Scheme:
 
     def sets(self) -> tuple[str, ...]:
         """The ``group.name=value`` overrides the scheme implies (``sim.switching``,
-        ``sim.rk``; none for what it leaves to the configuration), for
+        ``sim.rk``, ``sim.step``; none for what it leaves to the configuration), for
         :func:`taga_mj.config.load.load_config` after any others."""
         return tuple(f"sim.{f}={getattr(self, f)}" for f in _SIM_FIELDS
                      if getattr(self, f) is not None)
 
     def configure(self, cfg: Config) -> Config:
-        """``cfg`` with the scheme's switching and Runge-Kutta method (``cfg`` itself when
-        the scheme leaves both to it)."""
+        """``cfg`` with the scheme's switching, Runge-Kutta method and step (``cfg`` itself
+        when the scheme leaves them to it)."""
         changes = {f: getattr(self, f) for f in _SIM_FIELDS if getattr(self, f) is not None}
         if not changes:
             return cfg
