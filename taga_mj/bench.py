@@ -10,7 +10,8 @@ and the reference), each taken within one repeat (bare and loops timed in turn),
 then the median over the repeats, are what to compare across machines; absolute
 times are of this machine at this moment only.
 
-Also: the same native implicitfast loop uncompiled (``NUMBA_DISABLE_JIT=1``, in a
+Also: where a step's time goes, each part of the default's loop timed alone
+(:mod:`taga_mj.bench_parts`); the same native implicitfast loop uncompiled (``NUMBA_DISABLE_JIT=1``, in a
 child process, over 1 s) for the record, and the compile time of every kernel
 (a child process with an empty numba cache).
 """
@@ -32,6 +33,7 @@ import mujoco
 import numba
 import numpy as np
 
+from . import bench_parts
 from .mjlib import mujoco_timers as _mujoco_timers
 from .config.load import load_config
 from .model.neural.controller import NeuralController
@@ -219,10 +221,25 @@ def table(schemes: dict[str, Any]) -> list[str]:
     return out
 
 
+def run_parts(config: str = "default", repeats: int = 3, calls: int = 20000,
+              say=print) -> dict[str, Any]:
+    """Only where a step's time goes (:mod:`taga_mj.bench_parts`), pinned to one core,
+    against bare RK4 ``mj_step`` of the same model; returns the FILE.json content."""
+    cpu = pin_to_one_core()
+    cfg = load_config(config)
+    bare = _Bare(cfg, "rk4")
+    out = {"config": config, "repeats": repeats, "cpu_pinned": cpu,
+           "parts": bench_parts.parts(config, n=calls, repeats=repeats,
+                                         bare=bare.us_per_step)}
+    for line in bench_parts.table(out["parts"]):
+        say(line)
+    return out
+
+
 def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         uncompiled_s: float = 1.0, measure_compile: bool = True,
         say=print, contact: str = "paper", variants: bool = True,
-        mujoco_timers: bool = False) -> dict[str, Any]:
+        mujoco_timers: bool = False, parts_calls: int = 20000) -> dict[str, Any]:
     """The benchmark (see the module docstring); returns the FILE.json content.
 
     ``contact="mujoco"``: the MJCF's own contact and limits (MuJoCo native only; the
@@ -232,7 +249,8 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     Runge-Kutta-Gill (:data:`VARIANTS`). ``mujoco_timers``: MuJoCo's profiling timers on
     for the loops and bare stepping alike (:func:`taga_mj.mjlib.mujoco_timers`; off, the
     default of taga-mj's engines); bare RK4 stepping is also timed in each repeat with the
-    other setting, for the timers' own cost."""
+    other setting, for the timers' own cost. ``parts_calls``: calls of each part of
+    :mod:`taga_mj.bench_parts` per repeat (0: not timed)."""
     if duration < 10.0 or repeats < 3:
         say(f"taga-mj bench: note: duration {duration:g} s / {repeats} repeats is below the "
             "issue's 10 s x 3 (a quick look only)")
@@ -341,6 +359,12 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         out["uncompiled_native_us_per_step"] = u["us_per_step"]
         out["uncompiled_native_over_bare_ratio"] = u["us_per_step"] / bare["implicitfast"]
         say(f"  {u['us_per_step']:.1f} us/step, {out['uncompiled_native_over_bare_ratio']:.0f}x bare")
+    if parts_calls > 0 and contact == "paper":
+        say("where a step's time goes (each part alone, compiled as in the loop) ...")
+        out["parts"] = bench_parts.parts(config, n=parts_calls, repeats=repeats,
+                                         bare=bares["rk4"].us_per_step)
+        for line in bench_parts.table(out["parts"]):
+            say(line)
     s = schemes
     out.update(
         native_realtime_factor=s["native_implicitfast"]["realtime_factor"],

@@ -325,6 +325,11 @@ def cmd_bench(args) -> int:
         print("taga-mj: error: bench needs --duration > 0 and --repeats >= 1", file=sys.stderr)
         return 2
     writable_file(args.out)
+    if args.parts:
+        out = bench.run_parts(args.config or DEFAULT_CONFIG, args.repeats)
+        save_json(args.out, out)
+        print(f"wrote {args.out}")
+        return 0
     out = bench.run(args.config or DEFAULT_CONFIG, args.duration, args.repeats,
                     uncompiled_s=args.uncompiled, measure_compile=not args.no_compile,
                     contact=args.contact, mujoco_timers=args.mujoco_timers)
@@ -458,6 +463,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "MJCF's own contact, against bare mj_step with contact on")
     b.add_argument("--no-compile", action="store_true",
                    help="skip measuring the compile time (a child process with an empty cache)")
+    b.add_argument("--parts", action="store_true",
+                   help="only where a step's time goes: each part of the default's loop "
+                        "timed alone (mj_forward, the controller, eq. 11/12, ...)")
     b.add_argument("--mujoco-timers", action="store_true",
                    help="keep MuJoCo's profiling timers on (taga-mj's engines turn them off: "
                         "about a third of a bare RK4 mj_step)")

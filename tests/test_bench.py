@@ -14,7 +14,7 @@ def tiny():
     mp.setattr(Bn, "pin_to_one_core", lambda: None)      # leave the test process alone
     try:
         yield Bn.run("default", duration=0.05, repeats=2, uncompiled_s=0.0,
-                     measure_compile=False, say=lambda s: None)
+                     measure_compile=False, say=lambda s: None, parts_calls=50)
     finally:
         mp.undo()
 
@@ -116,3 +116,18 @@ def test_every_row_has_both_ratios_and_the_table_prints_each(tiny):
         "native_implicitfast", "native_implicitfast", "coupled", "reference"]
     assert [Bn._compile_key(dataclasses.replace(sc, step="adaptive"))
             for _, sc, _ in Bn.SCHEMES[2:]] == ["coupled_adaptive", "reference_adaptive"]
+
+
+def test_the_parts_are_timed_and_the_located_step_is_accounted_for(tiny):
+    """Each part of the default's loop, timed alone in the same repeats as bare RK4; the
+    accounting splits the loop's own step into its parts (by subtraction)."""
+    from taga_mj import bench_parts as BP
+    p = tiny["parts"]
+    assert set(p["us_per_call"]) == {k for k, _ in BP.PARTS}
+    for name, runs in p["us_per_call_repeats"].items():
+        assert len(runs) == 2 and all(u > 0 for u in runs), name
+    us, a = p["us_per_call"], p["located_step_accounting_us"]
+    assert a["mj_forward_x4"] == 4 * us["mj_forward"]
+    assert sum(a.values()) == pytest.approx(us["loop_located"])
+    lines = BP.table(p)
+    assert len(lines) == 2 + len(BP.PARTS) + 1 and "a located step" in lines[-1]
