@@ -38,8 +38,8 @@ def main(argv=None) -> int:
     pin_to_one_core()
     eng, ctl = _engine(a.engine, ["sim.dt=0.0000625"])
     fine = simulate(eng, ctl, 3.0)
-    print(f"| step | accepted | rejected | mean step [ms] | switches located | x real time "
-          f"| max abs q - fine over 3 s |\n|---|---|---|---|---|---|---|")
+    print("| step | accepted | rejected | mean step [ms] | switches located | x real time "
+          "| max abs q - fine over 3 s |\n|---|---|---|---|---|---|---|")
     for tol in ["fixed"] + a.tolerances.split(","):
         sets = [] if tol == "fixed" else ["sim.step=adaptive", f"sim.rtol={tol.split(':')[0]}",
                                           f"sim.atol={tol.split(':')[1]}"]

@@ -19,7 +19,6 @@ import argparse
 import time
 from pathlib import Path
 
-import numpy as np
 
 from taga_mj.analysis.comparison import human_comparison
 from taga_mj.analysis.cycles import rms_difference

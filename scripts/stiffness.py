@@ -99,7 +99,7 @@ def main(argv=None) -> int:
 def _orders(eng, ctl, st, f, window=0.004, gap=0.09, n=6):
     """solve_ivp's evaluations per simulated ms, by method, over ``n`` windows."""
     from scipy.integrate import solve_ivp
-    co, nv = eng.coords, eng.model.nv
+    co = eng.coords
     rows = []
     for _ in range(n):
         st = simulate(eng, ctl, gap, state=st, record_dt=gap).final

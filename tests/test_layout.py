@@ -327,4 +327,4 @@ def test_the_toml_folders_are_package_data(folder):
     """The shipped TOML folders live in taga_mj/config/ and pyproject ships them."""
     assert any((ROOT / "config" / folder).glob("*.toml"))
     text = (ROOT.parent / "pyproject.toml").read_text()
-    assert f'"taga_mj.config" = ["configs/*.toml", "experiments/*.toml"]' in text
+    assert '"taga_mj.config" = ["configs/*.toml", "experiments/*.toml"]' in text

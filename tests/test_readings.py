@@ -18,7 +18,7 @@ from taga_mj.model.neural.motor import joint_matrix, rhythmic_torques
 from taga_mj.model.neural.rhythm import time_constants
 from taga_mj.errors import ConfigError
 from taga_mj.config.packing import pack, pack_group
-from taga_mj.config.params import apply_overrides, paper_config
+from taga_mj.config.params import apply_overrides
 from taga_mj.model.body.passive import passive_torques
 from taga_mj.model.neural.sensory import (RAMP, STEP, ContactSignals, Sensory, contact_signals,
                                           contact_signals_read, cop_velocity, global_angle_of,

@@ -6,7 +6,6 @@ once the switches are located, and the settings refused where they mean nothing.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
