@@ -12,7 +12,7 @@
   theta_2 = pi/2 + rooty. Every segment's frame is aligned with the world at its
   reference angle (taga_mj.model.body.coords); inertial: the paper's m_i and I_i
   about y (x and z equal it; only I_yy enters planar motion). The foot is the
-  triangle ankle-heel-toe (ERRATA 11) at the flat-foot angle.
+  triangle ankle-heel-toe (reading foot_neutral) at the flat-foot angle.
   hinges: range = eq. 12's free range of d_j (passive.joint_ranges); damping = b1
   (trunk) or b2; for the 'mujoco' mode solreflimit = (-k w, -b W w), w =
   dof_invweight0, k = k1 (k2 at the hips), b = b3 (b4 at the knees), W =

@@ -39,6 +39,7 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
         render/                          videos of a run
           gl.py  sampler.py  scene.py  overlay.py  encoder.py  __main__.py
       cli.py  bench.py  entry.py       7 the command line, its benchmark, the console script
+      bench_parts.py                     where a step's time goes (the benchmark's parts)
       data/                              human gait data, the scorecard's walkers
 
 Each subpackage's docstring says what it holds and what it may import.

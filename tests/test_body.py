@@ -1,4 +1,4 @@
-"""Body conventions (ERRATA 9-12) and list K's initial posture."""
+"""Body conventions (readings angles, sides, foot_triangle and initial_posture) and list K's initial posture."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ def test_foot_triangle_is_flat_at_0_9849(cfg):
     assert off["heel"][1] == pytest.approx(off["toe"][1], abs=2e-4)
     assert np.linalg.norm(off["toe"] - off["heel"]) == pytest.approx(0.21, abs=0.005)
     assert off["ankle"][1] - off["heel"][1] == pytest.approx(0.095, abs=0.002)
-    # at the paper's 0.9948 the toe is about 2.1 mm below the heel (ERRATA 11)
+    # at the paper's 0.9948 the toe is about 2.1 mm below the heel (reading foot_neutral)
     off2 = B.foot_offsets(0.9948, cfg.body)
     assert off2["heel"][1] - off2["toe"][1] == pytest.approx(0.0021, abs=3e-4)
     # heel behind the ankle, toe in front of it
@@ -31,7 +31,7 @@ def test_list_K_posture(cfg, geom):
     assert np.abs(B.constraint_violation(q, geom)).max() < 1e-15
     pos, vel, _ = B.contact_kinematics(q, qd, cfg.body)
     i = {n: k for k, n in enumerate(B.CONTACTS)}
-    # left foot flat, heel and toe about 1 cm below the ground (ERRATA 12)
+    # left foot flat, heel and toe about 1 cm below the ground (reading initial_posture)
     assert -0.012 < pos[i["heel_l"], 1] < -0.008
     assert -0.012 < pos[i["toe_l"], 1] < -0.008
     assert abs(pos[i["heel_l"], 1] - pos[i["toe_l"], 1]) < 0.001

@@ -68,4 +68,4 @@ def test_flat_foot_angle_levels_heel_and_toe(cfg):
     th = C.flat_foot_angle(cfg.body)
     off = B.foot_offsets(th, cfg.body)
     assert off["heel"][1] == pytest.approx(off["toe"][1], abs=1e-15)
-    assert th == pytest.approx(0.9849, abs=5e-4)            # ERRATA 11
+    assert th == pytest.approx(0.9849, abs=5e-4)            # reading foot_neutral

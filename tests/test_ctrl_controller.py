@@ -94,7 +94,7 @@ def random_frame(rng: np.random.Generator, cfg) -> tuple[BodyFrame, np.ndarray]:
 
 @pytest.mark.parametrize("cop_x", ["current", "latched"])
 def test_mirroring_the_body_mirrors_the_controller(cfg, cop_x):
-    """Eq. 24-30 and 15 are left-right symmetric (with ERRATA 5 and 7): mirroring the
+    """Eq. 24-30 and 15 are left-right symmetric (with readings second_Ta5 and right_contact): mirroring the
     body and the neural state mirrors Q, S, the global states, the muscle torques and
     the joint torques. Guards every right/left index."""
     cfg = dataclasses.replace(cfg, sensory=dataclasses.replace(cfg.sensory, cop_x=cop_x))

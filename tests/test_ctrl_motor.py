@@ -67,9 +67,9 @@ def test_each_muscle_acts_on_its_joints_with_its_anatomical_sign(cfg):
         T_a = np.full(7, np.nan)
         joint_torques(C, T_m, T_a)
         assert np.array_equal(T_a, expected), muscle
-    # the ratios printed in J(a): eps1 = 1.0, eps2 = 0.5, eps3 = 1.0 (ERRATA 3)
+    # the ratios printed in J(a): eps1 = 1.0, eps2 = 0.5, eps3 = 1.0 (reading epsilons)
     assert C[J("knee_r"), M("hamstrings_r")] == -0.5
-    # ERRATA 5: the ankles are rows 6 and 7 and the left ankle exists
+    # reading second_Ta5: the ankles are rows 6 and 7 and the left ankle exists
     assert C[J("ankle_l"), M("soleus_l")] == 1.0
 
 
@@ -100,7 +100,7 @@ def _contacts(ron: float, lon: float) -> ContactSignals:
 
 @pytest.mark.parametrize("right_on", [1.0, 0.0])
 def test_rhythmic_torques_eq29_hand_case(cfg, right_on):
-    """Right limb, eq. 29 with ERRATA 7: stance coefficients while the right foot is on
+    """Right limb, eq. 29 with reading right_contact: stance coefficients while the right foot is on
     the ground, whatever the left foot does (here the opposite)."""
     p = cfg.rhythmic
     rng = np.random.default_rng(29)

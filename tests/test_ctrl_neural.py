@@ -34,7 +34,7 @@ def test_time_constants_list_J_b(cfg):
     for name in NEURONS:
         trunk = name.startswith("trunk")
         assert tau[N(name)] == (1 / 32 if trunk else 1 / 18)
-        assert tau_p[N(name)] == (1 / 2.656 if trunk else 1 / 1.494)  # ERRATA 2
+        assert tau_p[N(name)] == (1 / 2.656 if trunk else 1 / 1.494)  # reading tau_limb_line
 
 
 def test_fixed_weights_list_J_b_c(cfg):
@@ -94,7 +94,7 @@ def test_eq8_hand_case():
     # tau du = -u - beta f(v) + w f(u_other) + u0 + Q + S
     assert du[0] == pytest.approx((-0.7 - 2.5 * 0.4 - 2.0 * 1.5 + 6.0 + 0.25) / 0.1)
     assert du[1] == pytest.approx((-1.5 - 2.5 * 0.0 - 2.0 * 0.7 + 6.0 - 0.5) / 0.2)
-    # tau' dv = -v + f(u)   (ERRATA 4)
+    # tau' dv = -v + f(u)   (reading adaptation)
     assert dv[0] == pytest.approx((-0.4 + 0.7) / 1.0)
     assert dv[1] == pytest.approx((0.3 + 1.5) / 2.0)
 
@@ -131,7 +131,7 @@ def _rk4_oscillators(a: np.ndarray, tau: float, tau_p: float, beta: float, u0: f
 
 
 def _eq4_period(a: float, tau: float, tau_p: float, beta: float, u0: float) -> float:
-    """Period of eq. 4 (with ERRATA 4's tau'), written out here independently and
+    """Period of eq. 4 (with reading adaptation's tau'), written out here independently and
     solved by solve_ivp at rtol 1e-10; crossings of u1 = u2 located by events."""
     def rhs(t, y):
         u1, u2, v1, v2 = y

@@ -23,7 +23,7 @@ HALF_PI = math.pi / 2
 C = {n: k for k, n in enumerate(B.CONTACTS)}
 N = NEURONS.index
 G = GLOBAL_STATES.index
-FLAT_FOOT = 0.9849  # the sole is flat at this foot angle (ERRATA 11)
+FLAT_FOOT = 0.9849  # the sole is flat at this foot angle (reading foot_neutral)
 
 
 def make_frame(q, qd=None, F_g=None, pos=None, x_rest=None, engaged=None) -> BodyFrame:
@@ -80,7 +80,7 @@ def test_cop_eq22_current_and_latched(cfg):
 
 
 def test_global_angle_eq5_hand_case():
-    # COG 0.1 m behind the COP and 1 m above it: phi < pi/2 (ERRATA 9)
+    # COG 0.1 m behind the COP and 1 m above it: phi < pi/2 (reading angles)
     phi, _ = global_angle_of(0.0, 1.0, 0.0, 0.0, 0.1, 0.0)
     assert phi == pytest.approx(math.acos(0.1 / math.sqrt(1.01)))
     assert phi == pytest.approx(HALF_PI - math.atan(0.1))

@@ -13,7 +13,7 @@ here from the paper alone, sharing no code with the package's kinematics:
   ``h = (d^2T/ds' ds) s' - dT/ds + dV/ds``, and ``Q_gen`` is the virtual work of
   the joint torques (torque table :data:`TORQUE_TABLE_EQ10`, read off the printed
   eq. 10) and of the four ground forces at the heel/toe points of the foot
-  triangle (ERRATA 11) through the points' Jacobians;
+  triangle (reading foot_triangle) through the points' Jacobians;
 * eq. 10 typed in row by row as printed (:func:`eq10_residual`), into which the
   reference's accelerations and constraint forces are substituted;
 * eq. 14 typed in row by row (:func:`phi_eq14`), for the velocity projection of eq. 19.
@@ -106,7 +106,7 @@ def lagrange_model():
     ys = [Y1, Y2, Y3, Y4, Y5, Y6, Y7, Y8]
     pos = sp.Matrix(xs + ys + list(th))
 
-    # Heel and toe points of the foot triangle (ERRATA 11); order F_g1..F_g4.
+    # Heel and toe points of the foot triangle (reading foot_triangle); order F_g1..F_g4.
     def heel(Xf, Yf, t):
         return sp.Matrix([Xf - l_f2 * c(al1 - t), Yf - l_f2 * si(al1 - t)])
 

@@ -28,7 +28,7 @@ LAYERS: dict[str, int] = {
     "taga_mj.analysis": 4,
     "taga_mj.studies": 5,
     "taga_mj.media": 6,
-    "taga_mj.cli": 7, "taga_mj.bench": 7, "taga_mj.__main__": 7, "taga_mj": 7,
+    "taga_mj.cli": 7, "taga_mj.bench": 7, "taga_mj.bench_parts": 7, "taga_mj.__main__": 7, "taga_mj": 7,
     "taga_mj.entry": 7,
 }
 #: Imports forbidden inside a layer: (importer prefix, imported prefix, why).

@@ -12,7 +12,7 @@ from taga_mj.config.params import paper_config
 
 
 def test_printed_inertias_are_uniform_rods_of_the_half_lengths(cfg):
-    # ERRATA 1: I = m (2 l)^2 / 12 reproduces the printed inertias, so the
+    # reading thigh_inertia: I = m (2 l)^2 / 12 reproduces the printed inertias, so the
     # printed "l_t = 0.0933" is I_t and l_* are half-lengths.
     b = cfg.body
     assert b.I_t == pytest.approx(b.m_t * (2 * b.l_t) ** 2 / 12, rel=1e-3)
@@ -22,12 +22,12 @@ def test_printed_inertias_are_uniform_rods_of_the_half_lengths(cfg):
 
 def test_errata_readings(cfg):
     o = cfg.oscillator
-    assert o.tau_prime_limb == pytest.approx(1 / 1.494)           # ERRATA 2
+    assert o.tau_prime_limb == pytest.approx(1 / 1.494)           # reading tau_limb_line
     assert o.tau_prime_limb / o.tau_limb == pytest.approx(12.05, rel=1e-3)
     assert o.tau_prime_trunk / o.tau_trunk == pytest.approx(12.05, rel=1e-3)
-    # ERRATA 11: 0.5760 of eq. 12 is pi/2 - 0.9948 of eq. 28
+    # reading foot_neutral: 0.5760 of eq. 12 is pi/2 - 0.9948 of eq. 28
     assert cfg.passive.ankle_neutral == pytest.approx(math.pi / 2 - cfg.sensory.theta_f0, abs=5e-5)
-    assert (cfg.muscle.eps1, cfg.muscle.eps2, cfg.muscle.eps3) == (1.0, 0.5, 1.0)  # ERRATA 3
+    assert (cfg.muscle.eps1, cfg.muscle.eps2, cfg.muscle.eps3) == (1.0, 0.5, 1.0)  # reading epsilons
 
 
 def test_total_mass_is_an_adult_man(geom):

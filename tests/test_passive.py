@@ -1,4 +1,4 @@
-"""Passive joint torques of eq. 12 (with ERRATA 6)."""
+"""Passive joint torques of eq. 12 (with reading knee_flex_limit)."""
 
 from __future__ import annotations
 
@@ -55,8 +55,8 @@ def test_inside_the_ranges_only_viscosity_acts(cfg):
     ("hip_r", math.pi / 2 + 0.1, +1),
     ("hip_l", -math.pi / 9 - 0.1, -1),
     ("knee_r", 0.1, -1),                      # hyperextension -> flexor torque
-    ("knee_l", -5 * math.pi / 6 - 0.1, +1),   # flexion limit -> extensor (ERRATA 6)
-    ("knee_r", -5 * math.pi / 6 - 0.1, +1),   # ERRATA 6 applies to T_p4 too
+    ("knee_l", -5 * math.pi / 6 - 0.1, +1),   # flexion limit -> extensor (reading knee_flex_limit)
+    ("knee_r", -5 * math.pi / 6 - 0.1, +1),   # reading knee_flex_limit applies to T_p4 too
     ("ankle_r", 0.5760 + 2 * math.pi / 9 + 0.1, +1),   # dorsiflexion limit -> plantarflexor
     ("ankle_l", 0.5760 - 5 * math.pi / 18 - 0.1, -1),  # plantarflexion limit -> dorsiflexor
 ])

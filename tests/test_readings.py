@@ -102,7 +102,7 @@ def test_eq29_right_limb_with_s_lon_as_printed(cfg):
     rhythmic_torques(fu, c, 1.0, 0.0, pack_group(cfg.rhythmic), T)
     rhythmic_torques(fu, c, 1.0, 0.0,
                      pack_group(dataclasses.replace(cfg.rhythmic, right_contact="printed")), Tp)
-    changed = [3, 4, 7, 8, 12, 15, 16]                     # T_mr numbers (ERRATA 7)
+    changed = [3, 4, 7, 8, 12, 15, 16]                     # T_mr numbers (reading right_contact)
     for i in range(1, 21):
         if i in changed:
             assert Tp[i - 1] == 0.0 and T[i - 1] > 0.0, i  # s_lon = 0, s_roff = 0

@@ -31,7 +31,7 @@ def _momenta(q, qd, geom):
     m, I = geom.mass, geom.inertia
     x, y, vx, vy, w = q[B.X], q[B.Y], qd[B.X], qd[B.Y], qd[B.TH]
     xc, yc = m @ x / m.sum(), m @ y / m.sum()
-    L = float(I @ w + m @ ((y - yc) * vx - (x - xc) * vy))   # clockwise positive (ERRATA 9)
+    L = float(I @ w + m @ ((y - yc) * vx - (x - xc) * vy))   # clockwise positive (reading angles)
     return float(m @ vx), float(m @ vy), L
 
 

@@ -35,7 +35,7 @@ def with_dt(cfg: Config, dt: float) -> Config:
 def standing_state(cfg: Config, geom: B.Geometry, theta_foot: float = 0.9849,
                    sink: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """An upright posture, both feet flat at ``theta_foot`` (the angle at which the
-    printed alpha1, alpha2 make the sole flat, ERRATA 11), soles ``sink`` below y = 0."""
+    printed alpha1, alpha2 make the sole flat, reading foot_neutral), soles ``sink`` below y = 0."""
     th = np.array([np.pi / 2, np.pi / 2, np.pi / 2, np.pi / 2, np.pi / 2, np.pi / 2,
                    theta_foot, theta_foot])
     q, qd = B.assemble(0.0, 1.0, th, geom=geom)

@@ -13,7 +13,7 @@ Clinical angles, in degrees:
   up, ``theta_f0 - theta`` with theta_f0 = pi/2 - ``passive.ankle_neutral``
   (0.9948, the foot angle of eq. 28): 0 is the foot at the 0-degree ankle with a
   vertical shank; the printed alphas make the sole flat 0.57 deg toe-up of that
-  (theta 0.9849, ERRATA 11). HAT and pelvis: forward lean / anterior tilt,
+  (theta 0.9849, reading foot_neutral). HAT and pelvis: forward lean / anterior tilt,
   positive with the upper end forward, ``theta - 90``.
 * **Joint angles.** Hip flexion = thigh inclination + pelvis tilt =
   ``theta_pelvis - theta_thigh`` (the thigh against the pelvis); knee flexion =

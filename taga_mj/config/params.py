@@ -2,9 +2,9 @@
 overrides.
 
 Every number of Taga (1995), Appendix J and K, lives here once, in a frozen
-dataclass whose fields are named after the paper's symbols. The errata of
-``shared/paper/ERRATA.md`` are applied and each correction cites its entry
-("ERRATA n"). Derived quantities (the positions and velocities of the segments
+dataclass whose fields are named after the paper's symbols. The readings of the
+printed text (``docs/readings.md``) are applied and each correction cites its reading by
+name ("reading adaptation"). Derived quantities (the positions and velocities of the segments
 other than the pelvis, list K) are computed in :mod:`taga_mj.model.body.segments`, never typed in.
 
 Configurations:
@@ -59,9 +59,9 @@ def _choice(choices: tuple[str, ...], doc: str) -> Any:
 class BodyParams:
     """Segment parameters, list J(a) (eq. 10, 13).
 
-    Lengths ``l_*`` are centre-of-mass-to-joint half-lengths (ERRATA 1): thigh and
+    Lengths ``l_*`` are centre-of-mass-to-joint half-lengths (reading thigh_inertia): thigh and
     shank are ``2 l_t = 2 l_s = 0.4`` m long. ``l_H1`` is the HAT's upper half, for
-    drawing only. The foot is a triangle (ERRATA 11): centre to ankle ``l_f1``,
+    drawing only. The foot is a triangle (reading foot_triangle): centre to ankle ``l_f1``,
     to heel ``l_f2``, to toe ``l_f3``, with angles ``alpha1``, ``alpha2``.
     """
 
@@ -74,7 +74,7 @@ class BodyParams:
     I_p: float = _positive("pelvis moment of inertia [kg m^2]")
     m_t: float = _positive("thigh mass [kg]")
     l_t: float = _positive("thigh half-length [m]")
-    I_t: float = _positive("thigh moment of inertia [kg m^2] (printed 'l_t', ERRATA 1)")
+    I_t: float = _positive("thigh moment of inertia [kg m^2] (printed 'l_t', reading thigh_inertia)")
     m_s: float = _positive("shank mass [kg]")
     l_s: float = _positive("shank half-length [m]")
     I_s: float = _positive("shank moment of inertia [kg m^2]")
@@ -92,7 +92,7 @@ class BodyParams:
 class PassiveParams:
     """Passive joint structures, eq. 12 (list J(a)).
 
-    ``ankle_neutral`` is the 0.5760 printed in eq. 12 (= pi/2 - 0.9948, ERRATA 11;
+    ``ankle_neutral`` is the 0.5760 printed in eq. 12 (= pi/2 - 0.9948, reading foot_neutral;
     the alternative reading is 0.5859 = pi/2 - 0.9849).
     """
 
@@ -104,19 +104,19 @@ class PassiveParams:
     b4: float = _nonneg("knee hyperextension viscosity b_4 [N m s/rad^2]")
     ankle_neutral: float = _bounded(-math.pi, math.pi, "neutral ankle angle theta_s - theta_f [rad]")
     knee_flex_limit: str = _choice(("plus", "printed"),
-                                   "sign of T_p4's last term, eq. 12 (ERRATA 6): '+ k1 f(theta5 - "
+                                   "sign of T_p4's last term, eq. 12 (reading knee_flex_limit): '+ k1 f(theta5 - "
                                    "theta3 - 5pi/6)' as in T_p5 (plus), or '- k1 ...' as printed")
 
 
 @dataclass(frozen=True)
 class MuscleParams:
-    """Double-joint muscle ratios of eq. 15 (printed e_1..e_3 in J(a), ERRATA 3)."""
+    """Double-joint muscle ratios of eq. 15 (printed e_1..e_3 in J(a), reading epsilons)."""
 
     eps1: float = _nonneg("rectus femoris knee/hip ratio epsilon_1")
     eps2: float = _nonneg("hamstrings knee/hip ratio epsilon_2")
     eps3: float = _nonneg("gastrocnemius knee/ankle ratio epsilon_3")
     second_Ta5: str = _choice(("T_a6", "printed"),
-                              "eq. 15's second 'T_a5 = T_m16 - T_m15 + T_m19' (ERRATA 5): T_a6 "
+                              "eq. 15's second 'T_a5 = T_m16 - T_m15 + T_m19' (reading second_Ta5): T_a6 "
                               "(the right ankle), or as printed: a repeated T_a5, the first kept, "
                               "and no T_a6 (the right ankle without active torque)")
 
@@ -198,8 +198,8 @@ class OscillatorParams:
     """Neural oscillator parameters, list J(b) (eq. 8).
 
     Neurons 1-2 are the trunk oscillator, 3-14 the limbs. The second printed
-    ``tau_i = 1/1.494`` is tau'_i, the adaptation time constant (ERRATA 2), and
-    eq. 8 reads tau'_i dv_i/dt = -v_i + f(u_i) (ERRATA 4); ``tau_limb_line`` and
+    ``tau_i = 1/1.494`` is tau'_i, the adaptation time constant (reading tau_limb_line), and
+    eq. 8 reads tau'_i dv_i/dt = -v_i + f(u_i) (reading adaptation); ``tau_limb_line`` and
     ``adaptation`` select the readings as printed (see
     :func:`taga_mj.model.neural.rhythm.time_constants`).
     """
@@ -212,12 +212,12 @@ class OscillatorParams:
     beta: float = _nonneg("adaptation coefficient beta")
     u0: float = _real("tonic input u_0")
     adaptation: str = _choice(("tau_prime", "unit", "tau"),
-                              "time constant of eq. 8's adaptation equation (ERRATA 4): tau'_i "
+                              "time constant of eq. 8's adaptation equation (reading adaptation): tau'_i "
                               "dv_i/dt (tau_prime), 'dv_i/dt = -v_i + f(u_i)' as eq. 8 prints it "
                               "(unit: 1 s), or 'tau_i dv_i/dt' as eq. 4 prints it (tau)")
     tau_limb_line: str = _choice(("first", "second"),
                                  "which printed 'tau_i (i = 3, 14)' of J(b) is the limbs' tau "
-                                 "(ERRATA 2): the first, 1/18 (the second being tau'_i), or the "
+                                 "(reading tau_limb_line): the first, 1/18 (the second being tau'_i), or the "
                                  "second, 1/1.494, as printed (tau_limb = tau_prime_limb)")
 
 
@@ -261,7 +261,7 @@ class RhythmicParams:
     p18: float = _p(18)
     right_contact: str = _choice(("s_ron", "printed"),
                                  "contact signal of eq. 29's right-limb terms T_mr3, T_mr4, T_mr7, "
-                                 "T_mr8, T_mr12, T_mr15, T_mr16 (ERRATA 7): s_ron, or s_lon as "
+                                 "T_mr8, T_mr12, T_mr15, T_mr16 (reading right_contact): s_ron, or s_lon as "
                                  "printed")
 
 
@@ -275,12 +275,12 @@ class SensoryParams:
     eq. 22-25 and 28 leave open (each choice's first value is taga-mj's; all are run
     by :mod:`taga_mj.studies.readings`).
 
-    ``theta_f0`` is the neutral foot angle 0.9948 printed in eq. 28 (ERRATA 11;
-    alternative 0.9849). ``cop_x`` chooses x_r of eq. 22 (ERRATA 15): the contact
+    ``theta_f0`` is the neutral foot angle 0.9948 printed in eq. 28 (reading foot_neutral;
+    alternative 0.9849). ``cop_x`` chooses x_r of eq. 22 (reading cop_x): the contact
     point's ``current`` x or its ``latched`` rest x. ``phidot``: eq. 23 with the COP
     held fixed (as printed) or moving. ``contact_ramp``, ``ahead_ramp``,
     ``phase_ramp``: the 1(x) of eq. 24's force sums, of its x_f1 - x_f2 and of eq. 25's
-    phi terms as eq. 11's ramp (ERRATA 14) or the unit step. ``ahead_points``: the
+    phi terms as eq. 11's ramp (reading ramp) or the unit step. ``ahead_points``: the
     heels or the feet's centres as x_f1, x_f2 in eq. 24.
     """
 
@@ -295,19 +295,19 @@ class SensoryParams:
     theta_f0: float = _bounded(0.0, math.pi, "neutral foot angle in eq. 28 [rad]")
     cop_x: str = _choice(("current", "latched"), "x_r of eq. 22")
     phidot: str = _choice(("cop_fixed", "cop_moving"),
-                          "eq. 23's phidot (ERRATA 16): the derivative of eq. 5 with the COP held "
+                          "eq. 23's phidot (reading phidot): the derivative of eq. 5 with the COP held "
                           "fixed, as printed, or the full derivative with the COP's motion")
     contact_ramp: str = _choice(("ramp", "step"),
-                                "1(x) of eq. 24's s_ron, s_lon (ERRATA 14): eq. 11's ramp, full "
+                                "1(x) of eq. 24's s_ron, s_lon (reading ramp): eq. 11's ramp, full "
                                 "at a force sum of 0.01 N, or the unit step 1(x > 0)")
     ahead_ramp: str = _choice(("ramp", "step"),
-                              "1(x) of eq. 24's s_r, s_l (ERRATA 14): eq. 11's ramp, full at "
+                              "1(x) of eq. 24's s_r, s_l (reading ramp): eq. 11's ramp, full at "
                               "0.01 m, or the unit step")
     ahead_points: str = _choice(("heels", "feet"),
                                 "x_f1, x_f2 of eq. 24's s_r = 1(x_f1 - x_f2): the heels (eq. 11's "
                                 "x_f1, x_f2), or the feet's centres x_7, x_8")
     phase_ramp: str = _choice(("ramp", "step"),
-                              "1(x) of eq. 25's 1(pi/2 - phi), 1(phi - pi/2) (ERRATA 14): eq. "
+                              "1(x) of eq. 25's 1(pi/2 - phi), 1(phi - pi/2) (reading ramp): eq. "
                               "11's ramp, full at 0.01 rad, or the unit step")
 
 
@@ -556,13 +556,13 @@ GROUPS: tuple[str, ...] = (
 
 
 def paper_config() -> Config:
-    """The published values of Taga (1995), Appendix J and K, with ERRATA applied."""
+    """The published values of Taga (1995), Appendix J and K, with the readings of docs/readings.md applied."""
     return Config(
         body=BodyParams(
             m_H=38.0, l_H1=0.4, l_H2=0.3, I_H=1.1399,
             m_p=10.0, l_p=0.1, I_p=0.05,
             m_t=7.0, l_t=0.2,
-            I_t=0.0933,  # printed "l_t = 0.0933": ERRATA 1
+            I_t=0.0933,  # printed "l_t = 0.0933": reading thigh_inertia
             m_s=3.0, l_s=0.2, I_s=0.0399,
             m_f=1.0, l_f1=0.08, l_f2=0.12, l_f3=0.10,
             alpha1=1.22, alpha2=2.44, I_f=0.0032,
@@ -570,11 +570,11 @@ def paper_config() -> Config:
         ),
         passive=PassiveParams(
             k1=1000.0, k2=500.0, b1=10.0, b2=1.0, b3=100.0, b4=1000.0,
-            ankle_neutral=0.5760,  # eq. 12 as printed; ERRATA 11
-            knee_flex_limit="plus",  # ERRATA 6
+            ankle_neutral=0.5760,  # eq. 12 as printed; reading foot_neutral
+            knee_flex_limit="plus",  # reading knee_flex_limit
         ),
-        muscle=MuscleParams(eps1=1.0, eps2=0.5, eps3=1.0,  # printed e_1..e_3: ERRATA 3
-                            second_Ta5="T_a6"),  # ERRATA 5
+        muscle=MuscleParams(eps1=1.0, eps2=0.5, eps3=1.0,  # printed e_1..e_3: reading epsilons
+                            second_Ta5="T_a6"),  # reading second_Ta5
         ground=GroundParams(
             k_g=30000.0, b_g=1000.0,
             terrain="flat", height=0.0, slope=0.0, amplitude=0.0, wavelength=1.0, x0=0.0,
@@ -582,15 +582,15 @@ def paper_config() -> Config:
             # (models/README.md). b_t is used by tangential = "viscous" only.
             damping="one-sided", spring_ramp="linear", tangential="latched", b_t=2000.0,
             seed=0.0,
-            latch="point",  # ERRATA 13
+            latch="point",  # reading latch
         ),
         oscillator=OscillatorParams(
             tau_trunk=1 / 32, tau_limb=1 / 18,
             tau_prime_trunk=1 / 2.656,
-            tau_prime_limb=1 / 1.494,  # printed as a second "tau_i": ERRATA 2
+            tau_prime_limb=1 / 1.494,  # printed as a second "tau_i": reading tau_limb_line
             w_flex_ext=-2.0, beta=2.5, u0=6.0,
-            adaptation="tau_prime",  # ERRATA 4
-            tau_limb_line="first",   # ERRATA 2
+            adaptation="tau_prime",  # reading adaptation
+            tau_limb_line="first",   # reading tau_limb_line
         ),
         connections=ConnectionParams(
             w_hip_lr=-1.0, w_knee_lr=-1.0, w_ankle_lr=-0.2, w_trunk_hip=1.0, w1=0.1, w2=0.2,
@@ -598,21 +598,21 @@ def paper_config() -> Config:
         rhythmic=RhythmicParams(
             p1=5.0, p2=10.0, p3=4.0, p4=2.0, p5=15.0, p6=4.0, p7=3.0, p8=2.0, p9=15.0,
             p10=8.0, p11=2.0, p12=3.0, p13=2.0, p14=8.0, p15=1.5, p16=12.0, p17=1.0, p18=7.0,
-            right_contact="s_ron",  # ERRATA 7
+            right_contact="s_ron",  # reading right_contact
         ),
         sensory=SensoryParams(
             q1=6.0, q2=0.9, q3=1.5, q4=1.5, q5=3.0, q6=3.0, q7=0.1, q8=0.2,
-            theta_f0=0.9948,  # eq. 28 as printed; ERRATA 11
-            cop_x="current",  # ERRATA 15
-            phidot="cop_fixed",  # ERRATA 16
-            # ERRATA 14: eq. 11's ramp in eq. 24 and 25; the heels in s_r, s_l
+            theta_f0=0.9948,  # eq. 28 as printed; reading foot_neutral
+            cop_x="current",  # reading cop_x
+            phidot="cop_fixed",  # reading phidot
+            # reading ramp: eq. 11's ramp in eq. 24 and 25; the heels in s_r, s_l
             contact_ramp="ramp", ahead_ramp="ramp", ahead_points="heels", phase_ramp="ramp",
         ),
         impedance=ImpedanceParams(
             pi1=500.0, pi2=10.0, pi3=800.0, pi4=20.0, pi5=150.0, pi6=10.0, pi7=10.0,
         ),
         # not in the paper (issue 19): off; the ankle's set angle is the shank vertical
-        # over a flat foot (pi/2 - 0.9849, ERRATA 11)
+        # over a flat foot (pi/2 - 0.9849, reading foot_neutral)
         posture=PostureParams(k_knee=0.0, b_knee=0.0, knee_angle=0.0, k_ankle=0.0,
                               b_ankle=0.0, ankle_angle=0.5859),
         # not in the paper (issue 21): every term off; the set angles act through their

@@ -124,9 +124,9 @@ def _note_missing(ax, text: str) -> None:
 def stick_segments(q: np.ndarray, cfg) -> dict[str, np.ndarray]:
     """Line points of the body at state q (24,): name -> (k, 2) polyline.
 
-    HAT from the head (l_H1 above its centre, drawing only, ERRATA 1) to the trunk
+    HAT from the head (l_H1 above its centre, drawing only, reading thigh_inertia) to the trunk
     joint; pelvis, thighs and shanks between their joints; each foot as its
-    triangle ankle-heel-toe (ERRATA 11).
+    triangle ankle-heel-toe (reading foot_triangle).
     """
     b = cfg.body
     x, y, th = q[B.X], q[B.Y], q[B.TH]

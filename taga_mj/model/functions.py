@@ -2,7 +2,7 @@
 
 ``f(x) = max(0, x)`` (eq. 8, 11, 12, 29, 30) and the ramp ``1(x)`` of eq. 11,
 which eq. 24-25 also apply to sums of forces, to x differences and to angles
-(ERRATA 14)::
+(reading ramp)::
 
     1(x) = 0      for x < 0
            100 x  for 0 <= x <= 0.01

@@ -1,14 +1,14 @@
 """Every reading of the printed paper, run: ``taga-mj experiment readings``.
 
 Each place where the printed text of Taga (1995) admits more than one reading that a
-careful reader could defend (ERRATA.md's corrections each against the text as printed,
-and the places ERRATA.md settles by choice or does not cover) is a :class:`Reading`:
+careful reader could defend (each correction of docs/readings.md against the text as
+printed, and the places that page settles by choice) is a :class:`Reading`:
 the configuration values that select each of its readings, the paper's printed line
 and why each reading can be defended. The switches themselves live with their
 equations (``_choice`` fields of :mod:`taga_mj.config.params`, read by the compiled
 kernels of :mod:`taga_mj.model.neural.rhythm`, :mod:`taga_mj.model.body.passive`,
 :mod:`taga_mj.model.neural.motor`, :mod:`taga_mj.model.body.ground`,
-:mod:`taga_mj.model.neural.sensory`); a reading of a printed *number* (ERRATA 11, list
+:mod:`taga_mj.model.neural.sensory`); a reading of a printed *number* (foot_neutral, list
 K(b)) is that number's value. The first level of each reading is
 taga-mj's, so the design's first point is the ``paper`` configuration bit for bit.
 
@@ -70,13 +70,13 @@ class Reading:
 
     Attributes:
       key: short name (a column of readings.csv).
-      where: the equation or list, and the ERRATA entry.
+      where: the equation or list, and its name in docs/readings.md.
       line: the paper's printed text.
       levels: (name, overrides) per reading; the first is taga-mj's (the ``paper``
         configuration's value).
       why: what supports each reading.
       literal: the other readings are the letter of the text only, which no careful
-        reader would defend (ERRATA 2, 5, 6 as printed); they are run alone and in
+        reader would defend (readings tau_limb_line, second_Ta5 and knee_flex_limit as printed); they are run alone and in
         every pair, but not in the full factorial of the others.
     """
 
@@ -97,53 +97,53 @@ def _switch(key: str, choices: Sequence[str]) -> tuple[tuple[str, Mapping[str, A
 
 
 READINGS: tuple[Reading, ...] = (
-    Reading("adaptation", "eq. 8 (ERRATA 4)",
+    Reading("adaptation", "eq. 8 (reading adaptation)",
             "eq. 8: 'v̇_i = -v_i + f(u_i)'; eq. 4: 'τ_i v̇_i = -v_i + f(u_i)'; text: 'τ_i and "
             "τ'_i are time constants of the inner state and the adaptation effect'",
             _switch("oscillator.adaptation", ("tau_prime", "unit", "tau")),
-            "tau_prime: the text and list J(b) give a τ'_i for the adaptation (ERRATA 4); "
+            "tau_prime: the text and list J(b) give a τ'_i for the adaptation (reading adaptation); "
             "unit: eq. 8 as printed, no time constant (1 s); tau: eq. 4 as printed."),
-    Reading("tau_limb_line", "list J(b) (ERRATA 2)",
+    Reading("tau_limb_line", "list J(b) (reading tau_limb_line)",
             "'τ_i = 1/18 (i = 3, 14), τ'_1 = τ'_2 = 1/2.656, τ_i = 1/1.494 (i = 3, 14)'",
             _switch("oscillator.tau_limb_line", ("first", "second")),
-            "first: the second τ_i is τ'_i (ERRATA 2; τ'/τ about 12 as for the trunk); "
+            "first: the second τ_i is τ'_i (reading tau_limb_line; τ'/τ about 12 as for the trunk); "
             "second: as printed, the later line defines the limbs' τ_i (1/1.494), which "
             "leaves τ'_i to the adaptation reading (its 1/1.494 under tau_prime); literal: the "
             "limbs' oscillators would be 12 times slower than the trunk's, against 4.6's "
             "'adjusted to the ... resonance frequency of ... the lower limb'.", literal=True),
-    Reading("second_Ta5", "eq. 15 (ERRATA 5)",
+    Reading("second_Ta5", "eq. 15 (reading second_Ta5)",
             "'T_a5 = T_m14 - T_m13 + ε1 T_m9 - ε2 T_m10 - ε3 T_m20, T_a5 = T_m16 - T_m15 + "
             "T_m19' (no T_a6)",
             _switch("muscle.second_Ta5", ("T_a6", "printed")),
-            "T_a6: the second T_a5 is the right ankle's, T_a7's mirror (ERRATA 5); printed: "
+            "T_a6: the second T_a5 is the right ankle's, T_a7's mirror (reading second_Ta5); printed: "
             "literal only (the right ankle has no muscles): the first T_a5 kept, no T_a6.",
             literal=True),
-    Reading("knee_flex_limit", "eq. 12 T_p4 (ERRATA 6)",
+    Reading("knee_flex_limit", "eq. 12 T_p4 (reading knee_flex_limit)",
             "T_p4: '... - k_1 f(θ5 - θ3 - 5π/6)'; T_p5: '... + k_1 f(θ6 - θ4 - 5π/6)'",
             _switch("passive.knee_flex_limit", ("plus", "printed")),
             "plus: beyond the flexion limit the torque must be extensor, as in T_p5 "
-            "(ERRATA 6); printed: T_p4's sign as printed (the limit, 150 degrees of knee "
+            "(reading knee_flex_limit); printed: T_p4's sign as printed (the limit, 150 degrees of knee "
             "flexion, is far from a walk's range); literal: a flexor torque beyond the flexion "
             "limit drives the knee further into it.", literal=True),
-    Reading("right_contact", "eq. 29 (ERRATA 7)",
+    Reading("right_contact", "eq. 29 (reading right_contact)",
             "'T_mr3 = (s_lon p3 + s_roff p4) f(u3)', likewise T_mr4, T_mr7, T_mr8, T_mr12, "
             "T_mr15, T_mr16; 'T_mr19 = s_ron p18 f(u12)'",
             _switch("rhythmic.right_contact", ("s_ron", "printed")),
-            "s_ron: mirroring the left limb's s_lon with s_loff (ERRATA 7; eqs. 27, 28, 30 are "
+            "s_ron: mirroring the left limb's s_lon with s_loff (reading right_contact; eqs. 27, 28, 30 are "
             "exactly symmetric); printed: s_lon with s_roff as printed."),
-    Reading("foot_neutral", "eq. 28 and eq. 12 (ERRATA 11)",
+    Reading("foot_neutral", "eq. 28 and eq. 12 (reading foot_neutral)",
             "eq. 28: 'q6 (θ7 - 0.9948)'; eq. 12: 'θ5 - θ7 - 0.5760 - 2π/9'",
             (("0.9948/0.5760", {"sensory.theta_f0": 0.9948, "passive.ankle_neutral": 0.5760}),
              ("0.9849/0.5859", {"sensory.theta_f0": 0.9849, "passive.ankle_neutral": 0.5859})),
             "0.9948/0.5760: as printed, used consistently (0.5760 = π/2 - 0.9948); "
             "0.9849/0.5859: the sole is flat at θ = 0.9849 with the printed α1, α2 (a digit "
             "swap)."),
-    Reading("cop_x", "eq. 22 (ERRATA 15)",
+    Reading("cop_x", "eq. 22 (reading cop_x)",
             "'x_cp = Σ F_gyi x_ri / Σ F_gyi'",
             _switch("sensory.cop_x", ("current", "latched")),
             "x_ri: the contact point's current x, or its latched rest x_ft of eq. 11; the "
             "symbol x_r is defined nowhere."),
-    Reading("phidot", "eq. 23 (ERRATA 16)",
+    Reading("phidot", "eq. 23 (reading phidot)",
             "'φ̇ = {(y_cg - y_cp) ẋ_cg + (x_cp - x_cg) ẏ_cg} / {(x_cp - x_cg)² + (y_cp - "
             "y_cg)²}'",
             _switch("sensory.phidot", ("cop_fixed", "cop_moving")),
@@ -151,32 +151,32 @@ READINGS: tuple[Reading, ...] = (
             "cop_moving: 'the global angular velocity' as the full derivative of eq. 5, "
             "with the COP's motion (its force rates through the penetration; "
             "`taga_mj.model.neural.sensory.cop_velocity`)."),
-    Reading("contact_ramp", "eq. 24 (ERRATA 14)",
+    Reading("contact_ramp", "eq. 24 (reading ramp)",
             "'s_ron = 1(F_gy1 + F_gy3), ..., s_lon = 1(F_gy2 + F_gy4)'; 1(x) is defined in eq. 11 "
             "as a ramp to 1 at 0.01",
             _switch("sensory.contact_ramp", ("ramp", "step")),
-            "ramp: eq. 11's 1(x) applied to a force sum, full at 0.01 N (ERRATA 14); step: "
+            "ramp: eq. 11's 1(x) applied to a force sum, full at 0.01 N (reading ramp); step: "
             "1(x) as the unit step, its usual meaning in control notation."),
-    Reading("ahead_ramp", "eq. 24 (ERRATA 14)",
+    Reading("ahead_ramp", "eq. 24 (reading ramp)",
             "'s_r = 1(x_f1 - x_f2), s_l = 1(x_f2 - x_f1)'",
             _switch("sensory.ahead_ramp", ("ramp", "step")),
-            "ramp: eq. 11's 1(x), full at 1 cm (ERRATA 14); step: the unit step."),
+            "ramp: eq. 11's 1(x), full at 1 cm (reading ramp); step: the unit step."),
     Reading("ahead_points", "eq. 24",
             "'s_r = 1(x_f1 - x_f2)'; eq. 11: '(x_fi, y_fi) indicate coordinates of the heels "
             "and toes'",
             _switch("sensory.ahead_points", ("heels", "feet")),
             "heels: x_f1, x_f2 are eq. 11's heel points (F_g1, F_g2); feet: 'the position of "
             "the foot contacting the ground' (Fig. 3) as the feet's centres x_7, x_8."),
-    Reading("phase_ramp", "eq. 25 (ERRATA 14)",
+    Reading("phase_ramp", "eq. 25 (reading ramp)",
             "'s_g2 = s_ron s_loff 1(π/2 - φ), s_g3 = s_ron s_loff 1(φ - π/2)'",
             _switch("sensory.phase_ramp", ("ramp", "step")),
-            "ramp: eq. 11's 1(x), full at 0.01 rad (ERRATA 14); step: the unit step (Fig. 3: "
+            "ramp: eq. 11's 1(x), full at 0.01 rad (reading ramp); step: the unit step (Fig. 3: "
             "'when the global angle is less than π/2')."),
-    Reading("latch", "eq. 11 (ERRATA 13)",
+    Reading("latch", "eq. 11 (reading latch)",
             "'(x_fii, y_g(x_fii)) indicate the rest position of the elastic forces, which are "
             "reset each time the heels and/or the toes touch the ground'",
             _switch("ground.latch", ("point", "foot")),
-            "point: each heel and toe is reset at its own touchdown (ERRATA 13); foot: a rest "
+            "point: each heel and toe is reset at its own touchdown (reading latch); foot: a rest "
             "point lasts while its foot is on the ground ('heels and/or toes'), reset at a "
             "touchdown after the whole foot was off."),
     Reading("left_hip_start", "list K(b)",

@@ -12,7 +12,7 @@ closed loop holds it.
    at eq. 12's extension limit) and parallel, at the one lean that puts the centre of
    gravity (eq. 20) ``cog_ahead`` metres ahead of the middle between heel and toe.
    Both feet flat (theta_f = 0.9849, where the printed alpha_1 and alpha_2 make the
-   sole level, ERRATA 11). The lean is found by a root-find (brentq).
+   sole level, reading foot_neutral). The lean is found by a root-find (brentq).
 2. **The ground.** The soles sink W / (4 k_g) below the ground: with the COG over
    the middle of the feet, the four springs of eq. 11 carry the weight W. Every heel
    and toe is latched where it stands.
@@ -66,7 +66,7 @@ from ..sim.engines.factory import Scheme
 from ..sim.simulate import simulate
 from ..sim.state import SimState
 
-#: The sole is level at this foot angle with the printed alpha_1, alpha_2 (ERRATA 11).
+#: The sole is level at this foot angle with the printed alpha_1, alpha_2 (reading foot_neutral).
 FLAT_FOOT = 0.9849
 #: The tonic input of quiet standing: low enough that the rhythm generator stays at
 #: its fixed point (u0 = 6 walks).

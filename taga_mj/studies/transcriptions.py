@@ -12,8 +12,8 @@ list it is printed in, the symbol printed beside it, the configuration keys
 (``group.name`` of :mod:`taga_mj.config.params`) it sets and how the token becomes the value
 (``value``: the number itself; ``reciprocal``: the time constants, printed ``1/x``,
 of which only ``x`` is misread). The errata decide the keys: J(a)'s second "l_t" is
-``body.I_t`` (ERRATA 1), J(b)'s second "tau_i" is ``oscillator.tau_prime_limb``
-(ERRATA 2), e1-e3 are ``muscle.eps1..3`` (ERRATA 3). A number printed once for
+``body.I_t`` (reading thigh_inertia), J(b)'s second "tau_i" is ``oscillator.tau_prime_limb``
+(reading tau_limb_line), e1-e3 are ``muscle.eps1..3`` (reading epsilons). A number printed once for
 several connections sets every field that holds it: J(c)'s ``w0 = -1.0`` of the
 eight hip and knee connections sets ``connections.w_hip_lr`` and
 ``connections.w_knee_lr`` together (a misreading of that one printed number changes
@@ -138,7 +138,7 @@ TOKENS: tuple[Printed, ...] = tuple(
         ("l_H2", "0.3", "body.l_H2"), ("I_H", "1.1399", "body.I_H"),
         ("m_p", "10.0", "body.m_p"), ("l_p", "0.1", "body.l_p"), ("I_p", "0.05", "body.I_p"),
         ("m_t", "7.0", "body.m_t"), ("l_t", "0.2", "body.l_t"),
-        ("l_t (I_t, ERRATA 1)", "0.0933", "body.I_t"), ("m_s", "3.0", "body.m_s"),
+        ("l_t (I_t, reading thigh_inertia)", "0.0933", "body.I_t"), ("m_s", "3.0", "body.m_s"),
         ("l_s", "0.2", "body.l_s"), ("I_s", "0.0399", "body.I_s"),
         ("m_f", "1.0", "body.m_f"), ("l_f1", "0.08", "body.l_f1"),
         ("l_f2", "0.12", "body.l_f2"), ("l_f3", "0.10", "body.l_f3"),
@@ -147,9 +147,9 @@ TOKENS: tuple[Printed, ...] = tuple(
         ("k_1", "1000.0", "passive.k1"), ("k_2", "500.0", "passive.k2"),
         ("b_1", "10.0", "passive.b1"), ("b_2", "1.0", "passive.b2"),
         ("b_3", "100.0", "passive.b3"), ("b_4", "1000.0", "passive.b4"),
-        ("e_1 (eps_1, ERRATA 3)", "1.0", "muscle.eps1"),
-        ("e_2 (eps_2, ERRATA 3)", "0.5", "muscle.eps2"),
-        ("e_3 (eps_3, ERRATA 3)", "1.0", "muscle.eps3"),
+        ("e_1 (eps_1, reading epsilons)", "1.0", "muscle.eps1"),
+        ("e_2 (eps_2, reading epsilons)", "0.5", "muscle.eps2"),
+        ("e_3 (eps_3, reading epsilons)", "1.0", "muscle.eps3"),
         ("g", "9.8", "body.g"), ("k_g", "30000.0", "ground.k_g"),
         ("b_g", "1000.0", "ground.b_g"),
     ])
@@ -157,7 +157,7 @@ TOKENS: tuple[Printed, ...] = tuple(
         ("tau_1 = tau_2", "1/32", "oscillator.tau_trunk"),
         ("tau_i (i = 3, 14)", "1/18", "oscillator.tau_limb"),
         ("tau'_1 = tau'_2", "1/2.656", "oscillator.tau_prime_trunk"),
-        ("tau_i (tau'_i, ERRATA 2)", "1/1.494", "oscillator.tau_prime_limb"),
+        ("tau_i (tau'_i, reading tau_limb_line)", "1/1.494", "oscillator.tau_prime_limb"),
     ], how="reciprocal")
     + _j("J(b)", [
         ("w0_{2i-1,2i} = w0_{2i,2i-1}", "-2.0", "oscillator.w_flex_ext"),

@@ -16,7 +16,7 @@ The kinematic tree (a planar root as in dm_control's walker)::
 
 All hinges turn about +y. Viewed from -y (x to the right, z up, the side camera)
 a positive rotation about +y is clockwise, the sense of the paper's theta
-(ERRATA 9), so no sign flips appear anywhere below.
+(reading angles), so no sign flips appear anywhere below.
 
 Body frames. The pelvis frame sits at the pelvis centre of mass; every other
 segment's frame sits at its proximal joint (the hinge axis passes through the
@@ -29,7 +29,7 @@ soles flat on the ground (the pelvis frame is placed :func:`standing_height`
 above the world origin).
 
 The coordinate map (:class:`Coordinates`). The segment axis u(theta) =
-(cos theta, -sin theta) of ERRATA 9 is the image of u(theta0) under a clockwise
+(cos theta, -sin theta) of reading angles is the image of u(theta0) under a clockwise
 rotation by theta - theta0, i.e. under MuJoCo's R_y(theta - theta0). A body's
 world pitch is the sum of the hinge angles on its path from the root (the axes
 are parallel), hence::
@@ -105,7 +105,7 @@ N_SEG_, PELVIS_ = B.N_SEG, B.PELVIS
 # -- reference frames ------------------------------------------------------------
 
 def flat_foot_angle(body: BodyParams) -> float:
-    """The foot angle theta_f at which heel and toe are level (ERRATA 11) [rad].
+    """The foot angle theta_f at which heel and toe are level (reading foot_neutral) [rad].
 
     Heel and toe heights relative to the foot centre are -l_f2 sin(alpha1 - th) and
     l_f3 sin(alpha2 + th); equating them gives
@@ -126,7 +126,7 @@ def reference_angles(body: BodyParams) -> np.ndarray:
 
 def foot_points(body: BodyParams) -> dict[str, np.ndarray]:
     """Foot centre, heel and toe relative to the ankle at the reference angle, (2,)
-    each in the paper's (x, y) (ERRATA 11)."""
+    each in the paper's (x, y) (reading foot_triangle)."""
     off = B.foot_offsets(flat_foot_angle(body), body)
     return {"com": -off["ankle"], "heel": off["heel"] - off["ankle"],
             "toe": off["toe"] - off["ankle"]}

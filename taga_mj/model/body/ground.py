@@ -17,7 +17,7 @@ Eq. 11, for each heel and toe k = 1..4 (order :data:`taga_mj.model.body.segments
     F_gy,k = {-k_g (y_f,k - y_g(x_ft,k)) + b_g f(-ydot_f,k)}   1(y_g(x_ft,k) - y_f,k)
 
 where x_ft,k is the rest point latched where the point touched the ground
-(ERRATA 13): the horizontal spring pulls towards it, the vertical damper acts
+(reading latch): the horizontal spring pulls towards it, the vertical damper acts
 only in compression, and both scale with the ramp 1(penetration), full strength
 at 1 cm. Below 1 cm of penetration d a point's vertical spring force is therefore
 k_g d 100 d = 100 k_g d^2.
@@ -215,7 +215,7 @@ def ground_forces(pos: np.ndarray, vel: np.ndarray, engaged: np.ndarray, x_rest:
 def update_latches(pos: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
                    g: np.ndarray) -> None:
     """Release points that have risen above their rest point and latch points that
-    have touched the ground (eq. 11, ERRATA 13); modifies ``engaged`` and ``x_rest``.
+    have touched the ground (eq. 11, reading latch); modifies ``engaged`` and ``x_rest``.
 
     Notes:
       Eq. 11: the rest positions "are reset each time the heels and/or the toes touch
@@ -241,7 +241,7 @@ def update_latches(pos: np.ndarray, engaged: np.ndarray, x_rest: np.ndarray,
 def center_of_pressure(F: np.ndarray, x_r: np.ndarray, g: np.ndarray) -> tuple[float, float]:
     """COP of eq. 22: x_cp = sum F_gy x_r / sum F_gy, y_cp = y_g(x_cp).
 
-    ``x_r`` is the x of each point used as its place of pressure (ERRATA 15: the
+    ``x_r`` is the x of each point used as its place of pressure (reading cop_x: the
     current contact x or the latched rest x). Returns (nan, nan) in flight.
     """
     total = 0.0

@@ -1,4 +1,4 @@
-"""Passive joint torques, eq. 12 (with ERRATA 6), written once for every engine.
+"""Passive joint torques, eq. 12 (with reading knee_flex_limit), written once for every engine.
 
 Each joint j has the relative angle ``d_j = theta_a - theta_b`` of its upper and
 lower segment (see :mod:`taga_mj.model.body.segments`) and its rate ``w_j``. In these terms
@@ -10,7 +10,7 @@ eq. 12 reads (positive torque is extensor)::
     ankles T_p6,7 = b2 w + b3 f(d - a0 - 2pi/9) w + k1 f(d - a0 - 2pi/9)
                          + b3 f(a0 - d - 5pi/18) w - k1 f(a0 - d - 5pi/18)
 
-with a0 = ``ankle_neutral`` = 0.5760. ERRATA 6: the printed T_p4 ends in
+with a0 = ``ankle_neutral`` = 0.5760. reading knee_flex_limit: the printed T_p4 ends in
 ``- k1 f(theta5 - theta3 - 5pi/6)``; beyond the knee-flexion limit the torque must
 be extensor, so it is ``+ k1`` as in T_p5.
 
@@ -93,7 +93,7 @@ def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
         elif j <= 2:    # T_p2, T_p3, hips
             up, lo = f1(d - _PI_2), f1(-d - _PI_9)
             T[j] = b2 * w + b3 * up * w + k2 * up + b3 * lo * w - k2 * lo
-        elif j <= 4:    # T_p4, T_p5, knees (ERRATA 6: + k1 beyond the flexion limit)
+        elif j <= 4:    # T_p4, T_p5, knees (reading knee_flex_limit: + k1 beyond the flexion limit)
             hyper, flex = f1(d), f1(-d - _5PI_6)
             # eq. 12 prints T_p4's last term "- k1 f(theta5 - theta3 - 5pi/6)" and T_p5's
             # "+ k1 f(theta6 - theta4 - 5pi/6)"; passive.knee_flex_limit = printed keeps T_p4's

@@ -9,10 +9,10 @@ Segments (paper index i = 1..8, Python index i - 1)::
     2 thigh_r  right thigh                 6 foot_r   right foot
     3 thigh_l  left thigh                  7 foot_l   left foot
 
-Sides (ERRATA 10): segments 3, 5, 7 are the right limb, with heel force F_g1 and
+Sides (reading sides): segments 3, 5, 7 are the right limb, with heel force F_g1 and
 toe force F_g3; segments 4, 6, 8 and F_g2, F_g4 the left.
 
-Angles (ERRATA 9): theta_i is an *inertial* angle measured clockwise from the
+Angles (reading angles): theta_i is an *inertial* angle measured clockwise from the
 forward horizontal (x forward, y up). A segment's axis, from its proximal
 (upper) to its distal (lower) end, is ``u(theta) = (cos theta, -sin theta)``;
 theta = pi/2 is vertical and theta < pi/2 puts the distal end forward. For the
@@ -36,7 +36,7 @@ Joint torques T_j (passive T_pj and active T_aj) act on the segments as in
 eq. 10 through :data:`JOINT_TORQUE_MAP`; positive joint torque is *extensor*
 (trunk: erector spinae; hip: gluteus; knee: vastus; ankle: soleus).
 
-Foot triangle (ERRATA 11, from the moment arms of eq. 10), with centre c and
+Foot triangle (reading foot_triangle, from the moment arms of eq. 10), with centre c and
 angle theta::
 
     ankle = c + l_f1 (-cos theta,              sin theta)
@@ -61,7 +61,7 @@ from ...config.params import BodyParams, Config
 SEGMENTS: tuple[str, ...] = (
     "hat", "pelvis", "thigh_r", "thigh_l", "shank_r", "shank_l", "foot_r", "foot_l")
 JOINTS: tuple[str, ...] = ("trunk", "hip_r", "hip_l", "knee_r", "knee_l", "ankle_r", "ankle_l")
-CONTACTS: tuple[str, ...] = ("heel_r", "heel_l", "toe_r", "toe_l")  # F_g1 .. F_g4 (ERRATA 10)
+CONTACTS: tuple[str, ...] = ("heel_r", "heel_l", "toe_r", "toe_l")  # F_g1 .. F_g4 (reading sides)
 
 HAT, PELVIS, THIGH_R, THIGH_L, SHANK_R, SHANK_L, FOOT_R, FOOT_L = range(8)
 N_SEG = 8
@@ -82,7 +82,7 @@ JOINT_SEGMENTS: tuple[tuple[int, str, int, str], ...] = (
     (SHANK_L, "l_s", FOOT_L, "l_f1"),
 )
 
-# Foot segment of each contact point (ERRATA 10) and whether it is a heel.
+# Foot segment of each contact point (reading sides) and whether it is a heel.
 CONTACT_FOOT: tuple[int, ...] = (FOOT_R, FOOT_L, FOOT_R, FOOT_L)
 CONTACT_IS_HEEL: tuple[bool, ...] = (True, True, False, False)
 
@@ -170,12 +170,12 @@ class BodyArrays(NamedTuple):
 
 
 def foot_params(body: BodyParams) -> np.ndarray:
-    """(l_f1, l_f2, l_f3, alpha1, alpha2): the foot triangle (ERRATA 11) as an array."""
+    """(l_f1, l_f2, l_f3, alpha1, alpha2): the foot triangle (reading foot_triangle) as an array."""
     return np.array([body.l_f1, body.l_f2, body.l_f3, body.alpha1, body.alpha2])
 
 
 def axis(theta: np.ndarray | float) -> np.ndarray:
-    """Segment axis u(theta) = (cos theta, -sin theta), proximal to distal (ERRATA 9)."""
+    """Segment axis u(theta) = (cos theta, -sin theta), proximal to distal (reading angles)."""
     return np.stack([np.cos(theta), -np.sin(theta)], axis=-1)
 
 
@@ -271,12 +271,12 @@ class ConstraintMatrices:
         return eta
 
 
-# -- the foot and its contact points (ERRATA 11) ----------------------------------
+# -- the foot and its contact points (reading foot_triangle) ----------------------------------
 
 @inline_kernel
 def foot_triangle(theta: float, fp: np.ndarray) -> tuple[float, float, float, float, float, float]:
     """Ankle, heel and toe relative to the foot's centre of mass at foot angle theta
-    (ERRATA 11), as (ankle_x, ankle_y, heel_x, heel_y, toe_x, toe_y); ``fp`` is
+    (reading foot_triangle), as (ankle_x, ankle_y, heel_x, heel_y, toe_x, toe_y); ``fp`` is
     :func:`foot_params`."""
     l_f1, l_f2, l_f3, alpha1, alpha2 = fp
     a1 = alpha1 - theta

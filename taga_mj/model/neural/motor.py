@@ -26,9 +26,9 @@ Every function is a kernel (:mod:`taga_mj.jit`) on the packed parameter spans
 issue 19) and the impedance extensions ext. 1-3 (:func:`extension_torques`, group
 ``extensions``, issue 21), both added to eq. 30's T_mi.
 
-Errata applied: ERRATA 7 (eq. 29's right-limb terms T_mr3, T_mr4, T_mr7, T_mr8,
-T_mr12, T_mr15, T_mr16 read s_ron where s_lon is printed), ERRATA 5 (eq. 15's
-second T_a5 is T_a6), ERRATA 3 (eps1..eps3 are J(a)'s e1..e3).
+Readings applied (docs/readings.md): right_contact (eq. 29's right-limb terms T_mr3,
+T_mr4, T_mr7, T_mr8, T_mr12, T_mr15, T_mr16 read s_ron where s_lon is printed),
+second_Ta5 (eq. 15's second T_a5 is T_a6), epsilons (eps1..eps3 are J(a)'s e1..e3).
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ def rhythmic_torques(fu: np.ndarray, c: ContactSignals, s_rst: float, s_lst: flo
       c: the contact signals (eq. 24); s_rst, s_lst: eq. 26.
       rp: p1..p18 (list J(d)).
     Notes:
-      Eq. 29 with ERRATA 7: the right limb's terms use s_ron with s_roff, the
+      Eq. 29 with reading right_contact: the right limb's terms use s_ron with s_roff, the
       left limb's s_lon with s_loff. ``rp[R.right_contact]`` (rhythmic.right_contact) = printed
       reads them as printed: "T_mr3 = (s_lon p3 + s_roff p4) f(u3)", and likewise
       T_mr4, T_mr7, T_mr8, T_mr12, T_mr15, T_mr16 (T_mr19 keeps its printed s_ron).
@@ -96,7 +96,7 @@ def rhythmic_torques(fu: np.ndarray, c: ContactSignals, s_rst: float, s_lst: flo
     p13, p14, p15, p16 = rp[R.p13], rp[R.p14], rp[R.p15], rp[R.p16]
     p17, p18 = rp[R.p17], rp[R.p18]
     roff, lon, loff = c.s_roff, c.s_lon, c.s_loff
-    # rhythmic.right_contact: s_ron (ERRATA 7), or s_lon as printed in the right-limb terms
+    # rhythmic.right_contact: s_ron (reading right_contact), or s_lon as printed in the right-limb terms
     ron = lon if rp[R.right_contact] == RIGHT_CONTACT_PRINTED else c.s_ron
     T[0] = p1 * f1_                               # T_mr1
     T[1] = p2 * f2                                # T_mr2
@@ -274,7 +274,7 @@ def fill_joint_matrix(mp: np.ndarray, C: np.ndarray) -> None:
     :func:`joint_matrix`."""
     e1, e2, e3 = mp[MUSCLE_AT.eps1], mp[MUSCLE_AT.eps2], mp[MUSCLE_AT.eps3]
     C[:, :] = 0.0
-    # (joint, muscle) in the paper's 1-based numbering, eq. 15 with ERRATA 5
+    # (joint, muscle) in the paper's 1-based numbering, eq. 15 with reading second_Ta5
     C[1 - 1, 2 - 1], C[1 - 1, 1 - 1] = 1.0, -1.0
     C[2 - 1, 4 - 1], C[2 - 1, 3 - 1], C[2 - 1, 8 - 1], C[2 - 1, 7 - 1] = 1.0, -1.0, 1.0, -1.0
     C[3 - 1, 6 - 1], C[3 - 1, 5 - 1], C[3 - 1, 10 - 1], C[3 - 1, 9 - 1] = 1.0, -1.0, 1.0, -1.0
@@ -296,7 +296,7 @@ def joint_matrix(m: MuscleParams) -> np.ndarray:
     :data:`MUSCLES`.
 
     Notes:
-      Eq. 15 with ERRATA 5 (paper indices, T_a positive extensor)::
+      Eq. 15 with reading second_Ta5 (paper indices, T_a positive extensor)::
 
         T_a1 = T_m2 - T_m1
         T_a2 = T_m4 - T_m3 + T_m8 - T_m7

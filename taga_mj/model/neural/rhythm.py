@@ -23,8 +23,8 @@ the flexors and the even neuron the extensors (eq. 29 and 15)::
 The sides follow from eq. 15 (T_a2, the right hip, takes muscles 3, 4, 7, 8) and
 from eq. 28 (S_3 reads the right thigh theta_3).
 
-Eq. 8 with ERRATA 4 (tau'_i in the adaptation equation; J(b)'s second tau_i is
-tau'_i, ERRATA 2)::
+Eq. 8 with reading adaptation (tau'_i in the adaptation equation; J(b)'s second tau_i is
+tau'_i, reading tau_limb_line)::
 
     tau_i  du_i/dt = -u_i - beta f(v_i) + sum_j w0_ij f(u_j) + u0 + Q_i + S_i
     tau'_i dv_i/dt = -v_i + f(u_i)
@@ -63,7 +63,7 @@ OSCILLATORS: tuple[tuple[str, str], ...] = tuple(
 
 
 #: Codes in P of OscillatorParams.adaptation (eq. 8's adaptation time constant,
-#: ERRATA 4) and .tau_limb_line (which printed "tau_i (i = 3, 14)" of J(b), ERRATA 2).
+#: reading adaptation) and .tau_limb_line (which printed "tau_i (i = 3, 14)" of J(b), reading tau_limb_line).
 ADAPT_TAU_PRIME, ADAPT_UNIT, ADAPT_TAU = 0, 1, 2
 TAU_LINE_FIRST, TAU_LINE_SECOND = 0, 1
 
@@ -74,10 +74,10 @@ def _time_constants(op: np.ndarray, tau: np.ndarray, tau_prime: np.ndarray) -> N
 
     Notes:
       J(b) prints "tau_i = 1/18 (i = 3, 14), ..., tau_i = 1/1.494 (i = 3, 14)": the
-      second is tau'_i (ERRATA 2, ``tau_limb_line`` = first), or, as printed, the
+      second is tau'_i (reading tau_limb_line, ``tau_limb_line`` = first), or, as printed, the
       limbs' tau is the second line (second: tau_limb = tau_prime_limb).
       Eq. 8 prints "dv_i/dt = -v_i + f(u_i)" and eq. 4 "tau_i dv_i/dt = -v_i + f(u_i)";
-      ERRATA 4 reads tau'_i dv_i/dt (``adaptation`` = tau_prime); as printed in eq. 8,
+      reading adaptation reads tau'_i dv_i/dt (``adaptation`` = tau_prime); as printed in eq. 8,
       tau' = 1 s (unit); as printed in eq. 4, tau' = tau (tau).
     """
     tau_trunk, tau_limb = op[I.tau_trunk], op[I.tau_limb]
@@ -196,7 +196,7 @@ def neuron_rates(u: np.ndarray, v: np.ndarray, inputs: np.ndarray, W: np.ndarray
       tau, tau_prime: time constants, (n,) [s].
     Notes:
       tau_i du_i/dt = -u_i - beta f(v_i) + sum_j W_ij f(u_j) + u0 + inputs_i;
-      tau'_i dv_i/dt = -v_i + f(u_i) (ERRATA 4). Any n: the controller uses 14.
+      tau'_i dv_i/dt = -v_i + f(u_i) (reading adaptation). Any n: the controller uses 14.
     """
     n = u.shape[0]
     for i in range(n):

@@ -5,20 +5,20 @@ Everything here is a function of one instant of the body (its 24 inertial
 coordinates, the heel and toe positions, the ground forces and latches); the same
 kernels (:mod:`taga_mj.jit`) serve both engines, compiled in the closed loop of
 :mod:`taga_mj.sim.loop` and wrapped for Python by :class:`Sensory`. Angles follow
-:mod:`taga_mj.model.body.segments` (ERRATA 9): inertial, clockwise from the forward
+:mod:`taga_mj.model.body.segments` (reading angles): inertial, clockwise from the forward
 horizontal, pi/2 vertical.
 
 The pipeline, in the order :func:`sensory_block` runs it:
 
 * COG and its velocity, eq. 20-21 (:func:`taga_mj.model.body.segments.center_of_gravity`).
 * COP, eq. 22 (:func:`taga_mj.model.body.ground.center_of_pressure`), with the place of
-  pressure x_r of each heel and toe chosen by ``cfg.sensory.cop_x`` (ERRATA 15):
+  pressure x_r of each heel and toe chosen by ``cfg.sensory.cop_x`` (reading cop_x):
   its ``current`` x or its ``latched`` rest x.
 * The global angle phi of the line from the COG to the COP, eq. 5, and its rate,
-  eq. 23: the derivative of eq. 5 with the COP held fixed (ERRATA 16). phi < pi/2
+  eq. 23: the derivative of eq. 5 with the COP held fixed (reading phidot). phi < pi/2
   while the COG is behind the COP.
 * Contact signals, eq. 24, with the ramp 1(x) of eq. 11 applied to sums of
-  vertical forces and to the difference of the heels' x (ERRATA 14):
+  vertical forces and to the difference of the heels' x (reading ramp):
   ``s_r = 1(x_f1 - x_f2)`` compares the current x of the right heel (F_g1) and the
   left heel (F_g2).
 * The six global states s_g1..s_g6 (eq. 25, Fig. 3) and the halves of the gait
@@ -95,7 +95,7 @@ class GlobalAngle(NamedTuple):
 @inline_kernel
 def pressure_points(pos: np.ndarray, x_rest: np.ndarray, cop_x: float,
                     x_r: np.ndarray) -> None:
-    """x_r of eq. 22 for each heel and toe, (4,), order CONTACTS (ERRATA 15), into
+    """x_r of eq. 22 for each heel and toe, (4,), order CONTACTS (reading cop_x), into
     ``x_r``: ``cop_x`` = COP_CURRENT takes the point's current x, COP_LATCHED its
     latched rest x_ft (eq. 11; a free point's stale rest x is weighted by its zero
     force)."""
@@ -112,7 +112,7 @@ def global_angle_of(x_cg: float, y_cg: float, xd_cg: float, yd_cg: float,
       eq. 5: phi = acos[(x_cp - x_cg) / {(x_cp - x_cg)^2 + (y_cg - y_cp)^2}^(1/2)].
       eq. 23: phidot = {(y_cg - y_cp) xd_cg + (x_cp - x_cg) yd_cg}
       / {(x_cp - x_cg)^2 + (y_cp - y_cg)^2}, the derivative of eq. 5 with the COP
-      held fixed (ERRATA 16). In flight (x_cp nan) returns (PHI_FLIGHT, PHIDOT_FLIGHT).
+      held fixed (reading phidot). In flight (x_cp nan) returns (PHI_FLIGHT, PHIDOT_FLIGHT).
     """
     if x_cp != x_cp:  # nan: no vertical ground force
         return PHI_FLIGHT, PHIDOT_FLIGHT
@@ -190,7 +190,7 @@ def moving_cop_correction(x_cg: float, y_cg: float, x_cp: float, y_cp: float,
 
 @inline_kernel
 def indicator(x: float, kind: float) -> float:
-    """1(x) of eq. 24-25 under its reading: eq. 11's ramp (RAMP, ERRATA 14) or the
+    """1(x) of eq. 24-25 under its reading: eq. 11's ramp (RAMP, reading ramp) or the
     unit step (STEP: 1 for x > 0, else 0)."""
     if kind == STEP:
         return 1.0 if x > 0.0 else 0.0
@@ -213,7 +213,7 @@ def contact_signals(F_g: np.ndarray, pos: np.ndarray) -> ContactSignals:
 
     Notes:
       s_ron = 1(F_gy1 + F_gy3), s_roff = 1 - s_ron, s_lon = 1(F_gy2 + F_gy4),
-      s_loff = 1 - s_lon, s_r = 1(x_f1 - x_f2), s_l = 1(x_f2 - x_f1) (ERRATA 14:
+      s_loff = 1 - s_lon, s_r = 1(x_f1 - x_f2), s_l = 1(x_f2 - x_f1) (reading ramp:
       the ramp of eq. 11 applied to force sums and to the heels' x difference).
     """
     return contact_signals_read(F_g, pos[0, 0] - pos[1, 0], RAMP, RAMP)
@@ -224,7 +224,7 @@ def contact_signals_read(F_g: np.ndarray, dx: float, contact_ramp: float,
                          ahead_ramp: float) -> ContactSignals:
     """Eq. 24 under its readings: ``dx`` = x_f1 - x_f2 (the heels, or the feet:
     sensory.ahead_points), ``contact_ramp`` and ``ahead_ramp`` the 1(x) of the force
-    sums and of dx (:func:`indicator`: RAMP as ERRATA 14, or STEP).
+    sums and of dx (:func:`indicator`: RAMP as reading ramp, or STEP).
 
     Notes:
       "s_ron = 1(F_gy1 + F_gy3), ..., s_r = 1(x_f1 - x_f2), s_l = 1(x_f2 - x_f1)" (eq. 24).
@@ -260,7 +260,7 @@ def global_states(c: ContactSignals, phi: float) -> tuple[float, float, float, f
 def global_states_read(c: ContactSignals, phi: float,
                        phase_ramp: float) -> tuple[float, float, float, float, float, float]:
     """Eq. 25 with the 1(x) of 1(pi/2 - phi), 1(phi - pi/2) read as ``phase_ramp``
-    (:func:`indicator`: eq. 11's ramp, ERRATA 14, or the unit step)."""
+    (:func:`indicator`: eq. 11's ramp, reading ramp, or the unit step)."""
     early = indicator(_HALF_PI - phi, phase_ramp)
     late = indicator(phi - _HALF_PI, phase_ramp)
     r_single = c.s_ron * c.s_loff
@@ -289,7 +289,7 @@ def sensory_inputs(theta: np.ndarray, dtheta: np.ndarray, phi: float, phidot: fl
       sp: the packed sensory parameters (q1..q8, theta_f0, then the readings).
     Notes:
       Eq. 28 as printed, with the foot's neutral angle ``theta_f0`` (0.9948,
-      ERRATA 11); it is exactly left-right symmetric.
+      reading foot_triangle); it is exactly left-right symmetric.
     """
     th1, th2, th3, th4, th5, th6, th7, th8 = theta
     dth1 = dtheta[0]
