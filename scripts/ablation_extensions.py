@@ -1,4 +1,4 @@
-"""Each extension's share of the extended gait (issue 21, item 3): an ablation table.
+"""Each extension's share of the extended gait: an ablation table.
 
     python scripts/ablation_extensions.py --config human-extended \
         --out renders/ablation --retune-evaluations 90

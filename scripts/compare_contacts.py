@@ -27,7 +27,7 @@ from taga_mj.analysis.run import load_run
 from taga_mj.cli import main as cli
 from taga_mj.files import save_json
 
-#: The mujoco configuration against its base, q6-tuned (the default before issue 17), on
+#: The mujoco configuration against its base, q6-tuned, on
 #: the paper's contact.
 RUNS = (("paper", "q6-tuned"), ("mujoco", "mujoco"))
 SCALARS = (("speed_mps", "speed [m/s]"), ("cycle_period_s", "cycle period [s]"),

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The default configuration beside the two tuned ones (issue 12), and what bounds the fit.
+"""The default configuration beside the two tuned ones, and what bounds the fit.
 
     python scripts/compare_tuned.py [--duration 60] [--out renders/tune/compare]
                                     [--searches renders/tune]

@@ -9,7 +9,6 @@ runs it, and the metrics of ``taga_mj.analysis.gait.run_metrics``.
 
 from __future__ import annotations
 
-import datetime
 import sys
 from pathlib import Path
 
@@ -47,8 +46,7 @@ def metrics(config: str, engine: str) -> dict:
 
 
 def made() -> str:
-    return (f"{datetime.date.today().isoformat()}, mujoco {mujoco.__version__}, numpy "
-            f"{np.__version__}")
+    return f"mujoco {mujoco.__version__}, numpy {np.__version__}"
 
 
 def main(which: list[str]) -> int:
@@ -60,7 +58,7 @@ def main(which: list[str]) -> int:
                        "(default configuration; MuJoCo coupled RK4 / reference engine, "
                        "switches located), metrics by taga_mj.analysis.gait.run_metrics; remade by "
                        "python scripts/golden_walks.py default",
-            "made": made(), "duration_s": DURATION, "tolerances": TOLERANCES,
+            "made with": made(), "duration_s": DURATION, "tolerances": TOLERANCES,
             "engines": {e: metrics("default", e) for e in engines}})
     if "tuned" in which:
         save_json(DATA / "golden_tuned.json", {
@@ -69,7 +67,7 @@ def main(which: list[str]) -> int:
                        "reference engine, switches located), metrics by "
                        "taga_mj.analysis.gait.run_metrics; remade by python "
                        "scripts/golden_walks.py tuned",
-            "made": made(), "duration_s": DURATION, "tolerances": TOLERANCES,
+            "made with": made(), "duration_s": DURATION, "tolerances": TOLERANCES,
             "configs": {c: {e: metrics(c, e) for e in engines}
                         for c in TUNED}})
     return 0

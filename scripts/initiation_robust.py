@@ -1,5 +1,5 @@
 """A robust initiation protocol from quiet standing, by CMA-ES over a spread score
-(issue 19, item 2; docs/results.md, "Quiet standing").
+(docs/results.md, "Quiet standing").
 
     python scripts/initiation_robust.py --seed 1 --random 40 --generations 200 \
         --budget-min 36 --out renders/init-robust          # a search (x0: --x0 FILE.json)
@@ -16,8 +16,7 @@ stops it).
 
 The protocol, its standing starts, spreads and score are taga_mj/studies/initiation.py's
 (one home, also of ``taga-mj tune initiation``); this script is their CMA-ES search on
-one process (taga_mj/studies/protocols.py) and their check. Only descending commands
-(issue 19): no push. A protocol, from t = 0 (after the standing start):
+one process (taga_mj/studies/protocols.py) and their check. Only descending commands: no push. A protocol, from t = 0 (after the standing start):
 
 - **a forward lean** (the anticipatory postural adjustment as a command): from
   ``t_lean`` over ``lean_len`` s, in LEAN_STEPS equal steps, the posture term's ankle

@@ -1,4 +1,4 @@
-"""CMA-ES over an 11-number initiation protocol from quiet standing (issue 19; exploration).
+"""CMA-ES over an 11-number initiation protocol from quiet standing (exploration).
 
 How docs/initiation-first-found.toml was found (docs/results.md, "Quiet standing")::
 

@@ -12,7 +12,6 @@ scheme and switching that campaign ran on).
 
 from __future__ import annotations
 
-import datetime
 import sys
 from pathlib import Path
 
@@ -36,7 +35,6 @@ def main(argv: list[str]) -> int:
             old["found_by"] = sorted(set(old["found_by"]) | set(w["found_by"]))
     walkers = sorted(found.values(), key=lambda w: (w["origin"], w["label"]))
     save_json(S.WALKERS, {
-        "made": datetime.date.today().isoformat(),
         "command": "python scripts/scorecard_walkers.py " + " ".join(
             f"{a.split('=', 1)[0]}=.../{Path(a.split('=', 1)[1]).parent.name}/"
             f"{Path(a).name}" for a in argv),

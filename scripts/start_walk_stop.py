@@ -1,4 +1,4 @@
-"""Write taga_mj/config/experiments/start-walk-stop.toml (issue 19, item 4): quiet standing,
+"""Write taga_mj/config/experiments/start-walk-stop.toml: quiet standing,
 the shipped initiation protocol, walking, the shipped stop protocol, standing again, as one
 experiment.
 
@@ -83,7 +83,7 @@ def main(argv=None) -> int:
         {**i, "t_on": i["t_on"] + shift, "t_off": i["t_off"] + shift} for i in stop.get("input", [])]
     changes = init.get("change", []) + [{**c, "t": c["t"] + shift} for c in stop.get("change", [])]
     duration = t0 + args.stand
-    head = (f"# Start, walk, stop (issue 19, item 4): quiet standing, the shipped initiation\n"
+    head = (f"# Start, walk, stop: quiet standing, the shipped initiation\n"
             f"# protocol (initiation.toml), walking, the shipped stop protocol (stop.toml) with its\n"
             f"# onset {offset:.4f} s after the first right heel strike at or after {args.walk:g} s\n"
             f"# ({t_hs:.4f} s on MuJoCo coupled: onset {t0:.4f} s, every stop time {shift:+.4f} s),\n"

@@ -1,5 +1,5 @@
 """A stop protocol from the default's limit cycle back to quiet standing, by CMA-ES over a
-spread score (issue 19, item 3; taga_mj/config/experiments/stop.toml).
+spread score (taga_mj/config/experiments/stop.toml).
 
     python scripts/stop_search.py --seed 1 --generations 60 --budget-min 40 \
         --out renders/stop-search                       # a search (x0: --x0 FILE.json)
@@ -7,7 +7,7 @@ spread score (issue 19, item 3; taga_mj/config/experiments/stop.toml).
         --spreads 20 --spread-seed 99 --out renders/stop-check
     python scripts/stop_search.py --toml renders/stop-search/search.json   # stop.toml
 
-Only descending commands (issue 19): no push. The start: the default configuration
+Only descending commands: no push. The start: the default configuration
 walked SETTLE s from list K on the scheme (the experiment's ``[start] from =
 "limit_cycle"``); t = 0 there. The protocol is timed from t_0 = t_hs + ``phase`` T,
 t_hs the first right heel strike after HS_AFTER s of the unperturbed walk from that

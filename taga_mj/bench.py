@@ -55,7 +55,7 @@ SCHEMES: tuple[tuple[str, Scheme, str], ...] = (
 #: the scheme, the loops): held switching (no suffix) and located on every scheme,
 #: Runge-Kutta-Gill on the paper's schemes, and the paper's schemes on the error-controlled
 #: step (located). ``coupled_located`` is the default scheme; ``native_rk4`` (held) is
-#: the row every loop is also compared with (:data:`PREVIOUS_DEFAULT`).
+#: the row every loop is also compared with (:data:`NATIVE_HELD`).
 VARIANTS: tuple[tuple[str, str, str | None, str | None, tuple[str, ...]], ...] = (
     ("", "held", None, None, ("native_implicitfast", "native_rk4", "coupled", "reference")),
     ("_located", "located", None, None,
@@ -67,14 +67,14 @@ VARIANTS: tuple[tuple[str, str, str | None, str | None, tuple[str, ...]], ...] =
 #: The name suffix of a loop on the error-controlled step (``sim.step = "adaptive"``, at
 #: the configuration's tolerances): a loop of its own to compile.
 ADAPTIVE_SUFFIX = "_adaptive"
-#: The scheme of the default before issue 17, against which every loop's cost is also
-#: given (on the same configuration).
-PREVIOUS_DEFAULT = "native_rk4"
-#: The whole default before issue 17, scheme and configuration: q6-tuned on native RK4
-#: with held switches. With ``config="default"`` it is timed in every repeat too, and
-#: ``default_over_previous_default`` is today's default (``coupled_located`` of the
-#: default configuration) over it, within each repeat (issue 17's cost bound).
-PREVIOUS_DEFAULT_RUN = ("previous_default", "q6-tuned", Scheme(mode="native", switching="held"))
+#: The row against which every loop's cost is also given (on the same configuration):
+#: MuJoCo's own RK4 step with the neural controller beside it and the switches held.
+NATIVE_HELD = "native_rk4"
+#: The q6-tuned configuration on native RK4 with held switches, scheme and configuration:
+#: the cheapest walking loop of the project. With ``config="default"`` it is timed in every
+#: repeat too, and ``default_over_q6_native_held`` is the default (``coupled_located`` of
+#: the default configuration) over it, within each repeat.
+Q6_NATIVE_HELD_RUN = ("q6_native_held", "q6-tuned", Scheme(mode="native", switching="held"))
 
 
 def pin_to_one_core() -> int | None:
@@ -208,11 +208,11 @@ def table(schemes: dict[str, Any]) -> list[str]:
     scheme (its first run in the compile child; '-' when not measured), the ratio to
     native RK4 held of the same configuration, and whether it walked."""
     head = (f"{'loop':28s} {'us/step':>8s} {'x RK4':>6s} {'x impl':>6s} {'x real':>7s} "
-            f"{'compile s':>9s} {'peak MB':>8s} {'x ' + PREVIOUS_DEFAULT:>13s}  status")
+            f"{'compile s':>9s} {'peak MB':>8s} {'x ' + NATIVE_HELD:>13s}  status")
     out = [head, "-" * len(head)]
     for name, r in schemes.items():
         c, m = r.get("compile_s"), r.get("compile_peak_rss_mb")
-        p = r.get("over_previous_default")
+        p = r.get("over_native_held")
         out.append(f"{name:28s} {r['us_per_step']:8.2f} {r['over_bare_rk4']:6.2f} "
                    f"{r['over_bare_implicitfast']:6.2f} {r['realtime_factor']:7.1f} "
                    f"{'-' if c is None else f'{c:.1f}':>9s} "
@@ -268,11 +268,11 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
                    for suffix, switching, rk, step, which in VARIANTS
                    if name in which and (not suffix or (variants and contact == "paper"))
                    and (contact == "paper" or name.startswith("native"))]
-    prev_name, prev_config, prev_scheme = PREVIOUS_DEFAULT_RUN
-    whole_prev = (config == "default" and contact == "paper"
+    q6_name, q6_config, q6_scheme = Q6_NATIVE_HELD_RUN
+    with_q6 = (config == "default" and contact == "paper"
                   and any(r[0] == "coupled_located" for r in schemes_run))
-    if whole_prev:
-        schemes_run.append((prev_name, prev_scheme, "rk4", prev_config))
+    if with_q6:
+        schemes_run.append((q6_name, q6_scheme, "rk4", q6_config))
     if measure_compile and contact == "paper":
         say("compiling every kernel in a fresh process with an empty cache ...")
         cold = compile_seconds(config, cached=False)
@@ -298,7 +298,7 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     t_bare: dict[str, list[float]] = {k: [] for k in bares}
     t_bare_other: list[float] = []        # bare RK4 with the timers the other way
     t_loop: dict[str, list[float]] = {k: [] for k in loops}
-    over_prev: dict[str, list[float]] = {k: [] for k in loops}
+    over_native: dict[str, list[float]] = {k: [] for k in loops}
     status: dict[str, str] = {}
     # each loop over each bare integrator, within each repeat (its own integrator's: the
     # ratio the row is compared by)
@@ -314,9 +314,9 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
             t_loop[name].append(us)
             for i in bares:
                 ratio[name][i].append(us / t_bare[i][-1])
-        if PREVIOUS_DEFAULT in t_loop:
+        if NATIVE_HELD in t_loop:
             for name in loops:
-                over_prev[name].append(t_loop[name][-1] / t_loop[PREVIOUS_DEFAULT][-1])
+                over_native[name].append(t_loop[name][-1] / t_loop[NATIVE_HELD][-1])
         say(f"repeat {rep + 1}/{repeats}: " + ", ".join(
             f"{k} {ratio[k][integ][-1]:.2f}x" for k, _, integ, _ in schemes_run))
     bare = {k: statistics.median(v) for k, v in t_bare.items()}
@@ -344,11 +344,11 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
             key = _compile_key(scheme)
             r["compile_s"] = out["compile_s_by_scheme"].get(key)
             r["compile_peak_rss_mb"] = out["compile_peak_rss_mb"].get(key)
-        if over_prev[name]:
-            r["over_previous_default"] = statistics.median(over_prev[name])
+        if over_native[name]:
+            r["over_native_held"] = statistics.median(over_native[name])
         schemes[name] = r
-    if whole_prev:                 # the default before: beside the schemes, not one of them
-        out["previous_default"] = schemes.pop(prev_name)
+    if with_q6:                 # beside the schemes, not one of them
+        out["q6_native_held"] = schemes.pop(q6_name)
     out["schemes"] = schemes
     for line in table(schemes):
         say(line)
@@ -370,16 +370,16 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         native_realtime_factor=s["native_implicitfast"]["realtime_factor"],
         native_over_bare_ratio=s["native_implicitfast"]["over_bare"],
         native_rk4_over_bare_ratio=s["native_rk4"]["over_bare"])
-    if whole_prev:
-        per_rep = [a / b for a, b in zip(t_loop["coupled_located"], t_loop[prev_name])]
-        out["default_over_previous_default"] = statistics.median(per_rep)
-        out["default_over_previous_default_repeats"] = per_rep
-        say(f"the default before issue 17 ({prev_config}, native RK4, held) "
-            f"{out['previous_default']['us_per_step']:7.2f} us/step; today's default "
-            f"(coupled, located) {out['default_over_previous_default']:.2f}x it")
+    if with_q6:
+        per_rep = [a / b for a, b in zip(t_loop["coupled_located"], t_loop[q6_name])]
+        out["default_over_q6_native_held"] = statistics.median(per_rep)
+        out["default_over_q6_native_held_repeats"] = per_rep
+        say(f"{q6_config} on native RK4, held: "
+            f"{out['q6_native_held']['us_per_step']:7.2f} us/step; the default "
+            f"(coupled, located) {out['default_over_q6_native_held']:.2f}x it")
     elif "coupled_located" in s:
-        out.update(default_over_previous_default=s["coupled_located"].get(
-            "over_previous_default"))
+        out.update(default_over_native_held=s["coupled_located"].get(
+            "over_native_held"))
     if "coupled" in s:
         out.update(
             coupled_realtime_factor=s["coupled"]["realtime_factor"],

@@ -30,7 +30,7 @@ def default_cfg() -> Config:
 @pytest.fixture(scope="session")
 def held_cfg(cfg) -> Config:
     """The paper configuration with the switches held (``sim.switching = "held"``): the
-    loop of before issue 17, which MuJoCo's own contact needs."""
+    first-order loop that MuJoCo's own contact needs."""
     return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, switching="held"))
 
 

@@ -14,43 +14,43 @@ def tiny():
     mp.setattr(Bn, "pin_to_one_core", lambda: None)      # leave the test process alone
     try:
         yield Bn.run("default", duration=0.05, repeats=2, uncompiled_s=0.0,
-                     measure_compile=False, say=lambda s: None, parts_calls=50)
+                     measure_compile=False, say=lambda s: None, parts_calls=0)
     finally:
         mp.undo()
 
 
-def test_every_loop_and_the_default_before_issue_17_are_timed(tiny):
+def test_every_loop_and_q6_tuned_native_held_are_timed(tiny):
     s = tiny["schemes"]
     for name in ("native_rk4", "native_rk4_located", "coupled", "coupled_located",
                  "native_implicitfast", "reference_located", "coupled_gill_located",
                  "coupled_adaptive", "reference_adaptive"):
         assert s[name]["status"] == "walked" and len(s[name]["repeats_us_per_step"]) == 2
-    prev = tiny["previous_default"]
+    prev = tiny["q6_native_held"]
     assert (prev["config"], prev["mode"], prev["sets"]) == ("q6-tuned", "native",
                                                             ["sim.switching=held"])
     assert prev["status"] == "walked" and len(prev["repeats_us_per_step"]) == 2
 
 
 def test_the_ratios_are_taken_within_each_repeat(tiny):
-    s, prev = tiny["schemes"], tiny["previous_default"]
+    s, prev = tiny["schemes"], tiny["q6_native_held"]
     per_rep = [a / b for a, b in zip(s["coupled_located"]["repeats_us_per_step"],
                                      prev["repeats_us_per_step"])]
-    assert tiny["default_over_previous_default_repeats"] == per_rep
-    assert tiny["default_over_previous_default"] == pytest.approx(sum(per_rep) / 2)
+    assert tiny["default_over_q6_native_held_repeats"] == per_rep
+    assert tiny["default_over_q6_native_held"] == pytest.approx(sum(per_rep) / 2)
     r, nat = s["coupled"], s["native_rk4"]
     assert r["over_bare"] == pytest.approx(sum(r["repeats_over_bare"]) / 2)
     # over native RK4 held of the same configuration, within each repeat
-    assert r["over_previous_default"] == pytest.approx(sum(
+    assert r["over_native_held"] == pytest.approx(sum(
         a / b for a, b in zip(r["repeats_us_per_step"], nat["repeats_us_per_step"])) / 2)
-    assert nat["over_previous_default"] == 1.0
-    assert "previous_default" not in s        # beside the schemes, not one of them
+    assert nat["over_native_held"] == 1.0
+    assert "q6_native_held" not in s        # beside the schemes, not one of them
 
 
-def test_another_configuration_has_no_whole_previous_default(monkeypatch):
+def test_another_configuration_has_no_q6_native_held_row(monkeypatch):
     monkeypatch.setattr(Bn, "pin_to_one_core", lambda: None)
     out = Bn.run("q6-tuned", duration=0.02, repeats=1, uncompiled_s=0.0,
                  measure_compile=False, say=lambda s: None, variants=False)
-    assert "previous_default" not in out and set(out["schemes"]) == {
+    assert "q6_native_held" not in out and set(out["schemes"]) == {
         "native_implicitfast", "native_rk4", "coupled", "reference"}
 
 
@@ -118,11 +118,14 @@ def test_every_row_has_both_ratios_and_the_table_prints_each(tiny):
             for _, sc, _ in Bn.SCHEMES[2:]] == ["coupled_adaptive", "reference_adaptive"]
 
 
-def test_the_parts_are_timed_and_the_located_step_is_accounted_for(tiny):
+@pytest.mark.slow
+def test_the_parts_are_timed_and_the_located_step_is_accounted_for(monkeypatch):
     """Each part of the default's loop, timed alone in the same repeats as bare RK4; the
-    accounting splits the loop's own step into its parts (by subtraction)."""
+    accounting splits the loop's own step into its parts (by subtraction). Slow: the
+    parts' kernels compile the loop's step again (about a minute)."""
     from taga_mj import bench_parts as BP
-    p = tiny["parts"]
+    monkeypatch.setattr(Bn, "pin_to_one_core", lambda: None)
+    p = Bn.run_parts("default", repeats=2, calls=50, say=lambda s: None)["parts"]
     assert set(p["us_per_call"]) == {k for k, _ in BP.PARTS}
     for name, runs in p["us_per_call_repeats"].items():
         assert len(runs) == 2 and all(u > 0 for u in runs), name

@@ -214,7 +214,7 @@ def test_unwritable_output_folder(tmp_path, monkeypatch, capsys):
 def test_a_bad_mujoco_gl_is_one_line_and_exit_2(tmp_path):
     """taga_mj.entry (the console script): mujoco's import raises on a MUJOCO_GL it does
     not know; the command says so in one line, names the allowed values, exits 2 and
-    writes nothing (issue 20)."""
+    writes nothing."""
     import os
     import subprocess
     import sys

@@ -1,5 +1,6 @@
-"""The extensions (config group 'extensions', issue 21), **not in Taga 1995**: off in every
-shipped configuration but human-extended (issue 21's fit) and then the default's run bit for bit as before they existed; each
+"""The extensions (config group 'extensions'), **not in Taga 1995**: off in every
+shipped configuration but human-extended (the fit to human gait), so that the default's
+run is bit for bit what it is without them; each
 term, when on, what its equation says (ext. 1-3: taga_mj.model.neural.motor.
 extension_torques; ext. 4, the heel pad: taga_mj.model.body.ground.heel_pad).
 

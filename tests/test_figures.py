@@ -71,7 +71,7 @@ def test_stick_figure_segments_meet_at_the_joints(cfg, geom):
 
 def test_a_run_with_cycles_but_none_steady_gets_fig17_only(shared_short_run_dir, tmp_path,
                                                             monkeypatch, capsys):
-    """A start or a stop (issue 19): gait cycles, none after the transient; the cycle
+    """A start or a stop: gait cycles, none after the transient; the cycle
     figures need a steady cycle, so only Fig. 17 is written, and stderr says why. A run
     without any cycle is still refused (tests/test_run_files.py)."""
     from types import SimpleNamespace

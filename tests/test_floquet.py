@@ -26,7 +26,7 @@ from taga_mj.model.neural.sensory import CONTACT_SIGNALS
 #: stride, so ~4e-3 (scaled) shrinks below 1e-9.
 REFINE_STRIDES = 40
 #: The orbit's period (`taga-mj experiment floquet`, MuJoCo native RK4, dt 0.25 ms; the
-#: default configuration since issue 17) [s].
+#: default configuration) [s].
 PERIOD_S = 1.0839469863541689
 
 
@@ -235,8 +235,8 @@ def test_whole_analysis_is_stable_and_the_simulated_decay_agrees(tmp_path):
     assert np.all(np.diff(mags) <= 1e-12) and r["max_abs"] == pytest.approx(mags[0])
     assert r["max_abs"] < 1.0
     assert r["half_decay_strides"] == pytest.approx(math.log(0.5) / math.log(r["max_abs"]))
-    # the published numbers (README, "Stability of the limit cycle"; the default
-    # configuration since issue 17 moved it: p_i3 = 8000, p_12 = 0.30)
+    # the published numbers (docs, "Stability of the limit cycle"; the default
+    # configuration: p_i3 = 8000, p_12 = 0.30)
     np.testing.assert_allclose(lam[:6], [[0.1561, 0.2585], [0.1561, -0.2585],
                                          [0.1226, 0.1369], [0.1226, -0.1369],
                                          [-0.1732, 0.0366], [-0.1732, -0.0366]], atol=1e-4)

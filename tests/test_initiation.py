@@ -1,4 +1,4 @@
-"""The initiation measures (taga_mj/studies/initiation.py, issue 19 item 2) and the
+"""The initiation measures (taga_mj/studies/initiation.py) and the
 experiment file's ``measure`` key. The shipped protocol's golden run is a slow test in
 tests/test_standing.py."""
 

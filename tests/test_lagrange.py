@@ -1,4 +1,4 @@
-"""Issue 2: eq. 18 against an independent Lagrangian formulation, and eq. 10 as printed.
+"""Eq. 18 against an independent Lagrangian formulation, and eq. 10 as printed.
 
 The reference engine (:mod:`taga_mj.sim.engines.reference`) builds eq. 10 generically from the
 joint table of :mod:`taga_mj.model.body.segments` (``Omega = M^-1 Phi^T``, ``JOINT_TORQUE_MAP``,

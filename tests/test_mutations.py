@@ -1,4 +1,4 @@
-"""No input reaches a traceback (issue 20, item 2): seeded random mutations of the shipped
+"""No input reaches a traceback: seeded random mutations of the shipped
 configuration, experiment and sweep files (keys removed, renamed, retyped, values out of
 range, NaN, huge, negative, wrong nesting) go through the real command line
 (``taga_mj.entry.main``: ``config --config FILE``, ``experiment FILE --check``,

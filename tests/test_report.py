@@ -158,7 +158,7 @@ def test_gait_events_csv_lists_every_strike_and_toe_off(written, run_dir):
 
 
 def test_a_configuration_with_terms_not_in_taga_says_so():
-    """human-extended's report opens with the terms the paper does not have (issue 21);
+    """human-extended's report opens with the terms the paper does not have;
     the paper's model (every shipped configuration but human-extended) names none."""
     from taga_mj.config.load import load_config
     from taga_mj.media.report import added_terms

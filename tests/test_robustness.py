@@ -45,10 +45,10 @@ def test_bisection_brackets_a_threshold(monkeypatch, side, threshold):
 @pytest.mark.slow
 def test_robustness_from_the_limit_cycle_as_in_the_readme():
     """`taga-mj experiment robustness` on the default scheme and configuration (coupled,
-    located; the default configuration since issue 17, p_i3 = 8000, p_12 = 0.30;
-    2026-12-20, mujoco 4.2.0): from the limit cycle the sensory inputs walk from x0.226
-    to x1.703; the rhythmic force coefficients from x0.837 to x1.160 (to the bisection's
-    1 %; q6-tuned, the default before, located: x0.558 .. x1.328 and x0.84 .. x1.10)."""
+    located; the default configuration, p_i3 = 8000, p_12 = 0.30; mujoco 4.2.0): from the
+    limit cycle the sensory inputs walk from x0.226 to x1.703; the rhythmic force
+    coefficients from x0.837 to x1.160 (to the bisection's 1 %; q6-tuned, located:
+    x0.558 .. x1.328 and x0.84 .. x1.10)."""
     res = R.run(R.Setup(), progress=False, ic_sigmas=(), ic_seeds=0,
                 groups=("sensory inputs (e)", "rhythmic force (d)"))
     rows = {(r["group"], r["start"]): r for r in res["groups"]}

@@ -247,7 +247,7 @@ def test_the_scorecards_settings_are_schemes_handed_to_the_setup():
 def test_every_study_declares_its_scheme_as_a_scheme():
     assert all(isinstance(s, Scheme) for _, s in convergence.SCHEMES)
     assert all(isinstance(s, Scheme) for _, s, _ in bench.SCHEMES)
-    assert isinstance(bench.PREVIOUS_DEFAULT_RUN[2], Scheme)
+    assert isinstance(bench.Q6_NATIVE_HELD_RUN[2], Scheme)
     assert all(isinstance(s, Scheme) for _, s in floquet.LOOP_MAPS)
     assert floquet.SCHEME == Scheme(mode="native")
     assert not hasattr(floquet, "engine_options")

@@ -1,9 +1,9 @@
-"""Quiet standing (taga_mj.studies.standing, issue 19 item 1): the standing start is at
+"""Quiet standing (taga_mj.studies.standing): the standing start is at
 rest, the paper's equations fall from it, the posture term (config group 'posture', not
 in Taga 1995) holds it.
 
-Golden values from `taga-mj experiment standing --out DIR` (DIR/standing.json,
-2026-12-21): the paper falls at t = 1.21175 s on both engines, at 0.25, 0.125 and
+Golden values from `taga-mj experiment standing --out DIR` (DIR/standing.json):
+the paper falls at t = 1.21175 s on both engines, at 0.25, 0.125 and
 0.0625 ms alike. The ankles' term stands 15 s; its sway is measured at dt 0.125 ms,
 where it has converged: COG SD 7.5858 mm, COP range 58.308 mm over 5-15 s on the
 reference engine, held and located switching alike to 1e-8 mm, and the same at
@@ -83,8 +83,8 @@ def test_the_shipped_initiation_reaches_the_default_cycle_from_rest():
     protocol of docs/initiation-rest/protocol.json, found by `taga-mj tune initiation ...
     --rest`, its header; from the rest over the feet, standing.rest_offset): from quiet
     standing to the default's cycle 4 strides after the first toe-off on MuJoCo coupled.
-    Golden values of `taga-mj experiment initiation --out renders/experiments/initiation`
-    (2026-12-21): first toe-off 1.0455 s, the cycle 4.787 s after it, step speeds 0.281,
+    Golden values of `taga-mj experiment initiation --out renders/experiments/initiation`:
+    first toe-off 1.0455 s, the cycle 4.787 s after it, step speeds 0.281,
     0.694, 0.718, 0.768, 0.724 m/s, the COP 93.8 mm back before the toe-off. 19 of 20
     spread starts reach the cycle (17 of 20 with the absolute timing spread), so a change
     of the loop's bits may move this run: then rerun the check."""
@@ -107,7 +107,7 @@ def test_the_initiation_on_mujoco_s_own_contact_reaches_its_cycle():
     """`taga-mj experiment initiation-mujoco` (found by scripts/initiation_robust.py
     --setting mujoco-contact ..., its header; 16 of 20 spreads reach the cycle,
     docs/initiation-mujoco-check.json): golden values of `taga-mj experiment
-    initiation-mujoco` (2026-12-21): first toe-off 1.134 s, the mujoco configuration's
+    initiation-mujoco`: first toe-off 1.134 s, the mujoco configuration's
     cycle (1.1183 s) 5 strides after it, the COP 91.8 mm back before the toe-off. At
     0.25 ms only: at 0.125 ms the same file falls at 5.30 s (its header), so this golden
     holds the step's result, not the model's."""

@@ -1,4 +1,4 @@
-"""taga_mj.studies.stopping: the measures of a stop run (issue 19, item 3), on synthetic
+"""taga_mj.studies.stopping: the measures of a stop run, on synthetic
 records (fast), and the shipped stop experiment's golden measures (slow)."""
 
 from __future__ import annotations
@@ -151,7 +151,7 @@ def test_the_stop_protocol_stands_after_one_stride():
     standing in 2 steps, the pelvis at rest from 4.26 s, 15.3 s standing. Golden values
     of `python -c "from taga_mj.studies import experiment as E, stopping; exp =
     E.load('stop'); r = E.run(exp); print(stopping.measure(r.perturbed,
-    exp.first_perturbation([], r.baseline)))"` (2026-12-21, MuJoCo coupled)."""
+    exp.first_perturbation([], r.baseline)))"` (MuJoCo coupled)."""
     from taga_mj.studies import experiment as E
 
     exp = E.load("stop")
@@ -188,7 +188,7 @@ def test_start_walk_stop_starts_walks_stops_and_stands():
     """`taga-mj experiment start-walk-stop` (taga_mj/config/experiments/start-walk-stop.toml,
     made by `python scripts/start_walk_stop.py --walk 10 --stand 12`): the shipped initiation
     (from the rest) and stop protocols in one run. Golden values of `taga-mj experiment
-    start-walk-stop` (2026-12-21, MuJoCo coupled): the steady cycle 4 strides after the first
+    start-walk-stop` (MuJoCo coupled): the steady cycle 4 strides after the first
     toe-off at 1.0455 s; the stop from 10.368 s in 2 steps, the last at 11.158 s; 11.2 s
     standing."""
     from taga_mj.studies import experiment as E
@@ -206,7 +206,7 @@ def test_start_walk_stop_starts_walks_stops_and_stands():
 def test_the_stop_on_mujoco_s_own_contact_stands():
     """`taga-mj experiment stop-mujoco` (found by `python scripts/stop_search.py --setting
     mujoco-contact ...`, its header; 20 of 20 spreads stand, docs/stop-mujoco-check.json).
-    Golden values of `taga-mj experiment stop-mujoco` (2026-12-21): 2 steps from the onset
+    Golden values of `taga-mj experiment stop-mujoco`: 2 steps from the onset
     at 1.642 s, the last at 2.576 s; 15.4 s standing, in a 0.87 m split stance."""
     from taga_mj.studies import experiment as E
 

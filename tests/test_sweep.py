@@ -308,7 +308,7 @@ def _start(tmp_path, n, sleep):
             f"sys.exit(main([{str(f)!r}, '--out', {str(out)!r}, '--jobs', '2', '--quiet'], "
             f"task=SleepTask({sleep}, {str(markers)!r})))\n")
     with open(tmp_path / "stderr", "w") as err:       # a file, not a pipe a worker could hold
-        # SIGINT back to its default before the exec: a shell's background job (make test
+        # SIGINT back to its default ahead of the exec: a shell's background job (make test
         # run with &) starts with SIGINT ignored, and Python then installs no Ctrl-C
         # handler, so the sweep would never see the terminal's Ctrl-C this test sends
         proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL,

@@ -53,7 +53,7 @@ def test_search_space_maps_factors_to_values_and_back(groups, n):
 
 
 def test_the_extensions_are_searched_linearly_over_their_stated_ranges():
-    """Issue 21: a published 0 (an extension off) is searched by linear steps over the
+    """A published 0 (an extension off) is searched by linear steps over the
     range of space.RANGES, x = 0 at the published value, the range spanning 2 BOUND."""
     from taga_mj.studies.tune.space import RANGES
     space = T.SearchSpace.parse("extensions,impedance.pi1")
@@ -366,7 +366,7 @@ def test_tuned_paper_is_nearer_the_published_values_than_the_default():
 
 
 def test_human_extended_searched_d_e_f_and_every_extension():
-    """human-extended (issue 21): the values of its search, d, e, f and the extensions
+    """human-extended: the values of its search, d, e, f and the extensions
     (not in Taga 1995), changed and nothing else; each extension on."""
     cfg = load_config("human-extended")
     assert set(T.changed_values(cfg)) == set(T.SearchSpace.parse("d,e,f,extensions").keys)

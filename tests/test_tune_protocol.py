@@ -1,5 +1,5 @@
 """``taga-mj tune initiation``: the tuning machinery searching a protocol of descending
-commands (taga_mj/studies/tune/protocol.py, issue 19 item 2): its space, its task's
+commands (taga_mj/studies/tune/protocol.py): its space, its task's
 score against the protocol module's, the files it writes (best.toml an experiment
 file), reproducibility, resume, and bad options refused naming them."""
 

@@ -63,8 +63,8 @@ def test_default_configuration_walks_like_the_golden_run(default_cfg, engine):
     m = run_metrics(res)
     assert m["status"] == "walking"
     assert m["heel_first"] and m["state_sequence_ok"]
-    # issue 17: on the default's limit cycle the stride-period CV is below 0.01 %
-    # (measured 2.4e-6 % and 2.9e-6 %; held native, the default before, 0.053 %)
+    # on the default's limit cycle the stride-period CV is below 0.01 % (measured
+    # 2.4e-6 % and 2.9e-6 %; the held native scheme's grid jitter gives 0.053 %)
     assert m["cycle_period_cv"] < 1e-4
     for key, tol in g["tolerances"].items():
         assert m[key] == pytest.approx(ref[key], rel=tol), key
@@ -73,8 +73,8 @@ def test_default_configuration_walks_like_the_golden_run(default_cfg, engine):
 def test_mujoco_config_on_the_paper_contact_is_the_q6_tuned_walk():
     """The 'mujoco' configuration changes MuJoCo's contact and limit parameters only (and
     holds the switches, which MuJoCo's own contact needs): on the paper's contact (eq. 11,
-    eq. 12 as forces) it runs the walk of its base, q6-tuned (the default before issue
-    17), with held switches bit for bit."""
+    eq. 12 as forces) it runs the walk of its base, q6-tuned, with held switches bit
+    for bit."""
     from taga_mj.sim.engines.factory import make_engine
     held = load_config("q6-tuned", ["sim.switching=held"])
     mj_cfg = load_config("mujoco")

@@ -3,7 +3,7 @@
 Every later analysis (figures, human comparison, perturbations, stability)
 uses these functions, so that a "stride" or a "heel strike" means one thing.
 
-Definitions (issue 4):
+Definitions:
 
 * A foot is **in contact** while its heel or its toe carries vertical load
   (F_gy > 0, eq. 11), **fully airborne** while neither does.

@@ -330,7 +330,7 @@ class ImpedanceParams:
 
 @dataclass(frozen=True)
 class PostureParams:
-    """A posture term for quiet standing, **not in Taga (1995)** (issue 19): stiffness and
+    """A posture term for quiet standing, **not in Taga (1995)**: stiffness and
     viscosity of the knees and ankles of each limb while its foot is on the ground. The
     paper (section 3.2.3): "In case there is no output from the neural rhythm generator
     and both limbs touch the ground, the model could maintain a standing posture by
@@ -356,7 +356,7 @@ class PostureParams:
 
 @dataclass(frozen=True)
 class ExtensionParams:
-    """Extensions of the model, **not in Taga (1995)** (issue 21): the smallest terms that
+    """Extensions of the model, **not in Taga (1995)**: the smallest terms that
     eq. 30 and eq. 11 lack for a human gait, each written once in the module of the block
     it extends, with its own equation (ext. 1-4):
 
@@ -611,11 +611,11 @@ def paper_config() -> Config:
         impedance=ImpedanceParams(
             pi1=500.0, pi2=10.0, pi3=800.0, pi4=20.0, pi5=150.0, pi6=10.0, pi7=10.0,
         ),
-        # not in the paper (issue 19): off; the ankle's set angle is the shank vertical
+        # not in the paper: off; the ankle's set angle is the shank vertical
         # over a flat foot (pi/2 - 0.9849, reading foot_neutral)
         posture=PostureParams(k_knee=0.0, b_knee=0.0, knee_angle=0.0, k_ankle=0.0,
                               b_ankle=0.0, ankle_angle=0.5859),
-        # not in the paper (issue 21): every term off; the set angles act through their
+        # not in the paper: every term off; the set angles act through their
         # gains only: the ankle at 0 deg dorsiflexion (eq. 12's 0.5760), the hip at 0,
         # the knee straight
         extensions=ExtensionParams(k_swing_ankle=0.0, b_swing_ankle=0.0,
@@ -632,8 +632,9 @@ def paper_config() -> Config:
             u9=-1.0, u10=1.0, u11=1.0, u12=-1.0, u13=1.0, u14=-1.0,
             v=1.0,
         ),
-        # located switching: the default since issue 17 (README, "Does the outcome
-        # converge?"); "held" is the loop as it was, bit for bit
+        # located switching: every switch of sim/switching found inside its step, so that
+        # outcomes converge with the step (docs, "numerics"); "held" holds each switch
+        # over the step (first order in the step at a switch)
         sim=SimParams(dt=0.00025, record_dt=0.005, switching="located", rk="classic",
                       step="fixed", rtol=1e-5, atol=1e-7, h_max=0.002),
         # The MJCF's own contact as derived from eq. 11 and eq. 12 (no departure); the

@@ -529,7 +529,7 @@ START_WINDOW_S = 6.0
 
 
 def fig_start(run, out_dir: Path, window: float = START_WINDOW_S) -> list[Path]:
-    """Fig. 17, how walking starts (issue 19): every step's speed and length (a step ends
+    """Fig. 17, how walking starts: every step's speed and length (a step ends
     at a heel strike, :func:`taga_mj.studies.initiation.steps`), and from 1 s before the
     first toe-off for ``window`` s the COP (eq. 22) and COG (eq. 20) in x with both
     feet, and the neurons' outputs max(0, u) (eq. 8)."""
@@ -589,7 +589,7 @@ def main(run_dir: Path, out_dir: Path, *, fine: bool = True) -> list[Path]:
     run = load_run(run_dir)
     ev = run_events(run)
     if len(ev.cycles) and not len(ev.steady_cycles):
-        # cycles, none of them steady: a start or a stop (issue 19), where the cycle
+        # cycles, none of them steady: a start or a stop, where the cycle
         # figures mean nothing and Fig. 17 is the figure
         print(f"figures: {run_dir}: no steady gait cycle (none starts after "
               f"{TRANSIENT_S:g} s); Fig. 17 only", file=sys.stderr)

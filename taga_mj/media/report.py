@@ -203,7 +203,7 @@ def _figure_key(p: Path) -> str:
     return p.name.split("_")[0]
 
 
-#: The terms of groups that are not in Taga (1995) (issues 19 and 21), named for the report.
+#: The terms of groups that are not in Taga (1995) (the posture term, the extensions), named for the report.
 NOT_IN_TAGA = {
     "extensions": ("k_swing_ankle", "b_swing_ankle", "k_swing_hip", "b_swing_hip",
                    "k_stance_knee", "b_stance_knee", "heel_pad_depth"),

@@ -1,4 +1,4 @@
-"""Gait initiation from quiet standing (issue 19, item 2): what a start is measured by.
+"""Gait initiation from quiet standing: what a start is measured by.
 
 An initiation experiment (``taga-mj experiment initiation``: the shipped
 ``taga_mj/config/experiments/initiation.toml``, found by ``scripts/initiation_robust.py``)
@@ -177,7 +177,7 @@ def measure(r, ref: float, until: float = math.inf) -> dict[str, Any]:
     return out
 
 
-# -- the protocol (issue 19, item 2) ----------------------------------------------------
+# -- the protocol ----------------------------------------------------
 #
 # Only descending commands: no push. A protocol, from t = 0 (after the standing start of
 # :func:`standing_start`, with the posture term of standing.POSTURE):

@@ -1,4 +1,4 @@
-"""A spread-scored search of a protocol (issue 19: a start from standing, a stop), the
+"""A spread-scored search of a protocol (a start from standing, a stop), the
 machinery of ``scripts/initiation_robust.py`` and ``scripts/stop_search.py``.
 
 A protocol is a few numbers in a box (:class:`Box`: each named number between its low and

@@ -1,15 +1,16 @@
-"""The paper's claims, scored and ranked: ``taga-mj experiment scorecard`` (issue 17, item 5).
+"""The paper's claims, scored and ranked: ``taga-mj experiment scorecard``.
 
-Every candidate configuration is run in each of :data:`SETTINGS` (the default scheme
-before issue 17, MuJoCo native RK4 with the switches held, and the converged one, MuJoCo
-coupled RK4 with the switches located, the default since) and scored on the claims of Taga (1995)
+Every candidate configuration is run in each of :data:`SETTINGS` (MuJoCo native RK4 with
+the switches held, first order at a switch, and the converged scheme, MuJoCo coupled RK4
+with the switches located, the default) and scored on the claims of Taga (1995)
 section 5 that a run can test, each fixed here before any run:
 
 1. it walks :data:`WALK_S` s from list K (no fall; ``gait.run_metrics`` status walking);
 2. every strike heel first (section 4.3: "heel strike", Fig. 3);
 3. the global states in the order of Fig. 3;
 4. it converges to a limit cycle: the stride-period CV of the steady strides below
-   :data:`CV_MAX` (issue 17's bound; the held loop's grid jitter is about 0.05 %);
+   :data:`CV_MAX` (a limit cycle's strides repeat to 1e-4 on the located scheme; the held
+   loop's grid jitter is about 0.05 %);
 5. "robust against a small change in the initial conditions": at least
    :data:`PERTURBED_MIN` of :data:`IC_SEEDS` seeded perturbations of list K (sigma
    :data:`IC_SIGMA` rad on the angles, 10 sigma rad/s on the rates; the draws of
@@ -66,7 +67,7 @@ from .sweep import EXIT_INTERRUPTED
 #: (robustness.Setup's).
 SETTINGS: tuple[tuple[str, str, Scheme], ...] = tuple(
     (name, scheme.words() + note, scheme) for name, note, scheme in (
-        ("held", " (the default before issue 17)", Scheme(mode="native", switching="held")),
+        ("held", "", Scheme(mode="native", switching="held")),
         ("located", "", Scheme(mode="coupled", switching="located"))))
 WALK_S = 60.0
 CV_MAX = 1e-4
@@ -95,7 +96,7 @@ WALKERS = Path(__file__).parent.parent / "data" / "scorecard_walkers.json"
 @dataclasses.dataclass(frozen=True)
 class Candidate:
     """A configuration to score: ``config`` with ``sets``; ``origin`` says where it
-    comes from (``q6-tuned``: the default before issue 17, ``printed``, ``transcription``, ``transcription pair``,
+    comes from (``q6-tuned``: the single change of q6 that walks, ``printed``, ``transcription``, ``transcription pair``,
     ``reading``) and ``found_by`` the settings whose campaign found it."""
 
     label: str
@@ -106,7 +107,7 @@ class Candidate:
 
 
 NAMED: tuple[Candidate, ...] = (
-    Candidate("q6-tuned (q6 = 2.7, -10 %; the default before)", "q6-tuned", (), "q6-tuned"),
+    Candidate("q6-tuned (q6 = 2.7, -10 %)", "q6-tuned", (), "q6-tuned"),
     Candidate("printed values, list K", "paper", (), "printed"),
     Candidate("printed values, list K with u7 = -1.0", "paper", ("initial.u7=-1.0",),
               "printed"),

@@ -1,4 +1,4 @@
-"""Quiet standing (issue 19, item 1): where the paper's "future study" starts.
+"""Quiet standing: where the paper's "future study" starts.
 
 "How a steady gait is generated starting from a quiet-standing posture should be the
 subject of a future study" (section 5). Before a gait can start from standing, the

@@ -1,4 +1,4 @@
-"""Stopping (issue 19, item 3): from the limit cycle back to quiet standing.
+"""Stopping: from the limit cycle back to quiet standing.
 
 :func:`measure` reads a stop run (a :class:`taga_mj.sim.simulate.SimResult`, e.g. the
 perturbed run of :func:`taga_mj.studies.experiment.run`) from the protocol's start
@@ -40,7 +40,7 @@ STEP_MIN = 0.03
 GAP = 0.2
 #: The pelvis counts as at rest below this speed [m/s].
 REST_SPEED = 0.02
-#: Standing after the last step [s] that counts as standing (issue 19: 10 s).
+#: Standing after the last step [s] that counts as standing.
 STAND_S = 10.0
 
 _FOOT = {"r": B.FOOT_R, "l": B.FOOT_L}

@@ -1,7 +1,6 @@
 """Every transcription doubt of lists J and K: ``taga-mj experiment transcriptions``.
 
-The appendix of Taga (1995) that taga-mj reads is a text transcription (issue 17,
-item 4). For every printed number of lists J(a)-(f) and K(a)-(b) this runs the
+The appendix of Taga (1995) that taga-mj reads is a text transcription. For every printed number of lists J(a)-(f) and K(a)-(b) this runs the
 published values (configuration ``paper``) with that one number misread in each way
 a transcription misreads a number, and reports which misreadings make the published
 values walk 60 s from list K, then which pairs of the leading candidates do.

@@ -22,9 +22,10 @@ joint torques, positive extensor (the convention of :mod:`taga_mj.model.body.seg
 Every function is a kernel (:mod:`taga_mj.jit`) on the packed parameter spans
 ``rhythmic`` (p1..p18), ``impedance`` (pi1..pi7) and ``muscle`` (eps1..eps3) of
 :func:`taga_mj.config.packing.pack`. Two terms here are **not in Taga (1995)**, each 0
-(off) in every shipped configuration: the ``posture`` term (:func:`posture_torques`,
-issue 19) and the impedance extensions ext. 1-3 (:func:`extension_torques`, group
-``extensions``, issue 21), both added to eq. 30's T_mi.
+(off) in every shipped configuration but those that name them: the ``posture`` term
+(:func:`posture_torques`, for quiet standing) and the impedance extensions ext. 1-3
+(:func:`extension_torques`, group ``extensions``, for a human gait), both added to eq.
+30's T_mi.
 
 Readings applied (docs/readings.md): right_contact (eq. 29's right-limb terms T_mr3,
 T_mr4, T_mr7, T_mr8, T_mr12, T_mr15, T_mr16 read s_ron where s_lon is printed),

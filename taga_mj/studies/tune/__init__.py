@@ -7,7 +7,7 @@ the gait to the human data shipped in the package, a search.
 
 Search space
     The coordinates x_k of the searched values v_k against the published ones: the
-    log-factors x_k = log(v_k / v_k^paper), or, for the extensions of issue 21 (not in
+    log-factors x_k = log(v_k / v_k^paper), or, for the extensions (ext. 1-4, not in
     Taga 1995; their published value is 0 or a set angle), linear steps x_k = 2 log 3
     (v_k - v_k^paper) / (high - low) over the stated search range [low, high] of
     :data:`~taga_mj.studies.tune.space.RANGES`, bounded to it (the published values:
@@ -62,7 +62,7 @@ Objectives (lower is better; for walking candidates)
 Protocol objectives
     ``initiation``: not the model's parameters but the numbers of a protocol of
     descending commands that takes the default configuration from quiet standing to its
-    cycle (issue 19), scored over seeded spreads of the standing posture and of the
+    cycle, scored over seeded spreads of the standing posture and of the
     protocol's numbers: :mod:`taga_mj.studies.tune.protocol` (its space, task, objective
     and options ``--setting``, ``--spreads``, ``--spread-seed``, ``--cog-spread``,
     ``--time-spread``, ``--lean-from``, ``--rest``, ``--resample``, ``--wide``). The search,

@@ -1,5 +1,5 @@
-"""Protocol objectives of the search (:mod:`taga_mj.studies.tune`, "Protocol objectives";
-issue 19): ``taga-mj tune initiation`` searches the numbers of a protocol of descending
+"""Protocol objectives of the search (:mod:`taga_mj.studies.tune`, "Protocol objectives"):
+``taga-mj tune initiation`` searches the numbers of a protocol of descending
 commands, not the model's parameters. The model is the configuration's (default:
 ``default``), unchanged; what is searched is how it is commanded.
 

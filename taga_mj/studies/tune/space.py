@@ -24,8 +24,8 @@ DEFAULT_GROUPS = "d,e"
 #: Bound on every log-factor: factors from 1/3 to 3 of the published value.
 BOUND = math.log(3.0)
 
-#: The values searched linearly, with the range [low, high] searched: the extensions of
-#: issue 21 (:class:`taga_mj.config.params.ExtensionParams`, not in Taga 1995), whose
+#: The values searched linearly, with the range [low, high] searched: the extensions
+#: (:class:`taga_mj.config.params.ExtensionParams`, not in Taga 1995), whose
 #: published value is 0 (off) or a set angle. A coordinate x moves such a value by
 #: x (high - low) / (2 BOUND) from the published one (:meth:`SearchSpace.values`), so
 #: that the whole range spans 2 BOUND, as factors 1/3 .. 3 do for a log-factor; x is
