@@ -20,7 +20,7 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
         frame.py                         what the neural system sees of the body
         torques.py                       prescribed joint torques (no neural system)
       sim/                             3 the interaction, simulated: the one closed loop
-        state.py  switching.py  loop.py  adaptive.py  schedule.py  simulate.py
+        state.py  layout.py  switching.py  loop.py  adaptive.py  schedule.py  simulate.py
         engines/                         common.py  reference.py  mujoco.py  factory.py
       analysis/                        4 one run read: gait, clinical curves, people, claims
         gait.py  run.py  clinical.py  cycles.py  resim.py  gait_analysis.py  comparison.py

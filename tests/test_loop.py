@@ -137,3 +137,21 @@ def test_events_are_complete_across_a_full_buffer(default_cfg):
     (ev_a, st_a), (ev_b, st_b) = out
     assert len(ev_a) > 10
     assert np.array_equal(ev_a, ev_b) and np.array_equal(st_a.q, st_b.q)
+
+
+def test_the_record_and_event_layouts_name_every_column_once():
+    """The loop's packed rows: the column constants are the layouts' starts, the fields
+    tile the row without gaps, and a row written by write_record reads back by name."""
+    from taga_mj.sim import loop as L
+    from taga_mj.sim.layout import Layout
+    for lay in (L.RECORD, L.EVENT):
+        stops = [lay.start[n] for n in lay.names[1:]] + [lay.width]
+        assert [lay.stop[n] for n in lay.names] == stops
+    assert (L.R_Q, L.R_QD, L.R_TM, L.N_COLS) == (1, 1 + L.N_Q, L.N_COLS - 20, L.RECORD.width)
+    assert (L.EV_Q, L.EV_C) == (11, 11 + 2 * L.N_Q)
+    rows = np.arange(3 * L.N_COLS, dtype=float).reshape(3, L.N_COLS)
+    F_g = L.RECORD.read(rows, "F_g")
+    assert F_g.shape == (3, 4, 2) and F_g[1, 0, 1] == rows[1, L.R_FG + 1]
+    assert L.RECORD.view(rows, "t").shape == (3,)
+    with pytest.raises(ValueError, match="twice"):
+        Layout((("a", ()), ("a", (2,))))

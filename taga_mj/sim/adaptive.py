@@ -41,7 +41,8 @@ from ..model.neural.controller import Work
 from .loop import (COUPLED, EVENTS_FULL, MAX_LOCATED, NEURAL, RUNNING, DIVERGED, CHANGE_T,
                    LoopState, Model, Schedule, Scratch, apply_changes, copy_into,
                    evaluate, evaluate_once, fall_code, located_start, located_values,
-                   next_time_event, scheme_step, step_error, step_located, append_record)
+                   next_time_event, scheme_step, step_error, step_located, append_record,
+                   C_CHANGES, C_EVENTS, C_RECORDS, C_STEPS, K_OFFSET, K_ORIGIN, K_T)
 from .switching import earliest_change
 
 #: A step this short is accepted whatever its error (the state then diverges, or the
@@ -79,7 +80,7 @@ def scheme_error(h: float, state: LoopState, m: Model, s: Scratch) -> float:
 @inline_kernel
 def next_change(t: float, t_stop: float, count: np.ndarray, sched: Schedule) -> float:
     """The next parameter change's time if it falls inside (t, t_stop), else t_stop."""
-    k = count[3]
+    k = count[C_CHANGES]
     if k < sched.changes.shape[0]:
         tc = sched.changes[k, CHANGE_T]
         if t < tc < t_stop:
@@ -146,29 +147,29 @@ def run_adaptive(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopSt
                  rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray,
                  events: np.ndarray, check_fall: bool, record_fall: bool) -> int:
     """:func:`taga_mj.sim.loop.run_steps` with the error-controlled step: the same
-    arguments, clock and counters (count[0] counts steps of ``m.dt`` on the run's grid,
+    arguments, clock and counters (count[C_STEPS] counts steps of ``m.dt`` on the run's grid,
     reached at each record time and at n_end), the same return codes. Between two record
     times it takes steps of its own length (:func:`take_step`), each stopped at the first
     switch inside it. A return before a record interval's end (a fall, a full event
-    buffer) leaves s.mid set; the next call goes on from clock[0]."""
+    buffer) leaves s.mid set; the next call goes on from clock[K_T]."""
     q, qd, c, engaged, x_rest = state
     neural = m.ctrl_kind == NEURAL
     dc = s.kc[0]
     g0, g1 = s.sw[0], s.sw[1]
-    t = clock[0]
+    t = clock[K_T]
     s.kin_ok[0] = False         # s.k0_ok is the caller's (Runner.advance: kept only when the
     apply_changes(t, count, sched, P, w)     # call goes on from the state last returned)
     evaluate_once(t, state, m, P, sched, s, w, dc)
     located_start(t, state, m, P, sched, s, w, events, count, False)
     while True:
-        i = count[0]
+        i = count[C_STEPS]
         if not s.mid[0]:
             if i >= n_end:
                 return RUNNING
-            if i % every == 0 and count[1] < rec.shape[0]:
+            if i % every == 0 and count[C_RECORDS] < rec.shape[0]:
                 append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
         target = min(n_end, (i // every + 1) * every)
-        t_target = clock[1] + (target + clock[2]) * m.dt
+        t_target = clock[K_ORIGIN] + (target + clock[K_OFFSET]) * m.dt
         s.mid[0] = True
         t_stop = next_change(t, next_time_event(t, t_target, sched), count, sched)
         h = take_step(t, t_stop, state, m, P, sched, s, w)
@@ -194,11 +195,11 @@ def run_adaptive(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopSt
         else:
             copy_into(g1, g0)
         t = t_new
-        clock[0] = t
+        clock[K_T] = t
         if t >= t_target:
             t = t_target
-            clock[0] = t_target
-            count[0] = target
+            clock[K_T] = t_target
+            count[C_STEPS] = target
             s.mid[0] = False
         known = not apply_changes(t, count, sched, P, w)
         if not known:
@@ -208,8 +209,8 @@ def run_adaptive(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopSt
         if check_fall:
             code = fall_code(q, qd, c)
             if code != RUNNING:
-                if record_fall and code != DIVERGED and count[1] < rec.shape[0]:
+                if record_fall and code != DIVERGED and count[C_RECORDS] < rec.shape[0]:
                     append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
                 return code
-        if count[2] + 4 + MAX_LOCATED > events.shape[0]:
+        if count[C_EVENTS] + 4 + MAX_LOCATED > events.shape[0]:
             return EVENTS_FULL

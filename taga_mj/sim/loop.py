@@ -59,6 +59,7 @@ from ..model.body.segments import N_JOINT, N_Q, N_SEG, BodyArrays, contact_point
 from ..model.frame import BodyFrame
 from ..model.neural.controller import U0, Work, derive, neural_controller, neural_rates
 from ..model.torques import hold_torques
+from .layout import Layout
 from .switching import (KINDS, N_SWITCH, TOL_T, crossed_breakpoint, earliest_change,
                         switch_values)
 
@@ -107,35 +108,52 @@ TRUNK_TILT_MAX = math.radians(45.0)
 #: Return codes of :func:`run_steps`.
 RUNNING, FELL_PELVIS, FELL_TRUNK, DIVERGED, EVENTS_FULL = 0, 1, 2, 3, 4
 
-# Columns of the record array (one row per record), after t, q, qd.
-R_T = 0
-R_Q = 1
-R_QD = R_Q + N_Q
-R_FG = R_QD + N_Q              # F_g (4, 2) flattened
-R_TP = R_FG + 8
-R_TA = R_TP + N_JOINT
-R_Q27 = R_TA + N_JOINT         # Q (14,)
-R_S = R_Q27 + 14
-R_ANGLE = R_S + 14             # sensory.ANGLE_FIELDS (8,)
-R_CONTACT = R_ANGLE + 8        # (6,)
-R_SG = R_CONTACT + 6           # s_g1..s_g6, s_rst, s_lst (8,)
-R_TMR = R_SG + 8
-R_TMI = R_TMR + 20
-R_TM = R_TMI + 20
-N_COLS = R_TM + 20
+#: The record row (one per record): time, the state, the body's forces and, for the
+#: neural controller, its intermediates as its Work holds them (``angle`` as
+#: sensory.ANGLE_FIELDS, ``s_g`` with s_rst, s_lst last). The loop's column constants
+#: below are generated from it; :func:`write_record` writes a row by them and
+#: :mod:`taga_mj.sim.simulate` reads it back by name.
+RECORD = Layout((("t", ()), ("q", (N_Q,)), ("qd", (N_Q,)), ("F_g", (4, 2)),
+                 ("T_p", (N_JOINT,)), ("T_a", (N_JOINT,)), ("Q", (14,)), ("S", (14,)),
+                 ("angle", (8,)), ("contact", (6,)), ("s_g", (8,)), ("T_mr", (20,)),
+                 ("T_mi", (20,)), ("T_m", (20,))))
+(R_T, R_Q, R_QD, R_FG, R_TP, R_TA, R_Q27, R_S, R_ANGLE, R_CONTACT, R_SG, R_TMR, R_TMI,
+ R_TM) = (RECORD.start[name] for name in RECORD.names)
+N_COLS = RECORD.width
 
-# Columns of the event array (one row per latch change): t, the point (index in
-# body.CONTACTS), 1 touchdown / 0 lift-off, then the state just after the change: the
-# latches (engaged, x_rest), q, qd (inertial, N_Q each) and c (the rest of the row).
-# With sim.switching = located that state is where the loop landed on the crossing
-# (within switching.TOL_T of it); held, the end of the step. taga_mj.analysis.floquet's loop map
-# reads it.
-EV_T, EV_POINT, EV_ON = 0, 1, 2
-EV_ENGAGED = 3
-EV_REST = EV_ENGAGED + 4
-EV_Q = EV_REST + 4
-EV_QD = EV_Q + N_Q
-EV_C = EV_QD + N_Q
+#: The event row (one per latch change): t, the point (index in body.CONTACTS), 1
+#: touchdown / 0 lift-off, then the state just after the change: the latches (engaged,
+#: x_rest), q, qd (inertial, N_Q each) and c (the rest of the row, from EV_C). With
+#: sim.switching = located that state is where the loop landed on the crossing (within
+#: switching.TOL_T of it); held, the end of the step. taga_mj.analysis.floquet's loop map
+#: reads it.
+EVENT = Layout((("t", ()), ("point", ()), ("on", ()), ("engaged", (4,)), ("x_rest", (4,)),
+                ("q", (N_Q,)), ("qd", (N_Q,))))
+EV_T, EV_POINT, EV_ON, EV_ENGAGED, EV_REST, EV_Q, EV_QD = (EVENT.start[name]
+                                                          for name in EVENT.names)
+EV_C = EVENT.width
+
+#: The run's counters, an int array kept across calls of the loop (:func:`new_counters`):
+#: steps taken on the run's grid of ``m.dt``, records written, events written in this call,
+#: parameter changes applied (rows of Schedule.changes).
+COUNTERS = ("steps", "records", "events", "changes")
+C_STEPS, C_RECORDS, C_EVENTS, C_CHANGES = range(len(COUNTERS))
+#: The run's clock, a float array: the time reached, the origin of the grid of ``m.dt``
+#: and the steps on that grid before the counters' first (so that step i ends at
+#: origin + (i + 1 + offset) dt).
+CLOCK = ("t", "origin", "offset")
+K_T, K_ORIGIN, K_OFFSET = range(len(CLOCK))
+
+
+def new_counters() -> np.ndarray:
+    """Zeroed counters (:data:`COUNTERS`)."""
+    return np.zeros(len(COUNTERS), dtype=np.int64)
+
+
+def new_clock(t: float, origin: float, offset: float) -> np.ndarray:
+    """A clock (:data:`CLOCK`) at time t on the grid from ``origin``."""
+    return np.array([t, origin, offset])
+
 
 _HALF_PI = math.pi / 2
 #: Columns of MuJoCo's xfrc_applied (force x, y, z, torque x, y, z, world frame): the
@@ -324,13 +342,13 @@ def schedule_inputs(t: float, sched: Schedule, P: np.ndarray, added: np.ndarray)
 
 @inline_kernel
 def apply_changes(t: float, count: np.ndarray, sched: Schedule, P: np.ndarray, w: Work) -> bool:
-    """The parameter changes due at t (``sched.changes`` from row count[3] on) into P,
+    """The parameter changes due at t (``sched.changes`` from row count[C_CHANGES] on) into P,
     the derived constants remade (True when any was due)."""
     changed = False
     nch = sched.changes.shape[0]
-    while count[3] < nch and sched.changes[count[3], CHANGE_T] <= t + 1e-12:
-        P[int(sched.changes[count[3], CHANGE_INDEX])] = sched.changes[count[3], CHANGE_VALUE]
-        count[3] += 1
+    while count[C_CHANGES] < nch and sched.changes[count[C_CHANGES], CHANGE_T] <= t + 1e-12:
+        P[int(sched.changes[count[C_CHANGES], CHANGE_INDEX])] = sched.changes[count[C_CHANGES], CHANGE_VALUE]
+        count[C_CHANGES] += 1
         changed = True
     if changed:
         derive(P, w)
@@ -825,10 +843,10 @@ def keep_far_end(q: np.ndarray, qd: np.ndarray, c: np.ndarray, s: Scratch) -> No
 @inline_kernel
 def write_event(events: np.ndarray, count: np.ndarray, t: float, k: int,
                 state: LoopState) -> None:
-    """One latch change of point k at t into row count[2] of ``events`` (the EV_*
+    """One latch change of point k at t into row count[C_EVENTS] of ``events`` (the EV_*
     columns), if there is room."""
     q, qd, c, engaged, x_rest = state
-    e = count[2]
+    e = count[C_EVENTS]
     if e >= events.shape[0]:
         return
     events[e, EV_T] = t
@@ -843,7 +861,7 @@ def write_event(events: np.ndarray, count: np.ndarray, t: float, k: int,
             events[e, EV_QD + i] = qd[i]
         for i in range(c.shape[0]):
             events[e, EV_C + i] = c[i]
-    count[2] = e + 1
+    count[C_EVENTS] = e + 1
 
 
 @inline_kernel
@@ -1049,7 +1067,8 @@ def fall_code(q: np.ndarray, qd: np.ndarray, c: np.ndarray) -> int:
 @kernel
 def write_record(row: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, s: Scratch,
                  w: Work, neural: bool) -> None:
-    """One record row (columns R_*) from the stage-1 evaluation in s and w."""
+    """One record row (:data:`RECORD`, by its R_* columns) from the stage-1 evaluation in
+    s and w."""
     row[R_T] = t
     copy_into(q, row[R_Q:R_Q + N_Q])
     copy_into(qd, row[R_QD:R_QD + N_Q])
@@ -1073,12 +1092,12 @@ def write_record(row: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, s: Sc
 def append_record(rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray, count: np.ndarray,
                   t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, dc: np.ndarray,
                   s: Scratch, w: Work, neural: bool) -> None:
-    """The record of the state at t (its evaluation in s, w and dc) into row count[1] of
-    ``rec``, ``rec_c``, ``rec_dc``, and count[1] on by one (the caller checks the room)."""
-    write_record(rec[count[1]], t, q, qd, s, w, neural)
-    copy_into(c, rec_c[count[1]])
-    copy_into(dc, rec_dc[count[1]])
-    count[1] += 1
+    """The record of the state at t (its evaluation in s, w and dc) into row count[C_RECORDS] of
+    ``rec``, ``rec_c``, ``rec_dc``, and count[C_RECORDS] on by one (the caller checks the room)."""
+    write_record(rec[count[C_RECORDS]], t, q, qd, s, w, neural)
+    copy_into(c, rec_c[count[C_RECORDS]])
+    copy_into(dc, rec_dc[count[C_RECORDS]])
+    count[C_RECORDS] += 1
 
 
 @kernel
@@ -1113,8 +1132,8 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
     t_trial = 0.0                    # a pending trial's start time
     t_ev = 0.0                       # the time of the evaluation at the top of the loop
     while True:
-        i = count[0]
-        t = clock[0]
+        i = count[C_STEPS]
+        t = clock[K_T]
         changed = False
         if not pending:
             changed = apply_changes(t, count, sched, P, w)
@@ -1147,14 +1166,14 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
             stepped = True
         else:
             s.eval_ok[0] = False
-            want_record = i % every == 0 and count[1] < rec.shape[0]
+            want_record = i % every == 0 and count[C_RECORDS] < rec.shape[0]
             for k in range(4):
                 s.prev[k] = engaged[k]
             if want_record:
                 append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
-            t_next = clock[1] + (i + 1 + clock[2]) * m.dt
-            count[0] = i + 1
-            clock[0] = t_next
+            t_next = clock[K_ORIGIN] + (i + 1 + clock[K_OFFSET]) * m.dt
+            count[C_STEPS] = i + 1
+            clock[K_T] = t_next
             if m.located:
                 # latches and events inside the step
                 located_start(t, state, m, P, sched, s, w, events, count, known)
@@ -1191,17 +1210,17 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
                     for k in range(4):
                         if engaged[k] != s.prev[k]:
                             write_event(events, count, t, k, state)
-                    if count[2] + 4 > events.shape[0]:
+                    if count[C_EVENTS] + 4 > events.shape[0]:
                         return EVENTS_FULL   # no room left for a step's events (four at most)
                 stepped = True
         if not stepped:
             continue
-        if m.located and count[2] + 4 + MAX_LOCATED > events.shape[0]:
+        if m.located and count[C_EVENTS] + 4 + MAX_LOCATED > events.shape[0]:
             return EVENTS_FULL
         if check_fall:
             code = fall_code(q, qd, c)
             if code != RUNNING:
-                if record_fall and code != DIVERGED and count[1] < rec.shape[0]:
+                if record_fall and code != DIVERGED and count[C_RECORDS] < rec.shape[0]:
                     evaluate_once(t, state, m, P, sched, s, w, dc)
                     append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
                 return code

@@ -168,13 +168,13 @@ class Runner:
 
     def record(self, st: SimState, rec, count: np.ndarray) -> None:
         """Write the record of the state ``st`` (the final state of a run) into row
-        count[1] of ``rec`` (:func:`taga_mj.sim.loop.write_record`), from one evaluation."""
-        k = int(count[1])
+        count[loop.C_RECORDS] of ``rec`` (:func:`taga_mj.sim.loop.write_record`), from one evaluation."""
+        k = int(count[loop.C_RECORDS])
         dc = self.evaluate(st.t, st.q, st.qd, st.c, st.latch)
         loop.write_record(rec[0][k], st.t, st.q, st.qd, self.scratch, self.work,
                           self.kind == loop.NEURAL)
         rec[1][k], rec[2][k] = st.c, dc
-        count[1] = k + 1
+        count[loop.C_RECORDS] = k + 1
 
     def advance(self, st: SimState, n_steps: int, *, every: int = 1, rec=None,
                 check_fall: bool = True, record_fall: bool = True,
@@ -186,7 +186,7 @@ class Runner:
         a list to which each latch change's (t, point, on) is appended; ``event_rows``:
         one to which its whole row (the state there: loop.EV_*) is appended."""
         if count is None:
-            count = np.zeros(4, dtype=np.int64)
+            count = loop.new_counters()
         rec = self._norec if rec is None else rec
         dt = self.engine.dt
         origin = st.t - st.n_steps * dt
@@ -201,26 +201,26 @@ class Runner:
             else:
                 self.scratch.mid[0] = False
                 self.scratch.k0_ok[0] = False
-        clock = np.array([st.t, origin, float(st.n_steps - count[0])])
-        done0 = int(count[0])
+        clock = loop.new_clock(st.t, origin, float(st.n_steps - count[loop.C_STEPS]))
+        done0 = int(count[loop.C_STEPS])
         with self._python_slots():
             while True:
-                count[2] = 0
+                count[loop.C_EVENTS] = 0
                 state = loop.LoopState(st.q, st.qd, st.c, st.latch.engaged, st.latch.x_rest)
                 code = self._run(done0 + n_steps, clock, count, state, self.model, self.P,
                                  self.sched, self.scratch, self.work, every, rec[0], rec[1],
                                  rec[2], self._ev, check_fall, record_fall)
                 if events is not None:
-                    events.extend(map(tuple, self._ev[:count[2], :3].tolist()))
+                    events.extend(map(tuple, self._ev[:count[loop.C_EVENTS], :3].tolist()))
                 if event_rows is not None:
-                    event_rows.extend(self._ev[:count[2]].copy())
+                    event_rows.extend(self._ev[:count[loop.C_EVENTS]].copy())
                 if code != loop.EVENTS_FULL:
                     break
         mark_compiled(self.scheme_name)
-        st.n_steps += int(count[0]) - done0
-        st.t = float(clock[0])
+        st.n_steps += int(count[loop.C_STEPS]) - done0
+        st.t = float(clock[loop.K_T])
         if self.model.adaptive:
-            self._resume = (st.t, float(clock[1]), _whole(st))
+            self._resume = (st.t, float(clock[loop.K_ORIGIN]), _whole(st))
         self.engine.after_run(st)
         return int(code)
 
@@ -390,7 +390,7 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
     # at a fall, and at the end
     n_rec = (n_steps if sink is None else min(chunk, n_steps)) // every + 3
     rec = (np.zeros((n_rec, loop.N_COLS)), np.zeros((n_rec, n_c)), np.zeros((n_rec, n_c)))
-    count = np.zeros(4, dtype=np.int64)
+    count = loop.new_counters()
 
     events: list[tuple[float, int, int]] = []
     event_parts: list[np.ndarray] = []         # each chunk's events, as (m, 3) arrays
@@ -398,11 +398,11 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
     def flush():
         event_parts.append(np.array(events, dtype=float).reshape(-1, 3))
         events.clear()
-        if sink is not None and count[1] > 0:
-            k = int(count[1])
+        if sink is not None and count[loop.C_RECORDS] > 0:
+            k = int(count[loop.C_RECORDS])
             main, extra = _series(rec[0][:k], rec[1][:k], rec[2][:k], neural)
             sink({**main, **extra})
-            count[1] = 0
+            count[loop.C_RECORDS] = 0
 
     engaged0 = st.latch.engaged.copy()
     t_start = st.t
@@ -418,10 +418,10 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
                 status, message = "interrupted", f"interrupted at t = {st.t:.3f} s"
                 break
             n = min(chunk, n_steps - done)
-            before = int(count[0])
+            before = int(count[loop.C_STEPS])
             code = runner.advance(st, n, every=every, rec=rec, check_fall=check,
                                   record_fall=stop_on_fall, events=events, count=count)
-            done += int(count[0]) - before
+            done += int(count[loop.C_STEPS]) - before
             flush()
             if code != loop.RUNNING:
                 reason = fall_reason(st) or ("diverged: non-finite state"
@@ -445,7 +445,7 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
         runner.record(st, rec, count)            # the final state is a record time
     flush()
     wall = time.perf_counter() - t0
-    k = int(count[1])
+    k = int(count[loop.C_RECORDS])
     main, extra = _series(rec[0][:k], rec[1][:k], rec[2][:k], neural)
     return SimResult(
         **main, extra=extra,
@@ -470,11 +470,9 @@ def _series(rows: np.ndarray, rows_c: np.ndarray, rows_dc: np.ndarray,
     """The time series of records (copies): the :class:`SimResult` fields (t, q, qd, c,
     F_g, T_p, T_a), and the controller intermediates (``extra``; none unless
     ``neural``)."""
-    col = lambda a, w: rows[:, a:a + w].copy()  # noqa: E731
-    main = {"t": rows[:, loop.R_T].copy(), "q": col(loop.R_Q, B.N_Q),
-            "qd": col(loop.R_QD, B.N_Q), "c": rows_c.copy(),
-            "F_g": col(loop.R_FG, 8).reshape(len(rows), 4, 2), "T_p": col(loop.R_TP, B.N_JOINT),
-            "T_a": col(loop.R_TA, B.N_JOINT)}
+    R = loop.RECORD
+    main = {name: R.read(rows, name) for name in ("t", "q", "qd", "F_g", "T_p", "T_a")}
+    main["c"] = rows_c.copy()
     return main, (_extras(rows, rows_c, rows_dc) if neural else {})
 
 
@@ -541,10 +539,9 @@ def _joined_steps(parts: list[dict]) -> dict:
 
 def _extras(rows: np.ndarray, c: np.ndarray, dc: np.ndarray) -> dict[str, np.ndarray]:
     """The controller intermediates of the records (:class:`ControllerRecord` fields)."""
-    col = lambda a, w: rows[:, a:a + w]  # noqa: E731
-    return record_fields(c, dc, col(loop.R_Q27, 14), col(loop.R_S, 14), col(loop.R_ANGLE, 8),
-                         col(loop.R_CONTACT, 6), col(loop.R_SG, 8), col(loop.R_TMR, 20),
-                         col(loop.R_TMI, 20), col(loop.R_TM, 20), col(loop.R_TA, 7))._asdict()
+    R = loop.RECORD
+    return record_fields(c, dc, *(R.view(rows, name) for name in (
+        "Q", "S", "angle", "contact", "s_g", "T_mr", "T_mi", "T_m", "T_a")))._asdict()
 
 
 def save_state(path: str | os.PathLike, st: SimState) -> None:
