@@ -1,7 +1,7 @@
 """The error-controlled step validated as a numerical scheme: its outcomes against the
 fixed step at 0.0625 ms.
 
-  python scripts/adaptive_validation.py [--out docs/adaptive-validation.json] [--jobs 2]
+  python scripts/adaptive_validation.py [--out docs/data/numerics/adaptive-validation.json] [--jobs 2]
       [--tolerances 1e-3:1e-5,1e-4:1e-6] [--engines coupled,reference] [--quick]
 
 For each engine and each (rtol, atol), and for the fixed step at 0.0625 ms:
@@ -81,7 +81,7 @@ def _agree(a: dict, b: dict) -> bool:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", default="docs/adaptive-validation.json")
+    ap.add_argument("--out", default="docs/data/numerics/adaptive-validation.json")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--tolerances", default="1e-3:1e-5,1e-4:1e-6")
     ap.add_argument("--engines", default="coupled,reference")

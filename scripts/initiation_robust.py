@@ -6,7 +6,7 @@
     python scripts/initiation_robust.py --check renders/init-robust/search.json \
         --spreads 20 --spread-seed 99 --cog-spread 0.002 --out renders/init-check
 
-How docs/initiation-robust.toml was found (docs/results.md, "A robust initiation
+How docs/data/initiation/initiation-robust.toml was found (docs/results.md, "A robust initiation
 search"): ``--seed 1 --random 40`` (stopped; the first walker), ``--seed 1 --x0`` that
 walker (stopped after 15 generations), then ``--wide --seed 3 --x0`` the best of that
 ``--popsize 8 --spreads 5 --sigma 0.15 --budget-min 30`` (93 generations); its

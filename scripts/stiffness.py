@@ -1,7 +1,7 @@
 """Where an explicit step's stability limit comes from: the closed loop's Jacobian along
 the default's limit cycle.
 
-  python scripts/stiffness.py [--out docs/stiffness.json] [--every 0.02] [--settle 10]
+  python scripts/stiffness.py [--out docs/data/numerics/stiffness.json] [--every 0.02] [--settle 10]
       [--orders]
 
 The default walks ``--settle`` s on MuJoCo coupled (the fixed step), then one cycle is
@@ -38,7 +38,7 @@ RK4_INTERVAL, BS3_INTERVAL = 2.785, 2.512
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", default="docs/stiffness.json")
+    ap.add_argument("--out", default="docs/data/numerics/stiffness.json")
     ap.add_argument("--every", type=float, default=0.02)
     ap.add_argument("--settle", type=float, default=10.0)
     ap.add_argument("--orders", action="store_true")

@@ -105,10 +105,10 @@ def test_a_walk_from_list_k_is_at_its_own_cycle_from_its_first_stride(walk):
 # -- the protocol (studies/initiation.py, "the protocol") ---------------------------------
 
 def _shipped_protocol() -> dict:
-    """The earlier protocol (docs/initiation-robust.toml), from 3 s of standing."""
+    """The earlier protocol (docs/data/initiation/initiation-robust.toml), from 3 s of standing."""
     import json
     from pathlib import Path
-    doc = Path(__file__).resolve().parents[1] / "docs" / "initiation-robust-check.json"
+    doc = Path(__file__).resolve().parents[1] / "docs" / "data" / "initiation" / "initiation-robust-check.json"
     return json.loads(doc.read_text())["protocol"]
 
 
@@ -116,7 +116,7 @@ def _rest_protocol() -> dict:
     """The shipped protocol (initiation.toml), from the rest."""
     import json
     from pathlib import Path
-    doc = Path(__file__).resolve().parents[1] / "docs" / "initiation-rest" / "protocol.json"
+    doc = Path(__file__).resolve().parents[1] / "docs" / "data" / "initiation" / "rest" / "protocol.json"
     return json.loads(doc.read_text())
 
 
@@ -128,7 +128,7 @@ def _body(text: str) -> list[str]:
 
 def test_the_shipped_initiation_file_is_the_protocol_module_s_rendering_of_its_numbers():
     """taga_mj/config/experiments/initiation.toml is experiment_toml of the protocol its
-    checks measured (docs/initiation-rest/protocol.json), from the rest (its set angle read
+    checks measured (docs/data/initiation/rest/protocol.json), from the rest (its set angle read
     back from the file's first lean step): the file, the checks and the search share one
     definition of the protocol."""
     import tomllib

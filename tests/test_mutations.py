@@ -124,8 +124,8 @@ def _sources():
     for p in sorted(exp_dir.iterdir()):
         if p.name.endswith(".toml"):
             out.append(("experiment", tomllib.loads(p.read_text())))
-    out.append(("experiment", tomllib.loads((Path(__file__).parent.parent / "docs" /
-                                              "initiation-first-found.toml").read_text())))
+    out.append(("experiment", tomllib.loads((Path(__file__).parent.parent / "docs" / "data" /
+                                              "initiation" / "initiation-first-found.toml").read_text())))
     out.append(("sweep", SWEEP_BASE))
     return out
 

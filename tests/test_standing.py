@@ -80,7 +80,7 @@ def test_the_posture_term_is_off_in_every_shipped_configuration():
 @pytest.mark.slow
 def test_the_shipped_initiation_reaches_the_default_cycle_from_rest():
     """`taga-mj experiment initiation` (taga_mj/config/experiments/initiation.toml, the
-    protocol of docs/initiation-rest/protocol.json, found by `taga-mj tune initiation ...
+    protocol of docs/data/initiation/rest/protocol.json, found by `taga-mj tune initiation ...
     --rest`, its header; from the rest over the feet, standing.rest_offset): from quiet
     standing to the default's cycle 4 strides after the first toe-off on MuJoCo coupled.
     Golden values of `taga-mj experiment initiation --out renders/experiments/initiation`
@@ -106,7 +106,7 @@ def test_the_shipped_initiation_reaches_the_default_cycle_from_rest():
 def test_the_initiation_on_mujoco_s_own_contact_reaches_its_cycle():
     """`taga-mj experiment initiation-mujoco` (found by scripts/initiation_robust.py
     --setting mujoco-contact ..., its header; 16 of 20 spreads reach the cycle,
-    docs/initiation-mujoco-check.json): golden values of `taga-mj experiment
+    docs/data/initiation/initiation-mujoco-check.json): golden values of `taga-mj experiment
     initiation-mujoco` (2026-12-21): first toe-off 1.134 s, the mujoco configuration's
     cycle (1.1183 s) 5 strides after it, the COP 91.8 mm back before the toe-off. At
     0.25 ms only: at 0.125 ms the same file falls at 5.30 s (its header), so this golden

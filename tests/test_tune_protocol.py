@@ -20,7 +20,7 @@ from taga_mj.studies.tune.protocol import ProtocolSpace, ProtocolTask
 
 def _shipped() -> dict:
     from pathlib import Path
-    doc = Path(__file__).resolve().parents[1] / "docs" / "initiation-robust-check.json"
+    doc = Path(__file__).resolve().parents[1] / "docs" / "data" / "initiation" / "initiation-robust-check.json"
     return json.loads(doc.read_text())["protocol"]
 
 

@@ -81,7 +81,7 @@ IC_FAILS_MAX = round((1 - PERTURBED_MIN) * IC_SEEDS)
 N_RANGED = 2
 #: Also ranged, in the located setting only: the robust candidates (at least 18 of 20
 #: perturbed starts) of other mechanisms than the two best (p_i3 = 8000, 8800), chosen
-#: after the first run had scored claims 1-5 (docs/scorecard.md).
+#: after the first run had scored claims 1-5 (docs/data/claims/scorecard.md).
 EXTRA_RANGED: tuple[str, ...] = (
     "p_i4 20.0 -> 200.0", "p_i4 20.0 -> 220.0", "I_H 1.1399 -> 0.11399",
     "I_H 1.1399 -> 0.1399", "u_0 6.0 -> 5.0", "q_7 0.1 -> 1.0, thetadot_2 0.0 -> 1.0",
