@@ -1,6 +1,6 @@
 """CMA-ES over an 11-number initiation protocol from quiet standing (issue 19; exploration).
 
-How docs/data/initiation/initiation-first-found.toml was found (docs/results.md, "Quiet standing")::
+How docs/data/initiation/initiation-first-found.toml was found (docs/initiation.md, "Quiet standing")::
 
     python scripts/initiation_search.py --seed 7 --generations 11 --out renders/initiation
     python scripts/initiation_search.py --seed 11 --spread 4 --start docs/... (robust score)

@@ -28,7 +28,7 @@ limit dampers) is found by the error control itself: a step past it has a growin
 error estimate and is rejected. The fall check follows every step.
 
 Outcomes on it are a numerical scheme's, validated against the fixed step
-(``scripts/adaptive_validation.py``; docs/results.md, "The error-controlled step"), not
+(``scripts/adaptive_validation.py``; docs/numerics.md, "The error-controlled step"), not
 the paper's. The defaults (rtol 1e-5, atol 1e-7) are that validation's.
 """
 
