@@ -1,5 +1,5 @@
 """A robust initiation protocol from quiet standing, by CMA-ES over a spread score
-(issue 19, item 2; docs/initiation.md, "Quiet standing").
+(docs/initiation.md, "Quiet standing").
 
     python scripts/initiation_robust.py --seed 1 --random 40 --generations 200 \
         --budget-min 36 --out renders/init-robust          # a search (x0: --x0 FILE.json)

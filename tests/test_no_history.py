@@ -9,7 +9,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: What the product is made of (CHANGELOG.md is not: it is the history).
-WHERE = ("taga_mj", "models", "scripts", "tests")
+WHERE = ("taga_mj", "models", "scripts", "tests", "docs")
 SUFFIXES = (".py", ".toml", ".md", ".xml", ".json", ".csv")
 #: History, in the words it is written in.
 HISTORY = {
@@ -20,6 +20,7 @@ HISTORY = {
 
 
 def _files():
+    yield ROOT / "README.md"
     for top in WHERE:
         for p in sorted((ROOT / top).rglob("*")):
             if p.is_file() and p.suffix in SUFFIXES and p != Path(__file__):
