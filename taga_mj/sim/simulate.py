@@ -471,8 +471,8 @@ def _series(rows: np.ndarray, rows_c: np.ndarray, rows_dc: np.ndarray,
     F_g, T_p, T_a), and the controller intermediates (``extra``; none unless
     ``neural``)."""
     R = loop.RECORD
-    main = {name: R.read(rows, name) for name in ("t", "q", "qd", "F_g", "T_p", "T_a")}
-    main["c"] = rows_c.copy()
+    main = {name: rows_c.copy() if name == "c" else R.read(rows, name)
+            for name in ("t", "q", "qd", "c", "F_g", "T_p", "T_a")}
     return main, (_extras(rows, rows_c, rows_dc) if neural else {})
 
 
