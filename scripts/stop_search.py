@@ -50,7 +50,6 @@ OUT/search.json keeps every evaluation; each search is reproducible from its see
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 import sys
 import time
@@ -175,7 +174,7 @@ def limit_cycle_start(scheme: Scheme, dt: float | None = None,
     period."""
     cfg = load_config(config)
     if dt is not None:
-        cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt))
+        cfg = cfg.with_sim(dt=dt)
     cfg = scheme.configure(cfg)
     eng, ctl = scheme.make_engine(cfg), NeuralController(cfg)
     st = settled_state(eng, ctl, SETTLE, "default")

@@ -3,7 +3,6 @@ seeded random MuJoCo states."""
 
 from __future__ import annotations
 
-import dataclasses
 import shutil
 from pathlib import Path
 
@@ -31,14 +30,13 @@ def default_cfg() -> Config:
 def held_cfg(cfg) -> Config:
     """The paper configuration with the switches held (``sim.switching = "held"``): the
     first-order loop that MuJoCo's own contact needs."""
-    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, switching="held"))
+    return cfg.with_sim(switching="held")
 
 
 @pytest.fixture(scope="session")
 def default_held_cfg(default_cfg) -> Config:
     """The default configuration with the switches held."""
-    return dataclasses.replace(default_cfg, sim=dataclasses.replace(default_cfg.sim,
-                                                                    switching="held"))
+    return default_cfg.with_sim(switching="held")
 
 
 @pytest.fixture(scope="session")

@@ -4,7 +4,6 @@ soft-contact mode against eq. 11."""
 
 from __future__ import annotations
 
-import dataclasses
 
 import mujoco
 import numpy as np
@@ -134,7 +133,7 @@ def test_implicitfast_is_first_order(cfg):
     """Semi-implicit Euler: halving dt halves the error against the reference."""
     err = []
     for dt in (cfg.sim.dt, cfg.sim.dt / 2):
-        c = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt, record_dt=dt * 20))
+        c = cfg.with_sim(dt=dt, record_dt=dt * 20)
         ref = ReferenceEngine(c, ground=False, passive=False)
         e = MujocoEngine(c, integrator="implicitfast", ground=False, passive=False)
         n = int(round(0.1 / dt))

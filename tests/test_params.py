@@ -131,3 +131,15 @@ def test_packed_fields_are_read_by_name():
     hits = [f"{p.relative_to(root)}:{k + 1}" for p in (root / "model").rglob("*.py")
             for k, line in enumerate(p.read_text().splitlines()) if literal.search(line)]
     assert hits == []
+
+
+def test_a_folder_given_as_a_configuration_is_named_as_one(tmp_path):
+    from taga_mj.config.load import load_config
+    with pytest.raises(ConfigError, match="is a folder: give a .toml file"):
+        load_config(str(tmp_path))
+
+
+def test_with_sim_changes_the_simulation_settings_only(cfg):
+    c = cfg.with_sim(dt=0.000125, switching="held")
+    assert (c.sim.dt, c.sim.switching, c.sim.record_dt) == (0.000125, "held", cfg.sim.record_dt)
+    assert c.body is cfg.body and c.oscillator is cfg.oscillator and cfg.sim.dt == 0.00025

@@ -7,7 +7,6 @@ scripts/reference_invariants.py).
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 
 import numpy as np
@@ -28,7 +27,7 @@ from ..sim.state import SimState
 
 def with_dt(cfg: Config, dt: float) -> Config:
     """``cfg`` with another integration step."""
-    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt, record_dt=dt))
+    return cfg.with_sim(dt=dt, record_dt=dt)
 
 
 
@@ -90,8 +89,7 @@ def kernel_probe(cfg: Config, seed: int = 0, n_states: int = 20, n_steps: int = 
                                                   integrator="implicitfast")}
     # the numerical variants (taga_mj.sim.switching, loop.GILL_A): located switching on every
     # scheme, Runge-Kutta-Gill on the paper's two
-    sim = lambda **kw: dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, **kw))  # noqa: E731
-    loc, gill = sim(switching="located"), sim(rk="gill")
+    loc, gill = cfg.with_sim(switching="located"), cfg.with_sim(rk="gill")
     engines.update({
         "reference_located": make_engine(loc, "reference"),
         "coupled_located": make_engine(loc, "mujoco", mode="coupled"),

@@ -64,7 +64,7 @@ def _write_rest(out: Path, res: SimResult, m: dict, t: np.ndarray, cfg: Config,
         "status": "interrupted" if res.status == "interrupted" else m["status"],
         "message": res.message, "t_end": float(t[-1]), "t_fall": res.t_fall,
         **{k: v for k, v in m.items() if k not in ("status", "t_end")},
-        "engine": res.engine, **info, "wall_s": res.wall_s,
+        "engine": res.engine, **res.scheme, **info, "wall_s": res.wall_s,
         "realtime_factor": (t[-1] - t[0]) / res.wall_s if res.wall_s > 0 else None,
         "record_dt": res.record_dt, "steps": res.steps, "config": cfg.to_dict()}
     metrics = nan_to_none(metrics)

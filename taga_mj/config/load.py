@@ -60,6 +60,8 @@ def read_toml(path_or_name: str, folder: str = "configs", what: str = "configura
     by name; ConfigError for a missing file, an unknown name (listing ``names()``) or
     text that is not TOML."""
     p = Path(path_or_name)
+    if p.is_dir():
+        raise ConfigError(f"{what} {p} is a folder: give a .toml file (or a shipped name)")
     if p.suffix == ".toml" or p.exists():
         if not p.is_file():
             raise ConfigError(f"{what} file {p} does not exist")

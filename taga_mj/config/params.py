@@ -540,6 +540,12 @@ class Config:
     mujoco_contact: MujocoContactParams
     name: str = "paper"
 
+    def with_sim(self, **changes: Any) -> "Config":
+        """This configuration with the simulation settings ``changes`` (``dt=...``,
+        ``switching=...``: fields of :class:`SimParams`), unvalidated as
+        ``dataclasses.replace`` is."""
+        return dataclasses.replace(self, sim=dataclasses.replace(self.sim, **changes))
+
     def to_dict(self) -> dict[str, Any]:
         """Nested plain dict (JSON/TOML-friendly) of every value."""
         out: dict[str, Any] = {"name": self.name}

@@ -255,6 +255,9 @@ class SimResult:
       steps: how the run was stepped: ``step`` ("fixed" or "adaptive"), the steps
         ``taken`` (accepted), ``rejected`` (adaptive), their ``mean_s`` and the switches
         ``located`` inside them (``sim.switching = "located"``).
+      scheme: what the engine needs to be made again (:func:`scheme_words`): its ``mode``
+        (MuJoCo's native or coupled; None for the reference engine), ``integrator`` and
+        ``contact``; a run folder written from the result carries it in metrics.json.
     """
 
     t: np.ndarray
@@ -276,6 +279,7 @@ class SimResult:
     contact_initial: np.ndarray
     dt: float
     steps: dict = field(default_factory=dict)
+    scheme: dict = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -452,7 +456,17 @@ def simulate(engine: Engine, controller: Controller, duration: float, *,
         contact_events=np.concatenate(event_parts), contact_initial=engaged0,
         dt=dt, status=status, message=message, t_fall=t_fall, final=st, wall_s=wall,
         engine=engine.name, record_dt=record_dt,
-        steps=_step_counts(runner, done, st.t - t_start))
+        steps=_step_counts(runner, done, st.t - t_start), scheme=scheme_words(engine))
+
+
+def scheme_words(engine: Engine) -> dict:
+    """The engine's scheme as metrics.json keeps it: ``mode`` (None for the reference
+    engine), ``integrator`` (MuJoCo native's own; the paper's schemes are RK4) and
+    ``contact``."""
+    mode = getattr(engine, "mode", None)
+    return {"mode": mode,
+            "integrator": getattr(engine, "integrator", "rk4") if mode == "native" else "rk4",
+            "contact": getattr(engine, "contact", "paper")}
 
 
 def _step_counts(runner: Runner, done: int, sim_s: float) -> dict:
@@ -521,7 +535,8 @@ def concatenate(parts: list[SimResult]) -> SimResult:
         message=(f"ran {last.final.t - first.t[0]:g} s" if last.status == "completed"
                  else last.message), t_fall=last.t_fall, final=last.final,
         wall_s=float(sum(r.wall_s for r in parts)), engine=last.engine,
-        record_dt=first.record_dt, steps=_joined_steps([r.steps for r in parts]))
+        record_dt=first.record_dt, steps=_joined_steps([r.steps for r in parts]),
+        scheme=last.scheme)
 
 
 def _joined_steps(parts: list[dict]) -> dict:

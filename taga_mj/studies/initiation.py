@@ -119,7 +119,7 @@ def steady_period(config: str, scheme: Scheme, dt: float | None = None,
     the mean of its last 5 right-heel-strike periods."""
     cfg = load_config(config, default="default")
     if dt is not None:
-        cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt))
+        cfg = cfg.with_sim(dt=dt)
     cfg = scheme.configure(cfg)
     r = simulate(scheme.make_engine(cfg), NeuralController(cfg), duration)
     return float(np.mean(np.diff(right_heel_strikes(r))[-5:]))
@@ -330,7 +330,7 @@ def base_config(dt: float | None = None, config: str = "default"):
     cfg = dataclasses.replace(cfg, oscillator=dataclasses.replace(cfg.oscillator, u0=0.0),
                               posture=dataclasses.replace(cfg.posture, **S.POSTURE))
     if dt is not None:
-        cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, dt=dt))
+        cfg = cfg.with_sim(dt=dt)
     return cfg
 
 

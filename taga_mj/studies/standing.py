@@ -293,8 +293,7 @@ def run(config: str = "default", sets: tuple[str, ...] = (), duration: float = 1
         for sname, scheme, h in [(n, sc, dt) for n, sc in SCHEMES] + [(*HALF_STEP, dt / 2)]:
             cfg = dataclasses.replace(
                 base, oscillator=dataclasses.replace(base.oscillator, u0=STAND_U0),
-                posture=dataclasses.replace(base.posture, **gains),
-                sim=dataclasses.replace(base.sim, dt=h))
+                posture=dataclasses.replace(base.posture, **gains)).with_sim(dt=h)
             r = stand(cfg, scheme, duration, settle)
             rows.append({"variant": vname, "posture": gains, "engine": sname, "dt": h, **r})
             sname = f"{sname}, {h * 1e3:g} ms"
@@ -303,8 +302,7 @@ def run(config: str = "default", sets: tuple[str, ...] = (), duration: float = 1
     for sname, scheme, h in [(n, sc, dt) for n, sc in SCHEMES] + [(*HALF_STEP, dt / 2)]:
         cfg = dataclasses.replace(
             base, oscillator=dataclasses.replace(base.oscillator, u0=STAND_U0),
-            posture=dataclasses.replace(base.posture, **POSTURE),
-            sim=dataclasses.replace(base.sim, dt=h))
+            posture=dataclasses.replace(base.posture, **POSTURE)).with_sim(dt=h)
         r = stand(cfg, scheme, duration, settle, rest=True)
         rows.append({"variant": vname, "posture": dict(POSTURE), "engine": sname, "dt": h,
                      **r})

@@ -14,8 +14,11 @@ with a0 = ``ankle_neutral`` = 0.5760. reading knee_flex_limit: the printed T_p4 
 ``- k1 f(theta5 - theta3 - 5pi/6)``; beyond the knee-flexion limit the torque must
 be extensor, so it is ``+ k1`` as in T_p5.
 
-The elastic terms make the free range of each joint (where only the small
-viscous term acts) the interval returned by :func:`joint_ranges`.
+Each joint's two breakpoints are written once, in :data:`BREAKPOINTS`: about a reference
+r (0, or a0 at the ankles) the upper limit is u past it and the lower l below it, so that
+the arguments of eq. 12's two f's are ``(d - r) - u`` and ``(r - d) - l``
+(:func:`limit_argument_pair`, read by the torques, by the switching functions and by the
+free range of :func:`joint_ranges`).
 """
 
 from __future__ import annotations
@@ -57,16 +60,35 @@ def joint_angles(theta: np.ndarray) -> np.ndarray:
     return np.array([joint_angle(theta, j) for j in range(N_JOINT)])
 
 
+#: Eq. 12's breakpoints of each joint (trunk, hips, knees, ankles), as the distances
+#: (u, l) of the upper and lower limit from the joint's reference (0; the ankles:
+#: a0 = ``ankle_neutral``): trunk 7pi/18, pi/9; hips pi/2, pi/9; knees 0, 5pi/6;
+#: ankles 2pi/9, 5pi/18.
+BREAKPOINTS = ((7 * math.pi / 18, math.pi / 9),
+               (math.pi / 2, math.pi / 9), (math.pi / 2, math.pi / 9),
+               (0.0, 5 * math.pi / 6), (0.0, 5 * math.pi / 6),
+               (2 * math.pi / 9, 5 * math.pi / 18), (2 * math.pi / 9, 5 * math.pi / 18))
+_UPPER = tuple(u for u, _ in BREAKPOINTS)
+_LOWER = tuple(low for _, low in BREAKPOINTS)
+#: The joints whose reference is the ankle's neutral angle a0.
+_ANKLES = (5, 6)
+
+
+@inline_kernel
+def limit_argument_pair(d: float, j: int, a0: float) -> tuple[float, float]:
+    """The arguments of eq. 12's two f's of joint j at d (:data:`BREAKPOINTS`): the upper
+    limit's ``(d - r) - u`` and the lower's ``(r - d) - l``, r = a0 at the ankles, else 0
+    (so trunk d - 7pi/18 and -d - pi/9, ..., ankles d - a0 - 2pi/9 and a0 - d - 5pi/18)."""
+    r = a0 if j >= _ANKLES[0] else 0.0
+    return (d - r) - _UPPER[j], (r - d) - _LOWER[j]
+
+
 def joint_ranges(p: PassiveParams) -> np.ndarray:
     """(7, 2) lower and upper bounds of d_j inside which eq. 12's elastic limits are
-    inactive: trunk [-pi/9, 7pi/18], hips [-pi/9, pi/2], knees [-5pi/6, 0], ankles
-    [a0 - 5pi/18, a0 + 2pi/9]."""
-    a0 = p.ankle_neutral
-    trunk = (-math.pi / 9, 7 * math.pi / 18)
-    hip = (-math.pi / 9, math.pi / 2)
-    knee = (-5 * math.pi / 6, 0.0)
-    ankle = (a0 - 5 * math.pi / 18, a0 + 2 * math.pi / 9)
-    return np.array([trunk, hip, hip, knee, knee, ankle, ankle])
+    inactive (:data:`BREAKPOINTS`): trunk [-pi/9, 7pi/18], hips [-pi/9, pi/2], knees
+    [-5pi/6, 0], ankles [a0 - 5pi/18, a0 + 2pi/9]."""
+    ref = [p.ankle_neutral if j in _ANKLES else 0.0 for j in range(N_JOINT)]
+    return np.array([(r - low, r + u) for r, (u, low) in zip(ref, BREAKPOINTS)])
 
 
 @kernel
@@ -87,25 +109,23 @@ def passive_torques(theta: np.ndarray, dtheta: np.ndarray, pp: np.ndarray,
     for j in range(N_JOINT):
         d = joint_angle(theta, j)
         w = joint_angle(dtheta, j)
+        x_up, x_lo = limit_argument_pair(d, j, a0)
         if j == 0:      # T_p1, trunk
-            up, lo = f1(d - _7PI_18), f1(-d - _PI_9)
+            up, lo = f1(x_up), f1(x_lo)
             T[j] = b1 * w + b3 * up * w + k1 * up + b3 * lo * w - k1 * lo
         elif j <= 2:    # T_p2, T_p3, hips
-            up, lo = f1(d - _PI_2), f1(-d - _PI_9)
+            up, lo = f1(x_up), f1(x_lo)
             T[j] = b2 * w + b3 * up * w + k2 * up + b3 * lo * w - k2 * lo
         elif j <= 4:    # T_p4, T_p5, knees (reading knee_flex_limit: + k1 beyond the flexion limit)
-            hyper, flex = f1(d), f1(-d - _5PI_6)
+            hyper, flex = f1(x_up), f1(x_lo)
             # eq. 12 prints T_p4's last term "- k1 f(theta5 - theta3 - 5pi/6)" and T_p5's
             # "+ k1 f(theta6 - theta4 - 5pi/6)"; passive.knee_flex_limit = printed keeps T_p4's
             sign = -1.0 if (j == 3 and knee_printed) else 1.0
             T[j] = -b2 * w - b4 * hyper * w - k1 * hyper - b3 * flex * w + sign * k1 * flex
         else:           # T_p6, T_p7, ankles
-            dors, plant = f1(d - a0 - _2PI_9), f1(a0 - d - _5PI_18)
+            dors, plant = f1(x_up), f1(x_lo)
             T[j] = b2 * w + b3 * dors * w + k1 * dors + b3 * plant * w - k1 * plant
 
-
-_PI_2, _PI_9, _7PI_18 = math.pi / 2, math.pi / 9, 7 * math.pi / 18
-_5PI_6, _2PI_9, _5PI_18 = 5 * math.pi / 6, 2 * math.pi / 9, 5 * math.pi / 18
 
 #: Number of f(.) arguments of eq. 12 (two per joint), :func:`limit_arguments`.
 N_LIMIT_ARGS = 2 * N_JOINT
@@ -120,15 +140,7 @@ def limit_arguments(theta: np.ndarray, pp: np.ndarray, out: np.ndarray) -> None:
     (:mod:`taga_mj.sim.switching`)."""
     a0 = pp[I.ankle_neutral]
     for j in range(N_JOINT):
-        d = joint_angle(theta, j)
-        if j == 0:
-            out[0], out[1] = d - _7PI_18, -d - _PI_9
-        elif j <= 2:
-            out[2 * j], out[2 * j + 1] = d - _PI_2, -d - _PI_9
-        elif j <= 4:
-            out[2 * j], out[2 * j + 1] = d, -d - _5PI_6
-        else:
-            out[2 * j], out[2 * j + 1] = d - a0 - _2PI_9, a0 - d - _5PI_18
+        out[2 * j], out[2 * j + 1] = limit_argument_pair(joint_angle(theta, j), j, a0)
 
 
 def passive_torques_q(q: np.ndarray, qd: np.ndarray, p: PassiveParams) -> np.ndarray:

@@ -175,14 +175,21 @@ def posture_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
         return
     for side in range(2):                       # 0 right, 1 left
         on = c.s_ron if side == 0 else c.s_lon
-        d = theta[2 + side] - theta[4 + side]       # knee
-        w = dtheta[2 + side] - dtheta[4 + side]
-        T[11 + 2 * side] += on * (kk * f1(ak - d) + bk * f1(-w))     # T_mi12, T_mi14
-        T[10 + 2 * side] += on * (kk * f1(d - ak) + bk * f1(w))      # T_mi11, T_mi13
-        d = theta[4 + side] - theta[6 + side]       # ankle
-        w = dtheta[4 + side] - dtheta[6 + side]
-        T[14 + 2 * side] += on * (ka * f1(aa - d) + ba * f1(-w))     # T_mi15, T_mi17
-        T[15 + 2 * side] += on * (ka * f1(d - aa) + ba * f1(w))      # T_mi16, T_mi18
+        thigh, shank, foot = _LIMB_SEGMENTS[side]
+        _restoring_pair(on, kk, bk, ak, theta[thigh] - theta[shank],        # the knee
+                        dtheta[thigh] - dtheta[shank], T, _KNEE_EXTENSOR[side],
+                        _KNEE_FLEXOR[side])
+        _restoring_pair(on, ka, ba, aa, theta[shank] - theta[foot],          # the ankle
+                        dtheta[shank] - dtheta[foot], T, _ANKLE_FLEXOR[side],
+                        _ANKLE_EXTENSOR[side])
+
+
+#: Per limb (right, left): its thigh, shank and foot, and the muscles of the restoring
+#: pairs at its knee (the extensor raises d: T_mi12, T_mi14; the flexor T_mi11, T_mi13)
+#: and ankle (the flexor raises d: T_mi15, T_mi17; the extensor T_mi16, T_mi18).
+_LIMB_SEGMENTS = ((THIGH_R, SHANK_R, FOOT_R), (THIGH_L, SHANK_L, FOOT_L))
+_KNEE_EXTENSOR, _KNEE_FLEXOR = (_VASTUS_R, _VASTUS_L), (_BF_SHORT_R, _BF_SHORT_L)
+_ANKLE_FLEXOR, _ANKLE_EXTENSOR = (_TIBIALIS_R, _TIBIALIS_L), (_SOLEUS_R, _SOLEUS_L)
 
 
 @inline_kernel

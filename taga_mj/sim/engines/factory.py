@@ -160,7 +160,7 @@ class Scheme:
         changes = {f: getattr(self, f) for f in _SIM_FIELDS if getattr(self, f) is not None}
         if not changes:
             return cfg
-        return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, **changes))
+        return cfg.with_sim(**changes)
 
     def make_engine(self, cfg: Config, **extra):
         """The engine of this scheme for ``cfg`` with the scheme's switching and
