@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
-
 import numpy as np
 import pytest
 
@@ -14,10 +12,36 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
-def written(shared_short_run_dir):
+def drawn(shared_short_run_dir):
+    """Every figure of the stored short walk, written, and each one's Figure (captured
+    as F.save writes it): (paths, out, {name: fig}, the analysis)."""
     run_dir = shared_short_run_dir
     out = run_dir / "figs"
-    return F.main(run_dir, out, fine=False), out
+    figs: dict = {}
+    save = F.save
+    mp = pytest.MonkeyPatch()
+    mp.setattr(F, "save", lambda fig, o, name: (figs.__setitem__(name, fig), save(fig, o, name))[1])
+    try:
+        paths = F.main(run_dir, out, fine=False)
+    finally:
+        mp.undo()
+    ga = F.analyse(F.load_run(run_dir), fine=False)
+    return paths, out, figs, ga
+
+
+@pytest.fixture(scope="module")
+def written(drawn):
+    return drawn[0], drawn[1]
+
+
+def _lines(ax) -> list[np.ndarray]:
+    """The data lines of an axes (x, y stacked), without the event and zero markers."""
+    out = []
+    for ln in ax.get_lines():
+        x, y = (np.asarray(v, float) for v in ln.get_data())
+        if len(x) > 2:
+            out.append(np.vstack([x, y]))
+    return out
 
 
 def test_every_figure_is_written_as_png_and_svg(written):
@@ -28,7 +52,6 @@ def test_every_figure_is_written_as_png_and_svg(written):
         assert any(n.startswith(prefix) for n in names), prefix
     for p in paths:
         assert p.exists() and p.parent == out
-        assert p.stat().st_size > 5000, p
         head = p.read_bytes()[:200]
         if p.suffix == ".png":
             assert head.startswith(PNG_MAGIC)
@@ -37,10 +60,58 @@ def test_every_figure_is_written_as_png_and_svg(written):
     assert not [q for q in out.iterdir() if q.name.startswith(".")]   # no temporary files left
 
 
-def test_figures_differ_from_each_other(written):
-    paths, _ = written
-    digests = [hashlib.sha256(p.read_bytes()).hexdigest() for p in paths if p.suffix == ".png"]
-    assert len(set(digests)) == len(digests)
+def test_every_figure_draws_data_of_its_own(drawn):
+    """Each figure draws finite, varying curves, and no two figures draw the same first
+    curve (a figure drawn from the wrong series would repeat another's)."""
+    _, _, figs, _ = drawn
+    assert set(figs) == {p.stem for p in drawn[0]}
+    firsts = {}
+    for name, fig in figs.items():
+        curves = [c for ax in fig.axes for c in _lines(ax)]
+        assert curves, name
+        for c in curves:
+            y = c[1][np.isfinite(c[1])]
+            assert len(y) > 2, name
+        assert any(np.ptp(c[1][np.isfinite(c[1])]) > 0 for c in curves), name
+        firsts[name] = curves[0][1].tobytes()
+    assert len(set(firsts.values())) == len(firsts)
+
+
+def test_fig13_draws_the_torques_of_the_analysis_and_their_sum(drawn):
+    """Fig. 13: row j, columns A, B, C are the mean cycle of T_a, T_p and their total for
+    joint j, as the analysis of the run has them; the total drawn is A + B."""
+    _, _, figs, ga = drawn
+    axes = np.array(figs["fig13_joint_torques"].axes).reshape(len(F.FIG13_JOINTS), 3)
+    for r, j in enumerate(F.FIG13_JOINTS):
+        a, b, c = (_lines(ax)[0] for ax in axes[r])
+        np.testing.assert_array_equal(a[1], ga.profiles["T_a_" + j].mean)
+        np.testing.assert_array_equal(b[1], ga.profiles["T_p_" + j].mean)
+        # the stored walk is float32: the sum agrees to its precision
+        np.testing.assert_allclose(c[1], a[1] + b[1], rtol=1e-5, atol=1e-5)
+        np.testing.assert_array_equal(a[0], ga.profiles["T_a_" + j].pct)
+
+
+def test_fig14_draws_the_right_foot_s_ground_force_of_the_records(drawn):
+    """Fig. 14B: the vertical and fore-aft force of the right foot's heel and toe (eq. 11)
+    over the gait cycle, in body weights: its cycle mean is the records' mean over the
+    same steady cycles, within the resampling's error."""
+    _, _, figs, ga = drawn
+    vert, fore = _lines(figs["fig14_segments_grf"].axes[1])[:2]
+    run = ga.run
+    weight = float(np.sum(B.Geometry.from_params(run.cfg.body).mass)) * 9.8
+    k = [i for i, n in enumerate(B.CONTACTS) if n.endswith("_r")]
+    fy = run["F_g"][:, k, 1].sum(axis=1) / weight
+    means = []
+    for a, b in ga.cycles:
+        w = (run.t >= a) & (run.t < b)
+        means.append(fy[w].mean())
+    assert np.mean(vert[1]) == pytest.approx(np.mean(means), rel=0.05)
+    assert np.max(vert[1]) > 0.8 and np.min(vert[1]) == pytest.approx(0.0, abs=1e-6)
+    assert abs(np.mean(fore[1])) < 0.1
+    # the right foot's: on the ground from its strike (0 %) to its toe-off, off after
+    off = ga.phases["toe_off_r"]
+    assert np.all(vert[1][(vert[0] > 5) & (vert[0] < off - 5)] > 0.05)
+    assert np.all(vert[1][(vert[0] > off + 5) & (vert[0] < 95)] < 0.02)
 
 
 def test_titles_name_what_is_plotted_with_units(written):
