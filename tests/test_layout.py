@@ -9,6 +9,7 @@ tested first on small synthetic packages, so that each check is seen to fail.
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -328,3 +329,12 @@ def test_the_toml_folders_are_package_data(folder):
     assert any((ROOT / "config" / folder).glob("*.toml"))
     text = (ROOT.parent / "pyproject.toml").read_text()
     assert '"taga_mj.config" = ["configs/*.toml", "experiments/*.toml"]' in text
+
+
+def test_every_script_is_in_the_scripts_index():
+    """scripts/README.md lists every script with what it writes, and only scripts that
+    exist."""
+    scripts = ROOT.parent / "scripts"
+    index = (scripts / "README.md").read_text()
+    listed = set(re.findall(r"^\| `([a-z_]+\.py)` \|", index, flags=re.M))
+    assert listed == {p.name for p in scripts.glob("*.py")}
