@@ -18,15 +18,17 @@ def drawn(shared_short_run_dir):
     run_dir = shared_short_run_dir
     out = run_dir / "figs"
     figs: dict = {}
-    save = F.save
+    analysed: list = []
+    save, analyse = F.save, F.analyse
     mp = pytest.MonkeyPatch()
     mp.setattr(F, "save", lambda fig, o, name: (figs.__setitem__(name, fig), save(fig, o, name))[1])
+    mp.setattr(F, "analyse", lambda run, **kw: (analysed.append(analyse(run, **kw)),
+                                                analysed[-1])[1])
     try:
         paths = F.main(run_dir, out, fine=False)
     finally:
         mp.undo()
-    ga = F.analyse(F.load_run(run_dir), fine=False)
-    return paths, out, figs, ga
+    return paths, out, figs, analysed[0]
 
 
 @pytest.fixture(scope="module")

@@ -52,6 +52,7 @@ def test_the_first_example_prints_its_comment_and_its_folder_is_one_the_cli_read
     assert resim.make_engine(run).name == run.metrics["engine"] == "mujoco_coupled"
 
 
+@pytest.mark.slow
 def test_the_schedule_and_experiment_examples_run(tmp_path):
     printed = _run(_blocks()[1], tmp_path)
     assert printed.startswith("completed ")
