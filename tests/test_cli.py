@@ -13,7 +13,7 @@ import pytest
 from taga_mj.cli import build_parser, main
 
 
-#: The commands of ``taga-mj`` (README, "Commands").
+#: The commands of ``taga-mj`` (README, "The command line").
 COMMANDS = ("walk", "tune", "sweep", "experiment", "figures", "report", "view", "render",
             "compare-engines", "bench", "config")
 

@@ -255,8 +255,8 @@ def test_whole_analysis_is_stable_and_the_simulated_decay_agrees(tmp_path):
     # force, switches located: Newton converges, the two schemes agree, and the largest
     # |multiplier| is the analysis's to 0.025 (measured 0.2810 coupled, 0.2815 reference,
     # against the analysis's 0.3020 at 0.25 ms; the analysis, on native RK4, gives 0.357
-    # at 0.125 ms and 0.2835 at 0.0625 ms: its own step error, README "Stability of the
-    # limit cycle")
+    # at 0.125 ms and 0.2835 at 0.0625 ms: its own step error, docs/experiments.md,
+    # "Stability of the limit cycle")
     maps = {lp["label"]: lp for lp in r["loop_maps"]}
     pair = ("MuJoCo coupled RK4, located", "reference engine, located")
     for label in pair:

@@ -267,7 +267,7 @@ def test_the_command_line_passes_jobs_resume_and_sets(monkeypatch, tmp_path):
 
 
 def test_the_number_of_misreadings_and_refusals_of_the_published_table():
-    # deterministic from TOKENS and the generator (README "Transcription doubts")
+    # deterministic from TOKENS and the generator (docs/campaigns.md, "Transcription doubts")
     ms = T.all_misreadings()
     assert len(ms) == 1073 and sum(m.refused is not None for m in ms) == 55
     assert len({(m.token, m.value) for m in ms}) == len(ms)

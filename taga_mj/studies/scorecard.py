@@ -434,7 +434,7 @@ def _perturbed_cell(e: Mapping[str, Any]) -> str:
 
 
 def markdown(res: Mapping[str, Any]) -> str:
-    """The ranked table (README)."""
+    """The ranked table (docs/claims.md, "The paper's claims, scored")."""
     lines = ["| rank | candidate | setting | claims met | walks 60 s | heel first, state order "
              "| stride CV | perturbed starts reaching the cycle | ranges from list K (c e f d b) "
              "| ranges from the cycle |", "|---|---|---|---|---|---|---|---|---|---|"]

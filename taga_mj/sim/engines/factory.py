@@ -20,8 +20,8 @@ ENGINES = ("mujoco", "reference")
 #: The MuJoCo engine's default scheme: ``coupled``, one RK4 over body and controller with
 #: every force (eq. 11, eq. 12, the muscle torques) evaluated at each stage. With located
 #: switching (params.SimParams) it is the default because its walk/fall outcomes agree
-#: at every step and its limit cycle is periodic to 3e-8 (README, "Does the
-#: outcome converge?", the ranked claims table). Options that need MuJoCo's own step
+#: at every step and its limit cycle is periodic to 3e-8 (docs/numerics.md,
+#: "Does the outcome converge?"; docs/claims.md, the ranked claims table). Options that need MuJoCo's own step
 #: (an integrator other than RK4, MuJoCo's own contact) take ``native``.
 DEFAULT_MODE = "coupled"
 
