@@ -66,7 +66,7 @@ from taga_mj.sim.simulate import settled_state, simulate
 from taga_mj.studies import standing as S
 from taga_mj.studies import protocols as P
 from taga_mj.studies import stopping
-from taga_mj.analysis.gait import right_heel_strikes
+from taga_mj.analysis.gait import cycle_period, right_heel_strikes
 
 NAMES = ("phase", "u_len", "u_end", "t_post", "post_len", "k_ankle", "b_ankle", "a_ankle",
          "k_knee", "b_knee", "knee_angle", "amp_r", "amp_l", "t_in", "len_in")
@@ -182,7 +182,7 @@ def limit_cycle_start(scheme: Scheme, dt: float | None = None,
     st.t, st.n_steps = 0.0, 0
     r = simulate(eng, ctl, 8.0, state=st.copy(), record_dt=0.05)
     s = right_heel_strikes(r)
-    period = float(np.mean(np.diff(s)))
+    period = cycle_period(s)
     t_hs = float(s[s > HS_AFTER][0])
     return {"eng": eng, "ctl": ctl, "state": st, "t_hs": t_hs, "period": period,
             "a0": stand_ankle_angle()}

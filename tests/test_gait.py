@@ -217,3 +217,11 @@ def test_metrics_from_latch_events_equal_those_on_the_whole_grid():
                                   transient=transient, contact_events=ev,
                                   contact_initial=loaded[0], dt=dt)
             assert states == fine
+
+
+def test_cycle_period_is_the_mean_of_the_last_strike_periods():
+    from taga_mj.analysis.gait import cycle_period
+    s = np.array([0.0, 1.0, 2.1, 3.3, 4.3])
+    assert cycle_period(s) == pytest.approx(4.3 / 4)
+    assert cycle_period(s, 2) == pytest.approx((1.2 + 1.0) / 2)
+    assert np.isnan(cycle_period(s[:1])) and np.isnan(cycle_period([]))

@@ -400,6 +400,17 @@ def right_heel_strikes(res) -> np.ndarray:
     return step_foot_events(res)["r"].strike_t
 
 
+def cycle_period(strikes: np.ndarray, n: int | None = None) -> float:
+    """The cycle period of a run from its right heel strikes: the mean of the last ``n``
+    strike-to-strike periods (all of them when None); NaN when there is none. The one
+    estimate of a reference cycle's period (the push map's, the protocols' and the
+    experiments' recovery)."""
+    d = np.diff(np.asarray(strikes, dtype=float))
+    if n is not None:
+        d = d[-n:]
+    return float(np.mean(d)) if len(d) else math.nan
+
+
 def recovery(periods_t: np.ndarray, periods: np.ndarray, t0: float, ref: float,
              tol: float = RECOVERY_TOL) -> int | None:
     """Strides from the first cycle that starts at or after ``t0`` until the cycle

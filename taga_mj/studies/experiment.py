@@ -103,7 +103,7 @@ import numpy as np
 
 from . import sweep
 from ..analysis import run as stored_run
-from ..analysis.gait import recovery, right_heel_strikes, run_metrics
+from ..analysis.gait import cycle_period, recovery, right_heel_strikes, run_metrics
 from ..config.load import load_config, read_toml
 from ..config.params import Config, apply_overrides
 from ..errors import ConfigError
@@ -623,9 +623,7 @@ def run(exp: Experiment, *, progress: bool = False) -> ExperimentResult:
 
 def _period_before(strikes: np.ndarray, t: float, n: int = 5) -> float:
     """Mean of the last ``n`` complete cycle periods that end before ``t``."""
-    s = strikes[strikes <= t]
-    d = np.diff(s)[-n:]
-    return float(np.mean(d)) if len(d) else math.nan
+    return cycle_period(strikes[strikes <= t], n)
 
 
 def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]:

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.gait import recovery, right_heel_strikes, step_foot_events
+from ..analysis.gait import cycle_period, recovery, right_heel_strikes, step_foot_events
 from ..config.load import load_config
 from ..model.body import segments as B
 from ..model.neural.controller import NeuralController
@@ -122,7 +122,7 @@ def steady_period(config: str, scheme: Scheme, dt: float | None = None,
         cfg = cfg.with_sim(dt=dt)
     cfg = scheme.configure(cfg)
     r = simulate(scheme.make_engine(cfg), NeuralController(cfg), duration)
-    return float(np.mean(np.diff(right_heel_strikes(r))[-5:]))
+    return cycle_period(right_heel_strikes(r), 5)
 
 
 def strides_to_cycle(r, t0: float, ref: float, tol: float = TOLERANCE,

@@ -31,7 +31,7 @@ from ..model.neural.controller import NeuralController
 from ..sim.schedule import Schedule, impulse_pulse
 from ..sim.simulate import settled_state, simulate
 from . import common
-from ..analysis.gait import recovery, right_heel_strikes
+from ..analysis.gait import cycle_period, recovery, right_heel_strikes
 from .pool import Workers
 
 N_PHASES = 20
@@ -59,7 +59,7 @@ def reference(setup: Setup):
     ahead = simulate(setup.engine(cfg), NeuralController(cfg), 2.0 + setup.after, state=st)
     s = right_heel_strikes(ahead)
     s = s[s >= st.t + 0.5]
-    return st, float(s[0]), float(np.mean(np.diff(s)))
+    return st, float(s[0]), cycle_period(s)
 
 
 def survives(setup: Setup, state, t_strike: float, period: float, phase: float,
