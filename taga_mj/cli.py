@@ -23,7 +23,7 @@ from .analysis.run import RunWriter, load_run
 from .config.load import load_config, named_configs, parse_set
 from .config.params import GROUPS, RK_METHODS, STEPS, SWITCHING
 from .errors import ConfigError
-from .files import output_dir, save_json, writable_dir, writable_file
+from .files import output_dir, plain_json, save_json, writable_dir, writable_file
 from .media import figures, render, report, viewer
 from .model.neural.controller import NeuralController
 from .model.torques import ZeroTorques
@@ -106,11 +106,37 @@ def _make_controller(args, cfg):
     return NeuralController(cfg)
 
 
-def _resume_state(args, controller):
-    """The state of ``--resume FILE`` (None without it), checked against the controller."""
+def _resume_state(args, controller, cfg):
+    """The state of ``--resume FILE`` (None without it), checked against the controller;
+    when the run that wrote it (its folder's metrics.json) had another configuration than
+    ``cfg``, stderr says which the run continues with and what differs."""
     if not args.resume:
         return None
-    return read_state(args.resume, controller.n_state)
+    st = read_state(args.resume, controller.n_state)
+    note = resumed_under(Path(args.resume).parent / "metrics.json", cfg)
+    if note:
+        print(f"taga-mj {args.command}: --resume: {note}", file=sys.stderr)
+    return st
+
+
+def resumed_under(metrics_path: Path, cfg) -> str | None:
+    """What a state written with the run of ``metrics_path`` continues with under
+    ``cfg``, when the two configurations differ (None when they are the same or the run's
+    configuration is not known)."""
+    try:
+        then = json.loads(metrics_path.read_text())["config"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    now = json.loads(json.dumps(plain_json(cfg.to_dict())))     # as metrics.json holds it
+    diffs = [f"{g}.{k} {then[g].get(k)!r} -> {v!r}" for g in now if g != "name"
+             and isinstance(now[g], dict) and isinstance(then.get(g), dict)
+             for k, v in now[g].items() if then[g].get(k) != v]
+    if not diffs and then.get("name") == now["name"]:
+        return None
+    shown = ", ".join(diffs[:6]) + (f", and {len(diffs) - 6} more" if len(diffs) > 6 else "")
+    return (f"the state was written under configuration {then.get('name')!r}; the run "
+            f"continues under {now['name']!r}" + (f" ({len(diffs)} values differ: {shown})"
+                                                 if diffs else " (the same values)"))
 
 
 #: Experiments that are analyses (many runs, a table or map), by name -> module with
@@ -206,7 +232,7 @@ def cmd_walk(args) -> int:
         raise ConfigError(f"--duration: {args.duration:g} must be a finite number > 0 s")
     engine = _make_engine(scheme, cfg)
     controller = _make_controller(args, cfg)
-    state = _resume_state(args, controller)
+    state = _resume_state(args, controller, cfg)
     check_record_size(args.duration, cfg.sim.record_dt, int(getattr(controller, "n_state", 0)),
                       memory=False, disk=args.out)
     # after every check, so that nothing is made for a refusal; the records go to disk as
@@ -293,7 +319,7 @@ def cmd_view(args) -> int:
     cfg = _config(args, scheme)
     controller = _make_controller(args, cfg)
     return viewer.main(cfg, _make_engine(scheme, cfg), controller, duration=args.duration,
-                       speed=args.speed, state=_resume_state(args, controller))
+                       speed=args.speed, state=_resume_state(args, controller, cfg))
 
 
 def cmd_render(args) -> int:

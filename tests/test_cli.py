@@ -255,3 +255,20 @@ def test_a_run_too_long_for_memory_is_refused_before_anything_is_made(tmp_path, 
     with pytest.raises(ConfigError, match=r"its records take .* TiB .* half of this machine"):
         S.simulate(make_engine(cfg), NeuralController(cfg), 1e9)
     assert S.record_bytes(120.0, 0.005, 28) > 1.99 * S.record_bytes(60.0, 0.005, 28)
+
+
+def test_a_state_resumed_under_another_configuration_says_which_it_continues_with(
+        tmp_path, capsys):
+    out = tmp_path / "a"
+    assert main(["walk", "--duration", "0.2", "--out", str(out)]) == 0
+    capsys.readouterr()
+    state = str(out / "state.npz")
+    assert main(["walk", "--duration", "0.1", "--resume", state, "--out",
+                 str(tmp_path / "b")]) == 0
+    assert "--resume:" not in capsys.readouterr().err          # the same configuration
+    assert main(["walk", "--duration", "0.1", "--resume", state, "--config", "paper",
+                 "--out", str(tmp_path / "c")]) == 0
+    err = capsys.readouterr().err
+    assert ("the state was written under configuration 'default'; the run continues "
+            "under 'paper'") in err
+    assert "impedance.pi3 8000.0 -> 800.0" in err and "rhythmic.p12 0.3 -> 3.0" in err
