@@ -253,3 +253,40 @@ def test_memory_does_not_grow_with_the_video(short_run, tmp_path):
     long = _peak_rss(short_run, tmp_path / "b.mp4", 1.0)
     assert (short["frames"], long["frames"]) == (24, 120)
     assert long["peak_rss_mib"] - short["peak_rss_mib"] < 8.0, (short, long)
+
+
+def test_a_full_disk_while_encoding_is_one_line_and_leaves_no_video(short_run, tmp_path):
+    """ffmpeg's "No space left on device" (as mediapy reports it) is the one-line refusal
+    of every failed write, naming the video, and the half-written file is removed. Run in
+    a child with MUJOCO_GL set, so that the video is encoded in that process, where the
+    encoder is replaced by one that meets a full disk."""
+    out = tmp_path / "v" / "full.mp4"
+    out.parent.mkdir()
+    code = f"""
+import mediapy
+class FullDisk(mediapy.VideoWriter):
+    def add_image(self, image):
+        raise RuntimeError("Error writing 'x.mp4': Error submitting a packet to the "
+                           "muxer: No space left on device")
+mediapy.VideoWriter = FullDisk
+from taga_mj.errors import ConfigError
+from taga_mj.media import render as R
+try:
+    R.render({str(short_run)!r}, {str(out)!r}, width=320, height=180, fps=10, duration=0.2,
+             progress=False)
+except ConfigError as e:
+    print("refused:", e)
+"""
+    env = {**__import__("os").environ, "MUJOCO_GL": "egl"}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                       timeout=300)
+    assert "refused:" in r.stdout and "full.mp4: cannot be written (No space left on device)" \
+        in r.stdout, r.stdout + r.stderr
+    assert list(out.parent.iterdir()) == []
+
+
+def test_a_frame_too_small_for_the_overlay_is_refused_by_name(short_run, tmp_path):
+    with pytest.raises(ValueError, match=r"64x36: the overlay's strip and legends need at "
+                                         r"least 96x54.*--no-overlay"):
+        R.render(short_run, tmp_path / "s.mp4", width=64, height=36, progress=False)
+    assert not (tmp_path / "s.mp4").exists()

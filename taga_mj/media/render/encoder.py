@@ -6,6 +6,7 @@ process or, where mujoco is loaded here with another OpenGL back end, in a child
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import os
 import subprocess
@@ -27,6 +28,16 @@ from .overlay import STRIP_FRACTION, WINDOW_S, Strip
 from .sampler import Sampler, frame_count, load_video_run
 from .scene import add_force_arrows, add_terrain, scene_parts
 
+
+#: ffmpeg's words for the machine's write failures (:data:`taga_mj.files.WRITE_ERRNOS`), as
+#: the encoder's error reports them: a full disk while a video is written is then one line
+#: naming the file, as every other write's is, and no half-written video is left.
+FFMPEG_WRITE_ERRORS = {"No space left on device": errno.ENOSPC,
+                       "Disk quota exceeded": errno.EDQUOT, "File too large": errno.EFBIG,
+                       "Read-only file system": errno.EROFS, "Permission denied": errno.EACCES}
+
+#: The smallest frame (width, height) [px] the overlay's strip and legends are drawn in.
+OVERLAY_MIN = (96, 54)
 
 #: H.264 constant rate factor (lower is better quality and a larger file).
 CRF = 23
@@ -73,6 +84,10 @@ def render(run_dir: str | os.PathLike, out_file: str | os.PathLike, width: int =
     if width % 2 or height % 2 or width < 16 or height < 16:
         raise ValueError(f"frame size {width}x{height}: width and height must be even "
                          "and at least 16 (H.264 with 4:2:0 chroma)")
+    if overlay and (width < OVERLAY_MIN[0] or height < OVERLAY_MIN[1]):
+        raise ValueError(f"frame size {width}x{height}: the overlay's strip and legends need "
+                         f"at least {OVERLAY_MIN[0]}x{OVERLAY_MIN[1]}; give a larger size or "
+                         "no overlay (--no-overlay)")
     if not (fps > 0 and speed > 0 and window > 0):
         raise ValueError(f"fps {fps:g}, speed {speed:g}, window {window:g}: each must be > 0")
     run = load_video_run(run_dir)
@@ -139,6 +154,15 @@ def _render(run: Run, out: Path, width, height, fps, speed, overlay, progress, t
     report_every = max(1, n // 10)
 
     def write(tmp: str) -> None:
+        try:
+            encode(tmp)
+        except (RuntimeError, BrokenPipeError) as e:
+            for words, code in FFMPEG_WRITE_ERRORS.items():
+                if words in str(e):
+                    raise OSError(code, words, tmp) from None
+            raise
+
+    def encode(tmp: str) -> None:
         with mujoco.Renderer(model, height=h_view, width=width) as renderer, \
                 mediapy.VideoWriter(tmp, (height, width), fps=fps, **writer_kw) as writer:
             fl = renderer.scene.flags

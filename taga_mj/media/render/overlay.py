@@ -157,7 +157,7 @@ class Strip:
         y_t = self.y_bar + self.bar_h
         for k in range(int(self.window) + 1):
             x = self.x0 + self.rw - 1 - round(k / self.col_dt)
-            if x < self.x0:
+            if x < self.x0 or x >= bg.shape[1]:      # a frame too narrow for the raster
                 continue
             bg[y_t:y_t + 3, x] = DIM
             m = F.mask("now" if k == 0 else f"-{k} s", fs)
