@@ -207,6 +207,28 @@ def test_workers_keep_one_pool_across_batches_and_a_closed_batch_stops_it(in_pro
     assert w._pool is None
 
 
+def sleepy(point):
+    time.sleep(120)
+    return {}
+
+
+def test_stopping_the_workers_ends_the_runs_in_flight(tmp_path):
+    """Workers.stop (Ctrl-C in a sweep or a search) ends the runs that are running
+    instead of waiting for them: their processes are gone, long before the runs would
+    have finished."""
+    from taga_mj.studies.pool import execute
+    w = Workers(jobs=2)
+    pool = w._local(2)
+    futures = [pool.submit(execute, sleepy, p) for p in S.Sweep.from_spec(GRID).points[:2]]
+    time.sleep(3)                                 # the workers up, the runs started
+    procs = list(pool._processes.values())
+    t0 = time.perf_counter()
+    w.stop()
+    assert time.perf_counter() - t0 < 60         # the runs take 120 s
+    assert procs and not any(p.is_alive() for p in procs)
+    assert w._pool is None and all(f.done() for f in futures)
+
+
 def test_workers_keep_one_client_across_batches(in_process, dask_client):
     pts = S.Sweep.from_spec(GRID).points
     with Workers(dask=dask_client.scheduler.address) as w:

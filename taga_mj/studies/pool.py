@@ -90,7 +90,7 @@ class Workers:
             return _on_dask(task, todo, self._cluster())
         if self.jobs == 1 or len(todo) <= 1:
             return (execute(task, p) for p in todo)
-        return _on_pool(task, todo, self._local(len(todo)), self._stop_pool)
+        return _on_pool(task, todo, self._local(len(todo)), self.stop)
 
     def ordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
         """``fn(item)`` for each of ``items``, in their order, on the same processes or
@@ -112,7 +112,7 @@ class Workers:
         try:
             yield from self._local(len(items)).map(fn, items)
         except BaseException:
-            self._stop_pool()
+            self.stop()
             raise
 
     def _local(self, n: int) -> ProcessPoolExecutor:
@@ -135,18 +135,23 @@ class Workers:
                             else distributed.Client(self.dask))
         return self._client
 
-    def _stop_pool(self) -> None:
-        """Stop the pool's workers now (cancelling what has not started)."""
+    def stop(self) -> None:
+        """Stop the pool's workers now: what has not started is cancelled, what runs is
+        ended (a Ctrl-C does not wait for the runs in flight; they run again on resume)."""
         pool, self._pool = self._pool, None
         if pool is None:
             return
-        pool.shutdown(wait=False, cancel_futures=True)
         stop = getattr(pool, "terminate_workers", None)        # Python >= 3.14
         if stop is not None:
             stop()
         else:
-            for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            # taken before the shutdown, which forgets them (pool._processes = None)
+            procs = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:
                 proc.terminate()
+            for proc in procs:
+                proc.join(10)
         pool.shutdown(wait=True, cancel_futures=True)
 
     def close(self) -> None:

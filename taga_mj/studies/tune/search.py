@@ -269,6 +269,7 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
             bar.log(_search_state(generation, best))
             stop = dict(es.stop())
     except KeyboardInterrupt:
+        workers.stop()              # the runs in flight are not waited for
         bar.close()
         _finish(out, history, space, meta, t_start, {"interrupted": True}, False, task)
         kept = (f"{len(history)} evaluations in {generation} generations kept in {out} "
