@@ -105,10 +105,11 @@ def test_the_table_covers_every_value_of_lists_J_and_K_once():
     keys = [k for tok in T.TOKENS for k in tok.keys]
     assert len(keys) == len(set(keys))
     assert set(keys) == expected - not_in_lists
-    assert len(T.TOKENS) == 112
     # the one number printed for eight connections sets both fields that hold it
     w = [t for t in T.TOKENS if len(t.keys) > 1]
     assert [t.text for t in w] == ["-1.0"] and w[0].list == "J(c)"
+    # so there is one token per printed number: a key each, but the shared one's
+    assert len(T.TOKENS) == len(expected - not_in_lists) - (len(w[0].keys) - 1)
 
 
 def test_time_constants_misread_the_denominator_only():
