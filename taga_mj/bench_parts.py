@@ -27,7 +27,7 @@ from .model.body.coords import from_inertial, to_inertial
 from .model.neural.controller import NeuralController, neural_controller
 from .sim import loop
 from .sim.engines.factory import Scheme
-from .sim.simulate import Runner, simulate
+from .sim.simulate import Runner, settled_state, simulate
 
 
 @kernel
@@ -101,17 +101,16 @@ def parts(config: str = "default", settle_s: float = 3.0, n: int = 20000,
           repeats: int = 3, bare: Callable[[int], float] | None = None) -> dict[str, Any]:
     """Microseconds per call of each of :data:`PARTS` (medians over ``repeats``) and the
     accounting of a located step; ``bare(n_steps)`` times bare RK4 stepping (the bench's)."""
-    cfg = Scheme(mode="coupled", switching="located").configure(load_config(config))
     scheme = Scheme(mode="coupled", switching="located")
+    cfg = scheme.configure(load_config(config))
     eng = scheme.make_engine(cfg)
-    res = simulate(eng, NeuralController(cfg), settle_s)
-    st = res.final
+    st = settled_state(eng, NeuralController(cfg), settle_s, f"configuration {config!r}")
     r = Runner(eng, NeuralController(cfg))
     m, P, s, w, sched = r.model, r.P, r.scratch, r.work, r.sched
     state = loop.LoopState(st.q, st.qd, st.c, st.latch.engaged, st.latch.x_rest)
     dc = np.zeros(s.kc.shape[1])
     sw = np.zeros(s.sw.shape[1])
-    mass = NeuralController(cfg).mass
+    mass = r.controller.mass
     calls = {
         "mj_forward": lambda k: _mj_forward(k, m),
         "evaluate": lambda k: _evaluate(k, st.t, state, m, P, sched, s, w, dc),
@@ -124,8 +123,7 @@ def parts(config: str = "default", settle_s: float = 3.0, n: int = 20000,
     r.evaluate(st.t, st.q, st.qd, st.c, st.latch)       # s, w hold the state's evaluation
     for f in calls.values():
         f(2)                                             # compiled (or loaded) here
-    walk = simulate(eng, NeuralController(cfg), 0.01)
-    assert walk.success
+    simulate(eng, NeuralController(cfg), 0.01)           # the loop compiled (or loaded)
     times: dict[str, list[float]] = {k: [] for k, _ in PARTS}
     duration = n * cfg.sim.dt
     for _ in range(repeats):

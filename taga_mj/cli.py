@@ -20,10 +20,10 @@ from pathlib import Path
 from . import bench
 from .analysis import crossval
 from .analysis.run import RunWriter, load_run
-from .config.load import load_config, named_configs, parse_set
+from .config.load import config_of_run, load_config, named_configs, parse_set
 from .config.params import GROUPS, RK_METHODS, STEPS, SWITCHING
 from .errors import ConfigError
-from .files import output_dir, plain_json, save_json, writable_dir, writable_file
+from .files import output_dir, save_json, writable_dir, writable_file
 from .media import figures, render, report, viewer
 from .model.neural.controller import NeuralController
 from .model.torques import ZeroTorques
@@ -122,21 +122,20 @@ def _resume_state(args, controller, cfg):
 def resumed_under(metrics_path: Path, cfg) -> str | None:
     """What a state written with the run of ``metrics_path`` continues with under
     ``cfg``, when the two configurations differ (None when they are the same or the run's
-    configuration is not known)."""
+    configuration cannot be read: :func:`taga_mj.config.load.config_of_run`)."""
     try:
-        then = json.loads(metrics_path.read_text())["config"]
-    except (OSError, ValueError, KeyError, TypeError):
+        then = config_of_run(json.loads(metrics_path.read_text()))
+    except (OSError, ValueError, ConfigError):
         return None
-    now = json.loads(json.dumps(plain_json(cfg.to_dict())))     # as metrics.json holds it
-    diffs = [f"{g}.{k} {then[g].get(k)!r} -> {v!r}" for g in now if g != "name"
-             and isinstance(now[g], dict) and isinstance(then.get(g), dict)
-             for k, v in now[g].items() if then[g].get(k) != v]
-    if not diffs and then.get("name") == now["name"]:
+    old, now = then.to_dict(), cfg.to_dict()
+    diffs = [f"{g}.{k} {old[g][k]!r} -> {v!r}" for g in GROUPS for k, v in now[g].items()
+             if old[g][k] != v]
+    if not diffs and then.name == cfg.name:
         return None
     shown = ", ".join(diffs[:6]) + (f", and {len(diffs) - 6} more" if len(diffs) > 6 else "")
-    return (f"the state was written under configuration {then.get('name')!r}; the run "
-            f"continues under {now['name']!r}" + (f" ({len(diffs)} values differ: {shown})"
-                                                 if diffs else " (the same values)"))
+    return (f"the state was written under configuration {then.name!r}; the run "
+            f"continues under {cfg.name!r}" + (f" ({len(diffs)} values differ: {shown})"
+                                              if diffs else " (the same values)"))
 
 
 #: Experiments that are analyses (many runs, a table or map), by name -> module with
@@ -253,9 +252,7 @@ def cmd_walk(args) -> int:
         res = simulate(engine, controller, args.duration, state=state,
                        record_dt=cfg.sim.record_dt, progress=True, keep_interrupted=True,
                        sink=run)
-        m = run.finish(res, cfg, mode=scheme.mode if mujoco else None,
-                       integrator=scheme.integrator if mujoco and scheme.mode == "native"
-                       else "rk4", contact=scheme.contact, controller=args.controller)
+        m = run.finish(res, cfg, controller=args.controller)     # the scheme: res.scheme
     fmt = lambda v, spec: "-" if v is None else format(v, spec)  # noqa: E731
     print(f"{m['status']}: {res.message}; {m['distance_m']:.2f} m in "
           f"{m['duration_s']:.2f} s, speed {fmt(m['speed_mps'], '.3f')} m/s, "

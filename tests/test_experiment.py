@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from taga_mj.analysis import resim
 from taga_mj.analysis.run import RUN_FILES, load_run
 from taga_mj.studies import experiment as E
 from taga_mj.errors import ConfigError
@@ -141,6 +142,8 @@ def test_load_splits_the_run_and_weighs(tmp_path):
         assert np.array_equal(stored.q, res.q) and np.array_equal(stored.F_g, res.F_g)
         assert stored.metrics["experiment"] == "t" and stored.metrics["t_end"] == res.t[-1]
         assert stored.metrics["controller"] == "neural"
+        # a folder the command line rebuilds the engine of (the result carries its scheme)
+        assert resim.make_engine(stored).name == stored.metrics["engine"]
 
 
 def test_readme_worked_example_runs(tmp_path):

@@ -78,3 +78,17 @@ def test_limit_damping(cfg):
     dth = np.zeros(8); dth[B.THIGH_R] = 1.0    # w = theta3' - theta5' = 1
     T = _torques(th, dth, p)
     assert T[J["knee_r"]] == pytest.approx(-p.b2 - p.b4 * 0.05 - p.k1 * 0.05)
+
+
+def test_the_breakpoint_table_is_eq12s_free_ranges():
+    """passive.BREAKPOINTS: the limits of eq. 12 about each joint's reference (the ankles,
+    the last joints, about a0), read back as joint_ranges' free ranges."""
+    from taga_mj.config.params import paper_config
+    from taga_mj.model.body import passive as P
+    assert P._ANKLES == (P.N_JOINT - 2, P.N_JOINT - 1)
+    p = paper_config().passive
+    r = P.joint_ranges(p)
+    np.testing.assert_array_equal(r[0], [-math.pi / 9, 7 * math.pi / 18])
+    np.testing.assert_array_equal(r[3], [-5 * math.pi / 6, 0.0])
+    np.testing.assert_array_equal(r[5], [p.ankle_neutral - 5 * math.pi / 18,
+                                         p.ankle_neutral + 2 * math.pi / 9])

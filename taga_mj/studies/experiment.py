@@ -717,9 +717,8 @@ def _json_safe(x):
 def write_run(res, exp: Experiment, out: Path) -> list[Path]:
     """metrics.json, trajectory.npz and state.npz of one run (as ``taga-mj walk``,
     :func:`taga_mj.analysis.run.write_run`)."""
-    s = exp.scheme
-    stored_run.write_run(out, res, exp.configuration(), mode=s.mode, integrator=s.integrator,
-                         contact=s.contact, controller="neural", experiment=exp.name)
+    stored_run.write_run(out, res, exp.configuration(), controller="neural",
+                         experiment=exp.name)          # the scheme: res.scheme
     return [Path(out) / f for f in stored_run.RUN_FILES]
 
 

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .segments import JOINT_SEGMENTS, N_JOINT, TH
+from .segments import JOINT_SEGMENTS, JOINTS, N_JOINT, TH
 from ..functions import f1
 from ...jit import inline_kernel, kernel
 from ...config.packing import PASSIVE_AT as I, pack_group
@@ -70,8 +70,8 @@ BREAKPOINTS = ((7 * math.pi / 18, math.pi / 9),
                (2 * math.pi / 9, 5 * math.pi / 18), (2 * math.pi / 9, 5 * math.pi / 18))
 _UPPER = tuple(u for u, _ in BREAKPOINTS)
 _LOWER = tuple(low for _, low in BREAKPOINTS)
-#: The joints whose reference is the ankle's neutral angle a0.
-_ANKLES = (5, 6)
+#: The joints whose reference is the ankle's neutral angle a0 (the last two of JOINTS).
+_ANKLES = tuple(j for j, name in enumerate(JOINTS) if name.startswith("ankle"))
 
 
 @inline_kernel
@@ -79,7 +79,7 @@ def limit_argument_pair(d: float, j: int, a0: float) -> tuple[float, float]:
     """The arguments of eq. 12's two f's of joint j at d (:data:`BREAKPOINTS`): the upper
     limit's ``(d - r) - u`` and the lower's ``(r - d) - l``, r = a0 at the ankles, else 0
     (so trunk d - 7pi/18 and -d - pi/9, ..., ankles d - a0 - 2pi/9 and a0 - d - 5pi/18)."""
-    r = a0 if j >= _ANKLES[0] else 0.0
+    r = a0 if j >= _ANKLES[0] else 0.0              # the ankles are the last joints
     return (d - r) - _UPPER[j], (r - d) - _LOWER[j]
 
 
