@@ -33,29 +33,29 @@ from .sim.simulate import Runner, settled_state, simulate
 @kernel
 def _mj_forward(n: int, m: loop.Model) -> None:
     for _ in range(n):
-        mj_forward(m.m_ptr, m.d_ptr)
+        mj_forward(m.mj.m_ptr, m.mj.d_ptr)
 
 
 @kernel
-def _evaluate(n: int, t: float, state: loop.LoopState, m: loop.Model, P: np.ndarray,
+def _evaluate(n: int, t: float, state: loop.LoopState, m: loop.Model,
               sched, s: loop.Scratch, w, dc: np.ndarray) -> None:
     for _ in range(n):
         s.kin_ok[0] = False
-        loop.evaluate(t, state, m, P, sched, s, w, dc)
+        loop.evaluate(t, state, m, sched, s, w, dc)
 
 
 @kernel
-def _controller(n: int, state: loop.LoopState, mass: np.ndarray, P: np.ndarray,
-                s: loop.Scratch, w, dc: np.ndarray) -> None:
-    q, qd, c, engaged, x_rest = state
+def _controller(n: int, state: loop.LoopState, mass: np.ndarray, s: loop.Scratch, w,
+                dc: np.ndarray) -> None:
+    q, qd, c, engaged, x_rest, P = state
     for _ in range(n):
-        neural_controller(q, qd, s.pos, s.F_g, x_rest, c, mass, P, w, s.added, dc)
+        neural_controller(q, qd, (s.pos, s.F_g, x_rest), c, mass, P, w, s.added, dc)
 
 
 @kernel
-def _body_forces(n: int, state: loop.LoopState, m: loop.Model, P: np.ndarray,
+def _body_forces(n: int, state: loop.LoopState, m: loop.Model,
                  s: loop.Scratch) -> None:
-    q, qd, c, engaged, x_rest = state
+    q, qd, c, engaged, x_rest, P = state
     for _ in range(n):
         s.kin_ok[0] = False
         loop.body_forces(q, qd, engaged, x_rest, m, P, s)
@@ -63,24 +63,24 @@ def _body_forces(n: int, state: loop.LoopState, m: loop.Model, P: np.ndarray,
 
 @kernel
 def _coordinates(n: int, state: loop.LoopState, m: loop.Model, s: loop.Scratch) -> None:
-    q, qd, c, engaged, x_rest = state
+    q, qd, c, engaged, x_rest, P = state
     for _ in range(n):
         from_inertial(q, qd, m.coords, s.x0, s.v0)
         to_inertial(s.x0, s.v0, m.coords, s.q, s.qd)
 
 
 @kernel
-def _switching(n: int, state: loop.LoopState, m: loop.Model, P: np.ndarray,
+def _switching(n: int, state: loop.LoopState, m: loop.Model,
                s: loop.Scratch, w, out: np.ndarray) -> None:
     for _ in range(n):
-        loop.located_values(state, m, P, s, w, out)
+        loop.located_values(state, m, s, w, out)
 
 
 @kernel
-def _step(n: int, t: float, state: loop.LoopState, m: loop.Model, P: np.ndarray, sched,
+def _step(n: int, t: float, state: loop.LoopState, m: loop.Model, sched,
           s: loop.Scratch, w) -> None:
     for _ in range(n):
-        loop.scheme_step(t, 0.0, state, m, P, sched, s, w)
+        loop.scheme_step(t, 0.0, state, m, sched, s, w)
 
 
 #: (name, what it is) of each part, in the table's order.
@@ -106,19 +106,19 @@ def parts(config: str = "default", settle_s: float = 3.0, n: int = 20000,
     eng = scheme.make_engine(cfg)
     st = settled_state(eng, NeuralController(cfg), settle_s, f"configuration {config!r}")
     r = Runner(eng, NeuralController(cfg))
-    m, P, s, w, sched = r.model, r.P, r.scratch, r.work, r.sched
-    state = loop.LoopState(st.q, st.qd, st.c, st.latch.engaged, st.latch.x_rest)
+    m, s, w, sched = r.model, r.scratch, r.work, r.sched
+    state = loop.LoopState(st.q, st.qd, st.c, st.latch.engaged, st.latch.x_rest, r.params(st))
     dc = np.zeros(s.kc.shape[1])
     sw = np.zeros(s.sw.shape[1])
     mass = r.controller.mass
     calls = {
         "mj_forward": lambda k: _mj_forward(k, m),
-        "evaluate": lambda k: _evaluate(k, st.t, state, m, P, sched, s, w, dc),
-        "controller": lambda k: _controller(k, state, mass, P, s, w, dc),
-        "body_forces": lambda k: _body_forces(k, state, m, P, s),
+        "evaluate": lambda k: _evaluate(k, st.t, state, m, sched, s, w, dc),
+        "controller": lambda k: _controller(k, state, mass, s, w, dc),
+        "body_forces": lambda k: _body_forces(k, state, m, s),
         "coordinates": lambda k: _coordinates(k, state, m, s),
-        "switching": lambda k: _switching(k, state, m, P, s, w, sw),
-        "step": lambda k: _step(k, st.t, state, m, P, sched, s, w),
+        "switching": lambda k: _switching(k, state, m, s, w, sw),
+        "step": lambda k: _step(k, st.t, state, m, sched, s, w),
     }
     r.evaluate(st.t, st.q, st.qd, st.c, st.latch)       # s, w hold the state's evaluation
     for f in calls.values():

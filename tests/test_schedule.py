@@ -19,7 +19,7 @@ from taga_mj.errors import ConfigError
 from taga_mj.config.load import load_config
 from taga_mj.config.params import apply_overrides
 from taga_mj.sim.schedule import ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule
-from taga_mj.sim.simulate import simulate
+from taga_mj.sim.simulate import load_state, save_state, simulate
 
 FREE = dict(gravity=False, ground=False, passive=False)
 ENGINES = [("reference", {}), ("mujoco", {"mode": "coupled"}),
@@ -143,3 +143,23 @@ def test_an_empty_schedule_is_the_plain_run(cfg):
     b = simulate(eng, NeuralController(cfg), 0.2, schedule=Schedule())
     assert np.array_equal(a.q, b.q)
     assert dataclasses.replace(Schedule(), u0=()).empty
+
+
+def test_a_run_resumed_after_a_change_goes_on_with_it(tmp_path):
+    # the parameters a run changed travel in its state (SimState.changes): resumed from
+    # the state, without the schedule, it goes on as the run that made the change
+    cfg = load_config("default")
+    eng = make_engine(cfg)
+    sched = Schedule(changes=(ParameterChange(0.1, "oscillator.u0", 6.3),))
+    whole = simulate(eng, NeuralController(cfg), 0.4, schedule=sched)
+    first = simulate(eng, NeuralController(cfg), 0.2, schedule=sched)
+    st = first.final
+    assert st.changes.shape == (1, 2) and st.changes[0, 1] == 6.3
+    save_state(tmp_path / "state.npz", st)
+    back = load_state(tmp_path / "state.npz")
+    assert np.array_equal(back.changes, st.changes)
+    rest = simulate(eng, NeuralController(cfg), 0.2, state=back)
+    assert np.array_equal(rest.q[-1], whole.q[-1]) and np.array_equal(rest.c[-1], whole.c[-1])
+    plain = dataclasses.replace(back, changes=np.zeros((0, 2)))
+    other = simulate(eng, NeuralController(cfg), 0.2, state=plain)
+    assert not np.array_equal(other.q[-1], whole.q[-1])

@@ -59,7 +59,7 @@ from ..model.body.dynamics import generalized_forces
 from ..model.body.ground import ContactLatch, Terrain, ground_forces, update_latches
 from ..model.body.passive import joint_angles
 from ..model.frame import BodyFrame
-from ..model.torques import PostureHold, RandomTorques, torque_spec
+from ..model.torques import HoldSpec, PostureHold, RandomTorques, torque_spec
 from ..sim.engines.factory import make_engine
 from ..sim.engines.mujoco import MujocoEngine
 from ..sim.loop import rk4_combine, rk4_stage
@@ -109,7 +109,7 @@ class HeldTorques:
     def __call__(self, t: float, frame: BodyFrame, c: np.ndarray):
         return self.T_a, np.zeros(0)
 
-    def torque_spec(self) -> dict:
+    def torque_spec(self) -> HoldSpec:
         """The same torques as data for the compiled loop: one mode per joint of zero
         frequency and phase pi/2, T_a sin(pi/2) = T_a exactly."""
         return torque_spec(A=self.T_a[:, None].copy(), w=np.zeros((B.N_JOINT, 1)),

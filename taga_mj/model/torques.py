@@ -6,6 +6,7 @@ body, seeded random torques, a PD posture hold), as data the compiled loop runs
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,45 +37,59 @@ class ZeroTorques:
     def __call__(self, t, frame, c):
         return np.zeros(N_JOINT), _EMPTY
 
-    def torque_spec(self) -> dict:
+    def torque_spec(self) -> HoldSpec:
         return torque_spec()
 
 
+class HoldSpec(NamedTuple):
+    """Joint torques as data (:func:`hold_torques`, built by :func:`torque_spec`):
+    T_j = -sign_j (K_j (d_j - d0_j) + D_j w_j) + balance (the shank's rate at each ankle)
+    + sum_k A_jk sin(w_jk t + phi_jk)."""
+
+    d0: np.ndarray          # (7,) the posture held, eq. 12's joint angles
+    K: np.ndarray           # (7,) stiffness [N m/rad]
+    D: np.ndarray           # (7,) damping [N m s/rad]
+    sign: np.ndarray        # (7,) the extensor's sign of each joint
+    balance: float          # ankle-strategy damping on the shank rates [N m s/rad]
+    A: np.ndarray           # (7, m) amplitudes [N m], frequencies [rad/s], phases [rad]
+    w: np.ndarray
+    phi: np.ndarray
+
+
 @kernel
-def hold_torques(t: float, th: np.ndarray, dth: np.ndarray, d0: np.ndarray, K: np.ndarray,
-                 D: np.ndarray, sign: np.ndarray, balance: float, A: np.ndarray,
-                 w: np.ndarray, phi: np.ndarray, T: np.ndarray) -> None:
+def hold_torques(t: float, th: np.ndarray, dth: np.ndarray, spec: HoldSpec,
+                 T: np.ndarray) -> None:
     """Prescribed joint torques (7,) into T, from the 8 angles ``th`` and rates ``dth``:
     T_j = -sign_j (K_j (d_j - d0_j) + D_j w_j) + sum_k A_jk sin(w_jk t + phi_jk), with d_j,
     w_j eq. 12's joint angles and rates, plus ``balance`` times the shank's absolute
     rate at each ankle (a plantarflexor torque as the body leans forward: damps its
     rocking on the feet, the "ankle strategy"). The compiled loop's TORQUE controller
     (:func:`taga_mj.sim.loop.evaluate`) and :class:`PostureHold` both call it."""
+    A, w, phi = spec.A, spec.w, spec.phi
     for j in range(N_JOINT):
         d = joint_angle(th, j)
         wj = joint_angle(dth, j)
         s = 0.0
         for k in range(A.shape[1]):
             s += A[j, k] * math.sin(w[j, k] * t + phi[j, k])
-        T[j] = -sign[j] * (K[j] * (d - d0[j]) + D[j] * wj) + s
-    if balance != 0.0:
-        T[5] += balance * dth[B.SHANK_R]
-        T[6] += balance * dth[B.SHANK_L]
+        T[j] = -spec.sign[j] * (spec.K[j] * (d - spec.d0[j]) + spec.D[j] * wj) + s
+    if spec.balance != 0.0:
+        T[5] += spec.balance * dth[B.SHANK_R]
+        T[6] += spec.balance * dth[B.SHANK_L]
 
 
 def torque_spec(d0=None, K=0.0, D=0.0, sign=None, balance: float = 0.0, A=None, w=None,
-                phi=None) -> dict:
+                phi=None) -> HoldSpec:
     """Joint torques as data for the compiled loop (:func:`hold_torques`):
     T = -sign (K (d - d0) + D w_j) + balance (shank rates at the ankles)
     + sum_k A sin(w t + phi). Omitted parts are zero."""
     z7 = np.zeros(N_JOINT)
-    bc = lambda x: np.broadcast_to(np.asarray(x, float), (N_JOINT,)).copy()
-    zero_modes = np.zeros((N_JOINT, 0))
-    return {"d0": z7 if d0 is None else bc(d0), "K": bc(K), "D": bc(D),
-            "sign": z7 if sign is None else bc(sign), "balance": float(balance),
-            "A": zero_modes if A is None else np.asarray(A, float),
-            "w": zero_modes if w is None else np.asarray(w, float),
-            "phi": zero_modes if phi is None else np.asarray(phi, float)}
+    bc = lambda x: np.broadcast_to(np.asarray(x, float), (N_JOINT,)).copy()  # noqa: E731
+    modes = lambda x: (np.zeros((N_JOINT, 0)) if x is None  # noqa: E731
+                       else np.ascontiguousarray(np.asarray(x, float)))
+    return HoldSpec(d0=z7 if d0 is None else bc(d0), K=bc(K), D=bc(D),
+                    sign=z7 if sign is None else bc(sign), balance=float(balance),
+                    A=modes(A), w=modes(w), phi=modes(phi))
 
 
 class RandomTorques:
@@ -103,7 +118,7 @@ class RandomTorques:
     def __call__(self, t, frame, c):
         return self.torques(t), _EMPTY
 
-    def torque_spec(self) -> dict:
+    def torque_spec(self) -> HoldSpec:
         return torque_spec(A=self.A, w=self.w, phi=self.phi)
 
 
@@ -127,16 +142,13 @@ class PostureHold:
     def initial_state(self) -> np.ndarray:
         return _EMPTY.copy()
 
-    def torque_spec(self) -> dict:
+    def torque_spec(self) -> HoldSpec:
         e = self.extra
         return torque_spec(self.d0, self.K, self.D, EXTENSOR_SIGN, self.balance,
                            *((e.A, e.w, e.phi) if e is not None else ()))
 
     def __call__(self, t, frame, c):
-        sp = self.torque_spec()
         T = np.zeros(N_JOINT)
         hold_torques(float(t), np.ascontiguousarray(frame.q[B.TH]),
-                     np.ascontiguousarray(frame.qd[B.TH]), sp["d0"], sp["K"], sp["D"],
-                     sp["sign"], sp["balance"], np.ascontiguousarray(sp["A"]),
-                     np.ascontiguousarray(sp["w"]), np.ascontiguousarray(sp["phi"]), T)
+                     np.ascontiguousarray(frame.qd[B.TH]), self.torque_spec(), T)
         return T, _EMPTY

@@ -39,7 +39,7 @@ import numpy as np
 from ..jit import inline_kernel, kernel
 from ..model.neural.controller import Work
 from .loop import (COUPLED, EVENTS_FULL, MAX_LOCATED, NEURAL, RUNNING, DIVERGED, CHANGE_T,
-                   LoopState, Model, Schedule, Scratch, apply_changes, copy_into,
+                   LoopIO, LoopState, Model, Schedule, Scratch, apply_changes, copy_into,
                    evaluate, evaluate_once, fall_code, located_start, located_values,
                    next_time_event, scheme_step, step_error, step_located, append_record,
                    C_CHANGES, C_EVENTS, C_RECORDS, C_STEPS, K_OFFSET, K_ORIGIN, K_T)
@@ -65,15 +65,15 @@ AD_ACCEPTED, AD_REJECTED, AD_AT_MIN = 0, 1, 2
 def scheme_error(h: float, state: LoopState, m: Model, s: Scratch) -> float:
     """The error of the step just taken from (s.q_s, s.qd_s, s.c_s) (:func:`taga_mj.sim.loop.
     step_error` of positions, velocities and controller state, the largest)."""
-    q, qd, c, engaged, x_rest = state
-    if m.scheme == COUPLED:
-        err = step_error(s.x0, m.qpos, s.kx, h, m.rtol, m.atol)
-        err = max(err, step_error(s.v0, m.qvel, s.kv, h, m.rtol, m.atol))
+    q, qd, c, engaged, x_rest, P = state
+    if m.num.scheme == COUPLED:
+        err = step_error(s.x0, m.mj.qpos, s.kx, h, m.num.rtol, m.num.atol)
+        err = max(err, step_error(s.v0, m.mj.qvel, s.kv, h, m.num.rtol, m.num.atol))
     else:                       # the reference engine: q, qd before eq. 19's projection
-        err = step_error(s.q_s, q, s.kx, h, m.rtol, m.atol)
-        err = max(err, step_error(s.qd_s, s.qd, s.kv, h, m.rtol, m.atol))
+        err = step_error(s.q_s, q, s.kx, h, m.num.rtol, m.num.atol)
+        err = max(err, step_error(s.qd_s, s.qd, s.kv, h, m.num.rtol, m.num.atol))
     if m.n_c > 0:
-        err = max(err, step_error(s.c_s, c, s.kc, h, m.rtol, m.atol))
+        err = max(err, step_error(s.c_s, c, s.kc, h, m.num.rtol, m.num.atol))
     return err
 
 
@@ -89,16 +89,16 @@ def next_change(t: float, t_stop: float, count: np.ndarray, sched: Schedule) -> 
 
 
 @kernel
-def take_step(t: float, t_stop: float, state: LoopState, m: Model, P: np.ndarray,
+def take_step(t: float, t_stop: float, state: LoopState, m: Model,
               sched: Schedule, s: Scratch, w: Work) -> float:
     """One accepted step from t (its stage-1 evaluation in s, w, s.kc[0]) of the length
     s.ad[0] proposes, or to t_stop when that is nearer; rejected tries are taken again
     from the start (kept in s.q_s, s.qd_s, s.c_s). Returns the step's length, sets
     s.ad[0] to the next one's."""
-    q, qd, c, engaged, x_rest = state
-    want = s.ad[0] if s.ad[0] > 0.0 else m.dt
-    if want > m.h_max:
-        want = m.h_max
+    q, qd, c, engaged, x_rest, P = state
+    want = s.ad[0] if s.ad[0] > 0.0 else m.num.dt
+    if want > m.num.h_max:
+        want = m.num.h_max
     h = want
     landing = t + h >= t_stop
     if landing:
@@ -107,7 +107,7 @@ def take_step(t: float, t_stop: float, state: LoopState, m: Model, P: np.ndarray
     copy_into(qd, s.qd_s)
     copy_into(c, s.c_s)
     while True:
-        scheme_step(t, h, state, m, P, sched, s, w)
+        scheme_step(t, h, state, m, sched, s, w)
         err = scheme_error(h, state, m, s)
         if err <= 1.0:
             break
@@ -137,44 +137,43 @@ def take_step(t: float, t_stop: float, state: LoopState, m: Model, P: np.ndarray
     nxt = h * grow
     if landing and nxt < want:          # a step cut short to land keeps the length wanted
         nxt = want
-    s.ad[0] = min(nxt, m.h_max)
+    s.ad[0] = min(nxt, m.num.h_max)
     return t_stop - t if landing else h
 
 
 @kernel
-def run_adaptive(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState,
-                 m: Model, P: np.ndarray, sched: Schedule, s: Scratch, w: Work, every: int,
-                 rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray,
-                 events: np.ndarray, check_fall: bool, record_fall: bool) -> int:
+def run_adaptive(n_end: int, state: LoopState, m: Model, sched: Schedule, s: Scratch, w: Work,
+                 io: LoopIO) -> int:
     """:func:`taga_mj.sim.loop.run_steps` with the error-controlled step: the same
-    arguments, clock and counters (count[C_STEPS] counts steps of ``m.dt`` on the run's grid,
-    reached at each record time and at n_end), the same return codes. Between two record
-    times it takes steps of its own length (:func:`take_step`), each stopped at the first
-    switch inside it. A return before a record interval's end (a fall, a full event
+    arguments, clock and counters (count[C_STEPS] counts steps of ``m.num.dt`` on the run's
+    grid, reached at each record time and at n_end), the same return codes. Between two
+    record times it takes steps of its own length (:func:`take_step`), each stopped at the
+    first switch inside it. A return before a record interval's end (a fall, a full event
     buffer) leaves s.mid set; the next call goes on from clock[K_T]."""
-    q, qd, c, engaged, x_rest = state
+    clock, count, rec, events, every = io.clock, io.count, io.rec, io.events, io.every
+    q, qd, c, engaged, x_rest, P = state
     neural = m.ctrl_kind == NEURAL
     dc = s.kc[0]
     g0, g1 = s.sw[0], s.sw[1]
     t = clock[K_T]
     s.kin_ok[0] = False         # s.k0_ok is the caller's (Runner.advance: kept only when the
     apply_changes(t, count, sched, P, w)     # call goes on from the state last returned)
-    evaluate_once(t, state, m, P, sched, s, w, dc)
-    located_start(t, state, m, P, sched, s, w, events, count, False)
+    evaluate_once(t, state, m, sched, s, w, dc)
+    located_start(t, state, m, sched, s, w, io, False)
     while True:
         i = count[C_STEPS]
         if not s.mid[0]:
             if i >= n_end:
                 return RUNNING
             if i % every == 0 and count[C_RECORDS] < rec.shape[0]:
-                append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
+                append_record(io, t, state, dc, s, w, neural)
         target = min(n_end, (i // every + 1) * every)
-        t_target = clock[K_ORIGIN] + (target + clock[K_OFFSET]) * m.dt
+        t_target = clock[K_ORIGIN] + (target + clock[K_OFFSET]) * m.num.dt
         s.mid[0] = True
         t_stop = next_change(t, next_time_event(t, t_target, sched), count, sched)
-        h = take_step(t, t_stop, state, m, P, sched, s, w)
+        h = take_step(t, t_stop, state, m, sched, s, w)
         t_new = t_stop if t + h >= t_stop else t + h
-        if m.scheme == COUPLED and t + h == t_new:
+        if m.num.scheme == COUPLED and t + h == t_new:
             # first same as last: the fourth stage was evaluated at this state and time
             # (a_4j = b_j), its rates are the next step's first
             copy_into(s.kc[3], dc)
@@ -182,16 +181,16 @@ def run_adaptive(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopSt
             copy_into(s.kv[3], s.kv[0])
             s.k0_ok[0] = True
         else:
-            evaluate(t_new, state, m, P, sched, s, w, dc)
+            evaluate(t_new, state, m, sched, s, w, dc)
             s.k0_ok[0] = False
-        located_values(state, m, P, s, w, g1)
+        located_values(state, m, s, w, g1)
         s.stats[1] += 1
         j, _f = earliest_change(g0, g1)
         if j >= 0:
             # a switch inside: to the first crossing (step_located stops there on this
             # step), from the step's start (tried passed as a variable: see loop.run_steps)
             s.k0_ok[0] = False          # the search steps from the start again
-            t_new = step_located(t, t_new, state, m, P, sched, s, w, events, count, j >= 0)
+            t_new = step_located(t, t_new, state, m, sched, s, w, io, j >= 0)
         else:
             copy_into(g1, g0)
         t = t_new
@@ -203,14 +202,14 @@ def run_adaptive(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopSt
             s.mid[0] = False
         known = not apply_changes(t, count, sched, P, w)
         if not known:
-            evaluate_once(t, state, m, P, sched, s, w, dc)
-        if located_start(t, state, m, P, sched, s, w, events, count, known) or not known:
+            evaluate_once(t, state, m, sched, s, w, dc)
+        if located_start(t, state, m, sched, s, w, io, known) or not known:
             s.k0_ok[0] = False
-        if check_fall:
+        if io.check_fall:
             code = fall_code(q, qd, c)
             if code != RUNNING:
-                if record_fall and code != DIVERGED and count[C_RECORDS] < rec.shape[0]:
-                    append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
+                if io.record_fall and code != DIVERGED and count[C_RECORDS] < rec.shape[0]:
+                    append_record(io, t, state, dc, s, w, neural)
                 return code
         if count[C_EVENTS] + 4 + MAX_LOCATED > events.shape[0]:
             return EVENTS_FULL

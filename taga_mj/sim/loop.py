@@ -9,7 +9,7 @@ writes a record every ``record_dt`` into preallocated arrays; it returns to Pyth
 only when the run (or a chunk of it, for progress output) is done, at a fall, or
 when the event buffer is full. :func:`taga_mj.sim.simulate.simulate` drives it.
 
-The three schemes (``Model.scheme``):
+The three schemes (``Model.num.scheme``):
 
 * ``NATIVE``: MuJoCo's ``mj_step`` (RK4 or implicitfast, as set on the model).
   Ground (eq. 11), passive (eq. 12) and active torques are computed once at the
@@ -48,7 +48,7 @@ import numpy as np
 from numba import objmode
 from numba.extending import overload
 
-from ..config.packing import EXT0, EXT1, GROUND0, GROUND1, PASSIVE0, PASSIVE1, SENS0, SENS1
+from ..config.packing import EXT0, EXT1, GROUND0, GROUND1, PASSIVE0, PASSIVE1
 from ..jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
 from ..model.body import segments as B
 from ..model.body.coords import CoordArrays, from_inertial, to_inertial
@@ -58,9 +58,12 @@ from ..model.body.passive import passive_torques
 from ..model.body.segments import N_JOINT, N_Q, N_SEG, BodyArrays, contact_points
 from ..model.frame import BodyFrame
 from ..model.neural.controller import U0, Work, derive, neural_controller, neural_rates
-from ..model.torques import hold_torques
+from ..model.neural.sensory import A_PHI
+from ..model.torques import HoldSpec, hold_torques
+from .crossing import (HI as BR_HI, MAX_ITER, bracket_before, bracket_drop_hi, bracket_past,
+                       bracket_restart, bracket_start, bracket_trial, new_bracket)
 from .layout import Layout
-from .switching import (KINDS, N_SWITCH, TOL_T, crossed_breakpoint, earliest_change,
+from .switching import (KINDS, N_SWITCH, crossed_breakpoint, earliest_change,
                         switch_values)
 
 NATIVE, COUPLED, REFERENCE = 0, 1, 2
@@ -73,13 +76,6 @@ RK = {"classic": CLASSIC, "gill": GILL}
 #: Located switching: at most this many crossings are located in one step (the rest of
 #: a step that has more is taken as one, held; Scratch.stats counts both).
 MAX_LOCATED = 64
-#: Regula-falsi iterations per crossing at most (each halves the bracket at least every
-#: second one).
-MAX_ITER = 80
-#: Each estimate of a crossing is moved this many TOL_T later, so that once the estimates
-#: have converged the trial lands past the crossing and the residual test ends the search
-#: without a trial on the near side.
-AIM = 0.25
 NEURAL, TORQUE, PYTHON = 0, 1, 2
 
 
@@ -134,11 +130,11 @@ EV_T, EV_POINT, EV_ON, EV_ENGAGED, EV_REST, EV_Q, EV_QD = (EVENT.start[name]
 EV_C = EVENT.width
 
 #: The run's counters, an int array kept across calls of the loop (:func:`new_counters`):
-#: steps taken on the run's grid of ``m.dt``, records written, events written in this call,
+#: steps taken on the run's grid of ``m.num.dt``, records written, events written in this call,
 #: parameter changes applied (rows of Schedule.changes).
 COUNTERS = ("steps", "records", "events", "changes")
 C_STEPS, C_RECORDS, C_EVENTS, C_CHANGES = range(len(COUNTERS))
-#: The run's clock, a float array: the time reached, the origin of the grid of ``m.dt``
+#: The run's clock, a float array: the time reached, the origin of the grid of ``m.num.dt``
 #: and the steps on that grid before the counters' first (so that step i ends at
 #: origin + (i + 1 + offset) dt).
 CLOCK = ("t", "origin", "offset")
@@ -161,66 +157,90 @@ _HALF_PI = math.pi / 2
 XFRC_FX, XFRC_FZ, XFRC_TY = 0, 2, 4
 
 
-class Model(NamedTuple):
-    """Everything fixed for a run (see :func:`taga_mj.sim.simulate.simulate`)."""
+class Numerics(NamedTuple):
+    """How a run steps: the scheme and the settings of ``cfg.sim`` the loop reads."""
 
-    scheme: int
-    dt: float
-    body: BodyArrays
-    coords: CoordArrays
-    use_ground: bool
-    use_passive: bool
-    use_gravity: bool
-    project: bool
-    mj_ground: bool             # MuJoCo's own contact instead of eq. 11 (native only)
-    mj_joints: bool             # MuJoCo's own joint limits and damping instead of eq. 12
-    m_ptr: int                  # MjModel._address (0 for the reference engine)
-    d_ptr: int                  # MjData._address
-    qpos: np.ndarray            # views of MjData (size 0 for the reference engine)
-    qvel: np.ndarray
-    qacc: np.ndarray
-    ctrl: np.ndarray
-    xfrc: np.ndarray
-    seg_body: np.ndarray        # (8,) MuJoCo body id of each segment
-    sensordata: np.ndarray      # view of MjData.sensordata (MuJoCo's own contact/limits)
-    grf_adr: np.ndarray         # (4,) sensordata address of each grf_<point> sensor
-    limit_adr: np.ndarray       # (7,) sensordata address of each limit_<joint> sensor
-    hinge_dof: np.ndarray       # (7,) dof (= qpos address, mjcf.compile_model) of each hinge
-    gear: np.ndarray            # (7,) motor gear (sign of the hinge in A^T C)
-    hinge_damping: np.ndarray   # (7,) MuJoCo's damping of each hinge (eq. 12's b1, b2)
-    hinge_mid: np.ndarray       # (7,) middle of each hinge's range (which limit is near)
-    ctrl_kind: int
-    n_c: int                    # controller state size
+    scheme: int                 # NATIVE, COUPLED or REFERENCE (its type: Model.scheme_tag)
+    dt: float                   # the step [s] (the grid of records and of held switching)
     located: bool               # sim.switching == "located" (taga_mj.sim.switching)
     rk: int                     # CLASSIC, GILL, or BS3 (adaptive; coupled and reference)
     adaptive: bool              # sim.step == "adaptive" (taga_mj.sim.adaptive)
     rtol: float                 # adaptive: the error tolerances and the longest step [s]
     atol: float
     h_max: float
-    timestep: np.ndarray        # (1,) view of MjModel.opt.timestep (native; size 0 else)
-    hold_d0: np.ndarray         # TORQUE: (7,) posture, K, D (7,) gains, sign (7,)
-    hold_K: np.ndarray
-    hold_D: np.ndarray
-    hold_sign: np.ndarray
-    hold_balance: float         # TORQUE: ankle-strategy damping on the shank rates
-    sine_A: np.ndarray          # TORQUE: (7, m) sum of A sin(w t + phi)
-    sine_w: np.ndarray
-    sine_phi: np.ndarray
-    scheme_tag: NamedTuple      # SCHEME_TAGS[scheme]
+    project: bool               # reference: the velocity projection of eq. 19
+
+
+class MjViews(NamedTuple):
+    """MuJoCo's model and data as the loop reads and writes them (:data:`NO_MUJOCO` for
+    the reference engine, which has none)."""
+
+    contact: bool               # MuJoCo's own contact instead of eq. 11 (native only)
+    joints: bool                # MuJoCo's own joint limits and damping instead of eq. 12
+    m_ptr: int                  # MjModel._address
+    d_ptr: int                  # MjData._address
+    qpos: np.ndarray            # views of MjData
+    qvel: np.ndarray
+    qacc: np.ndarray
+    ctrl: np.ndarray
+    xfrc: np.ndarray
+    sensordata: np.ndarray      # MuJoCo's own contact and limits are read here
+    timestep: np.ndarray        # (1,) view of MjModel.opt.timestep
+    seg_body: np.ndarray        # (8,) MuJoCo body id of each segment
+    grf_adr: np.ndarray         # (4,) sensordata address of each grf_<point> sensor
+    limit_adr: np.ndarray       # (7,) sensordata address of each limit_<joint> sensor
+    hinge_dof: np.ndarray       # (7,) dof (= qpos address, mjcf.compile_model) of each hinge
+    gear: np.ndarray            # (7,) motor gear (sign of the hinge in A^T C)
+    hinge_damping: np.ndarray   # (7,) MuJoCo's damping of each hinge (eq. 12's b1, b2)
+    hinge_mid: np.ndarray       # (7,) middle of each hinge's range (which limit is near)
+
+
+def _no_mujoco() -> MjViews:
+    f = np.zeros(0)
+    i = np.zeros(0, dtype=np.int64)
+    return MjViews(contact=False, joints=False, m_ptr=0, d_ptr=0, qpos=f, qvel=f, qacc=f,
+                   ctrl=f, xfrc=np.zeros((0, 6)), sensordata=f, timestep=f, seg_body=i,
+                   grf_adr=i, limit_adr=i, hinge_dof=i, gear=f, hinge_damping=f, hinge_mid=f)
+
+
+#: The views of an engine without MuJoCo (the reference engine): empty, of the types the
+#: compiled loop is typed with, never read (the reference scheme's step is compiled alone).
+NO_MUJOCO = _no_mujoco()
+
+
+class Model(NamedTuple):
+    """Everything fixed for a run (see :func:`taga_mj.sim.simulate.simulate`): the body,
+    which forces act, the controller's kind, how the run steps, MuJoCo's views and the
+    joint torques of a TORQUE controller."""
+
+    scheme_tag: NamedTuple      # SCHEME_TAGS[num.scheme]: the scheme as a type
+    num: Numerics
+    body: BodyArrays
+    coords: CoordArrays
+    use_ground: bool
+    use_passive: bool
+    use_gravity: bool
+    ctrl_kind: int
+    n_c: int                    # controller state size
+    mj: MjViews
+    hold: HoldSpec              # TORQUE: the joint torques (taga_mj.model.torques)
 
 
 class LoopState(NamedTuple):
     """The state the loop advances, in place: the 24 inertial coordinates and their rates
     (:mod:`taga_mj.model.body.coords`), the controller state c (the neurons' u, v of eq.
-    8 for the neural controller) and the ground latches of eq. 11 (``engaged`` (4,)
-    bool, ``x_rest`` (4,) the rest point latched at each heel's and toe's touchdown).
-    A stage of a step evaluates another (q, qd, c) with the same latches."""
+    8 for the neural controller), the ground latches of eq. 11 (``engaged`` (4,)
+    bool, ``x_rest`` (4,) the rest point latched at each heel's and toe's touchdown) and
+    the packed parameters P (:mod:`taga_mj.config.packing`), which a run's schedule
+    changes (its u0 course, its parameter changes). A stage of a step evaluates another
+    (q, qd, c) with the same latches and parameters."""
 
     q: np.ndarray
     qd: np.ndarray
     c: np.ndarray
     engaged: np.ndarray
     x_rest: np.ndarray
+    P: np.ndarray
 
 
 class Schedule(NamedTuple):
@@ -291,6 +311,8 @@ class Scratch(NamedTuple):
     k0_ok: np.ndarray   # (1,) bool adaptive: kx[0], kv[0] hold stage 1's rates at this state
     mid: np.ndarray     # (1,) bool adaptive: inside a record interval (a return before its end)
     ad_stats: np.ndarray  # (3,) int adaptive: steps accepted, rejected, taken at H_MIN
+    br: np.ndarray      # located switching: the crossing search's bracket (sim.crossing)
+    br_j: np.ndarray    # (1,) int: the function whose crossing it located last
 
 
 def new_scratch(n_x: int, n_c: int) -> Scratch:
@@ -306,7 +328,27 @@ def new_scratch(n_x: int, n_c: int) -> Scratch:
                    eval_ok=z(1, dtype=np.bool_),
                    stats=z(3 + N_SWITCH, dtype=np.int64), ad=z(2),
                    k0_ok=z(1, dtype=np.bool_),
-                   mid=z(1, dtype=np.bool_), ad_stats=z(3, dtype=np.int64))
+                   mid=z(1, dtype=np.bool_), ad_stats=z(3, dtype=np.int64),
+                   br=new_bracket(), br_j=z(1, dtype=np.int64))
+
+
+class LoopIO(NamedTuple):
+    """What a call of the loop writes besides the state, and how: the run's clock and
+    counters (:data:`CLOCK`, :data:`COUNTERS`, kept across calls), its records (a row
+    every ``every`` steps: :data:`RECORD` in ``rec``, the controller state and its rate in
+    ``rec_c``, ``rec_dc``; zero rows: none), the latch changes of this call (``events``,
+    :data:`EVENT` rows), whether to check for a fall after every step (``check_fall``) and
+    to record the state at one (``record_fall``)."""
+
+    clock: np.ndarray
+    count: np.ndarray
+    rec: np.ndarray
+    rec_c: np.ndarray
+    rec_dc: np.ndarray
+    events: np.ndarray
+    every: int
+    check_fall: bool
+    record_fall: bool
 
 
 # -- the schedule ------------------------------------------------------------------------
@@ -380,8 +422,9 @@ def next_time_event(t: float, t_end: float, sched: Schedule) -> float:
 
 # -- the controllers ---------------------------------------------------------------------
 
-def _python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc):
+def _python_stage(t, q, qd, c, latch, kin, T_a, dc):
     """Object-mode call of the user's Python controller (slot set by simulate)."""
+    (engaged, x_rest), (pos, vel, F_g, T_p) = latch, kin
     fr = BodyFrame(q.copy(), qd.copy(), pos.copy(), vel.copy(), F_g.copy(),
                    ContactLatch(engaged.copy(), x_rest.copy()), T_p.copy())
     ta, rate = PYTHON_CONTROLLER[0](t, fr, c.copy())
@@ -395,10 +438,12 @@ PYTHON_CONTROLLER: list = [None]
 
 
 @call_kernel
-def python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc) -> None:
-    """The PYTHON controller at one stage, through numba's object mode."""
+def python_stage(t, q, qd, c, latch, kin, T_a, dc) -> None:
+    """The PYTHON controller at one stage, through numba's object mode: its torques into
+    T_a and its state's rate into dc, from the body (q, qd), its state c, the ground's
+    latches (engaged, x_rest) and the body's kinematics and forces (pos, vel, F_g, T_p)."""
     with objmode():
-        _python_stage(t, q, qd, pos, vel, F_g, engaged, x_rest, T_p, c, T_a, dc)
+        _python_stage(t, q, qd, c, latch, kin, T_a, dc)
 
 
 @inline_kernel
@@ -411,41 +456,40 @@ def body_forces(q: np.ndarray, qd: np.ndarray, engaged: np.ndarray, x_rest: np.n
     if not s.kin_ok[0]:
         contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
     s.kin_ok[0] = False
-    if m.use_ground and not m.mj_ground:
+    if m.use_ground and not m.mj.contact:
         ground_forces(s.pos, s.vel, engaged, x_rest, P[GROUND0:GROUND1], P[EXT0:EXT1], s.F_g)
     else:
         s.F_g[:, :] = 0.0
-    if m.use_passive and not m.mj_joints:
+    if m.use_passive and not m.mj.joints:
         passive_torques(q[2 * N_SEG:], qd[2 * N_SEG:], P[PASSIVE0:PASSIVE1], s.T_p)
     else:
         s.T_p[:] = 0.0
 
 
 @inline_kernel
-def evaluate(t: float, state: LoopState, m: Model, P: np.ndarray, sched: Schedule,
+def evaluate(t: float, state: LoopState, m: Model, sched: Schedule,
              s: Scratch, w: Work, dc: np.ndarray) -> None:
     """One stage: the body's forces, then the controller (T_a into s.T_a, dc/dt into dc)."""
-    q, qd, c, engaged, x_rest = state
+    q, qd, c, engaged, x_rest, P = state
     body_forces(q, qd, engaged, x_rest, m, P, s)
-    if m.mj_ground or m.mj_joints:
+    if m.mj.contact or m.mj.joints:
         mujoco_frame(q, qd, m, s.F_g, s.T_p)
     if m.ctrl_kind == NEURAL:
         schedule_inputs(t, sched, P, s.added)
-        neural_controller(q, qd, s.pos, s.F_g, x_rest, c, m.body.mass, P, w, s.added, dc)
+        neural_controller(q, qd, (s.pos, s.F_g, x_rest), c, m.body.mass, P, w, s.added, dc)
         copy_into(w.T_a, s.T_a)
     elif m.ctrl_kind == TORQUE:
-        hold_torques(t, q[2 * N_SEG:], qd[2 * N_SEG:], m.hold_d0, m.hold_K, m.hold_D,
-                     m.hold_sign, m.hold_balance, m.sine_A, m.sine_w, m.sine_phi, s.T_a)
+        hold_torques(t, q[2 * N_SEG:], qd[2 * N_SEG:], m.hold, s.T_a)
     else:
-        python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_a, dc)
+        python_stage(t, q, qd, c, (engaged, x_rest), (s.pos, s.vel, s.F_g, s.T_p), s.T_a, dc)
 
 
 @kernel
-def evaluate_once(t: float, state: LoopState, m: Model, P: np.ndarray,
+def evaluate_once(t: float, state: LoopState, m: Model,
                   sched: Schedule, s: Scratch, w: Work, dc: np.ndarray) -> None:
     """:func:`evaluate`, not inlined: for the rare evaluations (a crossing landed on, the
     record at a fall; keeping them out of line keeps the step's code small)."""
-    evaluate(t, state, m, P, sched, s, w, dc)
+    evaluate(t, state, m, sched, s, w, dc)
 
 
 #: numba's options for the compiled form of a tag-dispatched function (as kernel's).
@@ -460,42 +504,43 @@ def _tag(m, field: str):
 @kernel
 def mujoco_frame(q: np.ndarray, qd: np.ndarray, m: Model, F_g: np.ndarray,
                  T_p: np.ndarray) -> None:
-    """MuJoCo's own contact forces into F_g (``m.mj_ground``) and its joint limit and
-    damping torques into T_p (``m.mj_joints``): ``mj_forward`` at (q, qd) with the last
+    """MuJoCo's own contact forces into F_g (``m.mj.contact``) and its joint limit and
+    damping torques into T_p (``m.mj.joints``): ``mj_forward`` at (q, qd) with the last
     joint torques and no applied forces, read from the MJCF's sensors ``grf_*`` (the net
     contact force on each heel and toe, world frame: F_x, F_y = its x, z) and
     ``limit_*`` (``jointlimitfrc``), plus the hinges' damping -b qvel; T_p in the paper's
     sign through each motor's gear. The paper's halves are left as they are."""
-    from_inertial(q, qd, m.coords, m.qpos, m.qvel)
-    m.xfrc[:, :] = 0.0
-    mj_forward(m.m_ptr, m.d_ptr)
-    if m.mj_ground:
+    from_inertial(q, qd, m.coords, m.mj.qpos, m.mj.qvel)
+    m.mj.xfrc[:, :] = 0.0
+    mj_forward(m.mj.m_ptr, m.mj.d_ptr)
+    if m.mj.contact:
         for k in range(4):
-            a = m.grf_adr[k]
-            F_g[k, 0] = m.sensordata[a]
-            F_g[k, 1] = m.sensordata[a + 2]
-    if m.mj_joints:
+            a = m.mj.grf_adr[k]
+            F_g[k, 0] = m.mj.sensordata[a]
+            F_g[k, 1] = m.mj.sensordata[a + 2]
+    if m.mj.joints:
         for j in range(N_JOINT):
-            dof = m.hinge_dof[j]
+            dof = m.mj.hinge_dof[j]
             # jointlimitfrc is the limit row's force (>= 0); its generalized force pushes
             # away from the nearer bound: + at the lower, - at the upper
-            side = 1.0 if m.qpos[dof] < m.hinge_mid[j] else -1.0
-            T_p[j] = m.gear[j] * (side * m.sensordata[m.limit_adr[j]]
-                                  - m.hinge_damping[j] * m.qvel[dof])
+            side = 1.0 if m.mj.qpos[dof] < m.mj.hinge_mid[j] else -1.0
+            T_p[j] = m.mj.gear[j] * (side * m.mj.sensordata[m.mj.limit_adr[j]]
+                                  - m.mj.hinge_damping[j] * m.mj.qvel[dof])
 
 
 @inline_kernel
-def state_rate_held(t: float, state: LoopState, m: Model, P: np.ndarray,
+def state_rate_held(t: float, state: LoopState, m: Model,
                     sched: Schedule, s: Scratch, w: Work,
                     dc: np.ndarray) -> None:
     """dc/dt with the body held at the start of the step (inner RK4 stages of NATIVE):
     the sensory state in ``w`` is kept, eq. 8 (with eq. 27) is re-evaluated."""
-    q, qd, c, engaged, x_rest = state
+    q, qd, c, engaged, x_rest, P = state
     if m.ctrl_kind == NEURAL:
         schedule_inputs(t, sched, P, s.added)
         neural_rates(c, P, w, s.added, dc)
     elif m.ctrl_kind == PYTHON:
-        python_stage(t, q, qd, s.pos, s.vel, s.F_g, engaged, x_rest, s.T_p, c, s.T_tmp, dc)
+        python_stage(t, q, qd, c, (engaged, x_rest), (s.pos, s.vel, s.F_g, s.T_p), s.T_tmp,
+                     dc)
 
 
 # -- applying forces to MuJoCo --------------------------------------------------------------
@@ -507,22 +552,22 @@ def apply_mujoco(t: float, m: Model, sched: Schedule, s: Scratch) -> None:
     sum at the foot's centre of mass and their clockwise moment about it = the torque
     about +y) and the scheduled pulses as xfrc_applied."""
     for j in range(N_JOINT):        # MuJoCo's own contact: its limits and damping act
-        m.ctrl[j] = s.T_a[j] if m.mj_joints else s.T_a[j] + s.T_p[j]
-    m.xfrc[:, :] = 0.0
-    if not m.mj_ground:
+        m.mj.ctrl[j] = s.T_a[j] if m.mj.joints else s.T_a[j] + s.T_p[j]
+    m.mj.xfrc[:, :] = 0.0
+    if not m.mj.contact:
         for k in range(4):
-            b = m.seg_body[B.CONTACT_FOOT[k]]
-            m.xfrc[b, XFRC_FX] += s.F_g[k, 0]
-            m.xfrc[b, XFRC_FZ] += s.F_g[k, 1]
-            m.xfrc[b, XFRC_TY] += B.clockwise_moment(s.r[k, 0], s.r[k, 1], s.F_g[k, 0],
+            b = m.mj.seg_body[B.CONTACT_FOOT[k]]
+            m.mj.xfrc[b, XFRC_FX] += s.F_g[k, 0]
+            m.mj.xfrc[b, XFRC_FZ] += s.F_g[k, 1]
+            m.mj.xfrc[b, XFRC_TY] += B.clockwise_moment(s.r[k, 0], s.r[k, 1], s.F_g[k, 0],
                                                      s.F_g[k, 1])
     for k in range(sched.pulses.shape[0]):
         row = sched.pulses[k]
         if row[PULSE_ON] <= t < row[PULSE_OFF]:
-            b = m.seg_body[int(row[PULSE_SEGMENT])]
-            m.xfrc[b, XFRC_FX] += row[PULSE_FX]
-            m.xfrc[b, XFRC_FZ] += row[PULSE_FY]
-            m.xfrc[b, XFRC_TY] += row[PULSE_M]
+            b = m.mj.seg_body[int(row[PULSE_SEGMENT])]
+            m.mj.xfrc[b, XFRC_FX] += row[PULSE_FX]
+            m.mj.xfrc[b, XFRC_FZ] += row[PULSE_FY]
+            m.mj.xfrc[b, XFRC_TY] += row[PULSE_M]
 
 
 @inline_kernel
@@ -686,150 +731,145 @@ STAGE_C = np.array([[0.0, 0.5, 0.5, 1.0],
 
 
 @inline_kernel
-def step_native(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
+def step_native(t: float, h: float, state: LoopState, m: Model,
                 sched: Schedule, s: Scratch, w: Work) -> None:
     """One mj_step of length h (MuJoCo's timestep set to h for a part of a step, then
     back to dt); the controller advanced by RK4 with the body held. Expects the
     stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0] (:func:`run_steps` makes
     it): the forces held over the step."""
-    q, qd, c, engaged, x_rest = state
+    q, qd, c, engaged, x_rest, P = state
     if m.n_c > 0:
         for st in range(1, 4):
             rk4_stage(c, s.kc, st, h, s.c)
             state_rate_held(t + STAGE_C[CLASSIC, st] * h,
-                            LoopState(q, qd, s.c, engaged, x_rest), m, P, sched, s, w, s.kc[st])
+                            LoopState(q, qd, s.c, engaged, x_rest, P), m, sched, s, w, s.kc[st])
     apply_mujoco(t, m, sched, s)
-    from_inertial(q, qd, m.coords, m.qpos, m.qvel)
-    if h != m.dt:
-        m.timestep[0] = h
-        mj_step(m.m_ptr, m.d_ptr)
-        m.timestep[0] = m.dt
+    from_inertial(q, qd, m.coords, m.mj.qpos, m.mj.qvel)
+    if h != m.num.dt:
+        m.mj.timestep[0] = h
+        mj_step(m.mj.m_ptr, m.mj.d_ptr)
+        m.mj.timestep[0] = m.num.dt
     else:
-        mj_step(m.m_ptr, m.d_ptr)
-    to_inertial(m.qpos, m.qvel, m.coords, q, qd)
+        mj_step(m.mj.m_ptr, m.mj.d_ptr)
+    to_inertial(m.mj.qpos, m.mj.qvel, m.coords, q, qd)
     advance_controller_state(c, h, CLASSIC, m, s)
 
 
 @inline_kernel
-def step_coupled(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
+def step_coupled(t: float, h: float, state: LoopState, m: Model,
                  sched: Schedule, s: Scratch, w: Work) -> None:
-    """One step of length h of the method m.rk over (qpos, qvel, c), mj_forward at each
+    """One step of length h of the method m.num.rk over (qpos, qvel, c), mj_forward at each
     stage. Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0]
     (:func:`run_steps` makes it)."""
-    q, qd, c, engaged, x_rest = state
+    q, qd, c, engaged, x_rest, P = state
     p0 = s.x0
     v0 = s.v0
     from_inertial(q, qd, m.coords, p0, v0)
     for st in range(4):
         if st == 0 and s.k0_ok[0]:
             continue                    # stage 1's rates known (the adaptive step)
-        ts = t + STAGE_C[m.rk, st] * h
-        stage_state(st, h, p0, v0, c, m.rk, s)
+        ts = t + STAGE_C[m.num.rk, st] * h
+        stage_state(st, h, p0, v0, c, m.num.rk, s)
         if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
             to_inertial(s.x, s.v, m.coords, s.q, s.qd)
-            evaluate(ts, LoopState(s.q, s.qd, s.c, engaged, x_rest), m, P, sched, s, w,
+            evaluate(ts, LoopState(s.q, s.qd, s.c, engaged, x_rest, P), m, sched, s, w,
                      s.kc[st])
         apply_mujoco(ts, m, sched, s)
-        copy_into(s.x, m.qpos)
-        copy_into(s.v, m.qvel)
-        mj_forward(m.m_ptr, m.d_ptr)
+        copy_into(s.x, m.mj.qpos)
+        copy_into(s.v, m.mj.qvel)
+        mj_forward(m.mj.m_ptr, m.mj.d_ptr)
         copy_into(s.v, s.kx[st])
-        copy_into(m.qacc, s.kv[st])
-    rk_combine(m.rk, p0, s.kx, h, m.qpos)
-    rk_combine(m.rk, v0, s.kv, h, m.qvel)
-    advance_controller_state(c, h, m.rk, m, s)
-    to_inertial(m.qpos, m.qvel, m.coords, q, qd)
+        copy_into(m.mj.qacc, s.kv[st])
+    rk_combine(m.num.rk, p0, s.kx, h, m.mj.qpos)
+    rk_combine(m.num.rk, v0, s.kv, h, m.mj.qvel)
+    advance_controller_state(c, h, m.num.rk, m, s)
+    to_inertial(m.mj.qpos, m.mj.qvel, m.coords, q, qd)
 
 
 @inline_kernel
-def step_reference(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
+def step_reference(t: float, h: float, state: LoopState, m: Model,
                    sched: Schedule, s: Scratch, w: Work) -> None:
-    """One step of length h of the method m.rk of eq. 16-18 over (q, qd, c), then the
+    """One step of length h of the method m.num.rk of eq. 16-18 over (q, qd, c), then the
     projection of eq. 19. Expects the stage-1 evaluation at (t, q, qd, c) in s, w and
     s.kc[0] (:func:`run_steps`)."""
-    q, qd, c, engaged, x_rest = state
+    q, qd, c, engaged, x_rest, P = state
     for st in range(4):
         if st == 0 and s.k0_ok[0]:
             continue                    # stage 1's rates known (the adaptive step)
-        ts = t + STAGE_C[m.rk, st] * h
-        stage_state(st, h, q, qd, c, m.rk, s)
+        ts = t + STAGE_C[m.num.rk, st] * h
+        stage_state(st, h, q, qd, c, m.num.rk, s)
         if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
-            evaluate(ts, LoopState(s.x, s.v, s.c, engaged, x_rest), m, P, sched, s, w,
+            evaluate(ts, LoopState(s.x, s.v, s.c, engaged, x_rest, P), m, sched, s, w,
                      s.kc[st])
         s.Q_ext[:] = 0.0
         pulse_forces(ts, sched, s.Q_ext)
         accelerations(s.x, s.v, s.r, s.F_g, s.T_p, s.T_a, s.Q_ext, m.body, m.use_gravity,
                       s.ref, s.kv[st])
         copy_into(s.v, s.kx[st])
-    rk_combine(m.rk, q, s.kx, h, s.q)
-    rk_combine(m.rk, qd, s.kv, h, s.qd)
-    advance_controller_state(c, h, m.rk, m, s)
+    rk_combine(m.num.rk, q, s.kx, h, s.q)
+    rk_combine(m.num.rk, qd, s.kv, h, s.qd)
+    advance_controller_state(c, h, m.num.rk, m, s)
     copy_into(s.q, q)
-    if m.project:
+    if m.num.project:
         project_velocities(q, s.qd, m.body, s.ref, qd)
     else:
         copy_into(s.qd, qd)
 
 
-def scheme_step(t, h, state, m, P, sched, s, w):
+def scheme_step(t, h, state, m, sched, s, w):
     """One step of length h of the model's scheme (stage-1 evaluation in s, w, s.kc[0]).
     Compiled, the scheme is chosen when the loop is compiled (by the type of
     ``m.scheme_tag``), so a loop holds one scheme's code."""
-    if m.scheme == NATIVE:
-        step_native(t, h, state, m, P, sched, s, w)
-    elif m.scheme == COUPLED:
-        step_coupled(t, h, state, m, P, sched, s, w)
+    if m.num.scheme == NATIVE:
+        step_native(t, h, state, m, sched, s, w)
+    elif m.num.scheme == COUPLED:
+        step_coupled(t, h, state, m, sched, s, w)
     else:
-        step_reference(t, h, state, m, P, sched, s, w)
+        step_reference(t, h, state, m, sched, s, w)
 
 
 @overload(scheme_step, jit_options=_TAGGED)
-def _scheme_step_typed(t, h, state, m, P, sched, s, w):
+def _scheme_step_typed(t, h, state, m, sched, s, w):
     scheme = _tag(m, "scheme_tag")
     if scheme is NativeScheme:
-        return lambda t, h, state, m, P, sched, s, w: step_native(t, h, state, m, P, sched, s,
-                                                                  w)
+        return lambda t, h, state, m, sched, s, w: step_native(t, h, state, m, sched, s, w)
     if scheme is CoupledScheme:
-        return lambda t, h, state, m, P, sched, s, w: step_coupled(t, h, state, m, P, sched,
-                                                                   s, w)
-    return lambda t, h, state, m, P, sched, s, w: step_reference(t, h, state, m, P, sched, s,
-                                                                 w)
+        return lambda t, h, state, m, sched, s, w: step_coupled(t, h, state, m, sched, s, w)
+    return lambda t, h, state, m, sched, s, w: step_reference(t, h, state, m, sched, s, w)
 
 
 # -- located switching (taga_mj.sim.switching) ---------------------------------------------
 
 @inline_kernel
-def located_values(state: LoopState, m: Model, P: np.ndarray, s: Scratch, w: Work,
-                   out: np.ndarray) -> None:
+def located_values(state: LoopState, m: Model, s: Scratch, w: Work, out: np.ndarray) -> None:
     """The switching functions at the state just evaluated (s, w hold its evaluation)."""
-    q, qd, c, engaged, x_rest = state
-    switch_values(q, qd, c, s.pos, s.vel, s.F_g, engaged, x_rest, w.angle[0], m.use_ground,
-                  m.ctrl_kind == NEURAL, m.use_passive, P[GROUND0:GROUND1],
-                  P[PASSIVE0:PASSIVE1], P[SENS0:SENS1], out)
+    q, qd, c, engaged, x_rest, P = state
+    switch_values(q, qd, c, (engaged, x_rest), (s.pos, s.vel, s.F_g), w.angle[A_PHI],
+                  (m.use_ground, m.ctrl_kind == NEURAL, m.use_passive), P, out)
 
 
 @kernel
-def advance_and_check(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
+def advance_and_check(t: float, h: float, state: LoopState, m: Model,
                       sched: Schedule, s: Scratch, w: Work, out: np.ndarray) -> None:
     """A step of length h from (t, q, qd, c) (stage-1 evaluation in s, w, s.kc[0]), the
     evaluation at its end and the switching functions there into ``out``."""
-    scheme_step(t, h, state, m, P, sched, s, w)
-    evaluate(t + h, state, m, P, sched, s, w, s.kc[0])
-    located_values(state, m, P, s, w, out)
+    scheme_step(t, h, state, m, sched, s, w)
+    evaluate(t + h, state, m, sched, s, w, s.kc[0])
+    located_values(state, m, s, w, out)
     s.stats[1] += 1
 
 
 @inline_kernel
-def from_start(t: float, h: float, state: LoopState, m: Model, P: np.ndarray,
+def from_start(t: float, h: float, state: LoopState, m: Model,
                sched: Schedule, s: Scratch, w: Work, out: np.ndarray) -> None:
     """:func:`advance_and_check` of length h from the sub-step's start (s.q_s, s.qd_s,
     s.c_s), evaluated there again."""
-    q, qd, c, engaged, x_rest = state
+    q, qd, c, engaged, x_rest, P = state
     copy_into(s.q_s, q)
     copy_into(s.qd_s, qd)
     copy_into(s.c_s, c)
-    evaluate_once(t, state, m, P, sched, s, w, s.kc[0])
-    advance_and_check(t, h, state, m, P, sched, s, w, out)
+    evaluate_once(t, state, m, sched, s, w, s.kc[0])
+    advance_and_check(t, h, state, m, sched, s, w, out)
 
 
 @inline_kernel
@@ -845,7 +885,7 @@ def write_event(events: np.ndarray, count: np.ndarray, t: float, k: int,
                 state: LoopState) -> None:
     """One latch change of point k at t into row count[C_EVENTS] of ``events`` (the EV_*
     columns), if there is room."""
-    q, qd, c, engaged, x_rest = state
+    q, qd, c, engaged, x_rest, P = state
     e = count[C_EVENTS]
     if e >= events.shape[0]:
         return
@@ -865,11 +905,11 @@ def write_event(events: np.ndarray, count: np.ndarray, t: float, k: int,
 
 
 @inline_kernel
-def latch_events(t: float, state: LoopState, m: Model, P: np.ndarray,
+def latch_events(t: float, state: LoopState, m: Model,
                  s: Scratch, events: np.ndarray, count: np.ndarray) -> bool:
     """update_latches at the state whose heel/toe kinematics s.pos holds (eq. 11), each
     change written as an event at t with that state; True when a latch changed."""
-    q, qd, c, engaged, x_rest = state
+    q, qd, c, engaged, x_rest, P = state
     for k in range(4):
         s.prev[k] = engaged[k]
     update_latches(s.pos, engaged, x_rest, P[GROUND0:GROUND1])
@@ -882,51 +922,49 @@ def latch_events(t: float, state: LoopState, m: Model, P: np.ndarray,
 
 
 @inline_kernel
-def located_start(t: float, state: LoopState, m: Model, P: np.ndarray, sched: Schedule,
-                  s: Scratch, w: Work, events: np.ndarray, count: np.ndarray,
-                  known: bool) -> bool:
+def located_start(t: float, state: LoopState, m: Model, sched: Schedule, s: Scratch,
+                  w: Work, io: LoopIO, known: bool) -> bool:
     """The start of a located step at (t, state), evaluated in s, w: the latches there
     (eq. 11) and the switching functions there into s.sw[0] (``known``: s.sw[0] holds
     them already, from the end of the step before, unless a latch changes here). True
     when a latch changed here (and the state was evaluated again)."""
     latched = False
-    if m.use_ground and latch_events(t, state, m, P, s, events, count):
+    if m.use_ground and latch_events(t, state, m, s, io.events, io.count):
         # a state set from outside (a restart, a section of taga_mj.analysis.floquet) may hold a
         # free point below the ground: latched here, as held switching does after a step
-        evaluate_once(t, state, m, P, sched, s, w, s.kc[0])
+        evaluate_once(t, state, m, sched, s, w, s.kc[0])
         known = False
         latched = True
     if not known:
-        located_values(state, m, P, s, w, s.sw[0])
+        located_values(state, m, s, w, s.sw[0])
     return latched
 
 
 @kernel
-def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarray,
-                 sched: Schedule, s: Scratch, w: Work, events: np.ndarray,
-                 count: np.ndarray, tried: bool) -> float:
+def step_located(t: float, t_end: float, state: LoopState, m: Model, sched: Schedule,
+                 s: Scratch, w: Work, io: LoopIO, tried: bool) -> float:
     """From t to t_end with every crossing of a switching function (and every scheduled
     time) inside located and the step split there (:mod:`taga_mj.sim.switching`).
 
     Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0], and the step's
     start made (:func:`located_start`: the latches there, the functions in s.sw[0]).
     Each sub-step is tried whole; if a function's region differs at its end, the
-    earliest crossing is bracketed by inverse quadratic interpolation (the Illinois
-    variant of regula falsi as its safeguard), each estimate aimed AIM * TOL_T past it, until the bracket is TOL_T wide or a trial past
-    the crossing is within TOL_T / 2 of it by the secant through the last point tried
-    (the residual test); the state is taken at that far end, the latches are updated
+    earliest crossing is searched (:mod:`taga_mj.sim.crossing`: a bracket narrowed by
+    trials from the sub-step's start, each a step of the scheme to the time the bracket
+    proposes); the state is taken at the bracket's far end, the latches are updated
     there (a touchdown latches its rest point at the crossing; the event is written with
     that time) and the rest of the step follows. Leaves the evaluation at t_end in s, w.
 
-    ``tried``: the step's first trial, whole from t to t_end, is done already (:func:`run_steps` takes every step so, and calls this
-    only when that trial crossed): the state and the evaluation are the trial's end,
-    s.sw[0] and s.sw[1] the functions at its two ends, s.q_s, ... its start.
+    ``tried``: the step's first trial, whole from t to t_end, is done already
+    (:func:`run_steps` takes every step so, and calls this only when that trial
+    crossed): the state and the evaluation are the trial's end, s.sw[0] and s.sw[1] the
+    functions at its two ends, s.q_s, ... its start.
 
-    On the error-controlled step (``m.adaptive``) it ends at the first crossing located,
-    not at t_end: the step goes on from there with a length of its own choosing. Returns
-    the time reached (t_end, or that crossing's)."""
-    q, qd, c, engaged, x_rest = state
-    g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
+    On the error-controlled step (``m.num.adaptive``) it ends at the first crossing
+    located, not at t_end: the step goes on from there with a length of its own choosing.
+    Returns the time reached (t_end, or that crossing's)."""
+    q, qd, c, engaged, x_rest, P = state
+    g0, g1 = s.sw[0], s.sw[1]
     n_located = 0
     while t < t_end:
         t_stop = next_time_event(t, t_end, sched)
@@ -937,7 +975,7 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
             copy_into(q, s.q_s)
             copy_into(qd, s.qd_s)
             copy_into(c, s.c_s)
-            advance_and_check(t, h, state, m, P, sched, s, w, g1)
+            advance_and_check(t, h, state, m, sched, s, w, g1)
         j, frac = earliest_change(g0, g1)
         if j < 0 or n_located >= MAX_LOCATED:
             if j >= 0:
@@ -945,87 +983,7 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
             t = t_stop
             copy_into(g1, g0)
             continue
-        # a crossing inside (t, t_stop): bracket it in [lo, hi] on the earliest function
-        # j (its value less the breakpoint crossed), by inverse quadratic interpolation
-        # through the bracket's ends and the point it last dropped, or the Illinois
-        # variant of regula falsi where that falls outside the bracket or an end has
-        # been kept twice running, a trial closing the bracket once the estimate has
-        # converged; the state at hi is kept (s.q_h, ...) to land on
-        keep_far_end(q, qd, c, s)
-        lo, hi = 0.0, h
-        copy_into(g0, glo)
-        copy_into(g1, ghi)
-        bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
-        flo, fhi = glo[j] - bp, ghi[j] - bp     # g_j - bp at lo and hi
-        wlo, whi = flo, fhi                     # the same, as Illinois weighs them
-        t_c, f_c = -1.0, 0.0                    # the end point the bracket last dropped
-        t_p, f_p = hi, fhi                      # the last point tried
-        side = 0                                # the side the last trial moved
-        side_count = 0                          # how many trials in a row moved it
-        for _ in range(MAX_ITER):
-            if hi - lo <= TOL_T:
-                break
-            tau = -1.0
-            if t_c >= 0.0 and f_c != flo and f_c != fhi and flo != fhi:
-                # inverse quadratic interpolation through the bracket's ends and the
-                # point it last dropped
-                tau = (lo * fhi * f_c / ((flo - fhi) * (flo - f_c))
-                       + hi * flo * f_c / ((fhi - flo) * (fhi - f_c))
-                       + t_c * flo * fhi / ((f_c - flo) * (f_c - fhi)))
-            if not (lo < tau < hi) or side_count >= 2:
-                tau = (lo * whi - hi * wlo) / (whi - wlo) if whi != wlo else 0.5 * (lo + hi)
-            tau += AIM * TOL_T             # a converged estimate lands past the crossing
-            if not (lo < tau < hi):
-                tau = 0.5 * (lo + hi)
-            if tau - lo < 0.5 * TOL_T:
-                tau = lo + 0.5 * TOL_T
-            elif hi - tau < 0.5 * TOL_T:
-                tau = hi - 0.5 * TOL_T
-            from_start(t, tau, state, m, P, sched, s, w, g1)
-            jj, _f = earliest_change(g0, g1)
-            if jj >= 0:
-                t_c, f_c = hi, fhi
-                hi = tau
-                copy_into(g1, ghi)
-                keep_far_end(q, qd, c, s)
-                jn, _f = earliest_change(glo, ghi)
-                if jn != j and jn >= 0:
-                    j = jn
-                    bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
-                    flo, fhi = glo[j] - bp, ghi[j] - bp
-                    wlo, whi = flo, fhi
-                    t_c, f_c = -1.0, 0.0
-                    t_p, f_p = lo, flo
-                    side = 0
-                    side_count = 0
-                else:
-                    fhi = ghi[j] - bp
-                    whi = fhi
-                    # landed past the crossing: done when it is within TOL_T / 2 of it
-                    # by the secant through the last point tried (the residual test)
-                    slope = (fhi - f_p) / (hi - t_p) if hi != t_p else 0.0
-                    if abs(fhi) <= 0.5 * TOL_T * abs(slope):
-                        break
-                    t_p, f_p = hi, fhi
-                    if side == 1:
-                        wlo *= 0.5
-                        side_count += 1
-                    else:
-                        side_count = 1
-                    side = 1
-            else:
-                t_c, f_c = lo, flo
-                lo = tau
-                copy_into(g1, glo)
-                flo = glo[j] - bp
-                wlo = flo
-                t_p, f_p = lo, flo
-                if side == -1:
-                    whi *= 0.5
-                    side_count += 1
-                else:
-                    side_count = 1
-                side = -1
+        hi = locate_crossing(t, h, j, state, m, sched, s, w)
         # land just past the crossing (the state kept at hi), switch there, and go on
         copy_into(s.q_h, q)
         copy_into(s.qd_h, qd)
@@ -1035,15 +993,57 @@ def step_located(t: float, t_end: float, state: LoopState, m: Model, P: np.ndarr
             t = t_end
         n_located += 1
         s.stats[0] += 1
-        s.stats[3 + j] += 1
+        s.stats[3 + int(s.br_j[0])] += 1
         if m.use_ground:
             contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
-            latch_events(t, state, m, P, s, events, count)
-        evaluate_once(t, state, m, P, sched, s, w, s.kc[0])
-        located_values(state, m, P, s, w, g0)
-        if m.adaptive:
+            latch_events(t, state, m, s, io.events, io.count)
+        evaluate_once(t, state, m, sched, s, w, s.kc[0])
+        located_values(state, m, s, w, g0)
+        if m.num.adaptive:
             break
     return t
+
+
+@inline_kernel
+def locate_crossing(t: float, h: float, j: int, state: LoopState, m: Model,
+                    sched: Schedule, s: Scratch, w: Work) -> float:
+    """The earliest crossing inside the sub-step of length h from t (at whose end
+    function j's region differs from its start's; the functions at its ends in s.sw[0],
+    s.sw[1], the state at its end the current one): the bracket of
+    :mod:`taga_mj.sim.crossing` on function j (its value less the breakpoint crossed)
+    narrowed by trials from the sub-step's start (:func:`from_start`), on whichever
+    function crosses earliest inside it. Returns the bracket's far end hi, with the state
+    there in s.q_h, s.qd_h, s.c_h and the function located in s.br_j[0]."""
+    q, qd, c, engaged, x_rest, P = state
+    g0, g1, glo, ghi = s.sw[0], s.sw[1], s.sw[2], s.sw[3]
+    br = s.br
+    keep_far_end(q, qd, c, s)
+    copy_into(g0, glo)
+    copy_into(g1, ghi)
+    bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
+    bracket_start(br, h, glo[j] - bp, ghi[j] - bp)
+    for _ in range(MAX_ITER):
+        tau = bracket_trial(br)
+        if tau < 0.0:
+            break
+        from_start(t, tau, state, m, sched, s, w, g1)
+        jj, _f = earliest_change(g0, g1)
+        if jj >= 0:
+            bracket_drop_hi(br, tau)
+            copy_into(g1, ghi)
+            keep_far_end(q, qd, c, s)
+            jn, _f = earliest_change(glo, ghi)
+            if jn != j and jn >= 0:
+                j = jn
+                bp = crossed_breakpoint(glo[j], ghi[j], KINDS[j])
+                bracket_restart(br, glo[j] - bp, ghi[j] - bp)
+            elif bracket_past(br, ghi[j] - bp):
+                break
+        else:
+            copy_into(g1, glo)
+            bracket_before(br, tau, glo[j] - bp)
+    s.br_j[0] = j
+    return br[BR_HI]
 
 
 # -- the loop ----------------------------------------------------------------------------
@@ -1089,36 +1089,37 @@ def write_record(row: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, s: Sc
 
 
 @inline_kernel
-def append_record(rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray, count: np.ndarray,
-                  t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray, dc: np.ndarray,
-                  s: Scratch, w: Work, neural: bool) -> None:
-    """The record of the state at t (its evaluation in s, w and dc) into row count[C_RECORDS] of
-    ``rec``, ``rec_c``, ``rec_dc``, and count[C_RECORDS] on by one (the caller checks the room)."""
-    write_record(rec[count[C_RECORDS]], t, q, qd, s, w, neural)
-    copy_into(c, rec_c[count[C_RECORDS]])
-    copy_into(dc, rec_dc[count[C_RECORDS]])
-    count[C_RECORDS] += 1
+def append_record(io: LoopIO, t: float, state: LoopState, dc: np.ndarray, s: Scratch, w: Work,
+                  neural: bool) -> None:
+    """The record of the state at t (its evaluation in s, w and dc) into row
+    count[C_RECORDS] of ``io.rec``, ``io.rec_c``, ``io.rec_dc``, and count[C_RECORDS] on
+    by one (the caller checks the room)."""
+    k = io.count[C_RECORDS]
+    write_record(io.rec[k], t, state.q, state.qd, s, w, neural)
+    copy_into(state.c, io.rec_c[k])
+    copy_into(dc, io.rec_dc[k])
+    io.count[C_RECORDS] = k + 1
 
 
 @kernel
-def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState, m: Model,
-              P: np.ndarray, sched: Schedule, s: Scratch, w: Work, every: int, rec: np.ndarray, rec_c: np.ndarray, rec_dc: np.ndarray,
-              events: np.ndarray, check_fall: bool, record_fall: bool) -> int:
+def run_steps(n_end: int, state: LoopState, m: Model, sched: Schedule, s: Scratch, w: Work,
+              io: LoopIO) -> int:
     """Advance the run to step ``n_end`` (or a fall), in place.
 
-    clock: [t, t_origin, offset]: the time now, and t = t_origin + (step + offset) dt
+    io.clock: [t, t_origin, offset]: the time now, and t = t_origin + (step + offset) dt
     after each step, with step + offset the state's absolute step count (so that a
-    resumed run keeps the same clock to the bit); count: [steps done, records
+    resumed run keeps the same clock to the bit); io.count: [steps done, records
     written, events written, next parameter change]. Records are written at the start of
-    every ``every``-th step (counted from the run's start), each from the stage-1
+    every ``io.every``-th step (counted from the run's start), each from the stage-1
     evaluation at that state; the record of a run's final state is the caller's
     (:meth:`taga_mj.sim.simulate.Runner.record`), since n_end may end a chunk only. Returns
     RUNNING when n_end is reached, a FELL_* or DIVERGED code after the step that fell
-    (the state after a fall is recorded when ``record_fall``: the run ends there),
+    (the state after a fall is recorded when ``io.record_fall``: the run ends there),
     EVENTS_FULL after a step when the event buffer has no room left for the
     next step's events (the caller empties it and calls again).
     """
-    q, qd, c, engaged, x_rest = state
+    clock, count, rec, events, every = io.clock, io.count, io.rec, io.events, io.every
+    q, qd, c, engaged, x_rest, P = state
     neural = m.ctrl_kind == NEURAL
     dc = s.kc[0]
     s.kin_ok[0] = False              # the state may have been changed since the last call
@@ -1146,18 +1147,18 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
         if s.eval_ok[0] and not changed and not pending:
             s.kin_ok[0] = False
         else:
-            evaluate(t_ev, state, m, P, sched, s, w, dc)
+            evaluate(t_ev, state, m, sched, s, w, dc)
             known = False
         stepped = False
         if pending:
             pending = False
-            located_values(state, m, P, s, w, s.sw[1])
+            located_values(state, m, s, w, s.sw[1])
             s.stats[1] += 1
             j, _f = earliest_change(s.sw[0], s.sw[1])
             if j >= 0:
                 # ``tried`` is passed as a variable, never as a literal True or False:
                 # numba compiles a separate step_located for each literal it is given
-                step_located(t_trial, t, state, m, P, sched, s, w, events, count, j >= 0)
+                step_located(t_trial, t, state, m, sched, s, w, io, j >= 0)
             else:
                 copy_into(s.sw[1], s.sw[0])
             known = True                 # s.sw[0]: the functions at t (step_located's too)
@@ -1170,19 +1171,19 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
             for k in range(4):
                 s.prev[k] = engaged[k]
             if want_record:
-                append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
-            t_next = clock[K_ORIGIN] + (i + 1 + clock[K_OFFSET]) * m.dt
+                append_record(io, t, state, dc, s, w, neural)
+            t_next = clock[K_ORIGIN] + (i + 1 + clock[K_OFFSET]) * m.num.dt
             count[C_STEPS] = i + 1
             clock[K_T] = t_next
-            if m.located:
+            if m.num.located:
                 # latches and events inside the step
-                located_start(t, state, m, P, sched, s, w, events, count, known)
+                located_start(t, state, m, sched, s, w, io, known)
                 split = next_time_event(t, t_next, sched) < t_next
                 if split:
                     # a scheduled time inside the step: split there from the start, not
                     # tried whole (tried is False, passed as a variable: see above)
                     tried = not split
-                    step_located(t, t_next, state, m, P, sched, s, w, events, count, tried)
+                    step_located(t, t_next, state, m, sched, s, w, io, tried)
                     t = t_next
                     known = True
                     s.kin_ok[0] = False
@@ -1193,12 +1194,12 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
                     copy_into(qd, s.qd_s)
                     copy_into(c, s.c_s)
                     h = t_next - t
-                    scheme_step(t, h, state, m, P, sched, s, w)
+                    scheme_step(t, h, state, m, sched, s, w)
                     pending = True
                     t_trial = t
                     t_ev = t + h
             else:
-                scheme_step(t, m.dt, state, m, P, sched, s, w)
+                scheme_step(t, m.num.dt, state, m, sched, s, w)
                 t = t_next
                 # ground latches (eq. 11) and contact events at the step's resolution
                 contact_points(q, qd, m.body.foot, s.pos, s.vel, s.r)
@@ -1215,12 +1216,12 @@ def run_steps(n_end: int, clock: np.ndarray, count: np.ndarray, state: LoopState
                 stepped = True
         if not stepped:
             continue
-        if m.located and count[C_EVENTS] + 4 + MAX_LOCATED > events.shape[0]:
+        if m.num.located and count[C_EVENTS] + 4 + MAX_LOCATED > events.shape[0]:
             return EVENTS_FULL
-        if check_fall:
+        if io.check_fall:
             code = fall_code(q, qd, c)
             if code != RUNNING:
-                if record_fall and code != DIVERGED and count[C_RECORDS] < rec.shape[0]:
-                    evaluate_once(t, state, m, P, sched, s, w, dc)
-                    append_record(rec, rec_c, rec_dc, count, t, q, qd, c, dc, s, w, neural)
+                if io.record_fall and code != DIVERGED and count[C_RECORDS] < rec.shape[0]:
+                    evaluate_once(t, state, m, sched, s, w, dc)
+                    append_record(io, t, state, dc, s, w, neural)
                 return code

@@ -29,11 +29,11 @@ import numpy as np
 from numba.core.caching import UserProvidedCacheLocator
 
 from . import adaptive, loop
-from ..config.packing import pack
+from ..config.packing import N_PACKED, pack
 from ..errors import ConfigError
 from ..files import existing_ancestor, save_npz
 from ..model.body import segments as B
-from ..model.neural.controller import NeuralController, new_work, record_fields
+from ..model.neural.controller import NeuralController, derive, new_work, record_fields
 from .loop import PELVIS_MIN_HEIGHT
 from .schedule import Schedule, compile_schedule
 from .state import Controller, Engine, SimState
@@ -127,9 +127,9 @@ class Runner:
         n_c = int(getattr(controller, "n_state", 0))
         self.kind = kind
         self.model = engine.kernel_model(kind, n_c, torque)
-        self.scheme_name = loop.SCHEME_NAMES[self.model.scheme]
+        self.scheme_name = loop.SCHEME_NAMES[self.model.num.scheme]
         self._run = loop.run_steps
-        if self.model.adaptive:
+        if self.model.num.adaptive:
             self.scheme_name += "-adaptive"
             self._run = adaptive.run_adaptive
         # adaptive: the state, time and grid origin the loop last returned (a call that
@@ -137,10 +137,12 @@ class Runner:
         self._resume: tuple = (math.nan, 0.0, None)
         announce_compile(self.scheme_name)
         P = getattr(controller, "P", None)
+        #: the packed parameters of the configuration (or the controller's); a run's own
+        #: (:meth:`params`) are these with the changes its state carries
         self.P = pack(engine.cfg) if P is None else P.copy()
         self.work = new_work(self.P)
         self.sched = compile_schedule(schedule if schedule is not None else Schedule())
-        n_x = self.model.qpos.shape[0] if self.model.scheme != loop.REFERENCE else B.N_Q
+        n_x = self.model.mj.qpos.shape[0] if self.model.num.scheme != loop.REFERENCE else B.N_Q
         self.scratch = loop.new_scratch(n_x, n_c)
         self._ev = np.zeros((256, loop.EV_C + n_c))   # the loop's event rows (EV_*)
         self._norec = (np.zeros((0, loop.N_COLS)), np.zeros((0, n_c)), np.zeros((0, n_c)))
@@ -155,22 +157,39 @@ class Runner:
         finally:
             loop.PYTHON_CONTROLLER[0] = None
 
+    def params(self, st: SimState | None = None) -> np.ndarray:
+        """The packed parameters of a run at the state ``st``: :attr:`P` with the changes
+        it carries (:attr:`SimState.changes`), the derived arrays of the work made from
+        them. None: :attr:`P`."""
+        P = self.P.copy()
+        if st is not None and len(st.changes):
+            P[st.changes[:, 0].astype(np.int64)] = st.changes[:, 1]
+        derive(P, self.work)
+        return P
+
+    def changes(self, P: np.ndarray) -> np.ndarray:
+        """The rows (index in P, value) where a run's parameters P differ from :attr:`P`."""
+        i = np.flatnonzero(P != self.P)
+        return np.column_stack([i.astype(float), P[i]])
+
     def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, c: np.ndarray,
-                 latch) -> np.ndarray:
-        """One evaluation at (t, q, qd, c) (:func:`taga_mj.sim.loop.evaluate`): the forces and
-        the controller's intermediates into the scratch and work arrays; returns dc/dt."""
+                 latch, P: np.ndarray | None = None) -> np.ndarray:
+        """One evaluation at (t, q, qd, c) (:func:`taga_mj.sim.loop.evaluate`), with the
+        parameters P (None: :meth:`params` of none): the forces and the controller's
+        intermediates into the scratch and work arrays; returns dc/dt."""
         dc = np.zeros(self.scratch.c.shape[0])
         self.scratch.kin_ok[0] = False
+        P = self.params() if P is None else P
         with self._python_slots():
-            loop.evaluate(t, loop.LoopState(q, qd, c, latch.engaged, latch.x_rest), self.model,
-                          self.P, self.sched, self.scratch, self.work, dc)
+            loop.evaluate(t, loop.LoopState(q, qd, c, latch.engaged, latch.x_rest, P),
+                          self.model, self.sched, self.scratch, self.work, dc)
         return dc
 
     def record(self, st: SimState, rec, count: np.ndarray) -> None:
         """Write the record of the state ``st`` (the final state of a run) into row
         count[loop.C_RECORDS] of ``rec`` (:func:`taga_mj.sim.loop.write_record`), from one evaluation."""
         k = int(count[loop.C_RECORDS])
-        dc = self.evaluate(st.t, st.q, st.qd, st.c, st.latch)
+        dc = self.evaluate(st.t, st.q, st.qd, st.c, st.latch, self.params(st))
         loop.write_record(rec[0][k], st.t, st.q, st.qd, self.scratch, self.work,
                           self.kind == loop.NEURAL)
         rec[1][k], rec[2][k] = st.c, dc
@@ -190,7 +209,7 @@ class Runner:
         rec = self._norec if rec is None else rec
         dt = self.engine.dt
         origin = st.t - st.n_steps * dt
-        if self.model.adaptive:
+        if self.model.num.adaptive:
             t_r, origin_r, y_r = self._resume
             if st.t == t_r and np.array_equal(y_r, _whole(st)):
                 # going on from the state the loop returned: the step's state stands (a
@@ -203,13 +222,15 @@ class Runner:
                 self.scratch.k0_ok[0] = False
         clock = loop.new_clock(st.t, origin, float(st.n_steps - count[loop.C_STEPS]))
         done0 = int(count[loop.C_STEPS])
+        P = self.params(st)
+        state = loop.LoopState(st.q, st.qd, st.c, st.latch.engaged, st.latch.x_rest, P)
+        io = loop.LoopIO(clock, count, rec[0], rec[1], rec[2], self._ev, every, check_fall,
+                         record_fall)
         with self._python_slots():
             while True:
                 count[loop.C_EVENTS] = 0
-                state = loop.LoopState(st.q, st.qd, st.c, st.latch.engaged, st.latch.x_rest)
-                code = self._run(done0 + n_steps, clock, count, state, self.model, self.P,
-                                 self.sched, self.scratch, self.work, every, rec[0], rec[1],
-                                 rec[2], self._ev, check_fall, record_fall)
+                code = self._run(done0 + n_steps, state, self.model, self.sched,
+                                 self.scratch, self.work, io)
                 if events is not None:
                     events.extend(map(tuple, self._ev[:count[loop.C_EVENTS], :3].tolist()))
                 if event_rows is not None:
@@ -219,7 +240,8 @@ class Runner:
         mark_compiled(self.scheme_name)
         st.n_steps += int(count[loop.C_STEPS]) - done0
         st.t = float(clock[loop.K_T])
-        if self.model.adaptive:
+        st.changes = self.changes(P)
+        if self.model.num.adaptive:
             self._resume = (st.t, float(clock[loop.K_ORIGIN]), _whole(st))
         self.engine.after_run(st)
         return int(code)
@@ -473,8 +495,8 @@ def _step_counts(runner: Runner, done: int, sim_s: float) -> dict:
     """:attr:`SimResult.steps` of a run over ``sim_s`` simulated seconds, ``done`` steps of
     ``dt`` on the run's grid, on ``runner``."""
     s, m = runner.scratch, runner.model
-    taken = int(s.ad_stats[adaptive.AD_ACCEPTED]) if m.adaptive else done
-    return {"step": "adaptive" if m.adaptive else "fixed", "taken": taken,
+    taken = int(s.ad_stats[adaptive.AD_ACCEPTED]) if m.num.adaptive else done
+    return {"step": "adaptive" if m.num.adaptive else "fixed", "taken": taken,
             "rejected": int(s.ad_stats[adaptive.AD_REJECTED]),
             "mean_s": sim_s / taken if taken else None, "located": int(s.stats[0])}
 
@@ -584,6 +606,11 @@ def read_state(path: str | os.PathLike, n_state: int, what: str = "--resume") ->
     if st.c.shape != (n_state,):
         raise ConfigError(f"{what}: {path} holds {st.c.shape[0]} controller states; the "
                           f"controller has {n_state}")
+    i = st.changes[:, 0]
+    if not (np.all(i == np.round(i)) and np.all((i >= 0) & (i < N_PACKED))
+            and np.all(np.isfinite(st.changes[:, 1]))):
+        raise ConfigError(f"{what}: {path}: its parameter changes are not rows (index "
+                          f"0..{N_PACKED - 1}, finite value); damaged?")
     return st
 
 

@@ -37,14 +37,19 @@ class Controller(Protocol):
         """Return (T_a (7,), dc/dt (n_state,))."""
         ...
 
-    # Optional: ``torque_spec() -> dict`` (keys d0, K, D, sign, balance, A, w, phi:
-    # joint torques as data, see taga_mj.sim.loop.hold_torques) lets the compiled loop
+    # Optional: ``torque_spec() -> HoldSpec`` (taga_mj.model.torques: joint torques as
+    # data, or a dict of its fields d0, K, D, sign, balance, A, w, phi) lets the compiled loop
     # run the controller without calling Python.
 
 
 @dataclass
 class SimState:
     """The complete state of a run: time, body, controller and ground latches.
+
+    ``changes``: the parameters the run has changed so far (a schedule's parameter
+    changes, its u0 course), as rows (index in the packed parameters of
+    :mod:`taga_mj.config.packing`, value) over those of its configuration; a run resumed
+    from the state goes on with them.
 
     ``copy()`` gives an independent snapshot; restoring it and stepping on
     reproduces the original run bit for bit.
@@ -56,23 +61,25 @@ class SimState:
     c: np.ndarray
     latch: ContactLatch = field(default_factory=ContactLatch)
     n_steps: int = 0
+    changes: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     def copy(self) -> "SimState":
         return SimState(self.t, self.q.copy(), self.qd.copy(), self.c.copy(),
-                        self.latch.copy(), self.n_steps)
+                        self.latch.copy(), self.n_steps, self.changes.copy())
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Plain arrays for saving (``np.savez``)."""
         return {"t": np.array(self.t), "q": self.q, "qd": self.qd, "c": self.c,
                 "engaged": self.latch.engaged, "x_rest": self.latch.x_rest,
-                "n_steps": np.array(self.n_steps)}
+                "n_steps": np.array(self.n_steps), "changes": self.changes}
 
     @classmethod
     def from_arrays(cls, a) -> "SimState":
+        changes = np.array(a["changes"], dtype=float) if "changes" in a else np.zeros((0, 2))
         return cls(float(a["t"]), np.array(a["q"], dtype=float), np.array(a["qd"], dtype=float),
                    np.array(a["c"], dtype=float),
                    ContactLatch(np.array(a["engaged"], dtype=bool), np.array(a["x_rest"], dtype=float)),
-                   int(a["n_steps"]))
+                   int(a["n_steps"]), changes.reshape(-1, 2))
 
 
 class Engine(Protocol):
@@ -84,7 +91,7 @@ class Engine(Protocol):
 
     def initial(self, controller: Controller, q=None, qd=None, t: float = 0.0) -> SimState: ...
 
-    def kernel_model(self, ctrl_kind: int, n_c: int, torque: dict | None) -> loop.Model: ...
+    def kernel_model(self, ctrl_kind: int, n_c: int, torque) -> loop.Model: ...
 
     def after_run(self, st: SimState) -> None: ...
 

@@ -67,7 +67,8 @@ import math
 
 import numpy as np
 
-from ..model.body.segments import N_SEG
+from ..config.packing import GROUND0, GROUND1, PASSIVE0, PASSIVE1, SENS0, SENS1
+from ..model.body.segments import N_SEG, SHANK_L, SHANK_R, THIGH_L, THIGH_R
 from ..model.functions import RAMP_WIDTH
 from ..model.body.ground import terrain_height
 from ..jit import inline_kernel, kernel
@@ -135,16 +136,19 @@ def crossed_breakpoint(a: float, b: float, kind: int) -> float:
 
 
 @kernel
-def switch_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, pos: np.ndarray,
-                  vel: np.ndarray, F_g: np.ndarray, engaged: np.ndarray,
-                  x_rest: np.ndarray, phi: float, ground: bool, neural: bool, passive: bool,
-                  gp: np.ndarray, pp: np.ndarray, sp: np.ndarray, out: np.ndarray) -> None:
+def switch_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, latch: tuple,
+                  kin: tuple, phi: float, active: tuple, P: np.ndarray, out: np.ndarray) -> None:
     """The switching functions (N_SWITCH,) of the module's table at one state, into
-    ``out``, from the evaluation there: heel/toe positions and velocities ``pos``,
-    ``vel`` (4, 2), ground forces ``F_g`` (4, 2), the latches, the global angle ``phi``
-    (nan in flight) and the controller state ``c`` (u, v) when ``neural``; ``gp``,
-    ``pp``, ``sp``: the packed ground, passive and sensory parameters. Without the ground (``ground``)
-    or eq. 12 (``passive``) their functions are INACTIVE."""
+    ``out``, from the evaluation there: ``latch`` the ground's latches (engaged, x_rest;
+    eq. 11), ``kin`` the heel/toe positions and velocities and the ground forces (pos,
+    vel, F_g (4, 2) each), the global angle ``phi`` (nan in flight) and the controller
+    state ``c`` (u, v) when the controller is the neural one; ``active``: (ground,
+    neural, passive), whether eq. 11, the neural controller and eq. 12 are in the model
+    (the functions of those left out are INACTIVE); P: the packed parameters."""
+    engaged, x_rest = latch
+    pos, vel, F_g = kin
+    ground, neural, passive = active
+    gp, pp, sp = P[GROUND0:GROUND1], P[PASSIVE0:PASSIVE1], P[SENS0:SENS1]
     for k in range(N_POINT):
         if not ground:
             out[LATCH + k] = INACTIVE
@@ -169,10 +173,10 @@ def switch_values(q: np.ndarray, qd: np.ndarray, c: np.ndarray, pos: np.ndarray,
         for i in range(N_NEURON):
             out[NEURON_U + i] = c[i]
             out[NEURON_V + i] = c[N_NEURON + i]
-        out[KNEE] = th[4] - th[2]
-        out[KNEE + 1] = dth[4] - dth[2]
-        out[KNEE + 2] = th[5] - th[3]
-        out[KNEE + 3] = dth[5] - dth[3]
+        out[KNEE] = th[SHANK_R] - th[THIGH_R]
+        out[KNEE + 1] = dth[SHANK_R] - dth[THIGH_R]
+        out[KNEE + 2] = th[SHANK_L] - th[THIGH_L]
+        out[KNEE + 3] = dth[SHANK_L] - dth[THIGH_L]
     else:
         for i in range(PHI, LIMIT):
             out[i] = INACTIVE

@@ -36,6 +36,7 @@ from ...jit import inline_kernel, kernel
 from ...config.packing import (CONN0, CONN_AT, EXT0, EXT1, IMP0, IMP1, MUSCLE0, MUSCLE1, OSC0,
                                OSC_AT, POST0, POST1, RHY0, RHY1, pack)
 from ...config.params import Config
+from . import sensory
 from .sensory import ContactSignals, sensory_block
 
 N_NEURON = neural.N_NEURON
@@ -144,9 +145,10 @@ def motor_commands(q: np.ndarray, qd: np.ndarray, P: np.ndarray, w: Work) -> Non
     """T_mr (eq. 29), T_mi (eq. 30, with the posture term and the extensions ext. 1-3 added,
     both not in the paper and 0 unless configured), T_m (eq. 9) and T_a = C T_m (eq. 15)
     into ``w``, from w.fu and the sensory state in ``w``."""
-    c = ContactSignals(w.contact[0], w.contact[1], w.contact[2], w.contact[3],
-                       w.contact[4], w.contact[5])
-    s_rst, s_lst = w.s_g[6], w.s_g[7]
+    k = w.contact
+    c = ContactSignals(k[sensory.CS_RON], k[sensory.CS_ROFF], k[sensory.CS_LON],
+                       k[sensory.CS_LOFF], k[sensory.CS_R], k[sensory.CS_L])
+    s_rst, s_lst = w.s_g[sensory.SG_RST], w.s_g[sensory.SG_LST]
     th, dth = q[2 * N_SEG:], qd[2 * N_SEG:]
     motor.rhythmic_torques(w.fu, c, s_rst, s_lst, P[RHY0:RHY1], w.T_mr)
     motor.impedance_torques(th, dth, c, s_rst, s_lst, P[IMP0:IMP1], w.T_mi)
@@ -157,17 +159,19 @@ def motor_commands(q: np.ndarray, qd: np.ndarray, P: np.ndarray, w: Work) -> Non
 
 
 @kernel
-def neural_controller(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray,
-                      x_rest: np.ndarray, c: np.ndarray, mass: np.ndarray, P: np.ndarray,
-                      w: Work, added: np.ndarray, dc: np.ndarray) -> None:
+def neural_controller(q: np.ndarray, qd: np.ndarray, feet: tuple, c: np.ndarray,
+                      mass: np.ndarray, P: np.ndarray, w: Work, added: np.ndarray,
+                      dc: np.ndarray) -> None:
     """The whole neural system of Fig. 5 at one instant: the sensory block (eq. 5,
     20-26, 28), the rhythm generator (eq. 8, 27) and the motor commands (eq. 9, 15,
-    29, 30). Writes dc/dt (28,) into ``dc``, T_a and every intermediate into ``w``.
+    29, 30), from the body (q, qd), the feet (``feet``: heel/toe positions and ground
+    forces (4, 2), the rest points latched (4,)) and the neurons' state c. Writes dc/dt
+    (28,) into ``dc``, T_a and every intermediate into ``w``.
 
     Not inlined into the loop: its arguments are arrays and the controller's Work, not
     the loop's Model, so one compiled copy serves every scheme and every evaluation of
     the loop, where an inlined one would be compiled again at each."""
-    sensory_block(q, qd, pos, F_g, x_rest, mass, P, w.angle, w.contact, w.s_g, w.S, w.x_r)
+    sensory_block(q, qd, feet, mass, P, (w.angle, w.contact, w.s_g, w.S, w.x_r))
     neural_rates(c, P, w, added, dc)
     motor_commands(q, qd, P, w)
 
@@ -198,10 +202,10 @@ class NeuralController:
 
     def _evaluate(self, frame: BodyFrame, c: np.ndarray) -> np.ndarray:
         dc = np.empty(N_STATE)
-        neural_controller(np.asarray(frame.q, float), np.asarray(frame.qd, float),
-                          np.asarray(frame.pos, float), np.asarray(frame.F_g, float),
-                          np.asarray(frame.latch.x_rest, float), np.asarray(c, float),
-                          self.mass, self.P, self.work, self._zero, dc)
+        feet = (np.asarray(frame.pos, float), np.asarray(frame.F_g, float),
+                np.asarray(frame.latch.x_rest, float))
+        neural_controller(np.asarray(frame.q, float), np.asarray(frame.qd, float), feet,
+                          np.asarray(c, float), self.mass, self.P, self.work, self._zero, dc)
         return dc
 
     def __call__(self, t: float, frame: BodyFrame, c: np.ndarray

@@ -185,9 +185,11 @@ def posture_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
 
 
 #: Per limb (right, left): its thigh, shank and foot, and the muscles of the restoring
-#: pairs at its knee (the extensor raises d: T_mi12, T_mi14; the flexor T_mi11, T_mi13)
-#: and ankle (the flexor raises d: T_mi15, T_mi17; the extensor T_mi16, T_mi18).
+#: pairs at its hip (the flexor raises d: T_mi3, T_mi5; the extensor T_mi4, T_mi6), knee
+#: (the extensor raises d: T_mi12, T_mi14; the flexor T_mi11, T_mi13) and ankle (the
+#: flexor raises d: T_mi15, T_mi17; the extensor T_mi16, T_mi18).
 _LIMB_SEGMENTS = ((THIGH_R, SHANK_R, FOOT_R), (THIGH_L, SHANK_L, FOOT_L))
+_HIP_FLEXOR, _HIP_EXTENSOR = (_ILIOPSOAS_R, _ILIOPSOAS_L), (_GLUTEUS_R, _GLUTEUS_L)
 _KNEE_EXTENSOR, _KNEE_FLEXOR = (_VASTUS_R, _VASTUS_L), (_BF_SHORT_R, _BF_SHORT_L)
 _ANKLE_FLEXOR, _ANKLE_EXTENSOR = (_TIBIALIS_R, _TIBIALIS_L), (_SOLEUS_R, _SOLEUS_L)
 
@@ -206,26 +208,26 @@ def _restoring_pair(gate: float, k: float, b: float, a: float, d: float, w: floa
 
 @inline_kernel
 def _extension_limb(swing: float, stance: float, ep: np.ndarray, theta: np.ndarray,
-                    dtheta: np.ndarray, thigh: int, shank: int, foot: int, hip_flexor: int,
-                    hip_extensor: int, knee_extensor: int, knee_flexor: int,
-                    ankle_flexor: int, ankle_extensor: int, T: np.ndarray) -> None:
-    """Ext. 1-3 of :func:`extension_torques` for one limb (its segments and muscles), with
-    its swing gate (s_roff or s_loff) and stance gate (s_rst or s_lst)."""
+                    dtheta: np.ndarray, side: int, T: np.ndarray) -> None:
+    """Ext. 1-3 of :func:`extension_torques` for one limb (``side`` 0 right, 1 left: its
+    segments and muscles), with its swing gate (s_roff or s_loff) and stance gate (s_rst
+    or s_lst)."""
+    thigh, shank, foot = _LIMB_SEGMENTS[side]
     ka, ba = ep[EXT_AT.k_swing_ankle], ep[EXT_AT.b_swing_ankle]
     kh, bh = ep[EXT_AT.k_swing_hip], ep[EXT_AT.b_swing_hip]
     kk, bk = ep[EXT_AT.k_stance_knee], ep[EXT_AT.b_stance_knee]
     if ka != 0.0 or ba != 0.0:                  # ext. 1, the swing ankle
         _restoring_pair(swing, ka, ba, ep[EXT_AT.swing_ankle_angle],
                         theta[shank] - theta[foot], dtheta[shank] - dtheta[foot], T,
-                        ankle_flexor, ankle_extensor)
+                        _ANKLE_FLEXOR[side], _ANKLE_EXTENSOR[side])
     if kh != 0.0 or bh != 0.0:                  # ext. 2, the swing hip
         _restoring_pair(swing, kh, bh, ep[EXT_AT.swing_hip_angle],
                         theta[PELVIS] - theta[thigh], dtheta[PELVIS] - dtheta[thigh], T,
-                        hip_flexor, hip_extensor)
+                        _HIP_FLEXOR[side], _HIP_EXTENSOR[side])
     if kk != 0.0 or bk != 0.0:                  # ext. 3, the stance knee
         _restoring_pair(stance, kk, bk, ep[EXT_AT.stance_knee_angle],
                         theta[thigh] - theta[shank], dtheta[thigh] - dtheta[shank], T,
-                        knee_extensor, knee_flexor)
+                        _KNEE_EXTENSOR[side], _KNEE_FLEXOR[side])
 
 
 @kernel
@@ -263,10 +265,8 @@ def extension_torques(theta: np.ndarray, dtheta: np.ndarray, c: ContactSignals,
     kk, bk = ep[EXT_AT.k_stance_knee], ep[EXT_AT.b_stance_knee]
     if ka == 0.0 and ba == 0.0 and kh == 0.0 and bh == 0.0 and kk == 0.0 and bk == 0.0:
         return
-    _extension_limb(c.s_roff, s_rst, ep, theta, dtheta, THIGH_R, SHANK_R, FOOT_R, _ILIOPSOAS_R,
-                    _GLUTEUS_R, _VASTUS_R, _BF_SHORT_R, _TIBIALIS_R, _SOLEUS_R, T)
-    _extension_limb(c.s_loff, s_lst, ep, theta, dtheta, THIGH_L, SHANK_L, FOOT_L, _ILIOPSOAS_L,
-                    _GLUTEUS_L, _VASTUS_L, _BF_SHORT_L, _TIBIALIS_L, _SOLEUS_L, T)
+    _extension_limb(c.s_roff, s_rst, ep, theta, dtheta, 0, T)
+    _extension_limb(c.s_loff, s_lst, ep, theta, dtheta, 1, T)
 
 
 @kernel

@@ -55,6 +55,14 @@ CONTACT_SIGNALS: tuple[str, ...] = ("s_ron", "s_roff", "s_lon", "s_loff", "s_r",
 GLOBAL_STATES: tuple[str, ...] = ("s_g1", "s_g2", "s_g3", "s_g4", "s_g5", "s_g6")
 #: The quantities of :class:`GlobalAngle`, in the order of the ``angle`` work array.
 ANGLE_FIELDS: tuple[str, ...] = ("phi", "phidot", "x_cg", "y_cg", "xd_cg", "yd_cg", "x_cp", "y_cp")
+#: The position of each of them in the ``angle`` work array (and the record's ``angle``).
+A_PHI, A_PHIDOT, A_X_CG, A_Y_CG, A_XD_CG, A_YD_CG, A_X_CP, A_Y_CP = range(len(ANGLE_FIELDS))
+#: The position of each contact signal in the ``contact`` work array.
+CS_RON, CS_ROFF, CS_LON, CS_LOFF, CS_R, CS_L = range(len(CONTACT_SIGNALS))
+#: The ``s_g`` work array: the six global states of eq. 25, then the stance halves
+#: s_rst, s_lst of eq. 26.
+SG_FIELDS: tuple[str, ...] = GLOBAL_STATES + ("s_rst", "s_lst")
+SG_RST, SG_LST = SG_FIELDS.index("s_rst"), SG_FIELDS.index("s_lst")
 
 #: phi and phidot held in flight (see the module notes).
 PHI_FLIGHT = math.pi / 2
@@ -317,19 +325,21 @@ def sensory_inputs(theta: np.ndarray, dtheta: np.ndarray, phi: float, phidot: fl
 # -- the whole block -------------------------------------------------------------------
 
 @inline_kernel
-def sensory_block(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarray,
-                  x_rest: np.ndarray, mass: np.ndarray, P: np.ndarray, angle: np.ndarray,
-                  contact: np.ndarray, s_g: np.ndarray, S: np.ndarray, x_r: np.ndarray) -> None:
+def sensory_block(q: np.ndarray, qd: np.ndarray, feet: tuple, mass: np.ndarray,
+                  P: np.ndarray, out: tuple) -> None:
     """The sensory block of Fig. 5 at one instant, into the work arrays.
 
     Args:
-      q, qd: (24,) the body; pos, F_g: (4, 2) heel/toe positions and ground forces;
-        x_rest: (4,) latched rest points; mass: (8,); P: the packed parameters.
-      angle: (8,) out, :data:`ANGLE_FIELDS` (eq. 5, 20-23); contact: (6,) out,
-        :data:`CONTACT_SIGNALS` (eq. 24); s_g: (8,) out, the six global states
-        (eq. 25) then s_rst, s_lst (eq. 26); S: (14,) out, eq. 28; x_r: (4,) out, the
-        places of pressure of eq. 22.
+      q, qd: (24,) the body; feet: (pos, F_g, x_rest), the heel/toe positions and ground
+        forces (4, 2) and the latched rest points (4,); mass: (8,); P: the packed
+        parameters.
+      out: (angle, contact, s_g, S, x_r), written: angle (8,) :data:`ANGLE_FIELDS` (eq.
+        5, 20-23); contact (6,) :data:`CONTACT_SIGNALS` (eq. 24); s_g (8,)
+        :data:`SG_FIELDS`, the six global states (eq. 25) then s_rst, s_lst (eq. 26); S
+        (14,) eq. 28; x_r (4,) the places of pressure of eq. 22.
     """
+    pos, F_g, x_rest = feet
+    angle, contact, s_g, S, x_r = out
     sp = P[SENS0:SENS1]
     g = P[GROUND0:GROUND1]
     x_cg, y_cg = cog(q, mass)
@@ -341,8 +351,8 @@ def sensory_block(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarra
         xd_cp, yd_cp = cop_velocity(q, qd, pos, F_g, x_rest, x_r, x_cp, sp[I.cop_x], g,
                                     P[EXT0 + EXT_AT.heel_pad_depth])
         phidot += moving_cop_correction(x_cg, y_cg, x_cp, y_cp, xd_cp, yd_cp)
-    angle[0], angle[1], angle[2], angle[3] = phi, phidot, x_cg, y_cg
-    angle[4], angle[5], angle[6], angle[7] = xd_cg, yd_cg, x_cp, y_cp
+    angle[A_PHI], angle[A_PHIDOT], angle[A_X_CG], angle[A_Y_CG] = phi, phidot, x_cg, y_cg
+    angle[A_XD_CG], angle[A_YD_CG], angle[A_X_CP], angle[A_Y_CP] = xd_cg, yd_cg, x_cp, y_cp
     dx = ahead_difference(q, pos, sp)
     c = contact_signals_read(F_g, dx, sp[I.contact_ramp], sp[I.ahead_ramp])
     for k in range(6):
@@ -351,7 +361,7 @@ def sensory_block(q: np.ndarray, qd: np.ndarray, pos: np.ndarray, F_g: np.ndarra
     for k in range(6):
         s_g[k] = gs[k]
     s_rst, s_lst = stance_halves(gs)
-    s_g[6], s_g[7] = s_rst, s_lst
+    s_g[SG_RST], s_g[SG_LST] = s_rst, s_lst
     sensory_inputs(q[2 * N_SEG:], qd[2 * N_SEG:], phi, phidot, c, gs, s_rst, s_lst, sp, S)
 
 
@@ -380,13 +390,14 @@ class Sensory:
     def __call__(self, frame: BodyFrame) -> SensoryState:
         angle, contact, s_g, S, x_r = (np.empty(8), np.empty(6), np.empty(8), np.empty(14),
                                        np.empty(4))
-        sensory_block(np.asarray(frame.q, float), np.asarray(frame.qd, float),
-                      np.asarray(frame.pos, float), np.asarray(frame.F_g, float),
-                      np.asarray(frame.latch.x_rest, float), self.geom.mass, self.P,
-                      angle, contact, s_g, S, x_r)
+        feet = (np.asarray(frame.pos, float), np.asarray(frame.F_g, float),
+                np.asarray(frame.latch.x_rest, float))
+        sensory_block(np.asarray(frame.q, float), np.asarray(frame.qd, float), feet,
+                      self.geom.mass, self.P, (angle, contact, s_g, S, x_r))
         return SensoryState(frame.q[TH].tolist(), frame.qd[TH].tolist(),
                             GlobalAngle(*angle.tolist()), ContactSignals(*contact.tolist()),
-                            tuple(s_g[:6].tolist()), float(s_g[6]), float(s_g[7]), S.tolist())
+                            tuple(s_g[:SG_RST].tolist()), float(s_g[SG_RST]), float(s_g[SG_LST]),
+                            S.tolist())
 
     def global_angle(self, frame: BodyFrame) -> GlobalAngle:
         """COG (eq. 20), its velocity (eq. 21), COP (eq. 22), phi (eq. 5), phidot (eq. 23)."""

@@ -13,13 +13,10 @@ from ...model.body import segments as B
 from ...model.body.dynamics import accelerations
 from ...model.body.ground import ContactLatch, update_latches
 from ...model.frame import BodyFrame
-from ...model.torques import ZeroTorques, torque_spec
+from ...model.torques import HoldSpec, ZeroTorques, torque_spec
 from .. import loop
 from ..simulate import Runner
 from ..state import Controller, SimState
-
-_EMPTY_F = np.zeros(0)
-
 
 def check_numerics(sim, scheme: str, contact: str) -> None:
     """Refuse numerical settings (``cfg.sim``) that mean nothing for the scheme: Gill's
@@ -49,49 +46,43 @@ def check_numerics(sim, scheme: str, contact: str) -> None:
                           "--config mujoco, which holds the switches")
 
 
-def build(engine, ctrl_kind: int, n_c: int, torque: dict | None, *, scheme: str) -> loop.Model:
+def build(engine, ctrl_kind: int, n_c: int, torque: HoldSpec | dict | None, *,
+          scheme: str) -> loop.Model:
     """The :class:`taga_mj.sim.loop.Model` of ``engine`` for a controller of kind
-    ``ctrl_kind`` with ``n_c`` states (``torque``: its data for the TORQUE kind)."""
-    tq = torque or torque_spec()
-    hold = dict(hold_d0=tq["d0"], hold_K=tq["K"], hold_D=tq["D"], hold_sign=tq["sign"],
-                hold_balance=tq["balance"], sine_A=np.ascontiguousarray(tq["A"]),
-                sine_w=np.ascontiguousarray(tq["w"]), sine_phi=np.ascontiguousarray(tq["phi"]))
+    ``ctrl_kind`` with ``n_c`` states (``torque``: its joint torques for the TORQUE kind,
+    a :class:`~taga_mj.model.torques.HoldSpec` or a dict of its fields)."""
+    hold = (torque_spec() if torque is None else
+            torque if isinstance(torque, HoldSpec) else torque_spec(**torque))
     sim = engine.cfg.sim
     check_numerics(sim, scheme, getattr(engine, "contact", "paper"))
     adaptive = sim.step == "adaptive"
-    num = dict(located=sim.switching == "located",
-               rk=loop.BS3 if adaptive else loop.RK[sim.rk], adaptive=adaptive,
-               rtol=sim.rtol, atol=sim.atol, h_max=sim.h_max)
     code = loop.SCHEMES[scheme]                   # the scheme as an int and as a type
-    common = dict(scheme=code, scheme_tag=loop.SCHEME_TAGS[code],
-                  dt=engine.dt, body=engine.body_arrays, coords=engine.coords.arrays,
-                  use_ground=engine.use_ground, use_passive=engine.use_passive,
-                  use_gravity=engine.use_gravity, ctrl_kind=ctrl_kind, n_c=n_c,
-                  **num, **hold)
-    if scheme == "reference":
-        no_i = lambda n: np.zeros(n, dtype=np.int64)  # noqa: E731
-        return loop.Model(
-            project=engine.project_velocities, mj_ground=False,
-            mj_joints=False, m_ptr=0, d_ptr=0, qpos=_EMPTY_F, qvel=_EMPTY_F, qacc=_EMPTY_F,
-            ctrl=_EMPTY_F, xfrc=np.zeros((0, 6)), seg_body=no_i(B.N_SEG),
-            sensordata=_EMPTY_F, grf_adr=no_i(4), limit_adr=no_i(B.N_JOINT),
-            hinge_dof=no_i(B.N_JOINT), gear=np.zeros(B.N_JOINT),
-            hinge_damping=np.zeros(B.N_JOINT), hinge_mid=np.zeros(B.N_JOINT),
-            timestep=_EMPTY_F, **common)
+    num = loop.Numerics(scheme=code, dt=engine.dt, located=sim.switching == "located",
+                        rk=loop.BS3 if adaptive else loop.RK[sim.rk], adaptive=adaptive,
+                        rtol=sim.rtol, atol=sim.atol, h_max=sim.h_max,
+                        project=scheme == "reference" and engine.project_velocities)
+    mj = loop.NO_MUJOCO if scheme == "reference" else _mj_views(engine)
+    return loop.Model(scheme_tag=loop.SCHEME_TAGS[code], num=num, body=engine.body_arrays,
+                      coords=engine.coords.arrays, use_ground=engine.use_ground,
+                      use_passive=engine.use_passive, use_gravity=engine.use_gravity,
+                      ctrl_kind=ctrl_kind, n_c=n_c, mj=mj, hold=hold)
+
+
+def _mj_views(engine) -> loop.MjViews:
+    """The views of a MuJoCo engine's model and data the loop uses."""
     m, d = engine.model, engine.data
     adr = lambda names: np.array([m.sensor_adr[m.sensor(n).id] for n in names],  # noqa: E731
                                  dtype=np.int64)
     dof = engine.hinge_dof
-    return loop.Model(
-        project=False, mj_ground=engine.contact == "mujoco",
-        mj_joints=engine.joints == "mujoco", m_ptr=m._address, d_ptr=d._address,
-        qpos=d.qpos, qvel=d.qvel, qacc=d.qacc, ctrl=d.ctrl, xfrc=d.xfrc_applied,
-        seg_body=engine.seg_body, sensordata=d.sensordata,
+    return loop.MjViews(
+        contact=engine.contact == "mujoco", joints=engine.joints == "mujoco",
+        m_ptr=m._address, d_ptr=d._address, qpos=d.qpos, qvel=d.qvel, qacc=d.qacc,
+        ctrl=d.ctrl, xfrc=d.xfrc_applied, sensordata=d.sensordata,
+        timestep=engine.timestep_view, seg_body=engine.seg_body,
         grf_adr=adr([f"grf_{s}" for s in B.CONTACTS]),
         limit_adr=adr([f"limit_{j}" for j in B.JOINTS]), hinge_dof=dof, gear=engine.gear,
         hinge_damping=m.dof_damping[dof].copy(),
-        hinge_mid=np.array([m.joint(j).range.mean() for j in B.JOINTS]),
-        timestep=engine.timestep_view, **common)
+        hinge_mid=np.array([m.joint(j).range.mean() for j in B.JOINTS]))
 
 
 def initial_state(engine, controller: Controller, q=None, qd=None, t: float = 0.0) -> SimState:
@@ -121,8 +112,8 @@ def frame(engine, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFra
     s = runner.scratch
     q, qd = np.asarray(q, float), np.asarray(qd, float)
     s.kin_ok[0] = False
-    loop.body_forces(q, qd, latch.engaged, latch.x_rest, runner.model, runner.P, s)
-    if runner.model.mj_ground or runner.model.mj_joints:
+    loop.body_forces(q, qd, latch.engaged, latch.x_rest, runner.model, runner.params(), s)
+    if runner.model.mj.contact or runner.model.mj.joints:
         loop.mujoco_frame(q, qd, runner.model, s.F_g, s.T_p)
     F_g, T_p = s.F_g.copy(), s.T_p.copy()
     return BodyFrame(q, qd, s.pos.copy(), s.vel.copy(), F_g, latch, T_p)
@@ -137,7 +128,7 @@ def evaluate(engine, t, q, qd, c, latch: ContactLatch, controller: Controller) -
     dc = runner.evaluate(t, q, qd, np.asarray(c, float), latch)
     out = {"F_g": s.F_g.copy(), "T_p": s.T_p.copy(), "T_a": s.T_a.copy(), "dc": dc,
            "pos": s.pos.copy(), "vel": s.vel.copy()}
-    if m.scheme == loop.REFERENCE:
+    if m.num.scheme == loop.REFERENCE:
         qdd = np.empty(B.N_Q)
         accelerations(q, qd, s.r, s.F_g, s.T_p, s.T_a, np.zeros(B.N_Q), m.body, m.use_gravity,
                       s.ref, qdd)

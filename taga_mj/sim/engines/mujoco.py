@@ -196,7 +196,7 @@ class MujocoEngine:
         self._runners: dict = {}
 
     # -- the one loop's view of this engine ------------------------------------------------
-    def kernel_model(self, ctrl_kind: int, n_c: int, torque: dict | None):
+    def kernel_model(self, ctrl_kind: int, n_c: int, torque):
         return common.build(self, ctrl_kind, n_c, torque, scheme=self.mode)
 
     def after_run(self, st: SimState) -> None:

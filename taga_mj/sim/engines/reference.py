@@ -51,7 +51,7 @@ class ReferenceEngine:
         self.body_arrays = self.geom.arrays()
         self._runners: dict = {}
 
-    def kernel_model(self, ctrl_kind: int, n_c: int, torque: dict | None):
+    def kernel_model(self, ctrl_kind: int, n_c: int, torque):
         return common.build(self, ctrl_kind, n_c, torque, scheme="reference")
 
     def after_run(self, st) -> None:
