@@ -403,12 +403,72 @@ def right_heel_strikes(res) -> np.ndarray:
 def cycle_period(strikes: np.ndarray, n: int | None = None) -> float:
     """The cycle period of a run from its right heel strikes: the mean of the last ``n``
     strike-to-strike periods (all of them when None); NaN when there is none. The one
-    estimate of a reference cycle's period (the push map's, the protocols' and the
-    experiments' recovery)."""
+    estimate of a cycle's period (:func:`reference_cycle`'s and the experiments'
+    recovery)."""
     d = np.diff(np.asarray(strikes, dtype=float))
     if n is not None:
         d = d[-n:]
     return float(np.mean(d)) if len(d) else math.nan
+
+
+def reference_cycle(strikes: np.ndarray, after: float = -math.inf, n: int | None = None,
+                    periods_from: float | None = None) -> tuple[float, float]:
+    """The reference cycle of an unperturbed walk from its right heel strikes: (its
+    origin, the first strike at or after ``after``, from which phases are counted, NaN
+    when there is none; its period, :func:`cycle_period` of the last ``n`` periods of
+    the strikes at or after ``periods_from``, by default the origin). The push map's
+    (from 0.5 s into the walk ahead), the stop protocol's (the origin from 0.3 s, the
+    period over the whole walk ahead) and the initiation's (the last 5 periods of a walk
+    from list K)."""
+    s = np.asarray(strikes, dtype=float)
+    later = s[s >= after]
+    origin = float(later[0]) if len(later) else math.nan
+    lo = origin if periods_from is None else periods_from
+    return origin, cycle_period(s[s >= lo], n)
+
+
+#: Heel strikes closer than this [s] to the last step counted are a foot's chatter on
+#: eq. 11's springs, not a step (:func:`steps_after`).
+STEP_GAP = 0.2
+
+
+def steps_after(res, t0: float, *, gap: float = STEP_GAP, min_advance: float | None = None,
+                t0_is_lift: bool = False) -> list[dict]:
+    """The steps of a run after ``t0``: the heel strikes of either foot later than ``t0``
+    (at the integration step, :func:`step_foot_events`), in time order, each at least
+    ``gap`` s after the last step counted.
+
+    ``t0_is_lift``: ``t0`` is itself a lift-off (the initiation's first toe-off) and the
+    first step lands at least ``gap`` after it; otherwise (a stop's onset, an instant of
+    the cycle) the first strike after ``t0`` counts. ``min_advance``: a strike counts
+    only when its foot's centre moved at least this far in x [m] (either way) since the
+    foot's previous toe-off (the run's start when none): a foot put down again in place
+    is not a step (the stop's measure); None counts every strike (the initiation's).
+    Rows: ``side``, ``t_strike``, ``t_lift`` (that toe-off), ``advance_m``."""
+    if len(res.t) < 2:
+        return []
+    events = step_foot_events(res)
+    rows = []
+    for side in SIDES:
+        ev = events[side]
+        x = res.q[:, X][:, side_segment("foot", side)]
+        offs = np.asarray(ev.toe_off_t)
+        for ts in ev.strike_t:
+            if ts <= t0:
+                continue
+            before = offs[offs < ts]
+            t_off = float(before[-1]) if len(before) else float(res.t[0])
+            adv = float(np.interp(ts, res.t, x) - np.interp(t_off, res.t, x))
+            if min_advance is None or abs(adv) >= min_advance:
+                rows.append({"side": side, "t_strike": float(ts), "t_lift": t_off,
+                             "advance_m": adv})
+    rows.sort(key=lambda r: r["t_strike"])
+    out, last = [], (t0 if t0_is_lift else -math.inf)
+    for r in rows:
+        if r["t_strike"] - last >= gap:
+            out.append(r)
+            last = r["t_strike"]
+    return out
 
 
 def recovery(periods_t: np.ndarray, periods: np.ndarray, t0: float, ref: float,

@@ -31,7 +31,7 @@ from ..model.neural.controller import NeuralController
 from ..sim.schedule import Schedule, impulse_pulse
 from ..sim.simulate import settled_state, simulate
 from . import common
-from ..analysis.gait import cycle_period, recovery, right_heel_strikes
+from ..analysis.gait import recovery, reference_cycle, right_heel_strikes
 from .pool import Workers
 
 N_PHASES = 20
@@ -52,14 +52,14 @@ class Setup(common.Setup):
 def reference(setup: Setup):
     """(start state, time of the right heel strike the phases count from, period):
     the state after ``settle`` s from list K, the first right heel strike at least 0.5 s
-    later, and the mean of the unperturbed cycle periods after it."""
+    later, and the mean of the unperturbed cycle periods after it
+    (:func:`taga_mj.analysis.gait.reference_cycle`)."""
     cfg = setup.load()
     st = settled_state(setup.engine(cfg), NeuralController(cfg), setup.settle,
                        f"configuration {setup.config!r}")
     ahead = simulate(setup.engine(cfg), NeuralController(cfg), 2.0 + setup.after, state=st)
-    s = right_heel_strikes(ahead)
-    s = s[s >= st.t + 0.5]
-    return st, float(s[0]), cycle_period(s)
+    t_strike, period = reference_cycle(right_heel_strikes(ahead), st.t + 0.5)
+    return st, t_strike, period
 
 
 def survives(setup: Setup, state, t_strike: float, period: float, phase: float,
