@@ -8,10 +8,11 @@ This script does the same, reproducibly:
 
   stage "global": all of (d) scaled by one factor and all of (e) by another,
                   on a grid;
-  stage "single": one value at a time, each of the 26 scaled by a grid of factors;
-  stage "cma":    CMA-ES (the ``cma`` package) over log-factors of all 26 values,
-                  with an L1 penalty on the log-factors so that few, small
-                  changes win.
+  stage "single": one value at a time, each of the 26 scaled by a grid of factors.
+
+A CMA-ES search of the same values is ``taga-mj tune paper --groups d,e``
+(:mod:`taga_mj.studies.tune`, the one search driver: parallel candidates,
+checkpoints, a walking constraint, the distance to the published values).
 
 Every evaluation runs list K's initial conditions for ``--horizon`` seconds on
 the chosen engine and scores it (see :func:`score`); results are appended to
@@ -22,12 +23,10 @@ paper's robustness range for (d)) are flagged.
 
     python scripts/search_gait.py --stage global --horizon 20 --out renders/search
     python scripts/search_gait.py --stage single --horizon 20 --out renders/search
-    python scripts/search_gait.py --stage cma --horizon 20 --budget 200 --out renders/search
     python scripts/search_gait.py --check "rhythmic.p5=13.5" --horizon 60
 
-Kept as the provenance of the default configuration (stage "single" found its one
-change); for new searches ``taga-mj tune`` (:mod:`taga_mj.studies.tune`) supersedes it:
-parallel candidates, checkpoints, a walking constraint and the human objective.
+Kept as the provenance of the q6-tuned configuration (stage "single" found its one
+change).
 """
 
 from __future__ import annotations
@@ -35,7 +34,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import math
 import os
 import sys
 import time
@@ -174,29 +172,6 @@ def stage_single(args, log):
     return run_jobs(jobs, log, args.jobs)
 
 
-def stage_cma(args, log):
-    try:
-        import cma
-    except ImportError:
-        raise SystemExit("the cma stage needs the cma package (a main dependency of taga-mj): .venv/bin/pip install -e .")
-    lam = args.l1
-    x0 = np.zeros(len(KEYS))
-    es = cma.CMAEvolutionStrategy(x0, args.sigma, {"seed": args.seed, "popsize": args.popsize,
-                                                   "bounds": [-0.4, 0.4], "verbose": -9})
-    n = 0
-    while not es.stop() and n < args.budget:
-        X = es.ask()
-        jobs = [({k: float(math.exp(x)) for k, x in zip(KEYS, xi)}, tuple(args.set),
-                 args.horizon, args.engine) for xi in X]
-        rs = run_jobs(jobs, log, args.jobs)
-        costs = [-r["score"] + lam * float(np.abs(xi).sum()) for r, xi in zip(rs, X)]
-        es.tell(X, costs)
-        n += len(X)
-        best = min(zip(costs, rs), key=lambda c: c[0])
-        print(f"cma: {n} evaluations, best cost {best[0]:.3f} ({_fmt(best[1]['factors'])})",
-              file=sys.stderr)
-
-
 def summarise(log: Log, out: Path) -> None:
     rows = sorted(log.done.values(), key=lambda r: (-r["score"], r["change"]["l1"]))
     lines = ["| score | status | t_end | speed | cv | heel first | states | n changed | L1 | d>10% | change |",
@@ -216,7 +191,7 @@ def summarise(log: Log, out: Path) -> None:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--stage", choices=("global", "single", "cma"), default=None)
+    ap.add_argument("--stage", choices=("global", "single"), default=None)
     ap.add_argument("--check", action="append", default=None, metavar="GROUP.NAME=VALUE",
                     help="evaluate one candidate given as absolute --set values")
     ap.add_argument("--factors", nargs="+", default=None, metavar="KEY=FACTOR[,KEY=FACTOR]",
@@ -226,11 +201,6 @@ def main():
     ap.add_argument("--engine", choices=("reference", "mujoco"), default="reference")
     ap.add_argument("--jobs", type=int, default=max(1, os.cpu_count() or 1))
     ap.add_argument("--out", default="renders/search")
-    ap.add_argument("--budget", type=int, default=200, help="CMA-ES evaluations")
-    ap.add_argument("--popsize", type=int, default=10)
-    ap.add_argument("--sigma", type=float, default=0.1)
-    ap.add_argument("--l1", type=float, default=0.5, help="CMA-ES penalty per unit of |log factor|")
-    ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args()
     out = Path(args.out)
     log = Log(out / "evaluations.jsonl")
@@ -254,8 +224,6 @@ def main():
         stage_global(args, log)
     elif args.stage == "single":
         stage_single(args, log)
-    elif args.stage == "cma":
-        stage_cma(args, log)
     summarise(log, out)
 
 

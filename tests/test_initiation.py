@@ -163,9 +163,9 @@ def test_the_protocol_s_events_lean_start_the_rhythm_and_release_the_posture_ter
 def test_the_box_s_wide_upper_ends_and_the_unit_cube():
     narrow, wide = I.box(), I.box(wide=True)
     assert wide.hi[I.NAMES.index("u_peak")] == 12.0 > narrow.hi[I.NAMES.index("u_peak")]
-    x = wide.x_of(_shipped_protocol())
+    x = wide.coordinates(_shipped_protocol())
     assert np.all((x >= 0) & (x <= 1))               # the shipped protocol lies in it
-    assert wide.params(x) == pytest.approx(_shipped_protocol())
+    assert wide.values(x) == pytest.approx(_shipped_protocol())
 
 
 def test_spreads_are_seeded_and_their_nominal_is_the_protocol():

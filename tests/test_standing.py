@@ -104,7 +104,7 @@ def test_the_shipped_initiation_reaches_the_default_cycle_from_rest():
 
 @pytest.mark.slow
 def test_the_initiation_on_mujoco_s_own_contact_reaches_its_cycle():
-    """`taga-mj experiment initiation-mujoco` (found by scripts/initiation_robust.py
+    """`taga-mj experiment initiation-mujoco` (found by a search over spreads, its header:
     --setting mujoco-contact ..., its header; 16 of 20 spreads reach the cycle,
     docs/data/initiation/initiation-mujoco-check.json): golden values of `taga-mj experiment
     initiation-mujoco`: first toe-off 1.134 s, the mujoco configuration's

@@ -145,7 +145,7 @@ def test_the_stop_experiment_is_shipped():
 
 @pytest.mark.slow
 def test_the_stop_protocol_stands_after_one_stride():
-    """taga_mj/config/experiments/stop.toml (found by scripts/stop_search.py; its header
+    """taga_mj/config/experiments/stop.toml (found by a search over spreads, now `taga-mj tune stop`; its header
     gives the commands; its check over 20 spreads in docs/data/stop/stop-check.json: 20/20 stand on
     MuJoCo coupled and on the reference engine): from the default's limit cycle to
     standing in 2 steps, the pelvis at rest from 4.26 s, 15.3 s standing. Golden values
@@ -204,8 +204,8 @@ def test_start_walk_stop_starts_walks_stops_and_stands():
 
 @pytest.mark.slow
 def test_the_stop_on_mujoco_s_own_contact_stands():
-    """`taga-mj experiment stop-mujoco` (found by `python scripts/stop_search.py --setting
-    mujoco-contact ...`, its header; 20 of 20 spreads stand, docs/data/stop/stop-mujoco-check.json).
+    """`taga-mj experiment stop-mujoco` (found by a search over spreads on
+    --setting mujoco-contact, its header; 20 of 20 spreads stand, docs/data/stop/stop-mujoco-check.json).
     Golden values of `taga-mj experiment stop-mujoco`: 2 steps from the onset
     at 1.642 s, the last at 2.576 s; 15.4 s standing, in a 0.87 m split stance."""
     from taga_mj.studies import experiment as E

@@ -1,7 +1,8 @@
-"""``taga-mj tune initiation``: the tuning machinery searching a protocol of descending
-commands (taga_mj/studies/tune/protocol.py): its space, its task's
-score against the protocol module's, the files it writes (best.toml an experiment
-file), reproducibility, resume, and bad options refused naming them."""
+"""``taga-mj tune initiation`` and ``taga-mj tune stop``: the one search machinery
+searching a protocol of descending commands (taga_mj/studies/tune/protocol.py): its
+space, its tasks' scores against the protocol modules', the files it writes (best.toml
+an experiment file), reproducibility, resume, a check over spreads, and bad options
+refused naming them."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from taga_mj.studies import experiment as E
 from taga_mj.studies import initiation as I
 from taga_mj.studies.pool import Point
 from taga_mj.studies.tune import command, tune
-from taga_mj.studies.tune.protocol import ProtocolSpace, ProtocolTask
+from taga_mj.studies.tune.protocol import InitiationTask, box_of
 
 
 def _shipped() -> dict:
@@ -25,7 +26,7 @@ def _shipped() -> dict:
 
 
 def test_the_protocol_space_is_the_unit_cube_of_the_protocol_s_box():
-    sp = ProtocolSpace.of("initiation", wide=True)
+    sp = box_of("initiation", wide=True)
     assert sp.keys == I.NAMES and sp.n == len(I.NAMES)
     x = sp.coordinates(_shipped())
     assert np.all((x >= sp.lower) & (x <= sp.upper))
@@ -37,7 +38,7 @@ def test_the_protocol_space_is_the_unit_cube_of_the_protocol_s_box():
 def test_the_task_scores_a_protocol_as_the_protocol_module_does():
     """One evaluation = the protocol's runs over the spreads, scored by initiation.judge;
     the objective is 3 - their mean score."""
-    task = ProtocolTask(spreads=2, duration=3.0)
+    task = InitiationTask(spreads=2, duration=3.0)
     rec = task(Point("eval-00000", 0, _shipped()))
     sp = I.Spreads(2, 2026)
     ref = task.reference()
@@ -49,7 +50,7 @@ def test_the_task_scores_a_protocol_as_the_protocol_module_does():
 
 
 def test_resampled_spreads_change_by_generation_not_within_one():
-    t = ProtocolTask(spreads=3, resample=True, popsize=4)
+    t = InitiationTask(spreads=3, resample=True, popsize=4)
     a, b, c = t.spreads_of(0), t.spreads_of(3), t.spreads_of(4)
     assert np.array_equal(a.cog, b.cog) and not np.array_equal(a.cog, c.cog)
     assert a.cog[0] != 0.0                      # no nominal among resampled spreads
@@ -112,3 +113,80 @@ def test_a_bad_protocol_option_exits_2_naming_it(tmp_path, capsys, argv, named):
 def test_protocol_options_are_refused_for_a_search_of_the_parameters(tmp_path):
     with pytest.raises(ConfigError, match="protocol options"):
         tune("paper", tmp_path, protocol={"spreads": 2}, progress=False)
+
+
+# -- the stop (taga_mj/studies/stopping.py) through the same machinery ------------------
+
+def _stop_shipped() -> dict:
+    from pathlib import Path
+    doc = Path(__file__).resolve().parents[1] / "docs" / "data" / "stop" / "stop-check.json"
+    return json.loads(doc.read_text())["protocol"]
+
+
+def test_the_stop_task_scores_a_protocol_as_the_stop_module_does():
+    """One evaluation = the stop over the spreads, scored by stopping.judge; the
+    objective is 3 (3.1 with the tie-break) minus their mean score."""
+    from taga_mj.studies import stopping as St
+    from taga_mj.studies.tune.protocol import StopTask
+    task = StopTask(spreads=2, duration=3.0, tiebreak=True)
+    rec = task(Point("eval-00000", 0, _stop_shipped()))
+    ref = task.reference()
+    sp = St.Spreads(2, 2026)
+    want = [St.run_one(ref, sp.apply(i, _stop_shipped()), 3.0, tiebreak=True)[1]["score"]
+            for i in range(2)]
+    assert rec["objective"] == pytest.approx(3.1 - np.mean(want), abs=0, rel=0)
+    assert [r["score"] for r in rec["runs"]] == want
+    assert rec["n_spreads"] == 2 and rec["t_hs"] == ref.t_hs
+    assert rec["reached"] == sum(r["stands"] for r in rec["runs"])
+
+
+def test_the_shipped_stop_file_is_the_stop_module_s_rendering_of_its_checked_protocol(tmp_path):
+    """`taga-mj tune stop --toml docs/data/stop/stop-check.json` writes stop.toml: the
+    file, its check and the search share one definition of the protocol (and one
+    reference cycle: the onset's time depends on it to the last bit)."""
+    from pathlib import Path
+    import taga_mj
+    rc = command.main(["stop", "--toml", str(Path(__file__).resolve().parents[1] / "docs"
+                                             / "data" / "stop" / "stop-check.json"),
+                       "--out", str(tmp_path)])
+    assert rc == 0
+    shipped = (Path(taga_mj.__file__).parent / "config" / "experiments" / "stop.toml")
+    body = [ln for ln in shipped.read_text().splitlines() if not ln.startswith("#")]
+    assert [ln for ln in (tmp_path / "stop.toml").read_text().splitlines()
+            if not ln.startswith("#")] == body
+
+
+def test_a_stop_search_writes_an_experiment_file_and_a_check_counts_what_stands(tmp_path,
+                                                                                 capsys):
+    from taga_mj.studies import stopping as St
+    kw = dict(popsize=2, seed=3, jobs=1, progress=False, duration=3.0,
+              protocol={"spreads": 1})
+    s = tune("stop", tmp_path / "s", evaluations=2, **kw)
+    assert s["command"].startswith("taga-mj tune stop") and "--phase-spread" in s["command"]
+    exp = E.load(str(tmp_path / "s" / "best.toml"))
+    assert exp.start == "limit_cycle" and exp.measure == "stop"
+    rc = command.main(["stop", "--check", str(tmp_path / "s" / "tune.json"), "--spreads", "1",
+                       "--settings", "coupled", "--without", "inputs", "--quiet",
+                       "--out", str(tmp_path / "c")])
+    assert rc == 0
+    res = json.loads((tmp_path / "c" / "check.json").read_text())
+    assert res["protocol"]["amp_r"] == 0.0 == res["protocol"]["amp_l"]   # --without inputs
+    row = res["settings"][0]
+    assert row["stood"] == sum(r["stands"] for r in row["runs"]) and len(row["runs"]) == 1
+    assert row["t_hs"] == St.limit_cycle_start(St.SETTINGS["coupled"][1]).t_hs
+    assert "mujoco coupled" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, named", [
+    (["stop", "--cog-spread", "0.001"], "--cog-spread"),
+    (["initiation", "--phase-spread", "0.1"], "--phase-spread"),
+    (["stop", "--wide"], "--wide"),
+    (["stop", "--phase-spread", "0.9"], "phase_spread"),
+    (["stop", "--setting", "adaptive"], "--setting"),
+    (["stop", "--check", '{"phase": 0.1}'], "no u_len"),
+    (["initiation", "--check", "{}", "--settings", "coupled,nowhere"], "nowhere"),
+    (["paper", "--check", "{}"], "--check"),
+])
+def test_a_bad_protocol_or_check_option_exits_2_naming_it(tmp_path, capsys, argv, named):
+    rc = command.main([*argv, "--out", str(tmp_path / "o"), "--quiet", "--jobs", "1"])
+    assert rc == 2 and named in capsys.readouterr().err

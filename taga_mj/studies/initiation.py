@@ -1,7 +1,8 @@
 """Gait initiation from quiet standing: what a start is measured by.
 
 An initiation experiment (``taga-mj experiment initiation``: the shipped
-``taga_mj/config/experiments/initiation.toml``, found by ``scripts/initiation_robust.py``)
+``taga_mj/config/experiments/initiation.toml``, found by a CMA-ES search over spreads,
+``taga-mj tune initiation``)
 starts from quiet standing (:mod:`taga_mj.studies.standing`, ``start.from =
 "standing"``) and applies a protocol of descending commands: a u0 time course, brief
 inputs to chosen oscillators, the posture term's lean and release. Its file says
@@ -15,9 +16,10 @@ inputs to chosen oscillators, the posture term's lean and release. Its file says
   (:func:`taga_mj.studies.experiment.recovery`), with ``t_cycle_from_toe_off``, the time
   from the first toe-off to the start of that stride; ``steady_period_s`` is the
   reference, the mean of the last 5 periods of 30 s from list K on the same scheme
-  (:func:`steady_period`);
+  (:func:`steady_period`, :func:`taga_mj.analysis.gait.reference_cycle`);
 * ``steps``: the first five steps after the first toe-off: step k ends at the k-th heel
-  strike (either foot, 0.2 s apart at least: :data:`STEP_GAP`) and starts at the one
+  strike (either foot, 0.2 s apart at least, the first 0.2 s after the toe-off:
+  :func:`taga_mj.analysis.gait.steps_after` with ``t0_is_lift``) and starts at the one
   before (the first at the toe-off); its speed is the pelvis's advance over its time;
 * ``apa``: the anticipatory postural adjustment, the COP (eq. 22) and COG (eq. 20) in x
   before the first toe-off: at the protocol's start, the COP's least value and when, at
@@ -28,14 +30,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
-from ..analysis.gait import cycle_period, recovery, right_heel_strikes, step_foot_events
+from ..analysis.gait import (STEP_GAP, recovery, reference_cycle, right_heel_strikes,
+                             step_foot_events, steps_after)
 from ..config.load import load_config
+from ..files import save_json
 from ..model.body import segments as B
 from ..model.neural.controller import NeuralController
 from ..sim.engines.factory import Scheme
@@ -46,9 +51,6 @@ from .protocols import Box
 
 #: The cycle is reached when the periods are within this fraction of the steady one.
 TOLERANCE = 0.01
-#: Heel strikes closer than this [s] to the last one counted are a foot's chatter on
-#: eq. 11's springs, not a step.
-STEP_GAP = 0.2
 #: How many steps :func:`steps` reports.
 N_STEPS = 5
 
@@ -71,25 +73,13 @@ def first_toe_off(r) -> float:
     return float(offs.min()) if len(offs) else math.nan
 
 
-def step_strikes(r, t0: float, gap: float = STEP_GAP) -> list[tuple[float, str]]:
-    """The heel strikes (time, side) of either foot after ``t0`` that are steps: each at
-    least ``gap`` s after the last one counted."""
-    strikes = sorted((float(x), side) for side, ev in step_foot_events(r).items()
-                     for x in ev.strike_t)
-    out, last = [], t0
-    for ts, side in strikes:
-        if ts > t0 and ts - last >= gap:
-            out.append((ts, side))
-            last = ts
-    return out
-
-
 def steps(r, t0: float, n: int = N_STEPS) -> list[dict[str, Any]]:
     """The first ``n`` steps after ``t0`` (the first toe-off): side, the strike that ends
     it, its duration and speed (the pelvis's x advance over it / its time)."""
     xp = r.q[:, B.X][:, B.PELVIS]
     out, prev = [], t0
-    for ts, side in step_strikes(r, t0)[:n]:
+    for s in steps_after(r, t0, gap=STEP_GAP, t0_is_lift=True)[:n]:
+        ts, side = s["t_strike"], s["side"]
         dx = float(np.interp(ts, r.t, xp) - np.interp(prev, r.t, xp))
         out.append({"side": side, "t_strike": ts, "duration_s": ts - prev,
                     "length_m": dx, "speed_mps": dx / (ts - prev)})
@@ -122,7 +112,7 @@ def steady_period(config: str, scheme: Scheme, dt: float | None = None,
         cfg = cfg.with_sim(dt=dt)
     cfg = scheme.configure(cfg)
     r = simulate(scheme.make_engine(cfg), NeuralController(cfg), duration)
-    return cycle_period(right_heel_strikes(r), 5)
+    return reference_cycle(right_heel_strikes(r), n=5)[1]
 
 
 def strides_to_cycle(r, t0: float, ref: float, tol: float = TOLERANCE,
@@ -226,6 +216,9 @@ COG_SPREAD = 0.005
 TIME_SPREAD = 0.01
 #: A run that reaches the cycle k strides after the first toe-off scores 2 + (1 - k / K_SCALE).
 K_SCALE = 15.0
+#: A searched candidate whose nominal run falls within this many seconds is not spread
+#: (every spread counts at the nominal's score: it saves the runs of a loser).
+NOMINAL_CUTOFF = 3.0
 
 
 #: How the protocol's times are numbered (``timing``): "absolute", each from t = 0; or
@@ -469,7 +462,7 @@ def judge(r, duration: float, ref: float) -> dict:
     out: dict[str, Any] = {"status": r.status, "t_end": t_end}
     t0 = first_toe_off(r) if len(r.contact_events) else math.nan
     out["t_first_toe_off"] = t0
-    n = len(step_strikes(r, t0)) if math.isfinite(t0) else 0
+    n = len(steps_after(r, t0, t0_is_lift=True)) if math.isfinite(t0) else 0
     out["strikes"] = n
     score = 0.5 * t_end / duration + 0.5 * min(1.0, n / 12.0)
     if r.status == "completed":
@@ -505,3 +498,57 @@ SETTINGS = {
     "mujoco-contact-fine": ("mujoco contact (config mujoco, cog_ahead -20 mm), dt 0.125 ms",
                             Scheme(contact="mujoco"), 1.25e-4, "mujoco", -0.02),
 }
+
+
+def check(p: dict[str, float], n: int, seed: int,
+          settings: tuple[str, ...] = ("coupled", "reference", "fine"),
+          spreading: Spreading = Spreading(), timing: str = "absolute", *, path=None,
+          say: Callable[[str], None] | None = None) -> dict:
+    """The protocol ``p`` over ``n`` spreads (seed ``seed``, no nominal among them) on
+    each of ``settings`` (:data:`SETTINGS`), CHECK_DURATION s each; the nominal run's
+    steps and APA on each. ``timing`` "relative": the numbers spread are those of
+    :func:`relative` (:data:`TIMINGS`). Written to ``path`` (JSON) after each setting;
+    ``say`` hears each run."""
+    say = say or (lambda _: None)
+    sp = Spreads(n, seed, nominal=False, spreading=spreading)
+    q = relative(p) if timing == "relative" else p      # the numbers that are spread
+    result = {"protocol": p, "timing": timing,
+              "spreads": {"n": n, "seed": seed, "cog_ahead_m": sp.cog.tolist(),
+                          "cog_spread_m": spreading.cog_spread,
+                          "time_spread": spreading.time_spread,
+                          "lean_from": spreading.lean_from, "rest": spreading.rest},
+              "settings": []}
+    for name, scheme, dt, config, cog0 in (SETTINGS[s] for s in settings):
+        t0 = time.time()
+        ref = steady_period(config, scheme, dt)
+        nom_start = spreading.start(scheme, cog0, 0.0, dt, config)
+        r, j = run_one(nom_start, absolute(q, timing), CHECK_DURATION, ref)
+        nominal = dict(j)
+        if r.status == "completed" and math.isfinite(j.get("t_first_toe_off", math.nan)):
+            nominal["steps"] = steps(r, j["t_first_toe_off"])
+            nominal["apa"] = apa(r, j["t_first_toe_off"])
+        elif len(r.contact_events):
+            tt = first_toe_off(r)
+            if math.isfinite(tt):
+                nominal["t_first_toe_off"] = tt
+                nominal["apa"] = apa(r, tt)
+        runs = []
+        for i in range(n):
+            _, ji = run_one(spreading.start(scheme, cog0, sp.cog[i], dt, config),
+                            absolute(sp.apply(i, q), timing),
+                            CHECK_DURATION, ref, record_dt=0.05)
+            runs.append(ji)
+            say(f"  {name} spread {i}: {ji['status']} {ji['t_end']:.2f} s, strides "
+                f"{ji.get('strides_to_cycle')}")
+        ok = [x.get("strides_to_cycle") is not None for x in runs]
+        row = {"setting": name, "ref_period_s": ref, "nominal": nominal, "runs": runs,
+               "reached": int(sum(ok)), "fraction": float(np.mean(ok)),
+               "fell": int(sum(x["status"] != "completed" for x in runs)),
+               "wall_s": time.time() - t0}
+        result["settings"].append(row)
+        say(f"{name}: reference period {ref:.5f} s; nominal {nominal['status']} "
+            f"{nominal['t_end']:.2f} s strides {nominal.get('strides_to_cycle')}; spreads "
+            f"reach the cycle {sum(ok)}/{n}")
+        if path is not None:
+            save_json(path, result)
+    return result

@@ -1,125 +1,105 @@
-"""A spread-scored search of a protocol (a start from standing, a stop), the
-machinery of ``scripts/initiation_robust.py`` and ``scripts/stop_search.py``.
+"""A protocol's search space: its named numbers in a box, searched in the unit cube.
 
-A protocol is a few numbers in a box (:class:`Box`: each named number between its low and
-high end), searched as x in the unit cube by CMA-ES (the ``cma`` package; bounds [0, 1],
-cma's own seeded random numbers). The score of a protocol (higher is better) is the
-script's: typically the mean over N fixed spreads (the same N for every candidate, common
-random numbers) of a per-run score, stated in each script's docstring. :func:`search`:
-
-1. optionally scores ``random`` uniform samples of the box first (``score(x, n=1)``: the
-   nominal run only) and starts from the best of them;
-2. runs CMA-ES (``popsize``, ``sigma`` in unit-cube units) for ``generations`` whole
-   generations, or until ``budget_min`` minutes of wall time are spent;
-3. after every generation calls ``on_generation(best, history)`` (the script saves its
-   search.json there); returns (best score, best x) and the per-generation history (each
-   generation's best protocol and score, and CMA-ES's mean, ``mean_protocol``: with
-   spreads drawn anew each generation the best is a lucky draw, the mean the estimate).
-
-The same seed, x0 and budget give the same search (one process; only ``budget_min`` reads
-the clock). :func:`add_arguments` gives both scripts the same options for it.
+A protocol of descending commands (the start from standing of
+:mod:`taga_mj.studies.initiation`, the stop of :mod:`taga_mj.studies.stopping`) is a
+few named numbers, each between its low and high end (:class:`Box`). Its search
+(``taga-mj tune initiation``, ``taga-mj tune stop``: :mod:`taga_mj.studies.tune`, the
+one CMA-ES driver of the model's parameters and of the protocols) moves a point x of
+the unit cube, x = (v - low) / (high - low), bounded to [0, 1]; :func:`protocol_of`
+reads a protocol back from a file.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import math
-import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Mapping, Sequence
 
 import numpy as np
+
+from ..errors import ConfigError
 
 
 @dataclass(frozen=True)
 class Box:
-    """The protocol's named numbers and their ranges [lo, hi]."""
+    """The protocol's named numbers (``keys``) and their ranges [``lo``, ``hi``]; a point
+    x is in the unit cube (the search's coordinates, as
+    :class:`taga_mj.studies.tune.space.SearchSpace`'s are log-factors)."""
 
-    names: tuple[str, ...]
-    lo: np.ndarray
-    hi: np.ndarray
+    keys: tuple[str, ...]
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+    #: the coordinates' half-range (sigma0's upper bound): the unit cube
+    bound: float = 1.0
 
-    def params(self, x: np.ndarray) -> dict[str, float]:
+    def __post_init__(self):
+        object.__setattr__(self, "keys", tuple(self.keys))
+        object.__setattr__(self, "lo", tuple(float(v) for v in self.lo))
+        object.__setattr__(self, "hi", tuple(float(v) for v in self.hi))
+        if not len(self.keys) == len(self.lo) == len(self.hi):
+            raise ValueError(f"a box of {len(self.keys)} names has {len(self.lo)} low and "
+                             f"{len(self.hi)} high ends")
+        bad = [k for k, a, b in zip(self.keys, self.lo, self.hi) if not a < b]
+        if bad:
+            raise ValueError(f"the box's {bad[0]}: its low end must be below its high end")
+
+    @property
+    def n(self) -> int:
+        return len(self.keys)
+
+    @property
+    def published(self) -> tuple[float, ...]:
+        """No published values: a protocol is not in the paper (the history lists the
+        box's low ends here)."""
+        return self.lo
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.zeros(self.n)
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.ones(self.n)
+
+    def cma_bounds(self) -> list:
+        """cma's ``bounds`` option: the unit cube."""
+        return [0.0, 1.0]
+
+    def values(self, x: Sequence[float]) -> dict[str, float]:
         """The protocol at x (the unit cube; clipped to it)."""
-        return dict(zip(self.names, (self.lo + np.clip(x, 0, 1) * (self.hi - self.lo)).tolist()))
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.n,):
+            raise ValueError(f"x has shape {x.shape}, the protocol {self.n} numbers")
+        lo, hi = np.array(self.lo), np.array(self.hi)
+        return dict(zip(self.keys, (lo + np.clip(x, 0, 1) * (hi - lo)).tolist()))
 
-    def x_of(self, p: dict[str, float]) -> np.ndarray:
-        """The unit-cube point of the protocol ``p``."""
-        return (np.array([p[k] for k in self.names]) - self.lo) / (self.hi - self.lo)
+    def coordinates(self, values: Mapping[str, float]) -> np.ndarray:
+        """The unit-cube point of the protocol ``values`` (beyond the cube when a number
+        lies beyond its range)."""
+        missing = [k for k in self.keys if k not in values]
+        if missing:
+            raise ConfigError(f"tune --start: the protocol has no {missing[0]}")
+        lo, hi = np.array(self.lo), np.array(self.hi)
+        return (np.array([float(values[k]) for k in self.keys]) - lo) / (hi - lo)
+
+    def settings(self) -> dict[str, Any]:
+        """What identifies the box in a search's settings."""
+        return {"keys": list(self.keys), "lo": list(self.lo), "hi": list(self.hi)}
+
+    def describe(self) -> str:
+        return f"the protocol's {self.n} numbers ({', '.join(self.keys)})"
 
 
 def protocol_of(path_or_json: str) -> dict[str, float]:
-    """A protocol from a JSON file or text: a dict of its numbers, or a search.json (its
-    ``best`` protocol)."""
+    """A protocol from a JSON file or text: a dict of its numbers, a check's record of it
+    (its ``protocol``), or a search's (a ``best`` with its ``protocol``, or with its
+    ``params`` as ``tune.json`` holds it)."""
     text = path_or_json.strip()
     d = json.loads(text if text.startswith("{") else Path(text).read_text())
-    return d["best"]["protocol"] if "best" in d else d
-
-
-def add_arguments(ap: argparse.ArgumentParser, *, sigma: float, spreads: int, out: str,
-                  check_file: str) -> None:
-    """The search's options, shared by the protocol scripts."""
-    ap.add_argument("--seed", type=int, default=1, help="CMA-ES seed")
-    ap.add_argument("--generations", type=int, default=10)
-    ap.add_argument("--popsize", type=int, default=8)
-    ap.add_argument("--sigma", type=float, default=sigma)
-    ap.add_argument("--spreads", type=int, default=spreads, help="spreads per candidate (N)")
-    ap.add_argument("--spread-seed", type=int, default=2026)
-    ap.add_argument("--x0", default=None, help="JSON dict of protocol numbers to start at")
-    ap.add_argument("--random", type=int, default=0,
-                    help="first score this many uniform random protocols (nominal only) "
-                         "and start CMA-ES from the best")
-    ap.add_argument("--budget-min", type=float, default=math.inf,
-                    help="stop after this many minutes (wall)")
-    ap.add_argument("--out", default=out, metavar="DIR")
-    ap.add_argument("--check", default=None, metavar="SEARCH_JSON",
-                    help="check the best protocol of a search.json (or a JSON dict of its "
-                         f"numbers) over --spreads spreads of --spread-seed; writes "
-                         f"OUT/{check_file}")
-
-
-def search(score: Callable[..., float], box: Box, x0: np.ndarray, *, seed: int,
-           sigma: float, popsize: int, generations: int, random: int = 0,
-           budget_min: float = math.inf,
-           on_random: Callable[[int, float, float], None] | None = None,
-           on_generation: Callable[[tuple[float, np.ndarray], list[dict]], None] | None = None,
-           ) -> tuple[tuple[float, np.ndarray], list[dict[str, Any]]]:
-    """CMA-ES maximising ``score(x)`` (and ``score(x, n=1)`` for the random samples);
-    see the module docstring. Returns ((best score, best x), history)."""
-    import cma          # deferred: the search only
-    t_start = time.time()
-    rng = np.random.default_rng(seed)
-    if random:
-        best_r = (-1.0, x0)
-        for k in range(random):
-            x = rng.uniform(0, 1, len(box.names))
-            f = score(x, n=1)
-            if f > best_r[0]:
-                best_r = (f, x)
-            if on_random:
-                on_random(k, f, best_r[0])
-        x0 = best_r[1]
-    es = cma.CMAEvolutionStrategy(x0, sigma, {"bounds": [0, 1], "popsize": popsize,
-                                              "seed": seed, "verbose": -9})
-    history: list[dict[str, Any]] = []
-    best = (-math.inf, x0)
-    for g in range(generations):
-        if (time.time() - t_start) / 60 > budget_min:
-            print("budget spent", flush=True)
-            break
-        xs = es.ask()
-        fs = [score(x) for x in xs]
-        es.tell(xs, [-f for f in fs])
-        i = int(np.argmax(fs))
-        if fs[i] > best[0]:
-            best = (fs[i], xs[i])
-        history.append({"generation": g, "best_score": fs[i], "mean_score": float(np.mean(fs)),
-                        "protocol": box.params(xs[i]),
-                        "mean_protocol": box.params(np.asarray(es.result.xfavorite))})
-        print(f"generation {g}: best {fs[i]:.3f} mean {np.mean(fs):.3f} (overall "
-              f"{best[0]:.3f}) [{(time.time() - t_start) / 60:.1f} min]", flush=True)
-        if on_generation:
-            on_generation(best, history)
-    return best, history
+    if isinstance(d.get("protocol"), dict):
+        return dict(d["protocol"])
+    if "best" in d:
+        b = d["best"]
+        return dict(b["protocol"] if "protocol" in b else b["params"])
+    return dict(d)

@@ -250,7 +250,7 @@ def experiment_head(name: str, description: str, duration: float, settle: float)
     """The head of an experiment file that starts from quiet standing with the posture
     term :data:`POSTURE` at u0 = 0 (``[start] from = "standing"``), settled ``settle``
     s: name, description, the default configuration, ``[set]`` and ``[start]``; the
-    protocol's rows follow (scripts/initiation_robust.py, ``taga-mj tune initiation``)."""
+    protocol's rows follow (``taga-mj tune initiation``)."""
     return f'''name = "{name}"
 description = "{description}"
 config = "default"

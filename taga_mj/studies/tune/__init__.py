@@ -60,14 +60,18 @@ Objectives (lower is better; for walking candidates)
     (``OUT/best.json``).
 
 Protocol objectives
-    ``initiation``: not the model's parameters but the numbers of a protocol of
-    descending commands that takes the default configuration from quiet standing to its
-    cycle, scored over seeded spreads of the standing posture and of the
-    protocol's numbers: :mod:`taga_mj.studies.tune.protocol` (its space, task, objective
-    and options ``--setting``, ``--spreads``, ``--spread-seed``, ``--cog-spread``,
-    ``--time-spread``, ``--lean-from``, ``--rest``, ``--resample``, ``--wide``). The search,
-    its checkpoint, resume, execution and files are the same; ``best.toml`` is an
-    experiment file.
+    ``initiation`` and ``stop``: not the model's parameters but the numbers of a protocol
+    of descending commands, scored over seeded spreads: from quiet standing to the
+    default's cycle (:mod:`taga_mj.studies.initiation`), from the cycle back to quiet
+    standing (:mod:`taga_mj.studies.stopping`); :mod:`taga_mj.studies.tune.protocol` (its
+    space, tasks, objective and options ``--setting``, ``--spreads``, ``--spread-seed``,
+    ``--time-spread``, ``--resample``; the initiation's ``--cog-spread``,
+    ``--lean-from``, ``--rest``, ``--wide``; the stop's ``--phase-spread``,
+    ``--tiebreak``). The search, its checkpoint, resume, execution and files are the same
+    (one driver, :func:`~taga_mj.studies.tune.search.search`); ``best.toml`` is an
+    experiment file. ``--check PROTOCOL`` runs a protocol over spreads on ``--settings``
+    (``OUT/check.json``) and ``--toml PROTOCOL`` writes it as an experiment file,
+    instead of a search.
 
 Search
     CMA-ES (the ``cma`` package) from the mean ``--start`` (default: the published
@@ -113,6 +117,9 @@ Resume
 
     python -m taga_mj.studies.tune paper --out renders/tune-paper --evaluations 600
     python -m taga_mj.studies.tune human --out renders/tune-human --start default --sigma0 0.15
+    taga-mj tune stop --out renders/tune-stop --evaluations 160 --spreads 4 --sigma0 0.25
+    taga-mj tune stop --check renders/tune-stop/tune.json --spreads 20 --spread-seed 99 \
+        --out renders/stop-check
 
 Modules (each one purpose; this package holds their public names)::
 
@@ -121,10 +128,10 @@ Modules (each one purpose; this package holds their public names)::
       objectives.py   walking, the penalty, the paper and human objectives
       task.py         one evaluation (TuneTask) and a generation's on the sweep's machinery
       checkpoint.py   the checkpoint: written each generation, read back by --resume
-      search.py       the CMA-ES search (tune)
+      search.py       the one CMA-ES driver (Problem, search) and the objectives' problems (tune)
       outputs.py      history.csv/.json, best.toml, convergence.png
       summary.py      a configuration's gait against the human data (best.json)
-      protocol.py     the protocol objectives: their space, task and best experiment file
+      protocol.py     the protocol objectives: their tasks, check and experiment file
       command.py      the command line (main); __main__.py: python -m taga_mj.studies.tune
 """
 
@@ -136,10 +143,11 @@ from .objectives import (ANGLE_TERMS, CONVERGED_CV, CRITERIA, ERROR_OBJECTIVE, F
                          human_objective, human_terms, misses, objective_of, paper_objective,
                          penalty)
 from .outputs import generation_stats, write_best, write_history, write_plot
-from .search import (DEFAULT_EVALUATIONS, DEFAULT_SIGMA0, EXIT_INTERRUPTED, Randn, best_of,
-                     command_of, entry, settings_of, tune)
+from .search import (DEFAULT_EVALUATIONS, DEFAULT_SIGMA0, EXIT_INTERRUPTED, Problem, Randn,
+                     best_of, command_of, entry, search, settings_of, tune)
 from .space import (BOUND, DEFAULT_GROUPS, PAPER_LISTS, SearchSpace, changed_values,
                     coordinates, published)
 from .summary import config_summary
 from .task import DEFAULT_DURATION, KEPT, TuneTask, evaluate, finite
-from .protocol import PROTOCOL_OBJECTIVES, ProtocolSpace, ProtocolTask
+from .protocol import (PROTOCOL_OBJECTIVES, PROTOCOL_TASKS, InitiationTask, SpreadTask,
+                       StopTask, box_of)

@@ -3,17 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 from typing import Sequence
 
 from ...config.params import STEPS, SWITCHING
 from ...errors import ConfigError
+from ...files import writable_dir
 from ...sim.engines.mujoco import INTEGRATORS
 from ..pool import add_execution_args
-from .. import initiation
+from .. import initiation, stopping
 from .objectives import OBJECTIVES
-from .protocol import PROTOCOL_DURATION, PROTOCOL_OBJECTIVES
+from .protocol import (PROTOCOL_DURATION, PROTOCOL_OBJECTIVES, PROTOCOL_TASKS, check,
+                       protocol_task, write_toml)
 from .search import DEFAULT_EVALUATIONS, DEFAULT_SIGMA0, EXIT_INTERRUPTED, tune
 from .space import DEFAULT_GROUPS, PAPER_LISTS
 from .task import DEFAULT_DURATION
@@ -27,8 +30,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="CMA-ES search of the model's parameters from list K: 'paper', the "
                     "configuration nearest the published values that walks; 'human', the "
                     "walking gait nearest the human data; or of a protocol of descending "
-                    "commands: 'initiation', from quiet standing to the default's cycle "
-                    "over seeded spreads (see taga_mj/studies/tune/).")
+                    "commands over seeded spreads: 'initiation', from quiet standing to the "
+                    "default's cycle, 'stop', from the cycle back to standing (--check and "
+                    "--toml: a protocol's check over spreads and its experiment file; see "
+                    "taga_mj/studies/tune/).")
     ap.add_argument("objective", choices=OBJECTIVES + PROTOCOL_OBJECTIVES)
     ap.add_argument("--out", required=True, metavar="DIR")
     ap.add_argument("--evaluations", type=int, default=DEFAULT_EVALUATIONS, metavar="N",
@@ -50,11 +55,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "is about 2.5x faster a step: check the best on rk4)")
     ap.add_argument("--duration", type=float, default=None, metavar="SECONDS",
                     help=f"each candidate's walk from list K (default {DEFAULT_DURATION:g} s; "
-                         f"a protocol's runs {PROTOCOL_DURATION:g} s)")
+                         f"a protocol's runs {PROTOCOL_DURATION['initiation']:g} s, a stop's "
+                         f"{PROTOCOL_DURATION['stop']:g} s after its onset)")
     ap.add_argument("--start", default=None, metavar="NAME|FILE",
                     help="configuration whose searched values are the initial mean "
                          "(default paper); for a protocol, a JSON of its numbers or a "
-                         "search's search.json (default the box's centre)")
+                         "search's tune.json (default the box's centre)")
     ap.add_argument("--switching", choices=SWITCHING, default="located",
                     help="the candidates' sim.switching (taga_mj.sim.switching; default located)")
     ap.add_argument("--step", choices=STEPS, default="fixed",
@@ -62,32 +68,66 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "error-controlled one at the configuration's sim.rtol, sim.atol "
                          "(taga_mj.sim.adaptive)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
-    pg = ap.add_argument_group("protocol objectives (initiation; tune/protocol.py)")
-    pg.add_argument("--setting", choices=tuple(initiation.SETTINGS), default="coupled",
+    pg = ap.add_argument_group("protocol objectives (initiation, stop; tune/protocol.py)")
+    pg.add_argument("--setting", choices=tuple(dict.fromkeys([*initiation.SETTINGS,
+                                                              *stopping.SETTINGS])),
+                    default="coupled",
                     help="scheme, step and configuration of the runs (default coupled)")
-    pg.add_argument("--spreads", type=int, default=5, metavar="N",
-                    help="spreads per candidate (default 5)")
+    pg.add_argument("--spreads", type=int, default=None, metavar="N",
+                    help="spreads per candidate, or of a --check (default 5; a stop's 4)")
     pg.add_argument("--spread-seed", type=int, default=2026, metavar="S")
-    pg.add_argument("--cog-spread", type=float, default=initiation.COG_SPREAD, metavar="M",
-                    help=f"half-width of the standing posture's cog_ahead spread [m] "
-                         f"(default {initiation.COG_SPREAD:g})")
-    pg.add_argument("--time-spread", type=float, default=initiation.TIME_SPREAD, metavar="F",
-                    help=f"relative SD of every protocol number (default "
-                         f"{initiation.TIME_SPREAD:g})")
-    pg.add_argument("--lean-from", choices=("own", "nominal"), default="own",
-                    help="the lean relative to a spread's own set angle, or an absolute target")
-    pg.add_argument("--rest", action="store_true",
-                    help="start from the closed loop's rest (initiation.REST_S)")
+    pg.add_argument("--time-spread", type=float, default=None, metavar="F",
+                    help=f"relative SD of every protocol number (a stop's: but its phase; "
+                         f"default {initiation.TIME_SPREAD:g})")
     pg.add_argument("--resample", action="store_true",
                     help="new spreads each generation (no fixed set is fitted)")
-    pg.add_argument("--wide", action="store_true", help="the protocol's wider box")
+    pg.add_argument("--cog-spread", type=float, default=None, metavar="M",
+                    help=f"initiation: half-width of the standing posture's cog_ahead spread "
+                         f"[m] (default {initiation.COG_SPREAD:g})")
+    pg.add_argument("--lean-from", choices=("own", "nominal"), default=None,
+                    help="initiation: the lean relative to a spread's own set angle (default), "
+                         "or an absolute target")
+    pg.add_argument("--rest", action="store_true",
+                    help="initiation: start from the closed loop's rest (initiation.REST_S)")
+    pg.add_argument("--wide", action="store_true", help="initiation: the protocol's wider box")
+    pg.add_argument("--phase-spread", type=float, default=None, metavar="CYCLES",
+                    help=f"stop: half-width of the onset phase's spread (default "
+                         f"{stopping.PHASE_SPREAD:g})")
+    pg.add_argument("--tiebreak", action="store_true",
+                    help="stop: standing sooner at rest with the feet closer scores more")
+    cg = ap.add_argument_group("a protocol's check and experiment file (instead of a search)")
+    cg.add_argument("--check", default=None, metavar="PROTOCOL",
+                    help="run the protocol (a JSON of its numbers, or a search's tune.json) "
+                         "over --spreads spreads of --spread-seed on each of --settings; "
+                         "writes OUT/check.json")
+    cg.add_argument("--settings", default=None, metavar="S,S",
+                    help="--check's settings (default: initiation coupled,reference,fine; "
+                         "stop coupled,reference)")
+    cg.add_argument("--timing", choices=initiation.TIMINGS, default="absolute",
+                    help="initiation --check: the numbers spread, every time from t = 0 "
+                         "(default) or the release and inputs from the rhythm's onset")
+    cg.add_argument("--without", default="", metavar="PARTS",
+                    help=f"stop --check: the protocol without these parts (comma-separated: "
+                         f"{', '.join(stopping.PARTS)}; an ablation)")
+    cg.add_argument("--toml", default=None, metavar="PROTOCOL",
+                    help="write the protocol as the experiment file OUT/NAME.toml on --setting")
+    cg.add_argument("--name", default=None, help="--toml: the experiment's name (default the "
+                                                 "objective)")
+    cg.add_argument("--note", default="", help="--toml: its head comment")
     args = ap.parse_args(argv)
     protocol = None
     if args.objective in PROTOCOL_OBJECTIVES:
-        protocol = {"setting": args.setting, "spreads": args.spreads,
-                    "spread_seed": args.spread_seed, "cog_spread": args.cog_spread,
-                    "time_spread": args.time_spread, "lean_from": args.lean_from,
-                    "rest": args.rest, "resample": args.resample, "wide": args.wide}
+        try:
+            protocol = protocol_options(args)
+            if args.check or args.toml:
+                return _protocol_file(args, protocol)
+        except (ConfigError, ValueError) as e:
+            print(f"taga-mj tune: error: {e}", file=sys.stderr)
+            return 2
+    elif args.check or args.toml:
+        print(f"taga-mj tune: error: --check and --toml are for a protocol objective "
+              f"({', '.join(PROTOCOL_OBJECTIVES)})", file=sys.stderr)
+        return 2
     try:
         s = tune(args.objective, args.out, groups=args.groups, evaluations=args.evaluations,
                  seed=args.seed, jobs=args.jobs, dask=args.dask, resume=args.resume,
@@ -107,7 +147,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"tune done: {s['n_evaluations']} evaluations in {s['n_generations']} "
               f"generations, {s['wall_s']:.1f} s; best {b.get('id')} objective "
               f"{b.get('objective', float('nan')):.6g} ({b.get('reached')} of "
-              f"{b.get('n_spreads')} spreads reach the cycle); wrote "
+              f"{b.get('n_spreads')} spreads "
+              f"{'reach the cycle' if args.objective == 'initiation' else 'stand'}); wrote "
               f"{Path(args.out) / 'best.toml'} (an experiment file), history.csv")
         return 0
     print(f"tune done: {s['n_evaluations']} evaluations in {s['n_generations']} generations, "
@@ -115,4 +156,59 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{b.get('objective', float('nan')):.6g} ({'walks' if b.get('walks') else 'does not walk'}"
           f", distance {b.get('distance', float('nan')):.4g}); wrote "
           f"{Path(args.out) / 'best.toml'}, history.csv, convergence.png")
+    return 0
+
+
+#: The protocol options of the command line, by the task field they set.
+_OPTIONS = {"spreads": "--spreads", "time_spread": "--time-spread", "cog_spread": "--cog-spread",
+            "lean_from": "--lean-from", "rest": "--rest", "phase_spread": "--phase-spread",
+            "tiebreak": "--tiebreak"}
+
+
+def protocol_options(args) -> dict:
+    """The protocol task's fields of the command line: those given, each refused by name
+    when the objective has no such option."""
+    fields = {f.name for f in dataclasses.fields(PROTOCOL_TASKS[args.objective])}
+    opts = {"setting": args.setting, "spread_seed": args.spread_seed,
+            "resample": args.resample, "wide": args.wide}
+    for field, option in _OPTIONS.items():
+        v = getattr(args, field)
+        if v is None or v is False:
+            continue
+        if field not in fields:
+            raise ConfigError(f"tune {args.objective} {option}: not an option of this "
+                              f"objective (it is the "
+                              f"{'stop' if args.objective == 'initiation' else 'initiation'}'s)")
+        opts[field] = v
+    if args.wide and args.objective != "initiation":
+        raise ConfigError(f"tune {args.objective} --wide: only the initiation has a wider box")
+    if args.objective != "initiation" or not args.wide:
+        opts.pop("wide")
+    return opts
+
+
+def _protocol_file(args, protocol: dict) -> int:
+    """``--check`` or ``--toml`` of a protocol (tune/protocol.py)."""
+    opts = dict(protocol)
+    opts.pop("wide", None)
+    task = protocol_task(args.objective, **opts)
+    out = writable_dir(args.out)
+    if args.toml:
+        path = write_toml(task, args.toml, out, args.name or args.objective, args.note)
+        print(f"wrote {path}")
+        return 0
+    default = "coupled,reference,fine" if args.objective == "initiation" else "coupled,reference"
+    settings = [x.strip() for x in (args.settings or default).split(",") if x.strip()]
+    extra = ({"timing": args.timing} if args.objective == "initiation"
+             else {"without": args.without})
+    if args.objective == "initiation" and args.without:
+        raise ConfigError("tune initiation --without: an option of the stop's --check")
+    if args.objective == "stop" and args.timing != "absolute":
+        raise ConfigError("tune stop --timing: an option of the initiation's --check")
+    say = (lambda line: None) if args.quiet else (lambda line: print(line, flush=True))
+    res = check(task, args.check, out, settings, say, **extra)
+    key = "reached" if args.objective == "initiation" else "stood"
+    print(f"check of {args.check}: " + "; ".join(
+        f"{row['setting']} {row[key]}/{task.spreads}" for row in res["settings"])
+        + f"; wrote {out / 'check.json'}")
     return 0

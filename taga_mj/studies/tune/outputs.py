@@ -99,7 +99,8 @@ def write_plot(path: Path, history: Sequence[Mapping[str, Any]], fail_line: bool
     ax.plot(s["generation"], s["best_so_far"], "k--", lw=1, label="best so far")
     if fail_line:
         ax.axhline(FAIL, color="r", lw=0.8, ls=":", label=f"{FAIL:g}: not walking above")
-    ax.set_yscale("log")
+    if np.all(np.asarray([e["objective"] for e in history]) > 0):
+        ax.set_yscale("log")        # (a protocol's objective can reach 0)
     ax.set_xlabel("generation")
     ax.set_ylabel("objective (lower is better)")
     ax.legend(fontsize=8)

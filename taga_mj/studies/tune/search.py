@@ -1,6 +1,8 @@
-"""The CMA-ES search (:mod:`taga_mj.studies.tune`, "Search" and "Resume"): whole
+"""The CMA-ES search (:mod:`taga_mj.studies.tune`, "Search" and "Resume"), the one driver
+of the model's parameters and of the protocols (:class:`Problem`, :func:`search`): whole
 generations of candidates asked of cma, evaluated, told back, checkpointed, until the
-budget or cma's own stopping rules end it; Ctrl-C keeps what is done."""
+budget or cma's own stopping rules end it; Ctrl-C keeps what is done. :func:`tune`
+makes the problem of an objective."""
 
 from __future__ import annotations
 
@@ -8,8 +10,9 @@ import math
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -20,12 +23,12 @@ from ...files import save_json, writable_dir
 from ...sim.engines.factory import Scheme, record_fields
 from ..pool import Point, Workers, check_execution
 from ..progress import Progress
+from ..protocols import Box
 from .checkpoint import (CHECKPOINT, CHECKPOINT_VERSION, load_checkpoint, save_checkpoint,
                          setting_differences)
 from .objectives import CRITERIA, distance, objective_of
 from .outputs import write_best, write_history, write_plot
-from .protocol import (PROTOCOL_DURATION, PROTOCOL_KEPT, PROTOCOL_OBJECTIVES, ProtocolSpace,
-                       ProtocolTask, protocol_start)
+from .protocol import PROTOCOL_OBJECTIVES, box_of, protocol_start, protocol_task
 from .space import DEFAULT_GROUPS, RANGES, SearchSpace, published
 from .summary import config_summary
 from .task import DEFAULT_DURATION, KEPT, TuneTask, evaluate
@@ -51,11 +54,10 @@ def _default_popsize(n: int) -> int:
     return 4 + int(3 * math.log(n))
 
 
-def settings_of(objective: str, space: SearchSpace | ProtocolSpace, *, seed: int,
-                popsize: int, sigma0: float, start: str | None, x0: np.ndarray,
-                task: TuneTask | ProtocolTask) -> dict[str, Any]:
+def settings_of(objective: str, space, *, seed: int, popsize: int, sigma0: float,
+                start: str | None, x0: np.ndarray, task) -> dict[str, Any]:
     """What identifies a search (a resume must match it)."""
-    if isinstance(space, ProtocolSpace):
+    if isinstance(space, Box):
         return {"objective": objective, **space.settings(), "seed": seed, "popsize": popsize,
                 "sigma0": sigma0, "start": start, "x0": [float(v) for v in x0],
                 "task": record_fields(task)}
@@ -69,18 +71,14 @@ def settings_of(objective: str, space: SearchSpace | ProtocolSpace, *, seed: int
 
 
 def command_of(settings: Mapping[str, Any], out: str | os.PathLike, evaluations: int,
-               groups: str | None) -> str:
-    """The command line that makes this search."""
+               groups: str | None, task=None) -> str:
+    """The command line that makes this search (a protocol's: its ``task``'s options)."""
     if settings["objective"] in PROTOCOL_OBJECTIVES:
-        t = settings["task"]
         cmd = (f"taga-mj tune {settings['objective']} --out {out} --evaluations {evaluations} "
                f"--seed {settings['seed']} --popsize {settings['popsize']} --sigma0 "
-               f"{settings['sigma0']:g} --duration {t['duration']:g} --setting {t['setting']} "
-               f"--spreads {t['spreads']} --spread-seed {t['spread_seed']} --cog-spread "
-               f"{t['cog_spread']:g} --time-spread {t['time_spread']:g} --lean-from "
-               f"{t['lean_from']}")
-        cmd += "".join(f" --{k}" for k in ("rest", "resample") if t[k])
-        cmd += " --wide" if settings["hi"] != list(ProtocolSpace.of(settings["objective"]).hi) else ""
+               f"{settings['sigma0']:g}{task.options()}")
+        wide = settings["hi"] != list(box_of(settings["objective"]).hi)
+        cmd += " --wide" if wide else ""
         return cmd + (f" --start {settings['start']}" if settings["start"] else "")
     cmd = (f"taga-mj tune {settings['objective']} --out {out} --evaluations {evaluations} "
            f"--seed {settings['seed']} --groups {groups} --popsize {settings['popsize']} "
@@ -90,17 +88,38 @@ def command_of(settings: Mapping[str, Any], out: str | os.PathLike, evaluations:
     return cmd + (f" --integrator {integrator}" if integrator != "rk4" else "")
 
 
-def _new_search(x0: np.ndarray, sigma0: float, popsize: int, seed: int, space: SearchSpace):
+@dataclass
+class Problem:
+    """What one CMA-ES search searches (:func:`search`): the coordinates (``space``: a
+    :class:`~taga_mj.studies.tune.space.SearchSpace` of the model's parameters or a
+    protocol's :class:`~taga_mj.studies.protocols.Box`; its ``values(x)``, ``keys``,
+    ``n``, ``published``, ``describe()`` and ``cma_bounds()``), the initial mean ``x0``,
+    the picklable ``task`` that evaluates a :class:`~taga_mj.studies.pool.Point`, the
+    ``settings`` a resume must match and the ``command`` that makes it; ``kept``, the
+    history's columns; ``with_distance``, the distance to the published values in each
+    entry; ``best_keys``, what ``tune.json``'s best adds; ``write_best(path, best,
+    command, n)``, the best's file; ``fine(path, task, folder)``, the best's final
+    analysis (None: none); ``fail_line``, the penalty's start on the plot."""
+
+    space: Any
+    x0: np.ndarray
+    task: Any
+    settings: dict[str, Any]
+    command: str
+    kept: tuple[str, ...]
+    write_best: Callable[[Path, Mapping[str, Any], str, int], None]
+    with_distance: bool = True
+    best_keys: tuple[str, ...] = ()
+    fine: Callable | None = None
+    fail_line: bool = True
+
+
+def _new_search(x0: np.ndarray, sigma0: float, popsize: int, seed: int, space):
     try:
         import cma          # deferred: needed by the search alone (an optional dependency)
     except ImportError:
         raise ImportError("taga-mj tune needs the cma package: pip install 'cma>=3.3'") from None
-    if isinstance(space, ProtocolSpace):
-        bounds = space.cma_bounds()
-    else:
-        bounds = ([-space.bound, space.bound] if not space.linear     # as every search before
-                  else [space.lower.tolist(), space.upper.tolist()])
-    opts = {"popsize": popsize, "bounds": bounds, "randn": Randn(seed),
+    opts = {"popsize": popsize, "bounds": space.cma_bounds(), "randn": Randn(seed),
             "seed": float("nan"), "verbose": -9}
     return cma.CMAEvolutionStrategy(list(x0), sigma0, opts)
 
@@ -142,16 +161,17 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
 
     Args:
       objective: ``"paper"`` or ``"human"`` (the model's parameters), or a protocol
-        objective, ``"initiation"`` (:mod:`taga_mj.studies.tune.protocol`).
+        objective, ``"initiation"`` or ``"stop"`` (:mod:`taga_mj.studies.tune.protocol`).
       out: the output folder.
       groups: the searched groups and values (``"d,e"``; the package docstring).
       evaluations: the budget: whole generations of ``popsize`` while they fit in it.
       seed: the seed of CMA-ES's random numbers.
       jobs, dask: where candidates run (:func:`evaluate`).
       resume: continue the search in ``out`` from its checkpoint.
-      popsize: candidates per generation (default 4 + 3 ln n).
-      sigma0: the initial step, in log-factor units.
-      duration: each candidate's walk [s] (default 60; a protocol's runs 15).
+      popsize: candidates per generation (default 4 + 3 ln n; a protocol's 8).
+      sigma0: the initial step, in log-factor units (a protocol's: unit-cube units).
+      duration: each candidate's walk [s] (default 60; a protocol's runs: 15, a stop's
+        13 after its onset).
       start: the configuration whose searched values are the initial mean (default
         ``paper``); for a protocol objective a protocol's JSON (default the box's centre).
       integrator: MuJoCo's integrator for the candidates' walks, ``"rk4"`` (the
@@ -160,10 +180,11 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
       switching, step: the candidates' ``sim.switching`` and ``sim.step``.
       progress: the progress bar on stderr.
       final: walk the best again and analyse it finely (``best/``, ``best.json``).
-      protocol: a protocol objective's settings, :class:`~taga_mj.studies.tune.protocol.
-        ProtocolTask`'s fields (setting, spreads, spread_seed, cog_spread, time_spread,
-        lean_from, rest, resample) and ``wide`` (the box); ``groups``, ``integrator``,
-        ``switching`` and ``step`` do not apply to it.
+      protocol: a protocol objective's settings, its task's fields
+        (:class:`~taga_mj.studies.tune.protocol.InitiationTask`,
+        :class:`~taga_mj.studies.tune.protocol.StopTask`: setting, spreads, spread_seed,
+        time_spread, resample and the family's own) and ``wide`` (the initiation's box);
+        ``groups``, ``integrator``, ``switching`` and ``step`` do not apply to it.
     Returns:
       The summary (what ``tune.json`` holds).
     Raises:
@@ -171,47 +192,41 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         ``resume``); KeyboardInterrupt after Ctrl-C, once checkpoint and history are
         written.
     """
-    t_start = time.perf_counter()
-    is_protocol = objective in PROTOCOL_OBJECTIVES
-    if is_protocol:
+    if objective in PROTOCOL_OBJECTIVES:
         opts = dict(protocol or {})
-        space = ProtocolSpace.of(objective, bool(opts.pop("wide", False)))
-        group_text = None
+        space = box_of(objective, bool(opts.pop("wide", False)))
         x0 = protocol_start(space, start)
+        what = "the protocol's box (--wide widens the initiation's)"
+        popsize = 8 if popsize is None else popsize
     else:
         if protocol:
             raise ConfigError(f"tune {objective}: the protocol options are for a protocol "
                               f"objective ({', '.join(PROTOCOL_OBJECTIVES)})")
         start = "paper" if start is None else start
+        space = SearchSpace.parse(groups)
+        x0 = space.coordinates({k: published(k, load_config(start)) for k in space.keys})
+        what = (f"the bound of the search (factors 1/{math.exp(space.bound):g} .. "
+                f"{math.exp(space.bound):g} of the published values, or the search range of "
+                "an extension, space.RANGES)")
+        popsize = _default_popsize(space.n) if popsize is None else popsize
+    outside = [k for k, v, lo, hi in zip(space.keys, x0, space.lower, space.upper)
+               if not lo <= v <= hi]
+    if outside:
+        raise ConfigError(f"tune --start {start}: {', '.join(outside)} lie beyond {what}")
+    if isinstance(popsize, bool) or not isinstance(popsize, int) or popsize < 2:
+        raise ConfigError(f"tune --popsize: {popsize!r} must be an integer >= 2")
+    if objective in PROTOCOL_OBJECTIVES:
+        task = protocol_task(objective, popsize=popsize, **opts,
+                             **({} if duration is None else {"duration": duration}))
+    else:
         task = TuneTask(objective, DEFAULT_DURATION if duration is None else duration,
                         scheme=Scheme(integrator=integrator, switching=switching,
                                       step=None if step == "fixed" else step,
                                       where="tune --"))
-        space = SearchSpace.parse(groups)
-        group_text = groups if isinstance(groups, str) else ",".join(groups)
-        x0 = space.coordinates({k: published(k, load_config(start)) for k in space.keys})
-    outside = [k for k, v, lo, hi in zip(space.keys, x0, space.lower, space.upper)
-               if not lo <= v <= hi]
-    if outside:
-        raise ConfigError(f"tune --start {start}: {', '.join(outside)} lie beyond the bound "
-                          f"of the search (factors 1/{math.exp(space.bound):g} .. "
-                          f"{math.exp(space.bound):g} of the published values, or the "
-                          "search range of an extension, space.RANGES)" if not is_protocol
-                          else f"tune --start {start}: {', '.join(outside)} lie beyond the "
-                          "protocol's box (--wide widens it)")
-    popsize = (8 if is_protocol else _default_popsize(space.n)) if popsize is None else popsize
-    if isinstance(popsize, bool) or not isinstance(popsize, int) or popsize < 2:
-        raise ConfigError(f"tune --popsize: {popsize!r} must be an integer >= 2")
-    if is_protocol:
-        try:
-            task = ProtocolTask(objective, popsize=popsize,
-                                duration=PROTOCOL_DURATION if duration is None else duration,
-                                **opts)
-        except TypeError as e:
-            raise ConfigError(f"tune {objective}: {e}") from None
+    units = "(unit-cube units)" if isinstance(space, Box) else "(log-factor units)"
     if not (isinstance(sigma0, (int, float)) and math.isfinite(sigma0) and 0 < sigma0 <= space.bound):
         raise ConfigError(f"tune --sigma0: {sigma0!r} must be > 0 and <= {space.bound:.3g} "
-                          + ("(log-factor units)" if not is_protocol else "(unit-cube units)"))
+                          + units)
     if isinstance(evaluations, bool) or not isinstance(evaluations, int) or evaluations < popsize:
         raise ConfigError(f"tune --evaluations: {evaluations!r} is less than one generation "
                           f"(popsize {popsize}); give more, or a smaller --popsize")
@@ -221,6 +236,38 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         raise ConfigError(f"tune: {e}") from None
     settings = settings_of(objective, space, seed=seed, popsize=popsize, sigma0=float(sigma0),
                            start=start, x0=x0, task=task)
+    if isinstance(space, Box):
+        problem = Problem(space, x0, task, settings,
+                          command_of(settings, out, evaluations, None, task), task.KEPT,
+                          task.write_best, with_distance=False,
+                          best_keys=("reached", "n_spreads", "mean_score"), fail_line=False)
+    else:
+        group_text = groups if isinstance(groups, str) else ",".join(groups)
+
+        def best_file(path, best, command, n):
+            write_best(path, best, space, command, n)
+
+        problem = Problem(space, x0, task, settings,
+                          command_of(settings, out, evaluations, group_text), KEPT, best_file,
+                          fine=config_summary)
+    return search(problem, out, evaluations=evaluations, popsize=popsize,
+                  sigma0=float(sigma0), seed=seed, jobs=jobs, dask=dask, resume=resume,
+                  progress=progress, final=final)
+
+
+def search(problem: Problem, out: str | os.PathLike, *, evaluations: int, popsize: int,
+           sigma0: float, seed: int, jobs: int | None = None, dask: Any = None,
+           resume: bool = False, progress: bool = True, final: bool = True) -> dict[str, Any]:
+    """The one CMA-ES driver, of the model's parameters and of the protocols: whole
+    generations of ``popsize`` candidates of ``problem`` asked of cma (seeded by ``seed``,
+    initial step ``sigma0``), evaluated on the sweep's machinery (``jobs``, ``dask``),
+    told back, checkpointed and written to the history after each, while they fit in
+    ``evaluations`` or until cma's own stopping rules end it; then the history, the
+    best's file, the plot and ``tune.json`` (with ``final``, the best's fine analysis).
+    ``resume`` continues the search in ``out``; Ctrl-C keeps what is done (the package
+    docstring, "Resume"). Returns the summary."""
+    t_start = time.perf_counter()
+    space, settings = problem.space, problem.settings
     out = writable_dir(out)
     ck_path = out / CHECKPOINT
     if ck_path.exists() and resume:
@@ -238,10 +285,8 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         if held and not resume:
             raise ConfigError(f"{out} already holds a search; pass --resume to continue it, "
                               "or give another output folder")
-        es, history, generation = _new_search(x0, float(sigma0), popsize, seed, space), [], 0
-    command = command_of(settings, out, evaluations, group_text)
-    kept = PROTOCOL_KEPT if is_protocol else KEPT
-    meta = {"command": command, "settings": settings, "evaluations": evaluations,
+        es, history, generation = _new_search(problem.x0, sigma0, popsize, seed, space), [], 0
+    meta = {"command": problem.command, "settings": settings, "evaluations": evaluations,
             "searched": space.describe()}
     bar = Progress(popsize * (evaluations // popsize), len(history), label="tune",
                    per_tenth=False, enabled=progress)
@@ -254,24 +299,24 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
             n0 = len(history)
             points = [Point(f"eval-{n0 + k:05d}", n0 + k, space.values(x))
                       for k, x in enumerate(X)]
-            recs = evaluate(task, points, out / "runs", workers=workers,
+            recs = evaluate(problem.task, points, out / "runs", workers=workers,
                             on_result=lambda r: bar.update(
                                 r.get("status") != "ok", _search_state(generation, best)))
             es.tell(X, [objective_of(r) for r in recs])
-            history += [entry(generation, r, x, kept, not is_protocol)
+            history += [entry(generation, r, x, problem.kept, problem.with_distance)
                         for r, x in zip(recs, X)]
             generation += 1
             best = best_of(history)
             save_checkpoint(ck_path, {"version": CHECKPOINT_VERSION, "settings": settings,
                                        "es": es, "history": history, "generation": generation,
                                        "wall_s": time.perf_counter() - t_start})
-            write_history(out, history, space, kept)
+            write_history(out, history, space, problem.kept)
             bar.log(_search_state(generation, best))
             stop = dict(es.stop())
     except KeyboardInterrupt:
         workers.stop()              # the runs in flight are not waited for
         bar.close()
-        _finish(out, history, space, meta, t_start, {"interrupted": True}, False, task)
+        _finish(problem, out, history, meta, t_start, {"interrupted": True}, False)
         kept = (f"{len(history)} evaluations in {generation} generations kept in {out} "
                 f"({CHECKPOINT})" if history else f"no generation finished; the finished runs "
                 f"are kept in {out / 'runs'}")
@@ -282,16 +327,14 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         workers.close()
     bar.close()
     reason = stop or {"evaluations": evaluations}
-    return _finish(out, history, space, meta, t_start, reason, final, task)
+    return _finish(problem, out, history, meta, t_start, reason, final)
 
 
-def _finish(out: Path, history: list, space: SearchSpace | ProtocolSpace, meta: dict,
-            t_start: float, reason: Mapping, final: bool,
-            task: TuneTask | ProtocolTask) -> dict[str, Any]:
-    """Write history, best.toml, the plot and tune.json (and, with ``final``, the best's
-    fine analysis; a protocol's best is an experiment file)."""
-    is_protocol = isinstance(task, ProtocolTask)
-    write_history(out, history, space, PROTOCOL_KEPT if is_protocol else KEPT)
+def _finish(problem: Problem, out: Path, history: list, meta: dict, t_start: float,
+            reason: Mapping, final: bool) -> dict[str, Any]:
+    """Write history, the best's file (``best.toml``), the plot and tune.json (and, with
+    ``final``, the best's fine analysis)."""
+    write_history(out, history, problem.space, problem.kept)
     best = best_of(history)
     summary: dict[str, Any] = {**meta, "n_evaluations": len(history),
                                "n_generations": (history[-1]["generation"] + 1) if history else 0,
@@ -300,15 +343,11 @@ def _finish(out: Path, history: list, space: SearchSpace | ProtocolSpace, meta: 
                                "stopped": {k: str(v) for k, v in reason.items()}}
     if best is not None:
         keys = ("eval", "id", "generation", "objective", "walks", "distance", "params")
-        summary["best"] = {k: best[k] for k in keys + (("reached", "n_spreads", "mean_score")
-                                                        if is_protocol else ())}
-        if is_protocol:
-            task.write_best(out / "best.toml", best, meta["command"], len(history))
-        else:
-            write_best(out / "best.toml", best, space, meta["command"], len(history))
-        write_plot(out / "convergence.png", history, fail_line=not is_protocol)
-        if final and not is_protocol and best["walks"]:
-            summary["best_fine"] = config_summary(out / "best.toml", task, out / "best")
+        summary["best"] = {k: best[k] for k in keys + problem.best_keys}
+        problem.write_best(out / "best.toml", best, meta["command"], len(history))
+        write_plot(out / "convergence.png", history, fail_line=problem.fail_line)
+        if final and problem.fine is not None and best["walks"]:
+            summary["best_fine"] = problem.fine(out / "best.toml", problem.task, out / "best")
             save_json(out / "best.json", summary["best_fine"])
     save_json(out / "tune.json", summary)
     return summary

@@ -191,6 +191,13 @@ class SearchSpace:
                          else (RANGES[k][1] - p) / _scale(k, self.bound)
                          for k, p in zip(self.keys, self.published)])
 
+    def cma_bounds(self) -> list:
+        """cma's ``bounds`` option: [-bound, bound], or each coordinate's own bounds when
+        a key is searched linearly."""
+        if not self.linear:
+            return [-self.bound, self.bound]
+        return [self.lower.tolist(), self.upper.tolist()]
+
     def values(self, x: Sequence[float]) -> dict[str, float]:
         """``{key: published * exp(x_k)}`` (``published + step x_k`` for a key of
         :data:`RANGES`): the configuration overrides of x."""
