@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -9,7 +11,8 @@ from taga_mj.model.body import segments as B
 from taga_mj.model.body.segments import CONTACTS
 from taga_mj.analysis.gait import (CONTACT_SIDE, FEET, SIDES, current_global_state,
                                    cycle_visits_states_in_order, foot_events, gait_metrics,
-                                   side_segment)
+                                   heel_strikes, right_heel_strikes, side_segment,
+                                   step_foot_events)
 
 H = {s: CONTACTS.index(f"heel_{s}") for s in "rl"}
 T_ = {s: CONTACTS.index(f"toe_{s}") for s in "rl"}
@@ -217,6 +220,29 @@ def test_metrics_from_latch_events_equal_those_on_the_whole_grid():
                                   transient=transient, contact_events=ev,
                                   contact_initial=loaded[0], dt=dt)
             assert states == fine
+
+
+def test_heel_strikes_from_latch_events_are_those_on_the_whole_grid():
+    """heel_strikes (right_heel_strikes, the experiments' recovery) works on the change
+    points of the 0.25 ms grid: the strike times of the definition read off the grid,
+    and those of step_foot_events (which holds the grid), bit for bit."""
+    rng = np.random.default_rng(12)
+    dt, every = 0.00025, 20
+    for trial in range(12):
+        n = every * int(rng.integers(50, 1200)) + 1
+        loaded = _random_gait(rng, n)
+        t0 = float(rng.choice([0.0, 60.0, 12.3456]))
+        tf = t0 + np.arange(n) * dt
+        change = np.diff(loaded.astype(int), axis=0)
+        ev = np.array(sorted((tf[i + 1], k, float(change[i, k] > 0))
+                             for i, k in zip(*np.nonzero(change))), dtype=float).reshape(-1, 3)
+        run = SimpleNamespace(t=tf[::every], dt=dt, contact_initial=loaded[0], contact_events=ev)
+        held = step_foot_events(run)
+        for side in SIDES:
+            got = heel_strikes(t0, float(tf[-1]), dt, loaded[0], ev, side)
+            assert got.tobytes() == tf[_dense_foot_events(loaded, side)[0]].tobytes(), trial
+            assert got.tobytes() == held[side].strike_t.tobytes(), trial
+        assert right_heel_strikes(run).tobytes() == held["r"].strike_t.tobytes()
 
 
 def test_cycle_period_is_the_mean_of_the_last_strike_periods():

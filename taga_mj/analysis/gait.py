@@ -219,6 +219,17 @@ class _Steps(_Samples):
             i = i - down + up
 
 
+def _step_changes(t0: float, t_end: float, dt: float, initial: np.ndarray,
+                  events: np.ndarray) -> tuple[_Steps, np.ndarray, np.ndarray]:
+    """The integration-step grid over [t0, t_end], the grid samples where a run's loaded
+    flags may change (its latch events, ``SimResult.contact_events``; sample 0 first)
+    and the (m, 4) flags that hold from each of them on: the grid without holding it."""
+    grid = _Steps(t0, dt, int(round((t_end - t0) / dt)) + 1)
+    at = np.unique(np.r_[0, grid.index(np.asarray(events).reshape(-1, 3)[:, 0])])
+    at = at[at < grid.n]
+    return grid, at, loaded_from_events(initial, events, grid.time(at))
+
+
 def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray | None,
                  s_g: np.ndarray | None = None, *, fell: bool = False,
                  diverged: bool = False, transient: float = TRANSIENT_S,
@@ -254,10 +265,7 @@ def gait_metrics(t: np.ndarray, x_pelvis: np.ndarray, F_g: np.ndarray | None,
     if state is not None and state.ndim == 2:
         state = current_global_state(state)
     if contact_events is not None:
-        grid = _Steps(t0, dt, int(round(span / dt)) + 1)
-        at = np.unique(np.r_[0, grid.index(np.asarray(contact_events).reshape(-1, 3)[:, 0])])
-        at = at[at < grid.n]                   # where the loaded flags may change
-        loaded = loaded_from_events(contact_initial, contact_events, grid.time(at))
+        grid, at, loaded = _step_changes(t0, t_end, dt, contact_initial, contact_events)
         x_at = lambda i: np.interp(grid.time(i), t, x_pelvis)  # noqa: E731
         last_record = lambda i: np.clip(np.searchsorted(t, grid.time(i), side="right") - 1,  # noqa: E731
                                         0, len(t) - 1)
@@ -395,9 +403,21 @@ def step_foot_events(res) -> dict[str, FootEvents]:
 
 
 def right_heel_strikes(res) -> np.ndarray:
-    """Times of the right heel strikes of a run, at the integration step
-    (:func:`step_foot_events`)."""
-    return step_foot_events(res)["r"].strike_t
+    """Times of the right heel strikes of a run, at the integration step (those of
+    :func:`step_foot_events`)."""
+    return heel_strikes(float(res.t[0]), float(res.t[-1]), res.dt, res.contact_initial,
+                        res.contact_events)
+
+
+def heel_strikes(t0: float, t_end: float, dt: float, initial: np.ndarray,
+                 events: np.ndarray, side: str = "r") -> np.ndarray:
+    """Times of the heel strikes of one foot of a run recorded over [t0, t_end] at the
+    integration step ``dt``, from its latch events (``initial``, ``events``: a
+    SimResult's ``contact_initial`` and ``contact_events``): what
+    :func:`step_foot_events` finds, in memory that does not grow with the run (the grid
+    is not held; a run written as it goes needs only its first and last record time)."""
+    grid, at, loaded = _step_changes(t0, t_end, dt, initial, events)
+    return grid.time(_foot(at, loaded, grid.n, side)[1])
 
 
 def cycle_period(strikes: np.ndarray, n: int | None = None) -> float:
