@@ -197,10 +197,12 @@ def cmd_experiment(args) -> int:
     if args.set:
         exp = dataclasses.replace(exp, sets={**exp.sets, **dict(map(parse_set, args.set))})
         exp.configuration()                  # a bad --set is refused before anything runs
-    out = writable_dir(args.out if args.out else f"renders/experiments/{exp.name}")
-    print(f"taga-mj experiment {exp.name}: {exp.description}", file=sys.stderr)
-    res = E.run(exp, progress=True)
-    paths = E.write(res, out)
+    # the runs go to disk as they go (flat memory); a refusal or an interruption leaves
+    # no file of them, nor the folder made for them
+    with output_dir(args.out if args.out else f"renders/experiments/{exp.name}") as out:
+        print(f"taga-mj experiment {exp.name}: {exp.description}", file=sys.stderr)
+        res = E.run(exp, progress=True, out=out)
+    paths = res.written
     s = res.summary
     u = s["unperturbed"]
     print(f"unperturbed: {u['status']}: {u['message']}; cycle {u['cycle_period_s']}")

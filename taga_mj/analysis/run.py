@@ -216,14 +216,21 @@ class RunWriter:
     gait metrics need (time, pelvis x, current global state: 17 bytes a record) and
     writes the rest. The files are those :func:`write_run` writes for the same run,
     every array to the bit, and appear together when the block ends
-    (:func:`~taga_mj.files.staged`); a block left by an exception leaves none of them."""
+    (:func:`~taga_mj.files.staged`); a block left by an exception leaves none of them.
+    After :meth:`finish`, ``gait`` holds the gait metrics as computed (before they are
+    made JSON-safe) and ``span`` the first and last record time."""
 
     def __init__(self, out):
         self.out = Path(out)
+        self.gait: dict | None = None
+        self.span: tuple[float, float] | None = None
 
     def __enter__(self) -> RunWriter:
         self._staged = staged(self.out)
-        self._traj = NpzAppender(self._staged.__enter__() / "trajectory.npz")
+        #: the hidden folder the files are written into until the block ends (a file
+        #: put here appears with them)
+        self.folder = self._staged.__enter__()
+        self._traj = NpzAppender(self.folder / "trajectory.npz")
         return self
 
     def __exit__(self, kind, value, tb):
@@ -234,6 +241,12 @@ class RunWriter:
     def __call__(self, arrays: Mapping[str, np.ndarray]) -> None:
         """One chunk's records (:meth:`SimResult.arrays`' time series)."""
         self._traj.append(arrays)
+
+    def read(self, name: str, pick=None) -> np.ndarray:
+        """The records of ``name`` appended so far, read back from disk (each block
+        reduced by ``pick``, :meth:`taga_mj.files.NpzAppender.read`); before
+        :meth:`finish`."""
+        return self._traj.read(name, pick)
 
     def finish(self, res: SimResult, cfg: Config, **info) -> dict:
         """Write the run ``res`` (simulated with this writer as its sink): trajectory.npz
@@ -246,5 +259,6 @@ class RunWriter:
                  if "s_g" in traj else None)
         m = run_metrics(res, track=track)
         del track
+        self.gait, self.span = m, (float(t[0]), float(t[-1]))
         traj.close(res.arrays(series=False))
         return _write_rest(traj.path.parent, res, m, t, cfg, info)

@@ -308,25 +308,26 @@ def record_bytes(duration: float, record_dt: float, n_c: int) -> int:
 
 
 def check_record_size(duration: float, record_dt: float, n_c: int, *, memory: bool = True,
-                      disk=None) -> None:
+                      disk=None, what: str = "--duration") -> None:
     """Refuse (ConfigError naming the size) a run whose records would not fit: with
     ``memory``, in half of this machine's memory (a run kept whole, :func:`simulate`
     without a sink); with ``disk`` (the run's folder), on that folder's file system,
     where a run written as it goes (:class:`taga_mj.analysis.run.RunWriter`) holds its
-    raw records and, at the end, their compressed copy as well (at most as large)."""
+    raw records and, at the end, their compressed copy as well (at most as large).
+    ``what`` names the duration in the refusal (the option or key that sets it)."""
     need = record_bytes(duration, record_dt, n_c)
     if memory and hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
         mem = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
         if need > mem // 2:
-            raise ConfigError(f"--duration {duration:g} s: its records take {_size(need)} at "
+            raise ConfigError(f"{what} {duration:g} s: its records take {_size(need)} at "
                               f"record_dt {record_dt * 1e3:g} ms, more than half of this "
-                              f"machine's {_size(mem)} of memory; a shorter --duration or a "
+                              f"machine's {_size(mem)} of memory; a shorter {what} or a "
                               "longer sim.record_dt fits")
     if disk is not None:
         where = existing_ancestor(disk)
         free = shutil.disk_usage(where).free
         if 2 * need > free:
-            raise ConfigError(f"--duration {duration:g} s: writing its trajectory takes up to "
+            raise ConfigError(f"{what} {duration:g} s: writing its trajectory takes up to "
                               f"{_size(2 * need)} of disk ({_size(need)} of records at record_dt "
                               f"{record_dt * 1e3:g} ms, and their compressed copy), more "
                               f"than the {_size(free)} free on {where}")
@@ -510,16 +511,17 @@ def _ctrl_c():
         signal.signal(signal.SIGINT, old)
 
 
-def concatenate(parts: list[SimResult]) -> SimResult:
+def concatenate(parts: list[SimResult], t0: float | None = None) -> SimResult:
     """One record of runs that continue each other (each started from the previous one's
     ``final``, e.g. before and after a change of the body): records joined without the
     repeated sample at each seam, events joined; status, message, fall and end state of
-    the last part; wall time summed."""
+    the last part; wall time summed. ``t0``: the first record's time, for parts whose
+    records went to a ``sink`` (they hold none; the sink drops the repeated ones)."""
     if not parts:
         raise ValueError("nothing to concatenate")
     first, last = parts[0], parts[-1]
     for a, b in zip(parts, parts[1:]):
-        if abs(b.t[0] - a.final.t) > 1e-9 or b.dt != a.dt:
+        if len(b.t) and abs(b.t[0] - a.final.t) > 1e-9 or b.dt != a.dt:
             raise ValueError(f"a run starting at t = {b.t[0]:g} s does not continue one that "
                              f"ended at {a.final.t:g} s")
     drop = [0] + [1 if len(a.t) and abs(b.t[0] - a.t[-1]) < 1e-12 else 0
@@ -532,7 +534,8 @@ def concatenate(parts: list[SimResult]) -> SimResult:
         T_a=cat(lambda r: r.T_a), extra=extra,
         contact_events=np.concatenate([r.contact_events for r in parts]),
         contact_initial=first.contact_initial, dt=first.dt, status=last.status,
-        message=(f"ran {last.final.t - first.t[0]:g} s" if last.status == "completed"
+        message=(f"ran {last.final.t - (first.t[0] if t0 is None else t0):g} s"
+                 if last.status == "completed"
                  else last.message), t_fall=last.t_fall, final=last.final,
         wall_s=float(sum(r.wall_s for r in parts)), engine=last.engine,
         record_dt=first.record_dt, steps=_joined_steps([r.steps for r in parts]),

@@ -94,27 +94,31 @@ import dataclasses
 import functools
 import math
 import sys
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
 from . import sweep
 from ..analysis import run as stored_run
-from ..analysis.gait import cycle_period, recovery, right_heel_strikes, run_metrics
+from ..analysis.gait import (cycle_period, heel_strikes, recovery, right_heel_strikes,
+                             run_metrics)
 from ..config.load import load_config, read_toml
 from ..config.params import Config, apply_overrides
 from ..errors import ConfigError
-from ..files import save_json
+from ..files import output_dir, save_json
 from ..model.body import segments as B
 from ..model.neural.controller import NeuralController
 from ..model.neural.rhythm import NEURONS
 from ..sim.engines.factory import Scheme
 from ..sim.schedule import (ParameterChange, PeriodicInput, Pulse, Schedule, compile_schedule,
                             impulse_pulse)
-from ..sim.simulate import concatenate, read_state, settled_state, simulate
+from ..sim.simulate import (check_record_size, concatenate, read_state, settled_state,
+                            simulate)
 from . import initiation, stopping
 from .standing import (offset_set_angle, quiet_standing_state, rest_offset, standing_config,
                        standing_posture)
@@ -202,19 +206,29 @@ class Experiment:
                                                         self.settle))
         return self.scheme.configure(cfg)
 
+    def terrain_reached(self, t: np.ndarray, q: np.ndarray) -> float:
+        """The first of the record times ``t`` at which the leading toe (the feet's
+        centres of mass ``q`` and 0.2 m) is at the terrain's x0, inf when none is; of a
+        run's records chunk by chunk, the first chunk's that is finite."""
+        x_toe = np.max(q[:, B.X][:, [B.FOOT_R, B.FOOT_L]], axis=1) + 0.2
+        reach = np.flatnonzero(x_toe >= self.terrain.get("x0", 0.0))
+        return float(t[reach[0]]) if len(reach) else math.inf
+
     @property
     def perturbed(self) -> bool:
         return bool(self.pushes or self.loads or self.u0 or self.periodic or self.terrain
                     or self.changes or self.inputs)
 
-    def first_perturbation(self, push_times: list[float], base=None) -> float | None:
+    def first_perturbation(self, push_times: list[float], base=None, *,
+                           reached: float | None = None) -> float | None:
         """The time of the first perturbation (pushes at their resolved times; the
-        terrain when the unperturbed run's leading toe reaches its x0)."""
+        terrain when the unperturbed run ``base`` (its records) reaches it: at
+        ``reached`` where given, :meth:`terrain_reached` of its records otherwise)."""
         ts = list(push_times) + [ld.t for ld in self.loads]
-        if self.terrain and base is not None:
-            x_toe = np.max(base.q[:, B.X][:, [B.FOOT_R, B.FOOT_L]], axis=1) + 0.2
-            reach = np.flatnonzero(x_toe >= self.terrain.get("x0", 0.0))
-            ts.append(float(base.t[reach[0]]) if len(reach) else math.inf)
+        if self.terrain and reached is None and base is not None:
+            reached = self.terrain_reached(base.t, base.q)
+        if self.terrain and reached is not None:
+            ts.append(reached)
         ts += [p.t_on for p in self.periodic + self.inputs] + [c.t for c in self.changes]
         if self.u0:
             u = np.asarray(self.u0)
@@ -477,12 +491,15 @@ def load(name_or_path: str) -> Experiment:
 
 @dataclass
 class ExperimentResult:
-    """The runs of an experiment and its summary."""
+    """The runs of an experiment and its summary; ``written``: the files of a run given
+    a folder (``run(exp, out=...)``), whose results then hold no records (they went to
+    the files as the runs went)."""
 
     experiment: Experiment
     baseline: Any            # SimResult without perturbations
     perturbed: Any           # SimResult with them (None when there are none)
     summary: dict[str, Any]
+    written: tuple[Path, ...] = ()
 
 
 def _engine(exp: Experiment, cfg: Config):
@@ -583,42 +600,189 @@ def loaded_config(cfg: Config, loads: tuple[Load, ...]) -> Config:
     return dataclasses.replace(cfg, body=dataclasses.replace(body, **add))
 
 
-def _simulate_with_loads(exp, cfg, controller_of, state, schedule, say):
-    """The perturbed run, split at each load's time into runs of the body as loaded so far."""
+#: What a measure (``measure``: studies/initiation.py, studies/stopping.py) reads of the
+#: perturbed run's records beside its events: kept in memory where the run goes to disk.
+MEASURED = ("t", "q", "qd")
+MEASURED_EXTRA = ("cog", "cop")
+
+
+@dataclass(frozen=True)
+class Ran:
+    """What the summary reads of one run: the result (``res``; without records where
+    they went to disk as it went), its gait metrics (:func:`run_metrics`), its right
+    heel strikes, the record time its leading toe reached the terrain's x0 (None
+    without a terrain; :meth:`Experiment.terrain_reached`), and what a measure reads
+    (the run, or its records of :data:`MEASURED`; None when nothing is measured)."""
+
+    res: Any
+    metrics: dict[str, Any]
+    strikes: np.ndarray
+    reached: float | None
+    measured: Any = None
+
+
+class _InMemory:
+    """A run kept whole (:func:`run` without a folder): the records are the result's."""
+
+    sink = None
+
+    def seam(self) -> None:
+        """The next part continues the run (:func:`concatenate` drops the repeated record)."""
+
+    def join(self, parts: list) -> Any:
+        return concatenate(parts)
+
+    def done(self, exp: Experiment, res, cfg: Config, measure: bool) -> Ran:
+        return Ran(res, run_metrics(res), right_heel_strikes(res),
+                   exp.terrain_reached(res.t, res.q) if exp.terrain else None,
+                   res if measure else None)
+
+
+class _Streamed:
+    """A run written to its folder as it goes (the sink of :func:`simulate`, as
+    ``taga-mj walk`` writes one, :class:`taga_mj.analysis.run.RunWriter`): each chunk's
+    records to disk, the record repeated where a part continues the run (a load's seam)
+    dropped as :func:`concatenate` drops it, the terrain watched as the records go; the
+    summary then reads the writer's gait metrics and span, and a measure the records of
+    :data:`MEASURED` read back. The files appear when the enclosing block ends."""
+
+    def __init__(self, writer: stored_run.RunWriter, exp: Experiment):
+        self.writer, self.exp = writer, exp
+        self.first_t: float | None = None
+        self.last_t: float | None = None
+        self.reached = math.inf if exp.terrain else None
+        self._seam = False
+
+    def seam(self) -> None:
+        self._seam = True
+
+    def sink(self, arrays: dict[str, np.ndarray]) -> None:
+        t = arrays["t"]
+        if self._seam:
+            self._seam = False
+            if self.last_t is not None and abs(t[0] - self.last_t) < 1e-12:
+                arrays = {k: v[1:] for k, v in arrays.items()}
+                t = arrays["t"]
+        if not len(t):
+            return
+        if self.first_t is None:
+            self.first_t = t[0]
+        if self.reached == math.inf:
+            self.reached = self.exp.terrain_reached(t, arrays["q"])
+        self.last_t = t[-1]
+        self.writer(arrays)
+
+    def join(self, parts: list) -> Any:
+        """:func:`concatenate` of parts whose records came here (they hold none)."""
+        return concatenate(parts, t0=self.first_t)
+
+    def done(self, exp: Experiment, res, cfg: Config, measure: bool) -> Ran:
+        w = self.writer
+        measured = None
+        if measure:        # what the measures read, as initiation.as_result gives it
+            measured = SimpleNamespace(
+                **{k: w.read(k) for k in MEASURED}, extra={k: w.read(k) for k in MEASURED_EXTRA},
+                dt=res.dt, contact_initial=res.contact_initial,
+                contact_events=res.contact_events, status=res.status, success=res.success,
+                t_fall=res.t_fall)
+        w.finish(res, cfg, controller="neural", experiment=exp.name)   # the scheme: res.scheme
+        return Ran(res, w.gait, heel_strikes(*w.span, res.dt, res.contact_initial,
+                                             res.contact_events), self.reached, measured)
+
+
+def _simulate_with_loads(exp, cfg, controller_of, state, schedule, say, arm):
+    """The perturbed run, split at each load's time into runs of the body as loaded so
+    far, each continuing the one before (``arm``: kept or streamed)."""
     times = sorted({ld.t for ld in exp.loads})
     edges = [0.0] + times + [exp.duration]
     parts, st = [], state
     for k in range(len(edges) - 1):
         c = loaded_config(cfg, tuple(ld for ld in exp.loads if ld.t <= edges[k]))
         ctrl = controller_of(c)
+        if k:
+            arm.seam()
         res = simulate(_engine(exp, c), ctrl, edges[k + 1] - edges[k], state=st,
-                       record_dt=cfg.sim.record_dt, schedule=schedule, progress=say or False)
+                       record_dt=cfg.sim.record_dt, schedule=schedule, progress=say or False,
+                       sink=arm.sink)
         parts.append(res)
         if not res.success:
             break
         st = res.final
-    return parts[0] if len(parts) == 1 else concatenate(parts)
+    return parts[0] if len(parts) == 1 else arm.join(parts)
 
 
-def run(exp: Experiment, *, progress: bool = False) -> ExperimentResult:
-    """Run ``exp``: the unperturbed run, then the perturbed one from the same start."""
+def check_size(exp: Experiment, out: str | Path, n_c: int, record_dt: float) -> None:
+    """Refuse up front (ConfigError naming the sizes) an experiment whose runs, written
+    to ``out`` as they go, would not fit on its disk, or (a ``measure``) whose perturbed
+    run's records would not fit in memory: a measure reads some of them whole (at most
+    all of them, the bound checked)."""
+    runs = 2 if exp.perturbed else 1
+    try:
+        check_record_size(runs * exp.duration, record_dt, n_c, memory=False, disk=out,
+                          what="duration")
+        if exp.measure:
+            check_record_size(exp.duration, record_dt, n_c, what="duration")
+    except ConfigError as e:
+        raise ConfigError(f"experiment {exp.name} ({runs} run{'s' * (runs > 1)} of "
+                          f"{exp.duration:g} s): {e}") from None
+
+
+def run(exp: Experiment, *, progress: bool = False,
+        out: str | Path | None = None) -> ExperimentResult:
+    """Run ``exp``: the unperturbed run, then the perturbed one from the same start.
+
+    Without ``out`` the runs are kept whole (the result's SimResults hold their
+    records). With ``out`` (a folder) they are written as they go, in memory that does
+    not grow with the duration, as :func:`write` would write them: the perturbed run
+    (or the unperturbed one, when there is nothing to perturb) in ``out``, the
+    unperturbed one in ``out/unperturbed``, and ``out/experiment.json``; the files
+    appear together when the runs are done (an exception, a Ctrl-C, leaves none of
+    them, nor a folder made for them), the summary computed from what was kept as the
+    records went. The result's runs then hold no records; ``written`` names the files."""
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress else None
     cfg, flat = exp.configuration(), exp.configuration(terrain=False)
     ctrl = NeuralController(flat)
+    if out is not None:
+        out = Path(out)
+        check_size(exp, out, ctrl.n_state, cfg.sim.record_dt)
     state = start_state(exp, ctrl, say)
-    if say:
-        say(f"experiment {exp.name}: unperturbed run, {exp.duration:g} s")
-    base = simulate(_engine(exp, flat), ctrl, exp.duration, state=state,
-                    record_dt=cfg.sim.record_dt, progress=say or False)
-    strikes0 = right_heel_strikes(base)
-    times = push_times(exp, strikes0, _period_before(strikes0, math.inf))
-    pert = None
-    if exp.perturbed:
+    with ExitStack() as stack:
+        if out is None:
+            base_arm = pert_arm = _InMemory()
+        else:                    # the main folder's files (experiment.json too) appear last
+            main = stack.enter_context(output_dir(out, what="out"))
+            pert_arm = (_Streamed(stack.enter_context(stored_run.RunWriter(main)), exp)
+                        if exp.perturbed else None)
+            base_dir = main / "unperturbed" if exp.perturbed else main
+            stack.enter_context(output_dir(base_dir, what="out"))
+            base_arm = _Streamed(stack.enter_context(stored_run.RunWriter(base_dir)), exp)
         if say:
-            say(f"experiment {exp.name}: perturbed run")
-        pert = _simulate_with_loads(exp, cfg, NeuralController, state,
-                                    schedule_of(exp, times), say)
-    return ExperimentResult(exp, base, pert, summarise(exp, base, pert, times))
+            say(f"experiment {exp.name}: unperturbed run, {exp.duration:g} s")
+        res0 = simulate(_engine(exp, flat), ctrl, exp.duration, state=state,
+                        record_dt=cfg.sim.record_dt, progress=say or False, sink=base_arm.sink)
+        base = base_arm.done(exp, res0, cfg, False)
+        times = push_times(exp, base.strikes, _period_before(base.strikes, math.inf))
+        pert = None
+        if exp.perturbed:
+            if say:
+                say(f"experiment {exp.name}: perturbed run")
+            res1 = _simulate_with_loads(exp, cfg, NeuralController, state,
+                                        schedule_of(exp, times), say, pert_arm)
+            pert = pert_arm.done(exp, res1, cfg, exp.measure is not None)
+        summary = summarise(exp, base, pert, times)
+        written: tuple[Path, ...] = ()
+        if out is not None:
+            main_arm = pert_arm if exp.perturbed else base_arm
+            save_json(main_arm.writer.folder / "experiment.json", _json_safe(summary))
+            written = _files(out, exp.perturbed)
+    return ExperimentResult(exp, base.res, None if pert is None else pert.res, summary,
+                            written)
+
+
+def _files(out: Path, perturbed: bool) -> tuple[Path, ...]:
+    """The files of an experiment written to ``out`` (:func:`write`, :func:`run`)."""
+    runs = [out] + ([out / "unperturbed"] if perturbed else [])
+    return (*(d / f for d in runs for f in stored_run.RUN_FILES), out / "experiment.json")
 
 
 def _period_before(strikes: np.ndarray, t: float, n: int = 5) -> float:
@@ -626,10 +790,11 @@ def _period_before(strikes: np.ndarray, t: float, n: int = 5) -> float:
     return cycle_period(strikes[strikes <= t], n)
 
 
-def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]:
-    """What was applied; whether and when the gait recovered (see the module docstring)."""
-    m0 = run_metrics(base)
-    s0 = right_heel_strikes(base)
+def summarise(exp: Experiment, base: Ran, pert: Ran | None,
+              times: list[float]) -> dict[str, Any]:
+    """What was applied; whether and when the gait recovered (see the module docstring),
+    from what was kept of each run (:class:`Ran`)."""
+    m0, s0 = base.metrics, base.strikes
     out: dict[str, Any] = {
         "experiment": exp.name, "description": exp.description, "config": exp.config,
         "set": exp.sets, "start": exp.start, "duration_s": exp.duration,
@@ -643,26 +808,26 @@ def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]
             "inputs": [{"neurons": list(p.neurons), "amplitude": p.amplitude, "t_on": p.t_on,
                         "t_off": p.t_off} for p in exp.inputs],
             "changes": [dataclasses.asdict(c) for c in exp.changes]},
-        "unperturbed": {"status": m0["status"], "message": base.message,
-                        "t_fall": base.t_fall, "speed_mps": m0.get("speed_mps"),
+        "unperturbed": {"status": m0["status"], "message": base.res.message,
+                        "t_fall": base.res.t_fall, "speed_mps": m0.get("speed_mps"),
                         "cycle_period_s": m0.get("cycle_period_s"),
                         "cycle_period_cv": m0.get("cycle_period_cv"),
                         "stride_length_m": m0.get("stride_length_m")},
     }
     if pert is None:
         return out
-    m1 = run_metrics(pert)
-    t_p = exp.first_perturbation(times, base)
+    m1, res = pert.metrics, pert.res
+    t_p = exp.first_perturbation(times, reached=base.reached)
     t_from = 0.0 if t_p is None else t_p      # nothing changes (a u0 course held constant)
     ref = _period_before(s0, math.inf)
-    s1 = right_heel_strikes(pert)
+    s1 = pert.strikes
     periods = np.diff(s1)
-    k_rec = recovery(s1[:-1], periods, t_from, ref) if pert.success else None
-    final = float(np.mean(periods[-5:])) if len(periods) >= 5 and pert.success else math.nan
-    k_set = recovery(s1[:-1], periods, t_from, final) if pert.success else None
+    k_rec = recovery(s1[:-1], periods, t_from, ref) if res.success else None
+    final = float(np.mean(periods[-5:])) if len(periods) >= 5 and res.success else math.nan
+    k_set = recovery(s1[:-1], periods, t_from, final) if res.success else None
     after = periods[s1[:-1] >= t_from]
     out["perturbed"] = {
-        "status": m1["status"], "message": pert.message, "t_fall": pert.t_fall,
+        "status": m1["status"], "message": res.message, "t_fall": res.t_fall,
         "first_perturbation_s": t_p,
         "reference_period_s": ref,
         "recovered": k_rec is not None, "strides_to_recover": k_rec,
@@ -677,31 +842,35 @@ def summarise(exp: Experiment, base, pert, times: list[float]) -> dict[str, Any]
     }
     if exp.measure in ("initiation", "initiation+stop"):   # studies/initiation.py
         out["initiation"] = initiation.measure(
-            pert, initiation.steady_period(exp.config, exp.scheme, exp.configuration().sim.dt),
+            pert.measured,
+            initiation.steady_period(exp.config, exp.scheme, exp.configuration().sim.dt),
             until=math.inf if exp.stop_at is None else exp.stop_at)
     if exp.measure in ("stop", "initiation+stop"):         # studies/stopping.py
-        out["stop"] = stopping.measure(pert, t_from if exp.stop_at is None else exp.stop_at)
+        out["stop"] = stopping.measure(pert.measured,
+                                       t_from if exp.stop_at is None else exp.stop_at)
     if exp.periodic:        # entrainment: the step cycle locked to the input's period
         T_in = 1.0 / exp.periodic[0].frequency
         out["perturbed"]["input_period_s"] = T_in
         out["perturbed"]["locked"] = bool(
-            pert.success and recovery(s1[:-1], periods, t_from, T_in) is not None)
+            res.success and recovery(s1[:-1], periods, t_from, T_in) is not None)
     return out
 
 
 def write(result: ExperimentResult, out: str | Path) -> list[Path]:
     """The usual run outputs of the perturbed run (or the unperturbed one, when there is
     nothing to perturb) in ``out``, the unperturbed run in ``out/unperturbed``, and
-    ``out/experiment.json``."""
+    ``out/experiment.json``, of an experiment run in memory (``run(exp, out=DIR)``
+    writes them as the runs go)."""
+    if result.written:
+        raise ValueError(f"experiment {result.experiment.name}: its runs were written as "
+                         f"they went ({result.written[-1].parent}); they hold no records")
     out = Path(out)
-    written = []
     main = result.perturbed if result.perturbed is not None else result.baseline
-    written += write_run(main, result.experiment, out)
+    write_run(main, result.experiment, out)
     if result.perturbed is not None:
-        written += write_run(result.baseline, result.experiment, out / "unperturbed")
+        write_run(result.baseline, result.experiment, out / "unperturbed")
     save_json(out / "experiment.json", _json_safe(result.summary))
-    written.append(out / "experiment.json")
-    return written
+    return list(_files(out, result.perturbed is not None))
 
 
 def _json_safe(x):
