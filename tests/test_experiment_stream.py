@@ -6,6 +6,7 @@ before anything is made."""
 
 from __future__ import annotations
 
+import errno
 import functools
 import json
 import os
@@ -157,6 +158,28 @@ def test_an_interrupted_experiment_leaves_no_file(tmp_path, monkeypatch, capsys)
     assert _files(out) == sorted(p.relative_to(out).as_posix() for p in out.rglob("*")
                                  if not p.name.startswith("."))
     assert not (tmp_path / "fresh").exists()
+
+
+def test_an_experiment_whose_summary_cannot_be_written_leaves_neither_run(tmp_path,
+                                                                          monkeypatch, capsys):
+    """The disk full at the last file, experiment.json, after both runs are written: one
+    line naming it (exit 2), and neither run's files appear, nor the folder."""
+    f = tmp_path / "e.toml"
+    f.write_text('name = "e"\nduration = 1.0\n[[push]]\nsegment = "hat"\n'
+                 'impulse = [2.0, 0.0]\nat = 0.5\n')
+    real = files.json.dump
+
+    def full(obj, fh, **kw):
+        if ".experiment.json." in fh.name:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(obj, fh, **kw)
+    monkeypatch.setattr(files.json, "dump", full)
+    out = tmp_path / "out"
+    assert main(["experiment", str(f), "--out", str(out)]) == 2
+    line = capsys.readouterr().err.strip().splitlines()[-1]
+    assert line == (f"taga-mj: error: {out / 'experiment.json'}: cannot be written "
+                    f"({os.strerror(errno.ENOSPC)})")
+    assert not out.exists()
 
 
 def test_an_experiment_too_large_is_refused_before_anything_is_made(tmp_path, capsys,
