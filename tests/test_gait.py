@@ -171,6 +171,18 @@ def test_foot_events_follow_the_definition_sample_by_sample():
             assert ev.toe_off_idx.tolist() == fall and ev.strike_t.tolist() == t[strike].tolist()
 
 
+def _random_run(rng, dt: float, every: int):
+    """A random gait's (n, 4) load flags on the grid tf (from t0 = 0, 60 or 12.3456 s, n a
+    whole number of records of ``every`` steps and one), and its latch events."""
+    n = every * int(rng.integers(50, 1200)) + 1
+    loaded = _random_gait(rng, n)
+    tf = float(rng.choice([0.0, 60.0, 12.3456])) + np.arange(n) * dt
+    change = np.diff(loaded.astype(int), axis=0)
+    ev = np.array(sorted((tf[i + 1], k, float(change[i, k] > 0))
+                         for i, k in zip(*np.nonzero(change))), dtype=float).reshape(-1, 3)
+    return loaded, tf, ev
+
+
 def test_metrics_from_latch_events_equal_those_on_the_whole_grid():
     """With latch events, gait_metrics works on the change points of the 0.25 ms grid, not
     on the grid (an hour's run has 14.4 million steps): every metric equals, bit for bit,
@@ -180,13 +192,7 @@ def test_metrics_from_latch_events_equal_those_on_the_whole_grid():
     rng = np.random.default_rng(11)
     dt, every = 0.00025, 20
     for trial in range(12):
-        n = every * int(rng.integers(50, 1200)) + 1
-        loaded = _random_gait(rng, n)
-        t0 = float(rng.choice([0.0, 60.0, 12.3456]))
-        tf = t0 + np.arange(n) * dt
-        change = np.diff(loaded.astype(int), axis=0)
-        ev = np.array(sorted((tf[i + 1], k, float(change[i, k] > 0))
-                             for i, k in zip(*np.nonzero(change))), dtype=float).reshape(-1, 3)
+        loaded, tf, ev = _random_run(rng, dt, every)
         rec = slice(None, None, every)
         t, x = tf[rec], np.cumsum(rng.uniform(0.0, 0.01, len(tf[rec])))
         s_g = np.zeros((len(t), 6))
@@ -229,17 +235,11 @@ def test_heel_strikes_from_latch_events_are_those_on_the_whole_grid():
     rng = np.random.default_rng(12)
     dt, every = 0.00025, 20
     for trial in range(12):
-        n = every * int(rng.integers(50, 1200)) + 1
-        loaded = _random_gait(rng, n)
-        t0 = float(rng.choice([0.0, 60.0, 12.3456]))
-        tf = t0 + np.arange(n) * dt
-        change = np.diff(loaded.astype(int), axis=0)
-        ev = np.array(sorted((tf[i + 1], k, float(change[i, k] > 0))
-                             for i, k in zip(*np.nonzero(change))), dtype=float).reshape(-1, 3)
+        loaded, tf, ev = _random_run(rng, dt, every)
         run = SimpleNamespace(t=tf[::every], dt=dt, contact_initial=loaded[0], contact_events=ev)
         held = step_foot_events(run)
         for side in SIDES:
-            got = heel_strikes(t0, float(tf[-1]), dt, loaded[0], ev, side)
+            got = heel_strikes(float(tf[0]), float(tf[-1]), dt, loaded[0], ev, side)
             assert got.tobytes() == tf[_dense_foot_events(loaded, side)[0]].tobytes(), trial
             assert got.tobytes() == held[side].strike_t.tobytes(), trial
         assert right_heel_strikes(run).tobytes() == held["r"].strike_t.tobytes()
