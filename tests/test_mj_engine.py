@@ -280,3 +280,61 @@ def test_mujocos_profiling_timers_are_off_unless_asked_for(cfg):
         assert mjlib.mujoco_timers() is False
     finally:
         mjlib.mujoco_timers(False)
+
+
+# -- the coupled scheme on MuJoCo's own contact (mujoco_contact.coupled) -------------------
+
+@pytest.fixture(scope="module")
+def cfg_coupled():
+    """The paper configuration, switches held, coupled RK4 allowed on MuJoCo's contact and
+    its tangential damping a fixed rate (so that the contact is one model at every step)."""
+    return load_config(None, ["sim.switching=held", "mujoco_contact.coupled=allow",
+                              "mujoco_contact.friction_damping=2000"])
+
+
+def test_coupled_on_mujoco_contact_is_refused_unless_allowed(cfg, cfg_coupled):
+    with pytest.raises(ValueError, match="mujoco_contact.coupled = 'allow'"):
+        MujocoEngine(cfg, mode="coupled", contact="mujoco")
+    e = MujocoEngine(cfg_coupled, mode="coupled", contact="mujoco")
+    assert e.name == "mujoco_coupled_mjcontact"
+    assert not e.model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    with pytest.raises(ValueError, match="coupled"):
+        load_config(None, ["mujoco_contact.coupled=yes"])
+
+
+def test_coupled_on_mujoco_contact_is_deterministic_and_restores(cfg_coupled):
+    opts = dict(mode="coupled", contact="mujoco")
+    a = run(MujocoEngine(cfg_coupled, **opts), 0.3)
+    e = MujocoEngine(cfg_coupled, **opts)
+    b = run(e, 0.3)
+    assert not e.warnings(), e.warnings()
+    assert np.all(np.isfinite(a["q"]))
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k
+    assert_restore_reproduces(MujocoEngine(cfg_coupled, **opts),
+                              RandomTorques(np.random.default_rng(SEED)), 200)
+
+
+def _contact_error(cfg, opts, dts, duration, ref):
+    """Largest inertial-angle difference from ``ref`` after ``duration`` s on MuJoCo's
+    contact under the seeded random torques (standing in list K, both feet loaded)."""
+    out = []
+    for dt in dts:
+        e = MujocoEngine(cfg.with_sim(dt=dt, record_dt=dt), contact="mujoco", **opts)
+        q = run(e, duration)["q"][-1]
+        out.append(np.max(np.abs(q[B.TH] - ref[B.TH])))
+    return out
+
+
+def test_coupled_on_mujoco_contact_converges_faster_than_native(cfg_coupled):
+    """Native mj_step holds the joint torques over each step (first order: halving dt
+    halves the error); the coupled scheme re-evaluates them at every RK4 stage, so on
+    the same contact model its error falls much faster with the step."""
+    T, dts = 0.05, (0.0005, 0.00025)
+    ref_c = run(MujocoEngine(cfg_coupled.with_sim(dt=3.125e-5, record_dt=3.125e-5),
+                             mode="coupled", contact="mujoco"), T)["q"][-1]
+    nat = _contact_error(cfg_coupled, dict(mode="native"), dts, T, ref_c)
+    cpl = _contact_error(cfg_coupled, dict(mode="coupled"), dts, T, ref_c)
+    assert 1.5 < nat[0] / nat[1] < 2.6, nat
+    assert cpl[0] / cpl[1] > 6.0, cpl
+    assert cpl[1] < 0.1 * nat[1], (cpl, nat)

@@ -17,6 +17,7 @@ from taga_mj.model.body import coords as C
 from taga_mj.model.body import mjcf
 from taga_mj.config.load import load_config
 from taga_mj.config.params import paper_config
+from taga_mj.errors import ConfigError
 from taga_mj.model.body.passive import joint_angles, joint_ranges, passive_torques_q
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -241,6 +242,21 @@ def test_contact_pairs_are_the_ground_law_over_the_foot_weight(name):
         assert np.array_equal(sphere.pos, m.site(c).pos) and sphere.bodyid[0] == m.site(c).bodyid[0]
     assert ground.pos[2] == pytest.approx(g.height - cfg.mujoco_contact.radius, abs=1e-15)
     assert m.opt.impratio == pytest.approx(1.0 / mjcf.CONTACT_DMAX)
+
+
+def test_a_fixed_tangential_damping_rate_is_the_same_at_every_step():
+    """mujoco_contact.friction_damping (1/s) sets the frictional rows' damping whatever
+    sim.dt; 0 keeps friction_rate / dt, which doubles when the step halves."""
+    def b(*sets):
+        m = mjcf.load_model(load_config("mujoco", list(sets)))
+        return m.pair_solreffriction[:, 1] / -mjcf.CONTACT_DMAX
+    per_step = [b(f"sim.dt={dt}") for dt in (0.00025, 0.000125)]
+    assert per_step[0] == pytest.approx(2000.0) and per_step[1] == pytest.approx(4000.0)
+    fixed = [b(f"sim.dt={dt}", "mujoco_contact.friction_damping=3000") for dt in
+             (0.00025, 0.000125)]
+    assert fixed[0] == pytest.approx(3000.0) and fixed[1] == pytest.approx(3000.0)
+    with pytest.raises(ConfigError, match="friction_damping"):
+        load_config("mujoco", ["mujoco_contact.friction_damping=-1"])
 
 
 def test_override_of_a_body_parameter_reaches_the_model():

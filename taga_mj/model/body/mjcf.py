@@ -393,10 +393,13 @@ def add_contact_pair(spec: mujoco.MjSpec, cfg: Config, invweight: float, name: s
     solref = (-k_g invweight, -b invweight) gives k_g s^2 r + b s v with
     b = ``mujoco_contact.damping_scale`` b_g (models/README.md). Friction: Coulomb
     ``mujoco_contact.friction``, tangential velocity damped at
-    ``mujoco_contact.friction_rate / dt``.
+    ``mujoco_contact.friction_damping`` (1/s) or, where that is 0,
+    ``mujoco_contact.friction_rate / dt`` (a rate per step, so the model changes with
+    the step).
     """
     g, mc = cfg.ground, cfg.mujoco_contact
-    fr_damp = mc.friction_rate / cfg.sim.dt * CONTACT_DMAX      # B = damping / dmax
+    rate = mc.friction_damping if mc.friction_damping > 0.0 else mc.friction_rate / cfg.sim.dt
+    fr_damp = rate * CONTACT_DMAX                               # B = damping / dmax
     return spec.add_pair(
         name=name, geomname1=geom1, geomname2=geom2, condim=3,
         friction=_v(mc.friction, mc.friction, 0.005, 1e-4, 1e-4),

@@ -21,7 +21,9 @@ from ..state import Controller, SimState
 def check_numerics(sim, scheme: str, contact: str) -> None:
     """Refuse numerical settings (``cfg.sim``) that mean nothing for the scheme: Gill's
     method is the paper's schemes' (coupled, reference), and located switching needs
-    the paper's contact (MuJoCo's own contact switches inside mj_step)."""
+    the paper's contact or the coupled scheme (MuJoCo's own contact switches inside
+    mj_step; the coupled scheme evaluates it at every stage through mj_forward, so its
+    touchdowns, which are the heel and toe points' crossings of y_g, can be located)."""
     if sim.rk != "classic" and scheme == "native":
         raise ConfigError(f"sim.rk = {sim.rk!r}: the native scheme steps with MuJoCo's own "
                           "integrator (--integrator); choose 'classic', or --mode coupled or "
@@ -39,7 +41,7 @@ def check_numerics(sim, scheme: str, contact: str) -> None:
             raise ConfigError(f"sim.rk = {sim.rk!r}: the adaptive step has its own method "
                               "(Bogacki-Shampine 3(2)); sim.rk is the fixed step's, leave it "
                               "'classic'")
-    if sim.switching == "located" and contact != "paper":
+    if sim.switching == "located" and contact != "paper" and scheme != "coupled":
         raise ConfigError("sim.switching = 'located' (the default): MuJoCo's own contact "
                           "(--contact mujoco) switches inside mj_step, where it cannot be "
                           "located; add --switching held (--set sim.switching=held), or use "
