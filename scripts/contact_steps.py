@@ -42,22 +42,24 @@ DTS = (0.00025, 0.000125, 0.0000625)
 #: The fixed tangential damping rate equal to the per-step one at 0.25 ms (0.5 / dt).
 FRICTION_DAMPING = 2000.0
 _FD = {"mujoco_contact.friction_damping": FRICTION_DAMPING}
-_CP = {"mujoco_contact.coupled": "allow"}
 _LOC = {"sim.switching": "located"}
 _TIGHT = {"iterations": 1000, "tolerance": 1e-14, "ls_iterations": 200, "ls_tolerance": 1e-6}
 _NATIVE = {"mode": "native", "integrator": "rk4"}
 _COUPLED = {"mode": "coupled"}
-#: The 'mujoco' configuration's three departures, for rows built on another configuration.
+#: The 'mujoco' configuration's three departures (the default's too), for rows built on
+#: another configuration; and the values derived from eq. 11 without them.
 MJ = {"mujoco_contact.friction": 10.0, "mujoco_contact.damping_scale": 0.5,
       "mujoco_contact.ramp_width": 0.002}
+DERIVED = {"mujoco_contact.friction": 1.0, "mujoco_contact.damping_scale": 1.0,
+           "mujoco_contact.ramp_width": 0.01}
 
 #: key -> (label, configuration, overrides, engine keywords, MjModel.opt changes,
 #: factor on the contacts' solimp d_max).
 ROWS: dict[str, tuple[str, str, dict, dict, dict, float]] = {
     "base": ("'mujoco', native RK4 (as shipped)", "mujoco", {}, _NATIVE, {}, 1.0),
     "a": ("(a) tangential damping a fixed 2000 1/s", "mujoco", _FD, _NATIVE, {}, 1.0),
-    "b": ("(b) coupled RK4 over mj_forward", "mujoco", _CP, _COUPLED, {}, 1.0),
-    "ab": ("(a) + (b)", "mujoco", {**_FD, **_CP}, _COUPLED, {}, 1.0),
+    "b": ("(b) coupled RK4 over mj_forward", "mujoco", {}, _COUPLED, {}, 1.0),
+    "ab": ("(a) + (b)", "mujoco", {**_FD}, _COUPLED, {}, 1.0),
     "c": ("(c) solver: 1000 iterations, tolerance 1e-14, 200 line-search iterations",
           "mujoco", {}, _NATIVE, _TIGHT, 1.0),
     "c_noslip": ("(c) noslip solver, 20 iterations", "mujoco", {}, _NATIVE,
@@ -70,21 +72,21 @@ ROWS: dict[str, tuple[str, str, dict, dict, dict, float]] = {
           {}, 1.0),
     "af": ("(a) + (f)", "mujoco", _FD, {"mode": "native", "integrator": "implicitfast"}, {}, 1.0),
     "ac": ("(a) + (c)", "mujoco", _FD, _NATIVE, _TIGHT, 1.0),
-    "abc": ("(a) + (b) + (c)", "mujoco", {**_FD, **_CP}, _COUPLED, _TIGHT, 1.0),
-    "abe": ("(a) + (b) + (e)", "mujoco", {**_FD, **_CP}, {**_COUPLED, "joints": "paper"}, {},
+    "abc": ("(a) + (b) + (c)", "mujoco", {**_FD}, _COUPLED, _TIGHT, 1.0),
+    "abe": ("(a) + (b) + (e)", "mujoco", {**_FD}, {**_COUPLED, "joints": "paper"}, {},
             1.0),
     "abL": ("(a) + (b), switches located (touchdowns at step ends)", "mujoco",
-            {**_FD, **_CP, **_LOC}, _COUPLED, {}, 1.0),
-    "def": ("default, contact as derived from k_g, b_g, (a) + (b)", "default", {**_FD, **_CP},
+            {**_FD, **_LOC}, _COUPLED, {}, 1.0),
+    "def": ("default, contact as derived from k_g, b_g, (a) + (b)", "default", {**DERIVED, **_FD},
             _COUPLED, {}, 1.0),
     "def_mj": ("default, the 'mujoco' contact values, (a) + (b)", "default",
-               {**MJ, **_FD, **_CP}, _COUPLED, {}, 1.0),
+               {**MJ, **_FD}, _COUPLED, {}, 1.0),
     "def_mjL": ("default, the 'mujoco' contact values, (a) + (b), located", "default",
-                {**MJ, **_FD, **_CP, **_LOC}, _COUPLED, {}, 1.0),
+                {**MJ, **_FD, **_LOC}, _COUPLED, {}, 1.0),
     "def_mj_e": ("default, the 'mujoco' contact values, eq. 12's joints, (a) + (b)", "default",
-                 {**MJ, **_FD, **_CP}, {**_COUPLED, "joints": "paper"}, {}, 1.0),
+                 {**MJ, **_FD}, {**_COUPLED, "joints": "paper"}, {}, 1.0),
     "def_mj_eL": ("default, the 'mujoco' contact values, eq. 12's joints, (a) + (b), located",
-                  "default", {**MJ, **_FD, **_CP, **_LOC}, {**_COUPLED, "joints": "paper"}, {},
+                  "default", {**MJ, **_FD, **_LOC}, {**_COUPLED, "joints": "paper"}, {},
                   1.0),
 }
 

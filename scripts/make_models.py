@@ -1,14 +1,14 @@
 #!/usr/bin/env python
 """Regenerate models/taga8.xml and models/scene.xml.
 
-    .venv/bin/python scripts/make_models.py            # the "mujoco" configuration
+    .venv/bin/python scripts/make_models.py            # the default configuration
     .venv/bin/python scripts/make_models.py --config my.toml --out /tmp/models
 
-The committed files are this script's output for the "mujoco" configuration: the
+The committed files are this script's output for the default configuration: the
 paper's body, list K as the keyframe, and the MuJoCo contact and limit parameters
-with which the MJCF's own contact carries the gait (models/README.md). Its body and
-every paper value are those of the "paper" configuration; only the contact and limit
-attributes, which the paper-exact mode disables, differ. tests/test_mjcf.py fails
+with which the MJCF's own contact carries the default's gait (models/README.md). The
+body is the paper's; the contact and limit attributes are what the paper-exact mode
+disables. tests/test_mjcf.py fails
 when the files are out of date.
 """
 
@@ -25,12 +25,12 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--config", default=None, help="named configuration or TOML file (default: mujoco)")
+    ap.add_argument("--config", default=None, help="named configuration or TOML file (default: default)")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="GROUP.NAME=VALUE",
                     help="parameter override, repeatable")
     ap.add_argument("--out", type=Path, default=ROOT / "models", help="output folder (default: models/)")
     args = ap.parse_args(argv)
-    cfg = load_config(args.config if args.config else "mujoco", args.sets)
+    cfg = load_config(args.config if args.config else "default", args.sets)
     for path in write_models(cfg, args.out):
         print(f"wrote {path}")
 

@@ -64,6 +64,9 @@ VARIANTS: tuple[tuple[str, str, str | None, str | None, tuple[str, ...]], ...] =
     ("_gill_located", "located", "gill", None, ("coupled", "reference")),
     ("_adaptive", "located", None, "adaptive", ("coupled", "reference")),
 )
+#: The row of a MuJoCo-contact bench (``--contact mujoco``) that times the same
+#: configuration's default scheme on eq. 11's contact, in the same run.
+EQ11_ROW = "coupled_located_eq11"
 #: The name suffix of a loop on the error-controlled step (``sim.step = "adaptive"``, at
 #: the configuration's tolerances): a loop of its own to compile.
 ADAPTIVE_SUFFIX = "_adaptive"
@@ -93,7 +96,7 @@ class _Bare:
 
     def __init__(self, cfg, integrator: str, contact: str = "paper"):
         self.eng = Scheme(mode="native", integrator=integrator,
-                          contact=contact).make_engine(cfg)
+                          contact=contact, switching="held").make_engine(cfg)
         self.st = self.eng.initial(ZeroTorques())
 
     def us_per_step(self, n_steps: int) -> float:
@@ -236,15 +239,27 @@ def run_parts(config: str = "default", repeats: int = 3, calls: int = 20000,
     return out
 
 
+def _timed(name: str, suffix: str, contact: str, variants: bool) -> bool:
+    """Whether the bench times the loop ``name`` + ``suffix`` on ``contact``: every loop
+    and (``variants``) its variants on eq. 11's contact; on MuJoCo's own, the native
+    loops held and the coupled one held and located (the reference engine has eq. 11
+    only, and mj_step cannot be split at a crossing)."""
+    if contact == "paper":
+        return not suffix or variants
+    return (name.startswith("native") and not suffix) or (
+        name == "coupled" and suffix in ("", "_located"))
+
+
 def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
         uncompiled_s: float = 1.0, measure_compile: bool = True,
         say=print, contact: str = "paper", variants: bool = True,
         mujoco_timers: bool = False, parts_calls: int = 20000) -> dict[str, Any]:
     """The benchmark (see the module docstring); returns the FILE.json content.
 
-    ``contact="mujoco"``: the MJCF's own contact and limits (MuJoCo native only; the
-    bare baseline steps the same model with contact and limits on); the top-level
-    ratio keys of the coupled scheme and the reference engine are then absent.
+    ``contact="mujoco"``: the MJCF's own contact and limits (MuJoCo native, held, and
+    the coupled scheme, held and located; the bare baseline steps the same model with
+    contact and limits on); the top-level ratio keys of the reference engine are then
+    absent.
     ``variants``: also each loop with located switching and the paper's schemes with
     Runge-Kutta-Gill (:data:`VARIANTS`). ``mujoco_timers``: MuJoCo's profiling timers on
     for the loops and bare stepping alike (:func:`taga_mj.mjlib.mujoco_timers`; off, the
@@ -266,8 +281,12 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
                         **({"contact": contact} if scheme.engine == "mujoco" else {})),
                     integ, config) for name, scheme, integ in SCHEMES
                    for suffix, switching, rk, step, which in VARIANTS
-                   if name in which and (not suffix or (variants and contact == "paper"))
-                   and (contact == "paper" or name.startswith("native"))]
+                   if name in which and _timed(name, suffix, contact, variants)]
+    if contact != "paper":
+        # the same configuration's default scheme on eq. 11's contact, beside (its
+        # over_bare is against bare stepping with MuJoCo's contact on)
+        schemes_run.append((EQ11_ROW, Scheme(mode="coupled", switching="located"), "rk4",
+                            config))
     q6_name, q6_config, q6_scheme = Q6_NATIVE_HELD_RUN
     with_q6 = (config == "default" and contact == "paper"
                   and any(r[0] == "coupled_located" for r in schemes_run))
@@ -380,12 +399,10 @@ def run(config: str = "default", duration: float = 10.0, repeats: int = 3,
     elif "coupled_located" in s:
         out.update(default_over_native_held=s["coupled_located"].get(
             "over_native_held"))
-    if "coupled" in s:
-        out.update(
-            coupled_realtime_factor=s["coupled"]["realtime_factor"],
-            coupled_over_bare_ratio=s["coupled"]["over_bare"],
-            reference_realtime_factor=s["reference"]["realtime_factor"],
-            reference_over_bare_ratio=s["reference"]["over_bare"])
+    for name in ("coupled", "reference"):
+        if name in s:
+            out.update({f"{name}_realtime_factor": s[name]["realtime_factor"],
+                        f"{name}_over_bare_ratio": s[name]["over_bare"]})
     out["machine"] = {"platform": platform.platform(), "processor": platform.processor(),
                       "threads_env": {v: os.environ.get(v) for v in ONE_THREAD},
                       "python": platform.python_version(), "cpu_pinned": cpu,

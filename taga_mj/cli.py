@@ -65,7 +65,7 @@ def _add_engine_args(p: argparse.ArgumentParser) -> None:
                         "reference); default: the configuration's")
     p.add_argument("--contact", choices=("paper", "mujoco"), default="paper",
                    help="paper: eq. 11 and eq. 12 as applied forces (default); mujoco: the "
-                        "MJCF's own soft contact, joint limits and damping (MuJoCo native only)")
+                        "MJCF's own soft contact, joint limits and damping (MuJoCo only)")
     p.add_argument("--controller", choices=("neural", "passive"), default="neural",
                    help="neural: the paper's controller; passive: no active torques")
 

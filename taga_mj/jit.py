@@ -142,6 +142,9 @@ if COMPILED:
     _SIG = types.void(types.voidptr, types.voidptr)
     mj_step = types.ExternalFunction("mj_step", _SIG)
     mj_forward = types.ExternalFunction("mj_forward", _SIG)
+    #: mj_forwardSkip(m, d, skipstage, skipsensor): mj_forward from a stage on
+    mj_forward_skip = types.ExternalFunction(
+        "mj_forwardSkip", types.void(types.voidptr, types.voidptr, types.int32, types.int32))
 else:
     _cdll = ctypes.CDLL(_LIB)
     mj_step = _cdll.mj_step
@@ -149,3 +152,9 @@ else:
     for _f in (mj_step, mj_forward):
         _f.argtypes = (ctypes.c_void_p, ctypes.c_void_p)
         _f.restype = None
+    mj_forward_skip = _cdll.mj_forwardSkip
+    mj_forward_skip.argtypes = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_int)
+    mj_forward_skip.restype = None
+#: mjtStage's mjSTAGE_VEL: mj_forwardSkip from it recomputes the actuation, the
+#: accelerations and the constraint forces at the positions and velocities it holds.
+MJ_STAGE_VEL = 2

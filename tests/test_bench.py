@@ -54,14 +54,16 @@ def test_another_configuration_has_no_q6_native_held_row(monkeypatch):
         "native_implicitfast", "native_rk4", "coupled", "reference"}
 
 
-def test_the_mjcf_contact_times_the_native_loops_held(monkeypatch):
-    """--contact mujoco: MuJoCo native with the MJCF's own contact only (the held base
-    variant; located switching is refused there), against bare mj_step with contact on."""
+def test_the_mjcf_contact_times_the_native_loops_held_and_the_coupled_one(monkeypatch):
+    """--contact mujoco: MuJoCo native with the MJCF's own contact, held (mj_step cannot be
+    split at a crossing), and the coupled scheme held and located, against bare mj_step
+    with contact on; the reference engine has eq. 11 only."""
     monkeypatch.setattr(Bn, "pin_to_one_core", lambda: None)
-    out = Bn.run("mujoco", duration=0.02, repeats=1, uncompiled_s=0.0, measure_compile=False,
+    out = Bn.run("default", duration=0.02, repeats=1, uncompiled_s=0.0, measure_compile=False,
                  say=lambda s: None, contact="mujoco")
-    assert set(out["schemes"]) == {"native_implicitfast", "native_rk4"}
-    assert "coupled_over_bare_ratio" not in out
+    assert set(out["schemes"]) == {"native_implicitfast", "native_rk4", "coupled",
+                                   "coupled_located", Bn.EQ11_ROW}
+    assert "coupled_over_bare_ratio" in out and "reference_over_bare_ratio" not in out
 
 
 def test_mujocos_timers_are_off_and_their_cost_is_timed_beside(tiny, monkeypatch):

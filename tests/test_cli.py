@@ -103,17 +103,15 @@ def test_outputs_are_readable_by_others(tmp_path):
 
 def test_contact_mode_is_recorded_and_impossible_combinations_refused(tmp_path, capsys):
     out = tmp_path / "run"
-    held = ["--switching", "held"]      # MuJoCo's own contact cannot locate its switches
-    assert main(["walk", "--contact", "mujoco", *held, "--duration", "0.2",
-                 "--out", str(out)]) == 0
+    assert main(["walk", "--contact", "mujoco", "--duration", "0.2", "--out", str(out)]) == 0
     m = json.loads((out / "metrics.json").read_text())
-    assert m["contact"] == "mujoco" and m["mode"] == "native"    # the default for it
+    assert m["contact"] == "mujoco" and m["mode"] == "coupled"    # the default on either
     bad = tmp_path / "bad"
-    assert main(["walk", "--contact", "mujoco", "--out", str(bad)]) == 2
+    # mj_step's own contact switches inside the step, where it cannot be located
+    assert main(["walk", "--contact", "mujoco", "--mode", "native", "--out", str(bad)]) == 2
     assert "--switching held" in capsys.readouterr().err
-    for args in (["--engine", "reference"], ["--mode", "coupled"]):
-        assert main(["walk", "--contact", "mujoco", *args, "--out", str(bad)]) == 2
-        assert "--contact mujoco" in capsys.readouterr().err
+    assert main(["walk", "--contact", "mujoco", "--engine", "reference", "--out", str(bad)]) == 2
+    assert "--contact mujoco" in capsys.readouterr().err
     assert not bad.exists()
 
 

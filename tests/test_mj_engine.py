@@ -66,7 +66,6 @@ def test_paper_mode_switches_off_mujocos_own_contact_limits_and_damping(cfg):
     (dict(mode="euler"), "choose one of native, coupled"),
     (dict(integrator="euler"), "choose one of rk4, implicitfast"),
     (dict(contact="soft"), "choose one of paper, mujoco"),
-    (dict(mode="coupled", contact="mujoco"), "use mode='native'"),
 ])
 def test_bad_options_say_what_to_do(cfg, kw, phrase):
     with pytest.raises(ValueError, match=phrase):
@@ -282,24 +281,38 @@ def test_mujocos_profiling_timers_are_off_unless_asked_for(cfg):
         mjlib.mujoco_timers(False)
 
 
-# -- the coupled scheme on MuJoCo's own contact (mujoco_contact.coupled) -------------------
+# -- the coupled scheme on MuJoCo's own contact ------------------------------------------
 
 @pytest.fixture(scope="module")
 def cfg_coupled():
-    """The paper configuration, switches held, coupled RK4 allowed on MuJoCo's contact and
-    its tangential damping a fixed rate (so that the contact is one model at every step)."""
-    return load_config(None, ["sim.switching=held", "mujoco_contact.coupled=allow",
-                              "mujoco_contact.friction_damping=2000"])
+    """The paper configuration, switches held, MuJoCo's tangential damping a fixed rate (so
+    that the contact is one model at every step)."""
+    return load_config(None, ["sim.switching=held", "mujoco_contact.friction_damping=2000"])
 
 
-def test_coupled_on_mujoco_contact_is_refused_unless_allowed(cfg, cfg_coupled):
-    with pytest.raises(ValueError, match="mujoco_contact.coupled = 'allow'"):
-        MujocoEngine(cfg, mode="coupled", contact="mujoco")
+def test_coupled_on_mujoco_contact_keeps_mujocos_contact_on(cfg_coupled):
     e = MujocoEngine(cfg_coupled, mode="coupled", contact="mujoco")
     assert e.name == "mujoco_coupled_mjcontact"
     assert not e.model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    with pytest.raises(ValueError, match="coupled"):
-        load_config(None, ["mujoco_contact.coupled=yes"])
+    from taga_mj.sim.engines.factory import Scheme
+    assert Scheme(contact="mujoco").mode == "coupled"        # the default on either contact
+    assert Scheme(contact="mujoco", integrator="implicitfast").mode == "native"
+
+
+def test_a_coupled_stage_on_mujoco_contact_is_one_full_forward(cfg_coupled):
+    # mj_forwardSkip from the velocity stage after the stage's evaluation gives the
+    # accelerations a full mj_forward gives at the same qpos, qvel, ctrl and xfrc
+    e = MujocoEngine(cfg_coupled, mode="coupled", contact="mujoco")
+    run(e, 0.05)
+    m, d = e.model, e.data
+    d.ctrl[:] = np.linspace(-20.0, 20.0, m.nu)
+    mujoco.mj_forward(m, d)
+    full = d.qacc.copy()
+    d.ctrl[:] = 0.0
+    mujoco.mj_forward(m, d)
+    d.ctrl[:] = np.linspace(-20.0, 20.0, m.nu)
+    mujoco.mj_forwardSkip(m, d, int(mujoco.mjtStage.mjSTAGE_VEL), 0)
+    assert np.array_equal(d.qacc, full)
 
 
 def test_coupled_on_mujoco_contact_is_deterministic_and_restores(cfg_coupled):

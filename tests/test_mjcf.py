@@ -33,8 +33,8 @@ def model(cfg):
 
 # -- the committed files ------------------------------------------------------------
 
-def test_committed_models_are_generated_from_the_mujoco_config():
-    xml = mjcf.build_xml(load_config("mujoco"))
+def test_committed_models_are_generated_from_the_default_config():
+    xml = mjcf.build_xml(load_config("default"))
     for name, text in ((mjcf.BODY_FILE, xml.body), (mjcf.SCENE_FILE, xml.scene)):
         committed = (MODELS / name).read_text()
         assert committed == text, (f"models/{name} is out of date; run "

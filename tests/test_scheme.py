@@ -52,9 +52,6 @@ def test_a_bad_value_is_refused_naming_the_field_and_the_allowed_values(field, a
     (dict(mode="coupled", integrator="implicitfast"),
      "--integrator implicitfast: means nothing for --mode coupled",
      "engine.integrator = 'implicitfast': means nothing for engine.mode = 'coupled'"),
-    (dict(mode="coupled", contact="mujoco"),
-     "--contact mujoco needs --mode native",
-     "engine.contact = 'mujoco' needs engine.mode = 'native'"),
 ])
 def test_combinations_that_mean_nothing_are_refused_naming_the_options(kw, flags, table):
     with pytest.raises(ConfigError, match=re.escape(flags)):
@@ -72,16 +69,16 @@ def test_what_depends_on_the_configuration_is_refused_when_the_engine_is_built()
     cfg = load_config("default")
     with pytest.raises(ConfigError, match="sim.rk = 'gill'"):         # native has no Gill
         Scheme(mode="native", rk="gill").make_engine(cfg)
-    with pytest.raises(ConfigError, match="--switching held"):        # located + mj contact
-        Scheme(contact="mujoco").make_engine(cfg)
-    assert Scheme(contact="mujoco", switching="held").make_engine(cfg).contact == "mujoco"
+    with pytest.raises(ConfigError, match="--switching held"):        # located + mj_step
+        Scheme(mode="native", contact="mujoco").make_engine(cfg)
+    assert Scheme(contact="mujoco").make_engine(cfg).contact == "mujoco"   # coupled, located
 
 
 # -- the default mode -----------------------------------------------------------------------
 
 @pytest.mark.parametrize("kw, mode", [
     ({}, DEFAULT_MODE), (dict(integrator="implicitfast"), "native"),
-    (dict(contact="mujoco"), "native"), (dict(engine="reference"), "native"),
+    (dict(contact="mujoco"), "coupled"), (dict(engine="reference"), "native"),
     (dict(mode="native"), "native"), (dict(switching="held", rk="gill"), "coupled")])
 def test_the_mode_is_resolved_when_the_record_is_made(kw, mode):
     s = Scheme(**kw)

@@ -109,10 +109,12 @@ def test_gill_refused_on_native():
         make_engine(_cfg("sim.rk=gill"), "mujoco", mode="native")
 
 
-def test_located_refused_with_mujoco_contact():
+def test_located_on_mujoco_contact_needs_the_coupled_scheme():
+    # mj_step cannot be split at a crossing; the coupled scheme's stages can
+    cfg = load_config("mujoco", ["sim.switching=located"])
     with pytest.raises(ConfigError, match="located"):
-        make_engine(load_config("mujoco", ["sim.switching=located"]), "mujoco",
-                    contact="mujoco")
+        make_engine(cfg, "mujoco", mode="native", contact="mujoco")
+    assert make_engine(cfg, "mujoco", contact="mujoco").mode == "coupled"
 
 
 def test_timestep_view_writes_the_model():

@@ -190,12 +190,6 @@ class MujocoContactParams:
     limit_width: float = _bounded(1e-3, 0.5, "angle over which a joint limit's damping ramps "
                                   "up (solimplimit width) [rad], standing in for eq. 12's "
                                   "b3 f(excess) w")
-    coupled: str = _choice(("refuse", "allow"),
-                           "whether the MuJoCo engine's coupled scheme (one RK4 over "
-                           "mj_forward, MuJoCo's constraint solver at every stage, every "
-                           "force re-evaluated per stage, held switching) may integrate "
-                           "MuJoCo's own contact: 'refuse' (native mj_step only) or 'allow' "
-                           "(a diagnostic scheme; the CLI's --mode still refuses it)")
     radius: float = _bounded(1e-4, 0.05, "radius of the heel and toe contact spheres [m] (the "
                              "collision floor lies this much below y_g, so a sphere touches "
                              "it when its centre, the heel or toe point, reaches y_g)")
@@ -658,7 +652,7 @@ def paper_config() -> Config:
         mujoco_contact=MujocoContactParams(friction=1.0, damping_scale=1.0, ramp_width=0.01,
                                            friction_rate=0.5, friction_damping=0.0,
                                            limit_width=0.05,
-                                           radius=0.005, coupled="refuse"),
+                                           radius=0.005),
         name="paper",
     )
 

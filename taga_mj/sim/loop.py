@@ -49,7 +49,7 @@ from numba import objmode
 from numba.extending import overload
 
 from ..config.packing import EXT0, EXT1, GROUND0, GROUND1, PASSIVE0, PASSIVE1
-from ..jit import call_kernel, inline_kernel, kernel, mj_forward, mj_step
+from ..jit import MJ_STAGE_VEL, call_kernel, inline_kernel, kernel, mj_forward, mj_forward_skip, mj_step
 from ..model.body import segments as B
 from ..model.body.coords import CoordArrays, from_inertial, to_inertial
 from ..model.body.dynamics import RefWork, accelerations, new_ref_work, project_velocities
@@ -313,6 +313,7 @@ class Scratch(NamedTuple):
     ad_stats: np.ndarray  # (3,) int adaptive: steps accepted, rejected, taken at H_MIN
     br: np.ndarray      # located switching: the crossing search's bracket (sim.crossing)
     br_j: np.ndarray    # (1,) int: the function whose crossing it located last
+    mj_at: np.ndarray   # (1,) bool: MjData holds the stage's qpos, qvel (step_coupled)
 
 
 def new_scratch(n_x: int, n_c: int) -> Scratch:
@@ -329,7 +330,8 @@ def new_scratch(n_x: int, n_c: int) -> Scratch:
                    stats=z(3 + N_SWITCH, dtype=np.int64), ad=z(2),
                    k0_ok=z(1, dtype=np.bool_),
                    mid=z(1, dtype=np.bool_), ad_stats=z(3, dtype=np.int64),
-                   br=new_bracket(), br_j=z(1, dtype=np.int64))
+                   br=new_bracket(), br_j=z(1, dtype=np.int64),
+                   mj_at=z(1, dtype=np.bool_))
 
 
 class LoopIO(NamedTuple):
@@ -473,7 +475,7 @@ def evaluate(t: float, state: LoopState, m: Model, sched: Schedule,
     q, qd, c, engaged, x_rest, P = state
     body_forces(q, qd, engaged, x_rest, m, P, s)
     if m.mj.contact or m.mj.joints:
-        mujoco_frame(q, qd, m, s.F_g, s.T_p)
+        mujoco_frame(q, qd, m, s)
     if m.ctrl_kind == NEURAL:
         schedule_inputs(t, sched, P, s.added)
         neural_controller(q, qd, (s.pos, s.F_g, x_rest), c, m.body.mass, P, w, s.added, dc)
@@ -502,15 +504,20 @@ def _tag(m, field: str):
 
 
 @kernel
-def mujoco_frame(q: np.ndarray, qd: np.ndarray, m: Model, F_g: np.ndarray,
-                 T_p: np.ndarray) -> None:
-    """MuJoCo's own contact forces into F_g (``m.mj.contact``) and its joint limit and
-    damping torques into T_p (``m.mj.joints``): ``mj_forward`` at (q, qd) with the last
+def mujoco_frame(q: np.ndarray, qd: np.ndarray, m: Model, s: Scratch) -> None:
+    """MuJoCo's own contact forces into s.F_g (``m.mj.contact``) and its joint limit and
+    damping torques into s.T_p (``m.mj.joints``): ``mj_forward`` at (q, qd) with the last
     joint torques and no applied forces, read from the MJCF's sensors ``grf_*`` (the net
     contact force on each heel and toe, world frame: F_x, F_y = its x, z) and
     ``limit_*`` (``jointlimitfrc``), plus the hinges' damping -b qvel; T_p in the paper's
-    sign through each motor's gear. The paper's halves are left as they are."""
-    from_inertial(q, qd, m.coords, m.mj.qpos, m.mj.qvel)
+    sign through each motor's gear. The paper's halves are left as they are. Where
+    s.mj_at says MjData holds the state's qpos, qvel already (a stage of
+    :func:`step_coupled`), they are taken as they are."""
+    F_g, T_p = s.F_g, s.T_p
+    if s.mj_at[0]:
+        s.mj_at[0] = False
+    else:
+        from_inertial(q, qd, m.coords, m.mj.qpos, m.mj.qvel)
     m.mj.xfrc[:, :] = 0.0
     mj_forward(m.mj.m_ptr, m.mj.d_ptr)
     if m.mj.contact:
@@ -760,7 +767,14 @@ def step_coupled(t: float, h: float, state: LoopState, m: Model,
                  sched: Schedule, s: Scratch, w: Work) -> None:
     """One step of length h of the method m.num.rk over (qpos, qvel, c), mj_forward at each
     stage. Expects the stage-1 evaluation at (t, q, qd, c) in s, w and s.kc[0]
-    (:func:`run_steps` makes it)."""
+    (:func:`run_steps` makes it).
+
+    With MuJoCo's own contact or limits (``m.mj``), a stage's evaluation reads them from
+    an ``mj_forward`` at the stage's qpos, qvel with the last torques
+    (:func:`mujoco_frame`); the stage's accelerations then come from ``mj_forwardSkip``
+    from the velocity stage, the positions' and velocities' computations kept, with the
+    controller's new torques (MuJoCo's constraint solver at every stage, as MuJoCo's own
+    RK4 integrates its contact, and every force re-evaluated there)."""
     q, qd, c, engaged, x_rest, P = state
     p0 = s.x0
     v0 = s.v0
@@ -770,14 +784,22 @@ def step_coupled(t: float, h: float, state: LoopState, m: Model,
             continue                    # stage 1's rates known (the adaptive step)
         ts = t + STAGE_C[m.num.rk, st] * h
         stage_state(st, h, p0, v0, c, m.num.rk, s)
+        own = st > 0 and (m.mj.contact or m.mj.joints)
         if st > 0:                      # stage 1 is the evaluation at (t, q, qd, c)
             to_inertial(s.x, s.v, m.coords, s.q, s.qd)
+            if own:
+                copy_into(s.x, m.mj.qpos)
+                copy_into(s.v, m.mj.qvel)
+                s.mj_at[0] = True
             evaluate(ts, LoopState(s.q, s.qd, s.c, engaged, x_rest, P), m, sched, s, w,
                      s.kc[st])
         apply_mujoco(ts, m, sched, s)
-        copy_into(s.x, m.mj.qpos)
-        copy_into(s.v, m.mj.qvel)
-        mj_forward(m.mj.m_ptr, m.mj.d_ptr)
+        if own:
+            mj_forward_skip(m.mj.m_ptr, m.mj.d_ptr, MJ_STAGE_VEL, 0)
+        else:
+            copy_into(s.x, m.mj.qpos)
+            copy_into(s.v, m.mj.qvel)
+            mj_forward(m.mj.m_ptr, m.mj.d_ptr)
         copy_into(s.v, s.kx[st])
         copy_into(m.mj.qacc, s.kv[st])
     rk_combine(m.num.rk, p0, s.kx, h, m.mj.qpos)

@@ -19,6 +19,7 @@ sweep's runs and summary, OUT/convergence.json and .md the table.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -80,8 +81,11 @@ def run(out: Path, *, jobs: int | None = None, resume: bool = False,
         schemes: Sequence[str] | None = None, modes: Sequence[str] = SWITCHING,
         n_points: int = N_POINTS, duration: float = DURATION,
         dts: Sequence[float] = DTS, config: str = "paper",
-        sets: Sequence[str] = ()) -> dict[str, Any]:
-    """Every (scheme, mode) sweep into OUT/<scheme>-<mode>/; returns the table's data."""
+        sets: Sequence[str] = (), contact: str = "paper") -> dict[str, Any]:
+    """Every (scheme, mode) sweep into OUT/<scheme>-<mode>/; returns the table's data.
+    ``contact="mujoco"``: the MuJoCo schemes on MuJoCo's own contact (the reference
+    engine, which has eq. 11's only, and native with located switching, which mj_step
+    cannot split at a crossing, are left out)."""
     names = [n for n, _ in SCHEMES]
     chosen = list(schemes) if schemes else names
     for n in chosen:
@@ -95,12 +99,16 @@ def run(out: Path, *, jobs: int | None = None, resume: bool = False,
     t0 = time.time()
     table: dict[str, Any] = {"param": PARAM, "values": vals, "dts": list(dts),
                              "duration_s": duration, "config": config, "sets": list(sets),
-                             "rows": []}
+                             "contact": contact, "rows": []}
     walkers: dict[str, list[float]] = {}
     for name, scheme in SCHEMES:
-        if name not in chosen:
+        if name not in chosen or (contact != "paper" and scheme.engine == "reference"):
             continue
+        if contact != "paper":
+            scheme = dataclasses.replace(scheme, contact=contact)
         for md in modes:
+            if contact != "paper" and scheme.mode == "native" and md == "located":
+                continue
             task = WalkTask(config=config, duration=duration, scheme=scheme,
                             sets=tuple(sets) + (f"sim.switching={md}",), transient=5.0)
             print(f"convergence: {name}, switching {md}: {len(vals)} x {len(dts)} walks of "

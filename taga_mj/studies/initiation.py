@@ -494,9 +494,9 @@ SETTINGS = {
     "adaptive": ("mujoco coupled, adaptive step", Scheme(mode="coupled", step="adaptive"), None,
                  "default", 0.0),
     "mujoco-contact": ("mujoco contact (config mujoco, cog_ahead -20 mm)",
-                       Scheme(contact="mujoco"), None, "mujoco", -0.02),
+                       Scheme(mode="native", contact="mujoco"), None, "mujoco", -0.02),
     "mujoco-contact-fine": ("mujoco contact (config mujoco, cog_ahead -20 mm), dt 0.125 ms",
-                            Scheme(contact="mujoco"), 1.25e-4, "mujoco", -0.02),
+                            Scheme(mode="native", contact="mujoco"), 1.25e-4, "mujoco", -0.02),
 }
 
 

@@ -216,13 +216,13 @@ SETTINGS = {
     "coupled": ("mujoco coupled", Scheme(mode="coupled"), None, "default"),
     "reference": ("reference", Scheme(engine="reference"), None, "default"),
     "fine": ("mujoco coupled, dt 0.125 ms", Scheme(mode="coupled"), 1.25e-4, "default"),
-    "mujoco-contact": ("mujoco contact, config mujoco", Scheme(contact="mujoco"), None,
+    "mujoco-contact": ("mujoco contact, config mujoco", Scheme(mode="native", contact="mujoco"), None,
                        "mujoco"),
     "mujoco-contact-fine": ("mujoco contact, config mujoco, dt 0.125 ms",
-                            Scheme(contact="mujoco"), 1.25e-4, "mujoco"),
+                            Scheme(mode="native", contact="mujoco"), 1.25e-4, "mujoco"),
 }
 #: The experiment file's [engine] rows of a setting (none: the experiment's own scheme).
-_ENGINE_ROWS = {"mujoco-contact": '[engine]\ncontact = "mujoco"\n'}
+_ENGINE_ROWS = {"mujoco-contact": '[engine]\nmode = "native"\ncontact = "mujoco"\n'}
 
 
 @dataclass(frozen=True)

@@ -44,8 +44,9 @@ def check_numerics(sim, scheme: str, contact: str) -> None:
     if sim.switching == "located" and contact != "paper" and scheme != "coupled":
         raise ConfigError("sim.switching = 'located' (the default): MuJoCo's own contact "
                           "(--contact mujoco) switches inside mj_step, where it cannot be "
-                          "located; add --switching held (--set sim.switching=held), or use "
-                          "--config mujoco, which holds the switches")
+                          "located; use --mode coupled (the default, whose stages can be "
+                          "split at a crossing), or add --switching held (--set "
+                          "sim.switching=held)")
 
 
 def build(engine, ctrl_kind: int, n_c: int, torque: HoldSpec | dict | None, *,
@@ -116,7 +117,8 @@ def frame(engine, q: np.ndarray, qd: np.ndarray, latch: ContactLatch) -> BodyFra
     s.kin_ok[0] = False
     loop.body_forces(q, qd, latch.engaged, latch.x_rest, runner.model, runner.params(), s)
     if runner.model.mj.contact or runner.model.mj.joints:
-        loop.mujoco_frame(q, qd, runner.model, s.F_g, s.T_p)
+        s.mj_at[0] = False
+        loop.mujoco_frame(q, qd, runner.model, s)
     F_g, T_p = s.F_g.copy(), s.T_p.copy()
     return BodyFrame(q, qd, s.pos.copy(), s.vel.copy(), F_g, latch, T_p)
 

@@ -21,17 +21,19 @@ ENGINES = ("mujoco", "reference")
 #: every force (eq. 11, eq. 12, the muscle torques) evaluated at each stage. With located
 #: switching (params.SimParams) it is the default because its walk/fall outcomes agree
 #: at every step and its limit cycle is periodic to 3e-8 (docs/numerics.md,
-#: "Does the outcome converge?"; docs/claims.md, the ranked claims table). Options that need MuJoCo's own step
-#: (an integrator other than RK4, MuJoCo's own contact) take ``native``.
+#: "Does the outcome converge?"; docs/claims.md, the ranked claims table). On MuJoCo's own
+#: contact too, it is the scheme whose outcome converges with the step (MuJoCo's
+#: constraint solver at every stage; docs/contact.md). An integrator other than RK4 needs
+#: MuJoCo's own step, ``native``.
 DEFAULT_MODE = "coupled"
 
 
 def default_mode(integrator: str = "rk4", contact: str = "paper",
                  engine: str = "mujoco") -> str:
-    """The scheme when none is named: :data:`DEFAULT_MODE`, or ``native`` where
-    ``integrator`` or ``contact`` needs mj_step, and for the reference engine (which has
-    no modes; ``native`` is what its records say)."""
-    if engine == "reference" or integrator != "rk4" or contact != "paper":
+    """The scheme when none is named: :data:`DEFAULT_MODE` on either contact, or ``native``
+    where ``integrator`` needs mj_step, and for the reference engine (which has no modes;
+    ``native`` is what its records say)."""
+    if engine == "reference" or integrator != "rk4":
         return "native"
     return DEFAULT_MODE
 
@@ -83,7 +85,7 @@ class Scheme:
         records say).
       integrator: mj_step's integrator of the native mode, ``"rk4"`` or ``"implicitfast"``.
       contact: ``"paper"`` (eq. 11 and eq. 12 as applied forces) or ``"mujoco"`` (the
-        MJCF's own soft contact, limits and damping; native mode only).
+        MJCF's own soft contact, limits and damping).
       switching: ``sim.switching`` of the runs, ``"held"`` or ``"located"``; None: the
         configuration's.
       rk: ``sim.rk`` of the coupled and reference schemes, ``"classic"`` or ``"gill"``;
@@ -140,10 +142,6 @@ class Scheme:
             if self.integrator != "rk4":
                 raise ConfigError(f"{say('integrator')}: means nothing for {say('mode')} (one "
                                   "RK4 over body and neurons)")
-            if self.contact != "paper":
-                raise ConfigError(f"{say('contact')} needs {say('mode', 'native')} (mj_step's "
-                                  "constraint pipeline; coupled RK4 integrates the paper's "
-                                  "eq. 11 only)")
 
     # -- the configuration and the engine --------------------------------------------------
 

@@ -23,8 +23,9 @@ Forces (``contact="paper"``, the default, paper-exact):
   (``mjDSBL_CONTACT | mjDSBL_LIMIT | mjDSBL_DAMPER | mjDSBL_SPRING``); armature is
   0, gravity is ``cfg.body.g`` along -z, the time step ``cfg.sim.dt``.
 
-``contact="mujoco"`` (native mode; coupled where ``mujoco_contact.coupled`` is
-``'allow'``, with located or held switching) instead keeps MuJoCo's soft contact
+``contact="mujoco"`` (either mode; the coupled one integrates MuJoCo's constraint forces
+by RK4 over ``mj_forward`` with every force re-evaluated at each stage, with located or
+held switching) instead keeps MuJoCo's soft contact
 (scene.xml's heel/toe-ground pairs), its joint limits (the ranges of eq. 12) and
 joint damping (eq. 12's linear b1, b2); eq. 11 and eq. 12 are then not applied
 and the controller gets MuJoCo's contact forces as ``F_g``. See models/README.md
@@ -114,8 +115,7 @@ class MujocoEngine:
       mode: ``"native"`` (mj_step) or ``"coupled"`` (RK4 over mj_forward).
       integrator: MuJoCo integrator of the native mode, ``"rk4"`` or ``"implicitfast"``.
       contact: ``"paper"`` (eq. 11 and eq. 12, exact) or ``"mujoco"`` (MuJoCo's soft
-        contact, joint limits and damping; native mode, or coupled where
-        ``cfg.mujoco_contact.coupled`` is ``'allow'``).
+        contact, joint limits and damping).
       joints: the joints' model when it differs from ``contact`` (the contact
         diagnosis): ``"paper"`` (eq. 12 as torques) or ``"mujoco"`` (MuJoCo's limits and
         damping); default: the same as ``contact``.
@@ -134,12 +134,6 @@ class MujocoEngine:
         for what, v in (("contact", contact), ("joints", joints)):
             if v not in CONTACT_MODELS:
                 raise ValueError(f"{what} {v!r}: choose one of {', '.join(CONTACT_MODELS)}")
-        if ("mujoco" in (contact, joints) and mode == "coupled"
-                and cfg.mujoco_contact.coupled != "allow"):
-            raise ValueError("contact='mujoco' needs mj_step's constraint pipeline; use "
-                             "mode='native' (coupled RK4 integrates the paper's eq. 11; set "
-                             "mujoco_contact.coupled = 'allow' to run RK4 over mj_forward "
-                             "with MuJoCo's contact, a diagnostic scheme)")
         self.terrain = Terrain(cfg.ground)
         if contact == "mujoco" and ground and not self.terrain.is_flat:
             raise ValueError(f"contact='mujoco' has a flat floor only; terrain "

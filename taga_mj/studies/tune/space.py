@@ -234,10 +234,14 @@ class SearchSpace:
 
 
 def changed_values(cfg: Config) -> dict[str, float]:
-    """The numeric values of ``cfg`` that differ from the published ones."""
+    """The numeric values of the model in ``cfg`` that differ from the published ones (the
+    numerics, ``sim``, and MuJoCo's own contact, ``mujoco_contact``, are not the paper's
+    model: left out)."""
     paper = paper_config()
     out = {}
     for g in GROUPS:
+        if g in ("sim", "mujoco_contact"):
+            continue
         for f in dataclasses.fields(getattr(cfg, g)):
             v, p = getattr(getattr(cfg, g), f.name), getattr(getattr(paper, g), f.name)
             if f.metadata["kind"] == "real" and v != p:
