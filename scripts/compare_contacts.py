@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
 """The gait on the paper's contact beside the gait on the MJCF's own contact.
 
-    python scripts/compare_contacts.py [--duration 60] [--out renders/contact_compare]
+    python scripts/compare_contacts.py [--configs default,default] [--duration 60]
+                                       [--out renders/contact_compare]
 
-Runs ``taga-mj walk`` twice from list K (MuJoCo native RK4, 60 s): the default
-configuration on the paper's contact (eq. 11 and eq. 12 as forces) and the 'mujoco'
-configuration on MuJoCo's own contact and joint limits (``--contact mujoco``), each
+Runs ``taga-mj walk`` twice from list K (the default scheme, 60 s): a configuration on
+the paper's contact (eq. 11 and eq. 12 as forces) and one on MuJoCo's own contact and
+joint limits (``--contact mujoco``), by default the default configuration on both, each
 into ``OUT/<contact>``; analyses both as ``taga-mj report`` does (steady cycles after
 the transient, GRF peaks from 0.25 ms fine cycles) and prints a markdown table: the
 scalar metrics, the GRF peaks, the RMS difference between the two gaits' mean joint
@@ -27,9 +28,8 @@ from taga_mj.analysis.run import load_run
 from taga_mj.cli import main as cli
 from taga_mj.files import save_json
 
-#: The mujoco configuration against its base, q6-tuned, on
-#: the paper's contact.
-RUNS = (("paper", "q6-tuned"), ("mujoco", "mujoco"))
+#: The contacts compared, in the table's order.
+CONTACTS = ("paper", "mujoco")
 SCALARS = (("speed_mps", "speed [m/s]"), ("cycle_period_s", "cycle period [s]"),
            ("cadence_steps_per_min", "cadence [steps/min]"), ("stride_length_m", "stride [m]"),
            ("stance_fraction", "stance [cycle]"), ("double_support_fraction",
@@ -39,9 +39,16 @@ ANGLES = (("hip_r", "hip flexion"), ("knee_r", "knee flexion"), ("ankle_r", "ank
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--configs", default="default,default", metavar="PAPER,MUJOCO",
+                    help="the configuration on eq. 11's contact and the one on MuJoCo's "
+                         "(default: default,default)")
     ap.add_argument("--duration", type=float, default=60.0)
     ap.add_argument("--out", type=Path, default=Path("renders/contact_compare"))
     args = ap.parse_args()
+    names = args.configs.split(",")
+    if len(names) != 2:
+        ap.error(f"--configs: two names, PAPER,MUJOCO (got {args.configs!r})")
+    RUNS = tuple(zip(CONTACTS, names))
     t0 = time.perf_counter()
     ga = {}
     for contact, config in RUNS:
@@ -70,7 +77,7 @@ def main() -> None:
     human = {c: {r.label: {"rms": r.rms, "r": r.r, "unit": r.unit}
                  for r in human_comparison(ga[c])} for c, _ in RUNS}
     out["human"] = human
-    print("| metric | paper contact (`default`) | MuJoCo contact (`mujoco`) |")
+    print(f"| metric | paper contact (`{names[0]}`) | MuJoCo contact (`{names[1]}`) |")
     print("|---|---|---|")
     for label, p, m in rows:
         print(f"| {label} | {p:.4g} | {m:.4g} |")
