@@ -20,7 +20,8 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
         frame.py                         what the neural system sees of the body
         torques.py                       prescribed joint torques (no neural system)
       sim/                             3 the interaction, simulated: the one closed loop
-        state.py  layout.py  switching.py  loop.py  adaptive.py  schedule.py  simulate.py
+        state.py  layout.py  switching.py  crossing.py  loop.py  adaptive.py  schedule.py
+        simulate.py
         engines/                         common.py  reference.py  mujoco.py  factory.py
       analysis/                        4 one run read: gait, clinical curves, people, claims
         gait.py  run.py  clinical.py  cycles.py  resim.py  gait_analysis.py  comparison.py
@@ -30,7 +31,7 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
       studies/                         5 many runs: experiments, sweeps, searches
         experiment.py  sweep.py  pool.py  progress.py  common.py  robustness.py  pushmap.py
         curves.py  convergence.py  readings.py  transcriptions.py  scorecard.py  standing.py
-        initiation.py  stopping.py  protocols.py
+        initiation.py  stopping.py  protocols.py  contacts.py
         tune/                            the CMA-ES search
           space.py  objectives.py  task.py  checkpoint.py  search.py  outputs.py
           summary.py  protocol.py  command.py  __main__.py

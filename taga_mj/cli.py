@@ -29,7 +29,7 @@ from .model.neural.controller import NeuralController
 from .model.torques import ZeroTorques
 from .sim.engines.factory import Scheme
 from .sim.simulate import check_record_size, read_state, simulate
-from .studies import initiation, stopping, sweep, tune
+from .studies import contacts, initiation, stopping, sweep, tune
 from .studies import experiment as E
 from .studies.sweep import EXIT_INTERRUPTED
 
@@ -333,9 +333,21 @@ def cmd_render(args) -> int:
 
 def cmd_compare_engines(args) -> int:
     cfg = _config(args)
-    out = crossval.run(cfg, writable_dir(args.out), n_states=args.n_states, duration=args.duration,
+    if not (args.gait >= 0 and math.isfinite(args.gait)):
+        print(f"taga-mj: error: --gait {args.gait:g}: seconds >= 0 (0: no gait comparison)",
+              file=sys.stderr)
+        return 2
+    out_dir = writable_dir(args.out)
+    out = crossval.run(cfg, out_dir, n_states=args.n_states, duration=args.duration,
                        seed=args.seed)
     print(json.dumps({k: out[k] for k in out if not isinstance(out[k], (dict, list))}, indent=2))
+    if args.gait > 0:
+        name = args.config or DEFAULT_CONFIG
+        gaits = contacts.compare(Path(out_dir) / "gaits", (name, name), args.gait,
+                                 say=lambda s: print(s, file=sys.stderr))
+        save_json(Path(out_dir) / "gaits.json", gaits)
+        print(contacts.markdown(gaits), end="")
+        print(f"wrote {Path(out_dir) / 'gaits.json'}")
     return 0
 
 
@@ -471,6 +483,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--n-states", type=int, default=1000)
     c.add_argument("--duration", type=float, default=1.0, metavar="SECONDS")
     c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--gait", type=float, default=0.0, metavar="SECONDS",
+                   help="also walk the configuration this long on eq. 11's contact and on "
+                        "MuJoCo's own and compare the two gaits (speed, period, GRF peaks, "
+                        "joint-angle RMS between the mean cycles; DIR/gaits.json)")
     c.set_defaults(func=cmd_compare_engines)
 
     b = sub.add_parser("bench", help="time each closed loop against bare mj_step of the same "
