@@ -25,8 +25,8 @@ parts, when they are not all four):
   to right heel strike) the period, the time in each global state s_g1..s_g6, the phase
   (fraction of the stride after the right strike) at which the right hip flexor u_3, the
   right hip extensor u_4 and the trunk extensor u_2 turn on, the left strike's phase, which
-  point of the right foot lands first and how long before the other, the lowest pelvis
-  and the trunk's largest forward lean; and the end of the run (the fall's time and
+  point of the right foot lands first and how long before the other, the lowest pelvis,
+  the trunk's lean (least and most forward), the peaks of f(u_2) and f(u_4); and the end of the run (the fall's time and
   reason; in the last stride, the global angle's largest value in each single support).
 * ``readings``: the whole group's high bound under each level of every reading of the
   printed text that has a switch (:data:`taga_mj.studies.readings.READINGS`, the
@@ -223,7 +223,9 @@ def drift(job) -> dict:
             "toe_minus_heel_ms": (float(1e3 * (toe[0] - heel[0]))
                                   if len(toe) and len(heel) else None),
             "pelvis_min_m": float(res.q[m, B.N_SEG + B.PELVIS].min()),
-            "trunk_lean_max_deg": float(th1.max())})
+            "trunk_lean_min_deg": float(th1.min()), "trunk_lean_max_deg": float(th1.max()),
+            "trunk_ext_peak": float(np.maximum(u[m, 1], 0).max()),
+            "hip_ext_r_peak": float(np.maximum(u[m, 3], 0).max())})
     last = {}
     if len(hs):
         m = t >= hs[-1]
@@ -367,8 +369,8 @@ def markdown(result: dict) -> str:
                 + ", ".join(f"{k} {v:.1f}" for k, v in d["last_stride"].items()
                             if v is not None), "",
                 "| strike [s] | period [s] | s_g1 .. s_g6 [s] | u_3 on | u_4 on | u_2 on | "
-                "left strike | toe - heel [ms] | pelvis min [m] | trunk lean max [deg] |",
-                "|---|---|---|---|---|---|---|---|---|---|"]
+                "left strike | toe - heel [ms] | pelvis min [m] | trunk lean [deg] | "
+                "f(u_2), f(u_4) peak |", "|---|---|---|---|---|---|---|---|---|---|---|"]
         f = lambda v, p=3: "-" if v is None else f"{v:.{p}f}"  # noqa: E731
         for s in d["strides"]:
             out.append(f"| {s['t_strike']:.3f} | {s['period_s']:.3f} | "
@@ -376,7 +378,8 @@ def markdown(result: dict) -> str:
                        + f" | {f(s['hip_flex_r_on'])} | {f(s['hip_ext_r_on'])} | "
                        f"{f(s['trunk_ext_on'])} | {f(s['left_strike_phase'])} | "
                        f"{f(s['toe_minus_heel_ms'], 2)} | {s['pelvis_min_m']:.3f} | "
-                       f"{s['trunk_lean_max_deg']:.1f} |")
+                       f"{s['trunk_lean_min_deg']:+.1f} .. {s['trunk_lean_max_deg']:+.1f} | "
+                       f"{s['trunk_ext_peak']:.2f}, {s['hip_ext_r_peak']:.2f} |")
         out.append("")
     for fl in result.get("floquet", []):
         out += [f"Floquet, {fl['scope']} (continued):", "",
@@ -456,7 +459,7 @@ def main(argv=None) -> int:
             else:
                 result["floquet"] += r
     result["wall_s"] = time.perf_counter() - t0
-    tag = "".join(f"_{s.split('.')[-1].replace('=', '')}" for s in sets)
+    tag = "".join(f"_{s.split('.', 1)[-1].replace('=', '')}" for s in sets)
     if set(parts) != set(PARTS):
         tag += "_" + "-".join(parts)
     path = a.out / f"group_c{tag}.json"
