@@ -2,7 +2,8 @@
 subgroup of list J(c) scaled alone, the stride-by-stride drift at and past the bound, and
 the Floquet multipliers as the scale grows.
 
-  python scripts/group_c.py [--out renders/] [--parts bounds,drift,floquet,readings] [--jobs 2]
+  python scripts/group_c.py [--out renders/] [--parts bounds,drift,floquet,readings,trunk]
+      [--jobs 2]
       [--set sim.dt=0.000125]
 
 Every run starts where the claims' range "from the cycle" starts
@@ -13,7 +14,7 @@ claims' criterion).
 
 Parts, each a key of ``OUT/group_c.json`` (``OUT/group_c_dt0.000125_drift-floquet.json``
 with ``--set sim.dt=0.000125 --parts drift,floquet``: the set's name and value, then the
-parts, when they are not all four):
+parts, when they are not all five):
 
 * ``bounds``: for each scope of :data:`SCOPES` (the whole of J(c), as the claims scale it;
   each member alone; the subgroups the paper may have meant: eq. 27's w_1 and w_2, the
@@ -32,6 +33,11 @@ parts, when they are not all four):
   printed text that has a switch (:data:`taga_mj.studies.readings.READINGS`, the
   literal-only levels and list K's start left out: the runs start on the cycle), the
   default walking 20 s from list K under it first.
+* ``trunk``: the route of w0_24 = w0_26. The trunk oscillator reaches the limbs only
+  through the trunk muscles' torques (eq. 29's T_mr1 = p_1 f(u_1), T_mr2 = p_2 f(u_2): no
+  trunk neuron feeds Q_3..Q_14 of eq. 27, S_3..S_14 of eq. 28 or a limb's w0), so the
+  trunk-hip connection scaled with the erector spinae's coefficient p_2 lowered
+  (:data:`TRUNK_POINTS`), and p_2 raised alone: a test of that route, not a proposed change.
 * ``floquet``: for the whole group and for w0_24 = w0_26 (the trunk-hip connection) alone,
   continued factor by factor (each factor's settling strides start at the previous
   factor's cycle), the Floquet multipliers of the loop's own return map (located
@@ -100,9 +106,12 @@ FLOQUET = (
     ("w0_24 = w0_26 (hip extensors to trunk extensor)",
      (1.0, 1.3, 1.5, 1.54, 1.545, 1.55, 1.555, 1.56)),
 )
+#: (factor of w0_24 = w0_26, p_2) of the ``trunk`` part (p_2 is 10 in list J(d)).
+TRUNK_POINTS = ((1.6, 10.0), (1.6, 8.0), (1.6, 7.0), (2.0, 10.0), (2.0, 7.0), (2.0, 5.0),
+                (1.0, 13.0), (1.0, 15.0))
 #: Strides walked at each factor before Newton starts.
 SETTLE_STRIDES = 20
-PARTS = ("bounds", "drift", "floquet", "readings")
+PARTS = ("bounds", "drift", "floquet", "readings", "trunk")
 
 
 def scaled(cfg, fields, f: float):
@@ -180,6 +189,15 @@ def reading_jobs(sets: tuple[str, ...]) -> list[tuple[str, str, tuple[str, ...]]
         for level, over in r.levels[1:]:
             jobs.append((r.key, level, sets + tuple(f"{k}={v}" for k, v in over.items())))
     return jobs
+
+
+def trunk_point(job) -> dict:
+    """One point of the ``trunk`` part: the walk from the cycle."""
+    f, p2, sets = job
+    setup, state, base = _start(sets)
+    cfg = scaled(base, ("w_trunk_hip",), f)
+    cfg = dataclasses.replace(cfg, rhythmic=dataclasses.replace(cfg.rhythmic, p2=p2))
+    return {"w_trunk_hip_factor": f, "p2": p2, **R.walks(cfg, setup, state)}
 
 
 # -- drift --------------------------------------------------------------------------
@@ -363,6 +381,13 @@ def markdown(result: dict) -> str:
                        + (f"{_x(r['bound'])} ({_x(r['first_fail'])} falls)" if "bound" in r
                           else "-") + " |")
         out.append("")
+    if result.get("trunk"):
+        out += ["| w0_24 = w0_26 | p_2 | from the cycle |", "|---|---|---|"]
+        for r in result["trunk"]:
+            out.append(f"| x{r['w_trunk_hip_factor']:g} | {r['p2']:g} | "
+                       + ("walks" if r["walks"] else f"{r['status']} at {r['t_fall']:.2f} s"
+                          if r["t_fall"] is not None else r["status"]) + " |")
+        out.append("")
     for d in result.get("drift", []):
         out += [f"J(c) x{d['factor']:g}: {d['status']}"
                 + (f", {d['message']}" if d["t_fall"] is not None else "") + "; last stride: "
@@ -405,7 +430,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=Path("renders"), help="output folder")
     ap.add_argument("--parts", default=",".join(PARTS),
-                    help="comma-separated: bounds, drift, floquet, readings")
+                    help="comma-separated: " + ", ".join(PARTS))
     ap.add_argument("--jobs", type=int, default=2, help="worker processes")
     ap.add_argument("--set", dest="sets", action="append", default=[],
                     metavar="GROUP.NAME=VALUE", help="an override of every run "
@@ -432,12 +457,15 @@ def main(argv=None) -> int:
         jobs += [("bound", (s, side, sets)) for s in scopes for side in ("high", "low")]
     if "readings" in parts:
         jobs += [("reading", j) for j in reading_jobs(sets)]
-    fns = {"floquet": floquet, "drift": drift, "bound": bound, "reading": reading_bound}
+    if "trunk" in parts:
+        jobs += [("trunk", (f, p2, sets)) for f, p2 in TRUNK_POINTS]
+    fns = {"floquet": floquet, "drift": drift, "bound": bound, "reading": reading_bound,
+           "trunk": trunk_point}
     result: dict = {"config": "default", "sets": list(sets), "start": "the default's state "
                     "20 s from list K (the claims' start 'from the cycle')", "horizon_s": 20.0,
                     "criterion": "no fall in 20 s and a stride-period CV below 1 % after 10 s",
                     "scheme": R.Setup().scheme.as_dict(), "paper_range": [0.5, 2.0],
-                    "bounds": [], "drift": [], "floquet": [], "readings": []}
+                    "bounds": [], "drift": [], "floquet": [], "readings": [], "trunk": []}
     with ProcessPoolExecutor(a.jobs, mp_context=get_context("spawn")) as ex:
         futs = [(kind, ex.submit(fns[kind], arg)) for kind, arg in jobs]
         for kind, fut in futs:
@@ -452,6 +480,10 @@ def main(argv=None) -> int:
                 print(f"reading {r['reading']} = {r['level']}: "
                       + (f"x{r['bound']:.3f}" if "bound" in r else r["error"]),
                       file=sys.stderr, flush=True)
+            elif kind == "trunk":
+                result["trunk"].append(r)
+                print(f"trunk w0_24 x{r['w_trunk_hip_factor']:g}, p_2 {r['p2']:g}: "
+                      f"{r['status']}", file=sys.stderr, flush=True)
             elif kind == "drift":
                 result["drift"].append(r)
                 print(f"drift x{r['factor']:g}: {r['status']} {r['message']}",

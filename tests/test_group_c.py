@@ -52,3 +52,27 @@ def test_the_table_meets_only_with_both_bounds(gc):
     rows = [line for line in gc.markdown(result).splitlines() if line.startswith("| a |")
             or line.startswith("| b |")]
     assert rows[0].endswith("| yes |") and rows[1].endswith("| no |")
+
+
+def test_the_trunk_oscillator_reaches_no_limb_neuron():
+    """The route the trunk-hip connection's analysis rests on: no trunk neuron (1, 2) feeds
+    a limb neuron (3-14) through w0 (list J(b)-(c)) or eq. 27's Q; the trunk extensor
+    receives the hip extensors (w0_24 = w0_26)."""
+    import numpy as np
+
+    from taga_mj.model.neural import rhythm
+
+    cfg = load_config("default")
+    W = rhythm.fixed_weights(cfg.oscillator, cfg.connections)
+    assert not W[2:, :2].any()
+    assert W[1, 3] == W[1, 5] == cfg.connections.w_trunk_hip != 0
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        s_g = np.zeros(6)
+        s_g[rng.integers(6)] = 1.0
+        fu = rng.uniform(0, 5, 14)
+        other = fu.copy()
+        other[:2] = rng.uniform(0, 5, 2)
+        a = rhythm.couplings_of(s_g, fu, 0.1, 0.2)
+        b = rhythm.couplings_of(s_g, other, 0.1, 0.2)
+        assert np.array_equal(a[2:], b[2:])
