@@ -250,8 +250,11 @@ def test_a_fixed_tangential_damping_rate_is_the_same_at_every_step():
     def b(*sets):
         m = mjcf.load_model(load_config("mujoco", list(sets)))
         return m.pair_solreffriction[:, 1] / -mjcf.CONTACT_DMAX
-    per_step = [b(f"sim.dt={dt}") for dt in (0.00025, 0.000125)]
+    per_step = [b(f"sim.dt={dt}", "mujoco_contact.friction_damping=0") for dt in
+                (0.00025, 0.000125)]
     assert per_step[0] == pytest.approx(2000.0) and per_step[1] == pytest.approx(4000.0)
+    # the shipped 'mujoco' configuration: the rate it had at 0.25 ms, at every step
+    assert [b(f"sim.dt={dt}")[0] for dt in (0.00025, 0.000125)] == [2000.0, 2000.0]
     fixed = [b(f"sim.dt={dt}", "mujoco_contact.friction_damping=3000") for dt in
              (0.00025, 0.000125)]
     assert fixed[0] == pytest.approx(3000.0) and fixed[1] == pytest.approx(3000.0)
