@@ -65,15 +65,14 @@ import numpy as np
 from taga_mj.analysis import gait as G
 from taga_mj.analysis.floquet.decay import multipliers
 from taga_mj.analysis.floquet.newton import FD_STEP, TOL, fixed_point, orbit_scales
-from taga_mj.analysis.floquet.returnmap import LoopMap, make_runner
+from taga_mj.analysis.floquet.returnmap import LoopMap, make_runner, right_touchdown
 from taga_mj.analysis.floquet.section import HEEL_R, TOE_R, SectionError
 from taga_mj.files import save_json
 from taga_mj.model.body import segments as B
-from taga_mj.model.body.ground import ContactLatch
 from taga_mj.model.neural.controller import NeuralController
 from taga_mj.sim import loop
 from taga_mj.sim.engines.factory import Scheme
-from taga_mj.sim.simulate import fall_reason, simulate
+from taga_mj.sim.simulate import simulate
 from taga_mj.sim.state import SimState
 from taga_mj.studies import robustness as R
 
@@ -261,27 +260,8 @@ def foot_strike(runner, st: SimState, t_min: float = 0.2, t_max: float = 3.0,
                 chunk: int = 100) -> tuple[SimState, int]:
     """The state the loop lands on at the right foot's next first touchdown (heel or toe,
     the other right point free), at least ``t_min`` s after ``st`` (stepped in place),
-    and which point landed. SectionError on a fall or none in ``t_max``."""
-    t0, n_c = st.t, st.c.shape[0]
-    rows: list = []
-    while st.t - t0 < t_max:
-        rows.clear()
-        code = runner.advance(st, chunk, event_rows=rows)
-        for r in rows:
-            p = int(r[loop.EV_POINT])
-            if p not in (HEEL_R, TOE_R) or r[loop.EV_ON] != 1.0 or r[loop.EV_T] - t0 < t_min:
-                continue
-            if r[loop.EV_ENGAGED + (TOE_R if p == HEEL_R else HEEL_R)] != 0.0:
-                continue
-            latch = ContactLatch(r[loop.EV_ENGAGED:loop.EV_ENGAGED + 4] == 1.0,
-                                 r[loop.EV_REST:loop.EV_REST + 4].copy())
-            return SimState(float(r[loop.EV_T]), r[loop.EV_Q:loop.EV_QD].copy(),
-                            r[loop.EV_QD:loop.EV_C].copy(),
-                            r[loop.EV_C:loop.EV_C + n_c].copy(), latch), p
-        if code != loop.RUNNING:
-            raise SectionError(f"fell before the strike: {fall_reason(st) or 'fell'} "
-                               f"at t = {st.t:.3f} s")
-    raise SectionError(f"no right foot touchdown within {t_max:g} s")
+    and which point landed (:func:`taga_mj.analysis.floquet.returnmap.right_touchdown`)."""
+    return right_touchdown(runner, st, t_min, t_max, chunk, points=(HEEL_R, TOE_R))
 
 
 class FootMap(LoopMap):

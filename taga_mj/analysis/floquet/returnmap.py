@@ -137,29 +137,41 @@ class LoopMap:
         return self.stride(z)[0]
 
 
-def loop_strike(runner, st: SimState, t_min: float = 0.2, t_max: float = 3.0,
-            chunk: int = 100) -> SimState:
-    """The state the loop (``runner``, located switching) lands on at the next right
-    heel strike (heel first, the toe free) at least ``t_min`` s after ``st`` (stepped
-    in place, by ``chunk`` steps at a time), the heel latched there. Raises
-    :class:`SectionError` on a fall or when none comes in ``t_max``."""
+def right_touchdown(runner, st: SimState, t_min: float = 0.2, t_max: float = 3.0,
+                   chunk: int = 100, points: tuple[int, ...] = (HEEL_R,)
+                   ) -> tuple[SimState, int]:
+    """The state the loop (``runner``, located switching) lands on at the next touchdown
+    of one of the right foot's ``points`` (HEEL_R, TOE_R) with its other point free, at
+    least ``t_min`` s after ``st`` (stepped in place, by ``chunk`` steps at a time), the
+    point latched there; and which point landed. Raises :class:`SectionError` on a fall
+    or when none comes in ``t_max``."""
     t0, n_c = st.t, st.c.shape[0]
+    what = "right heel strike" if points == (HEEL_R,) else "right foot touchdown"
     rows: list = []
     while st.t - t0 < t_max:
         rows.clear()
         code = runner.advance(st, chunk, event_rows=rows)
         for r in rows:
-            if (int(r[loop.EV_POINT]) == HEEL_R and r[loop.EV_ON] == 1.0
-                    and r[loop.EV_ENGAGED + TOE_R] == 0.0 and r[loop.EV_T] - t0 >= t_min):
+            p = int(r[loop.EV_POINT])
+            other = TOE_R if p == HEEL_R else HEEL_R
+            if (p in points and r[loop.EV_ON] == 1.0
+                    and r[loop.EV_ENGAGED + other] == 0.0 and r[loop.EV_T] - t0 >= t_min):
                 latch = ContactLatch(r[loop.EV_ENGAGED:loop.EV_ENGAGED + 4] == 1.0,
                                      r[loop.EV_REST:loop.EV_REST + 4].copy())
                 return SimState(float(r[loop.EV_T]), r[loop.EV_Q:loop.EV_QD].copy(),
                                 r[loop.EV_QD:loop.EV_C].copy(),
-                                r[loop.EV_C:loop.EV_C + n_c].copy(), latch)
+                                r[loop.EV_C:loop.EV_C + n_c].copy(), latch), p
         if code != loop.RUNNING:
             raise SectionError(f"the stride fell before its strike: "
                                f"{fall_reason(st) or 'fell'} at t = {st.t:.3f} s")
-    raise SectionError(f"no right heel strike within {t_max:g} s")
+    raise SectionError(f"no {what} within {t_max:g} s")
+
+
+def loop_strike(runner, st: SimState, t_min: float = 0.2, t_max: float = 3.0,
+                chunk: int = 100) -> SimState:
+    """The state the loop lands on at the next right heel strike (heel first, the toe
+    free): :func:`right_touchdown` of the heel."""
+    return right_touchdown(runner, st, t_min, t_max, chunk)[0]
 
 
 def _settled(cfg: Config, switching: str, walk_s: float, scheme: Scheme):
