@@ -145,7 +145,7 @@ def test_the_stop_experiment_is_shipped():
 
 @pytest.mark.slow
 def test_the_stop_protocol_stands_after_one_stride():
-    """taga_mj/config/experiments/stop.toml (found by a search over spreads, now `taga-mj tune stop`; its header
+    """taga_mj/config/experiments/stop.toml (found by a search over spreads, `taga-mj tune stop`; its header
     gives the commands; its check over 20 spreads in docs/data/stop/stop-check.json: 20/20 stand on
     MuJoCo coupled and on the reference engine): from the default's limit cycle to
     standing in 2 steps, the pelvis at rest from 4.26 s, 15.3 s standing. Golden values

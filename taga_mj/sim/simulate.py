@@ -141,6 +141,7 @@ class Runner:
         #: (:meth:`params`) are these with the changes its state carries
         self.P = pack(engine.cfg) if P is None else P.copy()
         self.work = new_work(self.P)
+        self._derived = self.P.tobytes()     # the parameters self.work was derived from
         self.sched = compile_schedule(schedule if schedule is not None else Schedule())
         n_x = self.model.mj.qpos.shape[0] if self.model.num.scheme != loop.REFERENCE else B.N_Q
         self.scratch = loop.new_scratch(n_x, n_c)
@@ -164,7 +165,10 @@ class Runner:
         P = self.P.copy()
         if st is not None and len(st.changes):
             P[st.changes[:, 0].astype(np.int64)] = st.changes[:, 1]
-        derive(P, self.work)
+        key = P.tobytes()
+        if key != self._derived:             # derived once per set of parameters
+            derive(P, self.work)
+            self._derived = key
         return P
 
     def changes(self, P: np.ndarray) -> np.ndarray:
@@ -241,6 +245,7 @@ class Runner:
         st.n_steps += int(count[loop.C_STEPS]) - done0
         st.t = float(clock[loop.K_T])
         st.changes = self.changes(P)
+        self._derived = P.tobytes()          # the loop derived the work at each change
         if self.model.num.adaptive:
             self._resume = (st.t, float(clock[loop.K_ORIGIN]), _whole(st))
         self.engine.after_run(st)
