@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Regenerate models/taga8.xml and models/scene.xml.
+"""Regenerate models/taga8.xml, models/scene.xml and models/scene_paper.xml.
 
     .venv/bin/python scripts/make_models.py            # the default configuration
     .venv/bin/python scripts/make_models.py --config my.toml --out /tmp/models
@@ -8,8 +8,8 @@ The committed files are this script's output for the default configuration: the
 paper's body, list K as the keyframe, and the MuJoCo contact and limit parameters
 with which the MJCF's own contact carries the default's gait (models/README.md). The
 body is the paper's; the contact and limit attributes are what the paper-exact mode
-disables. tests/test_mjcf.py fails
-when the files are out of date.
+disables; scene_paper.xml declares eq. 11 and eq. 12 for mj_step
+(taga_mj.model.body.in_step). tests/test_mjcf.py fails when the files are out of date.
 """
 
 from __future__ import annotations

@@ -15,6 +15,7 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
         functions.py                     f and 1
         body/                            the musculo-skeletal system (eq. 10-19)
           segments.py  coords.py  ground.py  passive.py  dynamics.py  mjcf.py
+          in_step.py                     eq. 11 and eq. 12 as MuJoCo callbacks (mj_step)
         neural/                          the neural system (eq. 3-9, 20-30)
           sensory.py  rhythm.py  motor.py  controller.py
         frame.py                         what the neural system sees of the body

@@ -35,7 +35,8 @@ def model(cfg):
 
 def test_committed_models_are_generated_from_the_default_config():
     xml = mjcf.build_xml(load_config("default"))
-    for name, text in ((mjcf.BODY_FILE, xml.body), (mjcf.SCENE_FILE, xml.scene)):
+    for name, text in ((mjcf.BODY_FILE, xml.body), (mjcf.SCENE_FILE, xml.scene),
+                       (mjcf.PAPER_SCENE_FILE, xml.paper)):
         committed = (MODELS / name).read_text()
         assert committed == text, (f"models/{name} is out of date; run "
                                    "`.venv/bin/python scripts/make_models.py`")
@@ -109,7 +110,7 @@ def _significant_digits(token: str) -> int:
     return len(mantissa.strip("0")) or 1
 
 
-@pytest.mark.parametrize("filename", [mjcf.BODY_FILE, mjcf.SCENE_FILE])
+@pytest.mark.parametrize("filename", [mjcf.BODY_FILE, mjcf.SCENE_FILE, mjcf.PAPER_SCENE_FILE])
 def test_committed_numbers_have_at_most_xml_digits(filename):
     """The digits policy: every number in the committed files has at most XML_DIGITS
     significant digits (values are rounded before they are set on the spec)."""
