@@ -52,6 +52,10 @@ CASES = [
      X.MAX_ITER, 10.0),
     ("a kink", lambda t: min(100.0 * (t - 0.7e-4), 1e-3 * (t - 0.7e-4)), 2.5e-4, 0.7e-4, 40,
      10.0),
+    # exactly at the breakpoint up to a jump (MuJoCo's contact force: 0 until a heel
+    # strikes, 46 N at the touchdown): bisection, as interpolation would not leave 0
+    ("a jump from the breakpoint", lambda t: 0.0 if t < 1.1e-4 else 46.0 + 1e5 * (t - 1.1e-4),
+     2.5e-4, 1.1e-4, 25, 1.0),
 ]
 
 

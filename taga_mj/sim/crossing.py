@@ -5,7 +5,9 @@ The search keeps a bracket [lo, hi] of times from the sub-step's start, with the
 function's value less the breakpoint at each end (f_lo <= 0 < f_hi or the reverse), and
 proposes the next time to try (:func:`bracket_trial`): inverse quadratic interpolation
 through the bracket's ends and the end point it last dropped, or the Illinois variant of
-regula falsi where that falls outside the bracket or an end has been kept twice running.
+regula falsi where that falls outside the bracket or an end has been kept twice running,
+bisection while an end lies on the breakpoint itself (a function at its breakpoint up to
+a jump, as MuJoCo's contact force is up to a touchdown).
 Each estimate is aimed ``AIM * TOL_T`` past the crossing, so that once the estimates have
 converged a trial lands past it; the search ends when the bracket is ``TOL_T`` wide, or
 when a trial past the crossing is within ``TOL_T / 2`` of it by the secant through the
@@ -82,6 +84,14 @@ def bracket_trial(br: np.ndarray) -> float:
     if hi - lo <= TOL_T:
         return -1.0
     flo, fhi, t_c, f_c = br[F_LO], br[F_HI], br[T_C], br[F_C]
+    if flo == 0.0 or fhi == 0.0:
+        # an end on the breakpoint itself: a function that sits exactly at its breakpoint
+        # up to a jump (MuJoCo's contact force, 0 until a touchdown). Interpolation would
+        # propose that end again and creep from it by TOL_T / 2 a trial; bisect instead
+        tau = 0.5 * (lo + hi)
+        if tau - lo < 0.5 * TOL_T:
+            tau = lo + 0.5 * TOL_T
+        return tau
     tau = -1.0
     if t_c >= 0.0 and f_c != flo and f_c != fhi and flo != fhi:
         # inverse quadratic interpolation through the bracket's ends and the point it
