@@ -103,6 +103,7 @@ def test_the_same_seed_gives_the_same_search_and_resume_extends_it(small, tmp_pa
     (["--duration", "1"], "--duration"),
     (["--start", "/nonexistent.json"], "--start"),
     (["--sigma0", "2"], "--sigma0"),
+    (["--stride-goal", "-1"], "--stride-goal"),
 ])
 def test_a_bad_protocol_option_exits_2_naming_it(tmp_path, capsys, argv, named):
     rc = command.main(["initiation", "--out", str(tmp_path / "o"), "--quiet", "--jobs", "1",
@@ -181,6 +182,7 @@ def test_a_stop_search_writes_an_experiment_file_and_a_check_counts_what_stands(
     (["stop", "--cog-spread", "0.001"], "--cog-spread"),
     (["initiation", "--phase-spread", "0.1"], "--phase-spread"),
     (["stop", "--wide"], "--wide"),
+    (["stop", "--stride-goal", "3"], "--stride-goal"),
     (["stop", "--phase-spread", "0.9"], "phase_spread"),
     (["stop", "--setting", "adaptive"], "--setting"),
     (["stop", "--check", '{"phase": 0.1}'], "no u_len"),
@@ -190,3 +192,12 @@ def test_a_stop_search_writes_an_experiment_file_and_a_check_counts_what_stands(
 def test_a_bad_protocol_or_check_option_exits_2_naming_it(tmp_path, capsys, argv, named):
     rc = command.main([*argv, "--out", str(tmp_path / "o"), "--quiet", "--jobs", "1"])
     assert rc == 2 and named in capsys.readouterr().err
+
+
+def test_a_stride_goal_scores_reaching_the_cycle_within_it_above_reaching_it_later():
+    assert [I.cycle_score(k) for k in (2, 3, 4)] == [2.0 + 1 - 2 / 15, 2.0 + 1 - 3 / 15,
+                                                     2.0 + 1 - 4 / 15]
+    goal = [I.cycle_score(k, stride_goal=3) for k in (1, 3, 4, 5, 30)]
+    assert goal[:2] == [3.0, 3.0]
+    assert goal[2] == 2.0 + I.GOAL_MISSED * (1 - 1 / 15) and goal[3] < goal[2]
+    assert goal[4] == 2.0                      # reached, however late, beats every fall

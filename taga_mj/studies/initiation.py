@@ -216,6 +216,10 @@ COG_SPREAD = 0.005
 TIME_SPREAD = 0.01
 #: A run that reaches the cycle k strides after the first toe-off scores 2 + (1 - k / K_SCALE).
 K_SCALE = 15.0
+#: With a stride goal G (``tune initiation --stride-goal G``) it scores 3 for k <= G, and
+#: 2 + GOAL_MISSED (1 - (k - G) / K_SCALE) beyond it: reaching the cycle within G strides
+#: outweighs reaching it at all.
+GOAL_MISSED = 0.5
 #: A searched candidate whose nominal run falls within this many seconds is not spread
 #: (every spread counts at the nominal's score: it saves the runs of a loser).
 NOMINAL_CUTOFF = 3.0
@@ -444,20 +448,32 @@ class Spreads:
 
 
 def run_one(start, p: dict[str, float], duration: float, ref: float,
-            record_dt: float = 0.01):
+            record_dt: float = 0.01, stride_goal: int = 0):
     """The protocol ``p`` from ``start`` (:meth:`Spreading.start`) for ``duration`` s:
     (the simulate() result, :func:`judge`)."""
     eng, ctl, st, a0 = start
     r = simulate(eng, ctl, duration, state=st.copy(), schedule=schedule(p, a0),
                  record_dt=record_dt)
-    return r, judge(r, duration, ref)
+    return r, judge(r, duration, ref, stride_goal)
 
 
-def judge(r, duration: float, ref: float) -> dict:
+def cycle_score(k: int, stride_goal: int = 0) -> float:
+    """The score of a run that reaches the cycle k strides after the first toe-off: 2 +
+    max(0, 1 - k / K_SCALE); with a stride goal G > 0, 3 for k <= G and 2 + GOAL_MISSED
+    max(0, 1 - (k - G) / K_SCALE) beyond."""
+    if stride_goal <= 0:
+        return 2.0 + max(0.0, 1.0 - k / K_SCALE)
+    if k <= stride_goal:
+        return 3.0
+    return 2.0 + GOAL_MISSED * max(0.0, 1.0 - (k - stride_goal) / K_SCALE)
+
+
+def judge(r, duration: float, ref: float, stride_goal: int = 0) -> dict:
     """A run's score in [0, 3]: progress, 0.5 t_up / duration + 0.5 min(1, steps after
-    the first toe-off / 12) (standing still without a fall scores 0.5); or 2 + max(0,
-    1 - k / K_SCALE) when it is up at the end with its right-heel-strike cycle periods
-    within TOLERANCE of ``ref`` from k strides after the first toe-off on."""
+    the first toe-off / 12) (standing still without a fall scores 0.5); or
+    :func:`cycle_score` of k (``stride_goal``) when it is up at the end with its
+    right-heel-strike cycle periods within TOLERANCE of ``ref`` from k strides after the
+    first toe-off on."""
     t_end = float(r.t_fall) if r.t_fall is not None else float(r.t[-1])
     out: dict[str, Any] = {"status": r.status, "t_end": t_end}
     t0 = first_toe_off(r) if len(r.contact_events) else math.nan
@@ -473,7 +489,7 @@ def judge(r, duration: float, ref: float) -> dict:
         out["strides_to_cycle"] = k
         out["last_period"] = float(periods[-1]) if len(periods) else None
         if k is not None:
-            score = 2.0 + max(0.0, 1.0 - k / K_SCALE)
+            score = cycle_score(k, stride_goal)
             after = s[:-1][s[:-1] >= t0]
             out["t_cycle_from_toe_off"] = float(after[k] - t0) if k < len(after) else None
     out["score"] = score

@@ -152,6 +152,9 @@ class Workers:
                 proc.terminate()
             for proc in procs:
                 proc.join(10)
+                if proc.is_alive():          # not ended by SIGTERM within 10 s (a loaded
+                    proc.kill()              # machine, a worker still starting): SIGKILL
+                    proc.join(10)
         pool.shutdown(wait=True, cancel_futures=True)
 
     def close(self) -> None:

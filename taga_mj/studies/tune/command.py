@@ -90,6 +90,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     pg.add_argument("--rest", action="store_true",
                     help="initiation: start from the closed loop's rest (initiation.REST_S)")
     pg.add_argument("--wide", action="store_true", help="initiation: the protocol's wider box")
+    pg.add_argument("--stride-goal", type=int, default=None, metavar="G",
+                    help="initiation: a run reaching the cycle within G strides of the first "
+                         "toe-off scores the full 3, one beyond it at most 2.5 "
+                         "(initiation.cycle_score; default: 2 + (1 - k / 15) for k strides)"),
     pg.add_argument("--phase-spread", type=float, default=None, metavar="CYCLES",
                     help=f"stop: half-width of the onset phase's spread (default "
                          f"{stopping.PHASE_SPREAD:g})")
@@ -162,7 +166,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 #: The protocol options of the command line, by the task field they set.
 _OPTIONS = {"spreads": "--spreads", "time_spread": "--time-spread", "cog_spread": "--cog-spread",
             "lean_from": "--lean-from", "rest": "--rest", "phase_spread": "--phase-spread",
-            "tiebreak": "--tiebreak"}
+            "tiebreak": "--tiebreak", "stride_goal": "--stride-goal"}
 
 
 def protocol_options(args) -> dict:

@@ -179,12 +179,20 @@ class InitiationTask(SpreadTask):
     cog_spread: float = I.COG_SPREAD
     lean_from: str = "own"
     rest: bool = False
+    stride_goal: int = 0
 
     family: ClassVar[Any] = I
     KEPT: ClassVar[tuple[str, ...]] = ("reached", "n_spreads", "mean_score", "status",
                                        "t_end", "strides_to_cycle", "t_first_toe_off")
     RUN_KEYS: ClassVar[tuple[str, ...]] = ("status", "t_end", "strides_to_cycle", "score")
     REACHES: ClassVar[str] = "reaches_cycle"
+
+    def __post_init__(self):
+        super().__post_init__()
+        g = self.stride_goal
+        if isinstance(g, bool) or not isinstance(g, int) or not 0 <= g <= 20:
+            raise ConfigError(f"tune initiation --stride-goal: {g!r} must be an integer in "
+                              "1..20 (0: none)")
 
     @property
     def spreading(self) -> I.Spreading:
@@ -214,7 +222,7 @@ class InitiationTask(SpreadTask):
 
     def _run(self, sp: I.Spreads, i: int, p: dict[str, float]) -> dict:
         return I.run_one(self.start(sp.cog[i]), sp.apply(i, p), self.duration,
-                         self.reference(), record_dt=0.05)[1]
+                         self.reference(), record_dt=0.05, stride_goal=self.stride_goal)[1]
 
     def _loser(self, j: dict) -> bool:
         return j["status"] != "completed" and j["t_end"] < I.NOMINAL_CUTOFF
@@ -227,7 +235,8 @@ class InitiationTask(SpreadTask):
 
     def options(self) -> str:
         return (super().options() + f" --cog-spread {self.cog_spread:g} --lean-from "
-                f"{self.lean_from}" + (" --rest" if self.rest else ""))
+                f"{self.lean_from}" + (" --rest" if self.rest else "")
+                + (f" --stride-goal {self.stride_goal}" if self.stride_goal else ""))
 
     def toml(self, p: dict[str, float], name: str, note: str = "") -> str:
         """The protocol ``p`` as an experiment file from this task's start."""
