@@ -151,13 +151,17 @@ def test_the_human_objective_is_the_weighted_sum_for_walkers_only():
 
 def _analysis_of(shift_sd: float):
     """A stand-in GaitAnalysis whose curves are the human means shifted by shift_sd SDs
-    (GRF by shift_sd x GRF_SCALE_BW) and whose scalars are the normative values."""
+    (GRF by shift_sd x GRF_SCALE_BW), whose scalars are the normative values shifted by
+    shift_sd half-ranges and whose GRF peaks lie shift_sd GRF scales outside people's."""
     H, N = human.curves(), human.normative()
     prof = {f"{j}_r": SimpleNamespace(mean=H[j].mean + shift_sd * (H[j].hi - H[j].mean))
             for j in ("hip", "knee", "ankle")}
     prof["grf_vertical"] = SimpleNamespace(mean=H["grf_vertical"].mean + shift_sd * T.GRF_SCALE_BW)
     scalars = {k: N[k].value + shift_sd * 0.5 * (N[k].high - N[k].low) for k in T.SCALAR_TERMS}
-    return SimpleNamespace(profiles=prof, scalars=scalars)
+    # the first peak shift_sd scales above the band, the collision spike as much above it
+    first = T.FIRST_PEAK_BAND_BW[1] + shift_sd * T.GRF_SCALE_BW
+    peaks = {"first_peak": first, "collision_vertical": first + shift_sd * T.GRF_SCALE_BW}
+    return SimpleNamespace(profiles=prof, scalars=scalars, peaks=peaks)
 
 
 @pytest.mark.parametrize("shift", [0.0, 0.5, 2.0])
@@ -396,3 +400,19 @@ def test_a_tuned_configuration_walks_like_its_golden_run(config, engine):
     assert T.misses(m) == [], res.message
     for key, tol in g["tolerances"].items():
         assert m[key] == pytest.approx(ref[key], rel=tol), key
+
+
+def test_a_first_peak_inside_people_s_band_and_no_spike_above_it_cost_nothing():
+    ga = _analysis_of(0.0)
+    ga.peaks = {"first_peak": 1.1, "collision_vertical": 0.9}
+    terms = T.human_terms(ga)
+    assert terms["grf_first_peak"] == 0.0 and terms["grf_collision"] == 0.0
+    ga.peaks = {"first_peak": 1.64, "collision_vertical": 1.45}      # too high, no spike
+    assert T.human_terms(ga)["grf_first_peak"] == pytest.approx((1.64 - 1.25) / 0.1)
+    ga.peaks = {"first_peak": 0.9, "collision_vertical": 1.3}        # too low, a spike
+    terms = T.human_terms(ga)
+    assert terms["grf_first_peak"] == pytest.approx(1.0)
+    assert terms["grf_collision"] == pytest.approx(4.0)
+    ga.peaks = {}
+    terms = T.human_terms(ga)
+    assert math.isnan(terms["grf_first_peak"]) and math.isnan(terms["grf_collision"])

@@ -49,6 +49,11 @@ Objectives (lower is better; for walking candidates)
     * ``grf_vertical`` (weight 1): the RMS difference of the right foot's vertical GRF
       over the whole cycle [BW], divided by :data:`GRF_SCALE_BW` (0.1 BW; WBDS01 is one
       subject, so the data give no spread and this scale stands in for one);
+    * ``grf_first_peak`` (weight 1): how far the vertical GRF's first (loading) peak
+      lies outside people's band :data:`FIRST_PEAK_BAND_BW` (1.0-1.25 BW), and
+      ``grf_collision`` (weight 1): how far the collision spike after heel strike rises
+      above that peak, each in units of GRF_SCALE_BW (:mod:`taga_mj.analysis.cycles`'s
+      ``first_peak`` and ``collision_vertical``);
     * ``stance_fraction``, ``double_support_fraction``, ``speed_mps``,
       ``cadence_steps_per_min`` (weight 1/4 each): |model - human value| divided by
       the half-width of the normative range (:func:`taga_mj.analysis.human.normative`; 1 = at
@@ -139,7 +144,8 @@ from .checkpoint import (CHECKPOINT, CHECKPOINT_VERSION, load_checkpoint, save_c
                          setting_differences)
 from .command import main
 from .objectives import (ANGLE_TERMS, CONVERGED_CV, CRITERIA, ERROR_OBJECTIVE, FAIL,
-                         GRF_SCALE_BW, HUMAN_WEIGHTS, OBJECTIVES, SCALAR_TERMS, distance,
+                         FIRST_PEAK_BAND_BW, GRF_SCALE_BW, HUMAN_WEIGHTS, OBJECTIVES, SCALAR_TERMS,
+                         distance,
                          human_objective, human_terms, misses, objective_of, paper_objective,
                          penalty)
 from .outputs import generation_stats, write_best, write_history, write_plot

@@ -26,11 +26,14 @@ CRITERIA = ("survives", "walking", "converged", "heel_first", "state_order")
 #: Weights of the human objective's terms (the package docstring).
 HUMAN_WEIGHTS: dict[str, float] = {
     "hip": 1.0, "knee": 1.0, "ankle": 1.0, "grf_vertical": 1.0,
-    "stance_fraction": 0.25, "double_support_fraction": 0.25, "speed_mps": 0.25,
+    "grf_first_peak": 1.0, "grf_collision": 1.0, "stance_fraction": 0.25, "double_support_fraction": 0.25, "speed_mps": 0.25,
     "cadence_steps_per_min": 0.25,
 }
-#: The scale of the vertical-GRF term [BW] (one subject's data carry no spread).
+#: The scale of the vertical-GRF terms [BW] (one subject's data carry no spread).
 GRF_SCALE_BW = 0.1
+#: The band of the vertical GRF's first (loading) peak [BW]: people's 1.0-1.2 and the
+#: goal's upper end 1.25 (the ``grf_first_peak`` term is 0 inside it).
+FIRST_PEAK_BAND_BW = (1.0, 1.25)
 #: The joints of the angle terms: (model profile, human curve).
 ANGLE_TERMS = (("hip", "hip_r"), ("knee", "knee_r"), ("ankle", "ankle_r"))
 SCALAR_TERMS = ("stance_fraction", "double_support_fraction", "speed_mps",
@@ -95,7 +98,8 @@ def human_terms(ga) -> dict[str, float]:
     """The human objective's terms (:data:`HUMAN_WEIGHTS`) of a gait analysis
     (:class:`taga_mj.analysis.gait_analysis.GaitAnalysis`), and for the record each
     joint's RMS [deg], r and the fraction of the cycle within one SD (``<joint>_rms_deg``,
-    ``<joint>_r``, ``<joint>_within_1sd``), the GRF's RMS [BW] and r."""
+    ``<joint>_r``, ``<joint>_within_1sd``), the GRF's RMS [BW] and r, its first peak and
+    collision spike [BW] (``grf_first_peak_bw``, ``grf_collision_bw``)."""
     H, N = human.curves(), human.normative()
     out: dict[str, float] = {}
     for joint, prof in ANGLE_TERMS:
@@ -107,6 +111,15 @@ def human_terms(ga) -> dict[str, float]:
     rms, r = compare_curve(ga.profiles["grf_vertical"].mean, H["grf_vertical"].mean)
     out["grf_vertical"] = rms / GRF_SCALE_BW
     out["grf_vertical_rms_bw"], out["grf_vertical_r"] = rms, r
+    # the loading peak outside people's band, and a collision spike above it
+    first = float(ga.peaks.get("first_peak", math.nan))
+    spike = float(ga.peaks.get("collision_vertical", math.nan))
+    lo, hi = FIRST_PEAK_BAND_BW
+    out["grf_first_peak"] = (max(0.0, lo - first) + max(0.0, first - hi)) / GRF_SCALE_BW
+    out["grf_collision"] = max(0.0, spike - first) / GRF_SCALE_BW
+    if not (math.isfinite(first) and math.isfinite(spike)):
+        out["grf_first_peak"] = out["grf_collision"] = math.nan
+    out["grf_first_peak_bw"], out["grf_collision_bw"] = first, spike
     for k in SCALAR_TERMS:
         n = N[k]
         out[k] = abs(float(ga.scalars[k]) - n.value) / (0.5 * (n.high - n.low))
