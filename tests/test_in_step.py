@@ -148,6 +148,28 @@ def test_rollout_is_mj_step_bit_for_bit(paper_model, default_cfg):
     np.testing.assert_array_equal(states[0, -1], end)
 
 
+def test_rollout_on_two_threads_is_mj_step_for_each_state(paper_model, default_cfg):
+    # the callbacks keep their work arrays in each MjData's userdata: thread-safe per data
+    m = paper_model
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    starts = []
+    for n in (100, 500):
+        d = _list_k(m, default_cfg)
+        mujoco.mj_step(m, d, n)
+        st = np.empty(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, d, st, spec)
+        starts.append(st)
+    states, _ = mujoco.rollout.rollout(m, [mujoco.MjData(m), mujoco.MjData(m)],
+                                       np.array(starts), nstep=300)
+    for k, st in enumerate(starts):
+        d = mujoco.MjData(m)
+        mujoco.mj_setState(m, d, st, spec)
+        mujoco.mj_step(m, d, 300)
+        end = np.empty_like(st)
+        mujoco.mj_getState(m, d, end, spec)
+        np.testing.assert_array_equal(states[k, -1], end)
+
+
 def test_a_model_without_the_declaration_gets_no_force(paper_model, default_cfg):
     m = mjcf.load_model(default_cfg)            # scene.xml: MuJoCo's own contact
     def run() -> np.ndarray:
