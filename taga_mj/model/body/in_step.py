@@ -350,6 +350,7 @@ def _compile(off: Offsets):
     n_decl, n_user, nv, tag = D.size, U.size, NQ, TAG
     nc, na, nj = N_CONTACT, N_ANGLE, B.N_JOINT
     n_g, n_p, n_e = _N_G, _N_P, _N_E
+    STAGE_POS = int(mujoco.mjtStage.mjSTAGE_POS)
 
     @njit(error_model="numpy")
     def arrays(mw, dw):
@@ -391,6 +392,8 @@ def _compile(off: Offsets):
     @cfunc(types.void(types.CPointer(types.int64), types.CPointer(types.int64), types.int32),
            nopython=True, error_model="numpy")
     def latch_callback(m, d, stage):
+        if stage != STAGE_POS:               # another user sensor's stage
+            return
         mw, dw = carray(m, (NM,)), carray(d, (ND,))
         decl, user = arrays(mw, dw)
         if user.shape[0] == 0:
