@@ -53,7 +53,7 @@
     <flag limit="disable" contact="disable"/>
   </option>
 
-  <size nuserdata="107"/>
+  <size nuserdata="167"/>
 
   <statistic extent="2" center="0 0 0.9"/>
 

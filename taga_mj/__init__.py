@@ -7,7 +7,7 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
 
     taga_mj/
       errors.py  files.py  jit.py      0 base: ConfigError, atomic files, the kernel compiler,
-      mjlib.py                           libmujoco and its profiling-timer switch
+      mjlib.py  layout.py                libmujoco and its profiling-timer switch, named layouts
       config/                          1 the parameters of lists J and K, configurations
         params.py  load.py  packing.py
         configs/*.toml  experiments/*.toml
@@ -21,7 +21,7 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
         frame.py                         what the neural system sees of the body
         torques.py                       prescribed joint torques (no neural system)
       sim/                             3 the interaction, simulated: the one closed loop
-        state.py  layout.py  switching.py  crossing.py  loop.py  adaptive.py  schedule.py
+        state.py  switching.py  crossing.py  loop.py  adaptive.py  schedule.py
         simulate.py
         engines/                         common.py  reference.py  mujoco.py  factory.py
       analysis/                        4 one run read: gait, clinical curves, people, claims

@@ -74,10 +74,12 @@ def test_the_paper_scene_declares_the_default(default_cfg):
     m = mujoco.MjModel.from_xml_path(str(MODELS / mjcf.PAPER_SCENE_FILE))
     in_step.check_model(m)
     decl = m.numeric(in_step.NUMERIC).data
-    s = in_step.DECL.slices
-    np.testing.assert_array_equal(decl[s["ground"]], pack_group(default_cfg.ground))
-    np.testing.assert_array_equal(decl[s["passive"]], pack_group(default_cfg.passive))
-    assert decl[s["ground"]][0] == 30000.0 and decl[s["ground"]][1] == 1000.0    # k_g, b_g
+    D = in_step.DECL
+    ground = decl[D.start["ground"]:D.stop["ground"]]
+    np.testing.assert_array_equal(ground, pack_group(default_cfg.ground))
+    np.testing.assert_array_equal(decl[D.start["passive"]:D.stop["passive"]],
+                                  pack_group(default_cfg.passive))
+    assert ground[0] == 30000.0 and ground[1] == 1000.0    # k_g, b_g
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
     assert m.opt.timestep == default_cfg.sim.dt
 

@@ -23,6 +23,7 @@ ROOT = Path(__file__).resolve().parent.parent / PKG
 #: is placed by its longest prefix here (the package itself, ``taga_mj``, by its name).
 LAYERS: dict[str, int] = {
     "taga_mj.errors": 0, "taga_mj.files": 0, "taga_mj.jit": 0, "taga_mj.mjlib": 0,
+    "taga_mj.layout": 0,
     "taga_mj.config": 1,
     "taga_mj.model": 2,
     "taga_mj.sim": 3,

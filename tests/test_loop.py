@@ -143,7 +143,7 @@ def test_the_record_and_event_layouts_name_every_column_once():
     """The loop's packed rows: the column constants are the layouts' starts, the fields
     tile the row without gaps, and a row written by write_record reads back by name."""
     from taga_mj.sim import loop as L
-    from taga_mj.sim.layout import Layout
+    from taga_mj.layout import Layout
     for lay in (L.RECORD, L.EVENT):
         stops = [lay.start[n] for n in lay.names[1:]] + [lay.width]
         assert [lay.stop[n] for n in lay.names] == stops

@@ -62,7 +62,7 @@ from ..model.neural.sensory import A_PHI
 from ..model.torques import HoldSpec, hold_torques
 from .crossing import (HI as BR_HI, MAX_ITER, bracket_before, bracket_drop_hi, bracket_past,
                        bracket_restart, bracket_start, bracket_trial, new_bracket)
-from .layout import Layout
+from ..layout import Layout
 from .switching import (KINDS, N_SWITCH, crossed_breakpoint, earliest_change,
                         switch_values)
 

@@ -54,6 +54,7 @@ from ...config.params import Config
 from ...errors import ConfigError
 from ...mjlib import LIB
 from . import segments as B
+from ...layout import Layout
 from .coords import IANG, ROOT_X as B_ROOT, NQ, angle_matrix, reference_angles
 from .ground import N_CONTACT, ground_forces, update_latches
 from .passive import passive_torques
@@ -64,24 +65,6 @@ NUMERIC = "taga_paper_forces"
 TAG = 19950611.0
 #: The user sensor whose position stage updates eq. 11's latches.
 LATCH_SENSOR = "eq11_latch"
-
-
-class _Spans:
-    """Named spans of a flat float64 array, laid out in order: ``name -> slice``."""
-
-    def __init__(self, *fields: tuple[str, int]):
-        self.slices: dict[str, slice] = {}
-        k = 0
-        for name, n in fields:
-            self.slices[name] = slice(k, k + n)
-            k += n
-        self.size = k
-
-    def __getattr__(self, name: str) -> int:
-        try:
-            return self.slices[name].start
-        except KeyError:
-            raise AttributeError(name) from None
 
 
 _N_G = SPANS["ground"][1] - SPANS["ground"][0]
@@ -96,13 +79,19 @@ N_ANGLE = B.N_SEG
 #: matrix A (8 x 8, theta = theta0 + A qpos[IANG]), A^T C (8 x 7, eq. 15's generalized
 #: forces of the joint torques), the packed ground (eq. 11), passive (eq. 12) and
 #: extensions (the heel pad) groups.
-DECL = _Spans(("tag", 1), ("act", 1), ("actuator", 1), ("sites", N_CONTACT), ("iang", N_ANGLE), ("theta0", N_ANGLE),
-              ("A", N_ANGLE * N_ANGLE), ("ATC", N_ANGLE * B.N_JOINT), ("ground", _N_G),
-              ("passive", _N_P), ("extensions", _N_E))
-#: The userdata's layout: the callbacks' work arrays.
-USER = _Spans(("pos", 2 * N_CONTACT),
-              ("vel", 2 * N_CONTACT), ("F", 2 * N_CONTACT), ("theta", N_ANGLE),
-              ("dtheta", N_ANGLE), ("T", B.N_JOINT), ("jacp", 3 * NQ), ("jacr", 3 * NQ))
+DECL = Layout([("tag", ()), ("act", ()), ("actuator", ()), ("sites", (N_CONTACT,)),
+               ("iang", (N_ANGLE,)), ("theta0", (N_ANGLE,)), ("A", (N_ANGLE * N_ANGLE,)),
+               ("ATC", (N_ANGLE * B.N_JOINT,)), ("ground", (_N_G,)), ("passive", (_N_P,)),
+               ("extensions", (_N_E,))])
+#: The userdata's layout: the callbacks' work arrays (``jacp``: each site's translational
+#: Jacobian, 3 x nv, computed once per force evaluation for its velocity and its force).
+USER = Layout([("pos", (2 * N_CONTACT,)), ("vel", (2 * N_CONTACT,)), ("F", (2 * N_CONTACT,)),
+               ("theta", (N_ANGLE,)), ("dtheta", (N_ANGLE,)), ("T", (B.N_JOINT,)),
+               ("jacp", (N_CONTACT * 3 * NQ,))])
+
+
+def _span(layout: Layout, name: str) -> slice:
+    return slice(layout.start[name], layout.stop[name])
 
 
 #: Eq. 11's latches as MuJoCo state: one activation per point and kind (engaged 0/1,
@@ -118,20 +107,15 @@ LATCH_ACTUATORS: tuple[str, ...] = (tuple(f"eq11_engaged_{p}" for p in B.CONTACT
 def declaration(cfg: Config, site_ids: np.ndarray, act: int, actuator: int) -> np.ndarray:
     """The numeric's data for ``cfg`` (:data:`DECL`), the sites' ids, the latches'
     first activation address and first actuator id given."""
-    out = np.zeros(DECL.size)
-    s = DECL.slices
-    out[s["tag"]] = TAG
-    out[s["act"]] = act
-    out[s["actuator"]] = actuator
-    out[s["sites"]] = site_ids
-    out[s["iang"]] = IANG
-    out[s["theta0"]] = reference_angles(cfg.body)
+    out = np.zeros(DECL.width)
     A = angle_matrix()
-    out[s["A"]] = A.ravel()
-    out[s["ATC"]] = (A.T @ B.JOINT_TORQUE_MAP).ravel()
-    out[s["ground"]] = pack_group(cfg.ground)
-    out[s["passive"]] = pack_group(cfg.passive)
-    out[s["extensions"]] = pack_group(cfg.extensions)
+    for name, value in (("tag", TAG), ("act", act), ("actuator", actuator),
+                        ("sites", site_ids), ("iang", IANG),
+                        ("theta0", reference_angles(cfg.body)), ("A", A.ravel()),
+                        ("ATC", (A.T @ B.JOINT_TORQUE_MAP).ravel()),
+                        ("ground", pack_group(cfg.ground)), ("passive", pack_group(cfg.passive)),
+                        ("extensions", pack_group(cfg.extensions))):
+        out[_span(DECL, name)] = value
     # 15 significant digits, as every number of the MJCF (mjcf.XML_DIGITS): the file does
     # not change with the last bits of the arithmetic behind theta0
     return np.array([float(f"{x:.15g}") for x in out])
@@ -160,7 +144,7 @@ def add_declaration(spec: mujoco.MjSpec, cfg: Config) -> None:
     first = probe.actuator(LATCH_ACTUATORS[0])
     spec.add_numeric(name=NUMERIC, data=declaration(cfg, ids, int(first.actadr[0]),
                                                     int(first.id)).tolist())
-    spec.nuserdata = USER.size
+    spec.nuserdata = USER.width
     spec.add_sensor(name=LATCH_SENSOR, type=mujoco.mjtSensor.mjSENS_USER, dim=1,
                     needstage=mujoco.mjtStage.mjSTAGE_POS,
                     datatype=mujoco.mjtDataType.mjDATATYPE_REAL)
@@ -179,23 +163,24 @@ def check_model(m: mujoco.MjModel) -> None:
                           "(build it with taga_mj.model.body.mjcf, e.g. models/scene_paper.xml)")
     if m.nnumeric < 1 or m.numeric_adr[0] != 0 or m.numeric(0).name != NUMERIC:
         fail(f"its first custom numeric is not '{NUMERIC}'")
-    if m.numeric_size[0] != DECL.size or m.numeric_data[0] != TAG:
-        fail(f"'{NUMERIC}' has {m.numeric_size[0]} values, not the {DECL.size} of this taga-mj")
-    if m.nuserdata < USER.size:
-        fail(f"nuserdata = {m.nuserdata} < {USER.size}")
+    if m.numeric_size[0] != DECL.width or m.numeric_data[0] != TAG:
+        fail(f"'{NUMERIC}' has {m.numeric_size[0]} values, not the {DECL.width} of this "
+             "taga-mj")
+    if m.nuserdata < USER.width:
+        fail(f"nuserdata = {m.nuserdata} < {USER.width}")
     if m.nv != NQ:
         fail(f"nv = {m.nv}, not the body's {NQ}")
-    ids = m.numeric_data[DECL.slices["sites"]]
+    ids = m.numeric_data[_span(DECL, "sites")]
     for k, name in enumerate(B.CONTACTS):
         if int(ids[k]) != m.site(name).id:
             fail(f"site {name} is id {m.site(name).id}, declared {int(ids[k])}")
-    act = int(m.numeric_data[DECL.act])
+    act = int(m.numeric_data[DECL.start["act"]])
     for k, name in enumerate(LATCH_ACTUATORS):
         try:
             a = m.actuator(name)
         except KeyError:
             fail(f"no latch actuator '{name}'")
-        if (a.actadr[0] != act + k or a.id != int(m.numeric_data[DECL.actuator]) + k
+        if (a.actadr[0] != act + k or a.id != int(m.numeric_data[DECL.start["actuator"]]) + k
                 or a.gainprm[0] != 0.0 or np.any(a.gear != 0.0)):
             fail(f"'{name}' is not the forceless latch activation {act + k}")
     try:
@@ -329,25 +314,24 @@ def _compile(off: Offsets):
     QPOS, QVEL, QFRC = off.qpos // W, off.qvel // W, off.qfrc_passive // W
     UD, SITE, ACT, CTRL = off.userdata // W, off.site_xpos // W, off.act // W, off.ctrl // W
     D, U = DECL, USER
-    D_A = D.A
-    D_ACT = D.act
-    D_ACTUATOR = D.actuator
-    D_ATC = D.ATC
-    D_EXTENSIONS = D.extensions
-    D_GROUND = D.ground
-    D_IANG = D.iang
-    D_PASSIVE = D.passive
-    D_SITES = D.sites
-    D_THETA0 = D.theta0
-    U_F = U.F
-    U_T = U.T
-    U_DTHETA = U.dtheta
-    U_JACP = U.jacp
-    U_JACR = U.jacr
-    U_POS = U.pos
-    U_THETA = U.theta
-    U_VEL = U.vel
-    n_decl, n_user, nv, tag = D.size, U.size, NQ, TAG
+    D_A = D.start['A']
+    D_ACT = D.start['act']
+    D_ACTUATOR = D.start['actuator']
+    D_ATC = D.start['ATC']
+    D_EXTENSIONS = D.start['extensions']
+    D_GROUND = D.start['ground']
+    D_IANG = D.start['iang']
+    D_PASSIVE = D.start['passive']
+    D_SITES = D.start['sites']
+    D_THETA0 = D.start['theta0']
+    U_F = U.start['F']
+    U_T = U.start['T']
+    U_DTHETA = U.start['dtheta']
+    U_JACP = U.start['jacp']
+    U_POS = U.start['pos']
+    U_THETA = U.start['theta']
+    U_VEL = U.start['vel']
+    n_decl, n_user, nv, tag = D.width, U.width, NQ, TAG
     nc, na, nj = N_CONTACT, N_ANGLE, B.N_JOINT
     n_g, n_p, n_e = _N_G, _N_P, _N_E
     STAGE_POS = int(mujoco.mjtStage.mjSTAGE_POS)
@@ -369,7 +353,8 @@ def _compile(off: Offsets):
 
     @njit(error_model="numpy")
     def sites_now(decl, dw, user, with_velocity, m, d):
-        """Heel and toe positions (x, z) into user's pos; their velocities into vel."""
+        """Heel and toe positions (x, z) into user's pos; with ``with_velocity`` their
+        Jacobians into jacp and their velocities J qvel into vel."""
         qvel = carray(f64_at(dw[QVEL]), (nv,))
         pos = user[U_POS:U_POS + 2 * nc]
         vel = user[U_VEL:U_VEL + 2 * nc]
@@ -378,9 +363,9 @@ def _compile(off: Offsets):
             xpos = carray(f64_at(dw[SITE]), (3 * (s + 1),))
             pos[2 * k] = xpos[3 * s]
             pos[2 * k + 1] = xpos[3 * s + 2]
-            if with_velocity:
-                jac_site(m, d, f64_at(dw[UD] + W * U_JACP), f64_at(dw[UD] + W * U_JACR), s)
-                jp = user[U_JACP:U_JACP + 3 * nv]
+            if with_velocity:                # J_site (3 x nv) of point k, kept for its force
+                jac_site(m, d, f64_at(dw[UD] + W * (U_JACP + 3 * nv * k)), f64_at(0), s)
+                jp = user[U_JACP + 3 * nv * k:U_JACP + 3 * nv * (k + 1)]
                 vx = 0.0
                 vz = 0.0
                 for i in range(nv):
@@ -425,13 +410,10 @@ def _compile(off: Offsets):
                       latch[:nc], latch[nc:],
                       decl[D_GROUND:D_GROUND + n_g], decl[D_EXTENSIONS:D_EXTENSIONS + n_e],
                       F.reshape((nc, 2)))
-        jp = user[U_JACP:U_JACP + 3 * nv]
         for k in range(nc):
             if F[2 * k] == 0.0 and F[2 * k + 1] == 0.0:
                 continue
-            s = int(decl[D_SITES + k])
-            jac_site(as_void(m), as_void(d), f64_at(dw[UD] + W * U_JACP),
-                     f64_at(dw[UD] + W * U_JACR), s)
+            jp = user[U_JACP + 3 * nv * k:U_JACP + 3 * nv * (k + 1)]
             for i in range(nv):
                 qfrc[i] += jp[i] * F[2 * k] + jp[2 * nv + i] * F[2 * k + 1]
         # eq. 12 at the inertial angles theta = theta0 + A qpos[IANG], as (A^T C) T_p
@@ -507,5 +489,5 @@ def latches(m: mujoco.MjModel, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray
     """(engaged (4,) bool, x_rest (4,)) of eq. 11 as the callbacks hold them in ``d``
     (the activations of :data:`LATCH_ACTUATORS`)."""
     check_model(m)
-    a = int(m.numeric_data[DECL.act])
+    a = int(m.numeric_data[DECL.start["act"]])
     return d.act[a:a + N_CONTACT] != 0.0, d.act[a + N_CONTACT:a + 2 * N_CONTACT].copy()
