@@ -35,7 +35,7 @@ imports from its own layer or lower ones; ``tests/test_layout.py`` checks it)::
         initiation.py  stopping.py  protocols.py  contacts.py
         tune/                            the CMA-ES search
           space.py  objectives.py  task.py  checkpoint.py  search.py  outputs.py
-          summary.py  protocol.py  command.py  __main__.py
+          summary.py  protocol.py  robust.py  command.py  __main__.py
       media/                           6 figures, reports, videos, the live viewer
         figures.py  report.py  viewer.py
         render/                          videos of a run

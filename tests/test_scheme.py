@@ -168,6 +168,9 @@ def test_task_records_read_as_before_the_scheme():
     assert fields == {"objective": "paper", "duration": T.DEFAULT_DURATION, "engine": "mujoco",
                       "mode": "native", "integrator": "implicitfast", "contact": "paper",
                       "switching": "located", "transient": TRANSIENT_S}
+    # an option added since is recorded only when set, so the records above still read
+    robust = record_fields(T.TuneTask("human", robust=True))
+    assert robust["robust"] is True and "robust" not in record_fields(T.TuneTask("human"))
 
 
 def test_a_sweep_folder_of_before_the_scheme_resumes(tmp_path):

@@ -416,3 +416,12 @@ def test_a_first_peak_inside_people_s_band_and_no_spike_above_it_cost_nothing():
     ga.peaks = {}
     terms = T.human_terms(ga)
     assert math.isnan(terms["grf_first_peak"]) and math.isnan(terms["grf_collision"])
+
+
+def test_the_robustness_terms_add_to_the_human_objective_with_their_weights():
+    terms = T.human_terms(_analysis_of(0.0))
+    m = {"status": "walking", "cycle_period_cv": 1e-4, "heel_first": True,
+         "state_sequence_ok": True}
+    base = T.human_objective(m, terms, 60.0)
+    more = T.human_objective(m, {**terms, "push_failed": 0.5, "spread_failed": 0.25}, 60.0)
+    assert more - base == pytest.approx(T.ROBUST_WEIGHTS["push_failed"] * 0.5 + T.ROBUST_WEIGHTS["spread_failed"] * 0.25)

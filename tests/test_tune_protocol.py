@@ -187,6 +187,8 @@ def test_a_stop_search_writes_an_experiment_file_and_a_check_counts_what_stands(
     (["stop", "--setting", "adaptive"], "--setting"),
     (["stop", "--check", '{"phase": 0.1}'], "no u_len"),
     (["initiation", "--check", "{}", "--settings", "coupled,nowhere"], "nowhere"),
+    (["stop", "--timing", "relative"], "--timing"),
+    (["initiation", "--check", "{}", "--timing", "both"], "--timing"),
     (["paper", "--check", "{}"], "--check"),
 ])
 def test_a_bad_protocol_or_check_option_exits_2_naming_it(tmp_path, capsys, argv, named):
@@ -201,3 +203,20 @@ def test_a_stride_goal_scores_reaching_the_cycle_within_it_above_reaching_it_lat
     assert goal[:2] == [3.0, 3.0]
     assert goal[2] == 2.0 + I.GOAL_MISSED * (1 - 1 / 15) and goal[3] < goal[2]
     assert goal[4] == 2.0                      # reached, however late, beats every fall
+
+
+def test_a_search_s_spreads_under_both_timings_alternate_and_are_spread_as_the_check_does():
+    """--timing both: the odd spreads spread the relative family's numbers (the release
+    and inputs from the rhythm's onset), the even ones the absolute ones, each run as
+    initiation.check runs that timing."""
+    task = InitiationTask(spreads=2, duration=3.0, timing="both", time_spread=0.05)
+    assert [task.timing_of(i) for i in range(4)] == ["absolute", "relative"] * 2
+    rec = task(Point("eval-00000", 0, _shipped()))
+    sp, ref = I.Spreads(2, 2026, spreading=task.spreading), task.reference()
+    q = I.relative(_shipped())
+    rel = I.run_one(task.start(sp.cog[1]), I.absolute(sp.apply(1, q), "relative"), 3.0, ref,
+                    record_dt=0.05)[1]
+    assert rec["runs"][1]["score"] == rel["score"]
+    assert InitiationTask(spreads=2).timing_of(1) == "absolute"
+    # the spread numbers differ: the relative family's times are intervals from t_u
+    assert I.absolute(sp.apply(1, q), "relative") != sp.apply(1, _shipped())

@@ -66,10 +66,18 @@ def survives(setup: Setup, state, t_strike: float, period: float, phase: float,
              impulse: float) -> dict[str, Any]:
     """One push of ``impulse`` N s (+ forward) at ``phase`` percent after ``t_strike``."""
     cfg = setup.load()
+    return push(setup.engine(cfg), NeuralController(cfg), state, t_strike, period, phase,
+                impulse, setup.after)
+
+
+def push(engine, controller, state, t_strike: float, period: float, phase: float,
+         impulse: float, after: float) -> dict[str, Any]:
+    """One push of ``impulse`` N s (+ forward) at ``phase`` percent of ``period`` after
+    ``t_strike``, run from ``state`` on ``engine`` and ``controller`` to ``after`` s past
+    the push: survived (the module docstring) or not."""
     t_on = t_strike + phase / 100.0 * period
     sched = Schedule(pulses=(impulse_pulse(SEGMENT, t_on, (impulse, 0.0), PUSH_LENGTH),))
-    res = simulate(setup.engine(cfg), NeuralController(cfg), t_on - state.t + setup.after,
-                   state=state, schedule=sched)
+    res = simulate(engine, controller, t_on - state.t + after, state=state, schedule=sched)
     if not res.success:
         return {"impulse_Ns": impulse, "survives": False, "fell_at": res.t_fall}
     s = right_heel_strikes(res)

@@ -147,18 +147,27 @@ def bisect_side(job) -> dict[str, Any]:
 def ic_run(job) -> dict[str, Any]:
     """One seeded perturbation of list K's angles and angular velocities."""
     sigma, seed, setup, period0 = job
-    cfg = setup.load()
+    r = walks(perturbed_start(setup.load(), sigma, seed), setup)
+    return {"sigma": sigma, "seed": seed, "same_cycle": same_cycle(r, period0), **r}
+
+
+def perturbed_start(cfg: Config, sigma: float, seed: int) -> Config:
+    """``cfg`` with list K's angles + N(0, ``sigma``) rad and angular velocities +
+    N(0, 10 ``sigma``) rad/s, seeded by (``seed``, ``sigma``)."""
     rng = np.random.default_rng([seed, int(round(sigma * 1e6))])
     ic = cfg.initial
     over = {}
     for i in range(1, 9):
         over[f"initial.theta{i}"] = getattr(ic, f"theta{i}") + rng.normal(0.0, sigma)
         over[f"initial.dtheta{i}"] = getattr(ic, f"dtheta{i}") + rng.normal(0.0, 10 * sigma)
-    r = walks(apply_overrides(cfg, over, source=f"initial conditions sigma {sigma} seed {seed}"),
-              setup)
-    same = bool(r["walks"] and r["cycle_period_s"] is not None
+    return apply_overrides(cfg, over, source=f"initial conditions sigma {sigma} seed {seed}")
+
+
+def same_cycle(r: dict[str, Any], period0: float) -> bool:
+    """Whether the walk ``r`` (:func:`walks`) reached the cycle of period ``period0``
+    (it walks, with its period within 1 %)."""
+    return bool(r["walks"] and r["cycle_period_s"] is not None
                 and abs(r["cycle_period_s"] - period0) <= 0.01 * period0)
-    return {"sigma": sigma, "seed": seed, "same_cycle": same, **r}
 
 
 def run(setup: Setup = Setup(), *, jobs: int | None = None, progress: bool = True,

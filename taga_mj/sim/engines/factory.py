@@ -212,10 +212,15 @@ def record_fields(obj) -> dict[str, Any]:
     """A dataclass's fields as a JSON record (:func:`dataclasses.asdict`), a
     :class:`Scheme` field by its own keys (:meth:`Scheme.as_dict`), as the table that
     gives them (a sweep's ``[task]``): a task's record (``sweep.json``, a search's
-    settings) reads as it did before the scheme was one record."""
+    settings) reads as it did before the scheme was one record. The fields the class
+    names in ``RECORD_WHEN_SET`` are left out at their default value, so that a record
+    made before such an option existed is still the task's (a resume reads it)."""
     d = dataclasses.asdict(obj)
     out: dict[str, Any] = {}
+    when_set = getattr(type(obj), "RECORD_WHEN_SET", ())
     for f in dataclasses.fields(obj):
         v = getattr(obj, f.name)
+        if f.name in when_set and v == f.default:
+            continue            # an option recorded only when set (records without it read)
         out.update(v.as_dict() if isinstance(v, Scheme) else {f.name: d[f.name]})
     return out

@@ -59,6 +59,12 @@ Objectives (lower is better; for walking candidates)
       the half-width of the normative range (:func:`taga_mj.analysis.human.normative`; 1 = at
       the range's edge).
 
+    With ``--robust`` (:mod:`taga_mj.studies.tune.robust`) a walker is also pushed
+    forward (10 N s at four phases of its cycle) and started from four perturbed list-K
+    states, and ``push_failed`` and ``spread_failed`` (the fractions not survived, not
+    reaching its cycle; weight 4 each, :data:`~taga_mj.studies.tune.objectives.ROBUST_WEIGHTS`)
+    join the sum: a fit to people cannot buy its angles with a fragile gait.
+
     The walking candidates' objective is capped just below FAIL. The search reads the
     walk's own 5 ms record (:func:`taga_mj.analysis.gait_analysis.analyse` with ``fine=False``); the
     best candidate is walked again at the end and analysed with the 0.25 ms GRF cycles
@@ -86,6 +92,20 @@ Search
     random numbers come from a ``numpy.random.Generator`` seeded with ``--seed`` (cma's
     ``randn`` option), never from numpy's global state, and travel with the pickled
     search state: the same seed gives the same search, resumed or not.
+
+Run to its answer (``--converge``, ``--restarts N``, ``--restart-regime``)
+    With ``--converge`` a run of CMA-ES also ends when it has stalled: its best
+    objective so far fell by at most 1 % of it over the last 10 generations
+    (:func:`~taga_mj.studies.tune.search.stalled`; only once it walks). Up to
+    ``--restarts`` restarts follow where a run ends (:func:`~taga_mj.studies.tune.search.next_restart`):
+    ``ipop`` doubles the population each time (Auger & Hansen 2005); ``bipop`` (Hansen
+    2009) alternates those large runs with small ones (a smaller population and step, at
+    most half the last large run's evaluations) while the small ones have spent less.
+    Each restart starts from ``--start``'s mean, seeded by (``--seed``, restart number).
+    With ``--converge`` the search ends, converged, when a restart (bipop: a large one)
+    ends without lowering the best so far by 1 %; else when its restarts or its budget
+    are spent. ``tune.json`` lists each run (``restarts``: regime, popsize, sigma0,
+    evaluations, why it ended) and every evaluation's ``restart`` is in the history.
 
 Evaluation
     The candidates of a generation are points of :mod:`taga_mj.studies.sweep` (id
@@ -131,9 +151,10 @@ Modules (each one purpose; this package holds their public names)::
     tune/
       space.py        the search space: --groups, the published values, coordinates
       objectives.py   walking, the penalty, the paper and human objectives
+      robust.py       the human objective's robustness terms (--robust)
       task.py         one evaluation (TuneTask) and a generation's on the sweep's machinery
       checkpoint.py   the checkpoint: written each generation, read back by --resume
-      search.py       the one CMA-ES driver (Problem, search) and the objectives' problems (tune)
+      search.py       the one CMA-ES driver (Problem, search, its restarts) and the objectives' problems (tune)
       outputs.py      history.csv/.json, best.toml, convergence.png
       summary.py      a configuration's gait against the human data (best.json)
       protocol.py     the protocol objectives: their tasks, check and experiment file
@@ -144,13 +165,15 @@ from .checkpoint import (CHECKPOINT, CHECKPOINT_VERSION, load_checkpoint, save_c
                          setting_differences)
 from .command import main
 from .objectives import (ANGLE_TERMS, CONVERGED_CV, CRITERIA, ERROR_OBJECTIVE, FAIL,
-                         FIRST_PEAK_BAND_BW, GRF_SCALE_BW, HUMAN_WEIGHTS, OBJECTIVES, SCALAR_TERMS,
+                         FIRST_PEAK_BAND_BW, GRF_SCALE_BW, HUMAN_WEIGHTS, OBJECTIVES,
+                         ROBUST_WEIGHTS, SCALAR_TERMS,
                          distance,
                          human_objective, human_terms, misses, objective_of, paper_objective,
                          penalty)
 from .outputs import generation_stats, write_best, write_history, write_plot
-from .search import (DEFAULT_EVALUATIONS, DEFAULT_SIGMA0, EXIT_INTERRUPTED, Problem, Randn,
-                     best_of, command_of, entry, search, settings_of, tune)
+from .search import (DEFAULT_EVALUATIONS, DEFAULT_SIGMA0, EXIT_INTERRUPTED, REGIMES,
+                     STALL_GENERATIONS, STALL_IMPROVEMENT, Problem, Randn, best_of, command_of,
+                     entry, next_restart, search, settings_of, stalled, tune)
 from .space import (BOUND, DEFAULT_GROUPS, PAPER_LISTS, SearchSpace, changed_values,
                     coordinates, published)
 from .summary import config_summary

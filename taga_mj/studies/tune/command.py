@@ -15,9 +15,10 @@ from ...sim.engines.mujoco import INTEGRATORS
 from ..pool import add_execution_args
 from .. import initiation, stopping
 from .objectives import OBJECTIVES
-from .protocol import (PROTOCOL_DURATION, PROTOCOL_OBJECTIVES, PROTOCOL_TASKS, check,
-                       protocol_task, write_toml)
-from .search import DEFAULT_EVALUATIONS, DEFAULT_SIGMA0, EXIT_INTERRUPTED, tune
+from .protocol import (PROTOCOL_DURATION, PROTOCOL_OBJECTIVES, PROTOCOL_TASKS,
+                       SEARCH_TIMINGS, check, protocol_task, write_toml)
+from .search import (DEFAULT_EVALUATIONS, DEFAULT_SIGMA0, EXIT_INTERRUPTED, REGIMES,
+                     STALL_GENERATIONS, STALL_IMPROVEMENT, tune)
 from .space import DEFAULT_GROUPS, PAPER_LISTS
 from .task import DEFAULT_DURATION
 
@@ -68,6 +69,18 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "error-controlled one at the configuration's sim.rtol, sim.atol "
                          "(taga_mj.sim.adaptive)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument("--converge", action="store_true",
+                    help=f"end a run when its best fell by at most "
+                         f"{100 * STALL_IMPROVEMENT:g} %% over {STALL_GENERATIONS} generations, "
+                         f"and the search when a restart does not lower the best by as much")
+    ap.add_argument("--restarts", type=int, default=0, metavar="N",
+                    help="restarts where a run ends (default 0)")
+    ap.add_argument("--restart-regime", choices=REGIMES, default="ipop",
+                    help="ipop: each restart doubles the population; bipop: that, "
+                         "alternating with small populations and steps (default ipop)")
+    ap.add_argument("--robust", action="store_true",
+                    help="human: add the robustness terms (pushes, perturbed starts; "
+                         "tune/robust.py), about 2.7x a walker's cost")
     pg = ap.add_argument_group("protocol objectives (initiation, stop; tune/protocol.py)")
     pg.add_argument("--setting", choices=tuple(dict.fromkeys([*initiation.SETTINGS,
                                                               *stopping.SETTINGS])),
@@ -94,6 +107,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="initiation: a run reaching the cycle within G strides of the first "
                          "toe-off scores the full 3, one beyond it at most 2.5 "
                          "(initiation.cycle_score; default: 2 + (1 - k / 15) for k strides)"),
+    pg.add_argument("--timing", choices=SEARCH_TIMINGS, default=None,
+                    help="initiation: the numbers spread, every time from t = 0 (default), "
+                         "the release and inputs from the rhythm's onset (relative), or, in "
+                         "a search, the one and the other spread by spread (both)")
     pg.add_argument("--phase-spread", type=float, default=None, metavar="CYCLES",
                     help=f"stop: half-width of the onset phase's spread (default "
                          f"{stopping.PHASE_SPREAD:g})")
@@ -107,9 +124,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     cg.add_argument("--settings", default=None, metavar="S,S",
                     help="--check's settings (default: initiation coupled,reference,fine; "
                          "stop coupled,reference)")
-    cg.add_argument("--timing", choices=initiation.TIMINGS, default="absolute",
-                    help="initiation --check: the numbers spread, every time from t = 0 "
-                         "(default) or the release and inputs from the rhythm's onset")
     cg.add_argument("--without", default="", metavar="PARTS",
                     help=f"stop --check: the protocol without these parts (comma-separated: "
                          f"{', '.join(stopping.PARTS)}; an ablation)")
@@ -137,7 +151,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                  seed=args.seed, jobs=args.jobs, dask=args.dask, resume=args.resume,
                  popsize=args.popsize, sigma0=args.sigma0, duration=args.duration,
                  integrator=args.integrator, switching=args.switching, step=args.step,
-                 start=args.start, progress=not args.quiet, protocol=protocol)
+                 start=args.start, progress=not args.quiet, protocol=protocol,
+                 converge=args.converge, restarts=args.restarts, regime=args.restart_regime,
+                 robust=args.robust)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     except (ConfigError, ValueError) as e:
@@ -166,7 +182,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 #: The protocol options of the command line, by the task field they set.
 _OPTIONS = {"spreads": "--spreads", "time_spread": "--time-spread", "cog_spread": "--cog-spread",
             "lean_from": "--lean-from", "rest": "--rest", "phase_spread": "--phase-spread",
-            "tiebreak": "--tiebreak", "stride_goal": "--stride-goal"}
+            "tiebreak": "--tiebreak", "stride_goal": "--stride-goal", "timing": "--timing"}
 
 
 def protocol_options(args) -> dict:
@@ -195,6 +211,10 @@ def _protocol_file(args, protocol: dict) -> int:
     """``--check`` or ``--toml`` of a protocol (tune/protocol.py)."""
     opts = dict(protocol)
     opts.pop("wide", None)
+    timing = opts.pop("timing", "absolute")     # the check's, not its task's
+    if timing not in initiation.TIMINGS:
+        raise ConfigError(f"tune initiation --check --timing: {timing!r}; allowed: "
+                          f"{', '.join(initiation.TIMINGS)} (both: a search's spreads)")
     task = protocol_task(args.objective, **opts)
     out = writable_dir(args.out)
     if args.toml:
@@ -203,12 +223,9 @@ def _protocol_file(args, protocol: dict) -> int:
         return 0
     default = "coupled,reference,fine" if args.objective == "initiation" else "coupled,reference"
     settings = [x.strip() for x in (args.settings or default).split(",") if x.strip()]
-    extra = ({"timing": args.timing} if args.objective == "initiation"
-             else {"without": args.without})
+    extra = {"timing": timing} if args.objective == "initiation" else {"without": args.without}
     if args.objective == "initiation" and args.without:
         raise ConfigError("tune initiation --without: an option of the stop's --check")
-    if args.objective == "stop" and args.timing != "absolute":
-        raise ConfigError("tune stop --timing: an option of the initiation's --check")
     say = (lambda line: None) if args.quiet else (lambda line: print(line, flush=True))
     res = check(task, args.check, out, settings, say, **extra)
     key = "reached" if args.objective == "initiation" else "stood"

@@ -29,6 +29,9 @@ HUMAN_WEIGHTS: dict[str, float] = {
     "grf_first_peak": 1.0, "grf_collision": 1.0, "stance_fraction": 0.25, "double_support_fraction": 0.25, "speed_mps": 0.25,
     "cadence_steps_per_min": 0.25,
 }
+#: Weights of the robustness terms (``--robust``, :mod:`taga_mj.studies.tune.robust`): the
+#: fraction of the pushes not survived and of the perturbed starts not reaching the cycle.
+ROBUST_WEIGHTS: dict[str, float] = {"push_failed": 4.0, "spread_failed": 4.0}
 #: The scale of the vertical-GRF terms [BW] (one subject's data carry no spread).
 GRF_SCALE_BW = 0.1
 #: The band of the vertical GRF's first (loading) peak [BW]: people's 1.0-1.2 and the
@@ -84,13 +87,15 @@ def paper_objective(m: Mapping[str, Any], x: Sequence[float], duration: float) -
 
 def human_objective(m: Mapping[str, Any], terms: Mapping[str, float] | None,
                     duration: float) -> float:
-    """The ``human`` objective: sum of HUMAN_WEIGHTS x terms for a walking candidate
-    (capped below FAIL; a non-finite term counts as the cap), else :func:`penalty`."""
+    """The ``human`` objective: sum of HUMAN_WEIGHTS x terms for a walking candidate,
+    and ROBUST_WEIGHTS x the robustness terms when ``terms`` has them (capped below
+    FAIL; a non-finite term counts as the cap), else :func:`penalty`."""
     p = penalty(m, duration)
     if p != 0.0:
         return p
     cap = FAIL - 1.0
     total = sum(w * float(terms[k]) for k, w in HUMAN_WEIGHTS.items())
+    total += sum(w * float(terms[k]) for k, w in ROBUST_WEIGHTS.items() if k in terms)
     return min(total, cap) if math.isfinite(total) else cap
 
 

@@ -22,7 +22,9 @@ Evaluation (:class:`InitiationTask`, :class:`StopTask`)
       standing, each run ``--duration`` s (default 15); the standing posture's cog_ahead
       uniform in +-``--cog-spread`` m and every number x (1 + N(0, ``--time-spread``));
       ``--rest`` starts from the closed loop's rest, ``--lean-from nominal`` makes the
-      lean an absolute target. The run score is
+      lean an absolute target; ``--timing`` the numbers spread (``initiation.TIMINGS``:
+      every time from t = 0, or the release and inputs from the rhythm's onset; ``both``,
+      the odd spreads relative and the even ones absolute). The run score is
       :func:`taga_mj.studies.initiation.judge`'s (in [0, 3]: 2 + (1 - k / 15) for a run
       up at the end in the default's cycle k strides after the first toe-off, else a
       progress score below 1); a spread *reaches* when it is in the cycle.
@@ -164,6 +166,9 @@ class SpreadTask:
         write_text(path, self.toml(dict(best["params"]), f"{self.objective}-tuned", note))
 
 
+#: The timings of a search's spreads: initiation.TIMINGS, or "both" (alternating).
+SEARCH_TIMINGS = (*I.TIMINGS, "both")
+
 _REFS: dict = {}
 _STARTS: dict = {}
 
@@ -180,12 +185,14 @@ class InitiationTask(SpreadTask):
     lean_from: str = "own"
     rest: bool = False
     stride_goal: int = 0
+    timing: str = "absolute"
 
     family: ClassVar[Any] = I
     KEPT: ClassVar[tuple[str, ...]] = ("reached", "n_spreads", "mean_score", "status",
                                        "t_end", "strides_to_cycle", "t_first_toe_off")
     RUN_KEYS: ClassVar[tuple[str, ...]] = ("status", "t_end", "strides_to_cycle", "score")
     REACHES: ClassVar[str] = "reaches_cycle"
+    RECORD_WHEN_SET: ClassVar[tuple[str, ...]] = ("timing",)
 
     def __post_init__(self):
         super().__post_init__()
@@ -193,6 +200,16 @@ class InitiationTask(SpreadTask):
         if isinstance(g, bool) or not isinstance(g, int) or not 0 <= g <= 20:
             raise ConfigError(f"tune initiation --stride-goal: {g!r} must be an integer in "
                               "1..20 (0: none)")
+        if self.timing not in SEARCH_TIMINGS:
+            raise ConfigError(f"tune initiation --timing: {self.timing!r}; allowed: "
+                              f"{', '.join(SEARCH_TIMINGS)}")
+
+    def timing_of(self, i: int) -> str:
+        """The timing of spread ``i``: the task's, or with "both" relative for the odd
+        spreads and absolute for the even ones (spread 0, the nominal, absolute)."""
+        if self.timing != "both":
+            return self.timing
+        return "relative" if i % 2 else "absolute"
 
     @property
     def spreading(self) -> I.Spreading:
@@ -221,8 +238,11 @@ class InitiationTask(SpreadTask):
         return _STARTS[key]
 
     def _run(self, sp: I.Spreads, i: int, p: dict[str, float]) -> dict:
-        return I.run_one(self.start(sp.cog[i]), sp.apply(i, p), self.duration,
-                         self.reference(), record_dt=0.05, stride_goal=self.stride_goal)[1]
+        timing = self.timing_of(i)     # the numbers spread (initiation.TIMINGS)
+        q = I.relative(p) if timing == "relative" else p
+        return I.run_one(self.start(sp.cog[i]), I.absolute(sp.apply(i, q), timing),
+                         self.duration, self.reference(), record_dt=0.05,
+                         stride_goal=self.stride_goal)[1]
 
     def _loser(self, j: dict) -> bool:
         return j["status"] != "completed" and j["t_end"] < I.NOMINAL_CUTOFF
@@ -236,7 +256,8 @@ class InitiationTask(SpreadTask):
     def options(self) -> str:
         return (super().options() + f" --cog-spread {self.cog_spread:g} --lean-from "
                 f"{self.lean_from}" + (" --rest" if self.rest else "")
-                + (f" --stride-goal {self.stride_goal}" if self.stride_goal else ""))
+                + (f" --stride-goal {self.stride_goal}" if self.stride_goal else "")
+                + (f" --timing {self.timing}" if self.timing != "absolute" else ""))
 
     def toml(self, p: dict[str, float], name: str, note: str = "") -> str:
         """The protocol ``p`` as an experiment file from this task's start."""

@@ -26,7 +26,7 @@ from ..progress import Progress
 from ..protocols import Box
 from .checkpoint import (CHECKPOINT, CHECKPOINT_VERSION, load_checkpoint, save_checkpoint,
                          setting_differences)
-from .objectives import CRITERIA, distance, objective_of
+from .objectives import CRITERIA, FAIL, distance, objective_of
 from .outputs import write_best, write_history, write_plot
 from .protocol import PROTOCOL_OBJECTIVES, box_of, protocol_start, protocol_task
 from .space import DEFAULT_GROUPS, RANGES, SearchSpace, published
@@ -37,13 +37,19 @@ EXIT_INTERRUPTED = sweep.EXIT_INTERRUPTED
 #: The budget of evaluations, and the initial step in log-factor units, by default.
 DEFAULT_EVALUATIONS = 300
 DEFAULT_SIGMA0 = 0.1
+#: ``converge``: a run of CMA-ES has stalled when its best objective so far fell by less
+#: than STALL_IMPROVEMENT of its value over the last STALL_GENERATIONS generations.
+STALL_GENERATIONS = 10
+STALL_IMPROVEMENT = 0.01
+#: The restart regimes (:func:`next_restart`).
+REGIMES = ("ipop", "bipop")
 
 
 class Randn:
     """cma's ``randn(lam, n)`` option from a seeded ``numpy.random.Generator`` (its state
     is pickled with the search)."""
 
-    def __init__(self, seed: int):
+    def __init__(self, seed: int | Sequence[int]):
         self.rng = np.random.default_rng(seed)
 
     def __call__(self, *shape: int) -> np.ndarray:
@@ -52,6 +58,51 @@ class Randn:
 
 def _default_popsize(n: int) -> int:
     return 4 + int(3 * math.log(n))
+
+
+def stalled(bests: Sequence[float], generations: int = STALL_GENERATIONS,
+            improvement: float = STALL_IMPROVEMENT) -> bool:
+    """Whether a run whose generations' best objectives are ``bests`` has stalled: its
+    best so far fell by at most ``improvement`` of its value over the last
+    ``generations`` generations, and it is a walker's (below FAIL; a run still among
+    the penalties does not stall by this rule)."""
+    b = np.minimum.accumulate(np.asarray(bests, dtype=float))
+    if len(b) <= generations or b[-1] >= FAIL:
+        return False
+    then = b[-1 - generations]
+    return bool(then - b[-1] <= improvement * abs(then))
+
+
+def next_restart(restarts: Sequence[Mapping[str, Any]], regime: str, popsize: int,
+                 sigma0: float, seed: int) -> dict[str, Any]:
+    """The next run of a restarted search after ``restarts`` (each: ``regime``,
+    ``popsize``, ``evaluations`` used; the first is the search's own run, popsize
+    ``popsize``, step ``sigma0``).
+
+    ``ipop`` (Auger & Hansen 2005): each restart doubles the population of the last,
+    with the initial step sigma0. ``bipop`` (Hansen 2009): the large regime doubles
+    the last large population (sigma0); the small one, while the evaluations spent in
+    small runs are fewer than in large ones, draws U, V uniform in [0, 1) and runs
+    popsize floor(lambda_def (lambda_large / (2 lambda_def))^(U^2)) (at least 2) with
+    step sigma0 10^(-2 V), for at most half the evaluations of the last large run.
+    Every restart starts from the search's initial mean (as cma's ``fmin`` does); its
+    random numbers are seeded by (``seed``, restart number)."""
+    if regime not in REGIMES:
+        raise ConfigError(f"tune --restart-regime: {regime!r}; allowed: {', '.join(REGIMES)}")
+    r = len(restarts)
+    large = [x for x in restarts if x["regime"] != "small"]
+    lam_large = int(large[-1]["popsize"])
+    out = {"restart": r, "regime": "large", "popsize": 2 * lam_large, "sigma0": sigma0,
+           "budget": None}
+    if regime == "bipop":
+        spent_small = sum(x["evaluations"] for x in restarts if x["regime"] == "small")
+        spent_large = sum(x["evaluations"] for x in large)
+        if spent_small < spent_large:
+            u, v = np.random.default_rng([seed, r, 1]).random(2)
+            lam = int(math.floor(popsize * (lam_large / (2.0 * popsize)) ** (u * u)))
+            out.update(regime="small", popsize=max(2, lam), sigma0=float(sigma0 * 10 ** (-2 * v)),
+                       budget=int(large[-1]["evaluations"]) // 2)
+    return out
 
 
 def settings_of(objective: str, space, *, seed: int, popsize: int, sigma0: float,
@@ -85,6 +136,7 @@ def command_of(settings: Mapping[str, Any], out: str | os.PathLike, evaluations:
            f"--sigma0 {settings['sigma0']:g} --duration {settings['task']['duration']:g}")
     cmd += f" --start {settings['start']}" if settings["start"] != "paper" else ""
     integrator = settings["task"].get("integrator", "rk4")
+    cmd += " --robust" if settings["task"].get("robust") else ""
     return cmd + (f" --integrator {integrator}" if integrator != "rk4" else "")
 
 
@@ -114,7 +166,7 @@ class Problem:
     fail_line: bool = True
 
 
-def _new_search(x0: np.ndarray, sigma0: float, popsize: int, seed: int, space):
+def _new_search(x0: np.ndarray, sigma0: float, popsize: int, seed, space):
     try:
         import cma          # deferred: needed by the search alone (an optional dependency)
     except ImportError:
@@ -156,7 +208,8 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
          sigma0: float = DEFAULT_SIGMA0, duration: float | None = None,
          start: str | None = None, integrator: str = "rk4", switching: str = "located",
          step: str = "fixed", progress: bool = True, final: bool = True,
-         protocol: Mapping[str, Any] | None = None) -> dict[str, Any]:
+         protocol: Mapping[str, Any] | None = None, converge: bool = False,
+         restarts: int = 0, regime: str = "ipop", robust: bool = False) -> dict[str, Any]:
     """Run (or resume) a CMA-ES search; see the package docstring (taga_mj.studies.tune).
 
     Args:
@@ -180,6 +233,12 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
       switching, step: the candidates' ``sim.switching`` and ``sim.step``.
       progress: the progress bar on stderr.
       final: walk the best again and analyse it finely (``best/``, ``best.json``).
+      converge: end a run when it has stalled (:func:`stalled`: the best so far fell by
+        at most 1 % over 10 generations), and the search when a restart does not lower
+        the best by 1 % (:func:`search`).
+      restarts, regime: up to ``restarts`` restarts where a run ends, ``"ipop"`` or
+        ``"bipop"`` (:func:`next_restart`).
+      robust: the human objective's robustness term (:mod:`taga_mj.studies.tune.robust`).
       protocol: a protocol objective's settings, its task's fields
         (:class:`~taga_mj.studies.tune.protocol.InitiationTask`,
         :class:`~taga_mj.studies.tune.protocol.StopTask`: setting, spreads, spread_seed,
@@ -222,7 +281,7 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         task = TuneTask(objective, DEFAULT_DURATION if duration is None else duration,
                         scheme=Scheme(integrator=integrator, switching=switching,
                                       step=None if step == "fixed" else step,
-                                      where="tune --"))
+                                      where="tune --"), robust=robust)
     units = "(unit-cube units)" if isinstance(space, Box) else "(log-factor units)"
     if not (isinstance(sigma0, (int, float)) and math.isfinite(sigma0) and 0 < sigma0 <= space.bound):
         raise ConfigError(f"tune --sigma0: {sigma0!r} must be > 0 and <= {space.bound:.3g} "
@@ -230,12 +289,21 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
     if isinstance(evaluations, bool) or not isinstance(evaluations, int) or evaluations < popsize:
         raise ConfigError(f"tune --evaluations: {evaluations!r} is less than one generation "
                           f"(popsize {popsize}); give more, or a smaller --popsize")
+    if isinstance(restarts, bool) or not isinstance(restarts, int) or not 0 <= restarts <= 20:
+        raise ConfigError(f"tune --restarts: {restarts!r} must be an integer in 0..20")
+    if regime not in REGIMES:
+        raise ConfigError(f"tune --restart-regime: {regime!r}; allowed: {', '.join(REGIMES)}")
+    if robust and objective != "human":
+        raise ConfigError(f"tune {objective} --robust: the robustness term is the human "
+                          "objective's")
     try:
         check_execution(jobs, dask)
     except ValueError as e:
         raise ConfigError(f"tune: {e}") from None
     settings = settings_of(objective, space, seed=seed, popsize=popsize, sigma0=float(sigma0),
                            start=start, x0=x0, task=task)
+    if converge or restarts:        # (absent otherwise: a search without them resumes as it was)
+        settings["restarts"] = {"converge": bool(converge), "n": restarts, "regime": regime}
     if isinstance(space, Box):
         problem = Problem(space, x0, task, settings,
                           command_of(settings, out, evaluations, None, task), task.KEPT,
@@ -250,26 +318,40 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         problem = Problem(space, x0, task, settings,
                           command_of(settings, out, evaluations, group_text), KEPT, best_file,
                           fine=config_summary)
+    restart = settings.get("restarts")
+    if restart:
+        problem.command += ((" --converge" if converge else "")
+                            + (f" --restarts {restarts} --restart-regime {regime}"
+                               if restarts else ""))
     return search(problem, out, evaluations=evaluations, popsize=popsize,
                   sigma0=float(sigma0), seed=seed, jobs=jobs, dask=dask, resume=resume,
-                  progress=progress, final=final)
+                  progress=progress, final=final, converge=converge, restarts=restarts,
+                  regime=regime)
 
 
 def search(problem: Problem, out: str | os.PathLike, *, evaluations: int, popsize: int,
            sigma0: float, seed: int, jobs: int | None = None, dask: Any = None,
-           resume: bool = False, progress: bool = True, final: bool = True) -> dict[str, Any]:
+           resume: bool = False, progress: bool = True, final: bool = True,
+           converge: bool = False, restarts: int = 0, regime: str = "ipop") -> dict[str, Any]:
     """The one CMA-ES driver, of the model's parameters and of the protocols: whole
-    generations of ``popsize`` candidates of ``problem`` asked of cma (seeded by ``seed``,
-    initial step ``sigma0``), evaluated on the sweep's machinery (``jobs``, ``dask``),
-    told back, checkpointed and written to the history after each, while they fit in
-    ``evaluations`` or until cma's own stopping rules end it; then the history, the
-    best's file, the plot and ``tune.json`` (with ``final``, the best's fine analysis).
-    ``resume`` continues the search in ``out``; Ctrl-C keeps what is done (the package
-    docstring, "Resume"). Returns the summary."""
+    generations of candidates of ``problem`` asked of cma (seeded by ``seed``, initial
+    step ``sigma0``, ``popsize`` a generation), evaluated on the sweep's machinery
+    (``jobs``, ``dask``), told back, checkpointed and written to the history after each,
+    while they fit in ``evaluations``; a run ends by cma's own stopping rules or, with
+    ``converge``, when it has :func:`stalled`. Up to ``restarts`` restarts follow
+    (:func:`next_restart`, ``regime`` ipop or bipop); with ``converge`` the search ends
+    converged when a restart (bipop: of the large regime) ends without lowering the best
+    so far by STALL_IMPROVEMENT of it. Then the history, the best's file, the plot and
+    ``tune.json`` (with ``final``, the best's fine analysis). ``resume`` continues the
+    search in ``out``; Ctrl-C keeps what is done (the package docstring, "Resume").
+    Returns the summary."""
     t_start = time.perf_counter()
     space, settings = problem.space, problem.settings
     out = writable_dir(out)
     ck_path = out / CHECKPOINT
+    first = {"restart": 0, "regime": "first", "popsize": popsize, "sigma0": sigma0,
+             "budget": None, "first_eval": 0, "first_generation": 0, "evaluations": 0,
+             "best_before": None, "stopped": None}
     if ck_path.exists() and resume:
         ck = load_checkpoint(ck_path)
         diffs = setting_differences(ck["settings"], settings)
@@ -279,6 +361,7 @@ def search(problem: Problem, out: str | os.PathLike, *, evaluations: int, popsiz
                               "Resume it with the settings it was started with, or give "
                               "another output folder")
         es, history, generation = ck["es"], list(ck["history"]), int(ck["generation"])
+        runs = [dict(r) for r in ck.get("restarts", [{**first, "evaluations": len(history)}])]
         t_start -= float(ck.get("wall_s", 0.0))        # wall time counts over the sessions
     else:
         held = ck_path.exists() or any((out / "runs").glob("*.json"))
@@ -286,37 +369,76 @@ def search(problem: Problem, out: str | os.PathLike, *, evaluations: int, popsiz
             raise ConfigError(f"{out} already holds a search; pass --resume to continue it, "
                               "or give another output folder")
         es, history, generation = _new_search(problem.x0, sigma0, popsize, seed, space), [], 0
+        runs = [first]
     meta = {"command": problem.command, "settings": settings, "evaluations": evaluations,
             "searched": space.describe()}
-    bar = Progress(popsize * (evaluations // popsize), len(history), label="tune",
-                   per_tenth=False, enabled=progress)
+    total = evaluations if restarts else popsize * (evaluations // popsize)
+    bar = Progress(total, len(history), label="tune", per_tenth=False, enabled=progress)
     best = best_of(history)
-    stop: dict[str, Any] = {}
+    stop: dict[str, Any] = dict(runs[-1]["stopped"] or {})
     workers = Workers(jobs, dask)       # one pool (or client) for every generation
+
+    def state() -> str:
+        return _search_state(generation, best) + (f"  restart {len(runs) - 1}"
+                                                  if len(runs) > 1 else "")
+
+    def checkpoint() -> None:
+        save_checkpoint(ck_path, {"version": CHECKPOINT_VERSION, "settings": settings,
+                                   "es": es, "history": history, "generation": generation,
+                                   "restarts": runs, "wall_s": time.perf_counter() - t_start})
+
     try:
-        while len(history) + popsize <= evaluations and not stop:
-            X = es.ask()
-            n0 = len(history)
-            points = [Point(f"eval-{n0 + k:05d}", n0 + k, space.values(x))
-                      for k, x in enumerate(X)]
-            recs = evaluate(problem.task, points, out / "runs", workers=workers,
-                            on_result=lambda r: bar.update(
-                                r.get("status") != "ok", _search_state(generation, best)))
-            es.tell(X, [objective_of(r) for r in recs])
-            history += [entry(generation, r, x, problem.kept, problem.with_distance)
-                        for r, x in zip(recs, X)]
-            generation += 1
-            best = best_of(history)
-            save_checkpoint(ck_path, {"version": CHECKPOINT_VERSION, "settings": settings,
-                                       "es": es, "history": history, "generation": generation,
-                                       "wall_s": time.perf_counter() - t_start})
-            write_history(out, history, space, problem.kept)
-            bar.log(_search_state(generation, best))
-            stop = dict(es.stop())
+        while True:
+            run = runs[-1]
+            lam = int(run["popsize"])
+            while len(history) + lam <= evaluations and not stop:
+                X = es.ask()
+                n0 = len(history)
+                points = [Point(f"eval-{n0 + k:05d}", n0 + k, space.values(x))
+                          for k, x in enumerate(X)]
+                recs = evaluate(problem.task, points, out / "runs", workers=workers,
+                                on_result=lambda r: bar.update(r.get("status") != "ok",
+                                                               state()))
+                es.tell(X, [objective_of(r) for r in recs])
+                history += [{**entry(generation, r, x, problem.kept, problem.with_distance),
+                             "restart": run["restart"]} for r, x in zip(recs, X)]
+                generation += 1
+                run["evaluations"] += len(X)
+                best = best_of(history)
+                stop = dict(es.stop())
+                if converge and not stop and stalled(_run_bests(history, run["restart"])):
+                    stop = {"stalled": f"the best fell by at most {STALL_IMPROVEMENT:.0%} "
+                                       f"over {STALL_GENERATIONS} generations"}
+                if not stop and run["budget"] is not None and run["evaluations"] >= run["budget"]:
+                    stop = {"small_budget": run["budget"]}
+                run["stopped"] = {k: str(v) for k, v in stop.items()} or None
+                checkpoint()
+                write_history(out, history, space, problem.kept)
+                bar.log(state())
+            if not stop or len(runs) > restarts:
+                break                                   # the budget, or no restart left
+            if converge and run["restart"] > 0 and run["regime"] != "small":
+                before, now = run["best_before"], best["objective"]
+                if before is not None and before - now <= STALL_IMPROVEMENT * abs(before):
+                    stop = {**stop, "converged": "a restart did not lower the best by "
+                                                 f"{STALL_IMPROVEMENT:.0%}"}
+                    break
+            nxt = next_restart(runs, regime, popsize, sigma0, seed)
+            if len(history) + nxt["popsize"] > evaluations:
+                break
+            runs.append({**nxt, "first_eval": len(history), "first_generation": generation,
+                         "evaluations": 0, "best_before": best["objective"] if best else None,
+                         "stopped": None})
+            es = _new_search(problem.x0, nxt["sigma0"], nxt["popsize"], [seed, nxt["restart"]],
+                             space)
+            stop = {}
+            checkpoint()
+            bar.log(f"restart {nxt['restart']} ({nxt['regime']}): popsize {nxt['popsize']}, "
+                    f"sigma0 {nxt['sigma0']:.3g}")
     except KeyboardInterrupt:
         workers.stop()              # the runs in flight are not waited for
         bar.close()
-        _finish(problem, out, history, meta, t_start, {"interrupted": True}, False)
+        _finish(problem, out, history, meta, t_start, {"interrupted": True}, False, runs)
         kept = (f"{len(history)} evaluations in {generation} generations kept in {out} "
                 f"({CHECKPOINT})" if history else f"no generation finished; the finished runs "
                 f"are kept in {out / 'runs'}")
@@ -327,11 +449,21 @@ def search(problem: Problem, out: str | os.PathLike, *, evaluations: int, popsiz
         workers.close()
     bar.close()
     reason = stop or {"evaluations": evaluations}
-    return _finish(problem, out, history, meta, t_start, reason, final)
+    return _finish(problem, out, history, meta, t_start, reason, final, runs)
+
+
+def _run_bests(history: Sequence[Mapping[str, Any]], restart: int) -> list[float]:
+    """The best objective of each generation of the run ``restart``."""
+    by: dict[int, float] = {}
+    for e in history:
+        if e.get("restart", 0) == restart:
+            g = e["generation"]
+            by[g] = min(by.get(g, math.inf), e["objective"])
+    return [by[g] for g in sorted(by)]
 
 
 def _finish(problem: Problem, out: Path, history: list, meta: dict, t_start: float,
-            reason: Mapping, final: bool) -> dict[str, Any]:
+            reason: Mapping, final: bool, runs: Sequence[Mapping[str, Any]] = ()) -> dict[str, Any]:
     """Write history, the best's file (``best.toml``), the plot and tune.json (and, with
     ``final``, the best's fine analysis)."""
     write_history(out, history, problem.space, problem.kept)
@@ -341,6 +473,8 @@ def _finish(problem: Problem, out: Path, history: list, meta: dict, t_start: flo
                                "n_walking": sum(e["walks"] for e in history),
                                "wall_s": time.perf_counter() - t_start,
                                "stopped": {k: str(v) for k, v in reason.items()}}
+    if len(runs) > 1 or "restarts" in meta["settings"]:
+        summary["restarts"] = [dict(r) for r in runs]
     if best is not None:
         keys = ("eval", "id", "generation", "objective", "walks", "distance", "params")
         summary["best"] = {k: best[k] for k in keys + problem.best_keys}

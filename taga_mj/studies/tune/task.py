@@ -9,7 +9,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, ClassVar, Mapping, Sequence
 
 import numpy as np
 
@@ -26,6 +26,7 @@ from ...sim.simulate import simulate
 from ..pool import Point, Workers, run_points
 from .objectives import (OBJECTIVES, distance, human_objective, human_terms, misses,
                          paper_objective)
+from .robust import robustness_terms
 from .space import coordinates
 
 #: Each candidate's walk from list K [s].
@@ -48,6 +49,11 @@ class TuneTask:
     #: how the candidates walk (their switching located unless it says otherwise)
     scheme: Scheme = Scheme(switching="located")
     transient: float = TRANSIENT_S
+    #: the human objective's robustness terms (:mod:`taga_mj.studies.tune.robust`)
+    robust: bool = False
+
+    #: the options a search's settings record only when set (record_fields)
+    RECORD_WHEN_SET: ClassVar[tuple[str, ...]] = ("robust",)
 
     def __post_init__(self):
         if self.objective not in OBJECTIVES:
@@ -83,6 +89,9 @@ class TuneTask:
             terms = None
             if not miss:
                 terms = human_terms(analyse(Run(res.arrays(), m, cfg, None), fine=False))
+                if self.robust:
+                    terms.update(robustness_terms(cfg, self.scheme, res,
+                                                  float(m["cycle_period_s"])))
                 out["terms"] = terms
             out["objective"] = human_objective(m, terms, self.duration)
         return finite(out)
