@@ -425,3 +425,19 @@ def test_the_robustness_terms_add_to_the_human_objective_with_their_weights():
     base = T.human_objective(m, terms, 60.0)
     more = T.human_objective(m, {**terms, "push_failed": 0.5, "spread_failed": 0.25}, 60.0)
     assert more - base == pytest.approx(T.ROBUST_WEIGHTS["push_failed"] * 0.5 + T.ROBUST_WEIGHTS["spread_failed"] * 0.25)
+
+
+def test_the_held_out_comparison_reads_wbds01_s_own_angles():
+    """held_out compares with WBDS01's overground angles (both sides' mean), which no
+    objective term reads: its own curve scores 0 deg, r 1, all the cycle within one SD;
+    the group's mean scores what the two data sets differ by."""
+    from taga_mj.studies.tune.summary import held_out
+    w, H = human.wbds01(), human.curves()
+    own = {f"{j}_r": SimpleNamespace(mean=0.5 * (w[f"{c}_R_deg"] + w[f"{c}_L_deg"]))
+           for j, c in (("hip", "hip_flex"), ("knee", "knee_flex"), ("ankle", "ankle_dorsi"))}
+    got = held_out(SimpleNamespace(profiles=own))
+    assert all(v["rms_deg"] == 0.0 and v["r"] == pytest.approx(1.0) and v["within_1sd"] == 1.0
+               for v in got.values())
+    group = held_out(SimpleNamespace(profiles={f"{j}_r": SimpleNamespace(mean=H[j].mean)
+                                               for j in ("hip", "knee", "ankle")}))
+    assert all(v["rms_deg"] > 0.5 and v["within_1sd"] < 1.0 for v in group.values()), group

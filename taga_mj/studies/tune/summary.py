@@ -10,21 +10,48 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from ...analysis.comparison import human_comparison, scalar_comparison
+import numpy as np
+
+from ...analysis import human
+from ...analysis.comparison import compare_curve, human_comparison, scalar_comparison
 from ...analysis.gait_analysis import analyse
 from ...analysis.run import load_run
 from ...config.load import load_config
 from ...files import writable_dir
 from ..experiment import Experiment, write_run
-from .objectives import distance, human_objective, human_terms, misses, paper_objective
+from .objectives import (ANGLE_TERMS, distance, human_objective, human_terms, misses,
+                         paper_objective)
 from .space import changed_values, coordinates
 from .task import KEPT, TuneTask, finite
 
+
+#: The held-out angles (:func:`held_out`): the WBDS01 file's columns of each joint.
+HELD_OUT_COLUMNS = {"hip": "hip_flex", "knee": "knee_flex", "ankle": "ankle_dorsi"}
 
 #: The vertical GRF's peaks a summary reports [BW] (:mod:`taga_mj.analysis.cycles`): the
 #: collision spike in the window after heel strike, then the loading peak, the
 #: mid-stance trough and the push-off peak.
 GRF_PEAKS = ("collision_vertical", "first_peak", "trough", "second_peak")
+
+
+def held_out(ga) -> dict[str, dict[str, float]]:
+    """The right side's mean steady cycle of each joint (gait analysis ``ga``) against
+    angles no objective reads: subject WBDS01's overground walk at its comfortable speed
+    (both sides' mean; the fit reads the 9-subject treadmill group's angles and WBDS01's
+    forces only). Per joint the RMS [deg], r, and the fraction of the cycle within the
+    group's SD of WBDS01's curve (``within_1sd``). WBDS01 may be one of the group's 9
+    subjects (the group file does not name them): a held-out condition, not a held-out
+    subject."""
+    H, w = human.curves(), human.wbds01()
+    out = {}
+    for joint, prof in ANGLE_TERMS:
+        col = HELD_OUT_COLUMNS[joint]
+        subject = 0.5 * (w[f"{col}_R_deg"] + w[f"{col}_L_deg"])
+        model, sd = ga.profiles[prof].mean, H[joint].hi - H[joint].mean
+        rms, r = compare_curve(model, subject)
+        out[joint] = {"rms_deg": rms, "r": r,
+                      "within_1sd": float(np.mean(np.abs(model - subject) <= sd))}
+    return out
 
 
 def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
@@ -61,7 +88,7 @@ def config_summary(config: str | os.PathLike, task: TuneTask | None = None,
             terms = human_terms(ga)
             summary.update(
                 objective_human=human_objective(m, terms, task.duration), terms=terms,
-                grf_source=ga.grf_source,
+                grf_source=ga.grf_source, held_out=held_out(ga),
                 grf_peaks_bw={k: ga.scalars.get(f"grf_{k}_bw") for k in GRF_PEAKS},
                 curves={c.model: {"label": c.label, "rms": c.rms, "r": c.r, "unit": c.unit,
                                   "rms_no_collision": c.rms_no_collision}
