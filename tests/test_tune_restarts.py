@@ -129,3 +129,25 @@ def test_the_default_survives_the_robustness_terms_and_human_extended_does_not()
         out[name] = robustness_terms(cfg, task.scheme, res, period)
     assert out["default"]["push_failed"] == 0.0 and out["default"]["spread_failed"] == 0.0
     assert out["human-extended"]["push_failed"] > 0.0
+
+
+def test_sigterm_stops_a_search_as_ctrl_c_does_keeping_its_checkpoint(tmp_path):
+    """``kill`` (SIGTERM) of ``taga-mj tune``: exit 130, the finished generations in the
+    checkpoint, a resume message (a batch system's end of a job loses no generation)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "o"
+    proc = subprocess.Popen([sys.executable, "-m", "taga_mj.studies.tune", "paper", "--out",
+                             str(out), "--evaluations", "60", "--popsize", "3", "--duration",
+                             "1", "--jobs", "1", "--quiet", "--switching", "held"],
+                            stderr=subprocess.PIPE, text=True)
+    t0 = time.time()
+    while not (out / T.CHECKPOINT).exists() and time.time() - t0 < 120:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == T.EXIT_INTERRUPTED, err
+    assert "--resume" in err
+    assert len(T.load_checkpoint(out / T.CHECKPOINT)["history"]) % 3 == 0

@@ -134,9 +134,11 @@ Resume
     ``--resume`` continues from ``checkpoint.pkl`` (a larger ``--evaluations`` extends a
     finished search); the run files of the generation that was interrupted are reused,
     so no finished walk is run again. Any other setting that differs is refused,
-    naming it. Without ``--resume`` a folder holding a search is refused. Ctrl-C stops
-    the workers, keeps the checkpoint of the last whole generation and the finished
-    runs, writes history, best and plot, and exits with status 130.
+    naming it. Without ``--resume`` a folder holding a search is refused. Ctrl-C (or
+    SIGTERM: ``kill``, a batch system's end of a job) stops the workers, keeps the
+    checkpoint of the last whole generation and the finished runs, writes history, best
+    and plot, and exits with status 130. (A job started in the background by a
+    non-interactive shell ignores SIGINT; stop it with SIGTERM.)
 
 ::
 

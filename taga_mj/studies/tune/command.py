@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import signal
 import sys
+import threading
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Sequence
 
@@ -25,7 +28,8 @@ from .task import DEFAULT_DURATION
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``taga-mj tune OBJECTIVE --out DIR ...``; returns the exit status: 0, 2 for a
-    refused input, 1 when a worker died, 130 after Ctrl-C."""
+    refused input, 1 when a worker died, 130 after Ctrl-C or SIGTERM (a ``kill``, a
+    batch system's end of a job: the checkpoint is kept as after Ctrl-C)."""
     ap = argparse.ArgumentParser(
         prog="taga-mj tune",
         description="CMA-ES search of the model's parameters from list K: 'paper', the "
@@ -147,13 +151,14 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"({', '.join(PROTOCOL_OBJECTIVES)})", file=sys.stderr)
         return 2
     try:
-        s = tune(args.objective, args.out, groups=args.groups, evaluations=args.evaluations,
-                 seed=args.seed, jobs=args.jobs, dask=args.dask, resume=args.resume,
-                 popsize=args.popsize, sigma0=args.sigma0, duration=args.duration,
-                 integrator=args.integrator, switching=args.switching, step=args.step,
-                 start=args.start, progress=not args.quiet, protocol=protocol,
-                 converge=args.converge, restarts=args.restarts, regime=args.restart_regime,
-                 robust=args.robust)
+        with _sigterm_as_ctrl_c():
+            s = tune(args.objective, args.out, groups=args.groups, evaluations=args.evaluations,
+                     seed=args.seed, jobs=args.jobs, dask=args.dask, resume=args.resume,
+                     popsize=args.popsize, sigma0=args.sigma0, duration=args.duration,
+                     integrator=args.integrator, switching=args.switching, step=args.step,
+                     start=args.start, progress=not args.quiet, protocol=protocol,
+                     converge=args.converge, restarts=args.restarts, regime=args.restart_regime,
+                     robust=args.robust)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     except (ConfigError, ValueError) as e:
@@ -177,6 +182,25 @@ def main(argv: Sequence[str] | None = None) -> int:
           f", distance {b.get('distance', float('nan')):.4g}); wrote "
           f"{Path(args.out) / 'best.toml'}, history.csv, convergence.png")
     return 0
+
+
+@contextmanager
+def _sigterm_as_ctrl_c():
+    """SIGTERM raises KeyboardInterrupt for the duration, as Ctrl-C does (main thread
+    only): a search ended by ``kill`` or its batch system stops its workers and keeps
+    its checkpoint."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 #: The protocol options of the command line, by the task field they set.
