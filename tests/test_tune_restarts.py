@@ -84,6 +84,23 @@ def test_restarted_runs_stall_restart_and_end_converged(tmp_path):
     assert again["best"] == s["best"] and again["n_evaluations"] == s["n_evaluations"]
 
 
+def test_a_restart_from_the_best_samples_around_the_best_not_the_start(tmp_path):
+    """--restart-from best: the restart's first generation lies around the best so far
+    (the bowl's floor), not around the start (0.8, 0.8, 0.8)."""
+    floor = np.array([0.3, 0.6, 0.45])
+
+    def first_generation(s, out):
+        h = json.loads((out / "history.json").read_text())["evaluations"]
+        first = s["restarts"][1]["first_eval"]
+        return np.array([e["x"] for e in h[first:first + 12]])
+
+    best = _bowl(tmp_path / "best", restarts=1, restart_from="best")
+    start = _bowl(tmp_path / "start", restarts=1)
+    near = np.linalg.norm(first_generation(best, tmp_path / "best") - floor, axis=1).mean()
+    far = np.linalg.norm(first_generation(start, tmp_path / "start") - floor, axis=1).mean()
+    assert near < far
+
+
 def test_bipop_runs_a_small_regime_within_its_budget(tmp_path):
     s = _bowl(tmp_path / "bipop", restarts=2, regime="bipop")
     runs = s["restarts"]
@@ -106,6 +123,7 @@ def test_a_restarted_search_resumes_to_the_same_history(tmp_path):
 
 @pytest.mark.parametrize("kw, named", [({"restarts": -1}, "--restarts"),
                                       ({"regime": "lpop"}, "--restart-regime"),
+                                      ({"restart_from": "here"}, "--restart-from"),
                                       ({"robust": True, "objective": "paper"}, "--robust")])
 def test_bad_restart_or_robust_options_are_refused_naming_them(tmp_path, kw, named):
     kw = {"objective": "human", **kw}

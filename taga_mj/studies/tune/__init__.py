@@ -101,7 +101,8 @@ Run to its answer (``--converge``, ``--restarts N``, ``--restart-regime``)
     ``ipop`` doubles the population each time (Auger & Hansen 2005); ``bipop`` (Hansen
     2009) alternates those large runs with small ones (a smaller population and step, at
     most half the last large run's evaluations) while the small ones have spent less.
-    Each restart starts from ``--start``'s mean, seeded by (``--seed``, restart number).
+    Each restart starts from ``--start``'s mean (as cma's ``fmin`` does), or with
+    ``--restart-from best`` from the best so far, seeded by (``--seed``, restart number).
     With ``--converge`` the search ends, converged, when a restart (bipop: a large one)
     ends without lowering the best so far by 1 %; else when its restarts or its budget
     are spent. ``tune.json`` lists each run (``restarts``: regime, popsize, sigma0,

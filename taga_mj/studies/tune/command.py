@@ -21,7 +21,7 @@ from .objectives import OBJECTIVES
 from .protocol import (PROTOCOL_DURATION, PROTOCOL_OBJECTIVES, PROTOCOL_TASKS,
                        SEARCH_TIMINGS, check, protocol_task, write_toml)
 from .search import (DEFAULT_EVALUATIONS, DEFAULT_SIGMA0, EXIT_INTERRUPTED, REGIMES,
-                     STALL_GENERATIONS, STALL_IMPROVEMENT, tune)
+                     RESTART_FROM, STALL_GENERATIONS, STALL_IMPROVEMENT, tune)
 from .space import DEFAULT_GROUPS, PAPER_LISTS
 from .task import DEFAULT_DURATION
 
@@ -82,6 +82,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--restart-regime", choices=REGIMES, default="ipop",
                     help="ipop: each restart doubles the population; bipop: that, "
                          "alternating with small populations and steps (default ipop)")
+    ap.add_argument("--restart-from", choices=RESTART_FROM, default="start",
+                    help="where each restart starts: the --start mean (default, as cma's "
+                         "fmin) or the best so far")
     ap.add_argument("--robust", action="store_true",
                     help="human: add the robustness terms (pushes, perturbed starts; "
                          "tune/robust.py), about 2.7x a walker's cost")
@@ -158,7 +161,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                      integrator=args.integrator, switching=args.switching, step=args.step,
                      start=args.start, progress=not args.quiet, protocol=protocol,
                      converge=args.converge, restarts=args.restarts, regime=args.restart_regime,
-                     robust=args.robust)
+                     robust=args.robust, restart_from=args.restart_from)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     except (ConfigError, ValueError) as e:

@@ -41,8 +41,9 @@ DEFAULT_SIGMA0 = 0.1
 #: than STALL_IMPROVEMENT of its value over the last STALL_GENERATIONS generations.
 STALL_GENERATIONS = 10
 STALL_IMPROVEMENT = 0.01
-#: The restart regimes (:func:`next_restart`).
+#: The restart regimes (:func:`next_restart`), and where a restart starts from.
 REGIMES = ("ipop", "bipop")
+RESTART_FROM = ("start", "best")
 
 
 class Randn:
@@ -85,8 +86,9 @@ def next_restart(restarts: Sequence[Mapping[str, Any]], regime: str, popsize: in
     small runs are fewer than in large ones, draws U, V uniform in [0, 1) and runs
     popsize floor(lambda_def (lambda_large / (2 lambda_def))^(U^2)) (at least 2) with
     step sigma0 10^(-2 V), for at most half the evaluations of the last large run.
-    Every restart starts from the search's initial mean (as cma's ``fmin`` does); its
-    random numbers are seeded by (``seed``, restart number)."""
+    Every restart starts from the search's initial mean (as cma's ``fmin`` does), or with
+    :func:`search`'s ``restart_from`` "best" from the best so far; its random numbers are
+    seeded by (``seed``, restart number)."""
     if regime not in REGIMES:
         raise ConfigError(f"tune --restart-regime: {regime!r}; allowed: {', '.join(REGIMES)}")
     r = len(restarts)
@@ -209,7 +211,8 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
          start: str | None = None, integrator: str = "rk4", switching: str = "located",
          step: str = "fixed", progress: bool = True, final: bool = True,
          protocol: Mapping[str, Any] | None = None, converge: bool = False,
-         restarts: int = 0, regime: str = "ipop", robust: bool = False) -> dict[str, Any]:
+         restarts: int = 0, regime: str = "ipop", robust: bool = False,
+         restart_from: str = "start") -> dict[str, Any]:
     """Run (or resume) a CMA-ES search; see the package docstring (taga_mj.studies.tune).
 
     Args:
@@ -237,7 +240,8 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         at most 1 % over 10 generations), and the search when a restart does not lower
         the best by 1 % (:func:`search`).
       restarts, regime: up to ``restarts`` restarts where a run ends, ``"ipop"`` or
-        ``"bipop"`` (:func:`next_restart`).
+        ``"bipop"`` (:func:`next_restart`); ``restart_from`` each from ``"start"`` (the
+        initial mean) or ``"best"`` (the best so far).
       robust: the human objective's robustness term (:mod:`taga_mj.studies.tune.robust`).
       protocol: a protocol objective's settings, its task's fields
         (:class:`~taga_mj.studies.tune.protocol.InitiationTask`,
@@ -293,6 +297,9 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
         raise ConfigError(f"tune --restarts: {restarts!r} must be an integer in 0..20")
     if regime not in REGIMES:
         raise ConfigError(f"tune --restart-regime: {regime!r}; allowed: {', '.join(REGIMES)}")
+    if restart_from not in RESTART_FROM:
+        raise ConfigError(f"tune --restart-from: {restart_from!r}; allowed: "
+                          f"{', '.join(RESTART_FROM)}")
     if robust and objective != "human":
         raise ConfigError(f"tune {objective} --robust: the robustness term is the human "
                           "objective's")
@@ -304,6 +311,8 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
                            start=start, x0=x0, task=task)
     if converge or restarts:        # (absent otherwise: a search without them resumes as it was)
         settings["restarts"] = {"converge": bool(converge), "n": restarts, "regime": regime}
+        if restart_from != "start":
+            settings["restarts"]["from"] = restart_from
     if isinstance(space, Box):
         problem = Problem(space, x0, task, settings,
                           command_of(settings, out, evaluations, None, task), task.KEPT,
@@ -322,24 +331,28 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
     if restart:
         problem.command += ((" --converge" if converge else "")
                             + (f" --restarts {restarts} --restart-regime {regime}"
-                               if restarts else ""))
+                               if restarts else "")
+                            + (f" --restart-from {restart_from}"
+                               if restarts and restart_from != "start" else ""))
     return search(problem, out, evaluations=evaluations, popsize=popsize,
                   sigma0=float(sigma0), seed=seed, jobs=jobs, dask=dask, resume=resume,
                   progress=progress, final=final, converge=converge, restarts=restarts,
-                  regime=regime)
+                  regime=regime, restart_from=restart_from)
 
 
 def search(problem: Problem, out: str | os.PathLike, *, evaluations: int, popsize: int,
            sigma0: float, seed: int, jobs: int | None = None, dask: Any = None,
            resume: bool = False, progress: bool = True, final: bool = True,
-           converge: bool = False, restarts: int = 0, regime: str = "ipop") -> dict[str, Any]:
+           converge: bool = False, restarts: int = 0, regime: str = "ipop",
+           restart_from: str = "start") -> dict[str, Any]:
     """The one CMA-ES driver, of the model's parameters and of the protocols: whole
     generations of candidates of ``problem`` asked of cma (seeded by ``seed``, initial
     step ``sigma0``, ``popsize`` a generation), evaluated on the sweep's machinery
     (``jobs``, ``dask``), told back, checkpointed and written to the history after each,
     while they fit in ``evaluations``; a run ends by cma's own stopping rules or, with
     ``converge``, when it has :func:`stalled`. Up to ``restarts`` restarts follow
-    (:func:`next_restart`, ``regime`` ipop or bipop); with ``converge`` the search ends
+    (:func:`next_restart`, ``regime`` ipop or bipop; each from ``restart_from``: "start",
+    the initial mean, or "best", the best so far); with ``converge`` the search ends
     converged when a restart (bipop: of the large regime) ends without lowering the best
     so far by STALL_IMPROVEMENT of it. Then the history, the best's file, the plot and
     ``tune.json`` (with ``final``, the best's fine analysis). ``resume`` continues the
@@ -429,8 +442,8 @@ def search(problem: Problem, out: str | os.PathLike, *, evaluations: int, popsiz
             runs.append({**nxt, "first_eval": len(history), "first_generation": generation,
                          "evaluations": 0, "best_before": best["objective"] if best else None,
                          "stopped": None})
-            es = _new_search(problem.x0, nxt["sigma0"], nxt["popsize"], [seed, nxt["restart"]],
-                             space)
+            x0 = problem.x0 if restart_from == "start" else np.asarray(best["x"])
+            es = _new_search(x0, nxt["sigma0"], nxt["popsize"], [seed, nxt["restart"]], space)
             stop = {}
             checkpoint()
             bar.log(f"restart {nxt['restart']} ({nxt['regime']}): popsize {nxt['popsize']}, "
