@@ -72,8 +72,8 @@ def _bowl(out, evaluations=600, **kw):
 def test_restarted_runs_stall_restart_and_end_converged(tmp_path):
     s = _bowl(tmp_path / "ipop", restarts=3)
     runs = s["restarts"]
-    assert [r["popsize"] for r in runs] == [6, 12][:len(runs)] and len(runs) == 2
-    assert "stalled" in runs[0]["stopped"] or "tolfun" in str(runs[0]["stopped"])
+    assert [r["popsize"] for r in runs] == [6, 12]
+    assert "stalled" in runs[0]["stopped"]
     assert "converged" in s["stopped"]                # the restart did not lower the best 1 %
     assert s["best"]["objective"] == pytest.approx(1.0, abs=1e-3)
     h = json.loads((tmp_path / "ipop" / "history.json").read_text())["evaluations"]

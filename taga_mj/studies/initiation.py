@@ -446,6 +446,13 @@ class Spreads:
     def apply(self, i: int, p: dict[str, float]) -> dict[str, float]:
         return {k: v * f for (k, v), f in zip(p.items(), self.fac[i])}
 
+    def apply_timed(self, i: int, p: dict[str, float], timing: str = "absolute"
+                    ) -> dict[str, float]:
+        """Spread ``i`` of the absolute protocol ``p`` with the numbers of the ``timing``
+        family spread (:data:`TIMINGS`), every time from t = 0 again."""
+        q = relative(p) if timing == "relative" else p
+        return absolute(self.apply(i, q), timing)
+
 
 def run_one(start, p: dict[str, float], duration: float, ref: float,
             record_dt: float = 0.01, stride_goal: int = 0):
@@ -527,7 +534,7 @@ def check(p: dict[str, float], n: int, seed: int,
     ``say`` hears each run."""
     say = say or (lambda _: None)
     sp = Spreads(n, seed, nominal=False, spreading=spreading)
-    q = relative(p) if timing == "relative" else p      # the numbers that are spread
+    q = relative(p) if timing == "relative" else p      # the nominal, read as the timing reads it
     result = {"protocol": p, "timing": timing,
               "spreads": {"n": n, "seed": seed, "cog_ahead_m": sp.cog.tolist(),
                           "cog_spread_m": spreading.cog_spread,
@@ -551,7 +558,7 @@ def check(p: dict[str, float], n: int, seed: int,
         runs = []
         for i in range(n):
             _, ji = run_one(spreading.start(scheme, cog0, sp.cog[i], dt, config),
-                            absolute(sp.apply(i, q), timing),
+                            sp.apply_timed(i, p, timing),
                             CHECK_DURATION, ref, record_dt=0.05)
             runs.append(ji)
             say(f"  {name} spread {i}: {ji['status']} {ji['t_end']:.2f} s, strides "

@@ -90,10 +90,6 @@ USER = Layout([("pos", (2 * N_CONTACT,)), ("vel", (2 * N_CONTACT,)), ("F", (2 * 
                ("jacp", (N_CONTACT * 3 * NQ,))])
 
 
-def _span(layout: Layout, name: str) -> slice:
-    return slice(layout.start[name], layout.stop[name])
-
-
 #: Eq. 11's latches as MuJoCo state: one activation per point and kind (engaged 0/1,
 #: then the rest x of each point, body.CONTACTS order), of actuators that exert no
 #: force (gain, bias and gear 0) and whose activation, an integrator of ctrl, stays what
@@ -115,7 +111,7 @@ def declaration(cfg: Config, site_ids: np.ndarray, act: int, actuator: int) -> n
                         ("ATC", (A.T @ B.JOINT_TORQUE_MAP).ravel()),
                         ("ground", pack_group(cfg.ground)), ("passive", pack_group(cfg.passive)),
                         ("extensions", pack_group(cfg.extensions))):
-        out[_span(DECL, name)] = value
+        DECL.view(out, name)[...] = value
     # 15 significant digits, as every number of the MJCF (mjcf.XML_DIGITS): the file does
     # not change with the last bits of the arithmetic behind theta0
     return np.array([float(f"{x:.15g}") for x in out])
@@ -170,7 +166,7 @@ def check_model(m: mujoco.MjModel) -> None:
         fail(f"nuserdata = {m.nuserdata} < {USER.width}")
     if m.nv != NQ:
         fail(f"nv = {m.nv}, not the body's {NQ}")
-    ids = m.numeric_data[_span(DECL, "sites")]
+    ids = DECL.view(m.numeric_data, "sites")
     for k, name in enumerate(B.CONTACTS):
         if int(ids[k]) != m.site(name).id:
             fail(f"site {name} is id {m.site(name).id}, declared {int(ids[k])}")

@@ -87,7 +87,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "fmin) or the best so far")
     ap.add_argument("--robust", action="store_true",
                     help="human: add the robustness terms (pushes, perturbed starts; "
-                         "tune/robust.py), about 2.7x a walker's cost")
+                         "tune/robust.py), about twice a walker's cost")
     pg = ap.add_argument_group("protocol objectives (initiation, stop; tune/protocol.py)")
     pg.add_argument("--setting", choices=tuple(dict.fromkeys([*initiation.SETTINGS,
                                                               *stopping.SETTINGS])),

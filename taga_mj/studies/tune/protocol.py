@@ -238,9 +238,7 @@ class InitiationTask(SpreadTask):
         return _STARTS[key]
 
     def _run(self, sp: I.Spreads, i: int, p: dict[str, float]) -> dict:
-        timing = self.timing_of(i)     # the numbers spread (initiation.TIMINGS)
-        q = I.relative(p) if timing == "relative" else p
-        return I.run_one(self.start(sp.cog[i]), I.absolute(sp.apply(i, q), timing),
+        return I.run_one(self.start(sp.cog[i]), sp.apply_timed(i, p, self.timing_of(i)),
                          self.duration, self.reference(), record_dt=0.05,
                          stride_goal=self.stride_goal)[1]
 

@@ -21,7 +21,7 @@ Terms
     ``push_failed`` and ``spread_failed``: the fraction of the pushes not survived and
     of the starts that do not reach the cycle, each weighted by
     :data:`~taga_mj.studies.tune.objectives.ROBUST_WEIGHTS` (4: every failure of four costs 1, as much as a joint one SD off over the whole
-    cycle). A candidate costs about 2.7 times its walk with them.
+    cycle). A walking candidate costs about twice its walk with them.
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ from ..protocols import Box
 from .checkpoint import (CHECKPOINT, CHECKPOINT_VERSION, load_checkpoint, save_checkpoint,
                          setting_differences)
 from .objectives import CRITERIA, FAIL, distance, objective_of
-from .outputs import write_best, write_history, write_plot
+from .outputs import generation_stats, write_best, write_history, write_plot
 from .protocol import PROTOCOL_OBJECTIVES, box_of, protocol_start, protocol_task
 from .space import DEFAULT_GROUPS, RANGES, SearchSpace, published
 from .summary import config_summary
@@ -419,7 +419,8 @@ def search(problem: Problem, out: str | os.PathLike, *, evaluations: int, popsiz
                 run["evaluations"] += len(X)
                 best = best_of(history)
                 stop = dict(es.stop())
-                if converge and not stop and stalled(_run_bests(history, run["restart"])):
+                if converge and not stop and stalled(generation_stats(
+                        [e for e in history if e.get("restart", 0) == run["restart"]])["best"]):
                     stop = {"stalled": f"the best fell by at most {STALL_IMPROVEMENT:.0%} "
                                        f"over {STALL_GENERATIONS} generations"}
                 if not stop and run["budget"] is not None and run["evaluations"] >= run["budget"]:
@@ -463,16 +464,6 @@ def search(problem: Problem, out: str | os.PathLike, *, evaluations: int, popsiz
     bar.close()
     reason = stop or {"evaluations": evaluations}
     return _finish(problem, out, history, meta, t_start, reason, final, runs)
-
-
-def _run_bests(history: Sequence[Mapping[str, Any]], restart: int) -> list[float]:
-    """The best objective of each generation of the run ``restart``."""
-    by: dict[int, float] = {}
-    for e in history:
-        if e.get("restart", 0) == restart:
-            g = e["generation"]
-            by[g] = min(by.get(g, math.inf), e["objective"])
-    return [by[g] for g in sorted(by)]
 
 
 def _finish(problem: Problem, out: Path, history: list, meta: dict, t_start: float,
