@@ -141,21 +141,21 @@ class Workers:
         pool, self._pool = self._pool, None
         if pool is None:
             return
-        stop = getattr(pool, "terminate_workers", None)        # Python >= 3.14
-        if stop is not None:
-            stop()
-        else:
-            # taken before the shutdown, which forgets them (pool._processes = None)
-            procs = list((getattr(pool, "_processes", None) or {}).values())
-            pool.shutdown(wait=False, cancel_futures=True)
-            for proc in procs:
-                proc.terminate()
-            for proc in procs:
-                proc.join(10)
-                if proc.is_alive():          # not ended by SIGTERM within 10 s (a loaded
-                    proc.kill()              # machine, a worker still starting): SIGKILL
-                    proc.join(10)
-        pool.shutdown(wait=True, cancel_futures=True)
+        # both taken before the shutdown, which forgets them (pool._processes = None)
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        manager = getattr(pool, "_executor_manager_thread", None)
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            proc.terminate()
+        # An ended process is told by its sentinel, not by is_alive: the pool's manager
+        # thread joins the processes at the same time, and whichever thread reaps one,
+        # the other's poll can read it as running for a moment.
+        left = _still_running(procs, 10)
+        for proc in left:           # not ended by SIGTERM within 10 s (a loaded machine,
+            proc.kill()             # a worker still starting): SIGKILL
+        _still_running(left, 10)
+        if manager is not None:     # it reaps the processes and settles the futures
+            manager.join(30)
 
     def close(self) -> None:
         """Shut the pool down (after its work) and close a client this object opened."""
@@ -171,6 +171,17 @@ class Workers:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _still_running(procs: Sequence[Any], timeout: float) -> list:
+    """Those of ``procs`` (multiprocessing processes) whose sentinels are not ready
+    after waiting up to ``timeout`` seconds for them all."""
+    left = {proc.sentinel: proc for proc in procs}
+    deadline = time.monotonic() + timeout
+    while left and (remaining := deadline - time.monotonic()) > 0:
+        for ready in wait_ready(list(left), remaining):
+            del left[ready]
+    return list(left.values())
 
 
 def run_points(task: Callable[[Point], Mapping], todo: Sequence[Point], *,
