@@ -215,3 +215,74 @@ def test_the_stop_on_mujoco_s_own_contact_stands():
     assert st["t_last_step"] == pytest.approx(2.576, abs=2e-3)
     assert st["stood_s"] == pytest.approx(15.4, abs=0.05)
     assert st["standing"]["stance_m"] == pytest.approx(-0.87, abs=0.01)
+
+
+# -- the trailing leg's last step and the feet together ----------------------------------
+
+class _Ref:
+    """The fields of a LimitCycleStart that events() reads."""
+    t_hs, period, a0 = 0.5, 1.0, 0.2
+
+
+def _protocol(**kw) -> dict:
+    p = dict(zip(stopping.NAMES, (0.5 * (a + b) for a, b in zip(stopping.LO, stopping.HI))))
+    return {**p, **kw}
+
+
+def test_the_trailing_step_drives_the_trailing_side_s_flexors_over_its_window():
+    """The right trails from an onset in the first half of the cycle after a right heel
+    strike, the left from the second; its inputs come at t_0 + t_trail for len_trail."""
+    assert [stopping.trailing_side(x) for x in (0.0, 0.2, 0.49, 0.5, 0.9, 1.2)] == [
+        "r", "r", "r", "l", "l", "r"]
+    step = {"t_trail": 0.6, "len_trail": 0.25, "trail_hip": 5.0, "trail_knee": 3.0,
+            "trail_ankle": -1.0}
+    for phase, side in ((0.2, "r"), (0.7, "l")):
+        _, _, ins = stopping.events(_protocol(phase=phase, **step), _Ref)
+        t0 = _Ref.t_hs + phase * _Ref.period
+        assert ins[2:] == [(f"hip_flex_{side}", 5.0, t0 + 0.6, t0 + 0.6 + 0.25),
+                           (f"knee_flex_{side}", 3.0, t0 + 0.6, t0 + 0.6 + 0.25),
+                           (f"ankle_flex_{side}", -1.0, t0 + 0.6, t0 + 0.6 + 0.25)]
+    _, _, ins = stopping.events(_protocol(phase=0.2), _Ref)
+    assert [n for n, *_ in ins] == ["hip_flex_r", "hip_flex_l"]     # no step, no inputs
+    off = stopping.without(_protocol(phase=0.2, **step), "trail")
+    assert [off[k] for k in ("trail_hip", "trail_knee", "trail_ankle")] == [0.0] * 3
+    assert stopping.without(_protocol(), "trail") == _protocol()   # nothing to leave out
+
+
+def test_a_spread_of_the_other_numbers_is_the_same_with_the_trailing_step_or_without():
+    """The trailing step's factors are drawn after the others' (seeded spreads of a stop
+    without the step stay what they were)."""
+    sp = stopping.Spreads(5, 99, nominal=False)
+    rng = np.random.default_rng(99)
+    dphase = rng.uniform(-stopping.PHASE_SPREAD, stopping.PHASE_SPREAD, 5)
+    fac = 1.0 + rng.normal(0.0, stopping.TIME_SPREAD, (5, len(stopping.NAMES)))
+    p = _protocol(phase=0.2)
+    q = {**p, **stopping.TRAIL_OFF, "trail_hip": 4.0}
+    for i in range(5):
+        a, b = sp.apply(i, p), sp.apply(i, q)
+        assert a == {k: (p[k] + dphase[i] if k == "phase" else p[k] * f)
+                     for k, f in zip(stopping.NAMES, fac[i])}
+        assert {k: b[k] for k in stopping.NAMES} == a
+        assert b["trail_hip"] != 4.0 and set(b) == set(q)
+    assert stopping.Spreads(2, 1).apply(0, q) == q                  # the nominal
+
+
+def test_the_feet_score_ranks_the_feet_together_above_a_split_stance():
+    """With ``feet`` a standing run scores 2 + 0.25 (1 - steps / 12) + 0.75 (1 - |stance|
+    / 0.6 m); it ends together within 0.10 m in at most 4 steps. fake_run stands after 3
+    steps with the right foot 0.15 m ahead, so not together; moved beside the left, it is."""
+    run = fake_run()
+    j = stopping.judge(run, 0.5, 13.0, feet=True)
+    assert j["stands"] and j["steps"] == 3 and j["stance_m"] == pytest.approx(0.15)
+    assert j["score"] == pytest.approx(2 + 0.25 * (1 - 3 / 12) + 0.75 * (1 - 0.15 / 0.6))
+    assert not j["together"]
+    assert stopping.judge(run, 0.5, 13.0)["score"] == 2 + 1 - 3 / 12   # without: as before
+    beside = dataclasses.replace(run, q=run.q.copy())
+    beside.q[run.t > 2.6, B.X.start + B.FOOT_R] = 0.45 + 0.05
+    j2 = stopping.judge(beside, 0.5, 13.0, feet=True)
+    assert j2["together"] and j2["stance_m"] == pytest.approx(0.05, abs=1e-3)
+    assert j2["score"] > j["score"]
+    fell = stopping.judge(fake_run(status="fell", t_fall=8.0), 0.5, 13.0, feet=True)
+    assert not fell["together"] and fell["stance_m"] is None
+    with pytest.raises(ValueError, match="not both"):
+        stopping.judge(run, 0.5, 13.0, tiebreak=True, feet=True)

@@ -220,3 +220,27 @@ def test_a_search_s_spreads_under_both_timings_alternate_and_are_spread_as_the_c
     assert InitiationTask(spreads=2).timing_of(1) == "absolute"
     # the spread numbers differ: the relative family's times are intervals from t_u
     assert I.absolute(sp.apply(1, q), "relative") != sp.apply(1, _shipped())
+
+
+def test_a_feet_search_adds_the_trailing_step_and_reaches_with_the_feet_together(tmp_path):
+    """``tune stop --feet``: the box gains the trailing step (a start without it starts
+    with it off), a spread reaches when it ends with the feet together, and the command
+    names --feet (not --wide, though the box's ends differ from BOX's)."""
+    from taga_mj.studies import stopping as St
+    from pathlib import Path
+    from taga_mj.studies.tune.protocol import StopTask, protocol_start
+    start = str(Path(__file__).resolve().parents[1] / "docs" / "data" / "stop"
+                / "stop-check.json")
+    x0 = protocol_start(box_of("stop", feet=True), start)
+    assert St.BOX_TRAIL.values(x0) == pytest.approx({**_stop_shipped(), **St.TRAIL_OFF})
+    s = tune("stop", tmp_path / "s", evaluations=2, popsize=2, seed=3, jobs=1,
+             progress=False, duration=3.0, start=start, protocol={"spreads": 1, "feet": True})
+    assert "--feet" in s["command"] and "--wide" not in s["command"]
+    rec = json.loads((tmp_path / "s" / "runs" / "eval-00000.json").read_text())
+    assert set(St.TRAIL) <= set(rec["params"])
+    res = rec["result"]
+    assert res["reached"] == sum(r["together"] for r in res["runs"])
+    assert StopTask(feet=True)._reaches({"stands": True, "together": False}) is False
+    assert StopTask()._reaches({"stands": True, "together": False}) is True
+    with pytest.raises(ConfigError, match="one of them"):
+        StopTask(feet=True, tiebreak=True)

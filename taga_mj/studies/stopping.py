@@ -163,6 +163,13 @@ def describe(m: dict[str, Any]) -> str:
 # - brief constant inputs ``amp_r``, ``amp_l`` (signed) to hip_flex_r and hip_flex_l over
 #   [t_0 + ``t_in``, t_0 + ``t_in`` + ``len_in``) (a command to shorten or lengthen the
 #   last swing, or bring the trailing foot alongside).
+# - the trailing leg's last step (the numbers TRAIL; a protocol without them has none):
+#   constant inputs ``trail_hip``, ``trail_knee`` and ``trail_ankle`` (signed) to the
+#   trailing side's hip_flex, knee_flex and ankle_flex over [t_0 + ``t_trail``, t_0 +
+#   ``t_trail`` + ``len_trail``): a swing that brings that foot beside the other. The
+#   trailing side (:func:`trailing_side`): the right when the onset's phase lies in the
+#   first half of the cycle after the right heel strike (the left foot is in swing and
+#   lands first), the left otherwise.
 #
 # The score of one run (:func:`judge`, higher is better), the run RUN_AFTER s long after
 # t_0 (CHECK_AFTER for a check), read by :func:`measure`:
@@ -177,9 +184,15 @@ def describe(m: dict[str, Any]) -> str:
 #   run scores TIEBREAK (1 - time to rest / RUN_AFTER) + TIEBREAK (1 - min(1, |stance| /
 #   1 m)) more (stance: the feet's mean x distance while it stands; sooner at rest, feet
 #   closer together).
+# - with ``feet`` (the stop ends as people stop, the trailing foot beside the other):
+#   a standing run scores 2 + FEET_STEPS_W max(0, 1 - steps / 12) + (1 - FEET_STEPS_W)
+#   max(0, 1 - |stance| / FEET_SCALE) instead; it *ends together* (``together``) when
+#   it stands, |stance| <= FEET_TOGETHER and in at most FEET_MAX_STEPS steps.
 #
 # A spread (:class:`Spreads`): ``phase`` + U(-PHASE_SPREAD, PHASE_SPREAD) (the stop
-# onset's phase), every other protocol number times (1 + N(0, TIME_SPREAD)).
+# onset's phase), every other protocol number times (1 + N(0, TIME_SPREAD)) (the
+# trailing step's drawn after the others', so that a spread of the other numbers is the
+# same with or without it).
 
 #: The protocol's numbers, and the box they are searched in (:data:`BOX`).
 NAMES = ("phase", "u_len", "u_end", "t_post", "post_len", "k_ankle", "b_ankle", "a_ankle",
@@ -187,6 +200,16 @@ NAMES = ("phase", "u_len", "u_end", "t_post", "post_len", "k_ankle", "b_ankle", 
 LO = (0.0, 0.05, -1.0, 0.0, 0.0, 0.0, 0.0, -0.3, 0.0, 0.0, -0.4, -6.0, -6.0, 0.0, 0.05)
 HI = (1.0, 3.0, 3.0, 3.0, 1.0, 3000.0, 80.0, 0.3, 3000.0, 80.0, 0.0, 6.0, 6.0, 2.0, 1.0)
 BOX = Box(NAMES, LO, HI)
+#: The trailing leg's last step: its numbers and their box's ends (``tune stop --feet``
+#: searches BOX and these: :data:`BOX_TRAIL`).
+TRAIL = ("t_trail", "len_trail", "trail_hip", "trail_knee", "trail_ankle")
+TRAIL_LO = (0.0, 0.05, 0.0, 0.0, -6.0)
+TRAIL_HI = (2.0, 1.0, 12.0, 12.0, 6.0)
+BOX_TRAIL = Box(NAMES + TRAIL, LO + TRAIL_LO, HI + TRAIL_HI)
+#: A protocol without a trailing step, in BOX_TRAIL: no inputs, the times the box's centre.
+TRAIL_OFF = {"t_trail": 1.0, "len_trail": 0.5, "trail_hip": 0.0, "trail_knee": 0.0,
+             "trail_ankle": 0.0}
+TRAIL_NEURONS = ("hip_flex", "knee_flex", "ankle_flex")
 NEURONS = ("hip_flex_r", "hip_flex_l")
 U0 = 6.0                   # the default's tonic input
 #: [s] from list K to the limit cycle (the experiment's settle).
@@ -201,6 +224,14 @@ RUN_AFTER = 13.0
 CHECK_AFTER = 15.0
 #: ``tiebreak``: the weight of each tie-breaking term.
 TIEBREAK = 0.05
+#: ``feet``: the feet's mean x distance [m] while standing at most this is feet together
+#: (a little under half the foot's heel-to-toe length, l_f2 + l_f3 = 0.22 m), reached in
+#: at most FEET_MAX_STEPS steps (2 strides); the score's stance scale [m] (the split stance
+#: of the stop found without the trailing step, 0.60 m) and the weight of its steps.
+FEET_TOGETHER = 0.10
+FEET_MAX_STEPS = 4
+FEET_SCALE = 0.6
+FEET_STEPS_W = 0.25
 #: The spreads' sizes by default: the onset's phase uniform +-PHASE_SPREAD [cycles];
 #: every other protocol number x (1 + N(0, TIME_SPREAD)).
 PHASE_SPREAD = 0.05
@@ -209,7 +240,7 @@ TIME_SPREAD = 0.01
 NOMINAL_CUTOFF = 2.0
 #: The parts of the protocol an ablation can leave out (:func:`without`): their numbers.
 PARTS = {"inputs": ("amp_r", "amp_l"), "knee": ("k_knee", "b_knee"),
-         "ankle": ("k_ankle", "b_ankle")}
+         "ankle": ("k_ankle", "b_ankle"), "trail": ("trail_hip", "trail_knee", "trail_ankle")}
 
 #: Where a stop is run: name -> (label, scheme, dt, configuration).
 SETTINGS = {
@@ -268,6 +299,12 @@ def t_zero(p: dict[str, float], ref: LimitCycleStart) -> float:
     return ref.t_hs + p["phase"] * ref.period
 
 
+def trailing_side(phase: float) -> str:
+    """The trailing side of a stop whose onset lies ``phase`` cycles after a right heel
+    strike ("r" or "l"; the protocol's comment above)."""
+    return "r" if phase % 1.0 < 0.5 else "l"
+
+
 def events(p: dict[str, float], ref: LimitCycleStart) -> tuple[list, list, list]:
     """The protocol ``p`` from ``ref``: (u0 course [(t, u0)], changes [(t, key, value)],
     inputs [(neuron, amplitude, t_on, t_off)]), absolute times from the start."""
@@ -283,6 +320,10 @@ def events(p: dict[str, float], ref: LimitCycleStart) -> tuple[list, list, list]
             ch.append((t, f"posture.{k}", f * p[k]))
     on = t0 + p["t_in"]
     ins = [(n, p[a], on, on + p["len_in"]) for n, a in zip(NEURONS, ("amp_r", "amp_l"))]
+    if "t_trail" in p:
+        side, on = trailing_side(p["phase"]), t0 + p["t_trail"]
+        ins += [(f"{n}_{side}", p[a], on, on + p["len_trail"])
+                for n, a in zip(TRAIL_NEURONS, ("trail_hip", "trail_knee", "trail_ankle"))]
     return u0, ch, ins
 
 
@@ -302,7 +343,7 @@ def without(p: dict[str, float], parts: str) -> dict[str, float]:
     for part in filter(None, parts.split(",")):
         if part not in PARTS:
             raise ValueError(f"--without: {part!r}; allowed: {', '.join(PARTS)}")
-        out.update(dict.fromkeys(PARTS[part], 0.0))
+        out.update(dict.fromkeys((k for k in PARTS[part] if k in out), 0.0))
     return out
 
 
@@ -339,21 +380,28 @@ course = [{", ".join(f"[{r(t)}, {r(v)}]" for t, v in u0)}]''']
 # -- one run, its score, the spreads and a check -----------------------------------------
 
 def run_one(ref: LimitCycleStart, p: dict[str, float], after: float,
-            record_dt: float = 0.02, tiebreak: bool = False):
+            record_dt: float = 0.02, tiebreak: bool = False, feet: bool = False):
     """The protocol ``p`` from ``ref`` until ``after`` s after its t_0: (the simulate()
     result, :func:`judge`)."""
     t0 = t_zero(p, ref)
     r = simulate(ref.eng, ref.ctl, t0 + after, state=ref.state.copy(),
                  schedule=schedule(p, ref), record_dt=record_dt)
-    return r, judge(r, t0, after, tiebreak)
+    return r, judge(r, t0, after, tiebreak, feet)
 
 
-def judge(r, t0: float, after: float, tiebreak: bool = False) -> dict:
-    """The run's score (the protocol's comment above) and its measures."""
+def judge(r, t0: float, after: float, tiebreak: bool = False, feet: bool = False) -> dict:
+    """The run's score (the protocol's comment above) and its measures; ``together``
+    whether it ends with the feet together (scored with ``feet``)."""
+    if tiebreak and feet:
+        raise ValueError("a stop is scored with the tie-break or with the feet, not both")
     m = measure(r, t0)
     out = {k: m[k] for k in ("status", "t_end", "steps", "strides", "t_last_step", "t_rest",
                              "stood_s", "stands")}
     out["t0"] = t0
+    stance = (m.get("standing") or {}).get("stance_m") if m["stands"] else None
+    out["stance_m"] = stance
+    out["together"] = bool(stance is not None and abs(stance) <= FEET_TOGETHER
+                           and m["steps"] <= FEET_MAX_STEPS)
     if m["fell"]:
         score = 0.5 * min(1.0, max(0.0, m["t_end"] - t0) / after)
     else:
@@ -365,10 +413,13 @@ def judge(r, t0: float, after: float, tiebreak: bool = False) -> dict:
             score = 2.0 + max(0.0, 1.0 - m["steps"] / 12.0)
             out["standing"] = m.get("standing")
             out["time_to_rest_s"] = m["time_to_rest_s"]
+            split = 1.0 if stance is None else abs(stance)
+            if feet:
+                score = (2.0 + FEET_STEPS_W * max(0.0, 1.0 - m["steps"] / 12.0)
+                         + (1.0 - FEET_STEPS_W) * max(0.0, 1.0 - split / FEET_SCALE))
             if tiebreak:
-                stance = abs((m.get("standing") or {}).get("stance_m", 1.0))
                 score += TIEBREAK * (max(0.0, 1.0 - m["time_to_rest_s"] / after)
-                                     + max(0.0, 1.0 - stance))
+                                     + max(0.0, 1.0 - split))
     out["score"] = score
     return out
 
@@ -387,12 +438,15 @@ class Spreads:
         rng = np.random.default_rng(seed)
         self.dphase = rng.uniform(-phase_spread, phase_spread, n)
         self.fac = 1.0 + rng.normal(0.0, time_spread, (n, len(NAMES)))
+        self.fac = np.hstack([self.fac, 1.0 + rng.normal(0.0, time_spread, (n, len(TRAIL)))])
         if nominal:
             self.dphase[0], self.fac[0] = 0.0, 1.0
         self.n = n
 
     def apply(self, i: int, p: dict[str, float]) -> dict[str, float]:
-        out = {k: v * f for (k, v), f in zip(p.items(), self.fac[i])}
+        """The protocol ``p`` (BOX's numbers, and TRAIL's when it has them) of spread ``i``."""
+        fac = dict(zip(NAMES + TRAIL, self.fac[i]))
+        out = {k: v * fac[k] for k, v in p.items()}
         out["phase"] = p["phase"] + self.dphase[i]
         return out
 
@@ -419,17 +473,22 @@ def check(p: dict[str, float], n: int, seed: int, settings: tuple[str, ...] = ("
             _, ji = run_one(ref, sp.apply(i, p), CHECK_AFTER, record_dt=0.05)
             runs.append(ji)
             say(f"  {name} spread {i}: {ji['status']} {ji['t_end']:.2f} s, steps "
-                f"{ji['steps']}, stands {ji['stands']}")
+                f"{ji['steps']}, stands {ji['stands']}"
+                + (f", stance {ji['stance_m']:+.2f} m" if ji["stance_m"] is not None else ""))
         ok = [x["stands"] for x in runs]
+        together = [x["together"] for x in runs]
         row = {"setting": name, "scheme": scheme.as_dict(), "config": config,
                "t_hs": ref.t_hs, "period_s": ref.period, "nominal": nominal, "runs": runs,
                "stood": int(sum(ok)), "fraction": float(np.mean(ok)),
                "fell": int(sum(x["status"] != "completed" for x in runs)),
                "steps_of_standing": [x["steps"] for x in runs if x["stands"]],
+               "stance_of_standing_m": [x["stance_m"] for x in runs if x["stands"]],
+               "together": int(sum(together)), "together_fraction": float(np.mean(together)),
                "wall_s": time.time() - t_start}
         result["settings"].append(row)
         say(f"{name}: nominal {nominal['status']} {nominal['t_end']:.2f} s steps "
-            f"{nominal['steps']} stands {nominal['stands']}; spreads stand {sum(ok)}/{n}")
+            f"{nominal['steps']} stands {nominal['stands']}; spreads stand {sum(ok)}/{n}, "
+            f"{sum(together)}/{n} with the feet together")
         if path is not None:
             save_json(path, result)
     return result

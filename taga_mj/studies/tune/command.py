@@ -123,6 +123,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                          f"{stopping.PHASE_SPREAD:g})")
     pg.add_argument("--tiebreak", action="store_true",
                     help="stop: standing sooner at rest with the feet closer scores more")
+    pg.add_argument("--feet", action="store_true",
+                    help=f"stop: the trailing leg's last step searched too, and a spread "
+                         f"reaches when it stands with the feet together (within "
+                         f"{stopping.FEET_TOGETHER:g} m, in at most {stopping.FEET_MAX_STEPS} "
+                         "steps); the stance scored (stopping.judge)")
     cg = ap.add_argument_group("a protocol's check and experiment file (instead of a search)")
     cg.add_argument("--check", default=None, metavar="PROTOCOL",
                     help="run the protocol (a JSON of its numbers, or a search's tune.json) "
@@ -209,7 +214,7 @@ def _sigterm_as_ctrl_c():
 #: The protocol options of the command line, by the task field they set.
 _OPTIONS = {"spreads": "--spreads", "time_spread": "--time-spread", "cog_spread": "--cog-spread",
             "lean_from": "--lean-from", "rest": "--rest", "phase_spread": "--phase-spread",
-            "tiebreak": "--tiebreak", "stride_goal": "--stride-goal", "timing": "--timing"}
+            "tiebreak": "--tiebreak", "feet": "--feet", "stride_goal": "--stride-goal", "timing": "--timing"}
 
 
 def protocol_options(args) -> dict:

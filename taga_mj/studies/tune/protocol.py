@@ -119,9 +119,14 @@ class SpreadTask:
         """The run score's upper end (the objective is it minus the mean score)."""
         return 3.0
 
+    def names_of(self, p: Mapping[str, float]) -> tuple[str, ...]:
+        """The numbers of the protocol ``p`` (a check's or an experiment file's)."""
+        return self.family.NAMES
+
     @property
-    def box(self) -> Box:
-        return self.family.BOX
+    def reaching(self) -> str:
+        """What the spreads that reach do (the best's note)."""
+        return "reach the cycle" if self.objective == "initiation" else "stand"
 
     def spreads_of(self, index: int):
         """The spreads of the evaluation ``index`` (its generation's, with ``resample``)."""
@@ -131,7 +136,7 @@ class SpreadTask:
                              False)
 
     def __call__(self, point: Point) -> dict[str, Any]:
-        p = {k: float(point.params[k]) for k in self.family.NAMES}
+        p = {k: float(point.params[k]) for k in self.names_of(point.params)}
         sp = self.spreads_of(point.index)
         runs = []
         for i in range(sp.n):
@@ -162,7 +167,7 @@ class SpreadTask:
                 f"{best['id']}, generation {best['generation']}, objective "
                 f"{best['objective']:.6g} ({self.top:g} - the mean run score); "
                 f"{best.get('reached')} of {best.get('n_spreads')} spreads "
-                f"{'reach the cycle' if self.objective == 'initiation' else 'stand'}.")
+                f"{self.reaching}.")
         write_text(path, self.toml(dict(best["params"]), f"{self.objective}-tuned", note))
 
 
@@ -287,16 +292,31 @@ class StopTask(SpreadTask):
     time_spread: float = St.TIME_SPREAD
     phase_spread: float = St.PHASE_SPREAD
     tiebreak: bool = False
+    feet: bool = False
 
     family: ClassVar[Any] = St
     KEPT: ClassVar[tuple[str, ...]] = ("reached", "n_spreads", "mean_score", "status",
                                        "t_end", "steps", "t_last_step", "t_rest")
-    RUN_KEYS: ClassVar[tuple[str, ...]] = ("status", "t_end", "steps", "stands", "score")
+    RUN_KEYS: ClassVar[tuple[str, ...]] = ("status", "t_end", "steps", "stands", "stance_m",
+                                           "together", "score")
     REACHES: ClassVar[str] = "stands"
+    RECORD_WHEN_SET: ClassVar[tuple[str, ...]] = ("feet",)
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.feet and self.tiebreak:
+            raise ConfigError("tune stop --feet --tiebreak: a stop is scored with one of them")
 
     @property
     def top(self) -> float:
         return 3.0 + (2 * St.TIEBREAK if self.tiebreak else 0.0)
+
+    def names_of(self, p: Mapping[str, float]) -> tuple[str, ...]:
+        return St.NAMES + St.TRAIL if self.feet or any(k in p for k in St.TRAIL) else St.NAMES
+
+    @property
+    def reaching(self) -> str:
+        return "stand with the feet together" if self.feet else "stand"
 
     def _spreads(self, n: int, seed: int, nominal: bool) -> St.Spreads:
         return St.Spreads(n, seed, nominal=nominal, phase_spread=self.phase_spread,
@@ -312,13 +332,13 @@ class StopTask(SpreadTask):
 
     def _run(self, sp: St.Spreads, i: int, p: dict[str, float]) -> dict:
         return St.run_one(self.reference(), sp.apply(i, p), self.duration,
-                          tiebreak=self.tiebreak)[1]
+                          tiebreak=self.tiebreak, feet=self.feet)[1]
 
     def _loser(self, j: dict) -> bool:
         return j["status"] != "completed" and j["t_end"] - j["t0"] < St.NOMINAL_CUTOFF
 
     def _reaches(self, j: dict) -> bool:
-        return bool(j.get("stands"))
+        return bool(j.get("together" if self.feet else "stands"))
 
     def _reference_keys(self) -> dict:
         ref = self.reference()
@@ -326,7 +346,7 @@ class StopTask(SpreadTask):
 
     def options(self) -> str:
         return (super().options() + f" --phase-spread {self.phase_spread:g}"
-                + (" --tiebreak" if self.tiebreak else ""))
+                + (" --tiebreak" if self.tiebreak else "") + (" --feet" if self.feet else ""))
 
     def toml(self, p: dict[str, float], name: str, note: str = "") -> str:
         """The protocol ``p`` as an experiment file on this task's setting."""
@@ -354,13 +374,14 @@ def protocol_task(objective: str, **options) -> SpreadTask:
         raise ConfigError(f"tune {objective}: {e}") from None
 
 
-def box_of(objective: str, wide: bool = False) -> Box:
-    """The protocol's box (``wide``: the initiation's wider one)."""
+def box_of(objective: str, wide: bool = False, feet: bool = False) -> Box:
+    """The protocol's box (``wide``: the initiation's wider one; ``feet``: the stop's with
+    the trailing step)."""
     if objective == "initiation":
         return I.box(wide)
     if wide:
         raise ConfigError(f"tune {objective} --wide: only the initiation has a wider box")
-    return St.BOX
+    return St.BOX_TRAIL if feet else St.BOX
 
 
 def protocol_start(space: Box, start: str | None) -> np.ndarray:
@@ -368,7 +389,10 @@ def protocol_start(space: Box, start: str | None) -> np.ndarray:
     text: a dict of the numbers, a search's record of its best)."""
     if start is None:
         return np.full(space.n, 0.5)
-    return space.coordinates(read_protocol(start, "--start"))
+    p = read_protocol(start, "--start")
+    if space is St.BOX_TRAIL and not any(k in p for k in St.TRAIL):
+        p = {**p, **St.TRAIL_OFF}           # a stop without the step: the step off
+    return space.coordinates(p)
 
 
 def read_protocol(source: str, option: str) -> dict[str, float]:
@@ -381,11 +405,12 @@ def read_protocol(source: str, option: str) -> dict[str, float]:
 
 
 def _complete(task: SpreadTask, p: Mapping[str, float], option: str) -> dict[str, float]:
-    missing = [k for k in task.family.NAMES if k not in p]
+    names = task.names_of(p)
+    missing = [k for k in names if k not in p]
     if missing:
         raise ConfigError(f"tune {task.objective} {option}: the protocol has no "
-                          f"{missing[0]} (its numbers: {', '.join(task.family.NAMES)})")
-    return {k: float(p[k]) for k in task.family.NAMES}
+                          f"{missing[0]} (its numbers: {', '.join(names)})")
+    return {k: float(p[k]) for k in names}
 
 
 def check(task: SpreadTask, source: str, out: Path, settings: Sequence[str],

@@ -130,7 +130,8 @@ def command_of(settings: Mapping[str, Any], out: str | os.PathLike, evaluations:
         cmd = (f"taga-mj tune {settings['objective']} --out {out} --evaluations {evaluations} "
                f"--seed {settings['seed']} --popsize {settings['popsize']} --sigma0 "
                f"{settings['sigma0']:g}{task.options()}")
-        wide = settings["hi"] != list(box_of(settings["objective"]).hi)
+        feet = bool(getattr(task, "feet", False))
+        wide = settings["hi"] != list(box_of(settings["objective"], feet=feet).hi)
         cmd += " --wide" if wide else ""
         return cmd + (f" --start {settings['start']}" if settings["start"] else "")
     cmd = (f"taga-mj tune {settings['objective']} --out {out} --evaluations {evaluations} "
@@ -257,7 +258,7 @@ def tune(objective: str, out: str | os.PathLike, *, groups: str | Sequence[str] 
     """
     if objective in PROTOCOL_OBJECTIVES:
         opts = dict(protocol or {})
-        space = box_of(objective, bool(opts.pop("wide", False)))
+        space = box_of(objective, bool(opts.pop("wide", False)), bool(opts.get("feet")))
         x0 = protocol_start(space, start)
         what = "the protocol's box (--wide widens the initiation's)"
         popsize = 8 if popsize is None else popsize
