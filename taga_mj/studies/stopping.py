@@ -357,9 +357,10 @@ def experiment_toml(p: dict[str, float], ref: LimitCycleStart, name: str = "stop
     config = SETTINGS[setting][3]
     duration = float(round(t_zero(p, ref) + CHECK_AFTER + 1.0)) if duration is None else duration
     r = repr
+    step = ", the trailing leg's last step" if "t_trail" in p else ""
     head = "".join(f"# {line}\n" for line in note.splitlines())
     rows = [head + f'''name = "{name}"
-description = "the {config} configuration's limit cycle back to quiet standing: u0 down, the posture term on, brief hip inputs (taga_mj/studies/stopping.py)"
+description = "the {config} configuration's limit cycle back to quiet standing: u0 down, the posture term on, brief hip inputs{step} (taga_mj/studies/stopping.py)"
 config = "{config}"
 duration = {duration!r}
 measure = "stop"

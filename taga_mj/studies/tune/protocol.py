@@ -6,7 +6,8 @@ configuration, unchanged; what is searched is how it is commanded.
 Search space
     The protocol's named numbers in their box (:class:`taga_mj.studies.protocols.Box`:
     ``initiation``, :func:`taga_mj.studies.initiation.box`, ``--wide`` its wider upper
-    ends; ``stop``, :data:`taga_mj.studies.stopping.BOX`), as coordinates in the unit
+    ends; ``stop``, :data:`taga_mj.studies.stopping.BOX`, with ``--feet``
+    ``BOX_TRAIL``), as coordinates in the unit
     cube, bounded to [0, 1]. ``--start FILE`` gives the initial mean (a JSON dict of the
     numbers, or a search's record of its best: ``tune.json``, a ``search.json``); without
     it the box's centre.
@@ -34,7 +35,11 @@ Evaluation (:class:`InitiationTask`, :class:`StopTask`)
       ``--time-spread``)). The run score is :func:`taga_mj.studies.stopping.judge`'s (2 +
       max(0, 1 - steps / 12) for a run that stands, below 2 otherwise; ``--tiebreak``
       adds up to 0.1 for standing sooner at rest with the feet closer); a spread
-      *reaches* when it stands.
+      *reaches* when it stands. ``--feet``: the box gains the trailing leg's last step
+      (:data:`taga_mj.studies.stopping.BOX_TRAIL`; a ``--start`` without it starts with
+      it off, ``TRAIL_OFF``), a standing run is scored by its steps and how far apart
+      its feet stand, and a spread reaches when it ends with the feet together
+      (``FEET_TOGETHER``, in at most ``FEET_MAX_STEPS`` steps).
 
 Objective (lower is better)
     :attr:`~SpreadTask.top` (3; 3.1 for a stop with ``--tiebreak``) minus the mean over
