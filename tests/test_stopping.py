@@ -286,3 +286,6 @@ def test_the_feet_score_ranks_the_feet_together_above_a_split_stance():
     assert not fell["together"] and fell["stance_m"] is None
     with pytest.raises(ValueError, match="not both"):
         stopping.judge(run, 0.5, 13.0, tiebreak=True, feet=True)
+    from taga_mj.config.load import load_config                      # half a foot's length
+    _, _, hx, hy, tx, ty = B.foot_triangle(0.0, B.foot_params(load_config("default").body))
+    assert stopping.FEET_TOGETHER == pytest.approx(0.5 * math.hypot(tx - hx, ty - hy), abs=0.01)

@@ -225,7 +225,7 @@ CHECK_AFTER = 15.0
 #: ``tiebreak``: the weight of each tie-breaking term.
 TIEBREAK = 0.05
 #: ``feet``: the feet's mean x distance [m] while standing at most this is feet together
-#: (a little under half the foot's heel-to-toe length, l_f2 + l_f3 = 0.22 m), reached in
+#: (half the foot's heel-to-toe distance, 0.21 m, eq. 10's triangle), reached in
 #: at most FEET_MAX_STEPS steps (2 strides); the score's stance scale [m] (the split stance
 #: of the stop found without the trailing step, 0.60 m) and the weight of its steps.
 FEET_TOGETHER = 0.10
