@@ -1,5 +1,5 @@
-"""Remake tests/data/golden_default.json and golden_tuned.json (tuned-paper, tuned-human
-and human-extended): 60 s from list K on
+"""Remake tests/data/golden_default.json and golden_tuned.json (tuned-paper, tuned-human,
+human-extended and human): 60 s from list K on
 each engine with its default scheme, as ``taga-mj walk --engine E --duration 60``
 runs it, and the metrics of ``taga_mj.analysis.gait.run_metrics``.
 
@@ -25,7 +25,7 @@ from taga_mj.sim.simulate import simulate
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 DURATION = 60.0
 #: The fitted configurations of golden_tuned.json.
-TUNED = ("tuned-paper", "tuned-human", "human-extended")
+TUNED = ("tuned-paper", "tuned-human", "human-extended", "human")
 KEYS = ("speed_mps", "cycle_period_s", "cycle_period_cv", "stride_length_m",
         "stance_fraction", "double_support_fraction", "step_asymmetry", "n_strides",
         "heel_first", "state_sequence_ok")
@@ -62,7 +62,7 @@ def main(which: list[str]) -> int:
             "engines": {e: metrics("default", e) for e in engines}})
     if "tuned" in which:
         save_json(DATA / "golden_tuned.json", {
-            "command": "taga-mj walk --config {tuned-paper,tuned-human,human-extended} --engine "
+            "command": "taga-mj walk --config {tuned-paper,tuned-human,human-extended,human} --engine "
                        "{mujoco,reference} --duration 60 --out DIR (MuJoCo coupled RK4 / "
                        "reference engine, switches located), metrics by "
                        "taga_mj.analysis.gait.run_metrics; remade by python "

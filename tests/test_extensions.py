@@ -39,11 +39,12 @@ J = B.JOINTS.index
 
 # -- off by default, and then the paper's model bit for bit ---------------------------------
 
-#: The one shipped configuration that switches the extensions on, and says so in its name.
-EXTENDED = ("human-extended",)
+#: The shipped configurations that switch the extensions on (the fits to people; each
+#: file's header says they are not Taga 1995).
+EXTENDED = ("human-extended", "human")
 
 
-def test_the_extensions_are_off_in_every_shipped_configuration_but_human_extended():
+def test_the_extensions_are_off_in_every_shipped_configuration_but_the_human_fits():
     names = named_configs()
     assert "default" in names and "paper" in names and set(EXTENDED) <= set(names)
     for name in names:

@@ -369,10 +369,16 @@ def test_tuned_paper_is_nearer_the_published_values_than_the_default():
     assert _distance("tuned-paper") < 0.5 * _distance("default")
 
 
-def test_human_extended_searched_d_e_f_and_every_extension():
-    """human-extended: the values of its search, d, e, f and the extensions
-    (not in Taga 1995), changed and nothing else; each extension on."""
-    cfg = load_config("human-extended")
+@pytest.mark.parametrize("name", ["human-extended", "human"])
+def test_the_human_fits_searched_d_e_f_and_every_extension(name):
+    """human-extended and human: the values of their searches, d, e, f and the
+    extensions (not in Taga 1995), changed and nothing else; each extension on; each
+    file's header says so."""
+    from pathlib import Path
+    import taga_mj
+    cfg = load_config(name)
+    head = (Path(taga_mj.__file__).parent / "config" / "configs" / f"{name}.toml").read_text()
+    assert "NOT IN TAGA (1995)" in head.splitlines()[0]
     assert set(T.changed_values(cfg)) == set(T.SearchSpace.parse("d,e,f,extensions").keys)
     ext = cfg.extensions
     assert min(ext.k_swing_ankle, ext.k_swing_hip, ext.k_stance_knee, ext.heel_pad_depth) > 0
@@ -384,7 +390,7 @@ def _golden():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("config", ["tuned-paper", "tuned-human", "human-extended"])
+@pytest.mark.parametrize("config", ["tuned-paper", "tuned-human", "human-extended", "human"])
 @pytest.mark.parametrize("engine", ["mujoco", "reference"])
 def test_a_tuned_configuration_walks_like_its_golden_run(config, engine):
     from taga_mj.model.neural.controller import NeuralController
@@ -441,3 +447,22 @@ def test_the_held_out_comparison_reads_wbds01_s_own_angles():
     group = held_out(SimpleNamespace(profiles={f"{j}_r": SimpleNamespace(mean=H[j].mean)
                                                for j in ("hip", "knee", "ankle")}))
     assert all(v["rms_deg"] > 0.5 and v["within_1sd"] < 1.0 for v in group.values()), group
+
+
+@pytest.mark.slow
+def test_human_s_gait_against_the_group_the_held_out_walk_and_people_s_grf():
+    """Golden values of the robust fit, `python -c "from taga_mj.studies.tune.summary
+    import config_summary as s; print(s('human'))"` (60 s, MuJoCo native RK4, the 0.25 ms
+    GRF): within one SD of the group mean over 75 / 48 / 54 % of the cycle (hip, knee,
+    ankle), of WBDS01's overground walk 93 / 53 / 31 %; the first vertical GRF peak 1.266
+    BW and the collision 1.188 BW below it."""
+    s = T.config_summary("human")
+    assert s["walks"]
+    t, h, g = s["terms"], s["held_out"], s["grf_peaks_bw"]
+    for joint, group, held in (("hip", 0.752, 0.931), ("knee", 0.475, 0.535),
+                               ("ankle", 0.545, 0.307)):
+        assert t[f"{joint}_within_1sd"] == pytest.approx(group, abs=0.02), joint
+        assert h[joint]["within_1sd"] == pytest.approx(held, abs=0.02), joint
+    assert g["first_peak"] == pytest.approx(1.266, abs=0.005)
+    assert g["collision_vertical"] == pytest.approx(1.188, abs=0.005)
+    assert g["collision_vertical"] < g["first_peak"]

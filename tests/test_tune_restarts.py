@@ -135,18 +135,20 @@ def test_bad_restart_or_robust_options_are_refused_naming_them(tmp_path, kw, nam
 def test_the_default_survives_the_robustness_terms_and_human_extended_does_not():
     """The terms read the studies' outcomes: the default (forward pushes of 12.7 N s
     and more survived at every phase, every list-K spread reaching its cycle) scores 0;
-    human-extended (4.1-12.8 N s) fails pushes of 10 N s."""
+    human-extended (4.1-12.8 N s) fails pushes of 10 N s; human, fitted with the terms
+    (9.4-20.5 N s), survives them and its spreads reach its cycle."""
     from taga_mj.analysis.gait import run_metrics
     from taga_mj.studies.tune.robust import robustness_terms
     task = T.TuneTask("human", 30.0, robust=True)
     out = {}
-    for name in ("default", "human-extended"):
+    for name in ("default", "human-extended", "human"):
         cfg = task.scheme.configure(load_config(name))
         res = task.walk(cfg)
         period = float(run_metrics(res, transient=task.transient)["cycle_period_s"])
         out[name] = robustness_terms(cfg, task.scheme, res, period)
     assert out["default"]["push_failed"] == 0.0 and out["default"]["spread_failed"] == 0.0
     assert out["human-extended"]["push_failed"] > 0.0
+    assert out["human"]["push_failed"] == 0.0 and out["human"]["spread_failed"] == 0.0
 
 
 def test_sigterm_stops_a_search_as_ctrl_c_does_keeping_its_checkpoint(tmp_path):
