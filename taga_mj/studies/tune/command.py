@@ -177,11 +177,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     b = s.get("best") or {}
     if protocol is not None:
+        reaching = protocol_task(args.objective, **{k: v for k, v in protocol.items()
+                                                    if k != "wide"}).reaching
         print(f"tune done: {s['n_evaluations']} evaluations in {s['n_generations']} "
               f"generations, {s['wall_s']:.1f} s; best {b.get('id')} objective "
               f"{b.get('objective', float('nan')):.6g} ({b.get('reached')} of "
-              f"{b.get('n_spreads')} spreads "
-              f"{'reach the cycle' if args.objective == 'initiation' else 'stand'}); wrote "
+              f"{b.get('n_spreads')} spreads {reaching}); wrote "
               f"{Path(args.out) / 'best.toml'} (an experiment file), history.csv")
         return 0
     print(f"tune done: {s['n_evaluations']} evaluations in {s['n_generations']} generations, "
