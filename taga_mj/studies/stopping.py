@@ -438,8 +438,8 @@ class Spreads:
             raise ValueError(f"time_spread {time_spread!r} must be in [0, 0.1]")
         rng = np.random.default_rng(seed)
         self.dphase = rng.uniform(-phase_spread, phase_spread, n)
-        self.fac = 1.0 + rng.normal(0.0, time_spread, (n, len(NAMES)))
-        self.fac = np.hstack([self.fac, 1.0 + rng.normal(0.0, time_spread, (n, len(TRAIL)))])
+        others = rng.normal(0.0, time_spread, (n, len(NAMES)))
+        self.fac = 1.0 + np.hstack([others, rng.normal(0.0, time_spread, (n, len(TRAIL)))])
         if nominal:
             self.dphase[0], self.fac[0] = 0.0, 1.0
         self.n = n

@@ -78,9 +78,9 @@ Protocol objectives
     space, tasks, objective and options ``--setting``, ``--spreads``, ``--spread-seed``,
     ``--time-spread``, ``--resample``; the initiation's ``--cog-spread``,
     ``--lean-from``, ``--rest``, ``--wide``; the stop's ``--phase-spread``,
-    ``--tiebreak``, ``--feet``). The search, its checkpoint, resume, execution and files are the same
-    (one driver, :func:`~taga_mj.studies.tune.search.search`); ``best.toml`` is an
-    experiment file. ``--check PROTOCOL`` runs a protocol over spreads on ``--settings``
+    ``--tiebreak``, ``--feet``). The search, its checkpoint, resume, execution and files
+    are the same (one driver, :func:`~taga_mj.studies.tune.search.search`); ``best.toml``
+    is an experiment file. ``--check PROTOCOL`` runs a protocol over spreads on ``--settings``
     (``OUT/check.json``) and ``--toml PROTOCOL`` writes it as an experiment file,
     instead of a search.
 

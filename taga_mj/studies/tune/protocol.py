@@ -6,11 +6,10 @@ configuration, unchanged; what is searched is how it is commanded.
 Search space
     The protocol's named numbers in their box (:class:`taga_mj.studies.protocols.Box`:
     ``initiation``, :func:`taga_mj.studies.initiation.box`, ``--wide`` its wider upper
-    ends; ``stop``, :data:`taga_mj.studies.stopping.BOX`, with ``--feet``
-    ``BOX_TRAIL``), as coordinates in the unit
-    cube, bounded to [0, 1]. ``--start FILE`` gives the initial mean (a JSON dict of the
-    numbers, or a search's record of its best: ``tune.json``, a ``search.json``); without
-    it the box's centre.
+    ends; ``stop``, :data:`taga_mj.studies.stopping.BOX`, with ``--feet`` ``BOX_TRAIL``),
+    as coordinates in the unit cube, bounded to [0, 1]. ``--start FILE`` gives the initial
+    mean (a JSON dict of the numbers, or a search's record of its best: ``tune.json``, a
+    ``search.json``); without it the box's centre.
 
 Evaluation (:class:`InitiationTask`, :class:`StopTask`)
     One candidate is the protocol run from ``--spreads`` N spreads on the setting
