@@ -104,17 +104,16 @@ def test_the_shipped_initiation_reaches_the_default_cycle_from_rest():
 
 @pytest.mark.slow
 def test_the_initiation_on_mujoco_s_own_contact_reaches_its_cycle():
-    """`taga-mj experiment initiation-mujoco` (found by a search over spreads, its header:
-    --setting mujoco-contact ..., its header; 16 of 20 spreads reach the cycle,
-    docs/data/initiation/initiation-mujoco-check.json): golden values of `taga-mj experiment
-    initiation-mujoco`: first toe-off 1.134 s, the mujoco configuration's
-    cycle (1.1183 s) 5 strides after it, the COP 91.8 mm back before the toe-off. At
-    0.25 ms only: at 0.125 ms the same file falls at 5.30 s (its header), so this golden
-    holds the step's result, not the model's."""
+    """`taga-mj experiment initiation-mujoco` (from the rest over the feet on MuJoCo's own
+    contact; found by `taga-mj tune initiation --setting mujoco-contact --rest ...`, its
+    header; 20 of 20 spreads reach the cycle at 0.25 and 0.125 ms with either timing
+    spread, docs/data/initiation/rest-mujoco/check-*.json): golden values of `taga-mj
+    experiment initiation-mujoco`: first toe-off 1.2795 s, the mujoco configuration's cycle
+    (1.1183 s) 5 strides after it, the COP 49.3 mm back before the toe-off."""
     from taga_mj.studies import experiment as E
 
     m = E.run(E.load("initiation-mujoco")).summary["initiation"]
     assert m["reached_cycle"] and m["strides_to_cycle"] == 5
     assert m["steady_period_s"] == pytest.approx(1.1183, abs=1e-4)
-    assert m["t_first_toe_off"] == pytest.approx(1.134, abs=1e-3)
-    assert m["apa"]["cop_back_mm"] == pytest.approx(91.8, abs=0.5)
+    assert m["t_first_toe_off"] == pytest.approx(1.2795, abs=1e-3)
+    assert m["apa"]["cop_back_mm"] == pytest.approx(49.3, abs=0.5)

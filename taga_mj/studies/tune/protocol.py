@@ -275,6 +275,13 @@ class InitiationTask(SpreadTask):
                                  rest=self.rest)
         if config != "default":
             text = text.replace('config = "default"', f'config = "{config}"', 1)
+            text = text.replace("to the default's walking", f"to the {config} configuration's "
+                                "walking", 1)
+        if 'measure = "initiation"' not in text:
+            text = text.replace("\n[set]\n", '\nmeasure = "initiation"\n[set]\n', 1)
+        if scheme.contact == "mujoco":          # the setting's engine, as the file's own
+            text = text.replace("\n[set]\n", '\n[engine]\nmode = "native"\ncontact = "mujoco"'
+                                "\n[set]\n", 1)
         if cog0:
             text = text.replace("[start]\n", f"[start]\ncog_ahead = {cog0!r}\n", 1)
         return text
