@@ -62,8 +62,8 @@ def main(which: list[str]) -> int:
             "engines": {e: metrics("default", e) for e in engines}})
     if "tuned" in which:
         save_json(DATA / "golden_tuned.json", {
-            "command": "taga-mj walk --config {tuned-paper,tuned-human,human-extended,human} --engine "
-                       "{mujoco,reference} --duration 60 --out DIR (MuJoCo coupled RK4 / "
+            "command": "taga-mj walk --config {tuned-paper,tuned-human,human-extended,human} "
+                       "--engine {mujoco,reference} --duration 60 --out DIR (MuJoCo coupled RK4 / "
                        "reference engine, switches located), metrics by "
                        "taga_mj.analysis.gait.run_metrics; remade by python "
                        "scripts/golden_walks.py tuned",

@@ -141,7 +141,7 @@ def test_the_shipped_initiation_file_is_the_protocol_module_s_rendering_of_its_n
                  if c["key"] == "posture.ankle_angle")
     a0 = first["value"] - p["lean"] / I.LEAN_STEPS
     text = I.experiment_toml(p, a0, "initiation", settle=I.REST_S, rest=True)
-    want = [ln for ln in _body(shipped) if not ln.startswith("measure")]
+    want = _body(shipped)
     assert _body(text) == want
     assert tomllib.loads(shipped)["start"] == {"from": "standing", "settle": I.REST_S,
                                                "rest": True}

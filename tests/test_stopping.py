@@ -276,7 +276,7 @@ def test_the_feet_score_ranks_the_feet_together_above_a_split_stance():
     assert j["stands"] and j["steps"] == 3 and j["stance_m"] == pytest.approx(0.15)
     assert j["score"] == pytest.approx(2 + 0.25 * (1 - 3 / 12) + 0.75 * (1 - 0.15 / 0.6))
     assert not j["together"]
-    assert stopping.judge(run, 0.5, 13.0)["score"] == 2 + 1 - 3 / 12   # without: as before
+    assert stopping.judge(run, 0.5, 13.0)["score"] == 2 + 1 - 3 / 12   # without feet: the standing score
     beside = dataclasses.replace(run, q=run.q.copy())
     beside.q[run.t > 2.6, B.X.start + B.FOOT_R] = 0.45 + 0.05
     j2 = stopping.judge(beside, 0.5, 13.0, feet=True)

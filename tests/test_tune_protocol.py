@@ -244,3 +244,23 @@ def test_a_feet_search_adds_the_trailing_step_and_reaches_with_the_feet_together
     assert StopTask()._reaches({"stands": True, "together": False}) is True
     with pytest.raises(ConfigError, match="one of them"):
         StopTask(feet=True, tiebreak=True)
+
+
+def test_the_shipped_mujoco_initiation_file_is_the_task_s_rendering_of_its_protocol(tmp_path):
+    """`taga-mj tune initiation --toml docs/data/initiation/rest-mujoco/protocol.json
+    --setting mujoco-contact --rest ...` writes initiation-mujoco.toml: the configuration,
+    measure, MuJoCo's contact as its engine and the standing lean come from the setting."""
+    from pathlib import Path
+    import taga_mj
+    shipped = (Path(taga_mj.__file__).parent / "config" / "experiments"
+               / "initiation-mujoco.toml").read_text()
+    note = "\n".join(ln[2:] for ln in shipped.splitlines() if ln.startswith("# "))
+    rc = command.main(["initiation", "--toml", str(Path(__file__).resolve().parents[1] / "docs"
+                       / "data" / "initiation" / "rest-mujoco" / "protocol.json"),
+                       "--setting", "mujoco-contact", "--rest", "--lean-from", "nominal",
+                       "--name", "initiation-mujoco", "--note", note, "--out", str(tmp_path)])
+    assert rc == 0
+    assert (tmp_path / "initiation-mujoco.toml").read_text() == shipped
+    exp = E.load(str(tmp_path / "initiation-mujoco.toml"))
+    assert exp.config == "mujoco" and exp.measure == "initiation"
+    assert exp.scheme.contact == "mujoco" and exp.scheme.mode == "native"

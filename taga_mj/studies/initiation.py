@@ -298,17 +298,21 @@ def schedule(p: dict[str, float], a0: float):
 
 def experiment_toml(p: dict[str, float], a0: float, name: str, note: str = "",
                     duration: float = CHECK_DURATION, settle: float = STAND_S,
-                    rest: bool = False) -> str:
-    """The protocol as an experiment file (``start.from = "standing"``, stood ``settle``
-    s; ``rest``: at the closed loop's rest, ``start.rest``), ``note`` as its head
-    comment; ``a0`` the set angle the lean starts from."""
+                    rest: bool = False, config: str = "default", cog_ahead: float = 0.0,
+                    engine: str = "") -> str:
+    """The protocol as an experiment file of ``config`` (``start.from = "standing"`` at
+    ``cog_ahead``, stood ``settle`` s; ``rest``: at the closed loop's rest,
+    ``start.rest``; ``engine``: its ``[engine]`` rows), measured as an initiation,
+    ``note`` as its head comment; ``a0`` the set angle the lean starts from."""
     u0, ch, ins = events(p, a0)
     r = repr
     head = "".join(f"# {line}\n" for line in note.splitlines())
+    walker = "the default's" if config == "default" else f"the {config} configuration's"
     rows = [head + S.experiment_head(
-        name, "quiet standing to the default's walking: a forward lean, a u0 course, brief "
+        name, f"quiet standing to {walker} walking: a forward lean, a u0 course, brief "
         "inputs, the posture term released (taga_mj/studies/initiation.py)", duration,
-        settle) + ("\nrest = true" if rest else "") + f'''
+        settle, config=config, measure="initiation", engine=engine, cog_ahead=cog_ahead)
+        + ("\nrest = true" if rest else "") + f'''
 [u0]
 course = [{", ".join(f"[{r(t)}, {r(v)}]" for t, v in u0)}]''']
     for n, a, on, off in ins:

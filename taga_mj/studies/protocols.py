@@ -103,3 +103,10 @@ def protocol_of(path_or_json: str) -> dict[str, float]:
         b = d["best"]
         return dict(b["protocol"] if "protocol" in b else b["params"])
     return dict(d)
+
+
+def engine_rows(scheme) -> str:
+    """An experiment file's ``[engine]`` rows for a protocol setting's ``scheme``
+    (a :class:`taga_mj.sim.engines.factory.Scheme`): MuJoCo's own contact, native
+    ``mj_step``; none for eq. 11's contact (the experiment's own scheme)."""
+    return '[engine]\nmode = "native"\ncontact = "mujoco"\n' if scheme.contact == "mujoco" else ""

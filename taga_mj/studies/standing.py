@@ -246,21 +246,26 @@ def stand(cfg: Config, scheme: Scheme, duration: float = 15.0, settle: float = 5
 
 
 
-def experiment_head(name: str, description: str, duration: float, settle: float) -> str:
+def experiment_head(name: str, description: str, duration: float, settle: float,
+                    config: str = "default", measure: str | None = None, engine: str = "",
+                    cog_ahead: float = 0.0) -> str:
     """The head of an experiment file that starts from quiet standing with the posture
-    term :data:`POSTURE` at u0 = 0 (``[start] from = "standing"``), settled ``settle``
-    s: name, description, the default configuration, ``[set]`` and ``[start]``; the
-    protocol's rows follow (``taga-mj tune initiation``)."""
+    term :data:`POSTURE` at u0 = 0 (``[start] from = "standing"``, at ``cog_ahead`` m when
+    not 0), settled ``settle`` s: name, description, ``config``, ``measure``, the
+    ``engine`` rows (:func:`taga_mj.studies.protocols.engine_rows`), ``[set]`` and
+    ``[start]``; the protocol's rows follow (``taga-mj tune initiation``)."""
+    m = f'measure = "{measure}"\n' if measure else ""
+    c = f"cog_ahead = {cog_ahead!r}\n" if cog_ahead else ""
     return f'''name = "{name}"
 description = "{description}"
-config = "default"
-duration = {duration!r}
-[set]
+config = "{config}"
+{m}duration = {duration!r}
+{engine}[set]
 "oscillator.u0" = 0.0
 "posture.k_ankle" = {POSTURE["k_ankle"]!r}
 "posture.b_ankle" = {POSTURE["b_ankle"]!r}
 [start]
-from = "standing"
+{c}from = "standing"
 settle = {settle!r}'''
 
 

@@ -43,7 +43,7 @@ from ..sim.engines.factory import Scheme
 from ..sim.schedule import ParameterChange, PeriodicInput, Schedule
 from ..sim.simulate import settled_state, simulate
 from . import standing as S
-from .protocols import Box
+from .protocols import Box, engine_rows
 
 #: A strike counts as a step when its foot advanced at least this far [m] since it lifted.
 STEP_MIN = 0.03
@@ -252,8 +252,6 @@ SETTINGS = {
     "mujoco-contact-fine": ("mujoco contact, config mujoco, dt 0.125 ms",
                             Scheme(mode="native", contact="mujoco"), 1.25e-4, "mujoco"),
 }
-#: The experiment file's [engine] rows of a setting (none: the experiment's own scheme).
-_ENGINE_ROWS = {"mujoco-contact": '[engine]\nmode = "native"\ncontact = "mujoco"\n'}
 
 
 @dataclass(frozen=True)
@@ -364,7 +362,7 @@ description = "the {config} configuration's limit cycle back to quiet standing: 
 config = "{config}"
 duration = {duration!r}
 measure = "stop"
-{_ENGINE_ROWS.get(setting, "")}[start]
+{engine_rows(SETTINGS[setting][1])}[start]
 from = "limit_cycle"
 settle = {SETTLE!r}
 [u0]

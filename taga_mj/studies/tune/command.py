@@ -215,7 +215,8 @@ def _sigterm_as_ctrl_c():
 #: The protocol options of the command line, by the task field they set.
 _OPTIONS = {"spreads": "--spreads", "time_spread": "--time-spread", "cog_spread": "--cog-spread",
             "lean_from": "--lean-from", "rest": "--rest", "phase_spread": "--phase-spread",
-            "tiebreak": "--tiebreak", "feet": "--feet", "stride_goal": "--stride-goal", "timing": "--timing"}
+            "tiebreak": "--tiebreak", "feet": "--feet", "stride_goal": "--stride-goal",
+            "timing": "--timing"}
 
 
 def protocol_options(args) -> dict:

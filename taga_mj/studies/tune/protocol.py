@@ -70,7 +70,7 @@ from ...files import write_text
 from .. import initiation as I
 from .. import stopping as St
 from ..pool import Point
-from ..protocols import Box, protocol_of
+from ..protocols import Box, engine_rows, protocol_of
 from .task import finite
 
 #: A protocol run's length [s] by default (a stop's: after its onset), by objective.
@@ -271,20 +271,9 @@ class InitiationTask(SpreadTask):
         _, scheme, dt, config, cog0 = I.SETTINGS[self.setting]
         a0 = (I.rest_start(scheme, cog0, 0.0, dt, config)[3] if self.rest
               else I.set_angle(config, cog0))
-        text = I.experiment_toml(p, a0, name, note, settle=self.spreading.settle,
-                                 rest=self.rest)
-        if config != "default":
-            text = text.replace('config = "default"', f'config = "{config}"', 1)
-            text = text.replace("to the default's walking", f"to the {config} configuration's "
-                                "walking", 1)
-        if 'measure = "initiation"' not in text:
-            text = text.replace("\n[set]\n", '\nmeasure = "initiation"\n[set]\n', 1)
-        if scheme.contact == "mujoco":          # the setting's engine, as the file's own
-            text = text.replace("\n[set]\n", '\n[engine]\nmode = "native"\ncontact = "mujoco"'
-                                "\n[set]\n", 1)
-        if cog0:
-            text = text.replace("[start]\n", f"[start]\ncog_ahead = {cog0!r}\n", 1)
-        return text
+        return I.experiment_toml(p, a0, name, note, settle=self.spreading.settle,
+                                 rest=self.rest, config=config, cog_ahead=cog0,
+                                 engine=engine_rows(scheme))
 
     def check(self, p: dict[str, float], n: int, seed: int, settings: Sequence[str],
               path: Path, say: Callable[[str], None], timing: str = "absolute") -> dict:
