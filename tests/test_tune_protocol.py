@@ -205,6 +205,44 @@ def test_a_stride_goal_scores_reaching_the_cycle_within_it_above_reaching_it_lat
     assert goal[4] == 2.0                      # reached, however late, beats every fall
 
 
+def _walk(periods: list[float]):
+    """A run's contact record (what initiation.judge reads) walking with these right
+    strides from t = 1 s: each foot's heel strikes, its toe lands 0.1 s later and lifts
+    0.65 s after the strike; the left half a stride after the right; both heels down at
+    t = 0, so that the first toe-off is the right's, 0.65 s after its first strike."""
+    from types import SimpleNamespace
+    strikes = 1.0 + np.concatenate([[0.0], np.cumsum(periods)])
+    ev = []
+    for site_h, site_t, shift in ((0, 2, 0.0), (1, 3, 0.5)):
+        for a, b in zip(strikes[:-1], strikes[1:]):
+            s = a + shift * (b - a)
+            ev += [(s, site_h, 1), (s + 0.1, site_t, 1), (s + 0.5, site_h, 0),
+                   (s + 0.65, site_t, 0)]
+    ev = np.array(sorted(ev), dtype=float)
+    t = np.round(np.arange(0.0, strikes[-1] + 0.01, 0.01), 10)
+    return SimpleNamespace(t=t, q=np.zeros((len(t), 24)), dt=0.01, status="completed",
+                           t_fall=None, contact_events=ev,
+                           contact_initial=np.array([True, True, False, False]))
+
+
+def test_a_tighter_stride_tolerance_counts_the_strides_until_the_periods_are_nearer():
+    """--stride-tolerance: a search may count the cycle reached at a tighter tolerance
+    than the check's 1 % (a margin); the check's judge is the same function at 1 %."""
+    periods = [1.06, 0.95, 1.008, 1.003, 1.0, 1.0, 1.0, 1.0, 1.0]
+    r = _walk(periods)
+    at_1 = I.judge(r, float(r.t[-1]), 1.0, stride_goal=3)
+    at_half = I.judge(r, float(r.t[-1]), 1.0, stride_goal=3, tol=0.005)
+    assert at_1["strides_to_cycle"] + 1 == at_half["strides_to_cycle"]
+    assert at_1["score"] == 3.0 == I.judge(r, float(r.t[-1]), 1.0, stride_goal=2)["score"]
+    assert I.judge(r, float(r.t[-1]), 1.0, stride_goal=2, tol=0.002)["score"] < 3.0
+    task = InitiationTask(stride_goal=3, stride_tolerance=0.005)
+    assert "--stride-tolerance 0.005" in task.options()
+    assert "--stride-tolerance" not in InitiationTask(stride_goal=3).options()
+    for bad in (0.0, 0.2, True, float("nan")):
+        with pytest.raises(ConfigError, match="--stride-tolerance"):
+            InitiationTask(stride_tolerance=bad)
+
+
 def test_a_search_s_spreads_under_both_timings_alternate_and_are_spread_as_the_check_does():
     """--timing both: the odd spreads spread the relative family's numbers (the release
     and inputs from the rhythm's onset), the even ones the absolute ones, each run as

@@ -459,13 +459,13 @@ class Spreads:
 
 
 def run_one(start, p: dict[str, float], duration: float, ref: float,
-            record_dt: float = 0.01, stride_goal: int = 0):
+            record_dt: float = 0.01, stride_goal: int = 0, tol: float = TOLERANCE):
     """The protocol ``p`` from ``start`` (:meth:`Spreading.start`) for ``duration`` s:
     (the simulate() result, :func:`judge`)."""
     eng, ctl, st, a0 = start
     r = simulate(eng, ctl, duration, state=st.copy(), schedule=schedule(p, a0),
                  record_dt=record_dt)
-    return r, judge(r, duration, ref, stride_goal)
+    return r, judge(r, duration, ref, stride_goal, tol)
 
 
 def cycle_score(k: int, stride_goal: int = 0) -> float:
@@ -479,12 +479,14 @@ def cycle_score(k: int, stride_goal: int = 0) -> float:
     return 2.0 + GOAL_MISSED * max(0.0, 1.0 - (k - stride_goal) / K_SCALE)
 
 
-def judge(r, duration: float, ref: float, stride_goal: int = 0) -> dict:
+def judge(r, duration: float, ref: float, stride_goal: int = 0,
+          tol: float = TOLERANCE) -> dict:
     """A run's score in [0, 3]: progress, 0.5 t_up / duration + 0.5 min(1, steps after
     the first toe-off / 12) (standing still without a fall scores 0.5); or
     :func:`cycle_score` of k (``stride_goal``) when it is up at the end with its
-    right-heel-strike cycle periods within TOLERANCE of ``ref`` from k strides after the
-    first toe-off on."""
+    right-heel-strike cycle periods within ``tol`` (TOLERANCE) of ``ref`` from k strides
+    after the first toe-off on. A search at a ``tol`` below the check's TOLERANCE asks
+    for a margin: the strides it counts, the check's 1 % holds with room."""
     t_end = float(r.t_fall) if r.t_fall is not None else float(r.t[-1])
     out: dict[str, Any] = {"status": r.status, "t_end": t_end}
     t0 = first_toe_off(r) if len(r.contact_events) else math.nan
@@ -495,7 +497,7 @@ def judge(r, duration: float, ref: float, stride_goal: int = 0) -> dict:
     if r.status == "completed":
         s = right_heel_strikes(r)
         periods = np.diff(s)
-        k = (recovery(s[:-1], periods, t0, ref, TOLERANCE)
+        k = (recovery(s[:-1], periods, t0, ref, tol)
              if len(periods) and math.isfinite(t0) else None)
         out["strides_to_cycle"] = k
         out["last_period"] = float(periods[-1]) if len(periods) else None

@@ -114,6 +114,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="initiation: a run reaching the cycle within G strides of the first "
                          "toe-off scores the full 3, one beyond it at most 2.5 "
                          "(initiation.cycle_score; default: 2 + (1 - k / 15) for k strides)"),
+    pg.add_argument("--stride-tolerance", type=float, default=None, metavar="F",
+                    help=f"initiation search: the cycle is reached when the periods are "
+                         f"within F of its period (default {initiation.TOLERANCE:g}, the "
+                         "check's); a tighter F asks for a margin"),
     pg.add_argument("--timing", choices=SEARCH_TIMINGS, default=None,
                     help="initiation: the numbers spread, every time from t = 0 (default), "
                          "the release and inputs from the rhythm's onset (relative), or, in "
@@ -216,7 +220,7 @@ def _sigterm_as_ctrl_c():
 _OPTIONS = {"spreads": "--spreads", "time_spread": "--time-spread", "cog_spread": "--cog-spread",
             "lean_from": "--lean-from", "rest": "--rest", "phase_spread": "--phase-spread",
             "tiebreak": "--tiebreak", "feet": "--feet", "stride_goal": "--stride-goal",
-            "timing": "--timing"}
+            "stride_tolerance": "--stride-tolerance", "timing": "--timing"}
 
 
 def protocol_options(args) -> dict:

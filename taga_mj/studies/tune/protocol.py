@@ -27,7 +27,10 @@ Evaluation (:class:`InitiationTask`, :class:`StopTask`)
       the odd spreads relative and the even ones absolute). The run score is
       :func:`taga_mj.studies.initiation.judge`'s (in [0, 3]: 2 + (1 - k / 15) for a run
       up at the end in the default's cycle k strides after the first toe-off, else a
-      progress score below 1); a spread *reaches* when it is in the cycle.
+      progress score below 1; ``--stride-goal G``: 3 within G strides); a spread
+      *reaches* when it is in the cycle. The cycle is reached when the periods are within
+      ``--stride-tolerance`` of its period (default 1 %, the check's); a search at a
+      tighter one seeks a margin that the check's 1 % then has.
     * ``stop`` (:class:`taga_mj.studies.stopping.Spreads`): from the limit cycle, each run
       ``--duration`` s after the protocol's onset (default 13); the onset's phase uniform
       in +-``--phase-spread`` cycles and every other number x (1 + N(0,
@@ -194,6 +197,7 @@ class InitiationTask(SpreadTask):
     lean_from: str = "own"
     rest: bool = False
     stride_goal: int = 0
+    stride_tolerance: float = I.TOLERANCE
     timing: str = "absolute"
 
     family: ClassVar[Any] = I
@@ -209,6 +213,11 @@ class InitiationTask(SpreadTask):
         if isinstance(g, bool) or not isinstance(g, int) or not 0 <= g <= 20:
             raise ConfigError(f"tune initiation --stride-goal: {g!r} must be an integer in "
                               "1..20 (0: none)")
+        tol = self.stride_tolerance
+        if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (
+                0.001 <= tol <= 0.05):
+            raise ConfigError(f"tune initiation --stride-tolerance: {tol!r} must be in "
+                              "0.001..0.05 (the periods' relative distance from the cycle's)")
         if self.timing not in SEARCH_TIMINGS:
             raise ConfigError(f"tune initiation --timing: {self.timing!r}; allowed: "
                               f"{', '.join(SEARCH_TIMINGS)}")
@@ -249,7 +258,7 @@ class InitiationTask(SpreadTask):
     def _run(self, sp: I.Spreads, i: int, p: dict[str, float]) -> dict:
         return I.run_one(self.start(sp.cog[i]), sp.apply_timed(i, p, self.timing_of(i)),
                          self.duration, self.reference(), record_dt=0.05,
-                         stride_goal=self.stride_goal)[1]
+                         stride_goal=self.stride_goal, tol=self.stride_tolerance)[1]
 
     def _loser(self, j: dict) -> bool:
         return j["status"] != "completed" and j["t_end"] < I.NOMINAL_CUTOFF
@@ -264,6 +273,8 @@ class InitiationTask(SpreadTask):
         return (super().options() + f" --cog-spread {self.cog_spread:g} --lean-from "
                 f"{self.lean_from}" + (" --rest" if self.rest else "")
                 + (f" --stride-goal {self.stride_goal}" if self.stride_goal else "")
+                + (f" --stride-tolerance {self.stride_tolerance:g}"
+                   if self.stride_tolerance != I.TOLERANCE else "")
                 + (f" --timing {self.timing}" if self.timing != "absolute" else ""))
 
     def toml(self, p: dict[str, float], name: str, note: str = "") -> str:
