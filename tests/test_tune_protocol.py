@@ -189,6 +189,8 @@ def test_a_stop_search_writes_an_experiment_file_and_a_check_counts_what_stands(
     (["initiation", "--check", "{}", "--settings", "coupled,nowhere"], "nowhere"),
     (["stop", "--timing", "relative"], "--timing"),
     (["initiation", "--check", "{}", "--timing", "both"], "--timing"),
+    (["initiation", "--check", "{}", "--stride-tolerance", "0.005"], "--stride-tolerance"),
+    (["initiation", "--toml", "{}", "--stride-tolerance", "0.005"], "--stride-tolerance"),
     (["paper", "--check", "{}"], "--check"),
 ])
 def test_a_bad_protocol_or_check_option_exits_2_naming_it(tmp_path, capsys, argv, named):

@@ -124,9 +124,15 @@ def strides_to_cycle(r, t0: float, ref: float, tol: float = TOLERANCE,
     if not r.success or not math.isfinite(t0):
         return None, None
     s = right_heel_strikes(r)
-    s = s[s <= until]
+    return _cycle_from(s[s <= until], t0, ref, tol)
+
+
+def _cycle_from(s: np.ndarray, t0: float, ref: float, tol: float
+                ) -> tuple[int | None, float | None]:
+    """:func:`strides_to_cycle` of the right heel strikes ``s``."""
     periods = np.diff(s)
-    k = recovery(s[:-1], periods, t0, ref, tol) if len(periods) else None
+    k = (recovery(s[:-1], periods, t0, ref, tol)
+         if len(periods) and math.isfinite(t0) else None)
     if k is None:
         return None, None
     after = s[:-1][s[:-1] >= t0]
@@ -486,7 +492,7 @@ def judge(r, duration: float, ref: float, stride_goal: int = 0,
     :func:`cycle_score` of k (``stride_goal``) when it is up at the end with its
     right-heel-strike cycle periods within ``tol`` (TOLERANCE) of ``ref`` from k strides
     after the first toe-off on. A search at a ``tol`` below the check's TOLERANCE asks
-    for a margin: the strides it counts, the check's 1 % holds with room."""
+    for a margin: a run it counts in the cycle is within the check's 1 % with room."""
     t_end = float(r.t_fall) if r.t_fall is not None else float(r.t[-1])
     out: dict[str, Any] = {"status": r.status, "t_end": t_end}
     t0 = first_toe_off(r) if len(r.contact_events) else math.nan
@@ -496,15 +502,12 @@ def judge(r, duration: float, ref: float, stride_goal: int = 0,
     score = 0.5 * t_end / duration + 0.5 * min(1.0, n / 12.0)
     if r.status == "completed":
         s = right_heel_strikes(r)
-        periods = np.diff(s)
-        k = (recovery(s[:-1], periods, t0, ref, tol)
-             if len(periods) and math.isfinite(t0) else None)
+        k, t_k = _cycle_from(s, t0, ref, tol)
         out["strides_to_cycle"] = k
-        out["last_period"] = float(periods[-1]) if len(periods) else None
+        out["last_period"] = float(s[-1] - s[-2]) if len(s) > 1 else None
         if k is not None:
             score = cycle_score(k, stride_goal)
-            after = s[:-1][s[:-1] >= t0]
-            out["t_cycle_from_toe_off"] = float(after[k] - t0) if k < len(after) else None
+            out["t_cycle_from_toe_off"] = t_k
     out["score"] = score
     return out
 

@@ -250,6 +250,9 @@ def _protocol_file(args, protocol: dict) -> int:
     opts = dict(protocol)
     opts.pop("wide", None)
     timing = opts.pop("timing", "absolute")     # the check's, not its task's
+    if "stride_tolerance" in opts:
+        raise ConfigError(f"tune initiation --stride-tolerance: a search's option; a check "
+                          f"counts the cycle at initiation.TOLERANCE ({initiation.TOLERANCE:g})")
     if timing not in initiation.TIMINGS:
         raise ConfigError(f"tune initiation --check --timing: {timing!r}; allowed: "
                           f"{', '.join(initiation.TIMINGS)} (both: a search's spreads)")
